@@ -1,0 +1,31 @@
+# Two entry points for a fresh machine; each creates .venv and installs what it needs.
+#   make bench   run the whole built-in suite (bench run --all) and print where the report is
+#   make test    run the test suite
+PYTHON ?= python3
+VENV := .venv
+STAMP := $(VENV)/.installed
+
+.PHONY: bench test lint system-packages clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet --upgrade pip
+	$(VENV)/bin/pip install --quiet -e '.[dev,solvers]'
+	touch $(STAMP)
+
+system-packages:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  echo "installing Debian chromium for the browser test of the HTML report"; \
+	  apt-get update -qq && apt-get install -y -qq chromium >/dev/null; }
+
+bench: $(STAMP)
+	$(VENV)/bin/bench run --all
+
+test: $(STAMP) system-packages
+	$(VENV)/bin/python -m pytest -q
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check distributors benchmarks report tests
+
+clean:
+	rm -rf $(VENV)

@@ -1,0 +1,1 @@
+"""Benchmark harness: mechanisms, cases, metrics, runs and the bench CLI."""

@@ -1,0 +1,247 @@
+"""The common interface of every force distributor.
+
+A distributor turns a batch of problems (Γ (..., r, d), w (..., d), optional
+limits) into torques τ (..., r) with Γᵀτ = w (eq. 7 of Kumar & Gardner 1990).
+Subclasses implement :meth:`Distributor._solve` on the flattened batch of valid,
+full-rank instances; validation, broadcasting, statuses for invalid and
+rank-deficient instances, the residual check and reshaping live here once.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+import numpy.typing as npt
+
+from distributors.distribution import Distribution, Status
+from distributors.problem import Array, ArrayLike, ForceProblem, full_rank_mask, prepare_problem
+
+
+@dataclass(frozen=True)
+class Capabilities:
+    """What a distributor can do, declared as data.
+
+    The conformance tests pick their checks from these fields.
+
+    Attributes
+    ----------
+    honours_limits : bool
+        Returned τ of ``OK`` instances lies within [lower, upper]; instances
+        that cannot are ``INFEASIBLE``.
+    balances_wrench : bool
+        Returned τ of ``OK`` instances satisfies Γᵀτ = w (eq. 7). False only
+        for deliberately wrong formulas kept for comparison.
+    needs_ordered_batch : bool
+        The answer for an instance depends on the instances before it along
+        the last batch axis (a trajectory), so a batched call is not the same
+        as per-instance calls.
+    deterministic : bool
+        Repeated calls on the same input give bitwise identical τ.
+    closed_form : bool
+        Computed by a fixed formula, vectorised over the batch (no solver).
+    equilibrium_rtol : float
+        Tolerance on :attr:`Distribution.relative_residual` that ``OK``
+        instances meet on well-conditioned problems.
+    limit_atol : float
+        Tolerance on the limit violation, relative to max(1, max|limit|).
+    paper_equation : str or None
+        The equation of Kumar & Gardner (1990) implemented, if any.
+    """
+
+    honours_limits: bool = False
+    balances_wrench: bool = True
+    needs_ordered_batch: bool = False
+    deterministic: bool = True
+    closed_form: bool = True
+    equilibrium_rtol: float = 1e-9
+    limit_atol: float = 1e-9
+    paper_equation: str | None = None
+
+
+@dataclass
+class SolveOutput:
+    """What :meth:`Distributor._solve` returns for a sub-batch of n instances.
+
+    Attributes
+    ----------
+    torques : Array
+        Shape (n, r); NaN where there is no solution.
+    status : ndarray of int8, optional
+        Shape (n,); defaults to ``OK`` everywhere.
+    messages : ndarray of object, optional
+        Shape (n,); defaults to ''.
+    per_instance : dict of arrays
+        Arrays with leading dimension n, scattered back to the batch shape.
+    meta : dict
+        Anything that is not per instance (labels, solver names).
+    """
+
+    torques: Array
+    status: npt.NDArray[np.int8] | None = None
+    messages: npt.NDArray[np.object_] | None = None
+    per_instance: dict[str, np.ndarray] = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
+
+
+def _fill_value(array: np.ndarray) -> Any:
+    if array.dtype == object:
+        return ""
+    if np.issubdtype(array.dtype, np.floating):
+        return np.nan
+    if np.issubdtype(array.dtype, np.bool_):
+        return False
+    return -1
+
+
+def equilibrium_residuals(
+    gamma: Array, wrench: Array, torques: Array
+) -> tuple[Array, Array]:
+    """Absolute and relative equilibrium residuals of eq. (7).
+
+    Parameters
+    ----------
+    gamma : Array, shape (N, r, d)
+    wrench : Array, shape (N, d)
+    torques : Array, shape (N, r)
+
+    Returns
+    -------
+    residual : Array, shape (N,)
+        ‖Γᵀτ − w‖∞.
+    relative_residual : Array, shape (N,)
+        residual / (‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼ τᵢ|); 0 when that scale is 0.
+    """
+    with np.errstate(invalid="ignore", over="ignore"):
+        balanced = np.einsum("nrd,nr->nd", gamma, torques)
+        residual = np.max(np.abs(balanced - wrench), axis=1, initial=0.0)
+        scale = np.max(np.abs(wrench), axis=1, initial=0.0) + np.max(
+            np.einsum("nrd,nr->nd", np.abs(gamma), np.abs(torques)), axis=1, initial=0.0
+        )
+        relative = np.where(scale > 0, residual / np.where(scale > 0, scale, 1.0), residual)
+    residual[np.isnan(torques).any(axis=1)] = np.nan
+    relative[np.isnan(torques).any(axis=1)] = np.nan
+    return residual, relative
+
+
+def limit_violations(torques: Array, lower: Array | None, upper: Array | None) -> Array:
+    """Largest amount, per instance, by which τ (N, r) leaves [lower, upper]."""
+    violation = np.zeros(torques.shape[0])
+    with np.errstate(invalid="ignore"):
+        if lower is not None:
+            violation = np.maximum(violation, np.max(np.nan_to_num(lower - torques, nan=0.0), axis=1, initial=0.0))
+        if upper is not None:
+            violation = np.maximum(violation, np.max(np.nan_to_num(torques - upper, nan=0.0), axis=1, initial=0.0))
+    violation[np.isnan(torques).any(axis=1)] = np.nan
+    return violation
+
+
+class Distributor(abc.ABC):
+    """A force-distribution method: Γ (..., r, d) and w (..., d) to τ (..., r).
+
+    Subclasses store their options in the constructor and nothing else
+    (caches must not change results), declare :attr:`capabilities`, and
+    implement :meth:`_solve`.
+
+    Parameters
+    ----------
+    rcond : float, optional
+        Scale-free rank threshold: an instance is ``SINGULAR`` when
+        σ_min(Γ) ≤ rcond · σ_max(Γ). Default ``max(r, d) · eps``.
+    """
+
+    capabilities: ClassVar[Capabilities] = Capabilities()
+
+    def __init__(self, *, rcond: float | None = None) -> None:
+        self.rcond = rcond
+
+    def __repr__(self) -> str:
+        options = ", ".join(f"{key}={value!r}" for key, value in self.get_options().items())
+        return f"{type(self).__name__}({options})"
+
+    def get_options(self) -> dict[str, Any]:
+        """The options this distributor was constructed with."""
+        return {key: value for key, value in vars(self).items() if not key.startswith("_")}
+
+    def distribute(
+        self,
+        gamma: ArrayLike,
+        wrench: ArrayLike,
+        lower: ArrayLike | None = None,
+        upper: ArrayLike | None = None,
+    ) -> Distribution:
+        """Torques that balance ``wrench`` (eq. 7), for a batch of problems.
+
+        Parameters
+        ----------
+        gamma : array_like, shape (..., r, d)
+            Γ of eq. (4); row i belongs to actuator i.
+        wrench : array_like, shape (..., d)
+            w: the wrench the actuators must supply.
+        lower, upper : array_like, shape (..., r) or scalar, optional
+            Torque limits (±inf: none on that side). Leading dimensions of all
+            inputs broadcast together.
+
+        Returns
+        -------
+        Distribution
+            τ (..., r) with per-instance status, residual and limit violation.
+
+        Raises
+        ------
+        InvalidProblemError
+            Wrong shapes, r < d, non-numeric dtype or lower > upper. Bad
+            *numbers* never raise: those instances are ``INVALID``.
+        """
+        problem = prepare_problem(gamma, wrench, lower, upper)
+        size, n_actuators = problem.size, problem.n_actuators
+        torques = np.full((size, n_actuators), np.nan)
+        status = np.full(size, Status.INVALID, dtype=np.int8)
+        messages = np.full(size, "", dtype=object)
+        messages[~problem.valid] = "non-finite entry in gamma, wrench or limits"
+
+        solvable = problem.valid.copy()
+        valid_index = np.flatnonzero(problem.valid)
+        rank_ok = full_rank_mask(problem.gamma[valid_index], self.rcond)
+        singular_index = valid_index[~rank_ok]
+        status[singular_index] = Status.SINGULAR
+        messages[singular_index] = "rank of gamma is below d"
+        solvable[singular_index] = False
+
+        index = np.flatnonzero(solvable)
+        per_instance: dict[str, np.ndarray] = {}
+        meta: dict[str, Any] = {}
+        if index.size:
+            output = self._solve(problem.subset(index))
+            torques[index] = output.torques
+            status[index] = Status.OK if output.status is None else output.status
+            if output.messages is not None:
+                messages[index] = output.messages
+            for key, values in output.per_instance.items():
+                values = np.asarray(values)
+                full = np.full((size,) + values.shape[1:], _fill_value(values), dtype=values.dtype)
+                full[index] = values
+                per_instance[key] = full
+            meta = output.meta
+        torques[status != Status.OK] = np.nan
+
+        residual, relative = equilibrium_residuals(problem.gamma, problem.wrench, torques)
+        violation = limit_violations(torques, problem.lower, problem.upper)
+        shape = problem.batch_shape
+        info = dict(meta)
+        info.update({key: value.reshape(shape + value.shape[1:]) for key, value in per_instance.items()})
+        return Distribution(
+            torques=torques.reshape(shape + (n_actuators,)),
+            status=status.reshape(shape),
+            residual=residual.reshape(shape),
+            relative_residual=relative.reshape(shape),
+            limit_violation=violation.reshape(shape),
+            messages=messages.reshape(shape),
+            info=info,
+        )
+
+    @abc.abstractmethod
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        """Solve a flattened sub-batch of valid, full-rank instances."""

@@ -1,0 +1,51 @@
+"""Minimum-norm force distribution: the pseudo-inverse baseline."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.problem import ForceProblem
+
+
+class MinimumNorm(Distributor):
+    """Minimum weighted 2-norm torques: min ½ τᵀWτ subject to Γᵀτ = w (eq. 7).
+
+    τ = W^{-1/2} (Γᵀ W^{-1/2})⁺ w, with W = diag(weights), computed for the
+    whole batch at once through batched pseudo-inverses. With W = I it equals
+    the μ²-weighted average of eq. (14) (Cauchy–Binet). Registered as
+    ``min-norm``. Torque limits are not honoured; violations are reported.
+
+    Parameters
+    ----------
+    weights : sequence of float, optional
+        Positive diagonal of W, one per actuator. Default: all ones.
+    rcond : float, optional
+        Rank threshold of Γ (see :class:`Distributor`).
+    """
+
+    capabilities = Capabilities()
+
+    def __init__(self, weights: Sequence[float] | None = None, *, rcond: float | None = None) -> None:
+        super().__init__(rcond=rcond)
+        if weights is not None:
+            weights = tuple(float(x) for x in weights)
+            if not all(np.isfinite(x) and x > 0 for x in weights):
+                raise ValueError(f"weights must be finite and positive; got {weights!r}")
+        self.weights = weights
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        if self.weights is None:
+            inverse_root = np.ones(problem.n_actuators)
+        else:
+            if len(self.weights) != problem.n_actuators:
+                raise ValueError(
+                    f"weights has {len(self.weights)} entries for r = {problem.n_actuators} actuators"
+                )
+            inverse_root = 1.0 / np.sqrt(np.asarray(self.weights))
+        scaled_transpose = np.swapaxes(problem.gamma, 1, 2) * inverse_root[None, None, :]
+        pseudo_inverse = np.linalg.pinv(scaled_transpose)
+        torques = inverse_root[None, :] * np.einsum("nrd,nd->nr", pseudo_inverse, problem.wrench)
+        return SolveOutput(torques=torques)

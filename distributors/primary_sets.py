@@ -1,0 +1,208 @@
+"""Primary actuator sets: enumeration, basic solutions and their indices.
+
+Section III of Kumar & Gardner (1990). Any d of the r actuators form a
+*primary set* S; its rows of Γ form the square matrix Γ_S (eq. 9) and, when
+Γ_S is nonsingular, the basic solution u_S solves Γ_Sᵀ u_S = w with the other
+r − d torques zero. Each set is scored by
+
+- μ_S = sqrt(det(Γ_S Γ_Sᵀ)) = |det Γ_S|, the force-ellipsoid volume (eq. 10, 11);
+- r_S = 1 / cond(Γ_S), the isotropy of that ellipsoid (eq. 10).
+
+All functions are batch-first: Γ has shape (..., r, d) and results carry the
+same leading dimensions followed by the set axis of length C = C(r, d), in
+the lexicographic order of :func:`primary_sets`.
+"""
+
+from __future__ import annotations
+
+import itertools
+from functools import lru_cache
+
+import numpy as np
+import numpy.typing as npt
+
+from distributors.problem import Array
+
+
+@lru_cache(maxsize=64)
+def _primary_sets_cached(n_actuators: int, task_dim: int) -> npt.NDArray[np.intp]:
+    combos = np.array(list(itertools.combinations(range(n_actuators), task_dim)), dtype=np.intp)
+    combos.setflags(write=False)
+    return combos
+
+
+def primary_sets(n_actuators: int, task_dim: int) -> npt.NDArray[np.intp]:
+    """All C(r, d) primary actuator sets, 0-based, in lexicographic order.
+
+    Returns
+    -------
+    ndarray of int, shape (C, d)
+        Row k lists the actuators of set k; read-only.
+    """
+    if not 1 <= task_dim <= n_actuators:
+        raise ValueError(f"need 1 <= d <= r; got r = {n_actuators}, d = {task_dim}")
+    return _primary_sets_cached(n_actuators, task_dim)
+
+
+def primary_set_labels(n_actuators: int, task_dim: int) -> list[str]:
+    """Labels of the primary sets in the paper's 1-based numbering, e.g. '1,3'."""
+    return [",".join(str(i + 1) for i in combo) for combo in primary_sets(n_actuators, task_dim)]
+
+
+def submatrices(gamma: Array) -> Array:
+    """Γ_S for every primary set S (eq. 9).
+
+    Parameters
+    ----------
+    gamma : Array, shape (..., r, d)
+
+    Returns
+    -------
+    Array, shape (..., C, d, d)
+        Row k of Γ_S is row S[k] of Γ.
+    """
+    n_actuators, task_dim = gamma.shape[-2:]
+    return gamma[..., primary_sets(n_actuators, task_dim), :]
+
+
+def adjugate(matrices: Array) -> Array:
+    """The adjugate adj(A) of each square matrix, with adj(A) A = det(A) I.
+
+    Closed forms for d ≤ 3; beyond, the singular value decomposition
+    A = U Σ Vᵀ gives adj(A) = det(U) det(V) · V diag(∏_{j≠i} σ_j) Uᵀ, which
+    is exact for singular A as well (no division).
+
+    Parameters
+    ----------
+    matrices : Array, shape (..., d, d)
+
+    Returns
+    -------
+    Array, shape (..., d, d)
+    """
+    task_dim = matrices.shape[-1]
+    if matrices.shape[-2] != task_dim:
+        raise ValueError(f"adjugate needs square matrices; got shape {matrices.shape}")
+    if task_dim == 1:
+        return np.ones_like(matrices)
+    if task_dim == 2:
+        result = np.empty_like(matrices)
+        result[..., 0, 0] = matrices[..., 1, 1]
+        result[..., 0, 1] = -matrices[..., 0, 1]
+        result[..., 1, 0] = -matrices[..., 1, 0]
+        result[..., 1, 1] = matrices[..., 0, 0]
+        return result
+    if task_dim == 3:
+        rows = [matrices[..., i, :] for i in range(3)]
+        columns = [np.cross(rows[1], rows[2]), np.cross(rows[2], rows[0]), np.cross(rows[0], rows[1])]
+        return np.stack(columns, axis=-1)
+    return adjugate_by_svd(matrices)
+
+
+def adjugate_by_svd(matrices: Array) -> Array:
+    """The adjugate through the SVD, for any d (see :func:`adjugate`)."""
+    u, sigma, vt = np.linalg.svd(matrices)
+    task_dim = matrices.shape[-1]
+    others = np.empty_like(sigma)
+    for i in range(task_dim):
+        others[..., i] = np.prod(np.delete(sigma, i, axis=-1), axis=-1)
+    sign = np.linalg.det(u) * np.linalg.det(vt)
+    return sign[..., None, None] * np.einsum("...ji,...j,...kj->...ik", vt, others, u)
+
+
+def determinants(gamma: Array) -> Array:
+    """det Γ_S for every primary set, shape (..., C). Its sign matters for eq. (15)."""
+    sub = submatrices(gamma)
+    if sub.shape[-1] == 2:
+        return sub[..., 0, 0] * sub[..., 1, 1] - sub[..., 0, 1] * sub[..., 1, 0]
+    return np.linalg.det(sub)
+
+
+def manipulability(gamma: Array) -> Array:
+    """μ_S = sqrt(det(Γ_S Γ_Sᵀ)) = |det Γ_S| (eq. 10), shape (..., C)."""
+    return np.abs(determinants(gamma))
+
+
+def reciprocal_condition(gamma: Array) -> Array:
+    """r_S = σ_min(Γ_S) / σ_max(Γ_S) = 1 / cond(Γ_S) (eq. 10), shape (..., C).
+
+    0 for a singular Γ_S (including Γ_S = 0).
+    """
+    sigma = np.linalg.svd(submatrices(gamma), compute_uv=False)
+    largest = sigma[..., 0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(largest > 0, sigma[..., -1] / np.where(largest > 0, largest, 1.0), 0.0)
+
+
+def ellipsoid_axes(gamma: Array) -> tuple[Array, Array]:
+    """Principal semi-axes of each set's force ellipsoid (eq. 11).
+
+    The ellipsoid {w : wᵀ(Γ_Sᵀ Γ_S)⁻¹ w = 1} is the set of wrenches that need
+    ‖u_S‖ = 1. Its semi-axes are the singular values σ_k of Γ_S, along the
+    right singular vectors v_k.
+
+    Returns
+    -------
+    lengths : Array, shape (..., C, d)
+        σ_k, descending.
+    directions : Array, shape (..., C, d, d)
+        ``directions[..., :, k]`` is the unit axis of length ``lengths[..., k]``.
+    """
+    _, sigma, vt = np.linalg.svd(submatrices(gamma))
+    return sigma, np.swapaxes(vt, -1, -2)
+
+
+def scaled_basic_solutions(gamma: Array, wrench: Array) -> tuple[Array, Array]:
+    """adj(Γ_Sᵀ) w and det Γ_S for every primary set: u_S without the division.
+
+    Since Γ_Sᵀ u_S = w, u_S = adj(Γ_Sᵀ) w / det Γ_S. The numerator is finite
+    and continuous even where Γ_S is singular, which is what eq. (15) exploits.
+
+    Parameters
+    ----------
+    gamma : Array, shape (..., r, d)
+    wrench : Array, shape (..., d)
+
+    Returns
+    -------
+    numerators : Array, shape (..., C, d)
+        adj(Γ_Sᵀ) w = adj(Γ_S)ᵀ w, the torques of the set's d actuators
+        times det Γ_S.
+    dets : Array, shape (..., C)
+    """
+    sub = submatrices(gamma)
+    adjugates = adjugate(sub)
+    numerators = np.einsum("...cji,...j->...ci", adjugates, wrench)
+    dets = determinants(gamma)
+    return numerators, dets
+
+
+def scatter_to_actuators(set_values: Array, n_actuators: int) -> Array:
+    """Place per-set torques (..., C, d) on the r actuators: (..., C, r), zeros elsewhere."""
+    count, task_dim = set_values.shape[-2:]
+    combos = primary_sets(n_actuators, task_dim)
+    if combos.shape[0] != count:
+        raise ValueError(f"expected C = {combos.shape[0]} sets for r = {n_actuators}, d = {task_dim}; got {count}")
+    placement = np.zeros((count, task_dim, n_actuators))
+    placement[np.arange(count)[:, None], np.arange(task_dim)[None, :], combos] = 1.0
+    return np.einsum("...cd,cdr->...cr", set_values, placement)
+
+
+def basic_solutions(gamma: Array, wrench: Array) -> Array:
+    """The basic solutions u_S of eq. (9) on all r actuators.
+
+    Parameters
+    ----------
+    gamma : Array, shape (..., r, d)
+    wrench : Array, shape (..., d)
+
+    Returns
+    -------
+    Array, shape (..., C, r)
+        u_S, zero outside S; NaN rows for sets whose Γ_S is exactly singular.
+    """
+    numerators, dets = scaled_basic_solutions(gamma, wrench)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        solutions = numerators / dets[..., None]
+    solutions[dets == 0] = np.nan
+    return scatter_to_actuators(solutions, gamma.shape[-2])

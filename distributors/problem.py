@@ -1,0 +1,238 @@
+"""Validation and broadcasting of force-distribution problems.
+
+A problem is Γ of shape (..., r, d) (row i belongs to actuator i, the inverse
+rate kinematics of eq. (4)), a wrench w of shape (..., d) and optional torque
+limits of shape (..., r). A solution τ satisfies Γᵀτ = w (eq. 7).
+
+Everything here works on the flattened batch: the leading dimensions of all
+inputs are broadcast together and flattened to one axis of length N, so that a
+distributor sees Γ (N, r, d), w (N, d), lower and upper (N, r).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import numpy.typing as npt
+
+from distributors.errors import InvalidProblemError
+
+Array = npt.NDArray[np.float64]
+"""The one array alias of the package: a float64 ndarray of any shape."""
+
+ArrayLike = npt.ArrayLike
+
+
+def _as_float_array(value: ArrayLike, name: str) -> Array:
+    array = np.asarray(value)
+    if array.dtype == object:
+        try:
+            array = array.astype(np.float64)
+        except (TypeError, ValueError) as error:
+            raise InvalidProblemError(
+                f"{name} must be numeric; got an object array that cannot be "
+                f"converted to float ({error})"
+            ) from None
+    if np.issubdtype(array.dtype, np.complexfloating):
+        raise InvalidProblemError(f"{name} must be real; got dtype {array.dtype}")
+    if not (np.issubdtype(array.dtype, np.number) or array.dtype == np.bool_):
+        raise InvalidProblemError(f"{name} must be numeric; got dtype {array.dtype}")
+    return array.astype(np.float64, copy=False)
+
+
+@dataclass(frozen=True)
+class ForceProblem:
+    """A flattened, validated batch of force-distribution problems.
+
+    Attributes
+    ----------
+    gamma : Array
+        Γ, shape (N, r, d).
+    wrench : Array
+        w, shape (N, d).
+    lower, upper : Array or None
+        Torque limits, shape (N, r); ``None`` when not given. Entries may be
+        ±inf (no limit on that side).
+    valid : ndarray of bool
+        Shape (N,): every entry of the instance is usable (finite Γ and w,
+        no NaN limit, no lower = +inf or upper = -inf).
+    batch_shape : tuple of int
+        The broadcast leading shape of the inputs; N = prod(batch_shape).
+    flat_index : ndarray of int
+        Shape (N,): position of each instance in the flattened batch. Equal to
+        ``arange(N)`` for a full problem; a subset keeps its original indices
+        so that order-dependent distributors can find trajectory boundaries.
+    """
+
+    gamma: Array
+    wrench: Array
+    lower: Array | None
+    upper: Array | None
+    valid: npt.NDArray[np.bool_]
+    batch_shape: tuple[int, ...]
+    flat_index: npt.NDArray[np.intp]
+
+    @property
+    def size(self) -> int:
+        """Number of instances N."""
+        return int(self.gamma.shape[0])
+
+    @property
+    def n_actuators(self) -> int:
+        """r, the number of actuators (rows of Γ)."""
+        return int(self.gamma.shape[1])
+
+    @property
+    def task_dim(self) -> int:
+        """d, the dimension of the task space (columns of Γ)."""
+        return int(self.gamma.shape[2])
+
+    @property
+    def has_limits(self) -> bool:
+        """Whether any finite torque limit is present."""
+        return any(
+            bound is not None and bool(np.isfinite(bound).any())
+            for bound in (self.lower, self.upper)
+        )
+
+    def subset(self, index: npt.NDArray[np.intp]) -> ForceProblem:
+        """The sub-batch at positions ``index`` of this problem (a copy)."""
+        return replace(
+            self,
+            gamma=self.gamma[index],
+            wrench=self.wrench[index],
+            lower=None if self.lower is None else self.lower[index],
+            upper=None if self.upper is None else self.upper[index],
+            valid=self.valid[index],
+            flat_index=self.flat_index[index],
+        )
+
+
+def prepare_problem(
+    gamma: ArrayLike,
+    wrench: ArrayLike,
+    lower: ArrayLike | None = None,
+    upper: ArrayLike | None = None,
+) -> ForceProblem:
+    """Validate, broadcast and flatten a batch of problems.
+
+    Parameters
+    ----------
+    gamma : array_like, shape (..., r, d)
+        Γ of eq. (4). Requires r ≥ d ≥ 1.
+    wrench : array_like, shape (..., d)
+        w of eq. (7): the wrench the actuators must supply.
+    lower, upper : array_like, shape (..., r) or scalar, optional
+        Torque limits; ±inf means no limit on that side.
+
+    Returns
+    -------
+    ForceProblem
+        Copies of the inputs (the caller's arrays are never written to).
+
+    Raises
+    ------
+    InvalidProblemError
+        Wrong number of dimensions, r < d, shapes that do not broadcast, a
+        non-numeric dtype, or lower > upper somewhere. Non-finite numbers are
+        *not* an error: those instances are marked invalid.
+    """
+    gamma_array = _as_float_array(gamma, "gamma")
+    wrench_array = _as_float_array(wrench, "wrench")
+    if gamma_array.ndim < 2:
+        raise InvalidProblemError(
+            f"gamma must have shape (..., r, d); got shape {gamma_array.shape}"
+        )
+    n_actuators, task_dim = gamma_array.shape[-2:]
+    if task_dim < 1:
+        raise InvalidProblemError(f"gamma must have d >= 1 columns; got shape {gamma_array.shape}")
+    if n_actuators < task_dim:
+        raise InvalidProblemError(
+            f"gamma of shape {gamma_array.shape} has r = {n_actuators} actuators "
+            f"for d = {task_dim} task dimensions; a distributable problem needs r >= d"
+        )
+    if wrench_array.ndim < 1 or wrench_array.shape[-1] != task_dim:
+        raise InvalidProblemError(
+            f"wrench must have shape (..., d) with d = {task_dim} to match gamma of shape "
+            f"{gamma_array.shape}; got shape {wrench_array.shape}"
+        )
+    bounds: dict[str, Array | None] = {}
+    for name, value in (("lower", lower), ("upper", upper)):
+        if value is None:
+            bounds[name] = None
+            continue
+        bound = _as_float_array(value, name)
+        if bound.ndim == 0:
+            bound = np.full(n_actuators, float(bound))
+        if bound.shape[-1] not in (1, n_actuators):
+            raise InvalidProblemError(
+                f"{name} must have shape (..., r) with r = {n_actuators}; got shape {bound.shape}"
+            )
+        bounds[name] = bound
+
+    shapes = {"gamma": gamma_array.shape[:-2], "wrench": wrench_array.shape[:-1]}
+    for name, bound in bounds.items():
+        if bound is not None:
+            shapes[name] = bound.shape[:-1]
+    try:
+        batch_shape = np.broadcast_shapes(*shapes.values())
+    except ValueError:
+        described = ", ".join(f"{name} {shape}" for name, shape in shapes.items())
+        raise InvalidProblemError(
+            f"the leading (batch) dimensions do not broadcast: {described}"
+        ) from None
+
+    size = int(np.prod(batch_shape, dtype=np.int64))
+    gamma_flat = np.broadcast_to(gamma_array, batch_shape + (n_actuators, task_dim)).reshape(
+        size, n_actuators, task_dim
+    ).copy()
+    wrench_flat = np.broadcast_to(wrench_array, batch_shape + (task_dim,)).reshape(size, task_dim).copy()
+    flat_bounds: dict[str, Array | None] = {}
+    for name, bound in bounds.items():
+        flat_bounds[name] = (
+            None
+            if bound is None
+            else np.broadcast_to(bound, batch_shape + (n_actuators,)).reshape(size, n_actuators).copy()
+        )
+    lower_flat, upper_flat = flat_bounds["lower"], flat_bounds["upper"]
+    if lower_flat is not None and upper_flat is not None:
+        with np.errstate(invalid="ignore"):
+            crossed = lower_flat > upper_flat
+        if crossed.any():
+            instance, actuator = np.argwhere(crossed)[0]
+            raise InvalidProblemError(
+                f"lower > upper at {int(crossed.sum())} entries; first at flat instance "
+                f"{int(instance)}, actuator {int(actuator)}: lower = {float(lower_flat[instance, actuator])!r} "
+                f"> upper = {float(upper_flat[instance, actuator])!r}"
+            )
+
+    valid = np.isfinite(gamma_flat).all(axis=(1, 2)) & np.isfinite(wrench_flat).all(axis=1)
+    if lower_flat is not None:
+        valid &= ~(np.isnan(lower_flat) | (lower_flat == np.inf)).any(axis=1)
+    if upper_flat is not None:
+        valid &= ~(np.isnan(upper_flat) | (upper_flat == -np.inf)).any(axis=1)
+    return ForceProblem(
+        gamma=gamma_flat,
+        wrench=wrench_flat,
+        lower=lower_flat,
+        upper=upper_flat,
+        valid=valid,
+        batch_shape=tuple(int(n) for n in batch_shape),
+        flat_index=np.arange(size, dtype=np.intp),
+    )
+
+
+def full_rank_mask(gamma: Array, rcond: float | None = None) -> npt.NDArray[np.bool_]:
+    """Which instances of Γ (N, r, d) have rank d.
+
+    The test is scale-free: σ_min(Γ) > rcond · σ_max(Γ), with the default
+    ``rcond = max(r, d) · eps`` (the numpy ``matrix_rank`` convention).
+    """
+    if gamma.shape[0] == 0:
+        return np.zeros(0, dtype=bool)
+    n_actuators, task_dim = gamma.shape[1:]
+    if rcond is None:
+        rcond = max(n_actuators, task_dim) * np.finfo(np.float64).eps
+    singular_values = np.linalg.svd(gamma, compute_uv=False)
+    return (singular_values[:, -1] > rcond * singular_values[:, 0]) & (singular_values[:, 0] > 0)

@@ -1,0 +1,354 @@
+"""Quadratic-programming baselines: min ½τᵀWτ s.t. Γᵀτ = w, lower ≤ τ ≤ upper.
+
+Two front doors to the same problem:
+
+- :class:`QuadraticProgram` (``qp``, ``qp-quadprog``, ``qp-daqp``, ``qp-osqp``,
+  ``qp-clarabel``) reaches every backend that qpsolvers knows;
+- :class:`CvxpyQuadraticProgram` (``qp-cvxpy``) builds the problem once per
+  (r, d, limit pattern) as a parameterised (DPP) cvxpy problem and re-solves it.
+
+Every answer is re-checked from the problem data (:mod:`distributors.verification`);
+an answer that fails is ``FAILED`` ("inaccurate") whatever the backend said.
+When a backend finds no solution, a separate HiGHS LP decides whether the
+limits are infeasible (``INFEASIBLE``) or the backend failed (``FAILED``).
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.distribution import Status
+from distributors.errors import SolverNotAvailableError
+from distributors.problem import Array, ForceProblem
+from distributors.verification import box_feasible, check_answer
+
+SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
+    "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polishing": True, "max_iter": 200_000},
+    "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
+    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0},
+    "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10},
+    "scs": {"eps_abs": 1e-9, "eps_rel": 1e-9},
+    "highs": {"output_flag": False},
+}
+"""Settings per qpsolvers backend, chosen for accurate answers (OSQP's
+defaults are off by about 1e-2 on these problems)."""
+
+SOLVER_RTOL: dict[str, float] = {"osqp": 1e-8, "clarabel": 1e-8, "proxqp": 1e-8, "piqp": 1e-8, "scs": 1e-6, "highs": 1e-8}
+"""Relative equilibrium tolerance each backend is held to (exact active-set
+backends, quadprog and daqp, are held to 1e-9)."""
+
+INSTALL_HINTS: dict[str, str] = {
+    "quadprog": "pip install quadprog",
+    "daqp": "pip install daqp",
+    "osqp": "pip install osqp",
+    "clarabel": "pip install clarabel",
+    "proxqp": "pip install proxsuite",
+    "piqp": "pip install piqp",
+    "highs": "pip install highspy",
+    "scs": "pip install scs",
+    "ecos": "pip install ecos",
+    "cvxopt": "pip install cvxopt",
+    "gurobi": "pip install gurobipy",
+    "mosek": "pip install mosek",
+}
+
+
+def require_qpsolvers_backend(solver: str) -> None:
+    """Raise :class:`SolverNotAvailableError` unless qpsolvers has ``solver``."""
+    import qpsolvers
+
+    if solver in qpsolvers.available_solvers:
+        return
+    hint = INSTALL_HINTS.get(solver, f"pip install 'qpsolvers[{solver}]'")
+    raise SolverNotAvailableError(
+        f"QP solver {solver!r} is not installed. Installed backends: "
+        f"{', '.join(sorted(qpsolvers.available_solvers))}. To install it: {hint}"
+    )
+
+
+def _diagonal_weights(weights: Sequence[float] | None, n_actuators: int) -> Array:
+    if weights is None:
+        return np.ones(n_actuators)
+    if len(weights) != n_actuators:
+        raise ValueError(f"weights has {len(weights)} entries for r = {n_actuators} actuators")
+    return np.asarray(weights, dtype=np.float64)
+
+
+def _validated_weights(weights: Sequence[float] | None) -> tuple[float, ...] | None:
+    if weights is None:
+        return None
+    values = tuple(float(x) for x in weights)
+    if not all(np.isfinite(x) and x > 0 for x in values):
+        raise ValueError(f"weights must be finite and positive; got {values!r}")
+    return values
+
+
+InstanceSolver = Callable[[Array, Array, "Array | None", "Array | None"], tuple["Array | None", str, dict[str, Any]]]
+
+
+def solve_each(
+    problem: ForceProblem,
+    solve_instance: InstanceSolver,
+    *,
+    equilibrium_rtol: float,
+    limit_atol: float,
+) -> SolveOutput:
+    """Run a per-instance solver over the batch, with checks and statuses.
+
+    ``solve_instance(gamma, wrench, lower, upper)`` returns (τ or None, the
+    backend's status text, extra per-instance numbers). An exception in one
+    instance makes that instance ``FAILED`` with the message kept; the rest of
+    the batch goes on.
+    """
+    size, n_actuators = problem.size, problem.n_actuators
+    torques = np.full((size, n_actuators), np.nan)
+    status = np.full(size, Status.OK, dtype=np.int8)
+    messages = np.full(size, "", dtype=object)
+    solver_status = np.full(size, "", dtype=object)
+    wall_time = np.full(size, np.nan)
+    iterations = np.full(size, -1, dtype=np.int64)
+    for k in range(size):
+        lower = None if problem.lower is None else problem.lower[k]
+        upper = None if problem.upper is None else problem.upper[k]
+        started = time.perf_counter()
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                answer, backend_status, extras = solve_instance(problem.gamma[k], problem.wrench[k], lower, upper)
+        except Exception as error:  # a backend error must not abort the batch
+            wall_time[k] = time.perf_counter() - started
+            status[k] = Status.FAILED
+            messages[k] = f"{type(error).__name__}: {error}"
+            continue
+        wall_time[k] = time.perf_counter() - started
+        solver_status[k] = backend_status
+        iterations[k] = _as_count(extras.get("iterations"))
+        problem_text = check_answer(
+            problem.gamma[k], problem.wrench[k], lower, upper, answer,
+            equilibrium_rtol=equilibrium_rtol, limit_atol=limit_atol,
+        )
+        if not problem_text:
+            torques[k] = answer
+            continue
+        has_limits = any(b is not None and np.isfinite(b).any() for b in (lower, upper))
+        feasible = box_feasible(problem.gamma[k], problem.wrench[k], lower, upper) if has_limits else True
+        if feasible is False:
+            status[k] = Status.INFEASIBLE
+            messages[k] = f"limits cannot balance the wrench (solver status: {backend_status})"
+        else:
+            status[k] = Status.FAILED
+            messages[k] = f"{problem_text} (solver status: {backend_status})"
+    return SolveOutput(
+        torques=torques,
+        status=status,
+        messages=messages,
+        per_instance={"solver_status": solver_status, "wall_time": wall_time, "iterations": iterations},
+    )
+
+
+def _as_count(value: Any) -> int:
+    """An iteration count from whatever a backend reports (-1 if none)."""
+    try:
+        flat = np.ravel(np.asarray(value, dtype=np.float64))
+    except (TypeError, ValueError):
+        return -1
+    return int(flat[0]) if flat.size and np.isfinite(flat[0]) else -1
+
+
+def finite_bounds_as_inequalities(lower: Array | None, upper: Array | None, n_actuators: int) -> tuple[Array | None, Array | None]:
+    """G τ ≤ h from the finite entries of the limits (None when there are none)."""
+    rows, bounds = [], []
+    eye = np.eye(n_actuators)
+    if upper is not None:
+        finite = np.isfinite(upper)
+        rows.append(eye[finite])
+        bounds.append(upper[finite])
+    if lower is not None:
+        finite = np.isfinite(lower)
+        rows.append(-eye[finite])
+        bounds.append(-lower[finite])
+    if not rows or sum(len(b) for b in bounds) == 0:
+        return None, None
+    return np.vstack(rows), np.concatenate(bounds)
+
+
+class QuadraticProgram(Distributor):
+    """min ½τᵀWτ s.t. Γᵀτ = w (eq. 7), lower ≤ τ ≤ upper, through qpsolvers.
+
+    Solved instance by instance. With no active limits the answer is the
+    minimum-norm solution. Limits are honoured; an instance whose limits
+    cannot balance w is ``INFEASIBLE``.
+
+    Parameters
+    ----------
+    solver : str
+        Any backend of ``qpsolvers.available_solvers`` (quadprog, daqp, osqp,
+        clarabel, proxqp, piqp, highs, ...). quadprog and daqp are exact
+        dense active-set methods; the others are held to the tolerance in
+        :data:`SOLVER_RTOL`, with settings from :data:`SOLVER_SETTINGS`.
+    weights : sequence of float, optional
+        Positive diagonal of W. Default: all ones.
+    solver_options : dict, optional
+        Extra keyword arguments for the backend; they override the defaults.
+    rcond : float, optional
+        Rank threshold of Γ (see :class:`Distributor`).
+
+    Notes
+    -----
+    ``info`` holds per instance ``solver_status`` (the backend's own text),
+    ``iterations`` (where reported, else -1) and ``wall_time`` (s).
+    """
+
+    capabilities = Capabilities(honours_limits=True, closed_form=False, equilibrium_rtol=1e-8, limit_atol=1e-8)
+
+    def __init__(
+        self,
+        solver: str = "quadprog",
+        *,
+        weights: Sequence[float] | None = None,
+        solver_options: dict[str, Any] | None = None,
+        rcond: float | None = None,
+    ) -> None:
+        require_qpsolvers_backend(solver)
+        super().__init__(rcond=rcond)
+        self.solver = solver
+        self.weights = _validated_weights(weights)
+        self.solver_options = dict(solver_options or {})
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        import qpsolvers
+
+        n_actuators = problem.n_actuators
+        cost = np.diag(_diagonal_weights(self.weights, n_actuators))
+        linear = np.zeros(n_actuators)
+        settings = {**SOLVER_SETTINGS.get(self.solver, {}), **self.solver_options}
+
+        def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
+            inequality, bound = finite_bounds_as_inequalities(lower, upper, n_actuators)
+            qp = qpsolvers.Problem(cost, linear, G=inequality, h=bound, A=gamma.T.copy(), b=wrench.copy())
+            solution = qpsolvers.solve_problem(qp, solver=self.solver, **settings)
+            extras = solution.extras or {}
+            info = extras.get("info")
+            iterations = getattr(info, "iter", extras.get("iterations", -1))
+            text = "solved" if solution.found else f"not solved ({_status_text(extras)})"
+            return (solution.x if solution.found else None), text, {"iterations": iterations}
+
+        rtol = SOLVER_RTOL.get(self.solver, 1e-9)
+        return solve_each(problem, solve_instance, equilibrium_rtol=rtol, limit_atol=self.capabilities.limit_atol)
+
+
+def _status_text(extras: dict[str, Any]) -> str:
+    for key in ("status", "info"):
+        value = extras.get(key)
+        if value is not None:
+            return str(getattr(value, "status", value))
+    return "no status reported"
+
+
+CVXPY_SETTINGS: dict[str, dict[str, Any]] = {
+    "CLARABEL": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
+    "OSQP": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polish": True, "max_iter": 200_000},
+}
+
+
+class CvxpyQuadraticProgram(Distributor):
+    """The QP of :class:`QuadraticProgram` through cvxpy, built once and re-solved.
+
+    For each (r, d) and pattern of finite limits, one parameterised problem
+    (DPP: Γᵀ, w and the limits are cvxpy Parameters) is built and cached on
+    the instance; each problem instance only assigns parameter values and
+    re-solves. Registered as ``qp-cvxpy``.
+
+    Parameters
+    ----------
+    solver : str
+        A cvxpy solver name, e.g. 'CLARABEL' (default) or 'OSQP'.
+    weights : sequence of float, optional
+        Positive diagonal of W. Default: all ones.
+    solver_options : dict, optional
+        Extra keyword arguments for ``Problem.solve``.
+    rcond : float, optional
+        Rank threshold of Γ (see :class:`Distributor`).
+    """
+
+    capabilities = Capabilities(honours_limits=True, closed_form=False, equilibrium_rtol=1e-8, limit_atol=1e-8)
+
+    def __init__(
+        self,
+        solver: str = "CLARABEL",
+        *,
+        weights: Sequence[float] | None = None,
+        solver_options: dict[str, Any] | None = None,
+        rcond: float | None = None,
+    ) -> None:
+        import cvxpy
+
+        solver = solver.upper()
+        if solver not in cvxpy.installed_solvers():
+            raise SolverNotAvailableError(
+                f"cvxpy solver {solver!r} is not installed. Installed: {', '.join(cvxpy.installed_solvers())}. "
+                f"To install it: {INSTALL_HINTS.get(solver.lower(), 'see the cvxpy installation guide')}"
+            )
+        super().__init__(rcond=rcond)
+        self.solver = solver
+        self.weights = _validated_weights(weights)
+        self.solver_options = dict(solver_options or {})
+        self._problems: dict[tuple, tuple] = {}
+
+    def _build(self, n_actuators: int, task_dim: int, lower_mask: tuple[bool, ...], upper_mask: tuple[bool, ...]):
+        import cvxpy as cp
+
+        key = (n_actuators, task_dim, lower_mask, upper_mask)
+        if key not in self._problems:
+            torques = cp.Variable(n_actuators)
+            gamma_t = cp.Parameter((task_dim, n_actuators))
+            wrench = cp.Parameter(task_dim)
+            root = np.sqrt(_diagonal_weights(self.weights, n_actuators))
+            constraints = [gamma_t @ torques == wrench]
+            lower = upper = None
+            lower_index = np.flatnonzero(lower_mask)
+            upper_index = np.flatnonzero(upper_mask)
+            if lower_index.size:
+                lower = cp.Parameter(lower_index.size)
+                constraints.append(torques[lower_index] >= lower)
+            if upper_index.size:
+                upper = cp.Parameter(upper_index.size)
+                constraints.append(torques[upper_index] <= upper)
+            objective = cp.Minimize(0.5 * cp.sum_squares(cp.multiply(root, torques)))
+            qp = cp.Problem(objective, constraints)
+            self._problems[key] = (qp, torques, gamma_t, wrench, lower, upper, lower_index, upper_index)
+        return self._problems[key]
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        import cvxpy as cp
+
+        n_actuators, task_dim = problem.n_actuators, problem.task_dim
+        settings = {**CVXPY_SETTINGS.get(self.solver, {}), **self.solver_options}
+
+        def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
+            lower_mask = tuple(bool(x) for x in (np.isfinite(lower) if lower is not None else np.zeros(n_actuators, bool)))
+            upper_mask = tuple(bool(x) for x in (np.isfinite(upper) if upper is not None else np.zeros(n_actuators, bool)))
+            qp, torques, gamma_t, wrench_p, lower_p, upper_p, lower_index, upper_index = self._build(
+                n_actuators, task_dim, lower_mask, upper_mask
+            )
+            gamma_t.value = gamma.T
+            wrench_p.value = wrench
+            if lower_p is not None:
+                lower_p.value = lower[lower_index]
+            if upper_p is not None:
+                upper_p.value = upper[upper_index]
+            try:
+                qp.solve(solver=self.solver, **settings)
+            except cp.error.SolverError as error:
+                return None, f"solver error: {error}", {}
+            found = qp.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+            iterations = getattr(qp.solver_stats, "num_iters", None)
+            return (torques.value if found else None), str(qp.status), {"iterations": iterations}
+
+        return solve_each(problem, solve_instance, equilibrium_rtol=1e-8, limit_atol=self.capabilities.limit_atol)

@@ -1,0 +1,124 @@
+"""Registry of distributors by name: the names the CLI and CSV files use."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from distributors.base import Distributor
+from distributors.errors import UnknownDistributorError
+
+Factory = Callable[..., Distributor]
+
+
+@dataclass(frozen=True)
+class Entry:
+    """A registered distributor: how to build it, and one line about it."""
+
+    factory: Factory
+    description: str
+    defaults: dict[str, Any]
+
+
+_REGISTRY: dict[str, Entry] = {}
+
+
+def register(name: str, factory: Factory, *, description: str = "", replace: bool = False, **defaults: Any) -> None:
+    """Register ``factory`` under ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The name used by :func:`get`, the CLI and the CSV files.
+    factory : callable
+        Returns a :class:`Distributor`; called as ``factory(**defaults, **options)``.
+    description : str
+        One line for ``bench list``.
+    replace : bool
+        Allow overwriting an existing name (otherwise a ``ValueError``).
+    **defaults
+        Options bound to this name, e.g. ``power=2`` for ``mu2``.
+    """
+    if not name or not isinstance(name, str):
+        raise ValueError(f"a distributor name must be a non-empty string; got {name!r}")
+    if name in _REGISTRY and not replace:
+        raise ValueError(f"a distributor named {name!r} is already registered; pass replace=True to overwrite it")
+    if not callable(factory):
+        raise TypeError(f"factory for {name!r} must be callable; got {factory!r}")
+    _REGISTRY[name] = Entry(factory=factory, description=description, defaults=dict(defaults))
+
+
+def get(name: str, **options: Any) -> Distributor:
+    """A new distributor registered as ``name``, with ``options`` overriding its defaults.
+
+    Raises
+    ------
+    UnknownDistributorError
+        ``name`` is not registered; the message lists the registered names.
+    SolverNotAvailableError
+        The distributor needs a solver that is not installed.
+    """
+    try:
+        entry = _REGISTRY[name]
+    except KeyError:
+        raise UnknownDistributorError(
+            f"unknown distributor {name!r}; registered: {', '.join(names())}"
+        ) from None
+    return entry.factory(**{**entry.defaults, **options})
+
+
+def names() -> list[str]:
+    """Registered names, in registration order."""
+    return list(_REGISTRY)
+
+
+def describe(name: str) -> str:
+    """The one-line description of a registered name."""
+    if name not in _REGISTRY:
+        raise UnknownDistributorError(f"unknown distributor {name!r}; registered: {', '.join(names())}")
+    return _REGISTRY[name].description
+
+
+def capabilities(name: str):
+    """The :class:`~distributors.base.Capabilities` declared by the class behind ``name``."""
+    return get(name).capabilities
+
+
+def _register_builtins() -> None:
+    from distributors.min_max import MinimumPeak
+    from distributors.min_norm import MinimumNorm
+    from distributors.qp import CvxpyQuadraticProgram, QuadraticProgram
+    from distributors.smooth_qp import SmoothQuadraticProgram
+    from distributors.switching import MasterSlave, Switching
+    from distributors.weighted_average import AdjugateAverage, PrintedEquation15, WeightedAverage
+
+    register("mu", WeightedAverage, weighting="mu", power=1.0,
+             description="eq. (14): basic solutions averaged with weights mu_S = |det Gamma_S|")
+    register("mu2", WeightedAverage, weighting="mu", power=2.0,
+             description="eq. (14) with weights mu_S^2 (equals min-norm by Cauchy-Binet)")
+    register("r", WeightedAverage, weighting="r", power=1.0,
+             description="eq. (14) with weights r_S = 1/cond(Gamma_S)")
+    register("mu-adjugate", AdjugateAverage,
+             description="eq. (15) with adjugates and the sign of det Gamma_S kept (equals mu)")
+    register("eq15-as-printed", PrintedEquation15,
+             description="eq. (15) exactly as printed, without sign(det Gamma_S): violates equilibrium")
+    register("switch-mu", Switching, criterion="mu",
+             description="the single primary set with the largest mu_S; the others idle")
+    register("switch-r", Switching, criterion="r",
+             description="the single primary set with the largest r_S; the others idle")
+    register("master-slave", MasterSlave,
+             description="a fixed primary set (option primary=, default the first d actuators)")
+    register("min-norm", MinimumNorm, description="minimum 2-norm torques, pseudo-inverse closed form")
+    register("qp", QuadraticProgram, description="min 1/2 tau'W tau with equilibrium and limits, via qpsolvers (solver=)")
+    for solver in ("quadprog", "daqp", "osqp", "clarabel"):
+        register(f"qp-{solver}", QuadraticProgram, solver=solver,
+                 description=f"the limits QP solved by {solver} through qpsolvers")
+    register("qp-cvxpy", CvxpyQuadraticProgram,
+             description="the limits QP as a parameterised cvxpy problem, built once and re-solved")
+    register("min-max", MinimumPeak, description="minimum peak |tau| (LP, HiGHS): the lower bound on peak torque")
+    register("smooth-qp", SmoothQuadraticProgram,
+             description="min |tau_k|^2 + lambda |tau_k - tau_k-1|^2 along a trajectory, OSQP warm-started")
+
+
+_register_builtins()

@@ -1,0 +1,106 @@
+"""Smooth torques along a trajectory: a QP that penalises the change of τ.
+
+For an ordered batch τ_1, τ_2, ... (a trajectory along the last batch axis),
+instance k solves
+
+    min ‖τ_k‖² + λ ‖τ_k − τ_{k−1}‖²  s.t. Γ_kᵀ τ_k = w_k (eq. 7), lower ≤ τ_k ≤ upper,
+
+with τ_{k−1} the previous accepted answer (none for the first instance, or
+after instances without a solution). One OSQP solver per trajectory is set up
+once and updated in place, so each step is warm-started from the last.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sparse
+
+from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.problem import Array, ForceProblem
+from distributors.qp import solve_each
+
+OSQP_SETTINGS: dict[str, Any] = {
+    "eps_abs": 1e-10,
+    "eps_rel": 1e-10,
+    "polishing": True,
+    "max_iter": 200_000,
+    "verbose": False,
+}
+
+
+def _constraint_matrix(gamma: Array) -> sparse.csc_matrix:
+    """[Γᵀ; I] (d + r, r) in CSC with every entry of Γ stored, zeros included.
+
+    A fixed sparsity pattern lets OSQP update the values in place.
+    """
+    n_actuators, task_dim = gamma.shape
+    indptr = np.arange(0, (task_dim + 1) * (n_actuators + 1), task_dim + 1)
+    indices = np.concatenate([np.r_[np.arange(task_dim), task_dim + j] for j in range(n_actuators)])
+    return sparse.csc_matrix((_constraint_values(gamma), indices, indptr), shape=(task_dim + n_actuators, n_actuators))
+
+
+def _constraint_values(gamma: Array) -> Array:
+    return np.hstack([gamma, np.ones((gamma.shape[0], 1))]).ravel()
+
+
+class SmoothQuadraticProgram(Distributor):
+    """min ‖τ_k‖² + λ‖τ_k − τ_{k−1}‖² with equilibrium and limits, along a trajectory.
+
+    The last batch axis is the trajectory; other leading axes are independent
+    trajectories. Instances are solved in order with OSQP (polished, tight
+    tolerances), warm-started from the previous step. Registered as
+    ``smooth-qp``. With λ = 0 every step is the minimum-norm QP.
+
+    Parameters
+    ----------
+    smoothing : float
+        λ ≥ 0.
+    rcond : float, optional
+        Rank threshold of Γ (see :class:`Distributor`).
+    """
+
+    capabilities = Capabilities(
+        honours_limits=True, needs_ordered_batch=True, closed_form=False, equilibrium_rtol=1e-8, limit_atol=1e-8
+    )
+
+    def __init__(self, smoothing: float = 1.0, *, rcond: float | None = None) -> None:
+        if not np.isfinite(smoothing) or smoothing < 0:
+            raise ValueError(f"smoothing must be a finite number >= 0; got {smoothing!r}")
+        super().__init__(rcond=rcond)
+        self.smoothing = float(smoothing)
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        import osqp
+
+        n_actuators = problem.n_actuators
+        length = problem.batch_shape[-1] if problem.batch_shape else 1
+        trajectory = problem.flat_index // max(length, 1)
+        hessian = sparse.triu(sparse.identity(n_actuators) * 2.0 * (1.0 + self.smoothing), format="csc")
+        state: dict[str, Any] = {"k": 0, "trajectory": None, "solver": None, "previous": None}
+
+        def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
+            k = state["k"]
+            state["k"] += 1
+            low = np.r_[wrench, np.full(n_actuators, -np.inf) if lower is None else lower]
+            high = np.r_[wrench, np.full(n_actuators, np.inf) if upper is None else upper]
+            if trajectory[k] != state["trajectory"]:
+                state.update(trajectory=trajectory[k], solver=None, previous=None)
+            previous = state["previous"]
+            linear = np.zeros(n_actuators) if previous is None else -2.0 * self.smoothing * previous
+            if state["solver"] is None:
+                solver = osqp.OSQP()
+                solver.setup(hessian, linear, _constraint_matrix(gamma), low, high, **OSQP_SETTINGS)
+                state["solver"] = solver
+            else:
+                solver = state["solver"]
+                solver.update(q=linear, Ax=_constraint_values(gamma), l=low, u=high)
+            result = solver.solve()
+            solved = result.info.status == "solved"
+            if solved:
+                state["previous"] = np.array(result.x)
+            return (np.array(result.x) if solved else None), str(result.info.status), {"iterations": result.info.iter}
+
+        return solve_each(problem, solve_instance, equilibrium_rtol=self.capabilities.equilibrium_rtol,
+                          limit_atol=self.capabilities.limit_atol)

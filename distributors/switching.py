@@ -1,0 +1,124 @@
+"""One primary set at a time: the paper's switching scheme and master–slave.
+
+Kumar & Gardner (1990), section IV: "The simplest coordination scheme involves
+switching from one set of primary actuators to another in order to constantly
+command the optimal primary actuator set while the secondary actuator set is
+idle." Its torques jump where the best set changes. A master–slave scheme keeps
+one fixed set (Figs. 3(b), 3(c) use sets 1,2 and 3,4).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Literal
+
+import numpy as np
+
+from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.distribution import Status
+from distributors.primary_sets import manipulability, primary_set_labels, primary_sets, reciprocal_condition
+from distributors.problem import Array, ForceProblem
+
+
+def _solve_set(gamma: Array, wrench: Array, chosen: Array) -> Array:
+    """u_S (eq. 9) on all r actuators for one chosen set per instance.
+
+    Parameters
+    ----------
+    gamma : Array, shape (N, r, d)
+    wrench : Array, shape (N, d)
+    chosen : ndarray of int, shape (N, d)
+        The actuators of each instance's set; every Γ_S must be nonsingular.
+    """
+    rows = np.take_along_axis(gamma, chosen[:, :, None], axis=1)
+    set_torques = np.linalg.solve(np.swapaxes(rows, 1, 2), wrench[:, :, None])[:, :, 0]
+    torques = np.zeros(gamma.shape[:2])
+    np.put_along_axis(torques, chosen, set_torques, axis=1)
+    return torques
+
+
+class Switching(Distributor):
+    """Use the single best primary set at each instance; the others stay idle.
+
+    The best set maximises μ_S (``switch-mu``) or r_S (``switch-r``) of
+    eq. (10); ties go to the first set in lexicographic order. Its basic
+    solution u_S (eq. 9) is returned. ``info['chosen_set']`` holds the
+    0-based index of the set, ``info['primary_sets']`` the labels.
+
+    Parameters
+    ----------
+    criterion : {'mu', 'r'}
+    rcond : float, optional
+        Rank threshold of Γ (see :class:`Distributor`).
+    """
+
+    capabilities = Capabilities(paper_equation="9, 10 (switching scheme of section IV)")
+
+    def __init__(self, criterion: Literal["mu", "r"] = "mu", *, rcond: float | None = None) -> None:
+        if criterion not in ("mu", "r"):
+            raise ValueError(f"criterion must be 'mu' or 'r'; got {criterion!r}")
+        super().__init__(rcond=rcond)
+        self.criterion = criterion
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        score = manipulability(problem.gamma) if self.criterion == "mu" else reciprocal_condition(problem.gamma)
+        best = np.argmax(score, axis=1)
+        combos = primary_sets(problem.n_actuators, problem.task_dim)
+        torques = _solve_set(problem.gamma, problem.wrench, combos[best])
+        return SolveOutput(
+            torques=torques,
+            per_instance={"chosen_set": best, "chosen_score": score[np.arange(best.size), best]},
+            meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
+        )
+
+
+class MasterSlave(Distributor):
+    """A fixed primary set S: τ = u_S of eq. (9), the other actuators idle.
+
+    Parameters
+    ----------
+    primary : sequence of int, optional
+        The d actuators of S, 0-based (the paper's "set 3,4" is ``(2, 3)``).
+        Default: the first d actuators.
+    set_rcond : float
+        The instance is ``SINGULAR`` when r_S = 1/cond(Γ_S) ≤ set_rcond,
+        even if Γ itself has full rank. Default: d · eps.
+    rcond : float, optional
+        Rank threshold of Γ (see :class:`Distributor`).
+    """
+
+    capabilities = Capabilities(paper_equation="9 (master-slave, Figs. 3(b), 3(c))")
+
+    def __init__(
+        self,
+        primary: Sequence[int] | None = None,
+        *,
+        set_rcond: float | None = None,
+        rcond: float | None = None,
+    ) -> None:
+        super().__init__(rcond=rcond)
+        if primary is not None:
+            primary = tuple(int(i) for i in primary)
+            if len(set(primary)) != len(primary) or any(i < 0 for i in primary):
+                raise ValueError(f"primary must list distinct non-negative actuator indices; got {primary!r}")
+        self.primary = primary
+        self.set_rcond = set_rcond
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        task_dim, n_actuators = problem.task_dim, problem.n_actuators
+        chosen = tuple(range(task_dim)) if self.primary is None else self.primary
+        if len(chosen) != task_dim or max(chosen) >= n_actuators:
+            raise ValueError(
+                f"primary = {chosen!r} must name d = {task_dim} of the r = {n_actuators} actuators (0-based)"
+            )
+        rows = problem.gamma[:, list(chosen), :]
+        sigma = np.linalg.svd(rows, compute_uv=False)
+        threshold = task_dim * np.finfo(np.float64).eps if self.set_rcond is None else self.set_rcond
+        nonsingular = sigma[:, -1] > threshold * sigma[:, 0]
+        torques = np.full((problem.size, n_actuators), np.nan)
+        index = np.flatnonzero(nonsingular)
+        chosen_array = np.broadcast_to(np.array(chosen, dtype=np.intp), (index.size, task_dim))
+        torques[index] = _solve_set(problem.gamma[index], problem.wrench[index], chosen_array)
+        status = np.where(nonsingular, Status.OK, Status.SINGULAR).astype(np.int8)
+        messages = np.where(nonsingular, "", f"primary set {','.join(str(i + 1) for i in chosen)} is singular")
+        return SolveOutput(torques=torques, status=status, messages=messages.astype(object))

@@ -1,0 +1,197 @@
+"""The paper's coordination schemes: weighted averages of basic solutions.
+
+Kumar & Gardner (1990), section IV. Every primary set S gives a basic
+solution u_S (eq. 9); the schemes blend them as
+
+    τ = Σ_S ρ_S u_S / Σ_S ρ_S                                    (eq. 14)
+
+with ρ_S = μ_S^p (μ_S = |det Γ_S|, eq. 10) or ρ_S = r_S^p (r_S = 1/cond Γ_S).
+For ρ = μ the paper rewrites (14) with adjugates (eq. 15).
+
+Identity worth knowing (Cauchy–Binet): with ρ_S = μ_S² the average is the
+minimum 2-norm solution Γ(ΓᵀΓ)⁻¹w, so ``mu2`` equals ``min-norm``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.primary_sets import (
+    adjugate,
+    primary_set_labels,
+    scaled_basic_solutions,
+    scatter_to_actuators,
+    submatrices,
+)
+from distributors.problem import Array, ForceProblem
+
+Weighting = Literal["mu", "r"]
+
+
+def _instance_scale(gamma: Array) -> Array:
+    """max |Γ| per instance (N,), 1 where Γ = 0: τ is homogeneous of degree −1 in Γ."""
+    scale = np.max(np.abs(gamma), axis=(1, 2))
+    return np.where(scale > 0, scale, 1.0)
+
+
+class WeightedAverage(Distributor):
+    """Weighted average of all C(r, d) basic solutions, eq. (14).
+
+    τ = Σ_S ρ_S u_S / Σ_S ρ_S, with u_S the basic solution of primary set S
+    (eq. 9) and ρ_S = μ_S^p or r_S^p (eq. 10). Registered as ``mu`` (μ, p = 1),
+    ``mu2`` (μ, p = 2) and ``r`` (r, p = 1); ``get("mu", power=p)`` gives any p.
+
+    u_S is found by solving Γ_Sᵀ u_S = w. For a set whose Γ_S is nearly
+    singular (r_S ≤ ``set_rcond``) that division would lose most digits, while
+    the product ρ_S u_S has a finite limit. There it is evaluated without the
+    division as (ρ_S / det Γ_S) · adj(Γ_Sᵀ) w, which equals ρ_S u_S
+    wherever u_S exists and is its continuous extension where it does not.
+    For p ≥ 1 (μ) the weights vanish at static singularities and blow up at
+    kinematic ones, which is how the scheme avoids the former and exploits the
+    latter.
+
+    Parameters
+    ----------
+    weighting : {'mu', 'r'}
+        Index of performance of eq. (10).
+    power : float
+        Exponent p ≥ 1 of the weights.
+    set_rcond : float
+        Below this r_S a set's product ρ_S u_S is computed in limit form.
+    rcond : float, optional
+        Rank threshold of the whole Γ (see :class:`Distributor`).
+
+    Notes
+    -----
+    ``info['weights']`` (..., C) holds the normalised ρ_S / Σρ and
+    ``info['primary_sets']`` the set labels, e.g. '1,3'.
+    """
+
+    capabilities = Capabilities(paper_equation="14")
+
+    def __init__(
+        self,
+        weighting: Weighting = "mu",
+        power: float = 1.0,
+        *,
+        set_rcond: float = 1e-8,
+        rcond: float | None = None,
+    ) -> None:
+        if weighting not in ("mu", "r"):
+            raise ValueError(f"weighting must be 'mu' or 'r'; got {weighting!r}")
+        if not np.isfinite(power) or power < 1:
+            raise ValueError(f"power must be a finite number >= 1; got {power!r}")
+        super().__init__(rcond=rcond)
+        self.weighting = weighting
+        self.power = float(power)
+        self.set_rcond = float(set_rcond)
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        scale = _instance_scale(problem.gamma)
+        gamma = problem.gamma / scale[:, None, None]
+        sub = submatrices(gamma)
+        sigma = np.linalg.svd(sub, compute_uv=False)
+        numerators, dets = scaled_basic_solutions(gamma, problem.wrench)
+        largest = sigma[..., 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            set_rcond = np.where(largest > 0, sigma[..., -1] / np.where(largest > 0, largest, 1.0), 0.0)
+        if self.weighting == "mu":
+            weights = np.abs(dets) ** self.power
+            limit_coefficient = np.sign(dets) * np.abs(dets) ** (self.power - 1.0)
+        else:
+            weights = set_rcond**self.power
+            # r_S / det Γ_S = sign · σ_min^(p−1) / (σ_max^p · ∏_{k<d} σ_k): no division by σ_min.
+            head = np.prod(sigma[..., :-1], axis=-1)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                limit_coefficient = np.where(
+                    largest > 0,
+                    np.sign(dets) * sigma[..., -1] ** (self.power - 1.0)
+                    / (np.where(largest > 0, largest, 1.0) ** self.power * np.where(head > 0, head, 1.0)),
+                    0.0,
+                )
+        well_conditioned = set_rcond > self.set_rcond
+        safe_sub = np.where(well_conditioned[..., None, None], sub, np.eye(sub.shape[-1]))
+        wrench = np.broadcast_to(problem.wrench[:, None, :, None], numerators.shape + (1,))
+        solutions = np.linalg.solve(np.swapaxes(safe_sub, -1, -2), wrench)[..., 0]
+        weighted = np.where(
+            well_conditioned[..., None],
+            weights[..., None] * solutions,
+            limit_coefficient[..., None] * numerators,
+        )
+        total = weights.sum(axis=1)
+        torques = scatter_to_actuators(weighted, problem.n_actuators).sum(axis=1) / total[:, None]
+        torques /= scale[:, None]
+        return SolveOutput(
+            torques=torques,
+            per_instance={"weights": weights / total[:, None]},
+            meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
+        )
+
+
+class AdjugateAverage(Distributor):
+    """The μ-weighted average through adjugates, eq. (15) with the sign kept.
+
+    τ = Σ_S sign(det Γ_S) · adj(Γ_Sᵀ) w / Σ_S μ_S.
+
+    Because μ_S u_S = |det Γ_S| · adj(Γ_Sᵀ) w / det Γ_S
+    = sign(det Γ_S) · adj(Γ_Sᵀ) w, this is exactly eq. (14) with ρ = μ, and it
+    needs no inverse and no division by a small number (only by Σ μ_S, which
+    is positive whenever rank Γ = d). Registered as ``mu-adjugate``.
+
+    Eq. (15) as printed omits sign(det Γ_S); see :class:`PrintedEquation15`.
+    """
+
+    capabilities = Capabilities(paper_equation="15 (with the sign of det Γ_S)")
+
+    keep_sign = True
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        scale = _instance_scale(problem.gamma)
+        gamma = problem.gamma / scale[:, None, None]
+        numerators, dets = self._numerators(gamma, problem.wrench)
+        signs = np.sign(dets) if self.keep_sign else np.ones_like(dets)
+        summed = scatter_to_actuators(signs[..., None] * numerators, problem.n_actuators).sum(axis=1)
+        torques = summed / np.abs(dets).sum(axis=1)[:, None] / scale[:, None]
+        return SolveOutput(
+            torques=torques,
+            per_instance={"det_signs": signs.astype(np.int8)},
+            meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
+        )
+
+    def _numerators(self, gamma: Array, wrench: Array) -> tuple[Array, Array]:
+        return scaled_basic_solutions(gamma, wrench)
+
+
+class PrintedEquation15(AdjugateAverage):
+    """Eq. (15) exactly as printed: τ = Σ_S adj(Γ_S) w / Σ_S μ_S. Wrong on purpose.
+
+    Registered as ``eq15-as-printed`` so that the benchmark can show its
+    equilibrium residual. Two slips separate it from eq. (14):
+
+    1. The sign. μ_S u_S = |det Γ_S| adj(Γ_Sᵀ) w / det Γ_S
+       = sign(det Γ_S) adj(Γ_Sᵀ) w. Dropping sign(det Γ_S) flips every set with
+       a negative determinant, so Γᵀτ = w fails whenever the dets have mixed
+       signs (and holds, by accident, when all have the same sign).
+    2. The transpose. u_S solves Γ_Sᵀ u_S = w (eq. 9), so the adjugate is that
+       of Γ_Sᵀ. By default (``transpose=True``) this class keeps the
+       transpose, so that only the sign slip is shown; ``transpose=False``
+       takes the typography literally, adj(Γ_S) w, which is wrong even when
+       all signs agree (unless every Γ_S is symmetric).
+    """
+
+    capabilities = Capabilities(balances_wrench=False, paper_equation="15 (as printed)")
+
+    keep_sign = False
+
+    def __init__(self, *, transpose: bool = True, rcond: float | None = None) -> None:
+        super().__init__(rcond=rcond)
+        self.transpose = bool(transpose)
+
+    def _numerators(self, gamma: Array, wrench: Array) -> tuple[Array, Array]:
+        numerators, dets = scaled_basic_solutions(gamma, wrench)
+        if not self.transpose:
+            numerators = np.einsum("...cij,...j->...ci", adjugate(submatrices(gamma)), wrench)
+        return numerators, dets

@@ -1,0 +1,1 @@
+"""HTML report renderer: reads saved runs, never the code that made them."""
