@@ -48,10 +48,13 @@ class WeightedAverage(Distributor):
     singular (r_S ≤ ``set_rcond``) that division would lose most digits, while
     the product ρ_S u_S has a finite limit. There it is evaluated without the
     division as (ρ_S / det Γ_S) · adj(Γ_Sᵀ) w, which equals ρ_S u_S
-    wherever u_S exists and is its continuous extension where it does not.
-    For p ≥ 1 (μ) the weights vanish at static singularities and blow up at
-    kinematic ones, which is how the scheme avoids the former and exploits the
-    latter.
+    wherever u_S exists. The μ weights vanish at static singularities (Γ_S
+    singular) and blow up at kinematic ones (a chain's Jacobian singular, Γ
+    unbounded), which is how the scheme avoids the former and exploits the
+    latter. With ρ = μ (p = 1), μ_S u_S = sign(det Γ_S) adj(Γ_Sᵀ) w changes
+    sign where det Γ_S crosses zero, so the torques jump at static
+    singularities (at det Γ_S = 0 exactly the set contributes nothing); for
+    p > 1 the product vanishes there and τ is continuous.
 
     Parameters
     ----------
@@ -173,8 +176,10 @@ class PrintedEquation15(AdjugateAverage):
 
     1. The sign. μ_S u_S = |det Γ_S| adj(Γ_Sᵀ) w / det Γ_S
        = sign(det Γ_S) adj(Γ_Sᵀ) w. Dropping sign(det Γ_S) flips every set with
-       a negative determinant, so Γᵀτ = w fails whenever the dets have mixed
-       signs (and holds, by accident, when all have the same sign).
+       a negative determinant. Since Σ_S det Γ_S · u_S then replaces
+       Σ_S μ_S u_S, Γᵀτ = w · Σ det Γ_S / Σ |det Γ_S|: equilibrium fails
+       whenever the dets have mixed signs (or are all negative), and holds
+       only, by accident, when no det is negative.
     2. The transpose. u_S solves Γ_Sᵀ u_S = w (eq. 9), so the adjugate is that
        of Γ_Sᵀ. By default (``transpose=True``) this class keeps the
        transpose, so that only the sign slip is shown; ``transpose=False``
