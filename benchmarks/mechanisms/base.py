@@ -1,0 +1,116 @@
+"""What every mechanism provides: Γ at task points, with masks, for the distributors.
+
+A mechanism is immutable geometry. Per-configuration results live in
+:class:`Kinematics`, never on the mechanism. Γ has shape (N, r, d) (row i
+belongs to actuator i, eq. 4 of Kumar & Gardner 1990), so that the
+distributors see only arrays.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from distributors.problem import Array
+
+KINEMATIC_RCOND = 1e-10
+"""A chain whose Jacobian has σ_min/σ_max at or below this is treated as exactly
+singular: Γ has no finite value there and the point is masked."""
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Per-point results of a mechanism at N task points (or configurations).
+
+    Attributes
+    ----------
+    gamma : Array, shape (N, r, d)
+        Γ of eq. (4); NaN rows where ``valid`` is False (never inf).
+    reachable : ndarray of bool, shape (N,)
+        Every chain can reach the point.
+    kinematic_singular : ndarray of bool, shape (N,)
+        Some chain's Jacobian is singular (σ_min/σ_max ≤ KINEMATIC_RCOND): Γ is unbounded.
+    angles : Array, shape (N, n_joints)
+        Joint angles of all chains, chain by chain (NaN where unreachable).
+    chain_jacobians : Array, shape (N, n_chains, d, m)
+        ⁱJ of eq. (1) per chain (finite wherever reachable).
+    cleared_gamma : Array, shape (N, r, d)
+        Γ with each row multiplied by det ⁱJ of its chain, i.e. rows of
+        adj(ⁱJ): finite everywhere, and det of any d rows of it is det Γ_S
+        times the product of its chains' det ⁱJ (the numerator of det Γ_S).
+    elbow : ndarray of int, shape (N, n_chains)
+        Branch of each chain's inverse kinematics (+1 or −1; 0 where unreachable).
+    """
+
+    gamma: Array
+    reachable: npt.NDArray[np.bool_]
+    kinematic_singular: npt.NDArray[np.bool_]
+    angles: Array
+    chain_jacobians: Array
+    cleared_gamma: Array
+    elbow: npt.NDArray[np.int8] = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int8))
+
+    @property
+    def valid(self) -> npt.NDArray[np.bool_]:
+        """Points where Γ is finite and can be handed to a distributor."""
+        return self.reachable & ~self.kinematic_singular
+
+    @property
+    def chain_determinants(self) -> Array:
+        """det ⁱJ per chain, shape (N, n_chains) (square chains only)."""
+        dets = np.linalg.det(np.nan_to_num(self.chain_jacobians))
+        dets[~self.reachable] = np.nan
+        return dets
+
+    @property
+    def chain_rcond(self) -> Array:
+        """σ_min(ⁱJ)/σ_max(ⁱJ) per chain, shape (N, n_chains): the scale-free
+        distance to a kinematic singularity (0 at it, NaN where unreachable)."""
+        sigma = np.linalg.svd(np.nan_to_num(self.chain_jacobians), compute_uv=False)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = sigma[..., -1] / sigma[..., 0]
+        ratio[~self.reachable] = np.nan
+        return ratio
+
+
+class Mechanism(abc.ABC):
+    """A redundantly actuated mechanism: task points in, Γ (N, r, d) out."""
+
+    name: str = "mechanism"
+    task_dim: int
+    n_actuators: int
+
+    @property
+    @abc.abstractmethod
+    def actuator_labels(self) -> list[str]:
+        """One label per actuator, in the paper's 1-based style (e.g. 'θ1')."""
+
+    @property
+    @abc.abstractmethod
+    def chain_of_actuator(self) -> tuple[int, ...]:
+        """For each actuator, the index of its chain."""
+
+    @abc.abstractmethod
+    def gamma(self, points: npt.ArrayLike, *, ordered: bool = False) -> Kinematics:
+        """Γ at task points (N, d); ``ordered`` makes branches follow by continuity."""
+
+    def describe(self) -> str:
+        """One line about the mechanism and its geometry."""
+        return self.name
+
+    def singularity_labels(self) -> dict[str, str]:
+        """Names of the primary sets' singularities, keyed by set label (e.g. '1,3': 'B')."""
+        return {}
+
+
+def as_points(points: npt.ArrayLike, task_dim: int) -> Array:
+    """Task points as a float array (N, d), with a clear error otherwise."""
+    array = np.asarray(points, dtype=np.float64)
+    if array.ndim == 1 and array.shape[0] == task_dim:
+        array = array[None]
+    if array.ndim != 2 or array.shape[1] != task_dim:
+        raise ValueError(f"points must have shape (N, {task_dim}); got shape {np.shape(points)}")
+    return array

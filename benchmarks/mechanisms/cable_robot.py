@@ -1,0 +1,89 @@
+"""A planar cable-driven point robot: four cables to the corners of a square frame."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from benchmarks.mechanisms.base import Kinematics, Mechanism, as_points
+
+DEFAULT_ANCHORS = ((-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5))
+
+
+class CableRobot4(Mechanism):
+    """Point robot on four cables; Γ's rows are the unit vectors to the anchors.
+
+    Cable i pulls the point towards anchor a_i with tension τᵢ, so the force
+    on the point is Σ τᵢ (a_i − p)/|a_i − p| = Γᵀτ (eq. 7), r = 4, d = 2.
+    Cables only pull: tensions must stay in [min_tension, max_tension] with
+    min_tension > 0, which makes this the limits case of the benchmark.
+
+    Parameters
+    ----------
+    anchors : sequence of (x, y)
+        Cable exits on the frame, in order around it. Default: the corners
+        (±0.5, ±0.5) of a unit square.
+    min_tension, max_tension : float
+        The tension bounds the cases use (0 < min < max).
+    """
+
+    name = "cable robot"
+    task_dim = 2
+
+    def __init__(
+        self,
+        anchors: Sequence[Sequence[float]] = DEFAULT_ANCHORS,
+        min_tension: float = 0.1,
+        max_tension: float = 10.0,
+    ) -> None:
+        anchor_array = np.asarray(anchors, dtype=np.float64)
+        if anchor_array.ndim != 2 or anchor_array.shape[1] != 2 or anchor_array.shape[0] < 3:
+            raise ValueError(f"anchors must be at least 3 planar points; got shape {anchor_array.shape}")
+        if not (0 < min_tension < max_tension):
+            raise ValueError(f"need 0 < min_tension < max_tension; got {min_tension!r}, {max_tension!r}")
+        self.anchors = anchor_array
+        self.anchors.setflags(write=False)
+        self.n_actuators = anchor_array.shape[0]
+        self.min_tension = float(min_tension)
+        self.max_tension = float(max_tension)
+
+    @property
+    def actuator_labels(self) -> list[str]:
+        return [f"cable {i + 1}" for i in range(self.n_actuators)]
+
+    @property
+    def chain_of_actuator(self) -> tuple[int, ...]:
+        return tuple(range(self.n_actuators))
+
+    def describe(self) -> str:
+        return f"{self.name}: anchors {self.anchors.tolist()}, tensions in [{self.min_tension}, {self.max_tension}]"
+
+    def inside(self, points: npt.ArrayLike) -> npt.NDArray[np.bool_]:
+        """Strictly inside the convex hull of the anchors (the frame)."""
+        points = as_points(points, 2)
+        edges = np.roll(self.anchors, -1, axis=0) - self.anchors
+        relative = points[:, None, :] - self.anchors[None]
+        cross = edges[None, :, 0] * relative[..., 1] - edges[None, :, 1] * relative[..., 0]
+        return (cross > 0).all(axis=1) | (cross < 0).all(axis=1)
+
+    def gamma(self, points: npt.ArrayLike, *, ordered: bool = False) -> Kinematics:
+        """Γ at points inside the frame; outside points (or non-finite ones) are NaN and masked."""
+        points = as_points(points, 2)
+        towards = self.anchors[None] - points[:, None, :]
+        length = np.linalg.norm(towards, axis=2)
+        reachable = np.isfinite(points).all(axis=1) & self.inside(np.nan_to_num(points, nan=1e300)) & (length > 0).all(axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gamma = towards / length[..., None]
+        gamma[~reachable] = np.nan
+        count = points.shape[0]
+        return Kinematics(
+            gamma=gamma,
+            reachable=reachable,
+            kinematic_singular=np.zeros(count, dtype=bool),
+            angles=np.zeros((count, 0)),
+            chain_jacobians=np.zeros((count, 0, 2, 2)),
+            cleared_gamma=gamma.copy(),
+            elbow=np.zeros((count, 0), dtype=np.int8),
+        )

@@ -1,0 +1,199 @@
+"""Singularity analysis: per primary set and per chain, with scale-free distances.
+
+Two kinds (section II-A of Kumar & Gardner 1990):
+
+- *kinematic*: a chain's Jacobian ⁱJ is singular; Γ blows up (cases A, F of
+  Table I for the dual arm). Distance: σ_min(ⁱJ)/σ_max(ⁱJ) of that chain.
+- *static*: some Γ_S is singular while the chains are not (cases B–E).
+  Distance: σ_min/σ_max of Γ_S with its rows scaled to unit length, which is
+  unaffected by the blow-up of rows near a kinematic singularity.
+
+The determinant whose zeros Table I lists is the *cleared* det Γ_S, the
+numerator of det Γ_S once each row's 1/det ⁱJ is taken out: it is finite
+everywhere, and for the dual arm it vanishes exactly on Table I's conditions,
+A and F included.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from benchmarks.mechanisms.base import Kinematics, Mechanism
+from distributors.primary_sets import (
+    determinants,
+    ellipsoid_axes,
+    primary_set_labels,
+    primary_sets,
+    reciprocal_condition,
+    submatrices,
+)
+from distributors.problem import Array
+
+SINGULAR_DISTANCE = 1e-3
+"""A point counts as at a singularity when its scale-free distance is below this."""
+
+
+@dataclass(frozen=True)
+class SingularityAnalysis:
+    """Indices of every primary set and chain at N points.
+
+    Attributes
+    ----------
+    set_labels : list of str
+        '1,2', '1,3', ... (1-based), length C.
+    case_labels : list of str
+        The mechanism's names for the sets' singularities (Table I letters for
+        the dual arm; the set labels otherwise).
+    det, cleared_det, mu, rcond, static_distance : Array, shape (N, C)
+        det Γ_S, its numerator, μ_S = |det Γ_S| and r_S = 1/cond Γ_S (eq. 10),
+        and the row-normalised distance to a static singularity.
+    ellipsoid_lengths : Array, shape (N, C, d)
+        Semi-axes of the force ellipsoids (eq. 11).
+    ellipsoid_directions : Array, shape (N, C, d, d)
+    chain_det, chain_rcond : Array, shape (N, n_chains)
+    kind : ndarray of str, shape (N,)
+        'regular', 'static', 'kinematic' or 'unreachable'.
+    nearest_static, nearest_kinematic : Array, shape (N,)
+        Smallest static distance over the sets, kinematic over the chains.
+    nearest_static_set, nearest_kinematic_chain : ndarray of int, shape (N,)
+        Which set / chain (0-based; −1 where not defined).
+    """
+
+    set_labels: list[str]
+    case_labels: list[str]
+    det: Array
+    cleared_det: Array
+    mu: Array
+    rcond: Array
+    static_distance: Array
+    ellipsoid_lengths: Array
+    ellipsoid_directions: Array
+    chain_det: Array
+    chain_rcond: Array
+    kind: npt.NDArray[np.str_]
+    nearest_static: Array
+    nearest_static_set: npt.NDArray[np.intp]
+    nearest_kinematic: Array
+    nearest_kinematic_chain: npt.NDArray[np.intp]
+
+
+def _row_normalised_rcond(cleared: Array) -> Array:
+    sub = submatrices(np.nan_to_num(cleared))
+    norms = np.linalg.norm(sub, axis=-1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        unit = np.where(norms > 0, sub / np.where(norms > 0, norms, 1.0), 0.0)
+    sigma = np.linalg.svd(unit, compute_uv=False)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(sigma[..., 0] > 0, sigma[..., -1] / np.where(sigma[..., 0] > 0, sigma[..., 0], 1.0), 0.0)
+
+
+def _nanargmin(values: Array) -> tuple[Array, npt.NDArray[np.intp]]:
+    if values.shape[1] == 0:
+        return np.full(values.shape[0], np.inf), np.full(values.shape[0], -1, dtype=np.intp)
+    filled = np.where(np.isnan(values), np.inf, values)
+    index = np.argmin(filled, axis=1)
+    smallest = filled[np.arange(values.shape[0]), index]
+    index = np.where(np.isfinite(smallest), index, -1)
+    return smallest, index
+
+
+def analyse_singularities(
+    mechanism: Mechanism, kinematics: Kinematics, *, threshold: float = SINGULAR_DISTANCE
+) -> SingularityAnalysis:
+    """Per-set and per-chain singularity indices and a classification per point."""
+    gamma = np.nan_to_num(kinematics.gamma)
+    count, n_actuators, task_dim = kinematics.gamma.shape
+    set_labels = primary_set_labels(n_actuators, task_dim)
+    names = mechanism.singularity_labels()
+    case_labels = [names.get(label, label) for label in set_labels]
+    valid = kinematics.valid
+    det = determinants(gamma)
+    rcond = reciprocal_condition(gamma)
+    lengths, directions = ellipsoid_axes(gamma)
+    for array in (det, rcond, lengths, directions):
+        array[~valid] = np.nan
+    cleared_det = determinants(np.nan_to_num(kinematics.cleared_gamma))
+    static = _row_normalised_rcond(kinematics.cleared_gamma)
+    cleared_det[~kinematics.reachable] = np.nan
+    static[~kinematics.reachable] = np.nan
+    if kinematics.chain_jacobians.shape[1]:
+        chain_det = kinematics.chain_determinants
+        chain_rcond = kinematics.chain_rcond
+    else:
+        chain_det = np.zeros((count, 0))
+        chain_rcond = np.zeros((count, 0))
+    nearest_static, static_set = _nanargmin(static)
+    nearest_kinematic, kinematic_chain = _nanargmin(chain_rcond)
+    kind = np.full(count, "regular", dtype="<U11")
+    kind[nearest_static < threshold] = "static"
+    kind[nearest_kinematic < threshold] = "kinematic"
+    kind[~kinematics.reachable] = "unreachable"
+    return SingularityAnalysis(
+        set_labels=set_labels,
+        case_labels=case_labels,
+        det=det,
+        cleared_det=cleared_det,
+        mu=np.abs(det),
+        rcond=rcond,
+        static_distance=static,
+        ellipsoid_lengths=lengths,
+        ellipsoid_directions=directions,
+        chain_det=chain_det,
+        chain_rcond=chain_rcond,
+        kind=kind,
+        nearest_static=nearest_static,
+        nearest_static_set=static_set,
+        nearest_kinematic=nearest_kinematic,
+        nearest_kinematic_chain=kinematic_chain,
+    )
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """A singularity met along an ordered path.
+
+    Attributes
+    ----------
+    position : float
+        Fractional point index where the cleared det Γ_S crosses zero
+        (linear interpolation between the two points around it).
+    set_label : str
+        The primary set, e.g. '1,3'.
+    case : str
+        The mechanism's name for it (Table I's letter for the dual arm).
+    kind : str
+        'kinematic' when the set's actuators all belong to one chain whose
+        ⁱJ is singular there, else 'static'.
+    """
+
+    position: float
+    set_label: str
+    case: str
+    kind: str
+
+
+def crossings(mechanism: Mechanism, analysis: SingularityAnalysis) -> list[Crossing]:
+    """Every zero of a cleared det Γ_S along an ordered path, in path order."""
+    values = analysis.cleared_det
+    found: list[Crossing] = []
+    chain_of = np.array(mechanism.chain_of_actuator)
+    n_actuators = chain_of.size
+    task_dim = len(analysis.set_labels[0].split(","))
+    combos = primary_sets(n_actuators, task_dim)
+    for s, label in enumerate(analysis.set_labels):
+        column = values[:, s]
+        single_chain = len(set(chain_of[combos[s]])) == 1
+        kind = "kinematic" if single_chain else "static"
+        k = 0
+        while k < len(column) - 1:
+            a, b = column[k], column[k + 1]
+            if np.isfinite(a) and np.isfinite(b):
+                if a == 0 and (k == 0 or not column[k - 1] == 0):
+                    found.append(Crossing(float(k), label, analysis.case_labels[s], kind))
+                elif a * b < 0:
+                    found.append(Crossing(float(k + a / (a - b)), label, analysis.case_labels[s], kind))
+            k += 1
+    return sorted(found, key=lambda crossing: crossing.position)
