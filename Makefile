@@ -1,5 +1,5 @@
 # Two entry points for a fresh machine; each creates .venv and installs what it needs.
-#   make bench   run the whole built-in suite (bench run --all) and print where the report is
+#   make bench   run the demonstration on the paper's two paths (the full suite comes with the harness)
 #   make test    run the test suite
 PYTHON ?= python3
 VENV := .venv
@@ -19,9 +19,10 @@ system-packages:
 	  apt-get update -qq && apt-get install -y -qq chromium >/dev/null; }
 
 bench: $(STAMP)
-	$(VENV)/bin/bench run --all
+	$(VENV)/bin/python -m benchmarks.demo
 
 test: $(STAMP) system-packages
+	$(VENV)/bin/ruff check distributors benchmarks report tests
 	$(VENV)/bin/python -m pytest -q
 
 lint: $(STAMP)

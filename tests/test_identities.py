@@ -251,3 +251,13 @@ def test_basic_solutions_solve_eq9(rng):
     np.testing.assert_allclose(np.einsum("ncr,nrd->ncd", solutions, gamma), wrench[:, None, :].repeat(10, 1),
                                atol=1e-9)
     assert np.all((solutions != 0).sum(axis=2) <= 3)
+
+
+def test_qp_cvxpy_builds_one_dpp_problem_per_shape_and_reuses_it(rng):
+    gamma, wrench = well_conditioned(rng, 4, 4, 2)
+    distributor = distributors.get("qp-cvxpy")
+    distributor.distribute(gamma, wrench, -5.0, 5.0)
+    distributor.distribute(gamma[::-1], wrench, -5.0, 5.0)
+    assert len(distributor._problems) == 1
+    (problem, *_), = distributor._problems.values()
+    assert problem.is_dcp(dpp=True)

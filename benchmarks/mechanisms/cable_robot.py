@@ -49,6 +49,11 @@ class CableRobot4(Mechanism):
         self.min_tension = float(min_tension)
         self.max_tension = float(max_tension)
 
+    @classmethod
+    def default(cls) -> CableRobot4:
+        """Anchors at the corners (±0.5, ±0.5) of a unit square, tensions in [0.1, 10]."""
+        return cls()
+
     @property
     def actuator_labels(self) -> list[str]:
         return [f"cable {i + 1}" for i in range(self.n_actuators)]
