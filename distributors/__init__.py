@@ -21,7 +21,7 @@ from distributors.errors import (
     UnknownDistributorError,
 )
 from distributors.problem import Array, ForceProblem
-from distributors.registry import capabilities, describe, get, names, register
+from distributors.registry import capabilities, describe, get, names, register, unregister
 
 __all__ = [
     "Array",
@@ -40,4 +40,5 @@ __all__ = [
     "get",
     "names",
     "register",
+    "unregister",
 ]

@@ -68,6 +68,13 @@ def get(name: str, **options: Any) -> Distributor:
     return entry.factory(**{**entry.defaults, **options})
 
 
+def unregister(name: str) -> None:
+    """Remove ``name`` from the registry (an ``UnknownDistributorError`` if it is not there)."""
+    if name not in _REGISTRY:
+        raise UnknownDistributorError(f"unknown distributor {name!r}; registered: {', '.join(names())}")
+    del _REGISTRY[name]
+
+
 def names() -> list[str]:
     """Registered names, in registration order."""
     return list(_REGISTRY)

@@ -105,8 +105,12 @@ def test_register_a_custom_distributor():
             return distributors.SolveOutput(torques=distributors.get("min-norm")._solve(problem).torques)
 
     distributors.register("test-halves", Halves, description="test", replace=True)
-    assert "test-halves" in distributors.names()
-    result = distributors.get("test-halves").distribute(np.eye(2), [1.0, 2.0])
-    np.testing.assert_allclose(result.torques, [1.0, 2.0])
-    with pytest.raises(ValueError, match="already registered"):
-        distributors.register("test-halves", Halves)
+    try:
+        assert "test-halves" in distributors.names()
+        result = distributors.get("test-halves").distribute(np.eye(2), [1.0, 2.0])
+        np.testing.assert_allclose(result.torques, [1.0, 2.0])
+        with pytest.raises(ValueError, match="already registered"):
+            distributors.register("test-halves", Halves)
+    finally:
+        distributors.unregister("test-halves")
+    assert "test-halves" not in distributors.names()
