@@ -108,6 +108,13 @@ def two_link_inverse(target: Array, base: Array, lengths: tuple[float, float], e
     return theta1, theta2, reachable
 
 
+def _rotated(vector: tuple[float, float], angle: Array) -> Array:
+    """R(φ)·b for each angle φ (N,): a platform-frame vector in the world frame, shape (N, 2)."""
+    bx, by = vector
+    cos, sin = np.cos(angle), np.sin(angle)
+    return np.stack([cos * bx - sin * by, sin * bx + cos * by], axis=1)
+
+
 def _wrap(angle: Array) -> Array:
     return (angle + np.pi) % (2 * np.pi) - np.pi
 
@@ -226,13 +233,7 @@ class HybridMechanism(Mechanism):
     def _attachment_points(self, poses: Array) -> list[Array]:
         if self.task == "point":
             return [poses for _ in self.chains]
-        rotation = _unit(poses[:, 2])
-        points = []
-        for chain in self.chains:
-            bx, by = chain.attachment
-            offset = np.stack([rotation[:, 0] * bx - rotation[:, 1] * by, rotation[:, 1] * bx + rotation[:, 0] * by], axis=1)
-            points.append(poses[:, :2] + offset)
-        return points
+        return [poses[:, :2] + _rotated(chain.attachment, poses[:, 2]) for chain in self.chains]
 
     def inverse_kinematics(
         self, points: npt.ArrayLike, *, branch: str = "fixed", elbows: Sequence[int] | None = None
@@ -338,10 +339,7 @@ class HybridMechanism(Mechanism):
         for index, chain in enumerate(self.chains):
             theta = angles[:, index * 3:(index + 1) * 3]
             phi = theta.sum(axis=1)
-            bx, by = chain.attachment
-            rotation = _unit(phi)
-            offset = np.stack([rotation[:, 0] * bx - rotation[:, 1] * by, rotation[:, 1] * bx + rotation[:, 0] * by], axis=1)
-            result[:, index, :2] = ends[:, index] - offset
+            result[:, index, :2] = ends[:, index] - _rotated(chain.attachment, phi)
             result[:, index, 2] = _wrap(phi)
         return result
 
