@@ -41,6 +41,9 @@ class Kinematics:
         Γ with each row multiplied by det ⁱJ of its chain, i.e. rows of
         adj(ⁱJ): finite everywhere, and det of any d rows of it is det Γ_S
         times the product of its chains' det ⁱJ (the numerator of det Γ_S).
+    chain_rcond : Array, shape (N, n_chains)
+        σ_min(ⁱJ)/σ_max(ⁱJ) per chain: the scale-free distance to a kinematic
+        singularity (0 at it, NaN where unreachable).
     elbow : ndarray of int, shape (N, n_chains)
         Branch of each chain's inverse kinematics (+1 or −1; 0 where unreachable).
     """
@@ -51,6 +54,7 @@ class Kinematics:
     angles: Array
     chain_jacobians: Array
     cleared_gamma: Array
+    chain_rcond: Array
     elbow: npt.NDArray[np.int8] = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int8))
 
     @property
@@ -65,15 +69,14 @@ class Kinematics:
         dets[~self.reachable] = np.nan
         return dets
 
-    @property
-    def chain_rcond(self) -> Array:
-        """σ_min(ⁱJ)/σ_max(ⁱJ) per chain, shape (N, n_chains): the scale-free
-        distance to a kinematic singularity (0 at it, NaN where unreachable)."""
-        sigma = np.linalg.svd(np.nan_to_num(self.chain_jacobians), compute_uv=False)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            ratio = sigma[..., -1] / sigma[..., 0]
-        ratio[~self.reachable] = np.nan
-        return ratio
+
+def chain_rcond(jacobians: Array, reachable: npt.NDArray[np.bool_]) -> Array:
+    """σ_min/σ_max of each chain Jacobian (N, n_chains, d, m), NaN where unreachable."""
+    sigma = np.linalg.svd(np.nan_to_num(jacobians), compute_uv=False)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = sigma[..., -1] / sigma[..., 0]
+    ratio[~reachable] = np.nan
+    return ratio
 
 
 class Mechanism(abc.ABC):

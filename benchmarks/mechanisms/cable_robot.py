@@ -90,5 +90,6 @@ class CableRobot4(Mechanism):
             angles=np.zeros((count, 0)),
             chain_jacobians=np.zeros((count, 0, 2, 2)),
             cleared_gamma=gamma.copy(),
+            chain_rcond=np.zeros((count, 0)),
             elbow=np.zeros((count, 0), dtype=np.int8),
         )

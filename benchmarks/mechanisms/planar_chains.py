@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, as_points
+from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, as_points, chain_rcond
 from distributors.primary_sets import adjugate
 from distributors.problem import Array
 
@@ -395,9 +395,7 @@ class HybridMechanism(Mechanism):
         jacobians = self.chain_jacobians(angles)
         jacobians[~reachable] = np.nan
         gamma, cleared = self._gamma_rows(angles, jacobians)
-        sigma = np.linalg.svd(np.nan_to_num(jacobians), compute_uv=False)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            rcond = sigma[..., -1] / sigma[..., 0]
+        rcond = chain_rcond(jacobians, reachable)
         kinematic_singular = reachable & (np.nan_to_num(rcond, nan=0.0) <= KINEMATIC_RCOND).any(axis=1)
         gamma[~(reachable & ~kinematic_singular)] = np.nan
         cleared[~reachable] = np.nan
@@ -412,6 +410,7 @@ class HybridMechanism(Mechanism):
             angles=angles,
             chain_jacobians=jacobians,
             cleared_gamma=cleared,
+            chain_rcond=rcond,
             elbow=elbow,
         )
 

@@ -119,12 +119,8 @@ def analyse_singularities(
     static = _row_normalised_rcond(kinematics.cleared_gamma)
     cleared_det[~kinematics.reachable] = np.nan
     static[~kinematics.reachable] = np.nan
-    if kinematics.chain_jacobians.shape[1]:
-        chain_det = kinematics.chain_determinants
-        chain_rcond = kinematics.chain_rcond
-    else:
-        chain_det = np.zeros((count, 0))
-        chain_rcond = np.zeros((count, 0))
+    chain_det = kinematics.chain_determinants
+    chain_rcond = kinematics.chain_rcond
     nearest_static, static_set = _nanargmin(static)
     nearest_kinematic, kinematic_chain = _nanargmin(chain_rcond)
     kind = np.full(count, "regular", dtype="<U11")
