@@ -108,6 +108,19 @@ class Mechanism(abc.ABC):
         """Names of the primary sets' singularities, keyed by set label (e.g. '1,3': 'B')."""
         return {}
 
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        """Names of the task coordinates, used as CSV column names."""
+        return ("x", "y", "phi")[: self.task_dim] if self.task_dim <= 3 else tuple(f"q{i + 1}" for i in range(self.task_dim))
+
+    def sketch(self, point: Array, kinematics: Kinematics, index: int) -> list[Array]:
+        """Polylines (k, 2) that draw the mechanism at point ``index`` of ``kinematics``.
+
+        The default draws nothing; mechanisms override it so that reports can
+        show them. ``point`` is the task point (d,).
+        """
+        return []
+
 
 def as_points(points: npt.ArrayLike, task_dim: int) -> Array:
     """Task points as a float array (N, d), with a clear error otherwise."""

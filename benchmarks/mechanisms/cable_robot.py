@@ -8,6 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 from benchmarks.mechanisms.base import Kinematics, Mechanism, as_points
+from distributors.problem import Array
 
 DEFAULT_ANCHORS = ((-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5))
 
@@ -93,3 +94,10 @@ class CableRobot4(Mechanism):
             chain_rcond=np.zeros((count, 0)),
             elbow=np.zeros((count, 0), dtype=np.int8),
         )
+
+    def sketch(self, point: Array, kinematics: Kinematics, index: int) -> list[Array]:
+        """The frame and the four cables from the anchors to the point."""
+        frame = np.vstack([self.anchors, self.anchors[:1]])
+        if not kinematics.reachable[index]:
+            return [frame]
+        return [frame] + [np.vstack([anchor, point[:2]]) for anchor in self.anchors]

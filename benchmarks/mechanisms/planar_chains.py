@@ -323,6 +323,17 @@ class HybridMechanism(Mechanism):
             positions[:, index, 2] = positions[:, index, 1] + second * _unit(theta[:, 0] + theta[:, 1])
         return positions
 
+    def sketch(self, point: Array, kinematics: Kinematics, index: int) -> list[Array]:
+        """Each chain as base → elbow → end, and the platform outline when there is one."""
+        if not kinematics.reachable[index]:
+            return []
+        positions = self.joint_positions(kinematics.angles[index])[0]
+        lines = [positions[chain] for chain in range(len(self.chains))]
+        if self.task == "platform":
+            ends = positions[:, 2]
+            lines.append(np.vstack([ends, ends[:1]]))
+        return lines
+
     def forward(self, angles: npt.ArrayLike) -> Array:
         """Task coordinates reached by each chain, shape (N, n_chains, d).
 

@@ -1,0 +1,235 @@
+"""User cases from TOML files (``bench run my_cases.toml``).
+
+A file holds one or more ``[[case]]`` tables::
+
+    [[case]]
+    name = "long-arms"                    # letters, digits, . _ + -
+    description = "the paper's path with a longer arm 2"
+    mechanism = "dual-arm-2r"             # dual-arm-2r | platform-3rrr | cable-robot
+    parameters = { lengths = [1.0, 1.4, 1.8, 1.25] }   # the mechanism's constructor arguments
+    path = { start = [-0.5, 0.1], end = [0.5, 0.1], points = 1001, follow_branch = true }
+    # or: grid = { x = [-1.0, 1.0, 101], y = [-1.0, 1.0, 101], fixed = [] }
+    loads = [[1.0, 2.0]]                  # or: load_ring = 8 (unit loads)
+    lower = -1.5                          # optional: a number or one per actuator
+    upper = 1.5
+
+Every error names the file, the key and what was expected. Nothing in a
+file is executed; names become file names only after :func:`check_name`.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from benchmarks.cases import Case, as_limit, grid_points, line_path, load_ring, wrench_label
+from benchmarks.mechanisms import CableRobot4, DualArm2R, Mechanism, PlanarPlatform3RRR
+from benchmarks.results_io import SAFE_NAME
+
+MECHANISM_TYPES: dict[str, type[Mechanism]] = {
+    "dual-arm-2r": DualArm2R,
+    "platform-3rrr": PlanarPlatform3RRR,
+    "cable-robot": CableRobot4,
+}
+"""Mechanism types a case file may name, and the class each one builds."""
+
+CASE_KEYS = {"name", "description", "mechanism", "parameters", "path", "grid", "loads", "load_ring", "lower", "upper", "skip"}
+
+
+class CaseFileError(ValueError):
+    """A case file that cannot be read, or a value in it that is not what was expected."""
+
+    def __init__(self, file: str | Path, key: str, expected: str, got: Any = None, *, has_value: bool = True) -> None:
+        self.file, self.key, self.expected = str(file), key, expected
+        detail = f"; got {got!r}" if has_value else ""
+        super().__init__(f"{self.file}: {key}: expected {expected}{detail}")
+
+
+def register_mechanism_type(name: str, mechanism_class: type[Mechanism], *, replace: bool = False) -> None:
+    """Let case files build ``mechanism_class`` under ``mechanism = "name"``."""
+    if name in MECHANISM_TYPES and not replace:
+        raise ValueError(f"a mechanism type named {name!r} is already registered; pass replace=True to overwrite it")
+    MECHANISM_TYPES[name] = mechanism_class
+
+
+class _Reader:
+    def __init__(self, file: Path) -> None:
+        self.file = file
+
+    def fail(self, key: str, expected: str, got: Any = None, *, has_value: bool = True) -> CaseFileError:
+        return CaseFileError(self.file, key, expected, got, has_value=has_value)
+
+    def number(self, value: Any, key: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise self.fail(key, "a finite number", value)
+        return float(value)
+
+    def integer(self, value: Any, key: str, minimum: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise self.fail(key, f"an integer ≥ {minimum}", value)
+        return value
+
+    def vector(self, value: Any, key: str, length: int | None = None) -> list[float]:
+        if not isinstance(value, list) or (length is not None and len(value) != length) or not value:
+            raise self.fail(key, f"a list of {length} numbers" if length else "a non-empty list of numbers", value)
+        return [self.number(item, f"{key}[{index}]") for index, item in enumerate(value)]
+
+    def table(self, value: Any, key: str) -> Mapping[str, Any]:
+        if not isinstance(value, dict):
+            raise self.fail(key, "a table", value)
+        return value
+
+
+def _as_constructor_value(value: Any) -> Any:
+    if isinstance(value, list):
+        return tuple(_as_constructor_value(item) for item in value)
+    return value
+
+
+def _mechanism(reader: _Reader, entry: Mapping[str, Any], key: str) -> Mechanism:
+    kind = entry.get("mechanism")
+    if kind not in MECHANISM_TYPES:
+        raise reader.fail(
+            f"{key}.mechanism", f"one of {', '.join(repr(name) for name in MECHANISM_TYPES)}", kind, has_value=kind is not None
+        )
+    mechanism_class = MECHANISM_TYPES[kind]
+    parameters = reader.table(entry.get("parameters", {}), f"{key}.parameters")
+    allowed = [name for name in inspect.signature(mechanism_class.__init__).parameters if name not in ("self", "name")]
+    for name in parameters:
+        if name not in allowed:
+            raise reader.fail(f"{key}.parameters.{name}", f"a parameter of {kind}: one of {', '.join(allowed)}", name)
+    try:
+        return mechanism_class(**{name: _as_constructor_value(value) for name, value in parameters.items()})
+    except (TypeError, ValueError) as error:
+        raise reader.fail(f"{key}.parameters", f"valid {kind} parameters ({error})", dict(parameters)) from error
+
+
+def _case(reader: _Reader, entry: Any, key: str) -> Case:
+    entry = reader.table(entry, key)
+    for name in entry:
+        if name not in CASE_KEYS:
+            raise reader.fail(f"{key}.{name}", f"one of the case keys {', '.join(sorted(CASE_KEYS))}", name)
+    name = entry.get("name")
+    if not isinstance(name, str) or not SAFE_NAME.match(name):
+        raise reader.fail(
+            f"{key}.name", "a name of letters, digits and . _ + - (not starting with . _ + -)", name, has_value=name is not None
+        )
+    description = entry.get("description", f"user case from {reader.file.name}")
+    if not isinstance(description, str):
+        raise reader.fail(f"{key}.description", "a string", description)
+    mechanism = _mechanism(reader, entry, key)
+    task_dim, n_actuators = mechanism.task_dim, mechanism.n_actuators
+
+    if ("path" in entry) == ("grid" in entry):
+        raise reader.fail(key, "exactly one of 'path' and 'grid'", sorted(k for k in ("path", "grid") if k in entry))
+    parameter, grid_axes, follow = None, None, False
+    if "path" in entry:
+        path = reader.table(entry["path"], f"{key}.path")
+        start = reader.vector(path.get("start"), f"{key}.path.start", task_dim)
+        end = reader.vector(path.get("end"), f"{key}.path.end", task_dim)
+        count = reader.integer(path.get("points", 201), f"{key}.path.points", 2)
+        follow = path.get("follow_branch", True)
+        if not isinstance(follow, bool):
+            raise reader.fail(f"{key}.path.follow_branch", "true or false", follow)
+        points, parameter = line_path(start, end, count)
+        layout = "path"
+    else:
+        grid = reader.table(entry["grid"], f"{key}.grid")
+        axes = []
+        for axis in ("x", "y"):
+            values = grid.get(axis)
+            if not isinstance(values, list) or len(values) != 3:
+                raise reader.fail(f"{key}.grid.{axis}", "[start, stop, count]", values, has_value=values is not None)
+            low, high = reader.number(values[0], f"{key}.grid.{axis}[0]"), reader.number(values[1], f"{key}.grid.{axis}[1]")
+            axes.append((low, high, reader.integer(values[2], f"{key}.grid.{axis}[2]", 1)))
+        fixed = reader.vector(grid.get("fixed"), f"{key}.grid.fixed", task_dim - 2) if task_dim > 2 else []
+        points, grid_axes = grid_points(axes[0], axes[1], fixed)
+        layout = "grid"
+
+    if ("loads" in entry) == ("load_ring" in entry):
+        raise reader.fail(key, "exactly one of 'loads' and 'load_ring'", sorted(k for k in ("loads", "load_ring") if k in entry))
+    if "loads" in entry:
+        loads_value = entry["loads"]
+        if not isinstance(loads_value, list) or not loads_value:
+            raise reader.fail(f"{key}.loads", f"a list of loads, each a list of {task_dim} numbers", loads_value)
+        loads = np.array([reader.vector(load, f"{key}.loads[{index}]", task_dim) for index, load in enumerate(loads_value)])
+        labels = tuple(wrench_label(load) for load in loads)
+    else:
+        if task_dim != 2:
+            raise reader.fail(f"{key}.load_ring", "'loads' instead: a ring of loads is planar (d = 2)", entry["load_ring"])
+        loads, labels = load_ring(reader.integer(entry["load_ring"], f"{key}.load_ring", 1))
+
+    limits = {}
+    for side in ("lower", "upper"):
+        value = entry.get(side)
+        if value is None:
+            limits[side] = None
+            continue
+        if isinstance(value, list):
+            reader.vector(value, f"{key}.{side}", n_actuators)
+        elif isinstance(value, bool) or not isinstance(value, int | float) or math.isnan(value):
+            raise reader.fail(f"{key}.{side}", f"a number or a list of {n_actuators} numbers", value)
+        limits[side] = as_limit(value, n_actuators, side)
+    skip = reader.table(entry.get("skip", {}), f"{key}.skip")
+    for distributor, reason in skip.items():
+        if not isinstance(reason, str):
+            raise reader.fail(f"{key}.skip.{distributor}", "a reason (a string)", reason)
+    try:
+        return Case(
+            name=name,
+            description=description,
+            mechanism=mechanism,
+            points=points,
+            layout=layout,
+            loads=loads,
+            load_labels=labels,
+            lower=limits["lower"],
+            upper=limits["upper"],
+            parameter=parameter,
+            grid_axes=grid_axes,
+            follow_branch=follow,
+            skip=dict(skip),
+        )
+    except ValueError as error:
+        raise reader.fail(key, f"a consistent case ({error})", None, has_value=False) from error
+
+
+def load_case_file(path: str | Path) -> list[Case]:
+    """Every case in the TOML file at ``path``.
+
+    Raises
+    ------
+    CaseFileError
+        The file cannot be read or parsed, or a value is missing or of the
+        wrong type; the message names the file, the key and what was expected.
+    """
+    file = Path(path)
+    reader = _Reader(file)
+    try:
+        data = tomllib.loads(file.read_text(encoding="utf-8"))
+    except OSError as error:
+        raise reader.fail("(file)", "a readable file", error.strerror or str(error)) from error
+    except UnicodeDecodeError as error:
+        raise reader.fail("(file)", "UTF-8 text", str(error)) from error
+    except tomllib.TOMLDecodeError as error:
+        raise reader.fail("(syntax)", "valid TOML", str(error)) from error
+    entries = data.get("case")
+    if isinstance(entries, dict):
+        entries = [entries]
+    if not isinstance(entries, list) or not entries:
+        raise reader.fail("case", "one or more [[case]] tables", entries, has_value=entries is not None)
+    unknown = sorted(set(data) - {"case"})
+    if unknown:
+        raise reader.fail(unknown[0], "only [[case]] tables at the top level", unknown[0])
+    cases = [_case(reader, entry, f"case[{index}]") for index, entry in enumerate(entries)]
+    names = [case.name for case in cases]
+    repeated = sorted({name for name in names if names.count(name) > 1})
+    if repeated:
+        raise reader.fail("case.name", "a different name for each case", repeated)
+    return cases

@@ -1,0 +1,312 @@
+"""The paper's claims about Figs. 3 and 4, and our own findings, measured from a run's files.
+
+Each claim becomes one row of ``claims.csv``: what is claimed, where, what we
+measured, the number, the criterion and whether it holds. A claim whose data
+is not in the run (a case or distributor left out) is a row that says so.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from benchmarks import metrics
+
+PATH_1 = "paper-horizontal"
+PATH_2 = "paper-vertical"
+
+SAME_PEAK_TOLERANCE = 0.10
+"""'Approximately the same' maximum torque: within 10 % (our reading of the paper's words)."""
+
+IDENTITY_TOLERANCE = 1e-9
+"""Relative agreement that counts as equal for μ² against min-norm."""
+
+EQUILIBRIUM_BROKEN = 1e-6
+"""A relative residual above this breaks equilibrium (every sound method stays near 1e-15)."""
+
+
+class MissingData(LookupError):
+    """The run lacks a case or distributor that a claim needs."""
+
+
+@dataclass(frozen=True)
+class RunFiles:
+    """Reads the per-point and analysis tables of a run folder."""
+
+    folder: Path
+
+    def points(self, case: str, distributor: str, load: int = 0) -> pd.DataFrame:
+        path = self.folder / "points" / case / f"{distributor}.csv.gz"
+        if not path.exists():
+            raise MissingData(f"needs distributor {distributor!r} on case {case!r} in the run")
+        frame = pd.read_csv(path)
+        return frame[frame["load"] == load].reset_index(drop=True)
+
+    def torques(self, case: str, distributor: str) -> np.ndarray:
+        frame = self.points(case, distributor)
+        columns = [column for column in frame.columns if column.startswith("tau_")]
+        torques = frame[columns].to_numpy(dtype=np.float64)
+        torques[frame["status"].to_numpy() != "OK"] = np.nan
+        return torques
+
+    def analysis(self, case: str) -> pd.DataFrame:
+        path = self.folder / "analysis" / f"{case}.csv.gz"
+        if not path.exists():
+            raise MissingData(f"needs case {case!r} in the run")
+        return pd.read_csv(path)
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A claim and how to measure it: ``measure`` returns (value, holds, note)."""
+
+    claim_id: str
+    claim: str
+    source: str
+    case: str
+    measure_text: str
+    criterion: str
+    measure: Callable[[RunFiles], tuple[float, bool, str]]
+
+
+def _peak(torques: np.ndarray) -> float:
+    return metrics.magnitude(torques)["peak_torque"]
+
+
+def _best_rcond(files: RunFiles, case: str) -> tuple[float, bool, str]:
+    analysis = files.analysis(case)
+    columns = [column for column in analysis.columns if column.startswith("rcond_")]
+    best = analysis[columns].max(axis=1, skipna=True).to_numpy()
+    worst = int(np.nanargmin(best))
+    return float(np.nanmin(best)), True, f"lowest at s = {analysis['s'].iloc[worst]:.3f}"
+
+
+def _rcond_claim(case: str, threshold: float) -> Callable[[RunFiles], tuple[float, bool, str]]:
+    def measure(files: RunFiles) -> tuple[float, bool, str]:
+        value, _, note = _best_rcond(files, case)
+        return value, value >= threshold, note
+
+    return measure
+
+
+def _u12_versus_u34(files: RunFiles) -> tuple[float, bool, str]:
+    analysis = files.analysis(PATH_1)
+    u12 = analysis[["u_1-2_tau1", "u_1-2_tau2"]].abs().max(axis=1).to_numpy()
+    u34 = analysis[["u_3-4_tau3", "u_3-4_tau4"]].abs().max(axis=1).to_numpy()
+    ratio = float(np.nanmax(u12) / np.nanmax(u34))
+    share = float(np.nanmean(u12 < u34))
+    return (
+        ratio,
+        ratio < 1,
+        f"peak ‖u12‖∞ = {np.nanmax(u12):.3g}, peak ‖u34‖∞ = {np.nanmax(u34):.3g}; "
+        f"‖u12‖∞ < ‖u34‖∞ at {100 * share:.0f} % of the points",
+    )
+
+
+def _mu_versus_r(case: str) -> Callable[[RunFiles], tuple[float, bool, str]]:
+    def measure(files: RunFiles) -> tuple[float, bool, str]:
+        mu, r = _peak(files.torques(case, "mu")), _peak(files.torques(case, "r"))
+        return mu / r, mu < r, f"peak |τ|: mu {mu:.4g}, r {r:.4g}"
+
+    return measure
+
+
+def _jumps_text(files: RunFiles, case: str, name: str) -> tuple[int, str]:
+    frame = files.points(case, name)
+    torques = files.torques(case, name)
+    where = metrics.discontinuities(torques)
+    positions = ", ".join(f"{s:.3f}" for s in frame["s"].to_numpy()[where])
+    return int(where.size), positions
+
+
+def _mu_smooth_path1(files: RunFiles) -> tuple[float, bool, str]:
+    count, positions = _jumps_text(files, PATH_1, "mu")
+    return float(count), count == 0, f"jumps at s = {positions}" if count else "no jumps"
+
+
+def _mu2_smoother(files: RunFiles) -> tuple[float, bool, str]:
+    mu_count, mu_at = _jumps_text(files, PATH_2, "mu")
+    mu2_count, _ = _jumps_text(files, PATH_2, "mu2")
+    parameter = files.points(PATH_2, "mu")["s"].to_numpy()
+    rough_mu = metrics.smoothness(files.torques(PATH_2, "mu"), parameter)["roughness"]
+    rough_mu2 = metrics.smoothness(files.torques(PATH_2, "mu2"), parameter)["roughness"]
+    holds = mu2_count < mu_count and rough_mu2 < rough_mu
+    return (
+        float(mu2_count),
+        holds,
+        (f"jumps: mu2 {mu2_count}, mu {mu_count} (at s = {mu_at}); roughness: mu2 {rough_mu2:.3g}, mu {rough_mu:.3g}"),
+    )
+
+
+def _mu_kind_of_discontinuity(files: RunFiles) -> tuple[float, bool, str]:
+    count, positions = _jumps_text(files, PATH_2, "mu")
+    return (
+        float(count),
+        count == 0,
+        (
+            f"the μ-weighted torques jump in value at s = {positions}: μ_S·u_S changes sign with det Γ_S"
+            if count
+            else "no jumps in value"
+        ),
+    )
+
+
+def _same_peak(files: RunFiles) -> tuple[float, bool, str]:
+    mu, mu2 = _peak(files.torques(PATH_2, "mu")), _peak(files.torques(PATH_2, "mu2"))
+    ratio = mu2 / mu
+    return ratio, abs(ratio - 1) <= SAME_PEAK_TOLERANCE, f"peak |τ|: mu2 {mu2:.4g}, mu {mu:.4g}"
+
+
+def _mu2_is_min_norm(files: RunFiles) -> tuple[float, bool, str]:
+    worst = 0.0
+    for case in (PATH_1, PATH_2):
+        mu2, min_norm = files.torques(case, "mu2"), files.torques(case, "min-norm")
+        both = np.isfinite(mu2).all(axis=1) & np.isfinite(min_norm).all(axis=1)
+        scale = np.abs(min_norm[both]).max()
+        worst = max(worst, float(np.abs(mu2[both] - min_norm[both]).max() / scale))
+    return worst, worst <= IDENTITY_TOLERANCE, "largest |τ_mu2 − τ_min-norm| / max |τ_min-norm| over both paths"
+
+
+def _printed_eq15(files: RunFiles) -> tuple[float, bool, str]:
+    printed, signed = 0.0, 0.0
+    for case in (PATH_1, PATH_2):
+        printed = max(printed, float(files.points(case, "eq15-as-printed")["relative_residual"].max()))
+        signed = max(signed, float(files.points(case, "mu-adjugate")["relative_residual"].max()))
+    holds = printed > EQUILIBRIUM_BROKEN and signed <= EQUILIBRIUM_BROKEN
+    return printed, holds, f"largest relative residual: as printed {printed:.3g}, with the sign of det Γ_S {signed:.3g}"
+
+
+CLAIMS: list[Claim] = [
+    Claim(
+        "switching-r-path-1",
+        "A switching scheme keeps the best r_ij above 0.3 along path 1",
+        "Fig. 3(d), section IV",
+        PATH_1,
+        "min over s of max over sets of r_ij",
+        "≥ 0.3",
+        _rcond_claim(PATH_1, 0.3),
+    ),
+    Claim(
+        "switching-r-path-2",
+        "A switching scheme keeps the best r_ij above 0.33 along path 2",
+        "Fig. 4(c), section IV",
+        PATH_2,
+        "min over s of max over sets of r_ij",
+        "≥ 0.33",
+        _rcond_claim(PATH_2, 0.33),
+    ),
+    Claim(
+        "u12-preferable-to-u34",
+        "Arm 1 is near a kinematic singularity, so u12 is preferable to u34 on path 1",
+        "Fig. 3(b)–(c), section IV",
+        PATH_1,
+        "peak ‖u12‖∞ / peak ‖u34‖∞",
+        "< 1",
+        _u12_versus_u34,
+    ),
+    Claim(
+        "mu-less-torque-than-r-path-1",
+        "μ weighting needs less torque than r weighting",
+        "Fig. 3(e)–(f), section IV",
+        PATH_1,
+        "peak |τ| of mu / peak |τ| of r",
+        "< 1",
+        _mu_versus_r(PATH_1),
+    ),
+    Claim(
+        "mu-less-torque-than-r-path-2",
+        "μ weighting needs less torque than r weighting (on path 2 too)",
+        "ours, after section IV",
+        PATH_2,
+        "peak |τ| of mu / peak |τ| of r",
+        "< 1",
+        _mu_versus_r(PATH_2),
+    ),
+    Claim(
+        "mu-smooth-path-1",
+        "The μ-weighted torques vary smoothly along path 1",
+        "Fig. 3(f), section IV",
+        PATH_1,
+        "discontinuities of mu",
+        "= 0",
+        _mu_smooth_path1,
+    ),
+    Claim(
+        "mu-slope-discontinuous-path-2",
+        "On path 2 the μ-weighted torques are discontinuous only in the slope",
+        "Fig. 4(d), section IV",
+        PATH_2,
+        "discontinuities (jumps in value) of mu",
+        "= 0",
+        _mu_kind_of_discontinuity,
+    ),
+    Claim(
+        "mu2-smoother-path-2",
+        "With ρ = μ² the torques are much smoother than with μ on path 2",
+        "Fig. 4(f), section IV",
+        PATH_2,
+        "discontinuities of mu2 (and roughness) against mu",
+        "fewer jumps and lower roughness",
+        _mu2_smoother,
+    ),
+    Claim(
+        "mu2-same-peak-path-2",
+        "…with approximately the same maximum torque",
+        "Fig. 4(f), section IV",
+        PATH_2,
+        "peak |τ| of mu2 / peak |τ| of mu",
+        f"within ±{100 * SAME_PEAK_TOLERANCE:.0f} %",
+        _same_peak,
+    ),
+    Claim(
+        "mu2-equals-min-norm",
+        "μ² weighting equals the minimum-norm solution Γ(ΓᵀΓ)⁻¹w",
+        "ours (Cauchy–Binet)",
+        f"{PATH_1}, {PATH_2}",
+        "relative difference",
+        f"≤ {IDENTITY_TOLERANCE:g}",
+        _mu2_is_min_norm,
+    ),
+    Claim(
+        "eq15-as-printed-violates-equilibrium",
+        "Eq. (15) as printed (|det| in the denominator) violates equilibrium",
+        "ours",
+        f"{PATH_1}, {PATH_2}",
+        "largest relative residual of eq15-as-printed",
+        f"> {EQUILIBRIUM_BROKEN:g} (and mu-adjugate ≤ {EQUILIBRIUM_BROKEN:g})",
+        _printed_eq15,
+    ),
+]
+"""Every claim the report checks, in the order it shows them."""
+
+CLAIM_COLUMNS = ["claim_id", "claim", "source", "case", "measure", "value", "criterion", "holds", "note"]
+
+
+def evaluate_claims(folder: str | Path) -> pd.DataFrame:
+    """Measure every claim from the files of the run in ``folder``.
+
+    ``holds`` is 'yes', 'no' or 'not measured' (the note then says what is missing).
+    """
+    files = RunFiles(Path(folder))
+    rows: list[dict[str, Any]] = []
+    for claim in CLAIMS:
+        row = {
+            "claim_id": claim.claim_id,
+            "claim": claim.claim,
+            "source": claim.source,
+            "case": claim.case,
+            "measure": claim.measure_text,
+            "criterion": claim.criterion,
+        }
+        try:
+            value, holds, note = claim.measure(files)
+            row.update(value=value, holds="yes" if holds else "no", note=note)
+        except MissingData as missing:
+            row.update(value=np.nan, holds="not measured", note=str(missing))
+        rows.append(row)
+    return pd.DataFrame(rows, columns=CLAIM_COLUMNS)

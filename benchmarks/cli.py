@@ -1,0 +1,155 @@
+"""The ``bench`` command: run cases, list what there is, re-render a saved run.
+
+Exit codes: 0 when something ran (failed instances are data, not errors);
+1 when nothing ran; 2 for bad usage (an unknown case or distributor, a
+malformed case file, an output folder that cannot be written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import distributors
+from benchmarks.case_files import CaseFileError, load_case_file
+from benchmarks.cases import Case, UnknownCaseError, case_names, describe_case, get_case
+from benchmarks.results_io import OutputError
+from benchmarks.runner import run
+
+EXIT_OK, EXIT_NOTHING_RAN, EXIT_USAGE = 0, 1, 2
+
+
+class UsageError(Exception):
+    """Bad usage: reported on stderr with exit code 2."""
+
+
+def _resolve_targets(targets: Sequence[str], run_all: bool) -> list[Case]:
+    if run_all and targets:
+        raise UsageError("give case names or --all, not both")
+    if run_all:
+        return [get_case(name) for name in case_names()]
+    if not targets:
+        raise UsageError(f"name one or more cases (or a .toml case file), or use --all; cases: {', '.join(case_names())}")
+    cases: list[Case] = []
+    for target in targets:
+        if target.endswith(".toml"):
+            cases.extend(load_case_file(target))
+        else:
+            try:
+                cases.append(get_case(target))
+            except UnknownCaseError as error:
+                raise UsageError(f"{error}; or give a path to a .toml case file") from None
+    names = [case.name for case in cases]
+    repeated = sorted({name for name in names if names.count(name) > 1})
+    if repeated:
+        raise UsageError(f"case names must be unique in a run; repeated: {', '.join(repeated)}")
+    return cases
+
+
+def _check_distributors(names: Sequence[str] | None) -> list[str] | None:
+    if names is None:
+        return None
+    unknown = [name for name in names if name not in distributors.names()]
+    if unknown:
+        raise UsageError(f"unknown distributor(s) {', '.join(map(repr, unknown))}; registered: {', '.join(distributors.names())}")
+    return list(names)
+
+
+def command_run(arguments: argparse.Namespace) -> int:
+    """``bench run``: run the cases, write the results and the report, print where they are."""
+    cases = _resolve_targets(arguments.targets, arguments.all)
+    names = _check_distributors(arguments.distributors)
+    quiet = arguments.quiet
+    log = None if quiet else (lambda line: print(line, file=sys.stderr))
+    summary = run(
+        cases,
+        names,
+        output_root=arguments.output,
+        run_id=arguments.run_id,
+        progress=False if quiet else None,
+        command=["bench", *arguments.argv],
+        log=log,
+    )
+    print(f"results: {summary.folder}")
+    if not arguments.no_report:
+        from report import render_run
+
+        print(f"report:  {render_run(summary.folder)}")
+    if not summary.ran_anything:
+        print("nothing ran: every case × distributor was skipped or failed", file=sys.stderr)
+        return EXIT_NOTHING_RAN
+    return EXIT_OK
+
+
+def command_list(arguments: argparse.Namespace) -> int:
+    """``bench list``: the cases and distributors, one line each."""
+    print("cases:")
+    width = max(map(len, case_names()))
+    for name in case_names():
+        print(f"  {name:<{width}}  {describe_case(name)}")
+    print("distributors:")
+    width = max(map(len, distributors.names()))
+    for name in distributors.names():
+        print(f"  {name:<{width}}  {distributors.describe(name)}")
+    return EXIT_OK
+
+
+def command_report(arguments: argparse.Namespace) -> int:
+    """``bench report RUN``: render the report of a saved run again."""
+    from report import render_run
+
+    folder = Path(arguments.run)
+    if not folder.is_dir():
+        folder = Path(arguments.output) / arguments.run
+    if not (folder / "manifest.json").is_file():
+        raise UsageError(
+            f"no run at {str(arguments.run)!r} (nor under {str(arguments.output)!r}): expected a folder with manifest.json"
+        )
+    print(f"report:  {render_run(folder)}")
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``bench``."""
+    parser = argparse.ArgumentParser(
+        prog="bench", description="Force-distribution benchmarks for redundantly actuated closed chains."
+    )
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    run_parser = commands.add_parser("run", help="run cases and write results/<run-id>/ with a report")
+    run_parser.add_argument("targets", nargs="*", metavar="CASE", help="case names or .toml case files")
+    run_parser.add_argument("--all", action="store_true", help="run every built-in case")
+    run_parser.add_argument("--distributors", nargs="+", metavar="NAME", help="distributors to run (default: all)")
+    run_parser.add_argument("--output", default="results", help="folder that receives the run folder (default: results)")
+    run_parser.add_argument("--run-id", help="name of the run folder (default: UTC time and a random suffix)")
+    run_parser.add_argument("--no-report", action="store_true", help="do not render report.html")
+    run_parser.add_argument("--quiet", action="store_true", help="no progress bar and no per-case lines")
+    run_parser.set_defaults(handler=command_run)
+
+    list_parser = commands.add_parser("list", help="list the cases and distributors")
+    list_parser.set_defaults(handler=command_list)
+
+    report_parser = commands.add_parser("report", help="re-render the report of a saved run")
+    report_parser.add_argument("run", metavar="RUN", help="a run folder, or a run id under --output")
+    report_parser.add_argument("--output", default="results", help="folder that holds the runs (default: results)")
+    report_parser.set_defaults(handler=command_report)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``bench`` console script."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    arguments = parser.parse_args(argv)
+    arguments.argv = argv
+    try:
+        return arguments.handler(arguments)
+    except (UsageError, CaseFileError, OutputError, distributors.UnknownDistributorError) as error:
+        print(f"bench: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

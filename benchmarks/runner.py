@@ -1,0 +1,533 @@
+"""Run cases × distributors × loads, and write the results of the run to one folder.
+
+Failure is data: a distributor that cannot be built, or raises on one load,
+gives rows with status ``FAILED`` and its message, and the run goes on. A
+distributor that does not apply to a case (for example one that needs an
+ordered trajectory, on a grid) is *skipped*: a summary row says why.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+import distributors
+from benchmarks import metrics
+from benchmarks.cases import Case
+from benchmarks.claims import evaluate_claims
+from benchmarks.manifest import build_manifest, now
+from benchmarks.mechanisms import Kinematics, SingularityAnalysis, analyse_singularities, crossings
+from benchmarks.mechanisms.singularities import Crossing
+from benchmarks.results_io import check_name, create_run_folder, write_csv, write_json
+from distributors import Distribution, Status
+from distributors.primary_sets import basic_solutions, primary_sets
+from distributors.problem import Array
+
+REFERENCE_PEAK = "min-max"
+"""The distributor whose per-point peak is the lower bound for the optimality gap."""
+
+REFERENCE_NORM = "min-norm"
+"""The distributor whose per-point ‖τ‖₂ is the lower bound for the norm gap."""
+
+SKETCH_POSITIONS = (0.0, 0.25, 0.5, 0.75, 1.0)
+"""Where along a path the report draws the mechanism (nearest solvable point)."""
+
+
+@dataclass
+class PreparedCase:
+    """A case with its kinematics, singularity analysis and path crossings, computed once."""
+
+    case: Case
+    kinematics: Kinematics
+    analysis: SingularityAnalysis
+    crossings: list[Crossing]
+
+    @property
+    def crossing_s(self) -> Array:
+        """The path parameter s of every crossing (empty for grids)."""
+        if self.case.layout != "path" or self.case.parameter is None:
+            return np.zeros(0)
+        positions = np.array([crossing.position for crossing in self.crossings])
+        return np.interp(positions, np.arange(self.case.count), self.case.parameter) if positions.size else positions
+
+
+def prepare_case(case: Case) -> PreparedCase:
+    """Γ, the singularity analysis and (for paths) the singularity crossings of ``case``."""
+    kinematics = case.mechanism.gamma(case.points, ordered=case.follow_branch)
+    analysis = analyse_singularities(case.mechanism, kinematics)
+    found = crossings(case.mechanism, analysis) if case.layout == "path" else []
+    return PreparedCase(case, kinematics, analysis, found)
+
+
+def _set_tag(label: str) -> str:
+    return label.replace(",", "-")
+
+
+def coordinate_frame(case: Case) -> dict[str, Array]:
+    """The per-point columns that locate a point: ``point``, ``s`` and the task coordinates."""
+    columns: dict[str, Array] = {"point": np.arange(case.count)}
+    columns["s"] = case.parameter if case.parameter is not None else np.full(case.count, np.nan)
+    for index, name in enumerate(case.mechanism.coordinate_names):
+        columns[name] = case.points[:, index]
+    return columns
+
+
+def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
+    """Per point: the singularity indices of every primary set and chain, and the basic solutions u_S.
+
+    u_S (eq. 9) is given for the case's first load, as columns
+    ``u_<set>_tau<i>`` with i the actuator (the paper's u_ij,1 and u_ij,2).
+    """
+    case, analysis = prepared.case, prepared.analysis
+    columns: dict[str, Any] = {"case": case.name, **coordinate_frame(case)}
+    columns["kind"] = analysis.kind
+    columns["nearest_static"] = analysis.nearest_static
+    labels = np.array([_set_tag(label) for label in analysis.set_labels] + [""])
+    columns["nearest_static_set"] = labels[analysis.nearest_static_set]
+    columns["nearest_kinematic"] = analysis.nearest_kinematic
+    columns["nearest_kinematic_chain"] = np.where(analysis.nearest_kinematic_chain >= 0, analysis.nearest_kinematic_chain + 1, 0)
+    for index, label in enumerate(analysis.set_labels):
+        tag = _set_tag(label)
+        columns[f"det_{tag}"] = analysis.det[:, index]
+        columns[f"cleared_det_{tag}"] = analysis.cleared_det[:, index]
+        columns[f"mu_{tag}"] = analysis.mu[:, index]
+        columns[f"rcond_{tag}"] = analysis.rcond[:, index]
+        columns[f"static_distance_{tag}"] = analysis.static_distance[:, index]
+    for chain in range(analysis.chain_rcond.shape[1]):
+        columns[f"chain_det_{chain + 1}"] = analysis.chain_det[:, chain]
+        columns[f"chain_rcond_{chain + 1}"] = analysis.chain_rcond[:, chain]
+    gamma = prepared.kinematics.gamma
+    n_actuators, task_dim = gamma.shape[-2:]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        solutions = basic_solutions(np.nan_to_num(gamma), case.loads[0])
+    solutions[~prepared.kinematics.valid] = np.nan
+    for index, members in enumerate(primary_sets(n_actuators, task_dim)):
+        tag = _set_tag(analysis.set_labels[index])
+        for actuator in members:
+            columns[f"u_{tag}_tau{actuator + 1}"] = solutions[:, index, actuator]
+    return pd.DataFrame(columns)
+
+
+def case_metadata(prepared: PreparedCase) -> dict[str, Any]:
+    """What the report needs to describe and draw a case (written to ``cases/<case>.json``)."""
+    case, kinematics = prepared.case, prepared.kinematics
+    mechanism = case.mechanism
+    sketches = []
+    if case.layout == "path":
+        solvable = np.flatnonzero(kinematics.valid)
+        for position in SKETCH_POSITIONS:
+            if solvable.size:
+                index = int(solvable[np.argmin(np.abs(solvable - position * (case.count - 1)))])
+                lines = mechanism.sketch(case.points[index], kinematics, index)
+                sketches.append({"point": index, "lines": [line.tolist() for line in lines]})
+    else:
+        centre = np.flatnonzero(kinematics.valid)
+        if centre.size:
+            index = int(centre[centre.size // 2])
+            sketches.append(
+                {"point": index, "lines": [line.tolist() for line in mechanism.sketch(case.points[index], kinematics, index)]}
+            )
+    return {
+        "name": case.name,
+        "description": case.description,
+        "mechanism": mechanism.describe(),
+        "layout": case.layout,
+        "figure": case.figure,
+        "points": case.count,
+        "coordinates": list(mechanism.coordinate_names),
+        "actuators": mechanism.actuator_labels,
+        "n_actuators": mechanism.n_actuators,
+        "task_dim": mechanism.task_dim,
+        "loads": case.loads.tolist(),
+        "load_labels": list(case.load_labels),
+        "lower": None if case.lower is None else case.lower.tolist(),
+        "upper": None if case.upper is None else case.upper.tolist(),
+        "primary_sets": [_set_tag(label) for label in prepared.analysis.set_labels],
+        "singularity_names": {
+            _set_tag(label): name for label, name in zip(prepared.analysis.set_labels, prepared.analysis.case_labels)
+        },
+        "grid_axes": None if case.grid_axes is None else [axis.tolist() for axis in case.grid_axes],
+        "crossings": [
+            {
+                "s": float(s),
+                "position": crossing.position,
+                "set": _set_tag(crossing.set_label),
+                "case": crossing.case,
+                "kind": crossing.kind,
+            }
+            for crossing, s in zip(prepared.crossings, prepared.crossing_s)
+        ],
+        "sketches": sketches,
+        "skip": dict(case.skip),
+    }
+
+
+@dataclass
+class LoadOutcome:
+    """One distributor on one load of a case: its distribution, or why there is none."""
+
+    distribution: Distribution | None
+    seconds: float
+    message: str = ""
+
+
+def _failed_distribution(count: int, n_actuators: int, message: str) -> Distribution:
+    nan = np.full(count, np.nan)
+    return Distribution(
+        torques=np.full((count, n_actuators), np.nan),
+        status=np.full(count, Status.FAILED, dtype=np.int8),
+        residual=nan,
+        relative_residual=nan.copy(),
+        limit_violation=nan.copy(),
+        messages=np.full(count, message, dtype=object),
+    )
+
+
+def distribute_case(prepared: PreparedCase, distributor: distributors.Distributor, load_index: int) -> LoadOutcome:
+    """Run ``distributor`` on every point of the case for one load; an exception becomes FAILED rows."""
+    case = prepared.case
+    start = time.perf_counter()
+    try:
+        result = distributor.distribute(prepared.kinematics.gamma, case.loads[load_index], case.lower, case.upper)
+    except Exception as error:  # noqa: BLE001 - failure is data: recorded, and the run goes on
+        message = f"{type(error).__name__}: {error}"
+        seconds = time.perf_counter() - start
+        return LoadOutcome(_failed_distribution(case.count, case.mechanism.n_actuators, message), seconds, message)
+    return LoadOutcome(result, time.perf_counter() - start)
+
+
+def point_frame(prepared: PreparedCase, name: str, load_index: int, result: Distribution) -> pd.DataFrame:
+    """The per-point rows of one distributor on one load (see the README for the columns)."""
+    case, analysis = prepared.case, prepared.analysis
+    peak, norm2 = metrics.point_norms(result.torques)
+    columns: dict[str, Any] = {
+        "case": case.name,
+        "distributor": name,
+        "load": load_index,
+        "load_label": case.load_labels[load_index],
+    }
+    columns.update(coordinate_frame(case))
+    for actuator in range(result.torques.shape[1]):
+        columns[f"tau_{actuator + 1}"] = result.torques[:, actuator]
+    columns["peak"] = peak
+    columns["norm2"] = norm2
+    columns["status"] = np.array([member.name for member in Status])[result.status]
+    columns["residual"] = result.residual
+    columns["relative_residual"] = result.relative_residual
+    columns["limit_violation"] = result.limit_violation
+    columns["static_distance"] = analysis.nearest_static
+    columns["kinematic_distance"] = analysis.nearest_kinematic
+    columns["singularity"] = analysis.kind
+    columns["message"] = result.messages
+    return pd.DataFrame(columns)
+
+
+def _limit_tolerance(case: Case) -> float:
+    finite = [np.abs(limit[np.isfinite(limit)]) for limit in (case.lower, case.upper) if limit is not None]
+    scale = max([1.0] + [float(values.max()) for values in finite if values.size])
+    return 1e-9 * scale
+
+
+def summary_row(
+    prepared: PreparedCase, name: str, load_index: int, outcome: LoadOutcome, references: dict[str, tuple[Array, Array]]
+) -> dict[str, Any]:
+    """One summary row: magnitude, correctness, smoothness, singularity and gap metrics, cost."""
+    case, analysis = prepared.case, prepared.analysis
+    result = outcome.distribution
+    assert result is not None
+    row: dict[str, Any] = {
+        "case": case.name,
+        "distributor": name,
+        "load": load_index,
+        "load_label": case.load_labels[load_index],
+        "layout": case.layout,
+        "points": case.count,
+        "run_status": "failed" if outcome.message else "ran",
+        "message": outcome.message,
+    }
+    row.update(result.status_counts())
+    torques = np.where(result.ok[:, None], result.torques, np.nan)
+    row.update(metrics.magnitude(torques))
+    ok_residual = result.residual[result.ok]
+    row["max_residual"] = float(ok_residual.max()) if ok_residual.size else np.nan
+    ok_relative = result.relative_residual[result.ok]
+    row["max_relative_residual"] = float(ok_relative.max()) if ok_relative.size else np.nan
+    violation = result.limit_violation[result.ok]
+    row["limit_violations"] = int(np.count_nonzero(violation > _limit_tolerance(case)))
+    row["max_limit_violation"] = float(violation.max()) if violation.size else np.nan
+    smooth = {"total_variation": np.nan, "max_jump": np.nan, "max_jump_s": np.nan, "roughness": np.nan, "discontinuities": np.nan}
+    if case.layout == "path" and case.parameter is not None:
+        smooth.update(metrics.smoothness(torques, case.parameter))
+    row.update(smooth)
+    peak, norm2 = metrics.point_norms(torques)
+    if case.layout == "path" and case.parameter is not None and prepared.crossings:
+        bands, away = metrics.band_peaks(peak, case.parameter, prepared.crossing_s)
+        row["band_peak"], row["away_peak"] = metrics.nanmax_or_nan(bands), away
+    else:
+        row["band_peak"], row["away_peak"] = np.nan, np.nan
+    row["static_growth_slope"] = metrics.growth_slope(peak, analysis.nearest_static)
+    row["kinematic_growth_slope"] = metrics.growth_slope(peak, analysis.nearest_kinematic)
+    peak_reference = references.get(REFERENCE_PEAK)
+    norm_reference = references.get(REFERENCE_NORM)
+    row["gap_peak_worst"], row["gap_peak_median"] = (
+        metrics.ratio_summary(peak, peak_reference[0]) if peak_reference is not None else (np.nan, np.nan)
+    )
+    row["gap_norm_worst"] = metrics.ratio_summary(norm2, norm_reference[1])[0] if norm_reference is not None else np.nan
+    row["seconds"] = outcome.seconds
+    row["us_per_instance"] = 1e6 * outcome.seconds / max(case.count, 1)
+    return row
+
+
+def crossing_rows(prepared: PreparedCase, name: str, load_index: int, result: Distribution) -> list[dict[str, Any]]:
+    """Per singularity crossing of a path: the peak torque within its band, and away from every band."""
+    case = prepared.case
+    if case.layout != "path" or case.parameter is None or not prepared.crossings:
+        return []
+    peak, _ = metrics.point_norms(np.where(result.ok[:, None], result.torques, np.nan))
+    bands, away = metrics.band_peaks(peak, case.parameter, prepared.crossing_s)
+    return [
+        {
+            "case": case.name,
+            "distributor": name,
+            "load": load_index,
+            "crossing": crossing.case,
+            "set": _set_tag(crossing.set_label),
+            "kind": crossing.kind,
+            "s": float(s),
+            "band_half_width": metrics.BAND_HALF_WIDTH,
+            "band_peak": band,
+            "away_peak": away,
+        }
+        for crossing, s, band in zip(prepared.crossings, prepared.crossing_s, bands)
+    ]
+
+
+def skip_reason(case: Case, name: str) -> str | None:
+    """Why ``name`` does not apply to ``case`` (None if it does)."""
+    if name in case.skip:
+        return case.skip[name]
+    try:
+        capabilities = distributors.capabilities(name)
+    except Exception:  # noqa: BLE001 - an unbuildable distributor is reported when it runs
+        return None
+    if getattr(capabilities, "needs_ordered_batch", False) and case.layout != "path":
+        return "needs an ordered trajectory; this case is a grid"
+    return None
+
+
+@dataclass
+class RunSummary:
+    """What :func:`run` did: its folder and tables."""
+
+    folder: Path
+    summary: pd.DataFrame
+    claims: pd.DataFrame
+    manifest: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ran_anything(self) -> bool:
+        """Whether any case × distributor × load produced at least one instance with a status."""
+        return bool(len(self.summary)) and bool((self.summary["run_status"] == "ran").any())
+
+
+def _show_progress(progress: bool | None) -> bool:
+    return sys.stderr.isatty() if progress is None else progress
+
+
+def run(
+    cases: Sequence[Case],
+    distributor_names: Sequence[str] | None = None,
+    *,
+    output_root: str | os.PathLike[str] = "results",
+    run_id: str | None = None,
+    progress: bool | None = None,
+    command: list[str] | None = None,
+    log: Callable[[str], None] | None = None,
+) -> RunSummary:
+    """Run every distributor on every case and load, writing ``output_root/<run-id>/``.
+
+    Parameters
+    ----------
+    cases : sequence of Case
+    distributor_names : sequence of str, optional
+        Registered names (default: all of them).
+    output_root : path
+        Folder that receives the run folder.
+    run_id : str, optional
+        Name of the run folder (default: UTC time and a random suffix). It
+        must not exist yet.
+    progress : bool, optional
+        Show a progress bar (default: only when stderr is a terminal).
+    command : list of str, optional
+        The command line to record in the manifest.
+    log : callable, optional
+        Receives one line per case as it starts.
+
+    Returns
+    -------
+    RunSummary
+        The run folder, the summary and claims tables, and the manifest.
+
+    Raises
+    ------
+    UnknownDistributorError
+        A name that is not registered (before any work starts).
+    OutputError
+        The output folder cannot be created or written (before any work starts).
+    """
+    names = list(distributors.names() if distributor_names is None else distributor_names)
+    unknown = [name for name in names if name not in distributors.names()]
+    if unknown:
+        raise distributors.UnknownDistributorError(
+            f"unknown distributor(s) {unknown}; registered: {', '.join(distributors.names())}"
+        )
+    for case in cases:
+        check_name(case.name, "case")
+    for name in names:
+        check_name(name, "distributor")
+    duplicates = sorted({case.name for case in cases if [c.name for c in cases].count(case.name) > 1})
+    if duplicates:
+        raise ValueError(f"case names must be unique in a run; repeated: {duplicates}")
+    folder = create_run_folder(output_root, run_id)
+    manifest = build_manifest(
+        command=command, seed=None, run_id=folder.name, cases=[case.name for case in cases], distributors=names, status="running"
+    )
+    write_json(manifest, folder / "manifest.json")
+
+    summary_rows: list[dict[str, Any]] = []
+    all_crossings: list[dict[str, Any]] = []
+    tasks = sum(len(case.loads) for case in cases for name in names if skip_reason(case, name) is None)
+    bar = tqdm(total=tasks, unit="task", disable=not _show_progress(progress), dynamic_ncols=True)
+    try:
+        for case in cases:
+            if log is not None:
+                log(f"{case.name}: {case.count} points × {len(case.loads)} load(s) — {case.description}")
+            prepared = prepare_case(case)
+            write_json(case_metadata(prepared), folder / "cases" / f"{case.name}.json")
+            write_csv(analysis_frame(prepared), folder / "analysis" / f"{case.name}.csv.gz")
+            outcomes: dict[str, list[LoadOutcome]] = {}
+            ordered = [n for n in (REFERENCE_NORM, REFERENCE_PEAK) if n in names] + [
+                n for n in names if n not in (REFERENCE_NORM, REFERENCE_PEAK)
+            ]
+            for name in ordered:
+                reason = skip_reason(case, name)
+                if reason is not None:
+                    for load_index, label in enumerate(case.load_labels):
+                        summary_rows.append(
+                            {
+                                "case": case.name,
+                                "distributor": name,
+                                "load": load_index,
+                                "load_label": label,
+                                "layout": case.layout,
+                                "points": case.count,
+                                "run_status": "skipped",
+                                "message": reason,
+                            }
+                        )
+                    continue
+                try:
+                    distributor = distributors.get(name)
+                    build_error = ""
+                except Exception as error:  # noqa: BLE001 - e.g. a solver that is not installed
+                    distributor, build_error = None, f"{type(error).__name__}: {error}"
+                frames, per_load = [], []
+                for load_index in range(len(case.loads)):
+                    bar.set_description(f"{case.name} · {name}", refresh=False)
+                    if distributor is None:
+                        outcome = LoadOutcome(
+                            _failed_distribution(case.count, case.mechanism.n_actuators, build_error), 0.0, build_error
+                        )
+                    else:
+                        outcome = distribute_case(prepared, distributor, load_index)
+                    per_load.append(outcome)
+                    assert outcome.distribution is not None
+                    frames.append(point_frame(prepared, name, load_index, outcome.distribution))
+                    all_crossings.extend(crossing_rows(prepared, name, load_index, outcome.distribution))
+                    bar.update(1)
+                write_csv(pd.concat(frames, ignore_index=True), folder / "points" / case.name / f"{name}.csv.gz")
+                outcomes[name] = per_load
+            for name in ordered:
+                if name not in outcomes:
+                    continue
+                for load_index, outcome in enumerate(outcomes[name]):
+                    references = {}
+                    for reference in (REFERENCE_PEAK, REFERENCE_NORM):
+                        if reference in outcomes:
+                            distribution = outcomes[reference][load_index].distribution
+                            assert distribution is not None
+                            references[reference] = metrics.point_norms(
+                                np.where(distribution.ok[:, None], distribution.torques, np.nan)
+                            )
+                    summary_rows.append(summary_row(prepared, name, load_index, outcome, references))
+            write_csv(_ordered_summary(summary_rows, names), folder / "summary.csv")
+            write_csv(pd.DataFrame(all_crossings, columns=CROSSING_COLUMNS), folder / "crossings.csv")
+    finally:
+        bar.close()
+
+    summary = _ordered_summary(summary_rows, names)
+    write_csv(summary, folder / "summary.csv")
+    write_csv(pd.DataFrame(all_crossings, columns=CROSSING_COLUMNS), folder / "crossings.csv")
+    claims = evaluate_claims(folder)
+    write_csv(claims, folder / "claims.csv")
+    manifest.update(finished=now(), status="complete")
+    write_json(manifest, folder / "manifest.json")
+    return RunSummary(folder=folder, summary=summary, claims=claims, manifest=manifest)
+
+
+SUMMARY_COLUMNS = [
+    "case",
+    "distributor",
+    "load",
+    "load_label",
+    "layout",
+    "points",
+    "run_status",
+    "message",
+    *[status.name for status in Status],
+    "peak_torque",
+    "rms_torque",
+    "mean_norm2",
+    "max_norm2",
+    "max_residual",
+    "max_relative_residual",
+    "limit_violations",
+    "max_limit_violation",
+    "total_variation",
+    "max_jump",
+    "max_jump_s",
+    "roughness",
+    "discontinuities",
+    "band_peak",
+    "away_peak",
+    "static_growth_slope",
+    "kinematic_growth_slope",
+    "gap_peak_worst",
+    "gap_peak_median",
+    "gap_norm_worst",
+    "seconds",
+    "us_per_instance",
+]
+"""Columns of ``summary.csv``, in order (the README documents each)."""
+
+CROSSING_COLUMNS = ["case", "distributor", "load", "crossing", "set", "kind", "s", "band_half_width", "band_peak", "away_peak"]
+"""Columns of ``crossings.csv``."""
+
+
+def _ordered_summary(rows: list[dict[str, Any]], names: list[str]) -> pd.DataFrame:
+    frame = pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
+    if frame.empty:
+        return frame
+    case_order = {case: index for index, case in enumerate(dict.fromkeys(frame["case"]))}
+    name_order = {name: index for index, name in enumerate(names)}
+    keyed = frame.assign(_case=frame["case"].map(case_order), _name=frame["distributor"].map(name_order))
+    return keyed.sort_values(["_case", "_name", "load"], kind="stable").drop(columns=["_case", "_name"]).reset_index(drop=True)

@@ -1,0 +1,296 @@
+"""Figures of the report, drawn with matplotlib from a run's tables and embedded as PNG data URIs.
+
+Every function takes what it draws (data frames and the case metadata read
+from ``cases/<case>.json``) and returns a ``data:image/png;base64,…`` string,
+so the page needs no network and no other file.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+from collections.abc import Mapping
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from matplotlib.colors import LogNorm  # noqa: E402
+
+DPI = 90
+CLIP_FACTOR = 4.0
+"""Curves that blow up at a singularity are clipped at this many times their median magnitude."""
+
+COLOURS = plt.get_cmap("tab10").colors
+
+
+def to_data_uri(figure: plt.Figure) -> str:
+    """Render ``figure`` as a PNG data URI and close it."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=DPI, bbox_inches="tight")
+    plt.close(figure)
+    return "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode("ascii")
+
+
+def _clip_limit(values: np.ndarray) -> float:
+    finite = np.abs(values[np.isfinite(values)])
+    if not finite.size:
+        return 1.0
+    return max(CLIP_FACTOR * float(np.median(finite)), 1e-12)
+
+
+def _mark_crossings(axis: plt.Axes, meta: Mapping[str, Any], *, labels: bool = True) -> None:
+    for crossing in meta.get("crossings", []):
+        axis.axvline(crossing["s"], color="0.5", linestyle=":", linewidth=0.9)
+        if labels:
+            axis.annotate(
+                crossing["case"],
+                (crossing["s"], 1.0),
+                xycoords=("data", "axes fraction"),
+                ha="center",
+                va="bottom",
+                fontsize=8,
+                color="0.3",
+            )
+
+
+def path_on_workspace(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
+    """The path drawn in the plane, with the mechanism sketched at a few points (Figs. 3(a), 4(a))."""
+    figure, axis = plt.subplots(figsize=(5.2, 4.4))
+    x, y = meta["coordinates"][:2]
+    axis.plot(analysis[x], analysis[y], color="crimson", linewidth=2.2, label="path", zorder=3)
+    for index, sketch in enumerate(meta.get("sketches", [])):
+        for line_index, line in enumerate(sketch["lines"]):
+            points = np.asarray(line)
+            axis.plot(
+                points[:, 0],
+                points[:, 1],
+                "-o",
+                color=COLOURS[line_index % 10],
+                markersize=3.5,
+                linewidth=1.4,
+                alpha=0.35 + 0.65 * (index + 1) / max(len(meta["sketches"]), 1),
+            )
+    crossings = meta.get("crossings", [])
+    for crossing in crossings:
+        position = crossing["position"]
+        low = int(np.floor(position))
+        high = min(low + 1, len(analysis) - 1)
+        fraction = position - low
+        px = (1 - fraction) * analysis[x].iloc[low] + fraction * analysis[x].iloc[high]
+        py = (1 - fraction) * analysis[y].iloc[low] + fraction * analysis[y].iloc[high]
+        axis.plot(px, py, "k*", markersize=9, zorder=4)
+        axis.annotate(crossing["case"], (px, py), textcoords="offset points", xytext=(6, 4), fontsize=9)
+    axis.set_aspect("equal")
+    axis.set_xlabel(x)
+    axis.set_ylabel(y)
+    axis.set_title(f"{meta['name']}: path, mechanism at s = 0, ¼, ½, ¾, 1", fontsize=9)
+    axis.grid(alpha=0.3)
+    return to_data_uri(figure)
+
+
+def basic_solutions_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
+    """u_ij,1 and u_ij,2 (the torques of actuators i and j) for every primary set along s (Figs. 3(b)–(c), 4(b))."""
+    sets = meta["primary_sets"]
+    columns = min(3, len(sets))
+    rows = int(np.ceil(len(sets) / columns))
+    figure, axes = plt.subplots(rows, columns, figsize=(3.3 * columns, 2.4 * rows), sharex=True, squeeze=False)
+    s = analysis["s"].to_numpy()
+    for index, label in enumerate(sets):
+        axis = axes.flat[index]
+        members = [column for column in analysis.columns if column.startswith(f"u_{label}_tau")]
+        values = analysis[members].to_numpy()
+        limit = _clip_limit(values)
+        for member_index, column in enumerate(members):
+            axis.plot(
+                s,
+                np.clip(values[:, member_index], -limit, limit),
+                linewidth=1.2,
+                label=f"u{label.replace('-', '')},{member_index + 1} = τ{column.rsplit('tau', 1)[1]}",
+            )
+        _mark_crossings(axis, meta, labels=index < columns)
+        name = meta["singularity_names"].get(label, "")
+        axis.set_title(f"set {label}" + (f" (case {name})" if name and name != label else ""), fontsize=9, pad=12)
+        axis.legend(fontsize=7, loc="best")
+        axis.grid(alpha=0.3)
+    for axis in axes.flat[len(sets) :]:
+        axis.set_visible(False)
+    for axis in axes[-1]:
+        axis.set_xlabel("s")
+    figure.suptitle(f"{meta['name']}: basic solutions u_S of eq. (9) (clipped at {CLIP_FACTOR:g}× median)", fontsize=10)
+    figure.tight_layout()
+    return to_data_uri(figure)
+
+
+def indices_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
+    """r_ij and μ_ij of every primary set along s (Figs. 3(d), 4(c))."""
+    figure, (left, right) = plt.subplots(1, 2, figsize=(10, 3.4), sharex=True)
+    s = analysis["s"].to_numpy()
+    mu_values = analysis[[f"mu_{label}" for label in meta["primary_sets"]]].to_numpy()
+    limit = _clip_limit(mu_values)
+    for index, label in enumerate(meta["primary_sets"]):
+        colour = COLOURS[index % 10]
+        left.plot(s, analysis[f"rcond_{label}"], color=colour, linewidth=1.2, label=label)
+        right.plot(s, np.clip(analysis[f"mu_{label}"], 0, limit), color=colour, linewidth=1.2, label=label)
+    left.plot(
+        s, analysis[[f"rcond_{label}" for label in meta["primary_sets"]]].max(axis=1), "k--", linewidth=1, label="best (switching)"
+    )
+    for axis, title in ((left, "r_S = 1/cond Γ_S (eq. 10)"), (right, "μ_S = |det Γ_S| (eq. 10)")):
+        _mark_crossings(axis, meta)
+        axis.set_title(title, fontsize=9, pad=12)
+        axis.set_xlabel("s")
+        axis.grid(alpha=0.3)
+    left.set_ylim(0, 1.02)
+    left.legend(fontsize=7, ncol=2)
+    figure.suptitle(meta["name"], fontsize=10)
+    figure.tight_layout()
+    return to_data_uri(figure)
+
+
+def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFrame]) -> str:
+    """τ along s for each distributor, one panel each, singularity crossings marked A–F (Figs. 3(e)–(f), 4(d)–(f))."""
+    names = list(frames)
+    columns = 4 if len(names) > 6 else min(3, max(len(names), 1))
+    rows = max(int(np.ceil(len(names) / columns)), 1)
+    figure, axes = plt.subplots(rows, columns, figsize=(3.1 * columns, 2.3 * rows), sharex=True, squeeze=False)
+    all_torques = np.concatenate([_torques(frame) for frame in frames.values()]) if frames else np.zeros((0, 1))
+    limit = _clip_limit(all_torques)
+    for index, name in enumerate(names):
+        axis = axes.flat[index]
+        frame = frames[name]
+        torques = _torques(frame)
+        for actuator in range(torques.shape[1]):
+            axis.plot(frame["s"], np.clip(torques[:, actuator], -limit, limit), linewidth=1.1, label=meta["actuators"][actuator])
+        if meta.get("lower") is not None or meta.get("upper") is not None:
+            for bound in (meta.get("lower") or []) + (meta.get("upper") or []):
+                if bound is not None and abs(bound) < 1e300:
+                    axis.axhline(bound, color="k", linewidth=0.6, linestyle="--")
+        _mark_crossings(axis, meta)
+        axis.set_title(name, fontsize=9, pad=12)
+        axis.grid(alpha=0.3)
+        if index == 0:
+            axis.legend(fontsize=7)
+    for axis in axes.flat[len(names) :]:
+        axis.set_visible(False)
+    for axis in axes[-1]:
+        axis.set_xlabel("s")
+    figure.suptitle(f"{meta['name']}: torques (clipped at ±{limit:.3g})", fontsize=10)
+    figure.tight_layout()
+    return to_data_uri(figure)
+
+
+def _torques(frame: pd.DataFrame) -> np.ndarray:
+    columns = [column for column in frame.columns if column.startswith("tau_")]
+    torques = frame[columns].to_numpy(dtype=np.float64)
+    torques[frame["status"].to_numpy() != "OK"] = np.nan
+    return torques
+
+
+def workspace_heatmaps(meta: Mapping[str, Any], analysis: pd.DataFrame, peaks: Mapping[str, np.ndarray], title: str) -> str:
+    """Peak |τ| over the grid for each distributor, with every primary set's singular curves drawn on top.
+
+    The curves are the zero sets of the cleared det Γ_S (Table I's conditions
+    for the dual arm), labelled with the mechanism's name for each set.
+    """
+    x_axis, y_axis = (np.asarray(axis) for axis in meta["grid_axes"])
+    shape = (y_axis.size, x_axis.size)
+    names = list(peaks)
+    columns = 4 if len(names) > 6 else min(3, max(len(names), 1))
+    rows = max(int(np.ceil(len(names) / columns)), 1)
+    figure, axes = plt.subplots(rows, columns, figsize=(3.4 * columns, 3.0 * rows), sharex=True, sharey=True, squeeze=False)
+    stacked = np.concatenate([values[np.isfinite(values) & (values > 0)] for values in peaks.values()]) if peaks else np.zeros(0)
+    low, high = (np.percentile(stacked, 1), np.percentile(stacked, 99)) if stacked.size else (1e-3, 1.0)
+    norm = LogNorm(vmin=max(low, 1e-12), vmax=max(high, low * 1.0001, 1e-12))
+    mesh = None
+    for index, name in enumerate(names):
+        axis = axes.flat[index]
+        grid = np.asarray(peaks[name], dtype=np.float64).reshape(shape)
+        mesh = axis.pcolormesh(x_axis, y_axis, np.where(grid > 0, grid, np.nan), norm=norm, cmap="viridis", shading="auto")
+        _singular_curves(axis, meta, analysis, x_axis, y_axis, labels=index == 0)
+        axis.set_title(name, fontsize=9)
+        axis.set_aspect("equal")
+    for axis in axes.flat[len(names) :]:
+        axis.set_visible(False)
+    if mesh is not None:
+        figure.colorbar(mesh, ax=axes.ravel().tolist(), shrink=0.8, label="peak |τ| (log scale)")
+    figure.suptitle(title, fontsize=10)
+    return to_data_uri(figure)
+
+
+def _singular_curves(
+    axis: plt.Axes, meta: Mapping[str, Any], analysis: pd.DataFrame, x_axis: np.ndarray, y_axis: np.ndarray, *, labels: bool
+) -> None:
+    shape = (y_axis.size, x_axis.size)
+    for index, label in enumerate(meta["primary_sets"]):
+        values = analysis[f"cleared_det_{label}"].to_numpy().reshape(shape)
+        if not np.isfinite(values).any() or np.nanmin(values) > 0 or np.nanmax(values) < 0:
+            continue
+        contour = axis.contour(x_axis, y_axis, values, levels=[0.0], colors=[COLOURS[index % 10]], linewidths=0.8)
+        if labels:
+            name = meta["singularity_names"].get(label, label)
+            axis.clabel(contour, fmt={0.0: name}, fontsize=7, inline=True)
+
+
+def singular_curves_legend(meta: Mapping[str, Any]) -> list[tuple[str, str, str]]:
+    """(colour, set, name) of each set's curve, for the text under a heat map."""
+    result = []
+    for index, label in enumerate(meta["primary_sets"]):
+        red, green, blue = COLOURS[index % 10]
+        result.append(
+            (
+                f"#{int(255 * red):02x}{int(255 * green):02x}{int(255 * blue):02x}",
+                label,
+                meta["singularity_names"].get(label, label),
+            )
+        )
+    return result
+
+
+def torque_versus_distance(frames: Mapping[str, pd.DataFrame], title: str, bins: int = 40) -> str:
+    """Peak |τ| against the scale-free distance to the nearest static and kinematic singularity, log–log.
+
+    Each line is the largest peak in logarithmic bins of the distance.
+    """
+    figure, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    for panel, (column, label) in enumerate(
+        (("static_distance", "static (det Γ_S → 0)"), ("kinematic_distance", "kinematic (det ⁱJ → 0)"))
+    ):
+        axis = axes[panel]
+        drawn = False
+        for index, (name, frame) in enumerate(frames.items()):
+            distance = frame[column].to_numpy(dtype=np.float64)
+            peak = frame["peak"].to_numpy(dtype=np.float64)
+            use = np.isfinite(distance) & np.isfinite(peak) & (distance > 0) & (peak > 0) & (frame["status"].to_numpy() == "OK")
+            if np.count_nonzero(use) < 2:
+                continue
+            edges = np.logspace(np.log10(distance[use].min()), np.log10(distance[use].max()), bins + 1)
+            which = np.clip(np.digitize(distance[use], edges) - 1, 0, bins - 1)
+            maxima = np.full(bins, np.nan)
+            np.fmax.at(maxima, which, peak[use])
+            centres = np.sqrt(edges[:-1] * edges[1:])
+            axis.plot(
+                centres,
+                maxima,
+                marker=".",
+                color=COLOURS[index % 10],
+                linestyle="-" if index < 10 else "--",
+                linewidth=1.1,
+                label=name,
+            )
+            drawn = True
+        if drawn:
+            axis.set_xscale("log")
+            axis.set_yscale("log")
+        axis.set_xlabel(f"distance to the nearest {label}")
+        axis.grid(alpha=0.3, which="both")
+    axes[0].set_ylabel("largest peak |τ| in the bin")
+    handles, names = axes[0].get_legend_handles_labels()
+    if handles:
+        figure.legend(handles, names, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7)
+    figure.suptitle(title, fontsize=10)
+    figure.tight_layout()
+    return to_data_uri(figure)
