@@ -22,8 +22,10 @@ import pandas as pd  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
 DPI = 90
-CLIP_FACTOR = 4.0
-"""Curves that blow up at a singularity are clipped at this many times their median magnitude."""
+CLIP_PERCENTILE = 98.0
+CLIP_FACTOR = 1.5
+"""Curves that blow up at a singularity are clipped at 1.5 times the 98th percentile of their magnitude,
+so that a blow-up at a few points does not flatten the rest of the curve."""
 
 COLOURS = plt.get_cmap("tab10").colors
 
@@ -40,7 +42,11 @@ def _clip_limit(values: np.ndarray) -> float:
     finite = np.abs(values[np.isfinite(values)])
     if not finite.size:
         return 1.0
-    return max(CLIP_FACTOR * float(np.median(finite)), 1e-12)
+    return max(CLIP_FACTOR * float(np.percentile(finite, CLIP_PERCENTILE)), 1e-12)
+
+
+def _clipped(values: np.ndarray, limit: float) -> bool:
+    return bool(np.any(np.abs(values[np.isfinite(values)]) > limit))
 
 
 def _mark_crossings(axis: plt.Axes, meta: Mapping[str, Any], *, labels: bool = True) -> None:
@@ -114,14 +120,15 @@ def basic_solutions_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame) 
             )
         _mark_crossings(axis, meta, labels=index < columns)
         name = meta["singularity_names"].get(label, "")
-        axis.set_title(f"set {label}" + (f" (case {name})" if name and name != label else ""), fontsize=9, pad=12)
+        note = f", clipped at ±{limit:.3g}" if _clipped(values, limit) else ""
+        axis.set_title(f"set {label}" + (f" (case {name})" if name and name != label else "") + note, fontsize=9, pad=12)
         axis.legend(fontsize=7, loc="best")
         axis.grid(alpha=0.3)
     for axis in axes.flat[len(sets) :]:
         axis.set_visible(False)
     for axis in axes[-1]:
         axis.set_xlabel("s")
-    figure.suptitle(f"{meta['name']}: basic solutions u_S of eq. (9) (clipped at {CLIP_FACTOR:g}× median)", fontsize=10)
+    figure.suptitle(f"{meta['name']}: basic solutions u_S of eq. (9)", fontsize=10)
     figure.tight_layout()
     return to_data_uri(figure)
 
@@ -139,7 +146,8 @@ def indices_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
     left.plot(
         s, analysis[[f"rcond_{label}" for label in meta["primary_sets"]]].max(axis=1), "k--", linewidth=1, label="best (switching)"
     )
-    for axis, title in ((left, "r_S = 1/cond Γ_S (eq. 10)"), (right, "μ_S = |det Γ_S| (eq. 10)")):
+    mu_title = "μ_S = |det Γ_S| (eq. 10)" + (f", clipped at {limit:.3g}" if _clipped(mu_values, limit) else "")
+    for axis, title in ((left, "r_S = 1/cond Γ_S (eq. 10)"), (right, mu_title)):
         _mark_crossings(axis, meta)
         axis.set_title(title, fontsize=9, pad=12)
         axis.set_xlabel("s")
@@ -157,12 +165,11 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
     columns = 4 if len(names) > 6 else min(3, max(len(names), 1))
     rows = max(int(np.ceil(len(names) / columns)), 1)
     figure, axes = plt.subplots(rows, columns, figsize=(3.1 * columns, 2.3 * rows), sharex=True, squeeze=False)
-    all_torques = np.concatenate([_torques(frame) for frame in frames.values()]) if frames else np.zeros((0, 1))
-    limit = _clip_limit(all_torques)
     for index, name in enumerate(names):
         axis = axes.flat[index]
         frame = frames[name]
         torques = _torques(frame)
+        limit = _clip_limit(torques)
         for actuator in range(torques.shape[1]):
             axis.plot(frame["s"], np.clip(torques[:, actuator], -limit, limit), linewidth=1.1, label=meta["actuators"][actuator])
         if meta.get("lower") is not None or meta.get("upper") is not None:
@@ -170,7 +177,7 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
                 if bound is not None and abs(bound) < 1e300:
                     axis.axhline(bound, color="k", linewidth=0.6, linestyle="--")
         _mark_crossings(axis, meta)
-        axis.set_title(name, fontsize=9, pad=12)
+        axis.set_title(name + (f" (clipped at ±{limit:.3g})" if _clipped(torques, limit) else ""), fontsize=9, pad=12)
         axis.grid(alpha=0.3)
         if index == 0:
             axis.legend(fontsize=7)
@@ -178,7 +185,7 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
         axis.set_visible(False)
     for axis in axes[-1]:
         axis.set_xlabel("s")
-    figure.suptitle(f"{meta['name']}: torques (clipped at ±{limit:.3g})", fontsize=10)
+    figure.suptitle(f"{meta['name']}: torques", fontsize=10)
     figure.tight_layout()
     return to_data_uri(figure)
 

@@ -246,7 +246,7 @@ def _grid_section(folder: Path, meta: dict[str, Any], rows: pd.DataFrame, sectio
         frame = _read_points(folder, meta["name"], name)
         if frame is None:
             continue
-        peak = frame["peak"].to_numpy(dtype=float)
+        peak = frame["peak"].to_numpy(dtype=float, copy=True)
         peak[frame["status"].to_numpy() != "OK"] = np.nan
         loads = frame["load"].to_numpy()
         first_load[name] = peak[loads == 0]
