@@ -29,8 +29,6 @@ import pandas as pd
 SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._+-]*$")
 """Case, distributor and run names that may become file names."""
 
-FLOAT_FORMAT = "%.12g"
-"""Precision of floats in the CSV files (12 significant digits)."""
 
 
 class OutputError(OSError):
@@ -95,9 +93,13 @@ def _atomic(path: Path, write: Any) -> None:
 
 
 def write_csv(frame: pd.DataFrame, path: Path) -> None:
-    """Write ``frame`` to ``path`` atomically (gzip if the name ends in .gz, reproducible bytes)."""
+    """Write ``frame`` to ``path`` atomically (gzip if the name ends in .gz, reproducible bytes).
+
+    Floats are written in full (shortest round-trip) precision, so that
+    anything recomputed from the files matches the run exactly.
+    """
     compression = {"method": "gzip", "compresslevel": 6, "mtime": 0} if path.name.endswith(".gz") else None
-    _atomic(path, lambda temporary: frame.to_csv(temporary, index=False, float_format=FLOAT_FORMAT, compression=compression))
+    _atomic(path, lambda temporary: frame.to_csv(temporary, index=False, compression=compression))
 
 
 def write_json(data: Any, path: Path) -> None:

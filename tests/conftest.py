@@ -19,3 +19,49 @@ def well_conditioned(rng: np.random.Generator, batch: int, n_actuators: int, tas
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261215)
+
+
+SMALL_RUN_DISTRIBUTORS = [
+    "mu", "mu2", "r", "mu-adjugate", "eq15-as-printed", "switch-mu", "master-slave", "min-norm", "qp", "min-max", "smooth-qp",
+    "test-raises", "test-unbuildable",
+]
+"""Distributors of the small run: the paper's, the baselines, and two that fail on purpose."""
+
+
+def small_cases():
+    """The paper's paths at 201 points, a coarse workspace grid and the cable path: a run in seconds."""
+    from benchmarks import cases
+
+    return [
+        cases.paper_horizontal(201),
+        cases.paper_vertical(201),
+        cases._paper_workspace("paper-workspace", resolution=24, ring=None),
+        cases.cable_path(41),
+    ]
+
+
+@pytest.fixture(scope="session")
+def small_run(tmp_path_factory):
+    """One run of :func:`small_cases` × SMALL_RUN_DISTRIBUTORS, with the report rendered."""
+    import distributors
+    from benchmarks.runner import run
+    from distributors.base import Distributor
+    from report import render_run
+
+    class Raises(Distributor):
+        def _solve(self, problem):
+            raise RuntimeError("deliberate failure <b>not bold</b>")
+
+    def unbuildable():
+        raise distributors.SolverNotAvailableError("solver 'nothing' is not installed")
+
+    distributors.register("test-raises", Raises, description="raises on every call")
+    distributors.register("test-unbuildable", unbuildable, description="cannot be built")
+    try:
+        summary = run(small_cases(), SMALL_RUN_DISTRIBUTORS, output_root=tmp_path_factory.mktemp("runs"), run_id="small",
+                      progress=False, command=["bench", "run", "(test)"])
+    finally:
+        distributors.unregister("test-raises")
+        distributors.unregister("test-unbuildable")
+    render_run(summary.folder)
+    return summary
