@@ -290,9 +290,9 @@ def render_run(folder: str | os.PathLike[str]) -> Path:
     """Write ``folder/report.html`` from the run's files and return its path."""
     folder = Path(folder)
     manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
-    summary = pd.read_csv(folder / "summary.csv", keep_default_na=True)
-    summary["message"] = summary["message"].fillna("")
-    claims = pd.read_csv(folder / "claims.csv") if (folder / "claims.csv").exists() else pd.DataFrame()
+    summary = pd.read_csv(folder / "summary.csv", converters={"message": str, "load_label": str})
+    text = {column: str for column in ("claim_id", "claim", "source", "case", "measure", "criterion", "holds", "note")}
+    claims = pd.read_csv(folder / "claims.csv", converters=text) if (folder / "claims.csv").exists() else pd.DataFrame()
     crossing_table = pd.read_csv(folder / "crossings.csv") if (folder / "crossings.csv").exists() else pd.DataFrame()
     sections = []
     for case in dict.fromkeys(summary["case"]):
@@ -336,7 +336,7 @@ def render_run(folder: str | os.PathLike[str]) -> Path:
     page = environment.get_template("report.html.j2").render(
         manifest=manifest,
         sections=sections,
-        claims=claims.fillna("").to_dict("records") if not claims.empty else [],
+        claims=claims.to_dict("records") if not claims.empty else [],
         format_value=format_value,
         failures=frame_table(failures, ["case", "distributor", "load_label", "run_status", "message"])
         if not failures.empty

@@ -30,14 +30,21 @@ SMALL_RUN_DISTRIBUTORS = [
 
 def small_cases():
     """The paper's paths at 201 points, a coarse workspace grid and the cable path: a run in seconds."""
+    import dataclasses
+
     from benchmarks import cases
 
+    hostile = dataclasses.replace(cases.cable_path(41), description=HOSTILE_DESCRIPTION)
     return [
         cases.paper_horizontal(201),
         cases.paper_vertical(201),
         cases._paper_workspace("paper-workspace", resolution=24, ring=None),
-        cases.cable_path(41),
+        hostile,
     ]
+
+
+HOSTILE_DESCRIPTION = 'cable path <script>window.__pwned = 1</script><img src=x onerror="window.__pwned = 2">'
+"""A description that would run script if the report did not escape it."""
 
 
 @pytest.fixture(scope="session")

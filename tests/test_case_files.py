@@ -61,33 +61,59 @@ HEAD = '[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\n'
 LINE = "path = { start = [0, 0], end = [1, 0] }\n"
 
 
-@pytest.mark.parametrize("text, key, expected", [
-    ('[[case]]\nmechanism = "dual-arm-2r"\n', "case[0].name", "a name of letters"),
-    ('[[case]]\nname = "a b"\n', "case[0].name", "a name of letters"),
-    ('[[case]]\nname = "x"\nmechanism = "tripod"\n', "case[0].mechanism", "one of 'dual-arm-2r'"),
-    ('[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\nparameters = { wings = 2 }\n', "case[0].parameters.wings",
-     "a parameter of dual-arm-2r"),
-    ('[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\nparameters = { lengths = [1, 2] }\n', "case[0].parameters",
-     "valid dual-arm-2r parameters"),
-    ('[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\nloads = [[1, 2]]\n', "case[0]", "exactly one of 'path' and 'grid'"),
-    (HEAD + 'path = { start = [0, 0], end = [1, 0], points = "many" }\nloads = [[1, 2]]\n',
-     "case[0].path.points", "an integer ≥ 2"),
-    ('[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\npath = { start = [0, 0, 0], end = [1, 0] }\nloads = [[1, 2]]\n',
-     "case[0].path.start", "a list of 2 numbers"),
-    (HEAD + "grid = { x = [0, 1, 3] }\nloads = [[1, 2]]\n", "case[0].grid.y", "[start, stop, count]"),
-    ('[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\npath = { start = [0, 0], end = [1, 0] }\nloads = [[1, "2"]]\n',
-     "case[0].loads[0][1]", "a finite number"),
-    ('[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\npath = { start = [0, 0], end = [1, 0] }\nloads = [[1, 2]]\nlower = [1, 2]\n',
-     "case[0].lower", "a list of 4 numbers"),
-    (HEAD + LINE + "loads = [[1, 2]]\nlower = 2\nupper = 1\n",
-     "case[0]", "a consistent case"),
-    ('[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\npath = { start = [0, 0], end = [1, 0] }\nload_ring = 4\nspeed = 3\n',
-     "case[0].speed", "one of the case keys"),
-    ('[[case]]\nname = "x"\nmechanism = "platform-3rrr"\ngrid = { x = [0, 1, 2], y = [0, 1, 2], fixed = [] }\nload_ring = 4\n',
-     "case[0].grid.fixed", "a list of 1 numbers"),
-    ("title = 'no cases'\n", "case", "one or more [[case]] tables"),
-    ("[[case]\nname = 1\n", "(syntax)", "valid TOML"),
-])
+@pytest.mark.parametrize(
+    "text, key, expected",
+    [
+        ('[[case]]\nmechanism = "dual-arm-2r"\n', "case[0].name", "a name of letters"),
+        ('[[case]]\nname = "a b"\n', "case[0].name", "a name of letters"),
+        ('[[case]]\nname = "x"\nmechanism = "tripod"\n', "case[0].mechanism", "one of 'dual-arm-2r'"),
+        (
+            '[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\nparameters = { wings = 2 }\n',
+            "case[0].parameters.wings",
+            "a parameter of dual-arm-2r",
+        ),
+        (
+            '[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\nparameters = { lengths = [1, 2] }\n',
+            "case[0].parameters",
+            "valid dual-arm-2r parameters",
+        ),
+        ('[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\nloads = [[1, 2]]\n', "case[0]", "exactly one of 'path' and 'grid'"),
+        (
+            HEAD + 'path = { start = [0, 0], end = [1, 0], points = "many" }\nloads = [[1, 2]]\n',
+            "case[0].path.points",
+            "an integer ≥ 2",
+        ),
+        (
+            '[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\npath = { start = [0, 0, 0], end = [1, 0] }\nloads = [[1, 2]]\n',
+            "case[0].path.start",
+            "a list of 2 numbers",
+        ),
+        (HEAD + "grid = { x = [0, 1, 3] }\nloads = [[1, 2]]\n", "case[0].grid.y", "[start, stop, count]"),
+        (
+            '[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\npath = { start = [0, 0], end = [1, 0] }\nloads = [[1, "2"]]\n',
+            "case[0].loads[0][1]",
+            "a finite number",
+        ),
+        (
+            HEAD + LINE + "loads = [[1, 2]]\nlower = [1, 2]\n",
+            "case[0].lower",
+            "a list of 4 numbers",
+        ),
+        (HEAD + LINE + "loads = [[1, 2]]\nlower = 2\nupper = 1\n", "case[0]", "a consistent case"),
+        (
+            '[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\npath = { start = [0, 0], end = [1, 0] }\nload_ring = 4\nspeed = 3\n',
+            "case[0].speed",
+            "one of the case keys",
+        ),
+        (
+            HEAD.replace("dual-arm-2r", "platform-3rrr") + "grid = { x = [0, 1, 2], y = [0, 1, 2], fixed = [] }\nload_ring = 4\n",
+            "case[0].grid.fixed",
+            "a list of 1 numbers",
+        ),
+        ("title = 'no cases'\n", "case", "one or more [[case]] tables"),
+        ("[[case]\nname = 1\n", "(syntax)", "valid TOML"),
+    ],
+)
 def test_errors_name_file_key_and_expectation(tmp_path, text, key, expected):
     path = write(tmp_path, text, "broken.toml")
     with pytest.raises(CaseFileError) as caught:

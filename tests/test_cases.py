@@ -14,18 +14,29 @@ from benchmarks.mechanisms import DualArm2R
 
 def test_the_built_in_suite():
     names = cases.case_names()
-    for required in ("paper-horizontal", "paper-vertical", "paper-horizontal-limits", "paper-vertical-limits",
-                     "paper-workspace", "paper-workspace-ring", "platform-3rrr-path", "cable-robot-grid"):
+    for required in (
+        "paper-horizontal",
+        "paper-vertical",
+        "paper-horizontal-limits",
+        "paper-vertical-limits",
+        "paper-workspace",
+        "paper-workspace-ring",
+        "platform-3rrr-path",
+        "cable-robot-grid",
+    ):
         assert required in names
     for name in names:
         case = cases.get_case(name)
         assert case.name == name and cases.describe_case(name)
 
 
-@pytest.mark.parametrize("name, start, end", [
-    ("paper-horizontal", (-0.5, 0.1), (0.5, 0.1)),
-    ("paper-vertical", (0.5, -0.5), (0.5, 1.5)),
-])
+@pytest.mark.parametrize(
+    "name, start, end",
+    [
+        ("paper-horizontal", (-0.5, 0.1), (0.5, 0.1)),
+        ("paper-vertical", (0.5, -0.5), (0.5, 1.5)),
+    ],
+)
 def test_paper_paths(name, start, end):
     case = cases.get_case(name)
     assert case.count >= 1001 and case.layout == "path"
@@ -60,8 +71,9 @@ def test_workspace_grid_covers_everything_both_arms_reach():
 
 def _feasible(gamma, wrench, torque_max):
     """Is there τ with Γᵀτ = w and |τᵢ| ≤ τ_max? (an LP feasibility problem, solved from scratch)."""
-    result = linprog(np.zeros(gamma.shape[0]), A_eq=gamma.T, b_eq=wrench, bounds=[(-torque_max, torque_max)] * gamma.shape[0],
-                     method="highs")
+    result = linprog(
+        np.zeros(gamma.shape[0]), A_eq=gamma.T, b_eq=wrench, bounds=[(-torque_max, torque_max)] * gamma.shape[0], method="highs"
+    )
     return result.status == 0
 
 
@@ -85,18 +97,35 @@ def test_limits_are_active_somewhere_and_infeasible_elsewhere(name):
 def test_case_validation_names_the_problem():
     base = cases.get_case("paper-horizontal")
     with pytest.raises(ValueError, match="loads must have shape"):
-        cases.Case(name="x", description="", mechanism=base.mechanism, points=base.points, layout="path",
-                   loads=np.ones((1, 3)), load_labels=("a",))
+        cases.Case(
+            name="x",
+            description="",
+            mechanism=base.mechanism,
+            points=base.points,
+            layout="path",
+            loads=np.ones((1, 3)),
+            load_labels=("a",),
+        )
     with pytest.raises(ValueError, match="exceed upper"):
-        cases.Case(name="x", description="", mechanism=base.mechanism, points=base.points, layout="path",
-                   loads=np.ones((1, 2)), load_labels=("a",), lower=np.ones(4), upper=np.zeros(4))
+        cases.Case(
+            name="x",
+            description="",
+            mechanism=base.mechanism,
+            points=base.points,
+            layout="path",
+            loads=np.ones((1, 2)),
+            load_labels=("a",),
+            lower=np.ones(4),
+            upper=np.zeros(4),
+        )
     with pytest.raises(cases.UnknownCaseError, match="paper-horizontal"):
         cases.get_case("no-such-case")
 
 
 def test_user_registered_case():
-    cases.register_case("tiny-user-case", lambda: dataclasses.replace(cases.paper_horizontal(11), name="tiny-user-case"),
-                        "eleven points")
+    cases.register_case(
+        "tiny-user-case", lambda: dataclasses.replace(cases.paper_horizontal(11), name="tiny-user-case"), "eleven points"
+    )
     try:
         assert cases.get_case("tiny-user-case").count == 11
         with pytest.raises(ValueError, match="already registered"):
