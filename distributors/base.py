@@ -49,6 +49,10 @@ class Capabilities:
         Tolerance on the limit violation, relative to max(1, max|limit|).
     paper_equation : str or None
         The equation of Kumar & Gardner (1990) implemented, if any.
+    unique_solution : bool
+        τ is the unique answer of its problem. False for an LP whose optimal
+        face may hold many τ: a batched call may then return another optimal
+        τ than per-instance calls, and ``info['objective']`` is what agrees.
     """
 
     honours_limits: bool = False
@@ -59,6 +63,7 @@ class Capabilities:
     equilibrium_rtol: float = 1e-9
     limit_atol: float = 1e-9
     paper_equation: str | None = None
+    unique_solution: bool = True
 
 
 @dataclass

@@ -7,6 +7,11 @@ reports every other method's gap to it.
 
 from __future__ import annotations
 
+import os
+import sys
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 from scipy.optimize import linprog
 
@@ -14,35 +19,113 @@ from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.problem import Array, ForceProblem
 from distributors.qp import solve_each
 
+METHODS = ("highspy", "highs", "highs-ds", "highs-ipm")
+
+
+def _new_highs() -> Any:
+    """A silent ``highspy.Highs``; its one-time banner goes to /dev/null instead of stdout."""
+    import highspy
+
+    sys.stdout.flush()
+    saved, devnull = os.dup(1), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        highs = highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+    highs.setOptionValue("output_flag", False)
+    return highs
+
 
 class MinimumPeak(Distributor):
     """min t s.t. Γᵀτ = w, −t ≤ τᵢ ≤ t, lower ≤ τ ≤ upper, solved with HiGHS.
 
-    Variables (τ, t); HiGHS through ``scipy.optimize.linprog(method=...)``.
-    The minimiser need not be unique (only the peak is); HiGHS is
-    deterministic, so repeated calls agree. Registered as ``min-max``.
+    Variables (τ, t). Registered as ``min-max``.
 
     Parameters
     ----------
     method : str
-        'highs' (HiGHS chooses), 'highs-ds' (dual simplex) or 'highs-ipm'.
+        'highspy' (default): one HiGHS model per call, built once and updated
+        in place for each instance (the coefficients of Γ, the right-hand
+        side w, the limits), so each solve starts from the previous optimal
+        basis — about 30× faster than building the LP afresh. 'highs',
+        'highs-ds' (dual simplex) or 'highs-ipm': a fresh LP per instance
+        through ``scipy.optimize.linprog``.
     rcond : float, optional
         Rank threshold of Γ (see :class:`Distributor`).
 
     Notes
     -----
-    ``info['peak']`` holds the optimal t per instance.
+    Only the peak is unique; the minimiser need not be (any τ on the optimal
+    face is a minimiser). With warm starts, which optimal τ is returned can
+    depend on the instances solved before it, so ``capabilities`` declares
+    ``unique_solution=False`` and ``info['objective']`` (= ``info['peak']``,
+    the optimal t) is what agrees between batched and per-instance calls.
+    Repeated calls on the same batch are bitwise identical.
     """
 
-    capabilities = Capabilities(honours_limits=True, closed_form=False, equilibrium_rtol=1e-9, limit_atol=1e-9)
-
-    def __init__(self, method: str = "highs-ds", *, rcond: float | None = None) -> None:
-        if method not in ("highs", "highs-ds", "highs-ipm"):
-            raise ValueError(f"method must be 'highs', 'highs-ds' or 'highs-ipm'; got {method!r}")
+    def __init__(self, method: str = "highspy", *, rcond: float | None = None) -> None:
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}; got {method!r}")
         super().__init__(rcond=rcond)
         self.method = method
 
+    @property
+    def capabilities(self) -> Capabilities:  # type: ignore[override]
+        """Limits honoured; the minimiser is unique only without warm starts (see Notes)."""
+        return Capabilities(
+            honours_limits=True, closed_form=False, equilibrium_rtol=1e-9, limit_atol=1e-9, unique_solution=self.method != "highspy"
+        )
+
     def _solve(self, problem: ForceProblem) -> SolveOutput:
+        solve_instance = self._highspy_solver(problem) if self.method == "highspy" else self._linprog_solver(problem)
+        output = solve_each(problem, solve_instance, equilibrium_rtol=self.capabilities.equilibrium_rtol,
+                            limit_atol=self.capabilities.limit_atol)
+        peak = np.max(np.abs(output.torques), axis=1)
+        output.per_instance["peak"] = peak
+        output.per_instance["objective"] = peak
+        return output
+
+    def _highspy_solver(self, problem: ForceProblem) -> Callable[..., tuple[Array | None, str, dict[str, Any]]]:
+        import highspy
+
+        n_actuators, task_dim = problem.n_actuators, problem.task_dim
+        infinity = highspy.kHighsInf
+        highs = _new_highs()
+        highs.setOptionValue("simplex_strategy", 1)
+        highs.addVars(n_actuators + 1, np.r_[np.full(n_actuators, -infinity), 0.0], np.full(n_actuators + 1, infinity))
+        highs.changeColCost(n_actuators, 1.0)
+        actuators = np.arange(n_actuators, dtype=np.int32)
+        for _ in range(task_dim):  # the equilibrium rows; their coefficients are set per instance
+            highs.addRow(0.0, 0.0, n_actuators, actuators, np.ones(n_actuators))
+        for actuator in range(n_actuators):
+            for sign in (1.0, -1.0):
+                highs.addRow(-infinity, 0.0, 2, np.array([actuator, n_actuators], dtype=np.int32), np.array([sign, -1.0]))
+        optimal = highspy.HighsModelStatus.kOptimal
+
+        def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
+            for column in range(task_dim):
+                for actuator in range(n_actuators):
+                    highs.changeCoeff(column, actuator, float(gamma[actuator, column]))
+                highs.changeRowBounds(column, float(wrench[column]), float(wrench[column]))
+            for actuator in range(n_actuators):
+                low = -infinity if lower is None or np.isneginf(lower[actuator]) else float(lower[actuator])
+                high = infinity if upper is None or np.isposinf(upper[actuator]) else float(upper[actuator])
+                highs.changeColBounds(actuator, low, high)
+            highs.run()
+            model_status = highs.getModelStatus()
+            text = highs.modelStatusToString(model_status)
+            iterations = highs.getInfo().simplex_iteration_count
+            if model_status != optimal:
+                highs.clearSolver()
+                return None, text, {"iterations": iterations}
+            return np.array(highs.getSolution().col_value[:n_actuators]), text, {"iterations": iterations}
+
+        return solve_instance
+
+    def _linprog_solver(self, problem: ForceProblem) -> Callable[..., tuple[Array | None, str, dict[str, Any]]]:
         n_actuators, task_dim = problem.n_actuators, problem.task_dim
         cost = np.zeros(n_actuators + 1)
         cost[-1] = 1.0
@@ -61,7 +144,4 @@ class MinimumPeak(Distributor):
             answer = result.x[:n_actuators] if result.status == 0 else None
             return answer, result.message, {"iterations": getattr(result, "nit", -1)}
 
-        output = solve_each(problem, solve_instance, equilibrium_rtol=self.capabilities.equilibrium_rtol,
-                            limit_atol=self.capabilities.limit_atol)
-        output.per_instance["peak"] = np.max(np.abs(output.torques), axis=1)
-        return output
+        return solve_instance

@@ -39,7 +39,11 @@ def test_batched_call_equals_per_instance_calls(name, rng):
         single = distributors.get(name).distribute(gamma[k], wrench[k], lower, upper)
         assert single.torques.shape == (4,)
         assert single.status == batched.status[k]
-        np.testing.assert_allclose(single.torques, batched.torques[k], rtol=1e-12, atol=1e-12)
+        if caps(name).unique_solution:
+            np.testing.assert_allclose(single.torques, batched.torques[k], rtol=1e-12, atol=1e-12)
+        else:  # another point of the optimal face is fine; the optimum is not
+            np.testing.assert_allclose(single.info["objective"], batched.info["objective"][k], rtol=1e-9, atol=1e-12)
+            assert single.status != Status.OK or single.relative_residual <= caps(name).equilibrium_rtol
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -261,3 +261,19 @@ def test_qp_cvxpy_builds_one_dpp_problem_per_shape_and_reuses_it(rng):
     assert len(distributor._problems) == 1
     (problem, *_), = distributor._problems.values()
     assert problem.is_dcp(dpp=True)
+
+
+@pytest.mark.parametrize("shape", [(4, 2), (6, 3)])
+def test_min_max_warm_started_agrees_with_fresh_linprog(shape, rng):
+    """The in-place updated HiGHS model and scipy's fresh LP per instance: same peaks, same statuses."""
+    gamma, wrench = well_conditioned(rng, 60, *shape)
+    for limits in (None, 1.0):
+        lower = None if limits is None else -limits * np.ones(shape[0])
+        upper = None if limits is None else limits * np.ones(shape[0])
+        warm = distributors.get("min-max").distribute(gamma, wrench, lower, upper)
+        fresh = distributors.get("min-max", method="highs-ds").distribute(gamma, wrench, lower, upper)
+        np.testing.assert_array_equal(warm.status, fresh.status)
+        ok = fresh.ok
+        np.testing.assert_allclose(warm.info["peak"][ok], fresh.info["peak"][ok], rtol=1e-9, atol=1e-12)
+        if limits is not None:
+            assert 0 < ok.sum() < ok.size  # both feasible and infeasible instances were met
