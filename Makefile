@@ -1,5 +1,5 @@
 # Two entry points for a fresh machine; each creates .venv and installs what it needs.
-#   make bench   run the demonstration on the paper's two paths (the full suite comes with the harness)
+#   make bench   run every built-in case through every distributor (bench run --all) and print where the report is
 #   make test    run the test suite
 PYTHON ?= python3
 VENV := .venv
@@ -19,7 +19,7 @@ system-packages:
 	  apt-get update -qq && apt-get install -y -qq chromium >/dev/null; }
 
 bench: $(STAMP)
-	$(VENV)/bin/python -m benchmarks.demo
+	$(VENV)/bin/bench run --all
 
 test: $(STAMP) system-packages
 	$(VENV)/bin/ruff check distributors benchmarks report tests

@@ -184,6 +184,15 @@ def symmetric_limits(n_actuators: int, torque_max: float) -> tuple[Array, Array]
 
 NOT_ORDERED = "needs an ordered trajectory; the points of a grid are not one"
 
+SLOW_PER_INSTANCE = ("qp-osqp", "qp-clarabel", "qp-cvxpy")
+"""Generic per-instance solver paths (0.2–1 ms per instance here) that the large multi-load grids leave out."""
+
+
+def _too_slow_for(instances: int) -> dict[str, str]:
+    reason = (f"a per-instance generic solver path (0.2–1 ms per instance): {instances:,} instances would take minutes; "
+              "it runs on the paths and on paper-workspace, and the same QP runs here through qp, qp-quadprog and qp-daqp")
+    return {name: reason for name in SLOW_PER_INSTANCE}
+
 
 def _paper_path(name: str, direction: str, *, count: int, limited: bool) -> Case:
     mechanism = DualArm2R.paper()
