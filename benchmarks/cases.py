@@ -265,7 +265,7 @@ def _paper_workspace(name: str, *, resolution: int, ring: int | None) -> Case:
         loads=loads,
         load_labels=labels,
         grid_axes=axes,
-        skip={"smooth-qp": NOT_ORDERED},
+        skip={"smooth-qp": NOT_ORDERED, **(_too_slow_for(points.shape[0] * loads.shape[0]) if ring is not None else {})},
     )
 
 
@@ -319,7 +319,7 @@ def cable_grid(resolution: int = 101) -> Case:
         lower=lower,
         upper=upper,
         grid_axes=axes,
-        skip={"smooth-qp": NOT_ORDERED},
+        skip={"smooth-qp": NOT_ORDERED, **_too_slow_for(points.shape[0] * loads.shape[0])},
     )
 
 

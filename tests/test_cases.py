@@ -133,3 +133,17 @@ def test_user_registered_case():
     finally:
         cases.unregister_case("tiny-user-case")
     assert "tiny-user-case" not in cases.case_names()
+
+
+def test_what_each_case_skips_and_why():
+    slow = {"qp-osqp", "qp-clarabel", "qp-cvxpy"}
+    for name in cases.case_names():
+        case = cases.get_case(name)
+        if case.layout == "path":
+            assert case.skip == {}, name
+            continue
+        assert "ordered" in case.skip["smooth-qp"]
+        large = case.count * len(case.loads) > 50_000 and len(case.loads) > 1
+        assert (slow <= set(case.skip)) == large, name
+        for distributor in slow & set(case.skip):
+            assert f"{case.count * len(case.loads):,} instances" in case.skip[distributor]
