@@ -92,12 +92,25 @@ def _validated_weights(weights: Sequence[float] | None) -> tuple[float, ...] | N
 InstanceSolver = Callable[[Array, Array, "Array | None", "Array | None"], tuple["Array | None", str, dict[str, Any]]]
 
 
+def power_of_two(value: float) -> float:
+    """The power of two nearest to ``value`` (1 for 0 or non-finite): scaling by it is exact in floating point."""
+    if not (np.isfinite(value) and value > 0):
+        return 1.0
+    return float(2.0 ** np.round(np.log2(value)))
+
+
+def problem_scales(gamma: Array, wrench: Array) -> tuple[float, float]:
+    """Powers of two (a, b) near max|Γ| and max|w|; τ of (Γ/a, w/b) times b/a is τ of (Γ, w)."""
+    return power_of_two(float(np.abs(gamma).max(initial=0.0))), power_of_two(float(np.abs(wrench).max(initial=0.0)))
+
+
 def solve_each(
     problem: ForceProblem,
     solve_instance: InstanceSolver,
     *,
     equilibrium_rtol: float,
     limit_atol: float,
+    normalise: str = "instance",
 ) -> SolveOutput:
     """Run a per-instance solver over the batch, with checks and statuses.
 
@@ -105,8 +118,19 @@ def solve_each(
     backend's status text, extra per-instance numbers). An exception in one
     instance makes that instance ``FAILED`` with the message kept; the rest of
     the batch goes on.
+
+    Solvers have absolute tolerances, so the data are first brought to unit
+    scale: Γ/a, w/b and the limits times a/b, with a and b powers of two near
+    max|Γ| and max|w| (eq. 7 is homogeneous: Γᵀτ = w ⇔ (Γ/a)ᵀ(aτ/b) = w/b, and
+    the QP and LP objectives scale with τ, so the minimiser is the same). The
+    answer is scaled back, exactly, and checked against the original data.
+    ``normalise`` is 'instance' (each instance its own a, b), 'batch' (one a, b
+    for the whole batch, for solvers that couple instances) or 'none'.
     """
+    if normalise not in ("instance", "batch", "none"):
+        raise ValueError(f"normalise must be 'instance', 'batch' or 'none'; got {normalise!r}")
     size, n_actuators = problem.size, problem.n_actuators
+    batch_scales = problem_scales(problem.gamma, problem.wrench) if normalise == "batch" else (1.0, 1.0)
     torques = np.full((size, n_actuators), np.nan)
     status = np.full(size, Status.OK, dtype=np.int8)
     messages = np.full(size, "", dtype=object)
@@ -116,11 +140,20 @@ def solve_each(
     for k in range(size):
         lower = None if problem.lower is None else problem.lower[k]
         upper = None if problem.upper is None else problem.upper[k]
+        gamma_scale, wrench_scale = problem_scales(problem.gamma[k], problem.wrench[k]) if normalise == "instance" else batch_scales
+        torque_scale = wrench_scale / gamma_scale
         started = time.perf_counter()
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                answer, backend_status, extras = solve_instance(problem.gamma[k], problem.wrench[k], lower, upper)
+                answer, backend_status, extras = solve_instance(
+                    problem.gamma[k] / gamma_scale,
+                    problem.wrench[k] / wrench_scale,
+                    None if lower is None else lower / torque_scale,
+                    None if upper is None else upper / torque_scale,
+                )
+            if answer is not None:
+                answer = np.asarray(answer, dtype=np.float64) * torque_scale
         except Exception as error:  # a backend error must not abort the batch
             wall_time[k] = time.perf_counter() - started
             status[k] = Status.FAILED

@@ -103,4 +103,4 @@ class SmoothQuadraticProgram(Distributor):
             return (np.array(result.x) if solved else None), str(result.info.status), {"iterations": result.info.iter}
 
         return solve_each(problem, solve_instance, equilibrium_rtol=self.capabilities.equilibrium_rtol,
-                          limit_atol=self.capabilities.limit_atol)
+                          limit_atol=self.capabilities.limit_atol, normalise="batch")

@@ -65,7 +65,7 @@ def test_a_solver_exception_fails_one_instance_and_keeps_the_message(rng, monkey
     original = qpsolvers.solve_problem
 
     def flaky(problem, solver, **kwargs):
-        if np.allclose(problem.b, 7.0):
+        if problem.b[0] == problem.b[1]:  # instance 2 (equal components survive the unit scaling)
             raise RuntimeError("backend exploded")
         return original(problem, solver, **kwargs)
 
