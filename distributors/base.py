@@ -233,6 +233,17 @@ class Distributor(abc.ABC):
         torques[status != Status.OK] = np.nan
 
         residual, relative = equilibrium_residuals(problem.gamma, problem.wrench, torques)
+        capabilities = self.capabilities
+        if capabilities.balances_wrench:
+            # the last line of defence: an OK answer that does not balance the wrench is not OK
+            inaccurate = (status == Status.OK) & ~(relative <= capabilities.equilibrium_rtol)
+            if inaccurate.any():
+                for k in np.flatnonzero(inaccurate):
+                    messages[k] = (f"inaccurate: relative equilibrium residual {relative[k]:.3g} > "
+                                   f"{capabilities.equilibrium_rtol:.3g}")
+                status[inaccurate] = Status.FAILED
+                torques[inaccurate] = np.nan
+                residual[inaccurate] = relative[inaccurate] = np.nan
         violation = limit_violations(torques, problem.lower, problem.upper)
         shape = problem.batch_shape
         info = dict(meta)

@@ -238,8 +238,6 @@ class QuadraticProgram(Distributor):
     ``iterations`` (where reported, else -1) and ``wall_time`` (s).
     """
 
-    capabilities = Capabilities(honours_limits=True, closed_form=False, equilibrium_rtol=1e-8, limit_atol=1e-8)
-
     def __init__(
         self,
         solver: str = "quadprog",
@@ -253,6 +251,13 @@ class QuadraticProgram(Distributor):
         self.solver = solver
         self.weights = _validated_weights(weights)
         self.solver_options = dict(solver_options or {})
+
+    @property
+    def capabilities(self) -> Capabilities:  # type: ignore[override]
+        """Limits honoured; equilibrium to the backend's tolerance (:data:`SOLVER_RTOL`)."""
+        return Capabilities(
+            honours_limits=True, closed_form=False, equilibrium_rtol=SOLVER_RTOL.get(self.solver, 1e-9), limit_atol=1e-8
+        )
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         import qpsolvers
@@ -272,8 +277,10 @@ class QuadraticProgram(Distributor):
             text = "solved" if solution.found else f"not solved ({_status_text(extras)})"
             return (solution.x if solution.found else None), text, {"iterations": iterations}
 
-        rtol = SOLVER_RTOL.get(self.solver, 1e-9)
-        return solve_each(problem, solve_instance, equilibrium_rtol=rtol, limit_atol=self.capabilities.limit_atol)
+        capabilities = self.capabilities
+        return solve_each(
+            problem, solve_instance, equilibrium_rtol=capabilities.equilibrium_rtol, limit_atol=capabilities.limit_atol
+        )
 
 
 def _status_text(extras: dict[str, Any]) -> str:

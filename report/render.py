@@ -160,7 +160,10 @@ def _sort_key(value: Any) -> str:
 
 
 def case_table(rows: pd.DataFrame) -> Table:
-    """One row per distributor (combined over loads), best value per column marked among rows that balance the load."""
+    """One row per distributor (combined over loads), best value per column marked among rows that balance the load.
+
+    A column is marked only where the eligible rows differ.
+    """
     columns = [column for column in AGGREGATE if column in rows and rows[column].notna().any()]
     grouped = rows.groupby("distributor", sort=False)
     combined = grouped.agg({column: AGGREGATE[column] for column in columns}).reset_index()
@@ -172,7 +175,8 @@ def case_table(rows: pd.DataFrame) -> Table:
     for column in columns:
         values = combined[column].to_numpy(dtype=float)[eligible]
         values = values[np.isfinite(values)]
-        if values.size and (column in LOWER_IS_BETTER or column in HIGHER_IS_BETTER):
+        # a column where every eligible row ties says nothing: nothing is marked
+        if values.size > 1 and values.min() != values.max() and (column in LOWER_IS_BETTER or column in HIGHER_IS_BETTER):
             best[column] = values.min() if column in LOWER_IS_BETTER else values.max()
     shown = ["distributor", "run_status", *columns]
     table_rows = []

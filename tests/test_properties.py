@@ -49,7 +49,8 @@ def hostile_problems(draw, batch: int = 4):
     limits = draw(st.sampled_from(["none", "box", "one-sided"]))
     lower = upper = None
     if limits != "none":
-        scale = np.abs(wrench).max() / max(np.nanmin(np.abs(np.where(np.isfinite(gamma), gamma, np.nan))), 1e-300)
+        with np.errstate(over="ignore"):
+            scale = np.abs(wrench).max() / max(np.nanmin(np.abs(np.where(np.isfinite(gamma), gamma, np.nan))), 1e-300)
         size = 10.0 ** draw(st.floats(-1, 2)) * min(scale, 1e12)
         upper = np.full((batch, n_actuators), size)
         lower = -upper if limits == "box" else np.full((batch, n_actuators), -np.inf)

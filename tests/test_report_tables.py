@@ -1,0 +1,51 @@
+"""Report tables: best-value marks and number formatting, on hand-made summary rows."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+
+from report.render import case_table, format_value
+
+
+def rows(**columns):
+    base = {"distributor": ["a", "b", "c"], "run_status": ["ran", "ran", "ran"], "load": [0, 0, 0]}
+    return pd.DataFrame({**base, **columns})
+
+
+def marks(table, heading):
+    column = table.headings.index(heading)
+    return [row[column].best for row in table.rows]
+
+
+def test_best_is_the_smallest_among_rows_that_balance():
+    table = case_table(rows(peak_torque=[2.0, 1.5, 0.5], max_relative_residual=[1e-16, 1e-15, 0.3], OK=[10, 10, 10]))
+    assert marks(table, "peak |τ|") == [False, True, False]  # c has the smallest peak but does not balance
+    assert marks(table, "OK") == [False, False, False]  # every row ties: nothing marked
+    assert marks(table, "max rel. residual") == [True, False, False]
+
+
+def test_failed_and_skipped_rows_are_never_best():
+    frame = rows(peak_torque=[2.0, float("nan"), 3.0], OK=[5, 0, 4])
+    frame.loc[1, "run_status"] = "failed"
+    table = case_table(frame)
+    assert marks(table, "peak |τ|") == [True, False, False]
+    assert marks(table, "OK") == [True, False, False]
+
+
+def test_loads_combine_by_the_declared_rule():
+    frame = pd.DataFrame({
+        "distributor": ["a", "a"], "run_status": ["ran", "ran"], "load": [0, 1],
+        "peak_torque": [1.0, 3.0], "rms_torque": [1.0, 2.0], "OK": [4, 5],
+    })
+    table = case_table(frame)
+    row = {heading: cell.text for heading, cell in zip(table.headings, table.rows[0])}
+    assert row["peak |τ|"] == "3" and row["RMS τ"] == "1.5" and row["OK"] == "9"
+
+
+def test_format_value():
+    assert format_value(float("nan")) == "–" and format_value(None) == "–"
+    assert format_value(3) == "3" and format_value(2.0) == "2"
+    assert format_value(math.pi) == "3.142" and format_value(1.23456e-12) == "1.235e-12"
+    assert format_value("<b>") == "<b>"  # escaping is the template's job, tested in the browser
