@@ -17,7 +17,7 @@ from scipy.optimize import linprog
 
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.problem import Array, ForceProblem
-from distributors.qp import solve_each
+from distributors.qp import DEFAULT_TIME_LIMIT, solve_each, validated_time_limit
 
 METHODS = ("highspy", "highs", "highs-ds", "highs-ipm")
 
@@ -53,6 +53,8 @@ class MinimumPeak(Distributor):
         basis — about 30× faster than building the LP afresh. 'highs',
         'highs-ds' (dual simplex) or 'highs-ipm': a fresh LP per instance
         through ``scipy.optimize.linprog``.
+    time_limit : float, optional
+        Seconds per instance before it is stopped as ``FAILED`` ("timeout").
     rcond : float, optional
         Rank threshold of Γ (see :class:`Distributor`).
 
@@ -66,11 +68,14 @@ class MinimumPeak(Distributor):
     Repeated calls on the same batch are bitwise identical.
     """
 
-    def __init__(self, method: str = "highspy", *, rcond: float | None = None) -> None:
+    def __init__(
+        self, method: str = "highspy", *, time_limit: float | None = DEFAULT_TIME_LIMIT, rcond: float | None = None
+    ) -> None:
         if method not in METHODS:
             raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}; got {method!r}")
         super().__init__(rcond=rcond)
         self.method = method
+        self.time_limit = validated_time_limit(time_limit)
 
     @property
     def capabilities(self) -> Capabilities:  # type: ignore[override]
@@ -81,8 +86,13 @@ class MinimumPeak(Distributor):
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         solve_instance = self._highspy_solver(problem) if self.method == "highspy" else self._linprog_solver(problem)
-        output = solve_each(problem, solve_instance, equilibrium_rtol=self.capabilities.equilibrium_rtol,
-                            limit_atol=self.capabilities.limit_atol)
+        output = solve_each(
+            problem,
+            solve_instance,
+            equilibrium_rtol=self.capabilities.equilibrium_rtol,
+            limit_atol=self.capabilities.limit_atol,
+            time_limit=self.time_limit,
+        )
         peak = np.max(np.abs(output.torques), axis=1)
         output.per_instance["peak"] = peak
         output.per_instance["objective"] = peak
@@ -139,8 +149,7 @@ class MinimumPeak(Distributor):
             high = np.full(n_actuators, np.inf) if upper is None else upper
             bounds = [(None if np.isinf(a) else a, None if np.isinf(b) else b) for a, b in zip(low, high)]
             bounds.append((0.0, None))
-            result = linprog(cost, A_ub=peak_rows, b_ub=peak_bounds, A_eq=equality, b_eq=wrench,
-                             bounds=bounds, method=self.method)
+            result = linprog(cost, A_ub=peak_rows, b_ub=peak_bounds, A_eq=equality, b_eq=wrench, bounds=bounds, method=self.method)
             answer = result.x[:n_actuators] if result.status == 0 else None
             return answer, result.message, {"iterations": getattr(result, "nit", -1)}
 

@@ -15,9 +15,12 @@ limits are infeasible (``INFEASIBLE``) or the backend failed (``FAILED``).
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -26,7 +29,40 @@ from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.distribution import Status
 from distributors.errors import SolverNotAvailableError
 from distributors.problem import Array, ForceProblem
-from distributors.verification import box_feasible, check_answer
+from distributors.verification import box_feasible, check_answer, power_of_two, qp_optimality
+
+DEFAULT_TIME_LIMIT = 10.0
+"""Seconds one instance may take before it is stopped and recorded as FAILED ("timeout")."""
+
+
+class InstanceTimeout(Exception):
+    """Raised inside a solver call that ran past its time limit."""
+
+
+@contextlib.contextmanager
+def deadline(seconds: float | None) -> Iterator[None]:
+    """Interrupt the block with :class:`InstanceTimeout` after ``seconds`` (main thread, POSIX).
+
+    A solver stuck in C code is interrupted when it next returns to Python;
+    elsewhere (other threads, no SIGALRM) nothing is interrupted and the
+    caller's after-the-fact check of the wall time applies alone.
+    """
+    usable = seconds is not None and hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
+    if not usable:
+        yield
+        return
+
+    def expire(signum: int, frame: Any) -> None:
+        raise InstanceTimeout(f"timeout: no answer within {seconds:g} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
 
 SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
     "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polishing": True, "max_iter": 200_000},
@@ -38,6 +74,9 @@ SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
 }
 """Settings per qpsolvers backend, chosen for accurate answers (OSQP's
 defaults are off by about 1e-2 on these problems)."""
+
+NATIVE_TIME_LIMIT: dict[str, str] = {"osqp": "time_limit", "clarabel": "time_limit", "highs": "time_limit"}
+"""Backends with their own time limit, and the name of its setting: they stop even inside C code."""
 
 SOLVER_RTOL: dict[str, float] = {"osqp": 1e-8, "clarabel": 1e-8, "proxqp": 1e-8, "piqp": 1e-8, "scs": 1e-6, "highs": 1e-8}
 """Relative equilibrium tolerance each backend is held to (exact active-set
@@ -80,6 +119,21 @@ def _diagonal_weights(weights: Sequence[float] | None, n_actuators: int) -> Arra
     return np.asarray(weights, dtype=np.float64)
 
 
+def validated_time_limit(time_limit: float | None) -> float | None:
+    if time_limit is None:
+        return None
+    if not (isinstance(time_limit, int | float) and np.isfinite(time_limit) and time_limit > 0):
+        raise ValueError(f"time_limit must be a positive number of seconds or None; got {time_limit!r}")
+    return float(time_limit)
+
+
+def _kkt_check(diagonal: Array) -> Callable[[Array, Array, Array | None, Array | None], str]:
+    def check(gamma: Array, torques: Array, lower: Array | None, upper: Array | None) -> str:
+        return qp_optimality(gamma, torques, diagonal, lower, upper)
+
+    return check
+
+
 def _validated_weights(weights: Sequence[float] | None) -> tuple[float, ...] | None:
     if weights is None:
         return None
@@ -92,16 +146,10 @@ def _validated_weights(weights: Sequence[float] | None) -> tuple[float, ...] | N
 InstanceSolver = Callable[[Array, Array, "Array | None", "Array | None"], tuple["Array | None", str, dict[str, Any]]]
 
 
-def power_of_two(value: float) -> float:
-    """The power of two nearest to ``value`` (1 for 0 or non-finite): scaling by it is exact in floating point."""
-    if not (np.isfinite(value) and value > 0):
-        return 1.0
-    return float(2.0 ** np.round(np.log2(value)))
-
-
 def problem_scales(gamma: Array, wrench: Array) -> tuple[float, float]:
     """Powers of two (a, b) near max|Γ| and max|w|; τ of (Γ/a, w/b) times b/a is τ of (Γ, w)."""
     return power_of_two(float(np.abs(gamma).max(initial=0.0))), power_of_two(float(np.abs(wrench).max(initial=0.0)))
+
 
 
 def solve_each(
@@ -111,6 +159,8 @@ def solve_each(
     equilibrium_rtol: float,
     limit_atol: float,
     normalise: str = "instance",
+    time_limit: float | None = DEFAULT_TIME_LIMIT,
+    optimality: Callable[[Array, Array, Array | None, Array | None], str] | None = None,
 ) -> SolveOutput:
     """Run a per-instance solver over the batch, with checks and statuses.
 
@@ -126,6 +176,15 @@ def solve_each(
     answer is scaled back, exactly, and checked against the original data.
     ``normalise`` is 'instance' (each instance its own a, b), 'batch' (one a, b
     for the whole batch, for solvers that couple instances) or 'none'.
+
+    An instance that runs past ``time_limit`` seconds is stopped where it can
+    be (see :func:`deadline`) and is ``FAILED`` ("timeout") in any case.
+    ``optimality(gamma, tau, lower, upper)``, if given, re-checks optimality
+    (e.g. the KKT conditions) of an answer that passed the equilibrium and
+    limit checks; a non-empty message makes it ``FAILED``.
+
+    ``info['claimed_solved']`` says per instance whether the backend returned
+    an answer as solved, so that "correct when it said solved" can be counted.
     """
     if normalise not in ("instance", "batch", "none"):
         raise ValueError(f"normalise must be 'instance', 'batch' or 'none'; got {normalise!r}")
@@ -137,6 +196,7 @@ def solve_each(
     solver_status = np.full(size, "", dtype=object)
     wall_time = np.full(size, np.nan)
     iterations = np.full(size, -1, dtype=np.int64)
+    claimed = np.zeros(size, dtype=bool)
     for k in range(size):
         lower = None if problem.lower is None else problem.lower[k]
         upper = None if problem.upper is None else problem.upper[k]
@@ -144,7 +204,7 @@ def solve_each(
         torque_scale = wrench_scale / gamma_scale
         started = time.perf_counter()
         try:
-            with warnings.catch_warnings():
+            with warnings.catch_warnings(), deadline(time_limit):
                 warnings.simplefilter("ignore")
                 answer, backend_status, extras = solve_instance(
                     problem.gamma[k] / gamma_scale,
@@ -157,15 +217,32 @@ def solve_each(
         except Exception as error:  # a backend error must not abort the batch
             wall_time[k] = time.perf_counter() - started
             status[k] = Status.FAILED
-            messages[k] = f"{type(error).__name__}: {error}"
+            messages[k] = str(error) if isinstance(error, InstanceTimeout) else f"{type(error).__name__}: {error}"
             continue
         wall_time[k] = time.perf_counter() - started
         solver_status[k] = backend_status
         iterations[k] = _as_count(extras.get("iterations"))
+        claimed[k] = answer is not None
+        if time_limit is not None and wall_time[k] > time_limit:
+            status[k] = Status.FAILED
+            messages[k] = f"timeout: {wall_time[k]:.3g} s > {time_limit:g} s (solver status: {backend_status})"
+            continue
         problem_text = check_answer(
-            problem.gamma[k], problem.wrench[k], lower, upper, answer,
-            equilibrium_rtol=equilibrium_rtol, limit_atol=limit_atol,
+            problem.gamma[k],
+            problem.wrench[k],
+            lower,
+            upper,
+            answer,
+            equilibrium_rtol=equilibrium_rtol,
+            limit_atol=limit_atol,
         )
+        if not problem_text and optimality is not None:
+            assert answer is not None
+            optimality_text = optimality(problem.gamma[k], answer, lower, upper)
+            if optimality_text:
+                status[k] = Status.FAILED
+                messages[k] = f"{optimality_text} (solver status: {backend_status})"
+                continue
         if not problem_text:
             torques[k] = answer
             continue
@@ -181,7 +258,7 @@ def solve_each(
         torques=torques,
         status=status,
         messages=messages,
-        per_instance={"solver_status": solver_status, "wall_time": wall_time, "iterations": iterations},
+        per_instance={"solver_status": solver_status, "wall_time": wall_time, "iterations": iterations, "claimed_solved": claimed},
     )
 
 
@@ -229,6 +306,9 @@ class QuadraticProgram(Distributor):
         Positive diagonal of W. Default: all ones.
     solver_options : dict, optional
         Extra keyword arguments for the backend; they override the defaults.
+    time_limit : float, optional
+        Seconds per instance before it is stopped as ``FAILED`` ("timeout");
+        None for no limit.
     rcond : float, optional
         Rank threshold of Γ (see :class:`Distributor`).
 
@@ -244,6 +324,7 @@ class QuadraticProgram(Distributor):
         *,
         weights: Sequence[float] | None = None,
         solver_options: dict[str, Any] | None = None,
+        time_limit: float | None = DEFAULT_TIME_LIMIT,
         rcond: float | None = None,
     ) -> None:
         require_qpsolvers_backend(solver)
@@ -251,6 +332,7 @@ class QuadraticProgram(Distributor):
         self.solver = solver
         self.weights = _validated_weights(weights)
         self.solver_options = dict(solver_options or {})
+        self.time_limit = validated_time_limit(time_limit)
 
     @property
     def capabilities(self) -> Capabilities:  # type: ignore[override]
@@ -263,9 +345,12 @@ class QuadraticProgram(Distributor):
         import qpsolvers
 
         n_actuators = problem.n_actuators
-        cost = np.diag(_diagonal_weights(self.weights, n_actuators))
+        diagonal = _diagonal_weights(self.weights, n_actuators)
+        cost = np.diag(diagonal)
         linear = np.zeros(n_actuators)
         settings = {**SOLVER_SETTINGS.get(self.solver, {}), **self.solver_options}
+        if self.time_limit is not None and self.solver in NATIVE_TIME_LIMIT:
+            settings.setdefault(NATIVE_TIME_LIMIT[self.solver], self.time_limit)
 
         def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
             inequality, bound = finite_bounds_as_inequalities(lower, upper, n_actuators)
@@ -279,7 +364,12 @@ class QuadraticProgram(Distributor):
 
         capabilities = self.capabilities
         return solve_each(
-            problem, solve_instance, equilibrium_rtol=capabilities.equilibrium_rtol, limit_atol=capabilities.limit_atol
+            problem,
+            solve_instance,
+            equilibrium_rtol=capabilities.equilibrium_rtol,
+            limit_atol=capabilities.limit_atol,
+            time_limit=self.time_limit,
+            optimality=_kkt_check(diagonal),
         )
 
 
@@ -313,6 +403,9 @@ class CvxpyQuadraticProgram(Distributor):
         Positive diagonal of W. Default: all ones.
     solver_options : dict, optional
         Extra keyword arguments for ``Problem.solve``.
+    time_limit : float, optional
+        Seconds per instance before it is stopped as ``FAILED`` ("timeout");
+        None for no limit.
     rcond : float, optional
         Rank threshold of Γ (see :class:`Distributor`).
     """
@@ -325,6 +418,7 @@ class CvxpyQuadraticProgram(Distributor):
         *,
         weights: Sequence[float] | None = None,
         solver_options: dict[str, Any] | None = None,
+        time_limit: float | None = DEFAULT_TIME_LIMIT,
         rcond: float | None = None,
     ) -> None:
         import cvxpy
@@ -339,6 +433,7 @@ class CvxpyQuadraticProgram(Distributor):
         self.solver = solver
         self.weights = _validated_weights(weights)
         self.solver_options = dict(solver_options or {})
+        self.time_limit = validated_time_limit(time_limit)
         self._problems: dict[tuple, tuple] = {}
 
     def _build(self, n_actuators: int, task_dim: int, lower_mask: tuple[bool, ...], upper_mask: tuple[bool, ...]):
@@ -370,6 +465,8 @@ class CvxpyQuadraticProgram(Distributor):
 
         n_actuators, task_dim = problem.n_actuators, problem.task_dim
         settings = {**CVXPY_SETTINGS.get(self.solver, {}), **self.solver_options}
+        if self.time_limit is not None and self.solver == "CLARABEL":
+            settings.setdefault("time_limit", self.time_limit)
 
         def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
             lower_mask = tuple(bool(x) for x in (np.isfinite(lower) if lower is not None else np.zeros(n_actuators, bool)))
@@ -391,4 +488,11 @@ class CvxpyQuadraticProgram(Distributor):
             iterations = getattr(qp.solver_stats, "num_iters", None)
             return (torques.value if found else None), str(qp.status), {"iterations": iterations}
 
-        return solve_each(problem, solve_instance, equilibrium_rtol=1e-8, limit_atol=self.capabilities.limit_atol)
+        return solve_each(
+            problem,
+            solve_instance,
+            equilibrium_rtol=1e-8,
+            limit_atol=self.capabilities.limit_atol,
+            time_limit=self.time_limit,
+            optimality=_kkt_check(_diagonal_weights(self.weights, n_actuators)),
+        )

@@ -19,7 +19,7 @@ import scipy.sparse as sparse
 
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.problem import Array, ForceProblem
-from distributors.qp import solve_each
+from distributors.qp import DEFAULT_TIME_LIMIT, solve_each, validated_time_limit
 
 OSQP_SETTINGS: dict[str, Any] = {
     "eps_abs": 1e-10,
@@ -57,6 +57,9 @@ class SmoothQuadraticProgram(Distributor):
     ----------
     smoothing : float
         λ ≥ 0.
+    time_limit : float, optional
+        Seconds per instance before it is stopped as ``FAILED`` ("timeout");
+        None for no limit.
     rcond : float, optional
         Rank threshold of Γ (see :class:`Distributor`).
     """
@@ -65,11 +68,14 @@ class SmoothQuadraticProgram(Distributor):
         honours_limits=True, needs_ordered_batch=True, closed_form=False, equilibrium_rtol=1e-8, limit_atol=1e-8
     )
 
-    def __init__(self, smoothing: float = 1.0, *, rcond: float | None = None) -> None:
+    def __init__(
+        self, smoothing: float = 1.0, *, time_limit: float | None = DEFAULT_TIME_LIMIT, rcond: float | None = None
+    ) -> None:
         if not np.isfinite(smoothing) or smoothing < 0:
             raise ValueError(f"smoothing must be a finite number >= 0; got {smoothing!r}")
         super().__init__(rcond=rcond)
         self.smoothing = float(smoothing)
+        self.time_limit = validated_time_limit(time_limit)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         import osqp
@@ -91,7 +97,8 @@ class SmoothQuadraticProgram(Distributor):
             linear = np.zeros(n_actuators) if previous is None else -2.0 * self.smoothing * previous
             if state["solver"] is None:
                 solver = osqp.OSQP()
-                solver.setup(hessian, linear, _constraint_matrix(gamma), low, high, **OSQP_SETTINGS)
+                settings = dict(OSQP_SETTINGS, time_limit=self.time_limit or 0.0)
+                solver.setup(hessian, linear, _constraint_matrix(gamma), low, high, **settings)
                 state["solver"] = solver
             else:
                 solver = state["solver"]
@@ -102,5 +109,11 @@ class SmoothQuadraticProgram(Distributor):
                 state["previous"] = np.array(result.x)
             return (np.array(result.x) if solved else None), str(result.info.status), {"iterations": result.info.iter}
 
-        return solve_each(problem, solve_instance, equilibrium_rtol=self.capabilities.equilibrium_rtol,
-                          limit_atol=self.capabilities.limit_atol, normalise="batch")
+        return solve_each(
+            problem,
+            solve_instance,
+            equilibrium_rtol=self.capabilities.equilibrium_rtol,
+            limit_atol=self.capabilities.limit_atol,
+            normalise="batch",
+            time_limit=self.time_limit,
+        )

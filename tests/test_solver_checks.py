@@ -1,0 +1,92 @@
+"""Solvers are judged by the problem data: time limits, KKT re-checks, and what they claimed."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+import qpsolvers
+from conftest import well_conditioned
+
+import distributors
+from distributors import Status
+from distributors.problem import prepare_problem
+from distributors.qp import solve_each
+from distributors.verification import qp_optimality
+
+
+def test_a_hanging_solver_is_stopped_and_recorded_as_timeout(rng, monkeypatch):
+    gamma, wrench = well_conditioned(rng, 4, 4, 2)
+    wrench[1] = [3.0, 3.0]
+    original = qpsolvers.solve_problem
+
+    def hangs(problem, solver, **kwargs):
+        if problem.b[0] == problem.b[1]:  # instance 1
+            time.sleep(60)
+        return original(problem, solver, **kwargs)
+
+    monkeypatch.setattr(qpsolvers, "solve_problem", hangs)
+    result = distributors.get("qp", time_limit=0.3).distribute(gamma, wrench)
+    np.testing.assert_array_equal(result.status, [Status.OK, Status.FAILED, Status.OK, Status.OK])
+    assert result.messages[1].startswith("timeout")
+    assert not result.info["claimed_solved"][1]
+
+
+def test_a_slow_answer_past_the_limit_is_a_timeout_even_if_it_is_right():
+    problem = prepare_problem(np.array([[1.0], [1.0]]), np.array([2.0]))
+
+    def slow_but_right(gamma, wrench, lower, upper):
+        started = time.perf_counter()
+        while time.perf_counter() - started < 0.05:  # busy, so that no signal is needed to notice
+            pass
+        return np.array([0.5, 0.5]) * wrench[0] / gamma[0, 0], "solved", {}
+
+    output = solve_each(problem, slow_but_right, equilibrium_rtol=1e-9, limit_atol=1e-9, time_limit=0.01, normalise="none")
+    assert output.status[0] == Status.FAILED and output.messages[0].startswith("timeout")
+    relaxed = solve_each(problem, slow_but_right, equilibrium_rtol=1e-9, limit_atol=1e-9, time_limit=None, normalise="none")
+    assert relaxed.status[0] == Status.OK
+    np.testing.assert_allclose(relaxed.torques[0], [1.0, 1.0])
+
+
+def null_space(matrix):
+    _, _, vt = np.linalg.svd(matrix)
+    return vt[matrix.shape[0]:].T
+
+
+def test_a_balanced_but_not_optimal_answer_fails_the_kkt_check(rng, monkeypatch):
+    gamma, wrench = well_conditioned(rng, 3, 4, 2)
+    original = qpsolvers.solve_problem
+
+    def suboptimal(problem, solver, **kwargs):
+        solution = original(problem, solver, **kwargs)
+        solution.x = solution.x + 0.1 * null_space(problem.A)[:, 0]  # still Γᵀτ = w
+        return solution
+
+    monkeypatch.setattr(qpsolvers, "solve_problem", suboptimal)
+    result = distributors.get("qp").distribute(gamma, wrench)
+    assert np.all(result.status == Status.FAILED)
+    assert all("not optimal" in message for message in result.messages)
+    assert result.info["claimed_solved"].all()
+
+
+def test_kkt_check_by_hand():
+    # min ½‖τ‖² s.t. τ1 + τ2 + τ3 = 3 with τ1 ≤ 0.5: τ = (0.5, 1.25, 1.25), λ = 1.25, ν1 = 0.5 − 1.25 < 0 at the upper limit
+    gamma, weights = np.ones((3, 1)), np.ones(3)
+    optimum = np.array([0.5, 1.25, 1.25])
+    upper = np.array([0.5, np.inf, np.inf])
+    assert qp_optimality(gamma, optimum, weights, None, upper) == ""
+    # the same point against a *lower* limit of 0.5 is not optimal: the optimum (1, 1, 1) is inside
+    lower = np.array([0.5, -np.inf, -np.inf])
+    assert "wrong sign" in qp_optimality(gamma, optimum, weights, lower, None)
+    assert "stationarity" in qp_optimality(gamma, np.array([1.5, 1.0, 0.5]), weights, None, None)
+    assert qp_optimality(gamma, np.ones(3), weights, None, None) == ""
+
+
+@pytest.mark.parametrize("name", ["qp-quadprog", "qp-daqp", "qp-osqp", "qp-clarabel", "qp-cvxpy"])
+def test_kkt_check_raises_no_false_alarm_with_active_limits(name, rng):
+    gamma, wrench = well_conditioned(rng, 100, 4, 2)
+    result = distributors.get(name).distribute(gamma, wrench, -0.6, 0.6)
+    assert not any("not optimal" in message for message in result.messages)
+    active = np.isclose(np.abs(result.torques[result.ok]), 0.6).any(axis=1)
+    assert active.sum() >= 3 and (result.status == Status.INFEASIBLE).any()
