@@ -227,6 +227,8 @@ def point_frame(prepared: PreparedCase, name: str, load_index: int, result: Dist
     columns["static_distance"] = analysis.nearest_static
     columns["kinematic_distance"] = analysis.nearest_kinematic
     columns["singularity"] = analysis.kind
+    claimed = result.info.get("claimed_solved")
+    columns["solver_claimed"] = np.full(case.count, "", dtype=object) if claimed is None else np.where(claimed, "yes", "no")
     columns["message"] = result.messages
     return pd.DataFrame(columns)
 
@@ -255,6 +257,14 @@ def summary_row(
         "message": outcome.message,
     }
     row.update(result.status_counts())
+    row["timeouts"] = int(sum(str(message).startswith("timeout") for message in result.messages))
+    claimed = result.info.get("claimed_solved")
+    if claimed is None:
+        row["claimed_solved"], row["correct_when_claimed"] = np.nan, np.nan
+    else:
+        claimed = np.asarray(claimed, dtype=bool)
+        row["claimed_solved"] = int(claimed.sum())
+        row["correct_when_claimed"] = float((claimed & result.ok).sum() / claimed.sum()) if claimed.any() else np.nan
     torques = np.where(result.ok[:, None], result.torques, np.nan)
     row.update(metrics.magnitude(torques))
     ok_residual = result.residual[result.ok]
@@ -494,6 +504,9 @@ SUMMARY_COLUMNS = [
     "run_status",
     "message",
     *[status.name for status in Status],
+    "timeouts",
+    "claimed_solved",
+    "correct_when_claimed",
     "peak_torque",
     "rms_torque",
     "mean_norm2",

@@ -54,6 +54,7 @@ AGGREGATE = {
     "INFEASIBLE": "sum",
     "INVALID": "sum",
     "FAILED": "sum",
+    "timeouts": "sum",
     "peak_torque": "max",
     "rms_torque": "mean",
     "mean_norm2": "mean",
@@ -85,6 +86,7 @@ HEADINGS = {
     "INFEASIBLE": "infeasible",
     "INVALID": "invalid",
     "FAILED": "failed",
+    "timeouts": "timeouts",
     "peak_torque": "peak |τ|",
     "rms_torque": "RMS τ",
     "mean_norm2": "mean ‖τ‖₂",
@@ -202,6 +204,35 @@ def frame_table(frame: pd.DataFrame, columns: list[str], headings: list[str] | N
         [Cell(format_value(record[column]), _sort_key(record[column])) for column in columns] for record in frame.to_dict("records")
     ]
     return Table(headings or columns, rows)
+
+
+def reliability_table(summary: pd.DataFrame) -> Table | None:
+    """Per solver-backed distributor over the whole run: success rate and "correct when it said solved".
+
+    Success: OK, or INFEASIBLE (a proven verdict), over the instances that
+    reached the solver (not INVALID or SINGULAR). "Said solved" counts the
+    instances the backend returned as solved; "correct when it said solved"
+    is the share of those that passed the re-check (equilibrium, limits, KKT).
+    """
+    if "claimed_solved" not in summary:
+        return None
+    rows = summary[(summary["run_status"] == "ran") & summary["claimed_solved"].notna()]
+    if rows.empty:
+        return None
+    records = []
+    for name, group in rows.groupby("distributor", sort=False):
+        reached = int((group["points"] - group["INVALID"] - group["SINGULAR"]).sum())
+        said = int(group["claimed_solved"].sum())
+        correct = float((group["claimed_solved"] * group["correct_when_claimed"].fillna(0)).sum())
+        records.append({
+            "distributor": name, "reached": reached, "OK": int(group["OK"].sum()), "INFEASIBLE": int(group["INFEASIBLE"].sum()),
+            "FAILED": int(group["FAILED"].sum()), "timeouts": int(group["timeouts"].sum()),
+            "success": (group["OK"].sum() + group["INFEASIBLE"].sum()) / reached if reached else np.nan,
+            "said_solved": said, "correct_when_said": correct / said if said else np.nan,
+        })
+    frame = pd.DataFrame(records)
+    return frame_table(frame, list(frame.columns), ["distributor", "instances reaching the solver", "OK", "infeasible", "failed",
+                                                     "timeouts", "success rate", "said solved", "correct when it said solved"])
 
 
 def _read_points(folder: Path, case: str, distributor: str) -> pd.DataFrame | None:
@@ -349,6 +380,7 @@ def render_run(folder: str | os.PathLike[str]) -> Path:
         if not instance_failures.empty
         else None,
         balanced=BALANCED,
+        reliability=reliability_table(summary),
     )
     target = folder / "report.html"
     handle, temporary = tempfile.mkstemp(dir=folder, prefix=".report.", suffix=".tmp")

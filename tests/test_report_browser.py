@@ -112,3 +112,11 @@ def test_summary_csv_matches_the_page(page, small_run):
     text = table.inner_text()
     for value in frame.query("case == 'paper-vertical' and distributor == 'mu2'")["peak_torque"]:
         assert f"{value:.4g}" in text
+
+
+def test_solver_reliability_table(page, small_run):
+    table = page.locator("#reliability-table")
+    names = set(table.locator("tbody tr td:first-child").all_inner_texts())
+    assert {"qp", "min-max", "smooth-qp"} <= names and "mu" not in names
+    headings = table.locator("thead th").all_inner_texts()
+    assert "correct when it said solved" in headings and "success rate" in headings

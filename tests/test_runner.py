@@ -170,3 +170,15 @@ def test_usage_errors_come_before_any_work(tmp_path):
 def test_run_ids_do_not_collide(tmp_path):
     folders = {create_run_folder(tmp_path).name for _ in range(20)}
     assert len(folders) == 20
+
+
+def test_what_solvers_claimed_is_kept(small_run):
+    summary = small_run.summary.set_index(["case", "distributor"])
+    for name in ("qp", "min-max", "smooth-qp"):
+        row = summary.loc[("paper-horizontal", name)]
+        assert row["claimed_solved"] == row["OK"] and row["correct_when_claimed"] == 1.0
+        frame = points(small_run, "paper-horizontal", name)
+        assert set(frame["solver_claimed"].dropna()) <= {"yes", "no"}
+        assert (frame["solver_claimed"] == "yes").sum() == row["claimed_solved"]
+    assert np.isnan(summary.loc[("paper-horizontal", "mu"), "claimed_solved"])
+    assert (small_run.summary["timeouts"].fillna(0) == 0).all()
