@@ -16,7 +16,7 @@ import distributors
 from benchmarks.case_files import CaseFileError, load_case_file
 from benchmarks.cases import Case, UnknownCaseError, case_names, describe_case, get_case
 from benchmarks.results_io import OutputError
-from benchmarks.runner import run
+from benchmarks.runner import read_manifest, run
 
 EXIT_OK, EXIT_NOTHING_RAN, EXIT_USAGE = 0, 1, 2
 
@@ -59,17 +59,30 @@ def _check_distributors(names: Sequence[str] | None) -> list[str] | None:
 
 def command_run(arguments: argparse.Namespace) -> int:
     """``bench run``: run the cases, write the results and the report, print where they are."""
-    cases = _resolve_targets(arguments.targets, arguments.all)
-    names = _check_distributors(arguments.distributors)
+    if arguments.resume is not None:
+        if arguments.targets or arguments.all or arguments.distributors or arguments.run_id:
+            raise UsageError("--resume RUN_ID takes the cases and distributors from the run's manifest; give nothing else")
+        manifest = read_manifest(Path(arguments.output) / arguments.resume)
+        targets = manifest.get("targets")
+        if not targets:
+            raise UsageError(f"run {arguments.resume!r} does not record what its cases were made from; it cannot be resumed")
+        cases = _resolve_targets([] if targets == ["--all"] else targets, targets == ["--all"])
+        names, run_id, resume = list(manifest["distributors"]), arguments.resume, True
+    else:
+        cases = _resolve_targets(arguments.targets, arguments.all)
+        names, run_id, resume = _check_distributors(arguments.distributors), arguments.run_id, False
+        targets = ["--all"] if arguments.all else list(arguments.targets)
     quiet = arguments.quiet
     log = None if quiet else (lambda line: print(line, file=sys.stderr))
     summary = run(
         cases,
         names,
         output_root=arguments.output,
-        run_id=arguments.run_id,
+        run_id=run_id,
+        resume=resume,
         progress=False if quiet else None,
         command=["bench", *arguments.argv],
+        targets=targets,
         log=log,
     )
     print(f"results: {summary.folder}")
@@ -124,6 +137,9 @@ def build_parser() -> argparse.ArgumentParser:
     run_parser.add_argument("--distributors", nargs="+", metavar="NAME", help="distributors to run (default: all)")
     run_parser.add_argument("--output", default="results", help="folder that receives the run folder (default: results)")
     run_parser.add_argument("--run-id", help="name of the run folder (default: UTC time and a random suffix)")
+    run_parser.add_argument(
+        "--resume", metavar="RUN_ID", help="complete an interrupted run (its cases and distributors come from its manifest)"
+    )
     run_parser.add_argument("--no-report", action="store_true", help="do not render report.html")
     run_parser.add_argument("--quiet", action="store_true", help="no progress bar and no per-case lines")
     run_parser.set_defaults(handler=command_run)

@@ -15,6 +15,8 @@ Layout of ``<output>/<run-id>/`` (the README documents every column):
 from __future__ import annotations
 
 import datetime as dt
+import gzip
+import io
 import json
 import math
 import os
@@ -93,13 +95,25 @@ def _atomic(path: Path, write: Any) -> None:
 
 
 def write_csv(frame: pd.DataFrame, path: Path) -> None:
-    """Write ``frame`` to ``path`` atomically (gzip if the name ends in .gz, reproducible bytes).
+    """Write ``frame`` to ``path`` atomically (gzip if the name ends in .gz).
 
     Floats are written in full (shortest round-trip) precision, so that
-    anything recomputed from the files matches the run exactly.
+    anything recomputed from the files matches the run exactly. The gzip
+    header holds no name and no time, so equal tables give equal bytes.
     """
-    compression = {"method": "gzip", "compresslevel": 6, "mtime": 0} if path.name.endswith(".gz") else None
-    _atomic(path, lambda temporary: frame.to_csv(temporary, index=False, compression=compression))
+
+    def write(temporary: Path) -> None:
+        if not path.name.endswith(".gz"):
+            frame.to_csv(temporary, index=False)
+            return
+        with (
+            open(temporary, "wb") as raw,
+            gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0, compresslevel=6) as compressed,
+            io.TextIOWrapper(compressed, encoding="utf-8", newline="") as text,
+        ):
+            frame.to_csv(text, index=False)
+
+    _atomic(path, write)
 
 
 def write_json(data: Any, path: Path) -> None:

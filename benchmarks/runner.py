@@ -8,6 +8,7 @@ ordered trajectory, on a grid) is *skipped*: a summary row says why.
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 import time
@@ -27,7 +28,7 @@ from benchmarks.claims import evaluate_claims
 from benchmarks.manifest import build_manifest, now
 from benchmarks.mechanisms import Kinematics, SingularityAnalysis, analyse_singularities, crossings
 from benchmarks.mechanisms.singularities import Crossing
-from benchmarks.results_io import check_name, create_run_folder, write_csv, write_json
+from benchmarks.results_io import OutputError, check_name, create_run_folder, write_csv, write_json
 from distributors import Distribution, Status
 from distributors.primary_sets import basic_solutions, primary_sets
 from distributors.problem import Array
@@ -353,17 +354,117 @@ def _show_progress(progress: bool | None) -> bool:
     return sys.stderr.isatty() if progress is None else progress
 
 
+def _skipped_rows(case: Case, name: str, reason: str) -> list[dict[str, Any]]:
+    return [
+        {
+            "case": case.name,
+            "distributor": name,
+            "load": load_index,
+            "load_label": label,
+            "layout": case.layout,
+            "points": case.count,
+            "run_status": "skipped",
+            "message": reason,
+        }
+        for load_index, label in enumerate(case.load_labels)
+    ]
+
+
+def points_path(folder: Path, case: str, name: str) -> Path:
+    """The per-point file of one case × distributor."""
+    return folder / "points" / case / f"{name}.csv.gz"
+
+
+def done_marker(folder: Path, case: str, name: str) -> Path:
+    """Written (atomically) after the per-point file: its presence means the case × distributor is finished."""
+    return folder / "points" / case / f"{name}.done.json"
+
+
+def compute_outcomes(prepared: PreparedCase, name: str, on_load: Callable[[], None] | None = None) -> list[LoadOutcome]:
+    """Run distributor ``name`` on every load of a prepared case (failures become FAILED outcomes)."""
+    case = prepared.case
+    try:
+        distributor = distributors.get(name)
+        build_error = ""
+    except Exception as error:  # noqa: BLE001 - e.g. a solver that is not installed
+        distributor, build_error = None, f"{type(error).__name__}: {error}"
+    outcomes = []
+    for load_index in range(len(case.loads)):
+        if distributor is None:
+            outcome = LoadOutcome(_failed_distribution(case.count, case.mechanism.n_actuators, build_error), 0.0, build_error)
+        else:
+            outcome = distribute_case(prepared, distributor, load_index)
+        outcomes.append(outcome)
+        if on_load is not None:
+            on_load()
+    return outcomes
+
+
+def write_outcomes(folder: Path, prepared: PreparedCase, name: str, outcomes: list[LoadOutcome]) -> None:
+    """The per-point file, then the marker that says it is complete (each written atomically)."""
+    frames = []
+    for load_index, outcome in enumerate(outcomes):
+        assert outcome.distribution is not None
+        frames.append(point_frame(prepared, name, load_index, outcome.distribution))
+    write_csv(pd.concat(frames, ignore_index=True), points_path(folder, prepared.case.name, name))
+    write_json(
+        {"loads": [{"seconds": o.seconds, "message": o.message} for o in outcomes]}, done_marker(folder, prepared.case.name, name)
+    )
+
+
+def read_outcomes(folder: Path, prepared: PreparedCase, name: str) -> list[LoadOutcome]:
+    """The outcomes of a finished case × distributor, rebuilt from its per-point file and marker.
+
+    Floats are written at round-trip precision, so every metric computed from
+    these equals the one computed when the run first made them.
+    """
+    case = prepared.case
+    marker = json.loads(done_marker(folder, case.name, name).read_text(encoding="utf-8"))
+    frame = pd.read_csv(points_path(folder, case.name, name), dtype={"message": object, "solver_claimed": object})
+    for column in ("message", "solver_claimed"):  # an empty field reads back as NaN; it was ''
+        frame[column] = frame[column].astype(object).where(frame[column].notna(), "")
+    codes = {member.name: int(member) for member in Status}
+    outcomes = []
+    for load_index, record in enumerate(marker["loads"]):
+        rows = frame[frame["load"] == load_index]
+        if len(rows) != case.count:
+            raise ValueError(
+                f"{points_path(folder, case.name, name)}: load {load_index} has {len(rows)} rows, expected {case.count}"
+            )
+        claimed = rows["solver_claimed"].to_numpy()
+        info = {} if (claimed == "").all() else {"claimed_solved": claimed == "yes"}
+        distribution = Distribution(
+            torques=rows[[f"tau_{i + 1}" for i in range(case.mechanism.n_actuators)]].to_numpy(dtype=np.float64, copy=True),
+            status=rows["status"].map(codes).to_numpy(dtype=np.int8),
+            residual=rows["residual"].to_numpy(dtype=np.float64, copy=True),
+            relative_residual=rows["relative_residual"].to_numpy(dtype=np.float64, copy=True),
+            limit_violation=rows["limit_violation"].to_numpy(dtype=np.float64, copy=True),
+            messages=rows["message"].to_numpy(dtype=object),
+            info=info,
+        )
+        outcomes.append(LoadOutcome(distribution, float(record["seconds"]), str(record["message"])))
+    return outcomes
+
+
 def run(
     cases: Sequence[Case],
     distributor_names: Sequence[str] | None = None,
     *,
     output_root: str | os.PathLike[str] = "results",
     run_id: str | None = None,
+    resume: bool = False,
     progress: bool | None = None,
     command: list[str] | None = None,
+    targets: list[str] | None = None,
     log: Callable[[str], None] | None = None,
 ) -> RunSummary:
     """Run every distributor on every case and load, writing ``output_root/<run-id>/``.
+
+    Each finished case × distributor is written at once (per-point file, then
+    a marker), each file atomically, so an interrupted run loses at most the
+    work in progress, and ``resume=True`` completes it: finished pairs are
+    read back, the rest computed, and the tables come out as an uninterrupted
+    run's (timings aside).
 
     Parameters
     ----------
@@ -374,11 +475,17 @@ def run(
         Folder that receives the run folder.
     run_id : str, optional
         Name of the run folder (default: UTC time and a random suffix). It
-        must not exist yet.
+        must not exist yet, unless ``resume``.
+    resume : bool
+        Complete the existing run ``run_id``: its manifest must list the same
+        cases and distributors.
     progress : bool, optional
         Show a progress bar (default: only when stderr is a terminal).
     command : list of str, optional
         The command line to record in the manifest.
+    targets : list of str, optional
+        What the cases were made from (names, case files), recorded so that
+        ``bench run --resume`` can make them again.
     log : callable, optional
         Receives one line per case as it starts.
 
@@ -392,7 +499,8 @@ def run(
     UnknownDistributorError
         A name that is not registered (before any work starts).
     OutputError
-        The output folder cannot be created or written (before any work starts).
+        The output folder cannot be created or written, or (resume) the run
+        does not exist or does not match (before any work starts).
     """
     names = list(distributors.names() if distributor_names is None else distributor_names)
     unknown = [name for name in names if name not in distributors.names()]
@@ -407,16 +515,38 @@ def run(
     duplicates = sorted({case.name for case in cases if [c.name for c in cases].count(case.name) > 1})
     if duplicates:
         raise ValueError(f"case names must be unique in a run; repeated: {duplicates}")
-    folder = create_run_folder(output_root, run_id)
-    manifest = build_manifest(
-        command=command, seed=None, run_id=folder.name, cases=[case.name for case in cases], distributors=names, status="running"
-    )
+    if resume:
+        if run_id is None:
+            raise OutputError("resume needs the run id of the run to complete")
+        folder = Path(output_root) / check_name(run_id, "run")
+        manifest = read_manifest(folder)
+        if manifest.get("cases") != [case.name for case in cases] or manifest.get("distributors") != names:
+            raise OutputError(
+                f"run {run_id!r} was started with cases {manifest.get('cases')} and distributors "
+                f"{manifest.get('distributors')}; resume it with the same ones"
+            )
+        manifest.setdefault("resumed", []).append(now())
+        manifest["status"] = "running"
+    else:
+        folder = create_run_folder(output_root, run_id)
+        manifest = build_manifest(
+            command=command,
+            seed=None,
+            run_id=folder.name,
+            cases=[case.name for case in cases],
+            distributors=names,
+            targets=targets,
+            status="running",
+        )
     write_json(manifest, folder / "manifest.json")
 
     summary_rows: list[dict[str, Any]] = []
     all_crossings: list[dict[str, Any]] = []
     tasks = sum(len(case.loads) for case in cases for name in names if skip_reason(case, name) is None)
     bar = tqdm(total=tasks, unit="task", disable=not _show_progress(progress), dynamic_ncols=True)
+    ordered = [n for n in (REFERENCE_NORM, REFERENCE_PEAK) if n in names] + [
+        n for n in names if n not in (REFERENCE_NORM, REFERENCE_PEAK)
+    ]
     try:
         for case in cases:
             if log is not None:
@@ -425,47 +555,18 @@ def run(
             write_json(case_metadata(prepared), folder / "cases" / f"{case.name}.json")
             write_csv(analysis_frame(prepared), folder / "analysis" / f"{case.name}.csv.gz")
             outcomes: dict[str, list[LoadOutcome]] = {}
-            ordered = [n for n in (REFERENCE_NORM, REFERENCE_PEAK) if n in names] + [
-                n for n in names if n not in (REFERENCE_NORM, REFERENCE_PEAK)
-            ]
             for name in ordered:
                 reason = skip_reason(case, name)
                 if reason is not None:
-                    for load_index, label in enumerate(case.load_labels):
-                        summary_rows.append(
-                            {
-                                "case": case.name,
-                                "distributor": name,
-                                "load": load_index,
-                                "load_label": label,
-                                "layout": case.layout,
-                                "points": case.count,
-                                "run_status": "skipped",
-                                "message": reason,
-                            }
-                        )
+                    summary_rows.extend(_skipped_rows(case, name, reason))
                     continue
-                try:
-                    distributor = distributors.get(name)
-                    build_error = ""
-                except Exception as error:  # noqa: BLE001 - e.g. a solver that is not installed
-                    distributor, build_error = None, f"{type(error).__name__}: {error}"
-                frames, per_load = [], []
-                for load_index in range(len(case.loads)):
-                    bar.set_description(f"{case.name} · {name}", refresh=False)
-                    if distributor is None:
-                        outcome = LoadOutcome(
-                            _failed_distribution(case.count, case.mechanism.n_actuators, build_error), 0.0, build_error
-                        )
-                    else:
-                        outcome = distribute_case(prepared, distributor, load_index)
-                    per_load.append(outcome)
-                    assert outcome.distribution is not None
-                    frames.append(point_frame(prepared, name, load_index, outcome.distribution))
-                    all_crossings.extend(crossing_rows(prepared, name, load_index, outcome.distribution))
-                    bar.update(1)
-                write_csv(pd.concat(frames, ignore_index=True), folder / "points" / case.name / f"{name}.csv.gz")
-                outcomes[name] = per_load
+                bar.set_description(f"{case.name} · {name}", refresh=False)
+                if resume and done_marker(folder, case.name, name).exists():
+                    outcomes[name] = read_outcomes(folder, prepared, name)
+                    bar.update(len(case.loads))
+                    continue
+                outcomes[name] = compute_outcomes(prepared, name, on_load=lambda: bar.update(1))
+                write_outcomes(folder, prepared, name, outcomes[name])
             for name in ordered:
                 if name not in outcomes:
                     continue
@@ -479,8 +580,8 @@ def run(
                                 np.where(distribution.ok[:, None], distribution.torques, np.nan)
                             )
                     summary_rows.append(summary_row(prepared, name, load_index, outcome, references))
-            write_csv(_ordered_summary(summary_rows, names), folder / "summary.csv")
-            write_csv(pd.DataFrame(all_crossings, columns=CROSSING_COLUMNS), folder / "crossings.csv")
+                    assert outcome.distribution is not None
+                    all_crossings.extend(crossing_rows(prepared, name, load_index, outcome.distribution))
     finally:
         bar.close()
 
@@ -492,6 +593,14 @@ def run(
     manifest.update(finished=now(), status="complete")
     write_json(manifest, folder / "manifest.json")
     return RunSummary(folder=folder, summary=summary, claims=claims, manifest=manifest)
+
+
+def read_manifest(folder: Path) -> dict[str, Any]:
+    """The manifest of the run in ``folder`` (an OutputError if there is none)."""
+    path = folder / "manifest.json"
+    if not path.is_file():
+        raise OutputError(f"no run at {str(folder)!r}: expected a folder with manifest.json")
+    return json.loads(path.read_text(encoding="utf-8"))
 
 
 SUMMARY_COLUMNS = [

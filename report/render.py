@@ -321,13 +321,22 @@ def _grid_section(folder: Path, meta: dict[str, Any], rows: pd.DataFrame, sectio
     )
 
 
+def read_table(path: Path, text_columns: tuple[str, ...]) -> pd.DataFrame:
+    """A CSV of the run, with its text columns as strings ('' where the field is empty, never NaN)."""
+    frame = pd.read_csv(path, dtype={column: object for column in text_columns})
+    for column in text_columns:
+        if column in frame:
+            frame[column] = frame[column].astype(object).where(frame[column].notna(), "")
+    return frame
+
+
 def render_run(folder: str | os.PathLike[str]) -> Path:
     """Write ``folder/report.html`` from the run's files and return its path."""
     folder = Path(folder)
     manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
-    summary = pd.read_csv(folder / "summary.csv", converters={"message": str, "load_label": str})
-    text = {column: str for column in ("claim_id", "claim", "source", "case", "measure", "criterion", "holds", "note")}
-    claims = pd.read_csv(folder / "claims.csv", converters=text) if (folder / "claims.csv").exists() else pd.DataFrame()
+    summary = read_table(folder / "summary.csv", ("message", "load_label"))
+    text = ("claim_id", "claim", "source", "case", "measure", "criterion", "holds", "note")
+    claims = read_table(folder / "claims.csv", text) if (folder / "claims.csv").exists() else pd.DataFrame()
     crossing_table = pd.read_csv(folder / "crossings.csv") if (folder / "crossings.csv").exists() else pd.DataFrame()
     sections = []
     for case in dict.fromkeys(summary["case"]):
