@@ -89,3 +89,27 @@ def test_the_console_script_is_installed(tmp_path):
     assert listed.returncode == 0 and "paper-horizontal" in listed.stdout
     bad = subprocess.run([script, "run", "nope"], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "unknown case" in bad.stderr
+
+
+def test_an_output_folder_that_cannot_be_made_is_usage_error_before_work(capsys, tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    assert main(["run", "paper-horizontal", "--distributors", "mu", "--output", str(blocker / "results")]) == 2
+    assert "cannot create the output folder" in capsys.readouterr().err
+
+
+def test_case_names_from_files_cannot_leave_the_output_folder_or_carry_markup(capsys, tmp_path):
+    for name in ("../escape", "/abs", "<script>alert(1)</script>", ".hidden"):
+        path = tmp_path / "bad.toml"
+        path.write_text(CASE_FILE.replace('name = "tiny-path"', f"name = {name!r}".replace("'", '"')))
+        assert main(["run", str(path), "--output", str(tmp_path / "out")]) == 2
+        assert "case[0].name" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists() and not (tmp_path / "escape").exists()
+
+
+def test_user_strings_in_skip_reasons_are_escaped_in_the_report(tmp_path):
+    path = tmp_path / "skip.toml"
+    path.write_text(CASE_FILE + 'skip = { "qp" = "<script>window.__pwned = 3</script>" }\n')
+    assert main(["run", str(path), "--distributors", "mu", "qp", "--output", str(tmp_path), "--run-id", "s", "--quiet"]) == 0
+    html = (tmp_path / "s" / "report.html").read_text()
+    assert "&lt;script&gt;window.__pwned = 3&lt;/script&gt;" in html and "<script>window.__pwned" not in html
