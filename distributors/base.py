@@ -101,9 +101,7 @@ def _fill_value(array: np.ndarray) -> Any:
     return -1
 
 
-def equilibrium_residuals(
-    gamma: Array, wrench: Array, torques: Array
-) -> tuple[Array, Array]:
+def equilibrium_residuals(gamma: Array, wrench: Array, torques: Array) -> tuple[Array, Array]:
     """Absolute and relative equilibrium residuals of eq. (7).
 
     Parameters
@@ -201,6 +199,9 @@ class Distributor(abc.ABC):
             *numbers* never raise: those instances are ``INVALID``.
         """
         problem = prepare_problem(gamma, wrench, lower, upper)
+        compiled = self._compiled(problem) if problem.size else None
+        if compiled is not None:
+            return self._finish(problem, *compiled, per_instance={}, meta={})
         size, n_actuators = problem.size, problem.n_actuators
         torques = np.full((size, n_actuators), np.nan)
         status = np.full(size, Status.INVALID, dtype=np.int8)
@@ -231,16 +232,32 @@ class Distributor(abc.ABC):
                 per_instance[key] = full
             meta = output.meta
         torques[status != Status.OK] = np.nan
-
         residual, relative = equilibrium_residuals(problem.gamma, problem.wrench, torques)
+        return self._finish(problem, torques, status, residual, relative, messages, per_instance=per_instance, meta=meta)
+
+    def _finish(
+        self,
+        problem: ForceProblem,
+        torques: Array,
+        status: npt.NDArray[np.int8],
+        residual: Array,
+        relative: Array,
+        messages: npt.NDArray[np.object_],
+        *,
+        per_instance: dict[str, np.ndarray],
+        meta: dict[str, Any],
+    ) -> Distribution:
+        """The checks every method shares, then the Distribution in the caller's shape."""
+        n_actuators = problem.n_actuators
         capabilities = self.capabilities
         if capabilities.balances_wrench:
             # the last line of defence: an OK answer that does not balance the wrench is not OK
             inaccurate = (status == Status.OK) & ~(relative <= capabilities.equilibrium_rtol)
             if inaccurate.any():
                 for k in np.flatnonzero(inaccurate):
-                    messages[k] = (f"inaccurate: relative equilibrium residual {relative[k]:.3g} > "
-                                   f"{capabilities.equilibrium_rtol:.3g}")
+                    messages[k] = (
+                        f"inaccurate: relative equilibrium residual {relative[k]:.3g} > {capabilities.equilibrium_rtol:.3g}"
+                    )
                 status[inaccurate] = Status.FAILED
                 torques[inaccurate] = np.nan
                 residual[inaccurate] = relative[inaccurate] = np.nan
@@ -257,6 +274,15 @@ class Distributor(abc.ABC):
             messages=messages.reshape(shape),
             info=info,
         )
+
+    def _compiled(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.int8], Array, Array, npt.NDArray[np.object_]] | None:
+        """A fused compiled path for the whole flat batch, or None to use :meth:`_solve`.
+
+        When given, it returns τ, status, residual, relative residual and
+        messages for every instance (invalid and rank-deficient ones
+        included), as :meth:`distribute` would; see :mod:`distributors.kernels`.
+        """
+        return None
 
     @abc.abstractmethod
     def _solve(self, problem: ForceProblem) -> SolveOutput:

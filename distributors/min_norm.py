@@ -6,7 +6,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from distributors import kernels
 from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.kernels import run_compiled, validated_kernel
 from distributors.problem import ForceProblem
 
 
@@ -28,22 +30,24 @@ class MinimumNorm(Distributor):
 
     capabilities = Capabilities()
 
-    def __init__(self, weights: Sequence[float] | None = None, *, rcond: float | None = None) -> None:
+    def __init__(self, weights: Sequence[float] | None = None, *, kernel: str = "auto", rcond: float | None = None) -> None:
         super().__init__(rcond=rcond)
+        self.kernel = validated_kernel(kernel)
         if weights is not None:
             weights = tuple(float(x) for x in weights)
             if not all(np.isfinite(x) and x > 0 for x in weights):
                 raise ValueError(f"weights must be finite and positive; got {weights!r}")
         self.weights = weights
 
+    def _compiled(self, problem: ForceProblem):
+        return run_compiled(problem, kernels.MIN_NORM, self.kernel, rcond=self.rcond) if self.weights is None else None
+
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         if self.weights is None:
             inverse_root = np.ones(problem.n_actuators)
         else:
             if len(self.weights) != problem.n_actuators:
-                raise ValueError(
-                    f"weights has {len(self.weights)} entries for r = {problem.n_actuators} actuators"
-                )
+                raise ValueError(f"weights has {len(self.weights)} entries for r = {problem.n_actuators} actuators")
             inverse_root = 1.0 / np.sqrt(np.asarray(self.weights))
         scaled_transpose = np.swapaxes(problem.gamma, 1, 2) * inverse_root[None, None, :]
         pseudo_inverse = np.linalg.pinv(scaled_transpose)

@@ -14,8 +14,10 @@ from typing import Literal
 
 import numpy as np
 
+from distributors import kernels
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.distribution import Status
+from distributors.kernels import run_compiled, validated_kernel
 from distributors.primary_sets import manipulability, primary_set_labels, primary_sets, reciprocal_condition
 from distributors.problem import Array, ForceProblem
 
@@ -54,11 +56,16 @@ class Switching(Distributor):
 
     capabilities = Capabilities(paper_equation="9, 10 (switching scheme of section IV)")
 
-    def __init__(self, criterion: Literal["mu", "r"] = "mu", *, rcond: float | None = None) -> None:
+    def __init__(self, criterion: Literal["mu", "r"] = "mu", *, kernel: str = "auto", rcond: float | None = None) -> None:
         if criterion not in ("mu", "r"):
             raise ValueError(f"criterion must be 'mu' or 'r'; got {criterion!r}")
         super().__init__(rcond=rcond)
         self.criterion = criterion
+        self.kernel = validated_kernel(kernel)
+
+    def _compiled(self, problem: ForceProblem):
+        method = kernels.SWITCH_MU if self.criterion == "mu" else kernels.SWITCH_R
+        return run_compiled(problem, method, self.kernel, rcond=self.rcond)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         score = manipulability(problem.gamma) if self.criterion == "mu" else reciprocal_condition(problem.gamma)
@@ -94,9 +101,11 @@ class MasterSlave(Distributor):
         primary: Sequence[int] | None = None,
         *,
         set_rcond: float | None = None,
+        kernel: str = "auto",
         rcond: float | None = None,
     ) -> None:
         super().__init__(rcond=rcond)
+        self.kernel = validated_kernel(kernel)
         if primary is not None:
             primary = tuple(int(i) for i in primary)
             if len(set(primary)) != len(primary) or any(i < 0 for i in primary):
@@ -104,13 +113,17 @@ class MasterSlave(Distributor):
         self.primary = primary
         self.set_rcond = set_rcond
 
+    def _compiled(self, problem: ForceProblem):
+        chosen = (0, 1) if self.primary is None else self.primary
+        if len(chosen) != 2 or max(chosen) >= problem.n_actuators:
+            return None
+        return run_compiled(problem, kernels.MASTER_SLAVE, self.kernel, rcond=self.rcond, primary=chosen, set_rcond=self.set_rcond)
+
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         task_dim, n_actuators = problem.task_dim, problem.n_actuators
         chosen = tuple(range(task_dim)) if self.primary is None else self.primary
         if len(chosen) != task_dim or max(chosen) >= n_actuators:
-            raise ValueError(
-                f"primary = {chosen!r} must name d = {task_dim} of the r = {n_actuators} actuators (0-based)"
-            )
+            raise ValueError(f"primary = {chosen!r} must name d = {task_dim} of the r = {n_actuators} actuators (0-based)")
         rows = problem.gamma[:, list(chosen), :]
         sigma = np.linalg.svd(rows, compute_uv=False)
         threshold = task_dim * np.finfo(np.float64).eps if self.set_rcond is None else self.set_rcond

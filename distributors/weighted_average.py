@@ -18,7 +18,9 @@ from typing import Literal
 
 import numpy as np
 
+from distributors import kernels
 from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.kernels import run_compiled, validated_kernel
 from distributors.primary_sets import (
     adjugate,
     primary_set_labels,
@@ -64,12 +66,16 @@ class WeightedAverage(Distributor):
         Exponent p ≥ 1 of the weights.
     set_rcond : float
         Below this r_S a set's product ρ_S u_S is computed in limit form.
+    kernel : {'auto', 'compiled', 'generic'}
+        'auto' (default) uses the compiled d = 2 kernel of
+        :mod:`distributors.kernels` when d = 2 (ρ = r only with p = 1), else
+        numpy; 'generic' always uses numpy, which also fills ``info``.
     rcond : float, optional
         Rank threshold of the whole Γ (see :class:`Distributor`).
 
     Notes
     -----
-    ``info['weights']`` (..., C) holds the normalised ρ_S / Σρ and
+    On the generic path, ``info['weights']`` (..., C) holds the normalised ρ_S / Σρ and
     ``info['primary_sets']`` the set labels, e.g. '1,3'.
     """
 
@@ -81,6 +87,7 @@ class WeightedAverage(Distributor):
         power: float = 1.0,
         *,
         set_rcond: float = 1e-8,
+        kernel: str = "auto",
         rcond: float | None = None,
     ) -> None:
         if weighting not in ("mu", "r"):
@@ -90,7 +97,13 @@ class WeightedAverage(Distributor):
         super().__init__(rcond=rcond)
         self.weighting = weighting
         self.power = float(power)
+        self.kernel = validated_kernel(kernel)
         self.set_rcond = float(set_rcond)
+
+    def _compiled(self, problem: ForceProblem):
+        if self.weighting == "r":
+            return run_compiled(problem, kernels.R_WEIGHTS, self.kernel, rcond=self.rcond) if self.power == 1.0 else None
+        return run_compiled(problem, kernels.MU_POWER, self.kernel, power=self.power, rcond=self.rcond)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         scale = _instance_scale(problem.gamma)
@@ -111,7 +124,8 @@ class WeightedAverage(Distributor):
             with np.errstate(divide="ignore", invalid="ignore"):
                 limit_coefficient = np.where(
                     largest > 0,
-                    np.sign(dets) * sigma[..., -1] ** (self.power - 1.0)
+                    np.sign(dets)
+                    * sigma[..., -1] ** (self.power - 1.0)
                     / (np.where(largest > 0, largest, 1.0) ** self.power * np.where(head > 0, head, 1.0)),
                     0.0,
                 )
@@ -150,6 +164,17 @@ class AdjugateAverage(Distributor):
     capabilities = Capabilities(paper_equation="15 (with the sign of det Γ_S)")
 
     keep_sign = True
+
+    def __init__(self, *, kernel: str = "auto", rcond: float | None = None) -> None:
+        super().__init__(rcond=rcond)
+        self.kernel = validated_kernel(kernel)
+
+    def _compiled(self, problem: ForceProblem):
+        if self.keep_sign:
+            return run_compiled(problem, kernels.MU_POWER, self.kernel, power=1.0, rcond=self.rcond)
+        if getattr(self, "transpose", True):
+            return run_compiled(problem, kernels.PRINTED_EQ15, self.kernel, rcond=self.rcond)
+        return None
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         scale = _instance_scale(problem.gamma)
@@ -191,8 +216,8 @@ class PrintedEquation15(AdjugateAverage):
 
     keep_sign = False
 
-    def __init__(self, *, transpose: bool = True, rcond: float | None = None) -> None:
-        super().__init__(rcond=rcond)
+    def __init__(self, *, transpose: bool = True, kernel: str = "auto", rcond: float | None = None) -> None:
+        super().__init__(kernel=kernel, rcond=rcond)
         self.transpose = bool(transpose)
 
     def _numerators(self, gamma: Array, wrench: Array) -> tuple[Array, Array]:

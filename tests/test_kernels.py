@@ -1,0 +1,89 @@
+"""The compiled d = 2 kernels against the generic numpy paths they sit beside."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import well_conditioned
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import distributors
+from distributors import Status
+
+CLOSED_FORMS = ["mu", "mu2", "r", "mu-adjugate", "eq15-as-printed", "switch-mu", "switch-r", "master-slave", "min-norm"]
+
+
+def both(name, **options):
+    return distributors.get(name, kernel="compiled", **options), distributors.get(name, kernel="generic", **options)
+
+
+def hostile_batch(rng, count=400, n_actuators=4):
+    gamma, wrench = well_conditioned(rng, count, n_actuators, 2, max_cond=1e4)
+    gamma[::17] = np.outer(rng.normal(size=n_actuators), rng.normal(size=2))  # rank 1
+    gamma[3::19, 1] = 0.0  # a zero row
+    gamma[5::23, 0, 0] = np.nan
+    gamma[7::29, 2, 1] = np.inf
+    wrench[11::31, 0] = np.nan
+    gamma[13::37] *= 1e-7
+    wrench[2::41] *= 1e6
+    return gamma, wrench
+
+
+@pytest.mark.parametrize("name", CLOSED_FORMS)
+@pytest.mark.parametrize("n_actuators", [3, 4, 6])
+def test_compiled_equals_generic(name, n_actuators, rng):
+    gamma, wrench = hostile_batch(rng, n_actuators=n_actuators)
+    compiled, generic = both(name)
+    fast, slow = compiled.distribute(gamma, wrench), generic.distribute(gamma, wrench)
+    np.testing.assert_array_equal(fast.status, slow.status)
+    np.testing.assert_array_equal(fast.messages, slow.messages)
+    ok = slow.ok
+    scale = np.abs(slow.torques[ok]).max(axis=1, keepdims=True)
+    np.testing.assert_allclose(fast.torques[ok] / scale, slow.torques[ok] / scale, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fast.relative_residual[ok], slow.relative_residual[ok], rtol=0, atol=1e-12)
+    assert np.isnan(fast.torques[~ok]).all()
+
+
+def test_master_slave_with_a_chosen_set_and_its_singularity(rng):
+    gamma, wrench = well_conditioned(rng, 50, 4, 2)
+    gamma[4, 3] = 2 * gamma[4, 2]  # set 3,4 singular, Γ full rank
+    compiled, generic = both("master-slave", primary=(3, 2))
+    fast, slow = compiled.distribute(gamma, wrench), generic.distribute(gamma, wrench)
+    np.testing.assert_array_equal(fast.status, slow.status)
+    assert fast.status[4] == Status.SINGULAR and fast.messages[4] == slow.messages[4] == "primary set 4,3 is singular"
+    np.testing.assert_allclose(fast.torques[fast.ok], slow.torques[slow.ok], rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("power", [1.5, 3.0])
+def test_other_powers(power, rng):
+    gamma, wrench = hostile_batch(rng)
+    compiled, generic = both("mu", power=power)
+    fast, slow = compiled.distribute(gamma, wrench), generic.distribute(gamma, wrench)
+    np.testing.assert_array_equal(fast.status, slow.status)
+    np.testing.assert_allclose(fast.torques[slow.ok], slow.torques[slow.ok], rtol=1e-9, atol=1e-12)
+
+
+def test_auto_uses_generic_where_no_kernel_exists(rng):
+    gamma, wrench = well_conditioned(rng, 5, 6, 3)
+    result = distributors.get("mu").distribute(gamma, wrench)
+    assert "weights" in result.info  # the generic path fills info; the d = 2 kernel does not
+    assert "weights" not in distributors.get("mu").distribute(gamma[:, :, :2], wrench[:, :2]).info
+    with pytest.raises(ValueError, match="kernel must be one of"):
+        distributors.get("mu", kernel="fast")
+
+
+@pytest.mark.parametrize("name", CLOSED_FORMS)
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), exponent=st.floats(-8, 8), n_actuators=st.integers(2, 7))
+def test_compiled_equals_generic_property(name, seed, exponent, n_actuators):
+    rng = np.random.default_rng(seed)
+    gamma = rng.normal(size=(20, n_actuators, 2)) * 10.0**exponent
+    wrench = rng.normal(size=(20, 2))
+    compiled, generic = both(name)
+    fast, slow = compiled.distribute(gamma, wrench), generic.distribute(gamma, wrench)
+    np.testing.assert_array_equal(fast.status, slow.status)
+    ok = slow.ok
+    if ok.any():
+        scale = np.abs(slow.torques[ok]).max(axis=1, keepdims=True)
+        np.testing.assert_allclose(fast.torques[ok] / scale, slow.torques[ok] / scale, rtol=0, atol=1e-8)
