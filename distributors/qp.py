@@ -65,7 +65,14 @@ def deadline(seconds: float | None) -> Iterator[None]:
 
 
 SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
-    "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polishing": True, "max_iter": 200_000},
+    "osqp": {
+        "eps_abs": 1e-10,
+        "eps_rel": 1e-10,
+        "eps_prim_inf": 1e-12,
+        "eps_dual_inf": 1e-12,
+        "polishing": True,
+        "max_iter": 200_000,
+    },
     "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
     "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0},
     "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10},
@@ -149,7 +156,6 @@ InstanceSolver = Callable[[Array, Array, "Array | None", "Array | None"], tuple[
 def problem_scales(gamma: Array, wrench: Array) -> tuple[float, float]:
     """Powers of two (a, b) near max|Γ| and max|w|; τ of (Γ/a, w/b) times b/a is τ of (Γ, w)."""
     return power_of_two(float(np.abs(gamma).max(initial=0.0))), power_of_two(float(np.abs(wrench).max(initial=0.0)))
-
 
 
 def solve_each(

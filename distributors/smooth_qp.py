@@ -24,6 +24,8 @@ from distributors.qp import DEFAULT_TIME_LIMIT, solve_each, validated_time_limit
 OSQP_SETTINGS: dict[str, Any] = {
     "eps_abs": 1e-10,
     "eps_rel": 1e-10,
+    "eps_prim_inf": 1e-12,
+    "eps_dual_inf": 1e-12,
     "polishing": True,
     "max_iter": 200_000,
     "verbose": False,
@@ -107,6 +109,8 @@ class SmoothQuadraticProgram(Distributor):
             solved = result.info.status == "solved"
             if solved:
                 state["previous"] = np.array(result.x)
+            else:  # an infeasible or failed step leaves iterates that would poison the next warm start
+                state["solver"] = None
             return (np.array(result.x) if solved else None), str(result.info.status), {"iterations": result.info.iter}
 
         return solve_each(

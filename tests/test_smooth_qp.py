@@ -72,3 +72,16 @@ def test_an_invalid_step_does_not_break_the_trajectory(rng):
     result = distributors.get("smooth-qp").distribute(gamma, wrench)
     assert result.status[4] == Status.INVALID
     assert (np.delete(result.status, 4) == Status.OK).all()
+
+
+def test_no_false_infeasibility_next_to_the_feasibility_boundary():
+    """Fig. 3's path with |τ| ≤ 1 is infeasible at its start and barely feasible just after: OSQP's own
+    infeasibility test must agree with quadprog's statuses there (it did not at default tolerances)."""
+    from benchmarks import cases
+
+    case = cases.get_case("paper-horizontal-limits")
+    gamma = case.mechanism.gamma(case.points[:60], ordered=True).gamma
+    smooth = distributors.get("smooth-qp").distribute(gamma, case.loads[0], case.lower, case.upper)
+    exact = distributors.get("qp-quadprog").distribute(gamma, case.loads[0], case.lower, case.upper)
+    np.testing.assert_array_equal(smooth.status, exact.status)
+    assert (exact.status == Status.INFEASIBLE).sum() > 0 and (exact.status == Status.OK).sum() > 0
