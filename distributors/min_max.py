@@ -7,8 +7,6 @@ reports every other method's gap to it.
 
 from __future__ import annotations
 
-import os
-import sys
 from collections.abc import Callable
 from typing import Any
 
@@ -18,25 +16,9 @@ from scipy.optimize import linprog
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.problem import Array, ForceProblem
 from distributors.qp import DEFAULT_TIME_LIMIT, solve_each, validated_time_limit
+from distributors.verification import new_highs
 
 METHODS = ("highspy", "highs", "highs-ds", "highs-ipm")
-
-
-def _new_highs() -> Any:
-    """A silent ``highspy.Highs``; its one-time banner goes to /dev/null instead of stdout."""
-    import highspy
-
-    sys.stdout.flush()
-    saved, devnull = os.dup(1), os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        highs = highspy.Highs()
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
-    highs.setOptionValue("output_flag", False)
-    return highs
 
 
 class MinimumPeak(Distributor):
@@ -103,7 +85,7 @@ class MinimumPeak(Distributor):
 
         n_actuators, task_dim = problem.n_actuators, problem.task_dim
         infinity = highspy.kHighsInf
-        highs = _new_highs()
+        highs = new_highs()
         highs.setOptionValue("simplex_strategy", 1)
         highs.addVars(n_actuators + 1, np.r_[np.full(n_actuators, -infinity), 0.0], np.full(n_actuators + 1, infinity))
         highs.changeColCost(n_actuators, 1.0)
@@ -126,12 +108,12 @@ class MinimumPeak(Distributor):
                 highs.changeColBounds(actuator, low, high)
             highs.run()
             model_status = highs.getModelStatus()
-            text = highs.modelStatusToString(model_status)
-            iterations = highs.getInfo().simplex_iteration_count
+            iterations = highs.getInfoValue("simplex_iteration_count")[1]
             if model_status != optimal:
+                text = highs.modelStatusToString(model_status)
                 highs.clearSolver()
                 return None, text, {"iterations": iterations}
-            return np.array(highs.getSolution().col_value[:n_actuators]), text, {"iterations": iterations}
+            return np.array(highs.getSolution().col_value[:n_actuators]), "Optimal", {"iterations": iterations}
 
         return solve_instance
 

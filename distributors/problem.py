@@ -31,8 +31,7 @@ def _as_float_array(value: ArrayLike, name: str) -> Array:
             array = array.astype(np.float64)
         except (TypeError, ValueError) as error:
             raise InvalidProblemError(
-                f"{name} must be numeric; got an object array that cannot be "
-                f"converted to float ({error})"
+                f"{name} must be numeric; got an object array that cannot be converted to float ({error})"
             ) from None
     if np.issubdtype(array.dtype, np.complexfloating):
         raise InvalidProblemError(f"{name} must be real; got dtype {array.dtype}")
@@ -91,10 +90,7 @@ class ForceProblem:
     @property
     def has_limits(self) -> bool:
         """Whether any finite torque limit is present."""
-        return any(
-            bound is not None and bool(np.isfinite(bound).any())
-            for bound in (self.lower, self.upper)
-        )
+        return any(bound is not None and bool(np.isfinite(bound).any()) for bound in (self.lower, self.upper))
 
     def subset(self, index: npt.NDArray[np.intp]) -> ForceProblem:
         """The sub-batch at positions ``index`` of this problem (a copy)."""
@@ -141,9 +137,7 @@ def prepare_problem(
     gamma_array = _as_float_array(gamma, "gamma")
     wrench_array = _as_float_array(wrench, "wrench")
     if gamma_array.ndim < 2:
-        raise InvalidProblemError(
-            f"gamma must have shape (..., r, d); got shape {gamma_array.shape}"
-        )
+        raise InvalidProblemError(f"gamma must have shape (..., r, d); got shape {gamma_array.shape}")
     n_actuators, task_dim = gamma_array.shape[-2:]
     if task_dim < 1:
         raise InvalidProblemError(f"gamma must have d >= 1 columns; got shape {gamma_array.shape}")
@@ -166,9 +160,7 @@ def prepare_problem(
         if bound.ndim == 0:
             bound = np.full(n_actuators, float(bound))
         if bound.shape[-1] not in (1, n_actuators):
-            raise InvalidProblemError(
-                f"{name} must have shape (..., r) with r = {n_actuators}; got shape {bound.shape}"
-            )
+            raise InvalidProblemError(f"{name} must have shape (..., r) with r = {n_actuators}; got shape {bound.shape}")
         bounds[name] = bound
 
     shapes = {"gamma": gamma_array.shape[:-2], "wrench": wrench_array.shape[:-1]}
@@ -179,21 +171,15 @@ def prepare_problem(
         batch_shape = np.broadcast_shapes(*shapes.values())
     except ValueError:
         described = ", ".join(f"{name} {shape}" for name, shape in shapes.items())
-        raise InvalidProblemError(
-            f"the leading (batch) dimensions do not broadcast: {described}"
-        ) from None
+        raise InvalidProblemError(f"the leading (batch) dimensions do not broadcast: {described}") from None
 
     size = int(np.prod(batch_shape, dtype=np.int64))
-    gamma_flat = np.broadcast_to(gamma_array, batch_shape + (n_actuators, task_dim)).reshape(
-        size, n_actuators, task_dim
-    ).copy()
+    gamma_flat = np.broadcast_to(gamma_array, batch_shape + (n_actuators, task_dim)).reshape(size, n_actuators, task_dim).copy()
     wrench_flat = np.broadcast_to(wrench_array, batch_shape + (task_dim,)).reshape(size, task_dim).copy()
     flat_bounds: dict[str, Array | None] = {}
     for name, bound in bounds.items():
         flat_bounds[name] = (
-            None
-            if bound is None
-            else np.broadcast_to(bound, batch_shape + (n_actuators,)).reshape(size, n_actuators).copy()
+            None if bound is None else np.broadcast_to(bound, batch_shape + (n_actuators,)).reshape(size, n_actuators).copy()
         )
     lower_flat, upper_flat = flat_bounds["lower"], flat_bounds["upper"]
     if lower_flat is not None and upper_flat is not None:

@@ -24,12 +24,13 @@ from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.distribution import Status
 from distributors.errors import SolverNotAvailableError
 from distributors.problem import Array, ForceProblem
-from distributors.verification import box_feasible, check_answer, power_of_two, qp_optimality
+from distributors.verification import FeasibilityLP, check_answers, power_of_two, powers_of_two, qp_optimality_batch
 
 DEFAULT_TIME_LIMIT = 10.0
 """Seconds one instance may take before it is stopped and recorded as FAILED ("timeout")."""
@@ -37,31 +38,6 @@ DEFAULT_TIME_LIMIT = 10.0
 
 class InstanceTimeout(Exception):
     """Raised inside a solver call that ran past its time limit."""
-
-
-@contextlib.contextmanager
-def deadline(seconds: float | None) -> Iterator[None]:
-    """Interrupt the block with :class:`InstanceTimeout` after ``seconds`` (main thread, POSIX).
-
-    A solver stuck in C code is interrupted when it next returns to Python;
-    elsewhere (other threads, no SIGALRM) nothing is interrupted and the
-    caller's after-the-fact check of the wall time applies alone.
-    """
-    usable = seconds is not None and hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
-    if not usable:
-        yield
-        return
-
-    def expire(signum: int, frame: Any) -> None:
-        raise InstanceTimeout(f"timeout: no answer within {seconds:g} s")
-
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
 
 
 SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
@@ -134,9 +110,9 @@ def validated_time_limit(time_limit: float | None) -> float | None:
     return float(time_limit)
 
 
-def _kkt_check(diagonal: Array) -> Callable[[Array, Array, Array | None, Array | None], str]:
-    def check(gamma: Array, torques: Array, lower: Array | None, upper: Array | None) -> str:
-        return qp_optimality(gamma, torques, diagonal, lower, upper)
+def _kkt_check(diagonal: Array) -> Callable[[Array, Array, Array | None, Array | None], npt.NDArray[np.object_]]:
+    def check(gamma: Array, torques: Array, lower: Array | None, upper: Array | None) -> npt.NDArray[np.object_]:
+        return qp_optimality_batch(gamma, torques, diagonal, lower, upper)
 
     return check
 
@@ -166,14 +142,15 @@ def solve_each(
     limit_atol: float,
     normalise: str = "instance",
     time_limit: float | None = DEFAULT_TIME_LIMIT,
-    optimality: Callable[[Array, Array, Array | None, Array | None], str] | None = None,
+    optimality: Callable[[Array, Array, Array | None, Array | None], npt.NDArray[np.object_]] | None = None,
 ) -> SolveOutput:
-    """Run a per-instance solver over the batch, with checks and statuses.
+    """Run a per-instance solver over the batch, then check every answer, batched.
 
     ``solve_instance(gamma, wrench, lower, upper)`` returns (τ or None, the
     backend's status text, extra per-instance numbers). An exception in one
     instance makes that instance ``FAILED`` with the message kept; the rest of
-    the batch goes on.
+    the batch goes on. The loop only calls the solver; the checks run on the
+    whole batch afterwards, vectorised.
 
     Solvers have absolute tolerances, so the data are first brought to unit
     scale: Γ/a, w/b and the limits times a/b, with a and b powers of two near
@@ -184,10 +161,12 @@ def solve_each(
     for the whole batch, for solvers that couple instances) or 'none'.
 
     An instance that runs past ``time_limit`` seconds is stopped where it can
-    be (see :func:`deadline`) and is ``FAILED`` ("timeout") in any case.
-    ``optimality(gamma, tau, lower, upper)``, if given, re-checks optimality
-    (e.g. the KKT conditions) of an answer that passed the equilibrium and
-    limit checks; a non-empty message makes it ``FAILED``.
+    be (an alarm signal, in the main thread on POSIX, interrupts it when it
+    next runs Python code; OSQP and Clarabel also get their own limit) and is ``FAILED`` ("timeout") in any case.
+    ``optimality(gamma, torques, lower, upper)``, if given, re-checks the
+    optimality (e.g. the KKT conditions) of a batch of answers that passed the
+    equilibrium and limit checks, returning a message per instance ('' when
+    it holds); a message makes the instance ``FAILED``.
 
     ``info['claimed_solved']`` says per instance whether the backend returned
     an answer as solved, so that "correct when it said solved" can be counted.
@@ -195,77 +174,134 @@ def solve_each(
     if normalise not in ("instance", "batch", "none"):
         raise ValueError(f"normalise must be 'instance', 'batch' or 'none'; got {normalise!r}")
     size, n_actuators = problem.size, problem.n_actuators
-    batch_scales = problem_scales(problem.gamma, problem.wrench) if normalise == "batch" else (1.0, 1.0)
-    torques = np.full((size, n_actuators), np.nan)
+    gamma_scale, wrench_scale = _scales(problem, normalise)
+    torque_scale = wrench_scale / gamma_scale
+    scaled_gamma = problem.gamma / gamma_scale[:, None, None]
+    scaled_wrench = problem.wrench / wrench_scale[:, None]
+    scaled_lower = None if problem.lower is None else problem.lower / torque_scale[:, None]
+    scaled_upper = None if problem.upper is None else problem.upper / torque_scale[:, None]
+    answers = np.full((size, n_actuators), np.nan)
     status = np.full(size, Status.OK, dtype=np.int8)
     messages = np.full(size, "", dtype=object)
     solver_status = np.full(size, "", dtype=object)
     wall_time = np.full(size, np.nan)
     iterations = np.full(size, -1, dtype=np.int64)
     claimed = np.zeros(size, dtype=bool)
-    for k in range(size):
+    raised = np.zeros(size, dtype=bool)
+    with warnings.catch_warnings(), _alarm(time_limit) as arm:
+        warnings.simplefilter("ignore")
+        for k in range(size):
+            started = time.perf_counter()
+            try:
+                arm(True)
+                answer, backend_status, extras = solve_instance(
+                    scaled_gamma[k],
+                    scaled_wrench[k],
+                    None if scaled_lower is None else scaled_lower[k],
+                    None if scaled_upper is None else scaled_upper[k],
+                )
+                arm(False)
+                if answer is not None:
+                    answers[k] = np.asarray(answer, dtype=np.float64).reshape(n_actuators) * torque_scale[k]
+                    claimed[k] = True
+            except Exception as error:  # a backend error must not abort the batch
+                arm(False)
+                wall_time[k] = time.perf_counter() - started
+                raised[k] = True
+                status[k] = Status.FAILED
+                messages[k] = str(error) if isinstance(error, InstanceTimeout) else f"{type(error).__name__}: {error}"
+                continue
+            wall_time[k] = time.perf_counter() - started
+            solver_status[k] = backend_status
+            iterations[k] = _as_count(extras.get("iterations"))
+
+    timed_out = ~raised & (wall_time > time_limit) if time_limit is not None else np.zeros(size, dtype=bool)
+    for k in np.flatnonzero(timed_out):
+        status[k] = Status.FAILED
+        messages[k] = f"timeout: {wall_time[k]:.3g} s > {time_limit:g} s (solver status: {solver_status[k]})"
+    problems = check_answers(
+        problem.gamma,
+        problem.wrench,
+        problem.lower,
+        problem.upper,
+        answers,
+        claimed,
+        equilibrium_rtol=equilibrium_rtol,
+        limit_atol=limit_atol,
+    )
+    candidates = ~raised & ~timed_out
+    passed = candidates & (problems == "")
+    if optimality is not None and passed.any():
+        index = np.flatnonzero(passed)
+        verdicts = optimality(
+            problem.gamma[index],
+            answers[index],
+            None if problem.lower is None else problem.lower[index],
+            None if problem.upper is None else problem.upper[index],
+        )
+        for k, verdict in zip(index, verdicts):
+            if verdict:
+                status[k] = Status.FAILED
+                messages[k] = f"{verdict} (solver status: {solver_status[k]})"
+                passed[k] = False
+    torques = np.where(passed[:, None], answers, np.nan)
+    feasibility: FeasibilityLP | None = None
+    for k in np.flatnonzero(candidates & (problems != "")):
         lower = None if problem.lower is None else problem.lower[k]
         upper = None if problem.upper is None else problem.upper[k]
-        gamma_scale, wrench_scale = problem_scales(problem.gamma[k], problem.wrench[k]) if normalise == "instance" else batch_scales
-        torque_scale = wrench_scale / gamma_scale
-        started = time.perf_counter()
-        try:
-            with warnings.catch_warnings(), deadline(time_limit):
-                warnings.simplefilter("ignore")
-                answer, backend_status, extras = solve_instance(
-                    problem.gamma[k] / gamma_scale,
-                    problem.wrench[k] / wrench_scale,
-                    None if lower is None else lower / torque_scale,
-                    None if upper is None else upper / torque_scale,
-                )
-            if answer is not None:
-                answer = np.asarray(answer, dtype=np.float64) * torque_scale
-        except Exception as error:  # a backend error must not abort the batch
-            wall_time[k] = time.perf_counter() - started
-            status[k] = Status.FAILED
-            messages[k] = str(error) if isinstance(error, InstanceTimeout) else f"{type(error).__name__}: {error}"
-            continue
-        wall_time[k] = time.perf_counter() - started
-        solver_status[k] = backend_status
-        iterations[k] = _as_count(extras.get("iterations"))
-        claimed[k] = answer is not None
-        if time_limit is not None and wall_time[k] > time_limit:
-            status[k] = Status.FAILED
-            messages[k] = f"timeout: {wall_time[k]:.3g} s > {time_limit:g} s (solver status: {backend_status})"
-            continue
-        problem_text = check_answer(
-            problem.gamma[k],
-            problem.wrench[k],
-            lower,
-            upper,
-            answer,
-            equilibrium_rtol=equilibrium_rtol,
-            limit_atol=limit_atol,
-        )
-        if not problem_text and optimality is not None:
-            assert answer is not None
-            optimality_text = optimality(problem.gamma[k], answer, lower, upper)
-            if optimality_text:
-                status[k] = Status.FAILED
-                messages[k] = f"{optimality_text} (solver status: {backend_status})"
-                continue
-        if not problem_text:
-            torques[k] = answer
-            continue
         has_limits = any(b is not None and np.isfinite(b).any() for b in (lower, upper))
-        feasible = box_feasible(problem.gamma[k], problem.wrench[k], lower, upper) if has_limits else True
+        if has_limits and feasibility is None:
+            feasibility = FeasibilityLP(n_actuators, problem.task_dim)
+        feasible = (
+            feasibility(problem.gamma[k], problem.wrench[k], lower, upper) if feasibility is not None and has_limits else True
+        )
         if feasible is False:
             status[k] = Status.INFEASIBLE
-            messages[k] = f"limits cannot balance the wrench (solver status: {backend_status})"
+            messages[k] = f"limits cannot balance the wrench (solver status: {solver_status[k]})"
         else:
             status[k] = Status.FAILED
-            messages[k] = f"{problem_text} (solver status: {backend_status})"
+            messages[k] = f"{problems[k]} (solver status: {solver_status[k]})"
     return SolveOutput(
         torques=torques,
         status=status,
         messages=messages,
         per_instance={"solver_status": solver_status, "wall_time": wall_time, "iterations": iterations, "claimed_solved": claimed},
     )
+
+
+def _scales(problem: ForceProblem, normalise: str) -> tuple[Array, Array]:
+    """Per instance, the powers of two that bring Γ and w to unit scale (ones for 'none')."""
+    size = problem.size
+    if normalise == "none":
+        return np.ones(size), np.ones(size)
+    if normalise == "batch":
+        gamma_scale, wrench_scale = problem_scales(problem.gamma, problem.wrench)
+        return np.full(size, gamma_scale), np.full(size, wrench_scale)
+    return powers_of_two(np.abs(problem.gamma).max(axis=(1, 2), initial=0.0)), powers_of_two(
+        np.abs(problem.wrench).max(axis=1, initial=0.0)
+    )
+
+
+@contextlib.contextmanager
+def _alarm(seconds: float | None) -> Iterator[Callable[[bool], None]]:
+    """The SIGALRM handler installed once; ``arm(True)``/``arm(False)`` start and stop one instance's clock."""
+    usable = seconds is not None and hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
+    if not usable:
+        yield lambda on: None
+        return
+
+    def expire(signum: int, frame: Any) -> None:
+        raise InstanceTimeout(f"timeout: no answer within {seconds:g} s")
+
+    def arm(on: bool) -> None:
+        signal.setitimer(signal.ITIMER_REAL, seconds if on else 0)
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    try:
+        yield arm
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 def _as_count(value: Any) -> int:
@@ -315,6 +351,11 @@ class QuadraticProgram(Distributor):
     time_limit : float, optional
         Seconds per instance before it is stopped as ``FAILED`` ("timeout");
         None for no limit.
+    direct : bool
+        For quadprog (without ``solver_options``): call ``quadprog.solve_qp``
+        itself rather than through qpsolvers, which is about 4× faster on
+        these small problems. The answers are the same; ``direct=False``
+        keeps the qpsolvers path.
     rcond : float, optional
         Rank threshold of Γ (see :class:`Distributor`).
 
@@ -331,6 +372,7 @@ class QuadraticProgram(Distributor):
         weights: Sequence[float] | None = None,
         solver_options: dict[str, Any] | None = None,
         time_limit: float | None = DEFAULT_TIME_LIMIT,
+        direct: bool = True,
         rcond: float | None = None,
     ) -> None:
         require_qpsolvers_backend(solver)
@@ -339,6 +381,7 @@ class QuadraticProgram(Distributor):
         self.weights = _validated_weights(weights)
         self.solver_options = dict(solver_options or {})
         self.time_limit = validated_time_limit(time_limit)
+        self.direct = bool(direct)
 
     @property
     def capabilities(self) -> Capabilities:  # type: ignore[override]
@@ -357,8 +400,11 @@ class QuadraticProgram(Distributor):
         settings = {**SOLVER_SETTINGS.get(self.solver, {}), **self.solver_options}
         if self.time_limit is not None and self.solver in NATIVE_TIME_LIMIT:
             settings.setdefault(NATIVE_TIME_LIMIT[self.solver], self.time_limit)
+        use_quadprog = self.direct and self.solver == "quadprog" and not self.solver_options
 
         def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
+            if use_quadprog:
+                return _quadprog_direct(cost, gamma, wrench, lower, upper)
             inequality, bound = finite_bounds_as_inequalities(lower, upper, n_actuators)
             qp = qpsolvers.Problem(cost, linear, G=inequality, h=bound, A=gamma.T.copy(), b=wrench.copy())
             solution = qpsolvers.solve_problem(qp, solver=self.solver, **settings)
@@ -377,6 +423,30 @@ class QuadraticProgram(Distributor):
             time_limit=self.time_limit,
             optimality=_kkt_check(diagonal),
         )
+
+
+def _quadprog_direct(cost: Array, gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
+    """min ½τᵀWτ with Γᵀτ = w and the finite limits, by ``quadprog.solve_qp`` (Goldfarb–Idnani)."""
+    import quadprog
+
+    n_actuators = gamma.shape[0]
+    columns, bounds = [gamma], [wrench]
+    eye = np.eye(n_actuators)
+    if lower is not None and np.isfinite(lower).any():
+        finite = np.isfinite(lower)
+        columns.append(eye[:, finite])
+        bounds.append(lower[finite])
+    if upper is not None and np.isfinite(upper).any():
+        finite = np.isfinite(upper)
+        columns.append(-eye[:, finite])
+        bounds.append(-upper[finite])
+    constraints = np.hstack(columns) if len(columns) > 1 else gamma
+    rhs = np.concatenate(bounds) if len(bounds) > 1 else wrench
+    try:
+        solution, _, _, iterations, _, _ = quadprog.solve_qp(cost, np.zeros(n_actuators), constraints, rhs, gamma.shape[1])
+    except ValueError as error:  # "constraints are inconsistent, no solution" and the like
+        return None, f"not solved ({error})", {}
+    return solution, "solved", {"iterations": iterations[0]}
 
 
 def _status_text(extras: dict[str, Any]) -> str:

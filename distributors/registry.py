@@ -62,9 +62,7 @@ def get(name: str, **options: Any) -> Distributor:
     try:
         entry = _REGISTRY[name]
     except KeyError:
-        raise UnknownDistributorError(
-            f"unknown distributor {name!r}; registered: {', '.join(names())}"
-        ) from None
+        raise UnknownDistributorError(f"unknown distributor {name!r}; registered: {', '.join(names())}") from None
     return entry.factory(**{**entry.defaults, **options})
 
 
@@ -100,32 +98,43 @@ def _register_builtins() -> None:
     from distributors.switching import MasterSlave, Switching
     from distributors.weighted_average import AdjugateAverage, PrintedEquation15, WeightedAverage
 
-    register("mu", WeightedAverage, weighting="mu", power=1.0,
-             description="eq. (14): basic solutions averaged with weights mu_S = |det Gamma_S|")
-    register("mu2", WeightedAverage, weighting="mu", power=2.0,
-             description="eq. (14) with weights mu_S^2 (equals min-norm by Cauchy-Binet)")
-    register("r", WeightedAverage, weighting="r", power=1.0,
-             description="eq. (14) with weights r_S = 1/cond(Gamma_S)")
-    register("mu-adjugate", AdjugateAverage,
-             description="eq. (15) with adjugates and the sign of det Gamma_S kept (equals mu)")
-    register("eq15-as-printed", PrintedEquation15,
-             description="eq. (15) exactly as printed, without sign(det Gamma_S): violates equilibrium")
-    register("switch-mu", Switching, criterion="mu",
-             description="the single primary set with the largest mu_S; the others idle")
-    register("switch-r", Switching, criterion="r",
-             description="the single primary set with the largest r_S; the others idle")
-    register("master-slave", MasterSlave,
-             description="a fixed primary set (option primary=, default the first d actuators)")
+    register(
+        "mu",
+        WeightedAverage,
+        weighting="mu",
+        power=1.0,
+        description="eq. (14): basic solutions averaged with weights mu_S = |det Gamma_S|",
+    )
+    register(
+        "mu2",
+        WeightedAverage,
+        weighting="mu",
+        power=2.0,
+        description="eq. (14) with weights mu_S^2 (equals min-norm by Cauchy-Binet)",
+    )
+    register("r", WeightedAverage, weighting="r", power=1.0, description="eq. (14) with weights r_S = 1/cond(Gamma_S)")
+    register("mu-adjugate", AdjugateAverage, description="eq. (15) with adjugates and the sign of det Gamma_S kept (equals mu)")
+    register(
+        "eq15-as-printed",
+        PrintedEquation15,
+        description="eq. (15) exactly as printed, without sign(det Gamma_S): violates equilibrium",
+    )
+    register("switch-mu", Switching, criterion="mu", description="the single primary set with the largest mu_S; the others idle")
+    register("switch-r", Switching, criterion="r", description="the single primary set with the largest r_S; the others idle")
+    register("master-slave", MasterSlave, description="a fixed primary set (option primary=, default the first d actuators)")
     register("min-norm", MinimumNorm, description="minimum 2-norm torques, pseudo-inverse closed form")
     register("qp", QuadraticProgram, description="min 1/2 tau'W tau with equilibrium and limits, via qpsolvers (solver=)")
     for solver in ("quadprog", "daqp", "osqp", "clarabel"):
-        register(f"qp-{solver}", QuadraticProgram, solver=solver,
-                 description=f"the limits QP solved by {solver} through qpsolvers")
-    register("qp-cvxpy", CvxpyQuadraticProgram,
-             description="the limits QP as a parameterised cvxpy problem, built once and re-solved")
+        register(f"qp-{solver}", QuadraticProgram, solver=solver, description=f"the limits QP solved by {solver} through qpsolvers")
+    register(
+        "qp-cvxpy", CvxpyQuadraticProgram, description="the limits QP as a parameterised cvxpy problem, built once and re-solved"
+    )
     register("min-max", MinimumPeak, description="minimum peak |tau| (LP, HiGHS): the lower bound on peak torque")
-    register("smooth-qp", SmoothQuadraticProgram,
-             description="min |tau_k|^2 + lambda |tau_k - tau_k-1|^2 along a trajectory, OSQP warm-started")
+    register(
+        "smooth-qp",
+        SmoothQuadraticProgram,
+        description="min |tau_k|^2 + lambda |tau_k - tau_k-1|^2 along a trajectory, OSQP warm-started",
+    )
 
 
 _register_builtins()

@@ -7,8 +7,12 @@ problem with limits is feasible at all is decided by a separate LP.
 
 from __future__ import annotations
 
+import os
+import sys
+from typing import Any
+
 import numpy as np
-from scipy.optimize import linprog
+import numpy.typing as npt
 
 from distributors.base import equilibrium_residuals, limit_violations
 from distributors.problem import Array
@@ -21,6 +25,62 @@ def limit_scale(lower: Array | None, upper: Array | None) -> float:
     return float(max(1.0, values.max(initial=0.0)))
 
 
+def limit_scales(lower: Array | None, upper: Array | None, size: int) -> Array:
+    """Per instance, max(1, largest finite |limit|) for limits (N, r) (ones without limits)."""
+    scale = np.ones(size)
+    for bound in (lower, upper):
+        if bound is not None:
+            magnitude = np.where(np.isfinite(bound), np.abs(bound), 0.0)
+            scale = np.maximum(scale, magnitude.max(axis=1, initial=0.0))
+    return scale
+
+
+def check_answers(
+    gamma: Array,
+    wrench: Array,
+    lower: Array | None,
+    upper: Array | None,
+    torques: Array,
+    returned: npt.NDArray[np.bool_],
+    *,
+    equilibrium_rtol: float,
+    limit_atol: float,
+) -> npt.NDArray[np.object_]:
+    """Re-check a batch of answers: per instance '' when it passes, else what failed.
+
+    Parameters
+    ----------
+    gamma : Array, shape (N, r, d)
+    wrench : Array, shape (N, d)
+    lower, upper : Array, shape (N, r), or None
+    torques : Array, shape (N, r)
+        The answers (anything where none was returned).
+    returned : ndarray of bool, shape (N,)
+        Whether the backend returned an answer.
+    equilibrium_rtol : float
+        Bound on the relative residual of eq. (7).
+    limit_atol : float
+        Bound on the limit violation, relative to :func:`limit_scale`.
+    """
+    size = gamma.shape[0]
+    messages = np.full(size, "", dtype=object)
+    finite = np.isfinite(torques).all(axis=1)
+    safe = np.where(finite[:, None], torques, 0.0)
+    _, relative = equilibrium_residuals(gamma, wrench, safe)
+    violation = limit_violations(safe, lower, upper)
+    allowed = limit_atol * limit_scales(lower, upper, size)
+    for k in np.flatnonzero(~returned | ~finite | ~(relative <= equilibrium_rtol) | ~(violation <= allowed)):
+        if not returned[k]:
+            messages[k] = "no solution vector returned"
+        elif not finite[k]:
+            messages[k] = "solution vector is non-finite"
+        elif not relative[k] <= equilibrium_rtol:
+            messages[k] = f"inaccurate: relative equilibrium residual {relative[k]:.3g} > {equilibrium_rtol:.3g}"
+        else:
+            messages[k] = f"inaccurate: limit violation {violation[k]:.3g}"
+    return messages
+
+
 def check_answer(
     gamma: Array,
     wrench: Array,
@@ -31,35 +91,24 @@ def check_answer(
     equilibrium_rtol: float,
     limit_atol: float,
 ) -> str:
-    """Re-check one answer; '' when it passes, else what failed.
-
-    Parameters
-    ----------
-    gamma : Array, shape (r, d)
-    wrench : Array, shape (d,)
-    lower, upper : Array, shape (r,), or None
-    torques : Array, shape (r,), or None
-    equilibrium_rtol : float
-        Bound on the relative residual of eq. (7).
-    limit_atol : float
-        Bound on the limit violation, relative to :func:`limit_scale`.
-    """
+    """Re-check one answer (Γ (r, d), w (d,), limits (r,) or None); '' when it passes, else what failed."""
     if torques is None:
         return "no solution vector returned"
     torques = np.asarray(torques, dtype=np.float64).reshape(-1)
-    if torques.shape != (gamma.shape[0],) or not np.isfinite(torques).all():
-        return f"solution vector is malformed or non-finite (shape {torques.shape})"
-    _, relative = equilibrium_residuals(gamma[None], wrench[None], torques[None])
-    if not relative[0] <= equilibrium_rtol:
-        return f"inaccurate: relative equilibrium residual {relative[0]:.3g} > {equilibrium_rtol:.3g}"
-    violation = limit_violations(
-        torques[None],
-        None if lower is None else lower[None],
-        None if upper is None else upper[None],
-    )[0]
-    if not violation <= limit_atol * limit_scale(lower, upper):
-        return f"inaccurate: limit violation {violation:.3g}"
-    return ""
+    if torques.shape != (gamma.shape[0],):
+        return f"solution vector is malformed (shape {torques.shape})"
+    return str(
+        check_answers(
+            gamma[None],
+            wrench[None],
+            None if lower is None else lower[None],
+            None if upper is None else upper[None],
+            torques[None],
+            np.ones(1, dtype=bool),
+            equilibrium_rtol=equilibrium_rtol,
+            limit_atol=limit_atol,
+        )[0]
+    )
 
 
 def power_of_two(value: float) -> float:
@@ -69,28 +118,144 @@ def power_of_two(value: float) -> float:
     return float(2.0 ** np.round(np.log2(value)))
 
 
-def box_feasible(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> bool | None:
-    """Whether some τ satisfies Γᵀτ = w and lower ≤ τ ≤ upper (HiGHS LP).
+def powers_of_two(values: Array) -> Array:
+    """:func:`power_of_two` of each entry."""
+    values = np.asarray(values, dtype=np.float64)
+    usable = np.isfinite(values) & (values > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(usable, 2.0 ** np.round(np.log2(np.where(usable, values, 1.0))), 1.0)
 
-    Returns ``None`` if the LP itself ends without a verdict. The LP sees the
-    data at unit scale (Γ/a, w/b, limits·a/b with a, b powers of two near
-    max|Γ| and max|w|), so that HiGHS's absolute tolerances mean the same at
-    every scale.
+
+def new_highs() -> Any:
+    """A silent ``highspy.Highs``; its one-time banner goes to /dev/null instead of stdout."""
+    import highspy
+
+    sys.stdout.flush()
+    saved, devnull = os.dup(1), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        highs = highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+    highs.setOptionValue("output_flag", False)
+    return highs
+
+
+class FeasibilityLP:
+    """Whether some τ satisfies Γᵀτ = w and lower ≤ τ ≤ upper: one HiGHS LP, updated in place per instance.
+
+    The LP sees the data at unit scale (Γ/a, w/b, limits·a/b with a, b powers
+    of two near max|Γ| and max|w|), so that HiGHS's absolute tolerances mean
+    the same at every scale. A call returns True, False, or None when HiGHS
+    ends without a verdict.
     """
-    n_actuators = gamma.shape[0]
-    gamma_scale = power_of_two(float(np.abs(gamma).max(initial=0.0)))
-    wrench_scale = power_of_two(float(np.abs(wrench).max(initial=0.0)))
-    torque_scale = wrench_scale / gamma_scale
-    gamma, wrench = gamma / gamma_scale, wrench / wrench_scale
-    low = np.full(n_actuators, -np.inf) if lower is None else lower / torque_scale
-    high = np.full(n_actuators, np.inf) if upper is None else upper / torque_scale
-    bounds = [(None if np.isinf(a) else a, None if np.isinf(b) else b) for a, b in zip(low, high)]
-    result = linprog(np.zeros(n_actuators), A_eq=gamma.T, b_eq=wrench, bounds=bounds, method="highs")
-    if result.status == 0:
-        return True
-    if result.status == 2:
-        return False
-    return None
+
+    def __init__(self, n_actuators: int, task_dim: int) -> None:
+        import highspy
+
+        self.n_actuators, self.task_dim = n_actuators, task_dim
+        self._infinity = highspy.kHighsInf
+        self._status = highspy.HighsModelStatus
+        self._highs = new_highs()
+        self._highs.addVars(n_actuators, np.full(n_actuators, -self._infinity), np.full(n_actuators, self._infinity))
+        columns = np.arange(n_actuators, dtype=np.int32)
+        for _ in range(task_dim):
+            self._highs.addRow(0.0, 0.0, n_actuators, columns, np.ones(n_actuators))
+
+    def __call__(self, gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> bool | None:
+        gamma_scale = power_of_two(float(np.abs(gamma).max(initial=0.0)))
+        wrench_scale = power_of_two(float(np.abs(wrench).max(initial=0.0)))
+        torque_scale = wrench_scale / gamma_scale
+        highs, infinity = self._highs, self._infinity
+        for column in range(self.task_dim):
+            for actuator in range(self.n_actuators):
+                highs.changeCoeff(column, actuator, float(gamma[actuator, column] / gamma_scale))
+            value = float(wrench[column] / wrench_scale)
+            highs.changeRowBounds(column, value, value)
+        for actuator in range(self.n_actuators):
+            low = -infinity if lower is None or not np.isfinite(lower[actuator]) else float(lower[actuator] / torque_scale)
+            high = infinity if upper is None or not np.isfinite(upper[actuator]) else float(upper[actuator] / torque_scale)
+            highs.changeColBounds(actuator, low, high)
+        highs.run()
+        status = highs.getModelStatus()
+        if status == self._status.kOptimal:
+            return True
+        highs.clearSolver()
+        if status == self._status.kInfeasible:
+            return False
+        return None
+
+
+def box_feasible(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> bool | None:
+    """Whether some τ satisfies Γᵀτ = w and lower ≤ τ ≤ upper (one instance; see :class:`FeasibilityLP`)."""
+    return FeasibilityLP(*gamma.shape)(gamma, wrench, lower, upper)
+
+
+def qp_optimality_batch(
+    gamma: Array,
+    torques: Array,
+    weights: Array,
+    lower: Array | None,
+    upper: Array | None,
+    *,
+    rtol: float = 1e-6,
+) -> npt.NDArray[np.object_]:
+    """The KKT conditions of min ½τᵀWτ s.t. Γᵀτ = w, lower ≤ τ ≤ upper, for a batch, where cheap.
+
+    Stationarity: ν = Wτ − Γλ must vanish on the free actuators, be ≤ 0 at an
+    upper limit and ≥ 0 at a lower one (ν = ν_lower − ν_upper with both
+    multipliers non-negative). λ is fitted on the free rows (normal equations
+    (Γ_FᵀΓ_F)λ = Γ_Fᵀ(Wτ)_F, batched); the check applies where those rows
+    determine λ (Γ_FᵀΓ_F well conditioned), and gives '' elsewhere.
+    Equilibrium and the limits themselves are :func:`check_answers`' job.
+
+    Parameters
+    ----------
+    gamma : Array, shape (N, r, d)
+    torques : Array, shape (N, r)
+        Answers that already passed :func:`check_answers`.
+    weights : Array, shape (r,)
+        The diagonal of W.
+    rtol : float
+        Tolerance relative to ‖Wτ‖∞ (and to the limit scale for activity).
+
+    Returns
+    -------
+    ndarray of object, shape (N,)
+        '' where the conditions hold (or cannot be checked cheaply), else what fails.
+    """
+    size, n_actuators, task_dim = gamma.shape
+    gradient = weights[None, :] * torques
+    scale = np.maximum(np.abs(gradient).max(axis=1, initial=0.0), np.finfo(float).tiny)
+    band = (rtol * limit_scales(lower, upper, size))[:, None]
+    at_upper = np.zeros((size, n_actuators), dtype=bool) if upper is None else np.isfinite(upper) & (torques >= upper - band)
+    at_lower = np.zeros((size, n_actuators), dtype=bool) if lower is None else np.isfinite(lower) & (torques <= lower + band)
+    free = ~(at_upper | at_lower)
+    masked = gamma * free[:, :, None]
+    normal = np.einsum("nri,nrj->nij", masked, masked)
+    right = np.einsum("nri,nr->ni", masked, gradient)
+    condition = np.linalg.cond(normal)
+    usable = np.isfinite(condition) & (condition < 1e12)
+    multipliers = np.zeros((size, task_dim))
+    if usable.any():
+        multipliers[usable] = np.linalg.solve(normal[usable], right[usable][..., None])[..., 0]
+    bound_multipliers = gradient - np.einsum("nrd,nd->nr", gamma, multipliers)
+    stationarity = np.where(free, np.abs(bound_multipliers), 0.0).max(axis=1) / scale
+    wrong_sign = (
+        np.maximum(
+            np.where(at_upper, bound_multipliers, -np.inf).max(axis=1), np.where(at_lower, -bound_multipliers, -np.inf).max(axis=1)
+        )
+        / scale
+    )
+    messages = np.full(size, "", dtype=object)
+    for k in np.flatnonzero(usable & ((stationarity > rtol) | (wrong_sign > rtol))):
+        if stationarity[k] > rtol:
+            messages[k] = f"not optimal: KKT stationarity residual {stationarity[k]:.3g} > {rtol:.3g}"
+        else:
+            messages[k] = f"not optimal: a limit multiplier has the wrong sign ({wrong_sign[k]:.3g})"
+    return messages
 
 
 def qp_optimality(
@@ -102,45 +267,14 @@ def qp_optimality(
     *,
     rtol: float = 1e-6,
 ) -> str:
-    """The KKT conditions of min ½τᵀWτ s.t. Γᵀτ = w, lower ≤ τ ≤ upper, where they are cheap to check.
-
-    Stationarity: ν = Wτ − Γλ must vanish on the free actuators, be ≤ 0 at an
-    upper limit and ≥ 0 at a lower one (ν = ν_lower − ν_upper with both
-    multipliers non-negative). λ is fitted on the free rows; the
-    check applies when those rows have rank d (otherwise λ is not determined
-    by them and '' is returned). Equilibrium and the limits themselves are
-    :func:`check_answer`'s job.
-
-    Parameters
-    ----------
-    gamma : Array, shape (r, d)
-    torques : Array, shape (r,)
-        A τ that already passed :func:`check_answer`.
-    weights : Array, shape (r,)
-        The diagonal of W.
-    rtol : float
-        Tolerance relative to ‖Wτ‖∞ (and to the limit scale for activity).
-
-    Returns
-    -------
-    str
-        '' when the conditions hold (or cannot be checked cheaply), else what fails.
-    """
-    n_actuators, task_dim = gamma.shape
-    gradient = weights * torques
-    scale = max(float(np.abs(gradient).max(initial=0.0)), np.finfo(float).tiny)
-    band = rtol * limit_scale(lower, upper)
-    at_upper = np.zeros(n_actuators, dtype=bool) if upper is None else np.isfinite(upper) & (torques >= upper - band)
-    at_lower = np.zeros(n_actuators, dtype=bool) if lower is None else np.isfinite(lower) & (torques <= lower + band)
-    free = ~(at_upper | at_lower)
-    if np.linalg.matrix_rank(gamma[free]) < task_dim:
-        return ""
-    multipliers = np.linalg.lstsq(gamma[free], gradient[free], rcond=None)[0]
-    bound_multipliers = gradient - gamma @ multipliers
-    stationarity = float(np.abs(bound_multipliers[free]).max(initial=0.0)) / scale
-    if stationarity > rtol:
-        return f"not optimal: KKT stationarity residual {stationarity:.3g} > {rtol:.3g}"
-    wrong_sign = np.concatenate([bound_multipliers[at_upper], -bound_multipliers[at_lower]]) / scale
-    if wrong_sign.size and wrong_sign.max() > rtol:
-        return f"not optimal: a limit multiplier has the wrong sign ({wrong_sign.max():.3g})"
-    return ""
+    """:func:`qp_optimality_batch` for one instance (Γ (r, d), τ (r,), limits (r,) or None)."""
+    return str(
+        qp_optimality_batch(
+            gamma[None],
+            np.asarray(torques, dtype=np.float64)[None],
+            weights,
+            None if lower is None else lower[None],
+            None if upper is None else upper[None],
+            rtol=rtol,
+        )[0]
+    )

@@ -27,7 +27,7 @@ def test_a_hanging_solver_is_stopped_and_recorded_as_timeout(rng, monkeypatch):
         return original(problem, solver, **kwargs)
 
     monkeypatch.setattr(qpsolvers, "solve_problem", hangs)
-    result = distributors.get("qp", time_limit=0.3).distribute(gamma, wrench)
+    result = distributors.get("qp", direct=False, time_limit=0.3).distribute(gamma, wrench)
     np.testing.assert_array_equal(result.status, [Status.OK, Status.FAILED, Status.OK, Status.OK])
     assert result.messages[1].startswith("timeout")
     assert not result.info["claimed_solved"][1]
@@ -64,7 +64,7 @@ def test_a_balanced_but_not_optimal_answer_fails_the_kkt_check(rng, monkeypatch)
         return solution
 
     monkeypatch.setattr(qpsolvers, "solve_problem", suboptimal)
-    result = distributors.get("qp").distribute(gamma, wrench)
+    result = distributors.get("qp", direct=False).distribute(gamma, wrench)
     assert np.all(result.status == Status.FAILED)
     assert all("not optimal" in message for message in result.messages)
     assert result.info["claimed_solved"].all()
@@ -90,3 +90,30 @@ def test_kkt_check_raises_no_false_alarm_with_active_limits(name, rng):
     assert not any("not optimal" in message for message in result.messages)
     active = np.isclose(np.abs(result.torques[result.ok]), 0.6).any(axis=1)
     assert active.sum() >= 3 and (result.status == Status.INFEASIBLE).any()
+
+
+def test_quadprog_called_directly_equals_quadprog_through_qpsolvers(rng):
+    gamma, wrench = well_conditioned(rng, 200, 4, 2)
+    for limits in ((None, None), (-0.6, 0.6), (np.array([-0.5, -np.inf, -1.0, -0.7]), np.array([np.inf, 0.6, 1.0, 0.7]))):
+        direct = distributors.get("qp-quadprog").distribute(gamma, wrench, *limits)
+        through = distributors.get("qp-quadprog", direct=False).distribute(gamma, wrench, *limits)
+        np.testing.assert_array_equal(direct.status, through.status)
+        np.testing.assert_allclose(direct.torques[direct.ok], through.torques[through.ok], rtol=1e-12, atol=1e-14)
+
+
+def test_feasibility_lp_agrees_with_scipy_linprog(rng):
+    from scipy.optimize import linprog
+
+    from distributors.verification import FeasibilityLP
+
+    checker = FeasibilityLP(4, 2)
+    verdicts = []
+    for _ in range(300):
+        gamma, wrench = well_conditioned(rng, 1, 4, 2)
+        limit = rng.uniform(0.2, 1.5)
+        scale = 10.0 ** rng.uniform(-6, 6)
+        ours = checker(gamma[0] * scale, wrench[0], -limit / scale * np.ones(4), limit / scale * np.ones(4))
+        theirs = linprog(np.zeros(4), A_eq=gamma[0].T, b_eq=wrench[0], bounds=[(-limit, limit)] * 4, method="highs").status == 0
+        assert ours == theirs
+        verdicts.append(ours)
+    assert 0 < sum(verdicts) < len(verdicts)
