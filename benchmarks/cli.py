@@ -96,6 +96,53 @@ def command_run(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def command_perf(arguments: argparse.Namespace) -> int:
+    """``bench perf``: the speed measurements, side by side, into a run folder with its report."""
+    from benchmarks.manifest import build_manifest, now
+    from benchmarks.perf import measure_all
+    from benchmarks.results_io import create_run_folder, write_csv, write_json
+
+    for label, value in (
+        ("--size", arguments.size),
+        ("--solver-count", arguments.solver_count),
+        ("--loop-sample", arguments.loop_sample),
+        ("--repeats", arguments.repeats),
+    ):
+        if value < 1:
+            raise UsageError(f"{label} must be at least 1; got {value}")
+    if arguments.memory_size < 0:
+        raise UsageError(f"--memory-size must be 0 (skip) or more; got {arguments.memory_size}")
+    folder = create_run_folder(arguments.output, arguments.run_id)
+    manifest = build_manifest(
+        command=["bench", *arguments.argv],
+        seed=20261215,
+        run_id=folder.name,
+        cases=[],
+        distributors=[],
+        status="running",
+        kind="perf",
+    )
+    write_json(manifest, folder / "manifest.json")
+    log = None if arguments.quiet else (lambda line: print(line, file=sys.stderr))
+    table = measure_all(
+        arguments.size,
+        solver_count=arguments.solver_count,
+        loop_sample=arguments.loop_sample,
+        memory_size=arguments.memory_size,
+        repeats=arguments.repeats,
+        log=log,
+    )
+    write_csv(table, folder / "perf.csv")
+    manifest.update(finished=now(), status="complete")
+    write_json(manifest, folder / "manifest.json")
+    print(f"results: {folder}")
+    if not arguments.no_report:
+        from report import render_run
+
+        print(f"report:  {render_run(folder)}")
+    return EXIT_OK
+
+
 def command_list(arguments: argparse.Namespace) -> int:
     """``bench list``: the cases and distributors, one line each."""
     print("cases:")
@@ -143,6 +190,23 @@ def build_parser() -> argparse.ArgumentParser:
     run_parser.add_argument("--no-report", action="store_true", help="do not render report.html")
     run_parser.add_argument("--quiet", action="store_true", help="no progress bar and no per-case lines")
     run_parser.set_defaults(handler=command_run)
+
+    perf_parser = commands.add_parser("perf", help="measure speed: every target as a ratio taken side by side in one run")
+    perf_parser.add_argument("--size", type=int, default=1_000_000, help="instances for the closed forms (default 1000000)")
+    perf_parser.add_argument("--solver-count", type=int, default=2000, help="instances for the QP and LP paths (default 2000)")
+    perf_parser.add_argument("--loop-sample", type=int, default=2000, help="instances for the per-instance loops (default 2000)")
+    perf_parser.add_argument(
+        "--memory-size",
+        type=int,
+        default=10_000_000,
+        help="instances pushed through mu in chunks in a fresh process (0 skips; default 10000000)",
+    )
+    perf_parser.add_argument("--repeats", type=int, default=5, help="timed repeats after one warm-up (default 5)")
+    perf_parser.add_argument("--output", default="results", help="folder that receives the run folder (default: results)")
+    perf_parser.add_argument("--run-id", help="name of the run folder")
+    perf_parser.add_argument("--no-report", action="store_true", help="do not render report.html")
+    perf_parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    perf_parser.set_defaults(handler=command_perf)
 
     list_parser = commands.add_parser("list", help="list the cases and distributors")
     list_parser.set_defaults(handler=command_list)

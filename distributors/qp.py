@@ -306,6 +306,8 @@ def _alarm(seconds: float | None) -> Iterator[Callable[[bool], None]]:
 
 def _as_count(value: Any) -> int:
     """An iteration count from whatever a backend reports (-1 if none)."""
+    if isinstance(value, int | np.integer):
+        return int(value)
     try:
         flat = np.ravel(np.asarray(value, dtype=np.float64))
     except (TypeError, ValueError):
@@ -431,14 +433,13 @@ def _quadprog_direct(cost: Array, gamma: Array, wrench: Array, lower: Array | No
 
     n_actuators = gamma.shape[0]
     columns, bounds = [gamma], [wrench]
-    eye = np.eye(n_actuators)
     if lower is not None and np.isfinite(lower).any():
         finite = np.isfinite(lower)
-        columns.append(eye[:, finite])
+        columns.append(np.eye(n_actuators)[:, finite])
         bounds.append(lower[finite])
     if upper is not None and np.isfinite(upper).any():
         finite = np.isfinite(upper)
-        columns.append(-eye[:, finite])
+        columns.append(-np.eye(n_actuators)[:, finite])
         bounds.append(-upper[finite])
     constraints = np.hstack(columns) if len(columns) > 1 else gamma
     rhs = np.concatenate(bounds) if len(bounds) > 1 else wrench

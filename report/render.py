@@ -224,15 +224,35 @@ def reliability_table(summary: pd.DataFrame) -> Table | None:
         reached = int((group["points"] - group["INVALID"] - group["SINGULAR"]).sum())
         said = int(group["claimed_solved"].sum())
         correct = float((group["claimed_solved"] * group["correct_when_claimed"].fillna(0)).sum())
-        records.append({
-            "distributor": name, "reached": reached, "OK": int(group["OK"].sum()), "INFEASIBLE": int(group["INFEASIBLE"].sum()),
-            "FAILED": int(group["FAILED"].sum()), "timeouts": int(group["timeouts"].sum()),
-            "success": (group["OK"].sum() + group["INFEASIBLE"].sum()) / reached if reached else np.nan,
-            "said_solved": said, "correct_when_said": correct / said if said else np.nan,
-        })
+        records.append(
+            {
+                "distributor": name,
+                "reached": reached,
+                "OK": int(group["OK"].sum()),
+                "INFEASIBLE": int(group["INFEASIBLE"].sum()),
+                "FAILED": int(group["FAILED"].sum()),
+                "timeouts": int(group["timeouts"].sum()),
+                "success": (group["OK"].sum() + group["INFEASIBLE"].sum()) / reached if reached else np.nan,
+                "said_solved": said,
+                "correct_when_said": correct / said if said else np.nan,
+            }
+        )
     frame = pd.DataFrame(records)
-    return frame_table(frame, list(frame.columns), ["distributor", "instances reaching the solver", "OK", "infeasible", "failed",
-                                                     "timeouts", "success rate", "said solved", "correct when it said solved"])
+    return frame_table(
+        frame,
+        list(frame.columns),
+        [
+            "distributor",
+            "instances reaching the solver",
+            "OK",
+            "infeasible",
+            "failed",
+            "timeouts",
+            "success rate",
+            "said solved",
+            "correct when it said solved",
+        ],
+    )
 
 
 def _read_points(folder: Path, case: str, distributor: str) -> pd.DataFrame | None:
@@ -321,6 +341,44 @@ def _grid_section(folder: Path, meta: dict[str, Any], rows: pd.DataFrame, sectio
     )
 
 
+PERF_TEXT = ("group", "method", "shape", "baseline", "target", "meets", "note")
+
+
+def speed_table(perf: pd.DataFrame) -> Table:
+    """The rows of ``perf.csv``: ns per instance (median, quartiles), instances per second, baseline, ratio, target."""
+    columns = [
+        "group",
+        "method",
+        "shape",
+        "instances",
+        "ns_median",
+        "ns_q1",
+        "ns_q3",
+        "per_second",
+        "baseline",
+        "ratio",
+        "target",
+        "meets",
+        "note",
+    ]
+    headings = [
+        "group",
+        "method",
+        "(r, d)",
+        "instances",
+        "ns / instance (median)",
+        "q1",
+        "q3",
+        "instances / s",
+        "baseline",
+        "ratio",
+        "target",
+        "meets",
+        "note",
+    ]
+    return frame_table(perf, columns, headings)
+
+
 def read_table(path: Path, text_columns: tuple[str, ...]) -> pd.DataFrame:
     """A CSV of the run, with its text columns as strings ('' where the field is empty, never NaN)."""
     frame = pd.read_csv(path, dtype={column: object for column in text_columns})
@@ -334,7 +392,11 @@ def render_run(folder: str | os.PathLike[str]) -> Path:
     """Write ``folder/report.html`` from the run's files and return its path."""
     folder = Path(folder)
     manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
-    summary = read_table(folder / "summary.csv", ("message", "load_label"))
+    if (folder / "summary.csv").exists():
+        summary = read_table(folder / "summary.csv", ("message", "load_label"))
+    else:  # a run of `bench perf` has no cases
+        summary = pd.DataFrame(columns=["case", "distributor", "load_label", "run_status", "message", "FAILED", "points"])
+    perf = read_table(folder / "perf.csv", PERF_TEXT) if (folder / "perf.csv").exists() else None
     text = ("claim_id", "claim", "source", "case", "measure", "criterion", "holds", "note")
     claims = read_table(folder / "claims.csv", text) if (folder / "claims.csv").exists() else pd.DataFrame()
     crossing_table = pd.read_csv(folder / "crossings.csv") if (folder / "crossings.csv").exists() else pd.DataFrame()
@@ -390,6 +452,8 @@ def render_run(folder: str | os.PathLike[str]) -> Path:
         else None,
         balanced=BALANCED,
         reliability=reliability_table(summary),
+        speed=speed_table(perf) if perf is not None else None,
+        speed_figure=figures.speed_bars(perf) if perf is not None and not perf.empty else None,
     )
     target = folder / "report.html"
     handle, temporary = tempfile.mkstemp(dir=folder, prefix=".report.", suffix=".tmp")

@@ -87,3 +87,20 @@ def test_compiled_equals_generic_property(name, seed, exponent, n_actuators):
     if ok.any():
         scale = np.abs(slow.torques[ok]).max(axis=1, keepdims=True)
         np.testing.assert_allclose(fast.torques[ok] / scale, slow.torques[ok] / scale, rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("name", ["mu", "r", "min-norm", "qp", "min-max"])
+def test_chunked_equals_whole(name, rng):
+    from distributors.chunking import distribute_in_chunks
+
+    gamma, wrench = hostile_batch(rng, count=230)
+    whole = distributors.get(name).distribute(gamma, wrench, -2.0, 2.0)
+    chunked = distribute_in_chunks(distributors.get(name), gamma, wrench, -2.0, 2.0, chunk_size=50)
+    np.testing.assert_array_equal(chunked.status, whole.status)
+    np.testing.assert_array_equal(chunked.messages, whole.messages)
+    if distributors.get(name).capabilities.unique_solution:
+        np.testing.assert_array_equal(chunked.torques, whole.torques)
+    else:
+        np.testing.assert_allclose(np.abs(chunked.torques).max(axis=1), np.abs(whole.torques).max(axis=1), rtol=1e-9)
+    with pytest.raises(ValueError, match="flat batch"):
+        distribute_in_chunks(distributors.get(name), gamma[None], wrench)

@@ -1,0 +1,368 @@
+"""Speed, measured side by side in one run: every target is a ratio of two timings taken here.
+
+``bench perf`` runs :func:`measure_all` and writes ``perf.csv`` (and a report)
+into a run folder. Each row is one method at one size: the median time per
+instance and its quartiles over repeated runs (warm-up excluded), the
+baseline it is compared with, the ratio, the target and whether it is met.
+Nothing here is asserted by the tests: the machine is shared and noisy.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+import distributors
+
+CLOSED_FORMS = ("mu", "mu2", "r", "mu-adjugate", "eq15-as-printed", "switch-mu", "switch-r", "master-slave", "min-norm")
+"""The closed forms held to the memory-limit and per-instance-loop targets."""
+
+PERF_COLUMNS = [
+    "group",
+    "method",
+    "shape",
+    "instances",
+    "ns_median",
+    "ns_q1",
+    "ns_q3",
+    "per_second",
+    "baseline",
+    "baseline_ns",
+    "ratio",
+    "target",
+    "meets",
+    "note",
+]
+"""Columns of ``perf.csv``: ``ratio`` is ns_median / baseline_ns, ``target`` reads e.g. '<= 5' or '>= 1000'."""
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Seconds per instance: median and quartiles over repeats."""
+
+    median: float
+    q1: float
+    q3: float
+
+
+def time_per_instance(run: Callable[[], Any], instances: int, *, repeats: int = 5, warmup: int = 1) -> Timing:
+    """Run ``run`` warm-up + ``repeats`` times; the per-instance median and quartiles of the timed repeats."""
+    for _ in range(warmup):
+        run()
+    samples = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        run()
+        samples.append((time.perf_counter() - started) / instances)
+    q1, median, q3 = np.percentile(samples, [25, 50, 75])
+    return Timing(float(median), float(q1), float(q3))
+
+
+def _row(
+    group: str,
+    method: str,
+    shape: str,
+    instances: int,
+    timing: Timing,
+    baseline: str = "",
+    baseline_ns: float = np.nan,
+    target: str = "",
+    note: str = "",
+) -> dict[str, Any]:
+    ns = 1e9 * timing.median
+    ratio = ns / baseline_ns if baseline_ns == baseline_ns and baseline_ns > 0 else np.nan
+    meets = ""
+    if target and ratio == ratio:
+        operator, bound = target.split()
+        meets = "yes" if (ratio <= float(bound) if operator == "<=" else ratio >= float(bound)) else "no"
+    return {
+        "group": group,
+        "method": method,
+        "shape": shape,
+        "instances": instances,
+        "ns_median": ns,
+        "ns_q1": 1e9 * timing.q1,
+        "ns_q3": 1e9 * timing.q3,
+        "per_second": 1.0 / timing.median if timing.median > 0 else np.inf,
+        "baseline": baseline,
+        "baseline_ns": baseline_ns,
+        "ratio": ratio,
+        "target": target,
+        "meets": meets,
+        "note": note,
+    }
+
+
+def random_problems(rng: np.random.Generator, count: int, n_actuators: int, task_dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """Γ (count, r, d) and w (count, d) with normal entries (full rank with probability one)."""
+    return rng.normal(size=(count, n_actuators, task_dim)), rng.normal(size=(count, task_dim))
+
+
+def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repeats: int) -> list[dict[str, Any]]:
+    """The closed forms at N = size, (4, 2): against a streaming copy of the same bytes and against a per-instance loop."""
+    gamma, wrench = random_problems(rng, size, 4, 2)
+    words = 4 * 2 + 2 + 4 + 2  # Γ and w read; τ, residual and relative residual written (8-byte words)
+    source, target = np.ones((size, words)), np.empty((size, words))
+    copy = time_per_instance(lambda: np.copyto(target, source), size, repeats=repeats)
+    rows = [_row("memory", "streaming copy", "(4, 2)", size, copy, note=f"np.copyto of {8 * words} bytes per instance")]
+    copy_ns = 1e9 * copy.median
+    for name in CLOSED_FORMS:
+        distributor = distributors.get(name)
+        batched = time_per_instance(lambda: distributor.distribute(gamma, wrench), size, repeats=repeats)
+        rows.append(
+            _row(
+                "closed form",
+                name,
+                "(4, 2)",
+                size,
+                batched,
+                "streaming copy",
+                copy_ns,
+                "<= 5",
+                "distribute() end to end, compiled d = 2 kernel",
+            )
+        )
+        single = time_per_instance(
+            lambda: [distributor.distribute(gamma[k], wrench[k]) for k in range(loop_sample)],
+            loop_sample,
+            repeats=max(1, repeats // 2),
+        )
+        loop = _row(
+            "closed form", f"{name} (per-instance loop)", "(4, 2)", loop_sample, single, note="one distribute() call per instance"
+        )
+        rows.append(loop)
+        rows.append(
+            _row(
+                "closed form",
+                f"{name} speedup over the loop",
+                "(4, 2)",
+                size,
+                batched,
+                f"{name} (per-instance loop)",
+                loop["ns_median"],
+                "<= 0.001",
+                "ratio = batched / loop; 1000× faster is a ratio of 0.001",
+            )
+        )
+    generic = distributors.get("mu", kernel="generic")
+    slow = time_per_instance(lambda: generic.distribute(gamma[: size // 10], wrench[: size // 10]), size // 10, repeats=repeats)
+    rows.append(_row("closed form", "mu (generic numpy path)", "(4, 2)", size // 10, slow, note="kernel='generic'"))
+    for shape, count in (((6, 3), max(size // 10, 1000)), ((12, 6), max(size // 100, 100))):
+        gamma_big, wrench_big = random_problems(rng, count, *shape)
+        for name in ("mu", "min-norm"):
+            distributor = distributors.get(name)
+            timing = time_per_instance(lambda: distributor.distribute(gamma_big, wrench_big), count, repeats=repeats)
+            rows.append(
+                _row(
+                    "generic (r, d)",
+                    name,
+                    str(shape),
+                    count,
+                    timing,
+                    note=f"C({shape[0]}, {shape[1]}) = {math.comb(*shape)} primary sets, numpy path",
+                )
+            )
+    return rows
+
+
+def _raw_quadprog(gamma: np.ndarray, wrench: np.ndarray, limit: float) -> None:
+    import quadprog
+
+    n_actuators = gamma.shape[1]
+    eye = np.eye(n_actuators)
+    for k in range(gamma.shape[0]):
+        constraints = np.hstack([gamma[k], eye, -eye])
+        rhs = np.concatenate([wrench[k], -limit * np.ones(n_actuators), -limit * np.ones(n_actuators)])
+        try:
+            quadprog.solve_qp(eye, np.zeros(n_actuators), constraints, rhs, gamma.shape[2])
+        except ValueError:
+            pass
+
+
+def _raw_highspy(gamma: np.ndarray, wrench: np.ndarray) -> None:
+    import highspy
+
+    from distributors.verification import new_highs
+
+    count, n_actuators, task_dim = gamma.shape
+    infinity = highspy.kHighsInf
+    highs = new_highs()
+    highs.setOptionValue("simplex_strategy", 1)
+    highs.addVars(n_actuators + 1, np.r_[np.full(n_actuators, -infinity), 0.0], np.full(n_actuators + 1, infinity))
+    highs.changeColCost(n_actuators, 1.0)
+    for _ in range(task_dim):
+        highs.addRow(0.0, 0.0, n_actuators, np.arange(n_actuators, dtype=np.int32), np.ones(n_actuators))
+    for actuator in range(n_actuators):
+        for sign in (1.0, -1.0):
+            highs.addRow(-infinity, 0.0, 2, np.array([actuator, n_actuators], dtype=np.int32), np.array([sign, -1.0]))
+    for k in range(count):
+        for column in range(task_dim):
+            for actuator in range(n_actuators):
+                highs.changeCoeff(column, actuator, float(gamma[k, actuator, column]))
+            highs.changeRowBounds(column, float(wrench[k, column]), float(wrench[k, column]))
+        highs.run()
+        highs.getSolution()
+
+
+def _fresh_cvxpy(gamma: np.ndarray, wrench: np.ndarray, limit: float) -> None:
+    import cvxpy as cp
+
+    for k in range(gamma.shape[0]):
+        torques = cp.Variable(gamma.shape[1])
+        problem = cp.Problem(
+            cp.Minimize(0.5 * cp.sum_squares(torques)), [gamma[k].T @ torques == wrench[k], torques <= limit, torques >= -limit]
+        )
+        problem.solve(solver="CLARABEL")
+
+
+def solver_rows(count: int, rng: np.random.Generator, repeats: int) -> list[dict[str, Any]]:
+    """The QP and LP paths against the direct calls they wrap, on the same instances."""
+    gamma, wrench = random_problems(rng, count, 4, 2)
+    wrench *= 0.3
+    limit = 0.6
+    rows = []
+    raw = time_per_instance(lambda: _raw_quadprog(gamma, wrench, limit), count, repeats=repeats)
+    rows.append(_row("QP", "quadprog.solve_qp directly", "(4, 2)", count, raw, note=f"|τ| ≤ {limit}, a Python loop"))
+    raw_ns = rows[-1]["ns_median"]
+    for name, target in (("qp-quadprog", "<= 1.5"), ("qp", "<= 1.5"), ("qp-daqp", ""), ("qp-osqp", ""), ("qp-clarabel", "")):
+        distributor = distributors.get(name)
+        timing = time_per_instance(lambda: distributor.distribute(gamma, wrench, -limit, limit), count, repeats=repeats)
+        rows.append(
+            _row(
+                "QP",
+                name,
+                "(4, 2)",
+                count,
+                timing,
+                "quadprog.solve_qp directly",
+                raw_ns,
+                target,
+                "distribute(): scaling, solve, batched re-check (equilibrium, limits, KKT)",
+            )
+        )
+    sample = max(count // 20, 20)
+    cvxpy_built = distributors.get("qp-cvxpy")
+    built = time_per_instance(
+        lambda: cvxpy_built.distribute(gamma[:sample], wrench[:sample], -limit, limit), sample, repeats=max(1, repeats // 2)
+    )
+    fresh = time_per_instance(lambda: _fresh_cvxpy(gamma[:sample], wrench[:sample], limit), sample, repeats=max(1, repeats // 2))
+    rows.append(_row("QP", "cvxpy, a fresh problem per instance", "(4, 2)", sample, fresh))
+    rows.append(
+        _row(
+            "QP",
+            "qp-cvxpy (built once, re-solved)",
+            "(4, 2)",
+            sample,
+            built,
+            "cvxpy, a fresh problem per instance",
+            1e9 * fresh.median,
+            "<= 1",
+            "one DPP problem per (r, d, limit pattern)",
+        )
+    )
+    from benchmarks.cases import paper_vertical
+
+    case = paper_vertical(count)
+    path_gamma = case.mechanism.gamma(case.points).gamma
+    path_wrench = case.loads[0]
+    osqp_each = distributors.get("qp-osqp")
+    smooth = distributors.get("smooth-qp", smoothing=0.0)
+    each = time_per_instance(lambda: osqp_each.distribute(path_gamma, path_wrench), count, repeats=max(1, repeats // 2))
+    warm = time_per_instance(lambda: smooth.distribute(path_gamma, path_wrench), count, repeats=max(1, repeats // 2))
+    rows.append(_row("QP", "qp-osqp along Fig. 4's path (set up per instance)", "(4, 2)", count, each))
+    rows.append(
+        _row(
+            "QP",
+            "smooth-qp, λ = 0 (OSQP warm-started along the path)",
+            "(4, 2)",
+            count,
+            warm,
+            "qp-osqp along Fig. 4's path (set up per instance)",
+            1e9 * each.median,
+            "<= 1",
+            "the same QP when λ = 0; one OSQP set-up, updated in place",
+        )
+    )
+    raw_lp = time_per_instance(lambda: _raw_highspy(gamma, wrench), count, repeats=repeats)
+    rows.append(_row("LP", "highspy warm-started directly", "(4, 2)", count, raw_lp, note="one model, coefficients updated"))
+    minmax = distributors.get("min-max")
+    timing = time_per_instance(lambda: minmax.distribute(gamma, wrench), count, repeats=repeats)
+    rows.append(_row("LP", "min-max", "(4, 2)", count, timing, "highspy warm-started directly", 1e9 * raw_lp.median, "<= 2"))
+    return rows
+
+
+MEMORY_SCRIPT = """
+import json, numpy as np, distributors
+from distributors.chunking import distribute_in_chunks
+size, chunk = {size}, {chunk}
+rng = np.random.default_rng(0)
+gamma = rng.normal(size=(size, 4, 2))
+wrench = rng.normal(size=(size, 2))
+result = distribute_in_chunks(distributors.get("mu"), gamma, wrench, chunk_size=chunk)
+ok = int(result.ok.sum())
+# VmHWM is this process's own peak (ru_maxrss would count the parent's pages from before exec)
+peak = [int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM")][0] / 1024
+print(json.dumps({{"ok": ok, "peak_rss_mb": peak}}))
+"""
+
+
+def memory_row(size: int, chunk: int) -> dict[str, Any]:
+    """Peak resident memory of a fresh process that pushes ``size`` instances through ``mu`` in chunks."""
+    started = time.perf_counter()
+    completed = subprocess.run(
+        [sys.executable, "-c", MEMORY_SCRIPT.format(size=size, chunk=chunk)], capture_output=True, text=True, timeout=3600
+    )
+    seconds = time.perf_counter() - started
+    if completed.returncode != 0:
+        return _row(
+            "memory",
+            f"mu, {size:,} instances in chunks of {chunk:,}",
+            "(4, 2)",
+            size,
+            Timing(np.nan, np.nan, np.nan),
+            note=f"failed: {completed.stderr.strip()[-300:]}",
+        )
+    report = json.loads(completed.stdout.strip().splitlines()[-1])
+    row = _row(
+        "memory",
+        f"mu, {size:,} instances in chunks of {chunk:,}",
+        "(4, 2)",
+        size,
+        Timing(seconds / size, seconds / size, seconds / size),
+        note=f"{report['ok']:,} OK; whole process incl. inputs",
+    )
+    row.update(baseline="peak RSS (MB)", baseline_ns=np.nan, ratio=report["peak_rss_mb"], target="<= 2048")
+    row["meets"] = "yes" if report["peak_rss_mb"] <= 2048 else "no"
+    return row
+
+
+def measure_all(
+    size: int = 1_000_000,
+    *,
+    solver_count: int = 2000,
+    loop_sample: int = 2000,
+    memory_size: int = 10_000_000,
+    repeats: int = 5,
+    log: Callable[[str], None] | None = None,
+) -> pd.DataFrame:
+    """Every speed measurement of the suite, as one table (see :data:`PERF_COLUMNS`)."""
+    rng = np.random.default_rng(20261215)
+    rows: list[dict[str, Any]] = []
+    for title, work in (
+        ("closed forms", lambda: closed_form_rows(size, loop_sample, rng, repeats)),
+        ("QP and LP paths", lambda: solver_rows(solver_count, rng, repeats)),
+        ("memory", lambda: [memory_row(memory_size, 250_000)] if memory_size else []),
+    ):
+        if log is not None:
+            log(f"perf: {title}")
+        rows.extend(work())
+    return pd.DataFrame(rows, columns=PERF_COLUMNS)
