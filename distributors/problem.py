@@ -105,6 +105,16 @@ class ForceProblem:
         )
 
 
+def _flat_view(array: Array, full_shape: tuple[int, ...], flat_shape: tuple[int, ...]) -> Array:
+    """``array`` broadcast to ``full_shape`` and flattened to ``flat_shape``: a read-only view when no copy is
+    needed, else a read-only copy. Read-only, so that no method can write into the caller's arrays."""
+    flat = np.broadcast_to(array, full_shape).reshape(flat_shape)
+    if flat.flags.writeable:
+        flat = flat.view()
+        flat.flags.writeable = False
+    return flat
+
+
 def prepare_problem(
     gamma: ArrayLike,
     wrench: ArrayLike,
@@ -125,7 +135,8 @@ def prepare_problem(
     Returns
     -------
     ForceProblem
-        Copies of the inputs (the caller's arrays are never written to).
+        Read-only views of the inputs where no copy is needed (read-only
+        copies otherwise): the caller's arrays are never written to.
 
     Raises
     ------
@@ -174,13 +185,11 @@ def prepare_problem(
         raise InvalidProblemError(f"the leading (batch) dimensions do not broadcast: {described}") from None
 
     size = int(np.prod(batch_shape, dtype=np.int64))
-    gamma_flat = np.broadcast_to(gamma_array, batch_shape + (n_actuators, task_dim)).reshape(size, n_actuators, task_dim).copy()
-    wrench_flat = np.broadcast_to(wrench_array, batch_shape + (task_dim,)).reshape(size, task_dim).copy()
+    gamma_flat = _flat_view(gamma_array, batch_shape + (n_actuators, task_dim), (size, n_actuators, task_dim))
+    wrench_flat = _flat_view(wrench_array, batch_shape + (task_dim,), (size, task_dim))
     flat_bounds: dict[str, Array | None] = {}
     for name, bound in bounds.items():
-        flat_bounds[name] = (
-            None if bound is None else np.broadcast_to(bound, batch_shape + (n_actuators,)).reshape(size, n_actuators).copy()
-        )
+        flat_bounds[name] = None if bound is None else _flat_view(bound, batch_shape + (n_actuators,), (size, n_actuators))
     lower_flat, upper_flat = flat_bounds["lower"], flat_bounds["upper"]
     if lower_flat is not None and upper_flat is not None:
         with np.errstate(invalid="ignore"):
@@ -213,12 +222,25 @@ def full_rank_mask(gamma: Array, rcond: float | None = None) -> npt.NDArray[np.b
     """Which instances of Γ (N, r, d) have rank d.
 
     The test is scale-free: σ_min(Γ) > rcond · σ_max(Γ), with the default
-    ``rcond = max(r, d) · eps`` (the numpy ``matrix_rank`` convention).
+    ``rcond = max(r, d) · eps`` (the numpy ``matrix_rank`` convention). For
+    d = 2 it is evaluated in closed form (Cauchy–Binet), as in
+    :mod:`distributors.kernels`; otherwise by an SVD.
     """
     if gamma.shape[0] == 0:
         return np.zeros(0, dtype=bool)
     n_actuators, task_dim = gamma.shape[1:]
     if rcond is None:
         rcond = max(n_actuators, task_dim) * np.finfo(np.float64).eps
+    if task_dim == 2:
+        # σ_min > rcond·σ_max ⇔ det(ΓᵀΓ) > rcond²·λ_max², with det(ΓᵀΓ) = Σ_{i<j} (Γᵢ₀Γⱼ₁ − Γᵢ₁Γⱼ₀)² by
+        # Cauchy–Binet: accurate from the entries themselves, and the test the compiled kernels use
+        first, second = np.triu_indices(n_actuators, 1)
+        minors = gamma[:, first, 0] * gamma[:, second, 1] - gamma[:, first, 1] * gamma[:, second, 0]
+        gram_det = np.einsum("nc,nc->n", minors, minors)
+        g00 = np.einsum("nr,nr->n", gamma[..., 0], gamma[..., 0])
+        g11 = np.einsum("nr,nr->n", gamma[..., 1], gamma[..., 1])
+        g01 = np.einsum("nr,nr->n", gamma[..., 0], gamma[..., 1])
+        largest = 0.5 * (g00 + g11 + np.sqrt((g00 - g11) ** 2 + 4.0 * g01**2))
+        return (largest > 0) & (gram_det > rcond * rcond * largest * largest)
     singular_values = np.linalg.svd(gamma, compute_uv=False)
     return (singular_values[:, -1] > rcond * singular_values[:, 0]) & (singular_values[:, 0] > 0)

@@ -91,6 +91,7 @@ def capabilities(name: str):
 
 
 def _register_builtins() -> None:
+    from distributors.batched_qp import BatchedQuadraticProgram
     from distributors.min_max import MinimumPeak
     from distributors.min_norm import MinimumNorm
     from distributors.qp import CvxpyQuadraticProgram, QuadraticProgram
@@ -126,6 +127,11 @@ def _register_builtins() -> None:
     register("qp", QuadraticProgram, description="min 1/2 tau'W tau with equilibrium and limits, via qpsolvers (solver=)")
     for solver in ("quadprog", "daqp", "osqp", "clarabel"):
         register(f"qp-{solver}", QuadraticProgram, solver=solver, description=f"the limits QP solved by {solver} through qpsolvers")
+    register(
+        "qp-batched",
+        BatchedQuadraticProgram,
+        description="the limits QP for the whole batch at once: exact dual Newton in numpy, quadprog for what it leaves",
+    )
     register(
         "qp-cvxpy", CvxpyQuadraticProgram, description="the limits QP as a parameterised cvxpy problem, built once and re-solved"
     )

@@ -236,8 +236,10 @@ def qp_optimality_batch(
     masked = gamma * free[:, :, None]
     normal = np.einsum("nri,nrj->nij", masked, masked)
     right = np.einsum("nri,nr->ni", masked, gradient)
-    condition = np.linalg.cond(normal)
-    usable = np.isfinite(condition) & (condition < 1e12)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        eigenvalues = np.linalg.eigvalsh(normal)
+        condition = eigenvalues[:, -1] / eigenvalues[:, 0]
+    usable = np.isfinite(condition) & (eigenvalues[:, 0] > 0) & (condition < 1e12)
     multipliers = np.zeros((size, task_dim))
     if usable.any():
         multipliers[usable] = np.linalg.solve(normal[usable], right[usable][..., None])[..., 0]

@@ -117,3 +117,24 @@ def test_feasibility_lp_agrees_with_scipy_linprog(rng):
         assert ours == theirs
         verdicts.append(ours)
     assert 0 < sum(verdicts) < len(verdicts)
+
+
+@pytest.mark.parametrize("limits", ["none", "symmetric", "tension", "mixed"])
+def test_batched_qp_equals_quadprog(limits, rng):
+    gamma, wrench = well_conditioned(rng, 600, 4, 2)
+    wrench *= 0.5
+    lower = upper = None
+    if limits == "symmetric":
+        lower, upper = -0.6, 0.6
+    elif limits == "tension":
+        lower, upper = np.full(4, 0.1), np.full(4, 10.0)
+    elif limits == "mixed":
+        lower, upper = np.array([-0.5, -np.inf, 0.0, -1.0]), np.array([np.inf, 0.4, 2.0, 1.0])
+    batched = distributors.get("qp-batched").distribute(gamma, wrench, lower, upper)
+    exact = distributors.get("qp-quadprog").distribute(gamma, wrench, lower, upper)
+    np.testing.assert_array_equal(batched.status, exact.status)
+    np.testing.assert_allclose(batched.torques[exact.ok], exact.torques[exact.ok], rtol=1e-9, atol=1e-11)
+    if limits == "none":
+        assert batched.info["batched"].all() and (batched.info["iterations"] <= 1).all()  # one solve, at most one polish
+    else:
+        assert batched.info["batched"][exact.ok].mean() > 0.9  # the dual method settles nearly every feasible instance
