@@ -249,6 +249,39 @@ def solver_rows(count: int, rng: np.random.Generator, repeats: int) -> list[dict
                 "distribute(): scaling, solve, batched re-check (equilibrium, limits, KKT)",
             )
         )
+    quadprog_through_qpsolvers = distributors.get("qp-quadprog", direct=False)
+    each = time_per_instance(lambda: quadprog_through_qpsolvers.distribute(gamma, wrench, -limit, limit), count, repeats=repeats)
+    rows.append(_row("QP", "qp-quadprog through qpsolvers (per-instance calls)", "(4, 2)", count, each))
+    batched = distributors.get("qp-batched")
+    large = max(count * 10, 20000)
+    gamma_large, wrench_large = random_problems(rng, large, 4, 2)
+    wrench_large *= 0.3
+    per_call = time_per_instance(lambda: batched.distribute(gamma_large, wrench_large, -limit, limit), large, repeats=repeats)
+    rows.append(
+        _row(
+            "QP",
+            "qp-batched (the whole batch at once)",
+            "(4, 2)",
+            large,
+            per_call,
+            "qp-quadprog through qpsolvers (per-instance calls)",
+            1e9 * each.median,
+            "<= 0.1",
+            "10× faster is a ratio of 0.1; exact dual Newton, quadprog for what it leaves",
+        )
+    )
+    rows.append(
+        _row(
+            "QP",
+            "qp-batched against quadprog called directly",
+            "(4, 2)",
+            large,
+            per_call,
+            "quadprog.solve_qp directly",
+            raw_ns,
+            "<= 0.1",
+        )
+    )
     sample = max(count // 20, 20)
     cvxpy_built = distributors.get("qp-cvxpy")
     built = time_per_instance(
