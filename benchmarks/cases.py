@@ -185,12 +185,12 @@ def symmetric_limits(n_actuators: int, torque_max: float) -> tuple[Array, Array]
 NOT_ORDERED = "needs an ordered trajectory; the points of a grid are not one"
 
 SLOW_PER_INSTANCE = ("qp-osqp", "qp-clarabel", "qp-cvxpy")
-"""Generic per-instance solver paths (0.2–1 ms per instance here) that the large multi-load grids leave out."""
+"""Generic per-instance solver paths (0.2–1 ms per instance here) that the built-in grids leave out."""
 
 
 def _too_slow_for(instances: int) -> dict[str, str]:
     reason = (f"a per-instance generic solver path (0.2–1 ms per instance): {instances:,} instances would take minutes; "
-              "it runs on the paths and on paper-workspace, and the same QP runs here through qp, qp-quadprog and qp-daqp")
+              "it runs on every path, and the same QP runs here through qp, qp-quadprog, qp-daqp and qp-batched")
     return {name: reason for name in SLOW_PER_INSTANCE}
 
 
@@ -265,7 +265,7 @@ def _paper_workspace(name: str, *, resolution: int, ring: int | None) -> Case:
         loads=loads,
         load_labels=labels,
         grid_axes=axes,
-        skip={"smooth-qp": NOT_ORDERED, **(_too_slow_for(points.shape[0] * loads.shape[0]) if ring is not None else {})},
+        skip={"smooth-qp": NOT_ORDERED, **_too_slow_for(points.shape[0] * loads.shape[0])},
     )
 
 

@@ -19,6 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
 DPI = 90
@@ -33,7 +34,7 @@ COLOURS = plt.get_cmap("tab10").colors
 def to_data_uri(figure: plt.Figure) -> str:
     """Render ``figure`` as a PNG data URI and close it."""
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=DPI, bbox_inches="tight")
+    figure.savefig(buffer, format="png", dpi=DPI)
     plt.close(figure)
     return "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode("ascii")
 
@@ -96,6 +97,7 @@ def path_on_workspace(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
     axis.set_ylabel(y)
     axis.set_title(f"{meta['name']}: path, mechanism at s = 0, ¼, ½, ¾, 1", fontsize=9)
     axis.grid(alpha=0.3)
+    figure.tight_layout()
     return to_data_uri(figure)
 
 
@@ -213,11 +215,16 @@ def workspace_heatmaps(meta: Mapping[str, Any], analysis: pd.DataFrame, peaks: M
     low, high = (np.percentile(stacked, 1), np.percentile(stacked, 99)) if stacked.size else (1e-3, 1.0)
     norm = LogNorm(vmin=max(low, 1e-12), vmax=max(high, low * 1.0001, 1e-12))
     mesh = None
+    curves: list[tuple[list[np.ndarray], tuple[float, float, float]]] = []
     for index, name in enumerate(names):
         axis = axes.flat[index]
         grid = np.asarray(peaks[name], dtype=np.float64).reshape(shape)
         mesh = axis.pcolormesh(x_axis, y_axis, np.where(grid > 0, grid, np.nan), norm=norm, cmap="viridis", shading="auto")
-        _singular_curves(axis, meta, analysis, x_axis, y_axis, labels=index == 0)
+        if index == 0:
+            curves = _singular_curves(axis, meta, analysis, x_axis, y_axis, labels=True)
+        else:  # the same curves, traced once
+            for segments, colour in curves:
+                axis.add_collection(LineCollection(segments, colors=[colour], linewidths=0.8))
         axis.set_title(name, fontsize=9)
         axis.set_aspect("equal")
     for axis in axes.flat[len(names) :]:
@@ -230,16 +237,21 @@ def workspace_heatmaps(meta: Mapping[str, Any], analysis: pd.DataFrame, peaks: M
 
 def _singular_curves(
     axis: plt.Axes, meta: Mapping[str, Any], analysis: pd.DataFrame, x_axis: np.ndarray, y_axis: np.ndarray, *, labels: bool
-) -> None:
+) -> list[tuple[list[np.ndarray], tuple[float, float, float]]]:
+    """Draw each set's zero curve of the cleared det on ``axis``; return the segments for reuse."""
     shape = (y_axis.size, x_axis.size)
+    traced = []
     for index, label in enumerate(meta["primary_sets"]):
         values = analysis[f"cleared_det_{label}"].to_numpy().reshape(shape)
         if not np.isfinite(values).any() or np.nanmin(values) > 0 or np.nanmax(values) < 0:
             continue
-        contour = axis.contour(x_axis, y_axis, values, levels=[0.0], colors=[COLOURS[index % 10]], linewidths=0.8)
+        colour = COLOURS[index % 10]
+        contour = axis.contour(x_axis, y_axis, values, levels=[0.0], colors=[colour], linewidths=0.8)
+        traced.append((list(contour.allsegs[0]), colour))
         if labels:
             name = meta["singularity_names"].get(label, label)
             axis.clabel(contour, fmt={0.0: name}, fontsize=7, inline=True)
+    return traced
 
 
 def singular_curves_legend(meta: Mapping[str, Any]) -> list[tuple[str, str, str]]:
@@ -297,9 +309,9 @@ def torque_versus_distance(frames: Mapping[str, pd.DataFrame], title: str, bins:
     axes[0].set_ylabel("largest peak |τ| in the bin")
     handles, names = axes[0].get_legend_handles_labels()
     if handles:
-        figure.legend(handles, names, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7)
+        figure.legend(handles, names, loc="center left", bbox_to_anchor=(0.81, 0.5), fontsize=7)
     figure.suptitle(title, fontsize=10)
-    figure.tight_layout()
+    figure.tight_layout(rect=(0, 0, 0.8, 1))
     return to_data_uri(figure)
 
 

@@ -255,9 +255,15 @@ def reliability_table(summary: pd.DataFrame) -> Table | None:
     )
 
 
+FIGURE_COLUMNS = ("load", "s", "status", "peak", "static_distance", "kinematic_distance")
+"""The per-point columns the figures use (with the tau_ columns): only these are parsed."""
+
+
 def _read_points(folder: Path, case: str, distributor: str) -> pd.DataFrame | None:
     path = folder / "points" / case / f"{distributor}.csv.gz"
-    return pd.read_csv(path) if path.exists() else None
+    if not path.exists():
+        return None
+    return pd.read_csv(path, usecols=lambda column: column in FIGURE_COLUMNS or column.startswith("tau_"))
 
 
 def _path_section(folder: Path, meta: dict[str, Any], rows: pd.DataFrame, section: Section) -> None:

@@ -143,7 +143,6 @@ def test_what_each_case_skips_and_why():
             assert case.skip == {}, name
             continue
         assert "ordered" in case.skip["smooth-qp"]
-        large = case.count * len(case.loads) > 50_000 and len(case.loads) > 1
-        assert (slow <= set(case.skip)) == large, name
+        assert slow <= set(case.skip), name  # every built-in grid has ≥ 10 000 instances
         for distributor in slow & set(case.skip):
             assert f"{case.count * len(case.loads):,} instances" in case.skip[distributor]

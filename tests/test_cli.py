@@ -113,3 +113,23 @@ def test_user_strings_in_skip_reasons_are_escaped_in_the_report(tmp_path):
     assert main(["run", str(path), "--distributors", "mu", "qp", "--output", str(tmp_path), "--run-id", "s", "--quiet"]) == 0
     html = (tmp_path / "s" / "report.html").read_text()
     assert "&lt;script&gt;window.__pwned = 3&lt;/script&gt;" in html and "<script>window.__pwned" not in html
+
+
+def test_bench_perf_writes_its_table_and_report(tmp_path, capsys):
+    import pandas as pd
+
+    from benchmarks.perf import PERF_COLUMNS
+
+    code = main(["perf", "--size", "3000", "--solver-count", "40", "--loop-sample", "20", "--memory-size", "0", "--repeats", "1",
+                 "--output", str(tmp_path), "--run-id", "p", "--quiet"])
+    assert code == 0
+    table = pd.read_csv(tmp_path / "p" / "perf.csv")
+    assert list(table.columns) == PERF_COLUMNS
+    assert {"mu", "min-norm", "qp-quadprog", "qp-batched (the whole batch at once)", "min-max"} <= set(table["method"])
+    assert (table["ns_median"].dropna() > 0).all()
+    targeted = table[table["target"].notna()]
+    assert set(targeted["meets"]) <= {"yes", "no"} and len(targeted) >= 12
+    html = (tmp_path / "p" / "report.html").read_text()
+    assert 'id="speed-table"' in html and "streaming copy" in html
+    assert main(["perf", "--size", "0", "--output", str(tmp_path)]) == 2
+    assert "--size must be at least 1" in capsys.readouterr().err
