@@ -10,14 +10,14 @@ rank-deficient instances, the residual check and reshaping live here once.
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
 
 from distributors.distribution import Distribution, Status
-from distributors.problem import Array, ArrayLike, ForceProblem, full_rank_mask, prepare_problem
+from distributors.problem import Array, ArrayLike, ForceProblem, full_rank_mask, prepare_problem, usable_numbers
 
 
 @dataclass(frozen=True)
@@ -198,10 +198,13 @@ class Distributor(abc.ABC):
             Wrong shapes, r < d, non-numeric dtype or lower > upper. Bad
             *numbers* never raise: those instances are ``INVALID``.
         """
-        problem = prepare_problem(gamma, wrench, lower, upper)
+        fused = type(self)._compiled is not Distributor._compiled
+        problem = prepare_problem(gamma, wrench, lower, upper, defer_number_check=fused)
         compiled = self._compiled(problem) if problem.size else None
         if compiled is not None:
             return self._finish(problem, *compiled, per_instance={}, meta={})
+        if fused and problem.lower is None and problem.upper is None:
+            problem = replace(problem, valid=usable_numbers(problem.gamma, problem.wrench, None, None))
         size, n_actuators = problem.size, problem.n_actuators
         torques = np.full((size, n_actuators), np.nan)
         status = np.full(size, Status.INVALID, dtype=np.int8)
@@ -261,7 +264,10 @@ class Distributor(abc.ABC):
                 status[inaccurate] = Status.FAILED
                 torques[inaccurate] = np.nan
                 residual[inaccurate] = relative[inaccurate] = np.nan
-        violation = limit_violations(torques, problem.lower, problem.upper)
+        if problem.lower is None and problem.upper is None:
+            violation = np.where(status == Status.OK, 0.0, np.nan)  # τ is NaN exactly where the status is not OK
+        else:
+            violation = limit_violations(torques, problem.lower, problem.upper)
         shape = problem.batch_shape
         info = dict(meta)
         info.update({key: value.reshape(shape + value.shape[1:]) for key, value in per_instance.items()})

@@ -115,11 +115,23 @@ def _flat_view(array: Array, full_shape: tuple[int, ...], flat_shape: tuple[int,
     return flat
 
 
+def usable_numbers(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> npt.NDArray[np.bool_]:
+    """Per instance: finite Γ and w, no NaN limit, no lower = +inf or upper = −inf."""
+    valid = np.isfinite(gamma).all(axis=(1, 2)) & np.isfinite(wrench).all(axis=1)
+    if lower is not None:
+        valid &= ~(np.isnan(lower) | (lower == np.inf)).any(axis=1)
+    if upper is not None:
+        valid &= ~(np.isnan(upper) | (upper == -np.inf)).any(axis=1)
+    return valid
+
+
 def prepare_problem(
     gamma: ArrayLike,
     wrench: ArrayLike,
     lower: ArrayLike | None = None,
     upper: ArrayLike | None = None,
+    *,
+    defer_number_check: bool = False,
 ) -> ForceProblem:
     """Validate, broadcast and flatten a batch of problems.
 
@@ -131,6 +143,10 @@ def prepare_problem(
         w of eq. (7): the wrench the actuators must supply.
     lower, upper : array_like, shape (..., r) or scalar, optional
         Torque limits; ±inf means no limit on that side.
+    defer_number_check : bool
+        Without limits, leave ``valid`` all True for a caller whose compiled
+        kernel checks the numbers in its own pass (it must otherwise call
+        :func:`usable_numbers`).
 
     Returns
     -------
@@ -202,11 +218,10 @@ def prepare_problem(
                 f"> upper = {float(upper_flat[instance, actuator])!r}"
             )
 
-    valid = np.isfinite(gamma_flat).all(axis=(1, 2)) & np.isfinite(wrench_flat).all(axis=1)
-    if lower_flat is not None:
-        valid &= ~(np.isnan(lower_flat) | (lower_flat == np.inf)).any(axis=1)
-    if upper_flat is not None:
-        valid &= ~(np.isnan(upper_flat) | (upper_flat == -np.inf)).any(axis=1)
+    if defer_number_check and lower_flat is None and upper_flat is None:
+        valid = np.ones(size, dtype=bool)  # the caller's kernel checks Γ and w itself, or calls usable_numbers
+    else:
+        valid = usable_numbers(gamma_flat, wrench_flat, lower_flat, upper_flat)
     return ForceProblem(
         gamma=gamma_flat,
         wrench=wrench_flat,
