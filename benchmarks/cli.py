@@ -143,6 +143,55 @@ def command_perf(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def command_sweep(arguments: argparse.Namespace) -> int:
+    """``bench sweep STUDY.toml``: every combination of the study's axes, in-process or on a Dask cluster."""
+    from benchmarks.sweep import load_study, run_study
+
+    if arguments.workers is not None and arguments.scheduler is not None:
+        raise UsageError("give --workers N (a local cluster) or --scheduler ADDRESS (an existing one), not both")
+    if arguments.workers is not None and arguments.workers < 1:
+        raise UsageError(f"--workers must be at least 1; got {arguments.workers}")
+    study = load_study(arguments.study)
+    log = None if arguments.quiet else (lambda line: print(line, file=sys.stderr))
+    run_id = arguments.resume or arguments.run_id
+    if arguments.workers is None and arguments.scheduler is None:
+        folder = run_study(
+            study,
+            output_root=arguments.output,
+            run_id=run_id,
+            resume=arguments.resume is not None,
+            command=["bench", *arguments.argv],
+            log=log,
+        )
+    else:
+        from distributed import Client, LocalCluster
+
+        if arguments.scheduler is not None:
+            client, cluster = Client(arguments.scheduler), None
+        else:
+            cluster = LocalCluster(
+                n_workers=arguments.workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+            )
+            client = Client(cluster)
+        try:
+            folder = run_study(
+                study,
+                output_root=arguments.output,
+                run_id=run_id,
+                resume=arguments.resume is not None,
+                client=client,
+                command=["bench", *arguments.argv],
+                log=log,
+            )
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    print(f"results: {folder}")
+    print(f"summary: {folder / 'study.csv'}")
+    return EXIT_OK
+
+
 def command_list(arguments: argparse.Namespace) -> int:
     """``bench list``: the cases and distributors, one line each."""
     print("cases:")
@@ -207,6 +256,16 @@ def build_parser() -> argparse.ArgumentParser:
     perf_parser.add_argument("--no-report", action="store_true", help="do not render report.html")
     perf_parser.add_argument("--quiet", action="store_true", help="no progress lines")
     perf_parser.set_defaults(handler=command_perf)
+
+    sweep_parser = commands.add_parser("sweep", help="run a design study: the product of parameter axes, optionally on Dask")
+    sweep_parser.add_argument("study", metavar="STUDY.toml", help="the study file")
+    sweep_parser.add_argument("--workers", type=int, help="run on a local Dask cluster of N worker processes")
+    sweep_parser.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster, e.g. tcp://host:8786")
+    sweep_parser.add_argument("--output", default="results", help="folder that receives the run folder (default: results)")
+    sweep_parser.add_argument("--run-id", help="name of the run folder")
+    sweep_parser.add_argument("--resume", metavar="RUN_ID", help="complete an interrupted study (finished tasks are kept)")
+    sweep_parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    sweep_parser.set_defaults(handler=command_sweep)
 
     list_parser = commands.add_parser("list", help="list the cases and distributors")
     list_parser.set_defaults(handler=command_list)

@@ -156,11 +156,11 @@ def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repe
     generic = distributors.get("mu", kernel="generic")
     slow = time_per_instance(lambda: generic.distribute(gamma[: size // 10], wrench[: size // 10]), size // 10, repeats=repeats)
     rows.append(_row("closed form", "mu (generic numpy path)", "(4, 2)", size // 10, slow, note="kernel='generic'"))
-    for shape, count in (((6, 3), max(size // 10, 1000)), ((12, 6), max(size // 100, 100))):
+    for shape, count in (((6, 3), min(max(size // 100, 200), 10_000)), ((12, 6), min(max(size // 10_000, 20), 200))):
         gamma_big, wrench_big = random_problems(rng, count, *shape)
         for name in ("mu", "min-norm"):
             distributor = distributors.get(name)
-            timing = time_per_instance(lambda: distributor.distribute(gamma_big, wrench_big), count, repeats=repeats)
+            timing = time_per_instance(lambda: distributor.distribute(gamma_big, wrench_big), count, repeats=min(repeats, 3))
             rows.append(
                 _row(
                     "generic (r, d)",

@@ -1,0 +1,367 @@
+"""Design studies: the product of parameter axes, run as tasks in-process or on a Dask cluster.
+
+A study file declares one base case (a ``[study]`` table in the case-file
+format of :mod:`benchmarks.case_files`), the distributors, and ``[study.axes]``:
+each axis is a key of the case table and a list of values, e.g.
+``"parameters.lengths" = [[1.0, 1.4, 1.5, 1.25], [1.0, 1.4, 1.8, 1.25]]`` or
+``limit = [0, 1.2]`` (|τ| ≤ limit; 0 for none). Every combination of the axes
+is a case; every case × distributor × chunk of points is a task.
+
+A task is pure data in, arrays out: it rebuilds its case from the combined
+table (nothing from the file is executed), computes Γ for its points and
+runs the distributor, the same code whether it runs here or on a worker.
+The process that submitted the tasks writes each result once, atomically, as
+it arrives; a task whose result file exists is not run again (resume). When
+a Dask worker dies, the scheduler runs its unfinished tasks elsewhere, and
+only a result that arrives is written.
+"""
+
+from __future__ import annotations
+
+import copy
+import io
+import itertools
+import json
+import tomllib
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+import distributors
+from benchmarks.case_files import CaseFileError, _case, _Reader
+from benchmarks.cases import Case
+from benchmarks.manifest import build_manifest, now
+from benchmarks.mechanisms import analyse_singularities
+from benchmarks.results_io import _atomic, check_name, create_run_folder, write_csv, write_json
+from distributors import Status
+
+STUDY_KEYS = {
+    "name",
+    "description",
+    "mechanism",
+    "parameters",
+    "path",
+    "grid",
+    "loads",
+    "load_ring",
+    "lower",
+    "upper",
+    "distributors",
+    "chunk",
+    "axes",
+}
+RESULT_FIELDS = ("peak", "norm2", "status", "static_distance", "kinematic_distance")
+
+
+@dataclass(frozen=True)
+class Combination:
+    """One point of the study's product: its label, axis values and the case table they give."""
+
+    label: str
+    values: dict[str, Any]
+    entry: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Study:
+    """A parsed study file."""
+
+    name: str
+    description: str
+    file: str
+    distributors: list[str]
+    chunk: int
+    axes: dict[str, list[Any]]
+    combinations: list[Combination]
+
+    def case(self, combination: Combination) -> Case:
+        """The case of one combination (validated as a case file entry)."""
+        return build_case(self.file, combination)
+
+
+def build_case(file: str, combination: Combination) -> Case:
+    """The case of ``combination``, with errors that name the study file and the combination."""
+    return _case(_Reader(Path(file)), combination.entry, f"study combination {combination.label}")
+
+
+def _apply(entry: dict[str, Any], key: str, value: Any) -> None:
+    if key == "limit":
+        entry.pop("lower", None)
+        entry.pop("upper", None)
+        if value:
+            entry["lower"], entry["upper"] = -float(value), float(value)
+        return
+    target = entry
+    parts = key.split(".")
+    for part in parts[:-1]:
+        target = target.setdefault(part, {})
+        if not isinstance(target, dict):
+            raise ValueError(part)
+    target[parts[-1]] = value
+
+
+def load_study(path: str | Path) -> Study:
+    """Parse a study file; every error names the file, the key and what was expected."""
+    file = Path(path)
+    reader = _Reader(file)
+    try:
+        data = tomllib.loads(file.read_text(encoding="utf-8"))
+    except OSError as error:
+        raise reader.fail("(file)", "a readable file", error.strerror or str(error)) from error
+    except tomllib.TOMLDecodeError as error:
+        raise reader.fail("(syntax)", "valid TOML", str(error)) from error
+    table = data.get("study")
+    if not isinstance(table, dict):
+        raise reader.fail("study", "a [study] table", table, has_value=table is not None)
+    for key in table:
+        if key not in STUDY_KEYS:
+            raise reader.fail(f"study.{key}", f"one of the study keys {', '.join(sorted(STUDY_KEYS))}", key)
+    name = table.get("name")
+    if not isinstance(name, str):
+        raise reader.fail("study.name", "a name of letters, digits and . _ + -", name, has_value=name is not None)
+    try:
+        check_name(name, "study")
+    except ValueError:
+        raise reader.fail("study.name", "a name of letters, digits and . _ + - (not starting with . _ + -)", name) from None
+    names = table.get("distributors", ["mu", "mu2", "min-norm", "min-max"])
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise reader.fail("study.distributors", "a non-empty list of distributor names", names)
+    unknown = [n for n in names if n not in distributors.names()]
+    if unknown:
+        raise reader.fail("study.distributors", f"registered names ({', '.join(distributors.names())})", unknown)
+    chunk = reader.integer(table.get("chunk", 2000), "study.chunk", 1)
+    axes = table.get("axes", {})
+    if not isinstance(axes, dict):
+        raise reader.fail("study.axes", "a table of axis = [values]", axes)
+    for key, values in axes.items():
+        if not isinstance(values, list) or not values:
+            raise reader.fail(f"study.axes.{key}", "a non-empty list of values", values)
+    base = {key: value for key, value in table.items() if key not in ("distributors", "chunk", "axes", "name", "description")}
+    combinations = []
+    keys = list(axes)
+    for index, values in enumerate(itertools.product(*(axes[key] for key in keys))):
+        entry = copy.deepcopy(base)
+        label = f"{name}-{index:04d}"
+        entry["name"] = label
+        entry["description"] = ", ".join(f"{key} = {json.dumps(value)}" for key, value in zip(keys, values)) or name
+        for key, value in zip(keys, values):
+            try:
+                _apply(entry, key, copy.deepcopy(value))
+            except ValueError:
+                raise reader.fail(f"study.axes.{key}", "a key into a table of the case", key) from None
+        combination = Combination(label, dict(zip(keys, values)), entry)
+        build_case(str(file), combination)  # every combination is checked before anything runs
+        combinations.append(combination)
+    description = table.get("description", "")
+    return Study(name, str(description), str(file), list(names), chunk, {key: axes[key] for key in keys}, combinations)
+
+
+@dataclass(frozen=True)
+class Task:
+    """One distributor on one chunk of one combination's points."""
+
+    combination: Combination
+    distributor: str
+    start: int
+    stop: int
+    chunk_index: int
+
+    @property
+    def key(self) -> str:
+        return f"{self.combination.label}/{self.distributor}/{self.chunk_index:05d}"
+
+
+def plan_tasks(study: Study) -> list[Task]:
+    """Every task of the study: combinations × distributors × chunks (a path is one chunk: its branches follow)."""
+    tasks = []
+    for combination in study.combinations:
+        case = study.case(combination)
+        size = case.count if case.layout == "path" else study.chunk
+        for name in study.distributors:
+            for chunk_index, start in enumerate(range(0, case.count, size)):
+                tasks.append(Task(combination, name, start, min(start + size, case.count), chunk_index))
+    return tasks
+
+
+def run_task(file: str, combination: Combination, distributor: str, start: int, stop: int) -> dict[str, np.ndarray]:
+    """Compute one task: per point of the chunk and per load, peak, norm, status and singularity distances.
+
+    Everything it needs is in its arguments (plain data), so it runs the same
+    in this process and on any Dask worker.
+    """
+    case = build_case(file, combination)
+    points = case.points[start:stop]
+    kinematics = case.mechanism.gamma(points, ordered=case.follow_branch)
+    analysis = analyse_singularities(case.mechanism, kinematics)
+    method = distributors.get(distributor)
+    peaks, norms, statuses = [], [], []
+    for load in case.loads:
+        try:
+            result = method.distribute(kinematics.gamma, load, case.lower, case.upper)
+            torques = np.where(result.ok[:, None], result.torques, np.nan)
+            status = result.status
+        except Exception:  # noqa: BLE001 - failure is data
+            torques = np.full((points.shape[0], case.mechanism.n_actuators), np.nan)
+            status = np.full(points.shape[0], Status.FAILED, dtype=np.int8)
+        finite = np.isfinite(torques).all(axis=1)
+        safe = np.where(finite[:, None], torques, 0.0)
+        peaks.append(np.where(finite, np.abs(safe).max(axis=1), np.nan))
+        norms.append(np.where(finite, np.linalg.norm(safe, axis=1), np.nan))
+        statuses.append(status)
+    return {
+        "peak": np.stack(peaks),
+        "norm2": np.stack(norms),
+        "status": np.stack(statuses).astype(np.int8),
+        "static_distance": analysis.nearest_static,
+        "kinematic_distance": analysis.nearest_kinematic,
+    }
+
+
+def task_path(folder: Path, task: Task) -> Path:
+    return folder / "tasks" / task.combination.label / task.distributor / f"{task.chunk_index:05d}.npz"
+
+
+def write_task(folder: Path, task: Task, result: dict[str, np.ndarray]) -> None:
+    """Write one task's arrays atomically (numpy's npz, no pickled objects)."""
+
+    def write(temporary: Path) -> None:
+        buffer = io.BytesIO()
+        np.savez(buffer, **{field: np.asarray(result[field]) for field in RESULT_FIELDS})
+        temporary.write_bytes(buffer.getvalue())
+
+    _atomic(task_path(folder, task), write)
+
+
+def read_task(folder: Path, task: Task) -> dict[str, np.ndarray]:
+    with np.load(task_path(folder, task), allow_pickle=False) as data:
+        return {field: data[field] for field in RESULT_FIELDS}
+
+
+def execute(
+    tasks: Iterable[Task], file: str, folder: Path, *, client: Any = None, progress: Callable[[int], None] | None = None
+) -> int:
+    """Run the tasks whose results are missing, in this process or on a Dask client; return how many ran."""
+    pending = [task for task in tasks if not task_path(folder, task).exists()]
+    if client is None:
+        for task in pending:
+            write_task(folder, task, run_task(file, task.combination, task.distributor, task.start, task.stop))
+            if progress is not None:
+                progress(1)
+        return len(pending)
+    from distributed import as_completed
+
+    futures = {
+        client.submit(
+            run_task, file, task.combination, task.distributor, task.start, task.stop, key=f"task-{task.key}", pure=False, retries=3
+        ): task
+        for task in pending
+    }
+    for future, result in as_completed(list(futures), with_results=True):
+        write_task(folder, futures[future], result)  # the one write of this task
+        if progress is not None:
+            progress(1)
+    return len(pending)
+
+
+STUDY_COLUMNS = [
+    "combination",
+    "distributor",
+    "points",
+    "OK",
+    "INFEASIBLE",
+    "SINGULAR",
+    "INVALID",
+    "FAILED",
+    "peak_torque",
+    "worst_singularity_margin",
+    "infeasible_fraction",
+    "gap_peak_worst",
+    "gap_peak_median",
+]
+
+
+def summarise(study: Study, tasks: list[Task], folder: Path) -> pd.DataFrame:
+    """One row per combination × distributor, from the task files."""
+    by_pair: dict[tuple[str, str], list[Task]] = {}
+    for task in tasks:
+        by_pair.setdefault((task.combination.label, task.distributor), []).append(task)
+
+    def gather(label: str, name: str) -> dict[str, np.ndarray] | None:
+        if (label, name) not in by_pair:
+            return None
+        parts = [read_task(folder, task) for task in sorted(by_pair[(label, name)], key=lambda t: t.start)]
+        return {field: np.concatenate([part[field] for part in parts], axis=-1) for field in RESULT_FIELDS}
+
+    rows = []
+    for combination in study.combinations:
+        reference = gather(combination.label, "min-max")
+        for name in study.distributors:
+            data = gather(combination.label, name)
+            assert data is not None
+            status, peak = data["status"], data["peak"]
+            ok = status == Status.OK
+            margin = np.fmin(data["static_distance"], data["kinematic_distance"])
+            row: dict[str, Any] = {"combination": combination.label, "distributor": name, "points": int(peak.shape[-1])}
+            row.update({key: json.dumps(value) for key, value in combination.values.items()})
+            for member in Status:
+                row[member.name] = int(np.count_nonzero(status == member))
+            row["peak_torque"] = float(np.nanmax(peak)) if np.isfinite(peak).any() else np.nan
+            usable = ok.any(axis=0) & np.isfinite(margin)
+            row["worst_singularity_margin"] = float(margin[usable].min()) if usable.any() else np.nan
+            row["infeasible_fraction"] = float(np.count_nonzero(status == Status.INFEASIBLE) / status.size)
+            row["gap_peak_worst"] = row["gap_peak_median"] = np.nan
+            if reference is not None:
+                both = np.isfinite(peak) & np.isfinite(reference["peak"]) & (reference["peak"] > 0)
+                if both.any():
+                    ratio = peak[both] / reference["peak"][both]
+                    row["gap_peak_worst"], row["gap_peak_median"] = float(ratio.max()), float(np.median(ratio))
+            rows.append(row)
+    axis_columns = list(study.axes)
+    return pd.DataFrame(rows, columns=STUDY_COLUMNS[:2] + axis_columns + STUDY_COLUMNS[2:])
+
+
+def run_study(
+    study: Study,
+    *,
+    output_root: str | Path = "results",
+    run_id: str | None = None,
+    resume: bool = False,
+    client: Any = None,
+    command: list[str] | None = None,
+    log: Callable[[str], None] | None = None,
+) -> Path:
+    """Run every task of ``study`` (missing ones only, when resuming) and write ``study.csv``; return the run folder."""
+    if resume:
+        if run_id is None:
+            raise CaseFileError(study.file, "(resume)", "the run id of the study to complete", None, has_value=False)
+        folder = Path(output_root) / check_name(run_id, "run")
+        manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
+        manifest.setdefault("resumed", []).append(now())
+    else:
+        folder = create_run_folder(output_root, run_id)
+        manifest = build_manifest(
+            command=command,
+            seed=None,
+            run_id=folder.name,
+            kind="sweep",
+            study=study.name,
+            study_file=study.file,
+            axes=study.axes,
+            distributors=study.distributors,
+            status="running",
+            scheduler=None if client is None else str(getattr(client, "scheduler", client)),
+        )
+    write_json(manifest, folder / "manifest.json")
+    tasks = plan_tasks(study)
+    if log is not None:
+        log(f"{study.name}: {len(study.combinations)} combinations × {len(study.distributors)} distributors = {len(tasks)} tasks")
+    ran = execute(tasks, study.file, folder, client=client)
+    summary = summarise(study, tasks, folder)
+    write_csv(summary, folder / "study.csv")
+    manifest.update(finished=now(), status="complete", tasks=len(tasks), tasks_run=ran)
+    write_json(manifest, folder / "manifest.json")
+    return folder
