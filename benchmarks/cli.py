@@ -189,6 +189,10 @@ def command_sweep(arguments: argparse.Namespace) -> int:
                 cluster.close()
     print(f"results: {folder}")
     print(f"summary: {folder / 'study.csv'}")
+    if not arguments.no_report:
+        from report import render_run
+
+        print(f"report:  {render_run(folder)}")
     return EXIT_OK
 
 
@@ -264,6 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_parser.add_argument("--output", default="results", help="folder that receives the run folder (default: results)")
     sweep_parser.add_argument("--run-id", help="name of the run folder")
     sweep_parser.add_argument("--resume", metavar="RUN_ID", help="complete an interrupted study (finished tasks are kept)")
+    sweep_parser.add_argument("--no-report", action="store_true", help="do not render report.html")
     sweep_parser.add_argument("--quiet", action="store_true", help="no progress lines")
     sweep_parser.set_defaults(handler=command_sweep)
 

@@ -339,3 +339,27 @@ def speed_bars(perf: pd.DataFrame) -> str:
     axis.grid(alpha=0.3, axis="x", which="both")
     figure.tight_layout()
     return to_data_uri(figure)
+
+
+def study_axes(study: pd.DataFrame, axes: list[str], metrics: list[tuple[str, str]]) -> str:
+    """One row of panels per study axis: each metric against the axis value, worst over the other axes, per distributor."""
+    rows = max(len(axes), 1)
+    figure, grid = plt.subplots(rows, len(metrics), figsize=(4.0 * len(metrics), 2.9 * rows), squeeze=False)
+    for row, axis_name in enumerate(axes):
+        labels = list(dict.fromkeys(study[axis_name].astype(str)))
+        positions = {label: index for index, label in enumerate(labels)}
+        for column, (metric, title) in enumerate(metrics):
+            axis = grid[row, column]
+            for index, (name, group) in enumerate(study.groupby("distributor", sort=False)):
+                worst = group.groupby(group[axis_name].astype(str))[metric].max()
+                x = [positions[label] for label in worst.index]
+                order = np.argsort(x)
+                axis.plot(np.array(x)[order], worst.to_numpy()[order], marker="o", color=COLOURS[index % 10], label=name)
+            axis.set_xticks(
+                range(len(labels)), [label if len(label) < 28 else label[:25] + "…" for label in labels], fontsize=7, rotation=15
+            )
+            axis.set_title(f"{title} against {axis_name}", fontsize=9)
+            axis.grid(alpha=0.3)
+    grid[0, 0].legend(fontsize=7)
+    figure.tight_layout()
+    return to_data_uri(figure)

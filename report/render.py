@@ -385,6 +385,43 @@ def speed_table(perf: pd.DataFrame) -> Table:
     return frame_table(perf, columns, headings)
 
 
+STUDY_METRICS = [
+    ("peak_torque", "peak |τ|"),
+    ("worst_singularity_margin", "worst singularity margin"),
+    ("infeasible_fraction", "infeasible fraction"),
+    ("gap_peak_worst", "peak / min-max (worst)"),
+]
+
+
+def study_section(folder: Path, manifest: dict[str, Any]) -> dict[str, Any] | None:
+    """The table and the plots over the axes of a ``bench sweep`` run (None for other runs)."""
+    path = folder / "study.csv"
+    if not path.exists():
+        return None
+    axes = list(manifest.get("axes", {}))
+    study = read_table(path, ("combination", "distributor", *axes))
+    columns = [
+        "combination",
+        "distributor",
+        *axes,
+        "points",
+        "OK",
+        "INFEASIBLE",
+        "FAILED",
+        "peak_torque",
+        "worst_singularity_margin",
+        "infeasible_fraction",
+        "gap_peak_worst",
+        "gap_peak_median",
+    ]
+    metrics = [(column, title) for column, title in STUDY_METRICS if study[column].notna().any()]
+    return {
+        "name": manifest.get("study", ""),
+        "table": frame_table(study, [c for c in columns if c in study]),
+        "figure": figures.study_axes(study, axes, metrics) if axes and metrics else None,
+    }
+
+
 def read_table(path: Path, text_columns: tuple[str, ...]) -> pd.DataFrame:
     """A CSV of the run, with its text columns as strings ('' where the field is empty, never NaN)."""
     frame = pd.read_csv(path, dtype={column: object for column in text_columns})
@@ -403,6 +440,7 @@ def render_run(folder: str | os.PathLike[str]) -> Path:
     else:  # a run of `bench perf` has no cases
         summary = pd.DataFrame(columns=["case", "distributor", "load_label", "run_status", "message", "FAILED", "points"])
     perf = read_table(folder / "perf.csv", PERF_TEXT) if (folder / "perf.csv").exists() else None
+    study = study_section(folder, manifest)
     text = ("claim_id", "claim", "source", "case", "measure", "criterion", "holds", "note")
     claims = read_table(folder / "claims.csv", text) if (folder / "claims.csv").exists() else pd.DataFrame()
     crossing_table = pd.read_csv(folder / "crossings.csv") if (folder / "crossings.csv").exists() else pd.DataFrame()
@@ -459,6 +497,7 @@ def render_run(folder: str | os.PathLike[str]) -> Path:
         balanced=BALANCED,
         reliability=reliability_table(summary),
         speed=speed_table(perf) if perf is not None else None,
+        study=study,
         speed_figure=figures.speed_bars(perf) if perf is not None and not perf.empty else None,
     )
     target = folder / "report.html"

@@ -175,3 +175,13 @@ def test_a_worker_killed_mid_study_loses_nothing(tmp_path, cluster, monkeypatch)
     assert task_arrays(killed).keys() == task_arrays(reference).keys()
     pd.testing.assert_frame_equal(pd.read_csv(killed / "study.csv"), pd.read_csv(reference / "study.csv"))
     assert len(client.run(os.getpid)) >= 1
+
+
+def test_the_study_report(tmp_path):
+    from report import render_run
+
+    study = sweep.load_study(study_file(tmp_path))
+    folder = sweep.run_study(study, output_root=tmp_path / "out", run_id="report")
+    html = render_run(folder).read_text()
+    assert 'id="study-table"' in html and html.count("<tr>") >= 20 and "data:image/png;base64," in html
+    assert "parameters.lengths" in html
