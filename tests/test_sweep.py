@@ -185,3 +185,35 @@ def test_the_study_report(tmp_path):
     html = render_run(folder).read_text()
     assert 'id="study-table"' in html and html.count("<tr>") >= 20 and "data:image/png;base64," in html
     assert "parameters.lengths" in html
+
+
+def test_the_command_line_on_an_existing_cluster(tmp_path, cluster, capsys):
+    from benchmarks.cli import main
+
+    local, _ = cluster
+    path = study_file(tmp_path)
+    assert (
+        main(
+            [
+                "sweep",
+                str(path),
+                "--scheduler",
+                local.scheduler_address,
+                "--output",
+                str(tmp_path / "out"),
+                "--run-id",
+                "remote",
+                "--quiet",
+                "--no-report",
+            ]
+        )
+        == 0
+    )
+    assert main(["sweep", str(path), "--output", str(tmp_path / "out"), "--run-id", "inproc", "--quiet", "--no-report"]) == 0
+    remote = (tmp_path / "out" / "remote" / "study.csv").read_bytes()
+    assert remote == (tmp_path / "out" / "inproc" / "study.csv").read_bytes()
+    assert main(["sweep", str(path), "--workers", "2", "--scheduler", local.scheduler_address]) == 2
+    assert "not both" in capsys.readouterr().err
+    bad = study_file(tmp_path, STUDY.replace('"qp",', '"nope",'), "bad.toml")
+    assert main(["sweep", str(bad), "--output", str(tmp_path / "out")]) == 2
+    assert "study.distributors" in capsys.readouterr().err
