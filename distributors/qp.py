@@ -193,14 +193,13 @@ def solve_each(
         for k in range(size):
             started = time.perf_counter()
             try:
-                arm(True)
+                arm(True)  # restarts the clock; it is stopped once, when the loop ends
                 answer, backend_status, extras = solve_instance(
                     scaled_gamma[k],
                     scaled_wrench[k],
                     None if scaled_lower is None else scaled_lower[k],
                     None if scaled_upper is None else scaled_upper[k],
                 )
-                arm(False)
                 if answer is not None:
                     answers[k] = np.asarray(answer, dtype=np.float64).reshape(n_actuators) * torque_scale[k]
                     claimed[k] = True
@@ -284,7 +283,12 @@ def _scales(problem: ForceProblem, normalise: str) -> tuple[Array, Array]:
 
 @contextlib.contextmanager
 def _alarm(seconds: float | None) -> Iterator[Callable[[bool], None]]:
-    """The SIGALRM handler installed once; ``arm(True)``/``arm(False)`` start and stop one instance's clock."""
+    """The SIGALRM handler installed once; ``arm(True)`` (re)starts one instance's clock, ``arm(False)`` stops it.
+
+    The loop restarts the clock before each instance and the context stops it
+    at the end, so the little work between two solves runs on the next
+    instance's clock, well inside any sensible limit.
+    """
     usable = seconds is not None and hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
     if not usable:
         yield lambda on: None
@@ -427,22 +431,39 @@ class QuadraticProgram(Distributor):
         )
 
 
+_LIMIT_BLOCKS: dict[tuple[int, bytes, bytes], Array] = {}
+
+
+def _limit_block(n_actuators: int, lower_finite: npt.NDArray[np.bool_], upper_finite: npt.NDArray[np.bool_]) -> Array:
+    """[I_lower, −I_upper]: the columns of quadprog's Cᵀτ ≥ b for the finite limits (cached per pattern)."""
+    key = (n_actuators, lower_finite.tobytes(), upper_finite.tobytes())
+    block = _LIMIT_BLOCKS.get(key)
+    if block is None:
+        eye = np.eye(n_actuators)
+        block = np.concatenate((eye[:, lower_finite], -eye[:, upper_finite]), axis=1)
+        _LIMIT_BLOCKS[key] = block
+    return block
+
+
 def _quadprog_direct(cost: Array, gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
     """min ½τᵀWτ with Γᵀτ = w and the finite limits, by ``quadprog.solve_qp`` (Goldfarb–Idnani)."""
     import quadprog
 
     n_actuators = gamma.shape[0]
-    columns, bounds = [gamma], [wrench]
-    if lower is not None and np.isfinite(lower).any():
-        finite = np.isfinite(lower)
-        columns.append(np.eye(n_actuators)[:, finite])
-        bounds.append(lower[finite])
-    if upper is not None and np.isfinite(upper).any():
-        finite = np.isfinite(upper)
-        columns.append(-np.eye(n_actuators)[:, finite])
-        bounds.append(-upper[finite])
-    constraints = np.hstack(columns) if len(columns) > 1 else gamma
-    rhs = np.concatenate(bounds) if len(bounds) > 1 else wrench
+    none = np.zeros(n_actuators, dtype=bool)
+    lower_finite = none if lower is None else np.isfinite(lower)
+    upper_finite = none if upper is None else np.isfinite(upper)
+    if lower_finite.any() or upper_finite.any():
+        constraints = np.concatenate((gamma, _limit_block(n_actuators, lower_finite, upper_finite)), axis=1)
+        rhs = np.concatenate(
+            (
+                wrench,
+                lower[lower_finite] if lower is not None else wrench[:0],
+                -upper[upper_finite] if upper is not None else wrench[:0],
+            )
+        )
+    else:
+        constraints, rhs = gamma, wrench
     try:
         solution, _, _, iterations, _, _ = quadprog.solve_qp(cost, np.zeros(n_actuators), constraints, rhs, gamma.shape[1])
     except ValueError as error:  # "constraints are inconsistent, no solution" and the like
