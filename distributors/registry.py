@@ -124,8 +124,13 @@ def _register_builtins() -> None:
     register("switch-r", Switching, criterion="r", description="the single primary set with the largest r_S; the others idle")
     register("master-slave", MasterSlave, description="a fixed primary set (option primary=, default the first d actuators)")
     register("min-norm", MinimumNorm, description="minimum 2-norm torques, pseudo-inverse closed form")
-    register("qp", QuadraticProgram, description="min 1/2 tau'W tau with equilibrium and limits, via qpsolvers (solver=)")
-    for solver in ("quadprog", "daqp", "osqp", "clarabel"):
+    register(
+        "qp",
+        QuadraticProgram,
+        description="min 1/2 tau'W tau with equilibrium and limits: quadprog called directly, or solver= any qpsolvers backend",
+    )
+    register("qp-quadprog", QuadraticProgram, solver="quadprog", description="the limits QP solved by quadprog, called directly")
+    for solver in ("daqp", "osqp", "clarabel"):
         register(f"qp-{solver}", QuadraticProgram, solver=solver, description=f"the limits QP solved by {solver} through qpsolvers")
     register(
         "qp-batched",
