@@ -41,6 +41,7 @@ class RunFiles:
     folder: Path
 
     def points(self, case: str, distributor: str, load: int = 0) -> pd.DataFrame:
+        """The per-point rows of one distributor on one case and load (MissingData if not in the run)."""
         path = self.folder / "points" / case / f"{distributor}.csv.gz"
         if not path.exists():
             raise MissingData(f"needs distributor {distributor!r} on case {case!r} in the run")
@@ -48,6 +49,7 @@ class RunFiles:
         return frame[frame["load"] == load].reset_index(drop=True)
 
     def torques(self, case: str, distributor: str) -> np.ndarray:
+        """τ (N, r) of the first load, NaN where the status is not OK."""
         frame = self.points(case, distributor)
         columns = [column for column in frame.columns if column.startswith("tau_")]
         torques = frame[columns].to_numpy(dtype=np.float64)
@@ -55,6 +57,7 @@ class RunFiles:
         return torques
 
     def analysis(self, case: str) -> pd.DataFrame:
+        """The singularity analysis of one case (MissingData if not in the run)."""
         path = self.folder / "analysis" / f"{case}.csv.gz"
         if not path.exists():
             raise MissingData(f"needs case {case!r} in the run")

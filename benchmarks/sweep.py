@@ -172,6 +172,7 @@ class Task:
 
     @property
     def key(self) -> str:
+        """combination/distributor/chunk: unique within a study."""
         return f"{self.combination.label}/{self.distributor}/{self.chunk_index:05d}"
 
 
@@ -222,6 +223,7 @@ def run_task(file: str, combination: Combination, distributor: str, start: int, 
 
 
 def task_path(folder: Path, task: Task) -> Path:
+    """Where the result of ``task`` is written."""
     return folder / "tasks" / task.combination.label / task.distributor / f"{task.chunk_index:05d}.npz"
 
 
@@ -237,6 +239,7 @@ def write_task(folder: Path, task: Task, result: dict[str, np.ndarray]) -> None:
 
 
 def read_task(folder: Path, task: Task) -> dict[str, np.ndarray]:
+    """The arrays of a finished task (loaded without pickle)."""
     with np.load(task_path(folder, task), allow_pickle=False) as data:
         return {field: data[field] for field in RESULT_FIELDS}
 

@@ -44,7 +44,9 @@ def _dual(gamma: Array, wrench: Array, inverse: Array, weights: Array, lower: Ar
     return value, torques, free
 
 
-def dual_newton(gamma: Array, wrench: Array, weights: Array, lower: Array, upper: Array, *, tolerance: float = 1e-13):
+def dual_newton(
+    gamma: Array, wrench: Array, weights: Array, lower: Array, upper: Array, *, tolerance: float = 1e-13
+) -> tuple[Array, np.ndarray, np.ndarray, Array]:
     """Run the batched dual Newton method on unit-scale data.
 
     Returns
@@ -124,8 +126,11 @@ def infeasibility_certificate(gamma: Array, wrench: Array, lower: Array, upper: 
     with np.errstate(invalid="ignore"):
         support = np.where(signal > 0, upper * signal, np.where(signal < 0, lower * signal, 0.0)).sum(axis=1)
     demand = (wrench * y).sum(axis=1)
-    margin = 1e-9 * (np.abs(demand) + np.abs(np.where(np.isfinite(upper), upper, 0) * signal).sum(axis=1)
-                     + np.abs(np.where(np.isfinite(lower), lower, 0) * signal).sum(axis=1))
+    margin = 1e-9 * (
+        np.abs(demand)
+        + np.abs(np.where(np.isfinite(upper), upper, 0) * signal).sum(axis=1)
+        + np.abs(np.where(np.isfinite(lower), lower, 0) * signal).sum(axis=1)
+    )
     return np.isfinite(support) & (support < demand - margin)
 
 
@@ -169,14 +174,26 @@ class BatchedQuadraticProgram(Distributor):
         with np.errstate(invalid="ignore", over="ignore"):
             scaled, converged, iterations, multipliers = dual_newton(unit_gamma, unit_wrench, weights, lower, upper)
         torques = scaled * torque_scale[:, None]
-        problems = check_answers(problem.gamma, problem.wrench, problem.lower, problem.upper, torques, converged,
-                                 equilibrium_rtol=self.capabilities.equilibrium_rtol, limit_atol=self.capabilities.limit_atol)
+        problems = check_answers(
+            problem.gamma,
+            problem.wrench,
+            problem.lower,
+            problem.upper,
+            torques,
+            converged,
+            equilibrium_rtol=self.capabilities.equilibrium_rtol,
+            limit_atol=self.capabilities.limit_atol,
+        )
         good = converged & (problems == "")
         if good.any():
             index = np.flatnonzero(good)
-            verdicts = qp_optimality_batch(problem.gamma[index], torques[index], weights,
-                                           None if problem.lower is None else problem.lower[index],
-                                           None if problem.upper is None else problem.upper[index])
+            verdicts = qp_optimality_batch(
+                problem.gamma[index],
+                torques[index],
+                weights,
+                None if problem.lower is None else problem.lower[index],
+                None if problem.upper is None else problem.upper[index],
+            )
             good[index[verdicts != ""]] = False
         status = np.full(size, Status.OK, dtype=np.int8)
         messages = np.full(size, "", dtype=object)
@@ -192,5 +209,9 @@ class BatchedQuadraticProgram(Distributor):
             messages[rest] = fallback.messages
             claimed[rest] = fallback.per_instance["claimed_solved"]
         torques[status != Status.OK] = np.nan
-        return SolveOutput(torques=torques, status=status, messages=messages,
-                           per_instance={"batched": good, "iterations": iterations, "claimed_solved": claimed})
+        return SolveOutput(
+            torques=torques,
+            status=status,
+            messages=messages,
+            per_instance={"batched": good, "iterations": iterations, "claimed_solved": claimed},
+        )

@@ -103,6 +103,7 @@ def _diagonal_weights(weights: Sequence[float] | None, n_actuators: int) -> Arra
 
 
 def validated_time_limit(time_limit: float | None) -> float | None:
+    """``time_limit`` as seconds (or None), else a ValueError that names it."""
     if time_limit is None:
         return None
     if not (isinstance(time_limit, int | float) and np.isfinite(time_limit) and time_limit > 0):

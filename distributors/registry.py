@@ -6,7 +6,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from distributors.base import Distributor
+from distributors.base import Capabilities, Distributor
 from distributors.errors import UnknownDistributorError
 
 Factory = Callable[..., Distributor]
@@ -85,7 +85,7 @@ def describe(name: str) -> str:
     return _REGISTRY[name].description
 
 
-def capabilities(name: str):
+def capabilities(name: str) -> Capabilities:
     """The :class:`~distributors.base.Capabilities` declared by the class behind ``name``."""
     return get(name).capabilities
 

@@ -130,6 +130,8 @@ def format_value(value: Any) -> str:
 
 @dataclass
 class Cell:
+    """A table cell: its text, the key it sorts by, and whether it is the best in its column."""
+
     text: str
     sort: str
     best: bool = False
@@ -137,6 +139,8 @@ class Cell:
 
 @dataclass
 class Table:
+    """Headings and rows of cells, for the template."""
+
     headings: list[str]
     rows: list[list[Cell]]
     caption: str = ""
@@ -144,6 +148,8 @@ class Table:
 
 @dataclass
 class Section:
+    """One case of the report: its table, figures, notes and crossings."""
+
     name: str
     description: str
     mechanism: str
