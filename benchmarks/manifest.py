@@ -17,7 +17,7 @@ from typing import Any
 
 PACKAGES = (
     "numpy", "scipy", "pandas", "cvxpy", "qpsolvers", "quadprog", "daqp", "osqp", "clarabel",
-    "highspy", "proxsuite", "piqp", "scs", "jinja2", "matplotlib", "tqdm",
+    "highspy", "proxsuite", "piqp", "scs", "jinja2", "matplotlib", "tqdm", "numba", "pyarrow", "dask", "distributed",
 )
 """Packages whose versions every manifest records (every solver included)."""
 
