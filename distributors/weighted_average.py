@@ -23,6 +23,7 @@ from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.kernels import run_compiled, validated_kernel
 from distributors.primary_sets import (
     adjugate,
+    determinants,
     primary_set_labels,
     scaled_basic_solutions,
     scatter_to_actuators,
@@ -106,6 +107,8 @@ class WeightedAverage(Distributor):
         return run_compiled(problem, kernels.MU_POWER, self.kernel, power=self.power, rcond=self.rcond)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
+        if self.weighting == "mu":
+            return self._solve_mu(problem)
         scale = _instance_scale(problem.gamma)
         gamma = problem.gamma / scale[:, None, None]
         sub = submatrices(gamma)
@@ -138,6 +141,40 @@ class WeightedAverage(Distributor):
             weights[..., None] * solutions,
             limit_coefficient[..., None] * numerators,
         )
+        total = weights.sum(axis=1)
+        torques = scatter_to_actuators(weighted, problem.n_actuators).sum(axis=1) / total[:, None]
+        torques /= scale[:, None]
+        return SolveOutput(
+            torques=torques,
+            per_instance={"weights": weights / total[:, None]},
+            meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
+        )
+
+    def _solve_mu(self, problem: ForceProblem) -> SolveOutput:
+        """ρ = μᵖ without an SVD of every set: LU determinants and solves, and the limit form where they would lose digits.
+
+        A set is treated in limit form, (ρ_S / det Γ_S)·adj(Γ_Sᵀ)w, when its
+        Hadamard ratio |det Γ_S| / ∏ᵢ‖rowᵢ‖ (scale-free, 1 for orthogonal rows,
+        0 for dependent ones) is at most ``set_rcond``; only those sets pay for
+        an adjugate.
+        """
+        scale = _instance_scale(problem.gamma)
+        gamma = problem.gamma / scale[:, None, None]
+        sub = submatrices(gamma)
+        dets = determinants(gamma)
+        row_norms = np.prod(np.linalg.norm(sub, axis=-1), axis=-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            hadamard = np.where(row_norms > 0, np.abs(dets) / np.where(row_norms > 0, row_norms, 1.0), 0.0)
+        well_conditioned = hadamard > self.set_rcond
+        weights = np.abs(dets) ** self.power
+        safe_sub = np.where(well_conditioned[..., None, None], sub, np.eye(sub.shape[-1]))
+        wrench = np.broadcast_to(problem.wrench[:, None, :, None], dets.shape + (problem.task_dim, 1))
+        weighted = weights[..., None] * np.linalg.solve(np.swapaxes(safe_sub, -1, -2), wrench)[..., 0]
+        poor = np.nonzero(~well_conditioned)
+        if poor[0].size:
+            coefficient = np.sign(dets[poor]) * np.abs(dets[poor]) ** (self.power - 1.0)
+            numerators = np.einsum("sji,sj->si", adjugate(sub[poor]), problem.wrench[poor[0]])
+            weighted[poor] = coefficient[:, None] * numerators
         total = weights.sum(axis=1)
         torques = scatter_to_actuators(weighted, problem.n_actuators).sum(axis=1) / total[:, None]
         torques /= scale[:, None]

@@ -277,3 +277,30 @@ def test_min_max_warm_started_agrees_with_fresh_linprog(shape, rng):
         np.testing.assert_allclose(warm.info["peak"][ok], fresh.info["peak"][ok], rtol=1e-9, atol=1e-12)
         if limits is not None:
             assert 0 < ok.sum() < ok.size  # both feasible and infeasible instances were met
+
+
+def _cofactor_adjugate(matrix):
+    size = matrix.shape[0]
+    cofactors = np.empty_like(matrix)
+    for i in range(size):
+        for j in range(size):
+            minor = np.delete(np.delete(matrix, i, axis=0), j, axis=1)
+            cofactors[i, j] = (-1) ** (i + j) * np.linalg.det(minor)
+    return cofactors.T
+
+
+@pytest.mark.parametrize("power", [1.0, 2.0, 3.0])
+def test_generic_mu_with_a_nearly_singular_set_against_the_adjugate_form(power, rng):
+    """Eq. (14) as Σ sign(det)|det|^(p−1) adj(Γ_Sᵀ)w / Σ|det|^p, by cofactors, for d = 3 with one set near-singular."""
+    gamma, wrench = well_conditioned(rng, 5, 5, 3)
+    gamma[:, 2] = gamma[:, 0] + gamma[:, 1] + 1e-11 * rng.normal(size=(5, 3))  # set {1, 2, 3} nearly dependent
+    result = distributors.get("mu", power=power, kernel="generic").distribute(gamma, wrench)
+    assert result.all_ok()
+    for k in range(5):
+        numerator, total = np.zeros(5), 0.0
+        for members in itertools.combinations(range(5), 3):
+            block = gamma[k, list(members)]
+            det = np.linalg.det(block)
+            numerator[list(members)] += np.sign(det) * abs(det) ** (power - 1) * (_cofactor_adjugate(block.T) @ wrench[k])
+            total += abs(det) ** power
+        np.testing.assert_allclose(result.torques[k], numerator / total, rtol=1e-8, atol=1e-10)
