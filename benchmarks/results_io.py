@@ -82,7 +82,8 @@ def _current_umask() -> int:
 _UMASK = _current_umask()
 
 
-def _atomic(path: Path, write: Any) -> None:
+def write_atomically(path: Path, write: Any) -> None:
+    """Call ``write(temporary)`` on a temporary file beside ``path``, then rename it onto ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(handle)
@@ -113,13 +114,13 @@ def write_csv(frame: pd.DataFrame, path: Path) -> None:
             with gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0, compresslevel=1) as compressed:
                 pyarrow.csv.write_csv(table, compressed)
 
-    _atomic(path, write)
+    write_atomically(path, write)
 
 
 def write_json(data: Any, path: Path) -> None:
     """Write ``data`` as indented JSON to ``path`` atomically (NaN written as null)."""
     text = json.dumps(_json_ready(data), indent=2, ensure_ascii=False)
-    _atomic(path, lambda temporary: temporary.write_text(text + "\n", encoding="utf-8"))
+    write_atomically(path, lambda temporary: temporary.write_text(text + "\n", encoding="utf-8"))
 
 
 def _json_ready(value: Any) -> Any:

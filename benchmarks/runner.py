@@ -32,6 +32,7 @@ from benchmarks.results_io import OutputError, check_name, create_run_folder, wr
 from distributors import Distribution, Status
 from distributors.primary_sets import basic_solutions, primary_sets
 from distributors.problem import Array
+from distributors.verification import limit_scale
 
 REFERENCE_PEAK = "min-max"
 """The distributor whose per-point peak is the lower bound for the optimality gap."""
@@ -234,12 +235,6 @@ def point_frame(prepared: PreparedCase, name: str, load_index: int, result: Dist
     return pd.DataFrame(columns)
 
 
-def _limit_tolerance(case: Case) -> float:
-    finite = [np.abs(limit[np.isfinite(limit)]) for limit in (case.lower, case.upper) if limit is not None]
-    scale = max([1.0] + [float(values.max()) for values in finite if values.size])
-    return 1e-9 * scale
-
-
 def summary_row(
     prepared: PreparedCase, name: str, load_index: int, outcome: LoadOutcome, references: dict[str, tuple[Array, Array]]
 ) -> dict[str, Any]:
@@ -273,7 +268,7 @@ def summary_row(
     ok_relative = result.relative_residual[result.ok]
     row["max_relative_residual"] = float(ok_relative.max()) if ok_relative.size else np.nan
     violation = result.limit_violation[result.ok]
-    row["limit_violations"] = int(np.count_nonzero(violation > _limit_tolerance(case)))
+    row["limit_violations"] = int(np.count_nonzero(violation > 1e-9 * limit_scale(case.lower, case.upper)))
     row["max_limit_violation"] = float(violation.max()) if violation.size else np.nan
     smooth = {"total_variation": np.nan, "max_jump": np.nan, "max_jump_s": np.nan, "roughness": np.nan, "discontinuities": np.nan}
     if case.layout == "path" and case.parameter is not None:
@@ -567,19 +562,20 @@ def run(
                     continue
                 outcomes[name] = compute_outcomes(prepared, name, on_load=lambda: bar.update(1))
                 write_outcomes(folder, prepared, name, outcomes[name])
+            references: list[dict[str, tuple[Array, Array]]] = []  # per load: (‖τ‖∞, ‖τ‖₂) of the references
+            for load_index in range(len(case.loads)):
+                per_load = {}
+                for reference in (REFERENCE_PEAK, REFERENCE_NORM):
+                    if reference in outcomes:
+                        distribution = outcomes[reference][load_index].distribution
+                        assert distribution is not None
+                        per_load[reference] = metrics.point_norms(np.where(distribution.ok[:, None], distribution.torques, np.nan))
+                references.append(per_load)
             for name in ordered:
                 if name not in outcomes:
                     continue
                 for load_index, outcome in enumerate(outcomes[name]):
-                    references = {}
-                    for reference in (REFERENCE_PEAK, REFERENCE_NORM):
-                        if reference in outcomes:
-                            distribution = outcomes[reference][load_index].distribution
-                            assert distribution is not None
-                            references[reference] = metrics.point_norms(
-                                np.where(distribution.ok[:, None], distribution.torques, np.nan)
-                            )
-                    summary_rows.append(summary_row(prepared, name, load_index, outcome, references))
+                    summary_rows.append(summary_row(prepared, name, load_index, outcome, references[load_index]))
                     assert outcome.distribution is not None
                     all_crossings.extend(crossing_rows(prepared, name, load_index, outcome.distribution))
     finally:

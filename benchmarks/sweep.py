@@ -36,7 +36,7 @@ from benchmarks.case_files import CaseFileError, _case, _Reader
 from benchmarks.cases import Case
 from benchmarks.manifest import build_manifest, now
 from benchmarks.mechanisms import analyse_singularities
-from benchmarks.results_io import _atomic, check_name, create_run_folder, write_csv, write_json
+from benchmarks.results_io import check_name, create_run_folder, write_atomically, write_csv, write_json
 from distributors import Status
 
 STUDY_KEYS = {
@@ -235,7 +235,7 @@ def write_task(folder: Path, task: Task, result: dict[str, np.ndarray]) -> None:
         np.savez(buffer, **{field: np.asarray(result[field]) for field in RESULT_FIELDS})
         temporary.write_bytes(buffer.getvalue())
 
-    _atomic(task_path(folder, task), write)
+    write_atomically(task_path(folder, task), write)
 
 
 def read_task(folder: Path, task: Task) -> dict[str, np.ndarray]:

@@ -60,7 +60,7 @@ def check_answers(
     equilibrium_rtol : float
         Bound on the relative residual of eq. (7).
     limit_atol : float
-        Bound on the limit violation, relative to :func:`limit_scale`.
+        Bound on the limit violation, relative to :func:`limit_scales`.
     """
     size = gamma.shape[0]
     messages = np.full(size, "", dtype=object)
@@ -79,36 +79,6 @@ def check_answers(
         else:
             messages[k] = f"inaccurate: limit violation {violation[k]:.3g}"
     return messages
-
-
-def check_answer(
-    gamma: Array,
-    wrench: Array,
-    lower: Array | None,
-    upper: Array | None,
-    torques: Array | None,
-    *,
-    equilibrium_rtol: float,
-    limit_atol: float,
-) -> str:
-    """Re-check one answer (Γ (r, d), w (d,), limits (r,) or None); '' when it passes, else what failed."""
-    if torques is None:
-        return "no solution vector returned"
-    torques = np.asarray(torques, dtype=np.float64).reshape(-1)
-    if torques.shape != (gamma.shape[0],):
-        return f"solution vector is malformed (shape {torques.shape})"
-    return str(
-        check_answers(
-            gamma[None],
-            wrench[None],
-            None if lower is None else lower[None],
-            None if upper is None else upper[None],
-            torques[None],
-            np.ones(1, dtype=bool),
-            equilibrium_rtol=equilibrium_rtol,
-            limit_atol=limit_atol,
-        )[0]
-    )
 
 
 def power_of_two(value: float) -> float:
@@ -186,11 +156,6 @@ class FeasibilityLP:
         if status == self._status.kInfeasible:
             return False
         return None
-
-
-def box_feasible(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> bool | None:
-    """Whether some τ satisfies Γᵀτ = w and lower ≤ τ ≤ upper (one instance; see :class:`FeasibilityLP`)."""
-    return FeasibilityLP(*gamma.shape)(gamma, wrench, lower, upper)
 
 
 def qp_optimality_batch(

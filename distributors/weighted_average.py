@@ -40,6 +40,18 @@ def _instance_scale(gamma: Array) -> Array:
     return np.where(scale > 0, scale, 1.0)
 
 
+def _averaged(problem: ForceProblem, weighted: Array, weights: Array, scale: Array) -> SolveOutput:
+    """Σ_S ρ_S u_S / Σ_S ρ_S on the actuators (eq. 14), from the per-set products ρ_S u_S (N, C, d) and ρ_S (N, C)."""
+    total = weights.sum(axis=1)
+    torques = scatter_to_actuators(weighted, problem.n_actuators).sum(axis=1) / total[:, None]
+    torques /= scale[:, None]
+    return SolveOutput(
+        torques=torques,
+        per_instance={"weights": weights / total[:, None]},
+        meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
+    )
+
+
 class WeightedAverage(Distributor):
     """Weighted average of all C(r, d) basic solutions, eq. (14).
 
@@ -109,6 +121,7 @@ class WeightedAverage(Distributor):
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         if self.weighting == "mu":
             return self._solve_mu(problem)
+        # ρ = r_S^p needs the singular values of every set anyway
         scale = _instance_scale(problem.gamma)
         gamma = problem.gamma / scale[:, None, None]
         sub = submatrices(gamma)
@@ -117,21 +130,17 @@ class WeightedAverage(Distributor):
         largest = sigma[..., 0]
         with np.errstate(divide="ignore", invalid="ignore"):
             set_rcond = np.where(largest > 0, sigma[..., -1] / np.where(largest > 0, largest, 1.0), 0.0)
-        if self.weighting == "mu":
-            weights = np.abs(dets) ** self.power
-            limit_coefficient = np.sign(dets) * np.abs(dets) ** (self.power - 1.0)
-        else:
-            weights = set_rcond**self.power
-            # r_S / det Γ_S = sign · σ_min^(p−1) / (σ_max^p · ∏_{k<d} σ_k): no division by σ_min.
-            head = np.prod(sigma[..., :-1], axis=-1)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                limit_coefficient = np.where(
-                    largest > 0,
-                    np.sign(dets)
-                    * sigma[..., -1] ** (self.power - 1.0)
-                    / (np.where(largest > 0, largest, 1.0) ** self.power * np.where(head > 0, head, 1.0)),
-                    0.0,
-                )
+        weights = set_rcond**self.power
+        # r_S / det Γ_S = sign · σ_min^(p−1) / (σ_max^p · ∏_{k<d} σ_k): no division by σ_min.
+        head = np.prod(sigma[..., :-1], axis=-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            limit_coefficient = np.where(
+                largest > 0,
+                np.sign(dets)
+                * sigma[..., -1] ** (self.power - 1.0)
+                / (np.where(largest > 0, largest, 1.0) ** self.power * np.where(head > 0, head, 1.0)),
+                0.0,
+            )
         well_conditioned = set_rcond > self.set_rcond
         safe_sub = np.where(well_conditioned[..., None, None], sub, np.eye(sub.shape[-1]))
         wrench = np.broadcast_to(problem.wrench[:, None, :, None], numerators.shape + (1,))
@@ -141,14 +150,7 @@ class WeightedAverage(Distributor):
             weights[..., None] * solutions,
             limit_coefficient[..., None] * numerators,
         )
-        total = weights.sum(axis=1)
-        torques = scatter_to_actuators(weighted, problem.n_actuators).sum(axis=1) / total[:, None]
-        torques /= scale[:, None]
-        return SolveOutput(
-            torques=torques,
-            per_instance={"weights": weights / total[:, None]},
-            meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
-        )
+        return _averaged(problem, weighted, weights, scale)
 
     def _solve_mu(self, problem: ForceProblem) -> SolveOutput:
         """ρ = μᵖ without an SVD of every set: LU determinants and solves, and the limit form where they would lose digits.
@@ -175,14 +177,7 @@ class WeightedAverage(Distributor):
             coefficient = np.sign(dets[poor]) * np.abs(dets[poor]) ** (self.power - 1.0)
             numerators = np.einsum("sji,sj->si", adjugate(sub[poor]), problem.wrench[poor[0]])
             weighted[poor] = coefficient[:, None] * numerators
-        total = weights.sum(axis=1)
-        torques = scatter_to_actuators(weighted, problem.n_actuators).sum(axis=1) / total[:, None]
-        torques /= scale[:, None]
-        return SolveOutput(
-            torques=torques,
-            per_instance={"weights": weights / total[:, None]},
-            meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
-        )
+        return _averaged(problem, weighted, weights, scale)
 
 
 class AdjugateAverage(Distributor):

@@ -30,8 +30,18 @@ def bench(*arguments: str) -> list[str]:
 
 
 def run_arguments(case_file: Path, output: Path, run_id: str) -> list[str]:
-    return bench("run", str(case_file), "--distributors", *DISTRIBUTORS, "--output", str(output), "--run-id", run_id,
-                 "--quiet", "--no-report")
+    return bench(
+        "run",
+        str(case_file),
+        "--distributors",
+        *DISTRIBUTORS,
+        "--output",
+        str(output),
+        "--run-id",
+        run_id,
+        "--quiet",
+        "--no-report",
+    )
 
 
 def test_kill_9_then_resume_equals_an_uninterrupted_run(tmp_path):
@@ -40,8 +50,9 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(tmp_path):
     output = tmp_path / "results"
     subprocess.run(run_arguments(case_file, output, "whole"), cwd=ROOT, check=True, capture_output=True, timeout=600)
 
-    process = subprocess.Popen(run_arguments(case_file, output, "cut"), cwd=ROOT, stdout=subprocess.DEVNULL,
-                               stderr=subprocess.DEVNULL)
+    process = subprocess.Popen(
+        run_arguments(case_file, output, "cut"), cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     first = output / "cut" / "points" / "vertical" / "min-norm.done.json"
     deadline = time.monotonic() + 300
     while not first.exists() and process.poll() is None and time.monotonic() < deadline:
@@ -54,8 +65,13 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(tmp_path):
     finished_before = {path.name: path.stat().st_mtime_ns for path in first.parent.glob("*.done.json")}
     assert len(finished_before) < len(DISTRIBUTORS)
 
-    resumed = subprocess.run(bench("run", "--resume", "cut", "--output", str(output), "--quiet", "--no-report"),
-                             cwd=ROOT, capture_output=True, text=True, timeout=600)
+    resumed = subprocess.run(
+        bench("run", "--resume", "cut", "--output", str(output), "--quiet", "--no-report"),
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert resumed.returncode == 0, resumed.stderr
     for name, mtime in finished_before.items():  # finished work is read back, not redone
         assert (first.parent / name).stat().st_mtime_ns == mtime
@@ -67,20 +83,31 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(tmp_path):
     assert len(point_files) == len(DISTRIBUTORS)
     for relative in point_files:
         assert (cut / relative).read_bytes() == (whole / relative).read_bytes(), relative
-    pd.testing.assert_frame_equal(pd.read_csv(cut / "summary.csv").drop(columns=TIMING),
-                                  pd.read_csv(whole / "summary.csv").drop(columns=TIMING))
+    pd.testing.assert_frame_equal(
+        pd.read_csv(cut / "summary.csv").drop(columns=TIMING), pd.read_csv(whole / "summary.csv").drop(columns=TIMING)
+    )
     for table in ("crossings.csv", "claims.csv"):
         assert (cut / table).read_bytes() == (whole / table).read_bytes(), table
-    leftovers = [path for path in cut.rglob("*.tmp")]
-    assert leftovers == [] or all(path.stat().st_size >= 0 for path in leftovers)
+    # the killed writer may leave its temporary behind: hidden, never under a result's name
+    leftovers = [path for path in cut.rglob("*") if path.is_file() and path.suffix == ".tmp"]
+    assert all(path.name.startswith(".") for path in leftovers)
+    assert sorted(p.relative_to(cut) for p in cut.rglob("*.csv.gz")) == sorted(
+        p.relative_to(whole) for p in whole.rglob("*.csv.gz")
+    )
 
 
 def test_resume_refuses_what_it_cannot_do(tmp_path):
-    missing = subprocess.run(bench("run", "--resume", "nothing-here", "--output", str(tmp_path)), cwd=ROOT,
-                             capture_output=True, text=True, timeout=120)
+    missing = subprocess.run(
+        bench("run", "--resume", "nothing-here", "--output", str(tmp_path)), cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
     assert missing.returncode == 2 and "no run at" in missing.stderr
-    both = subprocess.run(bench("run", "paper-horizontal", "--resume", "x", "--output", str(tmp_path)), cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+    both = subprocess.run(
+        bench("run", "paper-horizontal", "--resume", "x", "--output", str(tmp_path)),
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert both.returncode == 2 and "give nothing else" in both.stderr
 
 
@@ -88,8 +115,9 @@ def test_two_runs_at_once_never_share_a_folder(tmp_path):
     case_file = tmp_path / "case.toml"
     case_file.write_text(CASE_FILE.replace("points = 1001", "points = 101"))
     output = tmp_path / "results"
-    arguments = bench("run", str(case_file), "--distributors", "mu", "min-norm", "qp", "--output", str(output), "--quiet",
-                      "--no-report")
+    arguments = bench(
+        "run", str(case_file), "--distributors", "mu", "min-norm", "qp", "--output", str(output), "--quiet", "--no-report"
+    )
     processes = [subprocess.Popen(arguments, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(3)]
     results = [process.communicate(timeout=300) for process in processes]
     assert all(process.returncode == 0 for process in processes), results
