@@ -340,3 +340,113 @@ def closed_form_d2(
     else:
         raise ValueError(f"unknown method code {method!r}")
     return torques, status, residual, relative, chosen
+
+
+@njit(cache=True, nogil=True)
+def _min_peak_d2(gamma, wrench, torques, bound, settled):  # noqa: C901 - one pass per instance
+    """min ‖τ‖∞ s.t. Γᵀτ = w for d = 2 without limits, through its dual, with a lower bound per instance.
+
+    The LP's dual is max wᵀλ s.t. ‖Γλ‖₁ ≤ 1, so the optimal peak is
+    ‖w‖ / min_s Σᵢ |Γᵢ·(ŵ + s n̂)|, ŵ = w/‖w‖, n̂ ⟂ ŵ: a weighted median over
+    the breakpoints cᵢ = −(Γᵢ·ŵ)/(Γᵢ·n̂) with weights |Γᵢ·n̂|. At that λ every
+    actuator with Γᵢλ ≠ 0 sits at ±t (complementary slackness) and the one at
+    the median is free, so t and its τ_k solve a 2 × 2 system. ``bound`` is
+    wᵀλ/‖Γλ‖₁, a lower bound on the peak of any τ that balances w (weak
+    duality): the caller accepts τ only if its peak meets it. ``settled`` is
+    False where this construction does not apply (ties at the median, a
+    singular 2 × 2 system); those go to the LP solver.
+    """
+    count, n_actuators = gamma.shape[0], gamma.shape[1]
+    along = np.empty(n_actuators)
+    across = np.empty(n_actuators)
+    breakpoint_ = np.empty(n_actuators)
+    order = np.empty(n_actuators, dtype=np.int64)
+    for n in range(count):
+        settled[n] = False
+        bound[n] = np.nan
+        w0 = wrench[n, 0]
+        w1 = wrench[n, 1]
+        size = math.hypot(w0, w1)
+        if size == 0.0:
+            for i in range(n_actuators):
+                torques[n, i] = 0.0
+            bound[n] = 0.0
+            settled[n] = True
+            continue
+        u0 = w0 / size
+        u1 = w1 / size
+        total = 0.0
+        used = 0
+        for i in range(n_actuators):
+            along[i] = gamma[n, i, 0] * u0 + gamma[n, i, 1] * u1
+            across[i] = -gamma[n, i, 0] * u1 + gamma[n, i, 1] * u0
+            if across[i] != 0.0:
+                breakpoint_[i] = -along[i] / across[i]
+                total += abs(across[i])
+                order[used] = i
+                used += 1
+        if total == 0.0:
+            continue
+        for a in range(1, used):  # insertion sort of the breakpoints (r is small)
+            current = order[a]
+            b = a - 1
+            while b >= 0 and breakpoint_[order[b]] > breakpoint_[current]:
+                order[b + 1] = order[b]
+                b -= 1
+            order[b + 1] = current
+        cumulative = 0.0
+        median = order[used - 1]
+        for a in range(used):
+            cumulative += abs(across[order[a]])
+            if cumulative >= 0.5 * total:
+                median = order[a]
+                break
+        s = breakpoint_[median]
+        v0 = 0.0
+        v1 = 0.0
+        tied = False
+        one_norm = 0.0
+        for i in range(n_actuators):
+            y = along[i] + s * across[i]
+            one_norm += abs(y)
+            if i == median:
+                continue
+            if abs(y) <= 1e-12 * (abs(along[i]) + abs(s * across[i])):
+                tied = True
+            sign = 1.0 if y > 0.0 else -1.0
+            torques[n, i] = sign
+            v0 += sign * gamma[n, i, 0]
+            v1 += sign * gamma[n, i, 1]
+        k0 = gamma[n, median, 0]
+        k1 = gamma[n, median, 1]
+        det = v0 * k1 - v1 * k0
+        if tied or det == 0.0 or one_norm == 0.0:
+            continue
+        peak = (w0 * k1 - w1 * k0) / det
+        free = (v0 * w1 - v1 * w0) / det
+        for i in range(n_actuators):
+            torques[n, i] = torques[n, i] * peak
+        torques[n, median] = free
+        bound[n] = size / one_norm
+        settled[n] = True
+
+
+def min_peak_d2(gamma: Array, wrench: Array) -> tuple[Array, Array, np.ndarray]:
+    """The d = 2, no-limits minimum-peak τ of a flat batch, with its dual bound (see :func:`_min_peak_d2`).
+
+    Returns
+    -------
+    torques : Array, shape (N, r)
+        Meaningful only where ``settled``.
+    bound : Array, shape (N,)
+        wᵀλ/‖Γλ‖₁ ≤ the optimal peak, for the dual point λ found.
+    settled : ndarray of bool, shape (N,)
+    """
+    gamma = np.ascontiguousarray(gamma, dtype=np.float64)
+    wrench = np.ascontiguousarray(wrench, dtype=np.float64)
+    count, n_actuators = gamma.shape[:2]
+    torques = np.empty((count, n_actuators))
+    bound = np.empty(count)
+    settled = np.empty(count, dtype=np.bool_)
+    _min_peak_d2(gamma, wrench, torques, bound, settled)
+    return torques, bound, settled

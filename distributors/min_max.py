@@ -7,18 +7,24 @@ reports every other method's gap to it.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from scipy.optimize import linprog
 
-from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.base import Capabilities, Distributor, SolveOutput, equilibrium_residuals
+from distributors.distribution import Status
+from distributors.kernels import min_peak_d2
 from distributors.problem import Array, ForceProblem
 from distributors.qp import DEFAULT_TIME_LIMIT, solve_each, validated_time_limit
 from distributors.verification import new_highs
 
 METHODS = ("highspy", "highs", "highs-ds", "highs-ipm")
+
+DUALITY_RTOL = 1e-9
+"""A d = 2 dual solution is accepted when its peak is within this of its own lower bound (weak duality)."""
 
 
 class MinimumPeak(Distributor):
@@ -35,6 +41,15 @@ class MinimumPeak(Distributor):
         basis — about 30× faster than building the LP afresh. 'highs',
         'highs-ds' (dual simplex) or 'highs-ipm': a fresh LP per instance
         through ``scipy.optimize.linprog``.
+    dual_d2 : bool
+        True (default): instances with d = 2 and no finite limit are solved
+        through the LP's dual, max wᵀλ s.t. ‖Γλ‖₁ ≤ 1, by a weighted median
+        in a compiled kernel (:func:`distributors.kernels.min_peak_d2`). Each
+        answer carries its own certificate: a dual point whose bound
+        wᵀλ/‖Γλ‖₁ its peak must meet within ``DUALITY_RTOL`` (any τ that
+        balances w has a peak at least that bound), and it must balance w.
+        Whatever fails the certificate, or where the construction does not
+        apply (ties at the median), goes to HiGHS. False: HiGHS for all.
     time_limit : float, optional
         Seconds per instance before it is stopped as ``FAILED`` ("timeout").
     rcond : float, optional
@@ -51,12 +66,20 @@ class MinimumPeak(Distributor):
     """
 
     def __init__(
-        self, method: str = "highspy", *, time_limit: float | None = DEFAULT_TIME_LIMIT, rcond: float | None = None
+        self,
+        method: str = "highspy",
+        *,
+        dual_d2: bool = True,
+        time_limit: float | None = DEFAULT_TIME_LIMIT,
+        rcond: float | None = None,
     ) -> None:
         if method not in METHODS:
             raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}; got {method!r}")
+        if not isinstance(dual_d2, bool):
+            raise ValueError(f"dual_d2 must be True or False; got {dual_d2!r}")
         super().__init__(rcond=rcond)
         self.method = method
+        self.dual_d2 = dual_d2
         self.time_limit = validated_time_limit(time_limit)
 
     @property
@@ -67,18 +90,55 @@ class MinimumPeak(Distributor):
         )
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
-        solve_instance = self._highspy_solver(problem) if self.method == "highspy" else self._linprog_solver(problem)
-        output = solve_each(
-            problem,
-            solve_instance,
-            equilibrium_rtol=self.capabilities.equilibrium_rtol,
-            limit_atol=self.capabilities.limit_atol,
-            time_limit=self.time_limit,
-        )
+        settled = self._dual_d2(problem) if self.dual_d2 and problem.task_dim == 2 else None
+        rest = np.arange(problem.size) if settled is None else np.flatnonzero(~settled[0])
+        if settled is not None and rest.size == 0:
+            output = settled[1]
+        else:
+            subproblem = problem if rest.size == problem.size else problem.subset(rest)
+            solve_instance = self._highspy_solver(subproblem) if self.method == "highspy" else self._linprog_solver(subproblem)
+            output = solve_each(
+                subproblem,
+                solve_instance,
+                equilibrium_rtol=self.capabilities.equilibrium_rtol,
+                limit_atol=self.capabilities.limit_atol,
+                time_limit=self.time_limit,
+            )
+            if settled is not None and rest.size < problem.size:
+                output = _merged(settled[1], output, rest)
         peak = np.max(np.abs(output.torques), axis=1)
         output.per_instance["peak"] = peak
         output.per_instance["objective"] = peak
         return output
+
+    def _dual_d2(self, problem: ForceProblem) -> tuple[np.ndarray, SolveOutput]:
+        """The dual weighted-median path (see ``dual_d2``): which instances it settled, and the output for all."""
+        started = time.perf_counter()
+        unlimited = np.ones(problem.size, dtype=bool)
+        if problem.lower is not None:
+            unlimited &= np.isneginf(problem.lower).all(axis=1)
+        if problem.upper is not None:
+            unlimited &= np.isposinf(problem.upper).all(axis=1)
+        torques, bound, settled = min_peak_d2(problem.gamma, problem.wrench)
+        _, relative = equilibrium_residuals(problem.gamma, problem.wrench, torques)
+        peak = np.max(np.abs(torques), axis=1)
+        with np.errstate(invalid="ignore"):
+            certified = (peak <= bound * (1.0 + DUALITY_RTOL)) & (relative <= self.capabilities.equilibrium_rtol)
+        settled &= unlimited & certified
+        count = problem.size
+        seconds = (time.perf_counter() - started) / max(count, 1)
+        output = SolveOutput(
+            torques=np.where(settled[:, None], torques, np.nan),
+            status=np.where(settled, Status.OK, Status.FAILED).astype(np.int8),
+            messages=np.full(count, "", dtype=object),
+            per_instance={
+                "solver_status": np.where(settled, "dual weighted median (certified)", "").astype(object),
+                "wall_time": np.full(count, seconds),
+                "iterations": np.zeros(count, dtype=np.int64),
+                "claimed_solved": settled.copy(),
+            },
+        )
+        return settled, output
 
     def _highspy_solver(self, problem: ForceProblem) -> Callable[..., tuple[Array | None, str, dict[str, Any]]]:
         import highspy
@@ -136,3 +196,20 @@ class MinimumPeak(Distributor):
             return answer, result.message, {"iterations": getattr(result, "nit", -1)}
 
         return solve_instance
+
+
+def _merged(first: SolveOutput, second: SolveOutput, index: np.ndarray) -> SolveOutput:
+    """``first`` with the instances at ``index`` replaced by those of ``second`` (same per-instance keys)."""
+    torques = first.torques.copy()
+    torques[index] = second.torques
+    status = first.status.copy()
+    status[index] = Status.OK if second.status is None else second.status
+    messages = first.messages.copy()
+    if second.messages is not None:
+        messages[index] = second.messages
+    per_instance = {}
+    for key, values in first.per_instance.items():
+        values = values.copy()
+        values[index] = second.per_instance[key]
+        per_instance[key] = values
+    return SolveOutput(torques=torques, status=status, messages=messages, per_instance=per_instance)

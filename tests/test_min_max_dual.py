@@ -1,0 +1,102 @@
+"""The d = 2 dual path of ``min-max`` against HiGHS, hand solutions and its own certificate."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import distributors
+import distributors.min_max as min_max_module
+from distributors import Status
+
+DUAL = "dual weighted median (certified)"
+
+
+def fresh_highs(gamma, wrench, lower=None, upper=None):
+    """The same LP, a fresh HiGHS dual simplex per instance, no dual path."""
+    return distributors.get("min-max", method="highs-ds", dual_d2=False).distribute(gamma, wrench, lower, upper)
+
+
+@pytest.mark.parametrize("n_actuators", [3, 4, 6, 9])
+def test_dual_path_agrees_with_fresh_highs(n_actuators, rng):
+    gamma, wrench = rng.normal(size=(400, n_actuators, 2)), rng.normal(size=(400, 2))
+    fast = distributors.get("min-max").distribute(gamma, wrench)
+    reference = fresh_highs(gamma, wrench)
+    used = fast.info["solver_status"] == DUAL
+    assert used.mean() > 0.99  # the path is taken, not just its fallback
+    assert (fast.status == Status.OK).all() and (reference.status == Status.OK).all()
+    np.testing.assert_allclose(fast.info["peak"], reference.info["peak"], rtol=1e-9)
+    # with random data the dual optimum is unique, hence so is τ (complementary slackness fixes all but one, eq. 7 the rest)
+    np.testing.assert_allclose(fast.torques, reference.torques, rtol=0, atol=1e-8 * np.abs(reference.torques).max())
+
+
+def test_hand_solution_three_actuators():
+    # τ = u12 + α(1, 1, −1); max(|1 + α|, |2 + α|, |α|) is least at α = −1: τ = (0, 1, 1), peak 1, and unique
+    result = distributors.get("min-max").distribute(np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]), np.array([1.0, 2.0]))
+    assert result.info["solver_status"] == DUAL
+    np.testing.assert_allclose(result.torques, [0.0, 1.0, 1.0], atol=1e-15)
+
+
+def test_zero_wrench_needs_no_torque():
+    result = distributors.get("min-max").distribute(np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]), np.zeros(2))
+    assert result.status == Status.OK and result.info["solver_status"] == DUAL
+    np.testing.assert_array_equal(result.torques, np.zeros(3))
+
+
+def test_a_tie_at_the_median_goes_to_highs():
+    # two opposed pairs: τ1 − τ2 = 1, τ3 − τ4 = 1, peak ½ on a face of minimisers; the dual has ties
+    gamma = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    result = distributors.get("min-max").distribute(gamma, np.array([1.0, 1.0]))
+    assert result.status == Status.OK and result.info["solver_status"] != DUAL
+    assert result.info["peak"] == pytest.approx(0.5, abs=1e-12)
+
+
+def test_limits_go_to_highs_and_a_mixed_batch_is_merged_in_place(rng):
+    gamma, wrench = rng.normal(size=(60, 4, 2)), rng.normal(size=(60, 2))
+    upper = np.full((60, 4), np.inf)
+    upper[::3] = 0.9  # every third instance has limits
+    gamma[5, 0, 0] = np.nan  # invalid
+    gamma[7] = np.outer(np.arange(1.0, 5.0), [1.0, 2.0])  # rank 1
+    result = distributors.get("min-max").distribute(gamma, wrench, -upper, upper)
+    limited = np.isfinite(upper).any(axis=1)
+    assert not (result.info["solver_status"][limited] == DUAL).any()
+    assert result.status[5] == Status.INVALID and result.status[7] == Status.SINGULAR
+    for k in range(60):
+        one = fresh_highs(gamma[k], wrench[k], -upper[k], upper[k])
+        assert result.status[k] == one.status, k
+        if one.status == Status.OK:
+            assert result.info["peak"][k] == pytest.approx(float(one.info["peak"]), rel=1e-9)
+            assert result.limit_violation[k] <= 1e-9
+
+
+def test_an_answer_that_misses_its_bound_is_not_accepted(monkeypatch, rng):
+    gamma, wrench = rng.normal(size=(50, 4, 2)), rng.normal(size=(50, 2))
+    real = min_max_module.min_peak_d2
+
+    def lying(gamma, wrench):
+        torques, bound, settled = real(gamma, wrench)
+        # the minimum-norm τ balances w but its peak is above the optimum, hence above the bound
+        normal = np.einsum("nrd,nre->nde", gamma, gamma)
+        min_norm = np.einsum("nrd,nd->nr", gamma, np.linalg.solve(normal, wrench[..., None])[..., 0])
+        return min_norm, bound, settled
+
+    monkeypatch.setattr(min_max_module, "min_peak_d2", lying)
+    result = distributors.get("min-max").distribute(gamma, wrench)
+    reference = fresh_highs(gamma, wrench)
+    np.testing.assert_allclose(result.info["peak"], reference.info["peak"], rtol=1e-9)
+    # minimum norm and minimum peak coincide only by accident: almost all went to HiGHS
+    assert (result.info["solver_status"] == DUAL).mean() < 0.1
+
+
+@pytest.mark.parametrize("gamma_scale, wrench_scale", [(1e-6, 1e6), (1e5, 1e-7), (1.0, 1e-300)])
+def test_scaling(gamma_scale, wrench_scale, rng):
+    gamma, wrench = rng.normal(size=(100, 5, 2)), rng.normal(size=(100, 2))
+    base = distributors.get("min-max").distribute(gamma, wrench)
+    scaled = distributors.get("min-max").distribute(gamma * gamma_scale, wrench * wrench_scale)
+    assert (scaled.status == Status.OK).all()
+    np.testing.assert_allclose(scaled.info["peak"], base.info["peak"] * wrench_scale / gamma_scale, rtol=1e-9)
+
+
+def test_dual_d2_must_be_a_bool():
+    with pytest.raises(ValueError, match="dual_d2"):
+        distributors.get("min-max", dual_d2="yes")
