@@ -72,6 +72,8 @@ def command_run(arguments: argparse.Namespace) -> int:
         cases = _resolve_targets(arguments.targets, arguments.all)
         names, run_id, resume = _check_distributors(arguments.distributors), arguments.run_id, False
         targets = ["--all"] if arguments.all else list(arguments.targets)
+    if arguments.jobs is not None and arguments.jobs < 1:
+        raise UsageError(f"--jobs must be at least 1; got {arguments.jobs}")
     quiet = arguments.quiet
     log = None if quiet else (lambda line: print(line, file=sys.stderr))
     summary = run(
@@ -84,6 +86,7 @@ def command_run(arguments: argparse.Namespace) -> int:
         command=["bench", *arguments.argv],
         targets=targets,
         log=log,
+        jobs=arguments.jobs,
     )
     print(f"results: {summary.folder}")
     if not arguments.no_report:
@@ -239,6 +242,12 @@ def build_parser() -> argparse.ArgumentParser:
     run_parser.add_argument("--run-id", help="name of the run folder (default: UTC time and a random suffix)")
     run_parser.add_argument(
         "--resume", metavar="RUN_ID", help="complete an interrupted run (its cases and distributors come from its manifest)"
+    )
+    run_parser.add_argument(
+        "--jobs",
+        type=int,
+        metavar="N",
+        help="worker processes for the case × distributor pairs (default: one per available core; 1: this process only)",
     )
     run_parser.add_argument("--no-report", action="store_true", help="do not render report.html")
     run_parser.add_argument("--quiet", action="store_true", help="no progress bar and no per-case lines")

@@ -9,10 +9,13 @@ ordered trajectory, on a grid) is *skipped*: a summary row says why.
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 import sys
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,6 +33,7 @@ from benchmarks.mechanisms import Kinematics, SingularityAnalysis, analyse_singu
 from benchmarks.mechanisms.singularities import Crossing
 from benchmarks.results_io import OutputError, check_name, create_run_folder, write_csv, write_json
 from distributors import Distribution, Status
+from distributors.kernels import compile_all
 from distributors.primary_sets import basic_solutions, primary_sets
 from distributors.problem import Array
 from distributors.verification import limit_scale
@@ -235,6 +239,15 @@ def point_frame(prepared: PreparedCase, name: str, load_index: int, result: Dist
     return pd.DataFrame(columns)
 
 
+def _count_timeouts(messages: np.ndarray) -> int:
+    """How many messages start with 'timeout' (only the distinct messages are looked at)."""
+    filled = messages[messages != ""]
+    if not filled.size:
+        return 0
+    distinct, counts = np.unique(filled.astype(str), return_counts=True)
+    return int(counts[np.char.startswith(distinct, "timeout")].sum())
+
+
 def summary_row(
     prepared: PreparedCase, name: str, load_index: int, outcome: LoadOutcome, references: dict[str, tuple[Array, Array]]
 ) -> dict[str, Any]:
@@ -253,7 +266,7 @@ def summary_row(
         "message": outcome.message,
     }
     row.update(result.status_counts())
-    row["timeouts"] = int(sum(str(message).startswith("timeout") for message in result.messages))
+    row["timeouts"] = _count_timeouts(result.messages)
     claimed = result.info.get("claimed_solved")
     if claimed is None:
         row["claimed_solved"], row["correct_when_claimed"] = np.nan, np.nan
@@ -282,15 +295,19 @@ def summary_row(
         row["band_peak"], row["away_peak"] = np.nan, np.nan
     row["static_growth_slope"] = metrics.growth_slope(peak, analysis.nearest_static)
     row["kinematic_growth_slope"] = metrics.growth_slope(peak, analysis.nearest_kinematic)
-    peak_reference = references.get(REFERENCE_PEAK)
-    norm_reference = references.get(REFERENCE_NORM)
-    row["gap_peak_worst"], row["gap_peak_median"] = (
-        metrics.ratio_summary(peak, peak_reference[0]) if peak_reference is not None else (np.nan, np.nan)
-    )
-    row["gap_norm_worst"] = metrics.ratio_summary(norm2, norm_reference[1])[0] if norm_reference is not None else np.nan
+    row.update(gap_metrics(peak, norm2, references))
     row["seconds"] = outcome.seconds
     row["us_per_instance"] = 1e6 * outcome.seconds / max(case.count, 1)
     return row
+
+
+def gap_metrics(peak: Array, norm2: Array, references: dict[str, tuple[Array, Array]]) -> dict[str, float]:
+    """Per-point ratios to the references: worst and median ‖τ‖∞ over min-max's, worst ‖τ‖₂ over min-norm's."""
+    peak_reference = references.get(REFERENCE_PEAK)
+    norm_reference = references.get(REFERENCE_NORM)
+    worst, median = metrics.ratio_summary(peak, peak_reference[0]) if peak_reference is not None else (np.nan, np.nan)
+    norm_worst = metrics.ratio_summary(norm2, norm_reference[1])[0] if norm_reference is not None else np.nan
+    return {"gap_peak_worst": worst, "gap_peak_median": median, "gap_norm_worst": norm_worst}
 
 
 def crossing_rows(prepared: PreparedCase, name: str, load_index: int, result: Distribution) -> list[dict[str, Any]]:
@@ -441,6 +458,117 @@ def read_outcomes(folder: Path, prepared: PreparedCase, name: str) -> list[LoadO
     return outcomes
 
 
+@dataclass
+class PairResult:
+    """What one case × distributor gives the tables: summary rows (gap columns still empty), crossing rows, norms.
+
+    ``norms`` holds per load the per-point (‖τ‖∞, ‖τ‖₂) of the OK instances
+    (NaN elsewhere), from which the gaps to the references are filled in.
+    """
+
+    rows: list[dict[str, Any]]
+    crossings: list[dict[str, Any]]
+    norms: list[tuple[Array, Array]]
+
+
+def pair_result(folder: Path, prepared: PreparedCase, name: str, outcomes: list[LoadOutcome]) -> PairResult:
+    """Write the pair's files (per-point file, then its marker) unless read back, and make its rows."""
+    rows, crossing, norms = [], [], []
+    for load_index, outcome in enumerate(outcomes):
+        distribution = outcome.distribution
+        assert distribution is not None
+        rows.append(summary_row(prepared, name, load_index, outcome, {}))
+        crossing.extend(crossing_rows(prepared, name, load_index, distribution))
+        norms.append(metrics.point_norms(np.where(distribution.ok[:, None], distribution.torques, np.nan)))
+    return PairResult(rows, crossing, norms)
+
+
+_PAIR_STATE: dict[str, Any] = {}
+"""The run folder and prepared cases, set before workers fork (so that nothing large is pickled)."""
+
+
+def run_pair(case_index: int, name: str, resume: bool) -> PairResult:
+    """Compute (or, resuming a finished pair, read back) one case × distributor and write its files."""
+    folder: Path = _PAIR_STATE["folder"]
+    prepared: PreparedCase = _PAIR_STATE["prepared"][case_index]
+    if resume and done_marker(folder, prepared.case.name, name).exists():
+        return pair_result(folder, prepared, name, read_outcomes(folder, prepared, name))
+    outcomes = compute_outcomes(prepared, name)
+    write_outcomes(folder, prepared, name, outcomes)
+    return pair_result(folder, prepared, name, outcomes)
+
+
+def _dead_worker_pair(folder: Path, prepared: PreparedCase, name: str, error: BaseException) -> PairResult:
+    """FAILED rows for a pair whose worker process died twice (written like any other pair)."""
+    case = prepared.case
+    message = f"the worker process running this pair died ({type(error).__name__}: {error})"
+    outcomes = [
+        LoadOutcome(_failed_distribution(case.count, case.mechanism.n_actuators, message), 0.0, message) for _ in case.loads
+    ]
+    write_outcomes(folder, prepared, name, outcomes)
+    return pair_result(folder, prepared, name, outcomes)
+
+
+def _worker_count(jobs: int | None, pairs: int) -> int:
+    if jobs is None:
+        jobs = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
+        raise ValueError(f"jobs must be a positive number of processes or None; got {jobs!r}")
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return 1
+    return max(1, min(jobs, pairs))
+
+
+def _run_pairs(
+    folder: Path,
+    prepared_cases: list[PreparedCase],
+    pairs: list[tuple[int, str]],
+    resume: bool,
+    workers: int,
+    meanwhile: Callable[[], None],
+    finished: Callable[[tuple[int, str]], None],
+) -> dict[tuple[int, str], PairResult]:
+    """Every pair's result: in this process (one worker) or in forked worker processes, as they finish."""
+    _PAIR_STATE.update(folder=folder, prepared=prepared_cases)
+    results: dict[tuple[int, str], PairResult] = {}
+    try:
+        if workers == 1:
+            meanwhile()
+            for pair in pairs:
+                results[pair] = run_pair(*pair, resume)
+                finished(pair)
+            return results
+        compile_all()  # once here, not once per worker: the forked workers share the compiled kernels
+        context = multiprocessing.get_context("fork")
+        lost: list[tuple[int, str]] = []
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            futures = {pool.submit(run_pair, *pair, resume): pair for pair in pairs}  # workers fork here
+            meanwhile()  # the parent writes the case files while they work
+            try:
+                for future in as_completed(futures):
+                    pair = futures[future]
+                    try:
+                        results[pair] = future.result()
+                    except BrokenProcessPool:
+                        lost.append(pair)
+                        continue
+                    finished(pair)
+            except BaseException:
+                pool.shutdown(wait=True, cancel_futures=True)
+                raise
+        for pair in sorted(lost, key=pairs.index):  # one worker each, so that a pair that kills it is found
+            with ProcessPoolExecutor(max_workers=1, mp_context=context) as solo:
+                try:
+                    results[pair] = solo.submit(run_pair, *pair, resume).result()
+                except BrokenProcessPool as error:
+                    case_index, name = pair
+                    results[pair] = _dead_worker_pair(folder, prepared_cases[case_index], name, error)
+            finished(pair)
+        return results
+    finally:
+        _PAIR_STATE.clear()
+
+
 def run(
     cases: Sequence[Case],
     distributor_names: Sequence[str] | None = None,
@@ -452,6 +580,7 @@ def run(
     command: list[str] | None = None,
     targets: list[str] | None = None,
     log: Callable[[str], None] | None = None,
+    jobs: int | None = 1,
 ) -> RunSummary:
     """Run every distributor on every case and load, writing ``output_root/<run-id>/``.
 
@@ -482,7 +611,17 @@ def run(
         What the cases were made from (names, case files), recorded so that
         ``bench run --resume`` can make them again.
     log : callable, optional
-        Receives one line per case as it starts.
+        Receives one line per case before the work starts.
+    jobs : int, optional
+        Worker processes that run the case × distributor pairs side by side
+        (None: one per available core). 1 (default) runs everything in this
+        process. Workers are forked (POSIX), so distributors and cases
+        registered at run time are there too; each worker writes the files
+        of its pairs, and the tables are assembled here, in the same order
+        and with the same values as with one process. A worker that dies
+        (a crash inside a backend) costs only its pair: the pairs in flight
+        are run again, one worker each, and a pair that kills its worker
+        again gets ``FAILED`` rows that say so.
 
     Returns
     -------
@@ -535,53 +674,62 @@ def run(
         )
     write_json(manifest, folder / "manifest.json")
 
-    summary_rows: list[dict[str, Any]] = []
-    all_crossings: list[dict[str, Any]] = []
-    tasks = sum(len(case.loads) for case in cases for name in names if skip_reason(case, name) is None)
-    bar = tqdm(total=tasks, unit="task", disable=not _show_progress(progress), dynamic_ncols=True)
     ordered = [n for n in (REFERENCE_NORM, REFERENCE_PEAK) if n in names] + [
         n for n in names if n not in (REFERENCE_NORM, REFERENCE_PEAK)
     ]
-    try:
+    summary_rows: list[dict[str, Any]] = []
+    pairs: list[tuple[int, str]] = []
+    for case_index, case in enumerate(cases):
+        for name in ordered:
+            reason = skip_reason(case, name)
+            if reason is None:
+                pairs.append((case_index, name))
+            else:
+                summary_rows.extend(_skipped_rows(case, name, reason))
+    if log is not None:
         for case in cases:
-            if log is not None:
-                log(f"{case.name}: {case.count} points × {len(case.loads)} load(s) — {case.description}")
-            prepared = prepare_case(case)
-            write_json(case_metadata(prepared), folder / "cases" / f"{case.name}.json")
-            write_csv(analysis_frame(prepared), folder / "analysis" / f"{case.name}.csv.gz")
-            outcomes: dict[str, list[LoadOutcome]] = {}
-            for name in ordered:
-                reason = skip_reason(case, name)
-                if reason is not None:
-                    summary_rows.extend(_skipped_rows(case, name, reason))
-                    continue
-                bar.set_description(f"{case.name} · {name}", refresh=False)
-                if resume and done_marker(folder, case.name, name).exists():
-                    outcomes[name] = read_outcomes(folder, prepared, name)
-                    bar.update(len(case.loads))
-                    continue
-                outcomes[name] = compute_outcomes(prepared, name, on_load=lambda: bar.update(1))
-                write_outcomes(folder, prepared, name, outcomes[name])
-            references: list[dict[str, tuple[Array, Array]]] = []  # per load: (‖τ‖∞, ‖τ‖₂) of the references
-            for load_index in range(len(case.loads)):
-                per_load = {}
-                for reference in (REFERENCE_PEAK, REFERENCE_NORM):
-                    if reference in outcomes:
-                        distribution = outcomes[reference][load_index].distribution
-                        assert distribution is not None
-                        per_load[reference] = metrics.point_norms(np.where(distribution.ok[:, None], distribution.torques, np.nan))
-                references.append(per_load)
-            for name in ordered:
-                if name not in outcomes:
-                    continue
-                for load_index, outcome in enumerate(outcomes[name]):
-                    summary_rows.append(summary_row(prepared, name, load_index, outcome, references[load_index]))
-                    assert outcome.distribution is not None
-                    all_crossings.extend(crossing_rows(prepared, name, load_index, outcome.distribution))
+            log(f"{case.name}: {case.count} points × {len(case.loads)} load(s) — {case.description}")
+    prepared_cases = [prepare_case(case) for case in cases]
+    workers = _worker_count(jobs, len(pairs))
+    manifest["jobs"] = workers
+    write_json(manifest, folder / "manifest.json")
+    bar = tqdm(
+        total=sum(len(cases[case_index].loads) for case_index, _ in pairs),
+        unit="task",
+        disable=not _show_progress(progress),
+        dynamic_ncols=True,
+    )
+
+    def write_case_files() -> None:
+        for prepared in prepared_cases:
+            write_json(case_metadata(prepared), folder / "cases" / f"{prepared.case.name}.json")
+            write_csv(analysis_frame(prepared), folder / "analysis" / f"{prepared.case.name}.csv.gz")
+
+    def finished(pair: tuple[int, str]) -> None:
+        bar.set_description(f"{cases[pair[0]].name} · {pair[1]}", refresh=False)
+        bar.update(len(cases[pair[0]].loads))
+
+    try:
+        results = _run_pairs(folder, prepared_cases, pairs, resume, workers, write_case_files, finished)
     finally:
         bar.close()
+    all_crossings: list[dict[str, Any]] = []
+    for case_index, case in enumerate(cases):
+        references: list[dict[str, tuple[Array, Array]]] = [{} for _ in case.loads]  # per load: (‖τ‖∞, ‖τ‖₂)
+        for reference in (REFERENCE_PEAK, REFERENCE_NORM):
+            if (case_index, reference) in results:
+                for load_index, norms in enumerate(results[case_index, reference].norms):
+                    references[load_index][reference] = norms
+        for name in ordered:
+            result = results.get((case_index, name))
+            if result is None:
+                continue
+            for load_index, row in enumerate(result.rows):
+                row.update(gap_metrics(*result.norms[load_index], references[load_index]))
+                summary_rows.append(row)
+            all_crossings.extend(result.crossings)
 
-    summary = _ordered_summary(summary_rows, names)
+    summary = _ordered_summary(summary_rows, [case.name for case in cases], names)
     write_csv(summary, folder / "summary.csv")
     write_csv(pd.DataFrame(all_crossings, columns=CROSSING_COLUMNS), folder / "crossings.csv")
     claims = evaluate_claims(folder)
@@ -641,11 +789,12 @@ CROSSING_COLUMNS = ["case", "distributor", "load", "crossing", "set", "kind", "s
 """Columns of ``crossings.csv``."""
 
 
-def _ordered_summary(rows: list[dict[str, Any]], names: list[str]) -> pd.DataFrame:
+def _ordered_summary(rows: list[dict[str, Any]], case_names: list[str], names: list[str]) -> pd.DataFrame:
+    """The rows in run order: case, then distributor as given, then load."""
     frame = pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
     if frame.empty:
         return frame
-    case_order = {case: index for index, case in enumerate(dict.fromkeys(frame["case"]))}
+    case_order = {case: index for index, case in enumerate(case_names)}
     name_order = {name: index for index, name in enumerate(names)}
     keyed = frame.assign(_case=frame["case"].map(case_order), _name=frame["distributor"].map(name_order))
     return keyed.sort_values(["_case", "_name", "load"], kind="stable").drop(columns=["_case", "_name"]).reset_index(drop=True)

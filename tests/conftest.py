@@ -66,7 +66,7 @@ def small_run(tmp_path_factory):
     distributors.register("test-unbuildable", unbuildable, description="cannot be built")
     try:
         summary = run(small_cases(), SMALL_RUN_DISTRIBUTORS, output_root=tmp_path_factory.mktemp("runs"), run_id="small",
-                      progress=False, command=["bench", "run", "(test)"])
+                      progress=False, command=["bench", "run", "(test)"], jobs=2)
     finally:
         distributors.unregister("test-raises")
         distributors.unregister("test-unbuildable")

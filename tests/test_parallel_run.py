@@ -1,0 +1,83 @@
+"""``run(jobs=N)``: worker processes give the files and tables of a one-process run, and a dying worker costs one pair."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import small_cases
+
+import distributors
+from benchmarks.cli import main
+from benchmarks.runner import run
+from distributors.base import Distributor, SolveOutput
+
+NAMES = ["min-norm", "mu", "mu2", "qp", "qp-batched", "min-max", "switch-r"]
+TIMING = ["seconds", "us_per_instance"]
+
+
+def _files(folder):
+    return sorted(path.relative_to(folder) for path in folder.rglob("*") if path.is_file() and path.name != "manifest.json")
+
+
+def test_workers_give_the_same_bytes_and_tables(tmp_path):
+    serial = run(small_cases(), NAMES, output_root=tmp_path, run_id="serial", progress=False, jobs=1)
+    parallel = run(small_cases(), NAMES, output_root=tmp_path, run_id="parallel", progress=False, jobs=2)
+    assert parallel.manifest["jobs"] == 2 and serial.manifest["jobs"] == 1
+    files = _files(serial.folder)
+    assert files == _files(parallel.folder)
+    assert any(str(path).startswith("points") for path in files)
+    for path in files:
+        if path.name == "summary.csv" or path.name.endswith(".done.json"):  # these hold timings
+            continue
+        assert (serial.folder / path).read_bytes() == (parallel.folder / path).read_bytes(), path
+    pd.testing.assert_frame_equal(serial.summary.drop(columns=TIMING), parallel.summary.drop(columns=TIMING))
+    assert serial.summary["gap_peak_worst"].notna().any()  # the gaps are filled in after the workers
+    assert list(dict.fromkeys(parallel.summary["case"])) == [case.name for case in small_cases()]  # run order
+
+
+class KillsItsWorker(Distributor):
+    """SIGKILLs the process it runs in, unless that is the test process itself."""
+
+    parent = os.getpid()
+
+    def _solve(self, problem):
+        if os.getpid() != self.parent:
+            os.kill(os.getpid(), signal.SIGKILL)
+        return SolveOutput(torques=np.zeros((problem.size, problem.n_actuators)))
+
+
+@pytest.fixture
+def killer():
+    distributors.register("test-kills-worker", KillsItsWorker, description="kills its worker process")
+    yield "test-kills-worker"
+    distributors.unregister("test-kills-worker")
+
+
+def test_a_dying_worker_costs_only_its_pair(tmp_path, killer):
+    names = ["min-norm", "mu", killer, "mu2", "min-max"]
+    serial = run(small_cases(), [n for n in names if n != killer], output_root=tmp_path, run_id="serial", progress=False)
+    parallel = run(small_cases(), names, output_root=tmp_path, run_id="parallel", progress=False, jobs=2)
+    summary = parallel.summary
+    killed = summary[summary["distributor"] == killer]
+    ran = killed[killed["run_status"] != "skipped"]
+    assert len(ran) > 0
+    assert (ran["run_status"] == "failed").all()
+    assert ran["message"].str.contains("worker process running this pair died").all()
+    assert (ran["FAILED"] == ran["points"]).all()  # every instance is a row with its status
+    for case in ran["case"].unique():
+        frame = pd.read_csv(parallel.folder / "points" / case / f"{killer}.csv.gz")
+        assert (frame["status"] == "FAILED").all()
+    # the pairs that shared the pool with it are complete and equal the one-process run
+    others = summary[summary["distributor"] != killer].drop(columns=TIMING).reset_index(drop=True)
+    pd.testing.assert_frame_equal(others, serial.summary.drop(columns=TIMING).reset_index(drop=True))
+
+
+def test_jobs_must_be_positive(tmp_path, capsys):
+    with pytest.raises(ValueError, match="jobs must be a positive number"):
+        run(small_cases()[:1], ["mu"], output_root=tmp_path, progress=False, jobs=0)
+    assert main(["run", "paper-vertical", "--jobs", "0", "--output", str(tmp_path), "--quiet"]) == 2
+    assert "--jobs must be at least 1; got 0" in capsys.readouterr().err
