@@ -39,6 +39,15 @@ def to_data_uri(figure: plt.Figure) -> str:
     return "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode("ascii")
 
 
+def warm_up() -> None:
+    """Draw and encode a small figure with text, so that font lookup and caches are set up in this process."""
+    figure, axis = plt.subplots(figsize=(2, 1))
+    axis.plot([0, 1], [0, 1], label="τ")
+    axis.set_title("μ_S, r_S")
+    axis.legend()
+    to_data_uri(figure)
+
+
 def _clip_limit(values: np.ndarray) -> float:
     finite = np.abs(values[np.isfinite(values)])
     if not finite.size:

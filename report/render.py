@@ -10,8 +10,11 @@ from __future__ import annotations
 
 import json
 import math
+import multiprocessing
 import os
 import tempfile
+from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -265,92 +268,126 @@ FIGURE_COLUMNS = ("load", "s", "status", "peak", "static_distance", "kinematic_d
 """The per-point columns the figures use (with the tau_ columns): only these are parsed."""
 
 
-def _read_points(folder: Path, case: str, distributor: str) -> pd.DataFrame | None:
+@dataclass
+class FigurePoints:
+    """What the figures need of one case × distributor: the first load's rows, and the OK peaks of every load."""
+
+    first_load: pd.DataFrame
+    peaks: np.ndarray  # (loads, points); NaN where the instance is not OK
+
+
+def read_figure_points(folder: Path, case: str, distributor: str, loads: int, torques: bool = True) -> FigurePoints | None:
+    """The per-point file of one case × distributor, reduced to :class:`FigurePoints` (None if there is none).
+
+    ``torques=False`` leaves out the τ columns (the grid figures draw peaks only).
+    """
     path = folder / "points" / case / f"{distributor}.csv.gz"
     if not path.exists():
         return None
-    return pd.read_csv(path, usecols=lambda column: column in FIGURE_COLUMNS or column.startswith("tau_"))
+    frame = pd.read_csv(path, usecols=lambda column: column in FIGURE_COLUMNS or (torques and column.startswith("tau_")))
+    peak = frame["peak"].to_numpy(dtype=float, copy=True)
+    peak[frame["status"].to_numpy() != "OK"] = np.nan
+    load = frame["load"].to_numpy()
+    peaks = np.stack([peak[load == index] for index in range(loads)])
+    return FigurePoints(frame[load == 0].reset_index(drop=True), peaks)
 
 
-def _path_section(folder: Path, meta: dict[str, Any], rows: pd.DataFrame, section: Section) -> None:
-    analysis = pd.read_csv(folder / "analysis" / f"{meta['name']}.csv.gz")
-    ran = [name for name in dict.fromkeys(rows.loc[rows["run_status"] == "ran", "distributor"])]
-    frames = {}
-    for name in ran:
-        frame = _read_points(folder, meta["name"], name)
-        if frame is not None:
-            frames[name] = frame[frame["load"] == 0].reset_index(drop=True)
-    section.images.append(("The path, and the mechanism drawn at five points along it", figures.path_on_workspace(meta, analysis)))
+def read_analysis(folder: Path, case: str) -> pd.DataFrame:
+    """``analysis/<case>.csv.gz``."""
+    return pd.read_csv(folder / "analysis" / f"{case}.csv.gz")
+
+
+FigureJob = tuple[Callable[..., str], tuple[Any, ...]]
+"""A figure to draw: a function of :mod:`report.figures` and its arguments (it returns a data URI)."""
+
+
+def _path_figures(meta: dict[str, Any], analysis: pd.DataFrame, points: dict[str, FigurePoints], section: Section) -> list:
+    frames = {name: data.first_load for name, data in points.items()}
+    jobs: list[tuple[str, FigureJob]] = [
+        ("The path, and the mechanism drawn at five points along it", (figures.path_on_workspace, (meta, analysis)))
+    ]
     if len(meta["primary_sets"]) <= 10:
-        section.images.append(("Basic solutions u_S along the path", figures.basic_solutions_along_path(meta, analysis)))
-        section.images.append(
-            ("Indices r_S and μ_S of every primary set along the path", figures.indices_along_path(meta, analysis))
-        )
+        jobs.append(("Basic solutions u_S along the path", (figures.basic_solutions_along_path, (meta, analysis))))
+        jobs.append(("Indices r_S and μ_S of every primary set along the path", (figures.indices_along_path, (meta, analysis))))
     else:
         section.notes.append(
             f"{len(meta['primary_sets'])} primary sets: their per-set curves are in analysis/{meta['name']}.csv.gz, not drawn."
         )
     drawn = {name: frames[name] for name in PATH_FIGURE_NAMES if name in frames} or frames
     if drawn:
-        section.images.append(
-            (f"Torques along s for {', '.join(drawn)} (load {meta['load_labels'][0]})", figures.torques_along_path(meta, drawn))
+        jobs.append(
+            (f"Torques along s for {', '.join(drawn)} (load {meta['load_labels'][0]})", (figures.torques_along_path, (meta, drawn)))
         )
-        section.images.append(
+        jobs.append(
             (
                 "Torque against distance to singularity",
-                figures.torque_versus_distance(frames, f"{meta['name']}: peak |τ| against distance"),
+                (figures.torque_versus_distance, (frames, f"{meta['name']}: peak |τ| against distance")),
             )
         )
+    return jobs
 
 
-def _grid_section(folder: Path, meta: dict[str, Any], rows: pd.DataFrame, section: Section) -> None:
-    analysis = pd.read_csv(folder / "analysis" / f"{meta['name']}.csv.gz")
-    ran = [name for name in dict.fromkeys(rows.loc[rows["run_status"] == "ran", "distributor"])]
-    first_load: dict[str, np.ndarray] = {}
-    worst: dict[str, np.ndarray] = {}
-    frames: dict[str, pd.DataFrame] = {}
-    for name in ran:
-        frame = _read_points(folder, meta["name"], name)
-        if frame is None:
-            continue
-        peak = frame["peak"].to_numpy(dtype=float, copy=True)
-        peak[frame["status"].to_numpy() != "OK"] = np.nan
-        loads = frame["load"].to_numpy()
-        first_load[name] = peak[loads == 0]
-        frames[name] = frame[loads == 0].reset_index(drop=True)
-        if len(meta["loads"]) > 1:
-            stacked = np.stack([peak[loads == load] for load in range(len(meta["loads"]))])
-            with np.errstate(invalid="ignore"):
-                worst[name] = np.where(
-                    np.isnan(stacked).all(axis=0), np.nan, np.nanmax(np.where(np.isnan(stacked), -np.inf, stacked), axis=0)
-                )
+def _grid_figures(meta: dict[str, Any], analysis: pd.DataFrame, points: dict[str, FigurePoints], section: Section) -> list:
+    jobs: list[tuple[str, FigureJob]] = []
+    first_load = {name: data.peaks[0] for name, data in points.items()}
     if first_load:
-        section.images.append(
+        title = f"{meta['name']}: peak |τ|, {meta['load_labels'][0]}"
+        jobs.append(
             (
                 f"Peak |τ| over the grid, load {meta['load_labels'][0]}",
-                figures.workspace_heatmaps(meta, analysis, first_load, f"{meta['name']}: peak |τ|, {meta['load_labels'][0]}"),
+                (figures.workspace_heatmaps, (meta, analysis, first_load, title)),
             )
         )
-    if worst:
-        section.images.append(
-            (
-                f"Worst peak |τ| over the {len(meta['loads'])} loads",
-                figures.workspace_heatmaps(
-                    meta, analysis, worst, f"{meta['name']}: worst peak |τ| over {len(meta['loads'])} loads"
-                ),
-            )
+    if len(meta["loads"]) > 1 and points:
+        worst = {}
+        for name, data in points.items():
+            with np.errstate(invalid="ignore"):
+                worst[name] = np.where(
+                    np.isnan(data.peaks).all(axis=0), np.nan, np.nanmax(np.where(np.isnan(data.peaks), -np.inf, data.peaks), axis=0)
+                )
+        title = f"{meta['name']}: worst peak |τ| over {len(meta['loads'])} loads"
+        jobs.append(
+            (f"Worst peak |τ| over the {len(meta['loads'])} loads", (figures.workspace_heatmaps, (meta, analysis, worst, title)))
         )
-    if frames:
-        section.images.append(
-            (
-                "Torque against distance to singularity",
-                figures.torque_versus_distance(frames, f"{meta['name']}: peak |τ| against distance, {meta['load_labels'][0]}"),
-            )
-        )
+    if points:
+        frames = {name: data.first_load for name, data in points.items()}
+        title = f"{meta['name']}: peak |τ| against distance, {meta['load_labels'][0]}"
+        jobs.append(("Torque against distance to singularity", (figures.torque_versus_distance, (frames, title))))
     section.curves = figures.singular_curves_legend(meta)
     section.notes.append(
         "Blank cells are points where the distributor has no answer: unreachable, at a kinematic singularity, or not OK."
     )
+    return jobs
+
+
+def _draw(function: Callable[..., str], arguments: tuple[Any, ...]) -> str:
+    return function(*arguments)
+
+
+class _InProcess:
+    """The part of an executor's interface that the report uses, run at once in this process."""
+
+    def submit(self, function: Callable[..., Any], *arguments: Any) -> Future:
+        future: Future = Future()
+        future.set_result(function(*arguments))
+        return future
+
+    def __enter__(self) -> _InProcess:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+
+def _executor(jobs: int | None) -> Any:
+    if jobs is None:
+        jobs = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
+        raise ValueError(f"jobs must be a positive number of processes or None; got {jobs!r}")
+    if jobs == 1 or "fork" not in multiprocessing.get_all_start_methods():
+        return _InProcess()
+    figures.warm_up()  # fonts and the PNG writer set up once here, not once per forked worker
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("fork"))
 
 
 PERF_TEXT = ("group", "method", "shape", "baseline", "target", "meets", "note")
@@ -437,8 +474,13 @@ def read_table(path: Path, text_columns: tuple[str, ...]) -> pd.DataFrame:
     return frame
 
 
-def render_run(folder: str | os.PathLike[str]) -> Path:
-    """Write ``folder/report.html`` from the run's files and return its path."""
+def render_run(folder: str | os.PathLike[str], *, jobs: int | None = None) -> Path:
+    """Write ``folder/report.html`` from the run's files and return its path.
+
+    ``jobs`` worker processes (default: one per available core; 1: this
+    process only) read the per-point files and draw the figures; the page is
+    the same whatever their number.
+    """
     folder = Path(folder)
     manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
     if (folder / "summary.csv").exists():
@@ -450,36 +492,59 @@ def render_run(folder: str | os.PathLike[str]) -> Path:
     text = ("claim_id", "claim", "source", "case", "measure", "criterion", "holds", "note")
     claims = read_table(folder / "claims.csv", text) if (folder / "claims.csv").exists() else pd.DataFrame()
     crossing_table = pd.read_csv(folder / "crossings.csv") if (folder / "crossings.csv").exists() else pd.DataFrame()
-    sections = []
+    cases = []
     for case in dict.fromkeys(summary["case"]):
         meta_path = folder / "cases" / f"{case}.json"
-        if not meta_path.exists():
-            continue
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
-        rows = summary[summary["case"] == case]
-        section = Section(
-            name=case,
-            description=meta["description"],
-            mechanism=meta["mechanism"],
-            figure=meta.get("figure", ""),
-            table=case_table(rows),
+        if meta_path.exists():
+            cases.append((case, json.loads(meta_path.read_text(encoding="utf-8")), summary[summary["case"] == case]))
+    sections = []
+    with _executor(jobs) as pool:
+        # the largest files first, so that the workers finish together
+        reads = sorted(
+            (
+                (case, name, len(meta["loads"]), meta["layout"] == "path")
+                for case, meta, rows in cases
+                for name in dict.fromkeys(rows.loc[rows["run_status"] == "ran", "distributor"])
+            ),
+            key=lambda item: -int(summary.loc[summary["case"] == item[0], "points"].iloc[0]) * item[2],
         )
-        if len(meta["loads"]) > 1:
-            section.notes.append(
-                f"{len(meta['loads'])} loads: counts are summed, peaks and worst cases are over all loads, means are over loads."
+        loading = {
+            (case, name): pool.submit(read_figure_points, folder, case, name, loads, path) for case, name, loads, path in reads
+        }
+        analyses = {case: pool.submit(read_analysis, folder, case) for case, _, _ in cases}
+        drawing = []
+        for case, meta, rows in cases:
+            section = Section(
+                name=case,
+                description=meta["description"],
+                mechanism=meta["mechanism"],
+                figure=meta.get("figure", ""),
+                table=case_table(rows),
             )
-        if meta["layout"] == "path":
-            _path_section(folder, meta, rows, section)
-            here = (
-                crossing_table[(crossing_table["case"] == case) & (crossing_table["load"] == 0)]
-                if not crossing_table.empty
-                else crossing_table
-            )
-            if not here.empty:
-                section.crossings = frame_table(here, ["distributor", "crossing", "set", "kind", "s", "band_peak", "away_peak"])
-        else:
-            _grid_section(folder, meta, rows, section)
-        sections.append(section)
+            if len(meta["loads"]) > 1:
+                section.notes.append(
+                    f"{len(meta['loads'])} loads: counts are summed, peaks and worst cases are over all loads, "
+                    "means are over loads."
+                )
+            names = dict.fromkeys(rows.loc[rows["run_status"] == "ran", "distributor"])
+            points = {name: loading[case, name].result() for name in names}
+            points = {name: data for name, data in points.items() if data is not None}
+            analysis = analyses[case].result()
+            if meta["layout"] == "path":
+                jobs_here = _path_figures(meta, analysis, points, section)
+                here = (
+                    crossing_table[(crossing_table["case"] == case) & (crossing_table["load"] == 0)]
+                    if not crossing_table.empty
+                    else crossing_table
+                )
+                if not here.empty:
+                    section.crossings = frame_table(here, ["distributor", "crossing", "set", "kind", "s", "band_peak", "away_peak"])
+            else:
+                jobs_here = _grid_figures(meta, analysis, points, section)
+            drawing.append((section, [(caption, pool.submit(_draw, *job)) for caption, job in jobs_here]))
+        for section, images in drawing:
+            section.images = [(caption, future.result()) for caption, future in images]
+            sections.append(section)
     failures = summary[summary["run_status"] != "ran"]
     instance_failures = summary[(summary["run_status"] == "ran") & (summary.get("FAILED", 0) > 0)]
     environment = jinja2.Environment(

@@ -81,3 +81,15 @@ def test_jobs_must_be_positive(tmp_path, capsys):
         run(small_cases()[:1], ["mu"], output_root=tmp_path, progress=False, jobs=0)
     assert main(["run", "paper-vertical", "--jobs", "0", "--output", str(tmp_path), "--quiet"]) == 2
     assert "--jobs must be at least 1; got 0" in capsys.readouterr().err
+
+
+def test_the_report_is_the_same_page_whatever_the_number_of_workers(small_run):
+    from report import render_run
+
+    folder = small_run.folder
+    one = render_run(folder, jobs=1).read_bytes()
+    two = render_run(folder, jobs=2).read_bytes()
+    assert one == two
+    assert one.count(b"data:image/png;base64,") >= 10
+    with pytest.raises(ValueError, match="jobs must be a positive number"):
+        render_run(folder, jobs=0)
