@@ -456,3 +456,167 @@ def compile_all() -> None:
     for method in (SWITCH_MU, SWITCH_R, MASTER_SLAVE, MIN_NORM):
         closed_form_d2(gamma, wrench, method)
     min_peak_d2(gamma, wrench)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _support(gamma, n, lower, upper, nu0, nu1, t):
+    """h(t) = Σᵢ max over τᵢ ∈ [max(lᵢ, −t), min(uᵢ, t)] of (ν·Γᵢ) τᵢ, and its slope just left of t."""
+    value = 0.0
+    slope = 0.0
+    for i in range(gamma.shape[1]):
+        y = nu0 * gamma[n, i, 0] + nu1 * gamma[n, i, 1]
+        if y > 0.0:
+            high = upper[n, i]
+            if t < high:
+                value += y * t
+                slope += y
+            elif t == high:
+                value += y * high
+                slope += y
+            else:
+                value += y * high
+        elif y < 0.0:
+            low = lower[n, i]
+            if -t > low:
+                value += y * (-t)
+                slope -= y
+            elif -t == low:
+                value += y * low
+                slope -= y
+            else:
+                value += y * low
+    return value, slope
+
+
+@njit(cache=True, nogil=True)
+def _min_peak_limits_d2(gamma, wrench, lower, upper, torques, bound, settled):  # noqa: C901 - one pass per instance
+    """min ‖τ‖∞ s.t. Γᵀτ = w, lower ≤ τ ≤ upper, for d = 2, with a lower bound per instance.
+
+    τ is feasible at peak t iff w lies in the zonotope Z(t) = Σᵢ Γᵢ[max(lᵢ, −t), min(uᵢ, t)],
+    a polygon whose edges are parallel to the Γᵢ: w ∈ Z(t) iff ν·w ≤ h_ν(t) for
+    the 2r normals ν = ±Γᵢ^⟂, each h_ν concave, piecewise linear and
+    non-decreasing in t. So t* is the largest over ν of the least t with
+    h_ν(t) ≥ ν·w (found on the breakpoints −lᵢ, uᵢ), and w lies on the edge of
+    the binding ν: every actuator sits at the end of its interval that ν
+    points to, except the one parallel to the edge, which solves eq. (7).
+    ``bound`` is the Lagrangian dual value at λ = ν/h'_ν(t*), a lower bound on
+    the peak of any feasible τ (weak duality), at least the box bound
+    maxᵢ max(lᵢ, −uᵢ, 0); the caller accepts τ only if its peak meets it.
+    ``settled`` is False where the construction does not apply (the binding
+    t is the box bound, two actuators parallel to the edge, no crossing).
+    """
+    count, n_actuators = gamma.shape[0], gamma.shape[1]
+    points = np.empty(2 * n_actuators + 1)
+    for n in range(count):
+        settled[n] = False
+        bound[n] = np.nan
+        w0 = wrench[n, 0]
+        w1 = wrench[n, 1]
+        box = 0.0
+        for i in range(n_actuators):
+            box = max(box, lower[n, i], -upper[n, i])
+        used = 1
+        points[0] = box
+        for i in range(n_actuators):
+            if np.isfinite(upper[n, i]) and upper[n, i] > box:
+                points[used] = upper[n, i]
+                used += 1
+            if np.isfinite(lower[n, i]) and -lower[n, i] > box:
+                points[used] = -lower[n, i]
+                used += 1
+        best_t = -1.0
+        best_slope = 0.0
+        best_edge = -1
+        best_sign = 0.0
+        feasible = True
+        for edge in range(n_actuators):
+            for sign in (1.0, -1.0):
+                nu0 = -sign * gamma[n, edge, 1]
+                nu1 = sign * gamma[n, edge, 0]
+                if nu0 == 0.0 and nu1 == 0.0:
+                    continue
+                target = nu0 * w0 + nu1 * w1
+                below = -1.0  # the largest point with h < target
+                below_value = 0.0
+                for p in range(used):
+                    value, _ = _support(gamma, n, lower, upper, nu0, nu1, points[p])
+                    if value < target and points[p] > below:
+                        below = points[p]
+                        below_value = value
+                if below < 0.0:
+                    t_edge = box
+                    slope = 0.0
+                else:
+                    above = np.inf
+                    for p in range(used):
+                        if points[p] > below and points[p] < above:
+                            above = points[p]
+                    if np.isfinite(above):
+                        above_value, _ = _support(gamma, n, lower, upper, nu0, nu1, above)
+                        slope = (above_value - below_value) / (above - below)
+                    else:
+                        _, slope = _support(gamma, n, lower, upper, nu0, nu1, below + 1.0)
+                    if not slope > 0.0:
+                        feasible = False
+                        continue
+                    t_edge = below + (target - below_value) / slope
+                if t_edge > best_t:
+                    best_t = t_edge
+                    best_slope = slope
+                    best_edge = edge
+                    best_sign = sign
+        if not feasible or best_edge < 0 or not best_t > box or not best_slope > 0.0:
+            continue
+        t = best_t
+        nu0 = -best_sign * gamma[n, best_edge, 1]
+        nu1 = best_sign * gamma[n, best_edge, 0]
+        size = math.hypot(nu0, nu1)
+        r0 = w0
+        r1 = w1
+        parallel = False
+        for i in range(n_actuators):
+            if i == best_edge:
+                continue
+            y = nu0 * gamma[n, i, 0] + nu1 * gamma[n, i, 1]
+            if abs(y) <= 1e-12 * size * math.hypot(gamma[n, i, 0], gamma[n, i, 1]):
+                parallel = True
+            value = min(upper[n, i], t) if y > 0.0 else max(lower[n, i], -t)
+            torques[n, i] = value
+            r0 -= gamma[n, i, 0] * value
+            r1 -= gamma[n, i, 1] * value
+        if parallel:
+            continue
+        g0 = gamma[n, best_edge, 0]
+        g1 = gamma[n, best_edge, 1]
+        torques[n, best_edge] = (g0 * r0 + g1 * r1) / (g0 * g0 + g1 * g1)
+        # the dual value at λ = ν / slope: λᵀw + min over t ≥ box of (t − h_λ(t)), checked on every breakpoint
+        scale = 1.0 / best_slope
+        l0 = nu0 * scale
+        l1 = nu1 * scale
+        far = -np.inf
+        for p in range(used):
+            far = max(far, points[p])
+        _, far_slope = _support(gamma, n, lower, upper, l0, l1, far + 1.0)
+        if far_slope > 1.0:
+            continue
+        least = np.inf
+        for p in range(used + 1):
+            at = points[p] if p < used else t
+            value, _ = _support(gamma, n, lower, upper, l0, l1, at)
+            least = min(least, at - value)
+        bound[n] = max(l0 * w0 + l1 * w1 + least, box)
+        settled[n] = True
+
+
+def min_peak_limits_d2(gamma: Array, wrench: Array, lower: Array, upper: Array) -> tuple[Array, Array, np.ndarray]:
+    """The d = 2 minimum-peak τ within limits of a flat batch, with its dual bound (see :func:`_min_peak_limits_d2`)."""
+    gamma = np.ascontiguousarray(gamma, dtype=np.float64)
+    wrench = np.ascontiguousarray(wrench, dtype=np.float64)
+    count, n_actuators = gamma.shape[:2]
+    lower = np.ascontiguousarray(np.broadcast_to(lower, (count, n_actuators)), dtype=np.float64)
+    upper = np.ascontiguousarray(np.broadcast_to(upper, (count, n_actuators)), dtype=np.float64)
+    torques = np.empty((count, n_actuators))
+    bound = np.empty(count)
+    settled = np.empty(count, dtype=np.bool_)
+    _min_peak_limits_d2(gamma, wrench, lower, upper, torques, bound, settled)
+    return torques, bound, settled

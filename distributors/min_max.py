@@ -14,12 +14,12 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog
 
-from distributors.base import Capabilities, Distributor, SolveOutput, equilibrium_residuals
+from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.distribution import Status
-from distributors.kernels import min_peak_d2
+from distributors.kernels import min_peak_d2, min_peak_limits_d2
 from distributors.problem import Array, ForceProblem
 from distributors.qp import DEFAULT_TIME_LIMIT, solve_each, validated_time_limit
-from distributors.verification import new_highs
+from distributors.verification import check_answers, new_highs
 
 METHODS = ("highspy", "highs", "highs-ds", "highs-ipm")
 
@@ -42,14 +42,18 @@ class MinimumPeak(Distributor):
         'highs-ds' (dual simplex) or 'highs-ipm': a fresh LP per instance
         through ``scipy.optimize.linprog``.
     dual_d2 : bool
-        True (default): instances with d = 2 and no finite limit are solved
-        through the LP's dual, max wᵀλ s.t. ‖Γλ‖₁ ≤ 1, by a weighted median
-        in a compiled kernel (:func:`distributors.kernels.min_peak_d2`). Each
-        answer carries its own certificate: a dual point whose bound
-        wᵀλ/‖Γλ‖₁ its peak must meet within ``DUALITY_RTOL`` (any τ that
-        balances w has a peak at least that bound), and it must balance w.
-        Whatever fails the certificate, or where the construction does not
-        apply (ties at the median), goes to HiGHS. False: HiGHS for all.
+        True (default): instances with d = 2 are solved in compiled kernels.
+        Without limits, through the LP's dual, max wᵀλ s.t. ‖Γλ‖₁ ≤ 1, by a
+        weighted median (:func:`distributors.kernels.min_peak_d2`); with
+        limits, as the least t whose zonotope Σᵢ Γᵢ[max(lᵢ, −t), min(uᵢ, t)]
+        holds w (:func:`distributors.kernels.min_peak_limits_d2`). Each
+        answer carries its own certificate: a dual point whose Lagrangian
+        bound its peak must meet within ``DUALITY_RTOL`` (no τ that balances
+        w within the limits has a smaller peak), and it must pass the checks
+        every solver's answer passes (equilibrium, limits). Whatever fails
+        the certificate, or where the construction does not apply (ties,
+        the box bound binding, infeasible limits), goes to HiGHS. False:
+        HiGHS for all.
     time_limit : float, optional
         Seconds per instance before it is stopped as ``FAILED`` ("timeout").
     rcond : float, optional
@@ -112,27 +116,48 @@ class MinimumPeak(Distributor):
         return output
 
     def _dual_d2(self, problem: ForceProblem) -> tuple[np.ndarray, SolveOutput]:
-        """The dual weighted-median path (see ``dual_d2``): which instances it settled, and the output for all."""
+        """The d = 2 dual paths (see ``dual_d2``): which instances they settled, and the output for all."""
         started = time.perf_counter()
-        unlimited = np.ones(problem.size, dtype=bool)
+        count, n_actuators = problem.size, problem.n_actuators
+        unlimited = np.ones(count, dtype=bool)
         if problem.lower is not None:
             unlimited &= np.isneginf(problem.lower).all(axis=1)
         if problem.upper is not None:
             unlimited &= np.isposinf(problem.upper).all(axis=1)
-        torques, bound, settled = min_peak_d2(problem.gamma, problem.wrench)
-        _, relative = equilibrium_residuals(problem.gamma, problem.wrench, torques)
-        peak = np.max(np.abs(torques), axis=1)
+        torques = np.full((count, n_actuators), np.nan)
+        bound = np.full(count, np.nan)
+        settled = np.zeros(count, dtype=bool)
+        free = np.flatnonzero(unlimited)
+        if free.size:
+            torques[free], bound[free], settled[free] = min_peak_d2(problem.gamma[free], problem.wrench[free])
+        limited = np.flatnonzero(~unlimited)
+        if limited.size:
+            lower = np.full((limited.size, n_actuators), -np.inf) if problem.lower is None else problem.lower[limited]
+            upper = np.full((limited.size, n_actuators), np.inf) if problem.upper is None else problem.upper[limited]
+            torques[limited], bound[limited], settled[limited] = min_peak_limits_d2(
+                problem.gamma[limited], problem.wrench[limited], lower, upper
+            )
+        candidates = settled & np.isfinite(torques).all(axis=1)
+        problems = check_answers(
+            problem.gamma,
+            problem.wrench,
+            problem.lower,
+            problem.upper,
+            torques,
+            candidates,
+            equilibrium_rtol=self.capabilities.equilibrium_rtol,
+            limit_atol=self.capabilities.limit_atol,
+        )
+        peak = np.max(np.abs(np.where(candidates[:, None], torques, 0.0)), axis=1)
         with np.errstate(invalid="ignore"):
-            certified = (peak <= bound * (1.0 + DUALITY_RTOL)) & (relative <= self.capabilities.equilibrium_rtol)
-        settled &= unlimited & certified
-        count = problem.size
+            settled = candidates & (problems == "") & (peak <= bound * (1.0 + DUALITY_RTOL))
         seconds = (time.perf_counter() - started) / max(count, 1)
         output = SolveOutput(
             torques=np.where(settled[:, None], torques, np.nan),
             status=np.where(settled, Status.OK, Status.FAILED).astype(np.int8),
             messages=np.full(count, "", dtype=object),
             per_instance={
-                "solver_status": np.where(settled, "dual weighted median (certified)", "").astype(object),
+                "solver_status": np.where(settled, "dual d = 2 (certified)", "").astype(object),
                 "wall_time": np.full(count, seconds),
                 "iterations": np.zeros(count, dtype=np.int64),
                 "claimed_solved": settled.copy(),

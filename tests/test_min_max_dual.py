@@ -9,7 +9,7 @@ import distributors
 import distributors.min_max as min_max_module
 from distributors import Status
 
-DUAL = "dual weighted median (certified)"
+DUAL = "dual d = 2 (certified)"
 
 
 def fresh_highs(gamma, wrench, lower=None, upper=None):
@@ -51,16 +51,55 @@ def test_a_tie_at_the_median_goes_to_highs():
     assert result.info["peak"] == pytest.approx(0.5, abs=1e-12)
 
 
-def test_limits_go_to_highs_and_a_mixed_batch_is_merged_in_place(rng):
+LIMITS = {
+    "symmetric": (lambda rng, n, r: (-np.ones((n, r)), np.ones((n, r)))),
+    "cable": (lambda rng, n, r: (np.full((n, r), 0.1), np.full((n, r), 10.0))),
+    "one-sided": (lambda rng, n, r: (np.full((n, r), -np.inf), rng.uniform(0.2, 2.0, size=(n, r)))),
+    "mixed": (
+        lambda rng, n, r: (
+            np.where(rng.random((n, r)) < 0.5, -np.inf, -rng.uniform(0.1, 2.0, (n, r))),
+            np.where(rng.random((n, r)) < 0.5, np.inf, rng.uniform(0.1, 2.0, (n, r))),
+        )
+    ),
+}
+
+
+@pytest.mark.parametrize("kind", list(LIMITS))
+@pytest.mark.parametrize("n_actuators", [3, 4, 6])
+def test_limits_path_agrees_with_fresh_highs(kind, n_actuators, rng):
+    gamma, wrench = rng.normal(size=(300, n_actuators, 2)), rng.normal(size=(300, 2))
+    lower, upper = LIMITS[kind](rng, 300, n_actuators)
+    fast = distributors.get("min-max").distribute(gamma, wrench, lower, upper)
+    reference = fresh_highs(gamma, wrench, lower, upper)
+    np.testing.assert_array_equal(fast.status, reference.status)  # infeasible ones too
+    ok = reference.status == Status.OK
+    assert ok.sum() > 30
+    np.testing.assert_allclose(fast.info["peak"][ok], reference.info["peak"][ok], rtol=1e-9)
+    assert (fast.limit_violation[ok] <= 1e-9 * np.nanmax(np.abs(np.r_[lower[np.isfinite(lower)], upper[np.isfinite(upper)]]))).all()
+    assert (fast.info["solver_status"][ok] == DUAL).mean() > 0.8  # the path is taken
+
+
+def test_hand_solutions_with_limits():
+    # τ = (1 + α, 2 + α, −α) balances w = (1, 2); τ3 ≤ 0.5 means α ≥ −0.5, and then
+    # max(|1 + α|, |2 + α|, |α|) = 2 + α is least at α = −0.5: τ = (0.5, 1.5, 0.5), peak 1.5
+    gamma, wrench = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]), np.array([1.0, 2.0])
+    result = distributors.get("min-max").distribute(gamma, wrench, [-5.0, -5.0, -5.0], [5.0, 5.0, 0.5])
+    assert result.info["solver_status"] == DUAL
+    np.testing.assert_allclose(result.torques, [0.5, 1.5, 0.5], atol=1e-14)
+    # |τ| ≤ 0.9 asks α ∈ [−1.9, −0.1] ∩ [−2.9, −1.1] ∩ [−0.9, 0.9] = ∅
+    assert distributors.get("min-max").distribute(gamma, wrench, -0.9, 0.9).status == Status.INFEASIBLE
+
+
+def test_a_mixed_batch_is_merged_in_place(rng):
     gamma, wrench = rng.normal(size=(60, 4, 2)), rng.normal(size=(60, 2))
     upper = np.full((60, 4), np.inf)
     upper[::3] = 0.9  # every third instance has limits
     gamma[5, 0, 0] = np.nan  # invalid
     gamma[7] = np.outer(np.arange(1.0, 5.0), [1.0, 2.0])  # rank 1
+    gamma[9] = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]  # a tie: HiGHS
     result = distributors.get("min-max").distribute(gamma, wrench, -upper, upper)
-    limited = np.isfinite(upper).any(axis=1)
-    assert not (result.info["solver_status"][limited] == DUAL).any()
     assert result.status[5] == Status.INVALID and result.status[7] == Status.SINGULAR
+    assert result.info["solver_status"][9] != DUAL
     for k in range(60):
         one = fresh_highs(gamma[k], wrench[k], -upper[k], upper[k])
         assert result.status[k] == one.status, k
