@@ -101,6 +101,23 @@ def _fill_value(array: np.ndarray) -> Any:
     return -1
 
 
+def merge_outputs(first: SolveOutput, second: SolveOutput, index: np.ndarray) -> SolveOutput:
+    """``first`` with the instances at ``index`` replaced by those of ``second`` (same per-instance keys)."""
+    torques = first.torques.copy()
+    torques[index] = second.torques
+    status = first.status.copy()
+    status[index] = Status.OK if second.status is None else second.status
+    messages = first.messages.copy()
+    if second.messages is not None:
+        messages[index] = second.messages
+    per_instance = {}
+    for key, values in first.per_instance.items():
+        values = values.copy()
+        values[index] = second.per_instance[key]
+        per_instance[key] = values
+    return SolveOutput(torques=torques, status=status, messages=messages, per_instance=per_instance)
+
+
 def equilibrium_residuals(gamma: Array, wrench: Array, torques: Array) -> tuple[Array, Array]:
     """Absolute and relative equilibrium residuals of eq. (7).
 

@@ -14,11 +14,11 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog
 
-from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.base import Capabilities, Distributor, SolveOutput, merge_outputs
 from distributors.distribution import Status
 from distributors.kernels import min_peak_d2, min_peak_limits_d2
 from distributors.problem import Array, ForceProblem
-from distributors.qp import DEFAULT_TIME_LIMIT, solve_each, validated_time_limit
+from distributors.qp import DEFAULT_TIME_LIMIT, solve_each, unlimited_instances, validated_time_limit
 from distributors.verification import check_answers, new_highs
 
 METHODS = ("highspy", "highs", "highs-ds", "highs-ipm")
@@ -109,7 +109,7 @@ class MinimumPeak(Distributor):
                 time_limit=self.time_limit,
             )
             if settled is not None and rest.size < problem.size:
-                output = _merged(settled[1], output, rest)
+                output = merge_outputs(settled[1], output, rest)
         peak = np.max(np.abs(output.torques), axis=1)
         output.per_instance["peak"] = peak
         output.per_instance["objective"] = peak
@@ -119,11 +119,7 @@ class MinimumPeak(Distributor):
         """The d = 2 dual paths (see ``dual_d2``): which instances they settled, and the output for all."""
         started = time.perf_counter()
         count, n_actuators = problem.size, problem.n_actuators
-        unlimited = np.ones(count, dtype=bool)
-        if problem.lower is not None:
-            unlimited &= np.isneginf(problem.lower).all(axis=1)
-        if problem.upper is not None:
-            unlimited &= np.isposinf(problem.upper).all(axis=1)
+        unlimited = unlimited_instances(problem)
         torques = np.full((count, n_actuators), np.nan)
         bound = np.full(count, np.nan)
         settled = np.zeros(count, dtype=bool)
@@ -222,19 +218,3 @@ class MinimumPeak(Distributor):
 
         return solve_instance
 
-
-def _merged(first: SolveOutput, second: SolveOutput, index: np.ndarray) -> SolveOutput:
-    """``first`` with the instances at ``index`` replaced by those of ``second`` (same per-instance keys)."""
-    torques = first.torques.copy()
-    torques[index] = second.torques
-    status = first.status.copy()
-    status[index] = Status.OK if second.status is None else second.status
-    messages = first.messages.copy()
-    if second.messages is not None:
-        messages[index] = second.messages
-    per_instance = {}
-    for key, values in first.per_instance.items():
-        values = values.copy()
-        values[index] = second.per_instance[key]
-        per_instance[key] = values
-    return SolveOutput(torques=torques, status=status, messages=messages, per_instance=per_instance)

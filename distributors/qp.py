@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.base import Capabilities, Distributor, SolveOutput, merge_outputs
 from distributors.distribution import Status
 from distributors.errors import SolverNotAvailableError
 from distributors.problem import Array, ForceProblem
@@ -359,10 +359,17 @@ class QuadraticProgram(Distributor):
         Seconds per instance before it is stopped as ``FAILED`` ("timeout");
         None for no limit.
     direct : bool
-        For quadprog (without ``solver_options``): call ``quadprog.solve_qp``
-        itself rather than through qpsolvers, which is about 4× faster on
-        these small problems. The answers are the same; ``direct=False``
-        keeps the qpsolvers path.
+        For quadprog and daqp (without ``solver_options``): call
+        ``quadprog.solve_qp`` or ``daqp.solve`` itself rather than through
+        qpsolvers, which is several times faster on these small problems
+        (the limits go to daqp as its simple bounds). The answers are the
+        same; ``direct=False`` keeps the qpsolvers path.
+    unlimited : {'solver', 'closed-form'}
+        What solves an instance without any finite limit: the backend, like
+        every other instance ('solver', default), or the QP's closed form
+        τ = W⁻¹Γ(ΓᵀW⁻¹Γ)⁻¹w, which is its exact minimiser (the KKT
+        conditions Wτ = Γλ, Γᵀτ = w hold by construction), batched
+        ('closed-form'; registered as ``qp``).
     rcond : float, optional
         Rank threshold of Γ (see :class:`Distributor`).
 
@@ -380,10 +387,14 @@ class QuadraticProgram(Distributor):
         solver_options: dict[str, Any] | None = None,
         time_limit: float | None = DEFAULT_TIME_LIMIT,
         direct: bool = True,
+        unlimited: str = "solver",
         rcond: float | None = None,
     ) -> None:
         require_qpsolvers_backend(solver)
+        if unlimited not in ("solver", "closed-form"):
+            raise ValueError(f"unlimited must be 'solver' or 'closed-form'; got {unlimited!r}")
         super().__init__(rcond=rcond)
+        self.unlimited = unlimited
         self.solver = solver
         self.weights = _validated_weights(weights)
         self.solver_options = dict(solver_options or {})
@@ -398,6 +409,30 @@ class QuadraticProgram(Distributor):
         )
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
+        if self.unlimited == "closed-form":
+            unlimited = unlimited_instances(problem)
+            if unlimited.any():
+                started = time.perf_counter()
+                closed = weighted_min_norm(problem.gamma, problem.wrench, _diagonal_weights(self.weights, problem.n_actuators))
+                seconds = (time.perf_counter() - started) / problem.size
+                output = SolveOutput(
+                    torques=np.where(unlimited[:, None], closed, np.nan),
+                    status=np.full(problem.size, Status.OK, dtype=np.int8),
+                    messages=np.full(problem.size, "", dtype=object),
+                    per_instance={
+                        "solver_status": np.where(unlimited, "closed form (no limits)", "").astype(object),
+                        "wall_time": np.full(problem.size, seconds),
+                        "iterations": np.zeros(problem.size, dtype=np.int64),
+                        "claimed_solved": unlimited.copy(),
+                    },
+                )
+                rest = np.flatnonzero(~unlimited)
+                if rest.size:
+                    output = merge_outputs(output, self._solve_each(problem.subset(rest)), rest)
+                return output
+        return self._solve_each(problem)
+
+    def _solve_each(self, problem: ForceProblem) -> SolveOutput:
         import qpsolvers
 
         n_actuators = problem.n_actuators
@@ -408,10 +443,15 @@ class QuadraticProgram(Distributor):
         if self.time_limit is not None and self.solver in NATIVE_TIME_LIMIT:
             settings.setdefault(NATIVE_TIME_LIMIT[self.solver], self.time_limit)
         use_quadprog = self.direct and self.solver == "quadprog" and not self.solver_options
+        use_daqp = self.direct and self.solver == "daqp" and not self.solver_options
+        sense = np.zeros(n_actuators + problem.task_dim, dtype=np.intc)
+        sense[n_actuators:] = DAQP_EQUALITY
 
         def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
             if use_quadprog:
                 return _quadprog_direct(cost, gamma, wrench, lower, upper)
+            if use_daqp:
+                return _daqp_direct(cost, linear, sense, gamma, wrench, lower, upper)
             inequality, bound = finite_bounds_as_inequalities(lower, upper, n_actuators)
             qp = qpsolvers.Problem(cost, linear, G=inequality, h=bound, A=gamma.T.copy(), b=wrench.copy())
             solution = qpsolvers.solve_problem(qp, solver=self.solver, **settings)
@@ -470,6 +510,51 @@ def _quadprog_direct(cost: Array, gamma: Array, wrench: Array, lower: Array | No
     except ValueError as error:  # "constraints are inconsistent, no solution" and the like
         return None, f"not solved ({error})", {}
     return solution, "solved", {"iterations": iterations[0]}
+
+
+DAQP_EQUALITY = 5
+"""daqp's sense flag for a constraint that is active and stays so: an equality."""
+
+DAQP_INFINITY = 1e30
+"""daqp's infinite bound."""
+
+DAQP_EXIT_FLAGS = {-1: "infeasible", -2: "cycling", -3: "unbounded", -4: "iteration limit", -5: "non-convex", -6: "overdetermined"}
+
+
+def _daqp_direct(
+    cost: Array, linear: Array, sense: np.ndarray, gamma: Array, wrench: Array, lower: Array | None, upper: Array | None
+):
+    """min ½τᵀWτ with Γᵀτ = w and the limits as simple bounds, by ``daqp.solve`` (dual active set)."""
+    import daqp
+
+    n_actuators = gamma.shape[0]
+    high = np.full(n_actuators, DAQP_INFINITY) if upper is None else np.minimum(upper, DAQP_INFINITY)
+    low = np.full(n_actuators, -DAQP_INFINITY) if lower is None else np.maximum(lower, -DAQP_INFINITY)
+    solution, _, exit_flag, info = daqp.solve(
+        cost, linear, np.ascontiguousarray(gamma.T), np.concatenate((high, wrench)), np.concatenate((low, wrench)), sense
+    )
+    iterations = info.get("iterations", -1) if isinstance(info, dict) else -1
+    if exit_flag <= 0:
+        text = f"not solved (daqp exit flag {exit_flag}: {DAQP_EXIT_FLAGS.get(exit_flag, 'unknown')})"
+        return None, text, {"iterations": iterations}
+    return solution, "solved", {"iterations": iterations}
+
+
+def unlimited_instances(problem: ForceProblem) -> npt.NDArray[np.bool_]:
+    """Per instance, whether it has no finite limit at all."""
+    unlimited = np.ones(problem.size, dtype=bool)
+    if problem.lower is not None:
+        unlimited &= np.isneginf(problem.lower).all(axis=1)
+    if problem.upper is not None:
+        unlimited &= np.isposinf(problem.upper).all(axis=1)
+    return unlimited
+
+
+def weighted_min_norm(gamma: Array, wrench: Array, diagonal: Array) -> Array:
+    """τ = W⁻¹Γ(ΓᵀW⁻¹Γ)⁻¹w for a batch of full-rank Γ (N, r, d): the QP's minimiser without limits."""
+    scaled = gamma / diagonal[None, :, None]
+    normal = np.einsum("nrd,nre->nde", gamma, scaled)
+    return np.einsum("nrd,nd->nr", scaled, np.linalg.solve(normal, wrench[..., None])[..., 0])
 
 
 def _status_text(extras: dict[str, Any]) -> str:

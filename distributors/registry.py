@@ -127,11 +127,14 @@ def _register_builtins() -> None:
     register(
         "qp",
         QuadraticProgram,
-        description="min 1/2 tau'W tau with equilibrium and limits: quadprog called directly, or solver= any qpsolvers backend",
+        unlimited="closed-form",
+        description="min 1/2 tau'W tau with equilibrium and limits: the closed form where there are no limits, else quadprog "
+        "called directly (solver= any qpsolvers backend)",
     )
     register("qp-quadprog", QuadraticProgram, solver="quadprog", description="the limits QP solved by quadprog, called directly")
     for solver in ("daqp", "osqp", "clarabel"):
-        register(f"qp-{solver}", QuadraticProgram, solver=solver, description=f"the limits QP solved by {solver} through qpsolvers")
+        how = "called directly" if solver == "daqp" else "through qpsolvers"
+        register(f"qp-{solver}", QuadraticProgram, solver=solver, description=f"the limits QP solved by {solver} {how}")
     register(
         "qp-batched",
         BatchedQuadraticProgram,

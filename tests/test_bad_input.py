@@ -70,7 +70,7 @@ def test_a_solver_exception_fails_one_instance_and_keeps_the_message(rng, monkey
         return original(problem, solver, **kwargs)
 
     monkeypatch.setattr(qpsolvers, "solve_problem", flaky)
-    result = distributors.get("qp", direct=False).distribute(gamma, wrench)
+    result = distributors.get("qp-quadprog", direct=False).distribute(gamma, wrench)
     np.testing.assert_array_equal(result.status, [0, 0, Status.FAILED, 0, 0])
     assert "backend exploded" in result.messages[2]
     assert np.isnan(result.torques[2]).all() and np.isfinite(result.torques[[0, 1, 3, 4]]).all()
@@ -86,7 +86,7 @@ def test_a_lying_solver_is_caught_by_the_recheck(rng, monkeypatch):
         return solution
 
     monkeypatch.setattr(qpsolvers, "solve_problem", liar)
-    result = distributors.get("qp", direct=False).distribute(gamma, wrench)
+    result = distributors.get("qp-quadprog", direct=False).distribute(gamma, wrench)
     assert np.all(result.status == Status.FAILED)
     assert all("inaccurate" in m for m in result.messages)
 

@@ -27,7 +27,7 @@ def test_a_hanging_solver_is_stopped_and_recorded_as_timeout(rng, monkeypatch):
         return original(problem, solver, **kwargs)
 
     monkeypatch.setattr(qpsolvers, "solve_problem", hangs)
-    result = distributors.get("qp", direct=False, time_limit=0.3).distribute(gamma, wrench)
+    result = distributors.get("qp-quadprog", direct=False, time_limit=0.3).distribute(gamma, wrench)
     np.testing.assert_array_equal(result.status, [Status.OK, Status.FAILED, Status.OK, Status.OK])
     assert result.messages[1].startswith("timeout")
     assert not result.info["claimed_solved"][1]
@@ -64,7 +64,7 @@ def test_a_balanced_but_not_optimal_answer_fails_the_kkt_check(rng, monkeypatch)
         return solution
 
     monkeypatch.setattr(qpsolvers, "solve_problem", suboptimal)
-    result = distributors.get("qp", direct=False).distribute(gamma, wrench)
+    result = distributors.get("qp-quadprog", direct=False).distribute(gamma, wrench)
     assert np.all(result.status == Status.FAILED)
     assert all("not optimal" in message for message in result.messages)
     assert result.info["claimed_solved"].all()

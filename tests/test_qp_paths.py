@@ -1,0 +1,60 @@
+"""The direct daqp call and the closed form for instances without limits, against the qpsolvers path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import distributors
+from distributors import Status
+
+
+def limited_batch(rng, count=400, n_actuators=4):
+    """Random Γ, w and limits: symmetric, one-sided, none, and infeasible ones among them."""
+    gamma, wrench = rng.normal(size=(count, n_actuators, 2)), 0.4 * rng.normal(size=(count, 2))
+    upper = np.where(rng.random((count, n_actuators)) < 0.7, rng.uniform(0.2, 1.0, (count, n_actuators)), np.inf)
+    lower = np.where(rng.random((count, n_actuators)) < 0.7, -rng.uniform(0.2, 1.0, (count, n_actuators)), -np.inf)
+    lower[::5], upper[::5] = -np.inf, np.inf  # every fifth has none
+    return gamma, wrench, lower, upper
+
+
+def test_daqp_direct_equals_daqp_through_qpsolvers(rng):
+    gamma, wrench, lower, upper = limited_batch(rng)
+    direct = distributors.get("qp-daqp").distribute(gamma, wrench, lower, upper)
+    wrapped = distributors.get("qp-daqp", direct=False).distribute(gamma, wrench, lower, upper)
+    np.testing.assert_array_equal(direct.status, wrapped.status)
+    assert {Status.OK, Status.INFEASIBLE} <= set(direct.status.tolist())
+    np.testing.assert_allclose(direct.torques, wrapped.torques, rtol=0, atol=1e-12)
+    failed = direct.info["solver_status"][direct.status == Status.INFEASIBLE]
+    assert all(text.startswith("not solved (daqp exit flag") for text in failed)
+
+
+def test_daqp_direct_agrees_with_quadprog(rng):
+    gamma, wrench, lower, upper = limited_batch(rng, n_actuators=5)
+    daqp = distributors.get("qp-daqp").distribute(gamma, wrench, lower, upper)
+    quadprog = distributors.get("qp-quadprog").distribute(gamma, wrench, lower, upper)
+    np.testing.assert_array_equal(daqp.status, quadprog.status)
+    np.testing.assert_allclose(daqp.torques, quadprog.torques, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("weights", [None, (1.0, 2.0, 3.0, 0.5)])
+def test_closed_form_without_limits_equals_the_solver(weights, rng):
+    gamma, wrench, lower, upper = limited_batch(rng)
+    closed = distributors.get("qp", weights=weights).distribute(gamma, wrench, lower, upper)
+    solver = distributors.get("qp-quadprog", weights=weights).distribute(gamma, wrench, lower, upper)
+    np.testing.assert_array_equal(closed.status, solver.status)
+    np.testing.assert_allclose(closed.torques, solver.torques, rtol=0, atol=1e-12)
+    none = np.isneginf(lower).all(axis=1) & np.isposinf(upper).all(axis=1)
+    assert none.sum() >= 80
+    assert (closed.info["solver_status"][none] == "closed form (no limits)").all()
+    assert not (closed.info["solver_status"][~none] == "closed form (no limits)").any()
+    # the closed form is the KKT point: W τ = Γ λ for some λ, i.e. W τ lies in the range of Γ
+    diagonal = np.ones(4) if weights is None else np.array(weights)
+    scaled = closed.torques[none] * diagonal
+    multipliers = np.linalg.lstsq(gamma[none][0], scaled[0], rcond=None)[0]
+    np.testing.assert_allclose(gamma[none][0] @ multipliers, scaled[0], atol=1e-12)
+
+
+def test_unlimited_option_is_checked():
+    with pytest.raises(ValueError, match="unlimited must be 'solver' or 'closed-form'; got 'fast'"):
+        distributors.get("qp", unlimited="fast")
