@@ -212,9 +212,13 @@ def distribute_case(prepared: PreparedCase, distributor: distributors.Distributo
 
 
 def point_frame(prepared: PreparedCase, name: str, load_index: int, result: Distribution) -> pd.DataFrame:
-    """The per-point rows of one distributor on one load (see the README for the columns)."""
-    case, analysis = prepared.case, prepared.analysis
-    peak, norm2 = metrics.point_norms(result.torques)
+    """The per-point rows of one distributor on one load (see the README for the columns).
+
+    What does not depend on the distributor (distances to singularities, the
+    kind of point) is in the case's analysis file, once, and ‖τ‖∞, ‖τ‖₂
+    follow from the τ columns; only the distributor's own results are here.
+    """
+    case = prepared.case
     columns: dict[str, Any] = {
         "case": case.name,
         "distributor": name,
@@ -224,15 +228,10 @@ def point_frame(prepared: PreparedCase, name: str, load_index: int, result: Dist
     columns.update(coordinate_frame(case))
     for actuator in range(result.torques.shape[1]):
         columns[f"tau_{actuator + 1}"] = result.torques[:, actuator]
-    columns["peak"] = peak
-    columns["norm2"] = norm2
     columns["status"] = np.array([member.name for member in Status])[result.status]
     columns["residual"] = result.residual
     columns["relative_residual"] = result.relative_residual
     columns["limit_violation"] = result.limit_violation
-    columns["static_distance"] = analysis.nearest_static
-    columns["kinematic_distance"] = analysis.nearest_kinematic
-    columns["singularity"] = analysis.kind
     claimed = result.info.get("claimed_solved")
     columns["solver_claimed"] = np.full(case.count, "", dtype=object) if claimed is None else np.where(claimed, "yes", "no")
     columns["message"] = result.messages

@@ -264,7 +264,7 @@ def reliability_table(summary: pd.DataFrame) -> Table | None:
     )
 
 
-FIGURE_COLUMNS = ("load", "s", "status", "peak", "static_distance", "kinematic_distance")
+FIGURE_COLUMNS = ("load", "s", "status")
 """The per-point columns the figures use (with the tau_ columns): only these are parsed."""
 
 
@@ -284,12 +284,16 @@ def read_figure_points(folder: Path, case: str, distributor: str, loads: int, to
     path = folder / "points" / case / f"{distributor}.csv.gz"
     if not path.exists():
         return None
-    frame = pd.read_csv(path, usecols=lambda column: column in FIGURE_COLUMNS or (torques and column.startswith("tau_")))
-    peak = frame["peak"].to_numpy(dtype=float, copy=True)
+    frame = pd.read_csv(path, usecols=lambda column: column in FIGURE_COLUMNS or column.startswith("tau_"))
+    tau = [column for column in frame.columns if column.startswith("tau_")]
+    with np.errstate(invalid="ignore"):
+        peak = np.abs(frame[tau].to_numpy(dtype=float)).max(axis=1)  # τ is empty (NaN) unless OK
     peak[frame["status"].to_numpy() != "OK"] = np.nan
+    frame["peak"] = peak
     load = frame["load"].to_numpy()
     peaks = np.stack([peak[load == index] for index in range(loads)])
-    return FigurePoints(frame[load == 0].reset_index(drop=True), peaks)
+    first = frame[load == 0].reset_index(drop=True)
+    return FigurePoints(first if torques else first.drop(columns=tau), peaks)
 
 
 def read_analysis(folder: Path, case: str) -> pd.DataFrame:
@@ -530,6 +534,9 @@ def render_run(folder: str | os.PathLike[str], *, jobs: int | None = None) -> Pa
             points = {name: loading[case, name].result() for name in names}
             points = {name: data for name, data in points.items() if data is not None}
             analysis = analyses[case].result()
+            for data in points.values():  # the distances are the case's, in its analysis file
+                data.first_load["static_distance"] = analysis["nearest_static"].to_numpy()
+                data.first_load["kinematic_distance"] = analysis["nearest_kinematic"].to_numpy()
             if meta["layout"] == "path":
                 jobs_here = _path_figures(meta, analysis, points, section)
                 here = (

@@ -113,7 +113,7 @@ def test_crossings_and_jumps_on_the_vertical_path(small_run):
     assert summary.loc[("paper-vertical", "mu2"), "discontinuities"] == 0
     assert summary.loc[("paper-horizontal", "mu"), "discontinuities"] == 0
     frame = points(small_run, "paper-vertical", "r")
-    peak = np.where(frame["status"] == "OK", frame["peak"], np.nan)
+    peak = np.where(frame["status"] == "OK", np.abs(frame[[c for c in frame.columns if c.startswith("tau_")]]).max(axis=1), np.nan)
     near = np.zeros(len(frame), dtype=bool)
     for s in crossings["s"]:
         near |= np.abs(frame["s"].to_numpy() - s) <= 0.02
