@@ -274,8 +274,14 @@ def paper_workspace(resolution: int = 200) -> Case:
     return _paper_workspace("paper-workspace", resolution=resolution, ring=None)
 
 
-def paper_workspace_ring(resolution: int = 200, directions: int = 8) -> Case:
-    """The dual arm's workspace grid with unit loads in ``directions`` directions."""
+def paper_workspace_ring(resolution: int = 100, directions: int = 8) -> Case:
+    """The dual arm's workspace grid with unit loads in ``directions`` directions.
+
+    100 × 100 rather than the 200 × 200 of ``paper-workspace``: the case asks
+    how the worst load direction varies over the workspace, which this grid
+    resolves, while eight loads on the finer grid made up about half the run
+    time and the output of the whole suite.
+    """
     return _paper_workspace("paper-workspace-ring", resolution=resolution, ring=directions)
 
 
