@@ -23,7 +23,7 @@ from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.distribution import Status
 from distributors.problem import Array, ForceProblem
 from distributors.qp import QuadraticProgram, _diagonal_weights, _scales, _validated_weights
-from distributors.verification import check_answers, qp_optimality_batch
+from distributors.verification import check_answers, infeasibility_certificate, qp_optimality_batch
 
 MAX_ITERATIONS = 30
 LINE_SEARCH_STEPS = 30
@@ -112,26 +112,6 @@ def dual_newton(
         given_up[active[~accepted]] = True  # no descent: leave it to the fallback
         active = active[accepted]
     return torques, converged, iterations, multipliers
-
-
-def infeasibility_certificate(gamma: Array, wrench: Array, lower: Array, upper: Array, direction: Array) -> np.ndarray:
-    """Where ``direction`` y proves the box infeasible: Σᵢ max(lᵢ(Γy)ᵢ, uᵢ(Γy)ᵢ) < wᵀy (Farkas).
-
-    Any τ with Γᵀτ = w and l ≤ τ ≤ u gives wᵀy = τᵀ(Γy) ≤ Σᵢ max(lᵢ(Γy)ᵢ, uᵢ(Γy)ᵢ),
-    so a y that breaks this inequality (by more than round-off) is a proof.
-    """
-    norm = np.abs(direction).max(axis=1, keepdims=True)
-    y = direction / np.where(norm > 0, norm, 1.0)
-    signal = np.einsum("nrd,nd->nr", gamma, y)
-    with np.errstate(invalid="ignore"):
-        support = np.where(signal > 0, upper * signal, np.where(signal < 0, lower * signal, 0.0)).sum(axis=1)
-    demand = (wrench * y).sum(axis=1)
-    margin = 1e-9 * (
-        np.abs(demand)
-        + np.abs(np.where(np.isfinite(upper), upper, 0) * signal).sum(axis=1)
-        + np.abs(np.where(np.isfinite(lower), lower, 0) * signal).sum(axis=1)
-    )
-    return np.isfinite(support) & (support < demand - margin)
 
 
 class BatchedQuadraticProgram(Distributor):

@@ -26,11 +26,18 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from distributors.base import Capabilities, Distributor, SolveOutput, merge_outputs
+from distributors.base import Capabilities, Distributor, SolveOutput, equilibrium_residuals, merge_outputs
 from distributors.distribution import Status
 from distributors.errors import SolverNotAvailableError
 from distributors.problem import Array, ForceProblem
-from distributors.verification import FeasibilityLP, check_answers, power_of_two, powers_of_two, qp_optimality_batch
+from distributors.verification import (
+    FeasibilityLP,
+    check_answers,
+    planar_infeasibility,
+    power_of_two,
+    powers_of_two,
+    qp_optimality_batch,
+)
 
 DEFAULT_TIME_LIMIT = 10.0
 """Seconds one instance may take before it is stopped and recorded as FAILED ("timeout")."""
@@ -127,7 +134,10 @@ def _validated_weights(weights: Sequence[float] | None) -> tuple[float, ...] | N
     return values
 
 
-InstanceSolver = Callable[[Array, Array, "Array | None", "Array | None"], tuple["Array | None", str, dict[str, Any]]]
+InstanceAnswer = tuple["Array | None", str, dict[str, Any]]
+"""What a per-instance solve returns: τ (None if none), the backend's status text, extra numbers."""
+
+InstanceSolver = Callable[[Array, Array, "Array | None", "Array | None"], InstanceAnswer]
 
 
 def problem_scales(gamma: Array, wrench: Array) -> tuple[float, float]:
@@ -144,6 +154,7 @@ def solve_each(
     normalise: str = "instance",
     time_limit: float | None = DEFAULT_TIME_LIMIT,
     optimality: Callable[[Array, Array, Array | None, Array | None], npt.NDArray[np.object_]] | None = None,
+    prepare: Callable[[Array, Array, Array | None, Array | None], Callable[[int], InstanceAnswer]] | None = None,
 ) -> SolveOutput:
     """Run a per-instance solver over the batch, then check every answer, batched.
 
@@ -171,6 +182,11 @@ def solve_each(
 
     ``info['claimed_solved']`` says per instance whether the backend returned
     an answer as solved, so that "correct when it said solved" can be counted.
+
+    ``prepare(gamma, wrench, lower, upper)``, if given, receives the whole
+    unit-scale batch before the loop and returns ``solve(k)`` for instance k,
+    used instead of ``solve_instance``: whatever a backend needs can then be
+    built for all instances at once, outside the loop.
     """
     if normalise not in ("instance", "batch", "none"):
         raise ValueError(f"normalise must be 'instance', 'batch' or 'none'; got {normalise!r}")
@@ -189,18 +205,22 @@ def solve_each(
     iterations = np.full(size, -1, dtype=np.int64)
     claimed = np.zeros(size, dtype=bool)
     raised = np.zeros(size, dtype=bool)
+    solve_index = None if prepare is None else prepare(scaled_gamma, scaled_wrench, scaled_lower, scaled_upper)
     with warnings.catch_warnings(), _alarm(time_limit) as arm:
         warnings.simplefilter("ignore")
         for k in range(size):
             started = time.perf_counter()
             try:
                 arm(True)  # restarts the clock; it is stopped once, when the loop ends
-                answer, backend_status, extras = solve_instance(
-                    scaled_gamma[k],
-                    scaled_wrench[k],
-                    None if scaled_lower is None else scaled_lower[k],
-                    None if scaled_upper is None else scaled_upper[k],
-                )
+                if solve_index is not None:
+                    answer, backend_status, extras = solve_index(k)
+                else:
+                    answer, backend_status, extras = solve_instance(
+                        scaled_gamma[k],
+                        scaled_wrench[k],
+                        None if scaled_lower is None else scaled_lower[k],
+                        None if scaled_upper is None else scaled_upper[k],
+                    )
                 if answer is not None:
                     answers[k] = np.asarray(answer, dtype=np.float64).reshape(n_actuators) * torque_scale[k]
                     claimed[k] = True
@@ -245,8 +265,18 @@ def solve_each(
                 messages[k] = f"{verdict} (solver status: {solver_status[k]})"
                 passed[k] = False
     torques = np.where(passed[:, None], answers, np.nan)
+    unsolved = np.flatnonzero(candidates & (problems != ""))
+    if unsolved.size and problem.task_dim == 2 and (problem.lower is not None or problem.upper is not None):
+        size_unsolved = (unsolved.size, n_actuators)
+        lower = np.full(size_unsolved, -np.inf) if problem.lower is None else problem.lower[unsolved]
+        upper = np.full(size_unsolved, np.inf) if problem.upper is None else problem.upper[unsolved]
+        proven = planar_infeasibility(problem.gamma[unsolved], problem.wrench[unsolved], lower, upper)
+        for k in unsolved[proven]:
+            status[k] = Status.INFEASIBLE
+            messages[k] = f"limits cannot balance the wrench (a Farkas certificate; solver status: {solver_status[k]})"
+        unsolved = unsolved[~proven]
     feasibility: FeasibilityLP | None = None
-    for k in np.flatnonzero(candidates & (problems != "")):
+    for k in unsolved:
         lower = None if problem.lower is None else problem.lower[k]
         upper = None if problem.upper is None else problem.upper[k]
         has_limits = any(b is not None and np.isfinite(b).any() for b in (lower, upper))
@@ -414,6 +444,9 @@ class QuadraticProgram(Distributor):
             if unlimited.any():
                 started = time.perf_counter()
                 closed = weighted_min_norm(problem.gamma, problem.wrench, _diagonal_weights(self.weights, problem.n_actuators))
+                _, relative = equilibrium_residuals(problem.gamma, problem.wrench, np.nan_to_num(closed))
+                # a nearly singular Γ that the closed form cannot balance goes to the solver with the rest
+                unlimited &= np.isfinite(closed).all(axis=1) & (relative <= self.capabilities.equilibrium_rtol)
                 seconds = (time.perf_counter() - started) / problem.size
                 output = SolveOutput(
                     torques=np.where(unlimited[:, None], closed, np.nan),
@@ -469,6 +502,7 @@ class QuadraticProgram(Distributor):
             limit_atol=capabilities.limit_atol,
             time_limit=self.time_limit,
             optimality=_kkt_check(diagonal),
+            prepare=_quadprog_batch(cost) if use_quadprog else None,
         )
 
 
@@ -484,6 +518,50 @@ def _limit_block(n_actuators: int, lower_finite: npt.NDArray[np.bool_], upper_fi
         block = np.concatenate((eye[:, lower_finite], -eye[:, upper_finite]), axis=1)
         _LIMIT_BLOCKS[key] = block
     return block
+
+
+def _quadprog_batch(cost: Array) -> Callable[[Array, Array, Array | None, Array | None], Callable[[int], InstanceAnswer]]:
+    """quadprog's constraint matrices [Γ, I_lower, −I_upper] and right-hand sides for a whole batch, built at once.
+
+    When every instance has the same pattern of finite limits (the usual case)
+    the loop only calls ``quadprog.solve_qp``; otherwise each instance builds
+    its own (:func:`_quadprog_direct`).
+    """
+
+    def prepare(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> Callable[[int], InstanceAnswer]:
+        import quadprog
+
+        count, n_actuators, task_dim = gamma.shape
+        none = np.zeros((count, n_actuators), dtype=bool)
+        lower_finite = none if lower is None else np.isfinite(lower)
+        upper_finite = none if upper is None else np.isfinite(upper)
+        shared = (lower_finite == lower_finite[:1]).all() and (upper_finite == upper_finite[:1]).all()
+        if not shared:
+            return lambda k: _quadprog_direct(
+                cost, gamma[k], wrench[k], None if lower is None else lower[k], None if upper is None else upper[k]
+            )
+        block = _limit_block(n_actuators, lower_finite[0], upper_finite[0])
+        constraints = np.concatenate((gamma, np.broadcast_to(block, (count,) + block.shape)), axis=2)
+        rhs = np.concatenate(
+            (
+                wrench,
+                lower[:, lower_finite[0]] if lower is not None else wrench[:, :0],
+                -upper[:, upper_finite[0]] if upper is not None else wrench[:, :0],
+            ),
+            axis=1,
+        )
+        linear = np.zeros(n_actuators)
+
+        def solve(k: int) -> InstanceAnswer:
+            try:
+                solution, _, _, iterations, _, _ = quadprog.solve_qp(cost, linear, constraints[k], rhs[k], task_dim)
+            except ValueError as error:  # "constraints are inconsistent, no solution" and the like
+                return None, f"not solved ({error})", {}
+            return solution, "solved", {"iterations": iterations[0]}
+
+        return solve
+
+    return prepare
 
 
 def _quadprog_direct(cost: Array, gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
@@ -551,10 +629,22 @@ def unlimited_instances(problem: ForceProblem) -> npt.NDArray[np.bool_]:
 
 
 def weighted_min_norm(gamma: Array, wrench: Array, diagonal: Array) -> Array:
-    """τ = W⁻¹Γ(ΓᵀW⁻¹Γ)⁻¹w for a batch of full-rank Γ (N, r, d): the QP's minimiser without limits."""
+    """τ = W⁻¹Γ(ΓᵀW⁻¹Γ)⁻¹w for a batch of Γ (N, r, d): the QP's minimiser without limits.
+
+    NaN for an instance whose ΓᵀW⁻¹Γ is singular in floating point.
+    """
     scaled = gamma / diagonal[None, :, None]
     normal = np.einsum("nrd,nre->nde", gamma, scaled)
-    return np.einsum("nrd,nd->nr", scaled, np.linalg.solve(normal, wrench[..., None])[..., 0])
+    try:
+        multipliers = np.linalg.solve(normal, wrench[..., None])[..., 0]
+    except np.linalg.LinAlgError:  # one singular instance stops the batched solve: one by one
+        multipliers = np.full(wrench.shape, np.nan)
+        for k in range(gamma.shape[0]):
+            try:
+                multipliers[k] = np.linalg.solve(normal[k], wrench[k])
+            except np.linalg.LinAlgError:
+                pass
+    return np.einsum("nrd,nd->nr", scaled, multipliers)
 
 
 def _status_text(extras: dict[str, Any]) -> str:

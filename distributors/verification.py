@@ -113,6 +113,45 @@ def new_highs() -> Any:
     return highs
 
 
+def infeasibility_certificate(gamma: Array, wrench: Array, lower: Array, upper: Array, direction: Array) -> np.ndarray:
+    """Where ``direction`` y proves the box infeasible: Σᵢ max(lᵢ(Γy)ᵢ, uᵢ(Γy)ᵢ) < wᵀy (Farkas).
+
+    Any τ with Γᵀτ = w and l ≤ τ ≤ u gives wᵀy = τᵀ(Γy) ≤ Σᵢ max(lᵢ(Γy)ᵢ, uᵢ(Γy)ᵢ),
+    so a y that breaks this inequality (by more than round-off) is a proof.
+    """
+    # scaled by a power of two, exactly, so that a direction orthogonal to some Γᵢ stays exactly so
+    # (an unlimited actuator then contributes 0, not ±inf)
+    y = direction / powers_of_two(np.abs(direction).max(axis=1))[:, None]
+    signal = np.einsum("nrd,nd->nr", gamma, y)
+    with np.errstate(invalid="ignore"):
+        support = np.where(signal > 0, upper * signal, np.where(signal < 0, lower * signal, 0.0)).sum(axis=1)
+    demand = (wrench * y).sum(axis=1)
+    margin = 1e-9 * (
+        np.abs(demand)
+        + np.abs(np.where(np.isfinite(upper), upper, 0) * signal).sum(axis=1)
+        + np.abs(np.where(np.isfinite(lower), lower, 0) * signal).sum(axis=1)
+    )
+    return np.isfinite(support) & (support < demand - margin)
+
+
+def planar_infeasibility(gamma: Array, wrench: Array, lower: Array, upper: Array) -> np.ndarray:
+    """d = 2: where a Farkas certificate among the 2r edge normals ±Γᵢ^⟂ proves the limits infeasible.
+
+    The torques that the limits allow produce the zonotope Σᵢ Γᵢ[lᵢ, uᵢ], a
+    polygon whose edges are parallel to the Γᵢ; w lies outside it exactly when
+    it breaks the inequality of one of its edge normals, and each such normal y
+    is a direction that :func:`infeasibility_certificate` checks. False means
+    "not proven" (a feasible instance, or one too close to call).
+    """
+    proven = np.zeros(gamma.shape[0], dtype=bool)
+    for actuator in range(gamma.shape[1]):
+        normal = np.stack((-gamma[:, actuator, 1], gamma[:, actuator, 0]), axis=1)
+        for sign in (1.0, -1.0):
+            proven |= infeasibility_certificate(gamma, wrench, lower, upper, sign * normal)
+    return proven
+
+
+
 class FeasibilityLP:
     """Whether some τ satisfies Γᵀτ = w and lower ≤ τ ≤ upper: one HiGHS LP, updated in place per instance.
 

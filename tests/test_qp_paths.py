@@ -58,3 +58,37 @@ def test_closed_form_without_limits_equals_the_solver(weights, rng):
 def test_unlimited_option_is_checked():
     with pytest.raises(ValueError, match="unlimited must be 'solver' or 'closed-form'; got 'fast'"):
         distributors.get("qp", unlimited="fast")
+
+
+def test_one_limit_pattern_for_the_batch_gives_the_qpsolvers_answers(rng):
+    gamma, wrench = rng.normal(size=(300, 4, 2)), 0.4 * rng.normal(size=(300, 2))
+    direct = distributors.get("qp-quadprog").distribute(gamma, wrench, -0.6, 0.6)
+    wrapped = distributors.get("qp-quadprog", direct=False).distribute(gamma, wrench, -0.6, 0.6)
+    np.testing.assert_array_equal(direct.status, wrapped.status)
+    assert {Status.OK, Status.INFEASIBLE} <= set(direct.status.tolist())
+    np.testing.assert_allclose(direct.torques, wrapped.torques, rtol=0, atol=1e-12)
+
+
+def test_infeasible_verdicts_agree_with_an_independent_lp(rng):
+    from scipy.optimize import linprog
+
+    gamma, wrench, lower, upper = limited_batch(rng, count=200)
+    wrench *= 3.0  # more of them infeasible
+    result = distributors.get("qp-quadprog").distribute(gamma, wrench, lower, upper)
+    infeasible = result.status == Status.INFEASIBLE
+    assert infeasible.sum() >= 10
+    assert all("Farkas certificate" in message for message in result.messages[infeasible])
+    for k in range(200):
+        bounds = [(None if np.isinf(a) else a, None if np.isinf(b) else b) for a, b in zip(lower[k], upper[k])]
+        lp = linprog(np.zeros(4), A_eq=gamma[k].T, b_eq=wrench[k], bounds=bounds, method="highs")
+        assert (lp.status == 2) == bool(infeasible[k]), k
+
+
+def test_a_gram_matrix_singular_in_floating_point_goes_to_the_solver():
+    gamma = np.array([[[1.0, 2.0], [2.0, 4.0], [3.0, 6.0], [1.0, 2.0 + 1e-12]], [[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [2.0, 1.0]]])
+    wrench = np.array([[1.0, 2.0], [1.0, 2.0]])
+    closed = distributors.get("qp", rcond=1e-30).distribute(gamma, wrench)
+    solver = distributors.get("qp-quadprog", rcond=1e-30).distribute(gamma, wrench)
+    np.testing.assert_array_equal(closed.status, solver.status)
+    assert closed.info["solver_status"][1] == "closed form (no limits)"
+    assert closed.info["solver_status"][0] != "closed form (no limits)"
