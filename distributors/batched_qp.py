@@ -21,11 +21,14 @@ import numpy as np
 
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.distribution import Status
+from distributors.kernels import dual_newton_compiled, validated_kernel
 from distributors.problem import Array, ForceProblem
 from distributors.qp import QuadraticProgram, _diagonal_weights, _scales, _validated_weights
 from distributors.verification import check_answers, infeasibility_certificate, qp_optimality_batch
 
 MAX_ITERATIONS = 30
+TOLERANCE = 1e-13
+"""Converged when ‖Γᵀτ − w‖∞ ≤ TOLERANCE · (‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼτᵢ|), at unit scale."""
 LINE_SEARCH_STEPS = 30
 DIVERGED = 1e10
 """|λ| beyond this (at unit scale) means the dual is unbounded: the box is infeasible, and quadprog decides."""
@@ -45,7 +48,7 @@ def _dual(gamma: Array, wrench: Array, inverse: Array, weights: Array, lower: Ar
 
 
 def dual_newton(
-    gamma: Array, wrench: Array, weights: Array, lower: Array, upper: Array, *, tolerance: float = 1e-13
+    gamma: Array, wrench: Array, weights: Array, lower: Array, upper: Array, *, tolerance: float = TOLERANCE
 ) -> tuple[Array, np.ndarray, np.ndarray, Array]:
     """Run the batched dual Newton method on unit-scale data.
 
@@ -125,6 +128,12 @@ class BatchedQuadraticProgram(Distributor):
     ----------
     weights : sequence of float, optional
         Positive diagonal of W. Default: all ones.
+    kernel : {'auto', 'compiled', 'generic'}
+        'auto' and 'compiled': the dual Newton method in compiled code, one
+        instance after another (:func:`distributors.kernels.dual_newton_compiled`);
+        'generic': the numpy reference, :func:`dual_newton`, which moves the
+        whole batch one step at a time. The two take the same steps; the tests
+        hold them to each other.
     rcond : float, optional
         Rank threshold of Γ (see :class:`Distributor`).
 
@@ -139,9 +148,10 @@ class BatchedQuadraticProgram(Distributor):
 
     capabilities = Capabilities(honours_limits=True, closed_form=False, equilibrium_rtol=1e-9, limit_atol=1e-8)
 
-    def __init__(self, weights: Sequence[float] | None = None, *, rcond: float | None = None) -> None:
+    def __init__(self, weights: Sequence[float] | None = None, *, kernel: str = "auto", rcond: float | None = None) -> None:
         super().__init__(rcond=rcond)
         self.weights = _validated_weights(weights)
+        self.kernel = validated_kernel(kernel)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         size, n_actuators = problem.size, problem.n_actuators
@@ -151,8 +161,21 @@ class BatchedQuadraticProgram(Distributor):
         lower = np.full((size, n_actuators), -np.inf) if problem.lower is None else problem.lower / torque_scale[:, None]
         upper = np.full((size, n_actuators), np.inf) if problem.upper is None else problem.upper / torque_scale[:, None]
         unit_gamma, unit_wrench = problem.gamma / gamma_scale[:, None, None], problem.wrench / wrench_scale[:, None]
-        with np.errstate(invalid="ignore", over="ignore"):
-            scaled, converged, iterations, multipliers = dual_newton(unit_gamma, unit_wrench, weights, lower, upper)
+        if self.kernel == "generic":
+            with np.errstate(invalid="ignore", over="ignore"):
+                scaled, converged, iterations, multipliers = dual_newton(unit_gamma, unit_wrench, weights, lower, upper)
+        else:
+            scaled, converged, iterations, multipliers = dual_newton_compiled(
+                unit_gamma,
+                unit_wrench,
+                weights,
+                lower,
+                upper,
+                tolerance=TOLERANCE,
+                max_iterations=MAX_ITERATIONS,
+                line_search_steps=LINE_SEARCH_STEPS,
+                diverged=DIVERGED,
+            )
         torques = scaled * torque_scale[:, None]
         problems = check_answers(
             problem.gamma,

@@ -620,3 +620,191 @@ def min_peak_limits_d2(gamma: Array, wrench: Array, lower: Array, upper: Array) 
     settled = np.empty(count, dtype=np.bool_)
     _min_peak_limits_d2(gamma, wrench, lower, upper, torques, bound, settled)
     return torques, bound, settled
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _box_dual(gamma, wrench, n, inverse, weights, lower, upper, multipliers, signal, torques, free):
+    """q(λ) of the limits QP's dual at instance n; τ(λ) = clip(W⁻¹Γλ) and the free mask into the work arrays."""
+    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
+    value = 0.0
+    for i in range(n_actuators):
+        s = 0.0
+        for j in range(task_dim):
+            s += gamma[n, i, j] * multipliers[j]
+        signal[i] = s
+        unclipped = s * inverse[i]
+        t = min(max(unclipped, lower[n, i]), upper[n, i])
+        torques[i] = t
+        free[i] = unclipped > lower[n, i] and unclipped < upper[n, i]
+        value += s * t - 0.5 * weights[i] * t * t
+    for j in range(task_dim):
+        value -= wrench[n, j] * multipliers[j]
+    return value
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _solve_small(matrix, vector, out):
+    """out = matrix⁻¹ vector by Gaussian elimination with partial pivoting (matrix and vector are overwritten)."""
+    size = vector.shape[0]
+    for column in range(size):
+        pivot = column
+        for row in range(column + 1, size):
+            if abs(matrix[row, column]) > abs(matrix[pivot, column]):
+                pivot = row
+        if pivot != column:
+            for k in range(size):
+                matrix[column, k], matrix[pivot, k] = matrix[pivot, k], matrix[column, k]
+            vector[column], vector[pivot] = vector[pivot], vector[column]
+        for row in range(column + 1, size):
+            factor = matrix[row, column] / matrix[column, column]
+            for k in range(column, size):
+                matrix[row, k] -= factor * matrix[column, k]
+            vector[row] -= factor * vector[column]
+    for row in range(size - 1, -1, -1):
+        total = vector[row]
+        for k in range(row + 1, size):
+            total -= matrix[row, k] * out[k]
+        out[row] = total / matrix[row, row]
+
+
+@njit(cache=True, nogil=True)
+def _dual_newton_kernel(  # noqa: C901 - one instance at a time, the steps of the numpy reference in order
+    gamma,
+    wrench,
+    weights,
+    lower,
+    upper,
+    tolerance,
+    max_iterations,
+    line_search_steps,
+    diverged,
+    torques,
+    converged,
+    iterations,
+    multipliers,
+):
+    """The dual Newton method of :func:`distributors.batched_qp.dual_newton`, per instance (see there)."""
+    count, n_actuators, task_dim = gamma.shape
+    inverse = 1.0 / weights
+    signal = np.empty(n_actuators)
+    current = np.empty(n_actuators)
+    trial_torques = np.empty(n_actuators)
+    free = np.empty(n_actuators, dtype=np.bool_)
+    trial_free = np.empty(n_actuators, dtype=np.bool_)
+    normal = np.empty((task_dim, task_dim))
+    hessian = np.empty((task_dim, task_dim))
+    right = np.empty(task_dim)
+    gradient = np.empty(task_dim)
+    step = np.empty(task_dim)
+    lam = np.empty(task_dim)
+    trial = np.empty(task_dim)
+    for n in range(count):
+        converged[n] = False
+        iterations[n] = 0
+        trace = 0.0
+        for a in range(task_dim):
+            for b in range(task_dim):
+                total = 0.0
+                for i in range(n_actuators):
+                    total += gamma[n, i, a] * inverse[i] * gamma[n, i, b]
+                normal[a, b] = total
+            trace += normal[a, a]
+        ridge = 1e-14 * max(trace, 1e-300)
+        for a in range(task_dim):
+            for b in range(task_dim):
+                hessian[a, b] = normal[a, b] + (ridge if a == b else 0.0)
+            right[a] = wrench[n, a]
+        _solve_small(hessian, right, lam)
+        value = _box_dual(gamma, wrench, n, inverse, weights, lower, upper, lam, signal, current, free)
+        for it in range(max_iterations + 1):
+            largest = 0.0
+            scale_w = 0.0
+            scale_t = 0.0
+            for j in range(task_dim):
+                g = -wrench[n, j]
+                size = 0.0
+                for i in range(n_actuators):
+                    g += gamma[n, i, j] * current[i]
+                    size += abs(gamma[n, i, j]) * abs(current[i])
+                gradient[j] = g
+                largest = max(largest, abs(g))
+                scale_w = max(scale_w, abs(wrench[n, j]))
+                scale_t = max(scale_t, size)
+            if largest <= tolerance * max(scale_w + scale_t, 1e-300):
+                converged[n] = True
+                break
+            biggest = 0.0
+            for j in range(task_dim):
+                biggest = max(biggest, abs(lam[j]))
+            if not biggest < diverged or it == max_iterations:
+                break
+            iterations[n] += 1
+            damping = trace * (1e-12 + 1e-3 * min(1.0, largest))
+            for a in range(task_dim):
+                for b in range(task_dim):
+                    total = 0.0
+                    for i in range(n_actuators):
+                        if free[i]:
+                            total += gamma[n, i, a] * inverse[i] * gamma[n, i, b]
+                    hessian[a, b] = total + (damping if a == b else 0.0)
+                right[a] = -gradient[a]
+            _solve_small(hessian, right, step)
+            slope = 0.0
+            for j in range(task_dim):
+                slope += gradient[j] * step[j]
+            alpha = 1.0
+            accepted = False
+            for _ in range(line_search_steps):
+                for j in range(task_dim):
+                    trial[j] = lam[j] + alpha * step[j]
+                trial_value = _box_dual(gamma, wrench, n, inverse, weights, lower, upper, trial, signal, trial_torques, trial_free)
+                if trial_value <= value + 1e-4 * alpha * slope + 1e-15 * abs(value):
+                    accepted = True
+                    break
+                alpha *= 0.5
+            if not accepted:
+                break  # no descent: leave it to the fallback
+            for j in range(task_dim):
+                lam[j] = trial[j]
+            value = _box_dual(gamma, wrench, n, inverse, weights, lower, upper, lam, signal, current, free)
+        for i in range(n_actuators):
+            torques[n, i] = current[i]
+        for j in range(task_dim):
+            multipliers[n, j] = lam[j]
+
+
+def dual_newton_compiled(
+    gamma: Array,
+    wrench: Array,
+    weights: Array,
+    lower: Array,
+    upper: Array,
+    *,
+    tolerance: float,
+    max_iterations: int,
+    line_search_steps: int,
+    diverged: float,
+) -> tuple[Array, np.ndarray, np.ndarray, Array]:
+    """The batched dual Newton method of :mod:`distributors.batched_qp`, one instance at a time in compiled code."""
+    gamma = np.ascontiguousarray(gamma, dtype=np.float64)
+    count, n_actuators, task_dim = gamma.shape
+    torques = np.empty((count, n_actuators))
+    converged = np.empty(count, dtype=np.bool_)
+    iterations = np.empty(count, dtype=np.int64)
+    multipliers = np.empty((count, task_dim))
+    _dual_newton_kernel(
+        gamma,
+        np.ascontiguousarray(wrench, dtype=np.float64),
+        np.ascontiguousarray(weights, dtype=np.float64),
+        np.ascontiguousarray(lower, dtype=np.float64),
+        np.ascontiguousarray(upper, dtype=np.float64),
+        float(tolerance),
+        int(max_iterations),
+        int(line_search_steps),
+        float(diverged),
+        torques,
+        converged,
+        iterations,
+        multipliers,
+    )
+    return torques, converged, iterations, multipliers

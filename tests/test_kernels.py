@@ -104,3 +104,23 @@ def test_chunked_equals_whole(name, rng):
         np.testing.assert_allclose(np.abs(chunked.torques).max(axis=1), np.abs(whole.torques).max(axis=1), rtol=1e-9)
     with pytest.raises(ValueError, match="flat batch"):
         distribute_in_chunks(distributors.get(name), gamma[None], wrench)
+
+
+@pytest.mark.parametrize("shape", [(3, 2), (4, 2), (6, 3), (7, 4)])
+@pytest.mark.parametrize("weights", [None, "varied"])
+def test_batched_qp_compiled_equals_the_numpy_reference(shape, weights, rng):
+    n_actuators, task_dim = shape
+    count = 600
+    gamma, wrench = rng.normal(size=(count, n_actuators, task_dim)), 0.5 * rng.normal(size=(count, task_dim))
+    upper = np.where(rng.random((count, n_actuators)) < 0.8, rng.uniform(0.2, 1.0, (count, n_actuators)), np.inf)
+    lower = np.where(rng.random((count, n_actuators)) < 0.8, -rng.uniform(0.2, 1.0, (count, n_actuators)), -np.inf)
+    options = {} if weights is None else {"weights": tuple(rng.uniform(0.5, 2.0, n_actuators))}
+    compiled = distributors.get("qp-batched", **options).distribute(gamma, wrench, lower, upper)
+    generic = distributors.get("qp-batched", kernel="generic", **options).distribute(gamma, wrench, lower, upper)
+    np.testing.assert_array_equal(compiled.status, generic.status)
+    assert {Status.OK, Status.INFEASIBLE} <= set(compiled.status.tolist())
+    np.testing.assert_allclose(compiled.torques, generic.torques, rtol=0, atol=1e-10)
+    # the same steps up to round-off: (almost everywhere) the instances each settles and its number of Newton steps
+    assert (compiled.info["batched"] == generic.info["batched"]).mean() > 0.99
+    assert compiled.info["batched"].mean() > 0.7
+    assert (compiled.info["iterations"] == generic.info["iterations"]).mean() > 0.95
