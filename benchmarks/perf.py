@@ -131,26 +131,58 @@ def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repe
                 "distribute() end to end, compiled d = 2 kernel",
             )
         )
+        numpy_path = distributors.get(name, kernel="generic")
         single = time_per_instance(
-            lambda: [distributor.distribute(gamma[k], wrench[k]) for k in range(loop_sample)],
+            lambda: [numpy_path.distribute(gamma[k], wrench[k]) for k in range(loop_sample)],
             loop_sample,
             repeats=max(1, repeats // 2),
         )
         loop = _row(
-            "closed form", f"{name} (per-instance loop)", "(4, 2)", loop_sample, single, note="one distribute() call per instance"
+            "closed form",
+            f"{name} (per-instance numpy loop)",
+            "(4, 2)",
+            loop_sample,
+            single,
+            note="the numpy implementation, one distribute() call per instance",
         )
         rows.append(loop)
         rows.append(
             _row(
                 "closed form",
-                f"{name} speedup over the loop",
+                f"{name} speedup over the numpy loop",
                 "(4, 2)",
                 size,
                 batched,
-                f"{name} (per-instance loop)",
+                f"{name} (per-instance numpy loop)",
                 loop["ns_median"],
                 "<= 0.001",
                 "ratio = batched / loop; 1000× faster is a ratio of 0.001",
+            )
+        )
+        calls = time_per_instance(
+            lambda: [distributor.distribute(gamma[k], wrench[k]) for k in range(loop_sample)],
+            loop_sample,
+            repeats=max(1, repeats // 2),
+        )
+        per_call = _row(
+            "closed form",
+            f"{name} (per-instance calls, compiled)",
+            "(4, 2)",
+            loop_sample,
+            calls,
+            note="one distribute() call per instance on the compiled path: the fixed cost of a call",
+        )
+        rows.append(per_call)
+        rows.append(
+            _row(
+                "closed form",
+                f"{name} speedup over compiled per-instance calls",
+                "(4, 2)",
+                size,
+                batched,
+                f"{name} (per-instance calls, compiled)",
+                per_call["ns_median"],
+                note="no target: what batching saves over calling the compiled path once per instance",
             )
         )
     generic = distributors.get("mu", kernel="generic")
@@ -252,6 +284,7 @@ def solver_rows(count: int, rng: np.random.Generator, repeats: int) -> list[dict
     quadprog_through_qpsolvers = distributors.get("qp-quadprog", direct=False)
     each = time_per_instance(lambda: quadprog_through_qpsolvers.distribute(gamma, wrench, -limit, limit), count, repeats=repeats)
     rows.append(_row("QP", "qp-quadprog through qpsolvers (per-instance calls)", "(4, 2)", count, each))
+    per_instance_ns = next(row["ns_median"] for row in rows if row["method"] == "qp-quadprog")
     batched = distributors.get("qp-batched")
     large = max(count * 10, 20000)
     gamma_large, wrench_large = random_problems(rng, large, 4, 2)
@@ -264,10 +297,22 @@ def solver_rows(count: int, rng: np.random.Generator, repeats: int) -> list[dict
             "(4, 2)",
             large,
             per_call,
+            "qp-quadprog",
+            per_instance_ns,
+            "<= 0.1",
+            "against per-instance quadprog calls with the same checks; 10× faster is a ratio of 0.1",
+        )
+    )
+    rows.append(
+        _row(
+            "QP",
+            "qp-batched against qp-quadprog through qpsolvers",
+            "(4, 2)",
+            large,
+            per_call,
             "qp-quadprog through qpsolvers (per-instance calls)",
             1e9 * each.median,
             "<= 0.1",
-            "10× faster is a ratio of 0.1; exact dual Newton, quadprog for what it leaves",
         )
     )
     rows.append(
@@ -327,9 +372,39 @@ def solver_rows(count: int, rng: np.random.Generator, repeats: int) -> list[dict
     )
     raw_lp = time_per_instance(lambda: _raw_highspy(gamma, wrench), count, repeats=repeats)
     rows.append(_row("LP", "highspy warm-started directly", "(4, 2)", count, raw_lp, note="one model, coefficients updated"))
+    through_highs = distributors.get("min-max", dual_d2=False)
+    timing = time_per_instance(lambda: through_highs.distribute(gamma, wrench), count, repeats=repeats)
+    rows.append(
+        _row(
+            "LP",
+            "min-max, dual_d2=False (HiGHS updated in place)",
+            "(4, 2)",
+            count,
+            timing,
+            "highspy warm-started directly",
+            1e9 * raw_lp.median,
+            "<= 2",
+            "every instance through HiGHS, checked",
+        )
+    )
     minmax = distributors.get("min-max")
     timing = time_per_instance(lambda: minmax.distribute(gamma, wrench), count, repeats=repeats)
-    rows.append(_row("LP", "min-max", "(4, 2)", count, timing, "highspy warm-started directly", 1e9 * raw_lp.median, "<= 2"))
+    rows.append(
+        _row(
+            "LP",
+            "min-max (default: the d = 2 dual kernel, certified)",
+            "(4, 2)",
+            count,
+            timing,
+            "highspy warm-started directly",
+            1e9 * raw_lp.median,
+            "<= 2",
+            "HiGHS only for what the certificate refuses",
+        )
+    )
+    limited = distributors.get("min-max")
+    timing = time_per_instance(lambda: limited.distribute(gamma, wrench, -limit, limit), count, repeats=repeats)
+    rows.append(_row("LP", f"min-max with |τ| ≤ {limit} (zonotope kernel, certified)", "(4, 2)", count, timing))
     return rows
 
 
