@@ -125,7 +125,8 @@ def test_bench_perf_writes_its_table_and_report(tmp_path, capsys):
     assert code == 0
     table = pd.read_csv(tmp_path / "p" / "perf.csv")
     assert list(table.columns) == PERF_COLUMNS
-    assert {"mu", "min-norm", "qp-quadprog", "qp-batched (the whole batch at once)", "min-max"} <= set(table["method"])
+    expected = {"mu", "min-norm", "qp-quadprog", "qp-batched (the whole batch at once)"}
+    assert expected | {"min-max, dual_d2=False (HiGHS updated in place)"} <= set(table["method"])
     assert (table["ns_median"].dropna() > 0).all()
     targeted = table[table["target"].notna()]
     assert set(targeted["meets"]) <= {"yes", "no"} and len(targeted) >= 12
