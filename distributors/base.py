@@ -18,6 +18,7 @@ import numpy.typing as npt
 
 from distributors.distribution import Distribution, Status
 from distributors.problem import Array, ArrayLike, ForceProblem, full_rank_mask, prepare_problem, usable_numbers
+from distributors.rows import row_any, row_max
 
 
 @dataclass(frozen=True)
@@ -136,13 +137,12 @@ def equilibrium_residuals(gamma: Array, wrench: Array, torques: Array) -> tuple[
     """
     with np.errstate(invalid="ignore", over="ignore"):
         balanced = np.einsum("nrd,nr->nd", gamma, torques)
-        residual = np.max(np.abs(balanced - wrench), axis=1, initial=0.0)
-        scale = np.max(np.abs(wrench), axis=1, initial=0.0) + np.max(
-            np.einsum("nrd,nr->nd", np.abs(gamma), np.abs(torques)), axis=1, initial=0.0
-        )
+        residual = row_max(np.abs(balanced - wrench), initial=0.0)
+        scale = row_max(np.abs(wrench), initial=0.0) + row_max(np.einsum("nrd,nr->nd", np.abs(gamma), np.abs(torques)), initial=0.0)
         relative = np.where(scale > 0, residual / np.where(scale > 0, scale, 1.0), residual)
-    residual[np.isnan(torques).any(axis=1)] = np.nan
-    relative[np.isnan(torques).any(axis=1)] = np.nan
+    unanswered = row_any(np.isnan(torques))
+    residual[unanswered] = np.nan
+    relative[unanswered] = np.nan
     return residual, relative
 
 
@@ -151,10 +151,10 @@ def limit_violations(torques: Array, lower: Array | None, upper: Array | None) -
     violation = np.zeros(torques.shape[0])
     with np.errstate(invalid="ignore"):
         if lower is not None:
-            violation = np.maximum(violation, np.max(np.nan_to_num(lower - torques, nan=0.0), axis=1, initial=0.0))
+            violation = np.maximum(violation, row_max(np.nan_to_num(lower - torques, nan=0.0), initial=0.0))
         if upper is not None:
-            violation = np.maximum(violation, np.max(np.nan_to_num(torques - upper, nan=0.0), axis=1, initial=0.0))
-    violation[np.isnan(torques).any(axis=1)] = np.nan
+            violation = np.maximum(violation, row_max(np.nan_to_num(torques - upper, nan=0.0), initial=0.0))
+    violation[row_any(np.isnan(torques))] = np.nan
     return violation
 
 

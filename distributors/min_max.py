@@ -19,6 +19,7 @@ from distributors.distribution import Status
 from distributors.kernels import min_peak_d2, min_peak_limits_d2
 from distributors.problem import Array, ForceProblem
 from distributors.qp import DEFAULT_TIME_LIMIT, solve_each, unlimited_instances, validated_time_limit
+from distributors.rows import row_max
 from distributors.verification import check_answers, new_highs
 
 METHODS = ("highspy", "highs", "highs-ds", "highs-ipm")
@@ -110,7 +111,7 @@ class MinimumPeak(Distributor):
             )
             if settled is not None and rest.size < problem.size:
                 output = merge_outputs(settled[1], output, rest)
-        peak = np.max(np.abs(output.torques), axis=1)
+        peak = row_max(np.abs(output.torques))
         output.per_instance["peak"] = peak
         output.per_instance["objective"] = peak
         return output
@@ -144,7 +145,7 @@ class MinimumPeak(Distributor):
             equilibrium_rtol=self.capabilities.equilibrium_rtol,
             limit_atol=self.capabilities.limit_atol,
         )
-        peak = np.max(np.abs(np.where(candidates[:, None], torques, 0.0)), axis=1)
+        peak = row_max(np.abs(np.where(candidates[:, None], torques, 0.0)))
         with np.errstate(invalid="ignore"):
             settled = candidates & (problems == "") & (peak <= bound * (1.0 + DUALITY_RTOL))
         seconds = (time.perf_counter() - started) / max(count, 1)

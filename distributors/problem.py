@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from distributors.errors import InvalidProblemError
+from distributors.rows import row_all, row_any
 
 Array = npt.NDArray[np.float64]
 """The one array alias of the package: a float64 ndarray of any shape."""
@@ -117,11 +118,11 @@ def _flat_view(array: Array, full_shape: tuple[int, ...], flat_shape: tuple[int,
 
 def usable_numbers(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> npt.NDArray[np.bool_]:
     """Per instance: finite Γ and w, no NaN limit, no lower = +inf or upper = −inf."""
-    valid = np.isfinite(gamma).all(axis=(1, 2)) & np.isfinite(wrench).all(axis=1)
+    valid = row_all(np.isfinite(gamma)) & row_all(np.isfinite(wrench))
     if lower is not None:
-        valid &= ~(np.isnan(lower) | (lower == np.inf)).any(axis=1)
+        valid &= ~row_any(np.isnan(lower) | (lower == np.inf))
     if upper is not None:
-        valid &= ~(np.isnan(upper) | (upper == -np.inf)).any(axis=1)
+        valid &= ~row_any(np.isnan(upper) | (upper == -np.inf))
     return valid
 
 

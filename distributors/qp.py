@@ -30,6 +30,7 @@ from distributors.base import Capabilities, Distributor, SolveOutput, equilibriu
 from distributors.distribution import Status
 from distributors.errors import SolverNotAvailableError
 from distributors.problem import Array, ForceProblem
+from distributors.rows import row_max
 from distributors.verification import (
     FeasibilityLP,
     check_answers,
@@ -307,9 +308,7 @@ def _scales(problem: ForceProblem, normalise: str) -> tuple[Array, Array]:
     if normalise == "batch":
         gamma_scale, wrench_scale = problem_scales(problem.gamma, problem.wrench)
         return np.full(size, gamma_scale), np.full(size, wrench_scale)
-    return powers_of_two(np.abs(problem.gamma).max(axis=(1, 2), initial=0.0)), powers_of_two(
-        np.abs(problem.wrench).max(axis=1, initial=0.0)
-    )
+    return powers_of_two(row_max(np.abs(problem.gamma), initial=0.0)), powers_of_two(row_max(np.abs(problem.wrench), initial=0.0))
 
 
 @contextlib.contextmanager

@@ -16,6 +16,7 @@ import numpy.typing as npt
 
 from distributors.base import equilibrium_residuals, limit_violations
 from distributors.problem import Array
+from distributors.rows import row_all, row_max, row_sum
 
 
 def limit_scale(lower: Array | None, upper: Array | None) -> float:
@@ -31,7 +32,7 @@ def limit_scales(lower: Array | None, upper: Array | None, size: int) -> Array:
     for bound in (lower, upper):
         if bound is not None:
             magnitude = np.where(np.isfinite(bound), np.abs(bound), 0.0)
-            scale = np.maximum(scale, magnitude.max(axis=1, initial=0.0))
+            scale = np.maximum(scale, row_max(magnitude, initial=0.0))
     return scale
 
 
@@ -64,7 +65,7 @@ def check_answers(
     """
     size = gamma.shape[0]
     messages = np.full(size, "", dtype=object)
-    finite = np.isfinite(torques).all(axis=1)
+    finite = row_all(np.isfinite(torques))
     safe = np.where(finite[:, None], torques, 0.0)
     _, relative = equilibrium_residuals(gamma, wrench, safe)
     violation = limit_violations(safe, lower, upper)
@@ -121,15 +122,15 @@ def infeasibility_certificate(gamma: Array, wrench: Array, lower: Array, upper: 
     """
     # scaled by a power of two, exactly, so that a direction orthogonal to some Γᵢ stays exactly so
     # (an unlimited actuator then contributes 0, not ±inf)
-    y = direction / powers_of_two(np.abs(direction).max(axis=1))[:, None]
+    y = direction / powers_of_two(row_max(np.abs(direction)))[:, None]
     signal = np.einsum("nrd,nd->nr", gamma, y)
     with np.errstate(invalid="ignore"):
-        support = np.where(signal > 0, upper * signal, np.where(signal < 0, lower * signal, 0.0)).sum(axis=1)
-    demand = (wrench * y).sum(axis=1)
+        support = row_sum(np.where(signal > 0, upper * signal, np.where(signal < 0, lower * signal, 0.0)))
+    demand = row_sum(wrench * y)
     margin = 1e-9 * (
         np.abs(demand)
-        + np.abs(np.where(np.isfinite(upper), upper, 0) * signal).sum(axis=1)
-        + np.abs(np.where(np.isfinite(lower), lower, 0) * signal).sum(axis=1)
+        + row_sum(np.abs(np.where(np.isfinite(upper), upper, 0) * signal))
+        + row_sum(np.abs(np.where(np.isfinite(lower), lower, 0) * signal))
     )
     return np.isfinite(support) & (support < demand - margin)
 
@@ -232,7 +233,7 @@ def qp_optimality_batch(
     """
     size, n_actuators, task_dim = gamma.shape
     gradient = weights[None, :] * torques
-    scale = np.maximum(np.abs(gradient).max(axis=1, initial=0.0), np.finfo(float).tiny)
+    scale = np.maximum(row_max(np.abs(gradient), initial=0.0), np.finfo(float).tiny)
     band = (rtol * limit_scales(lower, upper, size))[:, None]
     at_upper = np.zeros((size, n_actuators), dtype=bool) if upper is None else np.isfinite(upper) & (torques >= upper - band)
     at_lower = np.zeros((size, n_actuators), dtype=bool) if lower is None else np.isfinite(lower) & (torques <= lower + band)
@@ -262,10 +263,10 @@ def qp_optimality_batch(
         else:
             multipliers[usable] = np.linalg.solve(normal[usable], right[usable][..., None])[..., 0]
     bound_multipliers = gradient - np.einsum("nrd,nd->nr", gamma, multipliers)
-    stationarity = np.where(free, np.abs(bound_multipliers), 0.0).max(axis=1) / scale
+    stationarity = row_max(np.where(free, np.abs(bound_multipliers), 0.0)) / scale
     wrong_sign = (
         np.maximum(
-            np.where(at_upper, bound_multipliers, -np.inf).max(axis=1), np.where(at_lower, -bound_multipliers, -np.inf).max(axis=1)
+            row_max(np.where(at_upper, bound_multipliers, -np.inf)), row_max(np.where(at_lower, -bound_multipliers, -np.inf))
         )
         / scale
     )
