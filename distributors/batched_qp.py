@@ -21,7 +21,7 @@ import numpy as np
 
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.distribution import Status
-from distributors.kernels import dual_newton_compiled, validated_kernel
+from distributors.kernels import dual_newton_compiled, screen_box_qp, validated_kernel
 from distributors.problem import Array, ForceProblem
 from distributors.qp import QuadraticProgram, _diagonal_weights, _scales, _validated_weights
 from distributors.verification import check_answers, infeasibility_certificate, qp_optimality_batch
@@ -153,6 +153,31 @@ class BatchedQuadraticProgram(Distributor):
         self.weights = _validated_weights(weights)
         self.kernel = validated_kernel(kernel)
 
+    def _checked_in_numpy(self, problem: ForceProblem, torques: Array, converged: np.ndarray, weights: Array) -> np.ndarray:
+        """Whether each answer passes :func:`check_answers` and the KKT check (the numpy reference)."""
+        problems = check_answers(
+            problem.gamma,
+            problem.wrench,
+            problem.lower,
+            problem.upper,
+            torques,
+            converged,
+            equilibrium_rtol=self.capabilities.equilibrium_rtol,
+            limit_atol=self.capabilities.limit_atol,
+        )
+        good = converged & (problems == "")
+        if good.any():
+            index = np.flatnonzero(good)
+            verdicts = qp_optimality_batch(
+                problem.gamma[index],
+                torques[index],
+                weights,
+                None if problem.lower is None else problem.lower[index],
+                None if problem.upper is None else problem.upper[index],
+            )
+            good[index[verdicts != ""]] = False
+        return good
+
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         size, n_actuators = problem.size, problem.n_actuators
         weights = _diagonal_weights(self.weights, n_actuators)
@@ -177,27 +202,19 @@ class BatchedQuadraticProgram(Distributor):
                 diverged=DIVERGED,
             )
         torques = scaled * torque_scale[:, None]
-        problems = check_answers(
-            problem.gamma,
-            problem.wrench,
-            problem.lower,
-            problem.upper,
-            torques,
-            converged,
-            equilibrium_rtol=self.capabilities.equilibrium_rtol,
-            limit_atol=self.capabilities.limit_atol,
-        )
-        good = converged & (problems == "")
-        if good.any():
-            index = np.flatnonzero(good)
-            verdicts = qp_optimality_batch(
-                problem.gamma[index],
-                torques[index],
+        if self.kernel == "generic":
+            good = converged & self._checked_in_numpy(problem, torques, converged, weights)
+        else:  # the same checks, compiled (tests hold the two to each other)
+            good = converged & screen_box_qp(
+                problem.gamma,
+                problem.wrench,
+                -np.inf if problem.lower is None else problem.lower,
+                np.inf if problem.upper is None else problem.upper,
+                np.where(converged[:, None], torques, np.nan),
                 weights,
-                None if problem.lower is None else problem.lower[index],
-                None if problem.upper is None else problem.upper[index],
+                equilibrium_rtol=self.capabilities.equilibrium_rtol,
+                limit_atol=self.capabilities.limit_atol,
             )
-            good[index[verdicts != ""]] = False
         status = np.full(size, Status.OK, dtype=np.int8)
         messages = np.full(size, "", dtype=object)
         claimed = good.copy()

@@ -808,3 +808,149 @@ def dual_newton_compiled(
         multipliers,
     )
     return torques, converged, iterations, multipliers
+
+
+@njit(cache=True, nogil=True)
+def _screen_box_qp(  # noqa: C901 - the checks of check_answers and qp_optimality_batch, fused, per instance
+    gamma, wrench, lower, upper, torques, weights, equilibrium_rtol, limit_atol, kkt_rtol, passes
+):
+    """Whether each answer passes every check of :func:`~distributors.verification.check_answers` and
+    :func:`~distributors.verification.qp_optimality_batch`, recomputed here from (Γ, w, limits, τ) alone."""
+    count, n_actuators, task_dim = gamma.shape
+    at_upper = np.empty(n_actuators, dtype=np.bool_)
+    at_lower = np.empty(n_actuators, dtype=np.bool_)
+    normal = np.empty((task_dim, task_dim))
+    work = np.empty((task_dim, task_dim))
+    right = np.empty(task_dim)
+    rhs = np.empty(task_dim)
+    lam = np.empty(task_dim)
+    tiny = np.finfo(np.float64).tiny
+    for n in range(count):
+        passes[n] = False
+        finite = True
+        for i in range(n_actuators):
+            finite = finite and np.isfinite(torques[n, i])
+        if not finite:
+            continue
+        residual = 0.0
+        size_w = 0.0
+        size_t = 0.0
+        for j in range(task_dim):
+            balanced = 0.0
+            size = 0.0
+            for i in range(n_actuators):
+                balanced += gamma[n, i, j] * torques[n, i]
+                size += abs(gamma[n, i, j]) * abs(torques[n, i])
+            residual = max(residual, abs(balanced - wrench[n, j]))
+            size_w = max(size_w, abs(wrench[n, j]))
+            size_t = max(size_t, size)
+        scale = size_w + size_t
+        relative = residual / scale if scale > 0.0 else residual
+        if not relative <= equilibrium_rtol:
+            continue
+        limit_scale = 1.0
+        violation = 0.0
+        for i in range(n_actuators):
+            if np.isfinite(lower[n, i]):
+                limit_scale = max(limit_scale, abs(lower[n, i]))
+                violation = max(violation, lower[n, i] - torques[n, i])
+            if np.isfinite(upper[n, i]):
+                limit_scale = max(limit_scale, abs(upper[n, i]))
+                violation = max(violation, torques[n, i] - upper[n, i])
+        if not violation <= limit_atol * limit_scale:
+            continue
+        band = kkt_rtol * limit_scale
+        gradient_scale = tiny
+        for i in range(n_actuators):
+            gradient_scale = max(gradient_scale, abs(weights[i] * torques[n, i]))
+            at_upper[i] = np.isfinite(upper[n, i]) and torques[n, i] >= upper[n, i] - band
+            at_lower[i] = np.isfinite(lower[n, i]) and torques[n, i] <= lower[n, i] + band
+        for a in range(task_dim):
+            total_right = 0.0
+            for b in range(task_dim):
+                total = 0.0
+                for i in range(n_actuators):
+                    if not (at_upper[i] or at_lower[i]):
+                        total += gamma[n, i, a] * gamma[n, i, b]
+                normal[a, b] = total
+            for i in range(n_actuators):
+                if not (at_upper[i] or at_lower[i]):
+                    total_right += gamma[n, i, a] * weights[i] * torques[n, i]
+            right[a] = total_right
+        if task_dim == 2:
+            first, off, last = normal[0, 0], normal[0, 1], normal[1, 1]
+            determinant = first * last - off * off
+            half_trace = 0.5 * (first + last)
+            spread = math.sqrt(max(half_trace * half_trace - determinant, 0.0))
+            smallest = half_trace - spread
+            largest = half_trace + spread
+        else:
+            for a in range(task_dim):
+                for b in range(task_dim):
+                    work[a, b] = normal[a, b]
+            eigenvalues = np.linalg.eigvalsh(work)
+            smallest = eigenvalues[0]
+            largest = eigenvalues[task_dim - 1]
+            determinant = 1.0
+        condition = largest / smallest if smallest != 0.0 else np.inf
+        usable = np.isfinite(condition) and smallest > 0.0 and condition < 1e12
+        if usable:
+            if task_dim == 2:
+                lam[0] = (normal[1, 1] * right[0] - normal[0, 1] * right[1]) / determinant
+                lam[1] = (normal[0, 0] * right[1] - normal[0, 1] * right[0]) / determinant
+            else:
+                for a in range(task_dim):
+                    for b in range(task_dim):
+                        work[a, b] = normal[a, b]
+                    rhs[a] = right[a]
+                _solve_small(work, rhs, lam)
+            stationarity = 0.0
+            wrong_sign = -np.inf
+            for i in range(n_actuators):
+                multiplier = weights[i] * torques[n, i]
+                for j in range(task_dim):
+                    multiplier -= gamma[n, i, j] * lam[j]
+                if at_upper[i]:
+                    wrong_sign = max(wrong_sign, multiplier)
+                if at_lower[i]:
+                    wrong_sign = max(wrong_sign, -multiplier)
+                if not (at_upper[i] or at_lower[i]):
+                    stationarity = max(stationarity, abs(multiplier))
+            if stationarity / gradient_scale > kkt_rtol or wrong_sign / gradient_scale > kkt_rtol:
+                continue
+        passes[n] = True
+
+
+def screen_box_qp(
+    gamma: Array,
+    wrench: Array,
+    lower: Array,
+    upper: Array,
+    torques: Array,
+    weights: Array,
+    *,
+    equilibrium_rtol: float,
+    limit_atol: float,
+    kkt_rtol: float = 1e-6,
+) -> np.ndarray:
+    """Per instance, whether τ passes the equilibrium, limit and KKT checks (see :func:`_screen_box_qp`).
+
+    The compiled twin of :func:`~distributors.verification.check_answers` followed by
+    :func:`~distributors.verification.qp_optimality_batch`, for whole batches that are
+    expected to pass; the tests hold the two to each other.
+    """
+    count = gamma.shape[0]
+    passes = np.empty(count, dtype=np.bool_)
+    _screen_box_qp(
+        np.ascontiguousarray(gamma, dtype=np.float64),
+        np.ascontiguousarray(wrench, dtype=np.float64),
+        np.ascontiguousarray(np.broadcast_to(lower, torques.shape), dtype=np.float64),
+        np.ascontiguousarray(np.broadcast_to(upper, torques.shape), dtype=np.float64),
+        np.ascontiguousarray(torques, dtype=np.float64),
+        np.ascontiguousarray(weights, dtype=np.float64),
+        float(equilibrium_rtol),
+        float(limit_atol),
+        float(kkt_rtol),
+        passes,
+    )
+    return passes

@@ -124,3 +124,40 @@ def test_batched_qp_compiled_equals_the_numpy_reference(shape, weights, rng):
     assert (compiled.info["batched"] == generic.info["batched"]).mean() > 0.99
     assert compiled.info["batched"].mean() > 0.7
     assert (compiled.info["iterations"] == generic.info["iterations"]).mean() > 0.95
+
+
+def _numpy_verdicts(gamma, wrench, lower, upper, torques, weights):
+    from distributors.verification import check_answers, qp_optimality_batch
+
+    problems = check_answers(
+        gamma, wrench, lower, upper, torques, np.ones(len(gamma), dtype=bool), equilibrium_rtol=1e-9, limit_atol=1e-8
+    )
+    passed = problems == ""
+    index = np.flatnonzero(passed)
+    verdicts = qp_optimality_batch(gamma[index], torques[index], weights, lower[index], upper[index])
+    passed[index[verdicts != ""]] = False
+    return passed
+
+
+@pytest.mark.parametrize("shape", [(4, 2), (3, 2), (6, 3)])
+def test_compiled_screen_gives_the_numpy_checks_verdicts(shape, rng):
+    from distributors.kernels import screen_box_qp
+
+    n_actuators, task_dim = shape
+    count = 400
+    gamma, wrench = rng.normal(size=(count, n_actuators, task_dim)), 0.4 * rng.normal(size=(count, task_dim))
+    upper = np.where(rng.random((count, n_actuators)) < 0.8, rng.uniform(0.2, 1.0, (count, n_actuators)), np.inf)
+    lower = np.where(rng.random((count, n_actuators)) < 0.8, -rng.uniform(0.2, 1.0, (count, n_actuators)), -np.inf)
+    weights = rng.uniform(0.5, 2.0, n_actuators)
+    exact = distributors.get("qp-quadprog", weights=tuple(weights)).distribute(gamma, wrench, lower, upper).torques
+    null = np.stack([np.linalg.svd(g.T)[2][-1] for g in gamma])  # a null-space direction of Γᵀ
+    answers = np.where(np.isfinite(exact), exact, 0.0)
+    kinds = np.arange(count) % 5
+    answers[kinds == 1] += 1e-6 * rng.normal(size=(np.sum(kinds == 1), n_actuators))  # unbalanced
+    answers[kinds == 2] += 1e-3 * null[kinds == 2]  # balanced, not optimal (or outside the limits)
+    answers[kinds == 3] = np.where(np.isfinite(upper[kinds == 3]), upper[kinds == 3] + 0.1, answers[kinds == 3])  # violates
+    answers[(kinds == 4) & (np.arange(count) % 10 == 4)] = np.nan
+    compiled = screen_box_qp(gamma, wrench, lower, upper, answers, weights, equilibrium_rtol=1e-9, limit_atol=1e-8)
+    reference = _numpy_verdicts(gamma, wrench, lower, upper, answers, weights)
+    np.testing.assert_array_equal(compiled, reference)
+    assert 0.1 < compiled.mean() < 0.9  # both verdicts occur
