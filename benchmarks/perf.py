@@ -190,19 +190,28 @@ def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repe
     rows.append(_row("closed form", "mu (generic numpy path)", "(4, 2)", size // 10, slow, note="kernel='generic'"))
     for shape, count in (((6, 3), min(max(size // 100, 200), 10_000)), ((12, 6), min(max(size // 10_000, 20), 200))):
         gamma_big, wrench_big = random_problems(rng, count, *shape)
-        for name in ("mu", "min-norm"):
-            distributor = distributors.get(name)
+        numpy_row = None
+        for label, name, options, how in (
+            ("mu (numpy path)", "mu", {"kernel": "generic"}, "numpy: batched LU determinants and solves"),
+            ("mu", "mu", {}, "compiled: an LU of every Γ_Sᵀ, instance by instance"),
+            ("min-norm", "min-norm", {}, "numpy"),
+        ):
+            distributor = distributors.get(name, **options)
             timing = time_per_instance(lambda: distributor.distribute(gamma_big, wrench_big), count, repeats=min(repeats, 3))
-            rows.append(
-                _row(
-                    "generic (r, d)",
-                    name,
-                    str(shape),
-                    count,
-                    timing,
-                    note=f"C({shape[0]}, {shape[1]}) = {math.comb(*shape)} primary sets, numpy path",
-                )
+            row = _row(
+                "generic (r, d)",
+                label,
+                str(shape),
+                count,
+                timing,
+                note=f"C({shape[0]}, {shape[1]}) = {math.comb(*shape)} primary sets; {how}",
             )
+            if label == "mu (numpy path)":
+                numpy_row = row
+            elif label == "mu" and numpy_row is not None:
+                baseline_ns = numpy_row["ns_median"]
+                row.update(baseline="mu (numpy path)", baseline_ns=baseline_ns, ratio=row["ns_median"] / baseline_ns)
+            rows.append(row)
     return rows
 
 

@@ -25,6 +25,7 @@ from distributors.primary_sets import (
     adjugate,
     determinants,
     primary_set_labels,
+    primary_sets,
     scaled_basic_solutions,
     scatter_to_actuators,
     submatrices,
@@ -120,7 +121,9 @@ class WeightedAverage(Distributor):
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         if self.weighting == "mu":
-            return self._solve_mu(problem)
+            if self.kernel == "generic":
+                return self._solve_mu(problem)
+            return self._solve_mu_compiled(problem)
         # ρ = r_S^p needs the singular values of every set anyway
         scale = _instance_scale(problem.gamma)
         gamma = problem.gamma / scale[:, None, None]
@@ -151,6 +154,26 @@ class WeightedAverage(Distributor):
             limit_coefficient[..., None] * numerators,
         )
         return _averaged(problem, weighted, weights, scale)
+
+    def _solve_mu_compiled(self, problem: ForceProblem) -> SolveOutput:
+        """ρ = μᵖ for any (r, d) in compiled code (:func:`distributors.kernels.mu_average_any`).
+
+        Instances with a set whose Hadamard ratio is at most ``set_rcond`` are
+        done by :meth:`_solve_mu` (the numpy path, with the limit form).
+        """
+        sets = primary_sets(problem.n_actuators, problem.task_dim)
+        torques, weights, flagged = kernels.mu_average_any(problem.gamma, problem.wrench, sets, self.power, self.set_rcond)
+        output = SolveOutput(
+            torques=torques,
+            per_instance={"weights": weights},
+            meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
+        )
+        if flagged.any():
+            index = np.flatnonzero(flagged)
+            limit_form = self._solve_mu(problem.subset(index))
+            output.torques[index] = limit_form.torques
+            output.per_instance["weights"][index] = limit_form.per_instance["weights"]
+        return output
 
     def _solve_mu(self, problem: ForceProblem) -> SolveOutput:
         """ρ = μᵖ without an SVD of every set: LU determinants and solves, and the limit form where they would lose digits.

@@ -161,3 +161,22 @@ def test_compiled_screen_gives_the_numpy_checks_verdicts(shape, rng):
     reference = _numpy_verdicts(gamma, wrench, lower, upper, answers, weights)
     np.testing.assert_array_equal(compiled, reference)
     assert 0.1 < compiled.mean() < 0.9  # both verdicts occur
+
+
+@pytest.mark.parametrize("shape", [(4, 3), (6, 3), (7, 4), (8, 5)])
+@pytest.mark.parametrize("power", [1.0, 2.0, 3.0])
+def test_generic_mu_compiled_equals_the_numpy_path(shape, power, rng):
+    from distributors import kernels
+    from distributors.primary_sets import primary_sets
+
+    n_actuators, task_dim = shape
+    gamma, wrench = well_conditioned(rng, 60, n_actuators, task_dim)
+    gamma[::7, 1] = gamma[::7, 0] * (1 + 1e-11)  # a set with nearly dependent rows: the limit form, in numpy
+    compiled = distributors.get("mu", power=power).distribute(gamma, wrench)
+    generic = distributors.get("mu", power=power, kernel="generic").distribute(gamma, wrench)
+    np.testing.assert_array_equal(compiled.status, generic.status)
+    scale = np.abs(generic.torques).max(axis=1, keepdims=True)
+    np.testing.assert_allclose(compiled.torques / scale, generic.torques / scale, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(compiled.info["weights"], generic.info["weights"], rtol=0, atol=1e-12)
+    _, _, flagged = kernels.mu_average_any(gamma, wrench, primary_sets(n_actuators, task_dim), power, 1e-8)
+    np.testing.assert_array_equal(flagged, np.arange(60) % 7 == 0)  # exactly the nearly singular ones go to numpy
