@@ -16,7 +16,7 @@ from typing import Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from distributors.distribution import Distribution, Status
+from distributors.distribution import Distribution, Status, blank_texts
 from distributors.problem import Array, ArrayLike, ForceProblem, full_rank_mask, prepare_problem, usable_numbers
 from distributors.rows import row_any, row_max
 
@@ -225,7 +225,7 @@ class Distributor(abc.ABC):
         size, n_actuators = problem.size, problem.n_actuators
         torques = np.full((size, n_actuators), np.nan)
         status = np.full(size, Status.INVALID, dtype=np.int8)
-        messages = np.full(size, "", dtype=object)
+        messages = blank_texts(size)
         messages[~problem.valid] = "non-finite entry in gamma, wrench or limits"
 
         solvable = problem.valid.copy()

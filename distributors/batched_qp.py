@@ -20,7 +20,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from distributors.base import Capabilities, Distributor, SolveOutput
-from distributors.distribution import Status
+from distributors.distribution import Status, blank_texts
 from distributors.kernels import dual_newton_compiled, screen_box_qp, validated_kernel
 from distributors.problem import Array, ForceProblem
 from distributors.qp import QuadraticProgram, _diagonal_weights, _scales, _validated_weights
@@ -216,7 +216,7 @@ class BatchedQuadraticProgram(Distributor):
                 limit_atol=self.capabilities.limit_atol,
             )
         status = np.full(size, Status.OK, dtype=np.int8)
-        messages = np.full(size, "", dtype=object)
+        messages = blank_texts(size)
         claimed = good.copy()
         proven = ~good & infeasibility_certificate(unit_gamma, unit_wrench, lower, upper, multipliers)
         status[proven] = Status.INFEASIBLE

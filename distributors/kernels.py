@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from distributors.distribution import Status
+from distributors.distribution import Status, blank_texts
 from distributors.problem import Array, ForceProblem
 
 MU_POWER, R_WEIGHTS, SWITCH_MU, SWITCH_R, MASTER_SLAVE, MIN_NORM, PRINTED_EQ15 = range(7)
@@ -258,7 +258,7 @@ def run_compiled(
     status[invalid] = _INVALID
     torques[invalid] = np.nan
     residual[invalid] = relative[invalid] = np.nan
-    messages = np.full(problem.size, "", dtype=object)
+    messages = blank_texts(problem.size)
     messages[status == _INVALID] = "non-finite entry in gamma, wrench or limits"
     singular = status == _SINGULAR
     set_singular = singular & (chosen >= 0)

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.optimize import linprog
 
 from distributors.base import Capabilities, Distributor, SolveOutput, merge_outputs
-from distributors.distribution import Status
+from distributors.distribution import Status, blank_texts
 from distributors.kernels import min_peak_d2, min_peak_limits_d2
 from distributors.problem import Array, ForceProblem
 from distributors.qp import DEFAULT_TIME_LIMIT, solve_each, unlimited_instances, validated_time_limit
@@ -152,7 +152,7 @@ class MinimumPeak(Distributor):
         output = SolveOutput(
             torques=np.where(settled[:, None], torques, np.nan),
             status=np.where(settled, Status.OK, Status.FAILED).astype(np.int8),
-            messages=np.full(count, "", dtype=object),
+            messages=blank_texts(count),
             per_instance={
                 "solver_status": np.where(settled, "dual d = 2 (certified)", "").astype(object),
                 "wall_time": np.full(count, seconds),

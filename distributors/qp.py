@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from distributors.base import Capabilities, Distributor, SolveOutput, equilibrium_residuals, merge_outputs
-from distributors.distribution import Status
+from distributors.distribution import Status, blank_texts
 from distributors.errors import SolverNotAvailableError
 from distributors.problem import Array, ForceProblem
 from distributors.rows import row_max
@@ -200,8 +200,8 @@ def solve_each(
     scaled_upper = None if problem.upper is None else problem.upper / torque_scale[:, None]
     answers = np.full((size, n_actuators), np.nan)
     status = np.full(size, Status.OK, dtype=np.int8)
-    messages = np.full(size, "", dtype=object)
-    solver_status = np.full(size, "", dtype=object)
+    messages = blank_texts(size)
+    solver_status = blank_texts(size)
     wall_time = np.full(size, np.nan)
     iterations = np.full(size, -1, dtype=np.int64)
     claimed = np.zeros(size, dtype=bool)
@@ -450,7 +450,7 @@ class QuadraticProgram(Distributor):
                 output = SolveOutput(
                     torques=np.where(unlimited[:, None], closed, np.nan),
                     status=np.full(problem.size, Status.OK, dtype=np.int8),
-                    messages=np.full(problem.size, "", dtype=object),
+                    messages=blank_texts(problem.size),
                     per_instance={
                         "solver_status": np.where(unlimited, "closed form (no limits)", "").astype(object),
                         "wall_time": np.full(problem.size, seconds),

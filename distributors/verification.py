@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from distributors.base import equilibrium_residuals, limit_violations
+from distributors.distribution import blank_texts
 from distributors.problem import Array
 from distributors.rows import row_all, row_max, row_sum
 
@@ -64,7 +65,7 @@ def check_answers(
         Bound on the limit violation, relative to :func:`limit_scales`.
     """
     size = gamma.shape[0]
-    messages = np.full(size, "", dtype=object)
+    messages = blank_texts(size)
     finite = row_all(np.isfinite(torques))
     safe = np.where(finite[:, None], torques, 0.0)
     _, relative = equilibrium_residuals(gamma, wrench, safe)
@@ -270,7 +271,7 @@ def qp_optimality_batch(
         )
         / scale
     )
-    messages = np.full(size, "", dtype=object)
+    messages = blank_texts(size)
     for k in np.flatnonzero(usable & ((stationarity > rtol) | (wrong_sign > rtol))):
         if stationarity[k] > rtol:
             messages[k] = f"not optimal: KKT stationarity residual {stationarity[k]:.3g} > {rtol:.3g}"

@@ -35,3 +35,13 @@ def test_rows_without_entries():
 def test_no_rows():
     assert row_max(np.zeros((0, 4, 2))).shape == (0,)
     assert row_all(np.zeros((0, 3), dtype=bool)).shape == (0,)
+
+
+def test_blank_texts_are_empty_strings():
+    from distributors.distribution import blank_texts
+
+    texts = blank_texts(4)
+    assert texts.dtype == object and list(texts) == ["", "", "", ""]
+    texts[1] = "changed"
+    assert list(texts) == ["", "changed", "", ""]  # one array, not shared state
+    assert blank_texts(0).shape == (0,)
