@@ -37,9 +37,11 @@ _OK, _SINGULAR, _INVALID = int(Status.OK), int(Status.SINGULAR), int(Status.INVA
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _check(gamma, wrench, n, rcond):
-    """Finite and rank test of instance n: the status code, and det(ΓᵀΓ) and the Gram entries."""
-    n_actuators = gamma.shape[1]
+def _check(gamma, wrench, n, rcond, n_actuators):
+    """Finite and rank test of instance n: the status code, and det(ΓᵀΓ) and the Gram entries.
+
+    ``n_actuators`` is r, passed in so that a kernel specialised on r hands it down as a constant.
+    """
     finite = np.isfinite(wrench[n, 0]) and np.isfinite(wrench[n, 1])
     g00 = 0.0
     g01 = 0.0
@@ -65,9 +67,8 @@ def _check(gamma, wrench, n, rcond):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _finish(gamma, wrench, n, torques, status, residual, relative, code):
-    """Write the status; NaN τ unless OK; the residuals of eq. (7)."""
-    n_actuators = gamma.shape[1]
+def _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators):
+    """Write the status; NaN τ unless OK; the residuals of eq. (7) (``n_actuators`` as in :func:`_check`)."""
     status[n] = code
     if code != _OK:
         for i in range(n_actuators):
@@ -172,7 +173,7 @@ def _make_average(actuators: int, method: int, exponent: int):  # noqa: C901 - o
                 inverse = 1.0 / total
                 for i in range(n_actuators):
                     torques[n, i] = accumulated[i] * inverse
-            _finish(gamma, wrench, n, torques, status, residual, relative, code)
+            _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators)
 
     return kernel
 
@@ -189,58 +190,90 @@ def _average_d2(gamma, wrench, method, power, rcond, torques, status, residual, 
     _AVERAGES[key](gamma, wrench, power, rcond, torques, status, residual, relative)
 
 
-@njit(cache=True, nogil=True)
+def _make_single_set(actuators: int):
+    """The kernel of :func:`closed_form_d2` for one primary set per instance, specialised on r (see :func:`_make_average`)."""
+    ACTUATORS = actuators  # noqa: N806 - a constant of the compiled kernel
+
+    @njit(cache=True, nogil=True)
+    def kernel(gamma, wrench, method, rcond, first, second, set_rcond, torques, status, residual, relative, chosen):
+        """One primary set per instance: the best by μ (SWITCH_MU) or r (SWITCH_R), or a fixed one (MASTER_SLAVE)."""
+        count, n_actuators = gamma.shape[0], ACTUATORS
+        for n in range(count):
+            code, _, _, _, _ = _check(gamma, wrench, n, rcond, n_actuators)
+            chosen[n] = -1
+            if code == _OK:
+                best_i = first
+                best_j = second
+                if method != MASTER_SLAVE:
+                    best = -1.0
+                    for i in range(n_actuators):
+                        a0 = gamma[n, i, 0]
+                        a1 = gamma[n, i, 1]
+                        for j in range(i + 1, n_actuators):
+                            b0 = gamma[n, j, 0]
+                            b1 = gamma[n, j, 1]
+                            det = a0 * b1 - a1 * b0
+                            score = abs(det) if method == SWITCH_MU else _r_and_sigma(a0, a1, b0, b1, det)[0]
+                            if score > best:
+                                best = score
+                                best_i = i
+                                best_j = j
+                a0 = gamma[n, best_i, 0]
+                a1 = gamma[n, best_i, 1]
+                b0 = gamma[n, best_j, 0]
+                b1 = gamma[n, best_j, 1]
+                det = a0 * b1 - a1 * b0
+                chosen[n] = best_i * n_actuators + best_j
+                if det == 0.0 or (method == MASTER_SLAVE and _r_and_sigma(a0, a1, b0, b1, det)[0] <= set_rcond):
+                    code = _SINGULAR
+                else:
+                    for i in range(n_actuators):
+                        torques[n, i] = 0.0
+                    torques[n, best_i] = (wrench[n, 0] * b1 - wrench[n, 1] * b0) / det
+                    torques[n, best_j] = (a0 * wrench[n, 1] - a1 * wrench[n, 0]) / det
+            _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators)
+
+    return kernel
+
+
+def _make_min_norm(actuators: int):
+    """The minimum-norm kernel, specialised on r (see :func:`_make_average`)."""
+    ACTUATORS = actuators  # noqa: N806 - a constant of the compiled kernel
+
+    @njit(cache=True, nogil=True)
+    def kernel(gamma, wrench, rcond, torques, status, residual, relative):
+        """τ = Γ(ΓᵀΓ)⁻¹w, det(ΓᵀΓ) by Cauchy–Binet."""
+        count, n_actuators = gamma.shape[0], ACTUATORS
+        for n in range(count):
+            code, gram_det, g00, g01, g11 = _check(gamma, wrench, n, rcond, n_actuators)
+            if code == _OK:
+                y0 = (g11 * wrench[n, 0] - g01 * wrench[n, 1]) / gram_det
+                y1 = (g00 * wrench[n, 1] - g01 * wrench[n, 0]) / gram_det
+                for i in range(n_actuators):
+                    torques[n, i] = gamma[n, i, 0] * y0 + gamma[n, i, 1] * y1
+            _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators)
+
+    return kernel
+
+
+_SINGLE_SETS: dict[int, Any] = {}
+_MIN_NORMS: dict[int, Any] = {}
+
+
 def _single_set_d2(gamma, wrench, method, rcond, first, second, set_rcond, torques, status, residual, relative, chosen):
     """One primary set per instance: the best by μ (SWITCH_MU) or r (SWITCH_R), or a fixed one (MASTER_SLAVE)."""
-    count, n_actuators = gamma.shape[0], gamma.shape[1]
-    for n in range(count):
-        code, _, _, _, _ = _check(gamma, wrench, n, rcond)
-        chosen[n] = -1
-        if code == _OK:
-            best_i = first
-            best_j = second
-            if method != MASTER_SLAVE:
-                best = -1.0
-                for i in range(n_actuators):
-                    a0 = gamma[n, i, 0]
-                    a1 = gamma[n, i, 1]
-                    for j in range(i + 1, n_actuators):
-                        b0 = gamma[n, j, 0]
-                        b1 = gamma[n, j, 1]
-                        det = a0 * b1 - a1 * b0
-                        score = abs(det) if method == SWITCH_MU else _r_and_sigma(a0, a1, b0, b1, det)[0]
-                        if score > best:
-                            best = score
-                            best_i = i
-                            best_j = j
-            a0 = gamma[n, best_i, 0]
-            a1 = gamma[n, best_i, 1]
-            b0 = gamma[n, best_j, 0]
-            b1 = gamma[n, best_j, 1]
-            det = a0 * b1 - a1 * b0
-            chosen[n] = best_i * n_actuators + best_j
-            if det == 0.0 or (method == MASTER_SLAVE and _r_and_sigma(a0, a1, b0, b1, det)[0] <= set_rcond):
-                code = _SINGULAR
-            else:
-                for i in range(n_actuators):
-                    torques[n, i] = 0.0
-                torques[n, best_i] = (wrench[n, 0] * b1 - wrench[n, 1] * b0) / det
-                torques[n, best_j] = (a0 * wrench[n, 1] - a1 * wrench[n, 0]) / det
-        _finish(gamma, wrench, n, torques, status, residual, relative, code)
+    actuators = gamma.shape[1]
+    if actuators not in _SINGLE_SETS:
+        _SINGLE_SETS[actuators] = _make_single_set(actuators)
+    _SINGLE_SETS[actuators](gamma, wrench, method, rcond, first, second, set_rcond, torques, status, residual, relative, chosen)
 
 
-@njit(cache=True, nogil=True)
 def _min_norm_d2(gamma, wrench, rcond, torques, status, residual, relative):
     """τ = Γ(ΓᵀΓ)⁻¹w, det(ΓᵀΓ) by Cauchy–Binet."""
-    count, n_actuators = gamma.shape[0], gamma.shape[1]
-    for n in range(count):
-        code, gram_det, g00, g01, g11 = _check(gamma, wrench, n, rcond)
-        if code == _OK:
-            y0 = (g11 * wrench[n, 0] - g01 * wrench[n, 1]) / gram_det
-            y1 = (g00 * wrench[n, 1] - g01 * wrench[n, 0]) / gram_det
-            for i in range(n_actuators):
-                torques[n, i] = gamma[n, i, 0] * y0 + gamma[n, i, 1] * y1
-        _finish(gamma, wrench, n, torques, status, residual, relative, code)
+    actuators = gamma.shape[1]
+    if actuators not in _MIN_NORMS:
+        _MIN_NORMS[actuators] = _make_min_norm(actuators)
+    _MIN_NORMS[actuators](gamma, wrench, rcond, torques, status, residual, relative)
 
 
 KERNELS = ("auto", "compiled", "generic")
