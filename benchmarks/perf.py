@@ -40,9 +40,14 @@ PERF_COLUMNS = [
     "ratio",
     "target",
     "meets",
+    "times_faster_than_cvxpy",
     "note",
 ]
-"""Columns of ``perf.csv``: ``ratio`` is ns_median / baseline_ns, ``target`` reads e.g. '<= 5' or '>= 1000'."""
+"""Columns of ``perf.csv``: ``ratio`` is ns_median / baseline_ns, ``target`` reads e.g. '<= 5' or '>= 1000';
+``times_faster_than_cvxpy`` is the per-instance time of a fresh cvxpy problem (the limits QP, (4, 2)) over the row's."""
+
+CVXPY_BASELINE = "cvxpy, a fresh problem per instance"
+"""The row whose time every (4, 2) row is also compared with."""
 
 
 @dataclass(frozen=True)
@@ -482,4 +487,10 @@ def measure_all(
         if log is not None:
             log(f"perf: {title}")
         rows.extend(work())
-    return pd.DataFrame(rows, columns=PERF_COLUMNS)
+    table = pd.DataFrame(rows, columns=PERF_COLUMNS)
+    fresh = table.loc[table["method"] == CVXPY_BASELINE, "ns_median"]
+    if len(fresh):
+        same_shape = table["shape"] == "(4, 2)"
+        timed = same_shape & (table["group"] != "memory") & ~table["method"].str.contains("speedup")
+        table.loc[timed, "times_faster_than_cvxpy"] = float(fresh.iloc[0]) / table.loc[timed, "ns_median"]
+    return table

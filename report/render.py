@@ -412,6 +412,7 @@ def speed_table(perf: pd.DataFrame) -> Table:
         "ratio",
         "target",
         "meets",
+        "times_faster_than_cvxpy",
         "note",
     ]
     headings = [
@@ -427,8 +428,11 @@ def speed_table(perf: pd.DataFrame) -> Table:
         "ratio",
         "target",
         "meets",
+        "× faster than a fresh cvxpy problem",
         "note",
     ]
+    kept = [(column, heading) for column, heading in zip(columns, headings) if column in perf]  # older perf.csv files
+    columns, headings = [column for column, _ in kept], [heading for _, heading in kept]
     return frame_table(perf, columns, headings)
 
 

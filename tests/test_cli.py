@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import distributors
 from benchmarks import cases
 from benchmarks.cli import main
@@ -130,7 +132,11 @@ def test_bench_perf_writes_its_table_and_report(tmp_path, capsys):
     assert (table["ns_median"].dropna() > 0).all()
     targeted = table[table["target"].notna()]
     assert set(targeted["meets"]) <= {"yes", "no"} and len(targeted) >= 12
+    fresh = float(table.loc[table["method"] == "cvxpy, a fresh problem per instance", "ns_median"].iloc[0])
+    mu = table[table["method"] == "mu"].iloc[0]
+    assert mu["times_faster_than_cvxpy"] == pytest.approx(fresh / mu["ns_median"])
+    assert table.loc[table["group"] == "memory", "times_faster_than_cvxpy"].isna().all()
     html = (tmp_path / "p" / "report.html").read_text()
-    assert 'id="speed-table"' in html and "streaming copy" in html
+    assert 'id="speed-table"' in html and "streaming copy" in html and "faster than a fresh cvxpy problem" in html
     assert main(["perf", "--size", "0", "--output", str(tmp_path)]) == 2
     assert "--size must be at least 1" in capsys.readouterr().err
