@@ -391,7 +391,7 @@ def done_marker(folder: Path, case: str, name: str) -> Path:
     return folder / "points" / case / f"{name}.done.json"
 
 
-def compute_outcomes(prepared: PreparedCase, name: str, on_load: Callable[[], None] | None = None) -> list[LoadOutcome]:
+def compute_outcomes(prepared: PreparedCase, name: str) -> list[LoadOutcome]:
     """Run distributor ``name`` on every load of a prepared case (failures become FAILED outcomes)."""
     case = prepared.case
     try:
@@ -406,8 +406,6 @@ def compute_outcomes(prepared: PreparedCase, name: str, on_load: Callable[[], No
         else:
             outcome = distribute_case(prepared, distributor, load_index)
         outcomes.append(outcome)
-        if on_load is not None:
-            on_load()
     return outcomes
 
 
@@ -470,8 +468,8 @@ class PairResult:
     norms: list[tuple[Array, Array]]
 
 
-def pair_result(folder: Path, prepared: PreparedCase, name: str, outcomes: list[LoadOutcome]) -> PairResult:
-    """Write the pair's files (per-point file, then its marker) unless read back, and make its rows."""
+def pair_result(prepared: PreparedCase, name: str, outcomes: list[LoadOutcome]) -> PairResult:
+    """The summary rows, crossing rows and per-load norms of one case × distributor's outcomes."""
     rows, crossing, norms = [], [], []
     for load_index, outcome in enumerate(outcomes):
         distribution = outcome.distribution
@@ -491,10 +489,10 @@ def run_pair(case_index: int, name: str, resume: bool) -> PairResult:
     folder: Path = _PAIR_STATE["folder"]
     prepared: PreparedCase = _PAIR_STATE["prepared"][case_index]
     if resume and done_marker(folder, prepared.case.name, name).exists():
-        return pair_result(folder, prepared, name, read_outcomes(folder, prepared, name))
+        return pair_result(prepared, name, read_outcomes(folder, prepared, name))
     outcomes = compute_outcomes(prepared, name)
     write_outcomes(folder, prepared, name, outcomes)
-    return pair_result(folder, prepared, name, outcomes)
+    return pair_result(prepared, name, outcomes)
 
 
 def _dead_worker_pair(folder: Path, prepared: PreparedCase, name: str, error: BaseException) -> PairResult:
@@ -505,7 +503,7 @@ def _dead_worker_pair(folder: Path, prepared: PreparedCase, name: str, error: Ba
         LoadOutcome(_failed_distribution(case.count, case.mechanism.n_actuators, message), 0.0, message) for _ in case.loads
     ]
     write_outcomes(folder, prepared, name, outcomes)
-    return pair_result(folder, prepared, name, outcomes)
+    return pair_result(prepared, name, outcomes)
 
 
 def _worker_count(jobs: int | None, pairs: int) -> int:

@@ -690,9 +690,13 @@ def _box_dual(gamma, wrench, n, inverse, weights, lower, upper, multipliers, sig
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _solve_small(matrix, vector, out):
-    """out = matrix⁻¹ vector by Gaussian elimination with partial pivoting (matrix and vector are overwritten)."""
+def _eliminate(matrix, vector):
+    """Gaussian elimination with partial pivoting, in place (matrix → U, vector → L⁻¹Pv); returns det(matrix).
+
+    Stops at an exactly zero pivot (the determinant is then 0).
+    """
     size = vector.shape[0]
+    det = 1.0
     for column in range(size):
         pivot = column
         for row in range(column + 1, size):
@@ -702,16 +706,36 @@ def _solve_small(matrix, vector, out):
             for k in range(size):
                 matrix[column, k], matrix[pivot, k] = matrix[pivot, k], matrix[column, k]
             vector[column], vector[pivot] = vector[pivot], vector[column]
+            det = -det
+        det *= matrix[column, column]
+        if matrix[column, column] == 0.0:
+            return 0.0
         for row in range(column + 1, size):
             factor = matrix[row, column] / matrix[column, column]
             for k in range(column, size):
                 matrix[row, k] -= factor * matrix[column, k]
             vector[row] -= factor * vector[column]
+    return det
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _back_substitute(matrix, vector, out):
+    """out = U⁻¹ vector for the upper triangle U that :func:`_eliminate` left in ``matrix``."""
+    size = vector.shape[0]
     for row in range(size - 1, -1, -1):
         total = vector[row]
         for k in range(row + 1, size):
             total -= matrix[row, k] * out[k]
         out[row] = total / matrix[row, row]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _solve_small(matrix, vector, out):
+    """out = matrix⁻¹ vector (matrix and vector are overwritten); NaN if the matrix is exactly singular."""
+    if _eliminate(matrix, vector) == 0.0:
+        out[:] = np.nan
+        return
+    _back_substitute(matrix, vector, out)
 
 
 @njit(cache=True, nogil=True)
@@ -1039,35 +1063,12 @@ def _mu_average_any(gamma, wrench, sets, power, set_rcond, torques, weights, fla
                     row += value * value
                 norms *= math.sqrt(row)
                 vector[k] = wrench[n, k]
-            # LU with partial pivoting of Γ_Sᵀ, applied to w as it goes
-            det = 1.0
-            for column in range(task_dim):
-                pivot = column
-                for row_index in range(column + 1, task_dim):
-                    if abs(matrix[row_index, column]) > abs(matrix[pivot, column]):
-                        pivot = row_index
-                if pivot != column:
-                    for k in range(task_dim):
-                        matrix[column, k], matrix[pivot, k] = matrix[pivot, k], matrix[column, k]
-                    vector[column], vector[pivot] = vector[pivot], vector[column]
-                    det = -det
-                det *= matrix[column, column]
-                if matrix[column, column] == 0.0:
-                    break
-                for row_index in range(column + 1, task_dim):
-                    factor = matrix[row_index, column] / matrix[column, column]
-                    for k in range(column, task_dim):
-                        matrix[row_index, k] -= factor * matrix[column, k]
-                    vector[row_index] -= factor * vector[column]
+            det = _eliminate(matrix, vector)  # an LU of Γ_Sᵀ, applied to w as it goes
             hadamard = abs(det) / norms if norms > 0.0 else 0.0
             if not hadamard > set_rcond:
                 flagged[n] = True
                 break
-            for row_index in range(task_dim - 1, -1, -1):
-                value = vector[row_index]
-                for k in range(row_index + 1, task_dim):
-                    value -= matrix[row_index, k] * solution[k]
-                solution[row_index] = value / matrix[row_index, row_index]
+            _back_substitute(matrix, vector, solution)
             size = abs(det)
             rho = size if power == 1.0 else (size * size if power == 2.0 else size**power)
             weights[n, c] = rho

@@ -26,9 +26,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from distributors.base import Capabilities, Distributor, SolveOutput, equilibrium_residuals, merge_outputs
+from distributors.base import Capabilities, Distributor, SolveOutput, merge_outputs
 from distributors.distribution import Status, blank_texts
 from distributors.errors import SolverNotAvailableError
+from distributors.min_norm import MinimumNorm
 from distributors.problem import Array, ForceProblem
 from distributors.rows import row_max
 from distributors.verification import (
@@ -398,7 +399,8 @@ class QuadraticProgram(Distributor):
         every other instance ('solver', default), or the QP's closed form
         τ = W⁻¹Γ(ΓᵀW⁻¹Γ)⁻¹w, which is its exact minimiser (the KKT
         conditions Wτ = Γλ, Γᵀτ = w hold by construction), batched
-        ('closed-form'; registered as ``qp``).
+        ('closed-form', the ``min-norm`` distributor with the same weights;
+        registered as ``qp``).
     rcond : float, optional
         Rank threshold of Γ (see :class:`Distributor`).
 
@@ -439,16 +441,20 @@ class QuadraticProgram(Distributor):
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         if self.unlimited == "closed-form":
-            unlimited = unlimited_instances(problem)
-            if unlimited.any():
+            candidates = np.flatnonzero(unlimited_instances(problem))
+            if candidates.size:
                 started = time.perf_counter()
-                closed = weighted_min_norm(problem.gamma, problem.wrench, _diagonal_weights(self.weights, problem.n_actuators))
-                _, relative = equilibrium_residuals(problem.gamma, problem.wrench, np.nan_to_num(closed))
-                # a nearly singular Γ that the closed form cannot balance goes to the solver with the rest
-                unlimited &= np.isfinite(closed).all(axis=1) & (relative <= self.capabilities.equilibrium_rtol)
+                min_norm = MinimumNorm(self.weights, rcond=self.rcond)
+                closed = min_norm.distribute(problem.gamma[candidates], problem.wrench[candidates])
+                # what the closed form cannot balance (a Γ nearly singular in floating point) goes to the solver
+                balanced = (closed.status == Status.OK) & (closed.relative_residual <= self.capabilities.equilibrium_rtol)
+                unlimited = np.zeros(problem.size, dtype=bool)
+                unlimited[candidates[balanced]] = True
+                torques = np.full((problem.size, problem.n_actuators), np.nan)
+                torques[candidates[balanced]] = closed.torques[balanced]
                 seconds = (time.perf_counter() - started) / problem.size
                 output = SolveOutput(
-                    torques=np.where(unlimited[:, None], closed, np.nan),
+                    torques=torques,
                     status=np.full(problem.size, Status.OK, dtype=np.int8),
                     messages=blank_texts(problem.size),
                     per_instance={
@@ -625,25 +631,6 @@ def unlimited_instances(problem: ForceProblem) -> npt.NDArray[np.bool_]:
     if problem.upper is not None:
         unlimited &= np.isposinf(problem.upper).all(axis=1)
     return unlimited
-
-
-def weighted_min_norm(gamma: Array, wrench: Array, diagonal: Array) -> Array:
-    """τ = W⁻¹Γ(ΓᵀW⁻¹Γ)⁻¹w for a batch of Γ (N, r, d): the QP's minimiser without limits.
-
-    NaN for an instance whose ΓᵀW⁻¹Γ is singular in floating point.
-    """
-    scaled = gamma / diagonal[None, :, None]
-    normal = np.einsum("nrd,nre->nde", gamma, scaled)
-    try:
-        multipliers = np.linalg.solve(normal, wrench[..., None])[..., 0]
-    except np.linalg.LinAlgError:  # one singular instance stops the batched solve: one by one
-        multipliers = np.full(wrench.shape, np.nan)
-        for k in range(gamma.shape[0]):
-            try:
-                multipliers[k] = np.linalg.solve(normal[k], wrench[k])
-            except np.linalg.LinAlgError:
-                pass
-    return np.einsum("nrd,nd->nr", scaled, multipliers)
 
 
 def _status_text(extras: dict[str, Any]) -> str:
