@@ -1,0 +1,379 @@
+"""Compiled kernels of the limits QP: the dual Newton method, and the fused equilibrium, limit and KKT checks."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from distributors.kernels.linear_algebra import _solve_small
+from distributors.kernels.warmup import warm_up
+from distributors.problem import Array
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _box_dual(gamma, wrench, n, inverse, weights, lower, upper, multipliers, signal, torques, free):
+    """q(λ) of the limits QP's dual at instance n; τ(λ) = clip(W⁻¹Γλ) and the free mask into the work arrays."""
+    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
+    value = 0.0
+    for i in range(n_actuators):
+        s = 0.0
+        for j in range(task_dim):
+            s += gamma[n, i, j] * multipliers[j]
+        signal[i] = s
+        unclipped = s * inverse[i]
+        t = min(max(unclipped, lower[n, i]), upper[n, i])
+        torques[i] = t
+        free[i] = unclipped > lower[n, i] and unclipped < upper[n, i]
+        value += s * t - 0.5 * weights[i] * t * t
+    for j in range(task_dim):
+        value -= wrench[n, j] * multipliers[j]
+    return value
+
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _initial_multipliers(gamma, wrench, n, inverse, normal, hessian, right, lam):
+    """λ₀ = (ΓᵀW⁻¹Γ + ridge)⁻¹ w of instance n into ``lam``; returns trace(ΓᵀW⁻¹Γ) (``normal`` holds it)."""
+    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
+    trace = 0.0
+    for a in range(task_dim):
+        for b in range(task_dim):
+            total = 0.0
+            for i in range(n_actuators):
+                total += gamma[n, i, a] * inverse[i] * gamma[n, i, b]
+            normal[a, b] = total
+        trace += normal[a, a]
+    # a tiny ridge keeps nearly singular instances from stopping the batch; they just do not converge
+    ridge = 1e-14 * max(trace, 1e-300)
+    for a in range(task_dim):
+        for b in range(task_dim):
+            hessian[a, b] = normal[a, b] + (ridge if a == b else 0.0)
+        right[a] = wrench[n, a]
+    _solve_small(hessian, right, lam)
+    return trace
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _dual_gradient(gamma, wrench, n, current, gradient):
+    """Γᵀτ − w of instance n into ``gradient``; returns its ∞-norm and the scale ‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼτᵢ|."""
+    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
+    largest = 0.0
+    scale_w = 0.0
+    scale_t = 0.0
+    for j in range(task_dim):
+        g = -wrench[n, j]
+        size = 0.0
+        for i in range(n_actuators):
+            g += gamma[n, i, j] * current[i]
+            size += abs(gamma[n, i, j]) * abs(current[i])
+        gradient[j] = g
+        largest = max(largest, abs(g))
+        scale_w = max(scale_w, abs(wrench[n, j]))
+        scale_t = max(scale_t, size)
+    return largest, scale_w + scale_t
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _newton_step(gamma, n, inverse, free, gradient, damping, hessian, right, step):
+    """The damped Newton step −(Γ_Fᵀ W⁻¹ Γ_F + damping·I)⁻¹ gradient on the free actuators F, into ``step``."""
+    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
+    for a in range(task_dim):
+        for b in range(task_dim):
+            total = 0.0
+            for i in range(n_actuators):
+                if free[i]:
+                    total += gamma[n, i, a] * inverse[i] * gamma[n, i, b]
+            hessian[a, b] = total + (damping if a == b else 0.0)
+        right[a] = -gradient[a]
+    _solve_small(hessian, right, step)
+
+
+@njit(cache=True, nogil=True)
+def _dual_newton_kernel(  # noqa: C901 - one instance at a time, the steps of the numpy reference in order
+    gamma,
+    wrench,
+    weights,
+    lower,
+    upper,
+    tolerance,
+    max_iterations,
+    line_search_steps,
+    diverged,
+    torques,
+    converged,
+    iterations,
+    multipliers,
+):
+    """The dual Newton method of :func:`distributors.batched_qp.dual_newton`, per instance (see there)."""
+    count, n_actuators, task_dim = gamma.shape
+    inverse = 1.0 / weights
+    signal = np.empty(n_actuators)
+    current = np.empty(n_actuators)
+    trial_torques = np.empty(n_actuators)
+    free = np.empty(n_actuators, dtype=np.bool_)
+    trial_free = np.empty(n_actuators, dtype=np.bool_)
+    normal = np.empty((task_dim, task_dim))
+    hessian = np.empty((task_dim, task_dim))
+    right = np.empty(task_dim)
+    gradient = np.empty(task_dim)
+    step = np.empty(task_dim)
+    lam = np.empty(task_dim)
+    trial = np.empty(task_dim)
+    for n in range(count):
+        converged[n] = False
+        iterations[n] = 0
+        trace = _initial_multipliers(gamma, wrench, n, inverse, normal, hessian, right, lam)
+        value = _box_dual(gamma, wrench, n, inverse, weights, lower, upper, lam, signal, current, free)
+        for it in range(max_iterations + 1):
+            largest, scale = _dual_gradient(gamma, wrench, n, current, gradient)
+            if largest <= tolerance * max(scale, 1e-300):
+                converged[n] = True
+                break
+            biggest = 0.0
+            for j in range(task_dim):
+                biggest = max(biggest, abs(lam[j]))
+            if not biggest < diverged or it == max_iterations:
+                break
+            iterations[n] += 1
+            _newton_step(gamma, n, inverse, free, gradient, trace * (1e-12 + 1e-3 * min(1.0, largest)), hessian, right, step)
+            slope = 0.0
+            for j in range(task_dim):
+                slope += gradient[j] * step[j]
+            alpha = 1.0
+            accepted = False
+            for _ in range(line_search_steps):
+                for j in range(task_dim):
+                    trial[j] = lam[j] + alpha * step[j]
+                trial_value = _box_dual(gamma, wrench, n, inverse, weights, lower, upper, trial, signal, trial_torques, trial_free)
+                if trial_value <= value + 1e-4 * alpha * slope + 1e-15 * abs(value):
+                    accepted = True
+                    break
+                alpha *= 0.5
+            if not accepted:
+                break  # no descent: leave it to the fallback
+            for j in range(task_dim):
+                lam[j] = trial[j]
+            value = _box_dual(gamma, wrench, n, inverse, weights, lower, upper, lam, signal, current, free)
+        for i in range(n_actuators):
+            torques[n, i] = current[i]
+        for j in range(task_dim):
+            multipliers[n, j] = lam[j]
+
+
+def dual_newton_compiled(
+    gamma: Array,
+    wrench: Array,
+    weights: Array,
+    lower: Array,
+    upper: Array,
+    *,
+    tolerance: float,
+    max_iterations: int,
+    line_search_steps: int,
+    diverged: float,
+) -> tuple[Array, np.ndarray, np.ndarray, Array]:
+    """The batched dual Newton method of :mod:`distributors.batched_qp`, one instance at a time in compiled code."""
+    gamma = np.ascontiguousarray(gamma, dtype=np.float64)
+    count, n_actuators, task_dim = gamma.shape
+    torques = np.empty((count, n_actuators))
+    converged = np.empty(count, dtype=np.bool_)
+    iterations = np.empty(count, dtype=np.int64)
+    multipliers = np.empty((count, task_dim))
+    _dual_newton_kernel(
+        gamma,
+        np.ascontiguousarray(wrench, dtype=np.float64),
+        np.ascontiguousarray(weights, dtype=np.float64),
+        np.ascontiguousarray(lower, dtype=np.float64),
+        np.ascontiguousarray(upper, dtype=np.float64),
+        float(tolerance),
+        int(max_iterations),
+        int(line_search_steps),
+        float(diverged),
+        torques,
+        converged,
+        iterations,
+        multipliers,
+    )
+    return torques, converged, iterations, multipliers
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _balanced_within_limits(gamma, wrench, lower, upper, torques, n, equilibrium_rtol, limit_atol):
+    """The checks of :func:`~distributors.verification.check_answers` for instance n: finite τ, eq. (7), limits.
+
+    Returns the limit scale max(1, max finite |limit|) when τ passes, else −1.
+    """
+    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
+    finite = True
+    for i in range(n_actuators):
+        finite = finite and np.isfinite(torques[n, i])
+    if not finite:
+        return -1.0
+    residual = 0.0
+    size_w = 0.0
+    size_t = 0.0
+    for j in range(task_dim):
+        balanced = 0.0
+        size = 0.0
+        for i in range(n_actuators):
+            balanced += gamma[n, i, j] * torques[n, i]
+            size += abs(gamma[n, i, j]) * abs(torques[n, i])
+        residual = max(residual, abs(balanced - wrench[n, j]))
+        size_w = max(size_w, abs(wrench[n, j]))
+        size_t = max(size_t, size)
+    scale = size_w + size_t
+    relative = residual / scale if scale > 0.0 else residual
+    if not relative <= equilibrium_rtol:
+        return -1.0
+    limit_scale = 1.0
+    violation = 0.0
+    for i in range(n_actuators):
+        if np.isfinite(lower[n, i]):
+            limit_scale = max(limit_scale, abs(lower[n, i]))
+            violation = max(violation, lower[n, i] - torques[n, i])
+        if np.isfinite(upper[n, i]):
+            limit_scale = max(limit_scale, abs(upper[n, i]))
+            violation = max(violation, torques[n, i] - upper[n, i])
+    if not violation <= limit_atol * limit_scale:
+        return -1.0
+    return limit_scale
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _kkt_holds(gamma, lower, upper, torques, weights, n, limit_scale, kkt_rtol, at_upper, at_lower, normal, work, right, rhs, lam):
+    """The KKT check of :func:`~distributors.verification.qp_optimality_batch` for instance n (True where it
+    cannot be made cheaply: the free rows do not determine λ)."""
+    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
+    tiny = np.finfo(np.float64).tiny
+    band = kkt_rtol * limit_scale
+    gradient_scale = tiny
+    for i in range(n_actuators):
+        gradient_scale = max(gradient_scale, abs(weights[i] * torques[n, i]))
+        at_upper[i] = np.isfinite(upper[n, i]) and torques[n, i] >= upper[n, i] - band
+        at_lower[i] = np.isfinite(lower[n, i]) and torques[n, i] <= lower[n, i] + band
+    for a in range(task_dim):
+        total_right = 0.0
+        for b in range(task_dim):
+            total = 0.0
+            for i in range(n_actuators):
+                if not (at_upper[i] or at_lower[i]):
+                    total += gamma[n, i, a] * gamma[n, i, b]
+            normal[a, b] = total
+        for i in range(n_actuators):
+            if not (at_upper[i] or at_lower[i]):
+                total_right += gamma[n, i, a] * weights[i] * torques[n, i]
+        right[a] = total_right
+    if task_dim == 2:
+        first, off, last = normal[0, 0], normal[0, 1], normal[1, 1]
+        determinant = first * last - off * off
+        half_trace = 0.5 * (first + last)
+        spread = math.sqrt(max(half_trace * half_trace - determinant, 0.0))
+        smallest = half_trace - spread
+        largest = half_trace + spread
+    else:
+        for a in range(task_dim):
+            for b in range(task_dim):
+                work[a, b] = normal[a, b]
+        eigenvalues = np.linalg.eigvalsh(work)
+        smallest = eigenvalues[0]
+        largest = eigenvalues[task_dim - 1]
+        determinant = 1.0
+    condition = largest / smallest if smallest != 0.0 else np.inf
+    usable = np.isfinite(condition) and smallest > 0.0 and condition < 1e12
+    if usable:
+        if task_dim == 2:
+            lam[0] = (normal[1, 1] * right[0] - normal[0, 1] * right[1]) / determinant
+            lam[1] = (normal[0, 0] * right[1] - normal[0, 1] * right[0]) / determinant
+        else:
+            for a in range(task_dim):
+                for b in range(task_dim):
+                    work[a, b] = normal[a, b]
+                rhs[a] = right[a]
+            _solve_small(work, rhs, lam)
+        stationarity = 0.0
+        wrong_sign = -np.inf
+        for i in range(n_actuators):
+            multiplier = weights[i] * torques[n, i]
+            for j in range(task_dim):
+                multiplier -= gamma[n, i, j] * lam[j]
+            if at_upper[i]:
+                wrong_sign = max(wrong_sign, multiplier)
+            if at_lower[i]:
+                wrong_sign = max(wrong_sign, -multiplier)
+            if not (at_upper[i] or at_lower[i]):
+                stationarity = max(stationarity, abs(multiplier))
+        return not (stationarity / gradient_scale > kkt_rtol or wrong_sign / gradient_scale > kkt_rtol)
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _screen_box_qp(
+    gamma, wrench, lower, upper, torques, weights, equilibrium_rtol, limit_atol, kkt_rtol, passes
+):
+    """Whether each answer passes every check of :func:`~distributors.verification.check_answers` and
+    :func:`~distributors.verification.qp_optimality_batch`, recomputed here from (Γ, w, limits, τ) alone."""
+    count, n_actuators, task_dim = gamma.shape
+    at_upper = np.empty(n_actuators, dtype=np.bool_)
+    at_lower = np.empty(n_actuators, dtype=np.bool_)
+    normal = np.empty((task_dim, task_dim))
+    work = np.empty((task_dim, task_dim))
+    right = np.empty(task_dim)
+    rhs = np.empty(task_dim)
+    lam = np.empty(task_dim)
+    for n in range(count):
+        passes[n] = False
+        limit_scale = _balanced_within_limits(gamma, wrench, lower, upper, torques, n, equilibrium_rtol, limit_atol)
+        if limit_scale < 0.0:
+            continue
+        passes[n] = _kkt_holds(
+            gamma, lower, upper, torques, weights, n, limit_scale, kkt_rtol, at_upper, at_lower, normal, work, right, rhs, lam
+        )
+
+
+def screen_box_qp(
+    gamma: Array,
+    wrench: Array,
+    lower: Array,
+    upper: Array,
+    torques: Array,
+    weights: Array,
+    *,
+    equilibrium_rtol: float,
+    limit_atol: float,
+    kkt_rtol: float = 1e-6,
+) -> np.ndarray:
+    """Per instance, whether τ passes the equilibrium, limit and KKT checks (see :func:`_screen_box_qp`).
+
+    The compiled twin of :func:`~distributors.verification.check_answers` followed by
+    :func:`~distributors.verification.qp_optimality_batch`, for whole batches that are
+    expected to pass; the tests hold the two to each other.
+    """
+    count = gamma.shape[0]
+    passes = np.empty(count, dtype=np.bool_)
+    _screen_box_qp(
+        np.ascontiguousarray(gamma, dtype=np.float64),
+        np.ascontiguousarray(wrench, dtype=np.float64),
+        np.ascontiguousarray(np.broadcast_to(lower, torques.shape), dtype=np.float64),
+        np.ascontiguousarray(np.broadcast_to(upper, torques.shape), dtype=np.float64),
+        np.ascontiguousarray(torques, dtype=np.float64),
+        np.ascontiguousarray(weights, dtype=np.float64),
+        float(equilibrium_rtol),
+        float(limit_atol),
+        float(kkt_rtol),
+        passes,
+    )
+    return passes
+
+
+@warm_up
+def _compile_box_qp() -> None:
+    gamma = np.array([[[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]])
+    wrench = np.array([[1.0, 2.0]])
+    weights = np.ones(3)
+    lower, upper = np.full((1, 3), -5.0), np.full((1, 3), 5.0)
+    torques, _, _, _ = dual_newton_compiled(
+        gamma, wrench, weights, lower, upper, tolerance=1e-13, max_iterations=30, line_search_steps=30, diverged=1e10
+    )
+    screen_box_qp(gamma, wrench, lower, upper, torques, weights, equilibrium_rtol=1e-9, limit_atol=1e-8)

@@ -1,0 +1,55 @@
+"""Small dense linear algebra for the compiled kernels: Gaussian elimination and back substitution, in place."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _eliminate(matrix, vector):
+    """Gaussian elimination with partial pivoting, in place (matrix → U, vector → L⁻¹Pv); returns det(matrix).
+
+    Stops at an exactly zero pivot (the determinant is then 0).
+    """
+    size = vector.shape[0]
+    det = 1.0
+    for column in range(size):
+        pivot = column
+        for row in range(column + 1, size):
+            if abs(matrix[row, column]) > abs(matrix[pivot, column]):
+                pivot = row
+        if pivot != column:
+            for k in range(size):
+                matrix[column, k], matrix[pivot, k] = matrix[pivot, k], matrix[column, k]
+            vector[column], vector[pivot] = vector[pivot], vector[column]
+            det = -det
+        det *= matrix[column, column]
+        if matrix[column, column] == 0.0:
+            return 0.0
+        for row in range(column + 1, size):
+            factor = matrix[row, column] / matrix[column, column]
+            for k in range(column, size):
+                matrix[row, k] -= factor * matrix[column, k]
+            vector[row] -= factor * vector[column]
+    return det
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _back_substitute(matrix, vector, out):
+    """out = U⁻¹ vector for the upper triangle U that :func:`_eliminate` left in ``matrix``."""
+    size = vector.shape[0]
+    for row in range(size - 1, -1, -1):
+        total = vector[row]
+        for k in range(row + 1, size):
+            total -= matrix[row, k] * out[k]
+        out[row] = total / matrix[row, row]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _solve_small(matrix, vector, out):
+    """out = matrix⁻¹ vector (matrix and vector are overwritten); NaN if the matrix is exactly singular."""
+    if _eliminate(matrix, vector) == 0.0:
+        out[:] = np.nan
+        return
+    _back_substitute(matrix, vector, out)
