@@ -22,11 +22,11 @@ bench: $(STAMP)
 	$(VENV)/bin/bench run --all
 
 test: $(STAMP) system-packages
-	$(VENV)/bin/ruff check distributors benchmarks report tests
+	$(VENV)/bin/ruff check distributors benchmarks report run_format tests
 	$(VENV)/bin/python -m pytest -q
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check distributors benchmarks report tests
+	$(VENV)/bin/ruff check distributors benchmarks report run_format tests
 
 clean:
 	rm -rf $(VENV)

@@ -30,7 +30,7 @@ import numpy as np
 
 from benchmarks.cases import Case, as_limit, grid_points, line_path, load_ring, wrench_label
 from benchmarks.mechanisms import CableRobot4, DualArm2R, Mechanism, PlanarPlatform3RRR
-from benchmarks.results_io import SAFE_NAME
+from benchmarks.run_folders import SAFE_NAME
 
 MECHANISM_TYPES: dict[str, type[Mechanism]] = {
     "dual-arm-2r": DualArm2R,

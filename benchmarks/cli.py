@@ -15,7 +15,7 @@ from pathlib import Path
 import distributors
 from benchmarks.case_files import CaseFileError, load_case_file
 from benchmarks.cases import Case, UnknownCaseError, case_names, describe_case, get_case
-from benchmarks.results_io import OutputError
+from benchmarks.run_folders import OutputError
 from benchmarks.runner import read_manifest, run
 
 EXIT_OK, EXIT_NOTHING_RAN, EXIT_USAGE = 0, 1, 2
@@ -103,7 +103,8 @@ def command_perf(arguments: argparse.Namespace) -> int:
     """``bench perf``: the speed measurements, side by side, into a run folder with its report."""
     from benchmarks.manifest import build_manifest, now
     from benchmarks.perf import measure_all
-    from benchmarks.results_io import create_run_folder, write_csv, write_json
+    from benchmarks.run_folders import create_run_folder
+    from run_format import write_csv, write_json
 
     for label, value in (
         ("--size", arguments.size),

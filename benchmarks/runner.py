@@ -31,12 +31,14 @@ from benchmarks.claims import evaluate_claims
 from benchmarks.manifest import build_manifest, now
 from benchmarks.mechanisms import Kinematics, SingularityAnalysis, analyse_singularities, crossings
 from benchmarks.mechanisms.singularities import Crossing
-from benchmarks.results_io import OutputError, check_name, create_run_folder, write_csv, write_json
+from benchmarks.run_folders import OutputError, check_name, create_run_folder
 from distributors import Distribution, Status
+from distributors.distribution import SolverReport
 from distributors.kernels import compile_all
 from distributors.primary_sets import basic_solutions, primary_sets
 from distributors.problem import Array
 from distributors.verification import limit_scale
+from run_format import write_csv, write_json
 
 REFERENCE_PEAK = "min-max"
 """The distributor whose per-point peak is the lower bound for the optimality gap."""
@@ -232,7 +234,7 @@ def point_frame(prepared: PreparedCase, name: str, load_index: int, result: Dist
     columns["residual"] = result.residual
     columns["relative_residual"] = result.relative_residual
     columns["limit_violation"] = result.limit_violation
-    claimed = result.info.get("claimed_solved")
+    claimed = None if result.solver is None else result.solver.claimed_solved
     columns["solver_claimed"] = np.full(case.count, "", dtype=object) if claimed is None else np.where(claimed, "yes", "no")
     columns["message"] = result.messages
     return pd.DataFrame(columns)
@@ -266,7 +268,7 @@ def summary_row(
     }
     row.update(result.status_counts())
     row["timeouts"] = _count_timeouts(result.messages)
-    claimed = result.info.get("claimed_solved")
+    claimed = None if result.solver is None else result.solver.claimed_solved
     if claimed is None:
         row["claimed_solved"], row["correct_when_claimed"] = np.nan, np.nan
     else:
@@ -441,7 +443,10 @@ def read_outcomes(folder: Path, prepared: PreparedCase, name: str) -> list[LoadO
                 f"{points_path(folder, case.name, name)}: load {load_index} has {len(rows)} rows, expected {case.count}"
             )
         claimed = rows["solver_claimed"].to_numpy()
-        info = {} if (claimed == "").all() else {"claimed_solved": claimed == "yes"}
+        solver = None
+        if not (claimed == "").all():
+            solver = SolverReport.blank(len(rows))
+            solver.claimed_solved[:] = claimed == "yes"
         distribution = Distribution(
             torques=rows[[f"tau_{i + 1}" for i in range(case.mechanism.n_actuators)]].to_numpy(dtype=np.float64, copy=True),
             status=rows["status"].map(codes).to_numpy(dtype=np.int8),
@@ -449,7 +454,7 @@ def read_outcomes(folder: Path, prepared: PreparedCase, name: str) -> list[LoadO
             relative_residual=rows["relative_residual"].to_numpy(dtype=np.float64, copy=True),
             limit_violation=rows["limit_violation"].to_numpy(dtype=np.float64, copy=True),
             messages=rows["message"].to_numpy(dtype=object),
-            info=info,
+            solver=solver,
         )
         outcomes.append(LoadOutcome(distribution, float(record["seconds"]), str(record["message"])))
     return outcomes

@@ -36,8 +36,9 @@ from benchmarks.case_files import CaseFileError, _case, _Reader
 from benchmarks.cases import Case
 from benchmarks.manifest import build_manifest, now
 from benchmarks.mechanisms import analyse_singularities
-from benchmarks.results_io import check_name, create_run_folder, write_atomically, write_csv, write_json
+from benchmarks.run_folders import check_name, create_run_folder
 from distributors import Status
+from run_format import write_atomically, write_csv, write_json
 
 STUDY_KEYS = {
     "name",

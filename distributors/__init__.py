@@ -13,7 +13,7 @@ This package knows only arrays: nothing here depends on mechanisms or runs.
 """
 
 from distributors.base import Capabilities, Distributor, SolveOutput
-from distributors.distribution import Distribution, Status
+from distributors.distribution import Distribution, SolverReport, Status
 from distributors.errors import (
     DistributorError,
     InvalidProblemError,
@@ -32,6 +32,7 @@ __all__ = [
     "ForceProblem",
     "InvalidProblemError",
     "SolveOutput",
+    "SolverReport",
     "SolverNotAvailableError",
     "Status",
     "UnknownDistributorError",

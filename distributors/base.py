@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass, field, replace
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 import numpy.typing as npt
 
-from distributors.distribution import Distribution, Status, blank_texts
+from distributors.distribution import Distribution, SolverReport, Status, blank_texts
 from distributors.problem import Array, ArrayLike, ForceProblem, full_rank_mask, prepare_problem, usable_numbers
 from distributors.rows import row_any, row_max
 
@@ -54,6 +54,19 @@ class Capabilities:
         τ is the unique answer of its problem. False for an LP whose optimal
         face may hold many τ: a batched call may then return another optimal
         τ than per-instance calls, and ``info['objective']`` is what agrees.
+    cost : {'batch', 'per-instance', 'slow'}
+        How its time grows: 'batch' (vectorised or compiled over the whole
+        batch, about a µs per instance or less), 'per-instance' (one fast
+        solver call per instance, tens of µs), 'slow' (a generic solver path,
+        0.2–1 ms per instance, which a benchmark leaves out of large cases).
+    family : str
+        What kind of method it is: 'weighted average' (eqs. 14, 15), 'single
+        set' (one primary set at a time, eq. 9), 'baseline' (min-norm, the QP,
+        min-max), 'trajectory' (coupled along a path) or 'other'.
+    lower_bound_of : {'peak', 'norm2'} or None
+        Its per-instance ‖τ‖∞ ('peak') or ‖τ‖₂ ('norm2') is the least that any
+        τ balancing the same w (within the same limits, for 'peak') can have:
+        a benchmark reports every other method's gap to it.
     """
 
     honours_limits: bool = False
@@ -65,6 +78,9 @@ class Capabilities:
     limit_atol: float = 1e-9
     paper_equation: str | None = None
     unique_solution: bool = True
+    cost: Literal["batch", "per-instance", "slow"] = "batch"
+    family: str = "other"
+    lower_bound_of: Literal["peak", "norm2"] | None = None
 
 
 @dataclass
@@ -83,6 +99,8 @@ class SolveOutput:
         Arrays with leading dimension n, scattered back to the batch shape.
     meta : dict
         Anything that is not per instance (labels, solver names).
+    solver : SolverReport, optional
+        Solver-backed methods: what the backend said per instance.
     """
 
     torques: Array
@@ -90,6 +108,7 @@ class SolveOutput:
     messages: npt.NDArray[np.object_] | None = None
     per_instance: dict[str, np.ndarray] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
+    solver: SolverReport | None = None
 
 
 def _fill_value(array: np.ndarray) -> Any:
@@ -100,23 +119,6 @@ def _fill_value(array: np.ndarray) -> Any:
     if np.issubdtype(array.dtype, np.bool_):
         return False
     return -1
-
-
-def merge_outputs(first: SolveOutput, second: SolveOutput, index: np.ndarray) -> SolveOutput:
-    """``first`` with the instances at ``index`` replaced by those of ``second`` (same per-instance keys)."""
-    torques = first.torques.copy()
-    torques[index] = second.torques
-    status = first.status.copy()
-    status[index] = Status.OK if second.status is None else second.status
-    messages = first.messages.copy()
-    if second.messages is not None:
-        messages[index] = second.messages
-    per_instance = {}
-    for key, values in first.per_instance.items():
-        values = values.copy()
-        values[index] = second.per_instance[key]
-        per_instance[key] = values
-    return SolveOutput(torques=torques, status=status, messages=messages, per_instance=per_instance)
 
 
 def equilibrium_residuals(gamma: Array, wrench: Array, torques: Array) -> tuple[Array, Array]:
@@ -239,6 +241,7 @@ class Distributor(abc.ABC):
         index = np.flatnonzero(solvable)
         per_instance: dict[str, np.ndarray] = {}
         meta: dict[str, Any] = {}
+        report: SolverReport | None = None
         if index.size:
             output = self._solve(problem.subset(index))
             torques[index] = output.torques
@@ -251,9 +254,14 @@ class Distributor(abc.ABC):
                 full[index] = values
                 per_instance[key] = full
             meta = output.meta
+            if output.solver is not None:
+                report = SolverReport.blank(size)
+                report.put(index, output.solver)
         torques[status != Status.OK] = np.nan
         residual, relative = equilibrium_residuals(problem.gamma, problem.wrench, torques)
-        return self._finish(problem, torques, status, residual, relative, messages, per_instance=per_instance, meta=meta)
+        return self._finish(
+            problem, torques, status, residual, relative, messages, per_instance=per_instance, meta=meta, solver=report
+        )
 
     def _finish(
         self,
@@ -266,6 +274,7 @@ class Distributor(abc.ABC):
         *,
         per_instance: dict[str, np.ndarray],
         meta: dict[str, Any],
+        solver: SolverReport | None = None,
     ) -> Distribution:
         """The checks every method shares, then the Distribution in the caller's shape."""
         n_actuators = problem.n_actuators
@@ -296,6 +305,7 @@ class Distributor(abc.ABC):
             limit_violation=violation.reshape(shape),
             messages=messages.reshape(shape),
             info=info,
+            solver=None if solver is None else solver.reshaped(shape),
         )
 
     def _compiled(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.int8], Array, Array, npt.NDArray[np.object_]] | None:

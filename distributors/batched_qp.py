@@ -19,12 +19,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from distributors.backends import backend
 from distributors.base import Capabilities, Distributor, SolveOutput
-from distributors.distribution import Status, blank_texts
+from distributors.distribution import SolverReport, Status, blank_texts
 from distributors.kernels import dual_newton_compiled, screen_box_qp, validated_kernel
+from distributors.pipeline import DEFAULT_TIME_LIMIT, Attempt, Stage, Tolerances, solve_in_stages
 from distributors.problem import Array, ForceProblem
-from distributors.qp import QuadraticProgram, _diagonal_weights, _scales, _validated_weights
-from distributors.verification import check_answers, infeasibility_certificate, qp_optimality_batch
+from distributors.qp import backend_stage, diagonal_weights, kkt_check, validated_weights
+from distributors.verification import infeasibility_certificate
 
 MAX_ITERATIONS = 30
 TOLERANCE = 1e-13
@@ -140,72 +142,69 @@ class BatchedQuadraticProgram(Distributor):
     Notes
     -----
     ``info['batched']`` marks the instances the batched method solved;
-    ``info['iterations']`` holds its Newton steps. An instance whose dual
+    ``Distribution.solver.iterations`` holds its Newton steps there (and
+    quadprog's iterations where quadprog answered). An instance whose dual
     diverges is ``INFEASIBLE`` when the final direction is a Farkas
     certificate (checked, see :func:`infeasibility_certificate`), and goes to
     quadprog otherwise.
     """
 
-    capabilities = Capabilities(honours_limits=True, closed_form=False, equilibrium_rtol=1e-9, limit_atol=1e-8)
+    capabilities = Capabilities(
+        honours_limits=True, closed_form=False, equilibrium_rtol=1e-9, limit_atol=1e-8, cost="batch", family="baseline"
+    )
 
     def __init__(self, weights: Sequence[float] | None = None, *, kernel: str = "auto", rcond: float | None = None) -> None:
         super().__init__(rcond=rcond)
-        self.weights = _validated_weights(weights)
+        self.weights = validated_weights(weights)
         self.kernel = validated_kernel(kernel)
 
-    def _checked_in_numpy(self, problem: ForceProblem, torques: Array, converged: np.ndarray, weights: Array) -> np.ndarray:
-        """Whether each answer passes :func:`check_answers` and the KKT check (the numpy reference)."""
-        problems = check_answers(
-            problem.gamma,
-            problem.wrench,
-            problem.lower,
-            problem.upper,
-            torques,
-            converged,
-            equilibrium_rtol=self.capabilities.equilibrium_rtol,
-            limit_atol=self.capabilities.limit_atol,
-        )
-        good = converged & (problems == "")
-        if good.any():
-            index = np.flatnonzero(good)
-            verdicts = qp_optimality_batch(
-                problem.gamma[index],
-                torques[index],
-                weights,
-                None if problem.lower is None else problem.lower[index],
-                None if problem.upper is None else problem.upper[index],
-            )
-            good[index[verdicts != ""]] = False
-        return good
-
-    def _solve(self, problem: ForceProblem) -> SolveOutput:
-        size, n_actuators = problem.size, problem.n_actuators
-        weights = _diagonal_weights(self.weights, n_actuators)
-        gamma_scale, wrench_scale = _scales(problem, "instance")
-        torque_scale = wrench_scale / gamma_scale
-        lower = np.full((size, n_actuators), -np.inf) if problem.lower is None else problem.lower / torque_scale[:, None]
-        upper = np.full((size, n_actuators), np.inf) if problem.upper is None else problem.upper / torque_scale[:, None]
-        unit_gamma, unit_wrench = problem.gamma / gamma_scale[:, None, None], problem.wrench / wrench_scale[:, None]
+    def stages(self, n_actuators: int) -> list[Stage]:
+        """The dual Newton method on the whole batch, then quadprog (called directly) for what it leaves."""
+        weights = diagonal_weights(self.weights, n_actuators)
         if self.kernel == "generic":
-            with np.errstate(invalid="ignore", over="ignore"):
-                scaled, converged, iterations, multipliers = dual_newton(unit_gamma, unit_wrench, weights, lower, upper)
+            newton = Stage(attempt=self._dual_newton(weights), scaling="instance", optimality=kkt_check(weights))
         else:
-            scaled, converged, iterations, multipliers = dual_newton_compiled(
-                unit_gamma,
-                unit_wrench,
-                weights,
-                lower,
-                upper,
-                tolerance=TOLERANCE,
-                max_iterations=MAX_ITERATIONS,
-                line_search_steps=LINE_SEARCH_STEPS,
-                diverged=DIVERGED,
-            )
-        torques = scaled * torque_scale[:, None]
-        if self.kernel == "generic":
-            good = converged & self._checked_in_numpy(problem, torques, converged, weights)
-        else:  # the same checks, compiled (tests hold the two to each other)
-            good = converged & screen_box_qp(
+            newton = Stage(attempt=self._dual_newton(weights), scaling="instance", judge=self._compiled_judge(weights))
+        fallback = backend_stage(backend("quadprog"), weights, solver_options={}, time_limit=DEFAULT_TIME_LIMIT, direct=True)
+        return [newton, fallback]
+
+    def _dual_newton(self, weights: Array):
+        def attempt(problem: ForceProblem) -> Attempt:
+            size, n_actuators = problem.size, problem.n_actuators
+            lower = np.full((size, n_actuators), -np.inf) if problem.lower is None else problem.lower
+            upper = np.full((size, n_actuators), np.inf) if problem.upper is None else problem.upper
+            if self.kernel == "generic":
+                with np.errstate(invalid="ignore", over="ignore"):
+                    torques, converged, iterations, multipliers = dual_newton(problem.gamma, problem.wrench, weights, lower, upper)
+            else:
+                torques, converged, iterations, multipliers = dual_newton_compiled(
+                    problem.gamma,
+                    problem.wrench,
+                    weights,
+                    lower,
+                    upper,
+                    tolerance=TOLERANCE,
+                    max_iterations=MAX_ITERATIONS,
+                    line_search_steps=LINE_SEARCH_STEPS,
+                    diverged=DIVERGED,
+                )
+            report = SolverReport.blank(size)
+            report.claimed_solved[:] = converged
+            report.iterations[:] = iterations
+            proven = infeasibility_certificate(problem.gamma, problem.wrench, lower, upper, multipliers)
+            messages = blank_texts(size)
+            messages[proven] = "limits cannot balance the wrench (a Farkas certificate from the diverging dual)"
+            if_rejected = np.where(proven, Status.INFEASIBLE, Status.OK).astype(np.int8)
+            return Attempt(torques=torques, report=report, if_rejected=if_rejected, messages=messages)
+
+        return attempt
+
+    def _compiled_judge(self, weights: Array):
+        """The equilibrium, limit and KKT checks in compiled code (the tests hold them to the numpy checks)."""
+
+        def judge(problem: ForceProblem, torques: Array, attempt: Attempt) -> np.ndarray:
+            converged = attempt.report.claimed_solved
+            return converged & screen_box_qp(
                 problem.gamma,
                 problem.wrench,
                 -np.inf if problem.lower is None else problem.lower,
@@ -215,23 +214,11 @@ class BatchedQuadraticProgram(Distributor):
                 equilibrium_rtol=self.capabilities.equilibrium_rtol,
                 limit_atol=self.capabilities.limit_atol,
             )
-        status = np.full(size, Status.OK, dtype=np.int8)
-        messages = blank_texts(size)
-        claimed = good.copy()
-        proven = ~good & infeasibility_certificate(unit_gamma, unit_wrench, lower, upper, multipliers)
-        status[proven] = Status.INFEASIBLE
-        messages[proven] = "limits cannot balance the wrench (a Farkas certificate from the diverging dual)"
-        rest = np.flatnonzero(~good & ~proven)
-        if rest.size:
-            fallback = QuadraticProgram("quadprog", weights=self.weights, rcond=self.rcond)._solve(problem.subset(rest))
-            torques[rest] = fallback.torques
-            status[rest] = fallback.status
-            messages[rest] = fallback.messages
-            claimed[rest] = fallback.per_instance["claimed_solved"]
-        torques[status != Status.OK] = np.nan
-        return SolveOutput(
-            torques=torques,
-            status=status,
-            messages=messages,
-            per_instance={"batched": good, "iterations": iterations, "claimed_solved": claimed},
-        )
+
+        return judge
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        tolerances = Tolerances(self.capabilities.equilibrium_rtol, self.capabilities.limit_atol)
+        output, answered_by = solve_in_stages(problem, self.stages(problem.n_actuators), tolerances)
+        output.per_instance["batched"] = answered_by == 0
+        return output

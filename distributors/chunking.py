@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from distributors.base import Distributor
-from distributors.distribution import Distribution
+from distributors.distribution import Distribution, SolverReport
 from distributors.problem import Array, ArrayLike
 
 DEFAULT_CHUNK = 250_000
@@ -38,7 +38,8 @@ def distribute_in_chunks(
     A distributor whose answer couples the instances of a batch
     (``capabilities.needs_ordered_batch``) is run on the whole batch at once.
     Per-instance ``info`` arrays are not kept (they would cost the memory the
-    slicing saves); other ``info`` entries come from the first slice.
+    slicing saves); other ``info`` entries come from the first slice. The
+    :class:`~distributors.distribution.SolverReport`, where there is one, is kept.
     """
     gamma = np.asarray(gamma)
     if gamma.ndim != 3:
@@ -56,6 +57,7 @@ def distribute_in_chunks(
         return array[start:stop] if array.ndim == batched_ndim and array.shape[0] == count else array
 
     outputs: dict[str, Array] = {}
+    reports: dict[str, np.ndarray] = {}
     meta: dict = {}
     for start in range(0, count, chunk_size):
         stop = min(start + chunk_size, count)
@@ -67,9 +69,13 @@ def distribute_in_chunks(
                 value = getattr(part, field)
                 outputs[field] = np.empty((count,) + value.shape[1:], dtype=value.dtype)
             meta = {key: value for key, value in part.info.items() if not _per_instance(value, stop - start)}
+            if part.solver is not None:
+                reports = {name: np.empty(count, dtype=getattr(part.solver, name).dtype) for name in SolverReport.FIELDS}
         for field in FIELDS:
             outputs[field][start:stop] = getattr(part, field)
-    return Distribution(info=meta, **outputs)
+        for name, values in reports.items():
+            values[start:stop] = getattr(part.solver, name)
+    return Distribution(info=meta, solver=SolverReport(**reports) if reports else None, **outputs)
 
 
 FIELDS = ("torques", "status", "residual", "relative_residual", "limit_violation", "messages")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -39,6 +39,52 @@ def blank_texts(size: int) -> npt.NDArray[np.object_]:
 
 
 @dataclass(frozen=True)
+class SolverReport:
+    """Per instance, what the backend of a solver-backed method said; shape (...) like the statuses.
+
+    The harness counts "correct when it said solved" from these fields; a
+    closed form has no report (``Distribution.solver`` is None).
+
+    Attributes
+    ----------
+    claimed_solved : ndarray of bool
+        The backend (or the method's own fast path) returned the instance as solved.
+    solver_status : ndarray of object
+        The backend's own status text ('' where no backend ran).
+    iterations : ndarray of int64
+        Iterations of whatever answered, where reported (-1 elsewhere).
+    wall_time : ndarray of float
+        Seconds spent on the instance (NaN where not measured).
+    """
+
+    claimed_solved: npt.NDArray[np.bool_]
+    solver_status: npt.NDArray[np.object_]
+    iterations: npt.NDArray[np.int64]
+    wall_time: Array
+
+    FIELDS: ClassVar[tuple[str, ...]] = ("claimed_solved", "solver_status", "iterations", "wall_time")
+
+    @classmethod
+    def blank(cls, size: int) -> SolverReport:
+        """A report of ``size`` instances where nothing was claimed, said, counted or timed."""
+        return cls(
+            claimed_solved=np.zeros(size, dtype=bool),
+            solver_status=blank_texts(size),
+            iterations=np.full(size, -1, dtype=np.int64),
+            wall_time=np.full(size, np.nan),
+        )
+
+    def put(self, index: npt.NDArray[np.intp], other: SolverReport) -> None:
+        """Write ``other``'s instances into this report at ``index`` (in place)."""
+        for name in self.FIELDS:
+            getattr(self, name)[index] = getattr(other, name)
+
+    def reshaped(self, shape: tuple[int, ...]) -> SolverReport:
+        """The same report with the instance axis reshaped to ``shape``."""
+        return SolverReport(**{name: getattr(self, name).reshape(shape) for name in self.FIELDS})
+
+
+@dataclass(frozen=True)
 class Distribution:
     """Torques for a batch of problems, with per-instance status and checks.
 
@@ -61,9 +107,12 @@ class Distribution:
         Shape (...): a message per instance ('' where there is none), e.g.
         the solver's text for ``FAILED``.
     info : dict
-        Whatever the method exposes: per-instance arrays with leading shape
-        (...) (e.g. ``weights`` of the primary sets, ``solver_status``,
-        ``iterations``), and metadata (e.g. ``primary_sets`` labels).
+        Whatever else the method exposes: per-instance arrays with leading
+        shape (...) (e.g. ``weights`` of the primary sets, ``peak``), and
+        metadata (e.g. ``primary_sets`` labels).
+    solver : SolverReport or None
+        Solver-backed methods: per instance, what the backend said (None
+        for closed forms).
     """
 
     torques: Array
@@ -73,6 +122,7 @@ class Distribution:
     limit_violation: Array
     messages: npt.NDArray[np.object_]
     info: dict[str, Any] = field(default_factory=dict)
+    solver: SolverReport | None = None
 
     @property
     def ok(self) -> npt.NDArray[np.bool_]:

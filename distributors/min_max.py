@@ -7,25 +7,38 @@ reports every other method's gap to it.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from scipy.optimize import linprog
 
-from distributors.base import Capabilities, Distributor, SolveOutput, merge_outputs
-from distributors.distribution import Status, blank_texts
+from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.distribution import SolverReport
 from distributors.kernels import min_peak_d2, min_peak_limits_d2
+from distributors.pipeline import (
+    DEFAULT_TIME_LIMIT,
+    Attempt,
+    Stage,
+    Tolerances,
+    batch_stage,
+    indexed,
+    per_instance_stage,
+    solve_in_stages,
+    validated_time_limit,
+)
 from distributors.problem import Array, ForceProblem
-from distributors.qp import DEFAULT_TIME_LIMIT, solve_each, unlimited_instances, validated_time_limit
+from distributors.qp import unlimited_instances
 from distributors.rows import row_max
-from distributors.verification import check_answers, new_highs
+from distributors.verification import new_highs
 
 METHODS = ("highspy", "highs", "highs-ds", "highs-ipm")
 
 DUALITY_RTOL = 1e-9
 """A d = 2 dual solution is accepted when its peak is within this of its own lower bound (weak duality)."""
+
+DUAL_STATUS = "dual d = 2 (certified)"
+"""The solver status of an instance that the d = 2 dual kernels settled."""
 
 
 class MinimumPeak(Distributor):
@@ -89,78 +102,32 @@ class MinimumPeak(Distributor):
 
     @property
     def capabilities(self) -> Capabilities:  # type: ignore[override]
-        """Limits honoured; the minimiser is unique only without warm starts (see Notes)."""
+        """Limits honoured; the minimiser is unique only without warm starts (see Notes); the lower bound on peak torque."""
         return Capabilities(
-            honours_limits=True, closed_form=False, equilibrium_rtol=1e-9, limit_atol=1e-9, unique_solution=self.method != "highspy"
+            honours_limits=True,
+            closed_form=False,
+            equilibrium_rtol=1e-9,
+            limit_atol=1e-9,
+            unique_solution=self.method != "highspy",
+            cost="per-instance",
+            family="baseline",
+            lower_bound_of="peak",
         )
 
+    def stages(self, problem: ForceProblem) -> list[Stage]:
+        """The d = 2 dual kernels (where enabled), then HiGHS per instance."""
+        stages = [batch_stage(_dual_d2_attempt, status_text=DUAL_STATUS)] if self.dual_d2 and problem.task_dim == 2 else []
+        prepare = self._highspy_solver if self.method == "highspy" else self._linprog_solver
+        stages.append(per_instance_stage(prepare=lambda sub: indexed(prepare(sub), sub), time_limit=self.time_limit))
+        return stages
+
     def _solve(self, problem: ForceProblem) -> SolveOutput:
-        settled = self._dual_d2(problem) if self.dual_d2 and problem.task_dim == 2 else None
-        rest = np.arange(problem.size) if settled is None else np.flatnonzero(~settled[0])
-        if settled is not None and rest.size == 0:
-            output = settled[1]
-        else:
-            subproblem = problem if rest.size == problem.size else problem.subset(rest)
-            solve_instance = self._highspy_solver(subproblem) if self.method == "highspy" else self._linprog_solver(subproblem)
-            output = solve_each(
-                subproblem,
-                solve_instance,
-                equilibrium_rtol=self.capabilities.equilibrium_rtol,
-                limit_atol=self.capabilities.limit_atol,
-                time_limit=self.time_limit,
-            )
-            if settled is not None and rest.size < problem.size:
-                output = merge_outputs(settled[1], output, rest)
+        tolerances = Tolerances(self.capabilities.equilibrium_rtol, self.capabilities.limit_atol)
+        output, _ = solve_in_stages(problem, self.stages(problem), tolerances)
         peak = row_max(np.abs(output.torques))
         output.per_instance["peak"] = peak
         output.per_instance["objective"] = peak
         return output
-
-    def _dual_d2(self, problem: ForceProblem) -> tuple[np.ndarray, SolveOutput]:
-        """The d = 2 dual paths (see ``dual_d2``): which instances they settled, and the output for all."""
-        started = time.perf_counter()
-        count, n_actuators = problem.size, problem.n_actuators
-        unlimited = unlimited_instances(problem)
-        torques = np.full((count, n_actuators), np.nan)
-        bound = np.full(count, np.nan)
-        settled = np.zeros(count, dtype=bool)
-        free = np.flatnonzero(unlimited)
-        if free.size:
-            torques[free], bound[free], settled[free] = min_peak_d2(problem.gamma[free], problem.wrench[free])
-        limited = np.flatnonzero(~unlimited)
-        if limited.size:
-            lower = np.full((limited.size, n_actuators), -np.inf) if problem.lower is None else problem.lower[limited]
-            upper = np.full((limited.size, n_actuators), np.inf) if problem.upper is None else problem.upper[limited]
-            torques[limited], bound[limited], settled[limited] = min_peak_limits_d2(
-                problem.gamma[limited], problem.wrench[limited], lower, upper
-            )
-        candidates = settled & np.isfinite(torques).all(axis=1)
-        problems = check_answers(
-            problem.gamma,
-            problem.wrench,
-            problem.lower,
-            problem.upper,
-            torques,
-            candidates,
-            equilibrium_rtol=self.capabilities.equilibrium_rtol,
-            limit_atol=self.capabilities.limit_atol,
-        )
-        peak = row_max(np.abs(np.where(candidates[:, None], torques, 0.0)))
-        with np.errstate(invalid="ignore"):
-            settled = candidates & (problems == "") & (peak <= bound * (1.0 + DUALITY_RTOL))
-        seconds = (time.perf_counter() - started) / max(count, 1)
-        output = SolveOutput(
-            torques=np.where(settled[:, None], torques, np.nan),
-            status=np.where(settled, Status.OK, Status.FAILED).astype(np.int8),
-            messages=blank_texts(count),
-            per_instance={
-                "solver_status": np.where(settled, "dual d = 2 (certified)", "").astype(object),
-                "wall_time": np.full(count, seconds),
-                "iterations": np.zeros(count, dtype=np.int64),
-                "claimed_solved": settled.copy(),
-            },
-        )
-        return settled, output
 
     def _highspy_solver(self, problem: ForceProblem) -> Callable[..., tuple[Array | None, str, dict[str, Any]]]:
         import highspy
@@ -219,3 +186,28 @@ class MinimumPeak(Distributor):
 
         return solve_instance
 
+
+def _dual_d2_attempt(problem: ForceProblem) -> Attempt:
+    """The d = 2 dual kernels (see ``MinimumPeak``'s ``dual_d2``), each answer with its certificate: its peak meets its bound."""
+    count, n_actuators = problem.size, problem.n_actuators
+    unlimited = unlimited_instances(problem)
+    torques = np.full((count, n_actuators), np.nan)
+    bound = np.full(count, np.nan)
+    settled = np.zeros(count, dtype=bool)
+    free = np.flatnonzero(unlimited)
+    if free.size:
+        torques[free], bound[free], settled[free] = min_peak_d2(problem.gamma[free], problem.wrench[free])
+    limited = np.flatnonzero(~unlimited)
+    if limited.size:
+        lower = np.full((limited.size, n_actuators), -np.inf) if problem.lower is None else problem.lower[limited]
+        upper = np.full((limited.size, n_actuators), np.inf) if problem.upper is None else problem.upper[limited]
+        torques[limited], bound[limited], settled[limited] = min_peak_limits_d2(
+            problem.gamma[limited], problem.wrench[limited], lower, upper
+        )
+    candidates = settled & np.isfinite(torques).all(axis=1)
+    peak = row_max(np.abs(np.where(candidates[:, None], torques, 0.0)))
+    with np.errstate(invalid="ignore"):
+        certified = peak <= bound * (1.0 + DUALITY_RTOL)
+    report = SolverReport.blank(count)
+    report.claimed_solved[:] = candidates
+    return Attempt(torques=np.where(candidates[:, None], torques, np.nan), report=report, certified=certified)

@@ -14,17 +14,20 @@ Factory = Callable[..., Distributor]
 
 @dataclass(frozen=True)
 class Entry:
-    """A registered distributor: how to build it, and one line about it."""
+    """A registered distributor: how to build it, one line about it, and the problem it solves exactly."""
 
     factory: Factory
     description: str
     defaults: dict[str, Any]
+    solves: str | None = None
 
 
 _REGISTRY: dict[str, Entry] = {}
 
 
-def register(name: str, factory: Factory, *, description: str = "", replace: bool = False, **defaults: Any) -> None:
+def register(
+    name: str, factory: Factory, *, description: str = "", solves: str | None = None, replace: bool = False, **defaults: Any
+) -> None:
     """Register ``factory`` under ``name``.
 
     Parameters
@@ -35,6 +38,11 @@ def register(name: str, factory: Factory, *, description: str = "", replace: boo
         Returns a :class:`Distributor`; called as ``factory(**defaults, **options)``.
     description : str
         One line for ``bench list``.
+    solves : str, optional
+        A label of the problem this registration solves exactly, shared by
+        every registration that gives the same answers (e.g. 'QP' for the
+        limits QP, whatever the backend): a benchmark draws only the first of
+        them, and names the others where one is left out.
     replace : bool
         Allow overwriting an existing name (otherwise a ``ValueError``).
     **defaults
@@ -46,7 +54,7 @@ def register(name: str, factory: Factory, *, description: str = "", replace: boo
         raise ValueError(f"a distributor named {name!r} is already registered; pass replace=True to overwrite it")
     if not callable(factory):
         raise TypeError(f"factory for {name!r} must be callable; got {factory!r}")
-    _REGISTRY[name] = Entry(factory=factory, description=description, defaults=dict(defaults))
+    _REGISTRY[name] = Entry(factory=factory, description=description, defaults=dict(defaults), solves=solves)
 
 
 def get(name: str, **options: Any) -> Distributor:
@@ -85,25 +93,36 @@ def describe(name: str) -> str:
     return _REGISTRY[name].description
 
 
+def solves(name: str) -> str | None:
+    """The label of the problem ``name`` solves exactly, as registered (None if none was given)."""
+    if name not in _REGISTRY:
+        raise UnknownDistributorError(f"unknown distributor {name!r}; registered: {', '.join(names())}")
+    return _REGISTRY[name].solves
+
+
 def capabilities(name: str) -> Capabilities:
     """The :class:`~distributors.base.Capabilities` declared by the class behind ``name``."""
     return get(name).capabilities
 
 
 def _register_builtins() -> None:
+    from distributors.backends import BACKENDS
     from distributors.batched_qp import BatchedQuadraticProgram
     from distributors.min_max import MinimumPeak
     from distributors.min_norm import MinimumNorm
-    from distributors.qp import CvxpyQuadraticProgram, QuadraticProgram
+    from distributors.qp import QuadraticProgram
+    from distributors.qp_cvxpy import CvxpyQuadraticProgram
     from distributors.smooth_qp import SmoothQuadraticProgram
     from distributors.switching import MasterSlave, Switching
     from distributors.weighted_average import AdjugateAverage, PrintedEquation15, WeightedAverage
 
+    mu_weighted = "eq. (14), rho = mu"
     register(
         "mu",
         WeightedAverage,
         weighting="mu",
         power=1.0,
+        solves=mu_weighted,
         description="eq. (14): basic solutions averaged with weights mu_S = |det Gamma_S|",
     )
     register(
@@ -114,7 +133,12 @@ def _register_builtins() -> None:
         description="eq. (14) with weights mu_S^2 (equals min-norm by Cauchy-Binet)",
     )
     register("r", WeightedAverage, weighting="r", power=1.0, description="eq. (14) with weights r_S = 1/cond(Gamma_S)")
-    register("mu-adjugate", AdjugateAverage, description="eq. (15) with adjugates and the sign of det Gamma_S kept (equals mu)")
+    register(
+        "mu-adjugate",
+        AdjugateAverage,
+        solves=mu_weighted,
+        description="eq. (15) with adjugates and the sign of det Gamma_S kept (equals mu)",
+    )
     register(
         "eq15-as-printed",
         PrintedEquation15,
@@ -128,20 +152,31 @@ def _register_builtins() -> None:
         "qp",
         QuadraticProgram,
         unlimited="closed-form",
+        solves="QP",
         description="min 1/2 tau'W tau with equilibrium and limits: the closed form where there are no limits, else quadprog "
         "called directly (solver= any qpsolvers backend)",
     )
-    register("qp-quadprog", QuadraticProgram, solver="quadprog", description="the limits QP solved by quadprog, called directly")
-    for solver in ("daqp", "osqp", "clarabel"):
-        how = "called directly" if solver == "daqp" else "through qpsolvers"
-        register(f"qp-{solver}", QuadraticProgram, solver=solver, description=f"the limits QP solved by {solver} {how}")
+    for record in BACKENDS.values():
+        if record.registered:
+            how = "called directly" if record.direct is not None else "through qpsolvers"
+            register(
+                f"qp-{record.name}",
+                QuadraticProgram,
+                solver=record.name,
+                solves="QP",
+                description=f"the limits QP solved by {record.name}, {how}",
+            )
     register(
         "qp-batched",
         BatchedQuadraticProgram,
-        description="the limits QP for the whole batch at once: exact dual Newton in numpy, quadprog for what it leaves",
+        solves="QP",
+        description="the limits QP for the whole batch at once: exact dual Newton, compiled, quadprog for what it leaves",
     )
     register(
-        "qp-cvxpy", CvxpyQuadraticProgram, description="the limits QP as a parameterised cvxpy problem, built once and re-solved"
+        "qp-cvxpy",
+        CvxpyQuadraticProgram,
+        solves="QP",
+        description="the limits QP as a parameterised cvxpy problem, built once and re-solved",
     )
     register("min-max", MinimumPeak, description="minimum peak |tau| (LP, HiGHS): the lower bound on peak torque")
     register(

@@ -17,19 +17,10 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sparse
 
+from distributors.backends import backend
 from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.pipeline import DEFAULT_TIME_LIMIT, Tolerances, per_instance_stage, solve_in_stages, validated_time_limit
 from distributors.problem import Array, ForceProblem
-from distributors.qp import DEFAULT_TIME_LIMIT, solve_each, validated_time_limit
-
-OSQP_SETTINGS: dict[str, Any] = {
-    "eps_abs": 1e-10,
-    "eps_rel": 1e-10,
-    "eps_prim_inf": 1e-12,
-    "eps_dual_inf": 1e-12,
-    "polishing": True,
-    "max_iter": 200_000,
-    "verbose": False,
-}
 
 
 def _constraint_matrix(gamma: Array) -> sparse.csc_matrix:
@@ -67,7 +58,13 @@ class SmoothQuadraticProgram(Distributor):
     """
 
     capabilities = Capabilities(
-        honours_limits=True, needs_ordered_batch=True, closed_form=False, equilibrium_rtol=1e-8, limit_atol=1e-8
+        honours_limits=True,
+        needs_ordered_batch=True,
+        closed_form=False,
+        equilibrium_rtol=1e-8,
+        limit_atol=1e-8,
+        cost="per-instance",
+        family="trajectory",
     )
 
     def __init__(
@@ -99,7 +96,7 @@ class SmoothQuadraticProgram(Distributor):
             linear = np.zeros(n_actuators) if previous is None else -2.0 * self.smoothing * previous
             if state["solver"] is None:
                 solver = osqp.OSQP()
-                settings = dict(OSQP_SETTINGS, time_limit=self.time_limit or 0.0)
+                settings = dict(backend("osqp").settings, verbose=False, time_limit=self.time_limit or 0.0)
                 solver.setup(hessian, linear, _constraint_matrix(gamma), low, high, **settings)
                 state["solver"] = solver
             else:
@@ -113,11 +110,6 @@ class SmoothQuadraticProgram(Distributor):
                 state["solver"] = None
             return (np.array(result.x) if solved else None), str(result.info.status), {"iterations": result.info.iter}
 
-        return solve_each(
-            problem,
-            solve_instance,
-            equilibrium_rtol=self.capabilities.equilibrium_rtol,
-            limit_atol=self.capabilities.limit_atol,
-            normalise="batch",
-            time_limit=self.time_limit,
-        )
+        stage = per_instance_stage(solve_instance, time_limit=self.time_limit, scaling="batch")
+        tolerances = Tolerances(self.capabilities.equilibrium_rtol, self.capabilities.limit_atol)
+        return solve_in_stages(problem, [stage], tolerances)[0]

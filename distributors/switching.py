@@ -54,7 +54,7 @@ class Switching(Distributor):
         Rank threshold of Γ (see :class:`Distributor`).
     """
 
-    capabilities = Capabilities(paper_equation="9, 10 (switching scheme of section IV)")
+    capabilities = Capabilities(paper_equation="9, 10 (switching scheme of section IV)", family="single set")
 
     def __init__(self, criterion: Literal["mu", "r"] = "mu", *, kernel: str = "auto", rcond: float | None = None) -> None:
         if criterion not in ("mu", "r"):
@@ -94,7 +94,7 @@ class MasterSlave(Distributor):
         Rank threshold of Γ (see :class:`Distributor`).
     """
 
-    capabilities = Capabilities(paper_equation="9 (master-slave, Figs. 3(b), 3(c))")
+    capabilities = Capabilities(paper_equation="9 (master-slave, Figs. 3(b), 3(c))", family="single set")
 
     def __init__(
         self,

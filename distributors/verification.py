@@ -1,8 +1,14 @@
-"""Independent checks of solver answers, from the problem data alone.
+"""The one place where an answer is judged, from the problem data alone.
 
 A backend's own claim ("solved") is never taken on trust: every QP and LP
-answer is re-checked here for equilibrium (eq. 7) and limits, and whether a
-problem with limits is feasible at all is decided by a separate LP.
+answer is re-checked here for equilibrium (eq. 7) and limits
+(:func:`check_answers`), QP answers for optimality (:func:`qp_optimality_batch`,
+the KKT conditions), and whether a problem with limits is feasible at all is
+decided by Farkas certificates (:func:`infeasibility_certificate`,
+:func:`planar_infeasibility`) or a separate LP (:class:`FeasibilityLP`).
+Solvers see their data at unit scale: :func:`unit_scales` gives the exact
+power-of-two factors (:mod:`distributors.kernels.box_qp` holds the compiled twin
+of the equilibrium, limit and KKT checks).
 """
 
 from __future__ import annotations
@@ -98,6 +104,31 @@ def powers_of_two(values: Array) -> Array:
         return np.where(usable, 2.0 ** np.round(np.log2(np.where(usable, values, 1.0))), 1.0)
 
 
+SCALINGS = ("instance", "batch", "none")
+"""How :func:`unit_scales` brings data to unit scale: each instance its own factors, one pair for the batch, none."""
+
+
+def unit_scales(gamma: Array, wrench: Array, mode: str = "instance") -> tuple[Array, Array]:
+    """Per instance, powers of two (a, b) near max|Γ| and max|w|: τ of (Γ/a, w/b, limits·a/b) times b/a is τ of (Γ, w).
+
+    Eq. (7) is homogeneous, Γᵀτ = w ⇔ (Γ/a)ᵀ(aτ/b) = w/b, and the QP and LP
+    objectives scale with τ, so the minimiser is the same; powers of two make
+    the scaling exact in floating point. ``mode`` is 'instance' (each instance
+    its own a, b), 'batch' (one a, b for the whole batch, for solvers that
+    couple instances) or 'none' (ones).
+    """
+    size = gamma.shape[0]
+    if mode == "none":
+        return np.ones(size), np.ones(size)
+    if mode == "batch":
+        gamma_scale = power_of_two(float(np.abs(gamma).max(initial=0.0)))
+        wrench_scale = power_of_two(float(np.abs(wrench).max(initial=0.0)))
+        return np.full(size, gamma_scale), np.full(size, wrench_scale)
+    if mode == "instance":
+        return powers_of_two(row_max(np.abs(gamma), initial=0.0)), powers_of_two(row_max(np.abs(wrench), initial=0.0))
+    raise ValueError(f"scaling must be one of {', '.join(map(repr, SCALINGS))}; got {mode!r}")
+
+
 def new_highs() -> Any:
     """A silent ``highspy.Highs``; its one-time banner goes to /dev/null instead of stdout."""
     import highspy
@@ -176,8 +207,7 @@ class FeasibilityLP:
             self._highs.addRow(0.0, 0.0, n_actuators, columns, np.ones(n_actuators))
 
     def __call__(self, gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> bool | None:
-        gamma_scale = power_of_two(float(np.abs(gamma).max(initial=0.0)))
-        wrench_scale = power_of_two(float(np.abs(wrench).max(initial=0.0)))
+        gamma_scale, wrench_scale = (float(scale[0]) for scale in unit_scales(gamma[None], wrench[None], "batch"))
         torque_scale = wrench_scale / gamma_scale
         highs, infinity = self._highs, self._infinity
         for column in range(self.task_dim):

@@ -93,7 +93,7 @@ class WeightedAverage(Distributor):
     ``info['primary_sets']`` the set labels, e.g. '1,3'.
     """
 
-    capabilities = Capabilities(paper_equation="14")
+    capabilities = Capabilities(paper_equation="14", family="weighted average")
 
     def __init__(
         self,
@@ -216,7 +216,7 @@ class AdjugateAverage(Distributor):
     Eq. (15) as printed omits sign(det Γ_S); see :class:`PrintedEquation15`.
     """
 
-    capabilities = Capabilities(paper_equation="15 (with the sign of det Γ_S)")
+    capabilities = Capabilities(paper_equation="15 (with the sign of det Γ_S)", family="weighted average")
 
     keep_sign = True
 
@@ -267,7 +267,7 @@ class PrintedEquation15(AdjugateAverage):
        all signs agree (unless every Γ_S is symmetric).
     """
 
-    capabilities = Capabilities(balances_wrench=False, paper_equation="15 (as printed)")
+    capabilities = Capabilities(balances_wrench=False, paper_equation="15 (as printed)", family="weighted average")
 
     keep_sign = False
 

@@ -123,7 +123,7 @@ def test_batched_qp_compiled_equals_the_numpy_reference(shape, weights, rng):
     # the same steps up to round-off: (almost everywhere) the instances each settles and its number of Newton steps
     assert (compiled.info["batched"] == generic.info["batched"]).mean() > 0.99
     assert compiled.info["batched"].mean() > 0.7
-    assert (compiled.info["iterations"] == generic.info["iterations"]).mean() > 0.95
+    assert (compiled.solver.iterations == generic.solver.iterations).mean() > 0.95
 
 
 def _numpy_verdicts(gamma, wrench, lower, upper, torques, weights):

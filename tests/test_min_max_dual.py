@@ -22,7 +22,7 @@ def test_dual_path_agrees_with_fresh_highs(n_actuators, rng):
     gamma, wrench = rng.normal(size=(400, n_actuators, 2)), rng.normal(size=(400, 2))
     fast = distributors.get("min-max").distribute(gamma, wrench)
     reference = fresh_highs(gamma, wrench)
-    used = fast.info["solver_status"] == DUAL
+    used = fast.solver.solver_status == DUAL
     assert used.mean() > 0.99  # the path is taken, not just its fallback
     assert (fast.status == Status.OK).all() and (reference.status == Status.OK).all()
     np.testing.assert_allclose(fast.info["peak"], reference.info["peak"], rtol=1e-9)
@@ -33,13 +33,13 @@ def test_dual_path_agrees_with_fresh_highs(n_actuators, rng):
 def test_hand_solution_three_actuators():
     # τ = u12 + α(1, 1, −1); max(|1 + α|, |2 + α|, |α|) is least at α = −1: τ = (0, 1, 1), peak 1, and unique
     result = distributors.get("min-max").distribute(np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]), np.array([1.0, 2.0]))
-    assert result.info["solver_status"] == DUAL
+    assert result.solver.solver_status == DUAL
     np.testing.assert_allclose(result.torques, [0.0, 1.0, 1.0], atol=1e-15)
 
 
 def test_zero_wrench_needs_no_torque():
     result = distributors.get("min-max").distribute(np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]), np.zeros(2))
-    assert result.status == Status.OK and result.info["solver_status"] == DUAL
+    assert result.status == Status.OK and result.solver.solver_status == DUAL
     np.testing.assert_array_equal(result.torques, np.zeros(3))
 
 
@@ -47,7 +47,7 @@ def test_a_tie_at_the_median_goes_to_highs():
     # two opposed pairs: τ1 − τ2 = 1, τ3 − τ4 = 1, peak ½ on a face of minimisers; the dual has ties
     gamma = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
     result = distributors.get("min-max").distribute(gamma, np.array([1.0, 1.0]))
-    assert result.status == Status.OK and result.info["solver_status"] != DUAL
+    assert result.status == Status.OK and result.solver.solver_status != DUAL
     assert result.info["peak"] == pytest.approx(0.5, abs=1e-12)
 
 
@@ -76,7 +76,7 @@ def test_limits_path_agrees_with_fresh_highs(kind, n_actuators, rng):
     assert ok.sum() > 30
     np.testing.assert_allclose(fast.info["peak"][ok], reference.info["peak"][ok], rtol=1e-9)
     assert (fast.limit_violation[ok] <= 1e-9 * np.nanmax(np.abs(np.r_[lower[np.isfinite(lower)], upper[np.isfinite(upper)]]))).all()
-    assert (fast.info["solver_status"][ok] == DUAL).mean() > 0.8  # the path is taken
+    assert (fast.solver.solver_status[ok] == DUAL).mean() > 0.8  # the path is taken
 
 
 def test_hand_solutions_with_limits():
@@ -84,7 +84,7 @@ def test_hand_solutions_with_limits():
     # max(|1 + α|, |2 + α|, |α|) = 2 + α is least at α = −0.5: τ = (0.5, 1.5, 0.5), peak 1.5
     gamma, wrench = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]), np.array([1.0, 2.0])
     result = distributors.get("min-max").distribute(gamma, wrench, [-5.0, -5.0, -5.0], [5.0, 5.0, 0.5])
-    assert result.info["solver_status"] == DUAL
+    assert result.solver.solver_status == DUAL
     np.testing.assert_allclose(result.torques, [0.5, 1.5, 0.5], atol=1e-14)
     # |τ| ≤ 0.9 asks α ∈ [−1.9, −0.1] ∩ [−2.9, −1.1] ∩ [−0.9, 0.9] = ∅
     assert distributors.get("min-max").distribute(gamma, wrench, -0.9, 0.9).status == Status.INFEASIBLE
@@ -99,7 +99,7 @@ def test_a_mixed_batch_is_merged_in_place(rng):
     gamma[9] = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]  # a tie: HiGHS
     result = distributors.get("min-max").distribute(gamma, wrench, -upper, upper)
     assert result.status[5] == Status.INVALID and result.status[7] == Status.SINGULAR
-    assert result.info["solver_status"][9] != DUAL
+    assert result.solver.solver_status[9] != DUAL
     for k in range(60):
         one = fresh_highs(gamma[k], wrench[k], -upper[k], upper[k])
         assert result.status[k] == one.status, k
@@ -124,7 +124,7 @@ def test_an_answer_that_misses_its_bound_is_not_accepted(monkeypatch, rng):
     reference = fresh_highs(gamma, wrench)
     np.testing.assert_allclose(result.info["peak"], reference.info["peak"], rtol=1e-9)
     # minimum norm and minimum peak coincide only by accident: almost all went to HiGHS
-    assert (result.info["solver_status"] == DUAL).mean() < 0.1
+    assert (result.solver.solver_status == DUAL).mean() < 0.1
 
 
 @pytest.mark.parametrize("gamma_scale, wrench_scale", [(1e-6, 1e6), (1e5, 1e-7), (1.0, 1e-300)])

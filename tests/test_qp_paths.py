@@ -25,7 +25,7 @@ def test_daqp_direct_equals_daqp_through_qpsolvers(rng):
     np.testing.assert_array_equal(direct.status, wrapped.status)
     assert {Status.OK, Status.INFEASIBLE} <= set(direct.status.tolist())
     np.testing.assert_allclose(direct.torques, wrapped.torques, rtol=0, atol=1e-12)
-    failed = direct.info["solver_status"][direct.status == Status.INFEASIBLE]
+    failed = direct.solver.solver_status[direct.status == Status.INFEASIBLE]
     assert all(text.startswith("not solved (daqp exit flag") for text in failed)
 
 
@@ -46,8 +46,8 @@ def test_closed_form_without_limits_equals_the_solver(weights, rng):
     np.testing.assert_allclose(closed.torques, solver.torques, rtol=0, atol=1e-12)
     none = np.isneginf(lower).all(axis=1) & np.isposinf(upper).all(axis=1)
     assert none.sum() >= 80
-    assert (closed.info["solver_status"][none] == "closed form (no limits)").all()
-    assert not (closed.info["solver_status"][~none] == "closed form (no limits)").any()
+    assert (closed.solver.solver_status[none] == "closed form (no limits)").all()
+    assert not (closed.solver.solver_status[~none] == "closed form (no limits)").any()
     # the closed form is the KKT point: W τ = Γ λ for some λ, i.e. W τ lies in the range of Γ
     diagonal = np.ones(4) if weights is None else np.array(weights)
     scaled = closed.torques[none] * diagonal
@@ -90,5 +90,5 @@ def test_a_gram_matrix_singular_in_floating_point_goes_to_the_solver():
     closed = distributors.get("qp", rcond=1e-30).distribute(gamma, wrench)
     solver = distributors.get("qp-quadprog", rcond=1e-30).distribute(gamma, wrench)
     np.testing.assert_array_equal(closed.status, solver.status)
-    assert closed.info["solver_status"][1] == "closed form (no limits)"
-    assert closed.info["solver_status"][0] != "closed form (no limits)"
+    assert closed.solver.solver_status[1] == "closed form (no limits)"
+    assert closed.solver.solver_status[0] != "closed form (no limits)"

@@ -11,7 +11,7 @@ import pytest
 import distributors
 from benchmarks.claims import CLAIMS
 from benchmarks.mechanisms import DualArm2R
-from benchmarks.results_io import OutputError, create_run_folder
+from benchmarks.run_folders import OutputError, create_run_folder
 from benchmarks.runner import CROSSING_COLUMNS, SUMMARY_COLUMNS, run
 from distributors.primary_sets import primary_sets
 from tests.conftest import SMALL_RUN_DISTRIBUTORS, small_cases

@@ -12,7 +12,7 @@ from conftest import well_conditioned
 import distributors
 from distributors import Status
 from distributors.problem import prepare_problem
-from distributors.qp import solve_each
+from distributors.pipeline import Tolerances, per_instance_stage, solve_in_stages
 from distributors.verification import qp_optimality
 
 
@@ -30,7 +30,7 @@ def test_a_hanging_solver_is_stopped_and_recorded_as_timeout(rng, monkeypatch):
     result = distributors.get("qp-quadprog", direct=False, time_limit=0.3).distribute(gamma, wrench)
     np.testing.assert_array_equal(result.status, [Status.OK, Status.FAILED, Status.OK, Status.OK])
     assert result.messages[1].startswith("timeout")
-    assert not result.info["claimed_solved"][1]
+    assert not result.solver.claimed_solved[1]
 
 
 def test_a_slow_answer_past_the_limit_is_a_timeout_even_if_it_is_right():
@@ -42,9 +42,11 @@ def test_a_slow_answer_past_the_limit_is_a_timeout_even_if_it_is_right():
             pass
         return np.array([0.5, 0.5]) * wrench[0] / gamma[0, 0], "solved", {}
 
-    output = solve_each(problem, slow_but_right, equilibrium_rtol=1e-9, limit_atol=1e-9, time_limit=0.01, normalise="none")
+    tolerances = Tolerances(equilibrium_rtol=1e-9, limit_atol=1e-9)
+    strict = per_instance_stage(slow_but_right, time_limit=0.01, scaling="none")
+    output, _ = solve_in_stages(problem, [strict], tolerances)
     assert output.status[0] == Status.FAILED and output.messages[0].startswith("timeout")
-    relaxed = solve_each(problem, slow_but_right, equilibrium_rtol=1e-9, limit_atol=1e-9, time_limit=None, normalise="none")
+    relaxed, _ = solve_in_stages(problem, [per_instance_stage(slow_but_right, time_limit=None, scaling="none")], tolerances)
     assert relaxed.status[0] == Status.OK
     np.testing.assert_allclose(relaxed.torques[0], [1.0, 1.0])
 
@@ -67,7 +69,7 @@ def test_a_balanced_but_not_optimal_answer_fails_the_kkt_check(rng, monkeypatch)
     result = distributors.get("qp-quadprog", direct=False).distribute(gamma, wrench)
     assert np.all(result.status == Status.FAILED)
     assert all("not optimal" in message for message in result.messages)
-    assert result.info["claimed_solved"].all()
+    assert result.solver.claimed_solved.all()
 
 
 def test_kkt_check_by_hand():
@@ -135,6 +137,6 @@ def test_batched_qp_equals_quadprog(limits, rng):
     np.testing.assert_array_equal(batched.status, exact.status)
     np.testing.assert_allclose(batched.torques[exact.ok], exact.torques[exact.ok], rtol=1e-9, atol=1e-11)
     if limits == "none":
-        assert batched.info["batched"].all() and (batched.info["iterations"] <= 1).all()  # one solve, at most one polish
+        assert batched.info["batched"].all() and (batched.solver.iterations <= 1).all()  # one solve, at most one polish
     else:
         assert batched.info["batched"][exact.ok].mean() > 0.9  # the dual method settles nearly every feasible instance

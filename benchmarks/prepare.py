@@ -1,0 +1,162 @@
+"""A case made ready to run: Γ at every point, the singularity analysis, the crossings, and the case's files.
+
+What depends only on the case (not on any distributor) is computed once
+here and written once per run: ``cases/<case>.json`` (what the report needs
+to draw it) and ``analysis/<case>.csv.gz`` (per point, the singularity
+indices of every primary set and chain, and the basic solutions u_S).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from benchmarks.cases import Case
+from benchmarks.mechanisms import Kinematics, SingularityAnalysis, analyse_singularities, crossings
+from benchmarks.mechanisms.singularities import Crossing
+from distributors.primary_sets import basic_solutions, primary_sets
+from distributors.problem import Array
+from run_format import RunPaths, write_csv, write_json
+
+SKETCH_POSITIONS = (0.0, 0.25, 0.5, 0.75, 1.0)
+"""Where along a path the report draws the mechanism (nearest solvable point)."""
+
+
+@dataclass
+class PreparedCase:
+    """A case with its kinematics, singularity analysis and path crossings, computed once."""
+
+    case: Case
+    kinematics: Kinematics
+    analysis: SingularityAnalysis
+    crossings: list[Crossing]
+
+    @property
+    def crossing_s(self) -> Array:
+        """The path parameter s of every crossing (empty for grids)."""
+        if self.case.layout != "path" or self.case.parameter is None:
+            return np.zeros(0)
+        positions = np.array([crossing.position for crossing in self.crossings])
+        return np.interp(positions, np.arange(self.case.count), self.case.parameter) if positions.size else positions
+
+
+def prepare_case(case: Case) -> PreparedCase:
+    """Γ, the singularity analysis and (for paths) the singularity crossings of ``case``."""
+    kinematics = case.mechanism.gamma(case.points, ordered=case.follow_branch)
+    analysis = analyse_singularities(case.mechanism, kinematics)
+    found = crossings(case.mechanism, analysis) if case.layout == "path" else []
+    return PreparedCase(case, kinematics, analysis, found)
+
+
+def set_tag(label: str) -> str:
+    """A primary set's label as used in column and file names: '1,3' → '1-3'."""
+    return label.replace(",", "-")
+
+
+def coordinate_frame(case: Case) -> dict[str, Array]:
+    """The per-point columns that locate a point: ``point``, ``s`` and the task coordinates."""
+    columns: dict[str, Array] = {"point": np.arange(case.count)}
+    columns["s"] = case.parameter if case.parameter is not None else np.full(case.count, np.nan)
+    for index, name in enumerate(case.mechanism.coordinate_names):
+        columns[name] = case.points[:, index]
+    return columns
+
+
+def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
+    """Per point: the singularity indices of every primary set and chain, and the basic solutions u_S.
+
+    u_S (eq. 9) is given for the case's first load, as columns
+    ``u_<set>_tau<i>`` with i the actuator (the paper's u_ij,1 and u_ij,2).
+    """
+    case, analysis = prepared.case, prepared.analysis
+    columns: dict[str, Any] = {"case": case.name, **coordinate_frame(case)}
+    columns["kind"] = analysis.kind
+    columns["nearest_static"] = analysis.nearest_static
+    labels = np.array([set_tag(label) for label in analysis.set_labels] + [""])
+    columns["nearest_static_set"] = labels[analysis.nearest_static_set]
+    columns["nearest_kinematic"] = analysis.nearest_kinematic
+    columns["nearest_kinematic_chain"] = np.where(analysis.nearest_kinematic_chain >= 0, analysis.nearest_kinematic_chain + 1, 0)
+    for index, label in enumerate(analysis.set_labels):
+        tag = set_tag(label)
+        columns[f"det_{tag}"] = analysis.det[:, index]
+        columns[f"cleared_det_{tag}"] = analysis.cleared_det[:, index]
+        columns[f"mu_{tag}"] = analysis.mu[:, index]
+        columns[f"rcond_{tag}"] = analysis.rcond[:, index]
+        columns[f"static_distance_{tag}"] = analysis.static_distance[:, index]
+    for chain in range(analysis.chain_rcond.shape[1]):
+        columns[f"chain_det_{chain + 1}"] = analysis.chain_det[:, chain]
+        columns[f"chain_rcond_{chain + 1}"] = analysis.chain_rcond[:, chain]
+    gamma = prepared.kinematics.gamma
+    n_actuators, task_dim = gamma.shape[-2:]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        solutions = basic_solutions(np.nan_to_num(gamma), case.loads[0])
+    solutions[~prepared.kinematics.valid] = np.nan
+    for index, members in enumerate(primary_sets(n_actuators, task_dim)):
+        tag = set_tag(analysis.set_labels[index])
+        for actuator in members:
+            columns[f"u_{tag}_tau{actuator + 1}"] = solutions[:, index, actuator]
+    return pd.DataFrame(columns)
+
+
+def case_metadata(prepared: PreparedCase) -> dict[str, Any]:
+    """What the report needs to describe and draw a case (written to ``cases/<case>.json``)."""
+    case, kinematics = prepared.case, prepared.kinematics
+    mechanism = case.mechanism
+    sketches = []
+    if case.layout == "path":
+        solvable = np.flatnonzero(kinematics.valid)
+        for position in SKETCH_POSITIONS:
+            if solvable.size:
+                index = int(solvable[np.argmin(np.abs(solvable - position * (case.count - 1)))])
+                lines = mechanism.sketch(case.points[index], kinematics, index)
+                sketches.append({"point": index, "lines": [line.tolist() for line in lines]})
+    else:
+        centre = np.flatnonzero(kinematics.valid)
+        if centre.size:
+            index = int(centre[centre.size // 2])
+            sketches.append(
+                {"point": index, "lines": [line.tolist() for line in mechanism.sketch(case.points[index], kinematics, index)]}
+            )
+    return {
+        "name": case.name,
+        "description": case.description,
+        "mechanism": mechanism.describe(),
+        "layout": case.layout,
+        "figure": case.figure,
+        "points": case.count,
+        "coordinates": list(mechanism.coordinate_names),
+        "actuators": mechanism.actuator_labels,
+        "n_actuators": mechanism.n_actuators,
+        "task_dim": mechanism.task_dim,
+        "loads": case.loads.tolist(),
+        "load_labels": list(case.load_labels),
+        "lower": None if case.lower is None else case.lower.tolist(),
+        "upper": None if case.upper is None else case.upper.tolist(),
+        "primary_sets": [set_tag(label) for label in prepared.analysis.set_labels],
+        "singularity_names": {
+            set_tag(label): name for label, name in zip(prepared.analysis.set_labels, prepared.analysis.case_labels)
+        },
+        "grid_axes": None if case.grid_axes is None else [axis.tolist() for axis in case.grid_axes],
+        "crossings": [
+            {
+                "s": float(s),
+                "position": crossing.position,
+                "set": set_tag(crossing.set_label),
+                "case": crossing.case,
+                "kind": crossing.kind,
+            }
+            for crossing, s in zip(prepared.crossings, prepared.crossing_s)
+        ],
+        "sketches": sketches,
+        "skip": dict(case.skip),
+    }
+
+
+def write_case_files(paths: RunPaths, prepared_cases: list[PreparedCase]) -> None:
+    """``cases/<case>.json`` and ``analysis/<case>.csv.gz`` of every case."""
+    for prepared in prepared_cases:
+        write_json(case_metadata(prepared), paths.case_metadata(prepared.case.name))
+        write_csv(analysis_frame(prepared), paths.analysis(prepared.case.name))

@@ -1,0 +1,94 @@
+"""QP backends: one module each, each declaring a :class:`Backend` record.
+
+A record says what the suite needs to know of a backend: its settings for
+accurate answers, the tolerance its answers are held to, the name of its own
+time-limit setting, how to install it, whether it has a direct path (a call
+of the backend itself rather than through qpsolvers), and whether it is
+registered as a distributor ``qp-<name>``. Adding a qpsolvers backend is one
+module here plus its name in :data:`MODULES`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from distributors.errors import SolverNotAvailableError
+from distributors.pipeline import InstanceAnswer
+from distributors.problem import Array, ForceProblem
+
+DirectPath = Callable[[Array], Callable[[ForceProblem], Callable[[int], InstanceAnswer]]]
+"""``direct(weights)`` → ``prepare(problem)`` → ``solve(k)``: a backend called itself, on a unit-scale batch."""
+
+
+@dataclass(frozen=True)
+class Backend:
+    """What the suite knows of one QP backend.
+
+    Attributes
+    ----------
+    name : str
+        The backend's name in ``qpsolvers.available_solvers`` (and the module's name).
+    install_hint : str
+        The command that installs it.
+    settings : dict
+        Keyword settings for qpsolvers, chosen for accurate answers.
+    rtol : float
+        The relative equilibrium tolerance its answers are held to.
+    time_limit_key : str or None
+        The name of its own time-limit setting, if it has one (it then stops even inside C code).
+    direct : callable or None
+        A path that calls the backend itself (see :data:`DirectPath`).
+    registered : bool
+        Registered as the distributor ``qp-<name>``.
+    cost : {'per-instance', 'slow'}
+        ``per-instance`` for a fast dense call (tens of µs), ``slow`` for a
+        generic path (0.2–1 ms per instance) that large cases leave out.
+    cvxpy_settings : dict
+        The same settings in cvxpy's spelling, for ``qp-cvxpy`` with this solver.
+    """
+
+    name: str
+    install_hint: str
+    settings: dict[str, Any] = field(default_factory=dict)
+    rtol: float = 1e-9
+    time_limit_key: str | None = None
+    direct: DirectPath | None = None
+    registered: bool = False
+    cost: str = "slow"
+    cvxpy_settings: dict[str, Any] = field(default_factory=dict)
+
+
+MODULES = ("quadprog", "daqp", "osqp", "clarabel", "proxqp", "piqp", "scs", "highs", "ecos", "cvxopt", "gurobi", "mosek")
+"""The backend modules, in the order their distributors are registered."""
+
+BACKENDS: dict[str, Backend] = {}
+for _module in MODULES:
+    _record: Backend = importlib.import_module(f"distributors.backends.{_module}").BACKEND
+    BACKENDS[_record.name] = _record
+
+
+def backend(name: str) -> Backend:
+    """The record of ``name`` (a generic record, held to 1e-9, for a qpsolvers backend without a module)."""
+    return BACKENDS.get(name) or Backend(name=name, install_hint=f"pip install 'qpsolvers[{name}]'")
+
+
+def require_qpsolvers_backend(name: str) -> Backend:
+    """The record of ``name``, or :class:`SolverNotAvailableError` (listing the installed ones) unless qpsolvers has it."""
+    import qpsolvers
+
+    record = backend(name)
+    if name in qpsolvers.available_solvers:
+        return record
+    raise SolverNotAvailableError(
+        f"QP solver {name!r} is not installed. Installed backends: "
+        f"{', '.join(sorted(qpsolvers.available_solvers))}. To install it: {record.install_hint}"
+    )
+
+
+def install_hint(name: str, default: str) -> str:
+    """How to install the backend ``name`` (case-insensitive), or ``default`` when no module knows it."""
+    record = BACKENDS.get(name.lower())
+    return record.install_hint if record is not None else default

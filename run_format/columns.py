@@ -1,0 +1,317 @@
+"""Every column of every table a run writes: name, dtype, how loads combine, which direction is better, heading.
+
+A :class:`Schema` is an ordered tuple of :class:`Column` records. The writers
+(``benchmarks``) build their tables in schema order, the report takes its
+headings, aggregations and "best" directions from the same records, and the
+README's column tables are generated from them (:func:`markdown_table`; a
+test checks that the README agrees).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+from dataclasses import asdict, dataclass, field
+from typing import Any, Literal
+
+DType = Literal["text", "int", "float", "bool"]
+Aggregation = Literal["sum", "max", "mean"]
+Better = Literal["lower", "higher"]
+
+STATUSES = ("OK", "SINGULAR", "INFEASIBLE", "INVALID", "FAILED")
+"""The per-instance statuses, in the order of their codes (``distributors.Status``)."""
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of a run's table.
+
+    Attributes
+    ----------
+    name : str
+        The column's name in the CSV file.
+    dtype : {'text', 'int', 'float', 'bool'}
+        What its values are; text columns read back as '' where empty.
+    description : str
+        One line for the README.
+    heading : str
+        The report's heading ('' for the name itself).
+    aggregation : {'sum', 'max', 'mean'} or None
+        How a case's rows combine over its loads in the report's tables
+        (None: the column is not in those tables).
+    better : {'lower', 'higher'} or None
+        Which direction the report marks as best (None: no mark).
+    """
+
+    name: str
+    dtype: DType
+    description: str
+    heading: str = ""
+    aggregation: Aggregation | None = None
+    better: Better | None = None
+
+    @property
+    def title(self) -> str:
+        """The heading, or the name where there is none."""
+        return self.heading or self.name
+
+    def to_dict(self) -> dict[str, Any]:
+        """The record as JSON-ready data."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Schema:
+    """An ordered set of columns, looked up by name."""
+
+    columns: tuple[Column, ...]
+    _index: dict[str, Column] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        names = [column.name for column in self.columns]
+        repeated = sorted({name for name in names if names.count(name) > 1})
+        if repeated:
+            raise ValueError(f"a schema names each column once; repeated: {repeated}")
+        object.__setattr__(self, "_index", {column.name: column for column in self.columns})
+
+    def __iter__(self) -> Iterator[Column]:
+        return iter(self.columns)
+
+    def __len__(self) -> int:
+        return len(self.columns)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._index
+
+    def __getitem__(self, name: str) -> Column:
+        return self._index[name]
+
+    @property
+    def names(self) -> list[str]:
+        """The column names, in order."""
+        return [column.name for column in self.columns]
+
+    @property
+    def text_columns(self) -> tuple[str, ...]:
+        """The names of the text columns."""
+        return tuple(column.name for column in self.columns if column.dtype == "text")
+
+    def extended(self, extra: Iterable[Column]) -> Schema:
+        """This schema with ``extra`` columns appended (a ValueError if a name is taken)."""
+        return Schema(self.columns + tuple(extra))
+
+    def to_list(self) -> list[dict[str, Any]]:
+        """The columns as JSON-ready records (what ``summary_columns.json`` holds)."""
+        return [column.to_dict() for column in self.columns]
+
+    @classmethod
+    def from_list(cls, records: Iterable[dict[str, Any]]) -> Schema:
+        """The schema of :meth:`to_list` records."""
+        return cls(tuple(Column(**record) for record in records))
+
+
+def _text(name: str, description: str, heading: str = "") -> Column:
+    return Column(name, "text", description, heading)
+
+
+def _lower(name: str, dtype: DType, description: str, heading: str, aggregation: Aggregation) -> Column:
+    return Column(name, dtype, description, heading, aggregation, "lower")
+
+
+SUMMARY = Schema(
+    (
+        _text("case", "the case"),
+        _text("distributor", "the registered name of the distributor", "distributor"),
+        Column("load", "int", "index of the load in the case"),
+        _text("load_label", "the load, e.g. w=(1, 2)"),
+        _text("layout", "path or grid"),
+        Column("points", "int", "points of the case"),
+        _text("run_status", "ran / failed (the distributor could not be built or raised) / skipped", "run"),
+        _text("message", "why the pair failed or was skipped ('' when it ran)"),
+        Column("OK", "int", "instances with status OK", "OK", "sum", "higher"),
+        Column("SINGULAR", "int", "instances with rank Γ < d or a singular primary set", "singular", "sum"),
+        Column("INFEASIBLE", "int", "instances whose limits cannot balance the load (proven)", "infeasible", "sum"),
+        Column("INVALID", "int", "instances with a non-finite number in Γ, w or the limits", "invalid", "sum"),
+        _lower("FAILED", "int", "instances where a solver failed or an answer failed the re-check", "failed", "sum"),
+        Column("timeouts", "int", "FAILED instances stopped by the per-instance time limit", "timeouts", "sum"),
+        Column("claimed_solved", "float", "solver-backed methods: instances the backend returned as solved (empty for closed forms)"),
+        Column("correct_when_claimed", "float", "the share of those that passed the re-check (empty for closed forms)"),
+        _lower("peak_torque", "float", "max over points of ‖τ‖∞", "peak |τ|", "max"),
+        _lower("rms_torque", "float", "root mean square of all τᵢ", "RMS τ", "mean"),
+        _lower("mean_norm2", "float", "mean of ‖τ‖₂", "mean ‖τ‖₂", "mean"),
+        _lower("max_norm2", "float", "max of ‖τ‖₂", "max ‖τ‖₂", "max"),
+        _lower("max_residual", "float", "largest equilibrium residual ‖Γᵀτ − w‖∞", "max residual", "max"),
+        _lower(
+            "max_relative_residual",
+            "float",
+            "largest relative residual, over ‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼτᵢ|",
+            "max rel. residual",
+            "max",
+        ),
+        _lower(
+            "limit_violations",
+            "int",
+            "points outside the limits by more than 1e-9·max(1, \\|limit\\|)",
+            "limit violations",
+            "sum",
+        ),
+        _lower("max_limit_violation", "float", "the largest limit violation", "max violation", "max"),
+        _lower(
+            "total_variation",
+            "float",
+            "paths: Σ‖τ_{k+1} − τ_k‖₁ between consecutive solved points (an unsolved point is bridged)",
+            "total variation",
+            "sum",
+        ),
+        _lower("max_jump", "float", "paths: largest ‖τ_{k+1} − τ_k‖∞", "max jump", "max"),
+        Column("max_jump_s", "float", "paths: the s midway through that step"),
+        _lower(
+            "roughness",
+            "float",
+            "paths: RMS of ‖Δ²τ‖₂/h² over consecutive solved triples, an estimate of ‖d²τ/ds²‖",
+            "roughness",
+            "max",
+        ),
+        _lower(
+            "discontinuities",
+            "int",
+            "paths: steps more than 10× the median of the 4 steps on each side and above 1e-6·peak",
+            "jumps",
+            "sum",
+        ),
+        _lower("band_peak", "float", "paths: peak \\|τ\\| within ±0.02 in s of any singularity crossing", "peak near crossings", "max"),
+        _lower("away_peak", "float", "paths: peak \\|τ\\| away from every crossing", "peak away", "max"),
+        Column(
+            "static_growth_slope",
+            "float",
+            "slope of log ‖τ‖∞ against log distance over the points nearer than 0.1 to a static singularity: "
+            "−1 is a 1/distance blow-up, 0 bounded",
+            "slope (static)",
+            "mean",
+        ),
+        Column(
+            "kinematic_growth_slope",
+            "float",
+            "the same near a kinematic singularity: > 0 is a singularity exploited",
+            "slope (kinematic)",
+            "mean",
+        ),
+        _lower(
+            "gap_peak_worst",
+            "float",
+            "‖τ‖∞ over the peak of the run's lower bound on peak torque (`min-max`), worst over points",
+            "peak / min-max (worst)",
+            "max",
+        ),
+        _lower("gap_peak_median", "float", "the same, median over points", "peak / min-max (median)", "mean"),
+        _lower(
+            "gap_norm_worst",
+            "float",
+            "‖τ‖₂ over the run's lower bound on ‖τ‖₂ (`min-norm`), worst over points",
+            "‖τ‖₂ / min-norm (worst)",
+            "max",
+        ),
+        Column("seconds", "float", "wall time of the distribute call"),
+        _lower("us_per_instance", "float", "wall time per instance, µs", "µs / instance", "mean"),
+    )
+)
+"""Columns of ``summary.csv``: one row per case × distributor × load; torque statistics use the OK points only."""
+
+POINTS = Schema(
+    (
+        _text("case", "the case"),
+        _text("distributor", "the distributor"),
+        Column("load", "int", "index of the load"),
+        _text("load_label", "the load"),
+        Column("point", "int", "index of the point in the case"),
+        Column("s", "float", "path parameter (empty on grids)"),
+        Column("<coordinates>", "float", "the task coordinates: x, y, and phi for a platform"),
+        Column("tau_<i>", "float", "τᵢ for actuator i = 1 … r (empty unless the status is OK)"),
+        _text("status", "OK, SINGULAR, INFEASIBLE, INVALID or FAILED"),
+        Column("residual", "float", "‖Γᵀτ − w‖∞, recomputed from the data"),
+        Column("relative_residual", "float", "residual over ‖w‖∞ + maxⱼ Σᵢ \\|Γᵢⱼτᵢ\\|"),
+        Column("limit_violation", "float", "largest amount outside the limits (0 inside)"),
+        _text("solver_claimed", "yes / no: whether the backend returned the instance as solved (empty for closed forms)"),
+        _text("message", "why there is no answer, or the solver's message"),
+    )
+)
+"""Columns of ``points/<case>/<distributor>.csv.gz``; ``<coordinates>`` and ``tau_<i>`` stand for several."""
+
+CROSSINGS = Schema(
+    (
+        _text("case", "the case (a path)"),
+        _text("distributor", "the distributor"),
+        Column("load", "int", "index of the load"),
+        _text("crossing", "the Table I letter of the singularity crossed"),
+        _text("set", "the primary set, e.g. 1-3"),
+        _text("kind", "static or kinematic"),
+        Column("s", "float", "where along the path"),
+        Column("band_half_width", "float", "half-width of the band around the crossing, in s (0.02)"),
+        Column("band_peak", "float", "peak \\|τ\\| within the band"),
+        Column("away_peak", "float", "peak \\|τ\\| outside every band"),
+    )
+)
+"""Columns of ``crossings.csv``: per path, distributor, load and singularity crossing."""
+
+PERF = Schema(
+    (
+        _text("group", "what is measured: closed form, generic (r, d), QP, LP, memory", "group"),
+        _text("method", "the distributor or direct call", "method"),
+        _text("shape", "(r, d) of the instances", "(r, d)"),
+        Column("instances", "int", "instances per timed run", "instances"),
+        Column("ns_median", "float", "median time per instance over the repeats, ns", "ns / instance (median)"),
+        Column("ns_q1", "float", "its first quartile", "q1"),
+        Column("ns_q3", "float", "its third quartile", "q3"),
+        Column("per_second", "float", "instances per second", "instances / s"),
+        _text("baseline", "the row this one is compared with", "baseline"),
+        Column("baseline_ns", "float", "the baseline's median, ns"),
+        Column("ratio", "float", "ns_median / baseline_ns", "ratio"),
+        _text("target", "the target the ratio is held to, e.g. '<= 5' or '>= 1000'", "target"),
+        _text("meets", "yes / no", "meets"),
+        Column(
+            "times_faster_than_cvxpy",
+            "float",
+            "(4, 2) rows: the per-instance time of a fresh cvxpy problem (the limits QP) over this row's",
+            "× faster than a fresh cvxpy problem",
+        ),
+        _text("note", "how it was measured", "note"),
+    )
+)
+"""Columns of ``perf.csv`` (``bench perf``)."""
+
+STUDY = Schema(
+    (
+        _text("combination", "the combination of axis values, e.g. arm-lengths-0003"),
+        _text("distributor", "the distributor"),
+        _text("<axis>", "one column per axis: its value in this combination, as JSON"),
+        Column("points", "int", "points of the combination's case"),
+        *(Column(status, "int", f"instances with status {status}, over points × loads") for status in STATUSES),
+        Column("peak_torque", "float", "max over points and loads of ‖τ‖∞", "peak |τ|"),
+        Column(
+            "worst_singularity_margin",
+            "float",
+            "the smallest scale-free distance to a static or kinematic singularity among the points with an answer",
+            "worst singularity margin",
+        ),
+        Column("infeasible_fraction", "float", "INFEASIBLE instances over all", "infeasible fraction"),
+        Column("gap_peak_worst", "float", "‖τ‖∞ over the lower bound on peak torque, worst", "peak / min-max (worst)"),
+        Column("gap_peak_median", "float", "the same, median", "peak / min-max (median)"),
+    )
+)
+"""Columns of ``study.csv`` (``bench sweep``); ``<axis>`` stands for one column per axis."""
+
+SCHEMAS = {"summary": SUMMARY, "points": POINTS, "crossings": CROSSINGS, "perf": PERF, "study": STUDY}
+"""Every schema by the name the README's generated tables use."""
+
+
+def markdown_table(schema: Schema) -> str:
+    """The README table of a schema: column, type, meaning, and (where declared) how loads combine and what is better."""
+    with_report = any(column.aggregation or column.better for column in schema)
+    header = "| column | type | meaning |" + (" over loads | better |" if with_report else "")
+    rule = "| --- | --- | --- |" + (" --- | --- |" if with_report else "")
+    lines = [header, rule]
+    for column in schema:
+        line = f"| `{column.name}` | {column.dtype} | {column.description} |"
+        if with_report:
+            line += f" {column.aggregation or ''} | {column.better or ''} |"
+        lines.append(line)
+    return "\n".join(lines)
