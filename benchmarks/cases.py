@@ -182,18 +182,6 @@ def symmetric_limits(n_actuators: int, torque_max: float) -> tuple[Array, Array]
     return np.full(n_actuators, -float(torque_max)), np.full(n_actuators, float(torque_max))
 
 
-NOT_ORDERED = "needs an ordered trajectory; the points of a grid are not one"
-
-SLOW_PER_INSTANCE = ("qp-osqp", "qp-clarabel", "qp-cvxpy")
-"""Generic per-instance solver paths (0.2–1 ms per instance here) that the built-in grids leave out."""
-
-
-def _too_slow_for(instances: int) -> dict[str, str]:
-    reason = (f"a per-instance generic solver path (0.2–1 ms per instance): {instances:,} instances would take minutes; "
-              "it runs on every path, and the same QP runs here through qp, qp-quadprog, qp-daqp and qp-batched")
-    return {name: reason for name in SLOW_PER_INSTANCE}
-
-
 def _paper_path(name: str, direction: str, *, count: int, limited: bool) -> Case:
     mechanism = DualArm2R.paper()
     if direction == "horizontal":
@@ -265,7 +253,6 @@ def _paper_workspace(name: str, *, resolution: int, ring: int | None) -> Case:
         loads=loads,
         load_labels=labels,
         grid_axes=axes,
-        skip={"smooth-qp": NOT_ORDERED, **_too_slow_for(points.shape[0] * loads.shape[0])},
     )
 
 
@@ -325,7 +312,6 @@ def cable_grid(resolution: int = 101) -> Case:
         lower=lower,
         upper=upper,
         grid_axes=axes,
-        skip={"smooth-qp": NOT_ORDERED, **_too_slow_for(points.shape[0] * loads.shape[0])},
     )
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from benchmarks import metrics
+from run_format import RunPaths
 
 PATH_1 = "paper-horizontal"
 PATH_2 = "paper-vertical"
@@ -42,7 +43,7 @@ class RunFiles:
 
     def points(self, case: str, distributor: str, load: int = 0) -> pd.DataFrame:
         """The per-point rows of one distributor on one case and load (MissingData if not in the run)."""
-        path = self.folder / "points" / case / f"{distributor}.csv.gz"
+        path = RunPaths(self.folder).points(case, distributor)
         if not path.exists():
             raise MissingData(f"needs distributor {distributor!r} on case {case!r} in the run")
         frame = pd.read_csv(path)
@@ -58,7 +59,7 @@ class RunFiles:
 
     def analysis(self, case: str) -> pd.DataFrame:
         """The singularity analysis of one case (MissingData if not in the run)."""
-        path = self.folder / "analysis" / f"{case}.csv.gz"
+        path = RunPaths(self.folder).analysis(case)
         if not path.exists():
             raise MissingData(f"needs case {case!r} in the run")
         return pd.read_csv(path)

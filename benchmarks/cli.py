@@ -101,10 +101,9 @@ def command_run(arguments: argparse.Namespace) -> int:
 
 def command_perf(arguments: argparse.Namespace) -> int:
     """``bench perf``: the speed measurements, side by side, into a run folder with its report."""
-    from benchmarks.manifest import build_manifest, now
     from benchmarks.perf import measure_all
-    from benchmarks.run_folders import create_run_folder
-    from run_format import write_csv, write_json
+    from benchmarks.resume import close_run, open_run
+    from run_format import write_csv
 
     for label, value in (
         ("--size", arguments.size),
@@ -116,17 +115,15 @@ def command_perf(arguments: argparse.Namespace) -> int:
             raise UsageError(f"{label} must be at least 1; got {value}")
     if arguments.memory_size < 0:
         raise UsageError(f"--memory-size must be 0 (skip) or more; got {arguments.memory_size}")
-    folder = create_run_folder(arguments.output, arguments.run_id)
-    manifest = build_manifest(
+    paths, manifest = open_run(
+        arguments.output,
+        arguments.run_id,
+        resume=False,
+        expected={"cases": [], "distributors": []},
         command=["bench", *arguments.argv],
-        seed=20261215,
-        run_id=folder.name,
-        cases=[],
-        distributors=[],
-        status="running",
         kind="perf",
     )
-    write_json(manifest, folder / "manifest.json")
+    manifest["seed"] = 20261215
     log = None if arguments.quiet else (lambda line: print(line, file=sys.stderr))
     table = measure_all(
         arguments.size,
@@ -136,9 +133,9 @@ def command_perf(arguments: argparse.Namespace) -> int:
         repeats=arguments.repeats,
         log=log,
     )
-    write_csv(table, folder / "perf.csv")
-    manifest.update(finished=now(), status="complete")
-    write_json(manifest, folder / "manifest.json")
+    write_csv(table, paths.perf)
+    close_run(paths, manifest)
+    folder = paths.folder
     print(f"results: {folder}")
     if not arguments.no_report:
         from report import render_run

@@ -101,8 +101,12 @@ def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
     return pd.DataFrame(columns)
 
 
-def case_metadata(prepared: PreparedCase) -> dict[str, Any]:
-    """What the report needs to describe and draw a case (written to ``cases/<case>.json``)."""
+def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None) -> dict[str, Any]:
+    """What the report needs to describe and draw a case (written to ``cases/<case>.json``).
+
+    ``skipped`` maps the distributors of the run that the case leaves out to
+    the reason (default: the case's own ``skip`` table).
+    """
     case, kinematics = prepared.case, prepared.kinematics
     mechanism = case.mechanism
     sketches = []
@@ -151,12 +155,12 @@ def case_metadata(prepared: PreparedCase) -> dict[str, Any]:
             for crossing, s in zip(prepared.crossings, prepared.crossing_s)
         ],
         "sketches": sketches,
-        "skip": dict(case.skip),
+        "skip": dict(case.skip if skipped is None else skipped),
     }
 
 
-def write_case_files(paths: RunPaths, prepared_cases: list[PreparedCase]) -> None:
-    """``cases/<case>.json`` and ``analysis/<case>.csv.gz`` of every case."""
-    for prepared in prepared_cases:
-        write_json(case_metadata(prepared), paths.case_metadata(prepared.case.name))
+def write_case_files(paths: RunPaths, prepared_cases: list[PreparedCase], skipped: list[dict[str, str]] | None = None) -> None:
+    """``cases/<case>.json`` and ``analysis/<case>.csv.gz`` of every case (``skipped``: per case, see :func:`case_metadata`)."""
+    for index, prepared in enumerate(prepared_cases):
+        write_json(case_metadata(prepared, None if skipped is None else skipped[index]), paths.case_metadata(prepared.case.name))
         write_csv(analysis_frame(prepared), paths.analysis(prepared.case.name))

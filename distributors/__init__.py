@@ -21,7 +21,7 @@ from distributors.errors import (
     UnknownDistributorError,
 )
 from distributors.problem import Array, ForceProblem
-from distributors.registry import capabilities, describe, get, names, register, unregister
+from distributors.registry import capabilities, describe, get, names, register, solves, unregister
 
 __all__ = [
     "Array",
@@ -41,5 +41,6 @@ __all__ = [
     "get",
     "names",
     "register",
+    "solves",
     "unregister",
 ]

@@ -133,7 +133,9 @@ SUMMARY = Schema(
         Column("INVALID", "int", "instances with a non-finite number in Γ, w or the limits", "invalid", "sum"),
         _lower("FAILED", "int", "instances where a solver failed or an answer failed the re-check", "failed", "sum"),
         Column("timeouts", "int", "FAILED instances stopped by the per-instance time limit", "timeouts", "sum"),
-        Column("claimed_solved", "float", "solver-backed methods: instances the backend returned as solved (empty for closed forms)"),
+        Column(
+            "claimed_solved", "float", "solver-backed methods: instances the backend returned as solved (empty for closed forms)"
+        ),
         Column("correct_when_claimed", "float", "the share of those that passed the re-check (empty for closed forms)"),
         _lower("peak_torque", "float", "max over points of ‖τ‖∞", "peak |τ|", "max"),
         _lower("rms_torque", "float", "root mean square of all τᵢ", "RMS τ", "mean"),
@@ -178,7 +180,9 @@ SUMMARY = Schema(
             "jumps",
             "sum",
         ),
-        _lower("band_peak", "float", "paths: peak \\|τ\\| within ±0.02 in s of any singularity crossing", "peak near crossings", "max"),
+        _lower(
+            "band_peak", "float", "paths: peak \\|τ\\| within ±0.02 in s of any singularity crossing", "peak near crossings", "max"
+        ),
         _lower("away_peak", "float", "paths: peak \\|τ\\| away from every crossing", "peak away", "max"),
         Column(
             "static_growth_slope",

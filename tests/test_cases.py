@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
+import distributors
 from benchmarks import cases
 from benchmarks.mechanisms import DualArm2R
+from benchmarks.skips import skip_reason
 
 
 def test_the_built_in_suite():
@@ -136,13 +138,20 @@ def test_user_registered_case():
 
 
 def test_what_each_case_skips_and_why():
-    slow = {"qp-osqp", "qp-clarabel", "qp-cvxpy"}
+    names = distributors.names()
+    slow = {name for name in names if distributors.capabilities(name).cost == "slow"}
+    ordered = {name for name in names if distributors.capabilities(name).needs_ordered_batch}
+    assert slow == {"qp-osqp", "qp-clarabel", "qp-cvxpy"}  # the generic per-instance paths, 0.2–1 ms each
+    assert ordered == {"smooth-qp"}
     for name in cases.case_names():
         case = cases.get_case(name)
+        reasons = {distributor: skip_reason(case, distributor, names) for distributor in names}
+        skipped = {distributor for distributor, reason in reasons.items() if reason is not None}
         if case.layout == "path":
-            assert case.skip == {}, name
+            assert skipped == set(), name
             continue
-        assert "ordered" in case.skip["smooth-qp"]
-        assert slow <= set(case.skip), name  # every built-in grid has ≥ 10 000 instances
-        for distributor in slow & set(case.skip):
-            assert f"{case.count * len(case.loads):,} instances" in case.skip[distributor]
+        assert skipped == slow | ordered, name  # every built-in grid has more than 20 000 instances
+        assert "ordered" in reasons["smooth-qp"]
+        for distributor in slow:
+            assert f"{case.count * len(case.loads):,} instances" in reasons[distributor]
+            assert "the same QP runs here through qp, qp-quadprog, qp-daqp and qp-batched" in reasons[distributor]

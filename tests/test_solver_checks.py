@@ -11,8 +11,8 @@ from conftest import well_conditioned
 
 import distributors
 from distributors import Status
-from distributors.problem import prepare_problem
 from distributors.pipeline import Tolerances, per_instance_stage, solve_in_stages
+from distributors.problem import prepare_problem
 from distributors.verification import qp_optimality
 
 

@@ -1,0 +1,110 @@
+"""Case × distributor pairs on forked worker processes, or in this process; a worker that dies costs only its pair.
+
+The run folder and the prepared cases are set before the workers fork, so
+nothing large is pickled: a task is a (case index, distributor name) pair,
+and its result (:class:`~benchmarks.tables.PairResult`) holds only the
+summary rows, crossing rows and per-point norms. Each worker writes its
+pair's per-point file itself.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any
+
+from benchmarks.prepare import PreparedCase
+from distributors.kernels import compile_all
+from run_format import RunPaths
+
+Pair = tuple[int, str]
+"""A task: the index of a prepared case, and a distributor name."""
+
+PairWork = Callable[[RunPaths, PreparedCase, str, bool], Any]
+"""``work(paths, prepared, name, resume)``: compute (or read back) one pair and return its result."""
+
+DeadPair = Callable[[RunPaths, PreparedCase, str, BaseException], Any]
+"""``dead(paths, prepared, name, error)``: the result of a pair whose worker died twice."""
+
+_STATE: dict[str, Any] = {}
+"""The run's paths, prepared cases and work, set before the workers fork."""
+
+
+def _run_pair(case_index: int, name: str, resume: bool) -> Any:
+    prepared: PreparedCase = _STATE["prepared"][case_index]
+    return _STATE["work"](_STATE["paths"], prepared, name, resume)
+
+
+def run_pairs(
+    paths: RunPaths,
+    prepared_cases: list[PreparedCase],
+    pairs: list[Pair],
+    *,
+    work: PairWork,
+    dead: DeadPair,
+    resume: bool,
+    workers: int,
+    meanwhile: Callable[[], None],
+    finished: Callable[[Pair], None],
+) -> dict[Pair, Any]:
+    """Every pair's result: in this process (one worker) or in forked worker processes, as they finish.
+
+    ``meanwhile()`` runs in this process while the workers work (e.g. writing
+    the case files); ``finished(pair)`` is called as each pair completes. A
+    pair whose worker dies is run again alone; if it kills its worker again,
+    ``dead`` gives its result.
+    """
+    _STATE.update(paths=paths, prepared=prepared_cases, work=work)
+    results: dict[Pair, Any] = {}
+    try:
+        if workers == 1:
+            meanwhile()
+            for pair in pairs:
+                results[pair] = _run_pair(*pair, resume)
+                finished(pair)
+            return results
+        compile_all()  # once here, not once per worker: the forked workers share the compiled kernels
+        context = multiprocessing.get_context("fork")
+        lost = _in_pool(context, workers, pairs, resume, meanwhile, finished, results)
+        for pair in sorted(lost, key=pairs.index):  # one worker each, so that a pair that kills it is found
+            with ProcessPoolExecutor(max_workers=1, mp_context=context) as solo:
+                try:
+                    results[pair] = solo.submit(_run_pair, *pair, resume).result()
+                except BrokenProcessPool as error:
+                    case_index, name = pair
+                    results[pair] = dead(paths, prepared_cases[case_index], name, error)
+            finished(pair)
+        return results
+    finally:
+        _STATE.clear()
+
+
+def _in_pool(
+    context: Any,
+    workers: int,
+    pairs: list[Pair],
+    resume: bool,
+    meanwhile: Callable[[], None],
+    finished: Callable[[Pair], None],
+    results: dict[Pair, Any],
+) -> list[Pair]:
+    """Run the pairs on ``workers`` forked processes into ``results``; return the pairs lost to a dead worker."""
+    lost: list[Pair] = []
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = {pool.submit(_run_pair, *pair, resume): pair for pair in pairs}  # workers fork here
+        meanwhile()  # the parent writes the case files while they work
+        try:
+            for future in as_completed(futures):
+                pair = futures[future]
+                try:
+                    results[pair] = future.result()
+                except BrokenProcessPool:
+                    lost.append(pair)
+                    continue
+                finished(pair)
+        except BaseException:
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+    return lost

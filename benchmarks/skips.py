@@ -1,0 +1,96 @@
+"""Which distributors a case leaves out, and why: rules over declared capabilities, as data.
+
+A rule looks at a distributor's :class:`~distributors.Capabilities` and a
+case, and gives the reason it does not apply (or None). A case's own
+``skip`` table comes first. No rule names a distributor.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import distributors
+from benchmarks.cases import Case
+from distributors import Capabilities
+
+SLOW_INSTANCE_LIMIT = 20_000
+"""Above this many instances (points × loads) a case leaves out the distributors whose cost is 'slow'."""
+
+
+@dataclass(frozen=True)
+class SkipRule:
+    """A reason a distributor does not apply to a case, decided from its capabilities.
+
+    ``reason(capabilities, case, alternatives)`` returns the reason, or None
+    where the rule does not apply; ``alternatives`` are the other
+    registrations in the run that solve the same problem (see
+    :func:`distributors.register`'s ``solves``) and run on this case.
+    """
+
+    name: str
+    reason: Callable[[Capabilities, Case, Sequence[str], str | None], str | None]
+
+
+def _unordered(capabilities: Capabilities, case: Case, alternatives: Sequence[str], problem: str | None) -> str | None:
+    if capabilities.needs_ordered_batch and case.layout != "path":
+        return "needs an ordered trajectory; the points of a grid are not one"
+    return None
+
+
+def _too_slow(capabilities: Capabilities, case: Case, alternatives: Sequence[str], problem: str | None) -> str | None:
+    instances = case.count * len(case.loads)
+    if capabilities.cost != "slow" or instances <= SLOW_INSTANCE_LIMIT:
+        return None
+    reason = (
+        f"a per-instance generic solver path (0.2–1 ms per instance): {instances:,} instances would take minutes; "
+        "it runs on every path"
+    )
+    if alternatives:
+        names = ", ".join(alternatives[:-1]) + (" and " if len(alternatives) > 1 else "") + alternatives[-1]
+        reason += f", and the same {problem or 'problem'} runs here through {names}"
+    return reason
+
+
+SKIP_RULES: tuple[SkipRule, ...] = (
+    SkipRule("an ordered trajectory on a grid", _unordered),
+    SkipRule("a slow per-instance path on a large case", _too_slow),
+)
+"""The rules, in the order they are asked."""
+
+
+def _own_reason(case: Case, name: str) -> tuple[str | None, Capabilities | None]:
+    """The case's own reason, or the first rule's without alternatives; and the capabilities (None if unbuildable)."""
+    if name in case.skip:
+        return case.skip[name], None
+    try:
+        capabilities = distributors.capabilities(name)
+    except Exception:  # noqa: BLE001 - an unbuildable distributor is reported when it runs
+        return None, None
+    for rule in SKIP_RULES:
+        reason = rule.reason(capabilities, case, (), None)
+        if reason is not None:
+            return reason, capabilities
+    return None, capabilities
+
+
+def skip_reason(case: Case, name: str, run_names: Sequence[str] = ()) -> str | None:
+    """Why ``name`` does not apply to ``case`` (None if it does); ``run_names`` are the distributors of the run."""
+    reason, capabilities = _own_reason(case, name)
+    if reason is None or capabilities is None:
+        return reason
+    problem = distributors.solves(name) if name in distributors.names() else None
+    alternatives = [
+        other
+        for other in run_names
+        if other != name and problem is not None and _solves(other) == problem and _own_reason(case, other)[0] is None
+    ]
+    for rule in SKIP_RULES:
+        found = rule.reason(capabilities, case, alternatives, problem)
+        if found is not None:
+            return found
+    return reason
+
+
+def _solves(name: str) -> str | None:
+    return distributors.solves(name) if name in distributors.names() else None
