@@ -32,13 +32,16 @@ import numpy as np
 import pandas as pd
 
 import distributors
+from benchmarks import metrics
 from benchmarks.case_files import CaseFileError, _case, _Reader
 from benchmarks.cases import Case
-from benchmarks.manifest import build_manifest, now
 from benchmarks.mechanisms import analyse_singularities
-from benchmarks.run_folders import check_name, create_run_folder
+from benchmarks.resume import close_run, open_run
+from benchmarks.run_folders import check_name
+from benchmarks.runner import lower_bounds
 from distributors import Status
-from run_format import write_atomically, write_csv, write_json
+from run_format import RunPaths, write_atomically, write_csv
+from run_format.columns import STUDY
 
 STUDY_KEYS = {
     "name",
@@ -209,10 +212,9 @@ def run_task(file: str, combination: Combination, distributor: str, start: int, 
         except Exception:  # noqa: BLE001 - failure is data
             torques = np.full((points.shape[0], case.mechanism.n_actuators), np.nan)
             status = np.full(points.shape[0], Status.FAILED, dtype=np.int8)
-        finite = np.isfinite(torques).all(axis=1)
-        safe = np.where(finite[:, None], torques, 0.0)
-        peaks.append(np.where(finite, np.abs(safe).max(axis=1), np.nan))
-        norms.append(np.where(finite, np.linalg.norm(safe, axis=1), np.nan))
+        peak, norm2 = metrics.point_norms(torques)
+        peaks.append(peak)
+        norms.append(norm2)
         statuses.append(status)
     return {
         "peak": np.stack(peaks),
@@ -224,8 +226,8 @@ def run_task(file: str, combination: Combination, distributor: str, start: int, 
 
 
 def task_path(folder: Path, task: Task) -> Path:
-    """Where the result of ``task`` is written."""
-    return folder / "tasks" / task.combination.label / task.distributor / f"{task.chunk_index:05d}.npz"
+    """Where the result of ``task`` is written (:meth:`run_format.RunPaths.task`)."""
+    return RunPaths(folder).task(task.combination.label, task.distributor, task.chunk_index)
 
 
 def write_task(folder: Path, task: Task, result: dict[str, np.ndarray]) -> None:
@@ -271,21 +273,8 @@ def execute(
     return len(pending)
 
 
-STUDY_COLUMNS = [
-    "combination",
-    "distributor",
-    "points",
-    "OK",
-    "INFEASIBLE",
-    "SINGULAR",
-    "INVALID",
-    "FAILED",
-    "peak_torque",
-    "worst_singularity_margin",
-    "infeasible_fraction",
-    "gap_peak_worst",
-    "gap_peak_median",
-]
+STUDY_COLUMNS = [name for name in STUDY.names if name != "<axis>"]
+"""Columns of ``study.csv`` besides one per axis, which follow ``distributor`` (:data:`run_format.columns.STUDY`)."""
 
 
 def summarise(study: Study, tasks: list[Task], folder: Path) -> pd.DataFrame:
@@ -300,9 +289,10 @@ def summarise(study: Study, tasks: list[Task], folder: Path) -> pd.DataFrame:
         parts = [read_task(folder, task) for task in sorted(by_pair[(label, name)], key=lambda t: t.start)]
         return {field: np.concatenate([part[field] for part in parts], axis=-1) for field in RESULT_FIELDS}
 
+    peak_bound = lower_bounds(study.distributors).get("peak")
     rows = []
     for combination in study.combinations:
-        reference = gather(combination.label, "min-max")
+        reference = gather(combination.label, peak_bound) if peak_bound is not None else None
         for name in study.distributors:
             data = gather(combination.label, name)
             assert data is not None
@@ -319,10 +309,7 @@ def summarise(study: Study, tasks: list[Task], folder: Path) -> pd.DataFrame:
             row["infeasible_fraction"] = float(np.count_nonzero(status == Status.INFEASIBLE) / status.size)
             row["gap_peak_worst"] = row["gap_peak_median"] = np.nan
             if reference is not None:
-                both = np.isfinite(peak) & np.isfinite(reference["peak"]) & (reference["peak"] > 0)
-                if both.any():
-                    ratio = peak[both] / reference["peak"][both]
-                    row["gap_peak_worst"], row["gap_peak_median"] = float(ratio.max()), float(np.median(ratio))
+                row["gap_peak_worst"], row["gap_peak_median"] = metrics.ratio_summary(peak, reference["peak"])
             rows.append(row)
     axis_columns = list(study.axes)
     return pd.DataFrame(rows, columns=STUDY_COLUMNS[:2] + axis_columns + STUDY_COLUMNS[2:])
@@ -339,33 +326,27 @@ def run_study(
     log: Callable[[str], None] | None = None,
 ) -> Path:
     """Run every task of ``study`` (missing ones only, when resuming) and write ``study.csv``; return the run folder."""
-    if resume:
-        if run_id is None:
-            raise CaseFileError(study.file, "(resume)", "the run id of the study to complete", None, has_value=False)
-        folder = Path(output_root) / check_name(run_id, "run")
-        manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
-        manifest.setdefault("resumed", []).append(now())
-    else:
-        folder = create_run_folder(output_root, run_id)
-        manifest = build_manifest(
-            command=command,
-            seed=None,
-            run_id=folder.name,
-            kind="sweep",
-            study=study.name,
-            study_file=study.file,
-            axes=study.axes,
-            distributors=study.distributors,
-            status="running",
-            scheduler=None if client is None else str(getattr(client, "scheduler", client)),
-        )
-    write_json(manifest, folder / "manifest.json")
+    if resume and run_id is None:
+        raise CaseFileError(study.file, "(resume)", "the run id of the study to complete", None, has_value=False)
+    paths, manifest = open_run(
+        output_root,
+        run_id,
+        resume=resume,
+        expected={},
+        command=command,
+        kind="sweep",
+        study=study.name,
+        study_file=study.file,
+        axes=study.axes,
+        distributors=study.distributors,
+        scheduler=None if client is None else str(getattr(client, "scheduler", client)),
+    )
+    folder = paths.folder
     tasks = plan_tasks(study)
     if log is not None:
         log(f"{study.name}: {len(study.combinations)} combinations × {len(study.distributors)} distributors = {len(tasks)} tasks")
     ran = execute(tasks, study.file, folder, client=client)
     summary = summarise(study, tasks, folder)
-    write_csv(summary, folder / "study.csv")
-    manifest.update(finished=now(), status="complete", tasks=len(tasks), tasks_run=ran)
-    write_json(manifest, folder / "manifest.json")
+    write_csv(summary, paths.study)
+    close_run(paths, manifest, tasks=len(tasks), tasks_run=ran)
     return folder

@@ -20,6 +20,9 @@ Better = Literal["lower", "higher"]
 STATUSES = ("OK", "SINGULAR", "INFEASIBLE", "INVALID", "FAILED")
 """The per-instance statuses, in the order of their codes (``distributors.Status``)."""
 
+STUDY_STATUS_ORDER = ("OK", "INFEASIBLE", "SINGULAR", "INVALID", "FAILED")
+"""The order of the status counts in ``study.csv``."""
+
 
 @dataclass(frozen=True)
 class Column:
@@ -288,7 +291,7 @@ STUDY = Schema(
         _text("distributor", "the distributor"),
         _text("<axis>", "one column per axis: its value in this combination, as JSON"),
         Column("points", "int", "points of the combination's case"),
-        *(Column(status, "int", f"instances with status {status}, over points × loads") for status in STATUSES),
+        *(Column(status, "int", f"instances with status {status}, over points × loads") for status in STUDY_STATUS_ORDER),
         Column("peak_torque", "float", "max over points and loads of ‖τ‖∞", "peak |τ|"),
         Column(
             "worst_singularity_margin",
