@@ -22,32 +22,24 @@ import numpy as np
 import pandas as pd
 
 import distributors
+from benchmarks.cases import paper_vertical
+from distributors.batched_qp import BatchedQuadraticProgram
+from distributors.min_max import MinimumPeak
+from distributors.qp import QuadraticProgram
+from distributors.qp_cvxpy import CvxpyQuadraticProgram
+from distributors.smooth_qp import SmoothQuadraticProgram
+from run_format.columns import PERF
 
-CLOSED_FORMS = ("mu", "mu2", "r", "mu-adjugate", "eq15-as-printed", "switch-mu", "switch-r", "master-slave", "min-norm")
-"""The closed forms held to the memory-limit and per-instance-loop targets."""
-
-PERF_COLUMNS = [
-    "group",
-    "method",
-    "shape",
-    "instances",
-    "ns_median",
-    "ns_q1",
-    "ns_q3",
-    "per_second",
-    "baseline",
-    "baseline_ns",
-    "ratio",
-    "target",
-    "meets",
-    "times_faster_than_cvxpy",
-    "note",
-]
-"""Columns of ``perf.csv``: ``ratio`` is ns_median / baseline_ns, ``target`` reads e.g. '<= 5' or '>= 1000';
-``times_faster_than_cvxpy`` is the per-instance time of a fresh cvxpy problem (the limits QP, (4, 2)) over the row's."""
+PERF_COLUMNS = PERF.names
+"""Columns of ``perf.csv`` (:data:`run_format.columns.PERF`): ``ratio`` is ns_median / baseline_ns, ``target`` reads
+e.g. '<= 5' or '>= 1000'; ``times_faster_than_cvxpy`` is the per-instance time of a fresh cvxpy problem (the limits
+QP, (4, 2)) over the row's."""
 
 CVXPY_BASELINE = "cvxpy, a fresh problem per instance"
 """The row whose time every (4, 2) row is also compared with."""
+
+QUADPROG_DIRECT = "quadprog.solve_qp directly"
+"""The raw call the QP paths are compared with."""
 
 
 @dataclass(frozen=True)
@@ -112,44 +104,30 @@ def random_problems(rng: np.random.Generator, count: int, n_actuators: int, task
     return rng.normal(size=(count, n_actuators, task_dim)), rng.normal(size=(count, task_dim))
 
 
-def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repeats: int) -> list[dict[str, Any]]:
-    """The closed forms at N = size, (4, 2): against a streaming copy of the same bytes and against a per-instance loop."""
-    gamma, wrench = random_problems(rng, size, 4, 2)
-    words = 4 * 2 + 2 + 4 + 2  # Γ and w read; τ, residual and relative residual written (8-byte words)
-    source, target = np.ones((size, words)), np.empty((size, words))
-    copy = time_per_instance(lambda: np.copyto(target, source), size, repeats=repeats)
-    rows = [_row("memory", "streaming copy", "(4, 2)", size, copy, note=f"np.copyto of {8 * words} bytes per instance")]
-    copy_ns = 1e9 * copy.median
-    for name in CLOSED_FORMS:
-        distributor = distributors.get(name)
-        batched = time_per_instance(lambda: distributor.distribute(gamma, wrench), size, repeats=repeats)
-        rows.append(
-            _row(
-                "closed form",
-                name,
-                "(4, 2)",
-                size,
-                batched,
-                "streaming copy",
-                copy_ns,
-                "<= 5",
-                "distribute() end to end, compiled d = 2 kernel",
-            )
-        )
+def closed_form_names() -> list[str]:
+    """The registered closed forms (``capabilities.closed_form``), held to the memory-limit and per-instance-loop targets."""
+    return [name for name in distributors.names() if distributors.capabilities(name).closed_form]
+
+
+def _closed_form_rows_for(name: str, gamma: np.ndarray, wrench: np.ndarray, copy_ns: float, loop_sample: int, repeats: int):
+    """One closed form at (4, 2): batched against the streaming copy, and against per-instance numpy and compiled calls."""
+    size = gamma.shape[0]
+    distributor = distributors.get(name)
+    batched = time_per_instance(lambda: distributor.distribute(gamma, wrench), size, repeats=repeats)
+    note = "distribute() end to end, compiled d = 2 kernel"
+    rows = [_row("closed form", name, "(4, 2)", size, batched, "streaming copy", copy_ns, "<= 5", note)]
+    try:
         numpy_path = distributors.get(name, kernel="generic")
+    except TypeError:  # a closed form without a numpy twin: no loop baseline
+        numpy_path = None
+    if numpy_path is not None:
         single = time_per_instance(
             lambda: [numpy_path.distribute(gamma[k], wrench[k]) for k in range(loop_sample)],
             loop_sample,
             repeats=max(1, repeats // 2),
         )
-        loop = _row(
-            "closed form",
-            f"{name} (per-instance numpy loop)",
-            "(4, 2)",
-            loop_sample,
-            single,
-            note="the numpy implementation, one distribute() call per instance",
-        )
+        loop_note = "the numpy implementation, one distribute() call per instance"
+        loop = _row("closed form", f"{name} (per-instance numpy loop)", "(4, 2)", loop_sample, single, note=loop_note)
         rows.append(loop)
         rows.append(
             _row(
@@ -164,35 +142,30 @@ def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repe
                 "ratio = batched / loop; 1000× faster is a ratio of 0.001",
             )
         )
-        calls = time_per_instance(
-            lambda: [distributor.distribute(gamma[k], wrench[k]) for k in range(loop_sample)],
-            loop_sample,
-            repeats=max(1, repeats // 2),
-        )
-        per_call = _row(
+    calls = time_per_instance(
+        lambda: [distributor.distribute(gamma[k], wrench[k]) for k in range(loop_sample)], loop_sample, repeats=max(1, repeats // 2)
+    )
+    call_note = "one distribute() call per instance on the compiled path: the fixed cost of a call"
+    per_call = _row("closed form", f"{name} (per-instance calls, compiled)", "(4, 2)", loop_sample, calls, note=call_note)
+    rows.append(per_call)
+    rows.append(
+        _row(
             "closed form",
-            f"{name} (per-instance calls, compiled)",
+            f"{name} speedup over compiled per-instance calls",
             "(4, 2)",
-            loop_sample,
-            calls,
-            note="one distribute() call per instance on the compiled path: the fixed cost of a call",
+            size,
+            batched,
+            f"{name} (per-instance calls, compiled)",
+            per_call["ns_median"],
+            note="no target: what batching saves over calling the compiled path once per instance",
         )
-        rows.append(per_call)
-        rows.append(
-            _row(
-                "closed form",
-                f"{name} speedup over compiled per-instance calls",
-                "(4, 2)",
-                size,
-                batched,
-                f"{name} (per-instance calls, compiled)",
-                per_call["ns_median"],
-                note="no target: what batching saves over calling the compiled path once per instance",
-            )
-        )
-    generic = distributors.get("mu", kernel="generic")
-    slow = time_per_instance(lambda: generic.distribute(gamma[: size // 10], wrench[: size // 10]), size // 10, repeats=repeats)
-    rows.append(_row("closed form", "mu (generic numpy path)", "(4, 2)", size // 10, slow, note="kernel='generic'"))
+    )
+    return rows
+
+
+def _generic_rows(size: int, rng: np.random.Generator, repeats: int) -> list[dict[str, Any]]:
+    """``mu`` for any (r, d): the compiled LU path against the numpy path at (6, 3) and (12, 6), with min-norm beside."""
+    rows = []
     for shape, count in (((6, 3), min(max(size // 100, 200), 10_000)), ((12, 6), min(max(size // 10_000, 20), 200))):
         gamma_big, wrench_big = random_problems(rng, count, *shape)
         numpy_row = None
@@ -203,14 +176,8 @@ def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repe
         ):
             distributor = distributors.get(name, **options)
             timing = time_per_instance(lambda: distributor.distribute(gamma_big, wrench_big), count, repeats=min(repeats, 3))
-            row = _row(
-                "generic (r, d)",
-                label,
-                str(shape),
-                count,
-                timing,
-                note=f"C({shape[0]}, {shape[1]}) = {math.comb(*shape)} primary sets; {how}",
-            )
+            note = f"C({shape[0]}, {shape[1]}) = {math.comb(*shape)} primary sets; {how}"
+            row = _row("generic (r, d)", label, str(shape), count, timing, note=note)
             if label == "mu (numpy path)":
                 numpy_row = row
             elif label == "mu" and numpy_row is not None:
@@ -218,6 +185,21 @@ def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repe
                 row.update(baseline="mu (numpy path)", baseline_ns=baseline_ns, ratio=row["ns_median"] / baseline_ns)
             rows.append(row)
     return rows
+
+
+def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repeats: int) -> list[dict[str, Any]]:
+    """The closed forms at N = size, (4, 2): against a streaming copy of the same bytes and against a per-instance loop."""
+    gamma, wrench = random_problems(rng, size, 4, 2)
+    words = 4 * 2 + 2 + 4 + 2  # Γ and w read; τ, residual and relative residual written (8-byte words)
+    source, target = np.ones((size, words)), np.empty((size, words))
+    copy = time_per_instance(lambda: np.copyto(target, source), size, repeats=repeats)
+    rows = [_row("memory", "streaming copy", "(4, 2)", size, copy, note=f"np.copyto of {8 * words} bytes per instance")]
+    for name in closed_form_names():
+        rows.extend(_closed_form_rows_for(name, gamma, wrench, 1e9 * copy.median, loop_sample, repeats))
+    generic = distributors.get("mu", kernel="generic")
+    slow = time_per_instance(lambda: generic.distribute(gamma[: size // 10], wrench[: size // 10]), size // 10, repeats=repeats)
+    rows.append(_row("closed form", "mu (generic numpy path)", "(4, 2)", size // 10, slow, note="kernel='generic'"))
+    return rows + _generic_rows(size, rng, repeats)
 
 
 def _raw_quadprog(gamma: np.ndarray, wrench: np.ndarray, limit: float) -> None:
@@ -270,156 +252,128 @@ def _fresh_cvxpy(gamma: np.ndarray, wrench: np.ndarray, limit: float) -> None:
         problem.solve(solver="CLARABEL")
 
 
+def qp_paths() -> list[str]:
+    """The registered per-instance paths of the limits QP (:class:`~distributors.qp.QuadraticProgram` on any backend)."""
+    return [name for name in distributors.names() if isinstance(distributors.get(name), QuadraticProgram)]
+
+
+def _qp_rows(gamma: np.ndarray, wrench: np.ndarray, limit: float, repeats: int) -> list[dict[str, Any]]:
+    """Every per-instance QP path against ``quadprog.solve_qp`` called directly, on the same instances."""
+    count = gamma.shape[0]
+    raw = time_per_instance(lambda: _raw_quadprog(gamma, wrench, limit), count, repeats=repeats)
+    rows = [_row("QP", QUADPROG_DIRECT, "(4, 2)", count, raw, note=f"|τ| ≤ {limit}, a Python loop")]
+    for name in qp_paths():
+        distributor = distributors.get(name)
+        slow = distributor.capabilities.cost == "slow"
+        size = max(count // 20, 20) if slow else count  # a generic path costs 0.2–1 ms per instance
+        timing = time_per_instance(
+            lambda: distributor.distribute(gamma[:size], wrench[:size], -limit, limit),
+            size,
+            repeats=max(1, repeats // 2) if slow else repeats,
+        )
+        target = "<= 1.5" if distributor.solver == "quadprog" and not slow else ""  # the same call as the baseline
+        note = "distribute(): scaling, solve, batched re-check (equilibrium, limits, KKT)"
+        rows.append(_row("QP", name, "(4, 2)", size, timing, QUADPROG_DIRECT, 1e9 * raw.median, target, note))
+    return rows
+
+
+def _batched_rows(count: int, rng: np.random.Generator, limit: float, repeats: int, raw_ns: float) -> list[dict[str, Any]]:
+    """The batched QP against per-instance quadprog calls with the same checks, through qpsolvers, and called directly."""
+    gamma, wrench = random_problems(rng, count, 4, 2)
+    wrench *= 0.3
+    direct, through = QuadraticProgram("quadprog"), QuadraticProgram("quadprog", direct=False)
+    each = time_per_instance(lambda: direct.distribute(gamma, wrench, -limit, limit), count, repeats=repeats)
+    via = time_per_instance(lambda: through.distribute(gamma, wrench, -limit, limit), count, repeats=repeats)
+    per_instance = "quadprog per instance, called directly, with the same checks"
+    qpsolvers_path = "quadprog per instance through qpsolvers"
+    rows = [_row("QP", per_instance, "(4, 2)", count, each), _row("QP", qpsolvers_path, "(4, 2)", count, via)]
+    batched = BatchedQuadraticProgram()
+    large = max(count * 10, 20000)
+    gamma_large, wrench_large = random_problems(rng, large, 4, 2)
+    wrench_large *= 0.3
+    timing = time_per_instance(lambda: batched.distribute(gamma_large, wrench_large, -limit, limit), large, repeats=repeats)
+    label = "qp-batched (the whole batch at once)"
+    note = "against per-instance quadprog calls with the same checks; 10× faster is a ratio of 0.1"
+    rows.append(_row("QP", label, "(4, 2)", large, timing, per_instance, 1e9 * each.median, "<= 0.1", note))
+    rows.append(
+        _row(
+            "QP",
+            "qp-batched against quadprog through qpsolvers",
+            "(4, 2)",
+            large,
+            timing,
+            qpsolvers_path,
+            1e9 * via.median,
+            "<= 0.1",
+        )
+    )
+    rows.append(
+        _row("QP", "qp-batched against quadprog called directly", "(4, 2)", large, timing, QUADPROG_DIRECT, raw_ns, "<= 0.1")
+    )
+    return rows
+
+
+def _built_once_rows(gamma: np.ndarray, wrench: np.ndarray, limit: float, repeats: int) -> list[dict[str, Any]]:
+    """A cvxpy problem built once and re-solved against a fresh one per instance; OSQP warm-started along a path."""
+    count = gamma.shape[0]
+    sample = max(count // 20, 20)
+    built = CvxpyQuadraticProgram()
+    once = time_per_instance(
+        lambda: built.distribute(gamma[:sample], wrench[:sample], -limit, limit), sample, repeats=max(1, repeats // 2)
+    )
+    fresh = time_per_instance(lambda: _fresh_cvxpy(gamma[:sample], wrench[:sample], limit), sample, repeats=max(1, repeats // 2))
+    rows = [_row("QP", CVXPY_BASELINE, "(4, 2)", sample, fresh)]
+    note = "one DPP problem per (r, d, limit pattern)"
+    rows.append(
+        _row("QP", "qp-cvxpy (built once, re-solved)", "(4, 2)", sample, once, CVXPY_BASELINE, 1e9 * fresh.median, "<= 1", note)
+    )
+    case = paper_vertical(count)
+    path_gamma, path_wrench = case.mechanism.gamma(case.points).gamma, case.loads[0]
+    osqp_each, smooth = QuadraticProgram("osqp"), SmoothQuadraticProgram(smoothing=0.0)
+    each = time_per_instance(lambda: osqp_each.distribute(path_gamma, path_wrench), count, repeats=max(1, repeats // 2))
+    warm = time_per_instance(lambda: smooth.distribute(path_gamma, path_wrench), count, repeats=max(1, repeats // 2))
+    baseline = "qp-osqp along Fig. 4's path (set up per instance)"
+    rows.append(_row("QP", baseline, "(4, 2)", count, each))
+    label = "smooth-qp, λ = 0 (OSQP warm-started along the path)"
+    note = "the same QP when λ = 0; one OSQP set-up, updated in place"
+    rows.append(_row("QP", label, "(4, 2)", count, warm, baseline, 1e9 * each.median, "<= 1", note))
+    return rows
+
+
+def _lp_rows(gamma: np.ndarray, wrench: np.ndarray, limit: float, repeats: int) -> list[dict[str, Any]]:
+    """The minimum-peak LP against a warm-started highspy model called directly."""
+    count = gamma.shape[0]
+    raw = time_per_instance(lambda: _raw_highspy(gamma, wrench), count, repeats=repeats)
+    baseline = "highspy warm-started directly"
+    rows = [_row("LP", baseline, "(4, 2)", count, raw, note="one model, coefficients updated")]
+    through_highs, default = MinimumPeak(dual_d2=False), MinimumPeak()
+    timing = time_per_instance(lambda: through_highs.distribute(gamma, wrench), count, repeats=repeats)
+    label = "min-max, dual_d2=False (HiGHS updated in place)"
+    rows.append(
+        _row("LP", label, "(4, 2)", count, timing, baseline, 1e9 * raw.median, "<= 2", "every instance through HiGHS, checked")
+    )
+    timing = time_per_instance(lambda: default.distribute(gamma, wrench), count, repeats=repeats)
+    label = "min-max (default: the d = 2 dual kernel, certified)"
+    rows.append(
+        _row(
+            "LP", label, "(4, 2)", count, timing, baseline, 1e9 * raw.median, "<= 2", "HiGHS only for what the certificate refuses"
+        )
+    )
+    timing = time_per_instance(lambda: default.distribute(gamma, wrench, -limit, limit), count, repeats=repeats)
+    rows.append(_row("LP", f"min-max with |τ| ≤ {limit} (zonotope kernel, certified)", "(4, 2)", count, timing))
+    return rows
+
+
 def solver_rows(count: int, rng: np.random.Generator, repeats: int) -> list[dict[str, Any]]:
     """The QP and LP paths against the direct calls they wrap, on the same instances."""
     gamma, wrench = random_problems(rng, count, 4, 2)
     wrench *= 0.3
     limit = 0.6
-    rows = []
-    raw = time_per_instance(lambda: _raw_quadprog(gamma, wrench, limit), count, repeats=repeats)
-    rows.append(_row("QP", "quadprog.solve_qp directly", "(4, 2)", count, raw, note=f"|τ| ≤ {limit}, a Python loop"))
-    raw_ns = rows[-1]["ns_median"]
-    for name, target in (("qp-quadprog", "<= 1.5"), ("qp", "<= 1.5"), ("qp-daqp", ""), ("qp-osqp", ""), ("qp-clarabel", "")):
-        distributor = distributors.get(name)
-        timing = time_per_instance(lambda: distributor.distribute(gamma, wrench, -limit, limit), count, repeats=repeats)
-        rows.append(
-            _row(
-                "QP",
-                name,
-                "(4, 2)",
-                count,
-                timing,
-                "quadprog.solve_qp directly",
-                raw_ns,
-                target,
-                "distribute(): scaling, solve, batched re-check (equilibrium, limits, KKT)",
-            )
-        )
-    quadprog_through_qpsolvers = distributors.get("qp-quadprog", direct=False)
-    each = time_per_instance(lambda: quadprog_through_qpsolvers.distribute(gamma, wrench, -limit, limit), count, repeats=repeats)
-    rows.append(_row("QP", "qp-quadprog through qpsolvers (per-instance calls)", "(4, 2)", count, each))
-    per_instance_ns = next(row["ns_median"] for row in rows if row["method"] == "qp-quadprog")
-    batched = distributors.get("qp-batched")
-    large = max(count * 10, 20000)
-    gamma_large, wrench_large = random_problems(rng, large, 4, 2)
-    wrench_large *= 0.3
-    per_call = time_per_instance(lambda: batched.distribute(gamma_large, wrench_large, -limit, limit), large, repeats=repeats)
-    rows.append(
-        _row(
-            "QP",
-            "qp-batched (the whole batch at once)",
-            "(4, 2)",
-            large,
-            per_call,
-            "qp-quadprog",
-            per_instance_ns,
-            "<= 0.1",
-            "against per-instance quadprog calls with the same checks; 10× faster is a ratio of 0.1",
-        )
-    )
-    rows.append(
-        _row(
-            "QP",
-            "qp-batched against qp-quadprog through qpsolvers",
-            "(4, 2)",
-            large,
-            per_call,
-            "qp-quadprog through qpsolvers (per-instance calls)",
-            1e9 * each.median,
-            "<= 0.1",
-        )
-    )
-    rows.append(
-        _row(
-            "QP",
-            "qp-batched against quadprog called directly",
-            "(4, 2)",
-            large,
-            per_call,
-            "quadprog.solve_qp directly",
-            raw_ns,
-            "<= 0.1",
-        )
-    )
-    sample = max(count // 20, 20)
-    cvxpy_built = distributors.get("qp-cvxpy")
-    built = time_per_instance(
-        lambda: cvxpy_built.distribute(gamma[:sample], wrench[:sample], -limit, limit), sample, repeats=max(1, repeats // 2)
-    )
-    fresh = time_per_instance(lambda: _fresh_cvxpy(gamma[:sample], wrench[:sample], limit), sample, repeats=max(1, repeats // 2))
-    rows.append(_row("QP", "cvxpy, a fresh problem per instance", "(4, 2)", sample, fresh))
-    rows.append(
-        _row(
-            "QP",
-            "qp-cvxpy (built once, re-solved)",
-            "(4, 2)",
-            sample,
-            built,
-            "cvxpy, a fresh problem per instance",
-            1e9 * fresh.median,
-            "<= 1",
-            "one DPP problem per (r, d, limit pattern)",
-        )
-    )
-    from benchmarks.cases import paper_vertical
-
-    case = paper_vertical(count)
-    path_gamma = case.mechanism.gamma(case.points).gamma
-    path_wrench = case.loads[0]
-    osqp_each = distributors.get("qp-osqp")
-    smooth = distributors.get("smooth-qp", smoothing=0.0)
-    each = time_per_instance(lambda: osqp_each.distribute(path_gamma, path_wrench), count, repeats=max(1, repeats // 2))
-    warm = time_per_instance(lambda: smooth.distribute(path_gamma, path_wrench), count, repeats=max(1, repeats // 2))
-    rows.append(_row("QP", "qp-osqp along Fig. 4's path (set up per instance)", "(4, 2)", count, each))
-    rows.append(
-        _row(
-            "QP",
-            "smooth-qp, λ = 0 (OSQP warm-started along the path)",
-            "(4, 2)",
-            count,
-            warm,
-            "qp-osqp along Fig. 4's path (set up per instance)",
-            1e9 * each.median,
-            "<= 1",
-            "the same QP when λ = 0; one OSQP set-up, updated in place",
-        )
-    )
-    raw_lp = time_per_instance(lambda: _raw_highspy(gamma, wrench), count, repeats=repeats)
-    rows.append(_row("LP", "highspy warm-started directly", "(4, 2)", count, raw_lp, note="one model, coefficients updated"))
-    through_highs = distributors.get("min-max", dual_d2=False)
-    timing = time_per_instance(lambda: through_highs.distribute(gamma, wrench), count, repeats=repeats)
-    rows.append(
-        _row(
-            "LP",
-            "min-max, dual_d2=False (HiGHS updated in place)",
-            "(4, 2)",
-            count,
-            timing,
-            "highspy warm-started directly",
-            1e9 * raw_lp.median,
-            "<= 2",
-            "every instance through HiGHS, checked",
-        )
-    )
-    minmax = distributors.get("min-max")
-    timing = time_per_instance(lambda: minmax.distribute(gamma, wrench), count, repeats=repeats)
-    rows.append(
-        _row(
-            "LP",
-            "min-max (default: the d = 2 dual kernel, certified)",
-            "(4, 2)",
-            count,
-            timing,
-            "highspy warm-started directly",
-            1e9 * raw_lp.median,
-            "<= 2",
-            "HiGHS only for what the certificate refuses",
-        )
-    )
-    limited = distributors.get("min-max")
-    timing = time_per_instance(lambda: limited.distribute(gamma, wrench, -limit, limit), count, repeats=repeats)
-    rows.append(_row("LP", f"min-max with |τ| ≤ {limit} (zonotope kernel, certified)", "(4, 2)", count, timing))
-    return rows
+    rows = _qp_rows(gamma, wrench, limit, repeats)
+    raw_ns = rows[0]["ns_median"]
+    rows += _batched_rows(count, rng, limit, repeats, raw_ns)
+    rows += _built_once_rows(gamma, wrench, limit, repeats)
+    return rows + _lp_rows(gamma, wrench, limit, repeats)
 
 
 MEMORY_SCRIPT = """

@@ -11,7 +11,12 @@ from hypothesis import strategies as st
 import distributors
 from distributors import Status
 
-CLOSED_FORMS = ["mu", "mu2", "r", "mu-adjugate", "eq15-as-printed", "switch-mu", "switch-r", "master-slave", "min-norm"]
+CLOSED_FORMS = [name for name in distributors.names() if distributors.capabilities(name).closed_form]
+"""Every registered closed form: each has a compiled d = 2 kernel beside its numpy path (``kernel=``)."""
+
+
+def test_the_closed_forms_are_the_papers_schemes_and_min_norm():
+    assert set(CLOSED_FORMS) == {"mu", "mu2", "r", "mu-adjugate", "eq15-as-printed", "switch-mu", "switch-r", "master-slave", "min-norm"}
 
 
 def both(name, **options):
