@@ -110,6 +110,59 @@ def _mechanism(reader: _Reader, entry: Mapping[str, Any], key: str) -> Mechanism
         raise reader.fail(f"{key}.parameters", f"valid {kind} parameters ({error})", dict(parameters)) from error
 
 
+def _points(reader: _Reader, entry: dict[str, Any], key: str, task_dim: int):
+    """The case's points from its ``path`` or ``grid`` table: layout, points, s, grid axes, whether branches follow."""
+    if ("path" in entry) == ("grid" in entry):
+        raise reader.fail(key, "exactly one of 'path' and 'grid'", sorted(k for k in ("path", "grid") if k in entry))
+    if "path" in entry:
+        path = reader.table(entry["path"], f"{key}.path")
+        start = reader.vector(path.get("start"), f"{key}.path.start", task_dim)
+        end = reader.vector(path.get("end"), f"{key}.path.end", task_dim)
+        count = reader.integer(path.get("points", 201), f"{key}.path.points", 2)
+        follow = path.get("follow_branch", True)
+        if not isinstance(follow, bool):
+            raise reader.fail(f"{key}.path.follow_branch", "true or false", follow)
+        points, parameter = line_path(start, end, count)
+        return "path", points, parameter, None, follow
+    grid = reader.table(entry["grid"], f"{key}.grid")
+    axes = []
+    for axis in ("x", "y"):
+        values = grid.get(axis)
+        if not isinstance(values, list) or len(values) != 3:
+            raise reader.fail(f"{key}.grid.{axis}", "[start, stop, count]", values, has_value=values is not None)
+        low, high = reader.number(values[0], f"{key}.grid.{axis}[0]"), reader.number(values[1], f"{key}.grid.{axis}[1]")
+        axes.append((low, high, reader.integer(values[2], f"{key}.grid.{axis}[2]", 1)))
+    fixed = reader.vector(grid.get("fixed"), f"{key}.grid.fixed", task_dim - 2) if task_dim > 2 else []
+    points, grid_axes = grid_points(axes[0], axes[1], fixed)
+    return "grid", points, None, grid_axes, False
+
+
+def _loads(reader: _Reader, entry: dict[str, Any], key: str, task_dim: int):
+    """The case's loads (L, d) and their labels, from ``loads`` or ``load_ring``."""
+    if ("loads" in entry) == ("load_ring" in entry):
+        raise reader.fail(key, "exactly one of 'loads' and 'load_ring'", sorted(k for k in ("loads", "load_ring") if k in entry))
+    if "loads" in entry:
+        loads_value = entry["loads"]
+        if not isinstance(loads_value, list) or not loads_value:
+            raise reader.fail(f"{key}.loads", f"a list of loads, each a list of {task_dim} numbers", loads_value)
+        loads = np.array([reader.vector(load, f"{key}.loads[{index}]", task_dim) for index, load in enumerate(loads_value)])
+        return loads, tuple(wrench_label(load) for load in loads)
+    if task_dim != 2:
+        raise reader.fail(f"{key}.load_ring", "'loads' instead: a ring of loads is planar (d = 2)", entry["load_ring"])
+    return load_ring(reader.integer(entry["load_ring"], f"{key}.load_ring", 1))
+
+
+def _limit(reader: _Reader, value: Any, key: str, n_actuators: int, side: str):
+    """One side of the limits: None, a number for every actuator, or a list of r numbers."""
+    if value is None:
+        return None
+    if isinstance(value, list):
+        reader.vector(value, key, n_actuators)
+    elif isinstance(value, bool) or not isinstance(value, int | float) or math.isnan(value):
+        raise reader.fail(key, f"a number or a list of {n_actuators} numbers", value)
+    return as_limit(value, n_actuators, side)
+
+
 def _case(reader: _Reader, entry: Any, key: str) -> Case:
     entry = reader.table(entry, key)
     for name in entry:
@@ -126,56 +179,9 @@ def _case(reader: _Reader, entry: Any, key: str) -> Case:
     mechanism = _mechanism(reader, entry, key)
     task_dim, n_actuators = mechanism.task_dim, mechanism.n_actuators
 
-    if ("path" in entry) == ("grid" in entry):
-        raise reader.fail(key, "exactly one of 'path' and 'grid'", sorted(k for k in ("path", "grid") if k in entry))
-    parameter, grid_axes, follow = None, None, False
-    if "path" in entry:
-        path = reader.table(entry["path"], f"{key}.path")
-        start = reader.vector(path.get("start"), f"{key}.path.start", task_dim)
-        end = reader.vector(path.get("end"), f"{key}.path.end", task_dim)
-        count = reader.integer(path.get("points", 201), f"{key}.path.points", 2)
-        follow = path.get("follow_branch", True)
-        if not isinstance(follow, bool):
-            raise reader.fail(f"{key}.path.follow_branch", "true or false", follow)
-        points, parameter = line_path(start, end, count)
-        layout = "path"
-    else:
-        grid = reader.table(entry["grid"], f"{key}.grid")
-        axes = []
-        for axis in ("x", "y"):
-            values = grid.get(axis)
-            if not isinstance(values, list) or len(values) != 3:
-                raise reader.fail(f"{key}.grid.{axis}", "[start, stop, count]", values, has_value=values is not None)
-            low, high = reader.number(values[0], f"{key}.grid.{axis}[0]"), reader.number(values[1], f"{key}.grid.{axis}[1]")
-            axes.append((low, high, reader.integer(values[2], f"{key}.grid.{axis}[2]", 1)))
-        fixed = reader.vector(grid.get("fixed"), f"{key}.grid.fixed", task_dim - 2) if task_dim > 2 else []
-        points, grid_axes = grid_points(axes[0], axes[1], fixed)
-        layout = "grid"
-
-    if ("loads" in entry) == ("load_ring" in entry):
-        raise reader.fail(key, "exactly one of 'loads' and 'load_ring'", sorted(k for k in ("loads", "load_ring") if k in entry))
-    if "loads" in entry:
-        loads_value = entry["loads"]
-        if not isinstance(loads_value, list) or not loads_value:
-            raise reader.fail(f"{key}.loads", f"a list of loads, each a list of {task_dim} numbers", loads_value)
-        loads = np.array([reader.vector(load, f"{key}.loads[{index}]", task_dim) for index, load in enumerate(loads_value)])
-        labels = tuple(wrench_label(load) for load in loads)
-    else:
-        if task_dim != 2:
-            raise reader.fail(f"{key}.load_ring", "'loads' instead: a ring of loads is planar (d = 2)", entry["load_ring"])
-        loads, labels = load_ring(reader.integer(entry["load_ring"], f"{key}.load_ring", 1))
-
-    limits = {}
-    for side in ("lower", "upper"):
-        value = entry.get(side)
-        if value is None:
-            limits[side] = None
-            continue
-        if isinstance(value, list):
-            reader.vector(value, f"{key}.{side}", n_actuators)
-        elif isinstance(value, bool) or not isinstance(value, int | float) or math.isnan(value):
-            raise reader.fail(f"{key}.{side}", f"a number or a list of {n_actuators} numbers", value)
-        limits[side] = as_limit(value, n_actuators, side)
+    layout, points, parameter, grid_axes, follow = _points(reader, entry, key, task_dim)
+    loads, labels = _loads(reader, entry, key, task_dim)
+    limits = {side: _limit(reader, entry.get(side), f"{key}.{side}", n_actuators, side) for side in ("lower", "upper")}
     skip = reader.table(entry.get("skip", {}), f"{key}.skip")
     for distributor, reason in skip.items():
         if not isinstance(reason, str):

@@ -241,11 +241,9 @@ def run(
 ) -> RunSummary:
     """Run every distributor on every case and load, writing ``output_root/<run-id>/``.
 
-    Each finished case × distributor is written at once (per-point file, then
-    a marker), each file atomically, so an interrupted run loses at most the
-    work in progress, and ``resume=True`` completes it: finished pairs are
-    read back, the rest computed, and the tables come out as an uninterrupted
-    run's (timings aside).
+    Each finished case × distributor is written at once, atomically, so an
+    interrupted run loses at most the work in progress, and ``resume=True``
+    completes it: the tables come out as an uninterrupted run's (timings aside).
 
     Parameters
     ----------
@@ -262,23 +260,16 @@ def run(
         cases and distributors.
     progress : bool, optional
         Show a progress bar (default: only when stderr is a terminal).
-    command : list of str, optional
-        The command line to record in the manifest.
-    targets : list of str, optional
-        What the cases were made from (names, case files), recorded so that
-        ``bench run --resume`` can make them again.
+    command, targets : list of str, optional
+        The command line, and what the cases were made from (names, case
+        files, so that ``bench run --resume`` can make them again), for the manifest.
     log : callable, optional
         Receives one line per case before the work starts.
     jobs : int, optional
-        Worker processes that run the case × distributor pairs side by side
-        (None: one per available core). 1 (default) runs everything in this
-        process. Workers are forked (POSIX), so distributors, metrics and
-        cases registered at run time are there too; each worker writes the
-        files of its pairs, and the tables are assembled here, in the same
-        order and with the same values as with one process. A worker that
-        dies (a crash inside a backend) costs only its pair: the pairs in
-        flight are run again, one worker each, and a pair that kills its
-        worker again gets ``FAILED`` rows that say so.
+        Worker processes for the case × distributor pairs (None: one per
+        core; 1, the default: this process). Workers are forked, so what is
+        registered at run time is there too; the tables come out as with one
+        process. A worker that dies costs only its pair (see :mod:`benchmarks.pool`).
 
     Returns
     -------

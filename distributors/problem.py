@@ -126,6 +126,69 @@ def usable_numbers(gamma: Array, wrench: Array, lower: Array | None, upper: Arra
     return valid
 
 
+def _checked_arrays(
+    gamma: ArrayLike, wrench: ArrayLike, lower: ArrayLike | None, upper: ArrayLike | None
+) -> tuple[Array, Array, dict[str, Array | None]]:
+    """Γ, w and the limits as float arrays of consistent trailing shapes (an InvalidProblemError that names what is wrong)."""
+    gamma_array = _as_float_array(gamma, "gamma")
+    wrench_array = _as_float_array(wrench, "wrench")
+    if gamma_array.ndim < 2:
+        raise InvalidProblemError(f"gamma must have shape (..., r, d); got shape {gamma_array.shape}")
+    n_actuators, task_dim = gamma_array.shape[-2:]
+    if task_dim < 1:
+        raise InvalidProblemError(f"gamma must have d >= 1 columns; got shape {gamma_array.shape}")
+    if n_actuators < task_dim:
+        raise InvalidProblemError(
+            f"gamma of shape {gamma_array.shape} has r = {n_actuators} actuators "
+            f"for d = {task_dim} task dimensions; a distributable problem needs r >= d"
+        )
+    if wrench_array.ndim < 1 or wrench_array.shape[-1] != task_dim:
+        raise InvalidProblemError(
+            f"wrench must have shape (..., d) with d = {task_dim} to match gamma of shape "
+            f"{gamma_array.shape}; got shape {wrench_array.shape}"
+        )
+    bounds: dict[str, Array | None] = {}
+    for name, value in (("lower", lower), ("upper", upper)):
+        if value is None:
+            bounds[name] = None
+            continue
+        bound = _as_float_array(value, name)
+        if bound.ndim == 0:
+            bound = np.full(n_actuators, float(bound))
+        if bound.shape[-1] not in (1, n_actuators):
+            raise InvalidProblemError(f"{name} must have shape (..., r) with r = {n_actuators}; got shape {bound.shape}")
+        bounds[name] = bound
+    return gamma_array, wrench_array, bounds
+
+
+def _batch_shape(gamma: Array, wrench: Array, bounds: dict[str, Array | None]) -> tuple[int, ...]:
+    """The broadcast leading shape of all inputs (an InvalidProblemError listing them when they do not broadcast)."""
+    shapes = {"gamma": gamma.shape[:-2], "wrench": wrench.shape[:-1]}
+    for name, bound in bounds.items():
+        if bound is not None:
+            shapes[name] = bound.shape[:-1]
+    try:
+        return np.broadcast_shapes(*shapes.values())
+    except ValueError:
+        described = ", ".join(f"{name} {shape}" for name, shape in shapes.items())
+        raise InvalidProblemError(f"the leading (batch) dimensions do not broadcast: {described}") from None
+
+
+def _check_order(lower: Array | None, upper: Array | None) -> None:
+    """An InvalidProblemError naming the first entry where lower > upper."""
+    if lower is None or upper is None:
+        return
+    with np.errstate(invalid="ignore"):
+        crossed = lower > upper
+    if crossed.any():
+        instance, actuator = np.argwhere(crossed)[0]
+        raise InvalidProblemError(
+            f"lower > upper at {int(crossed.sum())} entries; first at flat instance "
+            f"{int(instance)}, actuator {int(actuator)}: lower = {float(lower[instance, actuator])!r} "
+            f"> upper = {float(upper[instance, actuator])!r}"
+        )
+
+
 def prepare_problem(
     gamma: ArrayLike,
     wrench: ArrayLike,
@@ -162,45 +225,9 @@ def prepare_problem(
         non-numeric dtype, or lower > upper somewhere. Non-finite numbers are
         *not* an error: those instances are marked invalid.
     """
-    gamma_array = _as_float_array(gamma, "gamma")
-    wrench_array = _as_float_array(wrench, "wrench")
-    if gamma_array.ndim < 2:
-        raise InvalidProblemError(f"gamma must have shape (..., r, d); got shape {gamma_array.shape}")
+    gamma_array, wrench_array, bounds = _checked_arrays(gamma, wrench, lower, upper)
     n_actuators, task_dim = gamma_array.shape[-2:]
-    if task_dim < 1:
-        raise InvalidProblemError(f"gamma must have d >= 1 columns; got shape {gamma_array.shape}")
-    if n_actuators < task_dim:
-        raise InvalidProblemError(
-            f"gamma of shape {gamma_array.shape} has r = {n_actuators} actuators "
-            f"for d = {task_dim} task dimensions; a distributable problem needs r >= d"
-        )
-    if wrench_array.ndim < 1 or wrench_array.shape[-1] != task_dim:
-        raise InvalidProblemError(
-            f"wrench must have shape (..., d) with d = {task_dim} to match gamma of shape "
-            f"{gamma_array.shape}; got shape {wrench_array.shape}"
-        )
-    bounds: dict[str, Array | None] = {}
-    for name, value in (("lower", lower), ("upper", upper)):
-        if value is None:
-            bounds[name] = None
-            continue
-        bound = _as_float_array(value, name)
-        if bound.ndim == 0:
-            bound = np.full(n_actuators, float(bound))
-        if bound.shape[-1] not in (1, n_actuators):
-            raise InvalidProblemError(f"{name} must have shape (..., r) with r = {n_actuators}; got shape {bound.shape}")
-        bounds[name] = bound
-
-    shapes = {"gamma": gamma_array.shape[:-2], "wrench": wrench_array.shape[:-1]}
-    for name, bound in bounds.items():
-        if bound is not None:
-            shapes[name] = bound.shape[:-1]
-    try:
-        batch_shape = np.broadcast_shapes(*shapes.values())
-    except ValueError:
-        described = ", ".join(f"{name} {shape}" for name, shape in shapes.items())
-        raise InvalidProblemError(f"the leading (batch) dimensions do not broadcast: {described}") from None
-
+    batch_shape = _batch_shape(gamma_array, wrench_array, bounds)
     size = int(np.prod(batch_shape, dtype=np.int64))
     gamma_flat = _flat_view(gamma_array, batch_shape + (n_actuators, task_dim), (size, n_actuators, task_dim))
     wrench_flat = _flat_view(wrench_array, batch_shape + (task_dim,), (size, task_dim))
@@ -208,17 +235,7 @@ def prepare_problem(
     for name, bound in bounds.items():
         flat_bounds[name] = None if bound is None else _flat_view(bound, batch_shape + (n_actuators,), (size, n_actuators))
     lower_flat, upper_flat = flat_bounds["lower"], flat_bounds["upper"]
-    if lower_flat is not None and upper_flat is not None:
-        with np.errstate(invalid="ignore"):
-            crossed = lower_flat > upper_flat
-        if crossed.any():
-            instance, actuator = np.argwhere(crossed)[0]
-            raise InvalidProblemError(
-                f"lower > upper at {int(crossed.sum())} entries; first at flat instance "
-                f"{int(instance)}, actuator {int(actuator)}: lower = {float(lower_flat[instance, actuator])!r} "
-                f"> upper = {float(upper_flat[instance, actuator])!r}"
-            )
-
+    _check_order(lower_flat, upper_flat)
     if defer_number_check and lower_flat is None and upper_flat is None:
         valid = np.ones(size, dtype=bool)  # the caller's kernel checks Γ and w itself, or calls usable_numbers
     else:
