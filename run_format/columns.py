@@ -155,7 +155,7 @@ SUMMARY = Schema(
         _lower(
             "limit_violations",
             "int",
-            "points outside the limits by more than 1e-9·max(1, \\|limit\\|)",
+            "points outside the limits by more than 1e-9·max(1, |limit|)",
             "limit violations",
             "sum",
         ),
@@ -184,9 +184,9 @@ SUMMARY = Schema(
             "sum",
         ),
         _lower(
-            "band_peak", "float", "paths: peak \\|τ\\| within ±0.02 in s of any singularity crossing", "peak near crossings", "max"
+            "band_peak", "float", "paths: peak |τ| within ±0.02 in s of any singularity crossing", "peak near crossings", "max"
         ),
-        _lower("away_peak", "float", "paths: peak \\|τ\\| away from every crossing", "peak away", "max"),
+        _lower("away_peak", "float", "paths: peak |τ| away from every crossing", "peak away", "max"),
         Column(
             "static_growth_slope",
             "float",
@@ -235,7 +235,7 @@ POINTS = Schema(
         Column("tau_<i>", "float", "τᵢ for actuator i = 1 … r (empty unless the status is OK)"),
         _text("status", "OK, SINGULAR, INFEASIBLE, INVALID or FAILED"),
         Column("residual", "float", "‖Γᵀτ − w‖∞, recomputed from the data"),
-        Column("relative_residual", "float", "residual over ‖w‖∞ + maxⱼ Σᵢ \\|Γᵢⱼτᵢ\\|"),
+        Column("relative_residual", "float", "residual over ‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼτᵢ|"),
         Column("limit_violation", "float", "largest amount outside the limits (0 inside)"),
         _text("solver_claimed", "yes / no: whether the backend returned the instance as solved (empty for closed forms)"),
         _text("message", "why there is no answer, or the solver's message"),
@@ -253,8 +253,8 @@ CROSSINGS = Schema(
         _text("kind", "static or kinematic"),
         Column("s", "float", "where along the path"),
         Column("band_half_width", "float", "half-width of the band around the crossing, in s (0.02)"),
-        Column("band_peak", "float", "peak \\|τ\\| within the band"),
-        Column("away_peak", "float", "peak \\|τ\\| outside every band"),
+        Column("band_peak", "float", "peak |τ| within the band"),
+        Column("away_peak", "float", "peak |τ| outside every band"),
     )
 )
 """Columns of ``crossings.csv``: per path, distributor, load and singularity crossing."""
@@ -317,7 +317,8 @@ def markdown_table(schema: Schema) -> str:
     rule = "| --- | --- | --- |" + (" --- | --- |" if with_report else "")
     lines = [header, rule]
     for column in schema:
-        line = f"| `{column.name}` | {column.dtype} | {column.description} |"
+        meaning = column.description.replace("|", "\\|")  # a bar would end the cell
+        line = f"| `{column.name}` | {column.dtype} | {meaning} |"
         if with_report:
             line += f" {column.aggregation or ''} | {column.better or ''} |"
         lines.append(line)

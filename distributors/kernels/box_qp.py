@@ -11,6 +11,9 @@ from distributors.kernels.linear_algebra import _solve_small
 from distributors.kernels.warmup import warm_up
 from distributors.problem import Array
 
+TINY = float(np.finfo(np.float64).tiny)
+"""The smallest positive normal float: the floor of the KKT check's gradient scale."""
+
 
 @njit(cache=True, nogil=True, inline="always")
 def _box_dual(gamma, wrench, n, inverse, weights, lower, upper, multipliers, signal, torques, free):
@@ -34,15 +37,15 @@ def _box_dual(gamma, wrench, n, inverse, weights, lower, upper, multipliers, sig
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _initial_multipliers(gamma, wrench, n, inverse, normal, hessian, right, lam):
+def _initial_multipliers(g, w, inverse, normal, hessian, right, lam):
     """λ₀ = (ΓᵀW⁻¹Γ + ridge)⁻¹ w of instance n into ``lam``; returns trace(ΓᵀW⁻¹Γ) (``normal`` holds it)."""
-    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
+    n_actuators, task_dim = g.shape[0], g.shape[1]
     trace = 0.0
     for a in range(task_dim):
         for b in range(task_dim):
             total = 0.0
             for i in range(n_actuators):
-                total += gamma[n, i, a] * inverse[i] * gamma[n, i, b]
+                total += g[i, a] * inverse[i] * g[i, b]
             normal[a, b] = total
         trace += normal[a, a]
     # a tiny ridge keeps nearly singular instances from stopping the batch; they just do not converge
@@ -50,41 +53,41 @@ def _initial_multipliers(gamma, wrench, n, inverse, normal, hessian, right, lam)
     for a in range(task_dim):
         for b in range(task_dim):
             hessian[a, b] = normal[a, b] + (ridge if a == b else 0.0)
-        right[a] = wrench[n, a]
+        right[a] = w[a]
     _solve_small(hessian, right, lam)
     return trace
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _dual_gradient(gamma, wrench, n, current, gradient):
-    """Γᵀτ − w of instance n into ``gradient``; returns its ∞-norm and the scale ‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼτᵢ|."""
-    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
+def _dual_gradient(g, w, current, gradient):
+    """Γᵀτ − w of one instance (Γ (r, d), w (d,)) into ``gradient``; returns its ∞-norm and the scale ‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼτᵢ|."""
+    n_actuators, task_dim = g.shape[0], g.shape[1]
     largest = 0.0
     scale_w = 0.0
     scale_t = 0.0
     for j in range(task_dim):
-        g = -wrench[n, j]
+        component = -w[j]
         size = 0.0
         for i in range(n_actuators):
-            g += gamma[n, i, j] * current[i]
-            size += abs(gamma[n, i, j]) * abs(current[i])
-        gradient[j] = g
-        largest = max(largest, abs(g))
-        scale_w = max(scale_w, abs(wrench[n, j]))
+            component += g[i, j] * current[i]
+            size += abs(g[i, j]) * abs(current[i])
+        gradient[j] = component
+        largest = max(largest, abs(component))
+        scale_w = max(scale_w, abs(w[j]))
         scale_t = max(scale_t, size)
     return largest, scale_w + scale_t
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _newton_step(gamma, n, inverse, free, gradient, damping, hessian, right, step):
+def _newton_step(g, inverse, free, gradient, damping, hessian, right, step):
     """The damped Newton step −(Γ_Fᵀ W⁻¹ Γ_F + damping·I)⁻¹ gradient on the free actuators F, into ``step``."""
-    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
+    n_actuators, task_dim = g.shape[0], g.shape[1]
     for a in range(task_dim):
         for b in range(task_dim):
             total = 0.0
             for i in range(n_actuators):
                 if free[i]:
-                    total += gamma[n, i, a] * inverse[i] * gamma[n, i, b]
+                    total += g[i, a] * inverse[i] * g[i, b]
             hessian[a, b] = total + (damping if a == b else 0.0)
         right[a] = -gradient[a]
     _solve_small(hessian, right, step)
@@ -124,10 +127,10 @@ def _dual_newton_kernel(  # noqa: C901 - one instance at a time, the steps of th
     for n in range(count):
         converged[n] = False
         iterations[n] = 0
-        trace = _initial_multipliers(gamma, wrench, n, inverse, normal, hessian, right, lam)
+        trace = _initial_multipliers(gamma[n], wrench[n], inverse, normal, hessian, right, lam)
         value = _box_dual(gamma, wrench, n, inverse, weights, lower, upper, lam, signal, current, free)
         for it in range(max_iterations + 1):
-            largest, scale = _dual_gradient(gamma, wrench, n, current, gradient)
+            largest, scale = _dual_gradient(gamma[n], wrench[n], current, gradient)
             if largest <= tolerance * max(scale, 1e-300):
                 converged[n] = True
                 break
@@ -137,7 +140,7 @@ def _dual_newton_kernel(  # noqa: C901 - one instance at a time, the steps of th
             if not biggest < diverged or it == max_iterations:
                 break
             iterations[n] += 1
-            _newton_step(gamma, n, inverse, free, gradient, trace * (1e-12 + 1e-3 * min(1.0, largest)), hessian, right, step)
+            _newton_step(gamma[n], inverse, free, gradient, trace * (1e-12 + 1e-3 * min(1.0, largest)), hessian, right, step)
             slope = 0.0
             for j in range(task_dim):
                 slope += gradient[j] * step[j]
@@ -200,112 +203,71 @@ def dual_newton_compiled(
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _balanced_within_limits(gamma, wrench, lower, upper, torques, n, equilibrium_rtol, limit_atol):
-    """The checks of :func:`~distributors.verification.check_answers` for instance n: finite τ, eq. (7), limits.
+def _symmetric_2x2(first, off, last):
+    """The smallest and largest eigenvalue and the determinant of [[first, off], [off, last]], in closed form."""
+    determinant = first * last - off * off
+    half_trace = 0.5 * (first + last)
+    spread = math.sqrt(max(half_trace * half_trace - determinant, 0.0))
+    return half_trace - spread, half_trace + spread, determinant
 
-    Returns the limit scale max(1, max finite |limit|) when τ passes, else −1.
-    """
-    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
-    finite = True
-    for i in range(n_actuators):
-        finite = finite and np.isfinite(torques[n, i])
-    if not finite:
-        return -1.0
-    residual = 0.0
-    size_w = 0.0
-    size_t = 0.0
-    for j in range(task_dim):
-        balanced = 0.0
-        size = 0.0
-        for i in range(n_actuators):
-            balanced += gamma[n, i, j] * torques[n, i]
-            size += abs(gamma[n, i, j]) * abs(torques[n, i])
-        residual = max(residual, abs(balanced - wrench[n, j]))
-        size_w = max(size_w, abs(wrench[n, j]))
-        size_t = max(size_t, size)
-    scale = size_w + size_t
-    relative = residual / scale if scale > 0.0 else residual
-    if not relative <= equilibrium_rtol:
-        return -1.0
-    limit_scale = 1.0
-    violation = 0.0
-    for i in range(n_actuators):
-        if np.isfinite(lower[n, i]):
-            limit_scale = max(limit_scale, abs(lower[n, i]))
-            violation = max(violation, lower[n, i] - torques[n, i])
-        if np.isfinite(upper[n, i]):
-            limit_scale = max(limit_scale, abs(upper[n, i]))
-            violation = max(violation, torques[n, i] - upper[n, i])
-    if not violation <= limit_atol * limit_scale:
-        return -1.0
-    return limit_scale
+
+@njit(cache=True, nogil=True)
+def _extreme_eigenvalues(normal, work):
+    """The smallest and largest eigenvalue of the symmetric ``normal`` (d > 2; ``work`` is scratch), and 1."""
+    task_dim = normal.shape[0]
+    for a in range(task_dim):
+        for b in range(task_dim):
+            work[a, b] = normal[a, b]
+    eigenvalues = np.linalg.eigvalsh(work)
+    return eigenvalues[0], eigenvalues[task_dim - 1], 1.0
+
+
+@njit(cache=True, nogil=True)
+def _solve_copy(matrix, vector, work, rhs, out):
+    """out = matrix⁻¹ vector, leaving ``matrix`` and ``vector`` as they are (``work`` and ``rhs`` are scratch)."""
+    size = vector.shape[0]
+    for a in range(size):
+        for b in range(size):
+            work[a, b] = matrix[a, b]
+        rhs[a] = vector[a]
+    _solve_small(work, rhs, out)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _kkt_holds(gamma, lower, upper, torques, weights, n, limit_scale, kkt_rtol, at_upper, at_lower, normal, work, right, rhs, lam):
-    """The KKT check of :func:`~distributors.verification.qp_optimality_batch` for instance n (True where it
-    cannot be made cheaply: the free rows do not determine λ)."""
-    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
-    tiny = np.finfo(np.float64).tiny
-    band = kkt_rtol * limit_scale
-    gradient_scale = tiny
-    for i in range(n_actuators):
-        gradient_scale = max(gradient_scale, abs(weights[i] * torques[n, i]))
-        at_upper[i] = np.isfinite(upper[n, i]) and torques[n, i] >= upper[n, i] - band
-        at_lower[i] = np.isfinite(lower[n, i]) and torques[n, i] <= lower[n, i] + band
+def _free_normal_equations(gamma_n, weights, torques_n, at_upper, at_lower, normal, right):
+    """Γ_Fᵀ Γ_F into ``normal`` and Γ_Fᵀ(Wτ)_F into ``right``, over the actuators F at neither limit (one instance)."""
+    n_actuators, task_dim = gamma_n.shape
     for a in range(task_dim):
         total_right = 0.0
         for b in range(task_dim):
             total = 0.0
             for i in range(n_actuators):
                 if not (at_upper[i] or at_lower[i]):
-                    total += gamma[n, i, a] * gamma[n, i, b]
+                    total += gamma_n[i, a] * gamma_n[i, b]
             normal[a, b] = total
         for i in range(n_actuators):
             if not (at_upper[i] or at_lower[i]):
-                total_right += gamma[n, i, a] * weights[i] * torques[n, i]
+                total_right += gamma_n[i, a] * weights[i] * torques_n[i]
         right[a] = total_right
-    if task_dim == 2:
-        first, off, last = normal[0, 0], normal[0, 1], normal[1, 1]
-        determinant = first * last - off * off
-        half_trace = 0.5 * (first + last)
-        spread = math.sqrt(max(half_trace * half_trace - determinant, 0.0))
-        smallest = half_trace - spread
-        largest = half_trace + spread
-    else:
-        for a in range(task_dim):
-            for b in range(task_dim):
-                work[a, b] = normal[a, b]
-        eigenvalues = np.linalg.eigvalsh(work)
-        smallest = eigenvalues[0]
-        largest = eigenvalues[task_dim - 1]
-        determinant = 1.0
-    condition = largest / smallest if smallest != 0.0 else np.inf
-    usable = np.isfinite(condition) and smallest > 0.0 and condition < 1e12
-    if usable:
-        if task_dim == 2:
-            lam[0] = (normal[1, 1] * right[0] - normal[0, 1] * right[1]) / determinant
-            lam[1] = (normal[0, 0] * right[1] - normal[0, 1] * right[0]) / determinant
-        else:
-            for a in range(task_dim):
-                for b in range(task_dim):
-                    work[a, b] = normal[a, b]
-                rhs[a] = right[a]
-            _solve_small(work, rhs, lam)
-        stationarity = 0.0
-        wrong_sign = -np.inf
-        for i in range(n_actuators):
-            multiplier = weights[i] * torques[n, i]
-            for j in range(task_dim):
-                multiplier -= gamma[n, i, j] * lam[j]
-            if at_upper[i]:
-                wrong_sign = max(wrong_sign, multiplier)
-            if at_lower[i]:
-                wrong_sign = max(wrong_sign, -multiplier)
-            if not (at_upper[i] or at_lower[i]):
-                stationarity = max(stationarity, abs(multiplier))
-        return not (stationarity / gradient_scale > kkt_rtol or wrong_sign / gradient_scale > kkt_rtol)
-    return True
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _bound_multipliers(gamma_n, weights, torques_n, at_upper, at_lower, lam):
+    """ν = Wτ − Γλ: its largest |ν| on the free actuators, and its largest wrong-signed value at a limit (one instance)."""
+    n_actuators, task_dim = gamma_n.shape
+    stationarity = 0.0
+    wrong_sign = -np.inf
+    for i in range(n_actuators):
+        multiplier = weights[i] * torques_n[i]
+        for j in range(task_dim):
+            multiplier -= gamma_n[i, j] * lam[j]
+        if at_upper[i]:
+            wrong_sign = max(wrong_sign, multiplier)
+        if at_lower[i]:
+            wrong_sign = max(wrong_sign, -multiplier)
+        if not (at_upper[i] or at_lower[i]):
+            stationarity = max(stationarity, abs(multiplier))
+    return stationarity, wrong_sign
 
 
 @njit(cache=True, nogil=True)
@@ -324,12 +286,61 @@ def _screen_box_qp(
     lam = np.empty(task_dim)
     for n in range(count):
         passes[n] = False
-        limit_scale = _balanced_within_limits(gamma, wrench, lower, upper, torques, n, equilibrium_rtol, limit_atol)
-        if limit_scale < 0.0:
+        finite = True
+        for i in range(n_actuators):
+            finite = finite and np.isfinite(torques[n, i])
+        if not finite:
             continue
-        passes[n] = _kkt_holds(
-            gamma, lower, upper, torques, weights, n, limit_scale, kkt_rtol, at_upper, at_lower, normal, work, right, rhs, lam
-        )
+        residual = 0.0
+        size_w = 0.0
+        size_t = 0.0
+        for j in range(task_dim):
+            balanced = 0.0
+            size = 0.0
+            for i in range(n_actuators):
+                balanced += gamma[n, i, j] * torques[n, i]
+                size += abs(gamma[n, i, j]) * abs(torques[n, i])
+            residual = max(residual, abs(balanced - wrench[n, j]))
+            size_w = max(size_w, abs(wrench[n, j]))
+            size_t = max(size_t, size)
+        scale = size_w + size_t
+        relative = residual / scale if scale > 0.0 else residual
+        if not relative <= equilibrium_rtol:
+            continue
+        limit_scale = 1.0
+        violation = 0.0
+        for i in range(n_actuators):
+            if np.isfinite(lower[n, i]):
+                limit_scale = max(limit_scale, abs(lower[n, i]))
+                violation = max(violation, lower[n, i] - torques[n, i])
+            if np.isfinite(upper[n, i]):
+                limit_scale = max(limit_scale, abs(upper[n, i]))
+                violation = max(violation, torques[n, i] - upper[n, i])
+        if not violation <= limit_atol * limit_scale:
+            continue
+        band = kkt_rtol * limit_scale
+        gradient_scale = TINY
+        for i in range(n_actuators):
+            gradient_scale = max(gradient_scale, abs(weights[i] * torques[n, i]))
+            at_upper[i] = np.isfinite(upper[n, i]) and torques[n, i] >= upper[n, i] - band
+            at_lower[i] = np.isfinite(lower[n, i]) and torques[n, i] <= lower[n, i] + band
+        _free_normal_equations(gamma[n], weights, torques[n], at_upper, at_lower, normal, right)
+        if task_dim == 2:
+            smallest, largest, determinant = _symmetric_2x2(normal[0, 0], normal[0, 1], normal[1, 1])
+        else:
+            smallest, largest, determinant = _extreme_eigenvalues(normal, work)
+        condition = largest / smallest if smallest != 0.0 else np.inf
+        usable = np.isfinite(condition) and smallest > 0.0 and condition < 1e12
+        if usable:
+            if task_dim == 2:
+                lam[0] = (normal[1, 1] * right[0] - normal[0, 1] * right[1]) / determinant
+                lam[1] = (normal[0, 0] * right[1] - normal[0, 1] * right[0]) / determinant
+            else:
+                _solve_copy(normal, right, work, rhs, lam)
+            stationarity, wrong_sign = _bound_multipliers(gamma[n], weights, torques[n], at_upper, at_lower, lam)
+            if stationarity / gradient_scale > kkt_rtol or wrong_sign / gradient_scale > kkt_rtol:
+                continue
+        passes[n] = True
 
 
 def screen_box_qp(

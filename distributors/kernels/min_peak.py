@@ -12,26 +12,15 @@ from distributors.problem import Array
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _weighted_median(breakpoint_, across, order, used, total):
-    """The actuator at the weighted median of the breakpoints (weights |across|) among ``order[:used]``.
-
-    ``order`` is sorted in place by insertion (r is small).
-    """
+def _sort_by(order, keys, used):
+    """Sort ``order[:used]`` by ``keys[order]``, in place, by insertion (r is small)."""
     for a in range(1, used):
         current = order[a]
         b = a - 1
-        while b >= 0 and breakpoint_[order[b]] > breakpoint_[current]:
+        while b >= 0 and keys[order[b]] > keys[current]:
             order[b + 1] = order[b]
             b -= 1
         order[b + 1] = current
-    cumulative = 0.0
-    median = order[used - 1]
-    for a in range(used):
-        cumulative += abs(across[order[a]])
-        if cumulative >= 0.5 * total:
-            median = order[a]
-            break
-    return median
 
 
 @njit(cache=True, nogil=True)
@@ -79,7 +68,14 @@ def _min_peak_d2(gamma, wrench, torques, bound, settled):  # noqa: C901 - one pa
                 used += 1
         if total == 0.0:
             continue
-        median = _weighted_median(breakpoint_, across, order, used, total)
+        _sort_by(order, breakpoint_, used)
+        cumulative = 0.0
+        median = order[used - 1]
+        for a in range(used):
+            cumulative += abs(across[order[a]])
+            if cumulative >= 0.5 * total:
+                median = order[a]
+                break
         s = breakpoint_[median]
         v0 = 0.0
         v1 = 0.0
@@ -133,14 +129,17 @@ def min_peak_d2(gamma: Array, wrench: Array) -> tuple[Array, Array, np.ndarray]:
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _support(gamma, n, lower, upper, nu0, nu1, t):
-    """h(t) = Σᵢ max over τᵢ ∈ [max(lᵢ, −t), min(uᵢ, t)] of (ν·Γᵢ) τᵢ, and its slope just left of t."""
+def _support(g, lows, highs, nu0, nu1, t):
+    """h(t) = Σᵢ max over τᵢ ∈ [max(lᵢ, −t), min(uᵢ, t)] of (ν·Γᵢ) τᵢ, and its slope just left of t.
+
+    For one instance: Γ (r, 2) and its limits (r,).
+    """
     value = 0.0
     slope = 0.0
-    for i in range(gamma.shape[1]):
-        y = nu0 * gamma[n, i, 0] + nu1 * gamma[n, i, 1]
+    for i in range(g.shape[0]):
+        y = nu0 * g[i, 0] + nu1 * g[i, 1]
         if y > 0.0:
-            high = upper[n, i]
+            high = highs[i]
             if t < high:
                 value += y * t
                 slope += y
@@ -150,7 +149,7 @@ def _support(gamma, n, lower, upper, nu0, nu1, t):
             else:
                 value += y * high
         elif y < 0.0:
-            low = lower[n, i]
+            low = lows[i]
             if -t > low:
                 value += y * (-t)
                 slope -= y
@@ -163,12 +162,13 @@ def _support(gamma, n, lower, upper, nu0, nu1, t):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _binding_edge(gamma, n, lower, upper, w0, w1, points, used, box):
+def _binding_edge(g, low, high, w0, w1, points, used, box):
     """Over the 2r edge normals ν = ±Γᵢ^⟂: the largest least t with h_ν(t) ≥ ν·w, its slope, edge and sign.
 
-    ``feasible`` is False when some h_ν stops rising below ν·w (w lies outside every Z(t)).
+    One instance: Γ (r, 2) and its limits (r,). ``feasible`` is False when some
+    h_ν stops rising below ν·w (w lies outside every Z(t)).
     """
-    n_actuators = gamma.shape[1]
+    n_actuators = g.shape[0]
     best_t = -1.0
     best_slope = 0.0
     best_edge = -1
@@ -176,15 +176,15 @@ def _binding_edge(gamma, n, lower, upper, w0, w1, points, used, box):
     feasible = True
     for edge in range(n_actuators):
         for sign in (1.0, -1.0):
-            nu0 = -sign * gamma[n, edge, 1]
-            nu1 = sign * gamma[n, edge, 0]
+            nu0 = -sign * g[edge, 1]
+            nu1 = sign * g[edge, 0]
             if nu0 == 0.0 and nu1 == 0.0:
                 continue
             target = nu0 * w0 + nu1 * w1
             below = -1.0  # the largest point with h < target
             below_value = 0.0
             for p in range(used):
-                value, _ = _support(gamma, n, lower, upper, nu0, nu1, points[p])
+                value, _ = _support(g, low, high, nu0, nu1, points[p])
                 if value < target and points[p] > below:
                     below = points[p]
                     below_value = value
@@ -197,10 +197,10 @@ def _binding_edge(gamma, n, lower, upper, w0, w1, points, used, box):
                     if points[p] > below and points[p] < above:
                         above = points[p]
                 if np.isfinite(above):
-                    above_value, _ = _support(gamma, n, lower, upper, nu0, nu1, above)
+                    above_value, _ = _support(g, low, high, nu0, nu1, above)
                     slope = (above_value - below_value) / (above - below)
                 else:
-                    _, slope = _support(gamma, n, lower, upper, nu0, nu1, below + 1.0)
+                    _, slope = _support(g, low, high, nu0, nu1, below + 1.0)
                 if not slope > 0.0:
                     feasible = False
                     continue
@@ -214,7 +214,7 @@ def _binding_edge(gamma, n, lower, upper, w0, w1, points, used, box):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _dual_bound(gamma, n, lower, upper, nu0, nu1, slope, points, used, t, w0, w1, box):
+def _dual_bound(g, low, high, nu0, nu1, slope, points, used, t, w0, w1, box):
     """The Lagrangian dual value at λ = ν / slope: λᵀw + min over t ≥ box of (t − h_λ(t)), on every breakpoint.
 
     NaN where λ is not dual feasible (h_λ rises faster than t beyond the last breakpoint).
@@ -225,15 +225,13 @@ def _dual_bound(gamma, n, lower, upper, nu0, nu1, slope, points, used, t, w0, w1
     far = -np.inf
     for p in range(used):
         far = max(far, points[p])
-    _, far_slope = _support(gamma, n, lower, upper, l0, l1, far + 1.0)
-    if far_slope > 1.0:
-        return np.nan
-    least = np.inf
-    for p in range(used + 1):
+    _, far_slope = _support(g, low, high, l0, l1, far + 1.0)
+    least = np.nan if far_slope > 1.0 else np.inf
+    for p in range(used + 1 if far_slope <= 1.0 else 0):
         at = points[p] if p < used else t
-        value, _ = _support(gamma, n, lower, upper, l0, l1, at)
+        value, _ = _support(g, low, high, l0, l1, at)
         least = min(least, at - value)
-    return max(l0 * w0 + l1 * w1 + least, box)
+    return np.nan if np.isnan(least) else max(l0 * w0 + l1 * w1 + least, box)
 
 
 @njit(cache=True, nogil=True)
@@ -272,7 +270,7 @@ def _min_peak_limits_d2(gamma, wrench, lower, upper, torques, bound, settled):  
             if np.isfinite(lower[n, i]) and -lower[n, i] > box:
                 points[used] = -lower[n, i]
                 used += 1
-        feasible, best_t, best_slope, best_edge, best_sign = _binding_edge(gamma, n, lower, upper, w0, w1, points, used, box)
+        feasible, best_t, best_slope, best_edge, best_sign = _binding_edge(gamma[n], lower[n], upper[n], w0, w1, points, used, box)
         if not feasible or best_edge < 0 or not best_t > box or not best_slope > 0.0:
             continue
         t = best_t
@@ -297,7 +295,7 @@ def _min_peak_limits_d2(gamma, wrench, lower, upper, torques, bound, settled):  
         g0 = gamma[n, best_edge, 0]
         g1 = gamma[n, best_edge, 1]
         torques[n, best_edge] = (g0 * r0 + g1 * r1) / (g0 * g0 + g1 * g1)
-        dual_value = _dual_bound(gamma, n, lower, upper, nu0, nu1, best_slope, points, used, t, w0, w1, box)
+        dual_value = _dual_bound(gamma[n], lower[n], upper[n], nu0, nu1, best_slope, points, used, t, w0, w1, box)
         if np.isnan(dual_value):
             continue
         bound[n] = dual_value
