@@ -25,6 +25,7 @@ import distributors
 from benchmarks.cases import paper_vertical
 from distributors.batched_qp import BatchedQuadraticProgram
 from distributors.min_max import MinimumPeak
+from distributors.min_norm import MinimumNorm
 from distributors.qp import QuadraticProgram
 from distributors.qp_cvxpy import CvxpyQuadraticProgram
 from distributors.smooth_qp import SmoothQuadraticProgram
@@ -169,12 +170,11 @@ def _generic_rows(size: int, rng: np.random.Generator, repeats: int) -> list[dic
     for shape, count in (((6, 3), min(max(size // 100, 200), 10_000)), ((12, 6), min(max(size // 10_000, 20), 200))):
         gamma_big, wrench_big = random_problems(rng, count, *shape)
         numpy_row = None
-        for label, name, options, how in (
-            ("mu (numpy path)", "mu", {"kernel": "generic"}, "numpy: batched LU determinants and solves"),
-            ("mu", "mu", {}, "compiled: an LU of every Γ_Sᵀ, instance by instance"),
-            ("min-norm", "min-norm", {}, "numpy"),
+        for label, distributor, how in (
+            ("mu (numpy path)", distributors.get("mu", kernel="generic"), "numpy: batched LU determinants and solves"),
+            ("mu", distributors.get("mu"), "compiled: an LU of every Γ_Sᵀ, instance by instance"),
+            ("minimum norm", MinimumNorm(), "numpy pseudo-inverses"),
         ):
-            distributor = distributors.get(name, **options)
             timing = time_per_instance(lambda: distributor.distribute(gamma_big, wrench_big), count, repeats=min(repeats, 3))
             note = f"C({shape[0]}, {shape[1]}) = {math.comb(*shape)} primary sets; {how}"
             row = _row("generic (r, d)", label, str(shape), count, timing, note=note)

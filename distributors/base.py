@@ -254,7 +254,9 @@ class Distributor(abc.ABC):
                 full[index] = values
                 per_instance[key] = full
             meta = output.meta
-            if output.solver is not None:
+            if output.solver is not None and index.size == size:
+                report = output.solver
+            elif output.solver is not None:
                 report = SolverReport.blank(size)
                 report.put(index, output.solver)
         torques[status != Status.OK] = np.nan

@@ -188,10 +188,12 @@ class BatchedQuadraticProgram(Distributor):
                     line_search_steps=LINE_SEARCH_STEPS,
                     diverged=DIVERGED,
                 )
-            report = SolverReport.blank(size)
-            report.claimed_solved[:] = converged
-            report.iterations[:] = iterations
+            report = SolverReport(
+                claimed_solved=converged, solver_status=blank_texts(size), iterations=iterations, wall_time=np.full(size, np.nan)
+            )
             proven = infeasibility_certificate(problem.gamma, problem.wrench, lower, upper, multipliers)
+            if not proven.any():
+                return Attempt(torques=torques, report=report)
             messages = blank_texts(size)
             messages[proven] = "limits cannot balance the wrench (a Farkas certificate from the diverging dual)"
             if_rejected = np.where(proven, Status.INFEASIBLE, Status.OK).astype(np.int8)

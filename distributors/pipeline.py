@@ -128,12 +128,12 @@ class Tolerances:
 
 @dataclass
 class _Outcome:
-    """The pipeline's output arrays for the whole batch, filled stage by stage."""
+    """The pipeline's output arrays for the whole batch, filled stage by stage (the report once a stage gives one)."""
 
     torques: Array
     status: npt.NDArray[np.int8]
     messages: npt.NDArray[np.object_]
-    report: SolverReport
+    report: SolverReport | None
     answered_by: npt.NDArray[np.int64]
 
     @classmethod
@@ -142,9 +142,19 @@ class _Outcome:
             torques=np.full((size, n_actuators), np.nan),
             status=np.full(size, Status.OK, dtype=np.int8),
             messages=blank_texts(size),
-            report=SolverReport.blank(size),
+            report=None,
             answered_by=np.full(size, -1, dtype=np.int64),
         )
+
+    def put_report(self, tried: np.ndarray, report: SolverReport) -> None:
+        """The report of a stage for the instances it tried (taken as it is when it tried the whole batch)."""
+        size = self.status.size
+        if self.report is None and tried.size == size:
+            self.report = report
+            return
+        if self.report is None:
+            self.report = SolverReport.blank(size)
+        self.report.put(tried, report)
 
 
 def scaled_problem(problem: ForceProblem, mode: str) -> tuple[ForceProblem, Array]:
@@ -172,9 +182,10 @@ def solve_in_stages(problem: ForceProblem, stages: list[Stage], tolerances: Tole
         The index of the stage whose answer each OK instance has (−1 elsewhere).
     """
     outcome = _Outcome.empty(problem.size, problem.n_actuators)
-    remaining = np.arange(problem.size)
+    pending = np.ones(problem.size, dtype=bool)
     unsolved_reasons = blank_texts(problem.size)
     for position, stage in enumerate(stages):
+        remaining = np.flatnonzero(pending)
         if remaining.size == 0:
             break
         last = position == len(stages) - 1
@@ -182,8 +193,10 @@ def solve_in_stages(problem: ForceProblem, stages: list[Stage], tolerances: Tole
         if tried.size == 0:
             continue
         settled = _run_stage(problem, stage, tried, position, last, tolerances, outcome, unsolved_reasons)
-        remaining = np.setdiff1d(remaining, tried[settled], assume_unique=True)
-    _decide_unsolved(problem, remaining, unsolved_reasons, outcome)
+        pending[tried[settled]] = False
+    if outcome.report is None:
+        outcome.report = SolverReport.blank(problem.size)
+    _decide_unsolved(problem, np.flatnonzero(pending), unsolved_reasons, outcome)
     output = SolveOutput(torques=outcome.torques, status=outcome.status, messages=outcome.messages, solver=outcome.report)
     return output, outcome.answered_by
 
@@ -203,14 +216,14 @@ def _run_stage(
     scaled, torque_scale = scaled_problem(subproblem, stage.scaling) if stage.scaling != "none" else (subproblem, None)
     attempt = stage.attempt(scaled)
     torques = attempt.torques if torque_scale is None else attempt.torques * torque_scale[:, None]
-    outcome.report.put(tried, attempt.report)
+    status_text = attempt.report.solver_status
+    outcome.put_report(tried, attempt.report)
     count = tried.size
     decided = np.zeros(count, dtype=bool) if attempt.verdict is None else attempt.verdict != Status.OK
-    status_text = attempt.report.solver_status
     refuted = np.zeros(count, dtype=bool)
+    problems: npt.NDArray[np.object_] | None = None
     if stage.judge is not None:
         accepted = ~decided & stage.judge(subproblem, torques, attempt)
-        problems = np.where(accepted, "", "not accepted").astype(object)
     else:
         problems = check_answers(
             subproblem.gamma,
@@ -228,21 +241,29 @@ def _run_stage(
         if stage.optimality is not None and accepted.any():
             refuted = _refuted(subproblem, torques, accepted, stage.optimality, status_text, outcome.messages, tried, last)
             accepted &= ~refuted
-    outcome.torques[tried[accepted]] = torques[accepted]
-    outcome.status[tried[accepted]] = Status.OK
-    outcome.answered_by[tried[accepted]] = position
+    if count == outcome.status.size:  # the whole batch (tried is every index, in order): no index arrays
+        outcome.torques = np.where(accepted[:, None], torques, outcome.torques)
+        outcome.answered_by[accepted] = position
+    else:
+        where = tried[accepted]
+        outcome.torques[where] = torques[accepted]
+        outcome.answered_by[where] = position
     settled = accepted | decided
-    if attempt.verdict is not None:
+    if attempt.verdict is not None and decided.any():
         _settle(outcome, tried, decided, attempt.verdict, attempt.messages)
     if attempt.if_rejected is not None:
         rejected_with_verdict = ~accepted & ~decided & (attempt.if_rejected != Status.OK)
-        _settle(outcome, tried, rejected_with_verdict, attempt.if_rejected, attempt.messages)
-        outcome.report.claimed_solved[tried[rejected_with_verdict]] = False  # the stage did not return it as solved
-        settled |= rejected_with_verdict
+        if rejected_with_verdict.any():
+            _settle(outcome, tried, rejected_with_verdict, attempt.if_rejected, attempt.messages)
+            outcome.report.claimed_solved[tried[rejected_with_verdict]] = False  # the stage did not return it as solved
+            settled |= rejected_with_verdict
     if last:
         outcome.status[tried[refuted]] = Status.FAILED
         settled |= refuted
         unsolved = ~settled
+        if problems is None:
+            problems = blank_texts(count)
+            problems[unsolved] = "not accepted by the stage's checks"
         unsolved_reasons[tried[unsolved]] = problems[unsolved]
     return settled
 
@@ -456,7 +477,7 @@ def batch_stage(
         result = attempt(problem)
         seconds = (time.perf_counter() - started) / max(problem.size, 1)
         report = result.report
-        report.solver_status[:] = np.where(report.claimed_solved, status_text, "").astype(object)
+        report.solver_status[report.claimed_solved] = status_text
         report.iterations[report.iterations < 0] = 0
         report.wall_time[:] = seconds
         return result

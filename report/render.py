@@ -39,10 +39,6 @@ from run_format.files import read_json, write_text
 
 __all__ = ["render_run"]
 
-PATH_FIGURE_NAMES = ("mu", "mu2", "r", "min-norm", "qp", "min-max", "switch-mu", "switch-r", "master-slave")
-"""For runs written before ``distributors.json``: the distributors drawn in the torque figures of a path."""
-
-
 FIGURE_COLUMNS = ("load", "s", "status")
 """The per-point columns the figures use (with the tau_ columns): only these are parsed."""
 
@@ -225,7 +221,8 @@ class RunFiles:
             summary = read_table(paths.summary, schema.text_columns)
         else:  # a run of `bench perf` has no cases
             summary = pd.DataFrame(columns=["case", "distributor", "load_label", "run_status", "message", "FAILED", "points"])
-        path_figure = read_json(paths.distributors)["path_figure"] if paths.distributors.exists() else list(PATH_FIGURE_NAMES)
+        # a run written before distributors.json: every distributor that ran is drawn
+        path_figure = read_json(paths.distributors)["path_figure"] if paths.distributors.exists() else []
         cases = []
         for case in dict.fromkeys(summary["case"]):
             if paths.case_metadata(case).exists():

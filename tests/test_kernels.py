@@ -16,7 +16,8 @@ CLOSED_FORMS = [name for name in distributors.names() if distributors.capabiliti
 
 
 def test_the_closed_forms_are_the_papers_schemes_and_min_norm():
-    assert set(CLOSED_FORMS) == {"mu", "mu2", "r", "mu-adjugate", "eq15-as-printed", "switch-mu", "switch-r", "master-slave", "min-norm"}
+    paper = {"mu", "mu2", "r", "mu-adjugate", "eq15-as-printed", "switch-mu", "switch-r", "master-slave"}
+    assert set(CLOSED_FORMS) == paper | {"min-norm"}
 
 
 def both(name, **options):

@@ -1,4 +1,4 @@
-"""Imports point one way: distributors ← benchmarks; report reads files and imports neither."""
+"""Imports point one way: distributors ← benchmarks; report reads files and imports neither; run_format is a leaf."""
 
 from __future__ import annotations
 
@@ -24,8 +24,9 @@ def imported_packages(path: Path) -> set[str]:
 @pytest.mark.parametrize(
     "package, forbidden",
     [
-        ("distributors", {"benchmarks", "report"}),
+        ("distributors", {"benchmarks", "report", "run_format"}),
         ("report", {"benchmarks", "distributors"}),
+        ("run_format", {"distributors", "benchmarks", "report"}),
     ],
 )
 def test_no_import_points_back(package, forbidden):
@@ -41,7 +42,7 @@ def test_only_the_cli_renders_reports():
 
 
 def test_no_pickle_eval_or_exec_of_user_files():
-    for package in ("distributors", "benchmarks", "report"):
+    for package in ("distributors", "benchmarks", "report", "run_format"):
         for path in (ROOT / package).rglob("*.py"):
             tree = ast.parse(path.read_text(encoding="utf-8"))
             calls = {node.func.id for node in ast.walk(tree) if isinstance(node, ast.Call) and isinstance(node.func, ast.Name)}

@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit
 
 from distributors.kernels.linear_algebra import _solve_small
-from distributors.kernels.warmup import warm_up
+from distributors.kernels.warmup import read_only, warm_up
 from distributors.problem import Array
 
 TINY = float(np.finfo(np.float64).tiny)
@@ -380,11 +380,17 @@ def screen_box_qp(
 
 @warm_up
 def _compile_box_qp() -> None:
-    gamma = np.array([[[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]])
-    wrench = np.array([[1.0, 2.0]])
-    weights = np.ones(3)
-    lower, upper = np.full((1, 3), -5.0), np.full((1, 3), 5.0)
-    torques, _, _, _ = dual_newton_compiled(
-        gamma, wrench, weights, lower, upper, tolerance=1e-13, max_iterations=30, line_search_steps=30, diverged=1e10
-    )
-    screen_box_qp(gamma, wrench, lower, upper, torques, weights, equilibrium_rtol=1e-9, limit_atol=1e-8)
+    for task_dim in (2, 3):  # d > 2 takes the eigenvalue and solve helpers of the KKT check
+        gamma = np.vstack((np.eye(task_dim), np.ones((1, task_dim))))[None]
+        wrench = np.arange(1.0, task_dim + 1.0)[None]
+        n_actuators = task_dim + 1
+        weights = np.ones(n_actuators)
+        lower, upper = np.full((1, n_actuators), -5.0), np.full((1, n_actuators), 5.0)
+        torques, _, _, _ = dual_newton_compiled(
+            gamma, wrench, weights, lower, upper, tolerance=1e-13, max_iterations=30, line_search_steps=30, diverged=1e10
+        )
+        # read-only Γ and w for a whole batch, copies for a sub-batch; the limits as given (read-only once broadcast)
+        # or, without limits, as ±inf filled in (writeable copies)
+        for data in ((gamma, wrench), read_only(gamma, wrench)):
+            for bounds in ((lower, upper), (-np.inf, np.inf)):
+                screen_box_qp(*data, *bounds, torques, weights, equilibrium_rtol=1e-9, limit_atol=1e-8)

@@ -28,7 +28,7 @@ import numpy as np
 from numba import njit
 
 from distributors.distribution import Status, blank_texts
-from distributors.kernels.warmup import warm_up
+from distributors.kernels.warmup import read_only, warm_up
 from distributors.problem import Array, ForceProblem
 
 MU_POWER, R_WEIGHTS, SWITCH_MU, SWITCH_R, MASTER_SLAVE, MIN_NORM, PRINTED_EQ15 = range(7)
@@ -371,12 +371,12 @@ def closed_form_d2(
 
 @warm_up
 def _compile_closed_forms() -> None:
-    gamma = np.array([[[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]])
-    wrench = np.array([[1.0, 2.0]])
+    three = np.array([[[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]])
     four = np.array([[[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, -1.0]]])
-    for method, power in ((MU_POWER, 1.0), (MU_POWER, 2.0), (MU_POWER, 3.0), (R_WEIGHTS, 1.0), (PRINTED_EQ15, 1.0)):
-        for example in (gamma, four):  # the eq. (14) kernels are specialised on r: the suite's r = 3 and 4
-            closed_form_d2(example, wrench, method, power=power)
-    for method in (SWITCH_MU, SWITCH_R, MASTER_SLAVE, MIN_NORM):
-        for example in (gamma, four):
-            closed_form_d2(example, wrench, method)
+    wrench = np.array([[1.0, 2.0]])
+    for example in (three, four):  # the kernels are specialised on r: the suite's r = 3 and 4
+        for gamma, load in ((example, wrench), read_only(example, wrench)):
+            for method, power in ((MU_POWER, 1.0), (MU_POWER, 2.0), (MU_POWER, 3.0), (R_WEIGHTS, 1.0), (PRINTED_EQ15, 1.0)):
+                closed_form_d2(gamma, load, method, power=power)
+            for method in (SWITCH_MU, SWITCH_R, MASTER_SLAVE, MIN_NORM):
+                closed_form_d2(gamma, load, method)

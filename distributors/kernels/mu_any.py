@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit
 
 from distributors.kernels.linear_algebra import _back_substitute, _eliminate
-from distributors.kernels.warmup import warm_up
+from distributors.kernels.warmup import read_only, warm_up
 from distributors.problem import Array
 
 
@@ -93,6 +93,8 @@ def mu_average_any(
 @warm_up
 def _compile_mu_any() -> None:
     gamma = np.array([[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]]])
+    wrench = np.array([[1.0, 2.0, 3.0]])
     sets = np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]], dtype=np.int64)
-    for power in (1.0, 2.0, 3.0):
-        mu_average_any(gamma, np.array([[1.0, 2.0, 3.0]]), sets, power, 1e-8)
+    for example, load, members in ((gamma, wrench, sets), (*read_only(gamma, wrench), sets), (gamma, wrench, *read_only(sets))):
+        for power in (1.0, 2.0, 3.0):
+            mu_average_any(example, load, members, power, 1e-8)

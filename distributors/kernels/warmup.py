@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import numpy as np
+
 _WARM_UPS: dict[str, Callable[[], None]] = {}
 
 
@@ -28,3 +30,14 @@ def compile_all() -> None:
 def registered() -> list[str]:
     """The qualified names of the registered warm-ups."""
     return list(_WARM_UPS)
+
+
+def read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Read-only views of ``arrays``: numba compiles a kernel apart for read-only inputs, and the distributors
+    hand their kernels the read-only views that :func:`~distributors.problem.prepare_problem` makes."""
+    views = []
+    for array in arrays:
+        view = array.view()
+        view.flags.writeable = False
+        views.append(view)
+    return tuple(views)

@@ -1,0 +1,77 @@
+"""The run format: one schema per table, the README generated from it, paths, workers and atomic writes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from run_format import Column, RunPaths, Schema, worker_count, write_csv
+from run_format.columns import SCHEMAS, SUMMARY, markdown_table
+from run_format.readme import marked_sections, with_generated_tables
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_the_readme_tables_are_the_generated_ones():
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert sorted(marked_sections(text)) == sorted(SCHEMAS)
+    assert with_generated_tables(text) == text, "the README's column tables are stale: run python -m run_format.readme"
+
+
+def test_a_stale_table_is_rewritten():
+    text = "before\n<!-- columns:crossings -->\n| old | table |\n<!-- /columns:crossings -->\nafter\n"
+    updated = with_generated_tables(text)
+    assert "| old | table |" not in updated and "`band_peak`" in updated and updated.endswith("after\n")
+
+
+def test_markdown_escapes_bars_in_a_meaning():
+    table = markdown_table(Schema((Column("peak", "float", "peak |τ|"),)))
+    assert "peak \\|τ\\|" in table and table.count("\n") == 2
+
+
+def test_a_schema_names_each_column_once_and_round_trips():
+    with pytest.raises(ValueError, match="repeated"):
+        Schema((Column("a", "int", "x"), Column("a", "float", "y")))
+    assert Schema.from_list(SUMMARY.to_list()) == SUMMARY
+    with pytest.raises(ValueError, match="peak_torque"):
+        SUMMARY.extended([Column("peak_torque", "float", "again")])
+
+
+def test_the_built_in_metrics_give_the_summary_schema():
+    from benchmarks.summary import IDENTITY, metric_names, summary_schema
+
+    assert summary_schema() == SUMMARY
+    assert SUMMARY.names[: len(IDENTITY)] == list(IDENTITY)
+    assert "gaps to the lower bounds" in metric_names()
+
+
+def test_run_paths_are_inside_the_run_folder(tmp_path):
+    paths = RunPaths(tmp_path / "run")
+    assert paths.points("case", "mu") == tmp_path / "run" / "points" / "case" / "mu.csv.gz"
+    assert paths.done_marker("case", "mu").name == "mu.done.json"
+    assert paths.task("combo", "mu", 3).name == "00003.npz"
+    assert {paths.summary.name, paths.summary_columns.name, paths.distributors.name} == {
+        "summary.csv", "summary_columns.json", "distributors.json"}
+
+
+def test_worker_count_is_validated():
+    assert worker_count(3, 2) == 2 and worker_count(1) == 1 and worker_count(None) >= 1
+    for bad in (0, -1, 1.5, True, "2"):
+        with pytest.raises(ValueError, match="jobs must be a positive number"):
+            worker_count(bad)
+
+
+def test_an_interrupted_write_leaves_no_file(tmp_path, monkeypatch):
+    import pyarrow.csv
+
+    target = tmp_path / "table.csv"
+
+    def breaks(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(pyarrow.csv, "write_csv", breaks)
+    with pytest.raises(OSError, match="disk full"):
+        write_csv(pd.DataFrame({"a": [1.0]}), target)
+    assert list(tmp_path.iterdir()) == []
