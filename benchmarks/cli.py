@@ -206,7 +206,11 @@ def command_list(arguments: argparse.Namespace) -> int:
     print("distributors:")
     width = max(map(len, distributors.names()))
     for name in distributors.names():
-        print(f"  {name:<{width}}  {distributors.describe(name)}")
+        try:
+            equation = distributors.capabilities(name).paper_equation
+        except Exception:  # noqa: BLE001 - a distributor that cannot be built is still listed
+            equation = None
+        print(f"  {name:<{width}}  {distributors.describe(name)}" + (f" [paper: eq. {equation}]" if equation else ""))
     return EXIT_OK
 
 

@@ -264,16 +264,10 @@ def _qp_rows(gamma: np.ndarray, wrench: np.ndarray, limit: float, repeats: int) 
     rows = [_row("QP", QUADPROG_DIRECT, "(4, 2)", count, raw, note=f"|τ| ≤ {limit}, a Python loop")]
     for name in qp_paths():
         distributor = distributors.get(name)
-        slow = distributor.capabilities.cost == "slow"
-        size = max(count // 20, 20) if slow else count  # a generic path costs 0.2–1 ms per instance
-        timing = time_per_instance(
-            lambda: distributor.distribute(gamma[:size], wrench[:size], -limit, limit),
-            size,
-            repeats=max(1, repeats // 2) if slow else repeats,
-        )
-        target = "<= 1.5" if distributor.solver == "quadprog" and not slow else ""  # the same call as the baseline
+        timing = time_per_instance(lambda: distributor.distribute(gamma, wrench, -limit, limit), count, repeats=repeats)
+        target = "<= 1.5" if distributor.capabilities.cost != "slow" and distributor.solver == "quadprog" else ""
         note = "distribute(): scaling, solve, batched re-check (equilibrium, limits, KKT)"
-        rows.append(_row("QP", name, "(4, 2)", size, timing, QUADPROG_DIRECT, 1e9 * raw.median, target, note))
+        rows.append(_row("QP", name, "(4, 2)", count, timing, QUADPROG_DIRECT, 1e9 * raw.median, target, note))
     return rows
 
 

@@ -168,12 +168,8 @@ def _executor(jobs: int | None) -> Any:
     return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("fork"))
 
 
-STUDY_METRICS = [
-    ("peak_torque", "peak |τ|"),
-    ("worst_singularity_margin", "worst singularity margin"),
-    ("infeasible_fraction", "infeasible fraction"),
-    ("gap_peak_worst", "peak / min-max (worst)"),
-]
+STUDY_METRICS = [(column.name, column.title) for column in STUDY if column.better is not None]
+"""The columns of ``study.csv`` plotted against each axis: those that declare which way is better."""
 
 
 def study_section(folder: Path, manifest: dict[str, Any]) -> dict[str, Any] | None:

@@ -292,15 +292,18 @@ STUDY = Schema(
         _text("<axis>", "one column per axis: its value in this combination, as JSON"),
         Column("points", "int", "points of the combination's case"),
         *(Column(status, "int", f"instances with status {status}, over points × loads") for status in STUDY_STATUS_ORDER),
-        Column("peak_torque", "float", "max over points and loads of ‖τ‖∞", "peak |τ|"),
+        Column("peak_torque", "float", "max over points and loads of ‖τ‖∞", "peak |τ|", better="lower"),
         Column(
             "worst_singularity_margin",
             "float",
             "the smallest scale-free distance to a static or kinematic singularity among the points with an answer",
             "worst singularity margin",
+            better="higher",
         ),
-        Column("infeasible_fraction", "float", "INFEASIBLE instances over all", "infeasible fraction"),
-        Column("gap_peak_worst", "float", "‖τ‖∞ over the lower bound on peak torque, worst", "peak / min-max (worst)"),
+        Column("infeasible_fraction", "float", "INFEASIBLE instances over all", "infeasible fraction", better="lower"),
+        Column(
+            "gap_peak_worst", "float", "‖τ‖∞ over the lower bound on peak torque, worst", "peak / min-max (worst)", better="lower"
+        ),
         Column("gap_peak_median", "float", "the same, median", "peak / min-max (median)"),
     )
 )
