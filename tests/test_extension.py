@@ -110,6 +110,8 @@ compiled = sorted({str(record.data["dispatcher"].py_func.__qualname__) for _, re
 print("compiled after compile_all:", compiled)
 """
     environment = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}  # a fresh machine: nothing cached on disk yet
-    completed = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600, check=True, env=environment)
+    completed = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=600, check=True, env=environment
+    )
     line = completed.stdout.strip().splitlines()[-1]
     assert line == "compiled after compile_all: []", line
