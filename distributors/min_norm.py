@@ -6,9 +6,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from distributors import kernels
 from distributors.base import Capabilities, Distributor, SolveOutput
-from distributors.kernels import run_compiled, validated_kernel
+from distributors.kernels import min_norm_d2, validated_kernel
 from distributors.problem import ForceProblem
 
 
@@ -40,7 +39,9 @@ class MinimumNorm(Distributor):
         self.weights = weights
 
     def _compiled(self, problem: ForceProblem):
-        return run_compiled(problem, kernels.MIN_NORM, self.kernel, rcond=self.rcond) if self.weights is None else None
+        if self.kernel == "generic" or problem.task_dim != 2 or self.weights is not None:
+            return None
+        return min_norm_d2.compiled_min_norm(problem, rcond=self.rcond)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         if self.weights is None:

@@ -14,10 +14,9 @@ from typing import Literal
 
 import numpy as np
 
-from distributors import kernels
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.distribution import Status
-from distributors.kernels import run_compiled, validated_kernel
+from distributors.kernels import single_set, validated_kernel
 from distributors.primary_sets import manipulability, primary_set_labels, primary_sets, reciprocal_condition
 from distributors.problem import Array, ForceProblem
 
@@ -64,8 +63,10 @@ class Switching(Distributor):
         self.kernel = validated_kernel(kernel)
 
     def _compiled(self, problem: ForceProblem):
-        method = kernels.SWITCH_MU if self.criterion == "mu" else kernels.SWITCH_R
-        return run_compiled(problem, method, self.kernel, rcond=self.rcond)
+        if self.kernel == "generic" or problem.task_dim != 2:
+            return None
+        choice = single_set.SWITCH_MU if self.criterion == "mu" else single_set.SWITCH_R
+        return single_set.compiled_single_set(problem, choice, rcond=self.rcond)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         score = manipulability(problem.gamma) if self.criterion == "mu" else reciprocal_condition(problem.gamma)
@@ -117,7 +118,10 @@ class MasterSlave(Distributor):
         chosen = (0, 1) if self.primary is None else self.primary
         if len(chosen) != 2 or max(chosen) >= problem.n_actuators:
             return None
-        return run_compiled(problem, kernels.MASTER_SLAVE, self.kernel, rcond=self.rcond, primary=chosen, set_rcond=self.set_rcond)
+        if self.kernel == "generic" or problem.task_dim != 2:
+            return None
+        fixed = single_set.MASTER_SLAVE
+        return single_set.compiled_single_set(problem, fixed, rcond=self.rcond, primary=chosen, set_rcond=self.set_rcond)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         task_dim, n_actuators = problem.task_dim, problem.n_actuators

@@ -20,7 +20,7 @@ import numpy as np
 
 from distributors import kernels
 from distributors.base import Capabilities, Distributor, SolveOutput
-from distributors.kernels import run_compiled, validated_kernel
+from distributors.kernels import averages, validated_kernel
 from distributors.primary_sets import (
     adjugate,
     determinants,
@@ -115,9 +115,10 @@ class WeightedAverage(Distributor):
         self.set_rcond = float(set_rcond)
 
     def _compiled(self, problem: ForceProblem):
-        if self.weighting == "r":
-            return run_compiled(problem, kernels.R_WEIGHTS, self.kernel, rcond=self.rcond) if self.power == 1.0 else None
-        return run_compiled(problem, kernels.MU_POWER, self.kernel, power=self.power, rcond=self.rcond)
+        if self.kernel == "generic" or problem.task_dim != 2 or (self.weighting == "r" and self.power != 1.0):
+            return None
+        weighting = averages.R_WEIGHTS if self.weighting == "r" else averages.MU_POWER
+        return averages.compiled_average(problem, weighting, power=self.power, rcond=self.rcond)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         if self.weighting == "mu":
@@ -225,10 +226,12 @@ class AdjugateAverage(Distributor):
         self.kernel = validated_kernel(kernel)
 
     def _compiled(self, problem: ForceProblem):
+        if self.kernel == "generic" or problem.task_dim != 2:
+            return None
         if self.keep_sign:
-            return run_compiled(problem, kernels.MU_POWER, self.kernel, power=1.0, rcond=self.rcond)
+            return averages.compiled_average(problem, averages.MU_POWER, power=1.0, rcond=self.rcond)
         if getattr(self, "transpose", True):
-            return run_compiled(problem, kernels.PRINTED_EQ15, self.kernel, rcond=self.rcond)
+            return averages.compiled_average(problem, averages.PRINTED_EQ15, rcond=self.rcond)
         return None
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:

@@ -1,6 +1,9 @@
 """Compiled kernels (numba), one module per method, beside the numpy implementations that stay the reference.
 
-- :mod:`~distributors.kernels.closed_forms`: the closed forms with d = 2 (eqs. 9, 10, 14, 15, min-norm), fused;
+- :mod:`~distributors.kernels.averages`: eq. (14) with ρ = μᵖ or r, and eq. (15) as printed, for d = 2;
+- :mod:`~distributors.kernels.single_set`: one primary set per instance for d = 2 (switching, master–slave; eq. 9);
+- :mod:`~distributors.kernels.min_norm_d2`: the minimum-norm closed form for d = 2;
+- :mod:`~distributors.kernels.d2_common`: what those three share (the rank test, the residuals, the messages);
 - :mod:`~distributors.kernels.mu_any`: eq. (14) with ρ = μᵖ for any (r, d);
 - :mod:`~distributors.kernels.min_peak`: the minimum-peak LP for d = 2, each answer with its dual bound;
 - :mod:`~distributors.kernels.box_qp`: the limits QP's dual Newton method and its fused checks;
@@ -13,19 +16,8 @@ code. The tests hold each kernel to its numpy reference.
 
 from __future__ import annotations
 
-from distributors.kernels import box_qp, closed_forms, min_peak, mu_any
+from distributors.kernels import averages, box_qp, min_norm_d2, min_peak, mu_any, single_set
 from distributors.kernels.box_qp import dual_newton_compiled, screen_box_qp
-from distributors.kernels.closed_forms import (
-    MASTER_SLAVE,
-    MIN_NORM,
-    MU_POWER,
-    PRINTED_EQ15,
-    R_WEIGHTS,
-    SWITCH_MU,
-    SWITCH_R,
-    closed_form_d2,
-    run_compiled,
-)
 from distributors.kernels.min_peak import min_peak_d2, min_peak_limits_d2
 from distributors.kernels.mu_any import mu_average_any
 from distributors.kernels.warmup import compile_all, registered
@@ -43,25 +35,18 @@ def validated_kernel(kernel: str) -> str:
 
 __all__ = [
     "KERNELS",
-    "MASTER_SLAVE",
-    "MIN_NORM",
-    "MU_POWER",
-    "PRINTED_EQ15",
-    "R_WEIGHTS",
-    "SWITCH_MU",
-    "SWITCH_R",
+    "averages",
     "box_qp",
-    "closed_form_d2",
-    "closed_forms",
     "compile_all",
     "dual_newton_compiled",
+    "min_norm_d2",
     "min_peak",
     "min_peak_d2",
     "min_peak_limits_d2",
     "mu_any",
     "mu_average_any",
     "registered",
-    "run_compiled",
     "screen_box_qp",
+    "single_set",
     "validated_kernel",
 ]
