@@ -113,14 +113,14 @@ def with_messages(
     status: np.ndarray,
     residual: Array,
     relative: Array,
-    singular_set: np.ndarray | None = None,
+    singular_sets: dict[int, str] | None = None,
 ) -> CompiledResult:
     """The kernel's outputs with the messages :meth:`Distributor.distribute` gives.
 
     Instances that :func:`~distributors.problem.prepare_problem` found invalid
-    (non-finite Γ, w or limits) are INVALID here too. ``singular_set`` names,
-    per instance, the primary set whose singularity made it SINGULAR (as
-    1-based labels, '' where it was the whole Γ).
+    (non-finite Γ, w or limits) are INVALID here too. ``singular_sets`` maps an
+    instance to the label (1-based, e.g. '1,3') of the primary set whose
+    singularity made it SINGULAR; the others are SINGULAR for the whole Γ.
     """
     invalid = ~problem.valid
     status[invalid] = _INVALID
@@ -128,9 +128,8 @@ def with_messages(
     residual[invalid] = relative[invalid] = np.nan
     messages = blank_texts(problem.size)
     messages[status == _INVALID] = "non-finite entry in gamma, wrench or limits"
-    singular = status == _SINGULAR
-    by_set = singular & (singular_set != "") if singular_set is not None else np.zeros(problem.size, dtype=bool)
-    messages[singular & ~by_set] = "rank of gamma is below d"
-    for k in np.flatnonzero(by_set):
-        messages[k] = f"primary set {singular_set[k]} is singular"
+    messages[status == _SINGULAR] = "rank of gamma is below d"
+    for k, label in (singular_sets or {}).items():
+        if status[k] == _SINGULAR:
+            messages[k] = f"primary set {label} is singular"
     return torques, status, residual, relative, messages

@@ -120,11 +120,10 @@ def compiled_single_set(
         problem.gamma, problem.wrench, choice, rcond=rcond, primary=fixed, set_rcond=set_rcond
     )
     n_actuators = problem.n_actuators
-    labels = np.empty(problem.size, dtype=object)
-    labels.fill("")
+    labels = {}
     for k in np.flatnonzero((status == _SINGULAR) & (chosen >= 0)):
         members = fixed if choice == MASTER_SLAVE else (chosen[k] // n_actuators, chosen[k] % n_actuators)
-        labels[k] = ",".join(str(i + 1) for i in members)
+        labels[int(k)] = ",".join(str(i + 1) for i in members)
     return with_messages(problem, torques, status, residual, relative, labels)
 
 
