@@ -37,15 +37,15 @@ def _box_dual(gamma, wrench, n, inverse, weights, lower, upper, multipliers, sig
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _initial_multipliers(g, w, inverse, normal, hessian, right, lam):
+def _initial_multipliers(gamma, wrench, n, inverse, normal, hessian, right, lam):
     """λ₀ = (ΓᵀW⁻¹Γ + ridge)⁻¹ w of instance n into ``lam``; returns trace(ΓᵀW⁻¹Γ) (``normal`` holds it)."""
-    n_actuators, task_dim = g.shape[0], g.shape[1]
+    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
     trace = 0.0
     for a in range(task_dim):
         for b in range(task_dim):
             total = 0.0
             for i in range(n_actuators):
-                total += g[i, a] * inverse[i] * g[i, b]
+                total += gamma[n, i, a] * inverse[i] * gamma[n, i, b]
             normal[a, b] = total
         trace += normal[a, a]
     # a tiny ridge keeps nearly singular instances from stopping the batch; they just do not converge
@@ -53,41 +53,41 @@ def _initial_multipliers(g, w, inverse, normal, hessian, right, lam):
     for a in range(task_dim):
         for b in range(task_dim):
             hessian[a, b] = normal[a, b] + (ridge if a == b else 0.0)
-        right[a] = w[a]
+        right[a] = wrench[n, a]
     _solve_small(hessian, right, lam)
     return trace
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _dual_gradient(g, w, current, gradient):
-    """Γᵀτ − w of one instance (Γ (r, d), w (d,)) into ``gradient``; returns its ∞-norm and the scale ‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼτᵢ|."""
-    n_actuators, task_dim = g.shape[0], g.shape[1]
+def _dual_gradient(gamma, wrench, n, current, gradient):
+    """Γᵀτ − w of instance n into ``gradient``; returns its ∞-norm and the scale ‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼτᵢ|."""
+    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
     largest = 0.0
     scale_w = 0.0
     scale_t = 0.0
     for j in range(task_dim):
-        component = -w[j]
+        component = -wrench[n, j]
         size = 0.0
         for i in range(n_actuators):
-            component += g[i, j] * current[i]
-            size += abs(g[i, j]) * abs(current[i])
+            component += gamma[n, i, j] * current[i]
+            size += abs(gamma[n, i, j]) * abs(current[i])
         gradient[j] = component
         largest = max(largest, abs(component))
-        scale_w = max(scale_w, abs(w[j]))
+        scale_w = max(scale_w, abs(wrench[n, j]))
         scale_t = max(scale_t, size)
     return largest, scale_w + scale_t
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _newton_step(g, inverse, free, gradient, damping, hessian, right, step):
+def _newton_step(gamma, n, inverse, free, gradient, damping, hessian, right, step):
     """The damped Newton step −(Γ_Fᵀ W⁻¹ Γ_F + damping·I)⁻¹ gradient on the free actuators F, into ``step``."""
-    n_actuators, task_dim = g.shape[0], g.shape[1]
+    n_actuators, task_dim = gamma.shape[1], gamma.shape[2]
     for a in range(task_dim):
         for b in range(task_dim):
             total = 0.0
             for i in range(n_actuators):
                 if free[i]:
-                    total += g[i, a] * inverse[i] * g[i, b]
+                    total += gamma[n, i, a] * inverse[i] * gamma[n, i, b]
             hessian[a, b] = total + (damping if a == b else 0.0)
         right[a] = -gradient[a]
     _solve_small(hessian, right, step)
@@ -127,10 +127,10 @@ def _dual_newton_kernel(  # noqa: C901 - one instance at a time, the steps of th
     for n in range(count):
         converged[n] = False
         iterations[n] = 0
-        trace = _initial_multipliers(gamma[n], wrench[n], inverse, normal, hessian, right, lam)
+        trace = _initial_multipliers(gamma, wrench, n, inverse, normal, hessian, right, lam)
         value = _box_dual(gamma, wrench, n, inverse, weights, lower, upper, lam, signal, current, free)
         for it in range(max_iterations + 1):
-            largest, scale = _dual_gradient(gamma[n], wrench[n], current, gradient)
+            largest, scale = _dual_gradient(gamma, wrench, n, current, gradient)
             if largest <= tolerance * max(scale, 1e-300):
                 converged[n] = True
                 break
@@ -140,7 +140,7 @@ def _dual_newton_kernel(  # noqa: C901 - one instance at a time, the steps of th
             if not biggest < diverged or it == max_iterations:
                 break
             iterations[n] += 1
-            _newton_step(gamma[n], inverse, free, gradient, trace * (1e-12 + 1e-3 * min(1.0, largest)), hessian, right, step)
+            _newton_step(gamma, n, inverse, free, gradient, trace * (1e-12 + 1e-3 * min(1.0, largest)), hessian, right, step)
             slope = 0.0
             for j in range(task_dim):
                 slope += gradient[j] * step[j]
