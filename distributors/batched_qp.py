@@ -25,7 +25,7 @@ from distributors.distribution import SolverReport, Status, blank_texts
 from distributors.kernels import dual_newton_compiled, screen_box_qp, validated_kernel
 from distributors.pipeline import DEFAULT_TIME_LIMIT, Attempt, Stage, Tolerances, solve_in_stages
 from distributors.problem import Array, ForceProblem
-from distributors.qp import backend_stage, diagonal_weights, kkt_check, validated_weights
+from distributors.qp import EXACT_PARTNERS, backend_stage, diagonal_weights, kkt_check, validated_weights
 from distributors.verification import infeasibility_certificate
 
 MAX_ITERATIONS = 30
@@ -159,14 +159,17 @@ class BatchedQuadraticProgram(Distributor):
         self.kernel = validated_kernel(kernel)
 
     def stages(self, n_actuators: int) -> list[Stage]:
-        """The dual Newton method on the whole batch, then quadprog (called directly) for what it leaves."""
+        """The dual Newton method on the whole batch, then quadprog and daqp (called directly) for what it leaves."""
         weights = diagonal_weights(self.weights, n_actuators)
         if self.kernel == "generic":
             newton = Stage(attempt=self._dual_newton(weights), scaling="instance", optimality=kkt_check(weights))
         else:
             newton = Stage(attempt=self._dual_newton(weights), scaling="instance", judge=self._compiled_judge(weights))
-        fallback = backend_stage(backend("quadprog"), weights, solver_options={}, time_limit=DEFAULT_TIME_LIMIT, direct=True)
-        return [newton, fallback]
+        fallbacks = [
+            backend_stage(backend(name), weights, solver_options={}, time_limit=DEFAULT_TIME_LIMIT, direct=True)
+            for name in ("quadprog", EXACT_PARTNERS["quadprog"])
+        ]
+        return [newton, *fallbacks]
 
     def _dual_newton(self, weights: Array):
         def attempt(problem: ForceProblem) -> Attempt:

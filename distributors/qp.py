@@ -38,6 +38,9 @@ from distributors.pipeline import (
 from distributors.problem import Array, ForceProblem
 from distributors.verification import qp_optimality_batch
 
+EXACT_PARTNERS = {"quadprog": "daqp", "daqp": "quadprog"}
+"""The fallback backend of each exact dense active-set backend (``fallback='auto'``)."""
+
 CLOSED_FORM_STATUS = "closed form (no limits)"
 """The solver status of an instance that the closed form settled."""
 
@@ -190,6 +193,13 @@ class QuadraticProgram(Distributor):
         qpsolvers, which is several times faster on these small problems
         (the limits go to daqp as its simple bounds). The answers are the
         same; ``direct=False`` keeps the qpsolvers path.
+    fallback : str or None
+        A second backend for the instances the first leaves unsolved, tried
+        before an instance is called ``FAILED`` or ``INFEASIBLE``: 'auto'
+        (default) pairs the exact active-set methods, quadprog with daqp and
+        daqp with quadprog (quadprog refuses some instances that are feasible
+        only on the boundary of the limits), and none for the others; or a
+        backend name, or None.
     unlimited : {'solver', 'closed-form'}
         What solves an instance without any finite limit: the backend, like
         every other instance ('solver', default), or the QP's closed form
@@ -214,10 +224,14 @@ class QuadraticProgram(Distributor):
         solver_options: dict[str, Any] | None = None,
         time_limit: float | None = DEFAULT_TIME_LIMIT,
         direct: bool = True,
+        fallback: str | None = "auto",
         unlimited: str = "solver",
         rcond: float | None = None,
     ) -> None:
         record = require_qpsolvers_backend(solver)
+        if fallback == "auto":
+            fallback = EXACT_PARTNERS.get(solver)
+        self._fallback = None if fallback is None else require_qpsolvers_backend(fallback)
         if unlimited not in ("solver", "closed-form"):
             raise ValueError(f"unlimited must be 'solver' or 'closed-form'; got {unlimited!r}")
         super().__init__(rcond=rcond)
@@ -227,6 +241,7 @@ class QuadraticProgram(Distributor):
         self.solver_options = dict(solver_options or {})
         self.time_limit = validated_time_limit(time_limit)
         self.direct = bool(direct)
+        self.fallback = fallback
         self._record = record
 
     @property
@@ -251,6 +266,8 @@ class QuadraticProgram(Distributor):
         stages.append(
             backend_stage(self._record, weights, solver_options=self.solver_options, time_limit=self.time_limit, direct=self.direct)
         )
+        if self._fallback is not None:
+            stages.append(backend_stage(self._fallback, weights, solver_options={}, time_limit=self.time_limit, direct=True))
         return stages
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:

@@ -154,7 +154,7 @@ def _register_builtins() -> None:
         unlimited="closed-form",
         solves="QP",
         description="min 1/2 tau'W tau with equilibrium and limits: the closed form where there are no limits, else quadprog "
-        "called directly (solver= any qpsolvers backend)",
+        "called directly, daqp for what quadprog refuses (solver= any qpsolvers backend)",
     )
     for record in BACKENDS.values():
         if record.registered:
@@ -163,6 +163,7 @@ def _register_builtins() -> None:
                 f"qp-{record.name}",
                 QuadraticProgram,
                 solver=record.name,
+                fallback=None,  # each backend on its own, so that what it claims is its own
                 solves="QP",
                 description=f"the limits QP solved by {record.name}, {how}",
             )

@@ -242,7 +242,8 @@ def qp_optimality_batch(
 
     Stationarity: ν = Wτ − Γλ must vanish on the free actuators, be ≤ 0 at an
     upper limit and ≥ 0 at a lower one (ν = ν_lower − ν_upper with both
-    multipliers non-negative). λ is fitted on the free rows (normal equations
+    multipliers non-negative); an actuator at both limits (locked) may have
+    either sign. λ is fitted on the free rows (normal equations
     (Γ_FᵀΓ_F)λ = Γ_Fᵀ(Wτ)_F, batched); the check applies where those rows
     determine λ (Γ_FᵀΓ_F well conditioned), and gives '' elsewhere.
     Equilibrium and the limits themselves are :func:`check_answers`' job.
@@ -295,9 +296,12 @@ def qp_optimality_batch(
             multipliers[usable] = np.linalg.solve(normal[usable], right[usable][..., None])[..., 0]
     bound_multipliers = gradient - np.einsum("nrd,nd->nr", gamma, multipliers)
     stationarity = row_max(np.where(free, np.abs(bound_multipliers), 0.0)) / scale
+    # an actuator at both of its limits (lower = upper, or limits closer than the band) is locked: its multiplier
+    # may have either sign
+    only_upper, only_lower = at_upper & ~at_lower, at_lower & ~at_upper
     wrong_sign = (
         np.maximum(
-            row_max(np.where(at_upper, bound_multipliers, -np.inf)), row_max(np.where(at_lower, -bound_multipliers, -np.inf))
+            row_max(np.where(only_upper, bound_multipliers, -np.inf)), row_max(np.where(only_lower, -bound_multipliers, -np.inf))
         )
         / scale
     )

@@ -261,9 +261,9 @@ def _bound_multipliers(gamma_n, weights, torques_n, at_upper, at_lower, lam):
         multiplier = weights[i] * torques_n[i]
         for j in range(task_dim):
             multiplier -= gamma_n[i, j] * lam[j]
-        if at_upper[i]:
+        if at_upper[i] and not at_lower[i]:  # at both limits it is locked: either sign
             wrong_sign = max(wrong_sign, multiplier)
-        if at_lower[i]:
+        if at_lower[i] and not at_upper[i]:
             wrong_sign = max(wrong_sign, -multiplier)
         if not (at_upper[i] or at_lower[i]):
             stationarity = max(stationarity, abs(multiplier))

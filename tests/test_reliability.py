@@ -1,0 +1,40 @@
+"""Answers at the edges: locked actuators, instances feasible only on the boundary of the limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import distributors
+from distributors import Status
+
+QP_METHODS = [name for name in distributors.names() if distributors.solves(name) == "QP"]
+
+
+@pytest.mark.parametrize("name", QP_METHODS)
+@pytest.mark.parametrize("gap", [0.0, 1e-7])
+def test_a_locked_actuator_gives_the_unique_answer(name, gap):
+    # τ₂ is held at 0.5 (or within 1e-7 of it): τ₁ + τ₃ = 1 and τ₂ + τ₃ = 2 then leave τ = (−0.5, 0.5, 1.5), by hand
+    gamma = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    lower, upper = np.array([-5.0, 0.5, -5.0]), np.array([5.0, 0.5 + gap, 5.0])
+    result = distributors.get(name).distribute(gamma, np.array([1.0, 2.0]), lower, upper)
+    assert result.status == Status.OK, result.messages
+    np.testing.assert_allclose(result.torques, [-0.5, 0.5, 1.5], atol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["qp", "qp-batched", "qp-daqp", "qp-clarabel"])
+def test_an_instance_feasible_only_on_the_boundary_is_solved(name):
+    # the rows 3 and 4 would pull w away from (0, 1) unless idle, so τ = (1, 1, 0, 0) is the only point of the box
+    # that balances it: Γᵀτ = (−2 + 2, −1 + 2) = (0, 1)
+    gamma = np.array([[-2.0, -1.0], [2.0, 2.0], [-1.0, -2.0], [2.0, 1.0]])
+    result = distributors.get(name).distribute(gamma, np.array([0.0, 1.0]), 0.0, 1.0)
+    assert result.status == Status.OK, result.messages
+    np.testing.assert_allclose(result.torques, [1.0, 1.0, 0.0, 0.0], atol=1e-7)
+
+
+def test_quadprog_alone_refuses_it_and_the_default_qp_falls_back():
+    gamma = np.array([[-2.0, -1.0], [2.0, 2.0], [-1.0, -2.0], [2.0, 1.0]])
+    alone = distributors.get("qp-quadprog").distribute(gamma, np.array([0.0, 1.0]), 0.0, 1.0)
+    default = distributors.get("qp").distribute(gamma, np.array([0.0, 1.0]), 0.0, 1.0)
+    assert alone.status != Status.OK and "inconsistent" in str(alone.solver.solver_status)
+    assert default.status == Status.OK and default.solver.claimed_solved
