@@ -229,6 +229,38 @@ class FeasibilityLP:
         return None
 
 
+def _free_row_multipliers(normal: Array, right: Array) -> tuple[np.ndarray, Array]:
+    """λ from the normal equations (Γ_FᵀΓ_F)λ = Γ_Fᵀ(Wτ)_F (N, d, d), (N, d), where they are well conditioned.
+
+    Returns the mask of the instances where cond < 1e12 (elsewhere λ = 0 and
+    the KKT check does not apply), and λ. For d = 2 the eigenvalues and the
+    solve of the symmetric 2 × 2 are in closed form.
+    """
+    size, task_dim = right.shape
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        if task_dim == 2:
+            a, b, c = normal[:, 0, 0], normal[:, 0, 1], normal[:, 1, 1]
+            determinant = a * c - b * b
+            half_trace = 0.5 * (a + c)
+            spread = np.sqrt(np.maximum(half_trace * half_trace - determinant, 0.0))
+            smallest, largest = half_trace - spread, half_trace + spread
+        else:
+            eigenvalues = np.linalg.eigvalsh(normal)
+            smallest, largest = eigenvalues[:, 0], eigenvalues[:, -1]
+        condition = largest / smallest
+    usable = np.isfinite(condition) & (smallest > 0) & (condition < 1e12)
+    multipliers = np.zeros((size, task_dim))
+    if usable.any():
+        if task_dim == 2:
+            inverse_det = 1.0 / determinant[usable]
+            first, second = right[usable, 0], right[usable, 1]
+            multipliers[usable, 0] = (c[usable] * first - b[usable] * second) * inverse_det
+            multipliers[usable, 1] = (a[usable] * second - b[usable] * first) * inverse_det
+        else:
+            multipliers[usable] = np.linalg.solve(normal[usable], right[usable][..., None])[..., 0]
+    return usable, multipliers
+
+
 def qp_optimality_batch(
     gamma: Array,
     torques: Array,
@@ -273,27 +305,7 @@ def qp_optimality_batch(
     masked = gamma * free[:, :, None]
     normal = np.einsum("nri,nrj->nij", masked, masked)
     right = np.einsum("nri,nr->ni", masked, gradient)
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        if task_dim == 2:  # the eigenvalues and the solve of a symmetric 2 × 2 in closed form
-            a, b, c = normal[:, 0, 0], normal[:, 0, 1], normal[:, 1, 1]
-            determinant = a * c - b * b
-            half_trace = 0.5 * (a + c)
-            spread = np.sqrt(np.maximum(half_trace * half_trace - determinant, 0.0))
-            smallest, largest = half_trace - spread, half_trace + spread
-        else:
-            eigenvalues = np.linalg.eigvalsh(normal)
-            smallest, largest = eigenvalues[:, 0], eigenvalues[:, -1]
-        condition = largest / smallest
-    usable = np.isfinite(condition) & (smallest > 0) & (condition < 1e12)
-    multipliers = np.zeros((size, task_dim))
-    if usable.any():
-        if task_dim == 2:
-            inverse_det = 1.0 / determinant[usable]
-            first, second = right[usable, 0], right[usable, 1]
-            multipliers[usable, 0] = (c[usable] * first - b[usable] * second) * inverse_det
-            multipliers[usable, 1] = (a[usable] * second - b[usable] * first) * inverse_det
-        else:
-            multipliers[usable] = np.linalg.solve(normal[usable], right[usable][..., None])[..., 0]
+    usable, multipliers = _free_row_multipliers(normal, right)
     bound_multipliers = gradient - np.einsum("nrd,nd->nr", gamma, multipliers)
     stationarity = row_max(np.where(free, np.abs(bound_multipliers), 0.0)) / scale
     # an actuator at both of its limits (lower = upper, or limits closer than the band) is locked: its multiplier

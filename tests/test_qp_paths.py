@@ -88,7 +88,7 @@ def test_a_gram_matrix_singular_in_floating_point_goes_to_the_solver():
     gamma = np.array([[[1.0, 2.0], [2.0, 4.0], [3.0, 6.0], [1.0, 2.0 + 1e-12]], [[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [2.0, 1.0]]])
     wrench = np.array([[1.0, 2.0], [1.0, 2.0]])
     closed = distributors.get("qp", rcond=1e-30).distribute(gamma, wrench)
-    solver = distributors.get("qp-quadprog", rcond=1e-30).distribute(gamma, wrench)
+    solver = distributors.get("qp-quadprog", fallback="auto", rcond=1e-30).distribute(gamma, wrench)  # the same backends as qp
     np.testing.assert_array_equal(closed.status, solver.status)
     assert closed.solver.solver_status[1] == "closed form (no limits)"
     assert closed.solver.solver_status[0] != "closed form (no limits)"
