@@ -18,7 +18,10 @@ import numpy.typing as npt
 
 from distributors.distribution import Distribution, SolverReport, Status, blank_texts
 from distributors.problem import Array, ArrayLike, ForceProblem, full_rank_mask, prepare_problem, usable_numbers
-from distributors.rows import row_any, row_max
+from distributors.rows import row_all, row_any, row_max
+
+NUMERICAL_ERRORS = (np.linalg.LinAlgError, ArithmeticError)
+"""Exceptions that numbers, not usage, cause: :meth:`Distributor.distribute` turns them into ``FAILED`` instances."""
 
 
 @dataclass(frozen=True)
@@ -219,7 +222,10 @@ class Distributor(abc.ABC):
         """
         fused = type(self)._compiled is not Distributor._compiled
         problem = prepare_problem(gamma, wrench, lower, upper, defer_number_check=fused)
-        compiled = self._compiled(problem) if problem.size else None
+        try:
+            compiled = self._compiled(problem) if problem.size else None
+        except NUMERICAL_ERRORS:  # the generic path below decides, and keeps any error per instance
+            compiled = None
         if compiled is not None:
             return self._finish(problem, *compiled, per_instance={}, meta={})
         if fused and problem.lower is None and problem.upper is None:
@@ -243,7 +249,7 @@ class Distributor(abc.ABC):
         meta: dict[str, Any] = {}
         report: SolverReport | None = None
         if index.size:
-            output = self._solve(problem.subset(index))
+            output = self._solve_guarded(problem.subset(index))
             torques[index] = output.torques
             status[index] = Status.OK if output.status is None else output.status
             if output.messages is not None:
@@ -265,6 +271,23 @@ class Distributor(abc.ABC):
             problem, torques, status, residual, relative, messages, per_instance=per_instance, meta=meta, solver=report
         )
 
+    def _solve_guarded(self, problem: ForceProblem) -> SolveOutput:
+        """:meth:`_solve`, with a numerical exception turned into ``FAILED`` instances that keep its message.
+
+        Numbers near the ends of the float range must not end a batch: a
+        ``LinAlgError`` or an arithmetic error fails those instances, and the
+        caller's sweep goes on. Any other exception (a usage error, a bug in
+        a method) is raised, so that it is seen.
+        """
+        try:
+            return self._solve(problem)
+        except NUMERICAL_ERRORS as error:
+            message = f"{type(error).__name__}: {error}"
+            status = np.full(problem.size, Status.FAILED, dtype=np.int8)
+            messages = blank_texts(problem.size)
+            messages.fill(message)
+            return SolveOutput(torques=np.full((problem.size, problem.n_actuators), np.nan), status=status, messages=messages)
+
     def _finish(
         self,
         problem: ForceProblem,
@@ -281,6 +304,13 @@ class Distributor(abc.ABC):
         """The checks every method shares, then the Distribution in the caller's shape."""
         n_actuators = problem.n_actuators
         capabilities = self.capabilities
+        unanswered = (status == Status.OK) & ~row_all(np.isfinite(torques))
+        if unanswered.any():  # an OK with an infinite or NaN τ is no answer, whatever the method
+            for k in np.flatnonzero(unanswered):
+                messages[k] = "failed: the answer is not finite"
+            status[unanswered] = Status.FAILED
+            torques[unanswered] = np.nan
+            residual[unanswered] = relative[unanswered] = np.nan
         if capabilities.balances_wrench:
             # the last line of defence: an OK answer that does not balance the wrench is not OK
             inaccurate = (status == Status.OK) & ~(relative <= capabilities.equilibrium_rtol)

@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from distributors.errors import InvalidProblemError
-from distributors.rows import row_all, row_any
+from distributors.rows import row_all, row_any, row_max
 
 Array = npt.NDArray[np.float64]
 """The one array alias of the package: a float64 ndarray of any shape."""
@@ -266,7 +266,12 @@ def full_rank_mask(gamma: Array, rcond: float | None = None) -> npt.NDArray[np.b
         rcond = max(n_actuators, task_dim) * np.finfo(np.float64).eps
     if task_dim == 2:
         # σ_min > rcond·σ_max ⇔ det(ΓᵀΓ) > rcond²·λ_max², with det(ΓᵀΓ) = Σ_{i<j} (Γᵢ₀Γⱼ₁ − Γᵢ₁Γⱼ₀)² by
-        # Cauchy–Binet: accurate from the entries themselves, and the test the compiled kernels use
+        # Cauchy–Binet: accurate from the entries themselves, and the test the compiled kernels use; made on Γ/s,
+        # s a power of two near max|Γ| (exact), so that it is scale-free across the whole float range
+        size = row_max(np.abs(gamma.reshape(gamma.shape[0], -1)))
+        with np.errstate(invalid="ignore"):
+            exponent = np.frexp(np.where(size > 0, size, 1.0))[1]
+        gamma = gamma * np.ldexp(1.0, -exponent)[:, None, None]
         first, second = np.triu_indices(n_actuators, 1)
         minors = gamma[:, first, 0] * gamma[:, second, 1] - gamma[:, first, 1] * gamma[:, second, 0]
         gram_det = np.einsum("nc,nc->n", minors, minors)

@@ -245,8 +245,11 @@ def _free_row_multipliers(normal: Array, right: Array) -> tuple[np.ndarray, Arra
             spread = np.sqrt(np.maximum(half_trace * half_trace - determinant, 0.0))
             smallest, largest = half_trace - spread, half_trace + spread
         else:
-            eigenvalues = np.linalg.eigvalsh(normal)
-            smallest, largest = eigenvalues[:, 0], eigenvalues[:, -1]
+            finite = row_all(np.isfinite(normal))
+            smallest, largest = np.full(size, np.nan), np.full(size, np.nan)
+            if finite.any():
+                eigenvalues = np.linalg.eigvalsh(normal[finite])
+                smallest[finite], largest[finite] = eigenvalues[:, 0], eigenvalues[:, -1]
         condition = largest / smallest
     usable = np.isfinite(condition) & (smallest > 0) & (condition < 1e12)
     multipliers = np.zeros((size, task_dim))
@@ -296,7 +299,11 @@ def qp_optimality_batch(
         '' where the conditions hold (or cannot be checked cheaply), else what fails.
     """
     size, n_actuators, task_dim = gamma.shape
+    # at unit scale (exact powers of two per instance), so that Γ_FᵀΓ_F neither overflows nor underflows anywhere in
+    # the float range; ν/‖Wτ‖∞ does not change
     gradient = weights[None, :] * torques
+    gradient = gradient / powers_of_two(row_max(np.abs(gradient), initial=0.0))[:, None]
+    gamma = gamma / powers_of_two(row_max(np.abs(gamma), initial=0.0))[:, None, None]
     scale = np.maximum(row_max(np.abs(gradient), initial=0.0), np.finfo(float).tiny)
     band = (rtol * limit_scales(lower, upper, size))[:, None]
     at_upper = np.zeros((size, n_actuators), dtype=bool) if upper is None else np.isfinite(upper) & (torques >= upper - band)

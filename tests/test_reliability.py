@@ -38,3 +38,40 @@ def test_quadprog_alone_refuses_it_and_the_default_qp_falls_back():
     default = distributors.get("qp").distribute(gamma, np.array([0.0, 1.0]), 0.0, 1.0)
     assert alone.status != Status.OK and "inconsistent" in str(alone.solver.solver_status)
     assert default.status == Status.OK and default.solver.claimed_solved
+
+
+SCALES = [1e-300, 1e-200, 1e-100, 1e-80, 1e-20, 1.0, 1e20, 1e80, 1e100, 1e154, 1e200, 1e300]
+
+
+@pytest.mark.parametrize("name", distributors.names())
+def test_every_instance_gets_a_status_across_the_float_range(name):
+    """Γ from 1e-300 to 1e300 (d = 2 and 3, with and without limits): nothing raises, and OK always means an answer."""
+    rng = np.random.default_rng(7)
+    distributor = distributors.get(name)
+    capabilities = distributor.capabilities
+    for task_dim in (2, 3):
+        gamma = rng.normal(size=(len(SCALES), 4, task_dim)) * np.array(SCALES)[:, None, None]
+        wrench = rng.normal(size=(len(SCALES), task_dim))
+        for limits in ((), (-10.0, 10.0)):
+            result = distributor.distribute(gamma, wrench, *limits)
+            assert result.status.shape == (len(SCALES),) and set(result.status) <= set(Status)
+            ok = result.ok
+            assert np.isfinite(result.torques[ok]).all()
+            if capabilities.balances_wrench:
+                assert (result.relative_residual[ok] <= capabilities.equilibrium_rtol).all()
+            if limits and capabilities.honours_limits:
+                assert (np.abs(result.torques[ok]) <= 10.0 * (1 + 1e-8)).all()
+
+
+@pytest.mark.parametrize("name", [name for name in distributors.names() if distributors.capabilities(name).closed_form])
+def test_the_d2_closed_forms_are_scale_free_over_the_float_range(name):
+    """τ(aΓ, w) = τ(Γ, w)/a with status OK, for a from 1e-300 to 1e300 (the rank test and the solve at unit scale)."""
+    rng = np.random.default_rng(11)
+    gamma, wrench = rng.normal(size=(4, 2)), rng.normal(size=2)
+    distributor = distributors.get(name)
+    reference = distributor.distribute(gamma, wrench)
+    assert reference.status == Status.OK
+    for scale in SCALES:
+        scaled = distributor.distribute(gamma * scale, wrench)
+        assert scaled.status == Status.OK, (scale, scaled.messages)
+        np.testing.assert_allclose(scaled.torques * scale, reference.torques, rtol=1e-12, atol=0)

@@ -54,12 +54,17 @@ def _make_average(actuators: int, method: int, exponent: int):  # noqa: C901 - o
             w0 = wrench[n, 0]
             w1 = wrench[n, 1]
             probe = w0 * 0.0 + w1 * 0.0
+            size = 0.0
+            for i in range(n_actuators):
+                size = max(size, abs(gamma[n, i, 0]), abs(gamma[n, i, 1]))
+            # Γ/s with s the power of two nearest max|Γ| (exact): scale-free over the whole float range, τ = τ(Γ/s)/s
+            scale = math.ldexp(1.0, -math.frexp(size)[1]) if size > 0.0 and size < np.inf else 1.0
             g00 = 0.0
             g01 = 0.0
             g11 = 0.0
             for i in range(n_actuators):
-                a0 = gamma[n, i, 0]
-                a1 = gamma[n, i, 1]
+                a0 = gamma[n, i, 0] * scale
+                a1 = gamma[n, i, 1] * scale
                 probe += a0 * 0.0 + a1 * 0.0
                 g00 += a0 * a0
                 g01 += a0 * a1
@@ -68,11 +73,11 @@ def _make_average(actuators: int, method: int, exponent: int):  # noqa: C901 - o
             total = 0.0
             gram_det = 0.0
             for i in range(n_actuators):
-                a0 = gamma[n, i, 0]
-                a1 = gamma[n, i, 1]
+                a0 = gamma[n, i, 0] * scale
+                a1 = gamma[n, i, 1] * scale
                 for j in range(i + 1, n_actuators):
-                    b0 = gamma[n, j, 0]
-                    b1 = gamma[n, j, 1]
+                    b0 = gamma[n, j, 0] * scale
+                    b1 = gamma[n, j, 1] * scale
                     det = a0 * b1 - a1 * b0
                     gram_det += det * det
                     if METHOD == MU_POWER:
@@ -103,7 +108,7 @@ def _make_average(actuators: int, method: int, exponent: int):  # noqa: C901 - o
                 code = _OK
                 inverse = 1.0 / total
                 for i in range(n_actuators):
-                    torques[n, i] = accumulated[i] * inverse
+                    torques[n, i] = accumulated[i] * inverse * scale
             _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators)
 
     return kernel

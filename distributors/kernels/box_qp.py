@@ -325,6 +325,8 @@ def _screen_box_qp(
             at_upper[i] = np.isfinite(upper[n, i]) and torques[n, i] >= upper[n, i] - band
             at_lower[i] = np.isfinite(lower[n, i]) and torques[n, i] <= lower[n, i] + band
         _free_normal_equations(gamma[n], weights, torques[n], at_upper, at_lower, normal, right)
+        if not (np.isfinite(normal).all() and np.isfinite(right).all()):
+            continue  # out of float range: not screened here (the numpy check, at unit scale, decides)
         if task_dim == 2:
             smallest, largest, determinant = _symmetric_2x2(normal[0, 0], normal[0, 1], normal[1, 1])
         else:

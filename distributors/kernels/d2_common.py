@@ -21,6 +21,8 @@ For d = 2 everything is closed form. For the primary set S = {i, j}, with
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -35,32 +37,39 @@ CompiledResult = tuple[Array, np.ndarray, Array, Array, np.ndarray]
 
 @njit(cache=True, nogil=True, inline="always")
 def _check(gamma, wrench, n, rcond, n_actuators):
-    """Finite and rank test of instance n: the status code, and det(ΓᵀΓ) and the Gram entries.
+    """Finite and rank test of instance n: the status code, det(ΓᵀΓ), the Gram entries, and the factor 1/s.
 
+    The test is made on Γ/s, with s the power of two nearest max|Γ| (exact), so
+    that it is scale-free across the whole float range; det(ΓᵀΓ) and the Gram
+    entries returned are those of Γ/s (times 1/s⁴ and 1/s² of Γ's).
     ``n_actuators`` is r, passed in so that a kernel specialised on r hands it down as a constant.
     """
     finite = np.isfinite(wrench[n, 0]) and np.isfinite(wrench[n, 1])
+    size = 0.0
+    for i in range(n_actuators):
+        finite = finite and np.isfinite(gamma[n, i, 0]) and np.isfinite(gamma[n, i, 1])
+        size = max(size, abs(gamma[n, i, 0]), abs(gamma[n, i, 1]))
+    if not finite:
+        return _INVALID, 0.0, 0.0, 0.0, 0.0, 1.0
+    inverse = math.ldexp(1.0, -math.frexp(size)[1]) if size > 0.0 and size < np.inf else 1.0
     g00 = 0.0
     g01 = 0.0
     g11 = 0.0
     for i in range(n_actuators):
-        a0 = gamma[n, i, 0]
-        a1 = gamma[n, i, 1]
-        finite = finite and np.isfinite(a0) and np.isfinite(a1)
+        a0 = gamma[n, i, 0] * inverse
+        a1 = gamma[n, i, 1] * inverse
         g00 += a0 * a0
         g01 += a0 * a1
         g11 += a1 * a1
-    if not finite:
-        return _INVALID, 0.0, g00, g01, g11
     gram_det = 0.0
     for i in range(n_actuators):
         for j in range(i + 1, n_actuators):
-            det = gamma[n, i, 0] * gamma[n, j, 1] - gamma[n, i, 1] * gamma[n, j, 0]
+            det = (gamma[n, i, 0] * inverse) * (gamma[n, j, 1] * inverse) - (gamma[n, i, 1] * inverse) * (gamma[n, j, 0] * inverse)
             gram_det += det * det
     largest = 0.5 * (g00 + g11 + np.sqrt((g00 - g11) * (g00 - g11) + 4.0 * g01 * g01))
     if not (largest > 0.0 and gram_det > rcond * rcond * largest * largest):
-        return _SINGULAR, gram_det, g00, g01, g11
-    return _OK, gram_det, g00, g01, g11
+        return _SINGULAR, gram_det, g00, g01, g11, inverse
+    return _OK, gram_det, g00, g01, g11, inverse
 
 
 @njit(cache=True, nogil=True, inline="always")

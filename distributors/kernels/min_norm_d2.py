@@ -21,12 +21,12 @@ def _make_min_norm(actuators: int):
         """τ = Γ(ΓᵀΓ)⁻¹w, det(ΓᵀΓ) by Cauchy–Binet."""
         count, n_actuators = gamma.shape[0], ACTUATORS
         for n in range(count):
-            code, gram_det, g00, g01, g11 = _check(gamma, wrench, n, rcond, n_actuators)
-            if code == _OK:
+            code, gram_det, g00, g01, g11, inverse = _check(gamma, wrench, n, rcond, n_actuators)
+            if code == _OK:  # τ = (Γ/s)(Γ'ᵀΓ')⁻¹w / s with Γ' = Γ/s: exact, s being a power of two, and never out of range
                 y0 = (g11 * wrench[n, 0] - g01 * wrench[n, 1]) / gram_det
                 y1 = (g00 * wrench[n, 1] - g01 * wrench[n, 0]) / gram_det
                 for i in range(n_actuators):
-                    torques[n, i] = gamma[n, i, 0] * y0 + gamma[n, i, 1] * y1
+                    torques[n, i] = ((gamma[n, i, 0] * inverse) * y0 + (gamma[n, i, 1] * inverse) * y1) * inverse
             _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators)
 
     return kernel

@@ -37,7 +37,7 @@ def _make_single_set(actuators: int):
         """One primary set per instance: the best by μ (SWITCH_MU) or r (SWITCH_R), or a fixed one (MASTER_SLAVE)."""
         count, n_actuators = gamma.shape[0], ACTUATORS
         for n in range(count):
-            code, _, _, _, _ = _check(gamma, wrench, n, rcond, n_actuators)
+            code, _, _, _, _, inverse = _check(gamma, wrench, n, rcond, n_actuators)  # on Γ/s, s = 1/inverse
             chosen[n] = -1
             if code == _OK:
                 best_i = first
@@ -45,21 +45,21 @@ def _make_single_set(actuators: int):
                 if method != MASTER_SLAVE:
                     best = -1.0
                     for i in range(n_actuators):
-                        a0 = gamma[n, i, 0]
-                        a1 = gamma[n, i, 1]
+                        a0 = gamma[n, i, 0] * inverse
+                        a1 = gamma[n, i, 1] * inverse
                         for j in range(i + 1, n_actuators):
-                            b0 = gamma[n, j, 0]
-                            b1 = gamma[n, j, 1]
+                            b0 = gamma[n, j, 0] * inverse
+                            b1 = gamma[n, j, 1] * inverse
                             det = a0 * b1 - a1 * b0
                             score = abs(det) if method == SWITCH_MU else _r_and_sigma(a0, a1, b0, b1, det)[0]
                             if score > best:
                                 best = score
                                 best_i = i
                                 best_j = j
-                a0 = gamma[n, best_i, 0]
-                a1 = gamma[n, best_i, 1]
-                b0 = gamma[n, best_j, 0]
-                b1 = gamma[n, best_j, 1]
+                a0 = gamma[n, best_i, 0] * inverse
+                a1 = gamma[n, best_i, 1] * inverse
+                b0 = gamma[n, best_j, 0] * inverse
+                b1 = gamma[n, best_j, 1] * inverse
                 det = a0 * b1 - a1 * b0
                 chosen[n] = best_i * n_actuators + best_j
                 if det == 0.0 or (method == MASTER_SLAVE and _r_and_sigma(a0, a1, b0, b1, det)[0] <= set_rcond):
@@ -67,8 +67,8 @@ def _make_single_set(actuators: int):
                 else:
                     for i in range(n_actuators):
                         torques[n, i] = 0.0
-                    torques[n, best_i] = (wrench[n, 0] * b1 - wrench[n, 1] * b0) / det
-                    torques[n, best_j] = (a0 * wrench[n, 1] - a1 * wrench[n, 0]) / det
+                    torques[n, best_i] = (wrench[n, 0] * b1 - wrench[n, 1] * b0) / det * inverse
+                    torques[n, best_j] = (a0 * wrench[n, 1] - a1 * wrench[n, 0]) / det * inverse
             _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators)
 
     return kernel
