@@ -16,6 +16,7 @@ and every answer is checked like any solver's (equilibrium, limits, KKT).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -165,11 +166,11 @@ class BatchedQuadraticProgram(Distributor):
             newton = Stage(attempt=self._dual_newton(weights), scaling="instance", optimality=kkt_check(weights))
         else:
             newton = Stage(attempt=self._dual_newton(weights), scaling="instance", judge=self._compiled_judge(weights))
-        fallbacks = [
+        quadprog, partner = (
             backend_stage(backend(name), weights, solver_options={}, time_limit=DEFAULT_TIME_LIMIT, direct=True)
             for name in ("quadprog", EXACT_PARTNERS["quadprog"])
-        ]
-        return [newton, *fallbacks]
+        )
+        return [newton, quadprog, replace(partner, after_certificates=True)]
 
     def _dual_newton(self, weights: Array):
         def attempt(problem: ForceProblem) -> Attempt:

@@ -19,8 +19,8 @@ runs them on a flat batch of valid, full-rank instances:
 6. **merge**: torques, statuses, messages and the :class:`~distributors.distribution.SolverReport`
    of each instance come from the stage that handled it last.
 
-:func:`per_instance_stage` is the stage that calls a backend once per instance,
-with a time limit, turning an exception into a ``FAILED`` instance.
+:func:`per_instance_stage` calls a backend once per instance, with a time limit;
+:func:`batch_stage` settles a whole sub-batch at once (a closed form, a kernel).
 """
 
 from __future__ import annotations
@@ -109,6 +109,10 @@ class Stage:
     judge : callable, optional
         ``judge(problem, torques, attempt)``: the accepted mask, replacing the
         default checks (e.g. their compiled twin).
+    after_certificates : bool
+        Before this stage, the instances that a d = 2 Farkas certificate
+        proves infeasible are settled as ``INFEASIBLE`` (a fallback backend
+        then meets only the instances worth its time).
     """
 
     attempt: Callable[[ForceProblem], Attempt]
@@ -116,6 +120,7 @@ class Stage:
     applies: Callable[[ForceProblem], npt.NDArray[np.bool_]] | None = None
     optimality: Optimality | None = None
     judge: Callable[[ForceProblem, Array, Attempt], npt.NDArray[np.bool_]] | None = None
+    after_certificates: bool = False
 
 
 @dataclass(frozen=True)
@@ -148,12 +153,10 @@ class _Outcome:
 
     def put_report(self, tried: np.ndarray, report: SolverReport) -> None:
         """The report of a stage for the instances it tried (taken as it is when it tried the whole batch)."""
-        size = self.status.size
-        if self.report is None and tried.size == size:
+        if self.report is None and tried.size == self.status.size:
             self.report = report
             return
-        if self.report is None:
-            self.report = SolverReport.blank(size)
+        self.report = SolverReport.blank(self.status.size) if self.report is None else self.report
         self.report.put(tried, report)
 
 
@@ -189,6 +192,10 @@ def solve_in_stages(problem: ForceProblem, stages: list[Stage], tolerances: Tole
         if remaining.size == 0:
             break
         last = position == len(stages) - 1
+        if stage.after_certificates and outcome.report is not None:
+            proven = _prove_planar(problem, remaining, outcome)
+            pending[proven] = False
+            remaining = np.flatnonzero(pending)
         tried = remaining if stage.applies is None else remaining[stage.applies(problem.subset(remaining))]
         if tried.size == 0:
             continue
@@ -302,18 +309,25 @@ def _refuted(
     return refuted
 
 
+def _prove_planar(problem: ForceProblem, unsolved: np.ndarray, outcome: _Outcome) -> np.ndarray:
+    """d = 2 with limits: settle as INFEASIBLE the instances that a Farkas certificate proves so; return them."""
+    if unsolved.size == 0 or problem.task_dim != 2 or (problem.lower is None and problem.upper is None):
+        return unsolved[:0]
+    status_text = outcome.report.solver_status
+    shape = (unsolved.size, problem.n_actuators)
+    lower = np.full(shape, -np.inf) if problem.lower is None else problem.lower[unsolved]
+    upper = np.full(shape, np.inf) if problem.upper is None else problem.upper[unsolved]
+    proven = unsolved[planar_infeasibility(problem.gamma[unsolved], problem.wrench[unsolved], lower, upper)]
+    for k in proven:
+        outcome.status[k] = Status.INFEASIBLE
+        outcome.messages[k] = f"limits cannot balance the wrench (a Farkas certificate; solver status: {status_text[k]})"
+    return proven
+
+
 def _decide_unsolved(problem: ForceProblem, unsolved: np.ndarray, reasons: np.ndarray, outcome: _Outcome) -> None:
     """INFEASIBLE where a Farkas certificate or a feasibility LP proves the limits cannot balance w, else FAILED."""
     status_text = outcome.report.solver_status
-    if unsolved.size and problem.task_dim == 2 and (problem.lower is not None or problem.upper is not None):
-        shape = (unsolved.size, problem.n_actuators)
-        lower = np.full(shape, -np.inf) if problem.lower is None else problem.lower[unsolved]
-        upper = np.full(shape, np.inf) if problem.upper is None else problem.upper[unsolved]
-        proven = planar_infeasibility(problem.gamma[unsolved], problem.wrench[unsolved], lower, upper)
-        for k in unsolved[proven]:
-            outcome.status[k] = Status.INFEASIBLE
-            outcome.messages[k] = f"limits cannot balance the wrench (a Farkas certificate; solver status: {status_text[k]})"
-        unsolved = unsolved[~proven]
+    unsolved = np.setdiff1d(unsolved, _prove_planar(problem, unsolved, outcome), assume_unique=True)
     feasibility: FeasibilityLP | None = None
     for k in unsolved:
         lower = None if problem.lower is None else problem.lower[k]

@@ -270,8 +270,10 @@ def full_rank_mask(gamma: Array, rcond: float | None = None) -> npt.NDArray[np.b
         # s a power of two near max|Γ| (exact), so that it is scale-free across the whole float range
         size = row_max(np.abs(gamma.reshape(gamma.shape[0], -1)))
         with np.errstate(invalid="ignore"):
-            exponent = np.frexp(np.where(size > 0, size, 1.0))[1]
-        gamma = gamma * np.ldexp(1.0, -exponent)[:, None, None]
+            extreme = np.flatnonzero((size > 0) & ((size > 2.0**200) | (size < 2.0**-200)))
+        if extreme.size:  # only these would overflow or underflow; the rest is tested as it is (the same verdict)
+            gamma = gamma.copy()
+            gamma[extreme] *= np.ldexp(1.0, -np.frexp(size[extreme])[1])[:, None, None]
         first, second = np.triu_indices(n_actuators, 1)
         minors = gamma[:, first, 0] * gamma[:, second, 1] - gamma[:, first, 1] * gamma[:, second, 0]
         gram_det = np.einsum("nc,nc->n", minors, minors)

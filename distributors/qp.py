@@ -14,6 +14,7 @@ only when a certificate or a feasibility LP proves it.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -267,7 +268,8 @@ class QuadraticProgram(Distributor):
             backend_stage(self._record, weights, solver_options=self.solver_options, time_limit=self.time_limit, direct=self.direct)
         )
         if self._fallback is not None:
-            stages.append(backend_stage(self._fallback, weights, solver_options={}, time_limit=self.time_limit, direct=True))
+            fallback = backend_stage(self._fallback, weights, solver_options={}, time_limit=self.time_limit, direct=True)
+            stages.append(replace(fallback, after_certificates=True))
         return stages
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:

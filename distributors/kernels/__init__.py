@@ -16,7 +16,10 @@ code. The tests hold each kernel to its numpy reference.
 
 from __future__ import annotations
 
-from distributors.kernels import averages, box_qp, min_norm_d2, min_peak, mu_any, single_set
+from distributors.kernels.warmup import kernel_cache
+
+with kernel_cache():  # every kernel decorated on import caches where a change in any helper is noticed
+    from distributors.kernels import averages, box_qp, min_norm_d2, min_peak, mu_any, single_set
 from distributors.kernels.box_qp import dual_newton_compiled, screen_box_qp
 from distributors.kernels.min_peak import min_peak_d2, min_peak_limits_d2
 from distributors.kernels.mu_any import mu_average_any

@@ -16,15 +16,19 @@ from numba import njit
 from distributors.kernels.d2_common import (
     _INVALID,
     _OK,
+    _RESCALE,
     _SINGULAR,
+    SAFE_HIGH,
+    SAFE_LOW,
     CompiledResult,
     _finish,
     _r_and_sigma,
+    at_unit_scale,
     default_rcond,
     outputs,
     with_messages,
 )
-from distributors.kernels.warmup import read_only, warm_up
+from distributors.kernels.warmup import kernel_cache, read_only, warm_up
 from distributors.problem import Array, ForceProblem
 
 MU_POWER, R_WEIGHTS, PRINTED_EQ15 = 0, 1, 2
@@ -46,7 +50,6 @@ def _make_average(actuators: int, method: int, exponent: int):  # noqa: C901 - o
     """
     ACTUATORS, METHOD, EXPONENT = actuators, method, exponent  # noqa: N806 - constants of the compiled kernel
 
-    @njit(cache=True, nogil=True)
     def kernel(gamma, wrench, power, rcond, torques, status, residual, relative):
         count, n_actuators = gamma.shape[0], ACTUATORS
         accumulated = np.empty(n_actuators)
@@ -54,18 +57,15 @@ def _make_average(actuators: int, method: int, exponent: int):  # noqa: C901 - o
             w0 = wrench[n, 0]
             w1 = wrench[n, 1]
             probe = w0 * 0.0 + w1 * 0.0
-            size = 0.0
-            for i in range(n_actuators):
-                size = max(size, abs(gamma[n, i, 0]), abs(gamma[n, i, 1]))
-            # Γ/s with s the power of two nearest max|Γ| (exact): scale-free over the whole float range, τ = τ(Γ/s)/s
-            scale = math.ldexp(1.0, -math.frexp(size)[1]) if size > 0.0 and size < np.inf else 1.0
             g00 = 0.0
             g01 = 0.0
             g11 = 0.0
+            size = 0.0
             for i in range(n_actuators):
-                a0 = gamma[n, i, 0] * scale
-                a1 = gamma[n, i, 1] * scale
+                a0 = gamma[n, i, 0]
+                a1 = gamma[n, i, 1]
                 probe += a0 * 0.0 + a1 * 0.0
+                size = max(size, abs(a0), abs(a1))
                 g00 += a0 * a0
                 g01 += a0 * a1
                 g11 += a1 * a1
@@ -73,11 +73,11 @@ def _make_average(actuators: int, method: int, exponent: int):  # noqa: C901 - o
             total = 0.0
             gram_det = 0.0
             for i in range(n_actuators):
-                a0 = gamma[n, i, 0] * scale
-                a1 = gamma[n, i, 1] * scale
+                a0 = gamma[n, i, 0]
+                a1 = gamma[n, i, 1]
                 for j in range(i + 1, n_actuators):
-                    b0 = gamma[n, j, 0] * scale
-                    b1 = gamma[n, j, 1] * scale
+                    b0 = gamma[n, j, 0]
+                    b1 = gamma[n, j, 1]
                     det = a0 * b1 - a1 * b0
                     gram_det += det * det
                     if METHOD == MU_POWER:
@@ -102,16 +102,19 @@ def _make_average(actuators: int, method: int, exponent: int):  # noqa: C901 - o
             largest = 0.5 * (g00 + g11 + math.sqrt((g00 - g11) * (g00 - g11) + 4.0 * g01 * g01))
             if probe != 0.0:
                 code = _INVALID
+            elif size > 0.0 and not (SAFE_LOW < size < SAFE_HIGH):
+                code = _RESCALE
             elif not (largest > 0.0 and gram_det > rcond * rcond * largest * largest):
                 code = _SINGULAR
             else:
                 code = _OK
                 inverse = 1.0 / total
                 for i in range(n_actuators):
-                    torques[n, i] = accumulated[i] * inverse * scale
+                    torques[n, i] = accumulated[i] * inverse
             _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators)
 
-    return kernel
+    with kernel_cache():  # made at run time, after the import: cached with the others
+        return njit(cache=True, nogil=True)(kernel)
 
 
 _AVERAGES: dict[tuple[int, int, int], Any] = {}
@@ -132,7 +135,8 @@ def average_d2(gamma: Array, wrench: Array, weighting: int, *, power: float = 1.
     wrench = np.ascontiguousarray(wrench, dtype=np.float64)
     torques, status, residual, relative = outputs(gamma)
     _average_d2(gamma, wrench, weighting, float(power), default_rcond(gamma.shape[1], rcond), torques, status, residual, relative)
-    return torques, status, residual, relative
+    again = lambda scaled, load: average_d2(scaled, load, weighting, power=power, rcond=rcond)  # noqa: E731
+    return at_unit_scale(gamma, wrench, (torques, status, residual, relative), again)
 
 
 def compiled_average(problem: ForceProblem, weighting: int, *, power: float = 1.0, rcond: float | None = None) -> CompiledResult:

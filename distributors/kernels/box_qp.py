@@ -270,6 +270,17 @@ def _bound_multipliers(gamma_n, weights, torques_n, at_upper, at_lower, lam):
     return stationarity, wrong_sign
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _finite_system(matrix, vector):
+    """Whether every entry of ``matrix`` (d, d) and ``vector`` (d,) is finite, without a temporary array."""
+    total = 0.0
+    for a in range(vector.shape[0]):
+        total += vector[a] * 0.0
+        for b in range(vector.shape[0]):
+            total += matrix[a, b] * 0.0
+    return total == 0.0
+
+
 @njit(cache=True, nogil=True)
 def _screen_box_qp(
     gamma, wrench, lower, upper, torques, weights, equilibrium_rtol, limit_atol, kkt_rtol, passes
@@ -325,7 +336,7 @@ def _screen_box_qp(
             at_upper[i] = np.isfinite(upper[n, i]) and torques[n, i] >= upper[n, i] - band
             at_lower[i] = np.isfinite(lower[n, i]) and torques[n, i] <= lower[n, i] + band
         _free_normal_equations(gamma[n], weights, torques[n], at_upper, at_lower, normal, right)
-        if not (np.isfinite(normal).all() and np.isfinite(right).all()):
+        if not _finite_system(normal, right):
             continue  # out of float range: not screened here (the numpy check, at unit scale, decides)
         if task_dim == 2:
             smallest, largest, determinant = _symmetric_2x2(normal[0, 0], normal[0, 1], normal[1, 1])

@@ -21,8 +21,6 @@ For d = 2 everything is closed form. For the primary set S = {i, j}, with
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -31,45 +29,48 @@ from distributors.problem import Array, ForceProblem
 
 _OK, _SINGULAR, _INVALID = int(Status.OK), int(Status.SINGULAR), int(Status.INVALID)
 
+_RESCALE = 5
+"""A status that never leaves this package: the instance is out of the safe range, solve it again on Γ/s."""
+
+SAFE_LOW, SAFE_HIGH = 2.0**-200, 2.0**200
+"""max|Γ| outside this range means products of four entries of Γ would underflow or overflow."""
+
 CompiledResult = tuple[Array, np.ndarray, Array, Array, np.ndarray]
 """τ, status, residual, relative residual and messages of every instance, as :meth:`Distributor.distribute` gives them."""
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _check(gamma, wrench, n, rcond, n_actuators):
-    """Finite and rank test of instance n: the status code, det(ΓᵀΓ), the Gram entries, and the factor 1/s.
+    """Finite and rank test of instance n: the status code, and det(ΓᵀΓ) and the Gram entries.
 
-    The test is made on Γ/s, with s the power of two nearest max|Γ| (exact), so
-    that it is scale-free across the whole float range; det(ΓᵀΓ) and the Gram
-    entries returned are those of Γ/s (times 1/s⁴ and 1/s² of Γ's).
     ``n_actuators`` is r, passed in so that a kernel specialised on r hands it down as a constant.
     """
     finite = np.isfinite(wrench[n, 0]) and np.isfinite(wrench[n, 1])
-    size = 0.0
-    for i in range(n_actuators):
-        finite = finite and np.isfinite(gamma[n, i, 0]) and np.isfinite(gamma[n, i, 1])
-        size = max(size, abs(gamma[n, i, 0]), abs(gamma[n, i, 1]))
-    if not finite:
-        return _INVALID, 0.0, 0.0, 0.0, 0.0, 1.0
-    inverse = math.ldexp(1.0, -math.frexp(size)[1]) if size > 0.0 and size < np.inf else 1.0
     g00 = 0.0
     g01 = 0.0
     g11 = 0.0
+    size = 0.0
     for i in range(n_actuators):
-        a0 = gamma[n, i, 0] * inverse
-        a1 = gamma[n, i, 1] * inverse
+        a0 = gamma[n, i, 0]
+        a1 = gamma[n, i, 1]
+        finite = finite and np.isfinite(a0) and np.isfinite(a1)
+        size = max(size, abs(a0), abs(a1))
         g00 += a0 * a0
         g01 += a0 * a1
         g11 += a1 * a1
+    if not finite:
+        return _INVALID, 0.0, g00, g01, g11
+    if size > 0.0 and not (SAFE_LOW < size < SAFE_HIGH):
+        return _RESCALE, 0.0, g00, g01, g11
     gram_det = 0.0
     for i in range(n_actuators):
         for j in range(i + 1, n_actuators):
-            det = (gamma[n, i, 0] * inverse) * (gamma[n, j, 1] * inverse) - (gamma[n, i, 1] * inverse) * (gamma[n, j, 0] * inverse)
+            det = gamma[n, i, 0] * gamma[n, j, 1] - gamma[n, i, 1] * gamma[n, j, 0]
             gram_det += det * det
     largest = 0.5 * (g00 + g11 + np.sqrt((g00 - g11) * (g00 - g11) + 4.0 * g01 * g01))
     if not (largest > 0.0 and gram_det > rcond * rcond * largest * largest):
-        return _SINGULAR, gram_det, g00, g01, g11, inverse
-    return _OK, gram_det, g00, g01, g11, inverse
+        return _SINGULAR, gram_det, g00, g01, g11
+    return _OK, gram_det, g00, g01, g11
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -108,6 +109,27 @@ def _r_and_sigma(a0, a1, b0, b1, det):
 def default_rcond(n_actuators: int, rcond: float | None) -> float:
     """The rank threshold of the generic path, max(r, 2)·eps, unless one is given."""
     return float(max(n_actuators, 2) * np.finfo(np.float64).eps if rcond is None else rcond)
+
+
+def at_unit_scale(gamma: Array, wrench: Array, first: tuple, run) -> tuple:
+    """The outputs ``first`` of a d = 2 kernel (τ, status, residual, relative, ...), with the instances it flagged
+    as out of range (max|Γ| outside [SAFE_LOW, SAFE_HIGH]) computed again by ``run`` on Γ/s.
+
+    s is the power of two near max|Γ|, so Γ/s is exact and τ(Γ) = τ(Γ/s)/s;
+    eq. (7) is homogeneous, so the residuals are those of the original data.
+    The usual range pays one comparison per instance.
+    """
+    flagged = np.flatnonzero(first[1] == _RESCALE)
+    if flagged.size == 0:
+        return first
+    size = np.abs(gamma[flagged]).reshape(flagged.size, -1).max(axis=1)
+    scale = np.ldexp(1.0, -np.frexp(size)[1])
+    again = run(np.ascontiguousarray(gamma[flagged] * scale[:, None, None]), np.ascontiguousarray(wrench[flagged]))
+    again[0][:] = again[0] * scale[:, None]
+    for full, part in zip(first, again):
+        full[flagged] = part
+    first[1][first[1] == _RESCALE] = _SINGULAR  # not reached: Γ/s is in range
+    return first
 
 
 def outputs(gamma: Array) -> tuple[Array, np.ndarray, Array, Array]:

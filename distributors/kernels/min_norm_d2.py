@@ -7,8 +7,17 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from distributors.kernels.d2_common import _OK, CompiledResult, _check, _finish, default_rcond, outputs, with_messages
-from distributors.kernels.warmup import read_only, warm_up
+from distributors.kernels.d2_common import (
+    _OK,
+    CompiledResult,
+    _check,
+    _finish,
+    at_unit_scale,
+    default_rcond,
+    outputs,
+    with_messages,
+)
+from distributors.kernels.warmup import kernel_cache, read_only, warm_up
 from distributors.problem import Array, ForceProblem
 
 
@@ -16,20 +25,20 @@ def _make_min_norm(actuators: int):
     """The minimum-norm kernel, specialised on r (as in :mod:`distributors.kernels.averages`)."""
     ACTUATORS = actuators  # noqa: N806 - a constant of the compiled kernel
 
-    @njit(cache=True, nogil=True)
     def kernel(gamma, wrench, rcond, torques, status, residual, relative):
         """τ = Γ(ΓᵀΓ)⁻¹w, det(ΓᵀΓ) by Cauchy–Binet."""
         count, n_actuators = gamma.shape[0], ACTUATORS
         for n in range(count):
-            code, gram_det, g00, g01, g11, inverse = _check(gamma, wrench, n, rcond, n_actuators)
-            if code == _OK:  # τ = (Γ/s)(Γ'ᵀΓ')⁻¹w / s with Γ' = Γ/s: exact, s being a power of two, and never out of range
+            code, gram_det, g00, g01, g11 = _check(gamma, wrench, n, rcond, n_actuators)
+            if code == _OK:
                 y0 = (g11 * wrench[n, 0] - g01 * wrench[n, 1]) / gram_det
                 y1 = (g00 * wrench[n, 1] - g01 * wrench[n, 0]) / gram_det
                 for i in range(n_actuators):
-                    torques[n, i] = ((gamma[n, i, 0] * inverse) * y0 + (gamma[n, i, 1] * inverse) * y1) * inverse
+                    torques[n, i] = gamma[n, i, 0] * y0 + gamma[n, i, 1] * y1
             _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators)
 
-    return kernel
+    with kernel_cache():  # made at run time, after the import: cached with the others
+        return njit(cache=True, nogil=True)(kernel)
 
 
 _MIN_NORMS: dict[int, Any] = {}
@@ -49,7 +58,8 @@ def min_norm_d2(gamma: Array, wrench: Array, *, rcond: float | None = None):
     wrench = np.ascontiguousarray(wrench, dtype=np.float64)
     torques, status, residual, relative = outputs(gamma)
     _min_norm_d2(gamma, wrench, default_rcond(gamma.shape[1], rcond), torques, status, residual, relative)
-    return torques, status, residual, relative
+    again = lambda scaled, load: min_norm_d2(scaled, load, rcond=rcond)  # noqa: E731
+    return at_unit_scale(gamma, wrench, (torques, status, residual, relative), again)
 
 
 def compiled_min_norm(problem: ForceProblem, *, rcond: float | None = None) -> CompiledResult:

@@ -18,11 +18,12 @@ from distributors.kernels.d2_common import (
     _check,
     _finish,
     _r_and_sigma,
+    at_unit_scale,
     default_rcond,
     outputs,
     with_messages,
 )
-from distributors.kernels.warmup import read_only, warm_up
+from distributors.kernels.warmup import kernel_cache, read_only, warm_up
 from distributors.problem import Array, ForceProblem
 
 SWITCH_MU, SWITCH_R, MASTER_SLAVE = 0, 1, 2
@@ -32,12 +33,11 @@ def _make_single_set(actuators: int):
     """The kernel of :func:`single_set_d2` for one primary set per instance, specialised on r (see averages)."""
     ACTUATORS = actuators  # noqa: N806 - a constant of the compiled kernel
 
-    @njit(cache=True, nogil=True)
     def kernel(gamma, wrench, method, rcond, first, second, set_rcond, torques, status, residual, relative, chosen):
         """One primary set per instance: the best by μ (SWITCH_MU) or r (SWITCH_R), or a fixed one (MASTER_SLAVE)."""
         count, n_actuators = gamma.shape[0], ACTUATORS
         for n in range(count):
-            code, _, _, _, _, inverse = _check(gamma, wrench, n, rcond, n_actuators)  # on Γ/s, s = 1/inverse
+            code, _, _, _, _ = _check(gamma, wrench, n, rcond, n_actuators)
             chosen[n] = -1
             if code == _OK:
                 best_i = first
@@ -45,21 +45,21 @@ def _make_single_set(actuators: int):
                 if method != MASTER_SLAVE:
                     best = -1.0
                     for i in range(n_actuators):
-                        a0 = gamma[n, i, 0] * inverse
-                        a1 = gamma[n, i, 1] * inverse
+                        a0 = gamma[n, i, 0]
+                        a1 = gamma[n, i, 1]
                         for j in range(i + 1, n_actuators):
-                            b0 = gamma[n, j, 0] * inverse
-                            b1 = gamma[n, j, 1] * inverse
+                            b0 = gamma[n, j, 0]
+                            b1 = gamma[n, j, 1]
                             det = a0 * b1 - a1 * b0
                             score = abs(det) if method == SWITCH_MU else _r_and_sigma(a0, a1, b0, b1, det)[0]
                             if score > best:
                                 best = score
                                 best_i = i
                                 best_j = j
-                a0 = gamma[n, best_i, 0] * inverse
-                a1 = gamma[n, best_i, 1] * inverse
-                b0 = gamma[n, best_j, 0] * inverse
-                b1 = gamma[n, best_j, 1] * inverse
+                a0 = gamma[n, best_i, 0]
+                a1 = gamma[n, best_i, 1]
+                b0 = gamma[n, best_j, 0]
+                b1 = gamma[n, best_j, 1]
                 det = a0 * b1 - a1 * b0
                 chosen[n] = best_i * n_actuators + best_j
                 if det == 0.0 or (method == MASTER_SLAVE and _r_and_sigma(a0, a1, b0, b1, det)[0] <= set_rcond):
@@ -67,11 +67,12 @@ def _make_single_set(actuators: int):
                 else:
                     for i in range(n_actuators):
                         torques[n, i] = 0.0
-                    torques[n, best_i] = (wrench[n, 0] * b1 - wrench[n, 1] * b0) / det * inverse
-                    torques[n, best_j] = (a0 * wrench[n, 1] - a1 * wrench[n, 0]) / det * inverse
+                    torques[n, best_i] = (wrench[n, 0] * b1 - wrench[n, 1] * b0) / det
+                    torques[n, best_j] = (a0 * wrench[n, 1] - a1 * wrench[n, 0]) / det
             _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators)
 
-    return kernel
+    with kernel_cache():  # made at run time, after the import: cached with the others
+        return njit(cache=True, nogil=True)(kernel)
 
 
 _SINGLE_SETS: dict[int, Any] = {}
@@ -108,7 +109,11 @@ def single_set_d2(
     threshold = 2 * np.finfo(np.float64).eps if set_rcond is None else set_rcond
     rank_rcond = default_rcond(gamma.shape[1], rcond)
     _single_set_d2(gamma, wrench, choice, rank_rcond, first, second, float(threshold), torques, status, residual, relative, chosen)
-    return torques, status, residual, relative, chosen
+
+    def again(scaled: Array, load: Array) -> tuple:
+        return single_set_d2(scaled, load, choice, rcond=rcond, primary=primary, set_rcond=set_rcond)
+
+    return at_unit_scale(gamma, wrench, (torques, status, residual, relative, chosen), again)
 
 
 def compiled_single_set(

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import contextlib
+import hashlib
+import os
+import tempfile
+from collections.abc import Callable, Iterator
+from pathlib import Path
 
 import numpy as np
 
@@ -41,3 +46,39 @@ def read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
         view.flags.writeable = False
         views.append(view)
     return tuple(views)
+
+
+def _cache_folder() -> str | None:
+    """Where the kernels' numba cache lives: a folder named after a hash of every source file of this package.
+
+    Numba's on-disk cache notices a change in the file that defines a kernel,
+    but not in a helper that the kernel calls from another module (say
+    ``d2_common._check``): a cached kernel would keep the old helper. With the
+    folder named after all the sources, any change starts a fresh cache. None
+    (numba's own choice) when the user set ``NUMBA_CACHE_DIR``.
+    """
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return None
+    here = Path(__file__).resolve().parent
+    digest = hashlib.sha256(b"".join(path.read_bytes() for path in sorted(here.glob("*.py")))).hexdigest()[:16]
+    base = here / "__pycache__" if os.access(here, os.W_OK) else Path(tempfile.gettempdir()) / "distributors-kernels"
+    return str(base / f"numba-{digest}")
+
+
+CACHE_FOLDER = _cache_folder()
+
+
+@contextlib.contextmanager
+def kernel_cache() -> Iterator[None]:
+    """Within it, ``@njit(cache=True)`` caches into :data:`CACHE_FOLDER` (decorate the kernels of this package inside it)."""
+    import numba.core.config as config
+
+    if CACHE_FOLDER is None:
+        yield
+        return
+    previous = config.CACHE_DIR
+    config.CACHE_DIR = CACHE_FOLDER
+    try:
+        yield
+    finally:
+        config.CACHE_DIR = previous
