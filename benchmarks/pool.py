@@ -10,6 +10,8 @@ pair's per-point file itself.
 from __future__ import annotations
 
 import multiprocessing
+import os
+import signal
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -30,6 +32,31 @@ DeadPair = Callable[[RunPaths, PreparedCase, str, BaseException], Any]
 
 _STATE: dict[str, Any] = {}
 """The run's paths, prepared cases and work, set before the workers fork."""
+
+
+PR_SET_PDEATHSIG = 1
+"""Linux's prctl option: the signal a process gets when its parent dies."""
+
+
+def die_with_parent(parent: int) -> None:
+    """In a forked worker: be killed when the parent dies (SIGKILL through prctl on Linux), and exit now if it is gone.
+
+    A worker must not outlive the run that started it: a parent killed by
+    SIGKILL or SIGTERM takes its workers with it.
+    """
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):  # not Linux: the parent's own shutdown still ends the workers
+        pass
+    if os.getppid() != parent:
+        os._exit(1)
+
+
+def _executor(context: Any, workers: int) -> ProcessPoolExecutor:
+    """A pool of forked workers that die with this process."""
+    return ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=die_with_parent, initargs=(os.getpid(),))
 
 
 def _run_pair(case_index: int, name: str, resume: bool) -> Any:
@@ -69,7 +96,7 @@ def run_pairs(
         context = multiprocessing.get_context("fork")
         lost = _in_pool(context, workers, pairs, resume, meanwhile, finished, results)
         for pair in sorted(lost, key=pairs.index):  # one worker each, so that a pair that kills it is found
-            with ProcessPoolExecutor(max_workers=1, mp_context=context) as solo:
+            with _executor(context, 1) as solo:
                 try:
                     results[pair] = solo.submit(_run_pair, *pair, resume).result()
                 except BrokenProcessPool as error:
@@ -92,7 +119,7 @@ def _in_pool(
 ) -> list[Pair]:
     """Run the pairs on ``workers`` forked processes into ``results``; return the pairs lost to a dead worker."""
     lost: list[Pair] = []
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    with _executor(context, workers) as pool:
         futures = {pool.submit(_run_pair, *pair, resume): pair for pair in pairs}  # workers fork here
         meanwhile()  # the parent writes the case files while they work
         try:

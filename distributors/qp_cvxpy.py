@@ -7,6 +7,7 @@ problem data, including the KKT conditions.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
 from typing import Any
 
@@ -26,7 +27,8 @@ class CvxpyQuadraticProgram(Distributor):
 
     For each (r, d) and pattern of finite limits, one parameterised problem
     (DPP: Γᵀ, w and the limits are cvxpy Parameters) is built and cached on
-    the instance; each problem instance only assigns parameter values and
+    the instance (one set per thread, so that several threads may share one
+    object); each problem instance only assigns parameter values and
     re-solves. Registered as ``qp-cvxpy``.
 
     Parameters
@@ -70,13 +72,16 @@ class CvxpyQuadraticProgram(Distributor):
         self.weights = validated_weights(weights)
         self.solver_options = dict(solver_options or {})
         self.time_limit = validated_time_limit(time_limit)
-        self._problems: dict[tuple, tuple] = {}
+        self._local = threading.local()  # one set of built problems per thread: a cvxpy problem is not thread-safe
 
     def _build(self, n_actuators: int, task_dim: int, lower_mask: tuple[bool, ...], upper_mask: tuple[bool, ...]):
         import cvxpy as cp
 
         key = (n_actuators, task_dim, lower_mask, upper_mask)
-        if key not in self._problems:
+        if not hasattr(self._local, "problems"):
+            self._local.problems = {}
+        problems = self._local.problems
+        if key not in problems:
             torques = cp.Variable(n_actuators)
             gamma_t = cp.Parameter((task_dim, n_actuators))
             wrench = cp.Parameter(task_dim)
@@ -93,8 +98,8 @@ class CvxpyQuadraticProgram(Distributor):
                 constraints.append(torques[upper_index] <= upper)
             objective = cp.Minimize(0.5 * cp.sum_squares(cp.multiply(root, torques)))
             qp = cp.Problem(objective, constraints)
-            self._problems[key] = (qp, torques, gamma_t, wrench, lower, upper, lower_index, upper_index)
-        return self._problems[key]
+            problems[key] = (qp, torques, gamma_t, wrench, lower, upper, lower_index, upper_index)
+        return problems[key]
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         import cvxpy as cp

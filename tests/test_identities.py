@@ -258,8 +258,8 @@ def test_qp_cvxpy_builds_one_dpp_problem_per_shape_and_reuses_it(rng):
     distributor = distributors.get("qp-cvxpy")
     distributor.distribute(gamma, wrench, -5.0, 5.0)
     distributor.distribute(gamma[::-1], wrench, -5.0, 5.0)
-    assert len(distributor._problems) == 1
-    (problem, *_), = distributor._problems.values()
+    assert len(distributor._local.problems) == 1  # this thread's problems
+    (problem, *_), = distributor._local.problems.values()
     assert problem.is_dcp(dpp=True)
 
 

@@ -75,3 +75,20 @@ def test_the_d2_closed_forms_are_scale_free_over_the_float_range(name):
         scaled = distributor.distribute(gamma * scale, wrench)
         assert scaled.status == Status.OK, (scale, scaled.messages)
         np.testing.assert_allclose(scaled.torques * scale, reference.torques, rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("name", distributors.names())
+def test_one_distributor_is_safe_to_call_from_several_threads(name):
+    """Four threads share one object: every call gives what a call alone gives."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    rng = np.random.default_rng(5)
+    batches = [(rng.normal(size=(30, 4, 2)), 0.3 * rng.normal(size=(30, 2))) for _ in range(8)]
+    distributor = distributors.get(name)
+    alone = [distributor.distribute(gamma, wrench, -0.6, 0.6) for gamma, wrench in batches]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        together = list(pool.map(lambda batch: distributor.distribute(batch[0], batch[1], -0.6, 0.6), batches))
+    for one, other in zip(alone, together):
+        np.testing.assert_array_equal(one.status, other.status)
+        if distributor.capabilities.unique_solution:
+            np.testing.assert_allclose(one.torques, other.torques, rtol=1e-7, atol=1e-9)

@@ -44,6 +44,27 @@ def run_arguments(case_file: Path, output: Path, run_id: str) -> list[str]:
     )
 
 
+def children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def alive(pid: int) -> bool:
+    """Whether ``pid`` is a process that still runs (a zombie does not)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
 def test_kill_9_then_resume_equals_an_uninterrupted_run(tmp_path):
     case_file = tmp_path / "case.toml"
     case_file.write_text(CASE_FILE)
@@ -57,8 +78,13 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(tmp_path):
     deadline = time.monotonic() + 300
     while not first.exists() and process.poll() is None and time.monotonic() < deadline:
         time.sleep(0.005)
+    workers = children(process.pid)
     process.kill()  # SIGKILL: no clean-up of any kind
     process.wait(timeout=60)
+    deadline = time.monotonic() + 30
+    while any(alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not [pid for pid in workers if alive(pid)], "a worker outlived the run that started it"
     assert first.exists(), "the run ended before its first case × distributor was written"
     manifest = json.loads((output / "cut" / "manifest.json").read_text())
     assert manifest["status"] == "running" and not (output / "cut" / "summary.csv").exists()
