@@ -54,6 +54,9 @@ def _check_distributors(names: Sequence[str] | None) -> list[str] | None:
     unknown = [name for name in names if name not in distributors.names()]
     if unknown:
         raise UsageError(f"unknown distributor(s) {', '.join(map(repr, unknown))}; registered: {', '.join(distributors.names())}")
+    repeated = sorted({name for name in names if list(names).count(name) > 1})
+    if repeated:
+        raise UsageError(f"--distributors names {', '.join(map(repr, repeated))} more than once")
     return list(names)
 
 

@@ -12,8 +12,8 @@ import re
 import secrets
 from pathlib import Path
 
-SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._+-]*$")
-"""Case, distributor and run names that may become file names."""
+SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]*\Z")
+"""Case, distributor and run names that may become file names (matched to the end: no trailing newline slips through)."""
 
 
 
@@ -23,7 +23,7 @@ class OutputError(OSError):
 
 def check_name(name: str, what: str) -> str:
     """``name`` if it is safe as a file name, else a ``ValueError`` that names it."""
-    if not isinstance(name, str) or not SAFE_NAME.match(name) or name in (".", ".."):
+    if not isinstance(name, str) or not SAFE_NAME.match(name) or name in (".", "..") or len(name) > 200:
         raise ValueError(
             f"{what} name {name!r} cannot be used as a file name: use letters, digits and . _ + - (not starting with . _ + -)"
         )

@@ -180,6 +180,8 @@ class Distributor(abc.ABC):
     capabilities: ClassVar[Capabilities] = Capabilities()
 
     def __init__(self, *, rcond: float | None = None) -> None:
+        if rcond is not None and not (isinstance(rcond, int | float) and not isinstance(rcond, bool) and 0 <= rcond < 1):
+            raise ValueError(f"rcond must be None or a number in [0, 1); got {rcond!r}")
         self.rcond = rcond
 
     def __repr__(self) -> str:

@@ -108,6 +108,8 @@ class MasterSlave(Distributor):
         super().__init__(rcond=rcond)
         self.kernel = validated_kernel(kernel)
         if primary is not None:
+            if not all(isinstance(i, int | np.integer) and not isinstance(i, bool) for i in primary):
+                raise ValueError(f"primary must list actuator indices (integers); got {tuple(primary)!r}")
             primary = tuple(int(i) for i in primary)
             if len(set(primary)) != len(primary) or any(i < 0 for i in primary):
                 raise ValueError(f"primary must list distinct non-negative actuator indices; got {primary!r}")

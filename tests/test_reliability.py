@@ -92,3 +92,29 @@ def test_one_distributor_is_safe_to_call_from_several_threads(name):
         np.testing.assert_array_equal(one.status, other.status)
         if distributor.capabilities.unique_solution:
             np.testing.assert_allclose(one.torques, other.torques, rtol=1e-7, atol=1e-9)
+
+
+@pytest.mark.parametrize("rcond", [-1.0, float("nan"), 1.0, "small", True])
+def test_a_bad_rcond_is_refused_by_name(rcond):
+    with pytest.raises(ValueError, match="rcond must be None or a number"):
+        distributors.get("mu", rcond=rcond)
+
+
+def test_master_slave_needs_integer_indices():
+    with pytest.raises(ValueError, match=r"primary must list actuator indices \(integers\); got \(1.5, 2\)"):
+        distributors.get("master-slave", primary=(1.5, 2))
+
+
+@pytest.mark.parametrize("name", ["mu\n", "a/b", "..", ".", "x" * 300])
+def test_names_that_cannot_be_files_are_refused(name):
+    from benchmarks.run_folders import check_name
+
+    with pytest.raises(ValueError, match="cannot be used as a file name"):
+        check_name(name, "run")
+
+
+def test_a_distributor_named_twice_is_a_usage_error(capsys, tmp_path):
+    from benchmarks.cli import main
+
+    assert main(["run", "paper-horizontal", "--distributors", "mu", "mu", "--output", str(tmp_path)]) == 2
+    assert "'mu' more than once" in capsys.readouterr().err
