@@ -15,7 +15,7 @@ from pathlib import Path
 import distributors
 from benchmarks.case_files import CaseFileError, load_case_file
 from benchmarks.cases import Case, UnknownCaseError, case_names, describe_case, get_case
-from benchmarks.run_folders import OutputError
+from benchmarks.run_folders import OutputError, UnsafeNameError
 from benchmarks.runner import read_manifest, run
 
 EXIT_OK, EXIT_NOTHING_RAN, EXIT_USAGE = 0, 1, 2
@@ -304,7 +304,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     arguments.argv = argv
     try:
         return arguments.handler(arguments)
-    except (UsageError, CaseFileError, OutputError, distributors.UnknownDistributorError) as error:
+    except (UsageError, CaseFileError, OutputError, UnsafeNameError, distributors.UnknownDistributorError) as error:
         print(f"bench: error: {error}", file=sys.stderr)
         return EXIT_USAGE
 

@@ -21,10 +21,14 @@ class OutputError(OSError):
     """The output folder cannot be created or written."""
 
 
+class UnsafeNameError(ValueError):
+    """A case, distributor or run name that cannot be a file name."""
+
+
 def check_name(name: str, what: str) -> str:
-    """``name`` if it is safe as a file name, else a ``ValueError`` that names it."""
+    """``name`` if it is safe as a file name, else an :class:`UnsafeNameError` (a ValueError) that names it."""
     if not isinstance(name, str) or not SAFE_NAME.match(name) or name in (".", "..") or len(name) > 200:
-        raise ValueError(
+        raise UnsafeNameError(
             f"{what} name {name!r} cannot be used as a file name: use letters, digits and . _ + - (not starting with . _ + -)"
         )
     return name

@@ -118,3 +118,12 @@ def test_a_distributor_named_twice_is_a_usage_error(capsys, tmp_path):
 
     assert main(["run", "paper-horizontal", "--distributors", "mu", "mu", "--output", str(tmp_path)]) == 2
     assert "'mu' more than once" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("run_id", ["../escape", "a/b", ".", "x" * 300])
+def test_a_run_id_that_cannot_be_a_folder_is_a_usage_error(run_id, capsys, tmp_path):
+    from benchmarks.cli import main
+
+    code = main(["run", "paper-horizontal", "--distributors", "mu", "--run-id", run_id, "--output", str(tmp_path / "out")])
+    assert code == 2 and "cannot be used as a file name" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())  # nothing left behind
