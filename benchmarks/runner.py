@@ -33,7 +33,7 @@ from benchmarks.pool import Pair, run_pairs
 from benchmarks.prepare import PreparedCase, prepare_case, write_case_files
 from benchmarks.resume import close_run, open_run, read_manifest
 from benchmarks.run_folders import check_name
-from benchmarks.skips import skip_reason
+from benchmarks.skips import known_capabilities, skip_reason
 from benchmarks.summary import LoadResult, fill_gaps, ordered_summary, skipped_rows, summary_row, summary_schema
 from benchmarks.tables import LoadOutcome, PairResult, crossing_rows, failed_distribution, read_outcomes, write_outcomes
 from distributors.problem import Array
@@ -174,10 +174,11 @@ class Plan:
 def plan(cases: Sequence[Case], names: list[str]) -> Plan:
     """The pairs to run and the rows of the pairs that are skipped (:func:`benchmarks.skips.skip_reason`)."""
     ordered = pair_order(names)
+    known = known_capabilities(names)
     result = Plan([], [], [{} for _ in cases])
     for case_index, case in enumerate(cases):
         for name in ordered:
-            reason = skip_reason(case, name, names)
+            reason = skip_reason(case, name, names, known)
             if reason is None:
                 result.pairs.append((case_index, name))
             else:

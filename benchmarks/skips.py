@@ -59,13 +59,29 @@ SKIP_RULES: tuple[SkipRule, ...] = (
 """The rules, in the order they are asked."""
 
 
-def _own_reason(case: Case, name: str) -> tuple[str | None, Capabilities | None]:
+Known = dict[str, "Capabilities | None"]
+"""Capabilities by distributor name (None for one that cannot be built), so that each is built once per run."""
+
+
+def known_capabilities(names: Sequence[str]) -> Known:
+    """The capabilities of ``names``, built once (None where a distributor cannot be built: it fails when it runs)."""
+    known: Known = {}
+    for name in names:
+        try:
+            known[name] = distributors.capabilities(name)
+        except Exception:  # noqa: BLE001 - an unbuildable distributor is reported when it runs
+            known[name] = None
+    return known
+
+
+def _own_reason(case: Case, name: str, known: Known) -> tuple[str | None, Capabilities | None]:
     """The case's own reason, or the first rule's without alternatives; and the capabilities (None if unbuildable)."""
     if name in case.skip:
         return case.skip[name], None
-    try:
-        capabilities = distributors.capabilities(name)
-    except Exception:  # noqa: BLE001 - an unbuildable distributor is reported when it runs
+    if name not in known:
+        known.update(known_capabilities([name]))
+    capabilities = known[name]
+    if capabilities is None:
         return None, None
     for rule in SKIP_RULES:
         reason = rule.reason(capabilities, case, (), None)
@@ -74,16 +90,21 @@ def _own_reason(case: Case, name: str) -> tuple[str | None, Capabilities | None]
     return None, capabilities
 
 
-def skip_reason(case: Case, name: str, run_names: Sequence[str] = ()) -> str | None:
-    """Why ``name`` does not apply to ``case`` (None if it does); ``run_names`` are the distributors of the run."""
-    reason, capabilities = _own_reason(case, name)
+def skip_reason(case: Case, name: str, run_names: Sequence[str] = (), known: Known | None = None) -> str | None:
+    """Why ``name`` does not apply to ``case`` (None if it does).
+
+    ``run_names`` are the distributors of the run; ``known`` their
+    capabilities (:func:`known_capabilities`), built here where missing.
+    """
+    known = {} if known is None else known
+    reason, capabilities = _own_reason(case, name, known)
     if reason is None or capabilities is None:
         return reason
-    problem = distributors.solves(name) if name in distributors.names() else None
+    problem = _solves(name)
     alternatives = [
         other
         for other in run_names
-        if other != name and problem is not None and _solves(other) == problem and _own_reason(case, other)[0] is None
+        if other != name and problem is not None and _solves(other) == problem and _own_reason(case, other, known)[0] is None
     ]
     for rule in SKIP_RULES:
         found = rule.reason(capabilities, case, alternatives, problem)

@@ -143,9 +143,8 @@ def summary_schema() -> Schema:
     return SUMMARY.extended(extra)
 
 
-def identity(prepared: PreparedCase, name: str, load_index: int, run_status: str, message: str) -> dict[str, Any]:
+def identity(case: Case, name: str, load_index: int, run_status: str, message: str) -> dict[str, Any]:
     """The columns that say what ran."""
-    case = prepared.case
     return {
         "case": case.name,
         "distributor": name,
@@ -165,7 +164,8 @@ def summary_row(result: LoadResult) -> dict[str, Any]:
     the row, and the run, go on.
     """
     outcome = result.outcome
-    row = identity(result.prepared, result.distributor, result.load_index, "failed" if outcome.message else "ran", outcome.message)
+    run_status = "failed" if outcome.message else "ran"
+    row = identity(result.prepared.case, result.distributor, result.load_index, run_status, outcome.message)
     for metric in _METRICS.values():
         try:
             values = dict(metric.compute(result))
@@ -180,19 +180,7 @@ def summary_row(result: LoadResult) -> dict[str, Any]:
 
 def skipped_rows(case: Case, name: str, reason: str) -> list[dict[str, Any]]:
     """The rows of a distributor that does not apply to a case: what ran, and why not."""
-    return [
-        {
-            "case": case.name,
-            "distributor": name,
-            "load": load_index,
-            "load_label": label,
-            "layout": case.layout,
-            "points": case.count,
-            "run_status": "skipped",
-            "message": reason,
-        }
-        for load_index, label in enumerate(case.load_labels)
-    ]
+    return [identity(case, name, load_index, "skipped", reason) for load_index in range(len(case.loads))]
 
 
 References = Mapping[str, tuple[Array, Array]]

@@ -301,11 +301,10 @@ def _refuted(
         None if problem.upper is None else problem.upper[index],
     )
     refuted = np.zeros(accepted.size, dtype=bool)
-    for k, verdict in zip(index, verdicts):
-        if verdict:
-            refuted[k] = True
-            if last:
-                messages[tried[k]] = f"{verdict} (solver status: {status_text[k]})"
+    refuted[index[verdicts != ""]] = True
+    if last:
+        for k, verdict in zip(index[verdicts != ""], verdicts[verdicts != ""]):
+            messages[tried[k]] = f"{verdict} (solver status: {status_text[k]})"
     return refuted
 
 
