@@ -15,7 +15,8 @@ from pathlib import Path
 import distributors
 from benchmarks.case_files import CaseFileError, load_case_file
 from benchmarks.cases import Case, UnknownCaseError, case_names, describe_case, get_case
-from benchmarks.run_folders import OutputError, UnsafeNameError
+from benchmarks.resume import check_resumable
+from benchmarks.run_folders import OutputError, UnsafeNameError, check_name
 from benchmarks.runner import read_manifest, run
 
 EXIT_OK, EXIT_NOTHING_RAN, EXIT_USAGE = 0, 1, 2
@@ -65,16 +66,21 @@ def command_run(arguments: argparse.Namespace) -> int:
     if arguments.resume is not None:
         if arguments.targets or arguments.all or arguments.distributors or arguments.run_id:
             raise UsageError("--resume RUN_ID takes the cases and distributors from the run's manifest; give nothing else")
-        manifest = read_manifest(Path(arguments.output) / arguments.resume)
+        manifest = read_manifest(Path(arguments.output) / check_name(arguments.resume, "run"))
+        check_resumable(arguments.resume, manifest, {"kind": "run"})
         targets = manifest.get("targets")
-        if not targets:
+        if not targets or not isinstance(targets, list) or not all(isinstance(target, str) for target in targets):
             raise UsageError(f"run {arguments.resume!r} does not record what its cases were made from; it cannot be resumed")
         cases = _resolve_targets([] if targets == ["--all"] else targets, targets == ["--all"])
-        names, run_id, resume = list(manifest["distributors"]), arguments.resume, True
+        names = manifest.get("distributors")
+        if not isinstance(names, list) or not all(isinstance(name, str) for name in names):
+            raise UsageError(f"run {arguments.resume!r}: its manifest lists no distributors; it cannot be resumed")
+        run_id, resume = arguments.resume, True
     else:
         cases = _resolve_targets(arguments.targets, arguments.all)
         names, run_id, resume = _check_distributors(arguments.distributors), arguments.run_id, False
-        targets = ["--all"] if arguments.all else list(arguments.targets)
+        # case files by absolute path, so that a resume from another directory reads the same file
+        targets = ["--all"] if arguments.all else [str(Path(t).resolve()) if t.endswith(".toml") else t for t in arguments.targets]
     if arguments.jobs is not None and arguments.jobs < 1:
         raise UsageError(f"--jobs must be at least 1; got {arguments.jobs}")
     quiet = arguments.quiet
@@ -122,9 +128,8 @@ def command_perf(arguments: argparse.Namespace) -> int:
         arguments.output,
         arguments.run_id,
         resume=False,
-        expected={"cases": [], "distributors": []},
+        expected={"kind": "perf", "cases": [], "distributors": []},
         command=["bench", *arguments.argv],
-        kind="perf",
     )
     manifest["seed"] = 20261215
     log = None if arguments.quiet else (lambda line: print(line, file=sys.stderr))

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from benchmarks.cases import Case
+from benchmarks.fingerprints import case_fingerprint
 from benchmarks.mechanisms import Kinematics, SingularityAnalysis, analyse_singularities, crossings
 from benchmarks.mechanisms.singularities import Crossing
 from distributors.primary_sets import basic_solutions, primary_sets
@@ -33,6 +34,8 @@ class PreparedCase:
     kinematics: Kinematics
     analysis: SingularityAnalysis
     crossings: list[Crossing]
+    fingerprint: str = ""
+    """:func:`benchmarks.fingerprints.case_fingerprint` of the case and its Γ."""
 
     @property
     def crossing_s(self) -> Array:
@@ -48,7 +51,7 @@ def prepare_case(case: Case) -> PreparedCase:
     kinematics = case.mechanism.gamma(case.points, ordered=case.follow_branch)
     analysis = analyse_singularities(case.mechanism, kinematics)
     found = crossings(case.mechanism, analysis) if case.layout == "path" else []
-    return PreparedCase(case, kinematics, analysis, found)
+    return PreparedCase(case, kinematics, analysis, found, case_fingerprint(case, kinematics.gamma))
 
 
 def set_tag(label: str) -> str:

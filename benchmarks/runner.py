@@ -29,13 +29,22 @@ from tqdm import tqdm
 import distributors
 from benchmarks.cases import Case
 from benchmarks.claims import evaluate_claims
+from benchmarks.fingerprints import differences, pair_fingerprint, run_inputs
 from benchmarks.pool import Pair, run_pairs
 from benchmarks.prepare import PreparedCase, prepare_case, write_case_files
 from benchmarks.resume import close_run, open_run, read_manifest
 from benchmarks.run_folders import check_name
 from benchmarks.skips import known_capabilities, skip_reason
 from benchmarks.summary import LoadResult, fill_gaps, ordered_summary, skipped_rows, summary_row, summary_schema
-from benchmarks.tables import LoadOutcome, PairResult, crossing_rows, failed_distribution, read_outcomes, write_outcomes
+from benchmarks.tables import (
+    DamagedPairError,
+    LoadOutcome,
+    PairResult,
+    crossing_rows,
+    failed_distribution,
+    read_outcomes,
+    write_outcomes,
+)
 from distributors.problem import Array
 from run_format import RunPaths, worker_count, write_csv, write_json
 from run_format.columns import CROSSINGS, SUMMARY
@@ -103,20 +112,29 @@ def pair_result(prepared: PreparedCase, name: str, outcomes: list[LoadOutcome]) 
 
 
 def run_pair(paths: RunPaths, prepared: PreparedCase, name: str, resume: bool) -> PairResult:
-    """Compute (or, resuming a finished pair, read back) one case × distributor and write its files."""
+    """Compute (or, resuming a finished pair made from the same inputs, read back) one case × distributor and write its files.
+
+    A pair whose files are damaged, or whose inputs changed since it was
+    written (:mod:`benchmarks.fingerprints`), is recomputed, and a line on
+    stderr says which file and why.
+    """
+    fingerprint = pair_fingerprint(prepared.fingerprint, name)
     if resume and paths.done_marker(prepared.case.name, name).exists():
-        return pair_result(prepared, name, read_outcomes(paths, prepared, name))
+        try:
+            return pair_result(prepared, name, read_outcomes(paths, prepared, name, fingerprint))
+        except DamagedPairError as error:
+            print(f"resume: recomputing {prepared.case.name} × {name}: {error}", file=sys.stderr)
     outcomes = compute_outcomes(prepared, name)
-    write_outcomes(paths, prepared, name, outcomes)
+    write_outcomes(paths, prepared, name, outcomes, fingerprint)
     return pair_result(prepared, name, outcomes)
 
 
 def dead_worker_pair(paths: RunPaths, prepared: PreparedCase, name: str, error: BaseException) -> PairResult:
-    """FAILED rows for a pair whose worker process died twice (written like any other pair)."""
+    """FAILED rows for a pair whose worker process died twice (written like any other pair; a resume tries it again)."""
     case = prepared.case
     message = f"the worker process running this pair died ({type(error).__name__}: {error})"
     outcomes = [LoadOutcome(failed_distribution(case.count, case.mechanism.n_actuators, message), 0.0, message) for _ in case.loads]
-    write_outcomes(paths, prepared, name, outcomes)
+    write_outcomes(paths, prepared, name, outcomes, pair_fingerprint(prepared.fingerprint, name), retry=True)
     return pair_result(prepared, name, outcomes)
 
 
@@ -227,6 +245,15 @@ def _validated_names(cases: Sequence[Case], distributor_names: Sequence[str] | N
     return names
 
 
+def _changed_inputs(manifest: dict[str, Any], prepared_cases: list[PreparedCase], names: list[str], resume: bool) -> dict[str, Any]:
+    """The run's ``inputs`` record; resuming, a line on stderr for each input that changed since the run began."""
+    inputs = run_inputs({prepared.case.name: prepared.fingerprint for prepared in prepared_cases}, names)
+    if resume:
+        for change in differences(manifest.get("inputs"), inputs):
+            print(f"resume: {change} changed since the run began; the pairs it affects are recomputed", file=sys.stderr)
+    return inputs
+
+
 def run(
     cases: Sequence[Case],
     distributor_names: Sequence[str] | None = None,
@@ -286,13 +313,14 @@ def run(
         does not exist or does not match (before any work starts).
     """
     names = _validated_names(cases, distributor_names)
-    expected = {"cases": [case.name for case in cases], "distributors": names}
+    expected = {"kind": "run", "cases": [case.name for case in cases], "distributors": names}
     paths, manifest = open_run(output_root, run_id, resume=resume, expected=expected, command=command, targets=targets)
     work = plan(cases, names)
     if log is not None:
         for case in cases:
             log(f"{case.name}: {case.count} points × {len(case.loads)} load(s) — {case.description}")
     prepared_cases = [prepare_case(case) for case in cases]
+    manifest["inputs"] = _changed_inputs(manifest, prepared_cases, names, resume)
     manifest["jobs"] = workers = worker_count(jobs, len(work.pairs))
     write_json(manifest, paths.manifest)
     results = _run_with_progress(paths, cases, prepared_cases, work, resume, workers, progress, names)

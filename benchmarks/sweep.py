@@ -22,7 +22,10 @@ import copy
 import io
 import itertools
 import json
+import sys
 import tomllib
+import zipfile
+import zlib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,10 +38,12 @@ import distributors
 from benchmarks import metrics
 from benchmarks.case_files import CaseFileError, _case, _Reader
 from benchmarks.cases import Case
+from benchmarks.fingerprints import code_version, differences, digest, distributor_fingerprint
 from benchmarks.mechanisms import analyse_singularities
 from benchmarks.resume import close_run, open_run
 from benchmarks.run_folders import check_name
 from benchmarks.runner import lower_bounds
+from benchmarks.tables import DamagedPairError
 from distributors import Status
 from run_format import RunPaths, write_atomically, write_csv
 from run_format.columns import STUDY
@@ -92,8 +97,14 @@ def build_case(file: str, combination: Combination) -> Case:
     return _case(_Reader(Path(file)), combination.entry, f"study combination {combination.label}")
 
 
+class LimitValueError(ValueError):
+    """A ``limit`` axis value that is not a finite number ≥ 0."""
+
+
 def _apply(entry: dict[str, Any], key: str, value: Any) -> None:
     if key == "limit":
+        if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0 or value == float("inf"):
+            raise LimitValueError(value)
         entry.pop("lower", None)
         entry.pop("upper", None)
         if value:
@@ -155,6 +166,8 @@ def load_study(path: str | Path) -> Study:
         for key, value in zip(keys, values):
             try:
                 _apply(entry, key, copy.deepcopy(value))
+            except LimitValueError:
+                raise reader.fail(f"study.axes.{key}", "finite numbers ≥ 0 (|τ| ≤ limit; 0 for none)", value) from None
             except ValueError:
                 raise reader.fail(f"study.axes.{key}", "a key into a table of the case", key) from None
         combination = Combination(label, dict(zip(keys, values)), entry)
@@ -173,6 +186,8 @@ class Task:
     start: int
     stop: int
     chunk_index: int
+    fingerprint: str = ""
+    """What the task's numbers depend on: code version, combination table, distributor registration, chunk."""
 
     @property
     def key(self) -> str:
@@ -188,7 +203,9 @@ def plan_tasks(study: Study) -> list[Task]:
         size = case.count if case.layout == "path" else study.chunk
         for name in study.distributors:
             for chunk_index, start in enumerate(range(0, case.count, size)):
-                tasks.append(Task(combination, name, start, min(start + size, case.count), chunk_index))
+                stop = min(start + size, case.count)
+                fingerprint = digest(code_version(), combination.entry, distributor_fingerprint(name), start, stop)
+                tasks.append(Task(combination, name, start, stop, chunk_index, fingerprint))
     return tasks
 
 
@@ -231,27 +248,66 @@ def task_path(folder: Path, task: Task) -> Path:
 
 
 def write_task(folder: Path, task: Task, result: dict[str, np.ndarray]) -> None:
-    """Write one task's arrays atomically (numpy's npz, no pickled objects)."""
+    """Write one task's arrays and its fingerprint atomically (numpy's npz, no pickled objects)."""
 
     def write(temporary: Path) -> None:
         buffer = io.BytesIO()
-        np.savez(buffer, **{field: np.asarray(result[field]) for field in RESULT_FIELDS})
+        arrays = {field: np.asarray(result[field]) for field in RESULT_FIELDS}
+        np.savez(buffer, **arrays, fingerprint=np.array(task.fingerprint))
         temporary.write_bytes(buffer.getvalue())
 
     write_atomically(task_path(folder, task), write)
 
 
 def read_task(folder: Path, task: Task) -> dict[str, np.ndarray]:
-    """The arrays of a finished task (loaded without pickle)."""
-    with np.load(task_path(folder, task), allow_pickle=False) as data:
-        return {field: data[field] for field in RESULT_FIELDS}
+    """The arrays of a finished task (loaded without pickle), checked against the task.
+
+    Raises
+    ------
+    DamagedPairError
+        The file cannot be read, lacks a field, has the wrong shapes, or was
+        computed from other inputs than ``task``'s.
+    """
+    path = task_path(folder, task)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {field: data[field] for field in (*RESULT_FIELDS, "fingerprint")}
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error) as error:
+        raise DamagedPairError(path, f"the task file cannot be read ({type(error).__name__}: {error})") from None
+    if str(arrays.pop("fingerprint")) != task.fingerprint:
+        raise DamagedPairError(path, "it was computed from other inputs (the study, the distributor or the code changed)")
+    points = task.stop - task.start
+    peak = arrays["peak"]
+    shapes_ok = peak.ndim == 2 and peak.shape[1] == points and arrays["norm2"].shape == peak.shape
+    shapes_ok = shapes_ok and arrays["status"].shape == peak.shape
+    shapes_ok = shapes_ok and all(arrays[field].shape == (points,) for field in ("static_distance", "kinematic_distance"))
+    if not shapes_ok:
+        raise DamagedPairError(path, f"its arrays do not have the shapes of a task of {points} points")
+    if not np.isin(arrays["status"], [int(member) for member in Status]).all():
+        raise DamagedPairError(path, "it holds unknown status codes")
+    return arrays
+
+
+def unfinished(tasks: Iterable[Task], folder: Path) -> list[Task]:
+    """The tasks without a usable result file; a damaged or stale one gets a line on stderr and is recomputed."""
+    pending = []
+    for task in tasks:
+        if not task_path(folder, task).exists():
+            pending.append(task)
+            continue
+        try:
+            read_task(folder, task)
+        except DamagedPairError as error:
+            print(f"resume: recomputing task {task.key}: {error}", file=sys.stderr)
+            pending.append(task)
+    return pending
 
 
 def execute(
     tasks: Iterable[Task], file: str, folder: Path, *, client: Any = None, progress: Callable[[int], None] | None = None
 ) -> int:
     """Run the tasks whose results are missing, in this process or on a Dask client; return how many ran."""
-    pending = [task for task in tasks if not task_path(folder, task).exists()]
+    pending = unfinished(tasks, folder)
     if client is None:
         for task in pending:
             write_task(folder, task, run_task(file, task.combination, task.distributor, task.start, task.stop))
@@ -332,9 +388,8 @@ def run_study(
         output_root,
         run_id,
         resume=resume,
-        expected={},
+        expected={"kind": "sweep"},
         command=command,
-        kind="sweep",
         study=study.name,
         study_file=study.file,
         axes=study.axes,
@@ -343,6 +398,15 @@ def run_study(
     )
     folder = paths.folder
     tasks = plan_tasks(study)
+    inputs = {
+        "code": code_version(),
+        "combinations": {combination.label: digest(combination.entry) for combination in study.combinations},
+        "distributors": {name: distributor_fingerprint(name) for name in study.distributors},
+    }
+    if resume:
+        for change in differences(manifest.get("inputs"), inputs):
+            print(f"resume: {change} changed since run {folder.name!r} began; the tasks it affects are recomputed", file=sys.stderr)
+    manifest.update(study=study.name, study_file=study.file, axes=study.axes, distributors=study.distributors, inputs=inputs)
     if log is not None:
         log(f"{study.name}: {len(study.combinations)} combinations × {len(study.distributors)} distributors = {len(tasks)} tasks")
     ran = execute(tasks, study.file, folder, client=client)

@@ -10,6 +10,7 @@ tables as an uninterrupted one.
 
 from __future__ import annotations
 
+import zlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,6 +55,13 @@ def tau_columns(n_actuators: int) -> list[str]:
     return [f"tau_{actuator + 1}" for actuator in range(n_actuators)]
 
 
+def point_columns(case: Any, n_actuators: int) -> list[str]:
+    """The columns of a per-point file, in order (:data:`run_format.columns.POINTS`, with the coordinates and τ spelled out)."""
+    head = ["case", "distributor", "load", "load_label", *coordinate_frame(case)]
+    tail = ["status", "residual", "relative_residual", "limit_violation", "solver_claimed", "message"]
+    return [*head, *tau_columns(n_actuators), *tail]
+
+
 def point_frame(prepared: PreparedCase, name: str, load_index: int, result: Distribution) -> pd.DataFrame:
     """The per-point rows of one distributor on one load (the columns of :data:`run_format.columns.POINTS`).
 
@@ -95,31 +103,102 @@ def distribution_of(rows: pd.DataFrame, n_actuators: int) -> Distribution:
     )
 
 
-def write_outcomes(paths: RunPaths, prepared: PreparedCase, name: str, outcomes: list[LoadOutcome]) -> None:
-    """The per-point file, then the marker that says it is complete (each written atomically)."""
+class DamagedPairError(Exception):
+    """A finished case × distributor cannot be reused on resume: which file, and why (it is recomputed)."""
+
+    def __init__(self, path: object, reason: str) -> None:
+        super().__init__(f"{path}: {reason}")
+        self.path = path
+        self.reason = reason
+
+
+def write_outcomes(
+    paths: RunPaths, prepared: PreparedCase, name: str, outcomes: list[LoadOutcome], fingerprint: str = "", *, retry: bool = False
+) -> None:
+    """The per-point file, then the marker that says it is complete (each written atomically).
+
+    The marker records ``fingerprint`` (:func:`benchmarks.fingerprints.pair_fingerprint`),
+    the row count, and ``retry`` (the pair's worker died: a resume computes it again).
+    """
     frames = []
     for load_index, outcome in enumerate(outcomes):
         assert outcome.distribution is not None
         frames.append(point_frame(prepared, name, load_index, outcome.distribution))
     case = prepared.case.name
-    write_csv(pd.concat(frames, ignore_index=True), paths.points(case, name))
-    write_json({"loads": [{"seconds": o.seconds, "message": o.message} for o in outcomes]}, paths.done_marker(case, name))
+    frame = pd.concat(frames, ignore_index=True)
+    write_csv(frame, paths.points(case, name))
+    marker = {"inputs": fingerprint, "rows": len(frame), "retry": retry}
+    marker["loads"] = [{"seconds": o.seconds, "message": o.message} for o in outcomes]
+    write_json(marker, paths.done_marker(case, name))
 
 
-def read_outcomes(paths: RunPaths, prepared: PreparedCase, name: str) -> list[LoadOutcome]:
+def _read_marker(paths: RunPaths, prepared: PreparedCase, name: str, fingerprint: str | None) -> dict[str, Any]:
+    """The done-marker of a pair, checked: well-formed, one record per load, and made from the same inputs."""
+    path = paths.done_marker(prepared.case.name, name)
+    try:
+        marker = read_json(path)
+    except (OSError, ValueError) as error:
+        raise DamagedPairError(path, f"the done-marker cannot be read ({type(error).__name__}: {error})") from None
+    loads = marker.get("loads") if isinstance(marker, dict) else None
+    if not isinstance(loads, list) or len(loads) != len(prepared.case.loads):
+        raise DamagedPairError(path, f"the done-marker must list {len(prepared.case.loads)} load record(s)")
+    for record in loads:
+        seconds = record.get("seconds") if isinstance(record, dict) else None
+        if not isinstance(seconds, int | float) or not isinstance(record.get("message"), str):
+            raise DamagedPairError(path, f"a load record of the done-marker is malformed: {record!r}")
+    if marker.get("retry"):
+        raise DamagedPairError(path, "its worker died, so it is tried again")
+    if fingerprint is not None and marker.get("inputs") != fingerprint:
+        raise DamagedPairError(path, "it was computed from other inputs (the case, the distributor or the code changed)")
+    return marker
+
+
+def _read_points(paths: RunPaths, prepared: PreparedCase, name: str) -> pd.DataFrame:
+    """The per-point file of a pair, checked: readable, the expected columns, names, loads and statuses."""
+    case = prepared.case
+    path = paths.points(case.name, name)
+    try:
+        frame = read_table(path, ("message", "solver_claimed", "case", "distributor", "load_label", "status"))
+    except (OSError, EOFError, ValueError, zlib.error) as error:
+        raise DamagedPairError(path, f"the per-point file cannot be read ({type(error).__name__}: {error})") from None
+    expected = point_columns(case, case.mechanism.n_actuators)
+    if list(frame.columns) != expected:
+        raise DamagedPairError(path, f"its columns are {list(frame.columns)}, expected {expected}")
+    rows = case.count * len(case.loads)
+    if len(frame) != rows:
+        raise DamagedPairError(path, f"it has {len(frame)} rows, expected {rows} ({case.count} points × {len(case.loads)} loads)")
+    if not ((frame["case"] == case.name) & (frame["distributor"] == name)).all():
+        raise DamagedPairError(path, f"it holds rows of another case or distributor than {case.name} × {name}")
+    loads = pd.to_numeric(frame["load"], errors="coerce").to_numpy()
+    if not np.array_equal(np.sort(loads), np.repeat(np.arange(len(case.loads)), case.count)):
+        raise DamagedPairError(path, f"its load column does not hold {case.count} rows for each of {len(case.loads)} loads")
+    unknown = sorted(set(frame["status"]) - set(STATUS_CODES))
+    if unknown:
+        raise DamagedPairError(path, f"unknown status value(s) {unknown}")
+    for column in [*tau_columns(case.mechanism.n_actuators), "residual", "relative_residual", "limit_violation"]:
+        if not pd.api.types.is_numeric_dtype(frame[column]):
+            raise DamagedPairError(path, f"column {column!r} is not numeric")
+    return frame
+
+
+def read_outcomes(paths: RunPaths, prepared: PreparedCase, name: str, fingerprint: str | None = None) -> list[LoadOutcome]:
     """The outcomes of a finished case × distributor, rebuilt from its per-point file and marker.
 
     Floats are written at round-trip precision, so every metric computed from
     these equals the one computed when the run first made them.
+
+    Raises
+    ------
+    DamagedPairError
+        A file is unreadable, truncated or malformed, its worker died, or
+        (given ``fingerprint``) it was computed from other inputs.
     """
     case = prepared.case
-    marker = read_json(paths.done_marker(case.name, name))
-    frame = read_table(paths.points(case.name, name), ("message", "solver_claimed"))
+    marker = _read_marker(paths, prepared, name, fingerprint)
+    frame = _read_points(paths, prepared, name)
     outcomes = []
     for load_index, record in enumerate(marker["loads"]):
         rows = frame[frame["load"] == load_index]
-        if len(rows) != case.count:
-            raise ValueError(f"{paths.points(case.name, name)}: load {load_index} has {len(rows)} rows, expected {case.count}")
         distribution = distribution_of(rows, case.mechanism.n_actuators)
         outcomes.append(LoadOutcome(distribution, float(record["seconds"]), str(record["message"])))
     return outcomes

@@ -21,7 +21,7 @@ from distributors.errors import (
     UnknownDistributorError,
 )
 from distributors.problem import Array, ForceProblem
-from distributors.registry import capabilities, describe, get, names, register, solves, unregister
+from distributors.registry import capabilities, describe, get, names, register, registration, solves, unregister
 
 __all__ = [
     "Array",
@@ -41,6 +41,7 @@ __all__ = [
     "get",
     "names",
     "register",
+    "registration",
     "solves",
     "unregister",
 ]

@@ -100,6 +100,14 @@ def solves(name: str) -> str | None:
     return _REGISTRY[name].solves
 
 
+def registration(name: str) -> tuple[Factory, dict[str, Any]]:
+    """The factory and bound options of a registered name (what :func:`get` builds it from)."""
+    if name not in _REGISTRY:
+        raise UnknownDistributorError(f"unknown distributor {name!r}; registered: {', '.join(names())}")
+    entry = _REGISTRY[name]
+    return entry.factory, dict(entry.defaults)
+
+
 def capabilities(name: str) -> Capabilities:
     """The :class:`~distributors.base.Capabilities` declared by the class behind ``name``."""
     return get(name).capabilities
