@@ -20,6 +20,9 @@ from distributors.distribution import Distribution, SolverReport, Status, blank_
 from distributors.problem import Array, ArrayLike, ForceProblem, full_rank_mask, prepare_problem, usable_numbers
 from distributors.rows import row_all, row_any, row_max
 
+MEMORY_BUDGET = 2 * 1024**3
+"""Default :attr:`Distributor.memory_budget`: 2 GiB of temporaries per call, at any batch size."""
+
 NUMERICAL_ERRORS = (np.linalg.LinAlgError, ArithmeticError)
 """Exceptions that numbers, not usage, cause: :meth:`Distributor.distribute` turns them into ``FAILED`` instances."""
 
@@ -124,6 +127,56 @@ def _fill_value(array: np.ndarray) -> Any:
     return -1
 
 
+def slice_length(bytes_per_instance: int, budget: int) -> int:
+    """Instances per slice so that ``bytes_per_instance`` × slice ≤ ``budget`` (at least 1)."""
+    if bytes_per_instance <= 0:
+        return np.iinfo(np.int64).max
+    return max(1, int(budget // bytes_per_instance))
+
+
+def solve_within_budget(solve: Any, problem: ForceProblem, bytes_per_instance: int, budget: int) -> SolveOutput:
+    """``solve(problem)`` on consecutive slices of the batch, merged; one call when the budget allows it.
+
+    Each slice's temporaries are ``bytes_per_instance`` × its length ≤
+    ``budget``, so the peak memory does not grow with the batch beyond the
+    O(r·d) inputs and outputs.
+    """
+    step = slice_length(bytes_per_instance, budget)
+    if problem.size <= step:
+        return solve(problem)
+    parts = [solve(problem.subset(np.arange(start, min(start + step, problem.size)))) for start in range(0, problem.size, step)]
+    return merge_outputs(parts)
+
+
+def merge_outputs(parts: list[SolveOutput]) -> SolveOutput:
+    """The :class:`SolveOutput` of consecutive slices, as one (meta from the first slice)."""
+    sizes = [part.torques.shape[0] for part in parts]
+    status = None
+    if any(part.status is not None for part in parts):
+        status = np.concatenate([np.full(n, Status.OK, np.int8) if p.status is None else p.status for p, n in zip(parts, sizes)])
+    messages = None
+    if any(part.messages is not None for part in parts):
+        messages = np.concatenate([blank_texts(n) if p.messages is None else p.messages for p, n in zip(parts, sizes)])
+    per_instance = {}
+    for key in dict.fromkeys(key for part in parts for key in part.per_instance):
+        example = np.asarray(next(part.per_instance[key] for part in parts if key in part.per_instance))
+        pieces = [
+            np.asarray(p.per_instance[key])
+            if key in p.per_instance
+            else np.full((n,) + example.shape[1:], _fill_value(example), example.dtype)
+            for p, n in zip(parts, sizes)
+        ]
+        per_instance[key] = np.concatenate(pieces)
+    solver = None
+    if any(part.solver is not None for part in parts):
+        solver = SolverReport.blank(sum(sizes))
+        for start, part, n in zip(np.cumsum([0, *sizes[:-1]]), parts, sizes):
+            if part.solver is not None:
+                solver.put(np.arange(start, start + n), part.solver)
+    torques = np.concatenate([part.torques for part in parts])
+    return SolveOutput(torques, status, messages, per_instance, dict(parts[0].meta), solver)
+
+
 def equilibrium_residuals(gamma: Array, wrench: Array, torques: Array) -> tuple[Array, Array]:
     """Absolute and relative equilibrium residuals of eq. (7).
 
@@ -178,6 +231,10 @@ class Distributor(abc.ABC):
     """
 
     capabilities: ClassVar[Capabilities] = Capabilities()
+
+    memory_budget: int = MEMORY_BUDGET
+    """Bytes of temporaries one call may hold beyond its inputs and outputs (see :meth:`working_bytes`); set it on an
+    instance to lower or raise it."""
 
     def __init__(self, *, rcond: float | None = None) -> None:
         if rcond is not None and not (isinstance(rcond, int | float) and not isinstance(rcond, bool) and 0 <= rcond < 1):
@@ -273,14 +330,28 @@ class Distributor(abc.ABC):
             problem, torques, status, residual, relative, messages, per_instance=per_instance, meta=meta, solver=report
         )
 
+    def working_bytes(self, n_actuators: int, task_dim: int) -> int:
+        """Bytes of temporaries :meth:`_solve` needs per instance, beyond its O(r·d) inputs and outputs (0: no more).
+
+        Methods that enumerate the C(r, d) primary sets say so here, and
+        :meth:`distribute` then solves the batch in slices that keep these
+        temporaries within :attr:`memory_budget`.
+        """
+        return 0
+
     def _solve_guarded(self, problem: ForceProblem) -> SolveOutput:
-        """:meth:`_solve`, with a numerical exception turned into ``FAILED`` instances that keep its message.
+        """:meth:`_solve` in slices within :attr:`memory_budget`, with numerical exceptions as ``FAILED`` instances.
 
         Numbers near the ends of the float range must not end a batch: a
-        ``LinAlgError`` or an arithmetic error fails those instances, and the
-        caller's sweep goes on. Any other exception (a usage error, a bug in
-        a method) is raised, so that it is seen.
+        ``LinAlgError`` or an arithmetic error fails those instances (of its
+        slice), and the caller's sweep goes on. Any other exception (a usage
+        error, a bug in a method) is raised, so that it is seen.
         """
+        return solve_within_budget(
+            self._solve_one_slice, problem, self.working_bytes(problem.n_actuators, problem.task_dim), self.memory_budget
+        )
+
+    def _solve_one_slice(self, problem: ForceProblem) -> SolveOutput:
         try:
             return self._solve(problem)
         except NUMERICAL_ERRORS as error:

@@ -44,6 +44,17 @@ def primary_sets(n_actuators: int, task_dim: int) -> npt.NDArray[np.intp]:
     return _primary_sets_cached(n_actuators, task_dim)
 
 
+def set_temporaries_bytes(n_actuators: int, task_dim: int, copies: float) -> int:
+    """Bytes per instance of ``copies`` arrays holding a d × (d + 1) block (Γ_S and a column) for each of the C(r, d) sets.
+
+    What a method that enumerates the primary sets declares as its
+    :meth:`~distributors.base.Distributor.working_bytes`.
+    """
+    from math import comb
+
+    return int(copies * comb(n_actuators, task_dim) * task_dim * (task_dim + 1) * 8)
+
+
 def primary_set_labels(n_actuators: int, task_dim: int) -> list[str]:
     """Labels of the primary sets in the paper's 1-based numbering, e.g. '1,3'."""
     return [",".join(str(i + 1) for i in combo) for combo in primary_sets(n_actuators, task_dim)]

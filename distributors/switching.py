@@ -17,7 +17,13 @@ import numpy as np
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.distribution import Status
 from distributors.kernels import single_set, validated_kernel
-from distributors.primary_sets import manipulability, primary_set_labels, primary_sets, reciprocal_condition
+from distributors.primary_sets import (
+    manipulability,
+    primary_set_labels,
+    primary_sets,
+    reciprocal_condition,
+    set_temporaries_bytes,
+)
 from distributors.problem import Array, ForceProblem
 
 
@@ -67,6 +73,10 @@ class Switching(Distributor):
             return None
         choice = single_set.SWITCH_MU if self.criterion == "mu" else single_set.SWITCH_R
         return single_set.compiled_single_set(problem, choice, rcond=self.rcond)
+
+    def working_bytes(self, n_actuators: int, task_dim: int) -> int:
+        """The scores of every set need about two copies of its Γ_S per instance (measured: 0.9–1.0)."""
+        return set_temporaries_bytes(n_actuators, task_dim, copies=2)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         score = manipulability(problem.gamma) if self.criterion == "mu" else reciprocal_condition(problem.gamma)

@@ -19,7 +19,7 @@ from typing import Literal
 import numpy as np
 
 from distributors import kernels
-from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.base import Capabilities, Distributor, SolveOutput, solve_within_budget
 from distributors.kernels import averages, validated_kernel
 from distributors.primary_sets import (
     adjugate,
@@ -28,6 +28,7 @@ from distributors.primary_sets import (
     primary_sets,
     scaled_basic_solutions,
     scatter_to_actuators,
+    set_temporaries_bytes,
     submatrices,
 )
 from distributors.problem import Array, ForceProblem
@@ -120,6 +121,10 @@ class WeightedAverage(Distributor):
         weighting = averages.R_WEIGHTS if self.weighting == "r" else averages.MU_POWER
         return averages.compiled_average(problem, weighting, power=self.power, rcond=self.rcond)
 
+    def working_bytes(self, n_actuators: int, task_dim: int) -> int:
+        """Every set's Γ_S, its SVD or LU and its solve: about six copies of Γ_S per instance (5.6 measured for r)."""
+        return set_temporaries_bytes(n_actuators, task_dim, copies=8)
+
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         if self.weighting == "mu":
             if self.kernel == "generic":
@@ -171,7 +176,8 @@ class WeightedAverage(Distributor):
         )
         if flagged.any():
             index = np.flatnonzero(flagged)
-            limit_form = self._solve_mu(problem.subset(index))
+            bytes_per_instance = self.working_bytes(problem.n_actuators, problem.task_dim)
+            limit_form = solve_within_budget(self._solve_mu, problem.subset(index), bytes_per_instance, self.memory_budget)
             output.torques[index] = limit_form.torques
             output.per_instance["weights"][index] = limit_form.per_instance["weights"]
         return output
@@ -233,6 +239,10 @@ class AdjugateAverage(Distributor):
         if getattr(self, "transpose", True):
             return averages.compiled_average(problem, averages.PRINTED_EQ15, rcond=self.rcond)
         return None
+
+    def working_bytes(self, n_actuators: int, task_dim: int) -> int:
+        """Every set's Γ_S, its adjugate and numerators: about five copies of Γ_S per instance (measured 4.6); eight declared."""
+        return set_temporaries_bytes(n_actuators, task_dim, copies=8)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         scale = _instance_scale(problem.gamma)
