@@ -39,6 +39,9 @@ MECHANISM_TYPES: dict[str, type[Mechanism]] = {
 }
 """Mechanism types a case file may name, and the class each one builds."""
 
+MAX_INSTANCES = 4_000_000
+"""Default bound on a case's points × loads (each instance costs about a kB across Γ, τ, the checks and the files)."""
+
 CASE_KEYS = {"name", "description", "mechanism", "parameters", "path", "grid", "loads", "load_ring", "lower", "upper", "skip"}
 
 
@@ -59,8 +62,20 @@ def register_mechanism_type(name: str, mechanism_class: type[Mechanism], *, repl
 
 
 class _Reader:
-    def __init__(self, file: Path) -> None:
+    def __init__(self, file: Path, max_instances: int | None = MAX_INSTANCES) -> None:
         self.file = file
+        self.max_instances = max_instances
+
+    def within_bound(self, key: str, what: str, instances: int) -> None:
+        """Refuse, before anything is allocated, a case larger than :attr:`max_instances` (None: no bound)."""
+        if self.max_instances is not None and instances > self.max_instances:
+            raise self.fail(
+                key,
+                f"at most {self.max_instances:,} instances (points × loads) per case; {what} = {instances:,}. "
+                "Raise the bound with --max-instances N (about 1 kB of memory per instance), or split the case",
+                None,
+                has_value=False,
+            )
 
     def fail(self, key: str, expected: str, got: Any = None, *, has_value: bool = True) -> CaseFileError:
         return CaseFileError(self.file, key, expected, got, has_value=has_value)
@@ -119,6 +134,7 @@ def _points(reader: _Reader, entry: dict[str, Any], key: str, task_dim: int):
         start = reader.vector(path.get("start"), f"{key}.path.start", task_dim)
         end = reader.vector(path.get("end"), f"{key}.path.end", task_dim)
         count = reader.integer(path.get("points", 201), f"{key}.path.points", 2)
+        reader.within_bound(f"{key}.path.points", "points", count)
         follow = path.get("follow_branch", True)
         if not isinstance(follow, bool):
             raise reader.fail(f"{key}.path.follow_branch", "true or false", follow)
@@ -132,6 +148,7 @@ def _points(reader: _Reader, entry: dict[str, Any], key: str, task_dim: int):
             raise reader.fail(f"{key}.grid.{axis}", "[start, stop, count]", values, has_value=values is not None)
         low, high = reader.number(values[0], f"{key}.grid.{axis}[0]"), reader.number(values[1], f"{key}.grid.{axis}[1]")
         axes.append((low, high, reader.integer(values[2], f"{key}.grid.{axis}[2]", 1)))
+    reader.within_bound(f"{key}.grid", f"{axes[0][2]:,} × {axes[1][2]:,} points", axes[0][2] * axes[1][2])
     fixed = reader.vector(grid.get("fixed"), f"{key}.grid.fixed", task_dim - 2) if task_dim > 2 else []
     points, grid_axes = grid_points(axes[0], axes[1], fixed)
     return "grid", points, None, grid_axes, False
@@ -149,7 +166,9 @@ def _loads(reader: _Reader, entry: dict[str, Any], key: str, task_dim: int):
         return loads, tuple(wrench_label(load) for load in loads)
     if task_dim != 2:
         raise reader.fail(f"{key}.load_ring", "'loads' instead: a ring of loads is planar (d = 2)", entry["load_ring"])
-    return load_ring(reader.integer(entry["load_ring"], f"{key}.load_ring", 1))
+    count = reader.integer(entry["load_ring"], f"{key}.load_ring", 1)
+    reader.within_bound(f"{key}.load_ring", "loads", count)
+    return load_ring(count)
 
 
 def _limit(reader: _Reader, value: Any, key: str, n_actuators: int, side: str):
@@ -181,6 +200,7 @@ def _case(reader: _Reader, entry: Any, key: str) -> Case:
 
     layout, points, parameter, grid_axes, follow = _points(reader, entry, key, task_dim)
     loads, labels = _loads(reader, entry, key, task_dim)
+    reader.within_bound(key, f"{len(points):,} points × {len(loads):,} loads", len(points) * len(loads))
     limits = {side: _limit(reader, entry.get(side), f"{key}.{side}", n_actuators, side) for side in ("lower", "upper")}
     skip = reader.table(entry.get("skip", {}), f"{key}.skip")
     for distributor, reason in skip.items():
@@ -206,8 +226,11 @@ def _case(reader: _Reader, entry: Any, key: str) -> Case:
         raise reader.fail(key, f"a consistent case ({error})", None, has_value=False) from error
 
 
-def load_case_file(path: str | Path) -> list[Case]:
+def load_case_file(path: str | Path, *, max_instances: int | None = MAX_INSTANCES) -> list[Case]:
     """Every case in the TOML file at ``path``.
+
+    ``max_instances`` bounds each case's points × loads (None: no bound); a
+    larger case is refused before its points are made.
 
     Raises
     ------
@@ -215,16 +238,28 @@ def load_case_file(path: str | Path) -> list[Case]:
         The file cannot be read or parsed, or a value is missing or of the
         wrong type; the message names the file, the key and what was expected.
     """
-    file = Path(path)
-    reader = _Reader(file)
+    reader = _Reader(Path(path), max_instances)
     try:
-        data = tomllib.loads(file.read_text(encoding="utf-8"))
+        return _cases(reader, read_toml(reader))
+    except RecursionError:  # a table nested thousands deep: bad input, not a crash
+        raise reader.fail("(syntax)", "TOML nested less deeply (reading it ran out of stack)", None, has_value=False) from None
+
+
+def read_toml(reader: _Reader) -> dict[str, Any]:
+    """The TOML document of ``reader.file``; a CaseFileError for a file that cannot be read or parsed."""
+    try:
+        return tomllib.loads(reader.file.read_text(encoding="utf-8"))
     except OSError as error:
         raise reader.fail("(file)", "a readable file", error.strerror or str(error)) from error
     except UnicodeDecodeError as error:
         raise reader.fail("(file)", "UTF-8 text", str(error)) from error
     except tomllib.TOMLDecodeError as error:
         raise reader.fail("(syntax)", "valid TOML", str(error)) from error
+    except RecursionError:
+        raise reader.fail("(syntax)", "TOML nested less deeply (the parser ran out of stack)", None, has_value=False) from None
+
+
+def _cases(reader: _Reader, data: dict[str, Any]) -> list[Case]:
     entries = data.get("case")
     if isinstance(entries, dict):
         entries = [entries]

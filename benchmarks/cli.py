@@ -11,13 +11,15 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import distributors
-from benchmarks.case_files import CaseFileError, load_case_file
+from benchmarks.case_files import MAX_INSTANCES, CaseFileError, load_case_file
 from benchmarks.cases import Case, UnknownCaseError, case_names, describe_case, get_case
 from benchmarks.resume import check_resumable
 from benchmarks.run_folders import OutputError, UnsafeNameError, check_name
 from benchmarks.runner import read_manifest, run
+from benchmarks.sweep import MAX_COMBINATIONS
 
 EXIT_OK, EXIT_NOTHING_RAN, EXIT_USAGE = 0, 1, 2
 
@@ -26,7 +28,7 @@ class UsageError(Exception):
     """Bad usage: reported on stderr with exit code 2."""
 
 
-def _resolve_targets(targets: Sequence[str], run_all: bool) -> list[Case]:
+def _resolve_targets(targets: Sequence[str], run_all: bool, max_instances: int | None = MAX_INSTANCES) -> list[Case]:
     if run_all and targets:
         raise UsageError("give case names or --all, not both")
     if run_all:
@@ -36,7 +38,7 @@ def _resolve_targets(targets: Sequence[str], run_all: bool) -> list[Case]:
     cases: list[Case] = []
     for target in targets:
         if target.endswith(".toml"):
-            cases.extend(load_case_file(target))
+            cases.extend(load_case_file(target, max_instances=max_instances))
         else:
             try:
                 cases.append(get_case(target))
@@ -47,6 +49,13 @@ def _resolve_targets(targets: Sequence[str], run_all: bool) -> list[Case]:
     if repeated:
         raise UsageError(f"case names must be unique in a run; repeated: {', '.join(repeated)}")
     return cases
+
+
+def _bound(value: int, option: str) -> int | None:
+    """A size bound from the command line: a positive integer, or 0 for none."""
+    if value < 0:
+        raise UsageError(f"{option} must be a positive integer, or 0 for no bound; got {value}")
+    return value or None
 
 
 def _check_distributors(names: Sequence[str] | None) -> list[str] | None:
@@ -71,13 +80,14 @@ def command_run(arguments: argparse.Namespace) -> int:
         targets = manifest.get("targets")
         if not targets or not isinstance(targets, list) or not all(isinstance(target, str) for target in targets):
             raise UsageError(f"run {arguments.resume!r} does not record what its cases were made from; it cannot be resumed")
-        cases = _resolve_targets([] if targets == ["--all"] else targets, targets == ["--all"])
+        bound = _bound(arguments.max_instances, "--max-instances")
+        cases = _resolve_targets([] if targets == ["--all"] else targets, targets == ["--all"], bound)
         names = manifest.get("distributors")
         if not isinstance(names, list) or not all(isinstance(name, str) for name in names):
             raise UsageError(f"run {arguments.resume!r}: its manifest lists no distributors; it cannot be resumed")
         run_id, resume = arguments.resume, True
     else:
-        cases = _resolve_targets(arguments.targets, arguments.all)
+        cases = _resolve_targets(arguments.targets, arguments.all, _bound(arguments.max_instances, "--max-instances"))
         names, run_id, resume = _check_distributors(arguments.distributors), arguments.run_id, False
         # case files by absolute path, so that a resume from another directory reads the same file
         targets = ["--all"] if arguments.all else [str(Path(t).resolve()) if t.endswith(".toml") else t for t in arguments.targets]
@@ -108,20 +118,26 @@ def command_run(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+PERF_MINIMA = (
+    ("--size", lambda a: a.size, 100, "the numpy path is timed on a tenth of the batch, and a timing needs 10 instances"),
+    ("--solver-count", lambda a: a.solver_count, 2, "the warm-started path needs two consecutive instances"),
+    ("--loop-sample", lambda a: a.loop_sample, 1, "a loop needs an instance"),
+    ("--repeats", lambda a: a.repeats, 1, "a median needs a timing"),
+)
+"""The least value of each ``bench perf`` size option, and why."""
+
+
 def command_perf(arguments: argparse.Namespace) -> int:
     """``bench perf``: the speed measurements, side by side, into a run folder with its report."""
     from benchmarks.perf import measure_all
     from benchmarks.resume import close_run, open_run
     from run_format import write_csv
 
-    for label, value in (
-        ("--size", arguments.size),
-        ("--solver-count", arguments.solver_count),
-        ("--loop-sample", arguments.loop_sample),
-        ("--repeats", arguments.repeats),
-    ):
-        if value < 1:
-            raise UsageError(f"{label} must be at least 1; got {value}")
+    for label, value, least, why in PERF_MINIMA:
+        if value(arguments) < least:
+            raise UsageError(f"{label} must be at least {least} ({why}); got {value(arguments)}")
+    if arguments.loop_sample > arguments.size:
+        raise UsageError(f"--loop-sample ({arguments.loop_sample}) must not exceed --size ({arguments.size}): it loops over it")
     if arguments.memory_size < 0:
         raise UsageError(f"--memory-size must be 0 (skip) or more; got {arguments.memory_size}")
     paths, manifest = open_run(
@@ -152,6 +168,39 @@ def command_perf(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+SCHEDULER_TIMEOUT = 10.0
+"""Seconds to wait for a Dask scheduler given with ``--scheduler``."""
+
+
+def scheduler_endpoint(address: str) -> tuple[str, str, int]:
+    """(scheme, host, port) of a scheduler address such as ``tcp://10.0.0.5:8786`` (a UsageError when it is not one)."""
+    scheme, separator, rest = address.partition("://")
+    if not separator:
+        scheme, rest = "tcp", address
+    if scheme not in ("tcp", "tls"):
+        raise UsageError(f"--scheduler {address!r}: expected a tcp:// or tls:// address such as tcp://host:8786 (not {scheme}://)")
+    host, colon, port = rest.rpartition(":")
+    host = host.strip("[]")
+    if not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise UsageError(f"--scheduler {address!r}: expected host:port, e.g. tcp://127.0.0.1:8786")
+    return scheme, host, int(port)
+
+
+def _connect(client_type: Any, address: str) -> Any:
+    """A Dask client of the scheduler at ``address``; a UsageError, within :data:`SCHEDULER_TIMEOUT`, if there is none."""
+    import socket
+
+    _, host, port = scheduler_endpoint(address)
+    try:  # a plain probe first: a failed Client leaves a noisy finaliser behind
+        socket.create_connection((host, port), timeout=SCHEDULER_TIMEOUT).close()
+    except OSError as error:
+        raise UsageError(f"--scheduler {address!r}: no scheduler answers there ({error})") from None
+    try:
+        return client_type(address, timeout=SCHEDULER_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as error:
+        raise UsageError(f"--scheduler {address!r}: cannot connect to a Dask scheduler there ({error})") from None
+
+
 def command_sweep(arguments: argparse.Namespace) -> int:
     """``bench sweep STUDY.toml``: every combination of the study's axes, in-process or on a Dask cluster."""
     from benchmarks.sweep import load_study, run_study
@@ -160,7 +209,11 @@ def command_sweep(arguments: argparse.Namespace) -> int:
         raise UsageError("give --workers N (a local cluster) or --scheduler ADDRESS (an existing one), not both")
     if arguments.workers is not None and arguments.workers < 1:
         raise UsageError(f"--workers must be at least 1; got {arguments.workers}")
-    study = load_study(arguments.study)
+    study = load_study(
+        arguments.study,
+        max_instances=_bound(arguments.max_instances, "--max-instances"),
+        max_combinations=_bound(arguments.max_combinations, "--max-combinations"),
+    )
     log = None if arguments.quiet else (lambda line: print(line, file=sys.stderr))
     run_id = arguments.resume or arguments.run_id
     if arguments.workers is None and arguments.scheduler is None:
@@ -176,7 +229,7 @@ def command_sweep(arguments: argparse.Namespace) -> int:
         from distributed import Client, LocalCluster
 
         if arguments.scheduler is not None:
-            client, cluster = Client(arguments.scheduler), None
+            client, cluster = _connect(Client, arguments.scheduler), None
         else:
             cluster = LocalCluster(
                 n_workers=arguments.workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
@@ -237,13 +290,18 @@ def command_report(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``bench``."""
-    parser = argparse.ArgumentParser(
-        prog="bench", description="Force-distribution benchmarks for redundantly actuated closed chains."
+def _size_bound_option(parser: argparse.ArgumentParser, what: str) -> None:
+    parser.add_argument(
+        "--max-instances",
+        type=int,
+        default=MAX_INSTANCES,
+        metavar="N",
+        help=f"refuse {what} with more points × loads than this (default {MAX_INSTANCES:,}; 0: no bound)",
     )
-    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
+
+def _add_run_parser(commands: Any) -> None:
+    """The ``bench run`` command and its options."""
     run_parser = commands.add_parser("run", help="run cases and write results/<run-id>/ with a report")
     run_parser.add_argument("targets", nargs="*", metavar="CASE", help="case names or .toml case files")
     run_parser.add_argument("--all", action="store_true", help="run every built-in case")
@@ -259,9 +317,20 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         help="worker processes for the case × distributor pairs (default: one per available core; 1: this process only)",
     )
+    _size_bound_option(run_parser, "a case")
     run_parser.add_argument("--no-report", action="store_true", help="do not render report.html")
     run_parser.add_argument("--quiet", action="store_true", help="no progress bar and no per-case lines")
     run_parser.set_defaults(handler=command_run)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``bench``."""
+    parser = argparse.ArgumentParser(
+        prog="bench", description="Force-distribution benchmarks for redundantly actuated closed chains."
+    )
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    _add_run_parser(commands)
 
     perf_parser = commands.add_parser("perf", help="measure speed: every target as a ratio taken side by side in one run")
     perf_parser.add_argument("--size", type=int, default=1_000_000, help="instances for the closed forms (default 1000000)")
@@ -287,6 +356,14 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_parser.add_argument("--output", default="results", help="folder that receives the run folder (default: results)")
     sweep_parser.add_argument("--run-id", help="name of the run folder")
     sweep_parser.add_argument("--resume", metavar="RUN_ID", help="complete an interrupted study (finished tasks are kept)")
+    _size_bound_option(sweep_parser, "a combination")
+    sweep_parser.add_argument(
+        "--max-combinations",
+        type=int,
+        default=MAX_COMBINATIONS,
+        metavar="N",
+        help=f"refuse a study whose axes give more combinations than this (default {MAX_COMBINATIONS:,}; 0: no bound)",
+    )
     sweep_parser.add_argument("--no-report", action="store_true", help="do not render report.html")
     sweep_parser.add_argument("--quiet", action="store_true", help="no progress lines")
     sweep_parser.set_defaults(handler=command_sweep)
@@ -311,6 +388,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return arguments.handler(arguments)
     except (UsageError, CaseFileError, OutputError, UnsafeNameError, distributors.UnknownDistributorError) as error:
         print(f"bench: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as error:  # a full disk, a folder that cannot be written: what failed, where, and no traceback
+        where = f" ({error.filename})" if error.filename else ""
+        print(f"bench: error: {error.strerror or error}{where}; nothing partial is left under a result's name", file=sys.stderr)
         return EXIT_USAGE
 
 

@@ -22,8 +22,8 @@ import copy
 import io
 import itertools
 import json
+import math
 import sys
-import tomllib
 import zipfile
 import zlib
 from collections.abc import Callable, Iterable
@@ -36,7 +36,7 @@ import pandas as pd
 
 import distributors
 from benchmarks import metrics
-from benchmarks.case_files import CaseFileError, _case, _Reader
+from benchmarks.case_files import MAX_INSTANCES, CaseFileError, _case, _Reader, read_toml
 from benchmarks.cases import Case
 from benchmarks.fingerprints import code_version, differences, digest, distributor_fingerprint
 from benchmarks.mechanisms import analyse_singularities
@@ -92,9 +92,12 @@ class Study:
         return build_case(self.file, combination)
 
 
-def build_case(file: str, combination: Combination) -> Case:
-    """The case of ``combination``, with errors that name the study file and the combination."""
-    return _case(_Reader(Path(file)), combination.entry, f"study combination {combination.label}")
+def build_case(file: str, combination: Combination, max_instances: int | None = None) -> Case:
+    """The case of ``combination``, with errors that name the study file and the combination.
+
+    Sizes are bounded (``max_instances``) when the study is loaded; a task rebuilding its case does not check them again.
+    """
+    return _case(_Reader(Path(file), max_instances), combination.entry, f"study combination {combination.label}")
 
 
 class LimitValueError(ValueError):
@@ -119,16 +122,28 @@ def _apply(entry: dict[str, Any], key: str, value: Any) -> None:
     target[parts[-1]] = value
 
 
-def load_study(path: str | Path) -> Study:
-    """Parse a study file; every error names the file, the key and what was expected."""
-    file = Path(path)
-    reader = _Reader(file)
+MAX_COMBINATIONS = 10_000
+"""Default bound on a study's combinations (the product of its axes' lengths)."""
+
+
+def load_study(
+    path: str | Path, *, max_instances: int | None = MAX_INSTANCES, max_combinations: int | None = MAX_COMBINATIONS
+) -> Study:
+    """Parse a study file; every error names the file, the key and what was expected.
+
+    ``max_instances`` bounds each combination's points × loads and
+    ``max_combinations`` the product of the axes (None: no bound); both are
+    checked before any combination is built.
+    """
+    reader = _Reader(Path(path), max_instances)
     try:
-        data = tomllib.loads(file.read_text(encoding="utf-8"))
-    except OSError as error:
-        raise reader.fail("(file)", "a readable file", error.strerror or str(error)) from error
-    except tomllib.TOMLDecodeError as error:
-        raise reader.fail("(syntax)", "valid TOML", str(error)) from error
+        return _study(reader, read_toml(reader), max_combinations)
+    except RecursionError:  # a table nested thousands deep: bad input, not a crash
+        raise reader.fail("(syntax)", "TOML nested less deeply (reading it ran out of stack)", None, has_value=False) from None
+
+
+def _study(reader: _Reader, data: dict[str, Any], max_combinations: int | None) -> Study:
+    file = reader.file
     table = data.get("study")
     if not isinstance(table, dict):
         raise reader.fail("study", "a [study] table", table, has_value=table is not None)
@@ -155,6 +170,10 @@ def load_study(path: str | Path) -> Study:
     for key, values in axes.items():
         if not isinstance(values, list) or not values:
             raise reader.fail(f"study.axes.{key}", "a non-empty list of values", values)
+    count = math.prod(len(values) for values in axes.values())
+    if max_combinations is not None and count > max_combinations:
+        expected = f"at most {max_combinations:,} combinations; the axes give {count:,}. Raise the bound with --max-combinations N"
+        raise reader.fail("study.axes", expected, None, has_value=False)
     base = {key: value for key, value in table.items() if key not in ("distributors", "chunk", "axes", "name", "description")}
     combinations = []
     keys = list(axes)
@@ -171,7 +190,7 @@ def load_study(path: str | Path) -> Study:
             except ValueError:
                 raise reader.fail(f"study.axes.{key}", "a key into a table of the case", key) from None
         combination = Combination(label, dict(zip(keys, values)), entry)
-        build_case(str(file), combination)  # every combination is checked before anything runs
+        build_case(str(file), combination, reader.max_instances)  # every combination is checked before anything runs
         combinations.append(combination)
     description = table.get("description", "")
     return Study(name, str(description), str(file), list(names), chunk, {key: axes[key] for key in keys}, combinations)

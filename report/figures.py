@@ -350,6 +350,11 @@ def speed_bars(perf: pd.DataFrame) -> str:
     return to_data_uri(figure)
 
 
+def literal(text: str) -> str:
+    """``text`` shown as written: a ``$`` from a user's file would otherwise start matplotlib's mathtext."""
+    return str(text).replace("$", r"\$")
+
+
 def study_axes(study: pd.DataFrame, axes: list[str], metrics: list[tuple[str, str]]) -> str:
     """One row of panels per study axis: each metric against the axis value, worst over the other axes, per distributor."""
     rows = max(len(axes), 1)
@@ -363,11 +368,11 @@ def study_axes(study: pd.DataFrame, axes: list[str], metrics: list[tuple[str, st
                 worst = group.groupby(group[axis_name].astype(str))[metric].max()
                 x = [positions[label] for label in worst.index]
                 order = np.argsort(x)
-                axis.plot(np.array(x)[order], worst.to_numpy()[order], marker="o", color=COLOURS[index % 10], label=name)
-            axis.set_xticks(
-                range(len(labels)), [label if len(label) < 28 else label[:25] + "…" for label in labels], fontsize=7, rotation=15
-            )
-            axis.set_title(f"{title} against {axis_name}", fontsize=9)
+                colour = COLOURS[index % 10]
+                axis.plot(np.array(x)[order], worst.to_numpy()[order], marker="o", color=colour, label=literal(name))
+            ticks = [literal(label if len(label) < 28 else label[:25] + "…") for label in labels]
+            axis.set_xticks(range(len(labels)), ticks, fontsize=7, rotation=15)
+            axis.set_title(f"{title} against {literal(axis_name)}", fontsize=9)
             axis.grid(alpha=0.3)
     grid[0, 0].legend(fontsize=7)
     figure.tight_layout()
