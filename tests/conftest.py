@@ -72,3 +72,105 @@ def small_run(tmp_path_factory):
         distributors.unregister("test-unbuildable")
     render_run(summary.folder)
     return summary
+
+
+# --- no process outlives the test that started it -------------------------------------------------
+
+INTERPRETER_HELPERS = ("multiprocessing.resource_tracker", "multiprocessing.forkserver")
+"""Helpers Python itself starts once per interpreter and ends with it: they belong to the session, not to a test."""
+
+PROCESS_GRACE_SECONDS = 15.0
+"""How long a test's processes may take to exit after it ends (a Dask worker closes in a few seconds)."""
+
+
+def _descendants() -> dict:
+    import psutil
+
+    found = {}
+    try:
+        for process in psutil.Process().children(recursive=True):
+            try:
+                if process.status() == psutil.STATUS_ZOMBIE:
+                    continue
+                command = " ".join(process.cmdline())
+            except psutil.Error:  # gone meanwhile
+                continue
+            if not any(helper in command for helper in INTERPRETER_HELPERS):
+                found[process.pid] = (process, command, process.ppid())
+    except psutil.Error:
+        pass
+    return found
+
+
+def _started_since(before: set[int]) -> dict:
+    """Running descendants not in ``before`` whose ancestry back to this process holds none of ``before``.
+
+    A process started by one that was already there (a Dask nanny restarting
+    its worker, for a cluster fixture shared by several tests) belongs to
+    that older process, and is checked when it ends.
+    """
+    import os
+
+    now = _descendants()
+    own = {}
+    for pid, (process, command, parent) in now.items():
+        chain, ancestor = pid, parent
+        while ancestor in now and ancestor not in before:
+            chain, ancestor = ancestor, now[ancestor][2]
+        if pid not in before and ancestor == os.getpid() and chain not in before:
+            own[pid] = (process, command)
+    return own
+
+
+def lingering_processes(before: set[int], grace: float = PROCESS_GRACE_SECONDS) -> dict:
+    """Processes this one started since ``before`` (see :func:`_started_since`) still running after ``grace`` seconds."""
+    import time
+
+    deadline = time.monotonic() + grace
+    while True:
+        left = _started_since(before)
+        if not left or time.monotonic() > deadline:
+            return left
+        time.sleep(0.05)
+
+
+PROCESS_OWNING_FIXTURES = {"cluster"}
+"""Fixtures shared by several tests that start processes from this one, and may restart them during a test (a Dask
+nanny lives in this process and restarts its worker when a test kills it). They check at their own teardown, with
+:func:`assert_no_process_left`, that everything started since their setup has ended."""
+
+
+def assert_no_process_left(before: set[int], who: str) -> None:
+    """Fail (naming them) if processes started since ``before`` still run after the grace period; end them."""
+    left = lingering_processes(before)
+    if left:
+        for process, _ in left.values():
+            try:
+                process.kill()
+            except Exception:  # noqa: BLE001 - it may have exited meanwhile
+                pass
+        names = "; ".join(f"{pid}: {command[:120]}" for pid, (_, command) in left.items())
+        pytest.fail(f"processes outlived {who}: {names}")
+
+
+def running_descendants() -> set[int]:
+    """The processes this one has started that still run (interpreter helpers aside)."""
+    return set(_descendants())
+
+
+@pytest.fixture(autouse=True)
+def no_process_left_behind(request):
+    """Fail the test that leaves a process running (a worker, a server, a browser), and end that process."""
+    before = running_descendants()
+    yield
+    if PROCESS_OWNING_FIXTURES.isdisjoint(request.fixturenames):
+        assert_no_process_left(before, "the test that started them")
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """After the session fixtures are torn down, nothing the suite started may still run."""
+    try:
+        assert_no_process_left(set(), "the test suite")
+    except pytest.fail.Exception as error:
+        print(f"\n{error}")
+        session.exitstatus = 1

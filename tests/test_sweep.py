@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import assert_no_process_left, running_descendants
 
 import distributors
 from benchmarks import sweep
@@ -49,11 +50,13 @@ def task_arrays(folder: Path) -> dict[str, dict[str, np.ndarray]]:
 def cluster():
     from distributed import Client, LocalCluster
 
+    before = running_descendants()
     local = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
     client = Client(local)
     yield local, client
     client.close()
     local.close()
+    assert_no_process_left(before, "the Dask cluster that started them")
 
 
 def test_the_product_of_the_axes(tmp_path):
