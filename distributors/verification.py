@@ -20,27 +20,39 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from distributors.base import equilibrium_residuals, limit_violations
+from distributors.base import equilibrium_residuals
 from distributors.distribution import blank_texts
 from distributors.problem import Array
 from distributors.rows import row_all, row_max, row_sum
 
 
 def limit_scale(lower: Array | None, upper: Array | None) -> float:
-    """max(1, largest finite |limit|): the scale of limit tolerances."""
+    """max(1, largest finite |limit|): one scale for a whole case's limits."""
     finite = [np.abs(b[np.isfinite(b)]) for b in (lower, upper) if b is not None]
     values = np.concatenate(finite) if finite else np.zeros(0)
     return float(max(1.0, values.max(initial=0.0)))
 
 
-def limit_scales(lower: Array | None, upper: Array | None, size: int) -> Array:
-    """Per instance, max(1, largest finite |limit|) for limits (N, r) (ones without limits)."""
-    scale = np.ones(size)
-    for bound in (lower, upper):
-        if bound is not None:
-            magnitude = np.where(np.isfinite(bound), np.abs(bound), 0.0)
-            scale = np.maximum(scale, row_max(magnitude, initial=0.0))
-    return scale
+def bound_scales(bound: Array | None, shape: tuple[int, int]) -> Array:
+    """max(1, |bound|) per actuator (1 where the bound is infinite or absent): the scale of that bound's tolerance.
+
+    Each bound's own: a violation of 1 on a lower limit of 1 must not pass because the upper limit (or another
+    actuator's limit) is 1e154.
+    """
+    if bound is None:
+        return np.ones(shape)
+    return np.maximum(1.0, np.where(np.isfinite(bound), np.abs(bound), 0.0))
+
+
+def relative_limit_violations(torques: Array, lower: Array | None, upper: Array | None) -> Array:
+    """Per instance, the largest amount outside a limit, each over its bound's :func:`bound_scales` (0 inside)."""
+    excess = np.zeros(torques.shape)
+    with np.errstate(invalid="ignore"):
+        if lower is not None:
+            excess = np.maximum(excess, np.where(np.isfinite(lower), lower - torques, 0.0) / bound_scales(lower, torques.shape))
+        if upper is not None:
+            excess = np.maximum(excess, np.where(np.isfinite(upper), torques - upper, 0.0) / bound_scales(upper, torques.shape))
+    return row_max(excess, initial=0.0)
 
 
 def check_answers(
@@ -68,16 +80,15 @@ def check_answers(
     equilibrium_rtol : float
         Bound on the relative residual of eq. (7).
     limit_atol : float
-        Bound on the limit violation, relative to :func:`limit_scales`.
+        Bound on each limit's violation, relative to that limit (:func:`bound_scales`).
     """
     size = gamma.shape[0]
     messages = blank_texts(size)
     finite = row_all(np.isfinite(torques))
     safe = np.where(finite[:, None], torques, 0.0)
     _, relative = equilibrium_residuals(gamma, wrench, safe)
-    violation = limit_violations(safe, lower, upper)
-    allowed = limit_atol * limit_scales(lower, upper, size)
-    for k in np.flatnonzero(~returned | ~finite | ~(relative <= equilibrium_rtol) | ~(violation <= allowed)):
+    violation = relative_limit_violations(safe, lower, upper)
+    for k in np.flatnonzero(~returned | ~finite | ~(relative <= equilibrium_rtol) | ~(violation <= limit_atol)):
         if not returned[k]:
             messages[k] = "no solution vector returned"
         elif not finite[k]:
@@ -85,7 +96,7 @@ def check_answers(
         elif not relative[k] <= equilibrium_rtol:
             messages[k] = f"inaccurate: relative equilibrium residual {relative[k]:.3g} > {equilibrium_rtol:.3g}"
         else:
-            messages[k] = f"inaccurate: limit violation {violation[k]:.3g}"
+            messages[k] = f"inaccurate: limit violation {violation[k]:.3g} (relative to the limit) > {limit_atol:.3g}"
     return messages
 
 
@@ -182,7 +193,6 @@ def planar_infeasibility(gamma: Array, wrench: Array, lower: Array, upper: Array
         for sign in (1.0, -1.0):
             proven |= infeasibility_certificate(gamma, wrench, lower, upper, sign * normal)
     return proven
-
 
 
 class FeasibilityLP:
@@ -305,9 +315,17 @@ def qp_optimality_batch(
     gradient = gradient / powers_of_two(row_max(np.abs(gradient), initial=0.0))[:, None]
     gamma = gamma / powers_of_two(row_max(np.abs(gamma), initial=0.0))[:, None, None]
     scale = np.maximum(row_max(np.abs(gradient), initial=0.0), np.finfo(float).tiny)
-    band = (rtol * limit_scales(lower, upper, size))[:, None]
-    at_upper = np.zeros((size, n_actuators), dtype=bool) if upper is None else np.isfinite(upper) & (torques >= upper - band)
-    at_lower = np.zeros((size, n_actuators), dtype=bool) if lower is None else np.isfinite(lower) & (torques <= lower + band)
+    shape = (size, n_actuators)
+    at_upper = (
+        np.zeros(shape, dtype=bool)
+        if upper is None
+        else np.isfinite(upper) & (torques >= upper - rtol * bound_scales(upper, shape))
+    )
+    at_lower = (
+        np.zeros(shape, dtype=bool)
+        if lower is None
+        else np.isfinite(lower) & (torques <= lower + rtol * bound_scales(lower, shape))
+    )
     free = ~(at_upper | at_lower)
     masked = gamma * free[:, :, None]
     normal = np.einsum("nri,nrj->nij", masked, masked)

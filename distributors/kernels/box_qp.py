@@ -318,23 +318,21 @@ def _screen_box_qp(
         relative = residual / scale if scale > 0.0 else residual
         if not relative <= equilibrium_rtol:
             continue
-        limit_scale = 1.0
-        violation = 0.0
-        for i in range(n_actuators):
-            if np.isfinite(lower[n, i]):
-                limit_scale = max(limit_scale, abs(lower[n, i]))
-                violation = max(violation, lower[n, i] - torques[n, i])
-            if np.isfinite(upper[n, i]):
-                limit_scale = max(limit_scale, abs(upper[n, i]))
-                violation = max(violation, torques[n, i] - upper[n, i])
-        if not violation <= limit_atol * limit_scale:
-            continue
-        band = kkt_rtol * limit_scale
+        violation = 0.0  # each bound's, relative to max(1, |bound|)
         gradient_scale = TINY
         for i in range(n_actuators):
+            at_lower[i] = at_upper[i] = False
+            if np.isfinite(lower[n, i]):
+                lower_scale = max(1.0, abs(lower[n, i]))
+                violation = max(violation, (lower[n, i] - torques[n, i]) / lower_scale)
+                at_lower[i] = torques[n, i] <= lower[n, i] + kkt_rtol * lower_scale
+            if np.isfinite(upper[n, i]):
+                upper_scale = max(1.0, abs(upper[n, i]))
+                violation = max(violation, (torques[n, i] - upper[n, i]) / upper_scale)
+                at_upper[i] = torques[n, i] >= upper[n, i] - kkt_rtol * upper_scale
             gradient_scale = max(gradient_scale, abs(weights[i] * torques[n, i]))
-            at_upper[i] = np.isfinite(upper[n, i]) and torques[n, i] >= upper[n, i] - band
-            at_lower[i] = np.isfinite(lower[n, i]) and torques[n, i] <= lower[n, i] + band
+        if not violation <= limit_atol:
+            continue
         _free_normal_equations(gamma[n], weights, torques[n], at_upper, at_lower, normal, right)
         if not _finite_system(normal, right):
             continue  # out of float range: not screened here (the numpy check, at unit scale, decides)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from distributors.base import equilibrium_residuals
 from distributors.distribution import Status, blank_texts
 from distributors.problem import Array, ForceProblem
 
@@ -115,8 +116,9 @@ def at_unit_scale(gamma: Array, wrench: Array, first: tuple, run) -> tuple:
     """The outputs ``first`` of a d = 2 kernel (τ, status, residual, relative, ...), with the instances it flagged
     as out of range (max|Γ| outside [SAFE_LOW, SAFE_HIGH]) computed again by ``run`` on Γ/s.
 
-    s is the power of two near max|Γ|, so Γ/s is exact and τ(Γ) = τ(Γ/s)/s;
-    eq. (7) is homogeneous, so the residuals are those of the original data.
+    s is the power of two near max|Γ|, so Γ/s is exact and τ(Γ) = τ(Γ/s)/s
+    (eq. 7 is homogeneous), unless τ(Γ/s)/s leaves the float range: the
+    residuals are recomputed from the τ returned and the original data.
     The usual range pays one comparison per instance.
     """
     flagged = np.flatnonzero(first[1] == _RESCALE)
@@ -126,6 +128,9 @@ def at_unit_scale(gamma: Array, wrench: Array, first: tuple, run) -> tuple:
     scale = np.ldexp(1.0, -np.frexp(size)[1])
     again = run(np.ascontiguousarray(gamma[flagged] * scale[:, None, None]), np.ascontiguousarray(wrench[flagged]))
     again[0][:] = again[0] * scale[:, None]
+    # τ·s may underflow (or overflow) where Γ/s is fine: the residuals are those of the τ returned, recomputed
+    with np.errstate(all="ignore"):
+        again[2][:], again[3][:] = equilibrium_residuals(gamma[flagged], wrench[flagged], again[0])
     for full, part in zip(first, again):
         full[flagged] = part
     first[1][first[1] == _RESCALE] = _SINGULAR  # not reached: Γ/s is in range
