@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import zlib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -286,7 +287,14 @@ def command_report(arguments: argparse.Namespace) -> int:
         raise UsageError(
             f"no run at {str(arguments.run)!r} (nor under {str(arguments.output)!r}): expected a folder with manifest.json"
         )
-    print(f"report:  {render_run(folder)}")
+    manifest = read_manifest(folder)  # an OutputError naming the file if it is damaged
+    try:
+        page = render_run(folder)
+    except (ValueError, KeyError, TypeError, EOFError, zlib.error) as error:  # a damaged or unfinished run's files
+        state = "unfinished" if manifest.get("status") != "complete" else "damaged"
+        why = f"{type(error).__name__}: {error}"
+        raise UsageError(f"cannot render the report of {str(folder)!r}: its files look {state} ({why})") from None
+    print(f"report:  {page}")
     return EXIT_OK
 
 

@@ -10,6 +10,8 @@ for methods that honour limits, τ within them.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, example, given, settings
@@ -26,9 +28,9 @@ HOSTILE = [
 ]  # fmt: skip
 NUMBERS = st.one_of(st.sampled_from(HOSTILE), st.floats(allow_nan=True, allow_infinity=True, width=64))
 FUZZ_SETTINGS = settings(
-    max_examples=60,
+    max_examples=int(os.environ.get("FUZZ_EXAMPLES", "60")),
     deadline=None,
-    derandomize=True,
+    derandomize="FUZZ_EXPLORE" not in os.environ,  # CI: the same examples every run; FUZZ_EXPLORE=1 explores anew
     database=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
