@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
@@ -138,14 +139,25 @@ def dead_worker_pair(paths: RunPaths, prepared: PreparedCase, name: str, error: 
     return pair_result(prepared, name, outcomes)
 
 
-def lower_bounds(names: Sequence[str]) -> dict[str, str]:
-    """Per kind of lower bound ('peak', 'norm2'), the first distributor of the run that declares it is that bound."""
+def lower_bounds(names: Sequence[str], limited: bool = False) -> dict[str, str]:
+    """Per kind of lower bound ('peak', 'norm2'), the first distributor of the run that declares it is that bound.
+
+    On a case with limits (``limited``) only a bound that honours them counts: a method that leaves the limits is
+    no bound for the methods that keep to them (``min-norm`` is the 2-norm bound without limits, ``qp`` with them).
+    """
     bounds: dict[str, str] = {}
     for name in names:
-        kind = _capabilities(name).get("lower_bound_of")
-        if kind is not None and kind not in bounds:
-            bounds[kind] = name
+        capabilities = _capabilities(name)
+        kind = capabilities.get("lower_bound_of")
+        if kind is None or kind in bounds or (limited and not capabilities.get("honours_limits")):
+            continue
+        bounds[kind] = name
     return bounds
+
+
+def has_limits(case: Case) -> bool:
+    """Whether any actuator of ``case`` has a finite limit."""
+    return any(bound is not None and bool(np.isfinite(bound).any()) for bound in (case.lower, case.upper))
 
 
 def _capabilities(name: str) -> dict[str, Any]:
@@ -176,7 +188,7 @@ def distributor_records(names: Sequence[str]) -> dict[str, Any]:
 
 def pair_order(names: Sequence[str]) -> list[str]:
     """The distributors in the order their pairs run (and their crossing rows are written): the lower bounds first."""
-    bounds = list(dict.fromkeys(lower_bounds(names).values()))
+    bounds = list(dict.fromkeys([*lower_bounds(names).values(), *lower_bounds(names, limited=True).values()]))
     return bounds + [name for name in names if name not in bounds]
 
 
@@ -209,10 +221,10 @@ def _tables(
     cases: Sequence[Case], names: list[str], results: dict[Pair, PairResult]
 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """The summary rows (gaps filled in against each load's lower bounds) and crossing rows, case by case."""
-    bounds = lower_bounds(names)
     rows: list[dict[str, Any]] = []
     crossing: list[dict[str, Any]] = []
     for case_index, case in enumerate(cases):
+        bounds = lower_bounds(names, has_limits(case))
         references: list[dict[str, tuple[Array, Array]]] = [{} for _ in case.loads]
         for kind, name in bounds.items():
             if (case_index, name) in results:

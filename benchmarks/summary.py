@@ -34,7 +34,7 @@ from benchmarks.prepare import PreparedCase
 from benchmarks.tables import LoadOutcome
 from distributors import Distribution, Status
 from distributors.problem import Array
-from distributors.verification import limit_scale
+from distributors.verification import relative_limit_violations
 from run_format import Column, Schema
 from run_format.columns import SUMMARY
 
@@ -235,15 +235,25 @@ def _statuses(result: LoadResult) -> dict[str, Any]:
     return row
 
 
+LIMIT_RTOL = 1e-8
+"""A point is within a limit when τ exceeds it by at most 1e-8·max(1, |limit|): the loosest ``limit_atol`` any built-in
+method declares, so that no method's honest answer counts as a violation."""
+
+
 def _correctness(result: LoadResult) -> dict[str, Any]:
     distribution, case = result.distribution, result.prepared.case
     ok = distribution.ok
     residual, relative, violation = distribution.residual[ok], distribution.relative_residual[ok], distribution.limit_violation[ok]
+    lower = None if case.lower is None else np.broadcast_to(case.lower, distribution.torques[ok].shape)
+    upper = None if case.upper is None else np.broadcast_to(case.upper, distribution.torques[ok].shape)
+    outside = int(np.count_nonzero(relative_limit_violations(distribution.torques[ok], lower, upper) > LIMIT_RTOL))
     return {
         "max_residual": float(residual.max()) if residual.size else np.nan,
         "max_relative_residual": float(relative.max()) if relative.size else np.nan,
-        "limit_violations": int(np.count_nonzero(violation > 1e-9 * limit_scale(case.lower, case.upper))),
+        "limit_violations": outside,
+        "limit_violation_fraction": outside / residual.size if residual.size else np.nan,
         "max_limit_violation": float(violation.max()) if violation.size else np.nan,
+        "within_limits_all": outside == 0,
     }
 
 
@@ -283,7 +293,18 @@ def _register_builtins() -> None:
     groups: list[tuple[str, MetricFunction, tuple[str, ...]]] = [
         ("statuses", _statuses, (*[status.name for status in Status], "timeouts", "claimed_solved", "correct_when_claimed")),
         ("magnitude", lambda result: metrics.magnitude(result.torques), ("peak_torque", "rms_torque", "mean_norm2", "max_norm2")),
-        ("correctness", _correctness, ("max_residual", "max_relative_residual", "limit_violations", "max_limit_violation")),
+        (
+            "correctness",
+            _correctness,
+            (
+                "max_residual",
+                "max_relative_residual",
+                "limit_violations",
+                "limit_violation_fraction",
+                "max_limit_violation",
+                "within_limits_all",
+            ),
+        ),
         ("smoothness", _smoothness, ("total_variation", "max_jump", "max_jump_s", "roughness", "discontinuities")),
         ("crossing bands", _bands, ("band_peak", "away_peak")),
         ("growth near singularities", _growth, ("static_growth_slope", "kinematic_growth_slope")),

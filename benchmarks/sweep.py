@@ -42,9 +42,11 @@ from benchmarks.fingerprints import code_version, differences, digest, distribut
 from benchmarks.mechanisms import analyse_singularities
 from benchmarks.resume import close_run, open_run
 from benchmarks.run_folders import check_name
-from benchmarks.runner import lower_bounds
+from benchmarks.runner import has_limits, lower_bounds
+from benchmarks.summary import LIMIT_RTOL
 from benchmarks.tables import DamagedPairError
 from distributors import Status
+from distributors.verification import relative_limit_violations
 from run_format import RunPaths, write_atomically, write_csv
 from run_format.columns import STUDY
 
@@ -63,7 +65,7 @@ STUDY_KEYS = {
     "chunk",
     "axes",
 }
-RESULT_FIELDS = ("peak", "norm2", "status", "static_distance", "kinematic_distance")
+RESULT_FIELDS = ("peak", "norm2", "violation", "status", "static_distance", "kinematic_distance")
 
 
 @dataclass(frozen=True)
@@ -239,22 +241,27 @@ def run_task(file: str, combination: Combination, distributor: str, start: int, 
     kinematics = case.mechanism.gamma(points, ordered=case.follow_branch)
     analysis = analyse_singularities(case.mechanism, kinematics)
     method = distributors.get(distributor)
-    peaks, norms, statuses = [], [], []
+    peaks, norms, violations, statuses = [], [], [], []
+    shape = (points.shape[0], case.mechanism.n_actuators)
+    lower = None if case.lower is None else np.broadcast_to(case.lower, shape)
+    upper = None if case.upper is None else np.broadcast_to(case.upper, shape)
     for load in case.loads:
         try:
             result = method.distribute(kinematics.gamma, load, case.lower, case.upper)
             torques = np.where(result.ok[:, None], result.torques, np.nan)
             status = result.status
         except Exception:  # noqa: BLE001 - failure is data
-            torques = np.full((points.shape[0], case.mechanism.n_actuators), np.nan)
+            torques = np.full(shape, np.nan)
             status = np.full(points.shape[0], Status.FAILED, dtype=np.int8)
         peak, norm2 = metrics.point_norms(torques)
         peaks.append(peak)
         norms.append(norm2)
+        violations.append(np.where(status == Status.OK, relative_limit_violations(np.nan_to_num(torques), lower, upper), np.nan))
         statuses.append(status)
     return {
         "peak": np.stack(peaks),
         "norm2": np.stack(norms),
+        "violation": np.stack(violations),
         "status": np.stack(statuses).astype(np.int8),
         "static_distance": analysis.nearest_static,
         "kinematic_distance": analysis.nearest_kinematic,
@@ -297,7 +304,7 @@ def read_task(folder: Path, task: Task) -> dict[str, np.ndarray]:
         raise DamagedPairError(path, "it was computed from other inputs (the study, the distributor or the code changed)")
     points = task.stop - task.start
     peak = arrays["peak"]
-    shapes_ok = peak.ndim == 2 and peak.shape[1] == points and arrays["norm2"].shape == peak.shape
+    shapes_ok = peak.ndim == 2 and peak.shape[1] == points and arrays["norm2"].shape == arrays["violation"].shape == peak.shape
     shapes_ok = shapes_ok and arrays["status"].shape == peak.shape
     shapes_ok = shapes_ok and all(arrays[field].shape == (points,) for field in ("static_distance", "kinematic_distance"))
     if not shapes_ok:
@@ -364,9 +371,9 @@ def summarise(study: Study, tasks: list[Task], folder: Path) -> pd.DataFrame:
         parts = [read_task(folder, task) for task in sorted(by_pair[(label, name)], key=lambda t: t.start)]
         return {field: np.concatenate([part[field] for part in parts], axis=-1) for field in RESULT_FIELDS}
 
-    peak_bound = lower_bounds(study.distributors).get("peak")
     rows = []
     for combination in study.combinations:
+        peak_bound = lower_bounds(study.distributors, has_limits(study.case(combination))).get("peak")
         reference = gather(combination.label, peak_bound) if peak_bound is not None else None
         for name in study.distributors:
             data = gather(combination.label, name)
@@ -382,6 +389,9 @@ def summarise(study: Study, tasks: list[Task], folder: Path) -> pd.DataFrame:
             usable = ok.any(axis=0) & np.isfinite(margin)
             row["worst_singularity_margin"] = float(margin[usable].min()) if usable.any() else np.nan
             row["infeasible_fraction"] = float(np.count_nonzero(status == Status.INFEASIBLE) / status.size)
+            outside = int(np.count_nonzero(data["violation"] > LIMIT_RTOL))  # NaN (not OK) is never outside
+            row["limit_violations"] = outside
+            row["limit_violation_fraction"] = outside / np.count_nonzero(ok) if ok.any() else np.nan
             row["gap_peak_worst"] = row["gap_peak_median"] = np.nan
             if reference is not None:
                 row["gap_peak_worst"], row["gap_peak_median"] = metrics.ratio_summary(peak, reference["peak"])

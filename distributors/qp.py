@@ -256,6 +256,8 @@ class QuadraticProgram(Distributor):
             limit_atol=1e-8,
             cost="per-instance" if fast or self._record.cost == "per-instance" else "slow",
             family="baseline",
+            # min ½‖τ‖² within the limits: no τ that balances w within them has a smaller 2-norm
+            lower_bound_of="norm2" if self.weights is None or len(set(self.weights)) == 1 else None,
         )
 
     def stages(self, n_actuators: int) -> list[Stage]:

@@ -240,6 +240,18 @@ def _ran(rows: pd.DataFrame) -> list[str]:
     return list(dict.fromkeys(rows.loc[rows["run_status"] == "ran", "distributor"]))
 
 
+def _marked_outside_limits(points: dict[str, FigurePoints], rows: pd.DataFrame) -> dict[str, FigurePoints]:
+    """``points`` with the name of each distributor that leaves the limits extended by how often it does."""
+    if "limit_violation_fraction" not in rows:
+        return points
+    outside = rows.groupby("distributor", sort=False)["limit_violation_fraction"].max()
+    marked = {}
+    for name, data in points.items():
+        fraction = outside.get(name, np.nan)
+        marked[f"{name}\n(outside the limits at {100 * fraction:.3g} % of points)" if fraction > 0 else name] = data
+    return marked
+
+
 def _case_section(files: RunFiles, case: str, meta: dict[str, Any], rows: pd.DataFrame, points: dict, analysis: pd.DataFrame):
     """A case's section (its table, notes and crossings) and the figures it needs drawn."""
     section = Section(
@@ -253,11 +265,22 @@ def _case_section(files: RunFiles, case: str, meta: dict[str, Any], rows: pd.Dat
         section.notes.append(
             f"{len(meta['loads'])} loads: counts are summed, peaks and worst cases are over all loads, means are over loads."
         )
+    if "within_limits_all" in rows:
+        leaving = [
+            name
+            for name, kept in rows.groupby("distributor", sort=False)["within_limits_all"].agg(list).items()
+            if any(str(value).lower() == "false" or value is False for value in kept)
+        ]
+        if leaving:
+            section.notes.append(
+                f"{', '.join(leaving)} leave the limits at some points: they solve another problem, so they are never marked "
+                "best, and the gaps are to bounds that keep to the limits."
+            )
     for data in points.values():  # the distances are the case's, in its analysis file
         data.first_load["static_distance"] = analysis["nearest_static"].to_numpy()
         data.first_load["kinematic_distance"] = analysis["nearest_kinematic"].to_numpy()
     if meta["layout"] != "path":
-        return section, _grid_figures(meta, analysis, points, section)
+        return section, _grid_figures(meta, analysis, _marked_outside_limits(points, rows), section)
     crossings = files.crossings
     here = crossings[(crossings["case"] == case) & (crossings["load"] == 0)] if not crossings.empty else crossings
     if not here.empty:

@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
 DType = Literal["text", "int", "float", "bool"]
-Aggregation = Literal["sum", "max", "mean"]
+Aggregation = Literal["sum", "max", "mean", "all"]
 Better = Literal["lower", "higher"]
 
 STATUSES = ("OK", "SINGULAR", "INFEASIBLE", "INVALID", "FAILED")
@@ -155,11 +155,19 @@ SUMMARY = Schema(
         _lower(
             "limit_violations",
             "int",
-            "points outside the limits by more than 1e-9·max(1, |limit|)",
+            "OK points outside a limit by more than 1e-8·max(1, |that limit|)",
             "limit violations",
             "sum",
         ),
+        _lower("limit_violation_fraction", "float", "those points over the OK points (0 without limits)", "share outside", "max"),
         _lower("max_limit_violation", "float", "the largest limit violation", "max violation", "max"),
+        Column(
+            "within_limits_all",
+            "bool",
+            "every OK point within the limits, to that tolerance (true without limits); only such rows rank best",
+            "within limits",
+            "all",
+        ),
         _lower(
             "total_variation",
             "float",
@@ -183,9 +191,7 @@ SUMMARY = Schema(
             "jumps",
             "sum",
         ),
-        _lower(
-            "band_peak", "float", "paths: peak |τ| within ±0.02 in s of any singularity crossing", "peak near crossings", "max"
-        ),
+        _lower("band_peak", "float", "paths: peak |τ| within ±0.02 in s of any singularity crossing", "peak near crossings", "max"),
         _lower("away_peak", "float", "paths: peak |τ| away from every crossing", "peak away", "max"),
         Column(
             "static_growth_slope",
@@ -205,7 +211,7 @@ SUMMARY = Schema(
         _lower(
             "gap_peak_worst",
             "float",
-            "‖τ‖∞ over the peak of the run's lower bound on peak torque (`min-max`), worst over points",
+            "‖τ‖∞ over the run's lower bound on peak torque within the case's limits (`min-max`), worst over points",
             "peak / min-max (worst)",
             "max",
         ),
@@ -213,8 +219,8 @@ SUMMARY = Schema(
         _lower(
             "gap_norm_worst",
             "float",
-            "‖τ‖₂ over the run's lower bound on ‖τ‖₂ (`min-norm`), worst over points",
-            "‖τ‖₂ / min-norm (worst)",
+            "‖τ‖₂ over the run's lower bound on ‖τ‖₂ within the case's limits (`min-norm`; `qp` with limits), worst over points",
+            "‖τ‖₂ / bound (worst)",
             "max",
         ),
         Column("seconds", "float", "wall time of the distribute call"),
@@ -301,6 +307,16 @@ STUDY = Schema(
             better="higher",
         ),
         Column("infeasible_fraction", "float", "INFEASIBLE instances over all", "infeasible fraction", better="lower"),
+        Column(
+            "limit_violations", "int", "OK instances outside a limit by more than 1e-8·max(1, |that limit|)", "limit violations"
+        ),
+        Column(
+            "limit_violation_fraction",
+            "float",
+            "those instances over the OK ones (0 without limits)",
+            "share outside limits",
+            better="lower",
+        ),
         Column(
             "gap_peak_worst", "float", "‖τ‖∞ over the lower bound on peak torque, worst", "peak / min-max (worst)", better="lower"
         ),

@@ -49,3 +49,16 @@ def test_format_value():
     assert format_value(3) == "3" and format_value(2.0) == "2"
     assert format_value(math.pi) == "3.142" and format_value(1.23456e-12) == "1.235e-12"
     assert format_value("<b>") == "<b>"  # escaping is the template's job, tested in the browser
+
+
+def test_rows_outside_the_limits_are_never_best():
+    frame = rows(peak_torque=[5.0, 1.0, 7.0], within_limits_all=[True, False, True], max_relative_residual=[1e-16] * 3)
+    table = case_table(frame)
+    assert marks(table, "peak |τ|") == [True, False, False]  # b's peak is smallest, by leaving the limits
+    read_back = rows(peak_torque=[5.0, 1.0, 7.0], within_limits_all=["True", "False", "True"])  # as CSV text
+    assert marks(case_table(read_back), "peak |τ|") == [True, False, False]
+    over_loads = pd.DataFrame({
+        "distributor": ["a", "a", "b", "b", "c", "c"], "run_status": ["ran"] * 6, "load": [0, 1] * 3,
+        "peak_torque": [1.0, 1.0, 2.0, 2.0, 3.0, 3.0], "within_limits_all": [True, False, True, True, True, True],
+    })  # fmt: skip
+    assert marks(case_table(over_loads), "peak |τ|") == [False, True, False]  # a leaves them on one load: out

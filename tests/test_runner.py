@@ -95,12 +95,21 @@ def test_optimality_gaps(small_run):
     summary = small_run.summary.query("run_status == 'ran'")
     minmax = summary[summary["distributor"] == "min-max"]
     np.testing.assert_allclose(minmax["gap_peak_worst"], 1.0, atol=1e-9)
-    minnorm = summary[summary["distributor"] == "min-norm"]
+    limited = summary["case"].str.startswith("cable")  # the one small case with limits (tensions in [0.1, 10])
+    minnorm = summary[(summary["distributor"] == "min-norm") & ~limited]
     np.testing.assert_allclose(minnorm["gap_norm_worst"], 1.0, atol=1e-9)
+    # with limits the 2-norm bound is the QP's (min ‖τ‖₂ within them), not min-norm's, which leaves them
+    np.testing.assert_allclose(summary[(summary["distributor"] == "qp") & limited]["gap_norm_worst"], 1.0, atol=1e-9)
+    cable_minnorm = summary[(summary["distributor"] == "min-norm") & limited].iloc[0]
+    assert not cable_minnorm["within_limits_all"] and cable_minnorm["gap_norm_worst"] < 1
     balancing = summary[~summary["distributor"].isin(["eq15-as-printed"])].dropna(subset=["gap_peak_worst"])
     unlimited = balancing[~balancing["case"].str.startswith("cable")]
     assert (unlimited["gap_peak_worst"] >= 1 - 1e-9).all()
     assert (unlimited["gap_norm_worst"] >= 1 - 1e-9).all()
+    # no answer that keeps to the limits beats the bounds that keep to them
+    kept = balancing[balancing["case"].str.startswith("cable") & balancing["within_limits_all"].astype(bool)]
+    assert len(kept) >= 3
+    assert (kept["gap_peak_worst"] >= 1 - 1e-7).all() and (kept["gap_norm_worst"] >= 1 - 1e-7).all()
     mu2 = summary.query("distributor == 'mu2' and case == 'paper-vertical'").iloc[0]
     assert mu2["gap_norm_worst"] == pytest.approx(1.0, abs=1e-9)
 
@@ -182,3 +191,20 @@ def test_what_solvers_claimed_is_kept(small_run):
         assert (frame["solver_claimed"] == "yes").sum() == row["claimed_solved"]
     assert np.isnan(summary.loc[("paper-horizontal", "mu"), "claimed_solved"])
     assert (small_run.summary["timeouts"].fillna(0) == 0).all()
+
+
+def test_limit_violations_recomputed_from_the_points(small_run):
+    """The limit columns of the cable case, from its per-point τ and its limits [0.1, 10] (never from the summary code)."""
+    summary = small_run.summary.set_index(["case", "distributor", "load"])
+    case = next(name for name in summary.index.get_level_values(0).unique() if name.startswith("cable"))
+    for name in ("mu", "min-norm", "qp", "min-max", "switch-mu"):
+        frame = points(small_run, case, name)
+        ok = (frame["status"] == "OK").to_numpy()
+        torques = torques_of(frame)[ok]
+        outside = ((0.1 - torques) > 1e-8 * 1.0) | ((torques - 10.0) > 1e-8 * 10.0)
+        count = int(outside.any(axis=1).sum())
+        row = summary.loc[(case, name, 0)]
+        assert row["limit_violations"] == count, name
+        assert row["limit_violation_fraction"] == pytest.approx(count / ok.sum()), name
+        assert bool(row["within_limits_all"]) == (count == 0), name
+    assert not summary.loc[(case, "mu", 0)]["within_limits_all"] and summary.loc[(case, "qp", 0)]["within_limits_all"]

@@ -220,3 +220,29 @@ def test_the_command_line_on_an_existing_cluster(tmp_path, cluster, capsys):
     bad = study_file(tmp_path, STUDY.replace('"qp",', '"nope",'), "bad.toml")
     assert main(["sweep", str(bad), "--output", str(tmp_path / "out")]) == 2
     assert "study.distributors" in capsys.readouterr().err
+
+
+def test_studies_count_the_answers_outside_the_limits(tmp_path):
+    """study.csv's violation columns against a direct call of each distributor on each combination's case."""
+    study = sweep.load_study(study_file(tmp_path))
+    folder = sweep.run_study(study, output_root=tmp_path / "out", run_id="limits")
+    table = pd.read_csv(folder / "study.csv").set_index(["combination", "distributor"])
+    seen_outside = False
+    for combination in study.combinations:
+        case = study.case(combination)
+        gamma = case.mechanism.gamma(case.points).gamma
+        for name in ("mu", "min-norm", "qp", "min-max"):
+            outside = ok = 0
+            for load in case.loads:
+                result = distributors.get(name).distribute(gamma, load, case.lower, case.upper)
+                torques = result.torques[result.ok]
+                ok += int(result.ok.sum())
+                if case.upper is not None:
+                    outside += int((np.abs(torques) - case.upper > 1e-8 * np.maximum(1.0, case.upper)).any(axis=1).sum())
+            row = table.loc[(combination.label, name)]
+            assert row["limit_violations"] == outside, (combination.label, name)
+            assert row["limit_violation_fraction"] == pytest.approx(outside / ok)
+            seen_outside |= outside > 0
+            if name in ("qp", "min-max"):
+                assert outside == 0
+    assert seen_outside, "the study must have a combination where a closed form leaves the limits"
