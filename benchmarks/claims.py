@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from benchmarks import metrics
-from run_format import RunPaths
+from run_format import RunPaths, read_table
 
 PATH_1 = "paper-horizontal"
 PATH_2 = "paper-vertical"
@@ -56,6 +56,26 @@ class RunFiles:
         torques = frame[columns].to_numpy(dtype=np.float64)
         torques[frame["status"].to_numpy() != "OK"] = np.nan
         return torques
+
+    def summary_row(self, case: str, distributor: str, load: int = 0) -> pd.Series:
+        """The summary row of one case × distributor × load (MissingData if the run has none, or it did not run)."""
+        path = RunPaths(self.folder).summary
+        frame = read_table(path, ("case", "distributor", "jumps_at", "kinks_at")) if path.exists() else pd.DataFrame()
+        if frame.empty:
+            raise MissingData(f"needs distributor {distributor!r} on case {case!r} in the run")
+        rows = frame[(frame["case"] == case) & (frame["distributor"] == distributor) & (frame["load"] == load)]
+        if rows.empty or rows["run_status"].iloc[0] != "ran":
+            raise MissingData(f"needs distributor {distributor!r} on case {case!r} in the run")
+        return rows.iloc[0]
+
+    def crossings(self, case: str) -> dict[str, float]:
+        """The s of each singularity crossing of a path, by its Table I letter (MissingData if there are none)."""
+        path = RunPaths(self.folder).crossings
+        frame = pd.read_csv(path, dtype={"crossing": str}) if path.exists() else pd.DataFrame()
+        here = frame[frame["case"] == case] if not frame.empty else frame
+        if here.empty:
+            raise MissingData(f"needs the singularity crossings of case {case!r}")
+        return {str(letter): float(s) for letter, s in here.groupby("crossing")["s"].first().items()}
 
     def analysis(self, case: str) -> pd.DataFrame:
         """The singularity analysis of one case (MissingData if not in the run)."""
@@ -120,44 +140,78 @@ def _mu_versus_r(case: str) -> Callable[[RunFiles], tuple[float, bool, str]]:
     return measure
 
 
-def _jumps_text(files: RunFiles, case: str, name: str) -> tuple[int, str]:
-    frame = files.points(case, name)
-    torques = files.torques(case, name)
-    where = metrics.discontinuities(torques)
-    positions = ", ".join(f"{s:.3f}" for s in frame["s"].to_numpy()[where])
-    return int(where.size), positions
+def _breaks(files: RunFiles, case: str, name: str) -> tuple[list[float], list[float]]:
+    """Where the torques of ``name`` jump and where they kink on ``case``, confirmed by refinement (summary.csv)."""
+    row = files.summary_row(case, name)
+
+    def places(text: object) -> list[float]:
+        return [float(part) for part in str(text or "").split(";") if part.strip()]
+
+    return places(row["jumps_at"]), places(row["kinks_at"])
+
+
+def _named(files: RunFiles, case: str, places: list[float]) -> str:
+    """'0.500 (A), 0.731': each place with the letter of a singularity crossing within 0.01 of it."""
+    crossings = files.crossings(case) if places else {}
+    named = []
+    for place in places:
+        letters = [letter for letter, s in crossings.items() if abs(s - place) <= 0.01]
+        named.append(f"{place:.3f}" + (f" ({', '.join(letters)})" if letters else ""))
+    return ", ".join(named) or "none"
 
 
 def _mu_smooth_path1(files: RunFiles) -> tuple[float, bool, str]:
-    count, positions = _jumps_text(files, PATH_1, "mu")
-    return float(count), count == 0, f"jumps at s = {positions}" if count else "no jumps"
+    jumps, kinks = _breaks(files, PATH_1, "mu")
+    note = f"jumps in value at s = {_named(files, PATH_1, jumps)}; kinks (slope breaks) at s = {_named(files, PATH_1, kinks)}"
+    return float(len(jumps) + len(kinks)), not jumps and not kinks, note
 
 
 def _mu2_smoother(files: RunFiles) -> tuple[float, bool, str]:
-    mu_count, mu_at = _jumps_text(files, PATH_2, "mu")
-    mu2_count, _ = _jumps_text(files, PATH_2, "mu2")
+    mu_jumps, mu_kinks = _breaks(files, PATH_2, "mu")
+    mu2_jumps, mu2_kinks = _breaks(files, PATH_2, "mu2")
     parameter = files.points(PATH_2, "mu")["s"].to_numpy()
     rough_mu = metrics.smoothness(files.torques(PATH_2, "mu"), parameter)["roughness"]
     rough_mu2 = metrics.smoothness(files.torques(PATH_2, "mu2"), parameter)["roughness"]
-    holds = mu2_count < mu_count and rough_mu2 < rough_mu
+    breaks_mu, breaks_mu2 = len(mu_jumps) + len(mu_kinks), len(mu2_jumps) + len(mu2_kinks)
+    holds = breaks_mu2 < breaks_mu and rough_mu2 < rough_mu
     return (
-        float(mu2_count),
+        float(breaks_mu2),
         holds,
-        (f"jumps: mu2 {mu2_count}, mu {mu_count} (at s = {mu_at}); roughness: mu2 {rough_mu2:.3g}, mu {rough_mu:.3g}"),
+        (
+            f"jumps + kinks: mu2 {breaks_mu2}, mu {breaks_mu} (mu jumps at s = {_named(files, PATH_2, mu_jumps)}); "
+            f"roughness: mu2 {rough_mu2:.3g}, mu {rough_mu:.3g}"
+        ),
     )
 
 
 def _mu_kind_of_discontinuity(files: RunFiles) -> tuple[float, bool, str]:
-    count, positions = _jumps_text(files, PATH_2, "mu")
-    return (
-        float(count),
-        count == 0,
-        (
-            f"the μ-weighted torques jump in value at s = {positions}: μ_S·u_S changes sign with det Γ_S"
-            if count
-            else "no jumps in value"
-        ),
+    jumps, kinks = _breaks(files, PATH_2, "mu")
+    note = (
+        f"eq. (14) with ρ = μ jumps in value at s = {_named(files, PATH_2, jumps)} (μ_S·u_S changes sign with det Γ_S); "
+        f"kinks at s = {_named(files, PATH_2, kinks)}. See eq15-as-printed-draws-fig-4d for what the figure shows"
     )
+    return float(len(jumps)), not jumps and bool(kinks), note
+
+
+FIG_4D_CROSSINGS = ("C", "D", "B")
+"""Where Fig. 4(d) shows its slope breaks: the static singularities path 2 crosses."""
+
+
+def _printed_eq15_draws_fig_4d(files: RunFiles) -> tuple[float, bool, str]:
+    jumps, kinks = _breaks(files, PATH_2, "eq15-as-printed")
+    crossings = files.crossings(PATH_2)
+    missing = [letter for letter in FIG_4D_CROSSINGS if letter not in crossings]
+    if missing:
+        raise MissingData(f"needs the crossings {', '.join(missing)} of case {PATH_2!r}")
+    kinked = [letter for letter in FIG_4D_CROSSINGS if any(abs(crossings[letter] - place) <= 0.01 for place in kinks)]
+    residual = float(files.points(PATH_2, "eq15-as-printed")["relative_residual"].max())
+    holds = not jumps and len(kinked) == len(FIG_4D_CROSSINGS) and residual > EQUILIBRIUM_BROKEN
+    note = (
+        f"eq. (15) as printed: no jumps{'' if not jumps else ' except at s = ' + _named(files, PATH_2, jumps)}, kinks at "
+        f"s = {_named(files, PATH_2, kinks)}, largest relative residual {residual:.3g}: continuous torques with slope "
+        "breaks at C, D and B, as Fig. 4(d) draws them, from a formula that does not balance the load"
+    )
+    return float(len(kinked)), holds, note
 
 
 def _same_peak(files: RunFiles) -> tuple[float, bool, str]:
@@ -236,7 +290,7 @@ CLAIMS: list[Claim] = [
         "The μ-weighted torques vary smoothly along path 1",
         "Fig. 3(f), section IV",
         PATH_1,
-        "discontinuities of mu",
+        "jumps + kinks of mu, confirmed by refinement",
         "= 0",
         _mu_smooth_path1,
     ),
@@ -245,17 +299,26 @@ CLAIMS: list[Claim] = [
         "On path 2 the μ-weighted torques are discontinuous only in the slope",
         "Fig. 4(d), section IV",
         PATH_2,
-        "discontinuities (jumps in value) of mu",
-        "= 0",
+        "jumps in value of mu, confirmed by refinement",
+        "= 0, with kinks",
         _mu_kind_of_discontinuity,
+    ),
+    Claim(
+        "eq15-as-printed-draws-fig-4d",
+        "Fig. 4(d) (continuous, slope breaks at C, D, B) shows eq. (15) as printed, without sign(det Γ_S)",
+        "ours, explaining Fig. 4(d)",
+        PATH_2,
+        "crossings C, D, B where eq15-as-printed kinks (after refinement)",
+        f"all 3, no jumps, and relative residual > {EQUILIBRIUM_BROKEN:g}",
+        _printed_eq15_draws_fig_4d,
     ),
     Claim(
         "mu2-smoother-path-2",
         "With ρ = μ² the torques are much smoother than with μ on path 2",
         "Fig. 4(f), section IV",
         PATH_2,
-        "discontinuities of mu2 (and roughness) against mu",
-        "fewer jumps and lower roughness",
+        "jumps + kinks of mu2 (and roughness) against mu",
+        "fewer breaks and lower roughness",
         _mu2_smoother,
     ),
     Claim(

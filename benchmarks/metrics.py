@@ -125,6 +125,50 @@ def discontinuities(
     return np.asarray(jumps, dtype=np.intp)
 
 
+def slope_changes(torques: Array, parameter: Array) -> tuple[npt.NDArray[np.intp], Array]:
+    """At each interior solved point, ‖slope after − slope before‖∞, the slopes taken between solved neighbours.
+
+    Returns the point indices and the changes. A kink keeps its change of
+    slope however finely the path is sampled; a smooth curve's shrinks in
+    proportion to the spacing (it is about |τ''|·h).
+    """
+    solved = np.flatnonzero(np.isfinite(torques).all(axis=-1))
+    if solved.size < 3:
+        return np.zeros(0, dtype=np.intp), np.zeros(0)
+    spacing = np.diff(parameter[solved])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slopes = np.diff(torques[solved], axis=0) / spacing[:, None]
+    return solved[1:-1], np.abs(np.diff(slopes, axis=0)).max(axis=-1)
+
+
+def kinks(
+    torques: Array, parameter: Array, *, factor: float = JUMP_FACTOR, window: int = JUMP_WINDOW, floor: float = JUMP_FLOOR
+) -> npt.NDArray[np.intp]:
+    """Points where the slope changes far more than it does nearby: candidate kinks (C¹ breaks).
+
+    The rule of :func:`discontinuities`, applied to :func:`slope_changes`:
+    more than ``factor`` times the median of the ``window`` changes on each
+    side, and more than ``floor`` × peak / (s range) (a change of slope
+    that is not noise). Points next to a jump are left to the jump.
+    """
+    where, change = slope_changes(torques, parameter)
+    if change.size < 3:
+        return np.zeros(0, dtype=np.intp)
+    finite = np.isfinite(torques).all(axis=-1)
+    span = float(np.ptp(parameter[finite])) or 1.0
+    threshold = floor * float(np.abs(torques[finite]).max()) / span
+    jumps = set(discontinuities(torques).tolist())
+    found = []
+    for k in range(change.size):
+        neighbours = np.concatenate([change[max(0, k - window) : k], change[k + 1 : k + 1 + window]])
+        if change[k] > threshold and change[k] > factor * float(np.median(neighbours)):
+            point = int(where[k])
+            before = int(where[k - 1]) if k else point - 1
+            if not jumps & {point, before}:  # a jump from before to point, or from point onwards, is not a kink
+                found.append(point)
+    return np.asarray(found, dtype=np.intp)
+
+
 def smoothness(torques: Array, parameter: Array) -> dict[str, float]:
     """Total variation, largest jump and where, second-difference roughness, discontinuity count.
 

@@ -30,6 +30,7 @@ import pandas as pd
 
 from benchmarks import metrics
 from benchmarks.cases import Case
+from benchmarks.continuity import continuity_columns, features
 from benchmarks.prepare import PreparedCase
 from benchmarks.tables import LoadOutcome
 from distributors import Distribution, Status
@@ -264,6 +265,12 @@ def _smoothness(result: LoadResult) -> dict[str, Any]:
     return smooth
 
 
+def _continuity(result: LoadResult) -> dict[str, Any]:
+    if not result.on_path:
+        return {"jumps": np.nan, "jumps_at": "", "kinks": np.nan, "kinks_at": ""}
+    return continuity_columns(features(result.prepared, result.distributor, result.load_index, result.torques))
+
+
 def _bands(result: LoadResult) -> dict[str, Any]:
     prepared = result.prepared
     if result.on_path and prepared.crossings:
@@ -306,6 +313,7 @@ def _register_builtins() -> None:
             ),
         ),
         ("smoothness", _smoothness, ("total_variation", "max_jump", "max_jump_s", "roughness", "discontinuities")),
+        ("continuity", _continuity, ("jumps", "jumps_at", "kinks", "kinks_at")),
         ("crossing bands", _bands, ("band_peak", "away_peak")),
         ("growth near singularities", _growth, ("static_growth_slope", "kinematic_growth_slope")),
         ("gaps to the lower bounds", _not_yet, GAP_COLUMNS),

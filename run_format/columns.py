@@ -187,10 +187,28 @@ SUMMARY = Schema(
         _lower(
             "discontinuities",
             "int",
-            "paths: steps more than 10× the median of the 4 steps on each side and above 1e-6·peak",
+            "paths: steps more than 10× the median of the 4 steps on each side and above 1e-6·peak (candidate jumps)",
+            "jump candidates",
+            "sum",
+        ),
+        _lower(
+            "jumps",
+            "int",
+            "paths: breaks in value (C⁰) confirmed by refinement: the step keeps its size when a window around it is "
+            "sampled 8× finer (a steep smooth change shrinks)",
             "jumps",
             "sum",
         ),
+        _text("jumps_at", "paths: where, in s ('; '-separated)"),
+        _lower(
+            "kinks",
+            "int",
+            "paths: breaks in slope (C¹) confirmed by refinement: the change of slope keeps its size 8× finer (a curve's "
+            "shrinks); points at a jump are the jump's",
+            "kinks",
+            "sum",
+        ),
+        _text("kinks_at", "paths: where, in s ('; '-separated)"),
         _lower("band_peak", "float", "paths: peak |τ| within ±0.02 in s of any singularity crossing", "peak near crossings", "max"),
         _lower("away_peak", "float", "paths: peak |τ| away from every crossing", "peak away", "max"),
         Column(

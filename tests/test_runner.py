@@ -148,7 +148,10 @@ def test_claims_are_measured(small_run):
     assert len(claims) == len(CLAIMS)
     assert claims.loc["mu2-equals-min-norm", "holds"] == "yes"
     assert claims.loc["eq15-as-printed-violates-equilibrium", "holds"] == "yes"
-    assert claims.loc["mu-smooth-path-1", "holds"] == "yes"
+    # continuous in value, but the slope breaks at the kinematic singularity A (found, and kept, by refinement)
+    assert claims.loc["mu-smooth-path-1", "holds"] == "no" and "(A)" in claims.loc["mu-smooth-path-1", "note"]
+    assert claims.loc["mu-slope-discontinuous-path-2", "holds"] == "no"  # eq. (14) with ρ = μ jumps at C, D, B
+    assert claims.loc["eq15-as-printed-draws-fig-4d", "holds"] == "yes"
     assert set(claims["holds"]) <= {"yes", "no", "not measured"}
     on_disk = pd.read_csv(small_run.folder / "claims.csv")
     assert list(on_disk["claim_id"]) == list(claims.index)

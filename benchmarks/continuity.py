@@ -1,0 +1,142 @@
+"""Jumps (C⁰ breaks) and kinks (C¹ breaks) along a path, each confirmed by sampling a window around it more finely.
+
+A candidate is found on the case's own sampling (:func:`benchmarks.metrics.discontinuities`,
+:func:`benchmarks.metrics.kinks`). Sampling alone cannot tell a jump from a
+steep but smooth change, or a kink from a tight curve, so each candidate is
+resampled: the path is refined :data:`REFINEMENT` times within
+:data:`WINDOW` intervals on each side, Γ is computed there and the
+distributor run again. A true jump keeps its size (the largest fine step is
+still the coarse one); a smooth change shrinks with the spacing. Likewise a
+kink keeps its change of slope, and a curve's shrinks. A candidate is
+confirmed when its fine measure is at least :data:`KEEPS` of its coarse one.
+"""
+
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass
+
+import numpy as np
+
+import distributors
+from benchmarks import metrics
+from benchmarks.prepare import PreparedCase
+from distributors.problem import Array
+
+REFINEMENT = 8
+"""Fine points per coarse interval in a window."""
+
+WINDOW = 3
+"""Coarse intervals on each side of a candidate that are resampled."""
+
+KEEPS = 0.5
+"""A candidate is confirmed when its fine measure is at least this share of its coarse one (a smooth feature gives
+about 1/REFINEMENT)."""
+
+MERGE = 2
+"""Candidates closer than this many points are one feature (a kink seen at both ends of a bridged point)."""
+
+
+@dataclass(frozen=True)
+class Feature:
+    """A candidate break of a path: 'jump' or 'kink', where (s), its coarse and fine measures, and the verdict."""
+
+    kind: str
+    s: float
+    coarse: float
+    fine: float
+    confirmed: bool
+
+
+def _clusters(indices: np.ndarray) -> list[list[int]]:
+    groups: list[list[int]] = []
+    for index in sorted(int(i) for i in indices):
+        if groups and index - groups[-1][-1] <= MERGE:
+            groups[-1].append(index)
+        else:
+            groups.append([index])
+    return groups
+
+
+def _fine_path(prepared: PreparedCase, start: int, stop: int) -> tuple[Array, Array]:
+    """Points and s of the path refined between coarse points ``start`` and ``stop`` (linear between neighbours)."""
+    case = prepared.case
+    coarse = np.arange(start, stop + 1, dtype=float)
+    fine = np.linspace(start, stop, (stop - start) * REFINEMENT + 1)
+    points = np.column_stack([np.interp(fine, coarse, case.points[start : stop + 1, axis]) for axis in range(case.points.shape[1])])
+    return points, np.interp(fine, coarse, case.parameter[start : stop + 1])
+
+
+def _fine_torques(prepared: PreparedCase, distributor: distributors.Distributor, load: Array, start: int, stop: int):
+    case = prepared.case
+    points, parameter = _fine_path(prepared, start, stop)
+    options = {}
+    elbow = prepared.kinematics.elbow
+    if elbow.size and "elbows" in inspect.signature(case.mechanism.gamma).parameters:
+        options["elbows"] = tuple(int(sign) for sign in elbow[start])  # the branch the coarse path is on here
+    kinematics = case.mechanism.gamma(points, ordered=case.follow_branch, **options)
+    result = distributor.distribute(kinematics.gamma, load, case.lower, case.upper)
+    return np.where(result.ok[:, None], result.torques, np.nan), parameter
+
+
+def _measure(kind: str, torques: Array, parameter: Array) -> float:
+    """The largest step (jump) or change of slope (kink) of a stretch of path; 0 where there is nothing to measure."""
+    if kind == "jump":
+        steps = metrics.path_steps(torques)
+        return float(steps.size.max()) if steps.size.size else 0.0
+    where, change = metrics.slope_changes(torques, parameter)
+    steps = metrics.path_steps(torques)
+    near_jump = set()
+    for jump in metrics.discontinuities(torques).tolist():  # a jump's two ends are the jump's, not kinks
+        near_jump.add(jump)
+        near_jump.update(steps.end[steps.start == jump].tolist())
+    kept = np.array([index not in near_jump for index in where.tolist()], dtype=bool)
+    return float(change[kept].max()) if kept.any() else 0.0
+
+
+def features(prepared: PreparedCase, name: str, load_index: int, torques: Array) -> list[Feature]:
+    """The candidate jumps and kinks of ``name``'s torques on a path case, each with its verdict after refinement.
+
+    A distributor whose answer depends on the points before it
+    (``needs_ordered_batch``) cannot be restarted inside a window: its
+    candidates are reported unrefined, as confirmed.
+    """
+    case = prepared.case
+    if case.layout != "path" or case.parameter is None:
+        return []
+    parameter = case.parameter
+    jumps = metrics.discontinuities(torques)
+    coarse_steps = metrics.path_steps(torques)
+    step_of = dict(zip(coarse_steps.start.tolist(), coarse_steps.size.tolist()))
+    kink_at, changes = metrics.slope_changes(torques, parameter)
+    change_of = dict(zip(kink_at.tolist(), changes.tolist()))
+    candidates = [("jump", group, max(step_of[i] for i in group)) for group in _clusters(jumps)]
+    candidates += [("kink", group, max(change_of[i] for i in group)) for group in _clusters(metrics.kinks(torques, parameter))]
+    if not candidates:
+        return []
+    try:
+        distributor = distributors.get(name)
+        ordered = distributor.capabilities.needs_ordered_batch
+    except Exception:  # noqa: BLE001 - a distributor that cannot be built again: its candidates stay unrefined
+        distributor, ordered = None, True
+    found = []
+    for kind, group, coarse in candidates:
+        where = float(np.mean(parameter[group]))
+        if ordered or distributor is None:
+            found.append(Feature(kind, where, coarse, np.nan, True))
+            continue
+        start, stop = max(group[0] - WINDOW, 0), min(group[-1] + WINDOW + 1, case.count - 1)
+        fine_torques, fine_parameter = _fine_torques(prepared, distributor, case.loads[load_index], start, stop)
+        fine = _measure(kind, fine_torques, fine_parameter)
+        found.append(Feature(kind, where, coarse, fine, bool(fine >= KEEPS * coarse)))
+    return sorted(found, key=lambda feature: feature.s)
+
+
+def continuity_columns(found: list[Feature]) -> dict[str, object]:
+    """The summary columns: confirmed jumps and kinks, counted and placed (s to 3 decimals, ';'-separated)."""
+    columns: dict[str, object] = {}
+    for kind in ("jump", "kink"):
+        confirmed = [feature for feature in found if feature.kind == kind and feature.confirmed]
+        columns[f"{kind}s"] = len(confirmed)
+        columns[f"{kind}s_at"] = "; ".join(f"{feature.s:.3f}" for feature in confirmed)
+    return columns

@@ -1,0 +1,85 @@
+"""Jumps and kinks along a path, told from steep smooth changes and tight curves by refinement."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import distributors
+from benchmarks import continuity, metrics
+from benchmarks.cases import get_case
+from benchmarks.prepare import prepare_case
+
+
+def sampled(function, count):
+    s = np.linspace(0.0, 1.0, count)
+    return function(s)[:, None] * np.ones((1, 2)), s
+
+
+SHAPES = {
+    # name: (function of s, kind of candidate, a true break?)
+    "step": (lambda s: np.where(s < 0.5003, 0.0, 1.0), "jump", True),
+    "steep tanh": (lambda s: np.tanh((s - 0.5003) / 4e-4), "jump", False),  # width below the coarse spacing 1e-3
+    "corner": (lambda s: np.abs(s - 0.5003), "kink", True),
+    "tight hyperbola": (lambda s: np.sqrt((s - 0.5003) ** 2 + (4e-4) ** 2), "kink", False),
+}
+
+
+@pytest.mark.parametrize("shape", list(SHAPES))
+def test_refinement_keeps_breaks_and_shrinks_smooth_changes(shape):
+    function, kind, is_break = SHAPES[shape]
+    coarse_torques, coarse_s = sampled(function, 1001)
+    found = metrics.discontinuities(coarse_torques) if kind == "jump" else metrics.kinks(coarse_torques, coarse_s)
+    assert found.size >= 1, "the coarse sampling must see a candidate"
+    window = slice(int(found[0]) - 3, int(found[0]) + 4)
+    coarse = continuity._measure(kind, coarse_torques[window], coarse_s[window])
+    fine_s = np.linspace(coarse_s[window][0], coarse_s[window][-1], 6 * continuity.REFINEMENT + 1)
+    fine_torques = function(fine_s)[:, None] * np.ones((1, 2))
+    fine = continuity._measure(kind, fine_torques, fine_s)
+    assert (fine >= continuity.KEEPS * coarse) == is_break, (shape, fine / coarse)
+
+
+def refined(case_name: str, name: str):
+    prepared = prepare_case(get_case(case_name))
+    case = prepared.case
+    result = distributors.get(name).distribute(prepared.kinematics.gamma, case.loads[0], case.lower, case.upper)
+    torques = np.where(result.ok[:, None], result.torques, np.nan)
+    found = continuity.features(prepared, name, 0, torques)
+    crossing = dict(zip([c.case for c in prepared.crossings], prepared.crossing_s))
+    return found, crossing
+
+
+def places(found, kind):
+    return [feature.s for feature in found if feature.kind == kind and feature.confirmed]
+
+
+def test_mu_on_path_1_is_continuous_with_a_kink_at_a():
+    found, crossing = refined("paper-horizontal", "mu")
+    assert places(found, "jump") == []
+    assert places(found, "kink") == [pytest.approx(crossing["A"], abs=2e-3)]
+
+
+def test_mu_on_path_2_jumps_at_the_static_singularities_and_eq15_as_printed_kinks_there():
+    found, crossing = refined("paper-vertical", "mu")
+    expected = sorted(crossing[letter] for letter in ("C", "D", "B"))
+    assert places(found, "jump") == [pytest.approx(s, abs=2e-3) for s in expected]
+    printed, _ = refined("paper-vertical", "eq15-as-printed")
+    assert places(printed, "jump") == []
+    assert places(printed, "kink") == [pytest.approx(s, abs=2e-3) for s in expected]
+
+
+def test_min_norm_is_smooth_on_both_paths():
+    for case in ("paper-horizontal", "paper-vertical"):
+        found, _ = refined(case, "min-norm")
+        assert not [feature for feature in found if feature.confirmed]
+
+
+def test_summary_columns_count_and_place_the_confirmed_breaks():
+    columns = continuity.continuity_columns(
+        [
+            continuity.Feature("jump", 0.25, 1.0, 1.0, True),
+            continuity.Feature("jump", 0.5, 1.0, 0.1, False),
+            continuity.Feature("kink", 0.75, 1.0, 0.9, True),
+        ]
+    )
+    assert columns == {"jumps": 1, "jumps_at": "0.250", "kinks": 1, "kinks_at": "0.750"}
