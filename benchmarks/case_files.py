@@ -28,7 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.cases import Case, as_limit, grid_points, line_path, load_ring, wrench_label
+import distributors
+from benchmarks.cases import Case, as_limit, case_names, grid_points, line_path, load_ring, wrench_label
 from benchmarks.mechanisms import CableRobot4, DualArm2R, Mechanism, PlanarPlatform3RRR
 from benchmarks.run_folders import SAFE_NAME
 
@@ -202,8 +203,14 @@ def _case(reader: _Reader, entry: Any, key: str) -> Case:
     loads, labels = _loads(reader, entry, key, task_dim)
     reader.within_bound(key, f"{len(points):,} points × {len(loads):,} loads", len(points) * len(loads))
     limits = {side: _limit(reader, entry.get(side), f"{key}.{side}", n_actuators, side) for side in ("lower", "upper")}
+    own = mechanism.default_limits()
+    if own is not None and "lower" not in entry and "upper" not in entry:  # e.g. a cable robot's tension bounds
+        limits = {"lower": np.asarray(own[0], dtype=float), "upper": np.asarray(own[1], dtype=float)}
     skip = reader.table(entry.get("skip", {}), f"{key}.skip")
     for distributor, reason in skip.items():
+        if distributor not in distributors.names():
+            expected = f"a registered distributor ({', '.join(distributors.names())})"
+            raise reader.fail(f"{key}.skip.{distributor}", expected, distributor)
         if not isinstance(reason, str):
             raise reader.fail(f"{key}.skip.{distributor}", "a reason (a string)", reason)
     try:
@@ -269,6 +276,9 @@ def _cases(reader: _Reader, data: dict[str, Any]) -> list[Case]:
     if unknown:
         raise reader.fail(unknown[0], "only [[case]] tables at the top level", unknown[0])
     cases = [_case(reader, entry, f"case[{index}]") for index, entry in enumerate(entries)]
+    for index, case in enumerate(cases):
+        if case.name in case_names():  # the paper's claims are measured on the built-in cases, by name
+            raise reader.fail(f"case[{index}].name", "a name that is not a built-in case's (see bench list)", case.name)
     names = [case.name for case in cases]
     repeated = sorted({name for name in names if names.count(name) > 1})
     if repeated:

@@ -399,7 +399,7 @@ def _register_builtins() -> None:
         ("paper-horizontal-limits", paper_horizontal_limits, "Fig. 3's path with |τ| ≤ 1: limits active and infeasible in places"),
         ("paper-vertical-limits", paper_vertical_limits, "Fig. 4's path with |τ| ≤ 1: limits active and infeasible in places"),
         ("paper-workspace", paper_workspace, "dual arm, 200 × 200 workspace grid, w = (1, 2)"),
-        ("paper-workspace-ring", paper_workspace_ring, "dual arm, 200 × 200 workspace grid, 8 unit loads around the circle"),
+        ("paper-workspace-ring", paper_workspace_ring, "dual arm, 100 × 100 workspace grid, 8 unit loads around the circle"),
         ("platform-3rrr-path", platform_path, "3-RRR platform (r = 6, d = 3) on a turning path"),
         ("cable-robot-path", cable_path, "4-cable robot on a diagonal, tension bounds"),
         ("cable-robot-grid", cable_grid, "4-cable robot over its frame, tension bounds, 9 loads"),

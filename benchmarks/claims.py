@@ -7,6 +7,7 @@ is not in the run (a case or distributor left out) is a row that says so.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +18,7 @@ import pandas as pd
 
 from benchmarks import metrics
 from run_format import RunPaths, read_table
+from run_format.files import read_json
 
 PATH_1 = "paper-horizontal"
 PATH_2 = "paper-vertical"
@@ -35,14 +37,45 @@ class MissingData(LookupError):
     """The run lacks a case or distributor that a claim needs."""
 
 
+@functools.cache
+def _builtin_problem(case: str) -> str | None:
+    """What the paper's claims on the built-in case ``case`` rest on: its mechanism, loads, limits and path ends."""
+    from benchmarks.cases import case_names, get_case
+
+    return _problem_of(get_case(case)) if case in case_names() else None
+
+
+def _problem_of(case: Any) -> str:
+    limits = [None if bound is None else np.asarray(bound).tolist() for bound in (case.lower, case.upper)]
+    ends = np.asarray(case.points)[[0, -1]].round(12).tolist()
+    return repr((type(case.mechanism).__name__, case.mechanism.describe(), np.asarray(case.loads).tolist(), limits, ends))
+
+
 @dataclass(frozen=True)
 class RunFiles:
     """Reads the per-point and analysis tables of a run folder."""
 
     folder: Path
 
+    def require_builtin(self, case: str) -> None:
+        """MissingData unless the run's ``case`` poses the built-in case's problem (mechanism, loads, limits, path).
+
+        The sampling may differ (a test runs the paper's paths at 201 points); another mechanism or load may not.
+        """
+        path = RunPaths(self.folder).case_metadata(case)
+        if not path.exists():
+            raise MissingData(f"needs case {case!r} in the run")
+        meta = read_json(path)
+        built_in = _builtin_problem(case)
+        limits = [meta.get("lower"), meta.get("upper")]
+        ends = np.asarray(meta.get("ends", [[np.nan], [np.nan]]), dtype=float).round(12).tolist()
+        here = repr((meta.get("mechanism_type"), meta.get("mechanism"), meta.get("loads"), limits, ends))
+        if built_in is None or here != built_in:
+            raise MissingData(f"case {case!r} of this run is not the built-in case: the paper's claims are not measured on it")
+
     def points(self, case: str, distributor: str, load: int = 0) -> pd.DataFrame:
         """The per-point rows of one distributor on one case and load (MissingData if not in the run)."""
+        self.require_builtin(case)
         path = RunPaths(self.folder).points(case, distributor)
         if not path.exists():
             raise MissingData(f"needs distributor {distributor!r} on case {case!r} in the run")
@@ -59,6 +92,7 @@ class RunFiles:
 
     def summary_row(self, case: str, distributor: str, load: int = 0) -> pd.Series:
         """The summary row of one case × distributor × load (MissingData if the run has none, or it did not run)."""
+        self.require_builtin(case)
         path = RunPaths(self.folder).summary
         frame = read_table(path, ("case", "distributor", "jumps_at", "kinks_at")) if path.exists() else pd.DataFrame()
         if frame.empty:
@@ -70,6 +104,7 @@ class RunFiles:
 
     def crossings(self, case: str) -> dict[str, float]:
         """The s of each singularity crossing of a path, by its Table I letter (MissingData if there are none)."""
+        self.require_builtin(case)
         path = RunPaths(self.folder).crossings
         frame = pd.read_csv(path, dtype={"crossing": str}) if path.exists() else pd.DataFrame()
         here = frame[frame["case"] == case] if not frame.empty else frame
@@ -79,6 +114,7 @@ class RunFiles:
 
     def analysis(self, case: str) -> pd.DataFrame:
         """The singularity analysis of one case (MissingData if not in the run)."""
+        self.require_builtin(case)
         path = RunPaths(self.folder).analysis(case)
         if not path.exists():
             raise MissingData(f"needs case {case!r} in the run")

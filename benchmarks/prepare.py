@@ -131,6 +131,8 @@ def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None)
         "name": case.name,
         "description": case.description,
         "mechanism": mechanism.describe(),
+        "mechanism_type": type(mechanism).__name__,
+        "ends": case.points[[0, -1]].tolist(),
         "layout": case.layout,
         "figure": case.figure,
         "points": case.count,

@@ -87,7 +87,19 @@ def distribute_case(prepared: PreparedCase, distributor: distributors.Distributo
         message = f"{type(error).__name__}: {error}"
         seconds = time.perf_counter() - start
         return LoadOutcome(failed_distribution(case.count, case.mechanism.n_actuators, message), seconds, message)
-    return LoadOutcome(result, time.perf_counter() - start)
+    seconds = time.perf_counter() - start
+    explain_invalid(prepared, result)
+    return LoadOutcome(result, seconds)
+
+
+def explain_invalid(prepared: PreparedCase, result: distributors.Distribution) -> None:
+    """Say why an INVALID point is invalid where the kinematics know: unreachable, or at a kinematic singularity."""
+    kinematics = prepared.kinematics
+    invalid = np.asarray(result.status) == distributors.Status.INVALID
+    unreachable = invalid & ~kinematics.reachable
+    singular = invalid & kinematics.reachable & kinematics.kinematic_singular
+    result.messages[unreachable] = "unreachable: a chain cannot reach this point"
+    result.messages[singular] = "kinematic singularity: a chain's Jacobian is singular here, so Γ is unbounded"
 
 
 def compute_outcomes(prepared: PreparedCase, name: str) -> list[LoadOutcome]:
@@ -257,6 +269,15 @@ def _validated_names(cases: Sequence[Case], distributor_names: Sequence[str] | N
     return names
 
 
+def _warn_if_unsolvable(prepared: PreparedCase) -> PreparedCase:
+    """``prepared``, after a line on stderr if no point of it can be solved (a path out of reach, cable anchors out of order)."""
+    kinematics = prepared.kinematics
+    if not kinematics.valid.any():
+        reason = "no point is reachable" if not kinematics.reachable.any() else "every point is at a kinematic singularity"
+        print(f"warning: case {prepared.case.name!r}: {reason}; every instance will be INVALID", file=sys.stderr)
+    return prepared
+
+
 def _changed_inputs(manifest: dict[str, Any], prepared_cases: list[PreparedCase], names: list[str], resume: bool) -> dict[str, Any]:
     """The run's ``inputs`` record; resuming, a line on stderr for each input that changed since the run began."""
     inputs = run_inputs({prepared.case.name: prepared.fingerprint for prepared in prepared_cases}, names)
@@ -331,7 +352,7 @@ def run(
     if log is not None:
         for case in cases:
             log(f"{case.name}: {case.count} points × {len(case.loads)} load(s) — {case.description}")
-    prepared_cases = [prepare_case(case) for case in cases]
+    prepared_cases = [_warn_if_unsolvable(prepare_case(case)) for case in cases]
     manifest["inputs"] = _changed_inputs(manifest, prepared_cases, names, resume)
     manifest["jobs"] = workers = worker_count(jobs, len(work.pairs))
     write_json(manifest, paths.manifest)

@@ -8,7 +8,8 @@ whose gradient is Γᵀτ(λ) − w with τ(λ) = clip(W⁻¹Γλ, lower, upper)
 steps on the free actuators, H = Γᵀ D W⁻¹ Γ (D the free set), with a
 backtracking line search on q, reach the exact active set in a few steps;
 τ(λ) is then the optimum (the KKT conditions hold by construction). All
-instances iterate together in numpy. Instances that do not converge (an
+instances iterate together, in a compiled kernel (``kernel="generic"``: the
+same iteration in numpy). Instances that do not converge (an
 infeasible box, a degenerate active set) are handed to quadprog, one by one,
 and every answer is checked like any solver's (equilibrium, limits, KKT).
 """

@@ -37,7 +37,7 @@ from distributors.pipeline import (
     validated_time_limit,
 )
 from distributors.problem import Array, ForceProblem
-from distributors.verification import qp_optimality_batch
+from distributors.verification import new_highs, qp_optimality_batch
 
 EXACT_PARTNERS = {"quadprog": "daqp", "daqp": "quadprog"}
 """The fallback backend of each exact dense active-set backend (``fallback='auto'``)."""
@@ -168,7 +168,8 @@ def backend_stage(
 
 
 class QuadraticProgram(Distributor):
-    """min ½τᵀWτ s.t. Γᵀτ = w (eq. 7), lower ≤ τ ≤ upper, through qpsolvers.
+    """min ½τᵀWτ s.t. Γᵀτ = w (eq. 7), lower ≤ τ ≤ upper: quadprog and daqp called directly, any other backend
+    through qpsolvers.
 
     Solved instance by instance. With no active limits the answer is the
     minimum-norm solution. Limits are honoured; an instance whose limits
@@ -230,6 +231,8 @@ class QuadraticProgram(Distributor):
         rcond: float | None = None,
     ) -> None:
         record = require_qpsolvers_backend(solver)
+        if record.name == "highs":  # HiGHS prints a banner on its first construction in a process: spend it silently
+            new_highs()
         if fallback == "auto":
             fallback = EXACT_PARTNERS.get(solver)
         self._fallback = None if fallback is None else require_qpsolvers_backend(fallback)

@@ -108,6 +108,13 @@ class Mechanism(abc.ABC):
         """Names of the primary sets' singularities, keyed by set label (e.g. '1,3': 'B')."""
         return {}
 
+    def default_limits(self) -> tuple[Array, Array] | None:
+        """Limits (lower, upper), shape (r,), that belong to the mechanism itself (a cable's tension bounds), or None.
+
+        A case that gives no limits of its own takes these.
+        """
+        return None
+
     @property
     def coordinate_names(self) -> tuple[str, ...]:
         """Names of the task coordinates, used as CSV column names."""

@@ -63,6 +63,10 @@ class CableRobot4(Mechanism):
     def chain_of_actuator(self) -> tuple[int, ...]:
         return tuple(range(self.n_actuators))
 
+    def default_limits(self) -> tuple[Array, Array]:
+        """Cables only pull: every tension in [min_tension, max_tension]."""
+        return np.full(self.n_actuators, self.min_tension), np.full(self.n_actuators, self.max_tension)
+
     def describe(self) -> str:
         return f"{self.name}: anchors {self.anchors.tolist()}, tensions in [{self.min_tension}, {self.max_tension}]"
 
