@@ -86,7 +86,7 @@ class RunFiles:
         """τ (N, r) of the first load, NaN where the status is not OK."""
         frame = self.points(case, distributor)
         columns = [column for column in frame.columns if column.startswith("tau_")]
-        torques = frame[columns].to_numpy(dtype=np.float64)
+        torques = frame[columns].to_numpy(dtype=np.float64, copy=True)
         torques[frame["status"].to_numpy() != "OK"] = np.nan
         return torques
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import base64
 import io
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import matplotlib
@@ -28,7 +28,20 @@ CLIP_FACTOR = 1.5
 """Curves that blow up at a singularity are clipped at 1.5 times the 98th percentile of their magnitude,
 so that a blow-up at a few points does not flatten the rest of the curve."""
 
-COLOURS = plt.get_cmap("tab10").colors
+OKABE_ITO = ("#000000", "#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "#D55E00", "#CC79A7")
+"""The Okabe–Ito palette: eight colours told apart with every common colour-vision deficiency."""
+
+LINE_STYLES = ("-", "--", ":", "-.")
+
+
+def series_style(index: int) -> dict[str, Any]:
+    """Colour and line style of series ``index`` of a figure: 8 colours × 4 styles, so 32 series never share both."""
+    return {"color": OKABE_ITO[index % len(OKABE_ITO)], "linestyle": LINE_STYLES[(index // len(OKABE_ITO)) % len(LINE_STYLES)]}
+
+
+def torque_label(actuator: int) -> str:
+    """τ₁, τ₂, …: the legend of a torque series (the actuator's own label is a joint angle, θ)."""
+    return "τ" + str(actuator + 1).translate(str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉"))
 
 
 def to_data_uri(figure: plt.Figure) -> str:
@@ -86,7 +99,7 @@ def path_on_workspace(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
                 points[:, 0],
                 points[:, 1],
                 "-o",
-                color=COLOURS[line_index % 10],
+                color=OKABE_ITO[line_index % len(OKABE_ITO)],
                 markersize=3.5,
                 linewidth=1.4,
                 alpha=0.35 + 0.65 * (index + 1) / max(len(meta["sketches"]), 1),
@@ -144,19 +157,23 @@ def basic_solutions_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame) 
     return to_data_uri(figure)
 
 
-def indices_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
-    """r_ij and μ_ij of every primary set along s (Figs. 3(d), 4(c))."""
+def indices_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame, thresholds: Sequence[float] = ()) -> str:
+    """r_ij and μ_ij of every primary set along s (Figs. 3(d), 4(c)), with the claims' thresholds on r drawn."""
     figure, (left, right) = plt.subplots(1, 2, figsize=(10, 3.4), sharex=True)
     s = analysis["s"].to_numpy()
     mu_values = analysis[[f"mu_{label}" for label in meta["primary_sets"]]].to_numpy()
     limit = _clip_limit(mu_values)
     for index, label in enumerate(meta["primary_sets"]):
-        colour = COLOURS[index % 10]
-        left.plot(s, analysis[f"rcond_{label}"], color=colour, linewidth=1.2, label=label)
-        right.plot(s, np.clip(analysis[f"mu_{label}"], 0, limit), color=colour, linewidth=1.2, label=label)
+        style = series_style(index + 1)  # black is the switching curve's
+        left.plot(s, analysis[f"rcond_{label}"], linewidth=1.2, label=label, **style)
+        right.plot(s, np.clip(analysis[f"mu_{label}"], 0, limit), linewidth=1.2, label=label, **style)
     left.plot(
         s, analysis[[f"rcond_{label}" for label in meta["primary_sets"]]].max(axis=1), "k--", linewidth=1, label="best (switching)"
     )
+    for threshold in thresholds:
+        left.axhline(threshold, color="0.45", linewidth=0.9, linestyle=(0, (1, 3)), label=f"claim: best r ≥ {threshold:g}")
+    left.set_ylabel("r_S")
+    right.set_ylabel("μ_S")
     mu_title = "μ_S = |det Γ_S| (eq. 10)" + (f", clipped at {limit:.3g}" if _clipped(mu_values, limit) else "")
     for axis, title in ((left, "r_S = 1/cond Γ_S (eq. 10)"), (right, mu_title)):
         _mark_crossings(axis, meta)
@@ -182,7 +199,8 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
         torques = _torques(frame)
         limit = _clip_limit(torques)
         for actuator in range(torques.shape[1]):
-            axis.plot(frame["s"], np.clip(torques[:, actuator], -limit, limit), linewidth=1.1, label=meta["actuators"][actuator])
+            clipped = np.clip(torques[:, actuator], -limit, limit)
+            axis.plot(frame["s"], clipped, linewidth=1.1, label=torque_label(actuator), **series_style(actuator))
         if meta.get("lower") is not None or meta.get("upper") is not None:
             for bound in (meta.get("lower") or []) + (meta.get("upper") or []):
                 if bound is not None and abs(bound) < 1e300:
@@ -196,6 +214,8 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
         axis.set_visible(False)
     for axis in axes[-1]:
         axis.set_xlabel("s")
+    for axis in axes[:, 0]:
+        axis.set_ylabel("τᵢ")
     figure.suptitle(f"{meta['name']}: torques", fontsize=10)
     figure.tight_layout()
     return to_data_uri(figure)
@@ -203,12 +223,18 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
 
 def _torques(frame: pd.DataFrame) -> np.ndarray:
     columns = [column for column in frame.columns if column.startswith("tau_")]
-    torques = frame[columns].to_numpy(dtype=np.float64)
+    torques = frame[columns].to_numpy(dtype=np.float64, copy=True)
     torques[frame["status"].to_numpy() != "OK"] = np.nan
     return torques
 
 
-def workspace_heatmaps(meta: Mapping[str, Any], analysis: pd.DataFrame, peaks: Mapping[str, np.ndarray], title: str) -> str:
+def workspace_heatmaps(
+    meta: Mapping[str, Any],
+    analysis: pd.DataFrame,
+    peaks: Mapping[str, np.ndarray],
+    title: str,
+    paths: Sequence[tuple[str, Sequence[Sequence[float]]]] = (),
+) -> str:
     """Peak |τ| over the grid for each distributor, with every primary set's singular curves drawn on top.
 
     The curves are the zero sets of the cleared det Γ_S (Table I's conditions
@@ -231,15 +257,28 @@ def workspace_heatmaps(meta: Mapping[str, Any], analysis: pd.DataFrame, peaks: M
         mesh = axis.pcolormesh(x_axis, y_axis, np.where(grid > 0, grid, np.nan), norm=norm, cmap="viridis", shading="auto")
         if index == 0:
             curves = _singular_curves(axis, meta, analysis, x_axis, y_axis, labels=True)
-        else:  # the same curves, traced once
+        else:  # the same curves, traced once, labelled on every panel
             for segments, colour in curves:
                 axis.add_collection(LineCollection(segments, colors=[colour], linewidths=0.8))
+            _label_curves(axis, meta, curves)
+        for path_index, (path_name, ends) in enumerate(paths):  # the run's straight paths on this mechanism
+            (x0, y0), (x1, y1) = (point[:2] for point in ends)
+            style = LINE_STYLES[path_index % len(LINE_STYLES)]
+            axis.plot([x0, x1], [y0, y1], color="white", linewidth=1.6, linestyle=style)
+            axis.annotate(literal(path_name), (x1, y1), color="white", fontsize=6)
         axis.set_title(name, fontsize=9)
         axis.set_aspect("equal")
+        axis.set_xlabel(meta["coordinates"][0], fontsize=8)
+        axis.set_ylabel(meta["coordinates"][1], fontsize=8)
     for axis in axes.flat[len(names) :]:
         axis.set_visible(False)
+    saturated = bool(stacked.size) and (stacked.min() < norm.vmin or stacked.max() > norm.vmax)
     if mesh is not None:
-        figure.colorbar(mesh, ax=axes.ravel().tolist(), shrink=0.8, label="peak |τ| (log scale)")
+        figure.colorbar(
+            mesh, ax=axes.ravel().tolist(), shrink=0.8, label="peak |τ| (log scale)", extend="both" if saturated else "neither"
+        )
+    if saturated:
+        title += f" (colours saturate outside {norm.vmin:.3g} … {norm.vmax:.3g}, the 1st–99th percentiles)"
     figure.suptitle(title, fontsize=10)
     return to_data_uri(figure)
 
@@ -254,7 +293,7 @@ def _singular_curves(
         values = analysis[f"cleared_det_{label}"].to_numpy().reshape(shape)
         if not np.isfinite(values).any() or np.nanmin(values) > 0 or np.nanmax(values) < 0:
             continue
-        colour = COLOURS[index % 10]
+        colour = OKABE_ITO[index % len(OKABE_ITO)]
         contour = axis.contour(x_axis, y_axis, values, levels=[0.0], colors=[colour], linewidths=0.8)
         traced.append((list(contour.allsegs[0]), colour))
         if labels:
@@ -263,18 +302,23 @@ def _singular_curves(
     return traced
 
 
+def _label_curves(axis: plt.Axes, meta: Mapping[str, Any], curves: list[tuple[list[np.ndarray], Any]]) -> None:
+    """The singularity's name beside the middle of each traced curve (what clabel does on the first panel)."""
+    colours = {OKABE_ITO[index % len(OKABE_ITO)]: label for index, label in enumerate(meta["primary_sets"])}
+    for segments, colour in curves:
+        longest = max(segments, key=len, default=None)
+        if longest is None or not len(longest):
+            continue
+        x, y = longest[len(longest) // 2]
+        label = colours.get(colour, "")
+        axis.annotate(meta["singularity_names"].get(label, label), (x, y), color=colour, fontsize=6)
+
+
 def singular_curves_legend(meta: Mapping[str, Any]) -> list[tuple[str, str, str]]:
     """(colour, set, name) of each set's curve, for the text under a heat map."""
     result = []
     for index, label in enumerate(meta["primary_sets"]):
-        red, green, blue = COLOURS[index % 10]
-        result.append(
-            (
-                f"#{int(255 * red):02x}{int(255 * green):02x}{int(255 * blue):02x}",
-                label,
-                meta["singularity_names"].get(label, label),
-            )
-        )
+        result.append((OKABE_ITO[index % len(OKABE_ITO)], label, meta["singularity_names"].get(label, label)))
     return result
 
 
@@ -304,10 +348,9 @@ def torque_versus_distance(frames: Mapping[str, pd.DataFrame], title: str, bins:
                 centres,
                 maxima,
                 marker=".",
-                color=COLOURS[index % 10],
-                linestyle="-" if index < 10 else "--",
                 linewidth=1.1,
                 label=name,
+                **series_style(index),
             )
             drawn = True
         if drawn:
@@ -330,7 +373,7 @@ def speed_bars(perf: pd.DataFrame) -> str:
     rows = rows[~rows["method"].str.contains("speedup")].reset_index(drop=True)
     figure, axis = plt.subplots(figsize=(9, 0.28 * max(len(rows), 4) + 1))
     groups = list(dict.fromkeys(rows["group"]))
-    colours = {group: COLOURS[index % 10] for index, group in enumerate(groups)}
+    colours = {group: OKABE_ITO[index % len(OKABE_ITO)] for index, group in enumerate(groups)}
     positions = np.arange(len(rows))[::-1]
     axis.barh(
         positions,
@@ -368,8 +411,8 @@ def study_axes(study: pd.DataFrame, axes: list[str], metrics: list[tuple[str, st
                 worst = group.groupby(group[axis_name].astype(str))[metric].max()
                 x = [positions[label] for label in worst.index]
                 order = np.argsort(x)
-                colour = COLOURS[index % 10]
-                axis.plot(np.array(x)[order], worst.to_numpy()[order], marker="o", color=colour, label=literal(name))
+                style = series_style(index)
+                axis.plot(np.array(x)[order], worst.to_numpy()[order], marker="o", label=literal(name), **style)
             ticks = [literal(label if len(label) < 28 else label[:25] + "…") for label in labels]
             axis.set_xticks(range(len(labels)), ticks, fontsize=7, rotation=15)
             axis.set_title(f"{title} against {literal(axis_name)}", fontsize=9)

@@ -81,7 +81,12 @@ FigureJob = tuple[Callable[..., str], tuple[Any, ...]]
 
 
 def _path_figures(
-    meta: dict[str, Any], analysis: pd.DataFrame, points: dict[str, FigurePoints], section: Section, drawn_names: list[str]
+    meta: dict[str, Any],
+    analysis: pd.DataFrame,
+    points: dict[str, FigurePoints],
+    section: Section,
+    drawn_names: list[str],
+    thresholds: tuple[float, ...] = (),
 ) -> list:
     frames = {name: data.first_load for name, data in points.items()}
     jobs: list[tuple[str, FigureJob]] = [
@@ -89,7 +94,8 @@ def _path_figures(
     ]
     if len(meta["primary_sets"]) <= 10:
         jobs.append(("Basic solutions u_S along the path", (figures.basic_solutions_along_path, (meta, analysis))))
-        jobs.append(("Indices r_S and μ_S of every primary set along the path", (figures.indices_along_path, (meta, analysis))))
+        indices = (figures.indices_along_path, (meta, analysis, thresholds))
+        jobs.append(("Indices r_S and μ_S of every primary set along the path", indices))
     else:
         section.notes.append(
             f"{len(meta['primary_sets'])} primary sets: their per-set curves are in analysis/{meta['name']}.csv.gz, not drawn."
@@ -108,7 +114,9 @@ def _path_figures(
     return jobs
 
 
-def _grid_figures(meta: dict[str, Any], analysis: pd.DataFrame, points: dict[str, FigurePoints], section: Section) -> list:
+def _grid_figures(
+    meta: dict[str, Any], analysis: pd.DataFrame, points: dict[str, FigurePoints], section: Section, paths: list | None = None
+) -> list:
     jobs: list[tuple[str, FigureJob]] = []
     first_load = {name: data.peaks[0] for name, data in points.items()}
     if first_load:
@@ -116,7 +124,7 @@ def _grid_figures(meta: dict[str, Any], analysis: pd.DataFrame, points: dict[str
         jobs.append(
             (
                 f"Peak |τ| over the grid, load {meta['load_labels'][0]}",
-                (figures.workspace_heatmaps, (meta, analysis, first_load, title)),
+                (figures.workspace_heatmaps, (meta, analysis, first_load, title, paths or ())),
             )
         )
     if len(meta["loads"]) > 1 and points:
@@ -128,7 +136,10 @@ def _grid_figures(meta: dict[str, Any], analysis: pd.DataFrame, points: dict[str
                 )
         title = f"{meta['name']}: worst peak |τ| over {len(meta['loads'])} loads"
         jobs.append(
-            (f"Worst peak |τ| over the {len(meta['loads'])} loads", (figures.workspace_heatmaps, (meta, analysis, worst, title)))
+            (
+                f"Worst peak |τ| over the {len(meta['loads'])} loads",
+                (figures.workspace_heatmaps, (meta, analysis, worst, title, paths or ())),
+            )
         )
     if points:
         frames = {name: data.first_load for name, data in points.items()}
@@ -252,6 +263,20 @@ def _marked_outside_limits(points: dict[str, FigurePoints], rows: pd.DataFrame) 
     return marked
 
 
+def _r_thresholds(claims: pd.DataFrame, case: str) -> tuple[float, ...]:
+    """The thresholds on r_ij that the run's claims hold this case's path to (criterion '≥ x'), to draw as lines."""
+    if claims.empty:
+        return ()
+    here = claims[(claims["case"] == case) & claims["measure"].str.contains("r_ij") & claims["criterion"].str.startswith("≥")]
+    values = []
+    for criterion in here["criterion"]:
+        try:
+            values.append(float(criterion.lstrip("≥ ").split()[0]))
+        except (ValueError, IndexError):
+            continue
+    return tuple(values)
+
+
 def _case_section(files: RunFiles, case: str, meta: dict[str, Any], rows: pd.DataFrame, points: dict, analysis: pd.DataFrame):
     """A case's section (its table, notes and crossings) and the figures it needs drawn."""
     section = Section(
@@ -280,12 +305,17 @@ def _case_section(files: RunFiles, case: str, meta: dict[str, Any], rows: pd.Dat
         data.first_load["static_distance"] = analysis["nearest_static"].to_numpy()
         data.first_load["kinematic_distance"] = analysis["nearest_kinematic"].to_numpy()
     if meta["layout"] != "path":
-        return section, _grid_figures(meta, analysis, _marked_outside_limits(points, rows), section)
+        paths = [
+            (name, other["ends"])
+            for name, other, _ in files.cases
+            if other["layout"] == "path" and other["mechanism"] == meta["mechanism"] and "ends" in other
+        ]
+        return section, _grid_figures(meta, analysis, _marked_outside_limits(points, rows), section, paths)
     crossings = files.crossings
     here = crossings[(crossings["case"] == case) & (crossings["load"] == 0)] if not crossings.empty else crossings
     if not here.empty:
         section.crossings = frame_table(here, ["distributor", "crossing", "set", "kind", "s", "band_peak", "away_peak"])
-    return section, _path_figures(meta, analysis, points, section, files.path_figure)
+    return section, _path_figures(meta, analysis, points, section, files.path_figure, _r_thresholds(files.claims, case))
 
 
 def _sections(files: RunFiles, jobs: int | None) -> list[Section]:
@@ -335,7 +365,8 @@ def _page(files: RunFiles, sections: list[Section]) -> str:
     return environment.get_template("report.html.j2").render(
         manifest=files.manifest,
         sections=sections,
-        claims=claims.to_dict("records") if not claims.empty else [],
+        # a run of user cases alone measures none of the paper's claims: no table of 'not measured' rows
+        claims=claims.to_dict("records") if not claims.empty and (claims["holds"] != "not measured").any() else [],
         format_value=format_value,
         failures=failure_table,
         instance_failures=instance_table,

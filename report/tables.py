@@ -54,6 +54,8 @@ class Table:
     headings: list[str]
     rows: list[list[Cell]]
     caption: str = ""
+    extra: list[bool] = field(default_factory=list)
+    """Per column: hidden until the reader asks for all columns (empty: every column shown)."""
 
 
 @dataclass
@@ -126,7 +128,9 @@ def case_table(rows: pd.DataFrame, schema: Schema = SUMMARY) -> Table:
             cells.append(Cell(format_value(value), _sort_key(value), is_best))
         table_rows.append(cells)
     headings = [schema[column].title if column in schema else column for column in shown]
-    return Table(headings, table_rows)
+    keyed = any(column.key for column in schema)  # a run written before columns were marked key shows them all
+    extra = [keyed and column in schema and not schema[column].key for column in shown]
+    return Table(headings, table_rows, extra=extra)
 
 
 def frame_table(frame: pd.DataFrame, columns: list[str], headings: list[str] | None = None) -> Table:

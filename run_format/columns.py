@@ -10,7 +10,7 @@ test checks that the README agrees).
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
 
 DType = Literal["text", "int", "float", "bool"]
@@ -43,6 +43,8 @@ class Column:
         (None: the column is not in those tables).
     better : {'lower', 'higher'} or None
         Which direction the report marks as best (None: no mark).
+    key : bool
+        Shown in the report's tables at first; the others are behind a toggle, so that a table fits the window.
     """
 
     name: str
@@ -51,6 +53,7 @@ class Column:
     heading: str = ""
     aggregation: Aggregation | None = None
     better: Better | None = None
+    key: bool = False
 
     @property
     def title(self) -> str:
@@ -246,6 +249,14 @@ SUMMARY = Schema(
     )
 )
 """Columns of ``summary.csv``: one row per case × distributor × load; torque statistics use the OK points only."""
+
+SUMMARY_KEY_COLUMNS = (
+    "OK", "FAILED", "peak_torque", "rms_torque", "max_relative_residual", "limit_violation_fraction", "within_limits_all",
+    "jumps", "kinks", "gap_peak_worst", "gap_norm_worst", "us_per_instance",
+)  # fmt: skip
+"""The summary columns the report shows at first (the rest are behind its 'all columns' toggle)."""
+
+SUMMARY = Schema(tuple(replace(column, key=column.name in SUMMARY_KEY_COLUMNS) for column in SUMMARY))
 
 POINTS = Schema(
     (

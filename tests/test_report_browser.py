@@ -101,7 +101,7 @@ def test_best_peak_is_the_smallest_among_balancing_rows(page, small_run):
 def test_user_strings_are_escaped(page):
     assert page.evaluate("window.__pwned === undefined")
     assert HOSTILE_DESCRIPTION in page.locator("body").inner_text()
-    failures = page.locator("#failures ~ table.failures").first.inner_text()
+    failures = page.locator("#failures ~ div table.failures").first.inner_text()
     assert "deliberate failure <b>not bold</b>" in failures
     assert page.locator("table.failures b").count() == 0
 
@@ -120,3 +120,24 @@ def test_solver_reliability_table(page, small_run):
     assert {"qp", "min-max", "smooth-qp"} <= names and "mu" not in names
     headings = table.locator("thead th").all_inner_texts()
     assert "correct when it said solved" in headings and "success rate" in headings
+
+
+def test_at_1400_px_nothing_overflows_and_every_image_says_what_it_shows(page):
+    widths = page.evaluate("[document.documentElement.scrollWidth, window.innerWidth]")
+    assert widths[0] <= widths[1], f"the page is {widths[0]} px wide in a {widths[1]} px window"
+    alts = page.evaluate("Array.from(document.querySelectorAll('img')).map(i => (i.getAttribute('alt') || '').trim())")
+    assert alts and all(alts)
+
+
+def test_the_summary_shows_its_key_columns_and_the_rest_on_request(page):
+    table = page.locator("table.summary").first
+    visible = "t => Array.from(t.querySelectorAll('thead th')).filter(h => h.offsetParent !== null).length"
+    shown = table.evaluate(visible)
+    every = table.locator("thead th").count()
+    assert 3 <= shown < every
+    page.locator("button.columns-toggle").first.click()
+    assert table.evaluate(visible) == every
+    widths = page.evaluate("[document.documentElement.scrollWidth, window.innerWidth]")
+    assert widths[0] <= widths[1]  # the wide table scrolls inside its box, not the page
+    page.locator("button.columns-toggle").first.click()
+    assert table.evaluate(visible) == shown

@@ -1,0 +1,61 @@
+"""Every series of a figure can be told apart: no two share both colour and line style, and torques are labelled τ."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from report import figures
+
+
+@pytest.fixture
+def drawn(monkeypatch):
+    """The matplotlib figures the report's functions draw, kept open instead of encoded."""
+    kept = []
+
+    def keep(figure):
+        kept.append(figure)
+        return "data:image/png;base64,"
+
+    monkeypatch.setattr(figures, "to_data_uri", keep)
+    yield kept
+    for figure in kept:
+        figures.plt.close(figure)
+
+
+def styles(axis):
+    return [(line.get_color(), line.get_linestyle()) for line in axis.get_lines() if not line.get_label().startswith("_")]
+
+
+def test_eighteen_distributors_against_distance_are_told_apart(drawn):
+    rng = np.random.default_rng(1)
+    frames = {
+        f"method-{index}": pd.DataFrame(
+            {
+                "static_distance": rng.uniform(1e-3, 1, 200),
+                "kinematic_distance": rng.uniform(1e-3, 1, 200),
+                "peak": rng.uniform(0.1, 10, 200),
+                "status": "OK",
+            }
+        )
+        for index in range(18)
+    }
+    figures.torque_versus_distance(frames, "test")
+    for axis in drawn[0].axes:
+        seen = styles(axis)
+        assert len(seen) == 18 and len(set(seen)) == 18
+
+
+def test_series_styles_are_distinct_up_to_32():
+    combos = [tuple(figures.series_style(index).values()) for index in range(32)]
+    assert len(set(combos)) == 32
+
+
+def test_torque_legends_say_tau(drawn):
+    meta = {"name": "p", "actuators": ["θ1", "θ2", "θ3"], "lower": None, "upper": None, "crossings": []}
+    frame = pd.DataFrame({"s": np.linspace(0, 1, 20), "tau_1": 1.0, "tau_2": 2.0, "tau_3": 3.0, "status": "OK"})
+    figures.torques_along_path(meta, {"mu": frame})
+    labels = [line.get_label() for line in drawn[0].axes[0].get_lines()]
+    assert labels[:3] == ["τ₁", "τ₂", "τ₃"]
+    assert drawn[0].axes[0].get_ylabel() == "τᵢ"
