@@ -19,7 +19,7 @@ from benchmarks.case_files import MAX_INSTANCES, CaseFileError, load_case_file
 from benchmarks.cases import Case, UnknownCaseError, case_names, describe_case, get_case
 from benchmarks.resume import check_resumable
 from benchmarks.run_folders import OutputError, UnsafeNameError, check_name
-from benchmarks.runner import read_manifest, run
+from benchmarks.runner import canonical_name, read_manifest, run
 from benchmarks.sweep import MAX_COMBINATIONS
 
 EXIT_OK, EXIT_NOTHING_RAN, EXIT_USAGE = 0, 1, 2
@@ -62,7 +62,16 @@ def _bound(value: int, option: str) -> int | None:
 def _check_distributors(names: Sequence[str] | None) -> list[str] | None:
     if names is None:
         return None
-    unknown = [name for name in names if name not in distributors.names()]
+    names = [canonical_name(name) for name in names]
+    unknown = [name for name in names if not distributors.known(name)]
+    for name in unknown:  # say what is wrong with a spec: an unknown option, a bad value
+        try:
+            distributors.get(name)
+        except distributors.UnknownDistributorError as error:
+            if "(" in name:
+                raise UsageError(str(error)) from None
+        except Exception as error:  # noqa: BLE001 - e.g. a ValueError from the method's own option checks
+            raise UsageError(f"distributor {name!r}: {error}") from None
     if unknown:
         raise UsageError(f"unknown distributor(s) {', '.join(map(repr, unknown))}; registered: {', '.join(distributors.names())}")
     repeated = sorted({name for name in names if list(names).count(name) > 1})

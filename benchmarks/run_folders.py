@@ -15,6 +15,9 @@ from pathlib import Path
 SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]*\Z")
 """Case, distributor and run names that may become file names (matched to the end: no trailing newline slips through)."""
 
+SAFE_DISTRIBUTOR = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]*(\([A-Za-z0-9._+=,\[\]-]*\))?\Z")
+"""A distributor name, or a spec with its options, e.g. ``qp(solver=piqp)``: also safe as a file name."""
+
 
 
 class OutputError(OSError):
@@ -27,7 +30,8 @@ class UnsafeNameError(ValueError):
 
 def check_name(name: str, what: str) -> str:
     """``name`` if it is safe as a file name, else an :class:`UnsafeNameError` (a ValueError) that names it."""
-    if not isinstance(name, str) or not SAFE_NAME.match(name) or name in (".", "..") or len(name) > 200:
+    pattern = SAFE_DISTRIBUTOR if what == "distributor" else SAFE_NAME
+    if not isinstance(name, str) or not pattern.match(name) or name in (".", "..") or len(name) > 200:
         raise UnsafeNameError(
             f"{what} name {name!r} cannot be used as a file name: use letters, digits and . _ + - (not starting with . _ + -)"
         )

@@ -251,9 +251,17 @@ def _tables(
     return rows, crossing
 
 
+def canonical_name(name: str) -> str:
+    """A distributor name as results write it: a registered name, or a spec with its options sorted (``qp(solver=piqp)``)."""
+    try:
+        return distributors.spec_name(*distributors.parse_spec(name))
+    except distributors.UnknownDistributorError:
+        return name  # reported as unknown by the caller
+
+
 def _validated_names(cases: Sequence[Case], distributor_names: Sequence[str] | None) -> list[str]:
-    names = list(distributors.names() if distributor_names is None else distributor_names)
-    unknown = [name for name in names if name not in distributors.names()]
+    names = [canonical_name(name) for name in (distributors.names() if distributor_names is None else distributor_names)]
+    unknown = [name for name in names if not distributors.known(name)]
     if unknown:
         raise distributors.UnknownDistributorError(
             f"unknown distributor(s) {unknown}; registered: {', '.join(distributors.names())}"

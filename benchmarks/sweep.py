@@ -42,7 +42,7 @@ from benchmarks.fingerprints import code_version, differences, digest, distribut
 from benchmarks.mechanisms import analyse_singularities
 from benchmarks.resume import close_run, open_run
 from benchmarks.run_folders import check_name
-from benchmarks.runner import has_limits, lower_bounds
+from benchmarks.runner import canonical_name, has_limits, lower_bounds
 from benchmarks.summary import LIMIT_RTOL
 from benchmarks.tables import DamagedPairError
 from distributors import Status
@@ -162,7 +162,8 @@ def _study(reader: _Reader, data: dict[str, Any], max_combinations: int | None) 
     names = table.get("distributors", ["mu", "mu2", "min-norm", "min-max"])
     if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
         raise reader.fail("study.distributors", "a non-empty list of distributor names", names)
-    unknown = [n for n in names if n not in distributors.names()]
+    names = [canonical_name(n) for n in names]
+    unknown = [n for n in names if not distributors.known(n)]
     if unknown:
         raise reader.fail("study.distributors", f"registered names ({', '.join(distributors.names())})", unknown)
     chunk = reader.integer(table.get("chunk", 2000), "study.chunk", 1)

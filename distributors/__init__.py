@@ -21,7 +21,19 @@ from distributors.errors import (
     UnknownDistributorError,
 )
 from distributors.problem import Array, ForceProblem
-from distributors.registry import capabilities, describe, get, names, register, registration, solves, unregister
+from distributors.registry import (
+    capabilities,
+    describe,
+    get,
+    known,
+    names,
+    parse_spec,
+    register,
+    registration,
+    solves,
+    spec_name,
+    unregister,
+)
 
 __all__ = [
     "Array",
@@ -39,9 +51,12 @@ __all__ = [
     "capabilities",
     "describe",
     "get",
+    "known",
     "names",
+    "parse_spec",
     "register",
     "registration",
     "solves",
+    "spec_name",
     "unregister",
 ]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -60,18 +61,117 @@ def register(
 def get(name: str, **options: Any) -> Distributor:
     """A new distributor registered as ``name``, with ``options`` overriding its defaults.
 
+    ``name`` may carry options itself, as a spec: ``'qp(solver=piqp)'``,
+    ``'mu(power=3)'`` (see :func:`parse_spec`).
+
     Raises
     ------
     UnknownDistributorError
-        ``name`` is not registered; the message lists the registered names.
+        ``name`` is not registered (the message lists the registered names),
+        or a spec that cannot be read or names an option the method does not take.
     SolverNotAvailableError
         The distributor needs a solver that is not installed.
     """
+    base, spec_options = parse_spec(name)
+    entry = _REGISTRY[base]
+    arguments = {**entry.defaults, **spec_options, **options}
     try:
-        entry = _REGISTRY[name]
-    except KeyError:
-        raise UnknownDistributorError(f"unknown distributor {name!r}; registered: {', '.join(names())}") from None
-    return entry.factory(**{**entry.defaults, **options})
+        return entry.factory(**arguments)
+    except TypeError as error:
+        if not spec_options and not options:
+            raise
+        raise UnknownDistributorError(f"distributor {name!r}: {error}") from None
+
+
+SPEC = re.compile(r"\s*([A-Za-z0-9][A-Za-z0-9._+-]*)\s*\((.*)\)\s*\Z", re.DOTALL)
+"""``base(key=value, ...)``: a registered name with options."""
+
+
+def _split_top_level(text: str) -> list[str]:
+    parts, depth, current = [], 0, []
+    for character in text:
+        depth += character in "[{(" and 1 or 0
+        depth -= character in "]})" and 1 or 0
+        if character == "," and depth == 0:
+            parts.append("".join(current))
+            current = []
+        else:
+            current.append(character)
+    if "".join(current).strip():
+        parts.append("".join(current))
+    return parts
+
+
+def _spec_value(text: str, name: str) -> Any:
+    """An option's value: a TOML literal (number, string, list, true/false), or a bare word as a string."""
+    import tomllib
+
+    text = text.strip()
+    try:
+        return tomllib.loads(f"value = {text}")["value"]
+    except tomllib.TOMLDecodeError:
+        if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_.+-]*", text):
+            return text
+        raise UnknownDistributorError(f"distributor {name!r}: cannot read the option value {text!r}") from None
+
+
+def parse_spec(name: str) -> tuple[str, dict[str, Any]]:
+    """(registered name, options) of ``name``: a registered name, or a spec such as ``'qp(solver=piqp, time_limit=5)'``.
+
+    Option values are TOML literals (``3``, ``0.5``, ``"piqp"``, ``[0, 2]``,
+    ``true``) or bare words (``piqp``).
+    """
+    if not isinstance(name, str):
+        raise UnknownDistributorError(f"a distributor name must be a string; got {name!r}")
+    if name in _REGISTRY:
+        return name, {}
+    match = SPEC.match(name)
+    if match is None or match.group(1) not in _REGISTRY:
+        raise UnknownDistributorError(f"unknown distributor {name!r}; registered: {', '.join(names())}")
+    options: dict[str, Any] = {}
+    for part in _split_top_level(match.group(2)):
+        key, equals, value = part.partition("=")
+        key = key.strip()
+        if not equals or not key.isidentifier():
+            raise UnknownDistributorError(f"distributor {name!r}: expected key=value options; got {part.strip()!r}")
+        options[key] = _spec_value(value, name)
+    return match.group(1), options
+
+
+def spec_name(base: str, options: dict[str, Any]) -> str:
+    """The canonical spec of ``base`` with ``options`` (keys sorted), as results name it: ``qp(solver=piqp)``."""
+    if not options:
+        return base
+
+    def written(value: Any) -> str:
+        if isinstance(value, str) and re.fullmatch(r"[A-Za-z_][A-Za-z0-9_.+-]*", value):
+            return value
+        if isinstance(value, bool):
+            return "true" if value else "false"
+        if isinstance(value, list | tuple):
+            return "[" + ",".join(written(item) for item in value) + "]"
+        return repr(value)
+
+    return f"{base}({','.join(f'{key}={written(options[key])}' for key in sorted(options))})"
+
+
+def known(name: str) -> bool:
+    """Whether ``name`` is a registered name, or a spec of one whose options the method takes.
+
+    A registered name is known even if it cannot be built here (a solver that is not installed): a run then records
+    its instances as FAILED, with the reason.
+    """
+    from distributors.errors import SolverNotAvailableError
+
+    try:
+        _, options = parse_spec(name)
+        if options:
+            get(name)
+    except SolverNotAvailableError:
+        return True
+    except Exception:  # noqa: BLE001 - an unreadable spec, or options the method refuses
+        return False
+    return True
 
 
 def unregister(name: str) -> None:
@@ -87,25 +187,24 @@ def names() -> list[str]:
 
 
 def describe(name: str) -> str:
-    """The one-line description of a registered name."""
-    if name not in _REGISTRY:
-        raise UnknownDistributorError(f"unknown distributor {name!r}; registered: {', '.join(names())}")
-    return _REGISTRY[name].description
+    """The one-line description of a registered name (and, for a spec, its options)."""
+    base, options = parse_spec(name)
+    description = _REGISTRY[base].description
+    return f"{description} [options: {', '.join(f'{k}={v!r}' for k, v in options.items())}]" if options else description
 
 
 def solves(name: str) -> str | None:
-    """The label of the problem ``name`` solves exactly, as registered (None if none was given)."""
-    if name not in _REGISTRY:
-        raise UnknownDistributorError(f"unknown distributor {name!r}; registered: {', '.join(names())}")
-    return _REGISTRY[name].solves
+    """The label of the problem ``name`` solves exactly, as registered (None if none was given, and for a spec:
+    its options may change the problem)."""
+    base, options = parse_spec(name)
+    return None if options else _REGISTRY[base].solves
 
 
 def registration(name: str) -> tuple[Factory, dict[str, Any]]:
-    """The factory and bound options of a registered name (what :func:`get` builds it from)."""
-    if name not in _REGISTRY:
-        raise UnknownDistributorError(f"unknown distributor {name!r}; registered: {', '.join(names())}")
-    entry = _REGISTRY[name]
-    return entry.factory, dict(entry.defaults)
+    """The factory and bound options of a registered name or spec (what :func:`get` builds it from)."""
+    base, options = parse_spec(name)
+    entry = _REGISTRY[base]
+    return entry.factory, {**entry.defaults, **options}
 
 
 def capabilities(name: str) -> Capabilities:
