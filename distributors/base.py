@@ -73,6 +73,13 @@ class Capabilities:
         Its per-instance ‖τ‖∞ ('peak') or ‖τ‖₂ ('norm2') is the least that any
         τ balancing the same w (within the same limits, for 'peak') can have:
         a benchmark reports every other method's gap to it.
+    solves_rank_deficient : bool
+        Where rank Γ = k < d but w lies in the range of Γᵀ (a frictionless
+        grasp under gravity alone, parallel cables), the method solves the
+        equivalent full-rank problem in k equations (:meth:`Distributor.distribute`
+        reduces it); only the instances that no τ balances stay ``SINGULAR``.
+        The paper's closed forms cannot: with no nonsingular primary set they
+        have nothing to average.
     """
 
     honours_limits: bool = False
@@ -87,6 +94,7 @@ class Capabilities:
     cost: Literal["batch", "per-instance", "slow"] = "batch"
     family: str = "other"
     lower_bound_of: Literal["peak", "norm2"] | None = None
+    solves_rank_deficient: bool = False
 
 
 @dataclass
@@ -175,6 +183,13 @@ def merge_outputs(parts: list[SolveOutput]) -> SolveOutput:
                 solver.put(np.arange(start, start + n), part.solver)
     torques = np.concatenate([part.torques for part in parts])
     return SolveOutput(torques, status, messages, per_instance, dict(parts[0].meta), solver)
+
+
+def _scattered(values: np.ndarray, index: npt.NDArray[np.intp], size: int) -> np.ndarray:
+    """Per-instance ``values`` of the instances at ``index``, in a batch of ``size`` (the fill value elsewhere)."""
+    full = np.full((size,) + values.shape[1:], _fill_value(values), dtype=values.dtype)
+    full[index] = values
+    return full
 
 
 def equilibrium_residuals(gamma: Array, wrench: Array, torques: Array) -> tuple[Array, Array]:
@@ -286,6 +301,7 @@ class Distributor(abc.ABC):
         except NUMERICAL_ERRORS:  # the generic path below decides, and keeps any error per instance
             compiled = None
         if compiled is not None:
+            self._fill_rank_deficient(problem, *compiled)
             return self._finish(problem, *compiled, per_instance={}, meta={})
         if fused and problem.lower is None and problem.upper is None:
             problem = replace(problem, valid=usable_numbers(problem.gamma, problem.wrench, None, None))
@@ -313,11 +329,7 @@ class Distributor(abc.ABC):
             status[index] = Status.OK if output.status is None else output.status
             if output.messages is not None:
                 messages[index] = output.messages
-            for key, values in output.per_instance.items():
-                values = np.asarray(values)
-                full = np.full((size,) + values.shape[1:], _fill_value(values), dtype=values.dtype)
-                full[index] = values
-                per_instance[key] = full
+            per_instance = {key: _scattered(np.asarray(values), index, size) for key, values in output.per_instance.items()}
             meta = output.meta
             if output.solver is not None and index.size == size:
                 report = output.solver
@@ -326,8 +338,34 @@ class Distributor(abc.ABC):
                 report.put(index, output.solver)
         torques[status != Status.OK] = np.nan
         residual, relative = equilibrium_residuals(problem.gamma, problem.wrench, torques)
+        self._fill_rank_deficient(problem, torques, status, residual, relative, messages)
         return self._finish(
             problem, torques, status, residual, relative, messages, per_instance=per_instance, meta=meta, solver=report
+        )
+
+    def _fill_rank_deficient(
+        self,
+        problem: ForceProblem,
+        torques: Array,
+        status: npt.NDArray[np.int8],
+        residual: Array,
+        relative: Array,
+        messages: npt.NDArray[np.object_],
+    ) -> None:
+        """Solve, in place, the SINGULAR instances whose w is in the range of Γᵀ (see ``solves_rank_deficient``)."""
+        if not self.capabilities.solves_rank_deficient:
+            return
+        singular = np.flatnonzero((status == Status.SINGULAR) & problem.valid)
+        if singular.size == 0:
+            return
+        from distributors.rank_deficient import solve_reduced  # it calls back into distribute
+
+        found, found_status, found_messages = solve_reduced(self, problem.subset(singular), self.rcond)
+        torques[singular] = np.where((found_status == Status.OK)[:, None], found, np.nan)
+        status[singular] = found_status
+        messages[singular] = found_messages
+        residual[singular], relative[singular] = equilibrium_residuals(
+            problem.gamma[singular], problem.wrench[singular], torques[singular]
         )
 
     def working_bytes(self, n_actuators: int, task_dim: int) -> int:

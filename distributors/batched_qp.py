@@ -152,7 +152,13 @@ class BatchedQuadraticProgram(Distributor):
     """
 
     capabilities = Capabilities(
-        honours_limits=True, closed_form=False, equilibrium_rtol=1e-9, limit_atol=1e-8, cost="batch", family="baseline"
+        honours_limits=True,
+        closed_form=False,
+        equilibrium_rtol=1e-9,
+        limit_atol=1e-8,
+        cost="batch",
+        family="baseline",
+        solves_rank_deficient=True,
     )
 
     def __init__(self, weights: Sequence[float] | None = None, *, kernel: str = "auto", rcond: float | None = None) -> None:

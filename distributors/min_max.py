@@ -112,6 +112,7 @@ class MinimumPeak(Distributor):
             cost="per-instance",
             family="baseline",
             lower_bound_of="peak",
+            solves_rank_deficient=True,
         )
 
     def stages(self, problem: ForceProblem) -> list[Stage]:

@@ -27,7 +27,7 @@ class MinimumNorm(Distributor):
         Rank threshold of Γ (see :class:`Distributor`).
     """
 
-    capabilities = Capabilities(family="baseline", lower_bound_of="norm2")
+    capabilities = Capabilities(family="baseline", lower_bound_of="norm2", solves_rank_deficient=True)
 
     def __init__(self, weights: Sequence[float] | None = None, *, kernel: str = "auto", rcond: float | None = None) -> None:
         super().__init__(rcond=rcond)

@@ -261,6 +261,7 @@ class QuadraticProgram(Distributor):
             family="baseline",
             # min ½‖τ‖² within the limits: no τ that balances w within them has a smaller 2-norm
             lower_bound_of="norm2" if self.weights is None or len(set(self.weights)) == 1 else None,
+            solves_rank_deficient=True,
         )
 
     def stages(self, n_actuators: int) -> list[Stage]:

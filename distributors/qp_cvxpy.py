@@ -47,7 +47,13 @@ class CvxpyQuadraticProgram(Distributor):
     """
 
     capabilities = Capabilities(
-        honours_limits=True, closed_form=False, equilibrium_rtol=1e-8, limit_atol=1e-8, cost="slow", family="baseline"
+        honours_limits=True,
+        closed_form=False,
+        equilibrium_rtol=1e-8,
+        limit_atol=1e-8,
+        cost="slow",
+        family="baseline",
+        solves_rank_deficient=True,
     )
 
     def __init__(
