@@ -229,6 +229,56 @@ def _mu_kind_of_discontinuity(files: RunFiles) -> tuple[float, bool, str]:
     return float(len(jumps)), not jumps and bool(kinks), note
 
 
+def _weight_shares(files: RunFiles, case: str) -> list[tuple[str, str, float, float]]:
+    """Per singularity crossing of ``case``: its letter, kind, the crossed set's least (static) or largest (kinematic)
+    share of the μ weights within ±0.02 of it, and the set's median share elsewhere on the path."""
+    analysis = files.analysis(case)
+    path = RunPaths(files.folder).crossings
+    crossings = pd.read_csv(path, dtype={"crossing": str, "set": str}) if path.exists() else pd.DataFrame()
+    if crossings.empty or case not in set(crossings["case"]):
+        raise MissingData(f"needs the singularity crossings of case {case!r}")
+    here = crossings[crossings["case"] == case].drop_duplicates("crossing")
+    columns = [column for column in analysis.columns if column.startswith("mu_")]
+    weights = analysis[columns].to_numpy(dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        shares = weights / np.nansum(weights, axis=1, keepdims=True)
+    s = analysis["s"].to_numpy(dtype=float)
+    found = []
+    for record in here.to_dict("records"):
+        column = columns.index(f"mu_{record['set']}")
+        band = np.abs(s - float(record["s"])) <= metrics.BAND_HALF_WIDTH
+        near = np.nanmin(shares[band, column]) if record["kind"] == "static" else np.nanmax(shares[band, column])
+        found.append((str(record["crossing"]), str(record["kind"]), float(near), float(np.nanmedian(shares[~band, column]))))
+    return found
+
+
+def _mu_avoids_static(files: RunFiles) -> tuple[float, bool, str]:
+    found = [entry for entry in _weight_shares(files, PATH_2) if entry[1] == "static"]
+    if not found:
+        raise MissingData(f"needs static crossings on case {PATH_2!r}")
+    worst = max(near for _, _, near, _ in found)
+    note = "; ".join(f"{letter}: {near:.2%} near it, {elsewhere:.1%} elsewhere" for letter, _, near, elsewhere in found)
+    return worst, worst <= 0.01, f"share of μ weight of the crossed set at its crossing: {note}"
+
+
+def _mu_favours_kinematic(files: RunFiles) -> tuple[float, bool, str]:
+    found = [entry for entry in _weight_shares(files, PATH_1) if entry[1] == "kinematic"]
+    if not found:
+        raise MissingData(f"needs kinematic crossings on case {PATH_1!r}")
+    ratio = min(near / elsewhere for _, _, near, elsewhere in found)
+    note = "; ".join(f"{letter}: {near:.1%} near it, {elsewhere:.1%} elsewhere" for letter, _, near, elsewhere in found)
+    analysis = files.analysis(PATH_1)
+    total = analysis[[column for column in analysis.columns if column.startswith("mu_")]].sum(axis=1, min_count=1).to_numpy()
+    s = analysis["s"].to_numpy(dtype=float)
+    crossing_s = files.crossings(PATH_1)
+    band = np.zeros(s.size, dtype=bool)
+    for letter, _, _, _ in found:
+        band |= np.abs(s - crossing_s[letter]) <= metrics.BAND_HALF_WIDTH
+    growth = float(np.nanmax(total[band]) / np.nanmedian(total[~band]))
+    note += f"; the total weight Σμ near A is {growth:.3g}× its median elsewhere"
+    return ratio, ratio > 1, f"share of μ weight of the singular chain's set: {note}"
+
+
 FIG_4D_CROSSINGS = ("C", "D", "B")
 """Where Fig. 4(d) shows its slope breaks: the static singularities path 2 crosses."""
 
@@ -347,6 +397,24 @@ CLAIMS: list[Claim] = [
         "crossings C, D, B where eq15-as-printed kinks (after refinement)",
         f"all 3, no jumps, and relative residual > {EQUILIBRIUM_BROKEN:g}",
         _printed_eq15_draws_fig_4d,
+    ),
+    Claim(
+        "mu-avoids-static-singularities",
+        "μ weighting avoids static singularities (B–D on path 2)",
+        "section IV",
+        PATH_2,
+        "largest share of the μ weight the crossed set keeps at its crossing",
+        "≤ 1 %",
+        _mu_avoids_static,
+    ),
+    Claim(
+        "mu-favours-kinematic-singularities",
+        "μ weighting favours kinematic singularities (A on path 1)",
+        "section IV",
+        PATH_1,
+        "share of the μ weight of the singular chain's set near A over its share elsewhere",
+        "> 1",
+        _mu_favours_kinematic,
     ),
     Claim(
         "mu2-smoother-path-2",

@@ -152,6 +152,8 @@ def test_claims_are_measured(small_run):
     assert claims.loc["mu-smooth-path-1", "holds"] == "no" and "(A)" in claims.loc["mu-smooth-path-1", "note"]
     assert claims.loc["mu-slope-discontinuous-path-2", "holds"] == "no"  # eq. (14) with ρ = μ jumps at C, D, B
     assert claims.loc["eq15-as-printed-draws-fig-4d", "holds"] == "yes"
+    assert claims.loc["mu-avoids-static-singularities", "holds"] == "yes"
+    assert claims.loc["mu-favours-kinematic-singularities", "holds"] == "yes"
     assert set(claims["holds"]) <= {"yes", "no", "not measured"}
     on_disk = pd.read_csv(small_run.folder / "claims.csv")
     assert list(on_disk["claim_id"]) == list(claims.index)
@@ -211,3 +213,24 @@ def test_limit_violations_recomputed_from_the_points(small_run):
         assert row["limit_violation_fraction"] == pytest.approx(count / ok.sum()), name
         assert bool(row["within_limits_all"]) == (count == 0), name
     assert not summary.loc[(case, "mu", 0)]["within_limits_all"] and summary.loc[(case, "qp", 0)]["within_limits_all"]
+
+
+def test_the_weight_share_at_static_crossings_from_the_determinants(small_run):
+    """The claim's number, recomputed from det Γ_S of Γ itself (not from the analysis file)."""
+    from itertools import combinations
+
+    from benchmarks.cases import paper_vertical
+    from benchmarks.prepare import prepare_case
+
+    prepared = prepare_case(paper_vertical(201))
+    gamma, s = prepared.kinematics.gamma, prepared.case.parameter
+    sets = list(combinations(range(4), 2))
+    weights = np.stack([np.abs(np.linalg.det(gamma[:, list(pair), :])) for pair in sets], axis=1)
+    shares = weights / weights.sum(axis=1, keepdims=True)
+    worst = 0.0
+    for crossing, where in zip(prepared.crossings, prepared.crossing_s):
+        column = sets.index(tuple(int(i) - 1 for i in crossing.set_label.split(",")))
+        band = np.abs(s - where) <= 0.02
+        worst = max(worst, float(np.nanmin(shares[band, column])))
+    claims = small_run.claims.set_index("claim_id")
+    assert claims.loc["mu-avoids-static-singularities", "value"] == pytest.approx(worst, rel=1e-6)
