@@ -160,7 +160,39 @@ def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None)
             for crossing, s in zip(prepared.crossings, prepared.crossing_s)
         ],
         "sketches": sketches,
+        "ellipsoids": force_ellipsoids(prepared),
         "skip": dict(case.skip if skipped is None else skipped),
+    }
+
+
+ELLIPSOID_POINTS = 11
+"""Points along a planar path at which the report draws each set's force ellipsoid (eq. 11)."""
+
+
+def force_ellipsoids(prepared: PreparedCase) -> dict[str, Any] | None:
+    """For a path with d = 2: at evenly spaced solvable points, each set's semi-axes σ₁ ≥ σ₂ and the angle of σ₁'s axis.
+
+    Eq. (11): the wrenches that need ‖u_S‖ = 1 fill the ellipse with semi-axes
+    the singular values of Γ_S along its right singular vectors. None for grids
+    and for d ≠ 2 (the report draws planar ellipses only).
+    """
+    case, analysis = prepared.case, prepared.analysis
+    if case.layout != "path" or case.mechanism.task_dim != 2:
+        return None
+    solvable = np.flatnonzero(prepared.kinematics.valid & np.isfinite(analysis.ellipsoid_lengths).all(axis=(1, 2)))
+    if solvable.size == 0:
+        return None
+    targets = np.linspace(0, case.count - 1, ELLIPSOID_POINTS)
+    chosen = sorted({int(solvable[np.argmin(np.abs(solvable - target))]) for target in targets})
+    lengths = analysis.ellipsoid_lengths[chosen]  # (k, C, 2)
+    first_axis = analysis.ellipsoid_directions[chosen][..., :, 0]  # (k, C, 2)
+    angles = np.degrees(np.arctan2(first_axis[..., 1], first_axis[..., 0]))
+    return {
+        "points": chosen,
+        "sets": {
+            set_tag(label): [[float(lengths[k, c, 0]), float(lengths[k, c, 1]), float(angles[k, c])] for k in range(len(chosen))]
+            for c, label in enumerate(analysis.set_labels)
+        },
     }
 
 

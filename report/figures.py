@@ -187,6 +187,49 @@ def indices_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame, threshol
     return to_data_uri(figure)
 
 
+def force_ellipsoids_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
+    """Each primary set's force ellipse of eq. (11) at points along the path, drawn in wrench space at each point.
+
+    The ellipse of set S holds the wrenches its actuators supply with ‖u_S‖ ≤ 1: it flattens at a static
+    singularity of S (σ₂ → 0) and grows at a kinematic one. One scale for every panel, so sizes compare.
+    """
+    from matplotlib.patches import Ellipse
+
+    data = meta["ellipsoids"]
+    labels = list(data["sets"])
+    x, y = meta["coordinates"][:2]
+    points = analysis[[x, y]].to_numpy()[data["points"]]
+    spacing = float(np.median(np.linalg.norm(np.diff(points, axis=0), axis=1))) if len(points) > 1 else 1.0
+    largest = np.array([axes[0] for label in labels for axes in data["sets"][label]])
+    typical = float(np.percentile(largest, 75)) if largest.size else 1.0
+    scale = 0.45 * spacing / max(typical, 1e-300)
+    columns = min(3, len(labels))
+    rows = int(np.ceil(len(labels) / columns))
+    figure, axes = plt.subplots(rows, columns, figsize=(3.4 * columns, 3.0 * rows), squeeze=False, sharex=True, sharey=True)
+    clipped = False
+    for index, label in enumerate(labels):
+        axis = axes.flat[index]
+        axis.plot(analysis[x], analysis[y], color="0.6", linewidth=0.8)
+        for (cx, cy), (major, minor, angle) in zip(points, data["sets"][label]):
+            width, height = 2 * scale * major, 2 * scale * minor
+            limit = 3 * spacing
+            clipped |= width > limit
+            ellipse = Ellipse((cx, cy), min(width, limit), min(height, limit), angle=angle, fill=False, linewidth=1.0)
+            ellipse.set_edgecolor(OKABE_ITO[(index + 1) % len(OKABE_ITO)])
+            axis.add_patch(ellipse)
+        name = meta["singularity_names"].get(label, "")
+        axis.set_title(f"set {label}" + (f" (singular at {name})" if name else ""), fontsize=9)
+        axis.set_aspect("equal")
+        axis.set_xlabel(x, fontsize=8)
+        axis.set_ylabel(y, fontsize=8)
+    for axis in axes.flat[len(labels) :]:
+        axis.set_visible(False)
+    note = ", clipped at 3× the spacing of the points" if clipped else ""
+    figure.suptitle(f"{meta['name']}: force ellipses of eq. (11), one scale for all{note}", fontsize=10)
+    figure.tight_layout()
+    return to_data_uri(figure)
+
+
 def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFrame]) -> str:
     """τ along s for each distributor, one panel each, singularity crossings marked A–F (Figs. 3(e)–(f), 4(d)–(f))."""
     names = list(frames)

@@ -96,6 +96,9 @@ def _path_figures(
         jobs.append(("Basic solutions u_S along the path", (figures.basic_solutions_along_path, (meta, analysis))))
         indices = (figures.indices_along_path, (meta, analysis, thresholds))
         jobs.append(("Indices r_S and μ_S of every primary set along the path", indices))
+        if meta.get("ellipsoids"):
+            ellipses = (figures.force_ellipsoids_along_path, (meta, analysis))
+            jobs.append(("Force ellipses of eq. (11) of every primary set along the path", ellipses))
     else:
         section.notes.append(
             f"{len(meta['primary_sets'])} primary sets: their per-set curves are in analysis/{meta['name']}.csv.gz, not drawn."

@@ -234,3 +234,21 @@ def test_the_weight_share_at_static_crossings_from_the_determinants(small_run):
         worst = max(worst, float(np.nanmin(shares[band, column])))
     claims = small_run.claims.set_index("claim_id")
     assert claims.loc["mu-avoids-static-singularities", "value"] == pytest.approx(worst, rel=1e-6)
+
+
+def test_the_force_ellipses_are_the_singular_values_of_each_set():
+    """The report's ellipses of eq. (11) against an SVD of Γ_S taken here, at the points chosen."""
+    from benchmarks.cases import paper_vertical
+    from benchmarks.prepare import force_ellipsoids, prepare_case
+
+    prepared = prepare_case(paper_vertical(201))
+    data = force_ellipsoids(prepared)
+    gamma = prepared.kinematics.gamma
+    for label, rows in data["sets"].items():
+        pair = [int(i) - 1 for i in label.split("-")]
+        for point, (major, minor, angle) in zip(data["points"], rows):
+            sigma = np.linalg.svd(gamma[point][pair, :], compute_uv=False)
+            assert (major, minor) == pytest.approx(tuple(sigma), rel=1e-10)
+            axis = np.array([np.cos(np.radians(angle)), np.sin(np.radians(angle))])
+            stretched = np.linalg.norm(gamma[point][pair, :] @ axis)  # along v₁, |Γ_S v₁| = σ₁
+            assert stretched == pytest.approx(sigma[0], rel=1e-8)
