@@ -53,9 +53,10 @@ def _problem_of(case: Any) -> str:
 
 @dataclass(frozen=True)
 class RunFiles:
-    """Reads the per-point and analysis tables of a run folder."""
+    """Reads the per-point and analysis tables of a run folder (``builtin_only``: only for the built-in problems)."""
 
     folder: Path
+    builtin_only: bool = True
 
     def require_builtin(self, case: str) -> None:
         """MissingData unless the run's ``case`` poses the built-in case's problem (mechanism, loads, limits, path).
@@ -65,6 +66,8 @@ class RunFiles:
         path = RunPaths(self.folder).case_metadata(case)
         if not path.exists():
             raise MissingData(f"needs case {case!r} in the run")
+        if not self.builtin_only:  # a variant of the built-in problem, measured on purpose (benchmarks.variants)
+            return
         meta = read_json(path)
         built_in = _builtin_problem(case)
         limits = [meta.get("lower"), meta.get("upper")]
@@ -458,12 +461,13 @@ CLAIMS: list[Claim] = [
 CLAIM_COLUMNS = ["claim_id", "claim", "source", "case", "measure", "value", "criterion", "holds", "note"]
 
 
-def evaluate_claims(folder: str | Path) -> pd.DataFrame:
+def evaluate_claims(folder: str | Path, *, builtin_only: bool = True) -> pd.DataFrame:
     """Measure every claim from the files of the run in ``folder``.
 
-    ``holds`` is 'yes', 'no' or 'not measured' (the note then says what is missing).
+    ``holds`` is 'yes', 'no' or 'not measured' (the note then says what is missing). With ``builtin_only`` (the
+    default) a claim is measured only on the built-in case it names; :mod:`benchmarks.variants` turns that off.
     """
-    files = RunFiles(Path(folder))
+    files = RunFiles(Path(folder), builtin_only)
     rows: list[dict[str, Any]] = []
     for claim in CLAIMS:
         row = {

@@ -116,6 +116,7 @@ def command_run(arguments: argparse.Namespace) -> int:
         targets=targets,
         log=log,
         jobs=arguments.jobs,
+        variants=not arguments.no_variants,
     )
     print(f"results: {summary.folder}")
     if not arguments.no_report:
@@ -335,6 +336,9 @@ def _add_run_parser(commands: Any) -> None:
         help="worker processes for the case × distributor pairs (default: one per available core; 1: this process only)",
     )
     _size_bound_option(run_parser, "a case")
+    run_parser.add_argument(
+        "--no-variants", action="store_true", help="do not measure the paper's claims again on 16 nearby variants"
+    )
     run_parser.add_argument("--no-report", action="store_true", help="do not render report.html")
     run_parser.add_argument("--quiet", action="store_true", help="no progress bar and no per-case lines")
     run_parser.set_defaults(handler=command_run)

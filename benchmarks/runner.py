@@ -286,6 +286,17 @@ def _warn_if_unsolvable(prepared: PreparedCase) -> PreparedCase:
     return prepared
 
 
+def _write_claims(paths: RunPaths, variants: bool, log: Callable[[str], None] | None) -> pd.DataFrame:
+    """``claims.csv``: the paper's claims measured on the run, and (``variants``) on 16 variants of it."""
+    claims = evaluate_claims(paths.folder)
+    if variants and (claims["holds"] != "not measured").any():
+        from benchmarks.variants import with_variants
+
+        claims = with_variants(paths, claims, log)
+    write_csv(claims, paths.claims)
+    return claims
+
+
 def _changed_inputs(manifest: dict[str, Any], prepared_cases: list[PreparedCase], names: list[str], resume: bool) -> dict[str, Any]:
     """The run's ``inputs`` record; resuming, a line on stderr for each input that changed since the run began."""
     inputs = run_inputs({prepared.case.name: prepared.fingerprint for prepared in prepared_cases}, names)
@@ -307,6 +318,7 @@ def run(
     targets: list[str] | None = None,
     log: Callable[[str], None] | None = None,
     jobs: int | None = 1,
+    variants: bool = False,
 ) -> RunSummary:
     """Run every distributor on every case and load, writing ``output_root/<run-id>/``.
 
@@ -318,15 +330,13 @@ def run(
     ----------
     cases : sequence of Case
     distributor_names : sequence of str, optional
-        Registered names (default: all of them).
+        Registered names or specs such as ``qp(solver=piqp)`` (default: every registered name).
     output_root : path
         Folder that receives the run folder.
     run_id : str, optional
-        Name of the run folder (default: UTC time and a random suffix). It
-        must not exist yet, unless ``resume``.
+        Name of the run folder (default: UTC time and a random suffix); new unless ``resume``.
     resume : bool
-        Complete the existing run ``run_id``: its manifest must list the same
-        cases and distributors.
+        Complete the existing run ``run_id`` (same cases and distributors).
     progress : bool, optional
         Show a progress bar (default: only when stderr is a terminal).
     command, targets : list of str, optional
@@ -339,6 +349,8 @@ def run(
         core; 1, the default: this process). Workers are forked, so what is
         registered at run time is there too; the tables come out as with one
         process. A worker that dies costs only its pair (see :mod:`benchmarks.pool`).
+    variants : bool
+        Measure the paper's claims again on 16 nearby variants too (:mod:`benchmarks.variants`).
 
     Returns
     -------
@@ -371,8 +383,7 @@ def run(
     write_csv(summary, paths.summary)
     write_json(schema.to_list(), paths.summary_columns)
     write_csv(pd.DataFrame(crossing, columns=CROSSING_COLUMNS), paths.crossings)
-    claims = evaluate_claims(paths.folder)
-    write_csv(claims, paths.claims)
+    claims = _write_claims(paths, variants, log)
     close_run(paths, manifest)
     return RunSummary(folder=paths.folder, summary=summary, claims=claims, manifest=manifest)
 

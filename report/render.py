@@ -203,7 +203,7 @@ def study_section(folder: Path, manifest: dict[str, Any]) -> dict[str, Any] | No
     }
 
 
-CLAIM_TEXT = ("claim_id", "claim", "source", "case", "measure", "criterion", "holds", "note")
+CLAIM_TEXT = ("claim_id", "claim", "source", "case", "measure", "criterion", "holds", "note", "holds_in_variants")
 """The text columns of ``claims.csv``."""
 
 

@@ -61,6 +61,11 @@ class RunPaths:
         return self.folder / "claims.csv"
 
     @property
+    def claim_variants(self) -> Path:
+        """``claim_variants.csv``: every claim's verdict on each nearby variant (:mod:`benchmarks.variants`)."""
+        return self.folder / "claim_variants.csv"
+
+    @property
     def perf(self) -> Path:
         """``perf.csv`` (``bench perf``)."""
         return self.folder / "perf.csv"

@@ -52,7 +52,7 @@ def test_a_bad_spec_is_a_usage_error_that_says_why(tmp_path, capfd, spec, says):
 
 def test_a_run_and_a_study_with_specs(tmp_path):
     assert main(["run", "paper-horizontal", "--distributors", "mu(power=2)", "mu2", "--output", str(tmp_path), "--run-id", "r",
-                 "--quiet", "--no-report", "--jobs", "1"]) == 0  # fmt: skip
+                 "--quiet", "--no-report", "--no-variants", "--jobs", "1"]) == 0  # fmt: skip
     summary = pd.read_csv(tmp_path / "r" / "summary.csv").set_index("distributor")
     assert summary.loc["mu(power=2)", "peak_torque"] == pytest.approx(summary.loc["mu2", "peak_torque"], rel=1e-12)
     assert (tmp_path / "r" / "points" / "paper-horizontal" / "mu(power=2).csv.gz").exists()

@@ -1,0 +1,105 @@
+"""How robust each verdict on the paper's claims is: the claims measured again on nearby geometries and other loads.
+
+The paper gives no dimensions for its example, so our geometry is one choice
+among many that show the same singularities. Each verdict is measured again
+on :func:`claim_variants`:
+
+- every link length of the dual arm made 3 % longer and 3 % shorter, one at a
+  time (8 geometries), with the paper's load w = (1, 2);
+- our geometry under each of the 8 unit loads of the ring (8 loads).
+
+The claims table then says in how many of these 16 variants each claim
+holds (``holds_in_variants``), and ``claim_variants.csv`` has every verdict.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from benchmarks import cases
+from benchmarks.mechanisms import DualArm2R
+from run_format import RunPaths, write_csv
+
+VARIANT_POINTS = 501
+"""Points per path in a variant (the claims rest on refinement, not on the sampling)."""
+
+PERTURBATION = 0.03
+"""Relative change of one link length in a geometry variant."""
+
+VARIANT_DISTRIBUTORS = ["mu", "mu2", "r", "min-norm", "mu-adjugate", "eq15-as-printed"]
+"""What the claims read."""
+
+
+def claim_variants() -> list[tuple[str, Callable[[], list[cases.Case]]]]:
+    """(label, builder of the two paper paths) for every variant."""
+    paper = DualArm2R.paper()
+    variants = []
+    for link in range(4):
+        for sign in (+1, -1):
+            lengths = list(paper.lengths)
+            lengths[link] *= 1 + sign * PERTURBATION
+            label = f"l{link + 1} {'+' if sign > 0 else '−'}{100 * PERTURBATION:g} %"
+            mechanism = DualArm2R(lengths=tuple(lengths), name=f"dual-arm-2R ({label})")
+            variants.append((label, _paths(mechanism=mechanism)))
+    loads, labels = cases.load_ring(8)
+    for load, label in zip(loads, labels):
+        variants.append((f"w = {label}", _paths(load=load)))
+    return variants
+
+
+def _paths(mechanism: DualArm2R | None = None, load: np.ndarray | None = None) -> Callable[[], list[cases.Case]]:
+    def build() -> list[cases.Case]:
+        built = []
+        for path in (cases.paper_horizontal(VARIANT_POINTS), cases.paper_vertical(VARIANT_POINTS)):
+            changes: dict = {}
+            if mechanism is not None:
+                changes["mechanism"] = mechanism
+            if load is not None:
+                changes.update(loads=np.asarray(load, dtype=float)[None, :], load_labels=(cases.wrench_label(load),))
+            built.append(dataclasses.replace(path, **changes))
+        return built
+
+    return build
+
+
+def measure_variants(log: Callable[[str], None] | None = None) -> pd.DataFrame:
+    """Every claim's verdict on every variant: columns ``claim_id``, ``variant``, ``holds``, ``value``."""
+    from benchmarks.claims import evaluate_claims
+    from benchmarks.runner import run
+
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="claim-variants-") as scratch:
+        for index, (label, build) in enumerate(claim_variants()):
+            if log is not None:
+                log(f"claim variants: {index + 1}/16, {label}")
+            done = run(build(), VARIANT_DISTRIBUTORS, output_root=Path(scratch), run_id=f"v{index:02d}", progress=False, jobs=1)
+            folder = done.folder
+            claims = evaluate_claims(folder, builtin_only=False)
+            for record in claims.to_dict("records"):
+                rows.append({"claim_id": record["claim_id"], "variant": label, "holds": record["holds"], "value": record["value"]})
+    return pd.DataFrame(rows, columns=["claim_id", "variant", "holds", "value"])
+
+
+def holds_in_variants(variants: pd.DataFrame) -> dict[str, str]:
+    """Per claim, 'k of n' variants where it holds (n counts the variants where it was measured)."""
+    summary = {}
+    for claim_id, group in variants.groupby("claim_id", sort=False):
+        measured = group[group["holds"] != "not measured"]
+        held = int((measured["holds"] == "yes").sum())
+        summary[str(claim_id)] = f"{held} of {len(measured)}" if len(measured) else "not measured"
+    return summary
+
+
+def with_variants(paths: RunPaths, claims: pd.DataFrame, log: Callable[[str], None] | None = None) -> pd.DataFrame:
+    """``claims`` with how many of the variants each holds in (``holds_in_variants``); every verdict is written to
+    ``claim_variants.csv``."""
+    verdicts = measure_variants(log)
+    write_csv(verdicts, paths.claim_variants)
+    counts = holds_in_variants(verdicts)
+    return claims.assign(holds_in_variants=[counts.get(claim_id, "not measured") for claim_id in claims["claim_id"]])
