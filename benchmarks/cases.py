@@ -182,6 +182,13 @@ def symmetric_limits(n_actuators: int, torque_max: float) -> tuple[Array, Array]
     return np.full(n_actuators, -float(torque_max)), np.full(n_actuators, float(torque_max))
 
 
+PAPER_SUBFIGURES = {
+    "Fig. 3": {"path": "a", "basic solutions": "b, c", "indices": "d", "r": "e", "mu": "f"},
+    "Fig. 4": {"path": "a", "basic solutions": "b", "indices": "c", "mu": "d", "mu2": "f"},
+}
+"""Which panel of the paper's Figs. 3 and 4 each figure of ours redraws (the text calls μ² on path 2 'Fig. 4(f)')."""
+
+
 def _paper_path(name: str, direction: str, *, count: int, limited: bool) -> Case:
     mechanism = DualArm2R.paper()
     if direction == "horizontal":

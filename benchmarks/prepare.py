@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from benchmarks.cases import Case
+from benchmarks.cases import PAPER_SUBFIGURES, Case
 from benchmarks.fingerprints import case_fingerprint
 from benchmarks.mechanisms import Kinematics, SingularityAnalysis, analyse_singularities, crossings
 from benchmarks.mechanisms.singularities import Crossing
@@ -161,6 +161,7 @@ def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None)
         ],
         "sketches": sketches,
         "ellipsoids": force_ellipsoids(prepared),
+        "subfigures": PAPER_SUBFIGURES.get(case.figure, {}),
         "skip": dict(case.skip if skipped is None else skipped),
     }
 

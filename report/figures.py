@@ -72,13 +72,32 @@ def _clipped(values: np.ndarray, limit: float) -> bool:
     return bool(np.any(np.abs(values[np.isfinite(values)]) > limit))
 
 
+CROSSING_LABEL_GAP = 0.04
+"""Crossings closer than this (in s) get their letters on alternate rows, so that no two overprint."""
+
+
+def crossing_label_rows(positions: Sequence[float], gap: float = CROSSING_LABEL_GAP) -> list[int]:
+    """The row (0, 1, …) of each crossing's letter: the lowest row whose last letter is at least ``gap`` away."""
+    rows: list[int] = []
+    last: dict[int, float] = {}
+    for position in positions:
+        row = 0
+        while row in last and abs(position - last[row]) < gap:
+            row += 1
+        last[row] = position
+        rows.append(row)
+    return rows
+
+
 def _mark_crossings(axis: plt.Axes, meta: Mapping[str, Any], *, labels: bool = True) -> None:
-    for crossing in meta.get("crossings", []):
+    crossings = sorted(meta.get("crossings", []), key=lambda crossing: crossing["s"])
+    rows = crossing_label_rows([crossing["s"] for crossing in crossings])
+    for crossing, row in zip(crossings, rows):
         axis.axvline(crossing["s"], color="0.5", linestyle=":", linewidth=0.9)
         if labels:
             axis.annotate(
                 crossing["case"],
-                (crossing["s"], 1.0),
+                (crossing["s"], 1.0 + 0.07 * row),
                 xycoords=("data", "axes fraction"),
                 ha="center",
                 va="bottom",
@@ -249,7 +268,9 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
                 if bound is not None and abs(bound) < 1e300:
                     axis.axhline(bound, color="k", linewidth=0.6, linestyle="--")
         _mark_crossings(axis, meta)
-        axis.set_title(name + (f" (clipped at ±{limit:.3g})" if _clipped(torques, limit) else ""), fontsize=9, pad=12)
+        letter = (meta.get("subfigures") or {}).get(name)
+        paper = f" — {meta.get('figure', '')}({letter})" if letter else ""
+        axis.set_title(name + paper + (f" (clipped at ±{limit:.3g})" if _clipped(torques, limit) else ""), fontsize=9, pad=12)
         axis.grid(alpha=0.3)
         if index == 0:
             axis.legend(fontsize=7)

@@ -89,13 +89,23 @@ def _path_figures(
     thresholds: tuple[float, ...] = (),
 ) -> list:
     frames = {name: data.first_load for name, data in points.items()}
+    letters, figure = meta.get("subfigures") or {}, meta.get("figure", "")
+
+    def paper(key: str) -> str:
+        return f" (the paper's {figure}({letters[key]}))" if key in letters else ""
+
     jobs: list[tuple[str, FigureJob]] = [
-        ("The path, and the mechanism drawn at five points along it", (figures.path_on_workspace, (meta, analysis)))
+        ("The path, and the mechanism drawn at five points along it" + paper("path"), (figures.path_on_workspace, (meta, analysis)))
     ]
     if len(meta["primary_sets"]) <= 10:
-        jobs.append(("Basic solutions u_S along the path", (figures.basic_solutions_along_path, (meta, analysis))))
+        jobs.append(
+            (
+                "Basic solutions u_S along the path" + paper("basic solutions"),
+                (figures.basic_solutions_along_path, (meta, analysis)),
+            )
+        )
         indices = (figures.indices_along_path, (meta, analysis, thresholds))
-        jobs.append(("Indices r_S and μ_S of every primary set along the path", indices))
+        jobs.append(("Indices r_S and μ_S of every primary set along the path" + paper("indices"), indices))
         if meta.get("ellipsoids"):
             ellipses = (figures.force_ellipsoids_along_path, (meta, analysis))
             jobs.append(("Force ellipses of eq. (11) of every primary set along the path", ellipses))

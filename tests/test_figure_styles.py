@@ -59,3 +59,12 @@ def test_torque_legends_say_tau(drawn):
     labels = [line.get_label() for line in drawn[0].axes[0].get_lines()]
     assert labels[:3] == ["τ₁", "τ₂", "τ₃"]
     assert drawn[0].axes[0].get_ylabel() == "τᵢ"
+
+
+def test_crossing_letters_close_together_go_on_alternate_rows():
+    rows = figures.crossing_label_rows([0.10, 0.11, 0.12, 0.30, 0.31])
+    assert rows == [0, 1, 2, 0, 1]
+    positions = [0.10, 0.11, 0.12, 0.30, 0.31]
+    for row in set(rows):  # within a row, letters are at least the gap apart: none overprint
+        placed = [p for p, r in zip(positions, rows) if r == row]
+        assert all(b - a >= figures.CROSSING_LABEL_GAP for a, b in zip(placed, placed[1:]))

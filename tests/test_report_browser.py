@@ -141,3 +141,9 @@ def test_the_summary_shows_its_key_columns_and_the_rest_on_request(page):
     assert widths[0] <= widths[1]  # the wide table scrolls inside its box, not the page
     page.locator("button.columns-toggle").first.click()
     assert table.evaluate(visible) == shown
+
+
+def test_figures_name_the_panels_of_the_paper_they_redraw(page):
+    captions = page.evaluate("Array.from(document.querySelectorAll('figcaption')).map(c => c.textContent)")
+    for expected in ("Fig. 3(a)", "Fig. 3(b, c)", "Fig. 3(d)", "Fig. 4(a)", "Fig. 4(b)", "Fig. 4(c)"):
+        assert any(expected in caption for caption in captions), expected
