@@ -4,8 +4,10 @@ A study file declares one base case (a ``[study]`` table in the case-file
 format of :mod:`benchmarks.case_files`), the distributors, and ``[study.axes]``:
 each axis is a key of the case table and a list of values, e.g.
 ``"parameters.lengths" = [[1.0, 1.4, 1.5, 1.25], [1.0, 1.4, 1.8, 1.25]]`` or
-``limit = [0, 1.2]`` (|τ| ≤ limit; 0 for none). Every combination of the axes
-is a case; every case × distributor × chunk of points is a task.
+``limit = [0, 1.2]`` (|τ| ≤ limit; 0 for none); an axis
+``options.<distributor>.<option>`` sweeps an option of one of the study's
+distributors instead (``"options.mu.power" = [1, 2, 3]``). Every combination of
+the axes is a case; every case × distributor × chunk of points is a task.
 
 A task is pure data in, arrays out: it rebuilds its case from the combined
 table (nothing from the file is executed), computes Γ for its points and
@@ -75,6 +77,8 @@ class Combination:
     label: str
     values: dict[str, Any]
     entry: dict[str, Any]
+    distributors: tuple[str, ...] = ()
+    """The distributors of this combination, with the options its ``options.<name>.<option>`` axes set."""
 
 
 @dataclass(frozen=True)
@@ -93,6 +97,12 @@ class Study:
         """The case of one combination (validated as a case file entry)."""
         return build_case(self.file, combination)
 
+    @property
+    def all_distributors(self) -> list[str]:
+        """Every distributor of any combination (with the options its axes give), in order."""
+        chosen = [name for combination in self.combinations for name in (combination.distributors or self.distributors)]
+        return list(dict.fromkeys(chosen or self.distributors))
+
 
 def build_case(file: str, combination: Combination, max_instances: int | None = None) -> Case:
     """The case of ``combination``, with errors that name the study file and the combination.
@@ -100,6 +110,17 @@ def build_case(file: str, combination: Combination, max_instances: int | None = 
     Sizes are bounded (``max_instances``) when the study is loaded; a task rebuilding its case does not check them again.
     """
     return _case(_Reader(Path(file), max_instances), combination.entry, f"study combination {combination.label}")
+
+
+def _with_options(reader: _Reader, name: str, options: dict[str, Any]) -> str:
+    """``name`` with ``options`` added to its spec (canonical), checked to build."""
+    if not options:
+        return name
+    base, given = distributors.parse_spec(name)
+    spec = distributors.spec_name(base, {**given, **options})
+    if not distributors.known(spec):
+        raise reader.fail("study.axes", f"options that {base!r} takes", options)
+    return spec
 
 
 class LimitValueError(ValueError):
@@ -185,14 +206,23 @@ def _study(reader: _Reader, data: dict[str, Any], max_combinations: int | None) 
         label = f"{name}-{index:04d}"
         entry["name"] = label
         entry["description"] = ", ".join(f"{key} = {json.dumps(value)}" for key, value in zip(keys, values)) or name
+        options: dict[str, dict[str, Any]] = {}
         for key, value in zip(keys, values):
+            if key.startswith("options."):  # an option of a distributor, not a key of the case
+                _, _, rest = key.partition(".")
+                target, _, option = rest.partition(".")
+                if target not in names or not option.isidentifier():
+                    raise reader.fail(f"study.axes.{key}", f"options.<distributor>.<option> for one of {names}", key)
+                options.setdefault(target, {})[option] = copy.deepcopy(value)
+                continue
             try:
                 _apply(entry, key, copy.deepcopy(value))
             except LimitValueError:
                 raise reader.fail(f"study.axes.{key}", "finite numbers ≥ 0 (|τ| ≤ limit; 0 for none)", value) from None
             except ValueError:
                 raise reader.fail(f"study.axes.{key}", "a key into a table of the case", key) from None
-        combination = Combination(label, dict(zip(keys, values)), entry)
+        chosen = tuple(_with_options(reader, name, options.get(name, {})) for name in names)
+        combination = Combination(label, dict(zip(keys, values)), entry, chosen)
         build_case(str(file), combination, reader.max_instances)  # every combination is checked before anything runs
         combinations.append(combination)
     description = table.get("description", "")
@@ -223,7 +253,7 @@ def plan_tasks(study: Study) -> list[Task]:
     for combination in study.combinations:
         case = study.case(combination)
         size = case.count if case.layout == "path" else study.chunk
-        for name in study.distributors:
+        for name in combination.distributors or study.distributors:
             for chunk_index, start in enumerate(range(0, case.count, size)):
                 stop = min(start + size, case.count)
                 fingerprint = digest(code_version(), combination.entry, distributor_fingerprint(name), start, stop)
@@ -374,9 +404,10 @@ def summarise(study: Study, tasks: list[Task], folder: Path) -> pd.DataFrame:
 
     rows = []
     for combination in study.combinations:
-        peak_bound = lower_bounds(study.distributors, has_limits(study.case(combination))).get("peak")
+        chosen = list(combination.distributors or study.distributors)
+        peak_bound = lower_bounds(chosen, has_limits(study.case(combination))).get("peak")
         reference = gather(combination.label, peak_bound) if peak_bound is not None else None
-        for name in study.distributors:
+        for name in chosen:
             data = gather(combination.label, name)
             assert data is not None
             status, peak = data["status"], data["peak"]
@@ -431,7 +462,7 @@ def run_study(
     inputs = {
         "code": code_version(),
         "combinations": {combination.label: digest(combination.entry) for combination in study.combinations},
-        "distributors": {name: distributor_fingerprint(name) for name in study.distributors},
+        "distributors": {name: distributor_fingerprint(name) for name in study.all_distributors},
     }
     if resume:
         for change in differences(manifest.get("inputs"), inputs):

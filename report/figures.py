@@ -469,9 +469,13 @@ def study_axes(study: pd.DataFrame, axes: list[str], metrics: list[tuple[str, st
     for row, axis_name in enumerate(axes):
         labels = list(dict.fromkeys(study[axis_name].astype(str)))
         positions = {label: index for index, label in enumerate(labels)}
+        series = study["distributor"].astype(str)
+        if axis_name.startswith("options."):  # an axis over a distributor's option: its specs are one series
+            target = axis_name.split(".")[1]
+            series = series.where(~series.str.startswith(f"{target}("), target)
         for column, (metric, title) in enumerate(metrics):
             axis = grid[row, column]
-            for index, (name, group) in enumerate(study.groupby("distributor", sort=False)):
+            for index, (name, group) in enumerate(study.groupby(series, sort=False)):
                 worst = group.groupby(group[axis_name].astype(str))[metric].max()
                 x = [positions[label] for label in worst.index]
                 order = np.argsort(x)

@@ -65,3 +65,23 @@ def test_a_run_and_a_study_with_specs(tmp_path):
     assert main(["sweep", str(study), "--output", str(tmp_path), "--run-id", "s", "--quiet", "--no-report"]) == 0
     table = pd.read_csv(tmp_path / "s" / "study.csv")
     assert set(table["distributor"]) == {"mu(power=2)", "min-norm"}
+
+
+def test_a_study_axis_over_a_distributor_option(tmp_path):
+    """'options.mu.power' = [1, 2, 3]: each combination runs mu with that power; mu(power=2) is min-norm (Cauchy–Binet)."""
+    study = tmp_path / "powers.toml"
+    study.write_text(
+        '[study]\nname = "powers"\nmechanism = "dual-arm-2r"\npath = { start = [0.5, -0.5], end = [0.5, 1.5], points = 51 }\n'
+        'loads = [[1.0, 2.0]]\ndistributors = ["mu", "min-norm"]\n[study.axes]\n"options.mu.power" = [1, 2, 3]\n'
+    )
+    assert main(["sweep", str(study), "--output", str(tmp_path), "--run-id", "p", "--quiet"]) == 0
+    table = pd.read_csv(tmp_path / "p" / "study.csv")
+    assert set(table["distributor"]) == {"mu(power=1)", "mu(power=2)", "mu(power=3)", "min-norm"}
+    second = table[table["options.mu.power"] == 2].set_index("distributor")
+    assert second.loc["mu(power=2)", "peak_torque"] == pytest.approx(second.loc["min-norm", "peak_torque"], rel=1e-10)
+    bad = tmp_path / "bad.toml"
+    bad.write_text(study.read_text().replace('"options.mu.power"', '"options.mu.powr"'))
+    assert main(["sweep", str(bad), "--output", str(tmp_path), "--quiet"]) == 2
+    other = tmp_path / "other.toml"
+    other.write_text(study.read_text().replace('"options.mu.power"', '"options.qp.solver"'))
+    assert main(["sweep", str(other), "--output", str(tmp_path), "--quiet"]) == 2  # qp is not among the study's
