@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from conftest import lingering_processes, running_descendants
-from test_resume import CASE_FILE, DISTRIBUTORS, ROOT, alive, bench, children, run_arguments
+from test_resume import CASE_FILE, DISTRIBUTORS, ROOT, alive, children, resume_in_a_new_process, run_arguments
 
 
 def test_the_suite_sees_a_process_a_test_leaves_behind():
@@ -46,13 +46,6 @@ def test_sigterm_to_a_parallel_run_ends_its_workers_and_the_run_resumes(tmp_path
     time.sleep(1.0)  # no done-marker appears after the workers are gone
     assert {path.name: path.stat().st_mtime_ns for path in points.glob("*.done.json")} == markers
     assert json.loads((output / "stopped" / "manifest.json").read_text())["status"] == "running"
-    resumed = subprocess.run(
-        bench("run", "--resume", "stopped", "--output", str(output), "--quiet", "--no-report"),
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert resumed.returncode == 0, resumed.stderr
+    resume_in_a_new_process(output, "stopped")
     assert json.loads((output / "stopped" / "manifest.json").read_text())["status"] == "complete"
     assert len(list(Path(points).glob("*.done.json"))) == len(DISTRIBUTORS)

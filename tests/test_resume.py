@@ -65,6 +65,18 @@ def alive(pid: int) -> bool:
         return False
 
 
+def resume_in_a_new_process(output: Path, run_id: str) -> None:
+    """``bench run --resume run_id`` in a fresh process; it must succeed."""
+    resumed = subprocess.run(
+        bench("run", "--resume", run_id, "--output", str(output), "--quiet", "--no-report"),
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert resumed.returncode == 0, resumed.stderr
+
+
 def test_kill_9_then_resume_equals_an_uninterrupted_run(tmp_path):
     case_file = tmp_path / "case.toml"
     case_file.write_text(CASE_FILE)
@@ -91,14 +103,7 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(tmp_path):
     finished_before = {path.name: path.stat().st_mtime_ns for path in first.parent.glob("*.done.json")}
     assert len(finished_before) < len(DISTRIBUTORS)
 
-    resumed = subprocess.run(
-        bench("run", "--resume", "cut", "--output", str(output), "--quiet", "--no-report"),
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert resumed.returncode == 0, resumed.stderr
+    resume_in_a_new_process(output, "cut")
     for name, mtime in finished_before.items():  # finished work is read back, not redone
         assert (first.parent / name).stat().st_mtime_ns == mtime
     manifest = json.loads((output / "cut" / "manifest.json").read_text())
