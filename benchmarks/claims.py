@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -57,12 +57,21 @@ class RunFiles:
 
     folder: Path
     builtin_only: bool = True
+    _checked: set[str] = field(default_factory=set, compare=False, repr=False)
+    """The cases already found to be the built-in problem (each claim reads several files of the same case)."""
+
+    @functools.cached_property
+    def _summary(self) -> pd.DataFrame:
+        path = RunPaths(self.folder).summary
+        return read_table(path, ("case", "distributor", "jumps_at", "kinks_at")) if path.exists() else pd.DataFrame()
 
     def require_builtin(self, case: str) -> None:
         """MissingData unless the run's ``case`` poses the built-in case's problem (mechanism, loads, limits, path).
 
         The sampling may differ (a test runs the paper's paths at 201 points); another mechanism or load may not.
         """
+        if case in self._checked:
+            return
         path = RunPaths(self.folder).case_metadata(case)
         if not path.exists():
             raise MissingData(f"needs case {case!r} in the run")
@@ -75,6 +84,7 @@ class RunFiles:
         here = repr((meta.get("mechanism_type"), meta.get("mechanism"), meta.get("loads"), limits, ends))
         if built_in is None or here != built_in:
             raise MissingData(f"case {case!r} of this run is not the built-in case: the paper's claims are not measured on it")
+        self._checked.add(case)
 
     def points(self, case: str, distributor: str, load: int = 0) -> pd.DataFrame:
         """The per-point rows of one distributor on one case and load (MissingData if not in the run)."""
@@ -96,8 +106,7 @@ class RunFiles:
     def summary_row(self, case: str, distributor: str, load: int = 0) -> pd.Series:
         """The summary row of one case × distributor × load (MissingData if the run has none, or it did not run)."""
         self.require_builtin(case)
-        path = RunPaths(self.folder).summary
-        frame = read_table(path, ("case", "distributor", "jumps_at", "kinks_at")) if path.exists() else pd.DataFrame()
+        frame = self._summary
         if frame.empty:
             raise MissingData(f"needs distributor {distributor!r} on case {case!r} in the run")
         rows = frame[(frame["case"] == case) & (frame["distributor"] == distributor) & (frame["load"] == load)]

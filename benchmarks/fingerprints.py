@@ -70,8 +70,9 @@ def code_version() -> str:
     """
     hasher = hashlib.sha256()
     for package in SOURCE_PACKAGES:
+        root = Path(__import__(package).__file__).resolve().parent
         for path in _source_files(package):
-            hasher.update(f"{package}/{path.name}:".encode())
+            hasher.update(f"{package}/{path.relative_to(root).as_posix()}:".encode())  # the path within the package
             hasher.update(path.read_bytes())
     _update(hasher, package_versions())
     return hasher.hexdigest()

@@ -30,6 +30,7 @@ from report.tables import (
     case_table,
     format_value,
     frame_table,
+    is_true,
     reliability_table,
     speed_table,
 )
@@ -304,11 +305,9 @@ def _case_section(files: RunFiles, case: str, meta: dict[str, Any], rows: pd.Dat
             f"{len(meta['loads'])} loads: counts are summed, peaks and worst cases are over all loads, means are over loads."
         )
     if "within_limits_all" in rows:
-        leaving = [
-            name
-            for name, kept in rows.groupby("distributor", sort=False)["within_limits_all"].agg(list).items()
-            if any(str(value).lower() == "false" or value is False for value in kept)
-        ]
+        ran = rows[rows["run_status"] == "ran"]
+        kept = ran["within_limits_all"].map(is_true)
+        leaving = list(dict.fromkeys(ran.loc[~kept.to_numpy(dtype=bool), "distributor"]))
         if leaving:
             section.notes.append(
                 f"{', '.join(leaving)} leave the limits at some points: they solve another problem, so they are never marked "

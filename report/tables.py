@@ -73,7 +73,7 @@ class Section:
     curves: list[tuple[str, str, str]] = field(default_factory=list)
 
 
-def _true(value: Any) -> bool:
+def is_true(value: Any) -> bool:
     """A boolean cell read back from CSV (True, 'True', 1), False for anything else, missing included."""
     return value is True or value == 1 or str(value).strip().lower() == "true"
 
@@ -96,7 +96,7 @@ def case_table(rows: pd.DataFrame, schema: Schema = SUMMARY) -> Table:
     higher = {column.name for column in schema if column.better == "higher"}
     columns = [column for column in aggregate if column in rows and rows[column].notna().any()]
     flags = [column.name for column in schema if column.dtype == "bool" and column.name in rows]
-    rows = rows.assign(**{name: rows[name].map(lambda value: value if pd.isna(value) else _true(value)) for name in flags})
+    rows = rows.assign(**{name: rows[name].map(lambda value: value if pd.isna(value) else is_true(value)) for name in flags})
     grouped = rows.groupby("distributor", sort=False)
     combined = grouped.agg({column: aggregate[column] for column in columns}).reset_index()
     combined.insert(1, "run_status", grouped["run_status"].agg(lambda values: "/".join(sorted(set(values)))).to_numpy())
@@ -104,7 +104,7 @@ def case_table(rows: pd.DataFrame, schema: Schema = SUMMARY) -> Table:
     if "max_relative_residual" in combined:
         eligible &= ~(combined["max_relative_residual"].to_numpy(dtype=float) > BALANCED)
     if "within_limits_all" in combined:  # an answer outside the limits solves another problem: it never ranks best
-        eligible &= combined["within_limits_all"].map(_true).to_numpy(dtype=bool)
+        eligible &= combined["within_limits_all"].map(is_true).to_numpy(dtype=bool)
     best: dict[str, float] = {}
     for column in columns:
         values = combined[column].to_numpy(dtype=float)[eligible]
