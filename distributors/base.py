@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from distributors.distribution import Distribution, SolverReport, Status, blank_texts
+from distributors.errors import InvalidProblemError
 from distributors.problem import Array, ArrayLike, ForceProblem, full_rank_mask, prepare_problem, usable_numbers
 from distributors.rows import row_all, row_any, row_max
 
@@ -80,6 +81,18 @@ class Capabilities:
         reduces it); only the instances that no τ balances stay ``SINGULAR``.
         The paper's closed forms cannot: with no nonsingular primary set they
         have nothing to average.
+    needs_bounds : bool
+        The method is defined by finite lower and upper limits on every
+        actuator (a cable's [t_min, t_max]); instances without them are
+        ``INVALID`` with a message that names the actuator.
+    complete : bool
+        The method answers every feasible instance. False for heuristics that
+        may miss a feasible τ (the cable closed forms): they return ``FAILED``
+        there, with a message saying that the problem is feasible.
+    max_redundancy : int or None
+        The largest degree of redundancy r − d the method handles (the
+        barycentre needs r − d ≤ 2); a larger problem raises
+        :class:`~distributors.errors.InvalidProblemError`. None: any.
     """
 
     honours_limits: bool = False
@@ -95,6 +108,9 @@ class Capabilities:
     family: str = "other"
     lower_bound_of: Literal["peak", "norm2"] | None = None
     solves_rank_deficient: bool = False
+    needs_bounds: bool = False
+    complete: bool = True
+    max_redundancy: int | None = None
 
 
 @dataclass
@@ -291,11 +307,17 @@ class Distributor(abc.ABC):
         Raises
         ------
         InvalidProblemError
-            Wrong shapes, r < d, non-numeric dtype or lower > upper. Bad
+            Wrong shapes, r < d, non-numeric dtype, lower > upper, or r − d above
+        the method's ``max_redundancy``. Bad
             *numbers* never raise: those instances are ``INVALID``.
         """
         fused = type(self)._compiled is not Distributor._compiled
         problem = prepare_problem(gamma, wrench, lower, upper, defer_number_check=fused)
+        most = self.capabilities.max_redundancy
+        if most is not None and problem.n_actuators - problem.task_dim > most:
+            raise InvalidProblemError(
+                f"{type(self).__name__} handles r − d ≤ {most}; got r = {problem.n_actuators}, d = {problem.task_dim}"
+            )
         try:
             compiled = self._compiled(problem) if problem.size else None
         except NUMERICAL_ERRORS:  # the generic path below decides, and keeps any error per instance

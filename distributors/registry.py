@@ -215,12 +215,14 @@ def capabilities(name: str) -> Capabilities:
 def _register_builtins() -> None:
     from distributors.backends import BACKENDS
     from distributors.batched_qp import BatchedQuadraticProgram
+    from distributors.centres import AnalyticCentre, Barycentre, PNorm
     from distributors.min_max import MinimumPeak
     from distributors.min_norm import MinimumNorm
     from distributors.qp import QuadraticProgram
     from distributors.qp_cvxpy import CvxpyQuadraticProgram
     from distributors.smooth_qp import SmoothQuadraticProgram
     from distributors.switching import MasterSlave, Switching
+    from distributors.tension import ClosedForm, ImprovedClosedForm, Puncture
     from distributors.weighted_average import AdjugateAverage, PrintedEquation15, WeightedAverage
 
     mu_weighted = "eq. (14), rho = mu"
@@ -287,6 +289,32 @@ def _register_builtins() -> None:
         description="the limits QP as a parameterised cvxpy problem, built once and re-solved",
     )
     register("min-max", MinimumPeak, description="minimum peak |tau| (LP, HiGHS): the lower bound on peak torque")
+    register(
+        "cable-closed-form",
+        ClosedForm,
+        description="Pott 2009: tau = tau_m + Gamma (Gamma'Gamma)^-1 (w - Gamma' tau_m); fails where it leaves the bounds",
+    )
+    register(
+        "cable-improved-closed-form",
+        ImprovedClosedForm,
+        description="Pott 2014: fix the worst cable at its bound and re-solve until all are in; fails when the redundancy runs out",
+    )
+    register(
+        "cable-puncture",
+        Puncture,
+        description="from the min-norm tensions along the null-space part of the bounds' middle, to where they enter the bounds",
+    )
+    register(
+        "cable-barycentre",
+        Barycentre,
+        description="the centroid of the feasible tensions for r - d <= 2 (Gouttefarde et al. 2015): continuous",
+    )
+    register(
+        "analytic-centre",
+        AnalyticCentre,
+        description="the analytic centre of the feasible tensions (log barrier, batched Newton): continuous",
+    )
+    register("p-norm", PNorm, p=10.0, description="min |tau|_p within the bounds (option p, default 10): a smooth min-max")
     register(
         "smooth-qp",
         SmoothQuadraticProgram,

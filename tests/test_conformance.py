@@ -17,11 +17,28 @@ def caps(name: str) -> distributors.Capabilities:
     return distributors.capabilities(name)
 
 
+WIDE_BOUND = 1e3
+"""The box a method that needs bounds is given where a test poses a problem without limits: wide enough never to bind."""
+
+
+def no_limits(name: str) -> dict:
+    """No limits, or for a method defined by its bounds (``needs_bounds``) a box that never binds on these problems."""
+    return {"lower": -WIDE_BOUND, "upper": WIDE_BOUND} if caps(name).needs_bounds else {}
+
+
+def fits(name: str, shape: tuple[int, int]) -> bool:
+    """Whether the method handles problems of this (r, d) (its ``max_redundancy``)."""
+    most = caps(name).max_redundancy
+    return most is None or shape[0] - shape[1] <= most
+
+
 @pytest.mark.parametrize("name", NAMES)
 @pytest.mark.parametrize("shape", SHAPES)
 def test_equilibrium_on_well_conditioned_instances(name, shape, rng):
+    if not fits(name, shape):
+        pytest.skip(f"{name} handles r - d <= {caps(name).max_redundancy}")
     gamma, wrench = well_conditioned(rng, 12, *shape)
-    result = distributors.get(name).distribute(gamma, wrench)
+    result = distributors.get(name).distribute(gamma, wrench, **no_limits(name))
     assert result.torques.shape == (12, shape[0])
     assert result.all_ok(), result.messages
     if caps(name).balances_wrench:
@@ -50,11 +67,11 @@ def test_batched_call_equals_per_instance_calls(name, rng):
 def test_broadcasting_of_leading_dimensions(name, rng):
     gamma, wrench = well_conditioned(rng, 3, 4, 2)
     loads = rng.normal(size=(2, 2))
-    result = distributors.get(name).distribute(gamma[:, None], loads[None, :])
+    result = distributors.get(name).distribute(gamma[:, None], loads[None, :], **no_limits(name))
     assert result.torques.shape == (3, 2, 4)
     assert result.status.shape == (3, 2)
     explicit = distributors.get(name).distribute(
-        np.broadcast_to(gamma[:, None], (3, 2, 4, 2)), np.broadcast_to(loads[None, :], (3, 2, 2))
+        np.broadcast_to(gamma[:, None], (3, 2, 4, 2)), np.broadcast_to(loads[None, :], (3, 2, 2)), **no_limits(name)
     )
     np.testing.assert_array_equal(result.torques, explicit.torques)
 
@@ -77,7 +94,7 @@ def test_inputs_are_not_mutated_and_results_are_deterministic(name, rng):
 def test_rank_deficient_instance_is_singular_and_the_rest_is_computed(name, rng):
     gamma, wrench = well_conditioned(rng, 3, 4, 2)
     gamma[1] = np.outer(rng.normal(size=4), [1.0, 2.0])  # every row parallel: rank 1
-    result = distributors.get(name).distribute(gamma, wrench)
+    result = distributors.get(name).distribute(gamma, wrench, **no_limits(name))
     assert result.status[1] == Status.SINGULAR
     assert np.isnan(result.torques[1]).all()
     assert result.status[0] == Status.OK and result.status[2] == Status.OK
@@ -89,7 +106,7 @@ def test_non_finite_instance_is_invalid_and_the_rest_is_computed(name, bad, rng)
     gamma, wrench = well_conditioned(rng, 4, 4, 2)
     gamma[1, 2, 0] = bad
     wrench[3, 1] = bad
-    result = distributors.get(name).distribute(gamma, wrench)
+    result = distributors.get(name).distribute(gamma, wrench, **no_limits(name))
     np.testing.assert_array_equal(result.status, [Status.OK, Status.INVALID, Status.OK, Status.INVALID])
     assert np.isnan(result.torques[[1, 3]]).all()
     assert np.isfinite(result.torques[[0, 2]]).all()
@@ -113,13 +130,19 @@ def test_limits_honoured_or_violations_reported(name, rng):
     limit = 1.05 * loose
     lower, upper = -limit[:, None] * np.ones(4), limit[:, None] * np.ones(4)
     result = distributors.get(name).distribute(gamma, wrench, lower, upper)
-    assert result.all_ok(), result.messages
+    answered = np.ones(20, dtype=bool)
+    if not caps(name).complete:  # a heuristic may miss these feasible instances, and must say so
+        answered = result.status == Status.OK
+        assert (result.status[~answered] == Status.FAILED).all()
+        assert all("the problem is feasible" in message for message in result.messages[~answered])
+    assert (result.status[answered] == Status.OK).all(), result.messages
+    torques, violation, limit = result.torques[answered], result.limit_violation[answered], limit[answered]
     if caps(name).honours_limits:
-        assert np.all(result.limit_violation <= caps(name).limit_atol * np.maximum(1, limit))
-        assert np.all(np.abs(result.torques) <= limit[:, None] * (1 + 1e-7))
+        assert np.all(violation <= caps(name).limit_atol * np.maximum(1, limit))
+        assert np.all(np.abs(torques) <= limit[:, None] * (1 + 1e-7))
     else:
-        expected = np.maximum(0, np.max(np.abs(result.torques) - limit[:, None], axis=1))
-        np.testing.assert_allclose(result.limit_violation, expected, rtol=1e-12, atol=1e-15)
+        expected = np.maximum(0, np.max(np.abs(torques) - limit[:, None], axis=1))
+        np.testing.assert_allclose(violation, expected, rtol=1e-12, atol=1e-15)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -151,3 +174,25 @@ def test_bad_shapes_raise_with_the_shapes_in_the_message(name):
         distributor.distribute(np.array([["a", "b"], ["c", "d"]]), np.ones(2))
     with pytest.raises(InvalidProblemError, match="shape"):
         distributor.distribute(np.ones(4), np.ones(2))
+
+
+BOUNDED = [n for n in NAMES if caps(n).needs_bounds]
+
+
+@pytest.mark.parametrize("name", BOUNDED)
+def test_a_method_that_needs_bounds_names_the_actuator_without_them(name, rng):
+    gamma, wrench = well_conditioned(rng, 3, 4, 2)
+    upper = np.full((3, 4), 5.0)
+    upper[1, 2] = np.inf
+    result = distributors.get(name).distribute(gamma, wrench, -5.0, upper)
+    np.testing.assert_array_equal(result.status, [Status.OK, Status.INVALID, Status.OK])
+    assert "actuator 3 has [-5, inf]" in result.messages[1]
+    nothing = distributors.get(name).distribute(gamma, wrench)
+    assert (nothing.status == Status.INVALID).all() and "limits" in nothing.messages[0]
+
+
+@pytest.mark.parametrize("name", [n for n in NAMES if caps(n).max_redundancy is not None])
+def test_a_problem_beyond_the_methods_redundancy_raises_with_r_and_d(name):
+    most = caps(name).max_redundancy
+    with pytest.raises(InvalidProblemError, match=rf"r = {most + 3}, d = 2"):
+        distributors.get(name).distribute(np.ones((most + 3, 2)), np.ones(2), -1.0, 1.0)

@@ -35,7 +35,6 @@ def _box_dual(gamma, wrench, n, inverse, weights, lower, upper, multipliers, sig
     return value
 
 
-
 @njit(cache=True, nogil=True, inline="always")
 def _initial_multipliers(gamma, wrench, n, inverse, normal, hessian, right, lam):
     """λ₀ = (ΓᵀW⁻¹Γ + ridge)⁻¹ w of instance n into ``lam``; returns trace(ΓᵀW⁻¹Γ) (``normal`` holds it)."""
@@ -282,9 +281,7 @@ def _finite_system(matrix, vector):
 
 
 @njit(cache=True, nogil=True)
-def _screen_box_qp(
-    gamma, wrench, lower, upper, torques, weights, equilibrium_rtol, limit_atol, kkt_rtol, passes
-):
+def _screen_box_qp(gamma, wrench, lower, upper, torques, weights, equilibrium_rtol, limit_atol, kkt_rtol, passes):
     """Whether each answer passes every check of :func:`~distributors.verification.check_answers` and
     :func:`~distributors.verification.qp_optimality_batch`, recomputed here from (Γ, w, limits, τ) alone."""
     count, n_actuators, task_dim = gamma.shape

@@ -127,7 +127,6 @@ def min_peak_d2(gamma: Array, wrench: Array) -> tuple[Array, Array, np.ndarray]:
     return torques, bound, settled
 
 
-
 @njit(cache=True, nogil=True, inline="always")
 def _support(g, lows, highs, nu0, nu1, t):
     """h(t) = Σᵢ max over τᵢ ∈ [max(lᵢ, −t), min(uᵢ, t)] of (ν·Γᵢ) τᵢ, and its slope just left of t.

@@ -29,6 +29,7 @@ from distributors.problem import Array, ForceProblem
 SWITCH_MU, SWITCH_R, MASTER_SLAVE = 0, 1, 2
 """Which set: the largest μ_S, the largest r_S (the switching scheme of section IV), or a fixed one."""
 
+
 def _make_single_set(actuators: int):
     """The kernel of :func:`single_set_d2` for one primary set per instance, specialised on r (see averages)."""
     ACTUATORS = actuators  # noqa: N806 - a constant of the compiled kernel
