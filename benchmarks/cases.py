@@ -66,6 +66,10 @@ class Case:
         The paper figure the case reproduces ('' for none).
     skip : dict
         Distributor name → why it does not apply to this case.
+    weight : bool
+        Add the mechanism's own weight wrench at each point
+        (:meth:`Mechanism.weight_wrench`, which depends on the pose) to every
+        load: ``loads`` then holds the disturbances on top of it.
     """
 
     name: str
@@ -82,6 +86,7 @@ class Case:
     follow_branch: bool = False
     figure: str = ""
     skip: dict[str, str] = field(default_factory=dict)
+    weight: bool = False
 
     def __post_init__(self) -> None:
         task_dim, n_actuators = self.mechanism.task_dim, self.mechanism.n_actuators
@@ -107,6 +112,13 @@ class Case:
                 f"case {self.name!r}: grid axes of sizes {[a.size for a in self.grid_axes]} "
                 f"do not match {self.points.shape[0]} points"
             )
+
+    def wrench(self, load_index: int, points: Array | None = None) -> Array:
+        """The wrench of load ``load_index`` at ``points`` (default: the case's), shape (N, d) with the weight, else (d,)."""
+        load = self.loads[load_index]
+        if not self.weight:
+            return load
+        return load[None, :] + self.mechanism.weight_wrench(self.points if points is None else points)
 
     @property
     def count(self) -> int:
@@ -411,7 +423,9 @@ def _register_builtins() -> None:
         ("cable-robot-path", cable_path, "4-cable robot on a diagonal, tension bounds"),
         ("cable-robot-grid", cable_grid, "4-cable robot over its frame, tension bounds, 9 loads"),
     ]
-    for name, factory, description in builtin:
+    from benchmarks.cable_cases import CABLE_CASES  # it builds on this module's helpers
+
+    for name, factory, description in builtin + list(CABLE_CASES):
         register_case(name, factory, description)
 
 

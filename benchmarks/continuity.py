@@ -67,7 +67,7 @@ def _fine_path(prepared: PreparedCase, start: int, stop: int) -> tuple[Array, Ar
     return points, np.interp(fine, coarse, case.parameter[start : stop + 1])
 
 
-def _fine_torques(prepared: PreparedCase, distributor: distributors.Distributor, load: Array, start: int, stop: int):
+def _fine_torques(prepared: PreparedCase, distributor: distributors.Distributor, load_index: int, start: int, stop: int):
     case = prepared.case
     points, parameter = _fine_path(prepared, start, stop)
     options = {}
@@ -75,7 +75,7 @@ def _fine_torques(prepared: PreparedCase, distributor: distributors.Distributor,
     if elbow.size and "elbows" in inspect.signature(case.mechanism.gamma).parameters:
         options["elbows"] = tuple(int(sign) for sign in elbow[start])  # the branch the coarse path is on here
     kinematics = case.mechanism.gamma(points, ordered=case.follow_branch, **options)
-    result = distributor.distribute(kinematics.gamma, load, case.lower, case.upper)
+    result = distributor.distribute(kinematics.gamma, case.wrench(load_index, points), case.lower, case.upper)
     return np.where(result.ok[:, None], result.torques, np.nan), parameter
 
 
@@ -126,7 +126,7 @@ def features(prepared: PreparedCase, name: str, load_index: int, torques: Array)
             found.append(Feature(kind, where, coarse, np.nan, True))
             continue
         start, stop = max(group[0] - WINDOW, 0), min(group[-1] + WINDOW + 1, case.count - 1)
-        fine_torques, fine_parameter = _fine_torques(prepared, distributor, case.loads[load_index], start, stop)
+        fine_torques, fine_parameter = _fine_torques(prepared, distributor, load_index, start, stop)
         fine = _measure(kind, fine_torques, fine_parameter)
         found.append(Feature(kind, where, coarse, fine, bool(fine >= KEEPS * coarse)))
     return sorted(found, key=lambda feature: feature.s)

@@ -121,6 +121,8 @@ def case_fingerprint(case: Any, gamma: np.ndarray) -> str:
         "skip": dict(case.skip),
         "mechanism": type(case.mechanism).__qualname__,
         "limits_given": [case.lower is not None, case.upper is not None],
+        "weight": bool(getattr(case, "weight", False)),
+        "mechanism_description": case.mechanism.describe(),
     }
     return digest(header, arrays, np.asarray(gamma))
 

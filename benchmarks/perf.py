@@ -322,7 +322,7 @@ def _built_once_rows(gamma: np.ndarray, wrench: np.ndarray, limit: float, repeat
         _row("QP", "qp-cvxpy (built once, re-solved)", "(4, 2)", sample, once, CVXPY_BASELINE, 1e9 * fresh.median, "<= 1", note)
     )
     case = paper_vertical(count)
-    path_gamma, path_wrench = case.mechanism.gamma(case.points).gamma, case.loads[0]
+    path_gamma, path_wrench = case.mechanism.gamma(case.points).gamma, case.wrench(0)
     osqp_each, smooth = QuadraticProgram("osqp"), SmoothQuadraticProgram(smoothing=0.0)
     each = time_per_instance(lambda: osqp_each.distribute(path_gamma, path_wrench), count, repeats=max(1, repeats // 2))
     warm = time_per_instance(lambda: smooth.distribute(path_gamma, path_wrench), count, repeats=max(1, repeats // 2))

@@ -95,7 +95,7 @@ def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
     gamma = prepared.kinematics.gamma
     n_actuators, task_dim = gamma.shape[-2:]
     with np.errstate(invalid="ignore", divide="ignore"):
-        solutions = basic_solutions(np.nan_to_num(gamma), case.loads[0])
+        solutions = basic_solutions(np.nan_to_num(gamma), case.wrench(0))
     solutions[~prepared.kinematics.valid] = np.nan
     for index, members in enumerate(primary_sets(n_actuators, task_dim)):
         tag = set_tag(analysis.set_labels[index])

@@ -10,6 +10,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 import distributors
 from benchmarks.cases import Case
 from distributors import Capabilities
@@ -52,8 +54,24 @@ def _too_slow(capabilities: Capabilities, case: Case, alternatives: Sequence[str
     return reason
 
 
+def _unbounded(capabilities: Capabilities, case: Case, alternatives: Sequence[str], problem: str | None) -> str | None:
+    if not capabilities.needs_bounds:
+        return None
+    bounded = all(limit is not None and bool(np.isfinite(limit).all()) for limit in (case.lower, case.upper))
+    return None if bounded else "needs finite lower and upper limits on every actuator; the case does not give them"
+
+
+def _too_redundant(capabilities: Capabilities, case: Case, alternatives: Sequence[str], problem: str | None) -> str | None:
+    most, mechanism = capabilities.max_redundancy, case.mechanism
+    if most is None or mechanism.n_actuators - mechanism.task_dim <= most:
+        return None
+    return f"handles r − d ≤ {most}; this case has r = {mechanism.n_actuators}, d = {mechanism.task_dim}"
+
+
 SKIP_RULES: tuple[SkipRule, ...] = (
     SkipRule("an ordered trajectory on a grid", _unordered),
+    SkipRule("a method defined by bounds on a case without them", _unbounded),
+    SkipRule("more redundancy than the method handles", _too_redundant),
     SkipRule("a slow per-instance path on a large case", _too_slow),
 )
 """The rules, in the order they are asked."""

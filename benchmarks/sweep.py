@@ -276,9 +276,9 @@ def run_task(file: str, combination: Combination, distributor: str, start: int, 
     shape = (points.shape[0], case.mechanism.n_actuators)
     lower = None if case.lower is None else np.broadcast_to(case.lower, shape)
     upper = None if case.upper is None else np.broadcast_to(case.upper, shape)
-    for load in case.loads:
+    for load_index in range(len(case.loads)):
         try:
-            result = method.distribute(kinematics.gamma, load, case.lower, case.upper)
+            result = method.distribute(kinematics.gamma, case.wrench(load_index, points), case.lower, case.upper)
             torques = np.where(result.ok[:, None], result.torques, np.nan)
             status = result.status
         except Exception:  # noqa: BLE001 - failure is data

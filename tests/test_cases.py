@@ -139,19 +139,34 @@ def test_user_registered_case():
 
 def test_what_each_case_skips_and_why():
     names = distributors.names()
-    slow = {name for name in names if distributors.capabilities(name).cost == "slow"}
-    ordered = {name for name in names if distributors.capabilities(name).needs_ordered_batch}
+    capabilities = {name: distributors.capabilities(name) for name in names}
+    slow = {name for name in names if capabilities[name].cost == "slow"}
+    ordered = {name for name in names if capabilities[name].needs_ordered_batch}
+    bounded_only = {name for name in names if capabilities[name].needs_bounds}
     assert slow == {"qp-osqp", "qp-clarabel", "qp-cvxpy"}  # the generic per-instance paths, 0.2–1 ms each
     assert ordered == {"smooth-qp"}
+    assert bounded_only == {n for n in names if n.startswith("cable-")} | {"analytic-centre", "p-norm"}
     for name in cases.case_names():
         case = cases.get_case(name)
         reasons = {distributor: skip_reason(case, distributor, names) for distributor in names}
         skipped = {distributor for distributor, reason in reasons.items() if reason is not None}
-        if case.layout == "path":
-            assert skipped == set(), name
-            continue
-        assert skipped == slow | ordered, name  # every built-in grid has more than 20 000 instances
-        assert "ordered" in reasons["smooth-qp"]
-        for distributor in slow:
+        mechanism = case.mechanism
+        expected = set(case.skip)
+        if case.layout == "grid":
+            expected |= ordered
+        if case.count * len(case.loads) > 20_000:
+            expected |= slow
+        if not (
+            case.lower is not None and case.upper is not None and np.isfinite(case.lower).all() and np.isfinite(case.upper).all()
+        ):
+            expected |= bounded_only
+        redundancy = mechanism.n_actuators - mechanism.task_dim
+        expected |= {n for n in names if capabilities[n].max_redundancy is not None and redundancy > capabilities[n].max_redundancy}
+        assert skipped == expected, name
+        if case.layout == "grid":
+            assert "ordered" in reasons["smooth-qp"]
+        for distributor in expected & slow - set(case.skip):
             assert f"{case.count * len(case.loads):,} instances" in reasons[distributor]
             assert "the same QP runs here through qp, qp-quadprog, qp-daqp and qp-batched" in reasons[distributor]
+        for distributor in expected & bounded_only - slow:
+            assert "limits" in reasons[distributor] or "r − d" in reasons[distributor]

@@ -115,6 +115,14 @@ class Mechanism(abc.ABC):
         """
         return None
 
+    def weight_wrench(self, points: npt.ArrayLike) -> Array:
+        """The wrench (N, d) the actuators must supply to hold the mechanism's own weight at each point.
+
+        Mechanisms without a modelled mass raise: a case that asks for the
+        weight of one is a mistake.
+        """
+        raise ValueError(f"{self.describe()} has no modelled mass: a case on it cannot add its weight")
+
     @property
     def coordinate_names(self) -> tuple[str, ...]:
         """Names of the task coordinates, used as CSV column names."""
