@@ -16,8 +16,26 @@ from pathlib import Path
 from typing import Any
 
 PACKAGES = (
-    "numpy", "scipy", "pandas", "cvxpy", "qpsolvers", "quadprog", "daqp", "osqp", "clarabel",
-    "highspy", "proxsuite", "piqp", "scs", "jinja2", "matplotlib", "tqdm", "numba", "pyarrow", "dask", "distributed",
+    "numpy",
+    "scipy",
+    "pandas",
+    "cvxpy",
+    "qpsolvers",
+    "quadprog",
+    "daqp",
+    "osqp",
+    "clarabel",
+    "highspy",
+    "proxsuite",
+    "piqp",
+    "scs",
+    "jinja2",
+    "matplotlib",
+    "tqdm",
+    "numba",
+    "pyarrow",
+    "dask",
+    "distributed",
 )
 """Packages whose versions every manifest records (every solver included)."""
 

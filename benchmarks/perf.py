@@ -106,8 +106,13 @@ def random_problems(rng: np.random.Generator, count: int, n_actuators: int, task
 
 
 def closed_form_names() -> list[str]:
-    """The registered closed forms (``capabilities.closed_form``), held to the memory-limit and per-instance-loop targets."""
-    return [name for name in distributors.names() if distributors.capabilities(name).closed_form]
+    """The registered closed forms (``capabilities.closed_form``) of unbounded problems, held to the memory-limit and
+    per-instance-loop targets (the tension closed forms need bounds, and are measured in the cable cases' run times)."""
+    return [
+        name
+        for name in distributors.names()
+        if distributors.capabilities(name).closed_form and not distributors.capabilities(name).needs_bounds
+    ]
 
 
 def _closed_form_rows_for(name: str, gamma: np.ndarray, wrench: np.ndarray, copy_ns: float, loop_sample: int, repeats: int):

@@ -18,6 +18,7 @@ from benchmarks.cases import PAPER_SUBFIGURES, Case
 from benchmarks.fingerprints import case_fingerprint
 from benchmarks.mechanisms import Kinematics, SingularityAnalysis, analyse_singularities, crossings
 from benchmarks.mechanisms.singularities import Crossing
+from benchmarks.workspace import workspace_columns
 from distributors.primary_sets import basic_solutions, primary_sets
 from distributors.problem import Array
 from run_format import RunPaths, write_csv, write_json
@@ -69,7 +70,8 @@ def coordinate_frame(case: Case) -> dict[str, Array]:
 
 
 def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
-    """Per point: the singularity indices of every primary set and chain, and the basic solutions u_S.
+    """Per point: the singularity indices of every primary set and chain, the basic solutions u_S, and for bounded
+    cases the workspace columns of :mod:`benchmarks.workspace` (capacity margin, wrench feasibility and closure).
 
     u_S (eq. 9) is given for the case's first load, as columns
     ``u_<set>_tau<i>`` with i the actuator (the paper's u_ij,1 and u_ij,2).
@@ -92,6 +94,7 @@ def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
     for chain in range(analysis.chain_rcond.shape[1]):
         columns[f"chain_det_{chain + 1}"] = analysis.chain_det[:, chain]
         columns[f"chain_rcond_{chain + 1}"] = analysis.chain_rcond[:, chain]
+    columns.update(workspace_columns(case, prepared.kinematics))
     gamma = prepared.kinematics.gamma
     n_actuators, task_dim = gamma.shape[-2:]
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -19,7 +19,6 @@ SAFE_DISTRIBUTOR = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]*(\([A-Za-z0-9._+=,\[\
 """A distributor name, or a spec with its options, e.g. ``qp(solver=piqp)``: also safe as a file name."""
 
 
-
 class OutputError(OSError):
     """The output folder cannot be created or written."""
 

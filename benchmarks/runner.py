@@ -428,4 +428,3 @@ def _run_with_progress(
         )
     finally:
         bar.close()
-

@@ -34,6 +34,7 @@ from report.tables import (
     reliability_table,
     speed_table,
 )
+from report.workspace_figures import has_workspace, served_fractions, workspace_maps
 from run_format import RunPaths, Schema, read_table, worker_count
 from run_format.columns import CROSSINGS, STUDY, SUMMARY
 from run_format.files import read_json, write_text
@@ -155,6 +156,10 @@ def _grid_figures(
                 (figures.workspace_heatmaps, (meta, analysis, worst, title, paths or ())),
             )
         )
+    if has_workspace(analysis):
+        jobs.append(("Workspace: feasibility, capacity margin, closure", (workspace_maps, (meta, analysis))))
+        honest = {name: data.peaks for name, data in points.items() if name.split("\n")[0] not in section.leaving}
+        section.notes.append(served_fractions(analysis, honest, section.leaving))
     if points:
         frames = {name: data.first_load for name, data in points.items()}
         title = f"{meta['name']}: peak |τ| against distance, {meta['load_labels'][0]}"
@@ -308,6 +313,7 @@ def _case_section(files: RunFiles, case: str, meta: dict[str, Any], rows: pd.Dat
         ran = rows[rows["run_status"] == "ran"]
         kept = ran["within_limits_all"].map(is_true)
         leaving = list(dict.fromkeys(ran.loc[~kept.to_numpy(dtype=bool), "distributor"]))
+        section.leaving = leaving
         if leaving:
             section.notes.append(
                 f"{', '.join(leaving)} leave the limits at some points: they solve another problem, so they are never marked "

@@ -71,6 +71,8 @@ class Section:
     notes: list[str] = field(default_factory=list)
     crossings: Table | None = None
     curves: list[tuple[str, str, str]] = field(default_factory=list)
+    leaving: list[str] = field(default_factory=list)
+    """Distributors that leave the limits somewhere in this case (never marked best, serve no share of a workspace)."""
 
 
 def is_true(value: Any) -> bool:

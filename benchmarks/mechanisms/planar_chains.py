@@ -100,9 +100,7 @@ def two_link_inverse(target: Array, base: Array, lengths: tuple[float, float], e
     cos_elbow = (np.sum(offset**2, axis=1) - first**2 - second**2) / (2 * first * second)
     reachable = np.abs(cos_elbow) <= 1 + REACH_TOLERANCE
     theta2 = elbow * np.arccos(np.clip(cos_elbow, -1.0, 1.0))
-    theta1 = np.arctan2(offset[:, 1], offset[:, 0]) - np.arctan2(
-        second * np.sin(theta2), first + second * np.cos(theta2)
-    )
+    theta1 = np.arctan2(offset[:, 1], offset[:, 0]) - np.arctan2(second * np.sin(theta2), first + second * np.cos(theta2))
     theta1[~reachable] = np.nan
     theta2[~reachable] = np.nan
     return theta1, theta2, reachable
@@ -289,7 +287,7 @@ class HybridMechanism(Mechanism):
             elbow[:, index] = chosen_elbow
             reachable &= chain_reach
         for index, chosen in enumerate(per_chain):
-            angles[:, index * self.joints_per_chain:(index + 1) * self.joints_per_chain] = chosen
+            angles[:, index * self.joints_per_chain : (index + 1) * self.joints_per_chain] = chosen
         angles[~reachable] = np.nan
         elbow[~reachable] = 0
         return angles, reachable, elbow
@@ -316,7 +314,7 @@ class HybridMechanism(Mechanism):
         count = angles.shape[0]
         positions = np.empty((count, len(self.chains), 3, 2))
         for index, chain in enumerate(self.chains):
-            theta = angles[:, index * self.joints_per_chain:(index + 1) * self.joints_per_chain]
+            theta = angles[:, index * self.joints_per_chain : (index + 1) * self.joints_per_chain]
             first, second = chain.link_lengths
             positions[:, index, 0] = chain.base
             positions[:, index, 1] = positions[:, index, 0] + first * _unit(theta[:, 0])
@@ -348,7 +346,7 @@ class HybridMechanism(Mechanism):
             return ends
         result = np.empty(ends.shape[:2] + (3,))
         for index, chain in enumerate(self.chains):
-            theta = angles[:, index * 3:(index + 1) * 3]
+            theta = angles[:, index * 3 : (index + 1) * 3]
             phi = theta.sum(axis=1)
             result[:, index, :2] = ends[:, index] - _rotated(chain.attachment, phi)
             result[:, index, 2] = _wrap(phi)
@@ -391,8 +389,9 @@ class HybridMechanism(Mechanism):
                     gamma_rows.append(row / dets[:, index, None])
         return np.stack(gamma_rows, axis=1), np.stack(cleared_rows, axis=1)
 
-    def gamma_at(self, angles: npt.ArrayLike, *, reachable: npt.NDArray[np.bool_] | None = None,
-                 elbow: npt.NDArray[np.int8] | None = None) -> Kinematics:
+    def gamma_at(
+        self, angles: npt.ArrayLike, *, reachable: npt.NDArray[np.bool_] | None = None, elbow: npt.NDArray[np.int8] | None = None
+    ) -> Kinematics:
         """Γ (eq. 4) at given joint angles (N, n_chains · d).
 
         Rows where a chain's Jacobian is singular (σ_min/σ_max ≤
