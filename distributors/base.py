@@ -313,11 +313,7 @@ class Distributor(abc.ABC):
         """
         fused = type(self)._compiled is not Distributor._compiled
         problem = prepare_problem(gamma, wrench, lower, upper, defer_number_check=fused)
-        most = self.capabilities.max_redundancy
-        if most is not None and problem.n_actuators - problem.task_dim > most:
-            raise InvalidProblemError(
-                f"{type(self).__name__} handles r − d ≤ {most}; got r = {problem.n_actuators}, d = {problem.task_dim}"
-            )
+        self._check_redundancy(problem)
         try:
             compiled = self._compiled(problem) if problem.size else None
         except NUMERICAL_ERRORS:  # the generic path below decides, and keeps any error per instance
@@ -364,6 +360,14 @@ class Distributor(abc.ABC):
         return self._finish(
             problem, torques, status, residual, relative, messages, per_instance=per_instance, meta=meta, solver=report
         )
+
+    def _check_redundancy(self, problem: ForceProblem) -> None:
+        """InvalidProblemError where r − d exceeds the method's ``max_redundancy``."""
+        most = self.capabilities.max_redundancy
+        if most is not None and problem.n_actuators - problem.task_dim > most:
+            raise InvalidProblemError(
+                f"{type(self).__name__} handles r − d ≤ {most}; got r = {problem.n_actuators}, d = {problem.task_dim}"
+            )
 
     def _fill_rank_deficient(
         self,

@@ -215,14 +215,12 @@ def capabilities(name: str) -> Capabilities:
 def _register_builtins() -> None:
     from distributors.backends import BACKENDS
     from distributors.batched_qp import BatchedQuadraticProgram
-    from distributors.centres import AnalyticCentre, Barycentre, PNorm
     from distributors.min_max import MinimumPeak
     from distributors.min_norm import MinimumNorm
     from distributors.qp import QuadraticProgram
     from distributors.qp_cvxpy import CvxpyQuadraticProgram
     from distributors.smooth_qp import SmoothQuadraticProgram
     from distributors.switching import MasterSlave, Switching
-    from distributors.tension import ClosedForm, ImprovedClosedForm, Puncture
     from distributors.weighted_average import AdjugateAverage, PrintedEquation15, WeightedAverage
 
     mu_weighted = "eq. (14), rho = mu"
@@ -290,6 +288,19 @@ def _register_builtins() -> None:
     )
     register("min-max", MinimumPeak, description="minimum peak |tau| (LP, HiGHS): the lower bound on peak torque")
     register(
+        "smooth-qp",
+        SmoothQuadraticProgram,
+        description="min |tau_k|^2 + lambda |tau_k - tau_k-1|^2 along a trajectory, OSQP warm-started",
+    )
+
+
+
+def _register_tension_methods() -> None:
+    """The cable-robot field's tension distributors (:mod:`distributors.tension`, :mod:`distributors.centres`)."""
+    from distributors.centres import AnalyticCentre, Barycentre, PNorm
+    from distributors.tension import ClosedForm, ImprovedClosedForm, Puncture
+
+    register(
         "cable-closed-form",
         ClosedForm,
         description="Pott 2009: tau = tau_m + Gamma (Gamma'Gamma)^-1 (w - Gamma' tau_m); fails where it leaves the bounds",
@@ -315,11 +326,7 @@ def _register_builtins() -> None:
         description="the analytic centre of the feasible tensions (log barrier, batched Newton): continuous",
     )
     register("p-norm", PNorm, p=10.0, description="min |tau|_p within the bounds (option p, default 10): a smooth min-max")
-    register(
-        "smooth-qp",
-        SmoothQuadraticProgram,
-        description="min |tau_k|^2 + lambda |tau_k - tau_k-1|^2 along a trajectory, OSQP warm-started",
-    )
 
 
 _register_builtins()
+_register_tension_methods()
