@@ -78,7 +78,7 @@ class Barycentre(_BoundedMethod):
     """
 
     capabilities = Capabilities(
-        honours_limits=True, needs_bounds=True, max_redundancy=2, family="tension distribution", equilibrium_rtol=1e-9
+        honours_limits=True, needs_bounds=True, max_redundancy=2, closed_form=False, family="tension distribution"
     )
 
     def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:

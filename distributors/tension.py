@@ -33,7 +33,10 @@ BOUND_RTOL = 1e-9
 
 
 def _tension_capabilities(**changes) -> Capabilities:
-    return Capabilities(honours_limits=True, needs_bounds=True, complete=False, family="tension distribution", **changes)
+    # not `closed_form`: that flag marks the unbounded closed forms with compiled d = 2 twins, which these are not
+    return Capabilities(
+        honours_limits=True, needs_bounds=True, complete=False, closed_form=False, family="tension distribution", **changes
+    )
 
 
 def bounded_instances(problem: ForceProblem) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.object_]]:
