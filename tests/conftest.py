@@ -16,14 +16,44 @@ def well_conditioned(rng: np.random.Generator, batch: int, n_actuators: int, tas
     return np.array(gammas), rng.normal(size=(batch, task_dim))
 
 
+WIDE_BOUND = 1e3
+"""The box a method that needs bounds is given where a test poses a problem without limits: wide enough never to bind."""
+
+
+def no_limits(name: str) -> dict:
+    """No limits, or for a method defined by its bounds (``needs_bounds``) a box that never binds on unit-scale problems."""
+    import distributors
+
+    return {"lower": -WIDE_BOUND, "upper": WIDE_BOUND} if distributors.capabilities(name).needs_bounds else {}
+
+
+def fits(name: str, shape: tuple[int, ...]) -> bool:
+    """Whether the method handles problems of this (…, r, d) (its ``max_redundancy``)."""
+    import distributors
+
+    most = distributors.capabilities(name).max_redundancy
+    return most is None or shape[-2] - shape[-1] <= most
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261215)
 
 
 SMALL_RUN_DISTRIBUTORS = [
-    "mu", "mu2", "r", "mu-adjugate", "eq15-as-printed", "switch-mu", "master-slave", "min-norm", "qp", "min-max", "smooth-qp",
-    "test-raises", "test-unbuildable",
+    "mu",
+    "mu2",
+    "r",
+    "mu-adjugate",
+    "eq15-as-printed",
+    "switch-mu",
+    "master-slave",
+    "min-norm",
+    "qp",
+    "min-max",
+    "smooth-qp",
+    "test-raises",
+    "test-unbuildable",
 ]
 """Distributors of the small run: the paper's, the baselines, and two that fail on purpose."""
 
@@ -65,8 +95,15 @@ def small_run(tmp_path_factory):
     distributors.register("test-raises", Raises, description="raises on every call")
     distributors.register("test-unbuildable", unbuildable, description="cannot be built")
     try:
-        summary = run(small_cases(), SMALL_RUN_DISTRIBUTORS, output_root=tmp_path_factory.mktemp("runs"), run_id="small",
-                      progress=False, command=["bench", "run", "(test)"], jobs=2)
+        summary = run(
+            small_cases(),
+            SMALL_RUN_DISTRIBUTORS,
+            output_root=tmp_path_factory.mktemp("runs"),
+            run_id="small",
+            progress=False,
+            command=["bench", "run", "(test)"],
+            jobs=2,
+        )
     finally:
         distributors.unregister("test-raises")
         distributors.unregister("test-unbuildable")

@@ -122,8 +122,26 @@ def test_bench_perf_writes_its_table_and_report(tmp_path, capsys):
 
     from benchmarks.perf import PERF_COLUMNS
 
-    code = main(["perf", "--size", "3000", "--solver-count", "40", "--loop-sample", "20", "--memory-size", "0", "--repeats", "1",
-                 "--output", str(tmp_path), "--run-id", "p", "--quiet"])
+    code = main(
+        [
+            "perf",
+            "--size",
+            "3000",
+            "--solver-count",
+            "40",
+            "--loop-sample",
+            "20",
+            "--memory-size",
+            "0",
+            "--repeats",
+            "1",
+            "--output",
+            str(tmp_path),
+            "--run-id",
+            "p",
+            "--quiet",
+        ]
+    )
     assert code == 0
     table = pd.read_csv(tmp_path / "p" / "perf.csv")
     assert list(table.columns) == PERF_COLUMNS

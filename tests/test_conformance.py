@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import well_conditioned
+from conftest import fits, no_limits, well_conditioned
 
 import distributors
 from distributors import InvalidProblemError, Status
@@ -15,21 +15,6 @@ SHAPES = [(4, 2), (3, 2), (6, 3)]
 
 def caps(name: str) -> distributors.Capabilities:
     return distributors.capabilities(name)
-
-
-WIDE_BOUND = 1e3
-"""The box a method that needs bounds is given where a test poses a problem without limits: wide enough never to bind."""
-
-
-def no_limits(name: str) -> dict:
-    """No limits, or for a method defined by its bounds (``needs_bounds``) a box that never binds on these problems."""
-    return {"lower": -WIDE_BOUND, "upper": WIDE_BOUND} if caps(name).needs_bounds else {}
-
-
-def fits(name: str, shape: tuple[int, int]) -> bool:
-    """Whether the method handles problems of this (r, d) (its ``max_redundancy``)."""
-    most = caps(name).max_redundancy
-    return most is None or shape[0] - shape[1] <= most
 
 
 @pytest.mark.parametrize("name", NAMES)

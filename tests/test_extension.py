@@ -65,8 +65,14 @@ def test_a_toy_distributor_and_metric_reach_the_tables_and_the_report(tmp_path):
     distributors.register("toy-min-norm", ToyMinimumNorm, description="minimum norm through a toy kernel")
     register_metric("median peak (toy)", median_peak, [MEDIAN_PEAK])
     try:
-        summary = run([cases.paper_vertical(101)], ["mu", "min-norm", "toy-min-norm"], output_root=tmp_path, run_id="toy",
-                      progress=False, jobs=2)
+        summary = run(
+            [cases.paper_vertical(101)],
+            ["mu", "min-norm", "toy-min-norm"],
+            output_root=tmp_path,
+            run_id="toy",
+            progress=False,
+            jobs=2,
+        )
         page = render_run(summary.folder, jobs=1).read_text(encoding="utf-8")
     finally:
         distributors.unregister("toy-min-norm")
@@ -103,7 +109,8 @@ with event.install_recorder("numba:compile") as recorder:
     for n_actuators, task_dim in ((3, 2), (4, 2), (4, 3), (6, 3)):
         gamma, wrench = rng.normal(size=(5, n_actuators, task_dim)), rng.normal(size=(5, task_dim))
         for name in distributors.names():
-            if distributors.capabilities(name).cost != "slow":
+            most = distributors.capabilities(name).max_redundancy
+            if distributors.capabilities(name).cost != "slow" and (most is None or n_actuators - task_dim <= most):
                 distributors.get(name).distribute(gamma, wrench)
                 distributors.get(name).distribute(gamma, wrench, -0.5, 0.5)
 compiled = sorted({str(record.data["dispatcher"].py_func.__qualname__) for _, record in recorder.buffer})

@@ -49,7 +49,7 @@ BAD_FILES = {
     "huge.toml": VALID_CASE.replace("points = 11", "points = 1000000000"),
     "wrong-types.toml": VALID_CASE.replace('"dual-arm-2r"', "3").replace("[[1.0, 2.0]]", '"heavy"'),
     "nan-limits.toml": VALID_CASE.replace("lower = -2.0", "lower = nan"),
-    "bad-study.toml": VALID_STUDY.replace("limit = [0, 1.5]", "limit = [[1, 2], \"x\"]"),
+    "bad-study.toml": VALID_STUDY.replace("limit = [0, 1.5]", 'limit = [[1, 2], "x"]'),
     "huge-study.toml": VALID_STUDY.replace("limit = [0, 1.5]", "\n".join(f"k{i} = [1, 2, 3, 4, 5, 6, 7, 8, 9]" for i in range(9))),
     "dollar-study.toml": VALID_STUDY.replace("limit = [0, 1.5]", 'description = ["$", "$x$", "a$b"]'),
 }

@@ -14,6 +14,7 @@ import os
 
 import numpy as np
 import pytest
+from conftest import fits
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
@@ -100,6 +101,10 @@ WIDE_INTERVAL = (
 @example(problem=WIDE_INTERVAL)
 def test_every_instance_gets_a_status_and_ok_means_ok(name, problem):
     gamma, wrench, lower, upper = problem
+    if not fits(name, gamma.shape):  # beyond the method's redundancy: a usage error, raised with r and d
+        with pytest.raises(distributors.InvalidProblemError, match="r − d"):
+            distributors.get(name).distribute(gamma, wrench, lower, upper)
+        return
     distributor = distributors.get(name)
     with np.errstate(all="ignore"):
         result = distributor.distribute(gamma, wrench, lower, upper)

@@ -6,7 +6,7 @@ import itertools
 
 import numpy as np
 import pytest
-from conftest import well_conditioned
+from conftest import no_limits, well_conditioned
 from scipy.optimize import minimize_scalar
 
 import distributors
@@ -38,8 +38,9 @@ def test_mu2_is_min_norm_by_cauchy_binet(shape, rng):
     mu2 = distributors.get("mu2").distribute(gamma, wrench).torques
     min_norm = np.einsum("nrd,nd->nr", gamma, np.linalg.solve(np.einsum("nrd,nre->nde", gamma, gamma), wrench[..., None])[..., 0])
     np.testing.assert_allclose(mu2, min_norm, rtol=0, atol=1e-12 * np.abs(min_norm).max())
-    np.testing.assert_allclose(distributors.get("min-norm").distribute(gamma, wrench).torques, min_norm,
-                               rtol=0, atol=1e-12 * np.abs(min_norm).max())
+    np.testing.assert_allclose(
+        distributors.get("min-norm").distribute(gamma, wrench).torques, min_norm, rtol=0, atol=1e-12 * np.abs(min_norm).max()
+    )
 
 
 @pytest.mark.parametrize("shape", [(4, 2), (6, 3)])
@@ -156,7 +157,7 @@ def test_hand_computed_three_actuator_case():
 def test_square_gamma_every_method_returns_the_unique_solution(name, rng):
     gamma, wrench = well_conditioned(rng, 5, 3, 3)
     expected = np.linalg.solve(np.swapaxes(gamma, 1, 2), wrench[..., None])[..., 0]
-    result = distributors.get(name).distribute(gamma, wrench)
+    result = distributors.get(name).distribute(gamma, wrench, **no_limits(name))
     np.testing.assert_allclose(result.torques, expected, rtol=1e-8, atol=1e-8)
 
 
@@ -205,7 +206,7 @@ def test_min_max_is_a_lower_bound_on_every_peak(rng):
     for name in distributors.names():
         if not distributors.capabilities(name).balances_wrench:
             continue
-        torques = distributors.get(name).distribute(gamma, wrench).torques
+        torques = distributors.get(name).distribute(gamma, wrench, **no_limits(name)).torques
         assert np.all(peak <= np.abs(torques).max(axis=1) + 1e-9), name
 
 
@@ -216,8 +217,9 @@ def test_min_max_against_a_one_dimensional_search(rng):
     for k in range(10):
         particular = np.linalg.lstsq(gamma[k].T, wrench[k], rcond=None)[0]
         null = np.linalg.svd(gamma[k].T)[2][-1]
-        search = minimize_scalar(lambda a: np.abs(particular + a * null).max(), bounds=(-1e3, 1e3),
-                                 method="bounded", options={"xatol": 1e-12})
+        search = minimize_scalar(
+            lambda a: np.abs(particular + a * null).max(), bounds=(-1e3, 1e3), method="bounded", options={"xatol": 1e-12}
+        )
         assert peak[k] == pytest.approx(search.fun, rel=1e-7)
 
 
@@ -248,8 +250,7 @@ def test_basic_solutions_solve_eq9(rng):
     gamma, wrench = well_conditioned(rng, 6, 5, 3)
     solutions = basic_solutions(gamma, wrench)
     assert solutions.shape == (6, 10, 5)
-    np.testing.assert_allclose(np.einsum("ncr,nrd->ncd", solutions, gamma), wrench[:, None, :].repeat(10, 1),
-                               atol=1e-9)
+    np.testing.assert_allclose(np.einsum("ncr,nrd->ncd", solutions, gamma), wrench[:, None, :].repeat(10, 1), atol=1e-9)
     assert np.all((solutions != 0).sum(axis=2) <= 3)
 
 
@@ -259,7 +260,7 @@ def test_qp_cvxpy_builds_one_dpp_problem_per_shape_and_reuses_it(rng):
     distributor.distribute(gamma, wrench, -5.0, 5.0)
     distributor.distribute(gamma[::-1], wrench, -5.0, 5.0)
     assert len(distributor._local.problems) == 1  # this thread's problems
-    (problem, *_), = distributor._local.problems.values()
+    ((problem, *_),) = distributor._local.problems.values()
     assert problem.is_dcp(dpp=True)
 
 

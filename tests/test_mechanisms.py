@@ -34,12 +34,14 @@ def eq13_as_printed(angles):
     c1, s1, c12, s12 = np.cos(t1), np.sin(t1), np.cos(t1 + t2), np.sin(t1 + t2)
     c3, s3, c34, s34 = np.cos(t3), np.sin(t3), np.cos(t3 + t4), np.sin(t3 + t4)
     s2, s4 = np.sin(t2), np.sin(t4)
-    return np.array([
-        [c12 / (L1 * s2), s12 / (L1 * s2)],
-        [-(c1 / L2 + c12 / L1) / s2, -(s1 / L2 + s12 / L1) / s2],
-        [c34 / (L3 * s4), s34 / (L3 * s4)],
-        [-(c3 / L4 + c34 / L3) / s4, -(s3 / L4 + s34 / L3) / s4],
-    ])
+    return np.array(
+        [
+            [c12 / (L1 * s2), s12 / (L1 * s2)],
+            [-(c1 / L2 + c12 / L1) / s2, -(s1 / L2 + s12 / L1) / s2],
+            [c34 / (L3 * s4), s34 / (L3 * s4)],
+            [-(c3 / L4 + c34 / L3) / s4, -(s3 / L4 + s34 / L3) / s4],
+        ]
+    )
 
 
 def table_i_conditions(angles):
@@ -51,8 +53,7 @@ def table_i_conditions(angles):
         "1,3": np.sin(t12 - t34),
         "1,4": L4 * np.sin(t12 - t34) + L3 * np.sin(t12 - t3),
         "2,3": L2 * np.sin(t12 - t34) + L1 * np.sin(t1 - t34),
-        "2,4": L2 * L4 * np.sin(t12 - t34) + L1 * L4 * np.sin(t1 - t34) + L2 * L3 * np.sin(t12 - t3)
-        + L1 * L3 * np.sin(t1 - t3),
+        "2,4": L2 * L4 * np.sin(t12 - t34) + L1 * L4 * np.sin(t1 - t34) + L2 * L3 * np.sin(t12 - t3) + L1 * L3 * np.sin(t1 - t3),
         "3,4": np.sin(t4),
     }
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import fits
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -62,6 +63,10 @@ def hostile_problems(draw, batch: int = 4):
 @given(problem=hostile_problems())
 def test_every_instance_gets_a_status_and_ok_means_correct(name, problem):
     gamma, wrench, lower, upper = problem
+    if not fits(name, gamma.shape):  # beyond the method's redundancy: a usage error, raised with r and d
+        with pytest.raises(distributors.InvalidProblemError, match="r − d"):
+            distributors.get(name).distribute(gamma, wrench, lower, upper)
+        return
     distributor = distributors.get(name)
     capabilities = distributor.capabilities
     result = distributor.distribute(gamma, wrench, lower, upper)

@@ -35,10 +35,16 @@ def test_failed_and_skipped_rows_are_never_best():
 
 
 def test_loads_combine_by_the_declared_rule():
-    frame = pd.DataFrame({
-        "distributor": ["a", "a"], "run_status": ["ran", "ran"], "load": [0, 1],
-        "peak_torque": [1.0, 3.0], "rms_torque": [1.0, 2.0], "OK": [4, 5],
-    })
+    frame = pd.DataFrame(
+        {
+            "distributor": ["a", "a"],
+            "run_status": ["ran", "ran"],
+            "load": [0, 1],
+            "peak_torque": [1.0, 3.0],
+            "rms_torque": [1.0, 2.0],
+            "OK": [4, 5],
+        }
+    )
     table = case_table(frame)
     row = {heading: cell.text for heading, cell in zip(table.headings, table.rows[0])}
     assert row["peak |τ|"] == "3" and row["RMS τ"] == "1.5" and row["OK"] == "9"

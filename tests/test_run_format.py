@@ -53,7 +53,10 @@ def test_run_paths_are_inside_the_run_folder(tmp_path):
     assert paths.done_marker("case", "mu").name == "mu.done.json"
     assert paths.task("combo", "mu", 3).name == "00003.npz"
     assert {paths.summary.name, paths.summary_columns.name, paths.distributors.name} == {
-        "summary.csv", "summary_columns.json", "distributors.json"}
+        "summary.csv",
+        "summary_columns.json",
+        "distributors.json",
+    }
 
 
 def test_worker_count_is_validated():

@@ -44,8 +44,15 @@ def test_steps_with_limits_match_quadprog(rng):
     previous = None
     for k in range(len(gamma)):
         linear = np.zeros(4) if previous is None else -2 * smoothing * previous
-        expected = qpsolvers.solve_qp(2 * (1 + smoothing) * np.eye(4), linear, A=gamma[k].T, b=wrench[k],
-                                      lb=-limit * np.ones(4), ub=limit * np.ones(4), solver="quadprog")
+        expected = qpsolvers.solve_qp(
+            2 * (1 + smoothing) * np.eye(4),
+            linear,
+            A=gamma[k].T,
+            b=wrench[k],
+            lb=-limit * np.ones(4),
+            ub=limit * np.ones(4),
+            solver="quadprog",
+        )
         np.testing.assert_allclose(result.torques[k], expected, atol=1e-7)
         previous = expected
 

@@ -53,7 +53,7 @@ def test_a_slow_answer_past_the_limit_is_a_timeout_even_if_it_is_right():
 
 def null_space(matrix):
     _, _, vt = np.linalg.svd(matrix)
-    return vt[matrix.shape[0]:].T
+    return vt[matrix.shape[0] :].T
 
 
 def test_a_balanced_but_not_optimal_answer_fails_the_kkt_check(rng, monkeypatch):
