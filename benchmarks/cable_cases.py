@@ -42,14 +42,10 @@ def _spatial_loads(mechanism: CableDrivenPlatform) -> tuple[np.ndarray, tuple[st
     return np.array(loads), tuple(labels)
 
 
-def _bounded(mechanism: CableDrivenPlatform) -> tuple[np.ndarray, np.ndarray]:
-    return mechanism.default_limits()
-
-
 def _spatial_case(robot: str, name: str, start, end, *, grid: tuple | None = None) -> Case:
     mechanism = CableDrivenPlatform.published(robot)
     loads, labels = _spatial_loads(mechanism)
-    lower, upper = _bounded(mechanism)
+    lower, upper = mechanism.default_limits()
     bounds = f"tensions in [{mechanism.min_tension:g}, {mechanism.max_tension:g}] N"
     if grid is None:
         points, s = line_path(start, end, PATH_POINTS)
@@ -111,7 +107,7 @@ def kntu_path() -> Case:
     mechanism = CableDrivenPlatform.published("KNTU planar")
     points, s = line_path((0.3, 0.8, 0.1), (0.7, 0.2, -0.2), PATH_POINTS)
     loads, labels = _planar_loads()
-    lower, upper = _bounded(mechanism)
+    lower, upper = mechanism.default_limits()
     description = (
         "KNTU planar cable robot (r = 4, d = 3) on CASPR's path from (0.3, 0.8, 0.1) to (0.7, 0.2, −0.2), "
         f"8 in-plane forces of 10 N, tensions in [{mechanism.min_tension:g}, {mechanism.max_tension:g}] N"
@@ -126,7 +122,7 @@ def kntu_grid() -> Case:
     mechanism = CableDrivenPlatform.published("KNTU planar")
     points, axes = grid_points((-0.95, 0.95, 41), (-0.9, 0.9, 41), (0.0,))
     loads, labels = _planar_loads()
-    lower, upper = _bounded(mechanism)
+    lower, upper = mechanism.default_limits()
     description = (
         "KNTU planar cable robot, 41 × 41 grid over its frame at φ = 0, 8 in-plane forces of 10 N, "
         f"tensions in [{mechanism.min_tension:g}, {mechanism.max_tension:g}] N"

@@ -20,7 +20,7 @@ import numpy as np
 from benchmarks.cases import Case
 from benchmarks.mechanisms import Kinematics
 from distributors.problem import Array
-from distributors.zonotope import MAX_NORMALS, capacity_margin, normal_count, wrench_closure
+from distributors.zonotope import MAX_NORMALS, capacity_margin, facet_normals, normal_count, wrench_closure
 
 CHUNK = 4096
 """Points per batch of the facet enumeration (its temporaries grow with C(r, d − 1) per point)."""
@@ -44,10 +44,12 @@ def workspace_columns(case: Case, kinematics: Kinematics) -> dict[str, Array]:
         gamma = kinematics.gamma[index]
         lower = np.broadcast_to(case.lower, (index.size, n_actuators))
         upper = np.broadcast_to(case.upper, (index.size, n_actuators))
-        for load_index in range(len(case.loads)):
-            wrench = np.broadcast_to(case.wrench(load_index, case.points[index]), (index.size, task_dim))
-            margins[index, load_index] = capacity_margin(gamma, wrench, lower, upper)
-        closure[index] = wrench_closure(gamma)
+        wrenches = np.stack(
+            [np.broadcast_to(case.wrench(k, case.points[index]), (index.size, task_dim)) for k in range(len(case.loads))], 1
+        )
+        normals = facet_normals(gamma)  # the costly part, shared by the margins and the closure test
+        margins[index] = capacity_margin(gamma, wrenches, lower, upper, normals=normals)
+        closure[index] = wrench_closure(gamma, normals=normals)
     with np.errstate(invalid="ignore"):
         feasible = np.where(np.isnan(margins), 0, margins >= 0).sum(axis=1)
     worst = np.where(np.isnan(margins).all(axis=1), np.nan, np.nanmin(np.where(np.isnan(margins), np.inf, margins), axis=1))

@@ -12,9 +12,9 @@ r − d. Methods that pick a point of P by a rule that moves continuously with
 - :class:`PNorm` — the minimiser of ‖τ‖_p on P: for large p, a smooth
   approximation of the minimum peak.
 
-The last two are solved for the whole batch at once by an infeasible-start
-Newton method on the log barrier (Boyd & Vandenberghe, Convex Optimization,
-§10.3 and §11.3). Instances they cannot solve are settled like those of
+The last two are solved for the whole batch at once by Newton's method on the
+log barrier, from a strictly feasible start (Boyd & Vandenberghe, Convex
+Optimization, §10.2 and §11.3). Instances they cannot solve are settled like those of
 :mod:`distributors.tension`: ``INFEASIBLE`` where a zonotope facet proves it.
 """
 
@@ -86,12 +86,12 @@ class Barycentre(_BoundedMethod):
         return tensions, np.full(problem.size, "the feasible set is empty", dtype=object)
 
 
-def barycentres(gamma: Array, wrench: Array, lower: Array, upper: Array) -> Array:
+def barycentres(gamma: Array, wrench: Array, lower: Array, upper: Array, basis: Array | None = None) -> Array:
     """The centroid of {τ : Γᵀτ = w, l ≤ τ ≤ u} per instance for r − d ≤ 2 (NaN where it is empty); see :class:`Barycentre`."""
     start = closed_form(gamma, wrench, np.zeros_like(lower))
     if gamma.shape[1] == gamma.shape[2]:
         return start
-    basis = null_space(gamma)
+    basis = null_space(gamma) if basis is None else basis
     normals = np.concatenate([basis, -basis], axis=1)  # (N, 2r, k)
     offsets = np.concatenate([upper - start, start - lower], axis=1)  # normals · z ≤ offsets
     scale = np.maximum(1.0, np.maximum(np.abs(lower), np.abs(upper)).max(axis=1))
@@ -164,7 +164,14 @@ def _solve_small(matrices: Array, rhs: Array) -> Array:
 
 
 def centre(
-    gamma: Array, wrench: Array, lower: Array, upper: Array, x: Array, weight: float = 0.0, power: float | None = None
+    gamma: Array,
+    wrench: Array,
+    lower: Array,
+    upper: Array,
+    x: Array,
+    weight: float = 0.0,
+    power: float | None = None,
+    basis: Array | None = None,
 ) -> tuple[Array, npt.NDArray[np.bool_]]:
     """Minimise :func:`_objective` s.t. Γᵀx = w, from x strictly inside the bounds with Γᵀx = w.
 
@@ -180,7 +187,8 @@ def centre(
     x = x.copy()
     done = np.zeros(x.shape[0], dtype=bool)
     work = np.arange(x.shape[0])
-    basis = null_space(gamma)  # steps Nz keep Γᵀx = w; the reduced Hessian NᵀHN has no H⁻¹ to lose digits in
+    # steps Nz keep Γᵀx = w; the reduced Hessian NᵀHN has no H⁻¹ to lose digits in
+    basis = null_space(gamma) if basis is None else basis
     for _ in range(NEWTON_ITERATIONS):
         if work.size == 0:
             break
@@ -222,7 +230,9 @@ def _scaled(problem: ForceProblem) -> tuple[Array, Array, Array, Array, Array]:
     return problem.lower / sigma[:, None], problem.upper / sigma[:, None], problem.wrench / sigma[:, None], sigma, problem.gamma
 
 
-def interior_centres(gamma: Array, wrench: Array, lower: Array, upper: Array) -> tuple[Array, npt.NDArray[np.bool_]]:
+def interior_centres(
+    gamma: Array, wrench: Array, lower: Array, upper: Array, basis: Array | None = None
+) -> tuple[Array, npt.NDArray[np.bool_]]:
     """The analytic centres of {x : Γᵀx = w, l ≤ x ≤ u}, by shrinking relaxed bounds onto the true ones.
 
     For r − d ≤ 2 the start is the centroid of P (:func:`barycentres`),
@@ -235,12 +245,13 @@ def interior_centres(gamma: Array, wrench: Array, lower: Array, upper: Array) ->
     Where the bounds cannot be reached (no interior, or infeasible), δ stalls
     and the instance is reported as not found.
     """
+    basis = null_space(gamma) if basis is None else basis
     width = (upper - lower).max(axis=1)
     x = closed_form(gamma, wrench, np.zeros_like(lower))
     relax = np.maximum(np.maximum(lower - x, x - upper).max(axis=1), 0.0) + 0.1 * np.maximum(width, 1e-300)
     if gamma.shape[1] - gamma.shape[2] <= 2:  # the centroid of P is strictly inside it wherever P has an interior
         with np.errstate(invalid="ignore"):
-            centroid = barycentres(gamma, wrench, lower, upper)
+            centroid = barycentres(gamma, wrench, lower, upper, basis)
             inside = (np.minimum(centroid - lower, upper - centroid).min(axis=1) > 1e-9 * width) & np.isfinite(centroid).all(axis=1)
         x[inside], relax[inside] = centroid[inside], 0.0
     found = np.zeros(x.shape[0], dtype=bool)
@@ -249,7 +260,7 @@ def interior_centres(gamma: Array, wrench: Array, lower: Array, upper: Array) ->
         if work.size == 0:
             break
         shift = relax[work, None]
-        x[work], centred = centre(gamma[work], wrench[work], lower[work] - shift, upper[work] + shift, x[work])
+        x[work], centred = centre(gamma[work], wrench[work], lower[work] - shift, upper[work] + shift, x[work], basis=basis[work])
         finished = centred & (relax[work] == 0.0)
         found[work[finished]] = True
         slack = np.minimum(x[work] - lower[work] + shift, upper[work] + shift - x[work]).min(axis=1)
@@ -271,8 +282,8 @@ class AnalyticCentre(_BoundedMethod):
 
     The point of P farthest from its faces in the sense of the log barrier:
     unique, strictly inside the bounds, and smooth in Γ and w wherever P has
-    an interior. Solved for the whole batch by infeasible-start Newton
-    (:func:`centre`). Instances where P has no interior (a bound touched by
+    an interior. Solved for the whole batch by Newton's method from a
+    strictly feasible start (:func:`interior_centres`). Instances where P has no interior (a bound touched by
     every feasible τ) fail with that reason. Registered as ``analytic-centre``.
     """
 
@@ -321,7 +332,8 @@ class PNorm(_BoundedMethod):
 
     def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
         lower, upper, wrench, sigma, gamma = _scaled(problem)
-        x, done = interior_centres(gamma, wrench, lower, upper)
+        basis = null_space(gamma)  # one basis per instance for every centring
+        x, done = interior_centres(gamma, wrench, lower, upper, basis)
         scale, best, best_scale = sigma.copy(), np.full_like(x, np.nan), sigma.copy()
         gap = np.full(problem.size, np.inf)  # the duality gap of the best centring, relative to its objective
         weight, final = 1.0, 2 * problem.n_actuators * self.p * 1e8  # gap 2r/t ≤ 1e-8 · (objective ≥ 1/p)
@@ -337,7 +349,9 @@ class PNorm(_BoundedMethod):
                 wrench[index] / peak,
             )
             scale[index] *= peak[:, 0]
-            x[index], solved = centre(gamma[index], wrench[index], lower[index], upper[index], x[index], weight, self.p)
+            x[index], solved = centre(
+                gamma[index], wrench[index], lower[index], upper[index], x[index], weight, self.p, basis[index]
+            )
             kept = index[solved]
             objective = (np.abs(x[kept]) ** self.p).sum(axis=1) / self.p
             best[kept], best_scale[kept], gap[kept] = x[kept], scale[kept], 2 * problem.n_actuators / weight / objective

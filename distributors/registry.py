@@ -294,7 +294,6 @@ def _register_builtins() -> None:
     )
 
 
-
 def _register_tension_methods() -> None:
     """The cable-robot field's tension distributors (:mod:`distributors.tension`, :mod:`distributors.centres`)."""
     from distributors.centres import AnalyticCentre, Barycentre, PNorm

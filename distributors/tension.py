@@ -32,11 +32,15 @@ BOUND_RTOL = 1e-9
 """A tension counts as within its bounds up to this times max(1, |bound|)."""
 
 
-def _tension_capabilities(**changes) -> Capabilities:
+TENSION_CAPABILITIES = Capabilities(
+    honours_limits=True,
+    needs_bounds=True,
+    complete=False,
     # not `closed_form`: that flag marks the unbounded closed forms with compiled d = 2 twins, which these are not
-    return Capabilities(
-        honours_limits=True, needs_bounds=True, complete=False, closed_form=False, family="tension distribution", **changes
-    )
+    closed_form=False,
+    family="tension distribution",
+)
+"""What the three closed-form tension methods declare: they honour the bounds, need them, and may miss a feasible τ."""
 
 
 def bounded_instances(problem: ForceProblem) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.object_]]:
@@ -155,7 +159,7 @@ class ClosedForm(_BoundedMethod):
     distribution for parallel wire robots", Computational Kinematics, 2009.
     """
 
-    capabilities = _tension_capabilities()
+    capabilities = TENSION_CAPABILITIES
 
     def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
         tensions = closed_form(problem.gamma, problem.wrench, middle(problem))
@@ -177,7 +181,7 @@ class ImprovedClosedForm(_BoundedMethod):
     2014.
     """
 
-    capabilities = _tension_capabilities()
+    capabilities = TENSION_CAPABILITIES
 
     def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
         count, n_actuators, task_dim = problem.gamma.shape
@@ -228,7 +232,7 @@ class Puncture(_BoundedMethod):
     bind on entry changes.
     """
 
-    capabilities = _tension_capabilities()
+    capabilities = TENSION_CAPABILITIES
 
     def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
         gamma, lower, upper = problem.gamma, problem.lower, problem.upper

@@ -82,7 +82,7 @@ def support(gamma: Array, lower: Array, upper: Array, directions: Array) -> Arra
     return best.sum(axis=-1)
 
 
-def capacity_margin(gamma: Array, wrench: Array, lower: Array, upper: Array) -> Array:
+def capacity_margin(gamma: Array, wrench: Array, lower: Array, upper: Array, *, normals: Array | None = None) -> Array:
     """Signed distance from w to the boundary of Z = {Γᵀτ : l ≤ τ ≤ u}, per instance (N,).
 
     s = min over facet normals ±n of h_Z(n) − nᵀw. Where s ≥ 0, w is inside Z
@@ -96,17 +96,26 @@ def capacity_margin(gamma: Array, wrench: Array, lower: Array, upper: Array) -> 
     Parameters
     ----------
     gamma : Array, shape (N, r, d)
-    wrench : Array, shape (N, d)
+    wrench : Array, shape (N, d) or (N, L, d)
+        One wrench per instance, or L of them: the facets and their support
+        are then found once for all L.
     lower, upper : Array, shape (N, r)
         Finite bounds.
+    normals : Array, optional
+        :func:`facet_normals` of ``gamma``, when the caller has them already.
+
+    Returns
+    -------
+    Array, shape (N,) or (N, L)
     """
-    normals = facet_normals(gamma)
+    normals = facet_normals(gamma) if normals is None else normals
     both = np.concatenate([normals, -normals], axis=1)
-    margins = support(gamma, lower, upper, both) - np.einsum("nkd,nd->nk", both, wrench)
+    wrenches = wrench if wrench.ndim == 3 else wrench[:, None, :]
+    margins = support(gamma, lower, upper, both)[:, None, :] - np.einsum("nkd,nld->nlk", both, wrenches)
     margins = np.where(np.isnan(margins), np.inf, margins)
-    result = margins.min(axis=1)
+    result = margins.min(axis=2)
     result[~np.isfinite(result)] = np.nan
-    return result
+    return result if wrench.ndim == 3 else result[:, 0]
 
 
 def outside_zonotope(gamma: Array, wrench: Array, lower: Array, upper: Array, *, rtol: float = 1e-9) -> npt.NDArray[np.bool_]:
@@ -127,16 +136,17 @@ def outside_zonotope(gamma: Array, wrench: Array, lower: Array, upper: Array, *,
     return np.where(np.isnan(gap), False, proven).any(axis=1)
 
 
-def wrench_closure(gamma: Array, *, rtol: float = 1e-9) -> npt.NDArray[np.bool_]:
+def wrench_closure(gamma: Array, *, rtol: float = 1e-9, normals: Array | None = None) -> npt.NDArray[np.bool_]:
     """Where the rows of Γ positively span R^d: tensions τ ≥ 0 can balance every wrench direction.
 
     The cone {Γᵀτ : τ ≥ 0} is all of R^d exactly when rank Γ = d and no
     candidate facet normal n has gᵢ·n ≤ 0 for every row (a facet of a smaller
     cone would be spanned by d − 1 independent rows, whose normal is among
-    the candidates). ``rtol`` scales the round-off allowance by max|gᵢ|.
+    the candidates). ``rtol`` scales the round-off allowance by max|gᵢ|;
+    ``normals`` are :func:`facet_normals` of ``gamma`` if the caller has them.
     """
     count, _, task_dim = gamma.shape
-    normals = facet_normals(gamma)
+    normals = facet_normals(gamma) if normals is None else normals
     signal = np.einsum("nrd,nkd->nkr", gamma, normals)
     allowance = rtol * np.abs(gamma).max(axis=(1, 2))[:, None, None]
     valid = ~np.isnan(normals[..., 0])

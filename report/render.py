@@ -159,7 +159,7 @@ def _grid_figures(
     if has_workspace(analysis):
         jobs.append(("Workspace: feasibility, capacity margin, closure", (workspace_maps, (meta, analysis))))
         honest = {name: data.peaks for name, data in points.items() if name.split("\n")[0] not in section.leaving}
-        section.notes.append(served_fractions(analysis, honest, section.leaving))
+        section.notes.append(served_fractions(analysis, honest, len(meta["loads"]), section.leaving))
     if points:
         frames = {name: data.first_load for name, data in points.items()}
         title = f"{meta['name']}: peak |τ| against distance, {meta['load_labels'][0]}"

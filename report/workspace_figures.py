@@ -50,20 +50,20 @@ def workspace_maps(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
     return to_data_uri(figure)
 
 
-def served_fractions(analysis: pd.DataFrame, peaks: Mapping[str, np.ndarray], leaving: Sequence[str] = ()) -> str:
-    """The share of the grid where every load is feasible, and the share each method serves (all loads OK, in bounds).
+def served_fractions(analysis: pd.DataFrame, peaks: Mapping[str, np.ndarray], loads: int, leaving: Sequence[str] = ()) -> str:
+    """The share of the grid where all ``loads`` are feasible, and the share each method serves (all loads OK, in bounds).
 
-    ``leaving`` names the methods that leave the bounds somewhere: they serve
-    no share, since their answers break the problem's constraints.
+    ``leaving`` names the methods that leave the bounds somewhere: no share
+    counts for them, since their answers break the problem's constraints.
     """
-    feasible = analysis["wrench_feasible_loads"].to_numpy()
-    loads = next(iter(peaks.values())).shape[0] if peaks else 0
-    everywhere = float(np.mean(feasible == loads)) if loads else float("nan")
+    everywhere = float(np.mean(analysis["wrench_feasible_loads"].to_numpy() == loads))
     served = {name: float(np.mean(np.isfinite(values).all(axis=0))) for name, values in peaks.items()}
-    ranked = sorted(served.items(), key=lambda item: -item[1])
-    listed = ", ".join(f"{name} {share:.0%}" for name, share in ranked)
-    return (
+    listed = ", ".join(f"{name} {share:.0%}" for name, share in sorted(served.items(), key=lambda item: -item[1]))
+    text = (
         f"Every load can be balanced within the bounds at {everywhere:.0%} of the grid (the zonotope test, independent of "
-        f"any method). Share of the grid where a method answers every load within the bounds: {listed}."
-        + (f" {', '.join(leaving)} leave the bounds, and serve none of it." if leaving else "")
+        f"any method). Share of the grid where a method answers every load within the bounds: {listed or 'none ran'}."
     )
+    if leaving:
+        verb = "leaves" if len(leaving) == 1 else "leave"
+        text += f" {', '.join(leaving)} {verb} the bounds: no share counts for {'it' if len(leaving) == 1 else 'them'}."
+    return text

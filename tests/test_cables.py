@@ -95,7 +95,8 @@ def polygon_centroid(gamma, wrench, lower, upper):
     ring = hull.points[hull.vertices]
     areas, centres = [], []
     for a, b in zip(ring[1:-1], ring[2:]):
-        areas.append(0.5 * abs(np.cross(a - ring[0], b - ring[0])))
+        (ax, ay), (bx, by) = a - ring[0], b - ring[0]
+        areas.append(0.5 * abs(ax * by - ay * bx))
         centres.append((ring[0] + a + b) / 3)
     return start + basis @ (np.array(areas) @ np.array(centres) / np.sum(areas))
 
@@ -174,7 +175,7 @@ def test_every_feasibility_verdict_against_the_min_max_lp(name, rng):
 def test_capacity_margin_against_the_convex_hull_of_the_zonotope_corners(rng):
     for n_actuators, task_dim in [(4, 2), (5, 3), (6, 3)]:
         gamma = rng.normal(size=(1, n_actuators, task_dim))
-        lower, upper = rng.uniform(-1, 0.2, (1, n_actuators)), None
+        lower = rng.uniform(-1, 0.2, (1, n_actuators))
         upper = lower + rng.uniform(0.5, 2, (1, n_actuators))
         wrench = 0.5 * rng.normal(size=(1, task_dim))
         corners = [np.where(np.array(c), upper[0], lower[0]) @ gamma[0] for c in itertools.product([0, 1], repeat=n_actuators)]
@@ -208,3 +209,19 @@ def test_cable_cases_hold_the_weight_and_every_run_is_a_row():
     assert set(np.unique(result.status)) <= {Status.OK, Status.INFEASIBLE}
     residual = np.einsum("nrd,nr->nd", kinematics.gamma, result.torques) - case.wrench(0)
     assert np.nanmax(np.abs(residual)) < 1e-9 * 200
+
+
+def test_served_fractions_count_only_answers_for_every_load_within_the_bounds():
+    import pandas as pd
+
+    from report.workspace_figures import served_fractions
+
+    analysis = pd.DataFrame({"wrench_feasible_loads": [2, 2, 1, 0]})  # 2 of 4 points feasible for both loads
+    peaks = {
+        "a": np.array([[1.0, 1.0, np.nan, np.nan], [1.0, 1.0, 1.0, np.nan]]),
+        "b": np.array([[1.0, np.nan, np.nan, np.nan]] * 2),
+    }
+    text = served_fractions(analysis, peaks, loads=2, leaving=["c"])
+    assert "at 50% of the grid" in text
+    assert "a 50%, b 25%" in text  # a answers both loads at 2 points of 4, b at 1
+    assert "c leaves the bounds: no share counts for it." in text

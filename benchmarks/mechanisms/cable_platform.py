@@ -25,7 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from benchmarks.mechanisms.base import Kinematics, Mechanism, as_points
+from benchmarks.mechanisms.base import Kinematics, as_points
+from benchmarks.mechanisms.cable_robot import CableMechanism
 from distributors.problem import Array
 
 GRAVITY = 9.81
@@ -130,7 +131,7 @@ GEOMETRIES = {geometry.name: geometry for geometry in (IPANEMA_2, COGIRO, KNTU_P
 """The built-in published geometries by name."""
 
 
-class CableDrivenPlatform(Mechanism):
+class CableDrivenPlatform(CableMechanism):
     """A rigid platform on r cables: spatial (d = 6) or planar (d = 3); see the module docstring for Γ.
 
     Parameters
@@ -211,20 +212,8 @@ class CableDrivenPlatform(Mechanism):
         return self.task_dim == 6
 
     @property
-    def actuator_labels(self) -> list[str]:
-        return [f"cable {i + 1}" for i in range(self.n_actuators)]
-
-    @property
-    def chain_of_actuator(self) -> tuple[int, ...]:
-        return tuple(range(self.n_actuators))
-
-    @property
     def coordinate_names(self) -> tuple[str, ...]:
         return ("x", "y", "z", "roll", "pitch", "yaw") if self.spatial else ("x", "y", "phi")
-
-    def default_limits(self) -> tuple[Array, Array]:
-        """Every tension in [min_tension, max_tension]."""
-        return np.full(self.n_actuators, self.min_tension), np.full(self.n_actuators, self.max_tension)
 
     def describe(self) -> str:
         kind = "spatial" if self.spatial else "planar"
@@ -265,17 +254,7 @@ class CableDrivenPlatform(Mechanism):
             moment = turned[..., 0] * units[..., 1] - turned[..., 1] * units[..., 0]
             gamma = np.concatenate([units, moment[..., None]], axis=2)
         gamma[~reachable] = np.nan
-        count = poses.shape[0]
-        return Kinematics(
-            gamma=gamma,
-            reachable=reachable,
-            kinematic_singular=np.zeros(count, dtype=bool),
-            angles=np.zeros((count, 0)),
-            chain_jacobians=np.zeros((count, 0, self.task_dim, self.task_dim)),
-            cleared_gamma=gamma.copy(),
-            chain_rcond=np.zeros((count, 0)),
-            elbow=np.zeros((count, 0), dtype=np.int8),
-        )
+        return self._kinematics(gamma, reachable)
 
     def weight_wrench(self, points: npt.ArrayLike) -> Array:
         """What the cables must supply against the platform's weight, about its origin in world axes, shape (N, d).
@@ -294,7 +273,7 @@ class CableDrivenPlatform(Mechanism):
 
     def sketch(self, point: Array, kinematics: Kinematics, index: int) -> list[Array]:
         """The cables from the anchors to the attachments, and the platform's outline, projected on x–y."""
-        vectors, _, turned = self.cable_vectors(point[None])
+        _, _, turned = self.cable_vectors(point[None])
         position = point[:2]
         ends = position[None, :] + turned[0][:, :2]
         lines = [np.vstack([anchor[:2], end]) for anchor, end in zip(self.anchors, ends)]

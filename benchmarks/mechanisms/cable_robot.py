@@ -13,7 +13,43 @@ from distributors.problem import Array
 DEFAULT_ANCHORS = ((-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5))
 
 
-class CableRobot4(Mechanism):
+class CableMechanism(Mechanism):
+    """What every cable robot shares: one chain per cable, tension bounds as its own limits, Γ without chains.
+
+    Subclasses set ``n_actuators``, ``min_tension`` and ``max_tension``.
+    """
+
+    min_tension: float
+    max_tension: float
+
+    @property
+    def actuator_labels(self) -> list[str]:
+        return [f"cable {i + 1}" for i in range(self.n_actuators)]
+
+    @property
+    def chain_of_actuator(self) -> tuple[int, ...]:
+        return tuple(range(self.n_actuators))
+
+    def default_limits(self) -> tuple[Array, Array]:
+        """Cables only pull: every tension in [min_tension, max_tension]."""
+        return np.full(self.n_actuators, self.min_tension), np.full(self.n_actuators, self.max_tension)
+
+    def _kinematics(self, gamma: Array, reachable: npt.NDArray[np.bool_]) -> Kinematics:
+        """Kinematics of a mechanism whose actuators are its cables: no joints, no chain Jacobians, Γ its own cleared Γ."""
+        count = gamma.shape[0]
+        return Kinematics(
+            gamma=gamma,
+            reachable=reachable,
+            kinematic_singular=np.zeros(count, dtype=bool),
+            angles=np.zeros((count, 0)),
+            chain_jacobians=np.zeros((count, 0, self.task_dim, self.task_dim)),
+            cleared_gamma=gamma.copy(),
+            chain_rcond=np.zeros((count, 0)),
+            elbow=np.zeros((count, 0), dtype=np.int8),
+        )
+
+
+class CableRobot4(CableMechanism):
     """Point robot on four cables; Γ's rows are the unit vectors to the anchors.
 
     Cable i pulls the point towards anchor a_i with tension τᵢ, so the force
@@ -55,18 +91,6 @@ class CableRobot4(Mechanism):
         """Anchors at the corners (±0.5, ±0.5) of a unit square, tensions in [0.1, 10]."""
         return cls()
 
-    @property
-    def actuator_labels(self) -> list[str]:
-        return [f"cable {i + 1}" for i in range(self.n_actuators)]
-
-    @property
-    def chain_of_actuator(self) -> tuple[int, ...]:
-        return tuple(range(self.n_actuators))
-
-    def default_limits(self) -> tuple[Array, Array]:
-        """Cables only pull: every tension in [min_tension, max_tension]."""
-        return np.full(self.n_actuators, self.min_tension), np.full(self.n_actuators, self.max_tension)
-
     def describe(self) -> str:
         return f"{self.name}: anchors {self.anchors.tolist()}, tensions in [{self.min_tension}, {self.max_tension}]"
 
@@ -87,17 +111,7 @@ class CableRobot4(Mechanism):
         with np.errstate(divide="ignore", invalid="ignore"):
             gamma = towards / length[..., None]
         gamma[~reachable] = np.nan
-        count = points.shape[0]
-        return Kinematics(
-            gamma=gamma,
-            reachable=reachable,
-            kinematic_singular=np.zeros(count, dtype=bool),
-            angles=np.zeros((count, 0)),
-            chain_jacobians=np.zeros((count, 0, 2, 2)),
-            cleared_gamma=gamma.copy(),
-            chain_rcond=np.zeros((count, 0)),
-            elbow=np.zeros((count, 0), dtype=np.int8),
-        )
+        return self._kinematics(gamma, reachable)
 
     def sketch(self, point: Array, kinematics: Kinematics, index: int) -> list[Array]:
         """The frame and the four cables from the anchors to the point."""
