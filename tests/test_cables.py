@@ -225,3 +225,22 @@ def test_served_fractions_count_only_answers_for_every_load_within_the_bounds():
     assert "at 50% of the grid" in text
     assert "a 50%, b 25%" in text  # a answers both loads at 2 points of 4, b at 1
     assert "c leaves the bounds: no share counts for it." in text
+
+
+@pytest.mark.parametrize("case_name", ["ipanema2-path", "cogiro-path", "kntu-planar-path"])
+def test_centre_methods_are_continuous_along_the_cable_paths(case_name):
+    """No jump for the barycentre and the p-norm; the analytic centre, smooth in Γ and w inside P, not even a kink."""
+    from benchmarks.continuity import features
+    from benchmarks.prepare import prepare_case
+
+    prepared = prepare_case(cases.get_case(case_name))
+    case = prepared.case
+    found = {}
+    for name in ("cable-barycentre", "analytic-centre", "p-norm", "cable-improved-closed-form"):
+        result = distributors.get(name).distribute(prepared.kinematics.gamma, case.wrench(0), case.lower, case.upper)
+        torques = np.where(result.ok[:, None], result.torques, np.nan)
+        found[name] = [feature.kind for feature in features(prepared, name, 0, torques) if feature.confirmed]
+    assert "jump" not in found["cable-barycentre"] + found["p-norm"] + found["analytic-centre"]
+    assert found["analytic-centre"] == []
+    if case_name == "ipanema2-path":  # fixing a cable at its bound switches the answer: its slope changes
+        assert "kink" in found["cable-improved-closed-form"]
