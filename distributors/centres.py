@@ -94,7 +94,8 @@ def barycentres(gamma: Array, wrench: Array, lower: Array, upper: Array, basis: 
     basis = null_space(gamma) if basis is None else basis
     normals = np.concatenate([basis, -basis], axis=1)  # (N, 2r, k)
     offsets = np.concatenate([upper - start, start - lower], axis=1)  # normals · z ≤ offsets
-    scale = np.maximum(1.0, np.maximum(np.abs(lower), np.abs(upper)).max(axis=1))
+    scale = np.maximum(np.abs(lower), np.abs(upper)).max(axis=1)  # the bounds' own scale: the tolerances are scale-free
+    scale = np.where(scale > 0, scale, 1.0)
     if basis.shape[2] == 1:
         column, bound = normals[..., 0], offsets
         with np.errstate(divide="ignore", invalid="ignore"):
