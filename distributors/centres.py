@@ -195,9 +195,10 @@ def centre(
             break
         lo, up, xs, kernel = lower[work], upper[work], x[work], basis[work]
         gradient, hessian = _barrier_terms(xs, lo, up, weight, power)
-        reduced = np.einsum("nrk,nr,nrl->nkl", kernel, hessian, kernel)
-        direction = _solve_small(reduced, -np.einsum("nrk,nr->nk", kernel, gradient))
-        step = np.einsum("nrk,nk->nr", kernel, direction)
+        transposed = np.swapaxes(kernel, 1, 2)  # batched matmul: much faster than a three-operand einsum here
+        reduced = transposed @ (hessian[..., None] * kernel)
+        direction = _solve_small(reduced, -(transposed @ gradient[..., None])[..., 0])
+        step = (kernel @ direction[..., None])[..., 0]
         slope = (gradient * step).sum(axis=1)
         decrement = (step**2 * hessian).sum(axis=1)
         before = _objective(xs, lo, up, weight, power)
@@ -288,7 +289,11 @@ class AnalyticCentre(_BoundedMethod):
     every feasible τ) fail with that reason. Registered as ``analytic-centre``.
     """
 
-    capabilities = Capabilities(honours_limits=True, needs_bounds=True, closed_form=False, family="tension distribution")
+    # batched, but tens of Newton steps per instance: about 30 µs (analytic centre) and 85 µs (p-norm) per
+    # instance on the 92 000 instances of cable-robot-grid, one run each
+    capabilities = Capabilities(
+        honours_limits=True, needs_bounds=True, closed_form=False, cost="per-instance", family="tension distribution"
+    )
     certify_first = True
 
     def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
@@ -296,6 +301,9 @@ class AnalyticCentre(_BoundedMethod):
         tensions[~done] = np.nan
         return tensions, np.full(problem.size, "no strictly feasible tension was found (Newton did not converge)", dtype=object)
 
+
+WEIGHT_GROWTH = 100.0
+"""The barrier method's t grows by this factor per centring (Boyd & Vandenberghe §11.3.1: μ from 10 to 100 works)."""
 
 GAP_ACCEPTED = 1e-6
 """p-norm: an answer whose last converged centring has a larger relative duality gap than this counts as unsolved."""
@@ -308,7 +316,7 @@ class PNorm(_BoundedMethod):
     the min-max peak (1.23 for r = 8, p = 10). The problem is strictly convex
     for p > 1, so the answer is unique and continuous in Γ and w. Solved by
     the barrier method (Boyd & Vandenberghe §11.3): from the analytic centre,
-    centrings of t·Σ|τᵢ/s|^p/p + barrier for t growing tenfold until the
+    centrings of t·Σ|τᵢ/s|^p/p + barrier for t growing by :data:`WEIGHT_GROWTH` until the
     duality gap 2r/t is below 1e-8 of the objective (s the centre's peak).
     Where a late centring does not converge (the barrier's Hessian spans
     many decades), the answer is the last centred point if its relative gap
@@ -322,7 +330,11 @@ class PNorm(_BoundedMethod):
         The norm's exponent, > 1 (default 10).
     """
 
-    capabilities = Capabilities(honours_limits=True, needs_bounds=True, closed_form=False, family="tension distribution")
+    # batched, but tens of Newton steps per instance: about 30 µs (analytic centre) and 85 µs (p-norm) per
+    # instance on the 92 000 instances of cable-robot-grid, one run each
+    capabilities = Capabilities(
+        honours_limits=True, needs_bounds=True, closed_form=False, cost="per-instance", family="tension distribution"
+    )
     certify_first = True
 
     def __init__(self, p: float = 10.0, *, rcond: float | None = None) -> None:
@@ -359,7 +371,7 @@ class PNorm(_BoundedMethod):
             done[index[~solved]] = False
             if weight >= final:
                 break
-            weight *= 10.0
+            weight *= WEIGHT_GROWTH
         tensions = best * best_scale[:, None]
         tensions[~(gap <= GAP_ACCEPTED)] = np.nan
         return tensions, np.full(problem.size, "the barrier method did not converge", dtype=object)

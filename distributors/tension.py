@@ -247,6 +247,5 @@ class Puncture(_BoundedMethod):
         leave = np.where(moving, np.maximum(first, second), np.where(start <= upper, np.inf, -np.inf))
         low, high = np.maximum(entry.max(axis=1), 0.0), leave.min(axis=1)
         hits = low <= high
-        step = np.where(hits, low, np.nan)
-        tensions = start + step[:, None] * np.where(moving, direction, 0.0)
+        tensions = np.where(hits[:, None], start + np.where(hits, low, 0.0)[:, None] * np.where(moving, direction, 0.0), np.nan)
         return tensions, np.full(problem.size, "the line from the minimum-norm tensions misses the bounds", dtype=object)
