@@ -167,6 +167,8 @@ def test_every_feasibility_verdict_against_the_min_max_lp(name, rng):
         feasible.append(lp.status == 0)
     feasible = np.array(feasible)
     assert np.array_equal(result.status == Status.INFEASIBLE, ~feasible)  # INFEASIBLE exactly where the LP says so
+    min_max = distributors.get("min-max").distribute(gamma, wrench, lower, upper)
+    assert np.array_equal(result.status == Status.INFEASIBLE, min_max.status == Status.INFEASIBLE)  # and the min-max LP
     if distributors.capabilities(name).complete:
         assert np.all(result.status[feasible] == Status.OK)
     assert np.all(result.limit_violation[result.status == Status.OK] <= 1e-9 * 3)
