@@ -97,49 +97,30 @@ def cogiro_grid() -> Case:
     return _spatial_case("CoGiRo", "cogiro-grid", None, None, grid=((-6.8, 6.8), (-5.0, 5.0), (2.0, 0.0, 0.0, 0.0)))
 
 
-def _planar_loads() -> tuple[np.ndarray, tuple[str, ...]]:
-    ring, labels = load_ring(8, magnitude=10.0)
-    return np.column_stack([ring, np.zeros(len(ring))]), tuple(label.replace("ring", "10 N at") for label in labels)
+def _kntu_case(name: str, where: str, points: np.ndarray, layout: str, **placement) -> Case:
+    """A KNTU planar case: its bounds, 8 in-plane forces of 10 N (the robot lies flat: no weight in its plane)."""
+    mechanism = CableDrivenPlatform.published("KNTU planar")
+    ring, ring_labels = load_ring(8, magnitude=10.0)
+    loads = np.column_stack([ring, np.zeros(len(ring))])
+    labels = tuple(label.replace("ring", "10 N at") for label in ring_labels)
+    lower, upper = mechanism.default_limits()
+    description = (
+        f"KNTU planar cable robot (r = 4, d = 3), {where}, 8 in-plane forces of 10 N, "
+        f"tensions in [{mechanism.min_tension:g}, {mechanism.max_tension:g}] N"
+    )
+    return Case(name, description, mechanism, points, layout, loads, labels, lower, upper, skip=dict(SKIP_SLOW), **placement)
 
 
 def kntu_path() -> Case:
-    """The KNTU planar robot (r = 4, d = 3) along CASPR's 'general_1', with in-plane forces of 10 N."""
-    mechanism = CableDrivenPlatform.published("KNTU planar")
+    """The KNTU planar robot along CASPR's 'general_1'."""
     points, s = line_path((0.3, 0.8, 0.1), (0.7, 0.2, -0.2), PATH_POINTS)
-    loads, labels = _planar_loads()
-    lower, upper = mechanism.default_limits()
-    description = (
-        "KNTU planar cable robot (r = 4, d = 3) on CASPR's path from (0.3, 0.8, 0.1) to (0.7, 0.2, −0.2), "
-        f"8 in-plane forces of 10 N, tensions in [{mechanism.min_tension:g}, {mechanism.max_tension:g}] N"
-    )
-    return Case(
-        "kntu-planar-path", description, mechanism, points, "path", loads, labels, lower, upper, parameter=s, skip=dict(SKIP_SLOW)
-    )
+    return _kntu_case("kntu-planar-path", "on CASPR's path from (0.3, 0.8, 0.1) to (0.7, 0.2, −0.2)", points, "path", parameter=s)
 
 
 def kntu_grid() -> Case:
     """The KNTU planar robot over its frame at φ = 0."""
-    mechanism = CableDrivenPlatform.published("KNTU planar")
     points, axes = grid_points((-0.95, 0.95, 41), (-0.9, 0.9, 41), (0.0,))
-    loads, labels = _planar_loads()
-    lower, upper = mechanism.default_limits()
-    description = (
-        "KNTU planar cable robot, 41 × 41 grid over its frame at φ = 0, 8 in-plane forces of 10 N, "
-        f"tensions in [{mechanism.min_tension:g}, {mechanism.max_tension:g}] N"
-    )
-    return Case(
-        "kntu-planar-grid",
-        description,
-        mechanism,
-        points,
-        "grid",
-        loads,
-        labels,
-        lower,
-        upper,
-        grid_axes=axes,
-        skip=dict(SKIP_SLOW),
-    )
+    return _kntu_case("kntu-planar-grid", "41 × 41 grid over its frame at φ = 0", points, "grid", grid_axes=axes)
 
 
 CABLE_CASES = (
