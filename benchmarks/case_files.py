@@ -5,13 +5,14 @@ A file holds one or more ``[[case]]`` tables::
     [[case]]
     name = "long-arms"                    # letters, digits, . _ + -
     description = "the paper's path with a longer arm 2"
-    mechanism = "dual-arm-2r"             # dual-arm-2r | platform-3rrr | cable-robot
+    mechanism = "dual-arm-2r"             # dual-arm-2r | platform-3rrr | cable-robot | cable-platform
     parameters = { lengths = [1.0, 1.4, 1.8, 1.25] }   # the mechanism's constructor arguments
     path = { start = [-0.5, 0.1], end = [0.5, 0.1], points = 1001, follow_branch = true }
     # or: grid = { x = [-1.0, 1.0, 101], y = [-1.0, 1.0, 101], fixed = [] }
     loads = [[1.0, 2.0]]                  # or: load_ring = 8 (unit loads)
     lower = -1.5                          # optional: a number or one per actuator
     upper = 1.5
+    # weight = true                       # cable-platform: add the platform's weight at each pose to every load
 
 Every error names the file, the key and what was expected. Nothing in a
 file is executed; names become file names only after :func:`check_name`.
@@ -30,20 +31,34 @@ import numpy as np
 
 import distributors
 from benchmarks.cases import Case, as_limit, case_names, grid_points, line_path, load_ring, wrench_label
-from benchmarks.mechanisms import CableRobot4, DualArm2R, Mechanism, PlanarPlatform3RRR
+from benchmarks.mechanisms import CableDrivenPlatform, CableRobot4, DualArm2R, Mechanism, PlanarPlatform3RRR
 from benchmarks.run_folders import SAFE_NAME
 
 MECHANISM_TYPES: dict[str, type[Mechanism]] = {
     "dual-arm-2r": DualArm2R,
     "platform-3rrr": PlanarPlatform3RRR,
     "cable-robot": CableRobot4,
+    "cable-platform": CableDrivenPlatform,
 }
 """Mechanism types a case file may name, and the class each one builds."""
 
 MAX_INSTANCES = 4_000_000
 """Default bound on a case's points × loads (each instance costs about a kB across Γ, τ, the checks and the files)."""
 
-CASE_KEYS = {"name", "description", "mechanism", "parameters", "path", "grid", "loads", "load_ring", "lower", "upper", "skip"}
+CASE_KEYS = {
+    "name",
+    "description",
+    "mechanism",
+    "parameters",
+    "path",
+    "grid",
+    "loads",
+    "load_ring",
+    "lower",
+    "upper",
+    "skip",
+    "weight",
+}
 
 
 class CaseFileError(ValueError):
@@ -213,6 +228,11 @@ def _case(reader: _Reader, entry: Any, key: str) -> Case:
             raise reader.fail(f"{key}.skip.{distributor}", expected, distributor)
         if not isinstance(reason, str):
             raise reader.fail(f"{key}.skip.{distributor}", "a reason (a string)", reason)
+    weight = entry.get("weight", False)
+    if not isinstance(weight, bool):
+        raise reader.fail(f"{key}.weight", "true or false", weight)
+    if weight and type(mechanism).weight_wrench is Mechanism.weight_wrench:
+        raise reader.fail(f"{key}.weight", f"false: {entry.get('mechanism')} has no modelled mass", weight)
     try:
         return Case(
             name=name,
@@ -228,6 +248,7 @@ def _case(reader: _Reader, entry: Any, key: str) -> Case:
             grid_axes=grid_axes,
             follow_branch=follow,
             skip=dict(skip),
+            weight=weight,
         )
     except ValueError as error:
         raise reader.fail(key, f"a consistent case ({error})", None, has_value=False) from error

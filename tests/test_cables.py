@@ -246,3 +246,28 @@ def test_centre_methods_are_continuous_along_the_cable_paths(case_name):
     assert found["analytic-centre"] == []
     if case_name == "ipanema2-path":  # fixing a cable at its bound switches the answer: its slope changes
         assert "kink" in found["cable-improved-closed-form"]
+
+
+def test_a_cable_geometry_of_ones_own_from_a_case_file(tmp_path):
+    from benchmarks.case_files import CaseFileError, load_case_file
+
+    geometry = CableDrivenPlatform.published("IPAnema 2")
+    text = f"""
+[[case]]
+name = "ipanema-like"
+mechanism = "cable-platform"
+parameters = {{ anchors = {geometry.anchors.tolist()}, attachments = {geometry.attachments.tolist()}, \
+min_tension = 0.0, max_tension = 200.0, mass = 10.0, centre_of_mass = [0, 0, 0.5] }}
+path = {{ start = [-2, -1, 4, 0.2, -0.4, 0.1], end = [2, 1, 2, 0.3, 0, -0.2], points = 11 }}
+loads = [[0, 0, 0, 0, 0, 0]]
+weight = true
+"""
+    (tmp_path / "cables.toml").write_text(text, encoding="utf-8")
+    (case,) = load_case_file(tmp_path / "cables.toml")
+    assert case.weight and case.lower.tolist() == [0.0] * 8 and case.upper.tolist() == [200.0] * 8  # the robot's bounds
+    builtin = cases.get_case("ipanema2-path")  # the same robot and path: the same Γ and weight at the ends
+    np.testing.assert_allclose(case.wrench(0)[[0, -1]], builtin.wrench(0)[[0, -1]], rtol=1e-12)
+    bad = '[[case]]\nname = "x"\nmechanism = "cable-robot"\npath = { start = [0, 0], end = [0.1, 0], points = 3 }\n'
+    (tmp_path / "bad.toml").write_text(bad + "loads = [[0, 1]]\nweight = true\n", encoding="utf-8")
+    with pytest.raises(CaseFileError, match=r"weight.*no modelled mass"):
+        load_case_file(tmp_path / "bad.toml")
