@@ -246,6 +246,6 @@ class Puncture(_BoundedMethod):
         entry = np.where(moving, np.minimum(first, second), np.where(start >= lower, -np.inf, np.inf))
         leave = np.where(moving, np.maximum(first, second), np.where(start <= upper, np.inf, -np.inf))
         low, high = np.maximum(entry.max(axis=1), 0.0), leave.min(axis=1)
-        hits = low <= high
+        hits = (low <= high) & np.isfinite(low)  # an idle tension outside its bounds makes the entry point +inf: a miss
         tensions = np.where(hits[:, None], start + np.where(hits, low, 0.0)[:, None] * np.where(moving, direction, 0.0), np.nan)
         return tensions, np.full(problem.size, "the line from the minimum-norm tensions misses the bounds", dtype=object)

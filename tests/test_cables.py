@@ -271,3 +271,18 @@ weight = true
     (tmp_path / "bad.toml").write_text(bad + "loads = [[0, 1]]\nweight = true\n", encoding="utf-8")
     with pytest.raises(CaseFileError, match=r"weight.*no modelled mass"):
         load_case_file(tmp_path / "bad.toml")
+
+
+def test_puncture_with_nowhere_to_move_misses_cleanly(rng):
+    """Symmetric bounds: τ_m = 0, so the line does not move; a min-norm τ outside the bounds is a miss, not a NaN."""
+    import warnings
+
+    gamma, wrench = rng.normal(size=(20, 4, 2)), 3.0 * rng.normal(size=(20, 2))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = distributors.get("cable-puncture").distribute(gamma, wrench, -1.0, 1.0)
+    minimum_norm = distributors.get("min-norm").distribute(gamma, wrench).torques
+    inside = np.abs(minimum_norm).max(axis=1) <= 1.0
+    assert inside.any() and (~inside).any()
+    np.testing.assert_allclose(result.torques[inside], minimum_norm[inside], rtol=1e-12, atol=1e-12)
+    assert np.all(result.status[~inside] != Status.OK)
