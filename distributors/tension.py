@@ -29,7 +29,13 @@ from distributors.verification import FeasibilityLP
 from distributors.zonotope import MAX_NORMALS, normal_count, outside_zonotope
 
 BOUND_RTOL = 1e-9
-"""A tension counts as within its bounds up to this times max(1, |bound|)."""
+"""A tension counts as within its bounds up to this times the instance's bound scale (:func:`bound_scale`)."""
+
+
+def bound_scale(lower: Array, upper: Array) -> Array:
+    """max |bound| per instance, shape (N, 1) (1 where every bound is 0): scaling the problem scales the tolerances."""
+    scale = np.maximum(np.abs(lower), np.abs(upper)).max(axis=1, keepdims=True)
+    return np.where(scale > 0, scale, 1.0)
 
 
 TENSION_CAPABILITIES = Capabilities(
@@ -62,8 +68,9 @@ def bounded_instances(problem: ForceProblem) -> tuple[npt.NDArray[np.bool_], npt
 
 def within_bounds(torques: Array, lower: Array, upper: Array) -> npt.NDArray[np.bool_]:
     """Every tension within its bounds, up to :data:`BOUND_RTOL` (NaN counts as outside)."""
-    slack_low = (torques - lower) >= -BOUND_RTOL * np.maximum(1.0, np.abs(lower))
-    slack_high = (upper - torques) >= -BOUND_RTOL * np.maximum(1.0, np.abs(upper))
+    allowance = BOUND_RTOL * bound_scale(lower, upper)
+    slack_low = (torques - lower) >= -allowance
+    slack_high = (upper - torques) >= -allowance
     return (slack_low & slack_high).all(axis=1)
 
 
@@ -203,7 +210,7 @@ class ImprovedClosedForm(_BoundedMethod):
                     gamma_free[rank_ok], wrench_left[rank_ok], reference[open_][rank_ok] * free[open_][rank_ok]
                 )
             trial = np.where(free[open_], trial, fixed[open_])
-            excess = np.maximum(lower[open_] - trial, trial - upper[open_]) / np.maximum(1.0, np.abs(reference[open_]))
+            excess = np.maximum(lower[open_] - trial, trial - upper[open_]) / bound_scale(lower[open_], upper[open_])
             excess = np.where(free[open_], excess, -np.inf)
             inside = rank_ok & (excess <= BOUND_RTOL).all(axis=1)
             tensions[open_[inside]] = trial[inside]
@@ -242,7 +249,7 @@ class Puncture(_BoundedMethod):
         with np.errstate(divide="ignore", invalid="ignore"):
             first = (lower - start) / direction
             second = (upper - start) / direction
-        moving = np.abs(direction) > 1e-14 * np.maximum(1.0, np.abs(reference))
+        moving = np.abs(direction) > 1e-14 * bound_scale(lower, upper)
         entry = np.where(moving, np.minimum(first, second), np.where(start >= lower, -np.inf, np.inf))
         leave = np.where(moving, np.maximum(first, second), np.where(start <= upper, np.inf, -np.inf))
         low, high = np.maximum(entry.max(axis=1), 0.0), leave.min(axis=1)
