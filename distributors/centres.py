@@ -94,15 +94,17 @@ def barycentres(gamma: Array, wrench: Array, lower: Array, upper: Array, basis: 
     basis = null_space(gamma) if basis is None else basis
     normals = np.concatenate([basis, -basis], axis=1)  # (N, 2r, k)
     offsets = np.concatenate([upper - start, start - lower], axis=1)  # normals · z ≤ offsets
-    scale = np.maximum(np.abs(lower), np.abs(upper)).max(axis=1)  # the bounds' own scale: the tolerances are scale-free
-    scale = np.where(scale > 0, scale, 1.0)
+    # each bounding line's own tolerance: its bound, or the minimum-norm answer's size (scale-free, and a huge bound on
+    # one cable does not loosen another's)
+    size = np.abs(start).max(axis=1, keepdims=True)
+    tolerance = 1e-9 * np.maximum(np.abs(np.concatenate([upper, lower], axis=1)), size)  # (N, 2r), as ``offsets``
     if basis.shape[2] == 1:
         column, bound = normals[..., 0], offsets
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = bound / column
         top = np.where(column > 1e-14, ratio, np.inf).min(axis=1)
         bottom = np.where(column < -1e-14, ratio, -np.inf).max(axis=1)
-        still = (np.abs(column) <= 1e-14) & (bound < -1e-9 * scale[:, None])
+        still = (np.abs(column) <= 1e-14) & (bound < -tolerance)
         z = np.where((bottom <= top) & ~still.any(axis=1), 0.5 * (bottom + top), np.nan)
         return start + basis[..., 0] * z[:, None]
     pairs = np.array(list(combinations(range(normals.shape[1]), 2)), dtype=np.intp)
@@ -119,7 +121,7 @@ def barycentres(gamma: Array, wrench: Array, lower: Array, upper: Array, basis: 
         axis=-1,
     )
     slack = offsets[:, None, :] - np.einsum("nkc,npc->npk", normals, vertices)
-    usable = solvable & (slack >= -1e-9 * scale[:, None, None]).all(axis=2)
+    usable = solvable & (slack >= -tolerance[:, None, :]).all(axis=2)
     centroid, found = _polygon_centroid(vertices, usable)
     tensions = start + np.einsum("nrk,nk->nr", basis, centroid)
     tensions[~found] = np.nan

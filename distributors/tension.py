@@ -29,13 +29,19 @@ from distributors.verification import FeasibilityLP
 from distributors.zonotope import MAX_NORMALS, normal_count, outside_zonotope
 
 BOUND_RTOL = 1e-9
-"""A tension counts as within its bounds up to this times the instance's bound scale (:func:`bound_scale`)."""
+"""A tension counts as within a bound up to this times :func:`allowance_scales` (relative: the tests scale problems)."""
 
 
-def bound_scale(lower: Array, upper: Array) -> Array:
-    """max |bound| per instance, shape (N, 1) (1 where every bound is 0): scaling the problem scales the tolerances."""
-    scale = np.maximum(np.abs(lower), np.abs(upper)).max(axis=1, keepdims=True)
-    return np.where(scale > 0, scale, 1.0)
+def allowance_scales(torques: Array, bound: Array) -> Array:
+    """max(|bound_i|, max_j |τ_j|) per tension: round-off in τ grows with the whole answer, and each bound is its own.
+
+    No floor at 1, so that scaling a problem scales its tolerances, and no bound
+    of another actuator: a huge upper bound on one cable must not loosen the
+    check of another's lower bound.
+    """
+    with np.errstate(invalid="ignore"):
+        size = np.nan_to_num(np.abs(torques), nan=0.0).max(axis=1, keepdims=True)
+    return np.maximum(np.abs(bound), size)
 
 
 TENSION_CAPABILITIES = Capabilities(
@@ -67,10 +73,9 @@ def bounded_instances(problem: ForceProblem) -> tuple[npt.NDArray[np.bool_], npt
 
 
 def within_bounds(torques: Array, lower: Array, upper: Array) -> npt.NDArray[np.bool_]:
-    """Every tension within its bounds, up to :data:`BOUND_RTOL` (NaN counts as outside)."""
-    allowance = BOUND_RTOL * bound_scale(lower, upper)
-    slack_low = (torques - lower) >= -allowance
-    slack_high = (upper - torques) >= -allowance
+    """Every tension within its bounds, up to :data:`BOUND_RTOL` · :func:`allowance_scales` (NaN counts as outside)."""
+    slack_low = (torques - lower) >= -BOUND_RTOL * allowance_scales(torques, lower)
+    slack_high = (upper - torques) >= -BOUND_RTOL * allowance_scales(torques, upper)
     return (slack_low & slack_high).all(axis=1)
 
 
@@ -210,9 +215,9 @@ class ImprovedClosedForm(_BoundedMethod):
                     gamma_free[rank_ok], wrench_left[rank_ok], reference[open_][rank_ok] * free[open_][rank_ok]
                 )
             trial = np.where(free[open_], trial, fixed[open_])
-            excess = np.maximum(lower[open_] - trial, trial - upper[open_]) / bound_scale(lower[open_], upper[open_])
+            excess = np.maximum(lower[open_] - trial, trial - upper[open_])  # Pott: the largest violation is fixed first
             excess = np.where(free[open_], excess, -np.inf)
-            inside = rank_ok & (excess <= BOUND_RTOL).all(axis=1)
+            inside = rank_ok & within_bounds(trial, lower[open_], upper[open_])
             tensions[open_[inside]] = trial[inside]
             exhausted = ~rank_ok | (~inside & (free[open_].sum(axis=1) <= task_dim))
             reasons[open_[exhausted & ~rank_ok]] = "the cables still free lose rank: the redundancy ran out"
@@ -249,7 +254,7 @@ class Puncture(_BoundedMethod):
         with np.errstate(divide="ignore", invalid="ignore"):
             first = (lower - start) / direction
             second = (upper - start) / direction
-        moving = np.abs(direction) > 1e-14 * bound_scale(lower, upper)
+        moving = np.abs(direction) > 1e-14 * np.abs(reference).max(axis=1, keepdims=True)  # relative to τ_m, whose part p is
         entry = np.where(moving, np.minimum(first, second), np.where(start >= lower, -np.inf, np.inf))
         leave = np.where(moving, np.maximum(first, second), np.where(start <= upper, np.inf, -np.inf))
         low, high = np.maximum(entry.max(axis=1), 0.0), leave.min(axis=1)
