@@ -38,7 +38,7 @@ import pandas as pd
 
 import distributors
 from benchmarks import metrics
-from benchmarks.case_files import MAX_INSTANCES, CaseFileError, _case, _Reader, read_toml
+from benchmarks.case_files import CASE_KEYS, MAX_INSTANCES, CaseFileError, _case, _Reader, read_toml
 from benchmarks.cases import Case
 from benchmarks.fingerprints import code_version, differences, digest, distributor_fingerprint
 from benchmarks.mechanisms import analyse_singularities
@@ -52,21 +52,8 @@ from distributors.verification import relative_limit_violations
 from run_format import RunPaths, write_atomically, write_csv
 from run_format.columns import STUDY
 
-STUDY_KEYS = {
-    "name",
-    "description",
-    "mechanism",
-    "parameters",
-    "path",
-    "grid",
-    "loads",
-    "load_ring",
-    "lower",
-    "upper",
-    "distributors",
-    "chunk",
-    "axes",
-}
+STUDY_KEYS = (CASE_KEYS - {"skip"}) | {"distributors", "chunk", "axes"}
+"""A study's keys: a case's (its cases are built by the same reader), less ``skip``, and the study's own."""
 RESULT_FIELDS = ("peak", "norm2", "violation", "status", "static_distance", "kinematic_distance")
 
 
