@@ -7,9 +7,8 @@ is not in the run (a case or distributor left out) is a row that says so.
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -17,8 +16,8 @@ import numpy as np
 import pandas as pd
 
 from benchmarks import metrics
-from run_format import RunPaths, read_table
-from run_format.files import read_json
+from benchmarks.run_files import MissingData, RunFiles
+from run_format import RunPaths
 
 PATH_1 = "paper-horizontal"
 PATH_2 = "paper-vertical"
@@ -31,106 +30,6 @@ IDENTITY_TOLERANCE = 1e-9
 
 EQUILIBRIUM_BROKEN = 1e-6
 """A relative residual above this breaks equilibrium (every sound method stays near 1e-15)."""
-
-
-class MissingData(LookupError):
-    """The run lacks a case or distributor that a claim needs."""
-
-
-@functools.cache
-def _builtin_problem(case: str) -> str | None:
-    """What the paper's claims on the built-in case ``case`` rest on: its mechanism, loads, limits and path ends."""
-    from benchmarks.cases import case_names, get_case
-
-    return _problem_of(get_case(case)) if case in case_names() else None
-
-
-def _problem_of(case: Any) -> str:
-    limits = [None if bound is None else np.asarray(bound).tolist() for bound in (case.lower, case.upper)]
-    ends = np.asarray(case.points)[[0, -1]].round(12).tolist()
-    return repr((type(case.mechanism).__name__, case.mechanism.describe(), np.asarray(case.loads).tolist(), limits, ends))
-
-
-@dataclass(frozen=True)
-class RunFiles:
-    """Reads the per-point and analysis tables of a run folder (``builtin_only``: only for the built-in problems)."""
-
-    folder: Path
-    builtin_only: bool = True
-    _checked: set[str] = field(default_factory=set, compare=False, repr=False)
-    """The cases already found to be the built-in problem (each claim reads several files of the same case)."""
-
-    @functools.cached_property
-    def _summary(self) -> pd.DataFrame:
-        path = RunPaths(self.folder).summary
-        return read_table(path, ("case", "distributor", "jumps_at", "kinks_at")) if path.exists() else pd.DataFrame()
-
-    def require_builtin(self, case: str) -> None:
-        """MissingData unless the run's ``case`` poses the built-in case's problem (mechanism, loads, limits, path).
-
-        The sampling may differ (a test runs the paper's paths at 201 points); another mechanism or load may not.
-        """
-        if case in self._checked:
-            return
-        path = RunPaths(self.folder).case_metadata(case)
-        if not path.exists():
-            raise MissingData(f"needs case {case!r} in the run")
-        if not self.builtin_only:  # a variant of the built-in problem, measured on purpose (benchmarks.variants)
-            return
-        meta = read_json(path)
-        built_in = _builtin_problem(case)
-        limits = [meta.get("lower"), meta.get("upper")]
-        ends = np.asarray(meta.get("ends", [[np.nan], [np.nan]]), dtype=float).round(12).tolist()
-        here = repr((meta.get("mechanism_type"), meta.get("mechanism"), meta.get("loads"), limits, ends))
-        if built_in is None or here != built_in:
-            raise MissingData(f"case {case!r} of this run is not the built-in case: the paper's claims are not measured on it")
-        self._checked.add(case)
-
-    def points(self, case: str, distributor: str, load: int = 0) -> pd.DataFrame:
-        """The per-point rows of one distributor on one case and load (MissingData if not in the run)."""
-        self.require_builtin(case)
-        path = RunPaths(self.folder).points(case, distributor)
-        if not path.exists():
-            raise MissingData(f"needs distributor {distributor!r} on case {case!r} in the run")
-        frame = pd.read_csv(path)
-        return frame[frame["load"] == load].reset_index(drop=True)
-
-    def torques(self, case: str, distributor: str) -> np.ndarray:
-        """τ (N, r) of the first load, NaN where the status is not OK."""
-        frame = self.points(case, distributor)
-        columns = [column for column in frame.columns if column.startswith("tau_")]
-        torques = frame[columns].to_numpy(dtype=np.float64, copy=True)
-        torques[frame["status"].to_numpy() != "OK"] = np.nan
-        return torques
-
-    def summary_row(self, case: str, distributor: str, load: int = 0) -> pd.Series:
-        """The summary row of one case × distributor × load (MissingData if the run has none, or it did not run)."""
-        self.require_builtin(case)
-        frame = self._summary
-        if frame.empty:
-            raise MissingData(f"needs distributor {distributor!r} on case {case!r} in the run")
-        rows = frame[(frame["case"] == case) & (frame["distributor"] == distributor) & (frame["load"] == load)]
-        if rows.empty or rows["run_status"].iloc[0] != "ran":
-            raise MissingData(f"needs distributor {distributor!r} on case {case!r} in the run")
-        return rows.iloc[0]
-
-    def crossings(self, case: str) -> dict[str, float]:
-        """The s of each singularity crossing of a path, by its Table I letter (MissingData if there are none)."""
-        self.require_builtin(case)
-        path = RunPaths(self.folder).crossings
-        frame = pd.read_csv(path, dtype={"crossing": str}) if path.exists() else pd.DataFrame()
-        here = frame[frame["case"] == case] if not frame.empty else frame
-        if here.empty:
-            raise MissingData(f"needs the singularity crossings of case {case!r}")
-        return {str(letter): float(s) for letter, s in here.groupby("crossing")["s"].first().items()}
-
-    def analysis(self, case: str) -> pd.DataFrame:
-        """The singularity analysis of one case (MissingData if not in the run)."""
-        self.require_builtin(case)
-        path = RunPaths(self.folder).analysis(case)
-        if not path.exists():
-            raise MissingData(f"needs case {case!r} in the run")
-        return pd.read_csv(path)
 
 
 @dataclass(frozen=True)
@@ -337,6 +236,38 @@ def _printed_eq15(files: RunFiles) -> tuple[float, bool, str]:
     return printed, holds, f"largest relative residual: as printed {printed:.3g}, with the sign of det Γ_S {signed:.3g}"
 
 
+ONE_SIDED_TOLERANCE = 1e-4
+"""Relative agreement of the value at a kinematic singularity with its one-sided limits (extrapolated from 3 points a side)."""
+
+
+def _one_sided_limits(s: np.ndarray, torques: np.ndarray, at: int) -> tuple[np.ndarray, np.ndarray]:
+    """The limits of τ at s[at] from the left and from the right: quadratics through the 3 nearest points on each side."""
+    limits = []
+    for side in (np.arange(at - 3, at), np.arange(at + 1, at + 4)):
+        if side.min() < 0 or side.max() >= len(s) or not np.isfinite(torques[side]).all():
+            raise MissingData("needs three answered points on each side of the singular point")
+        limits.append(np.array([np.polyval(np.polyfit(s[side], torques[side, j], 2), s[at]) for j in range(torques.shape[1])]))
+    return limits[0], limits[1]
+
+
+def _value_at_kinematic_singularity(files: RunFiles) -> tuple[float, bool, str]:
+    worst, notes = 0.0, []
+    for name in ("mu", "min-norm"):
+        frame = files.points(PATH_1, name)
+        singular = np.flatnonzero(frame["message"].fillna("").str.startswith("kinematic singularity").to_numpy())
+        if singular.size == 0:
+            raise MissingData(f"case {PATH_1!r} has no point at a kinematic singularity")
+        torques = files.torques(PATH_1, name)
+        for at in singular:
+            if not np.isfinite(torques[at]).all():
+                return np.inf, False, f"{name}: no value at s = {frame['s'][at]:.4g} (status {frame['status'][at]})"
+            left, right = _one_sided_limits(frame["s"].to_numpy(), torques, at)
+            scale = np.abs(torques[at]).max()
+            worst = max(worst, float(max(np.abs(left - torques[at]).max(), np.abs(right - torques[at]).max()) / scale))
+            notes.append(f"{name} at s = {frame['s'][at]:.4g}: τ = ({', '.join(f'{x:.4g}' for x in torques[at])})")
+    return worst, worst <= ONE_SIDED_TOLERANCE, "; ".join(notes) + " (the force formulation τ = A f, G f = w)"
+
+
 CLAIMS: list[Claim] = [
     Claim(
         "switching-r-path-1",
@@ -445,6 +376,15 @@ CLAIMS: list[Claim] = [
         "peak |τ| of mu2 / peak |τ| of mu",
         f"within ±{100 * SAME_PEAK_TOLERANCE:.0f} %",
         _same_peak,
+    ),
+    Claim(
+        "mu-finite-at-kinematic-singularity",
+        "The μ-weighted torques have a finite value at the kinematic singularity A itself: the limit from either side",
+        "section IV (μ exploits kinematic singularities); ours (force formulation)",
+        PATH_1,
+        "largest |τ(A) − one-sided limit| / max |τ(A)|, mu and min-norm (= μ²)",
+        f"≤ {ONE_SIDED_TOLERANCE:g}",
+        _value_at_kinematic_singularity,
     ),
     Claim(
         "mu2-equals-min-norm",

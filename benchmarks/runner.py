@@ -35,6 +35,7 @@ from benchmarks.pool import Pair, run_pairs
 from benchmarks.prepare import PreparedCase, prepare_case, write_case_files
 from benchmarks.resume import close_run, open_run, read_manifest
 from benchmarks.run_folders import check_name
+from benchmarks.singular_points import evaluate_at_singularities
 from benchmarks.skips import known_capabilities, skip_reason
 from benchmarks.summary import LoadResult, fill_gaps, ordered_summary, skipped_rows, summary_row, summary_schema
 from benchmarks.tables import (
@@ -87,6 +88,9 @@ def distribute_case(prepared: PreparedCase, distributor: distributors.Distributo
         message = f"{type(error).__name__}: {error}"
         seconds = time.perf_counter() - start
         return LoadOutcome(failed_distribution(case.count, case.mechanism.n_actuators, message), seconds, message)
+    evaluate_at_singularities(
+        prepared.kinematics, case.mechanism, distributor, result, case.wrench(load_index), case.lower, case.upper
+    )
     seconds = time.perf_counter() - start
     explain_invalid(prepared, result)
     return LoadOutcome(result, seconds)

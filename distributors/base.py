@@ -276,6 +276,15 @@ class Distributor(abc.ABC):
         options = ", ".join(f"{key}={value!r}" for key, value in self.get_options().items())
         return f"{type(self).__name__}({options})"
 
+    def force_form_power(self) -> float | None:
+        """p if this method is eq. (14) with ρ_S = μ_S^p, else None.
+
+        Such a method has a finite value at kinematic singularities, where Γ is
+        unbounded: :func:`distributors.force_form.force_form_average` computes
+        it from the chains' force maps, and it is the limit from either side.
+        """
+        return None
+
     def get_options(self) -> dict[str, Any]:
         """The options this distributor was constructed with."""
         return {key: value for key, value in vars(self).items() if not key.startswith("_")}

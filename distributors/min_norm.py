@@ -38,6 +38,10 @@ class MinimumNorm(Distributor):
                 raise ValueError(f"weights must be finite and positive; got {weights!r}")
         self.weights = weights
 
+    def force_form_power(self) -> float | None:
+        """2 with W = I: min-norm is then eq. (14) with ρ = μ² (Cauchy–Binet); None for other weights."""
+        return 2.0 if self.weights is None else None
+
     def _compiled(self, problem: ForceProblem):
         if self.kernel == "generic" or problem.task_dim != 2 or self.weights is not None:
             return None

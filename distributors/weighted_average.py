@@ -115,6 +115,10 @@ class WeightedAverage(Distributor):
         self.kernel = validated_kernel(kernel)
         self.set_rcond = float(set_rcond)
 
+    def force_form_power(self) -> float | None:
+        """The power p of the μ weights; None for the r weights, which the force formulation cannot evaluate."""
+        return self.power if self.weighting == "mu" else None
+
     def _compiled(self, problem: ForceProblem):
         if self.kernel == "generic" or problem.task_dim != 2 or (self.weighting == "r" and self.power != 1.0):
             return None
@@ -230,6 +234,10 @@ class AdjugateAverage(Distributor):
     def __init__(self, *, kernel: str = "auto", rcond: float | None = None) -> None:
         super().__init__(rcond=rcond)
         self.kernel = validated_kernel(kernel)
+
+    def force_form_power(self) -> float | None:
+        """1: eq. (15) with the sign kept is eq. (14) with ρ = μ; the printed form, which breaks equilibrium, has none."""
+        return 1.0 if self.keep_sign else None
 
     def _compiled(self, problem: ForceProblem):
         if self.kernel == "generic" or problem.task_dim != 2:

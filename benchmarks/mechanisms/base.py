@@ -115,6 +115,14 @@ class Mechanism(abc.ABC):
         """
         return None
 
+    def force_maps(self, kinematics: Kinematics, index: npt.NDArray[np.intp]) -> tuple[Array, Array, Array]:
+        """The statics in the chains' forces (τ = A f, P f = 0, G f = w) at points ``index``, where the mechanism has them.
+
+        Used to evaluate the μ-weighted averages at kinematic singularities
+        (:mod:`distributors.force_form`); a mechanism without chains raises NotImplementedError.
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no force formulation")
+
     def weight_wrench(self, points: npt.ArrayLike) -> Array:
         """The wrench (N, d) the actuators must supply to hold the mechanism's own weight at each point.
 

@@ -376,6 +376,34 @@ class HybridMechanism(Mechanism):
                     jacobians[:, index, 2, joint] = 1.0
         return jacobians
 
+    def force_maps(self, kinematics: Kinematics, index: npt.NDArray[np.intp]) -> tuple[Array, Array, Array]:
+        """The statics in the chains' forces at points ``index``: τ = A f, P f = 0, G f = w.
+
+        f stacks each chain's force on the object (a force at the object
+        point, or a wrench (fx, fy, m) at the platform's reference point);
+        joint j of chain i carries the torque ⁱJ[:, j] · fᵢ (the transpose of
+        eq. 1), and G = [I I …] sums the chains' forces. Finite at kinematic
+        singularities, where Γ is not (see :mod:`distributors.force_form`).
+
+        Returns
+        -------
+        torque_map : Array, shape (M, r, n·d)
+        passive_map : Array, shape (M, n·d − r, n·d)
+        grasp_map : Array, shape (M, d, n·d)
+        """
+        jacobians = kinematics.chain_jacobians[index]
+        count, dim = len(index), self.task_dim
+        actuated_rows, passive_rows = [], []
+        for chain_index, chain in enumerate(self.chains):
+            for joint in range(self.joints_per_chain):
+                row = np.zeros((count, len(self.chains) * dim))
+                row[:, chain_index * dim : (chain_index + 1) * dim] = jacobians[:, chain_index, :, joint]
+                (actuated_rows if joint in chain.actuated else passive_rows).append(row)
+        empty = np.zeros((count, 0, len(self.chains) * dim))
+        passive = np.stack(passive_rows, axis=1) if passive_rows else empty
+        grasp = np.broadcast_to(np.tile(np.eye(dim), len(self.chains)), (count, dim, len(self.chains) * dim))
+        return np.stack(actuated_rows, axis=1), passive, grasp
+
     def _gamma_rows(self, angles: Array, jacobians: Array) -> tuple[Array, Array]:
         """Γ and the cleared Γ (rows of adj ⁱJ), here from the chain Jacobians (eq. 3)."""
         adjugates = adjugate(np.nan_to_num(jacobians))  # (N, n, m, d): row j belongs to joint j
