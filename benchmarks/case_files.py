@@ -13,6 +13,7 @@ A file holds one or more ``[[case]]`` tables::
     lower = -1.5                          # optional: a number or one per actuator
     upper = 1.5
     # weight = true                       # cable-platform: add the platform's weight at each pose to every load
+    # distributors = ["qp(solver=daqp)", "mu(power=3)"]   # run these too, on this case only, with their options
 
 Every error names the file, the key and what was expected. Nothing in a
 file is executed; names become file names only after :func:`check_name`.
@@ -58,6 +59,7 @@ CASE_KEYS = {
     "upper",
     "skip",
     "weight",
+    "distributors",
 }
 
 
@@ -198,6 +200,23 @@ def _limit(reader: _Reader, value: Any, key: str, n_actuators: int, side: str):
     return as_limit(value, n_actuators, side)
 
 
+def _requested_distributors(reader: _Reader, value: Any, key: str) -> tuple[str, ...]:
+    """A case's own distributors: names or specs with options, each canonical (options sorted) and checked to build."""
+    expected = "a list of distributor names or specs with options, such as [\"qp(solver=daqp)\", \"mu(power=3)\"]"
+    if not isinstance(value, list) or not all(isinstance(item, str) for item in value):
+        raise reader.fail(key, expected, value)
+    requested = []
+    for item in value:
+        try:
+            spec = distributors.spec_name(*distributors.parse_spec(item))
+        except (distributors.DistributorError, ValueError) as error:
+            raise reader.fail(key, f"{expected} ({error})", item) from None
+        if not distributors.known(spec):
+            raise reader.fail(key, f"options that {distributors.parse_spec(spec)[0]!r} takes", item)
+        requested.append(spec)
+    return tuple(dict.fromkeys(requested))
+
+
 def _case(reader: _Reader, entry: Any, key: str) -> Case:
     entry = reader.table(entry, key)
     for name in entry:
@@ -233,6 +252,7 @@ def _case(reader: _Reader, entry: Any, key: str) -> Case:
         raise reader.fail(f"{key}.weight", "true or false", weight)
     if weight and type(mechanism).weight_wrench is Mechanism.weight_wrench:
         raise reader.fail(f"{key}.weight", f"false: {entry.get('mechanism')} has no modelled mass", weight)
+    requested = _requested_distributors(reader, entry.get("distributors", []), f"{key}.distributors")
     try:
         return Case(
             name=name,
@@ -249,6 +269,7 @@ def _case(reader: _Reader, entry: Any, key: str) -> Case:
             follow_branch=follow,
             skip=dict(skip),
             weight=weight,
+            distributors=requested,
         )
     except ValueError as error:
         raise reader.fail(key, f"a consistent case ({error})", None, has_value=False) from error

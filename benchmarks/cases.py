@@ -70,6 +70,9 @@ class Case:
         Add the mechanism's own weight wrench at each point
         (:meth:`Mechanism.weight_wrench`, which depends on the pose) to every
         load: ``loads`` then holds the disturbances on top of it.
+    distributors : tuple of str
+        Distributors this case asks for beyond the run's, with their options
+        (``"qp(solver=daqp)"``, ``"mu(power=3)"``); they run on this case only.
     """
 
     name: str
@@ -87,6 +90,7 @@ class Case:
     figure: str = ""
     skip: dict[str, str] = field(default_factory=dict)
     weight: bool = False
+    distributors: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         task_dim, n_actuators = self.mechanism.task_dim, self.mechanism.n_actuators

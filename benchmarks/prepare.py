@@ -17,6 +17,8 @@ import pandas as pd
 from benchmarks.cases import PAPER_SUBFIGURES, Case
 from benchmarks.fingerprints import case_fingerprint
 from benchmarks.mechanisms import Kinematics, SingularityAnalysis, analyse_singularities, crossings
+from benchmarks.mechanisms.dual_arm import DualArm2R
+from benchmarks.mechanisms.fig2 import singular_configurations
 from benchmarks.mechanisms.singularities import Crossing
 from benchmarks.workspace import workspace_columns
 from distributors.primary_sets import basic_solutions, primary_sets
@@ -163,10 +165,33 @@ def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None)
             for crossing, s in zip(prepared.crossings, prepared.crossing_s)
         ],
         "sketches": sketches,
+        "singular_configurations": fig2_configurations(case),
         "ellipsoids": force_ellipsoids(prepared),
         "subfigures": PAPER_SUBFIGURES.get(case.figure, {}),
         "skip": dict(case.skip if skipped is None else skipped),
     }
+
+
+def fig2_configurations(case: Case) -> list[dict[str, Any]] | None:
+    """For a workspace grid of the dual arm: one configuration per case A–F of Table I (Fig. 2), found in the grid's box.
+
+    None for other mechanisms, and for paths (the grids of the same mechanism carry them, once per report).
+    """
+    if not isinstance(case.mechanism, DualArm2R) or case.layout != "grid" or case.grid_axes is None:
+        return None
+    box = (float(case.grid_axes[0][0]), float(case.grid_axes[0][-1]), float(case.grid_axes[1][0]), float(case.grid_axes[1][-1]))
+    return [
+        {
+            "set": set_tag(found.set_label),
+            "case": found.case,
+            "kind": found.kind,
+            "point": found.point.tolist(),
+            "joints": found.joints.tolist(),
+            "collinear": list(found.collinear),
+            "clearance": found.clearance,
+        }
+        for found in singular_configurations(case.mechanism, box)
+    ]
 
 
 ELLIPSOID_POINTS = 11

@@ -217,14 +217,22 @@ class Plan:
     skipped: list[dict[str, str]]
 
 
-def plan(cases: Sequence[Case], names: list[str]) -> Plan:
-    """The pairs to run and the rows of the pairs that are skipped (:func:`benchmarks.skips.skip_reason`)."""
+def plan(cases: Sequence[Case], names: list[str], case_only: dict[str, list[str]] | None = None) -> Plan:
+    """The pairs to run and the rows of the pairs that are skipped (:func:`benchmarks.skips.skip_reason`).
+
+    ``case_only`` maps the distributors that only some cases ask for (:attr:`Case.distributors`) to those cases; the
+    other cases skip them.
+    """
     ordered = pair_order(names)
     known = known_capabilities(names)
+    case_only = case_only or {}
     result = Plan([], [], [{} for _ in cases])
     for case_index, case in enumerate(cases):
         for name in ordered:
-            reason = skip_reason(case, name, names, known)
+            if name in case_only and case.name not in case_only[name]:
+                reason: str | None = f"asked for only by the case file of {', '.join(case_only[name])}"
+            else:
+                reason = skip_reason(case, name, names, known)
             if reason is None:
                 result.pairs.append((case_index, name))
             else:
@@ -261,6 +269,16 @@ def canonical_name(name: str) -> str:
         return distributors.spec_name(*distributors.parse_spec(name))
     except distributors.UnknownDistributorError:
         return name  # reported as unknown by the caller
+
+
+def case_requests(cases: Sequence[Case], names: Sequence[str]) -> dict[str, list[str]]:
+    """The distributors that cases ask for (:attr:`Case.distributors`) beyond ``names``, each with the cases that ask."""
+    requests: dict[str, list[str]] = {}
+    for case in cases:
+        for spec in case.distributors:
+            if canonical_name(spec) not in names:
+                requests.setdefault(canonical_name(spec), []).append(case.name)
+    return requests
 
 
 def _validated_names(cases: Sequence[Case], distributor_names: Sequence[str] | None) -> list[str]:
@@ -369,10 +387,12 @@ def run(
         The output folder cannot be created or written, or (resume) the run
         does not exist or does not match (before any work starts).
     """
-    names = _validated_names(cases, distributor_names)
-    expected = {"kind": "run", "cases": [case.name for case in cases], "distributors": names}
+    asked = _validated_names(cases, distributor_names)
+    case_only = case_requests(cases, asked)  # already checked to build when the case file was read
+    names = asked + list(case_only)
+    expected = {"kind": "run", "cases": [case.name for case in cases], "distributors": asked}
     paths, manifest = open_run(output_root, run_id, resume=resume, expected=expected, command=command, targets=targets)
-    work = plan(cases, names)
+    work = plan(cases, names, case_only)
     if log is not None:
         for case in cases:
             log(f"{case.name}: {case.count} points × {len(case.loads)} load(s) — {case.description}")

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from report import figures
+from report.configuration_figures import singular_configurations_figure
 from report.tables import (
     BALANCED,
     PERF_TEXT,
@@ -350,11 +351,16 @@ def _sections(files: RunFiles, jobs: int | None) -> list[Section]:
             for case, name, loads, path in reads
         }
         analyses = {case: pool.submit(read_analysis, files.folder, case) for case, _, _ in files.cases}
-        drawing = []
+        drawing, fig2_drawn = [], False
         for case, meta, rows in files.cases:
             points = {name: loading[case, name].result() for name in _ran(rows)}
             points = {name: data for name, data in points.items() if data is not None}
             section, jobs_here = _case_section(files, case, meta, rows, points, analyses[case].result())
+            if meta.get("singular_configurations") and not fig2_drawn:  # once per report: the first grid of the dual arm
+                fig2_drawn = True
+                title = f"{meta['name']}: the singular configurations of Table I on our geometry"
+                caption = "The dual arm in each singular configuration A–F of Table I (the paper's Fig. 2), found on our geometry"
+                jobs_here.insert(0, (caption, (singular_configurations_figure, (meta["singular_configurations"], title))))
             drawing.append((section, [(caption, pool.submit(_draw, *job)) for caption, job in jobs_here]))
         for section, images in drawing:
             section.images = [(caption, future.result()) for caption, future in images]
