@@ -202,7 +202,7 @@ def _limit(reader: _Reader, value: Any, key: str, n_actuators: int, side: str):
 
 def _requested_distributors(reader: _Reader, value: Any, key: str) -> tuple[str, ...]:
     """A case's own distributors: names or specs with options, each canonical (options sorted) and checked to build."""
-    expected = "a list of distributor names or specs with options, such as [\"qp(solver=daqp)\", \"mu(power=3)\"]"
+    expected = 'a list of distributor names or specs with options, such as ["qp(solver=daqp)", "mu(power=3)"]'
     if not isinstance(value, list) or not all(isinstance(item, str) for item in value):
         raise reader.fail(key, expected, value)
     requested = []

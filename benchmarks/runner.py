@@ -299,6 +299,13 @@ def _validated_names(cases: Sequence[Case], distributor_names: Sequence[str] | N
     return names
 
 
+def _run_names(cases: Sequence[Case], distributor_names: Sequence[str] | None) -> tuple[list[str], list[str], dict[str, list[str]]]:
+    """The distributors asked for, those with the cases' own (:attr:`Case.distributors`), and which cases ask for the latter."""
+    asked = _validated_names(cases, distributor_names)
+    case_only = case_requests(cases, asked)  # already checked to build when the case file was read
+    return asked, asked + list(case_only), case_only
+
+
 def _warn_if_unsolvable(prepared: PreparedCase) -> PreparedCase:
     """``prepared``, after a line on stderr if no point of it can be solved (a path out of reach, cable anchors out of order)."""
     kinematics = prepared.kinematics
@@ -387,9 +394,7 @@ def run(
         The output folder cannot be created or written, or (resume) the run
         does not exist or does not match (before any work starts).
     """
-    asked = _validated_names(cases, distributor_names)
-    case_only = case_requests(cases, asked)  # already checked to build when the case file was read
-    names = asked + list(case_only)
+    asked, names, case_only = _run_names(cases, distributor_names)
     expected = {"kind": "run", "cases": [case.name for case in cases], "distributors": asked}
     paths, manifest = open_run(output_root, run_id, resume=resume, expected=expected, command=command, targets=targets)
     work = plan(cases, names, case_only)

@@ -56,7 +56,8 @@ def test_each_configuration_closes_the_chain_and_is_singular_for_its_set(configu
         sub = cleared[0, rows]
         assert abs(np.linalg.det(sub)) <= 1e-9 * np.prod(np.linalg.norm(sub, axis=1)), label
         others = [list(pair) for pair in itertools.combinations(range(4), 2) if list(pair) != rows]
-        assert min(abs(np.linalg.det(cleared[0, pair])) / np.prod(np.linalg.norm(cleared[0, pair], axis=1)) for pair in others) > 0.1
+        clearances = [abs(np.linalg.det(cleared[0, pair])) / np.prod(np.linalg.norm(cleared[0, pair], axis=1)) for pair in others]
+        assert min(clearances) > 0.1
         arm = {"1,2": 0, "3,4": 1}.get(label)
         if arm is not None:  # kinematic: that arm's Jacobian is singular, sin θ(elbow) = 0
             assert abs(np.sin(found.angles[2 * arm + 1])) <= 1e-12

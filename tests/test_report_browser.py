@@ -57,8 +57,9 @@ def test_tables_are_there(page):
 
 def test_figures_are_there_and_decoded(page):
     images = page.locator("figure img")
-    # every path case: the path, u_S, r_S/μ_S, force ellipses, torques, torque vs distance; the grid: heat map, torque vs distance
-    assert images.count() == 3 * 6 + 2
+    # every path case: the path, u_S, r_S/μ_S, force ellipses, torques, torque vs distance; the grid: Fig. 2 (the first
+    # grid of the dual arm), heat map, torque vs distance
+    assert images.count() == 3 * 6 + 3
     sizes = page.evaluate(
         "Array.from(document.querySelectorAll('figure img')).map(i => [i.complete, i.naturalWidth, i.naturalHeight])"
     )

@@ -13,6 +13,7 @@ from benchmarks.claims import CLAIMS
 from benchmarks.mechanisms import DualArm2R
 from benchmarks.run_folders import OutputError, create_run_folder
 from benchmarks.runner import CROSSING_COLUMNS, SUMMARY_COLUMNS, run
+from benchmarks.singular_points import FORCE_FORM_MESSAGE
 from distributors.primary_sets import primary_sets
 from tests.conftest import SMALL_RUN_DISTRIBUTORS, small_cases
 
@@ -66,6 +67,10 @@ def test_torques_in_the_csv_balance_the_load(small_run):
             frame = points(small_run, case, name)
             ok = frame["status"].to_numpy() == "OK"
             gamma = mechanism.gamma(frame[["x", "y"]].to_numpy(), ordered=ordered).gamma
+            at_singularity = ok & ~np.isfinite(gamma).all(axis=(1, 2))  # Γ unbounded: balanced in the chains' forces
+            assert (frame["message"][at_singularity] == FORCE_FORM_MESSAGE).all()
+            assert (frame["residual"][at_singularity] <= 1e-12).all()
+            ok &= ~at_singularity
             torques = torques_of(frame)
             residual = np.einsum("nrd,nr->nd", gamma[ok], torques[ok]) - np.array([1.0, 2.0])
             assert ok.sum() >= 200
