@@ -1,0 +1,290 @@
+"""Spatial hybrid mechanisms: several URDF chains on one object, d = 6 (see :mod:`benchmarks.mechanisms.spatial_chains`).
+
+``mechanism.gamma(poses)`` solves each chain's inverse kinematics (damped
+Newton on Pinocchio's Jacobians, within the URDF's joint limits; along a path
+each point starts from the last, so the branch follows by continuity) and
+stacks the actuated rows of (ⁱJ)⁻¹ into Γ (eqs. 1–4). ``gamma_at(angles)``
+takes the actuated joint angles (N, r) instead and finds the object's pose
+that they put the contacts at (a least-squares fit of the contact points;
+angles that do not close the chains are unreachable).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, as_points
+from benchmarks.mechanisms.cable_platform import rotations
+from benchmarks.mechanisms.spatial_chains import SpatialChain, _pinocchio, moved_twists
+from distributors.primary_sets import adjugate_by_svd
+from distributors.problem import Array
+
+IK_TOLERANCE = 1e-10
+"""Inverse kinematics converges when the tip's position error (m) and orientation error (rad) are below this."""
+
+IK_ITERATIONS = 60
+IK_DAMPING = 1e-10
+CLOSURE_TOLERANCE = 1e-8
+"""gamma_at: joint angles close the chains when the fitted pose puts every contact within this (m) of its tip."""
+
+GRAVITY = np.array([0.0, 0.0, -9.81])
+
+
+def fit_pose(body: Array, world: Array) -> tuple[Array, Array, float]:
+    """R, p minimising Σ‖R bᵢ + p − wᵢ‖² (Kabsch), and the largest residual."""
+    body_mean, world_mean = body.mean(axis=0), world.mean(axis=0)
+    u, _, vt = np.linalg.svd((world - world_mean).T @ (body - body_mean))
+    sign = np.sign(np.linalg.det(u @ vt)) or 1.0
+    rotation = u @ np.diag([1.0, 1.0, sign]) @ vt
+    position = world_mean - rotation @ body_mean
+    return rotation, position, float(np.abs(body @ rotation.T + position - world).max())
+
+
+def _euler(rotation: Array) -> Array:
+    """(roll, pitch, yaw) with R = Rx(roll)·Ry(pitch)·Rz(yaw)."""
+    pitch = np.arcsin(np.clip(rotation[0, 2], -1.0, 1.0))
+    roll = np.arctan2(-rotation[1, 2], rotation[2, 2])
+    yaw = np.arctan2(-rotation[0, 1], rotation[0, 0])
+    return np.array([roll, pitch, yaw])
+
+
+class SpatialMechanism(Mechanism):
+    """Chains from URDF models holding one object (or carrying one body), d = 6.
+
+    Parameters
+    ----------
+    chains : sequence of SpatialChain
+    name : str
+    mass : float
+        The object's (or body's) mass, for :meth:`weight_wrench` (0: none modelled).
+    centre_of_mass : (float, float, float)
+        In the object frame.
+    reference : str
+        What the reference point of twists and wrenches is, in words (the cube's centre, the body origin).
+    """
+
+    task_dim = 6
+
+    def __init__(
+        self,
+        chains: Sequence[SpatialChain],
+        *,
+        name: str = "spatial",
+        mass: float = 0.0,
+        centre_of_mass: Sequence[float] = (0.0, 0.0, 0.0),
+        reference: str = "the object frame's origin",
+    ) -> None:
+        chains = tuple(chains)
+        if not chains:
+            raise ValueError("a spatial mechanism needs at least one chain")
+        if not all(isinstance(chain, SpatialChain) for chain in chains):
+            raise ValueError("chains must be SpatialChain records")
+        if not (np.isfinite(mass) and mass >= 0):
+            raise ValueError(f"mass must be a number >= 0; got {mass!r}")
+        self.chains = chains
+        self.name = name
+        self.mass = float(mass)
+        self.centre_of_mass = np.asarray(centre_of_mass, dtype=np.float64)
+        self.reference = reference
+        self.n_actuators = sum(len(chain.actuated) for chain in chains)
+        self.n_joints = sum(len(chain.joints) for chain in chains)
+
+    @property
+    def actuator_labels(self) -> list[str]:
+        return [f"{chain.name}.{joint}" for chain in self.chains for joint in chain.actuated]
+
+    @property
+    def chain_of_actuator(self) -> tuple[int, ...]:
+        return tuple(i for i, chain in enumerate(self.chains) for _ in chain.actuated)
+
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        return ("x", "y", "z", "roll", "pitch", "yaw")
+
+    def describe(self) -> str:
+        parts = [
+            f"{chain.name}: {_file_name(chain.urdf)} to {chain.tip_frame} ({chain.contact}, {chain.mount})" for chain in self.chains
+        ]
+        return f"{self.name} (d = 6, r = {self.n_actuators}, reference: {self.reference}): " + "; ".join(parts)
+
+    # --- kinematics -------------------------------------------------------------------------------
+
+    def _target_in_root(self, chain: SpatialChain, rotation: Array, position: Array) -> tuple[Array, Array | None]:
+        """Where the chain's tip must be, in its root frame: a position, and for rigid contacts a rotation."""
+        if chain.mount == "ground":
+            root_rotation, root_position = chain.base[:3, :3], chain.base[:3, 3]
+            world_point = position + rotation @ chain.contact_point
+            world_rotation = rotation @ chain.contact_rotation
+        else:
+            root_rotation = rotation @ chain.base[:3, :3]
+            root_position = position + rotation @ chain.base[:3, 3]
+            world_point, world_rotation = chain.contact_point, None
+        point = root_rotation.T @ (world_point - root_position)
+        tip_rotation = None if chain.contact == "point" or world_rotation is None else root_rotation.T @ world_rotation
+        return point, tip_rotation
+
+    def _solve_chain(self, chain: SpatialChain, point: Array, rotation: Array | None, start: Array) -> Array | None:
+        """Damped Newton from ``start`` to put the tip at ``point`` (and ``rotation``); None if it does not converge."""
+        pin = _pinocchio()
+        low, high = chain.limits
+        angles = np.clip(start.astype(np.float64), low, high)
+        for _ in range(IK_ITERATIONS):
+            position, tip_rotation, jacobian = chain.tip_in_root(angles)
+            error = point - position
+            if rotation is not None:
+                error = np.concatenate([error, pin.log3(rotation @ tip_rotation.T)])
+            else:
+                jacobian = jacobian[:3]
+            if np.abs(error).max() <= IK_TOLERANCE:
+                return angles
+            normal = jacobian.T @ jacobian
+            step = np.linalg.solve(normal + IK_DAMPING * np.eye(len(angles)) * max(1.0, np.trace(normal)), jacobian.T @ error)
+            largest = np.abs(step).max()
+            if largest > 0.5:
+                step *= 0.5 / largest
+            angles = np.clip(angles + step, low, high)
+        return None
+
+    def inverse_kinematics(self, points: npt.ArrayLike, *, ordered: bool = False) -> tuple[Array, npt.NDArray[np.bool_]]:
+        """Joint positions (N, Σ joints: each chain's actuated, then passive) at object poses (N, 6), NaN where some chain
+        cannot reach; and the reachable mask.
+
+        Each point starts from the last solved one (the branch follows along a path, and across a grid in the order given).
+        """
+        poses = as_points(points, 6)
+        rotation = rotations(poses[:, 3:])
+        angles = np.full((len(poses), self.n_joints), np.nan)
+        reachable = np.isfinite(poses).all(axis=1)
+        offsets = np.cumsum([0] + [len(chain.joints) for chain in self.chains])
+        starts = [chain.rest_angles for chain in self.chains]
+        for index in range(len(poses)):
+            if not reachable[index]:
+                continue
+            solved = []
+            for number, chain in enumerate(self.chains):
+                target, target_rotation = self._target_in_root(chain, rotation[index], poses[index, :3])
+                found = self._solve_chain(chain, target, target_rotation, starts[number])
+                if found is None and not np.array_equal(starts[number], chain.rest_angles):
+                    found = self._solve_chain(chain, target, target_rotation, chain.rest_angles)
+                solved.append(found)
+            if any(found is None for found in solved):
+                reachable[index] = False
+                continue
+            for number, found in enumerate(solved):
+                angles[index, offsets[number] : offsets[number + 1]] = found
+                starts[number] = found
+        return angles, reachable
+
+    def chain_jacobian(self, chain: SpatialChain, angles: Array, rotation: Array, position: Array) -> Array:
+        """ⁱJ (6 × 6): columns the object's twist (at the reference point, world axes) per unit rate of each joint."""
+        tip, _, jacobian = chain.tip_in_root(angles)
+        if chain.mount == "ground":
+            root_rotation, root_position = chain.base[:3, :3], chain.base[:3, 3]
+        else:
+            root_rotation = rotation @ chain.base[:3, :3]
+            root_position = position + rotation @ chain.base[:3, 3]
+        tip_world = root_position + root_rotation @ tip
+        world = np.vstack([root_rotation @ jacobian[:3], root_rotation @ jacobian[3:]])
+        actuated = moved_twists(world, tip_world, position)
+        if chain.mount == "object":  # the body moves relative to the fixed foot: the negative screw
+            actuated = -actuated
+        if chain.contact == "rigid":
+            return actuated
+        passive = moved_twists(np.vstack([np.zeros((3, 3)), np.eye(3)]), tip_world, position)
+        return np.hstack([actuated, passive])
+
+    def poses_of(self, angles: Array) -> tuple[Array, Array]:
+        """The object poses (N, 6) that joint positions (N, Σ joints) put the contacts at, and the largest closure residual."""
+        offsets = np.cumsum([0] + [len(chain.joints) for chain in self.chains])
+        poses, residual = np.full((len(angles), 6), np.nan), np.full(len(angles), np.inf)
+        for index, row in enumerate(angles):
+            if not np.isfinite(row).all():
+                continue
+            body, world = [], []
+            for number, chain in enumerate(self.chains):
+                tip, tip_rotation, _ = chain.tip_in_root(row[offsets[number] : offsets[number + 1]])
+                if chain.mount == "ground":
+                    tip_world = chain.base[:3, 3] + chain.base[:3, :3] @ tip
+                    body.append(chain.contact_point)
+                    world.append(tip_world)
+                    if chain.contact == "rigid":
+                        axes = chain.base[:3, :3] @ tip_rotation
+                        body.extend(chain.contact_point + chain.contact_rotation[:, k] for k in range(3))
+                        world.extend(tip_world + axes[:, k] for k in range(3))
+                else:
+                    body.append(chain.base[:3, 3] + chain.base[:3, :3] @ tip)
+                    world.append(chain.contact_point)
+            rotation, position, residual[index] = fit_pose(np.array(body), np.array(world))
+            poses[index] = np.concatenate([position, _euler(rotation)])
+        return poses, residual
+
+    def gamma_at(self, angles: npt.ArrayLike, *, poses: Array | None = None) -> Kinematics:
+        """Γ (eq. 4) at joint positions (N, Σ joints; the actuated angles (N, r) when the URDFs have no passive joints).
+
+        ``poses`` (N, 6) if known, else fitted from the contacts.
+        """
+        angles = np.atleast_2d(np.asarray(angles, dtype=np.float64))
+        if angles.shape[1] != self.n_joints:
+            raise ValueError(
+                f"angles must have shape (N, {self.n_joints}) (each chain's actuated, then passive joints); got {angles.shape}"
+            )
+        if poses is None:
+            poses, residual = self.poses_of(angles)
+            reachable = residual <= CLOSURE_TOLERANCE
+        else:
+            reachable = np.isfinite(angles).all(axis=1) & np.isfinite(poses).all(axis=1)
+        count, n_chains = len(angles), len(self.chains)
+        jacobians = np.full((count, n_chains, 6, 6), np.nan)
+        offsets = np.cumsum([0] + [len(chain.joints) for chain in self.chains])
+        rotation = rotations(np.nan_to_num(poses[:, 3:]))
+        for index in np.flatnonzero(reachable):
+            for number, chain in enumerate(self.chains):
+                own = angles[index, offsets[number] : offsets[number + 1]]
+                jacobians[index, number] = self.chain_jacobian(chain, own, rotation[index], poses[index, :3])
+        sigma = np.linalg.svd(np.nan_to_num(jacobians), compute_uv=False)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rcond = np.where(sigma[..., 0] > 0, sigma[..., -1] / sigma[..., 0], 0.0)
+        rcond[~reachable] = np.nan
+        singular = reachable & (np.nan_to_num(rcond, nan=0.0) <= KINEMATIC_RCOND).any(axis=1)
+        adjugates = adjugate_by_svd(np.nan_to_num(jacobians))
+        dets = np.linalg.det(np.nan_to_num(jacobians))
+        rows = [(number, joint) for number, chain in enumerate(self.chains) for joint in range(len(chain.actuated))]
+        cleared = np.stack([adjugates[:, number, joint] for number, joint in rows], axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gamma = np.stack([adjugates[:, number, joint] / dets[:, number, None] for number, joint in rows], axis=1)
+        gamma[~(reachable & ~singular)] = np.nan
+        cleared[~reachable] = np.nan
+        return Kinematics(
+            gamma=gamma,
+            reachable=reachable,
+            kinematic_singular=singular,
+            angles=angles,
+            chain_jacobians=jacobians,
+            cleared_gamma=cleared,
+            chain_rcond=rcond,
+            elbow=np.zeros((count, n_chains), dtype=np.int8),
+        )
+
+    def gamma(self, points: npt.ArrayLike, *, ordered: bool = False) -> Kinematics:
+        """Γ at object poses (N, 6); unreachable poses are NaN and masked, never an exception."""
+        poses = as_points(points, 6)
+        angles, reachable = self.inverse_kinematics(poses, ordered=ordered)
+        kinematics = self.gamma_at(angles, poses=np.where(reachable[:, None], poses, np.nan))
+        return kinematics
+
+    def weight_wrench(self, points: npt.ArrayLike) -> Array:
+        """The wrench (N, 6) the chains must supply to hold the object's weight: (−m g, −(R c) × m g) about the reference."""
+        if self.mass == 0:
+            return super().weight_wrench(points)
+        poses = as_points(points, 6)
+        lever = np.einsum("nij,j->ni", rotations(poses[:, 3:]), self.centre_of_mass)
+        force = -self.mass * GRAVITY
+        return np.concatenate([np.broadcast_to(force, lever.shape), np.cross(lever, force)], axis=1)
+
+
+def _file_name(path: str) -> str:
+    """The file name of a path."""
+    return path.replace("\\", "/").rsplit("/", 1)[-1]

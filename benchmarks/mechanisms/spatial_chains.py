@@ -1,0 +1,251 @@
+"""Spatial chains from URDF models, through Pinocchio: each chain's Jacobian ⁱJ (6 × 6) and its place in Γ.
+
+Conventions (every spatial mechanism):
+
+- a twist is (v, ω): v the velocity of the object's reference point, ω its
+  angular velocity, both in world axes; a wrench is (force, moment about that
+  point), in world axes, so that power is wrench · twist;
+- a pose is (x, y, z, roll, pitch, yaw) with R = Rx·Ry·Rz.
+
+A chain's joint rates map to the object's twist by ⁱJ (eq. 1), a 6 × 6 matrix
+whose columns are the twists of its actuated joints, then of its passive ones.
+A ``"rigid"`` contact welds the tip to the object (the chain's own joints must
+then number 6); a ``"point"`` contact is a passive spherical joint at the
+contact point (3 joints of the chain, 3 passive rotations), so the chain
+transmits a pure force there. The rows of (ⁱJ)⁻¹ that belong to actuated
+joints are the chain's rows of Γ (eqs. 3–4).
+
+A chain runs one of two ways (``mount``):
+
+- ``"ground"`` (an arm, a finger): the URDF's root is fixed in the world at
+  ``base``, and the tip meets the object;
+- ``"object"`` (a leg): the URDF's root rides on the object (the body), placed
+  at ``base`` in the body frame, and the tip (the foot) meets the ground at a
+  fixed world point. The body's twist is then the *negative* of the foot's
+  twist relative to the body, moved to the reference point.
+
+In both, τ·q̇ = W·t by virtual work, where W is the wrench the chain exerts on
+the object, so Γᵀτ = Σ W_i = w (eq. 7) with the same signs everywhere.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from distributors.problem import Array
+
+CONTACTS = ("rigid", "point")
+MOUNTS = ("ground", "object")
+
+
+def _pinocchio():
+    import pinocchio
+
+    return pinocchio
+
+
+@functools.cache
+def load_model(urdf: str):
+    """The Pinocchio model of a URDF file (kinematics only: no meshes are read); cached by path."""
+    path = Path(urdf)
+    if not path.is_file():
+        raise ValueError(f"urdf: no such file {urdf!r}")
+    return _pinocchio().buildModelFromUrdf(str(path))
+
+
+def skew(vector: Array) -> Array:
+    """[v]× for vectors (..., 3), shape (..., 3, 3)."""
+    x, y, z = vector[..., 0], vector[..., 1], vector[..., 2]
+    zero = np.zeros_like(x)
+    return np.stack([zero, -z, y, z, zero, -x, -y, x, zero], axis=-1).reshape(vector.shape[:-1] + (3, 3))
+
+
+def moved_twists(columns: Array, origin: Array, reference: Array) -> Array:
+    """Twists (6, k) given at point ``origin`` moved to ``reference``: v' = v + ω × (reference − origin)."""
+    moved = columns.copy()
+    moved[:3] += np.cross(columns[3:].T, reference - origin).T
+    return moved
+
+
+def _homogeneous(matrix: npt.ArrayLike, name: str) -> Array:
+    array = np.asarray(matrix, dtype=np.float64)
+    if array.shape != (4, 4) or not np.isfinite(array).all():
+        raise ValueError(f"{name} must be a finite 4 × 4 homogeneous matrix; got shape {array.shape}")
+    rotation = array[:3, :3]
+    if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-9) or abs(np.linalg.det(rotation) - 1) > 1e-9:
+        raise ValueError(f"{name}: its top-left 3 × 3 block must be a rotation; got {rotation.tolist()}")
+    if not np.allclose(array[3], [0, 0, 0, 1]):
+        raise ValueError(f"{name}: its last row must be (0, 0, 0, 1); got {array[3].tolist()}")
+    return array
+
+
+@dataclass(frozen=True)
+class SpatialChain:
+    """One chain of a spatial mechanism, as data.
+
+    Parameters
+    ----------
+    urdf : str
+        The model file.
+    base : array_like, shape (4, 4)
+        Where the URDF's root sits: in the world (``mount='ground'``) or in the
+        object's frame (``mount='object'``, a leg on a body).
+    tip_frame : str
+        The URDF frame that meets the object (or, for a leg, the ground).
+    actuated : tuple of str
+        The chain's actuated joints, by URDF name, in the order of its rows of Γ.
+    contact : {'rigid', 'point'}
+        A 6-D weld, or a point contact with friction (a passive spherical joint).
+    mount : {'ground', 'object'}
+        Which end is fixed: see the module's docstring.
+    contact_point : array_like, shape (3,)
+        Point contacts: where the tip meets the object, in the object frame
+        (``mount='ground'``), or the ground, in the world (``mount='object'``).
+        Rigid contacts: the tip frame's origin in the object frame.
+    contact_rotation : array_like, shape (3, 3)
+        Rigid contacts: the tip frame's orientation in the object frame.
+    normal : array_like, shape (3,)
+        Point contacts: the axis of the friction cone of the force the chain
+        exerts on the object: the object's inward surface normal (object frame)
+        for ``mount='ground'``, the ground's upward normal (world) for a leg.
+    friction : float
+        Point contacts: the friction coefficient μ > 0.
+    min_normal : float
+        Point contacts: the least normal force.
+    rest : tuple of float, optional
+        Joint angles to start the inverse kinematics from (default: midway in the URDF's limits).
+    name : str
+    """
+
+    urdf: str
+    base: Array
+    tip_frame: str
+    actuated: tuple[str, ...]
+    contact: str = "rigid"
+    mount: str = "ground"
+    contact_point: Array = field(default_factory=lambda: np.zeros(3))
+    contact_rotation: Array = field(default_factory=lambda: np.eye(3))
+    normal: Array = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    friction: float = 0.5
+    min_normal: float = 0.0
+    rest: tuple[float, ...] | None = None
+    name: str = "chain"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "urdf", str(self.urdf))
+        object.__setattr__(self, "base", _homogeneous(self.base, f"chain {self.name!r}: base"))
+        object.__setattr__(self, "actuated", tuple(str(name) for name in self.actuated))
+        for label in ("contact_point", "normal"):
+            value = np.asarray(getattr(self, label), dtype=np.float64)
+            if value.shape != (3,) or not np.isfinite(value).all():
+                raise ValueError(f"chain {self.name!r}: {label} must be 3 finite numbers; got {getattr(self, label)!r}")
+            object.__setattr__(self, label, value)
+        rotation = np.asarray(self.contact_rotation, dtype=np.float64)
+        if rotation.shape != (3, 3) or not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-9):
+            raise ValueError(f"chain {self.name!r}: contact_rotation must be a rotation matrix; got {self.contact_rotation!r}")
+        object.__setattr__(self, "contact_rotation", rotation)
+        if self.contact not in CONTACTS:
+            raise ValueError(f"chain {self.name!r}: contact must be one of {CONTACTS}; got {self.contact!r}")
+        if self.mount not in MOUNTS:
+            raise ValueError(f"chain {self.name!r}: mount must be one of {MOUNTS}; got {self.mount!r}")
+        if self.contact == "point":
+            if not (np.isfinite(self.friction) and self.friction > 0):
+                raise ValueError(f"chain {self.name!r}: friction must be a number > 0; got {self.friction!r}")
+            if not (np.isfinite(self.min_normal) and self.min_normal >= 0):
+                raise ValueError(f"chain {self.name!r}: min_normal must be a number >= 0; got {self.min_normal!r}")
+            norm = np.linalg.norm(self.normal)
+            if norm == 0:
+                raise ValueError(f"chain {self.name!r}: normal must not be zero")
+            object.__setattr__(self, "normal", self.normal / norm)
+        model = load_model(self.urdf)
+        if not model.existFrame(self.tip_frame):
+            frames = ", ".join(frame.name for frame in model.frames)
+            raise ValueError(f"chain {self.name!r}: tip_frame {self.tip_frame!r} is not in {self.urdf}; its frames: {frames}")
+        missing = [joint for joint in self.actuated if not model.existJointName(joint)]
+        if missing:
+            names = ", ".join(model.names[1:])
+            raise ValueError(f"chain {self.name!r}: joints {missing} are not in {self.urdf}; its joints: {names}")
+        moving = self._moving_joints()
+        strays = [joint for joint in self.actuated if joint not in moving]
+        if strays:
+            raise ValueError(f"chain {self.name!r}: joints {strays} do not move {self.tip_frame!r}; the joints that do: {moving}")
+        needed = 6 if self.contact == "rigid" else 3
+        if len(moving) != needed:
+            raise ValueError(
+                f"chain {self.name!r}: a {self.contact} contact needs {needed} joints in the chain for a square 6 × 6 "
+                f"Jacobian (the point contact adds 3 passive rotations); got {len(moving)} ({', '.join(moving)})"
+            )
+        if self.rest is not None and len(self.rest) != len(moving):
+            raise ValueError(
+                f"chain {self.name!r}: rest must give {len(moving)} angles (actuated, then passive); got {self.rest!r}"
+            )
+
+    def _moving_joints(self) -> list[str]:
+        """The joints between the URDF's root and the tip frame, root first."""
+        model = self.model
+        parent = model.frames[model.getFrameId(self.tip_frame)].parentJoint
+        return [model.names[j] for j in model.supports[parent] if j > 0 and model.joints[j].nv > 0]
+
+    @property
+    def joints(self) -> tuple[str, ...]:
+        """The chain's joints: the actuated ones (in their order), then the passive ones of the URDF, root first."""
+        return self.actuated + tuple(joint for joint in self._moving_joints() if joint not in self.actuated)
+
+    @property
+    def passive(self) -> tuple[str, ...]:
+        """The URDF's passive joints of this chain (besides a point contact's three rotations)."""
+        return self.joints[len(self.actuated) :]
+
+    @property
+    def model(self):
+        return load_model(self.urdf)
+
+    @functools.cached_property
+    def _indices(self) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp], int]:
+        model = self.model
+        joints = [model.getJointId(name) for name in self.joints]
+        return (
+            np.array([model.joints[j].idx_q for j in joints]),
+            np.array([model.joints[j].idx_v for j in joints]),
+            model.getFrameId(self.tip_frame),
+        )
+
+    @property
+    def limits(self) -> tuple[Array, Array]:
+        """The URDF's joint position limits of the chain's joints (actuated, then passive)."""
+        index_q = self._indices[0]
+        return self.model.lowerPositionLimit[index_q].copy(), self.model.upperPositionLimit[index_q].copy()
+
+    @property
+    def rest_angles(self) -> Array:
+        if self.rest is not None:
+            return np.asarray(self.rest, dtype=np.float64)
+        low, high = self.limits
+        return np.where(np.isfinite(low) & np.isfinite(high), 0.5 * (low + high), 0.0)
+
+    def effort_limits(self) -> Array:
+        """The URDF's effort limits of the actuated joints (placeholders in some models: cite real ones instead)."""
+        index_v = self._indices[1][: len(self.actuated)]
+        return self.model.effortLimit[index_v].copy()
+
+    def tip_in_root(self, angles: Array) -> tuple[Array, Array, Array]:
+        """The tip frame at the chain's joint positions (n,): its position (3,), rotation (3, 3) and Jacobian (6, n), root axes.
+
+        The Jacobian's columns are the twists (v of the tip frame's origin, ω) of :attr:`joints`, actuated first.
+        """
+        pin = _pinocchio()
+        model = self.model
+        data = model.createData()
+        index_q, index_v, frame = self._indices
+        q = pin.neutral(model)
+        q[index_q] = angles
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        placement = data.oMf[frame]
+        jacobian = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)
+        return placement.translation.copy(), placement.rotation.copy(), jacobian[:, index_v]
