@@ -16,10 +16,12 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 import numpy.typing as npt
 
+from distributors.cones import FrictionCones, judge_cones
 from distributors.distribution import Distribution, SolverReport, Status, blank_texts
 from distributors.errors import InvalidProblemError
 from distributors.problem import Array, ArrayLike, ForceProblem, full_rank_mask, prepare_problem, usable_numbers
-from distributors.rows import row_all, row_any, row_max
+from distributors.residuals import equilibrium_residuals, limit_violations
+from distributors.rows import row_all
 
 MEMORY_BUDGET = 2 * 1024**3
 """Default :attr:`Distributor.memory_budget`: 2 GiB of temporaries per call, at any batch size."""
@@ -93,6 +95,12 @@ class Capabilities:
         The largest degree of redundancy r − d the method handles (the
         barycentre needs r − d ≤ 2); a larger problem raises
         :class:`~distributors.errors.InvalidProblemError`. None: any.
+    honours_cones : bool
+        Given friction cones (``distribute(..., cones=)``), the returned τ of
+        ``OK`` instances keeps every contact force inside its exact cone
+        (re-checked here); instances that cannot are ``INFEASIBLE``. Methods
+        without it ignore the cones, and the benchmark counts how far their
+        answers leave them.
     """
 
     honours_limits: bool = False
@@ -111,6 +119,7 @@ class Capabilities:
     needs_bounds: bool = False
     complete: bool = True
     max_redundancy: int | None = None
+    honours_cones: bool = False
 
 
 @dataclass
@@ -208,45 +217,6 @@ def _scattered(values: np.ndarray, index: npt.NDArray[np.intp], size: int) -> np
     return full
 
 
-def equilibrium_residuals(gamma: Array, wrench: Array, torques: Array) -> tuple[Array, Array]:
-    """Absolute and relative equilibrium residuals of eq. (7).
-
-    Parameters
-    ----------
-    gamma : Array, shape (N, r, d)
-    wrench : Array, shape (N, d)
-    torques : Array, shape (N, r)
-
-    Returns
-    -------
-    residual : Array, shape (N,)
-        ‖Γᵀτ − w‖∞.
-    relative_residual : Array, shape (N,)
-        residual / (‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼ τᵢ|); 0 when that scale is 0.
-    """
-    with np.errstate(invalid="ignore", over="ignore"):
-        balanced = np.einsum("nrd,nr->nd", gamma, torques)
-        residual = row_max(np.abs(balanced - wrench), initial=0.0)
-        scale = row_max(np.abs(wrench), initial=0.0) + row_max(np.einsum("nrd,nr->nd", np.abs(gamma), np.abs(torques)), initial=0.0)
-        relative = np.where(scale > 0, residual / np.where(scale > 0, scale, 1.0), residual)
-    unanswered = row_any(np.isnan(torques))
-    residual[unanswered] = np.nan
-    relative[unanswered] = np.nan
-    return residual, relative
-
-
-def limit_violations(torques: Array, lower: Array | None, upper: Array | None) -> Array:
-    """Largest amount, per instance, by which τ (N, r) leaves [lower, upper]."""
-    violation = np.zeros(torques.shape[0])
-    with np.errstate(invalid="ignore"):
-        if lower is not None:
-            violation = np.maximum(violation, row_max(np.nan_to_num(lower - torques, nan=0.0), initial=0.0))
-        if upper is not None:
-            violation = np.maximum(violation, row_max(np.nan_to_num(torques - upper, nan=0.0), initial=0.0))
-    violation[row_any(np.isnan(torques))] = np.nan
-    return violation
-
-
 class Distributor(abc.ABC):
     """A force-distribution method: Γ (..., r, d) and w (..., d) to τ (..., r).
 
@@ -295,6 +265,8 @@ class Distributor(abc.ABC):
         wrench: ArrayLike,
         lower: ArrayLike | None = None,
         upper: ArrayLike | None = None,
+        *,
+        cones: FrictionCones | None = None,
     ) -> Distribution:
         """Torques that balance ``wrench`` (eq. 7), for a batch of problems.
 
@@ -307,6 +279,9 @@ class Distributor(abc.ABC):
         lower, upper : array_like, shape (..., r) or scalar, optional
             Torque limits (±inf: none on that side). Leading dimensions of all
             inputs broadcast together.
+        cones : FrictionCones, optional
+            Point contacts' friction cones (:mod:`distributors.cones`): kept by methods with ``honours_cones``,
+            ignored by the others; every answer's violation is in :attr:`Distribution.cone_violation`.
 
         Returns
         -------
@@ -316,12 +291,11 @@ class Distributor(abc.ABC):
         Raises
         ------
         InvalidProblemError
-            Wrong shapes, r < d, non-numeric dtype, lower > upper, or r − d above
-        the method's ``max_redundancy``. Bad
-            *numbers* never raise: those instances are ``INVALID``.
+            Wrong shapes, r < d, non-numeric dtype, lower > upper, or r − d above the method's
+            ``max_redundancy``. Bad *numbers* never raise: those instances are ``INVALID``.
         """
         fused = type(self)._compiled is not Distributor._compiled
-        problem = prepare_problem(gamma, wrench, lower, upper, defer_number_check=fused)
+        problem = prepare_problem(gamma, wrench, lower, upper, defer_number_check=fused, cones=cones)
         self._check_redundancy(problem)
         try:
             compiled = self._compiled(problem) if problem.size else None
@@ -338,13 +312,7 @@ class Distributor(abc.ABC):
         messages = blank_texts(size)
         messages[~problem.valid] = "non-finite entry in gamma, wrench or limits"
 
-        solvable = problem.valid.copy()
-        valid_index = np.flatnonzero(problem.valid)
-        rank_ok = full_rank_mask(problem.gamma[valid_index], self.rcond)
-        singular_index = valid_index[~rank_ok]
-        status[singular_index] = Status.SINGULAR
-        messages[singular_index] = "rank of gamma is below d"
-        solvable[singular_index] = False
+        solvable = self._rank_screen(problem, status, messages)
 
         index = np.flatnonzero(solvable)
         per_instance: dict[str, np.ndarray] = {}
@@ -369,6 +337,16 @@ class Distributor(abc.ABC):
         return self._finish(
             problem, torques, status, residual, relative, messages, per_instance=per_instance, meta=meta, solver=report
         )
+
+    def _rank_screen(self, problem: ForceProblem, status: npt.NDArray[np.int8], messages: npt.NDArray[np.object_]):
+        """The valid instances of full rank; the others of rank < d are marked SINGULAR (in place)."""
+        solvable = problem.valid.copy()
+        valid_index = np.flatnonzero(problem.valid)
+        singular_index = valid_index[~full_rank_mask(problem.gamma[valid_index], self.rcond)]
+        status[singular_index] = Status.SINGULAR
+        messages[singular_index] = "rank of gamma is below d"
+        solvable[singular_index] = False
+        return solvable
 
     def _check_redundancy(self, problem: ForceProblem) -> None:
         """InvalidProblemError where r − d exceeds the method's ``max_redundancy``."""
@@ -468,6 +446,7 @@ class Distributor(abc.ABC):
                 status[inaccurate] = Status.FAILED
                 torques[inaccurate] = np.nan
                 residual[inaccurate] = relative[inaccurate] = np.nan
+        cone_violation = judge_cones(problem.cones, torques, status, messages, residual, relative, capabilities.honours_cones)
         if problem.lower is None and problem.upper is None:
             violation = np.where(status == Status.OK, 0.0, np.nan)  # τ is NaN exactly where the status is not OK
         else:
@@ -484,6 +463,7 @@ class Distributor(abc.ABC):
             messages=messages.reshape(shape),
             info=info,
             solver=None if solver is None else solver.reshaped(shape),
+            cone_violation=None if cone_violation is None else cone_violation.reshape(shape),
         )
 
     def _compiled(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.int8], Array, Array, npt.NDArray[np.object_]] | None:

@@ -113,6 +113,10 @@ class Distribution:
     solver : SolverReport or None
         Solver-backed methods: per instance, what the backend said (None
         for closed forms).
+    cone_violation : Array or None
+        Shape (...): given friction cones, the largest amount (a force) by
+        which a contact force leaves its exact cone (0 inside, NaN where τ is
+        NaN); None without cones.
     """
 
     torques: Array
@@ -123,6 +127,7 @@ class Distribution:
     messages: npt.NDArray[np.object_]
     info: dict[str, Any] = field(default_factory=dict)
     solver: SolverReport | None = None
+    cone_violation: Array | None = None
 
     @property
     def ok(self) -> npt.NDArray[np.bool_]:

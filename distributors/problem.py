@@ -12,12 +12,16 @@ distributor sees Γ (N, r, d), w (N, d), lower and upper (N, r).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
 from distributors.errors import InvalidProblemError
 from distributors.rows import row_all, row_any, row_max
+
+if TYPE_CHECKING:
+    from distributors.cones import FrictionCones
 
 Array = npt.NDArray[np.float64]
 """The one array alias of the package: a float64 ndarray of any shape."""
@@ -63,6 +67,9 @@ class ForceProblem:
         Shape (N,): position of each instance in the flattened batch. Equal to
         ``arange(N)`` for a full problem; a subset keeps its original indices
         so that order-dependent distributors can find trajectory boundaries.
+    cones : FrictionCones or None
+        The point contacts' friction cones (:mod:`distributors.cones`), one
+        batch entry per instance; ``None`` when there are none.
     """
 
     gamma: Array
@@ -72,6 +79,7 @@ class ForceProblem:
     valid: npt.NDArray[np.bool_]
     batch_shape: tuple[int, ...]
     flat_index: npt.NDArray[np.intp]
+    cones: FrictionCones | None = None
 
     @property
     def size(self) -> int:
@@ -103,6 +111,7 @@ class ForceProblem:
             upper=None if self.upper is None else self.upper[index],
             valid=self.valid[index],
             flat_index=self.flat_index[index],
+            cones=None if self.cones is None else self.cones.subset(index),
         )
 
 
@@ -196,6 +205,7 @@ def prepare_problem(
     upper: ArrayLike | None = None,
     *,
     defer_number_check: bool = False,
+    cones: FrictionCones | None = None,
 ) -> ForceProblem:
     """Validate, broadcast and flatten a batch of problems.
 
@@ -211,6 +221,9 @@ def prepare_problem(
         Without limits, leave ``valid`` all True for a caller whose compiled
         kernel checks the numbers in its own pass (it must otherwise call
         :func:`usable_numbers`).
+    cones : FrictionCones, optional
+        Friction cones of point contacts; their batch (N or 1) must match the
+        flattened batch, and an instance with a non-finite map is invalid.
 
     Returns
     -------
@@ -236,10 +249,16 @@ def prepare_problem(
         flat_bounds[name] = None if bound is None else _flat_view(bound, batch_shape + (n_actuators,), (size, n_actuators))
     lower_flat, upper_flat = flat_bounds["lower"], flat_bounds["upper"]
     _check_order(lower_flat, upper_flat)
-    if defer_number_check and lower_flat is None and upper_flat is None:
+    if cones is not None:
+        if cones.n_actuators != n_actuators:
+            raise InvalidProblemError(f"cones: force_maps have r = {cones.n_actuators} columns for gamma with r = {n_actuators}")
+        cones = cones.broadcast(size)
+    if defer_number_check and lower_flat is None and upper_flat is None and cones is None:
         valid = np.ones(size, dtype=bool)  # the caller's kernel checks Γ and w itself, or calls usable_numbers
     else:
         valid = usable_numbers(gamma_flat, wrench_flat, lower_flat, upper_flat)
+        if cones is not None:
+            valid &= cones.usable()
     return ForceProblem(
         gamma=gamma_flat,
         wrench=wrench_flat,
@@ -248,6 +267,7 @@ def prepare_problem(
         valid=valid,
         batch_shape=tuple(int(n) for n in batch_shape),
         flat_index=np.arange(size, dtype=np.intp),
+        cones=cones,
     )
 
 
