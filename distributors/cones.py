@@ -204,3 +204,31 @@ def judge_cones(
         torques[broken] = np.nan
         residual[broken] = relative[broken] = violation[broken] = np.nan
     return violation
+
+
+def unit_scaled(problem):
+    """``problem`` brought to unit scale by one exact power-of-two pair (a, b) for the batch, and b/a.
+
+    τ of (Γ/a, w/b, limits·a/b, f_min·a/b) times b/a is τ of the problem (eq. 7 and the cones are homogeneous, and
+    the least normal force scales with τ), so a solver sees numbers near 1 whatever the units.
+    """
+    from dataclasses import replace
+
+    from distributors.verification import unit_scales
+
+    gamma_scale, wrench_scale = (
+        float(values[0]) if len(values) else 1.0 for values in unit_scales(problem.gamma, problem.wrench, "batch")
+    )
+    ratio = gamma_scale / wrench_scale
+    cones = problem.cones
+    if cones is not None:
+        cones = FrictionCones(cones.force_maps, cones.normals, cones.friction, cones.min_normal * ratio)
+    scaled = replace(
+        problem,
+        gamma=problem.gamma / gamma_scale,
+        wrench=problem.wrench / wrench_scale,
+        lower=None if problem.lower is None else problem.lower * ratio,
+        upper=None if problem.upper is None else problem.upper * ratio,
+        cones=cones,
+    )
+    return scaled, 1.0 / ratio

@@ -329,3 +329,28 @@ def _register_tension_methods() -> None:
 
 _register_builtins()
 _register_tension_methods()
+
+
+def _register_cone_methods() -> None:
+    """Methods that keep contact forces inside friction cones (:mod:`distributors.socp`, :mod:`distributors.pyramid`)."""
+    from distributors.pyramid import PyramidMinMax, PyramidQP
+    from distributors.socp import ConeSOCP, CvxpyConeSOCP
+
+    register(
+        "socp",
+        ConeSOCP,
+        solves="SOCP",
+        description="min-norm tau within the limits and the exact friction cones (Clarabel, per instance; certified INFEASIBLE)",
+    )
+    register("socp-cvxpy", CvxpyConeSOCP, solves="SOCP", description="the socp problem through cvxpy (cp.SOC), per instance")
+    register(
+        "qp-cones",
+        PyramidQP,
+        description="min-norm tau in the limits and inscribed friction pyramids (facets = 4; solver: any qpsolvers backend)",
+    )
+    register(
+        "min-max-cones", PyramidMinMax, description="least peak |tau| within the limits and inscribed friction pyramids (HiGHS LP)"
+    )
+
+
+_register_cone_methods()

@@ -1,0 +1,200 @@
+"""The friction cones linearised as inscribed pyramids, for every QP backend and for the min-max LP.
+
+Each cone becomes ``facets`` half-spaces (default 4) and f_n ≥ f_min
+(:func:`distributors.cones.pyramid_rows`). The pyramid is inscribed, so an
+answer inside it is inside the exact cone; but it is conservative, so a load
+it cannot balance may still be balanced within the cones. An instance the
+pyramid cannot balance is therefore INFEASIBLE only when the exact problem is
+proven infeasible (:func:`distributors.socp.exact_certificate`); otherwise it
+is FAILED, with a message that says the exact cones can balance it.
+
+Registered as ``qp-cones`` (min ½ τᵀτ through qpsolvers, option ``solver``:
+any installed backend, default quadprog) and ``min-max-cones`` (min max |τᵢ|,
+an LP through HiGHS).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.cones import DEFAULT_FACETS, pyramid_rows
+from distributors.distribution import Status
+from distributors.errors import SolverNotAvailableError
+from distributors.problem import Array, ForceProblem
+from distributors.socp import each_at_unit_scale, exact_certificate
+
+PYRAMID_CAPABILITIES = Capabilities(
+    honours_limits=True,
+    honours_cones=True,
+    closed_form=False,
+    equilibrium_rtol=1e-7,
+    limit_atol=1e-7,
+    cost="per-instance",
+    family="baseline",
+)
+
+
+def _linear_rows(problem: ForceProblem, facets: int) -> tuple[Array | None, Array | None]:
+    if problem.cones is None:
+        return None, None
+    return pyramid_rows(problem.cones, facets)
+
+
+def _bounds(problem: ForceProblem, index: int) -> tuple[Array | None, Array | None]:
+    lower = None if problem.lower is None else problem.lower[index]
+    upper = None if problem.upper is None else problem.upper[index]
+    return lower, upper
+
+
+def pyramid_feasible(problem: ForceProblem, rows: Array | None, right: Array | None, index: int) -> bool:
+    """Whether some τ balances instance ``index`` within its limits and pyramids (an LP through HiGHS)."""
+    from scipy.optimize import linprog
+
+    lower, upper = _bounds(problem, index)
+    n_actuators = problem.n_actuators
+    bounds = [
+        (
+            None if lower is None or not np.isfinite(lower[i]) else lower[i],
+            None if upper is None or not np.isfinite(upper[i]) else upper[i],
+        )
+        for i in range(n_actuators)
+    ]
+    result = linprog(
+        np.zeros(n_actuators),
+        A_ub=None if rows is None else rows[index],
+        b_ub=None if right is None else right[index],
+        A_eq=problem.gamma[index].T,
+        b_eq=problem.wrench[index],
+        bounds=bounds,
+        method="highs",
+    )
+    return result.status == 0
+
+
+def settle_unanswered(problem: ForceProblem, rows: Array | None, right: Array | None, index: int) -> tuple[int, str]:
+    """The status and message of an instance that got no answer within the pyramids."""
+    if exact_certificate(problem.gamma, problem.wrench, problem.lower, problem.upper, problem.cones, index):
+        return Status.INFEASIBLE, "infeasible: the limits and friction cones cannot balance w (Farkas certificate re-checked)"
+    if not pyramid_feasible(problem, rows, right, index):
+        return (
+            Status.FAILED,
+            "failed: the inscribed pyramids cannot balance w, though the exact cones can (the pyramid is conservative)",
+        )
+    return Status.FAILED, "failed: the solver gave no answer, though the pyramids can balance w"
+
+
+class PyramidQP(Distributor):
+    """Minimum-norm torques within the limits and the inscribed friction pyramids, through any qpsolvers backend.
+
+    Registered as ``qp-cones``. ``OK`` answers are re-checked against the
+    *exact* cones by :meth:`Distributor.distribute`. Each instance is solved at unit scale.
+
+    Parameters
+    ----------
+    solver : str
+        A qpsolvers backend (``qpsolvers.available_solvers``), default 'quadprog'.
+    facets : int
+        Side facets of each pyramid (≥ 3, default 4).
+    """
+
+    capabilities = PYRAMID_CAPABILITIES
+
+    def __init__(self, solver: str = "quadprog", facets: int = DEFAULT_FACETS, *, rcond: float | None = None) -> None:
+        super().__init__(rcond=rcond)
+        import qpsolvers
+
+        if solver not in qpsolvers.available_solvers:
+            raise SolverNotAvailableError(
+                f"qpsolvers backend {solver!r} is not installed; installed: {qpsolvers.available_solvers}"
+            )
+        self.solver = str(solver)
+        self.facets = _validated_facets(facets)
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        return each_at_unit_scale(problem, self._one)
+
+    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str]:
+        import qpsolvers
+
+        n_actuators = single.n_actuators
+        rows, right = _linear_rows(single, self.facets)
+        lower, upper = _bounds(single, 0)
+        try:
+            found = qpsolvers.solve_qp(
+                np.eye(n_actuators), np.zeros(n_actuators),
+                G=None if rows is None else rows[0], h=None if right is None else right[0],
+                A=single.gamma[0].T, b=single.wrench[0],
+                lb=None if lower is None else np.where(np.isfinite(lower), lower, -1e20),
+                ub=None if upper is None else np.where(np.isfinite(upper), upper, 1e20),
+                solver=self.solver,
+            )  # fmt: skip
+        except Exception as error:  # noqa: BLE001 - a backend's error is this instance's FAILED message
+            status, message = settle_unanswered(single, rows, right, 0)
+            return None, status, f"{message} ({self.solver}: {type(error).__name__}: {error})"
+        if found is not None and np.isfinite(found).all():
+            return found, Status.OK, ""
+        status, message = settle_unanswered(single, rows, right, 0)
+        return None, status, message
+
+
+def _validated_facets(facets: int) -> int:
+    if isinstance(facets, bool) or int(facets) != facets or facets < 3:
+        raise ValueError(f"facets must be an integer >= 3; got {facets!r}")
+    return int(facets)
+
+
+def _variable_bounds(lower: Array | None, upper: Array | None, n_actuators: int) -> list[tuple[float | None, float | None]]:
+    def side(bound: Array | None, i: int) -> float | None:
+        return None if bound is None or not np.isfinite(bound[i]) else float(bound[i])
+
+    return [(side(lower, i), side(upper, i)) for i in range(n_actuators)]
+
+
+class PyramidMinMax(Distributor):
+    """The least peak max |τᵢ| within the limits and the inscribed pyramids: an LP through HiGHS.
+
+    Registered as ``min-max-cones``. Its optimal face may hold many τ; the peak
+    (``info['objective']``) is what is unique. Each instance is solved at unit scale.
+
+    Parameters
+    ----------
+    facets : int
+        Side facets of each pyramid (≥ 3, default 4).
+    """
+
+    capabilities = replace(PYRAMID_CAPABILITIES, unique_solution=False)
+
+    def __init__(self, facets: int = DEFAULT_FACETS, *, rcond: float | None = None) -> None:
+        super().__init__(rcond=rcond)
+        self.facets = _validated_facets(facets)
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        output = each_at_unit_scale(problem, self._one)
+        peak = np.abs(output.torques).max(axis=1)
+        output.per_instance.update(peak=peak, objective=peak)
+        return output
+
+    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str]:
+        from scipy.optimize import linprog
+
+        n_actuators = single.n_actuators
+        rows, right = _linear_rows(single, self.facets)
+        identity, ones = np.eye(n_actuators), np.ones((n_actuators, 1))
+        inequality = np.vstack([np.hstack([identity, -ones]), np.hstack([-identity, -ones])])
+        limit = np.zeros(2 * n_actuators)
+        if rows is not None:
+            inequality = np.vstack([inequality, np.hstack([rows[0], np.zeros((len(rows[0]), 1))])])
+            limit = np.concatenate([limit, right[0]])
+        cost = np.zeros(n_actuators + 1)
+        cost[-1] = 1.0
+        result = linprog(
+            cost, A_ub=inequality, b_ub=limit, A_eq=np.hstack([single.gamma[0].T, np.zeros((single.task_dim, 1))]),
+            b_eq=single.wrench[0], bounds=_variable_bounds(*_bounds(single, 0), n_actuators) + [(0, None)], method="highs",
+        )  # fmt: skip
+        if result.status == 0:
+            return result.x[:-1], Status.OK, ""
+        status, message = settle_unanswered(single, rows, right, 0)
+        return None, status, message

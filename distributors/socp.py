@@ -1,0 +1,246 @@
+"""Torques within exact friction cones: the minimum-norm SOCP, through Clarabel directly and through cvxpy.
+
+    min ½ τᵀτ   subject to   Γᵀτ = w (eq. 7),   lower ≤ τ ≤ upper,
+                             n_k·A_k τ ≥ f_min,k,   ‖(t₁, t₂)ᵀ A_k τ‖ ≤ μ_k n_k·A_k τ   for each contact k.
+
+Registered as ``socp`` (Clarabel, one solver per instance) and ``socp-cvxpy``.
+Without cones the problem is the limits QP. Where Clarabel reports the
+problem infeasible, its Farkas certificate z (Aᵀz = 0, bᵀz < 0, z in the dual
+cone) is re-checked here from the problem data before the verdict is
+INFEASIBLE (:func:`exact_certificate`); a certificate that does not check
+leaves the instance FAILED.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from distributors.base import Capabilities, Distributor, SolveOutput
+from distributors.cones import FrictionCones, unit_scaled
+from distributors.distribution import Status, blank_texts
+from distributors.errors import SolverNotAvailableError
+from distributors.problem import Array, ForceProblem
+
+CERTIFICATE_RTOL = 1e-7
+"""A certificate checks when ‖Aᵀz‖∞ ≤ this · ‖A‖∞‖z‖∞, bᵀz < −this · ‖b‖∞‖z‖∞ and z lies in the dual cone within it."""
+
+
+def _clarabel():
+    try:
+        import clarabel
+    except ImportError as error:  # pragma: no cover - a declared dependency
+        raise SolverNotAvailableError("the socp distributor needs clarabel: pip install clarabel") from error
+    return clarabel
+
+
+def conic_data(
+    gamma: Array, wrench: Array, lower: Array | None, upper: Array | None, cones: FrictionCones | None, index: int
+) -> tuple[Array, Array, list[tuple[str, int]]]:
+    """Clarabel's A, b (A τ + s = b, s in K) for instance ``index``, and the cones as (kind, size), in Clarabel's order."""
+    n_actuators = gamma.shape[1]
+    rows, right, kinds = [gamma[index].T], [wrench[index]], [("zero", gamma.shape[2])]
+    inequalities, bounds = [], []
+    for bound, sign in ((upper, 1.0), (lower, -1.0)):
+        if bound is not None:
+            finite = np.flatnonzero(np.isfinite(bound[index]))
+            inequalities.append(sign * np.eye(n_actuators)[finite])
+            bounds.append(sign * bound[index][finite])
+    soc_rows, soc_right = [], []
+    if cones is not None:
+        maps, normals = cones.force_maps[index], cones.normals[index]
+        first, second = (axis[index] for axis in cones.tangents())
+        for k in range(cones.count):
+            normal_row = normals[k] @ maps[k]
+            inequalities.append(-normal_row[None])
+            bounds.append(np.array([-cones.min_normal[k]]))
+            soc_rows.append(-np.vstack([cones.friction[k] * normal_row, first[k] @ maps[k], second[k] @ maps[k]]))
+            soc_right.append(np.zeros(3))
+    if inequalities:
+        rows.append(np.vstack(inequalities))
+        right.append(np.concatenate(bounds))
+        kinds.append(("nonnegative", sum(len(b) for b in bounds)))
+    for block, value in zip(soc_rows, soc_right):
+        rows.append(block)
+        right.append(value)
+        kinds.append(("soc", 3))
+    return np.vstack(rows), np.concatenate(right), kinds
+
+
+def _clarabel_cones(kinds: list[tuple[str, int]]) -> list[Any]:
+    clarabel = _clarabel()
+    make = {"zero": clarabel.ZeroConeT, "nonnegative": clarabel.NonnegativeConeT, "soc": clarabel.SecondOrderConeT}
+    return [make[kind](size) for kind, size in kinds if size > 0]
+
+
+def certificate_checks(matrix: Array, right: Array, kinds: list[tuple[str, int]], certificate: Array) -> bool:
+    """Whether z proves {τ : A τ + s = b, s ∈ K} empty: Aᵀz = 0, bᵀz < 0 and z ∈ K* (free, ≥ 0, SOC), to tolerance."""
+    size = float(np.abs(certificate).max(initial=0.0))
+    if not np.isfinite(certificate).all() or size == 0:
+        return False
+    scale = CERTIFICATE_RTOL * size
+    if np.abs(matrix.T @ certificate).max(initial=0.0) > scale * max(float(np.abs(matrix).max(initial=0.0)), 1.0):
+        return False
+    if not right @ certificate < -scale * max(float(np.abs(right).max(initial=0.0)), 1e-300):
+        return False
+    start = 0
+    for kind, length in kinds:
+        part = certificate[start : start + length]
+        start += length
+        if kind == "nonnegative" and part.min(initial=0.0) < -scale:
+            return False
+        if kind == "soc" and part[0] < np.linalg.norm(part[1:]) - scale:
+            return False
+    return True
+
+
+def _settings(feasibility: bool = False) -> Any:
+    settings = _clarabel().DefaultSettings()
+    settings.verbose = False
+    if feasibility:
+        settings.max_iter = 200
+    return settings
+
+
+def exact_certificate(
+    gamma: Array, wrench: Array, lower: Array | None, upper: Array | None, cones: FrictionCones | None, index: int
+):
+    """Whether instance ``index`` is proven infeasible with the exact cones: Clarabel's certificate, re-checked here."""
+    from scipy import sparse
+
+    matrix, right, kinds = conic_data(gamma, wrench, lower, upper, cones, index)
+    n_actuators = gamma.shape[1]
+    solver = _clarabel().DefaultSolver(
+        sparse.csc_matrix((n_actuators, n_actuators)),
+        np.zeros(n_actuators),
+        sparse.csc_matrix(matrix),
+        right,
+        _clarabel_cones(kinds),
+        _settings(feasibility=True),
+    )
+    solution = solver.solve()
+    if str(solution.status) not in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
+        return False
+    return certificate_checks(matrix, right, kinds, np.asarray(solution.z))
+
+
+def each_at_unit_scale(problem: ForceProblem, solve_one) -> SolveOutput:
+    """``solve_one`` on each instance brought to its own unit scale (:func:`distributors.cones.unit_scaled`).
+
+    ``solve_one(single)`` takes a one-instance problem and returns (τ or None, status, message); τ is scaled back here.
+    Scaling each instance alone keeps a batched call equal to per-instance calls.
+    """
+    size, n_actuators = problem.size, problem.n_actuators
+    torques = np.full((size, n_actuators), np.nan)
+    status = np.full(size, Status.FAILED, dtype=np.int8)
+    messages = blank_texts(size)
+    for index in range(size):
+        single, factor = unit_scaled(problem.subset(np.array([index])))
+        found, status[index], messages[index] = solve_one(single)
+        if found is not None:
+            torques[index] = np.asarray(found) * factor
+    return SolveOutput(torques=torques, status=status, messages=messages)
+
+
+INFEASIBLE_MESSAGE = "infeasible: the limits and friction cones cannot balance w (Farkas certificate re-checked)"
+
+
+class ConeSOCP(Distributor):
+    """Minimum-norm torques within the limits and the exact friction cones, one Clarabel solve per instance.
+
+    Registered as ``socp``. ``OK`` answers are re-checked for equilibrium,
+    limits and cones by :meth:`Distributor.distribute`; ``INFEASIBLE`` carries
+    a re-checked Farkas certificate. Each instance is solved at unit scale.
+
+    Parameters
+    ----------
+    rcond : float, optional
+        Rank threshold of Γ (see :class:`Distributor`).
+    """
+
+    capabilities = Capabilities(
+        honours_limits=True,
+        honours_cones=True,
+        closed_form=False,
+        equilibrium_rtol=1e-7,
+        limit_atol=1e-7,
+        cost="per-instance",
+        family="baseline",
+    )
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        return each_at_unit_scale(problem, self._one)
+
+    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str]:
+        from scipy import sparse
+
+        n_actuators = single.n_actuators
+        matrix, right, kinds = conic_data(single.gamma, single.wrench, single.lower, single.upper, single.cones, 0)
+        solver = _clarabel().DefaultSolver(
+            sparse.identity(n_actuators, format="csc"), np.zeros(n_actuators), sparse.csc_matrix(matrix), right,
+            _clarabel_cones(kinds), _settings(),
+        )  # fmt: skip
+        solution = solver.solve()
+        said = str(solution.status)
+        if said in ("Solved", "AlmostSolved"):
+            return np.asarray(solution.x), Status.OK, ""
+        if "Infeasible" in said and certificate_checks(matrix, right, kinds, np.asarray(solution.z)):
+            return None, Status.INFEASIBLE, INFEASIBLE_MESSAGE
+        return None, Status.FAILED, f"clarabel: {said}" + (" (its certificate does not check)" if "Infeasible" in said else "")
+
+
+class CvxpyConeSOCP(Distributor):
+    """The SOCP of :class:`ConeSOCP` through cvxpy (``cp.SOC``), per instance; registered as ``socp-cvxpy``.
+
+    Where cvxpy says infeasible, the verdict is INFEASIBLE only if the exact
+    problem's certificate checks (:func:`exact_certificate`), else FAILED.
+
+    Parameters
+    ----------
+    solver : str
+        A cvxpy solver that takes second-order cones (default 'CLARABEL'; 'SCS', 'ECOS' where installed).
+    """
+
+    capabilities = ConeSOCP.capabilities
+
+    def __init__(self, solver: str = "CLARABEL", *, rcond: float | None = None) -> None:
+        super().__init__(rcond=rcond)
+        self.solver = str(solver)
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        import cvxpy as cp
+
+        if self.solver not in cp.installed_solvers():
+            raise SolverNotAvailableError(f"cvxpy solver {self.solver!r} is not installed; installed: {cp.installed_solvers()}")
+        return each_at_unit_scale(problem, self._one)
+
+    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str]:
+        import cvxpy as cp
+
+        tau = cp.Variable(single.n_actuators)
+        constraints = [single.gamma[0].T @ tau == single.wrench[0]]
+        for bound, upper_side in ((single.upper, True), (single.lower, False)):
+            if bound is not None and np.isfinite(bound[0]).any():
+                finite = np.flatnonzero(np.isfinite(bound[0]))
+                constraints.append(tau[finite] <= bound[0][finite] if upper_side else tau[finite] >= bound[0][finite])
+        cones = single.cones
+        if cones is not None:
+            first, second = cones.tangents()
+            for k in range(cones.count):
+                force = cones.force_maps[0, k] @ tau
+                normal = cones.normals[0, k] @ force
+                tangential = cp.hstack([first[0, k] @ force, second[0, k] @ force])
+                constraints += [normal >= cones.min_normal[k], cp.SOC(cones.friction[k] * normal, tangential)]
+        program = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(tau)), constraints)
+        try:
+            program.solve(solver=self.solver)
+        except cp.error.SolverError as error:
+            return None, Status.FAILED, f"cvxpy: {error}"
+        if program.status in ("optimal", "optimal_inaccurate") and tau.value is not None:
+            return tau.value, Status.OK, ""
+        if program.status in ("infeasible", "infeasible_inaccurate") and exact_certificate(
+            single.gamma, single.wrench, single.lower, single.upper, cones, 0
+        ):
+            return None, Status.INFEASIBLE, INFEASIBLE_MESSAGE
+        return None, Status.FAILED, f"cvxpy: {program.status}"

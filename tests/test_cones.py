@@ -1,0 +1,169 @@
+"""Friction cones (issue 14): the exact check, the inscribed pyramid, the SOCP through two solvers, the pyramid QP and
+LP, and INFEASIBLE only with a certificate that checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import distributors
+from distributors import Status
+from distributors.cones import FrictionCones, cone_violations, friction_margins, pyramid_rows
+from distributors.socp import certificate_checks, conic_data
+from tests.test_spatial import _finger_mechanism
+
+CONE_METHODS = ("socp", "socp-cvxpy", "qp-cones", "min-max-cones")
+
+
+def _direct(friction=0.5, least=0.0):
+    """One contact whose force is τ itself (A = I, Γ = I): w is the contact force, and the cone decides alone."""
+    return np.eye(3), FrictionCones(np.eye(3)[None], np.array([[0.0, 0.0, 1.0]]), [friction], [least])
+
+
+def test_cone_violation_is_the_excess_over_the_cone():
+    _, cones = _direct(0.5, 0.2)
+    torques = np.array([[0.3, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 0.0, 0.1], [0.3, 0.4, 1.0]])
+    # ‖f_t‖ − μ f_n: −0.2, 0.5, −0.05 (but f_n = 0.1 < f_min = 0.2: 0.1), 0.5 − 0.5 = 0
+    np.testing.assert_allclose(cone_violations(cones.broadcast(4), torques), [0.0, 0.5, 0.1, 0.0], atol=1e-15)
+    np.testing.assert_allclose(friction_margins(cones.broadcast(4), torques)[:, 0], [0.2, -0.5, 0.05, 0.0], atol=1e-15)
+
+
+@pytest.mark.parametrize("facets", [3, 4, 8])
+def test_the_pyramid_is_inscribed_and_touches_the_cone(facets, rng):
+    _, cones = _direct(0.7)
+    rows, right = pyramid_rows(cones, facets)
+    forces = rng.uniform(-1, 1, size=(20000, 3)) + np.array([0, 0, 1.0])
+    inside = (forces @ rows[0].T <= right[0]).all(axis=1)
+    assert inside.sum() > 1000
+    assert (cone_violations(cones.broadcast(inside.sum()), forces[inside]) == 0).all()  # pyramid ⊂ cone
+    # the facet planes meet at the vertices of the regular m-gon of radius μ f_n: the cone's circle
+    first, second = cones.tangents()
+    angles = 2 * np.pi * (np.arange(facets) + 0.5) / facets
+    vertices = 0.7 * (np.cos(angles)[:, None] * first[0, 0] + np.sin(angles)[:, None] * second[0, 0]) + np.array([0, 0, 1.0])
+    values = vertices @ rows[0][:facets].T  # rows·f − 0 ≤ 0 inside
+    assert np.abs(values.max(axis=1)).max() <= 1e-12  # each vertex lies on the pyramid's boundary…
+    assert ((np.abs(values) <= 1e-12).sum(axis=1) == 2).all()  # …on exactly its two facets
+
+
+def test_bad_cones_name_the_value():
+    with pytest.raises(distributors.InvalidProblemError, match=r"friction must be finite and > 0.*-0.5"):
+        FrictionCones(np.eye(3)[None], [[0, 0, 1.0]], [-0.5])
+    with pytest.raises(distributors.InvalidProblemError, match="force_maps must have shape"):
+        FrictionCones(np.eye(3), [[0, 0, 1.0]], [0.5])
+    gamma, cones = _direct()
+    with pytest.raises(distributors.InvalidProblemError, match="r = 3 columns for gamma with r = 4"):
+        distributors.get("socp").distribute(np.ones((4, 3)), np.ones(3), cones=cones)
+
+
+@pytest.mark.parametrize("name", CONE_METHODS)
+def test_a_load_inside_the_cone_only_the_exact_methods_balance(name):
+    gamma, cones = _direct(0.5)
+    inside_cone = np.array([0.49, 0.0, 1.0])  # ‖f_t‖ = 0.49 ≤ 0.5, but beyond the 4-facet pyramid (0.354)
+    result = distributors.get(name).distribute(gamma, inside_cone, cones=cones)
+    if name.startswith("socp"):
+        assert result.status == Status.OK
+        np.testing.assert_allclose(result.torques, inside_cone, atol=1e-7)
+    else:
+        assert result.status == Status.FAILED and "conservative" in str(result.messages)
+
+
+@pytest.mark.parametrize("name", CONE_METHODS)
+def test_a_load_outside_the_cone_is_infeasible_with_a_certificate(name):
+    gamma, cones = _direct(0.5)
+    result = distributors.get(name).distribute(gamma, np.array([0.6, 0.0, 1.0]), cones=cones)
+    assert result.status == Status.INFEASIBLE and "certificate" in str(result.messages)
+
+
+def test_the_certificate_is_checked_not_trusted():
+    gamma, cones = _direct(0.5)
+    wrench = np.array([[0.6, 0.0, 1.0]])
+    matrix, right, kinds = conic_data(gamma[None], wrench, None, None, cones, 0)
+    # a certificate by hand. With z = (λ, z_n, z_s) for the rows (Γᵀτ = w; f_n ≥ 0; the SOC (μ f_n, t₁·f, t₂·f)),
+    # Aᵀz = 0 gives λ = μ z₀ n + z₁ t₁ + z₂ t₂ (z_n = 0), and bᵀz = wᵀλ = μ z₀ w_n + (z₁, z₂)·w_t. With
+    # z_s = (1, −w_t/‖w_t‖), in the (self-dual) cone, bᵀz = μ w_n − ‖w_t‖ = 0.5 − 0.6 < 0.
+    first, second = (axis[0, 0] for axis in cones.tangents())
+    tangential = np.array([wrench[0] @ first, wrench[0] @ second])
+    unit = -tangential / np.linalg.norm(tangential)
+    lam = 0.5 * np.array([0.0, 0.0, 1.0]) + unit[0] * first + unit[1] * second
+    certificate = np.concatenate([lam, [0.0], [1.0], unit])
+    assert right @ certificate == pytest.approx(0.5 - 0.6)
+    assert certificate_checks(matrix, right, kinds, certificate)
+    assert not certificate_checks(matrix, right, kinds, -certificate)  # −z leaves the dual cone
+    feasible = right.copy()
+    feasible[:3] = (0.3, 0.0, 1.0)  # a load inside the cone: no certificate can prove it infeasible
+    assert not certificate_checks(matrix, feasible, kinds, certificate)
+
+
+@pytest.fixture(scope="module")
+def finger_problem():
+    mechanism = _finger_mechanism()
+    poses = np.array([[0.0, 0.0, 0.06, 0, 0, 0], [0.005, -0.004, 0.065, 0.05, -0.03, 0.1], [-0.006, 0.004, 0.058, 0, 0.05, 0]])
+    kinematics = mechanism.gamma(poses)
+    assert kinematics.valid.all()
+    return mechanism, poses, kinematics
+
+
+def _finger_cones(mechanism, poses, kinematics):
+    from benchmarks.mechanisms.cable_platform import rotations
+
+    count, contacts = len(poses), len(mechanism.chains)
+    maps = np.zeros((count, contacts, 3, mechanism.n_actuators))
+    normals = np.zeros((count, contacts, 3))
+    for k, chain in enumerate(mechanism.chains):
+        transposed_inverse = np.swapaxes(np.linalg.inv(kinematics.chain_jacobians[:, k]), 1, 2)
+        maps[:, k, :, 3 * k : 3 * k + 3] = transposed_inverse[:, :3, :3]  # W = J⁻ᵀ (τ, 0): its force part
+        normals[:, k] = np.einsum("nij,j->ni", rotations(poses[:, 3:]), chain.normal)
+    return FrictionCones(maps, normals, [0.5] * contacts, [0.05] * contacts)
+
+
+def test_two_socp_solvers_agree_and_respect_everything(finger_problem):
+    mechanism, poses, kinematics = finger_problem
+    cones = _finger_cones(mechanism, poses, kinematics)
+    wrench = mechanism.weight_wrench(poses)
+    clarabel = distributors.get("socp").distribute(kinematics.gamma, wrench, -0.36, 0.36, cones=cones)
+    through_cvxpy = distributors.get("socp-cvxpy").distribute(kinematics.gamma, wrench, -0.36, 0.36, cones=cones)
+    assert clarabel.all_ok() and through_cvxpy.all_ok()
+    np.testing.assert_allclose(clarabel.torques, through_cvxpy.torques, atol=1e-6)
+    assert (clarabel.cone_violation <= 1e-9).all() and (clarabel.limit_violation <= 1e-9).all()
+    assert (clarabel.relative_residual <= 1e-9).all()
+
+
+def test_the_optima_are_ordered_as_their_feasible_sets(finger_problem):
+    """No cones ⊃ exact cones ⊃ pyramids: the least 2-norm can only grow, and the pyramid LP's peak is at most the
+    pyramid QP answer's peak (that answer is feasible for the LP)."""
+    mechanism, poses, kinematics = finger_problem
+    cones = _finger_cones(mechanism, poses, kinematics)
+    wrench = mechanism.weight_wrench(poses)
+    norms = {}
+    for name in ("qp", "socp", "qp-cones"):
+        result = distributors.get(name).distribute(kinematics.gamma, wrench, -0.36, 0.36, cones=cones)
+        assert result.all_ok(), name
+        norms[name] = np.linalg.norm(result.torques, axis=1)
+    assert (norms["qp"] <= norms["socp"] * (1 + 1e-7)).all() and (norms["socp"] <= norms["qp-cones"] * (1 + 1e-7)).all()
+    peak_lp = distributors.get("min-max-cones").distribute(kinematics.gamma, wrench, -0.36, 0.36, cones=cones)
+    qp_cones = distributors.get("qp-cones").distribute(kinematics.gamma, wrench, -0.36, 0.36, cones=cones)
+    assert (peak_lp.info["objective"] <= np.abs(qp_cones.torques).max(axis=1) * (1 + 1e-7)).all()
+    assert (peak_lp.cone_violation <= 1e-9).all()
+
+
+def test_methods_that_ignore_cones_report_how_far_they_leave_them(finger_problem):
+    mechanism, poses, kinematics = finger_problem
+    cones = _finger_cones(mechanism, poses, kinematics)
+    wrench = mechanism.weight_wrench(poses)
+    for name in ("mu", "min-norm", "qp"):
+        result = distributors.get(name).distribute(kinematics.gamma, wrench, cones=cones)
+        assert not distributors.get(name).capabilities.honours_cones
+        np.testing.assert_allclose(result.cone_violation, cone_violations(cones, result.torques), rtol=1e-12)
+        assert (result.cone_violation > 0.1).all()  # min-norm squeezes nothing: the tips would slip
+
+
+def test_without_cones_socp_is_the_limits_qp(rng):
+    from tests.conftest import well_conditioned
+
+    gamma, wrench = well_conditioned(rng, 8, 5, 3)
+    for lower, upper in ((None, None), (-0.8, 0.8)):
+        qp = distributors.get("qp").distribute(gamma, wrench, lower, upper)
+        socp = distributors.get("socp").distribute(gamma, wrench, lower, upper)
+        assert (socp.status == qp.status).all()
+        ok = qp.ok
+        np.testing.assert_allclose(socp.torques[ok], qp.torques[ok], atol=1e-6)
