@@ -21,6 +21,7 @@ from benchmarks.mechanisms.dual_arm import DualArm2R
 from benchmarks.mechanisms.fig2 import singular_configurations
 from benchmarks.mechanisms.singularities import Crossing
 from benchmarks.workspace import workspace_columns
+from distributors.cones import FrictionCones
 from distributors.primary_sets import basic_solutions, primary_sets
 from distributors.problem import Array
 from run_format import RunPaths, write_csv, write_json
@@ -39,6 +40,8 @@ class PreparedCase:
     crossings: list[Crossing]
     fingerprint: str = ""
     """:func:`benchmarks.fingerprints.case_fingerprint` of the case and its Γ."""
+    cones: FrictionCones | None = None
+    """The friction cones of the mechanism's point contacts at every point, or None (:meth:`Mechanism.friction_cones`)."""
 
     @property
     def crossing_s(self) -> Array:
@@ -54,7 +57,8 @@ def prepare_case(case: Case) -> PreparedCase:
     kinematics = case.mechanism.gamma(case.points, ordered=case.follow_branch)
     analysis = analyse_singularities(case.mechanism, kinematics)
     found = crossings(case.mechanism, analysis) if case.layout == "path" else []
-    return PreparedCase(case, kinematics, analysis, found, case_fingerprint(case, kinematics.gamma))
+    cones = case.mechanism.friction_cones(kinematics, case.points)
+    return PreparedCase(case, kinematics, analysis, found, case_fingerprint(case, kinematics.gamma), cones)
 
 
 def set_tag(label: str) -> str:

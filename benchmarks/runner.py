@@ -83,7 +83,9 @@ def distribute_case(prepared: PreparedCase, distributor: distributors.Distributo
     case = prepared.case
     start = time.perf_counter()
     try:
-        result = distributor.distribute(prepared.kinematics.gamma, case.wrench(load_index), case.lower, case.upper)
+        result = distributor.distribute(
+            prepared.kinematics.gamma, case.wrench(load_index), case.lower, case.upper, cones=prepared.cones
+        )
     except Exception as error:  # noqa: BLE001 - failure is data: recorded, and the run goes on
         message = f"{type(error).__name__}: {error}"
         seconds = time.perf_counter() - start

@@ -34,6 +34,7 @@ from benchmarks.continuity import continuity_columns, features
 from benchmarks.prepare import PreparedCase
 from benchmarks.tables import LoadOutcome
 from distributors import Distribution, Status
+from distributors.cones import CONE_RTOL, cone_scale
 from distributors.problem import Array
 from distributors.verification import relative_limit_violations
 from run_format import Column, Schema
@@ -248,13 +249,21 @@ def _correctness(result: LoadResult) -> dict[str, Any]:
     lower = None if case.lower is None else np.broadcast_to(case.lower, distribution.torques[ok].shape)
     upper = None if case.upper is None else np.broadcast_to(case.upper, distribution.torques[ok].shape)
     outside = int(np.count_nonzero(relative_limit_violations(distribution.torques[ok], lower, upper) > LIMIT_RTOL))
+    slipping, worst_cone = 0, np.nan
+    if distribution.cone_violation is not None and result.prepared.cones is not None:
+        cones = result.prepared.cones.subset(np.flatnonzero(ok))
+        scale = np.maximum(cone_scale(cones, distribution.torques[ok]), 1e-300)
+        slipping = int(np.count_nonzero(~(distribution.cone_violation[ok] <= CONE_RTOL * scale)))
+        worst_cone = float(np.nanmax(distribution.cone_violation[ok])) if ok.any() else np.nan
     return {
         "max_residual": float(residual.max()) if residual.size else np.nan,
         "max_relative_residual": float(relative.max()) if relative.size else np.nan,
         "limit_violations": outside,
         "limit_violation_fraction": outside / residual.size if residual.size else np.nan,
         "max_limit_violation": float(violation.max()) if violation.size else np.nan,
-        "within_limits_all": outside == 0,
+        "cone_violations": slipping,
+        "max_cone_violation": worst_cone,
+        "within_limits_all": outside == 0 and slipping == 0,
     }
 
 
@@ -309,6 +318,8 @@ def _register_builtins() -> None:
                 "limit_violations",
                 "limit_violation_fraction",
                 "max_limit_violation",
+                "cone_violations",
+                "max_cone_violation",
                 "within_limits_all",
             ),
         ),

@@ -58,7 +58,7 @@ def tau_columns(n_actuators: int) -> list[str]:
 def point_columns(case: Any, n_actuators: int) -> list[str]:
     """The columns of a per-point file, in order (:data:`run_format.columns.POINTS`, with the coordinates and τ spelled out)."""
     head = ["case", "distributor", "load", "load_label", *coordinate_frame(case)]
-    tail = ["status", "residual", "relative_residual", "limit_violation", "solver_claimed", "message"]
+    tail = ["status", "residual", "relative_residual", "limit_violation", "cone_violation", "solver_claimed", "message"]
     return [*head, *tau_columns(n_actuators), *tail]
 
 
@@ -79,6 +79,7 @@ def point_frame(prepared: PreparedCase, name: str, load_index: int, result: Dist
     columns["residual"] = result.residual
     columns["relative_residual"] = result.relative_residual
     columns["limit_violation"] = result.limit_violation
+    columns["cone_violation"] = np.full(case.count, np.nan) if result.cone_violation is None else result.cone_violation
     claimed = None if result.solver is None else result.solver.claimed_solved
     columns["solver_claimed"] = np.full(case.count, "", dtype=object) if claimed is None else np.where(claimed, "yes", "no")
     columns["message"] = result.messages
@@ -100,7 +101,17 @@ def distribution_of(rows: pd.DataFrame, n_actuators: int) -> Distribution:
         limit_violation=rows["limit_violation"].to_numpy(dtype=np.float64, copy=True),
         messages=rows["message"].to_numpy(dtype=object),
         solver=solver,
+        cone_violation=_cone_column(rows),
     )
+
+
+def _cone_column(rows: pd.DataFrame) -> Array | None:
+    """The cone violations of a per-point file's rows; None where the case has no cones (the column is empty)."""
+    if "cone_violation" not in rows:
+        return None
+    values = rows["cone_violation"].to_numpy(dtype=np.float64, copy=True)
+    answered = rows["status"].to_numpy() == "OK"
+    return None if np.isnan(values[answered]).all() and answered.any() else values
 
 
 class DamagedPairError(Exception):

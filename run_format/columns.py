@@ -164,10 +164,20 @@ SUMMARY = Schema(
         ),
         _lower("limit_violation_fraction", "float", "those points over the OK points (0 without limits)", "share outside", "max"),
         _lower("max_limit_violation", "float", "the largest limit violation", "max violation", "max"),
+        _lower(
+            "cone_violations",
+            "int",
+            "OK points whose answer leaves a friction cone by more than 1e-6 of its contact forces (0 without cones)",
+            "cone violations",
+            "sum",
+        ),
+        _lower(
+            "max_cone_violation", "float", "the largest cone violation (a force; empty without cones)", "max cone violation", "max"
+        ),
         Column(
             "within_limits_all",
             "bool",
-            "every OK point within the limits, to that tolerance (true without limits); only such rows rank best",
+            "every OK point within the limits and friction cones, to those tolerances (true without any); only such rows rank best",
             "within limits",
             "all",
         ),
@@ -272,6 +282,11 @@ POINTS = Schema(
         Column("residual", "float", "‖Γᵀτ − w‖∞, recomputed from the data"),
         Column("relative_residual", "float", "residual over ‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼτᵢ|"),
         Column("limit_violation", "float", "largest amount outside the limits (0 inside)"),
+        Column(
+            "cone_violation",
+            "float",
+            "largest amount (a force) by which a contact force leaves its friction cone (empty without cones)",
+        ),
         _text("solver_claimed", "yes / no: whether the backend returned the instance as solved (empty for closed forms)"),
         _text("message", "why there is no answer, or the solver's message"),
     )

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
+from distributors.cones import FrictionCones
 from distributors.problem import Array
 
 KINEMATIC_RCOND = 1e-10
@@ -122,6 +123,10 @@ class Mechanism(abc.ABC):
         (:mod:`distributors.force_form`); a mechanism without chains raises NotImplementedError.
         """
         raise NotImplementedError(f"{type(self).__name__} has no force formulation")
+
+    def friction_cones(self, kinematics: Kinematics, points: npt.ArrayLike) -> FrictionCones | None:
+        """The friction cones of the mechanism's point contacts at ``points`` (:mod:`distributors.cones`), or None."""
+        return None
 
     def weight_wrench(self, points: npt.ArrayLike) -> Array:
         """The wrench (N, d) the actuators must supply to hold the mechanism's own weight at each point.

@@ -19,6 +19,7 @@ import numpy.typing as npt
 from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, as_points
 from benchmarks.mechanisms.cable_platform import rotations
 from benchmarks.mechanisms.spatial_chains import SpatialChain, _pinocchio, moved_twists
+from distributors.cones import FrictionCones
 from distributors.primary_sets import adjugate_by_svd
 from distributors.problem import Array
 
@@ -274,6 +275,35 @@ class SpatialMechanism(Mechanism):
         angles, reachable = self.inverse_kinematics(poses, ordered=ordered)
         kinematics = self.gamma_at(angles, poses=np.where(reachable[:, None], poses, np.nan))
         return kinematics
+
+    def friction_cones(self, kinematics: Kinematics, points: npt.ArrayLike) -> FrictionCones | None:
+        """The point contacts' cones at each point: f_k = A_k τ, the force part of W_i = (ⁱJ)⁻ᵀ (τ_i, 0); None without any.
+
+        W_i is the wrench chain i exerts on the object (virtual work: ⁱJᵀ W_i = (τ_i, 0)); for a point contact it is a
+        pure force at the contact, whose axis is the object's inward normal (world axes) or, for a leg, the ground's.
+        """
+        contacts = [number for number, chain in enumerate(self.chains) if chain.contact == "point"]
+        if not contacts:
+            return None
+        poses = as_points(points, 6)
+        rotation = rotations(np.nan_to_num(poses[:, 3:]))
+        count = len(poses)
+        maps = np.zeros((count, len(contacts), 3, self.n_actuators))
+        normals = np.zeros((count, len(contacts), 3))
+        starts = np.cumsum([0] + [len(chain.actuated) for chain in self.chains])
+        with np.errstate(invalid="ignore"):
+            for slot, number in enumerate(contacts):
+                chain = self.chains[number]
+                jacobians = kinematics.chain_jacobians[:, number]
+                usable = np.isfinite(jacobians).all(axis=(1, 2)) & (np.abs(np.linalg.det(np.nan_to_num(jacobians))) > 0)
+                inverse = np.full_like(jacobians, np.nan)
+                inverse[usable] = np.linalg.inv(jacobians[usable])
+                block = np.swapaxes(inverse, 1, 2)[:, :3, : len(chain.actuated)]
+                maps[:, slot, :, starts[number] : starts[number + 1]] = block
+                normals[:, slot] = chain.normal if chain.mount == "object" else np.einsum("nij,j->ni", rotation, chain.normal)
+        friction = [self.chains[number].friction for number in contacts]
+        least = [self.chains[number].min_normal for number in contacts]
+        return FrictionCones(maps, normals, friction, least)
 
     def weight_wrench(self, points: npt.ArrayLike) -> Array:
         """The wrench (N, 6) the chains must supply to hold the object's weight: (−m g, −(R c) × m g) about the reference."""
