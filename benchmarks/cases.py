@@ -427,9 +427,10 @@ def _register_builtins() -> None:
         ("cable-robot-path", cable_path, "4-cable robot on a diagonal, tension bounds"),
         ("cable-robot-grid", cable_grid, "4-cable robot over its frame, tension bounds, 9 loads"),
     ]
-    from benchmarks.cable_cases import CABLE_CASES  # it builds on this module's helpers
+    from benchmarks.cable_cases import CABLE_CASES  # they build on this module's helpers
+    from benchmarks.spatial_cases import SPATIAL_CASES
 
-    for name, factory, description in builtin + list(CABLE_CASES):
+    for name, factory, description in builtin + list(CABLE_CASES) + list(SPATIAL_CASES):
         register_case(name, factory, description)
 
 

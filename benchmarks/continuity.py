@@ -67,15 +67,25 @@ def _fine_path(prepared: PreparedCase, start: int, stop: int) -> tuple[Array, Ar
     return points, np.interp(fine, coarse, case.parameter[start : stop + 1])
 
 
+def _fine_window(prepared: PreparedCase, start: int, stop: int):
+    """The refined points, s, kinematics and friction cones of a window, computed once per prepared case and window."""
+    key = (start, stop)
+    if key not in prepared.windows:
+        case = prepared.case
+        points, parameter = _fine_path(prepared, start, stop)
+        options = {}
+        elbow = prepared.kinematics.elbow
+        if elbow.size and "elbows" in inspect.signature(case.mechanism.gamma).parameters:
+            options["elbows"] = tuple(int(sign) for sign in elbow[start])  # the branch the coarse path is on here
+        kinematics = case.mechanism.gamma(points, ordered=case.follow_branch, **options)
+        prepared.windows[key] = (points, parameter, kinematics, case.mechanism.friction_cones(kinematics, points))
+    return prepared.windows[key]
+
+
 def _fine_torques(prepared: PreparedCase, distributor: distributors.Distributor, load_index: int, start: int, stop: int):
     case = prepared.case
-    points, parameter = _fine_path(prepared, start, stop)
-    options = {}
-    elbow = prepared.kinematics.elbow
-    if elbow.size and "elbows" in inspect.signature(case.mechanism.gamma).parameters:
-        options["elbows"] = tuple(int(sign) for sign in elbow[start])  # the branch the coarse path is on here
-    kinematics = case.mechanism.gamma(points, ordered=case.follow_branch, **options)
-    result = distributor.distribute(kinematics.gamma, case.wrench(load_index, points), case.lower, case.upper)
+    points, parameter, kinematics, cones = _fine_window(prepared, start, stop)
+    result = distributor.distribute(kinematics.gamma, case.wrench(load_index, points), case.lower, case.upper, cones=cones)
     return np.where(result.ok[:, None], result.torques, np.nan), parameter
 
 

@@ -8,7 +8,7 @@ indices of every primary set and chain, and the basic solutions u_S).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -42,6 +42,9 @@ class PreparedCase:
     """:func:`benchmarks.fingerprints.case_fingerprint` of the case and its Γ."""
     cones: FrictionCones | None = None
     """The friction cones of the mechanism's point contacts at every point, or None (:meth:`Mechanism.friction_cones`)."""
+    windows: dict[tuple[int, int], Any] = field(default_factory=dict, repr=False, compare=False)
+    """Refined stretches of the path (points, s, kinematics, cones), kept for every load and method that refines them
+    (:mod:`benchmarks.continuity`)."""
 
     @property
     def crossing_s(self) -> Array:
@@ -81,6 +84,11 @@ def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
 
     u_S (eq. 9) is given for the case's first load, as columns
     ``u_<set>_tau<i>`` with i the actuator (the paper's u_ij,1 and u_ij,2).
+    With more than :data:`PER_SET_COLUMNS_MAX` primary sets (924 for r = 12,
+    d = 6) the per-set columns and u_S are left out: the analysis still
+    finds the nearest static singularity over every set (``nearest_static``,
+    ``nearest_static_set``), but thousands of columns per point would make
+    the file tens of MB and tell a reader nothing a figure could show.
     """
     case, analysis = prepared.case, prepared.analysis
     columns: dict[str, Any] = {"case": case.name, **coordinate_frame(case)}
@@ -90,7 +98,8 @@ def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
     columns["nearest_static_set"] = labels[analysis.nearest_static_set]
     columns["nearest_kinematic"] = analysis.nearest_kinematic
     columns["nearest_kinematic_chain"] = np.where(analysis.nearest_kinematic_chain >= 0, analysis.nearest_kinematic_chain + 1, 0)
-    for index, label in enumerate(analysis.set_labels):
+    per_set = len(analysis.set_labels) <= PER_SET_COLUMNS_MAX
+    for index, label in enumerate(analysis.set_labels if per_set else ()):
         tag = set_tag(label)
         columns[f"det_{tag}"] = analysis.det[:, index]
         columns[f"cleared_det_{tag}"] = analysis.cleared_det[:, index]
@@ -103,6 +112,8 @@ def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
     columns.update(workspace_columns(case, prepared.kinematics))
     gamma = prepared.kinematics.gamma
     n_actuators, task_dim = gamma.shape[-2:]
+    if not per_set:
+        return pd.DataFrame(columns)
     with np.errstate(invalid="ignore", divide="ignore"):
         solutions = basic_solutions(np.nan_to_num(gamma), case.wrench(0))
     solutions[~prepared.kinematics.valid] = np.nan
@@ -111,6 +122,10 @@ def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
         for actuator in members:
             columns[f"u_{tag}_tau{actuator + 1}"] = solutions[:, index, actuator]
     return pd.DataFrame(columns)
+
+
+PER_SET_COLUMNS_MAX = 84
+"""The most primary sets whose per-set columns the analysis file holds (84 = C(9, 6), the three-finger grasp)."""
 
 
 def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None) -> dict[str, Any]:
@@ -154,6 +169,7 @@ def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None)
         "lower": None if case.lower is None else case.lower.tolist(),
         "upper": None if case.upper is None else case.upper.tolist(),
         "primary_sets": [set_tag(label) for label in prepared.analysis.set_labels],
+        "per_set_columns": len(prepared.analysis.set_labels) <= PER_SET_COLUMNS_MAX,
         "singularity_names": {
             set_tag(label): name for label, name in zip(prepared.analysis.set_labels, prepared.analysis.case_labels)
         },

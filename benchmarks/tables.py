@@ -215,10 +215,19 @@ def read_outcomes(paths: RunPaths, prepared: PreparedCase, name: str, fingerprin
     return outcomes
 
 
+MAX_CROSSING_ROWS = 20
+"""The most singularity crossings of a path for which the crossing table gives band peaks."""
+
+
 def crossing_rows(prepared: PreparedCase, name: str, load_index: int, result: Distribution) -> list[dict[str, Any]]:
-    """Per singularity crossing of a path: the peak torque within its band, and away from every band."""
+    """Per singularity crossing of a path: the peak torque within its band, and away from every band.
+
+    A path with more than :data:`MAX_CROSSING_ROWS` crossings gets none: its bands (±0.02 in s each) cover most of the
+    path, so "within the band" and "away" no longer differ (a spatial case's 84–924 primary sets cross zero hundreds of
+    times along a path; the case's metadata still lists every crossing).
+    """
     case = prepared.case
-    if case.layout != "path" or case.parameter is None or not prepared.crossings:
+    if case.layout != "path" or case.parameter is None or not prepared.crossings or len(prepared.crossings) > MAX_CROSSING_ROWS:
         return []
     peak, _ = metrics.point_norms(np.where(result.ok[:, None], result.torques, np.nan))
     bands, away = metrics.band_peaks(peak, case.parameter, prepared.crossing_s)

@@ -354,6 +354,8 @@ def _singular_curves(
     shape = (y_axis.size, x_axis.size)
     traced = []
     for index, label in enumerate(meta["primary_sets"]):
+        if f"cleared_det_{label}" not in analysis:  # too many sets to keep their columns (benchmarks.prepare)
+            continue
         values = analysis[f"cleared_det_{label}"].to_numpy().reshape(shape)
         if not np.isfinite(values).any() or np.nanmin(values) > 0 or np.nanmax(values) < 0:
             continue
@@ -379,8 +381,10 @@ def _label_curves(axis: plt.Axes, meta: Mapping[str, Any], curves: list[tuple[li
 
 
 def singular_curves_legend(meta: Mapping[str, Any]) -> list[tuple[str, str, str]]:
-    """(colour, set, name) of each set's curve, for the text under a heat map."""
+    """(colour, set, name) of each set's curve, for the text under a heat map (none where the sets' columns are left out)."""
     result = []
+    if not meta.get("per_set_columns", True):
+        return result
     for index, label in enumerate(meta["primary_sets"]):
         result.append((OKABE_ITO[index % len(OKABE_ITO)], label, meta["singularity_names"].get(label, label)))
     return result

@@ -215,6 +215,11 @@ class SpatialChain:
             model.getFrameId(self.tip_frame),
         )
 
+    @functools.cached_property
+    def _data(self):
+        """Pinocchio's work space for this chain's model (one per chain; a forked worker gets its own copy)."""
+        return self.model.createData()
+
     @property
     def limits(self) -> tuple[Array, Array]:
         """The URDF's joint position limits of the chain's joints (actuated, then passive)."""
@@ -240,7 +245,7 @@ class SpatialChain:
         """
         pin = _pinocchio()
         model = self.model
-        data = model.createData()
+        data = self._data
         index_q, index_v, frame = self._indices
         q = pin.neutral(model)
         q[index_q] = angles
