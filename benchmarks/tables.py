@@ -20,6 +20,7 @@ import pandas as pd
 from benchmarks import metrics
 from benchmarks.prepare import PreparedCase, coordinate_frame, set_tag
 from distributors import Distribution, SolverReport, Status
+from distributors.cones import force_parts
 from distributors.problem import Array
 from run_format import RunPaths, read_table, write_csv, write_json
 from run_format.files import read_json
@@ -55,11 +56,13 @@ def tau_columns(n_actuators: int) -> list[str]:
     return [f"tau_{actuator + 1}" for actuator in range(n_actuators)]
 
 
-def point_columns(case: Any, n_actuators: int) -> list[str]:
-    """The columns of a per-point file, in order (:data:`run_format.columns.POINTS`, with the coordinates and τ spelled out)."""
+def point_columns(case: Any, n_actuators: int, contacts: int = 0) -> list[str]:
+    """The columns of a per-point file, in order (:data:`run_format.columns.POINTS`, with the coordinates, τ and the
+    ``contacts`` point contacts' columns spelled out)."""
     head = ["case", "distributor", "load", "load_label", *coordinate_frame(case)]
-    tail = ["status", "residual", "relative_residual", "limit_violation", "cone_violation", "solver_claimed", "message"]
-    return [*head, *tau_columns(n_actuators), *tail]
+    tail = ["status", "residual", "relative_residual", "limit_violation", "cone_violation"]
+    per_contact = [f"{kind}_{k + 1}" for k in range(contacts) for kind in ("normal_force", "friction_margin")]
+    return [*head, *tau_columns(n_actuators), *tail, *per_contact, "solver_claimed", "message"]
 
 
 def point_frame(prepared: PreparedCase, name: str, load_index: int, result: Distribution) -> pd.DataFrame:
@@ -80,10 +83,28 @@ def point_frame(prepared: PreparedCase, name: str, load_index: int, result: Dist
     columns["relative_residual"] = result.relative_residual
     columns["limit_violation"] = result.limit_violation
     columns["cone_violation"] = np.full(case.count, np.nan) if result.cone_violation is None else result.cone_violation
+    columns.update(contact_columns(prepared, result))
     claimed = None if result.solver is None else result.solver.claimed_solved
     columns["solver_claimed"] = np.full(case.count, "", dtype=object) if claimed is None else np.where(claimed, "yes", "no")
     columns["message"] = result.messages
     return pd.DataFrame(columns)
+
+
+def contact_columns(prepared: PreparedCase, result: Distribution) -> dict[str, Array]:
+    """Per point contact k (1-based): its normal force ``normal_force_<k>`` and friction margin ``friction_margin_<k>``
+    (μ f_n − ‖f_t‖: negative where the contact would slip), from the answer's τ; none for a case without cones."""
+    cones = prepared.cones
+    if cones is None:
+        return {}
+    torques = np.where(result.ok[:, None], result.torques, np.nan)
+    normal, tangential = force_parts(cones, np.nan_to_num(torques))
+    margin = cones.friction * normal - tangential
+    answered = np.isfinite(torques).all(axis=1)
+    columns: dict[str, Array] = {}
+    for contact in range(cones.count):
+        columns[f"normal_force_{contact + 1}"] = np.where(answered, normal[:, contact], np.nan)
+        columns[f"friction_margin_{contact + 1}"] = np.where(answered, margin[:, contact], np.nan)
+    return columns
 
 
 def distribution_of(rows: pd.DataFrame, n_actuators: int) -> Distribution:
@@ -172,7 +193,7 @@ def _read_points(paths: RunPaths, prepared: PreparedCase, name: str) -> pd.DataF
         frame = read_table(path, ("message", "solver_claimed", "case", "distributor", "load_label", "status"))
     except (OSError, EOFError, ValueError, zlib.error) as error:
         raise DamagedPairError(path, f"the per-point file cannot be read ({type(error).__name__}: {error})") from None
-    expected = point_columns(case, case.mechanism.n_actuators)
+    expected = point_columns(case, case.mechanism.n_actuators, 0 if prepared.cones is None else prepared.cones.count)
     if list(frame.columns) != expected:
         raise DamagedPairError(path, f"its columns are {list(frame.columns)}, expected {expected}")
     rows = case.count * len(case.loads)

@@ -23,6 +23,7 @@ import pandas as pd
 
 from report import figures
 from report.configuration_figures import singular_configurations_figure
+from report.spatial_figures import contact_count, contact_forces_along_path, path_in_space
 from report.tables import (
     BALANCED,
     PERF_TEXT,
@@ -43,6 +44,9 @@ from run_format.files import read_json, write_text
 __all__ = ["render_run"]
 
 FIGURE_COLUMNS = ("load", "s", "status")
+FIGURE_PREFIXES = ("tau_", "normal_force_", "friction_margin_")
+CONE_SERIES = ("socp", "qp-cones", "min-max-cones")
+"""Drawn in the contact-force figure beside the torque figure's distributors: the methods that keep to the cones."""
 """The per-point columns the figures use (with the tau_ columns): only these are parsed."""
 
 
@@ -62,7 +66,7 @@ def read_figure_points(folder: Path, case: str, distributor: str, loads: int, to
     path = RunPaths(folder).points(case, distributor)
     if not path.exists():
         return None
-    frame = pd.read_csv(path, usecols=lambda column: column in FIGURE_COLUMNS or column.startswith("tau_"))
+    frame = pd.read_csv(path, usecols=lambda column: column in FIGURE_COLUMNS or column.startswith(FIGURE_PREFIXES))
     tau = [column for column in frame.columns if column.startswith("tau_")]
     with np.errstate(invalid="ignore"):
         peak = np.abs(frame[tau].to_numpy(dtype=float)).max(axis=1)  # τ is empty (NaN) unless OK
@@ -97,8 +101,9 @@ def _path_figures(
     def paper(key: str) -> str:
         return f" (the paper's {figure}({letters[key]}))" if key in letters else ""
 
+    drawing = path_in_space if meta.get("task_dim") == 6 else figures.path_on_workspace
     jobs: list[tuple[str, FigureJob]] = [
-        ("The path, and the mechanism drawn at five points along it" + paper("path"), (figures.path_on_workspace, (meta, analysis)))
+        ("The path, and the mechanism drawn at five points along it" + paper("path"), (drawing, (meta, analysis)))
     ]
     if len(meta["primary_sets"]) <= 10:
         jobs.append(
@@ -127,6 +132,10 @@ def _path_figures(
                 (figures.torque_versus_distance, (frames, f"{meta['name']}: peak |τ| against distance")),
             )
         )
+    if contact_count(frames):
+        contacts = {name: frames[name] for name in [*drawn, *CONE_SERIES] if name in frames}
+        caption = f"Normal force and friction margin of each contact along s, {', '.join(contacts)} (load {meta['load_labels'][0]})"
+        jobs.append((caption, (contact_forces_along_path, (meta, contacts))))
     return jobs
 
 

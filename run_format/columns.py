@@ -287,6 +287,8 @@ POINTS = Schema(
             "float",
             "largest amount (a force) by which a contact force leaves its friction cone (empty without cones)",
         ),
+        Column("normal_force_<k>", "float", "point contact k's normal force n·f (cases with friction cones only)"),
+        Column("friction_margin_<k>", "float", "μ n·f − ‖f_t‖ of contact k: negative where it would slip (cases with cones only)"),
         _text("solver_claimed", "yes / no: whether the backend returned the instance as solved (empty for closed forms)"),
         _text("message", "why there is no answer, or the solver's message"),
     )

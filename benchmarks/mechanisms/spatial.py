@@ -305,6 +305,32 @@ class SpatialMechanism(Mechanism):
         least = [self.chains[number].min_normal for number in contacts]
         return FrictionCones(maps, normals, friction, least)
 
+    def sketch(self, point: Array, kinematics: Kinematics, index: int) -> list[Array]:
+        """Polylines (k, 3) in the world: each chain from its root through its joints to its tip, then the polygon of
+        the contact points (the grasp, or the feet's support polygon)."""
+        if not kinematics.reachable[index]:
+            return []
+        pose = np.asarray(point, dtype=np.float64)
+        rotation, position = rotations(pose[None, 3:])[0], pose[:3]
+        offsets = np.cumsum([0] + [len(chain.joints) for chain in self.chains])
+        lines, tips = [], []
+        for number, chain in enumerate(self.chains):
+            origins = chain.joint_origins(kinematics.angles[index, offsets[number] : offsets[number + 1]])
+            if chain.mount == "ground":
+                root_rotation, root_position = chain.base[:3, :3], chain.base[:3, 3]
+            else:
+                root_rotation = rotation @ chain.base[:3, :3]
+                root_position = position + rotation @ chain.base[:3, 3]
+            world = root_position + origins @ root_rotation.T
+            lines.append(np.vstack([root_position, world]))
+            tips.append(world[-1])
+        if len(tips) > 1:  # the contacts' polygon, its corners in order of angle about their centre
+            tips_array = np.array(tips)
+            centre = tips_array.mean(axis=0)
+            order = np.argsort(np.arctan2(tips_array[:, 1] - centre[1], tips_array[:, 0] - centre[0]))
+            lines.append(np.vstack([tips_array[order], tips_array[order[:1]]]))
+        return lines
+
     def weight_wrench(self, points: npt.ArrayLike) -> Array:
         """The wrench (N, 6) the chains must supply to hold the object's weight: (−m g, −(R c) × m g) about the reference."""
         if self.mass == 0:

@@ -238,6 +238,15 @@ class SpatialChain:
         index_v = self._indices[1][: len(self.actuated)]
         return self.model.effortLimit[index_v].copy()
 
+    def joint_origins(self, angles: Array) -> Array:
+        """The origins of the chain's joints, root first, and of the tip frame, in root coordinates, shape (k, 3)."""
+        self.tip_in_root(angles)  # forward kinematics into this chain's data
+        model, data = self.model, self._data
+        frame = self._indices[2]
+        parent = model.frames[frame].parentJoint
+        joints = [j for j in model.supports[parent] if j > 0]
+        return np.array([data.oMi[j].translation for j in joints] + [data.oMf[frame].translation])
+
     def tip_in_root(self, angles: Array) -> tuple[Array, Array, Array]:
         """The tip frame at the chain's joint positions (n,): its position (3,), rotation (3, 3) and Jacobian (6, n), root axes.
 
