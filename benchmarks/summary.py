@@ -34,7 +34,7 @@ from benchmarks.continuity import continuity_columns, features
 from benchmarks.prepare import PreparedCase
 from benchmarks.tables import LoadOutcome
 from distributors import Distribution, Status
-from distributors.cones import CONE_RTOL, cone_scale
+from distributors.cones import CONE_RTOL, cone_scale, friction_margins
 from distributors.problem import Array
 from distributors.verification import relative_limit_violations
 from run_format import Column, Schema
@@ -249,12 +249,13 @@ def _correctness(result: LoadResult) -> dict[str, Any]:
     lower = None if case.lower is None else np.broadcast_to(case.lower, distribution.torques[ok].shape)
     upper = None if case.upper is None else np.broadcast_to(case.upper, distribution.torques[ok].shape)
     outside = int(np.count_nonzero(relative_limit_violations(distribution.torques[ok], lower, upper) > LIMIT_RTOL))
-    slipping, worst_cone = 0, np.nan
+    slipping, worst_cone, margin = 0, np.nan, np.nan
     if distribution.cone_violation is not None and result.prepared.cones is not None:
         cones = result.prepared.cones.subset(np.flatnonzero(ok))
         scale = np.maximum(cone_scale(cones, distribution.torques[ok]), 1e-300)
         slipping = int(np.count_nonzero(~(distribution.cone_violation[ok] <= CONE_RTOL * scale)))
         worst_cone = float(np.nanmax(distribution.cone_violation[ok])) if ok.any() else np.nan
+        margin = float(friction_margins(cones, distribution.torques[ok]).min()) if ok.any() else np.nan
     return {
         "max_residual": float(residual.max()) if residual.size else np.nan,
         "max_relative_residual": float(relative.max()) if relative.size else np.nan,
@@ -263,6 +264,7 @@ def _correctness(result: LoadResult) -> dict[str, Any]:
         "max_limit_violation": float(violation.max()) if violation.size else np.nan,
         "cone_violations": slipping,
         "max_cone_violation": worst_cone,
+        "min_friction_margin": margin,
         "within_limits_all": outside == 0 and slipping == 0,
     }
 
@@ -320,6 +322,7 @@ def _register_builtins() -> None:
                 "max_limit_violation",
                 "cone_violations",
                 "max_cone_violation",
+                "min_friction_margin",
                 "within_limits_all",
             ),
         ),

@@ -207,7 +207,7 @@ def judge_cones(
 
 
 def unit_scaled(problem):
-    """``problem`` brought to unit scale by one exact power-of-two pair (a, b) for the batch, and b/a.
+    """``problem`` brought to unit scale by one exact power-of-two pair (a, b) for the batch, b/a, and (a, b).
 
     τ of (Γ/a, w/b, limits·a/b, f_min·a/b) times b/a is τ of the problem (eq. 7 and the cones are homogeneous, and
     the least normal force scales with τ), so a solver sees numbers near 1 whatever the units.
@@ -231,4 +231,4 @@ def unit_scaled(problem):
         upper=None if problem.upper is None else problem.upper * ratio,
         cones=cones,
     )
-    return scaled, 1.0 / ratio
+    return scaled, 1.0 / ratio, (gamma_scale, wrench_scale)

@@ -24,7 +24,7 @@ from distributors.cones import DEFAULT_FACETS, pyramid_rows
 from distributors.distribution import Status
 from distributors.errors import SolverNotAvailableError
 from distributors.problem import Array, ForceProblem
-from distributors.socp import each_at_unit_scale, exact_certificate
+from distributors.socp import INFEASIBLE_MESSAGE, each_at_unit_scale, exact_certificate
 
 PYRAMID_CAPABILITIES = Capabilities(
     honours_limits=True,
@@ -74,16 +74,18 @@ def pyramid_feasible(problem: ForceProblem, rows: Array | None, right: Array | N
     return result.status == 0
 
 
-def settle_unanswered(problem: ForceProblem, rows: Array | None, right: Array | None, index: int) -> tuple[int, str]:
-    """The status and message of an instance that got no answer within the pyramids."""
-    if exact_certificate(problem.gamma, problem.wrench, problem.lower, problem.upper, problem.cones, index):
-        return Status.INFEASIBLE, "infeasible: the limits and friction cones cannot balance w (Farkas certificate re-checked)"
+def settle_unanswered(problem: ForceProblem, rows: Array | None, right: Array | None, index: int) -> tuple[int, str, Array | None]:
+    """The status, message and (if INFEASIBLE) the exact problem's certificate of an instance with no answer in the pyramids."""
+    certificate = exact_certificate(problem.gamma, problem.wrench, problem.lower, problem.upper, problem.cones, index)
+    if certificate is not None:
+        return Status.INFEASIBLE, INFEASIBLE_MESSAGE, certificate
     if not pyramid_feasible(problem, rows, right, index):
         return (
             Status.FAILED,
             "failed: the inscribed pyramids cannot balance w, though the exact cones can (the pyramid is conservative)",
+            None,
         )
-    return Status.FAILED, "failed: the solver gave no answer, though the pyramids can balance w"
+    return Status.FAILED, "failed: the solver gave no answer, though the pyramids can balance w", None
 
 
 class PyramidQP(Distributor):
@@ -116,7 +118,7 @@ class PyramidQP(Distributor):
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         return each_at_unit_scale(problem, self._one)
 
-    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str]:
+    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
         import qpsolvers
 
         n_actuators = single.n_actuators
@@ -132,12 +134,11 @@ class PyramidQP(Distributor):
                 solver=self.solver,
             )  # fmt: skip
         except Exception as error:  # noqa: BLE001 - a backend's error is this instance's FAILED message
-            status, message = settle_unanswered(single, rows, right, 0)
-            return None, status, f"{message} ({self.solver}: {type(error).__name__}: {error})"
+            status, message, certificate = settle_unanswered(single, rows, right, 0)
+            return None, status, f"{message} ({self.solver}: {type(error).__name__}: {error})", certificate
         if found is not None and np.isfinite(found).all():
-            return found, Status.OK, ""
-        status, message = settle_unanswered(single, rows, right, 0)
-        return None, status, message
+            return found, Status.OK, "", None
+        return (None, *settle_unanswered(single, rows, right, 0))
 
 
 def _validated_facets(facets: int) -> int:
@@ -177,7 +178,7 @@ class PyramidMinMax(Distributor):
         output.per_instance.update(peak=peak, objective=peak)
         return output
 
-    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str]:
+    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
         from scipy.optimize import linprog
 
         n_actuators = single.n_actuators
@@ -195,6 +196,5 @@ class PyramidMinMax(Distributor):
             b_eq=single.wrench[0], bounds=_variable_bounds(*_bounds(single, 0), n_actuators) + [(0, None)], method="highs",
         )  # fmt: skip
         if result.status == 0:
-            return result.x[:-1], Status.OK, ""
-        status, message = settle_unanswered(single, rows, right, 0)
-        return None, status, message
+            return result.x[:-1], Status.OK, "", None
+        return (None, *settle_unanswered(single, rows, right, 0))

@@ -105,42 +105,72 @@ def _settings(feasibility: bool = False) -> Any:
 
 def exact_certificate(
     gamma: Array, wrench: Array, lower: Array | None, upper: Array | None, cones: FrictionCones | None, index: int
-):
-    """Whether instance ``index`` is proven infeasible with the exact cones: Clarabel's certificate, re-checked here."""
+) -> Array | None:
+    """A Farkas certificate z that instance ``index`` is infeasible with the exact cones (Clarabel's, re-checked here
+    by :func:`certificate_checks`), or None if there is none."""
     from scipy import sparse
 
     matrix, right, kinds = conic_data(gamma, wrench, lower, upper, cones, index)
     n_actuators = gamma.shape[1]
     solver = _clarabel().DefaultSolver(
-        sparse.csc_matrix((n_actuators, n_actuators)),
-        np.zeros(n_actuators),
-        sparse.csc_matrix(matrix),
-        right,
-        _clarabel_cones(kinds),
-        _settings(feasibility=True),
-    )
+        sparse.csc_matrix((n_actuators, n_actuators)), np.zeros(n_actuators), sparse.csc_matrix(matrix), right,
+        _clarabel_cones(kinds), _settings(feasibility=True),
+    )  # fmt: skip
     solution = solver.solve()
     if str(solution.status) not in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
-        return False
-    return certificate_checks(matrix, right, kinds, np.asarray(solution.z))
+        return None
+    certificate = np.asarray(solution.z)
+    return certificate if certificate_checks(matrix, right, kinds, certificate) else None
+
+
+def _rescaled_certificate(single: ForceProblem, certificate: Array, scales: tuple[float, float]) -> Array | None:
+    """A certificate of the unit-scaled instance as one of the instance itself, re-checked there (None if it fails).
+
+    Each row of the scaled data is a positive multiple of the original's (1/b for equilibrium, a/b for the limits and
+    cones), so z ⊙ those multiples is a certificate of the original; the cones of z are kept, being scaled blockwise.
+    """
+    gamma_scale, wrench_scale = scales
+    matrix, right, kinds = conic_data(single.gamma, single.wrench, single.lower, single.upper, single.cones, 0)
+    multiples = np.full(len(right), gamma_scale / wrench_scale)
+    multiples[: kinds[0][1]] = 1.0 / wrench_scale
+    original = certificate * multiples
+    return original if certificate_checks(matrix, right, kinds, original) else None
 
 
 def each_at_unit_scale(problem: ForceProblem, solve_one) -> SolveOutput:
     """``solve_one`` on each instance brought to its own unit scale (:func:`distributors.cones.unit_scaled`).
 
-    ``solve_one(single)`` takes a one-instance problem and returns (τ or None, status, message); τ is scaled back here.
-    Scaling each instance alone keeps a batched call equal to per-instance calls.
+    ``solve_one(single)`` takes a one-instance problem and returns (τ or None, status, message, certificate or None);
+    τ is scaled back here, and an INFEASIBLE instance's certificate is turned into one of the instance itself and
+    re-checked on its own data. ``info['certificate']`` holds it (NaN-padded, one row per instance; the rows follow
+    :func:`conic_data`). Scaling each instance alone keeps a batched call equal to per-instance calls.
     """
     size, n_actuators = problem.size, problem.n_actuators
     torques = np.full((size, n_actuators), np.nan)
     status = np.full(size, Status.FAILED, dtype=np.int8)
     messages = blank_texts(size)
+    certificates: dict[int, Array] = {}
     for index in range(size):
-        single, factor = unit_scaled(problem.subset(np.array([index])))
-        found, status[index], messages[index] = solve_one(single)
+        single, factor, scales = unit_scaled(problem.subset(np.array([index])))
+        found, status[index], messages[index], certificate = solve_one(single)
         if found is not None:
             torques[index] = np.asarray(found) * factor
-    return SolveOutput(torques=torques, status=status, messages=messages)
+        if status[index] == Status.INFEASIBLE:
+            original = (
+                None if certificate is None else _rescaled_certificate(problem.subset(np.array([index])), certificate, scales)
+            )
+            if original is None:
+                status[index], messages[index] = Status.FAILED, "failed: the solver's infeasibility certificate does not check"
+            else:
+                certificates[index] = original
+    per_instance = {}
+    if certificates:
+        width = max(len(z) for z in certificates.values())
+        table = np.full((size, width), np.nan)
+        for index, certificate in certificates.items():
+            table[index, : len(certificate)] = certificate
+        per_instance["certificate"] = table
+    return SolveOutput(torques=torques, status=status, messages=messages, per_instance=per_instance)
 
 
 INFEASIBLE_MESSAGE = "infeasible: the limits and friction cones cannot balance w (Farkas certificate re-checked)"
@@ -172,7 +202,7 @@ class ConeSOCP(Distributor):
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         return each_at_unit_scale(problem, self._one)
 
-    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str]:
+    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
         from scipy import sparse
 
         n_actuators = single.n_actuators
@@ -184,10 +214,11 @@ class ConeSOCP(Distributor):
         solution = solver.solve()
         said = str(solution.status)
         if said in ("Solved", "AlmostSolved"):
-            return np.asarray(solution.x), Status.OK, ""
+            return np.asarray(solution.x), Status.OK, "", None
         if "Infeasible" in said and certificate_checks(matrix, right, kinds, np.asarray(solution.z)):
-            return None, Status.INFEASIBLE, INFEASIBLE_MESSAGE
-        return None, Status.FAILED, f"clarabel: {said}" + (" (its certificate does not check)" if "Infeasible" in said else "")
+            return None, Status.INFEASIBLE, INFEASIBLE_MESSAGE, np.asarray(solution.z)
+        suffix = " (its certificate does not check)" if "Infeasible" in said else ""
+        return None, Status.FAILED, f"clarabel: {said}{suffix}", None
 
 
 class CvxpyConeSOCP(Distributor):
@@ -215,7 +246,7 @@ class CvxpyConeSOCP(Distributor):
             raise SolverNotAvailableError(f"cvxpy solver {self.solver!r} is not installed; installed: {cp.installed_solvers()}")
         return each_at_unit_scale(problem, self._one)
 
-    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str]:
+    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
         import cvxpy as cp
 
         tau = cp.Variable(single.n_actuators)
@@ -236,11 +267,11 @@ class CvxpyConeSOCP(Distributor):
         try:
             program.solve(solver=self.solver)
         except cp.error.SolverError as error:
-            return None, Status.FAILED, f"cvxpy: {error}"
+            return None, Status.FAILED, f"cvxpy: {error}", None
         if program.status in ("optimal", "optimal_inaccurate") and tau.value is not None:
-            return tau.value, Status.OK, ""
-        if program.status in ("infeasible", "infeasible_inaccurate") and exact_certificate(
-            single.gamma, single.wrench, single.lower, single.upper, cones, 0
-        ):
-            return None, Status.INFEASIBLE, INFEASIBLE_MESSAGE
-        return None, Status.FAILED, f"cvxpy: {program.status}"
+            return tau.value, Status.OK, "", None
+        if program.status in ("infeasible", "infeasible_inaccurate"):
+            certificate = exact_certificate(single.gamma, single.wrench, single.lower, single.upper, cones, 0)
+            if certificate is not None:
+                return None, Status.INFEASIBLE, INFEASIBLE_MESSAGE, certificate
+        return None, Status.FAILED, f"cvxpy: {program.status}", None

@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
 
 DType = Literal["text", "int", "float", "bool"]
-Aggregation = Literal["sum", "max", "mean", "all"]
+Aggregation = Literal["sum", "max", "min", "mean", "all"]
 Better = Literal["lower", "higher"]
 
 STATUSES = ("OK", "SINGULAR", "INFEASIBLE", "INVALID", "FAILED")
@@ -38,7 +38,7 @@ class Column:
         One line for the README.
     heading : str
         The report's heading ('' for the name itself).
-    aggregation : {'sum', 'max', 'mean'} or None
+    aggregation : {'sum', 'max', 'min', 'mean', 'all'} or None
         How a case's rows combine over its loads in the report's tables
         (None: the column is not in those tables).
     better : {'lower', 'higher'} or None
@@ -173,6 +173,14 @@ SUMMARY = Schema(
         ),
         _lower(
             "max_cone_violation", "float", "the largest cone violation (a force; empty without cones)", "max cone violation", "max"
+        ),
+        Column(
+            "min_friction_margin",
+            "float",
+            "the least μ f_n − ‖f_t‖ over contacts and OK points (a force; negative: a contact slips; empty without cones)",
+            "min friction margin",
+            "min",
+            "higher",
         ),
         Column(
             "within_limits_all",

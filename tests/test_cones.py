@@ -68,10 +68,19 @@ def test_a_load_inside_the_cone_only_the_exact_methods_balance(name):
 
 
 @pytest.mark.parametrize("name", CONE_METHODS)
-def test_a_load_outside_the_cone_is_infeasible_with_a_certificate(name):
+@pytest.mark.parametrize("gamma_scale, wrench_scale", [(1.0, 1.0), (7.0, 1000.0)])
+def test_a_load_outside_the_cone_is_infeasible_with_a_certificate(name, gamma_scale, wrench_scale):
+    """The verdict carries the certificate, for the problem as given (not the solver's unit-scaled copy): it checks
+    against that problem's own data."""
     gamma, cones = _direct(0.5)
-    result = distributors.get(name).distribute(gamma, np.array([0.6, 0.0, 1.0]), cones=cones)
+    gamma = gamma_scale * gamma
+    wrench = wrench_scale * np.array([0.6, 0.0, 1.0])
+    cones = FrictionCones(cones.force_maps * gamma_scale, cones.normals, cones.friction)  # f = A τ stays the load itself
+    result = distributors.get(name).distribute(gamma, wrench, cones=cones)
     assert result.status == Status.INFEASIBLE and "certificate" in str(result.messages)
+    certificate = result.info["certificate"]
+    matrix, right, kinds = conic_data(gamma[None], wrench[None], None, None, cones, 0)
+    assert certificate_checks(matrix, right, kinds, certificate[np.isfinite(certificate)])
 
 
 def test_the_certificate_is_checked_not_trusted():

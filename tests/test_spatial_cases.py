@@ -86,3 +86,13 @@ def test_answers_that_leave_the_cones_never_count_as_within_limits(finger_run):
     assert slipping["mu"] > 0 and not within["mu"] and slipping["qp"] > 0 and not within["qp"]
     assert slipping["qp-cones"] == 0  # inside the inscribed pyramids, so inside the cones
     assert (summary.loc[summary["distributor"] == "socp", "max_cone_violation"] <= 1e-7).all()
+
+
+def test_the_least_friction_margin_is_the_least_over_the_points(finger_run):
+    frame = pd.read_csv(RunPaths(finger_run.folder).points("trifinger-cube-path", "mu"))
+    summary = finger_run.summary
+    for load, rows in frame.groupby("load"):
+        margins = rows[[f"friction_margin_{k + 1}" for k in range(3)]].to_numpy()
+        row = summary[(summary["distributor"] == "mu") & (summary["load"] == load)].iloc[0]
+        assert row["min_friction_margin"] == pytest.approx(np.nanmin(margins), rel=1e-12)
+        assert row["min_friction_margin"] < 0  # the closed form pulls on the cube somewhere: it would slip
