@@ -5,7 +5,7 @@ A file holds one or more ``[[case]]`` tables::
     [[case]]
     name = "long-arms"                    # letters, digits, . _ + -
     description = "the paper's path with a longer arm 2"
-    mechanism = "dual-arm-2r"             # dual-arm-2r | platform-3rrr | cable-robot | cable-platform
+    mechanism = "dual-arm-2r"             # dual-arm-2r | platform-3rrr | cable-robot | cable-platform | urdf-chains
     parameters = { lengths = [1.0, 1.4, 1.8, 1.25] }   # the mechanism's constructor arguments
     path = { start = [-0.5, 0.1], end = [0.5, 0.1], points = 1001, follow_branch = true }
     # or: grid = { x = [-1.0, 1.0, 101], y = [-1.0, 1.0, 101], fixed = [] }
@@ -33,6 +33,7 @@ import numpy as np
 import distributors
 from benchmarks.cases import Case, as_limit, case_names, grid_points, line_path, load_ring, wrench_label
 from benchmarks.mechanisms import CableDrivenPlatform, CableRobot4, DualArm2R, Mechanism, PlanarPlatform3RRR
+from benchmarks.mechanisms.spatial import UrdfMechanism
 from benchmarks.run_folders import SAFE_NAME
 
 MECHANISM_TYPES: dict[str, type[Mechanism]] = {
@@ -40,6 +41,7 @@ MECHANISM_TYPES: dict[str, type[Mechanism]] = {
     "platform-3rrr": PlanarPlatform3RRR,
     "cable-robot": CableRobot4,
     "cable-platform": CableDrivenPlatform,
+    "urdf-chains": UrdfMechanism,
 }
 """Mechanism types a case file may name, and the class each one builds."""
 
@@ -125,6 +127,16 @@ def _as_constructor_value(value: Any) -> Any:
     return value
 
 
+def _with_urdf_beside(file: Path, chain: Any) -> Any:
+    """A chain table whose relative ``urdf`` path is taken from the case file's folder (shipped model names stay)."""
+    from benchmarks.robots import ROBOTS
+
+    if not isinstance(chain, Mapping) or not isinstance(chain.get("urdf"), str) or chain["urdf"] in ROBOTS:
+        return chain
+    path = Path(chain["urdf"])
+    return {**chain, "urdf": str(path if path.is_absolute() else file.parent / path)}
+
+
 def _mechanism(reader: _Reader, entry: Mapping[str, Any], key: str) -> Mechanism:
     kind = entry.get("mechanism")
     if kind not in MECHANISM_TYPES:
@@ -137,8 +149,11 @@ def _mechanism(reader: _Reader, entry: Mapping[str, Any], key: str) -> Mechanism
     for name in parameters:
         if name not in allowed:
             raise reader.fail(f"{key}.parameters.{name}", f"a parameter of {kind}: one of {', '.join(allowed)}", name)
+    values = {name: _as_constructor_value(value) for name, value in parameters.items()}
+    if mechanism_class is UrdfMechanism:  # a URDF path is relative to the case file
+        values["chains"] = [_with_urdf_beside(reader.file, chain) for chain in values.get("chains", ())]
     try:
-        return mechanism_class(**{name: _as_constructor_value(value) for name, value in parameters.items()})
+        return mechanism_class(**values)
     except (TypeError, ValueError) as error:
         raise reader.fail(f"{key}.parameters", f"valid {kind} parameters ({error})", dict(parameters)) from error
 

@@ -11,7 +11,8 @@ angles that do not close the chains are unreachable).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import dataclasses
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -344,3 +345,55 @@ class SpatialMechanism(Mechanism):
 def _file_name(path: str) -> str:
     """The file name of a path."""
     return path.replace("\\", "/").rsplit("/", 1)[-1]
+
+
+CHAIN_FIELDS = tuple(field.name for field in dataclasses.fields(SpatialChain))
+
+
+class UrdfMechanism(SpatialMechanism):
+    """A spatial mechanism described by data, as a case file gives it (``mechanism = "urdf-chains"``).
+
+    Parameters
+    ----------
+    chains : sequence of mappings
+        Each chain's :class:`SpatialChain` fields (``urdf``, ``base``, ``tip_frame``, ``actuated``, ``contact``,
+        ``mount``, ``contact_point``, …). ``urdf`` is a file, or the name of a shipped model
+        (:data:`benchmarks.robots.ROBOTS`).
+    mass, centre_of_mass, reference, name
+        As :class:`SpatialMechanism`.
+    """
+
+    def __init__(
+        self,
+        chains: Sequence[Mapping[str, object] | SpatialChain],
+        mass: float = 0.0,
+        centre_of_mass: Sequence[float] = (0.0, 0.0, 0.0),
+        reference: str = "the object frame's origin",
+        name: str = "urdf chains",
+    ) -> None:
+        from benchmarks.robots import ROBOTS, robot_file
+
+        if isinstance(chains, Mapping) or not isinstance(chains, Sequence) or not chains:
+            raise ValueError(f"chains must be a non-empty list of chain tables; got {chains!r}")
+        records = []
+        for number, chain in enumerate(chains):
+            if isinstance(chain, SpatialChain):
+                records.append(chain)
+                continue
+            if not isinstance(chain, Mapping):
+                raise ValueError(f"chains[{number}] must be a table of a chain's fields; got {chain!r}")
+            unknown = sorted(set(chain) - set(CHAIN_FIELDS))
+            if unknown:
+                raise ValueError(f"chains[{number}]: unknown fields {unknown}; a chain has {', '.join(CHAIN_FIELDS)}")
+            fields = {
+                key: (np.asarray(value, dtype=float) if key in ("base", "contact_rotation") else value)
+                for key, value in chain.items()
+            }
+            if fields.get("urdf") in ROBOTS:
+                fields["urdf"] = robot_file(str(fields["urdf"]))
+            fields.setdefault("name", f"chain{number + 1}")
+            try:
+                records.append(SpatialChain(**fields))
+            except TypeError as error:
+                raise ValueError(f"chains[{number}]: {error}") from None
+        super().__init__(records, name=name, mass=mass, centre_of_mass=centre_of_mass, reference=reference)
