@@ -254,7 +254,8 @@ def _value_at_kinematic_singularity(files: RunFiles) -> tuple[float, bool, str]:
     worst, notes = 0.0, []
     for name in ("mu", "min-norm"):
         frame = files.points(PATH_1, name)
-        singular = np.flatnonzero(frame["message"].fillna("").str.startswith("kinematic singularity").to_numpy())
+        messages = frame["message"].to_numpy(dtype=object)
+        singular = np.flatnonzero([isinstance(text, str) and text.startswith("kinematic singularity") for text in messages])
         if singular.size == 0:
             raise MissingData(f"case {PATH_1!r} has no point at a kinematic singularity")
         torques = files.torques(PATH_1, name)
