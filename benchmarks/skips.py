@@ -68,11 +68,21 @@ def _too_redundant(capabilities: Capabilities, case: Case, alternatives: Sequenc
     return f"handles r − d ≤ {most}; this case has r = {mechanism.n_actuators}, d = {mechanism.task_dim}"
 
 
+def _no_contacts(capabilities: Capabilities, case: Case, alternatives: Sequence[str], problem: str | None) -> str | None:
+    if not capabilities.honours_cones or case.mechanism.has_contacts:
+        return None
+    return (
+        "keeps contact forces inside friction cones, and this case has no point contacts: without cones it is the "
+        "limits QP (or LP) that qp and min-max solve"
+    )
+
+
 SKIP_RULES: tuple[SkipRule, ...] = (
     SkipRule("an ordered trajectory on a grid", _unordered),
     SkipRule("a method defined by bounds on a case without them", _unbounded),
     SkipRule("more redundancy than the method handles", _too_redundant),
     SkipRule("a slow per-instance path on a large case", _too_slow),
+    SkipRule("a friction-cone method on a case without contacts", _no_contacts),
 )
 """The rules, in the order they are asked."""
 

@@ -32,7 +32,7 @@ PYRAMID_CAPABILITIES = Capabilities(
     closed_form=False,
     equilibrium_rtol=1e-7,
     limit_atol=1e-7,
-    cost="per-instance",
+    cost="slow",
     family="baseline",
 )
 

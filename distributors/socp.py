@@ -13,6 +13,7 @@ leaves the instance FAILED.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -233,7 +234,7 @@ class CvxpyConeSOCP(Distributor):
         A cvxpy solver that takes second-order cones (default 'CLARABEL'; 'SCS', 'ECOS' where installed).
     """
 
-    capabilities = ConeSOCP.capabilities
+    capabilities = replace(ConeSOCP.capabilities, cost="slow")
 
     def __init__(self, solver: str = "CLARABEL", *, rcond: float | None = None) -> None:
         super().__init__(rcond=rcond)

@@ -124,6 +124,11 @@ class Mechanism(abc.ABC):
         """
         raise NotImplementedError(f"{type(self).__name__} has no force formulation")
 
+    @property
+    def has_contacts(self) -> bool:
+        """Whether the mechanism has point contacts with friction cones (:meth:`friction_cones` gives them)."""
+        return False
+
     def friction_cones(self, kinematics: Kinematics, points: npt.ArrayLike) -> FrictionCones | None:
         """The friction cones of the mechanism's point contacts at ``points`` (:mod:`distributors.cones`), or None."""
         return None

@@ -277,6 +277,11 @@ class SpatialMechanism(Mechanism):
         kinematics = self.gamma_at(angles, poses=np.where(reachable[:, None], poses, np.nan))
         return kinematics
 
+    @property
+    def has_contacts(self) -> bool:
+        """Whether some chain meets the object (or the ground) at a point contact with friction."""
+        return any(chain.contact == "point" for chain in self.chains)
+
     def friction_cones(self, kinematics: Kinematics, points: npt.ArrayLike) -> FrictionCones | None:
         """The point contacts' cones at each point: f_k = A_k τ, the force part of W_i = (ⁱJ)⁻ᵀ (τ_i, 0); None without any.
 
