@@ -143,7 +143,10 @@ def test_what_each_case_skips_and_why():
     slow = {name for name in names if capabilities[name].cost == "slow"}
     ordered = {name for name in names if capabilities[name].needs_ordered_batch}
     bounded_only = {name for name in names if capabilities[name].needs_bounds}
-    assert slow == {"qp-osqp", "qp-clarabel", "qp-cvxpy"}  # the generic per-instance paths, 0.2–1 ms each
+    generic_qp = {"qp-osqp", "qp-clarabel", "qp-cvxpy"}
+    cone_methods = {name for name in names if capabilities[name].honours_cones}
+    assert cone_methods == {"socp", "socp-cvxpy", "qp-cones", "min-max-cones"}
+    assert slow == generic_qp | {"socp-cvxpy", "qp-cones", "min-max-cones"}  # the generic per-instance paths, 0.2–5 ms each
     assert ordered == {"smooth-qp"}
     assert bounded_only == {n for n in names if n.startswith("cable-")} | {"analytic-centre", "p-norm"}
     for name in cases.case_names():
@@ -160,12 +163,14 @@ def test_what_each_case_skips_and_why():
             case.lower is not None and case.upper is not None and np.isfinite(case.lower).all() and np.isfinite(case.upper).all()
         ):
             expected |= bounded_only
+        if not any(getattr(chain, "contact", None) == "point" for chain in getattr(mechanism, "chains", ())):
+            expected |= cone_methods  # no point contacts: no cones to keep to
         redundancy = mechanism.n_actuators - mechanism.task_dim
         expected |= {n for n in names if capabilities[n].max_redundancy is not None and redundancy > capabilities[n].max_redundancy}
         assert skipped == expected, name
         if case.layout == "grid":
             assert "ordered" in reasons["smooth-qp"]
-        for distributor in expected & slow - set(case.skip):
+        for distributor in expected & generic_qp - set(case.skip):
             assert f"{case.count * len(case.loads):,} instances" in reasons[distributor]
             assert "the same QP runs here through qp, qp-quadprog, qp-daqp and qp-batched" in reasons[distributor]
         for distributor in expected & bounded_only - slow:
