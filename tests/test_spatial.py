@@ -291,3 +291,33 @@ def test_bad_chains_name_the_value(change, fragment):
     with pytest.raises(ValueError) as caught:
         SpatialChain(**arguments)
     assert fragment in str(caught.value)
+
+
+@pytest.mark.parametrize("build", [_finger_mechanism, _legs], ids=["fingers", "legs"])
+def test_the_closed_form_inverse_kinematics_finds_every_configuration(build, rng_module):
+    """Forward kinematics of random angles, then the closed form: the angles are among its candidates, and each
+    candidate reaches the target; and it agrees with damped Newton started nearby."""
+    from benchmarks.mechanisms.spatial_ik import AbductionPlanarIK, solve_closed_form
+
+    mechanism = build()
+    for chain in mechanism.chains:
+        solver = AbductionPlanarIK.of(chain)
+        assert solver is not None, chain.name
+        low, high = chain.limits
+        for _ in range(30):
+            angles = rng_module.uniform(np.maximum(low, -2.5), np.minimum(high, 2.5))
+            target = chain.tip_in_root(angles)[0]
+            candidates = solver.candidates(target)
+            assert min(np.abs(candidate - angles).max() for candidate in candidates) <= 1e-8
+            assert max(np.abs(chain.tip_in_root(candidate)[0] - target).max() for candidate in candidates) <= 1e-12
+            chosen = solve_closed_form(chain, solver, target, angles + 0.01)
+            newton = mechanism._newton(chain, target, None, angles + 0.01)
+            np.testing.assert_allclose(chosen, angles, atol=1e-8)
+            if newton is not None:
+                np.testing.assert_allclose(newton, chosen, atol=1e-7)
+
+
+def test_arms_with_six_joints_have_no_closed_form_here():
+    from benchmarks.mechanisms.spatial_ik import AbductionPlanarIK
+
+    assert all(AbductionPlanarIK.of(chain) is None for chain in _arms().chains)

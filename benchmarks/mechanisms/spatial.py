@@ -1,8 +1,10 @@
 """Spatial hybrid mechanisms: several URDF chains on one object, d = 6 (see :mod:`benchmarks.mechanisms.spatial_chains`).
 
-``mechanism.gamma(poses)`` solves each chain's inverse kinematics (damped
-Newton on Pinocchio's Jacobians, within the URDF's joint limits; along a path
-each point starts from the last, so the branch follows by continuity) and
+``mechanism.gamma(poses)`` solves each chain's inverse kinematics (in closed
+form for an abduction then a planar 2R, :mod:`benchmarks.mechanisms.spatial_ik`;
+otherwise damped Newton on Pinocchio's Jacobians; within the URDF's joint
+limits; along a path each point starts from the last, so the branch follows
+by continuity) and
 stacks the actuated rows of (ⁱJ)⁻¹ into Γ (eqs. 1–4). ``gamma_at(angles)``
 takes the actuated joint angles (N, r) instead and finds the object's pose
 that they put the contacts at (a least-squares fit of the contact points;
@@ -12,6 +14,7 @@ angles that do not close the chains are unreachable).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -20,6 +23,7 @@ import numpy.typing as npt
 from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, as_points
 from benchmarks.mechanisms.cable_platform import rotations
 from benchmarks.mechanisms.spatial_chains import SpatialChain, _pinocchio, moved_twists
+from benchmarks.mechanisms.spatial_ik import AbductionPlanarIK, solve_closed_form
 from distributors.cones import FrictionCones
 from distributors.primary_sets import adjugate_by_svd
 from distributors.problem import Array
@@ -129,6 +133,19 @@ class SpatialMechanism(Mechanism):
         return point, tip_rotation
 
     def _solve_chain(self, chain: SpatialChain, point: Array, rotation: Array | None, start: Array) -> Array | None:
+        """The closed form where the chain has one (:mod:`benchmarks.mechanisms.spatial_ik`, the branch nearest
+        ``start``), else damped Newton from ``start``, to put the tip at ``point`` (and ``rotation``); None if neither
+        reaches it within the joint limits."""
+        closed = self._closed_forms.get(id(chain))
+        if closed is not None:
+            return solve_closed_form(chain, closed, point, start)
+        return self._newton(chain, point, rotation, start)
+
+    @functools.cached_property
+    def _closed_forms(self) -> dict[int, AbductionPlanarIK | None]:
+        return {id(chain): AbductionPlanarIK.of(chain) for chain in self.chains}
+
+    def _newton(self, chain: SpatialChain, point: Array, rotation: Array | None, start: Array) -> Array | None:
         """Damped Newton from ``start`` to put the tip at ``point`` (and ``rotation``); None if it does not converge."""
         pin = _pinocchio()
         low, high = chain.limits
