@@ -23,7 +23,7 @@ import pandas as pd
 
 from report import figures
 from report.configuration_figures import singular_configurations_figure
-from report.spatial_figures import contact_count, contact_forces_along_path, path_in_space
+from report.spatial_figures import contact_count, contact_forces_along_path, path_in_space, sketched_in_space
 from report.tables import (
     BALANCED,
     PERF_TEXT,
@@ -101,7 +101,7 @@ def _path_figures(
     def paper(key: str) -> str:
         return f" (the paper's {figure}({letters[key]}))" if key in letters else ""
 
-    drawing = path_in_space if meta.get("task_dim") == 6 else figures.path_on_workspace
+    drawing = path_in_space if sketched_in_space(meta) else figures.path_on_workspace
     jobs: list[tuple[str, FigureJob]] = [
         ("The path, and the mechanism drawn at five points along it" + paper("path"), (drawing, (meta, analysis)))
     ]

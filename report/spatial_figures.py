@@ -16,6 +16,14 @@ import pandas as pd
 from report.figures import OKABE_ITO, series_style, to_data_uri
 
 
+def sketched_in_space(meta: Mapping[str, Any]) -> bool:
+    """Whether the case's sketches are 3-D polylines (a spatial mechanism with x, y, z coordinates)."""
+    lines = [np.asarray(line) for sketch in meta.get("sketches", []) for line in sketch["lines"]]
+    return (
+        bool(lines) and all(line.ndim == 2 and line.shape[1] == 3 for line in lines) and {"x", "y", "z"} <= set(meta["coordinates"])
+    )
+
+
 def path_in_space(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
     """The object's path in 3-D, with each chain and the contacts' polygon drawn at five points along it."""
     figure = plt.figure(figsize=(5.6, 4.8))
@@ -32,7 +40,7 @@ def path_in_space(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
             colour = "0.35" if last else OKABE_ITO[(line_index + 1) % len(OKABE_ITO)]
             axis.plot(*points.T, "--" if last else "-o", color=colour, markersize=2.5, linewidth=1.2, alpha=alpha)
     everything = [np.asarray(line) for sketch in sketches for line in sketch["lines"]] + [analysis[["x", "y", "z"]].to_numpy()]
-    stacked = np.vstack([block for block in everything if block.size])
+    stacked = np.vstack([block for block in everything if block.ndim == 2 and block.shape[1] == 3 and len(block)])
     low, high = np.nanmin(stacked, axis=0), np.nanmax(stacked, axis=0)
     middle, half = (low + high) / 2, (high - low).max() / 2
     for setter, centre in zip((axis.set_xlim, axis.set_ylim, axis.set_zlim), middle):
