@@ -235,6 +235,7 @@ def command_sweep(arguments: argparse.Namespace) -> int:
             resume=arguments.resume is not None,
             command=["bench", *arguments.argv],
             log=log,
+            progress=None if not arguments.quiet else False,
         )
     else:
         from distributed import Client, LocalCluster
@@ -255,6 +256,7 @@ def command_sweep(arguments: argparse.Namespace) -> int:
                 client=client,
                 command=["bench", *arguments.argv],
                 log=log,
+                progress=None if not arguments.quiet else False,
             )
         finally:
             client.close()
@@ -386,7 +388,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"refuse a study whose axes give more combinations than this (default {MAX_COMBINATIONS:,}; 0: no bound)",
     )
     sweep_parser.add_argument("--no-report", action="store_true", help="do not render report.html")
-    sweep_parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    sweep_parser.add_argument("--quiet", action="store_true", help="no progress bar and no progress lines")
     sweep_parser.set_defaults(handler=command_sweep)
 
     list_parser = commands.add_parser("list", help="list the cases and distributors")

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from tqdm import tqdm
 
 import distributors
 from benchmarks import metrics
@@ -428,8 +429,13 @@ def run_study(
     client: Any = None,
     command: list[str] | None = None,
     log: Callable[[str], None] | None = None,
+    progress: bool | None = None,
 ) -> Path:
-    """Run every task of ``study`` (missing ones only, when resuming) and write ``study.csv``; return the run folder."""
+    """Run every task of ``study`` (missing ones only, when resuming) and write ``study.csv``; return the run folder.
+
+    ``progress`` shows a bar of the tasks on stderr (default: only when stderr is a terminal); a resumed study's bar
+    starts at the tasks already done.
+    """
     if resume and run_id is None:
         raise CaseFileError(study.file, "(resume)", "the run id of the study to complete", None, has_value=False)
     paths, manifest = open_run(
@@ -457,7 +463,10 @@ def run_study(
     manifest.update(study=study.name, study_file=study.file, axes=study.axes, distributors=study.distributors, inputs=inputs)
     if log is not None:
         log(f"{study.name}: {len(study.combinations)} combinations × {len(study.distributors)} distributors = {len(tasks)} tasks")
-    ran = execute(tasks, study.file, folder, client=client)
+    show = sys.stderr.isatty() if progress is None else progress
+    done = len(tasks) - len(unfinished(tasks, folder))
+    with tqdm(total=len(tasks), initial=done, desc=study.name, unit="task", disable=not show, file=sys.stderr) as bar:
+        ran = execute(tasks, study.file, folder, client=client, progress=bar.update)
     summary = summarise(study, tasks, folder)
     write_csv(summary, paths.study)
     close_run(paths, manifest, tasks=len(tasks), tasks_run=ran)

@@ -246,3 +246,19 @@ def test_studies_count_the_answers_outside_the_limits(tmp_path):
             if name in ("qp", "min-max"):
                 assert outside == 0
     assert seen_outside, "the study must have a combination where a closed form leaves the limits"
+
+
+def test_a_progress_bar_counts_the_tasks_and_starts_at_those_done(tmp_path, capsys):
+    study = sweep.load_study(study_file(tmp_path))
+    folder = sweep.run_study(study, output_root=tmp_path / "out", run_id="bar", progress=True)
+    tasks = len(sweep.plan_tasks(study))
+    shown = capsys.readouterr().err
+    assert f"{tasks}/{tasks}" in shown and study.name in shown
+    removed = sorted((folder / "tasks").rglob("*.npz"))[::5]
+    for path in removed:
+        path.unlink()
+    sweep.run_study(study, output_root=tmp_path / "out", run_id="bar", resume=True, progress=True)
+    resumed = capsys.readouterr().err
+    assert f"{tasks - len(removed)}/{tasks}" in resumed and f"{tasks}/{tasks}" in resumed
+    sweep.run_study(study, output_root=tmp_path / "out", run_id="quiet", progress=False)
+    assert f"/{tasks}" not in capsys.readouterr().err
