@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 import pandas as pd
 
@@ -40,6 +41,9 @@ CVXPY_BASELINE = "cvxpy, a fresh problem per instance"
 """The row whose time every (4, 2) row is also compared with."""
 
 QUADPROG_DIRECT = "quadprog.solve_qp directly"
+
+MEMORY_BOUND = "memory bound (read Γ, w; write τ)"
+"""The baseline of the batched closed forms: a pass that moves exactly the task's bytes."""
 """The raw call the QP paths are compared with."""
 
 
@@ -63,6 +67,42 @@ def time_per_instance(run: Callable[[], Any], instances: int, *, repeats: int = 
         samples.append((time.perf_counter() - started) / instances)
     q1, median, q3 = np.percentile(samples, [25, 50, 75])
     return Timing(float(median), float(q1), float(q3))
+
+
+def time_interleaved(runs: dict[str, Callable[[], Any]], instances: int, *, rounds: int = 5, warmup: int = 1) -> dict[str, Timing]:
+    """Time several functions side by side: each round runs every one once, in an order rotated by the round.
+
+    A load spike on this shared machine then lands on every method's rounds alike, not on whichever one was running
+    in its own block. Returns each one's per-instance median and quartiles over the rounds.
+    """
+    names = list(runs)
+    for _ in range(warmup):
+        for name in names:
+            runs[name]()
+    samples: dict[str, list[float]] = {name: [] for name in names}
+    for round_index in range(rounds):
+        shift = round_index % len(names)
+        for name in names[shift:] + names[:shift]:
+            started = time.perf_counter()
+            runs[name]()
+            samples[name].append((time.perf_counter() - started) / instances)
+    timings = {}
+    for name, values in samples.items():
+        q1, median, q3 = np.percentile(values, [25, 50, 75])
+        timings[name] = Timing(float(median), float(q1), float(q3))
+    return timings
+
+
+@numba.njit(cache=True)
+def _task_bytes_kernel(gamma: np.ndarray, wrench: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    for k in range(gamma.shape[0]):
+        for i in range(gamma.shape[1]):
+            out[k, i] = gamma[k, i, 0] * wrench[k, 0] + gamma[k, i, 1] * wrench[k, 1]
+
+
+def stream_task_bytes(gamma: np.ndarray, wrench: np.ndarray, out: np.ndarray) -> None:
+    """The memory bound of a (r, 2) task: read Γ and w once, write τ once (112 B per instance at (4, 2)), compiled."""
+    _task_bytes_kernel(gamma, wrench, out)
 
 
 def _row(
@@ -115,13 +155,14 @@ def closed_form_names() -> list[str]:
     ]
 
 
-def _closed_form_rows_for(name: str, gamma: np.ndarray, wrench: np.ndarray, copy_ns: float, loop_sample: int, repeats: int):
-    """One closed form at (4, 2): batched against the streaming copy, and against per-instance numpy and compiled calls."""
+def _closed_form_rows_for(
+    name: str, gamma: np.ndarray, wrench: np.ndarray, batched: Timing, copy_ns: float, loop_sample: int, repeats: int
+):
+    """One closed form at (4, 2): batched (timed in rounds with the memory bound), and against per-instance calls."""
     size = gamma.shape[0]
     distributor = distributors.get(name)
-    batched = time_per_instance(lambda: distributor.distribute(gamma, wrench), size, repeats=repeats)
-    note = "distribute() end to end, compiled d = 2 kernel"
-    rows = [_row("closed form", name, "(4, 2)", size, batched, "streaming copy", copy_ns, "<= 5", note)]
+    note = "distribute() end to end, compiled d = 2 kernel; timed in rounds interleaved with the memory bound"
+    rows = [_row("closed form", name, "(4, 2)", size, batched, MEMORY_BOUND, copy_ns, "<= 5", note)]
     try:
         numpy_path = distributors.get(name, kernel="generic")
     except TypeError:  # a closed form without a numpy twin: no loop baseline
@@ -193,14 +234,20 @@ def _generic_rows(size: int, rng: np.random.Generator, repeats: int) -> list[dic
 
 
 def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repeats: int) -> list[dict[str, Any]]:
-    """The closed forms at N = size, (4, 2): against a streaming copy of the same bytes and against a per-instance loop."""
+    """The closed forms at N = size, (4, 2): in rounds with a pass moving exactly their bytes, and against per-instance calls."""
     gamma, wrench = random_problems(rng, size, 4, 2)
-    words = 4 * 2 + 2 + 4 + 2  # Γ and w read; τ, residual and relative residual written (8-byte words)
-    source, target = np.ones((size, words)), np.empty((size, words))
-    copy = time_per_instance(lambda: np.copyto(target, source), size, repeats=repeats)
-    rows = [_row("memory", "streaming copy", "(4, 2)", size, copy, note=f"np.copyto of {8 * words} bytes per instance")]
+    out = np.empty((size, 4))
+    stream_task_bytes(gamma[:1], wrench[:1], out[:1])  # compile before timing
+    runs: dict[str, Callable[[], Any]] = {MEMORY_BOUND: lambda: stream_task_bytes(gamma, wrench, out)}
     for name in closed_form_names():
-        rows.extend(_closed_form_rows_for(name, gamma, wrench, 1e9 * copy.median, loop_sample, repeats))
+        distributor = distributors.get(name)
+        runs[name] = lambda distributor=distributor: distributor.distribute(gamma, wrench)
+    timings = time_interleaved(runs, size, rounds=max(repeats, 3))
+    copy = timings[MEMORY_BOUND]
+    note = "a compiled pass that reads Γ and w and writes τ: 80 + 32 = 112 bytes per instance, the task's own"
+    rows = [_row("memory", MEMORY_BOUND, "(4, 2)", size, copy, note=note)]
+    for name in closed_form_names():
+        rows.extend(_closed_form_rows_for(name, gamma, wrench, timings[name], 1e9 * copy.median, loop_sample, repeats))
     generic = distributors.get("mu", kernel="generic")
     slow = time_per_instance(lambda: generic.distribute(gamma[: size // 10], wrench[: size // 10]), size // 10, repeats=repeats)
     rows.append(_row("closed form", "mu (generic numpy path)", "(4, 2)", size // 10, slow, note="kernel='generic'"))

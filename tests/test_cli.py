@@ -155,6 +155,7 @@ def test_bench_perf_writes_its_table_and_report(tmp_path, capsys):
     assert mu["times_faster_than_cvxpy"] == pytest.approx(fresh / mu["ns_median"])
     assert table.loc[table["group"] == "memory", "times_faster_than_cvxpy"].isna().all()
     html = (tmp_path / "p" / "report.html").read_text()
-    assert 'id="speed-table"' in html and "streaming copy" in html and "faster than a fresh cvxpy problem" in html
+    assert 'id="speed-table"' in html and "memory bound (read Γ, w; write τ)" in html
+    assert "faster than a fresh cvxpy problem" in html
     assert main(["perf", "--size", "0", "--output", str(tmp_path)]) == 2
     assert "--size must be at least 1" in capsys.readouterr().err
