@@ -8,6 +8,7 @@ reports every other method's gap to it.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -116,10 +117,15 @@ class MinimumPeak(Distributor):
         )
 
     def stages(self, problem: ForceProblem) -> list[Stage]:
-        """The d = 2 dual kernels (where enabled), then HiGHS per instance."""
+        """The d = 2 dual kernels (where enabled), then HiGHS per instance.
+
+        Before HiGHS, an instance whose limits a d = 2 Farkas certificate proves infeasible is settled as INFEASIBLE
+        (a few µs, where HiGHS would take tens), as the QP does.
+        """
         stages = [batch_stage(_dual_d2_attempt, status_text=DUAL_STATUS)] if self.dual_d2 and problem.task_dim == 2 else []
         prepare = self._highspy_solver if self.method == "highspy" else self._linprog_solver
-        stages.append(per_instance_stage(prepare=lambda sub: indexed(prepare(sub), sub), time_limit=self.time_limit))
+        solver = per_instance_stage(prepare=lambda sub: indexed(prepare(sub), sub), time_limit=self.time_limit)
+        stages.append(replace(solver, after_certificates=True))
         return stages
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:

@@ -139,3 +139,19 @@ def test_scaling(gamma_scale, wrench_scale, rng):
 def test_dual_d2_must_be_a_bool():
     with pytest.raises(ValueError, match="dual_d2"):
         distributors.get("min-max", dual_d2="yes")
+
+
+def test_infeasible_limits_are_certified_before_highs(rng):
+    """d = 2 with tight limits: every instance a Farkas certificate settles never reaches HiGHS, and the verdicts are
+    those of an independent feasibility LP."""
+    from scipy.optimize import linprog
+
+    gamma, wrench = rng.normal(size=(60, 4, 2)), 3 * rng.normal(size=(60, 2))
+    result = distributors.get("min-max").distribute(gamma, wrench, -0.5, 0.5)
+    for k in range(60):
+        feasible = linprog(np.zeros(4), A_eq=gamma[k].T, b_eq=wrench[k], bounds=[(-0.5, 0.5)] * 4, method="highs").status == 0
+        assert (result.status[k] == distributors.Status.INFEASIBLE) == (not feasible)
+    infeasible = result.status == distributors.Status.INFEASIBLE
+    assert infeasible.sum() >= 20
+    assert all("Farkas certificate" in text for text in result.messages[infeasible])
+    assert (result.solver.solver_status[infeasible] == "").all()  # no backend ran on them
