@@ -116,7 +116,7 @@ class PyramidQP(Distributor):
         self.facets = _validated_facets(facets)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
-        return each_at_unit_scale(problem, self._one)
+        return each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)
 
     def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
         import qpsolvers
@@ -173,7 +173,7 @@ class PyramidMinMax(Distributor):
         self.facets = _validated_facets(facets)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
-        output = each_at_unit_scale(problem, self._one)
+        output = each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)
         peak = np.abs(output.torques).max(axis=1)
         output.per_instance.update(peak=peak, objective=peak)
         return output

@@ -23,6 +23,7 @@ from distributors.cones import FrictionCones, unit_scaled
 from distributors.distribution import Status, blank_texts
 from distributors.errors import SolverNotAvailableError
 from distributors.problem import Array, ForceProblem
+from distributors.verification import relative_limit_violations
 
 CERTIFICATE_RTOL = 1e-7
 """A certificate checks when ‖Aᵀz‖∞ ≤ this · ‖A‖∞‖z‖∞, bᵀz < −this · ‖b‖∞‖z‖∞ and z lies in the dual cone within it."""
@@ -96,9 +97,14 @@ def certificate_checks(matrix: Array, right: Array, kinds: list[tuple[str, int]]
     return True
 
 
+TOLERANCE = 1e-10
+"""Clarabel's gap and feasibility tolerances (its defaults are 1e-8), as for the ``qp-clarabel`` backend."""
+
+
 def _settings(feasibility: bool = False) -> Any:
     settings = _clarabel().DefaultSettings()
     settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = TOLERANCE
     if feasibility:
         settings.max_iter = 200
     return settings
@@ -125,26 +131,32 @@ def exact_certificate(
 
 
 def _rescaled_certificate(single: ForceProblem, certificate: Array, scales: tuple[float, float]) -> Array | None:
-    """A certificate of the unit-scaled instance as one of the instance itself, re-checked there (None if it fails).
+    """A certificate of the unit-scaled instance as one of the instance itself (None if their rows differ).
 
     Each row of the scaled data is a positive multiple of the original's (1/b for equilibrium, a/b for the limits and
-    cones), so z ⊙ those multiples is a certificate of the original; the cones of z are kept, being scaled blockwise.
+    cones), so z ⊙ those multiples proves the original infeasible too, and stays in the dual cone (each cone's rows
+    share one multiple). It was checked on the scaled data, where the solver worked; a test checks the rescaled one
+    on the data as given.
     """
     gamma_scale, wrench_scale = scales
-    matrix, right, kinds = conic_data(single.gamma, single.wrench, single.lower, single.upper, single.cones, 0)
+    _, right, kinds = conic_data(single.gamma, single.wrench, single.lower, single.upper, single.cones, 0)
+    if len(certificate) != len(right):  # a limit became infinite (or finite) at unit scale: the rows differ
+        return None
     multiples = np.full(len(right), gamma_scale / wrench_scale)
     multiples[: kinds[0][1]] = 1.0 / wrench_scale
-    original = certificate * multiples
-    return original if certificate_checks(matrix, right, kinds, original) else None
+    with np.errstate(over="ignore", invalid="ignore"):
+        original = certificate * multiples
+    return original if np.isfinite(original).all() else None
 
 
-def each_at_unit_scale(problem: ForceProblem, solve_one) -> SolveOutput:
+def each_at_unit_scale(problem: ForceProblem, solve_one, limit_atol: float = 1e-7) -> SolveOutput:
     """``solve_one`` on each instance brought to its own unit scale (:func:`distributors.cones.unit_scaled`).
 
-    ``solve_one(single)`` takes a one-instance problem and returns (τ or None, status, message, certificate or None);
-    τ is scaled back here, and an INFEASIBLE instance's certificate is turned into one of the instance itself and
-    re-checked on its own data. ``info['certificate']`` holds it (NaN-padded, one row per instance; the rows follow
-    :func:`conic_data`). Scaling each instance alone keeps a batched call equal to per-instance calls.
+    ``solve_one(single)`` takes a one-instance problem and returns (τ or None, status, message, certificate or None).
+    τ is scaled back here, and is FAILED if it leaves a limit by more than ``limit_atol`` of the limit's scale; an
+    INFEASIBLE instance's certificate is turned into one of the instance itself (:func:`_rescaled_certificate`).
+    ``info['certificate']`` holds it (NaN-padded, one row per instance; the rows follow :func:`conic_data`).
+    Scaling each instance alone keeps a batched call equal to per-instance calls.
     """
     size, n_actuators = problem.size, problem.n_actuators
     torques = np.full((size, n_actuators), np.nan)
@@ -156,6 +168,11 @@ def each_at_unit_scale(problem: ForceProblem, solve_one) -> SolveOutput:
         found, status[index], messages[index], certificate = solve_one(single)
         if found is not None:
             torques[index] = np.asarray(found) * factor
+            bounds = [None if bound is None else bound[index : index + 1] for bound in (problem.lower, problem.upper)]
+            excess = relative_limit_violations(torques[index : index + 1], *bounds)[0]
+            if not excess <= limit_atol:  # the solver's "solved" is re-checked, not trusted
+                torques[index], status[index] = np.nan, Status.FAILED
+                messages[index] = f"failed: the solver's answer leaves a limit by {excess:.3g} of its scale"
         if status[index] == Status.INFEASIBLE:
             original = (
                 None if certificate is None else _rescaled_certificate(problem.subset(np.array([index])), certificate, scales)
@@ -173,6 +190,8 @@ def each_at_unit_scale(problem: ForceProblem, solve_one) -> SolveOutput:
         per_instance["certificate"] = table
     return SolveOutput(torques=torques, status=status, messages=messages, per_instance=per_instance)
 
+
+CVXPY_SETTINGS = {"tol_gap_abs": TOLERANCE, "tol_gap_rel": TOLERANCE, "tol_feas": TOLERANCE}
 
 INFEASIBLE_MESSAGE = "infeasible: the limits and friction cones cannot balance w (Farkas certificate re-checked)"
 
@@ -201,7 +220,7 @@ class ConeSOCP(Distributor):
     )
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
-        return each_at_unit_scale(problem, self._one)
+        return each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)
 
     def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
         from scipy import sparse
@@ -245,7 +264,7 @@ class CvxpyConeSOCP(Distributor):
 
         if self.solver not in cp.installed_solvers():
             raise SolverNotAvailableError(f"cvxpy solver {self.solver!r} is not installed; installed: {cp.installed_solvers()}")
-        return each_at_unit_scale(problem, self._one)
+        return each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)
 
     def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
         import cvxpy as cp
@@ -266,7 +285,7 @@ class CvxpyConeSOCP(Distributor):
                 constraints += [normal >= cones.min_normal[k], cp.SOC(cones.friction[k] * normal, tangential)]
         program = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(tau)), constraints)
         try:
-            program.solve(solver=self.solver)
+            program.solve(solver=self.solver, **(CVXPY_SETTINGS if self.solver == "CLARABEL" else {}))
         except cp.error.SolverError as error:
             return None, Status.FAILED, f"cvxpy: {error}", None
         if program.status in ("optimal", "optimal_inaccurate") and tau.value is not None:
