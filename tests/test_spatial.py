@@ -10,10 +10,10 @@ from benchmarks.mechanisms import DualArm2R
 from benchmarks.mechanisms.cable_platform import rotations
 from benchmarks.mechanisms.spatial import SpatialMechanism, fit_pose
 from benchmarks.mechanisms.spatial_chains import SpatialChain
+from benchmarks.mechanisms.spatial_robots import dual_ur5, solo12, trifinger
 from benchmarks.robots import robot_file
 
 FINGER_JOINTS = ("finger_base_to_upper_joint", "finger_upper_to_middle_joint", "finger_middle_to_lower_joint")
-UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
 
 
 def _placement(rotation=None, translation=(0.0, 0.0, 0.0)):
@@ -22,83 +22,8 @@ def _placement(rotation=None, translation=(0.0, 0.0, 0.0)):
     return matrix
 
 
-def _rz(angle):
-    return rotations(np.array([[0.0, 0.0, angle]]))[0]
-
-
-def _finger_mechanism():
-    half = 0.0325
-    contacts = [
-        ((half, 0, 0), (-1, 0, 0)),
-        ((-half / np.sqrt(3), half, 0), (0, -1, 0)),
-        ((-half / np.sqrt(3), -half, 0), (0, 1, 0)),
-    ]
-    chains = []
-    for k, (point, normal) in enumerate(contacts):
-        angle = np.arctan2(point[1], point[0])
-        base = _placement(_rz(angle - np.pi / 2), 0.15 * np.array([np.cos(angle), np.sin(angle), 0.0]))
-        chains.append(
-            SpatialChain(
-                robot_file("finger_edu"),
-                base,
-                "finger_tip_link",
-                FINGER_JOINTS,
-                "point",
-                contact_point=point,
-                normal=normal,
-                rest=(0.0, 0.7, -1.4),
-                name=f"finger{k}",
-            )
-        )
-    return SpatialMechanism(chains, name="three fingers", mass=0.094)
-
-
-def _legs():
-    chains = []
-    for leg, x, y, sign in (("FL", 1, 1, 1), ("FR", 1, -1, 1), ("HL", -1, 1, -1), ("HR", -1, -1, -1)):
-        chains.append(
-            SpatialChain(
-                robot_file("solo12"),
-                np.eye(4),
-                f"{leg}_FOOT",
-                (f"{leg}_HAA", f"{leg}_HFE", f"{leg}_KFE"),
-                "point",
-                mount="object",
-                contact_point=(0.1946 * x, 0.147 * y, 0.0),
-                rest=(0.0, 0.8 * sign, -1.6 * sign),
-                name=leg,
-            )
-        )
-    return SpatialMechanism(chains, name="solo12 legs", mass=2.5)
-
-
-def _arms():
-    tool_out = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # tool z along the object's −y / +y
-    chains = [
-        SpatialChain(
-            robot_file("ur5_robot"),
-            _placement(translation=(0.0, -0.45, 0.0)),
-            "tool0",
-            UR5_JOINTS,
-            "rigid",
-            contact_point=(0.0, -0.1, 0.0),
-            contact_rotation=rotations(np.array([[-np.pi / 2, 0, 0]]))[0] @ tool_out,
-            rest=(1.5, -1.2, 1.5, -1.8, -1.57, 0.0),
-            name="arm1",
-        ),
-        SpatialChain(
-            robot_file("ur5_robot"),
-            _placement(_rz(np.pi), (0.0, 0.45, 0.0)),
-            "tool0",
-            UR5_JOINTS,
-            "rigid",
-            contact_point=(0.0, 0.1, 0.0),
-            contact_rotation=rotations(np.array([[np.pi / 2, 0, 0]]))[0] @ tool_out,
-            rest=(1.5, -1.2, 1.5, -1.8, -1.57, 0.0),
-            name="arm2",
-        ),
-    ]
-    return SpatialMechanism(chains, name="two UR5", mass=2.0)
+_finger_mechanism, _legs, _arms = trifinger, solo12, dual_ur5
+"""The built-in mechanisms (benchmarks/mechanisms/spatial_robots.py): fingers, legs and arms."""
 
 
 MECHANISMS = {
