@@ -42,6 +42,22 @@ def _instance_scale(gamma: Array) -> Array:
     return np.where(scale > 0, scale, 1.0)
 
 
+EXACTLY_SINGULAR = 1e-15
+"""For d ≥ 3, a set whose scale-free index (Hadamard ratio |det Γ_S| / ∏‖rows‖, or σ_min/σ_max) is at most this is
+exactly singular: its determinant from LU or the SVD is rounding noise of either sign, so sign(det Γ_S)·adj(Γ_Sᵀ)w
+(the limit form) would add a term of random sign; it contributes nothing, as at det Γ_S = 0 exactly. A point-contact
+grasp has such sets at every pose (a set that leaves some direction unresisted): on the built-in spatial cases their
+index is 1e-17 to 1e-22, where a genuinely near-singular set's is 1e-8 or more. For d = 2 the closed-form
+determinant of two rows is exact enough that no such floor is needed (and the compiled kernels have none)."""
+
+
+def exactly_singular(index: Array, task_dim: int) -> Array:
+    """Which sets count as exactly singular (see :data:`EXACTLY_SINGULAR`); none for d = 2."""
+    if task_dim < 3:
+        return np.zeros(np.shape(index), dtype=bool)
+    return index <= EXACTLY_SINGULAR
+
+
 def _averaged(problem: ForceProblem, weighted: Array, weights: Array, scale: Array) -> SolveOutput:
     """Σ_S ρ_S u_S / Σ_S ρ_S on the actuators (eq. 14), from the per-set products ρ_S u_S (N, C, d) and ρ_S (N, C)."""
     total = weights.sum(axis=1)
@@ -143,7 +159,8 @@ class WeightedAverage(Distributor):
         largest = sigma[..., 0]
         with np.errstate(divide="ignore", invalid="ignore"):
             set_rcond = np.where(largest > 0, sigma[..., -1] / np.where(largest > 0, largest, 1.0), 0.0)
-        weights = set_rcond**self.power
+        exact = exactly_singular(set_rcond, problem.task_dim)
+        weights = np.where(exact, 0.0, set_rcond**self.power)
         # r_S / det Γ_S = sign · σ_min^(p−1) / (σ_max^p · ∏_{k<d} σ_k): no division by σ_min.
         head = np.prod(sigma[..., :-1], axis=-1)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -161,7 +178,7 @@ class WeightedAverage(Distributor):
         weighted = np.where(
             well_conditioned[..., None],
             weights[..., None] * solutions,
-            limit_coefficient[..., None] * numerators,
+            np.where(exact[..., None], 0.0, limit_coefficient[..., None] * numerators),
         )
         return _averaged(problem, weighted, weights, scale)
 
@@ -202,15 +219,17 @@ class WeightedAverage(Distributor):
         with np.errstate(divide="ignore", invalid="ignore"):
             hadamard = np.where(row_norms > 0, np.abs(dets) / np.where(row_norms > 0, row_norms, 1.0), 0.0)
         well_conditioned = hadamard > self.set_rcond
-        weights = np.abs(dets) ** self.power
+        exact = exactly_singular(hadamard, problem.task_dim)
+        weights = np.where(exact, 0.0, np.abs(dets) ** self.power)
         safe_sub = np.where(well_conditioned[..., None, None], sub, np.eye(sub.shape[-1]))
         wrench = np.broadcast_to(problem.wrench[:, None, :, None], dets.shape + (problem.task_dim, 1))
         weighted = weights[..., None] * np.linalg.solve(np.swapaxes(safe_sub, -1, -2), wrench)[..., 0]
-        poor = np.nonzero(~well_conditioned)
+        poor = np.nonzero(~well_conditioned & ~exact)
         if poor[0].size:
             coefficient = np.sign(dets[poor]) * np.abs(dets[poor]) ** (self.power - 1.0)
             numerators = np.einsum("sji,sj->si", adjugate(sub[poor]), problem.wrench[poor[0]])
             weighted[poor] = coefficient[:, None] * numerators
+        weighted[exact] = 0.0
         return _averaged(problem, weighted, weights, scale)
 
 
@@ -256,6 +275,12 @@ class AdjugateAverage(Distributor):
         scale = _instance_scale(problem.gamma)
         gamma = problem.gamma / scale[:, None, None]
         numerators, dets = self._numerators(gamma, problem.wrench)
+        sub = submatrices(gamma)
+        row_norms = np.prod(np.linalg.norm(sub, axis=-1), axis=-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            hadamard = np.where(row_norms > 0, np.abs(dets) / np.where(row_norms > 0, row_norms, 1.0), 0.0)
+        exact = exactly_singular(hadamard, problem.task_dim)
+        dets = np.where(exact, 0.0, dets)
         signs = np.sign(dets) if self.keep_sign else np.ones_like(dets)
         summed = scatter_to_actuators(signs[..., None] * numerators, problem.n_actuators).sum(axis=1)
         torques = summed / np.abs(dets).sum(axis=1)[:, None] / scale[:, None]

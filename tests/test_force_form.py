@@ -172,3 +172,20 @@ def test_the_run_writes_the_value_at_case_a():
             assert outcome.distribution.residual[singular[0]] <= 1e-14
         else:
             assert status == distributors.Status.INVALID and message.startswith("kinematic singularity")
+
+
+def test_the_spatial_force_form_equals_the_gamma_form():
+    """The three fingers (d = 6, 84 primary sets, three passive rotations per chain): eq. (14) in the chains' wrenches
+    equals eq. (14) through Γ, for μ and μ²."""
+    from benchmarks.mechanisms.spatial_robots import trifinger
+
+    mechanism = trifinger()
+    poses = np.array([[0.0, 0.0, 0.06, 0.0, 0.0, 0.0], [0.004, -0.003, 0.064, 0.05, -0.04, 0.1]])
+    kinematics = mechanism.gamma(poses)
+    wrench = mechanism.weight_wrench(poses) + np.array([0.1, -0.05, 0.2, 0.001, 0.002, -0.003])
+    for name in ("mu", "min-norm"):
+        distributor = distributors.get(name)
+        expected = distributor.distribute(kinematics.gamma, wrench).torques
+        maps = mechanism.force_maps(kinematics, np.arange(len(poses)))
+        found = force_form_average(*maps, wrench, power=distributor.force_form_power())
+        np.testing.assert_allclose(found.torques, expected, rtol=1e-8, atol=1e-10 * np.abs(expected).max())

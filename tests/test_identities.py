@@ -305,3 +305,21 @@ def test_generic_mu_with_a_nearly_singular_set_against_the_adjugate_form(power, 
             numerator[list(members)] += np.sign(det) * abs(det) ** (power - 1) * (_cofactor_adjugate(block.T) @ wrench[k])
             total += abs(det) ** power
         np.testing.assert_allclose(result.torques[k], numerator / total, rtol=1e-8, atol=1e-10)
+
+
+@pytest.mark.parametrize("name", ["mu", "mu-adjugate"])
+def test_an_exactly_singular_set_contributes_nothing_at_d3(name, rng):
+    """Rows 1 and 2 parallel (row 2 = 3 × row 1): every set holding both is singular in exact arithmetic, whatever
+    sign rounding gives its determinant. Eq. (14) over the other sets only, computed here by solving each."""
+    gamma, wrench = well_conditioned(rng, 6, 5, 3)
+    gamma[:, 1] = 3.0 * gamma[:, 0]
+    result = distributors.get(name).distribute(gamma, wrench)
+    for k in range(6):
+        numerator, total = np.zeros(5), 0.0
+        for members in itertools.combinations(range(5), 3):
+            if 0 in members and 1 in members:
+                continue
+            block = gamma[k, list(members)]
+            numerator[list(members)] += abs(np.linalg.det(block)) * np.linalg.solve(block.T, wrench[k])
+            total += abs(np.linalg.det(block))
+        np.testing.assert_allclose(result.torques[k], numerator / total, rtol=1e-9, atol=1e-12)

@@ -169,7 +169,8 @@ class SpatialMechanism(Mechanism):
 
     def inverse_kinematics(self, points: npt.ArrayLike, *, ordered: bool = False) -> tuple[Array, npt.NDArray[np.bool_]]:
         """Joint positions (N, Σ joints: each chain's actuated, then passive) at object poses (N, 6), NaN where some chain
-        cannot reach; and the reachable mask.
+        cannot reach; and the reachable mask. ``ordered`` is the Mechanism interface's: every point starts from the last
+        one solved, on a path and across a grid alike.
 
         Each point starts from the last solved one (the branch follows along a path, and across a grid in the order given).
         """
@@ -293,6 +294,25 @@ class SpatialMechanism(Mechanism):
         angles, reachable = self.inverse_kinematics(poses, ordered=ordered)
         kinematics = self.gamma_at(angles, poses=np.where(reachable[:, None], poses, np.nan))
         return kinematics
+
+    def force_maps(self, kinematics: Kinematics, index: npt.NDArray[np.intp]) -> tuple[Array, Array, Array]:
+        """The statics in the chains' wrenches on the object at points ``index``: τ = A f, P f = 0, G f = w.
+
+        f stacks each chain's wrench W_i (force, moment about the reference point); joint j of chain i carries
+        ⁱJ[:, j] · W_i (virtual work), the passive joints (a point contact's rotations among them) none, and
+        G = [I I …] sums the wrenches. Finite at kinematic singularities (see :mod:`distributors.force_form`).
+        """
+        jacobians = kinematics.chain_jacobians[index]
+        count, total = len(index), 6 * len(self.chains)
+        actuated_rows, passive_rows = [], []
+        for number, chain in enumerate(self.chains):
+            for joint in range(6):
+                row = np.zeros((count, total))
+                row[:, 6 * number : 6 * number + 6] = jacobians[:, number, :, joint]
+                (actuated_rows if joint < len(chain.actuated) else passive_rows).append(row)
+        passive = np.stack(passive_rows, axis=1) if passive_rows else np.zeros((count, 0, total))
+        grasp = np.broadcast_to(np.tile(np.eye(6), len(self.chains)), (count, 6, total))
+        return np.stack(actuated_rows, axis=1), passive, grasp
 
     @property
     def has_contacts(self) -> bool:
