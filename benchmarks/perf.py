@@ -15,15 +15,14 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
-import numba
 import numpy as np
 import pandas as pd
 
 import distributors
 from benchmarks.cases import paper_vertical
+from benchmarks.timing import Timing, stream_task_bytes, time_interleaved, time_per_instance
 from distributors.batched_qp import BatchedQuadraticProgram
 from distributors.min_max import MinimumPeak
 from distributors.min_norm import MinimumNorm
@@ -45,64 +44,6 @@ QUADPROG_DIRECT = "quadprog.solve_qp directly"
 MEMORY_BOUND = "memory bound (read Γ, w; write τ)"
 """The baseline of the batched closed forms: a pass that moves exactly the task's bytes."""
 """The raw call the QP paths are compared with."""
-
-
-@dataclass(frozen=True)
-class Timing:
-    """Seconds per instance: median and quartiles over repeats."""
-
-    median: float
-    q1: float
-    q3: float
-
-
-def time_per_instance(run: Callable[[], Any], instances: int, *, repeats: int = 5, warmup: int = 1) -> Timing:
-    """Run ``run`` warm-up + ``repeats`` times; the per-instance median and quartiles of the timed repeats."""
-    for _ in range(warmup):
-        run()
-    samples = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        run()
-        samples.append((time.perf_counter() - started) / instances)
-    q1, median, q3 = np.percentile(samples, [25, 50, 75])
-    return Timing(float(median), float(q1), float(q3))
-
-
-def time_interleaved(runs: dict[str, Callable[[], Any]], instances: int, *, rounds: int = 5, warmup: int = 1) -> dict[str, Timing]:
-    """Time several functions side by side: each round runs every one once, in an order rotated by the round.
-
-    A load spike on this shared machine then lands on every method's rounds alike, not on whichever one was running
-    in its own block. Returns each one's per-instance median and quartiles over the rounds.
-    """
-    names = list(runs)
-    for _ in range(warmup):
-        for name in names:
-            runs[name]()
-    samples: dict[str, list[float]] = {name: [] for name in names}
-    for round_index in range(rounds):
-        shift = round_index % len(names)
-        for name in names[shift:] + names[:shift]:
-            started = time.perf_counter()
-            runs[name]()
-            samples[name].append((time.perf_counter() - started) / instances)
-    timings = {}
-    for name, values in samples.items():
-        q1, median, q3 = np.percentile(values, [25, 50, 75])
-        timings[name] = Timing(float(median), float(q1), float(q3))
-    return timings
-
-
-@numba.njit(cache=True)
-def _task_bytes_kernel(gamma: np.ndarray, wrench: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
-    for k in range(gamma.shape[0]):
-        for i in range(gamma.shape[1]):
-            out[k, i] = gamma[k, i, 0] * wrench[k, 0] + gamma[k, i, 1] * wrench[k, 1]
-
-
-def stream_task_bytes(gamma: np.ndarray, wrench: np.ndarray, out: np.ndarray) -> None:
-    """The memory bound of a (r, 2) task: read Γ and w once, write τ once (112 B per instance at (4, 2)), compiled."""
-    _task_bytes_kernel(gamma, wrench, out)
 
 
 def _row(
@@ -312,14 +253,19 @@ def qp_paths() -> list[str]:
 def _qp_rows(gamma: np.ndarray, wrench: np.ndarray, limit: float, repeats: int) -> list[dict[str, Any]]:
     """Every per-instance QP path against ``quadprog.solve_qp`` called directly, on the same instances."""
     count = gamma.shape[0]
-    raw = time_per_instance(lambda: _raw_quadprog(gamma, wrench, limit), count, repeats=repeats)
-    rows = [_row("QP", QUADPROG_DIRECT, "(4, 2)", count, raw, note=f"|τ| ≤ {limit}, a Python loop")]
-    for name in qp_paths():
-        distributor = distributors.get(name)
-        timing = time_per_instance(lambda: distributor.distribute(gamma, wrench, -limit, limit), count, repeats=repeats)
+    paths = {name: distributors.get(name) for name in qp_paths()}
+    runs: dict[str, Callable[[], Any]] = {QUADPROG_DIRECT: lambda: _raw_quadprog(gamma, wrench, limit)}
+    for name, distributor in paths.items():
+        runs[name] = lambda distributor=distributor: distributor.distribute(gamma, wrench, -limit, limit)
+    timings = time_interleaved(runs, count, rounds=repeats)  # a load spike lands on every path's rounds alike
+    raw = timings[QUADPROG_DIRECT]
+    rows = [
+        _row("QP", QUADPROG_DIRECT, "(4, 2)", count, raw, note=f"|τ| ≤ {limit}, a Python loop; every path timed in rounds with it")
+    ]
+    for name, distributor in paths.items():
         target = "<= 1.5" if distributor.capabilities.cost != "slow" and distributor.solver == "quadprog" else ""
         note = "distribute(): scaling, solve, batched re-check (equilibrium, limits, KKT)"
-        rows.append(_row("QP", name, "(4, 2)", count, timing, QUADPROG_DIRECT, 1e9 * raw.median, target, note))
+        rows.append(_row("QP", name, "(4, 2)", count, timings[name], QUADPROG_DIRECT, 1e9 * raw.median, target, note))
     return rows
 
 
@@ -389,24 +335,27 @@ def _built_once_rows(gamma: np.ndarray, wrench: np.ndarray, limit: float, repeat
 def _lp_rows(gamma: np.ndarray, wrench: np.ndarray, limit: float, repeats: int) -> list[dict[str, Any]]:
     """The minimum-peak LP against a warm-started highspy model called directly."""
     count = gamma.shape[0]
-    raw = time_per_instance(lambda: _raw_highspy(gamma, wrench), count, repeats=repeats)
     baseline = "highspy warm-started directly"
-    rows = [_row("LP", baseline, "(4, 2)", count, raw, note="one model, coefficients updated")]
     through_highs, default = MinimumPeak(dual_d2=False), MinimumPeak()
-    timing = time_per_instance(lambda: through_highs.distribute(gamma, wrench), count, repeats=repeats)
-    label = "min-max, dual_d2=False (HiGHS updated in place)"
-    rows.append(
-        _row("LP", label, "(4, 2)", count, timing, baseline, 1e9 * raw.median, "<= 2", "every instance through HiGHS, checked")
-    )
-    timing = time_per_instance(lambda: default.distribute(gamma, wrench), count, repeats=repeats)
-    label = "min-max (default: the d = 2 dual kernel, certified)"
-    rows.append(
-        _row(
-            "LP", label, "(4, 2)", count, timing, baseline, 1e9 * raw.median, "<= 2", "HiGHS only for what the certificate refuses"
-        )
-    )
-    timing = time_per_instance(lambda: default.distribute(gamma, wrench, -limit, limit), count, repeats=repeats)
-    rows.append(_row("LP", f"min-max with |τ| ≤ {limit} (zonotope kernel, certified)", "(4, 2)", count, timing))
+    in_place = "min-max, dual_d2=False (HiGHS updated in place)"
+    dual = "min-max (default: the d = 2 dual kernel, certified)"
+    limited = f"min-max with |τ| ≤ {limit} (zonotope kernel, certified)"
+    runs: dict[str, Callable[[], Any]] = {
+        baseline: lambda: _raw_highspy(gamma, wrench),
+        in_place: lambda: through_highs.distribute(gamma, wrench),
+        dual: lambda: default.distribute(gamma, wrench),
+        limited: lambda: default.distribute(gamma, wrench, -limit, limit),
+    }
+    timings = time_interleaved(runs, count, rounds=repeats)
+    raw = timings[baseline]
+    rows = [
+        _row("LP", baseline, "(4, 2)", count, raw, note="one model, coefficients updated; the LP paths timed in rounds with it")
+    ]
+    note = "every instance through HiGHS, checked"
+    rows.append(_row("LP", in_place, "(4, 2)", count, timings[in_place], baseline, 1e9 * raw.median, "<= 2", note))
+    note = "HiGHS only for what the certificate refuses"
+    rows.append(_row("LP", dual, "(4, 2)", count, timings[dual], baseline, 1e9 * raw.median, "<= 2", note))
+    rows.append(_row("LP", limited, "(4, 2)", count, timings[limited]))
     return rows
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from benchmarks.perf import stream_task_bytes, time_interleaved
+from benchmarks.timing import stream_task_bytes, time_interleaved
 
 
 def test_rounds_interleave_the_functions_in_rotated_order():
