@@ -416,6 +416,49 @@ def memory_row(size: int, chunk: int) -> dict[str, Any]:
     return row
 
 
+STARTUP_SCRIPT = """
+import json, time
+started = time.perf_counter()
+import numpy as np, distributors
+imported = time.perf_counter()
+gamma, wrench = np.array([[1.0, 0.2], [0.1, 1.0], [0.7, 0.7], [-0.4, 0.9]]), np.array([0.3, 0.5])
+seconds = {{"import": imported - started}}
+for name in {names!r}:
+    method = distributors.get(name)
+    first = time.perf_counter()
+    method.distribute(gamma, wrench, -1.0, 1.0)
+    second = time.perf_counter()
+    method.distribute(gamma, wrench, -1.0, 1.0)
+    seconds[name] = (second - first, time.perf_counter() - second)
+print(json.dumps(seconds))
+"""
+
+
+def startup_methods() -> list[str]:
+    """By capability: the first two closed forms, the fast per-instance QP paths and the peak's lower bound."""
+    peak = [name for name in distributors.names() if distributors.capabilities(name).lower_bound_of == "peak"]
+    fast_qp = [name for name in qp_paths() if distributors.capabilities(name).cost != "slow"]
+    return list(dict.fromkeys(closed_form_names()[:2] + fast_qp + peak))
+
+
+def startup_rows() -> list[dict[str, Any]]:
+    """What a controller pays once, in a fresh interpreter: the import, and each first call beside the second."""
+    completed = subprocess.run(
+        [sys.executable, "-c", STARTUP_SCRIPT.format(names=startup_methods())], capture_output=True, text=True, timeout=600
+    )
+    if completed.returncode != 0:
+        failed = Timing(np.nan, np.nan, np.nan)
+        return [_row("start-up", "import and first calls", "(4, 2)", 1, failed, note=completed.stderr[-300:])]
+    seconds = json.loads(completed.stdout.strip().splitlines()[-1])
+    once = seconds.pop("import")
+    rows = [_row("start-up", "import distributors", "", 1, Timing(once, once, once), note="in a fresh interpreter")]
+    note = "one (4, 2) instance with limits, in a fresh interpreter; ratio = first / second call"
+    for name, (first, second) in seconds.items():
+        label, baseline = f"{name}, first call", f"{name}, second call"
+        rows.append(_row("start-up", label, "(4, 2)", 1, Timing(first, first, first), baseline, 1e9 * second, "", note))
+    return rows
+
+
 def measure_all(
     size: int = 1_000_000,
     *,
@@ -432,6 +475,7 @@ def measure_all(
         ("closed forms", lambda: closed_form_rows(size, loop_sample, rng, repeats)),
         ("QP and LP paths", lambda: solver_rows(solver_count, rng, repeats)),
         ("memory", lambda: [memory_row(memory_size, 250_000)] if memory_size else []),
+        ("start-up", startup_rows),
     ):
         if log is not None:
             log(f"perf: {title}")
@@ -440,6 +484,6 @@ def measure_all(
     fresh = table.loc[table["method"] == CVXPY_BASELINE, "ns_median"]
     if len(fresh):
         same_shape = table["shape"] == "(4, 2)"
-        timed = same_shape & (table["group"] != "memory") & ~table["method"].str.contains("speedup")
+        timed = same_shape & ~table["group"].isin(["memory", "start-up"]) & ~table["method"].str.contains("speedup")
         table.loc[timed, "times_faster_than_cvxpy"] = float(fresh.iloc[0]) / table.loc[timed, "ns_median"]
     return table

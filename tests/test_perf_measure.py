@@ -23,3 +23,17 @@ def test_the_memory_bound_reads_gamma_and_w_and_writes_tau(rng):
     stream_task_bytes(gamma, wrench, out)
     np.testing.assert_allclose(out, np.einsum("nrd,nd->nr", gamma, wrench), rtol=1e-15)
     assert gamma[0].nbytes + wrench[0].nbytes + out[0].nbytes == 112  # the bytes per instance it moves
+
+
+def test_start_up_costs_are_measured_in_a_fresh_interpreter():
+    import distributors
+    from benchmarks.perf import startup_methods, startup_rows
+
+    methods = startup_methods()
+    assert any(distributors.capabilities(name).closed_form for name in methods)
+    assert any(distributors.capabilities(name).lower_bound_of == "peak" for name in methods)
+    rows = {row["method"]: row for row in startup_rows()}
+    assert rows["import distributors"]["ns_median"] > 1e6  # importing numpy, scipy and the package takes milliseconds
+    for name in methods:
+        first = rows[f"{name}, first call"]
+        assert first["ns_median"] > 0 and first["baseline_ns"] > 0 and first["ratio"] == first["ns_median"] / first["baseline_ns"]
