@@ -28,18 +28,25 @@ SKIP_SLOW = {name: SLOW_AT_D6 for name in ("qp-osqp", "qp-clarabel", "qp-cvxpy")
 """The cable cases leave out the generic QP paths (measured on a full run of them: 185 s, 51 s and 19 s)."""
 
 
-def _spatial_loads(mechanism: CableDrivenPlatform) -> tuple[np.ndarray, tuple[str, ...]]:
-    """The weight alone, then the weight plus 10 % of it along ±x, ±y, ±z (the weight itself is added per pose)."""
-    push = 0.1 * mechanism.mass * GRAVITY
-    loads = [np.zeros(6)]
-    labels = ["weight"]
-    for axis, name in enumerate("xyz"):
+def weight_disturbances(force: float, moment: float | None = None) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Six-dimensional loads: the weight alone (added per pose), then the weight plus ±``force`` along x, y and z,
+    and (given ``moment``) the weight plus ±``moment`` about z."""
+    loads, labels = [np.zeros(6)], ["weight"]
+    pushes = [(axis, f"{name}", force, "N") for axis, name in enumerate("xyz")]
+    if moment is not None:
+        pushes.append((5, "about z", moment, "N·m"))
+    for axis, name, size, unit in pushes:
         for sign in (1.0, -1.0):
             load = np.zeros(6)
-            load[axis] = sign * push
+            load[axis] = sign * size
             loads.append(load)
-            labels.append(f"weight {'+' if sign > 0 else '−'}{push:g} N {name}")
+            labels.append(f"weight {'+' if sign > 0 else '−'}{size:g} {unit} {name}")
     return np.array(loads), tuple(labels)
+
+
+def _spatial_loads(mechanism: CableDrivenPlatform) -> tuple[np.ndarray, tuple[str, ...]]:
+    """The weight alone, then the weight plus 10 % of it along ±x, ±y, ±z (the weight itself is added per pose)."""
+    return weight_disturbances(0.1 * mechanism.mass * GRAVITY)
 
 
 def _spatial_case(robot: str, name: str, start, end, *, grid: tuple | None = None) -> Case:

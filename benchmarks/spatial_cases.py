@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from benchmarks.cable_cases import weight_disturbances
 from benchmarks.cases import Case, grid_points, line_path
 from benchmarks.mechanisms.cable_platform import GRAVITY
 from benchmarks.mechanisms.spatial import SpatialMechanism
@@ -43,23 +44,6 @@ per case on this machine)."""
 same problems run here through qp, qp-quadprog, qp-daqp and socp."""
 
 
-def _disturbances(force: float, moment: float) -> tuple[np.ndarray, tuple[str, ...]]:
-    """The weight alone, then the weight plus ±force along x, y, z and ±moment about z."""
-    loads, labels = [np.zeros(6)], ["weight"]
-    for axis, name in enumerate("xyz"):
-        for sign in (1.0, -1.0):
-            load = np.zeros(6)
-            load[axis] = sign * force
-            loads.append(load)
-            labels.append(f"weight {'+' if sign > 0 else '−'}{force:g} N {name}")
-    for sign in (1.0, -1.0):
-        load = np.zeros(6)
-        load[5] = sign * moment
-        loads.append(load)
-        labels.append(f"weight {'+' if sign > 0 else '−'}{moment:g} N·m about z")
-    return np.array(loads), tuple(labels)
-
-
 def _case(name: str, mechanism: SpatialMechanism, limit, loads, labels, what: str, *, path=None, grid=None, skip=None) -> Case:
     upper = (
         np.broadcast_to(np.asarray(limit, dtype=float), (mechanism.n_actuators,)).copy()
@@ -84,7 +68,7 @@ def _case(name: str, mechanism: SpatialMechanism, limit, loads, labels, what: st
 
 
 def _trifinger_loads():
-    return _disturbances(0.2, 0.005)
+    return weight_disturbances(0.2, 0.005)
 
 
 def trifinger_path() -> Case:
@@ -103,7 +87,7 @@ def trifinger_grid() -> Case:
 
 def _solo_loads():
     weight = 0.1 * SOLO12_MASS * GRAVITY
-    return _disturbances(round(weight, 3), 0.5)
+    return weight_disturbances(round(weight, 3), 0.5)
 
 
 def solo12_path() -> Case:
@@ -123,7 +107,7 @@ def solo12_grid() -> Case:
 
 
 def _box_loads():
-    return _disturbances(3.0, 1.0)
+    return weight_disturbances(3.0, 1.0)
 
 
 def dual_ur5_path() -> Case:

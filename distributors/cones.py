@@ -149,6 +149,13 @@ def cone_scale(cones: FrictionCones, torques: Array) -> Array:
     return np.maximum(forces, cones.min_normal.max(initial=0.0))
 
 
+def validated_facets(facets: int) -> int:
+    """``facets`` as an int, or an InvalidProblemError that names it (a pyramid needs at least 3 side facets)."""
+    if isinstance(facets, bool) or int(facets) != facets or facets < 3:
+        raise InvalidProblemError(f"facets must be an integer >= 3; got {facets!r}")
+    return int(facets)
+
+
 def pyramid_rows(cones: FrictionCones, facets: int = DEFAULT_FACETS) -> tuple[Array, Array]:
     """The inscribed pyramids as G τ ≤ h: for each contact, ``facets`` side facets and f_n ≥ f_min.
 
@@ -157,9 +164,7 @@ def pyramid_rows(cones: FrictionCones, facets: int = DEFAULT_FACETS) -> tuple[Ar
     G : Array, shape (N, K · (facets + 1), r)
     h : Array, shape (N, K · (facets + 1))
     """
-    if int(facets) != facets or facets < 3:
-        raise InvalidProblemError(f"facets must be an integer >= 3; got {facets!r}")
-    facets = int(facets)
+    facets = validated_facets(facets)
     first, second = cones.tangents()
     angles = 2 * np.pi * np.arange(facets) / facets
     directions = np.cos(angles)[None, None, :, None] * first[:, :, None] + np.sin(angles)[None, None, :, None] * second[:, :, None]
@@ -204,31 +209,3 @@ def judge_cones(
         torques[broken] = np.nan
         residual[broken] = relative[broken] = violation[broken] = np.nan
     return violation
-
-
-def unit_scaled(problem):
-    """``problem`` brought to unit scale by one exact power-of-two pair (a, b) for the batch, b/a, and (a, b).
-
-    τ of (Γ/a, w/b, limits·a/b, f_min·a/b) times b/a is τ of the problem (eq. 7 and the cones are homogeneous, and
-    the least normal force scales with τ), so a solver sees numbers near 1 whatever the units.
-    """
-    from dataclasses import replace
-
-    from distributors.verification import unit_scales
-
-    gamma_scale, wrench_scale = (
-        float(values[0]) if len(values) else 1.0 for values in unit_scales(problem.gamma, problem.wrench, "batch")
-    )
-    ratio = gamma_scale / wrench_scale
-    cones = problem.cones
-    if cones is not None:
-        cones = FrictionCones(cones.force_maps, cones.normals, cones.friction, cones.min_normal * ratio)
-    scaled = replace(
-        problem,
-        gamma=problem.gamma / gamma_scale,
-        wrench=problem.wrench / wrench_scale,
-        lower=None if problem.lower is None else problem.lower * ratio,
-        upper=None if problem.upper is None else problem.upper * ratio,
-        cones=cones,
-    )
-    return scaled, 1.0 / ratio, (gamma_scale, wrench_scale)

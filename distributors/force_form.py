@@ -42,11 +42,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from distributors.base import equilibrium_residuals, limit_violations
 from distributors.distribution import Distribution, Status, blank_texts
 from distributors.errors import InvalidProblemError
 from distributors.primary_sets import adjugate, primary_sets
 from distributors.problem import Array
+from distributors.residuals import equilibrium_residuals, limit_violations
 
 SET_RCOND = 1e-12
 """A system M_S whose |det| is at most this times Hadamard's bound (the product of its row norms) counts as singular."""

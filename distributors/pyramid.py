@@ -20,7 +20,7 @@ from dataclasses import replace
 import numpy as np
 
 from distributors.base import Capabilities, Distributor, SolveOutput
-from distributors.cones import DEFAULT_FACETS, pyramid_rows
+from distributors.cones import DEFAULT_FACETS, pyramid_rows, validated_facets
 from distributors.distribution import Status
 from distributors.errors import SolverNotAvailableError
 from distributors.problem import Array, ForceProblem
@@ -53,17 +53,9 @@ def pyramid_feasible(problem: ForceProblem, rows: Array | None, right: Array | N
     """Whether some τ balances instance ``index`` within its limits and pyramids (an LP through HiGHS)."""
     from scipy.optimize import linprog
 
-    lower, upper = _bounds(problem, index)
-    n_actuators = problem.n_actuators
-    bounds = [
-        (
-            None if lower is None or not np.isfinite(lower[i]) else lower[i],
-            None if upper is None or not np.isfinite(upper[i]) else upper[i],
-        )
-        for i in range(n_actuators)
-    ]
+    bounds = _variable_bounds(*_bounds(problem, index), problem.n_actuators)
     result = linprog(
-        np.zeros(n_actuators),
+        np.zeros(problem.n_actuators),
         A_ub=None if rows is None else rows[index],
         b_ub=None if right is None else right[index],
         A_eq=problem.gamma[index].T,
@@ -113,7 +105,7 @@ class PyramidQP(Distributor):
                 f"qpsolvers backend {solver!r} is not installed; installed: {qpsolvers.available_solvers}"
             )
         self.solver = str(solver)
-        self.facets = _validated_facets(facets)
+        self.facets = validated_facets(facets)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         return each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)
@@ -141,12 +133,6 @@ class PyramidQP(Distributor):
         return (None, *settle_unanswered(single, rows, right, 0))
 
 
-def _validated_facets(facets: int) -> int:
-    if isinstance(facets, bool) or int(facets) != facets or facets < 3:
-        raise ValueError(f"facets must be an integer >= 3; got {facets!r}")
-    return int(facets)
-
-
 def _variable_bounds(lower: Array | None, upper: Array | None, n_actuators: int) -> list[tuple[float | None, float | None]]:
     def side(bound: Array | None, i: int) -> float | None:
         return None if bound is None or not np.isfinite(bound[i]) else float(bound[i])
@@ -170,7 +156,7 @@ class PyramidMinMax(Distributor):
 
     def __init__(self, facets: int = DEFAULT_FACETS, *, rcond: float | None = None) -> None:
         super().__init__(rcond=rcond)
-        self.facets = _validated_facets(facets)
+        self.facets = validated_facets(facets)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         output = each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)

@@ -19,11 +19,11 @@ from typing import Any
 import numpy as np
 
 from distributors.base import Capabilities, Distributor, SolveOutput
-from distributors.cones import FrictionCones, unit_scaled
+from distributors.cones import FrictionCones
 from distributors.distribution import Status, blank_texts
 from distributors.errors import SolverNotAvailableError
 from distributors.problem import Array, ForceProblem
-from distributors.verification import relative_limit_violations
+from distributors.verification import relative_limit_violations, unit_scales
 
 CERTIFICATE_RTOL = 1e-7
 """A certificate checks when ‖Aᵀz‖∞ ≤ this · ‖A‖∞‖z‖∞, bᵀz < −this · ‖b‖∞‖z‖∞ and z lies in the dual cone within it."""
@@ -149,8 +149,32 @@ def _rescaled_certificate(single: ForceProblem, certificate: Array, scales: tupl
     return original if np.isfinite(original).all() else None
 
 
+def unit_scaled(problem: ForceProblem) -> tuple[ForceProblem, float, tuple[float, float]]:
+    """``problem`` brought to unit scale by one exact power-of-two pair (a, b) for the batch, b/a, and (a, b).
+
+    τ of (Γ/a, w/b, limits·a/b, f_min·a/b) times b/a is τ of the problem (eq. 7 and the cones are homogeneous, and
+    the least normal force scales with τ), so a solver sees numbers near 1 whatever the units.
+    """
+    gamma_scale, wrench_scale = (
+        float(values[0]) if len(values) else 1.0 for values in unit_scales(problem.gamma, problem.wrench, "batch")
+    )
+    ratio = gamma_scale / wrench_scale
+    cones = problem.cones
+    if cones is not None:
+        cones = FrictionCones(cones.force_maps, cones.normals, cones.friction, cones.min_normal * ratio)
+    scaled = replace(
+        problem,
+        gamma=problem.gamma / gamma_scale,
+        wrench=problem.wrench / wrench_scale,
+        lower=None if problem.lower is None else problem.lower * ratio,
+        upper=None if problem.upper is None else problem.upper * ratio,
+        cones=cones,
+    )
+    return scaled, 1.0 / ratio, (gamma_scale, wrench_scale)
+
+
 def each_at_unit_scale(problem: ForceProblem, solve_one, limit_atol: float = 1e-7) -> SolveOutput:
-    """``solve_one`` on each instance brought to its own unit scale (:func:`distributors.cones.unit_scaled`).
+    """``solve_one`` on each instance brought to its own unit scale (:func:`unit_scaled`).
 
     ``solve_one(single)`` takes a one-instance problem and returns (τ or None, status, message, certificate or None).
     τ is scaled back here, and is FAILED if it leaves a limit by more than ``limit_atol`` of the limit's scale; an
@@ -164,7 +188,8 @@ def each_at_unit_scale(problem: ForceProblem, solve_one, limit_atol: float = 1e-
     messages = blank_texts(size)
     certificates: dict[int, Array] = {}
     for index in range(size):
-        single, factor, scales = unit_scaled(problem.subset(np.array([index])))
+        instance = problem.subset(np.array([index]))
+        single, factor, scales = unit_scaled(instance)
         found, status[index], messages[index], certificate = solve_one(single)
         if found is not None:
             torques[index] = np.asarray(found) * factor
@@ -174,9 +199,7 @@ def each_at_unit_scale(problem: ForceProblem, solve_one, limit_atol: float = 1e-
                 torques[index], status[index] = np.nan, Status.FAILED
                 messages[index] = f"failed: the solver's answer leaves a limit by {excess:.3g} of its scale"
         if status[index] == Status.INFEASIBLE:
-            original = (
-                None if certificate is None else _rescaled_certificate(problem.subset(np.array([index])), certificate, scales)
-            )
+            original = None if certificate is None else _rescaled_certificate(instance, certificate, scales)
             if original is None:
                 status[index], messages[index] = Status.FAILED, "failed: the solver's infeasibility certificate does not check"
             else:

@@ -118,15 +118,21 @@ class SpatialMechanism(Mechanism):
 
     # --- kinematics -------------------------------------------------------------------------------
 
+    @staticmethod
+    def _root_placement(chain: SpatialChain, rotation: Array, position: Array) -> tuple[Array, Array]:
+        """Where the chain's URDF root is in the world (rotation, position), the object at (``rotation``, ``position``):
+        fixed at ``base`` for an arm, carried at ``base`` in the object's frame for a leg."""
+        if chain.mount == "ground":
+            return chain.base[:3, :3], chain.base[:3, 3]
+        return rotation @ chain.base[:3, :3], position + rotation @ chain.base[:3, 3]
+
     def _target_in_root(self, chain: SpatialChain, rotation: Array, position: Array) -> tuple[Array, Array | None]:
         """Where the chain's tip must be, in its root frame: a position, and for rigid contacts a rotation."""
+        root_rotation, root_position = self._root_placement(chain, rotation, position)
         if chain.mount == "ground":
-            root_rotation, root_position = chain.base[:3, :3], chain.base[:3, 3]
             world_point = position + rotation @ chain.contact_point
             world_rotation = rotation @ chain.contact_rotation
         else:
-            root_rotation = rotation @ chain.base[:3, :3]
-            root_position = position + rotation @ chain.base[:3, 3]
             world_point, world_rotation = chain.contact_point, None
         point = root_rotation.T @ (world_point - root_position)
         tip_rotation = None if chain.contact == "point" or world_rotation is None else root_rotation.T @ world_rotation
@@ -170,9 +176,7 @@ class SpatialMechanism(Mechanism):
     def inverse_kinematics(self, points: npt.ArrayLike, *, ordered: bool = False) -> tuple[Array, npt.NDArray[np.bool_]]:
         """Joint positions (N, Σ joints: each chain's actuated, then passive) at object poses (N, 6), NaN where some chain
         cannot reach; and the reachable mask. ``ordered`` is the Mechanism interface's: every point starts from the last
-        one solved, on a path and across a grid alike.
-
-        Each point starts from the last solved one (the branch follows along a path, and across a grid in the order given).
+        one solved, on a path and across a grid alike (in the order given), so the branch follows.
         """
         poses = as_points(points, 6)
         rotation = rotations(poses[:, 3:])
@@ -201,11 +205,7 @@ class SpatialMechanism(Mechanism):
     def chain_jacobian(self, chain: SpatialChain, angles: Array, rotation: Array, position: Array) -> Array:
         """ⁱJ (6 × 6): columns the object's twist (at the reference point, world axes) per unit rate of each joint."""
         tip, _, jacobian = chain.tip_in_root(angles)
-        if chain.mount == "ground":
-            root_rotation, root_position = chain.base[:3, :3], chain.base[:3, 3]
-        else:
-            root_rotation = rotation @ chain.base[:3, :3]
-            root_position = position + rotation @ chain.base[:3, 3]
+        root_rotation, root_position = self._root_placement(chain, rotation, position)
         tip_world = root_position + root_rotation @ tip
         world = np.vstack([root_rotation @ jacobian[:3], root_rotation @ jacobian[3:]])
         actuated = moved_twists(world, tip_world, position)
@@ -359,11 +359,7 @@ class SpatialMechanism(Mechanism):
         lines, tips = [], []
         for number, chain in enumerate(self.chains):
             origins = chain.joint_origins(kinematics.angles[index, offsets[number] : offsets[number + 1]])
-            if chain.mount == "ground":
-                root_rotation, root_position = chain.base[:3, :3], chain.base[:3, 3]
-            else:
-                root_rotation = rotation @ chain.base[:3, :3]
-                root_position = position + rotation @ chain.base[:3, 3]
+            root_rotation, root_position = self._root_placement(chain, rotation, position)
             world = root_position + origins @ root_rotation.T
             lines.append(np.vstack([root_position, world]))
             tips.append(world[-1])
