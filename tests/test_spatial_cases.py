@@ -98,15 +98,22 @@ def test_the_least_friction_margin_is_the_least_over_the_points(finger_run):
         assert row["min_friction_margin"] < 0  # the closed form pulls on the cube somewhere: it would slip
 
 
-def test_only_spatial_sketches_are_drawn_in_3d_and_the_report_renders(finger_run):
+def test_only_spatial_sketches_are_drawn_in_3d_and_the_report_renders(finger_run, monkeypatch):
     """A cable platform is 6-D too, but sketched in the plane: it keeps the planar figure (the report once failed on
-    it); a run with a spatial case renders, with the 3-D sketch and the contact forces."""
-    from report import render_run
-    from report.spatial_figures import sketched_in_space
+    it); a run with a spatial case renders, drawing its path in 3-D and its contact forces."""
+    from report import render, render_run
+    from report.spatial_figures import path_in_space, sketched_in_space
 
     cable = case_metadata(prepare_case(dataclasses.replace(get_case("ipanema2-path"))))
     fingers = case_metadata(prepare_case(get_case("trifinger-cube-path")))
     assert not sketched_in_space(cable) and sketched_in_space(fingers)
+    drawn_in_space = []
+
+    def recording(meta, analysis):
+        drawn_in_space.append(meta["name"])
+        return path_in_space(meta, analysis)
+
+    monkeypatch.setattr(render, "path_in_space", recording)
     html = render_run(finger_run.folder, jobs=1).read_text()
+    assert drawn_in_space == ["trifinger-cube-path"]
     assert 'alt="Normal force and friction margin of each contact along s' in html
-    assert "chains and contact polygon" in html or "The path, and the mechanism drawn" in html
