@@ -10,8 +10,9 @@ rank-deficient instances, the residual check and reshaping live here once.
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass, field, replace
-from typing import Any, ClassVar, Literal
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -22,6 +23,10 @@ from distributors.errors import InvalidProblemError
 from distributors.problem import Array, ArrayLike, ForceProblem, full_rank_mask, prepare_problem, usable_numbers
 from distributors.residuals import equilibrium_residuals, limit_violations
 from distributors.rows import row_all
+from distributors.solve_output import SolveOutput, fill_value, solve_within_budget
+
+if TYPE_CHECKING:
+    from distributors.single import FastPath, InstanceLimits, PreparedCall
 
 MEMORY_BUDGET = 2 * 1024**3
 """Default :attr:`Distributor.memory_budget`: 2 GiB of temporaries per call, at any batch size."""
@@ -122,97 +127,9 @@ class Capabilities:
     honours_cones: bool = False
 
 
-@dataclass
-class SolveOutput:
-    """What :meth:`Distributor._solve` returns for a sub-batch of n instances.
-
-    Attributes
-    ----------
-    torques : Array
-        Shape (n, r); NaN where there is no solution.
-    status : ndarray of int8, optional
-        Shape (n,); defaults to ``OK`` everywhere.
-    messages : ndarray of object, optional
-        Shape (n,); defaults to ''.
-    per_instance : dict of arrays
-        Arrays with leading dimension n, scattered back to the batch shape.
-    meta : dict
-        Anything that is not per instance (labels, solver names).
-    solver : SolverReport, optional
-        Solver-backed methods: what the backend said per instance.
-    """
-
-    torques: Array
-    status: npt.NDArray[np.int8] | None = None
-    messages: npt.NDArray[np.object_] | None = None
-    per_instance: dict[str, np.ndarray] = field(default_factory=dict)
-    meta: dict[str, Any] = field(default_factory=dict)
-    solver: SolverReport | None = None
-
-
-def _fill_value(array: np.ndarray) -> Any:
-    if array.dtype == object:
-        return ""
-    if np.issubdtype(array.dtype, np.floating):
-        return np.nan
-    if np.issubdtype(array.dtype, np.bool_):
-        return False
-    return -1
-
-
-def slice_length(bytes_per_instance: int, budget: int) -> int:
-    """Instances per slice so that ``bytes_per_instance`` × slice ≤ ``budget`` (at least 1)."""
-    if bytes_per_instance <= 0:
-        return np.iinfo(np.int64).max
-    return max(1, int(budget // bytes_per_instance))
-
-
-def solve_within_budget(solve: Any, problem: ForceProblem, bytes_per_instance: int, budget: int) -> SolveOutput:
-    """``solve(problem)`` on consecutive slices of the batch, merged; one call when the budget allows it.
-
-    Each slice's temporaries are ``bytes_per_instance`` × its length ≤
-    ``budget``, so the peak memory does not grow with the batch beyond the
-    O(r·d) inputs and outputs.
-    """
-    step = slice_length(bytes_per_instance, budget)
-    if problem.size <= step:
-        return solve(problem)
-    parts = [solve(problem.subset(np.arange(start, min(start + step, problem.size)))) for start in range(0, problem.size, step)]
-    return merge_outputs(parts)
-
-
-def merge_outputs(parts: list[SolveOutput]) -> SolveOutput:
-    """The :class:`SolveOutput` of consecutive slices, as one (meta from the first slice)."""
-    sizes = [part.torques.shape[0] for part in parts]
-    status = None
-    if any(part.status is not None for part in parts):
-        status = np.concatenate([np.full(n, Status.OK, np.int8) if p.status is None else p.status for p, n in zip(parts, sizes)])
-    messages = None
-    if any(part.messages is not None for part in parts):
-        messages = np.concatenate([blank_texts(n) if p.messages is None else p.messages for p, n in zip(parts, sizes)])
-    per_instance = {}
-    for key in dict.fromkeys(key for part in parts for key in part.per_instance):
-        example = np.asarray(next(part.per_instance[key] for part in parts if key in part.per_instance))
-        pieces = [
-            np.asarray(p.per_instance[key])
-            if key in p.per_instance
-            else np.full((n,) + example.shape[1:], _fill_value(example), example.dtype)
-            for p, n in zip(parts, sizes)
-        ]
-        per_instance[key] = np.concatenate(pieces)
-    solver = None
-    if any(part.solver is not None for part in parts):
-        solver = SolverReport.blank(sum(sizes))
-        for start, part, n in zip(np.cumsum([0, *sizes[:-1]]), parts, sizes):
-            if part.solver is not None:
-                solver.put(np.arange(start, start + n), part.solver)
-    torques = np.concatenate([part.torques for part in parts])
-    return SolveOutput(torques, status, messages, per_instance, dict(parts[0].meta), solver)
-
-
 def _scattered(values: np.ndarray, index: npt.NDArray[np.intp], size: int) -> np.ndarray:
     """Per-instance ``values`` of the instances at ``index``, in a batch of ``size`` (the fill value elsewhere)."""
-    full = np.full((size,) + values.shape[1:], _fill_value(values), dtype=values.dtype)
+    full = np.full((size,) + values.shape[1:], fill_value(values), dtype=values.dtype)
     full[index] = values
     return full
 
@@ -465,6 +382,42 @@ class Distributor(abc.ABC):
             solver=None if solver is None else solver.reshaped(shape),
             cone_violation=None if cone_violation is None else cone_violation.reshape(shape),
         )
+
+    def prepare(
+        self,
+        n_actuators: int,
+        task_dim: int,
+        lower: ArrayLike | None = None,
+        upper: ArrayLike | None = None,
+        *,
+        cones: FrictionCones | None = None,
+    ) -> PreparedCall:
+        """``solve(gamma (r, d), wrench (d,))`` for one instance per call, with these sizes and limits fixed.
+
+        Same answers and statuses as :meth:`distribute`, which it calls for
+        whatever its fast path cannot certify (see :mod:`distributors.single`).
+        Raises the errors of :meth:`distribute` for bad sizes or limits, here.
+        """
+        from distributors.single import PreparedCall
+
+        return PreparedCall(self, n_actuators, task_dim, lower, upper, cones=cones)
+
+    def _instance_fast(self, n_actuators: int, task_dim: int, limits: InstanceLimits) -> FastPath | None:
+        """The fast path of :meth:`prepare` for these sizes and limits, or None (every call is :meth:`distribute`).
+
+        By default, the compiled d = 2 kernel of :meth:`_instance_kernel` where the method has one.
+        """
+        run = self._instance_kernel(n_actuators, task_dim)
+        if run is None:
+            return None
+        from distributors.single import closed_form_d2
+
+        capabilities = self.capabilities
+        return closed_form_d2(run, n_actuators, limits, capabilities.equilibrium_rtol if capabilities.balances_wrench else np.inf)
+
+    def _instance_kernel(self, n_actuators: int, task_dim: int) -> Callable[..., None] | None:
+        """The batch kernel of :meth:`_compiled` for one instance (see :func:`distributors.single.closed_form_d2`), or None."""
+        return None
 
     def _compiled(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.int8], Array, Array, npt.NDArray[np.object_]] | None:
         """A fused compiled path for the whole flat batch, or None to use :meth:`_solve`.

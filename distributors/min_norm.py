@@ -42,10 +42,14 @@ class MinimumNorm(Distributor):
         """2 with W = I: min-norm is then eq. (14) with ρ = μ² (Cauchy–Binet); None for other weights."""
         return 2.0 if self.weights is None else None
 
+    def _has_kernel(self, task_dim: int) -> bool:
+        return self.kernel != "generic" and task_dim == 2 and self.weights is None
+
     def _compiled(self, problem: ForceProblem):
-        if self.kernel == "generic" or problem.task_dim != 2 or self.weights is not None:
-            return None
-        return min_norm_d2.compiled_min_norm(problem, rcond=self.rcond)
+        return min_norm_d2.compiled_min_norm(problem, rcond=self.rcond) if self._has_kernel(problem.task_dim) else None
+
+    def _instance_kernel(self, n_actuators: int, task_dim: int):
+        return min_norm_d2.instance_kernel(n_actuators, rcond=self.rcond) if self._has_kernel(task_dim) else None
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         if self.weights is None:

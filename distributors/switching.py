@@ -71,8 +71,15 @@ class Switching(Distributor):
     def _compiled(self, problem: ForceProblem):
         if self.kernel == "generic" or problem.task_dim != 2:
             return None
-        choice = single_set.SWITCH_MU if self.criterion == "mu" else single_set.SWITCH_R
-        return single_set.compiled_single_set(problem, choice, rcond=self.rcond)
+        return single_set.compiled_single_set(problem, self._choice(), rcond=self.rcond)
+
+    def _choice(self) -> int:
+        return single_set.SWITCH_MU if self.criterion == "mu" else single_set.SWITCH_R
+
+    def _instance_kernel(self, n_actuators: int, task_dim: int):
+        if self.kernel == "generic" or task_dim != 2:
+            return None
+        return single_set.instance_kernel(n_actuators, self._choice(), rcond=self.rcond)
 
     def working_bytes(self, n_actuators: int, task_dim: int) -> int:
         """The scores of every set need about two copies of its Γ_S per instance (measured: 0.9–1.0)."""
@@ -126,14 +133,27 @@ class MasterSlave(Distributor):
         self.primary = primary
         self.set_rcond = set_rcond
 
-    def _compiled(self, problem: ForceProblem):
+    def _kernel_set(self, n_actuators: int, task_dim: int) -> tuple[int, ...] | None:
+        """The fixed set the compiled d = 2 kernel solves, or None where the numpy path runs (and decides the errors)."""
         chosen = (0, 1) if self.primary is None else self.primary
-        if len(chosen) != 2 or max(chosen) >= problem.n_actuators:
+        if len(chosen) != 2 or max(chosen) >= n_actuators or self.kernel == "generic" or task_dim != 2:
             return None
-        if self.kernel == "generic" or problem.task_dim != 2:
+        return chosen
+
+    def _compiled(self, problem: ForceProblem):
+        chosen = self._kernel_set(problem.n_actuators, problem.task_dim)
+        if chosen is None:
             return None
         fixed = single_set.MASTER_SLAVE
         return single_set.compiled_single_set(problem, fixed, rcond=self.rcond, primary=chosen, set_rcond=self.set_rcond)
+
+    def _instance_kernel(self, n_actuators: int, task_dim: int):
+        chosen = self._kernel_set(n_actuators, task_dim)
+        if chosen is None:
+            return None
+        return single_set.instance_kernel(
+            n_actuators, single_set.MASTER_SLAVE, rcond=self.rcond, primary=chosen, set_rcond=self.set_rcond
+        )
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         task_dim, n_actuators = problem.task_dim, problem.n_actuators

@@ -135,11 +135,19 @@ class WeightedAverage(Distributor):
         """The power p of the μ weights; None for the r weights, which the force formulation cannot evaluate."""
         return self.power if self.weighting == "mu" else None
 
-    def _compiled(self, problem: ForceProblem):
-        if self.kernel == "generic" or problem.task_dim != 2 or (self.weighting == "r" and self.power != 1.0):
+    def _kernel_weighting(self, task_dim: int) -> int | None:
+        """The compiled kernel's weighting code, or None where the numpy path runs."""
+        if self.kernel == "generic" or task_dim != 2 or (self.weighting == "r" and self.power != 1.0):
             return None
-        weighting = averages.R_WEIGHTS if self.weighting == "r" else averages.MU_POWER
-        return averages.compiled_average(problem, weighting, power=self.power, rcond=self.rcond)
+        return averages.R_WEIGHTS if self.weighting == "r" else averages.MU_POWER
+
+    def _compiled(self, problem: ForceProblem):
+        weighting = self._kernel_weighting(problem.task_dim)
+        return None if weighting is None else averages.compiled_average(problem, weighting, power=self.power, rcond=self.rcond)
+
+    def _instance_kernel(self, n_actuators: int, task_dim: int):
+        weighting = self._kernel_weighting(task_dim)
+        return None if weighting is None else averages.instance_kernel(n_actuators, weighting, power=self.power, rcond=self.rcond)
 
     def working_bytes(self, n_actuators: int, task_dim: int) -> int:
         """Every set's Γ_S, its SVD or LU and its solve: about six copies of Γ_S per instance (5.6 measured for r)."""
@@ -258,14 +266,21 @@ class AdjugateAverage(Distributor):
         """1: eq. (15) with the sign kept is eq. (14) with ρ = μ; the printed form, which breaks equilibrium, has none."""
         return 1.0 if self.keep_sign else None
 
-    def _compiled(self, problem: ForceProblem):
-        if self.kernel == "generic" or problem.task_dim != 2:
+    def _kernel_weighting(self, task_dim: int) -> int | None:
+        """The compiled kernel's weighting code, or None where the numpy path runs."""
+        if self.kernel == "generic" or task_dim != 2:
             return None
         if self.keep_sign:
-            return averages.compiled_average(problem, averages.MU_POWER, power=1.0, rcond=self.rcond)
-        if getattr(self, "transpose", True):
-            return averages.compiled_average(problem, averages.PRINTED_EQ15, rcond=self.rcond)
-        return None
+            return averages.MU_POWER
+        return averages.PRINTED_EQ15 if getattr(self, "transpose", True) else None
+
+    def _compiled(self, problem: ForceProblem):
+        weighting = self._kernel_weighting(problem.task_dim)
+        return None if weighting is None else averages.compiled_average(problem, weighting, rcond=self.rcond)
+
+    def _instance_kernel(self, n_actuators: int, task_dim: int):
+        weighting = self._kernel_weighting(task_dim)
+        return None if weighting is None else averages.instance_kernel(n_actuators, weighting, rcond=self.rcond)
 
     def working_bytes(self, n_actuators: int, task_dim: int) -> int:
         """Every set's Γ_S, its adjugate and numerators: about five copies of Γ_S per instance (measured 4.6); eight declared."""

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import distributors
-from distributors.base import merge_outputs, solve_within_budget
+from distributors.solve_output import merge_outputs, solve_within_budget
 
 R, D = 12, 6
 SETS = comb(R, D)  # 924

@@ -129,6 +129,19 @@ def _average_d2(gamma, wrench, method, power, rcond, torques, status, residual, 
     _AVERAGES[key](gamma, wrench, power, rcond, torques, status, residual, relative)
 
 
+def instance_kernel(n_actuators: int, weighting: int, *, power: float = 1.0, rcond: float | None = None):
+    """``run(gamma (1, r, 2), wrench (1, 2), τ, status, residual, relative)``: the kernel of :func:`average_d2` for one
+    instance, its constants bound (the single-instance path, :mod:`distributors.single`)."""
+    exponent = (MU_ONE if power == 1.0 else MU_TWO if power == 2.0 else MU_ANY) if weighting == MU_POWER else MU_ONE
+    key = (n_actuators, weighting, exponent)
+    if key not in _AVERAGES:
+        _AVERAGES[key] = _make_average(*key)
+    kernel, exponent_value, threshold = _AVERAGES[key], float(power), default_rcond(n_actuators, rcond)
+    return lambda gamma, wrench, torques, status, residual, relative: kernel(
+        gamma, wrench, exponent_value, threshold, torques, status, residual, relative
+    )
+
+
 def average_d2(gamma: Array, wrench: Array, weighting: int, *, power: float = 1.0, rcond: float | None = None):
     """τ, status and residuals of the d = 2 average (``weighting``: one of this module's codes) for a flat batch."""
     gamma = np.ascontiguousarray(gamma, dtype=np.float64)

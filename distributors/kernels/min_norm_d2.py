@@ -52,6 +52,16 @@ def _min_norm_d2(gamma, wrench, rcond, torques, status, residual, relative):
     _MIN_NORMS[actuators](gamma, wrench, rcond, torques, status, residual, relative)
 
 
+def instance_kernel(n_actuators: int, *, rcond: float | None = None):
+    """``run(gamma (1, r, 2), wrench (1, 2), τ, status, residual, relative)`` of :func:`min_norm_d2`, its constants bound."""
+    if n_actuators not in _MIN_NORMS:
+        _MIN_NORMS[n_actuators] = _make_min_norm(n_actuators)
+    kernel, threshold = _MIN_NORMS[n_actuators], default_rcond(n_actuators, rcond)
+    return lambda gamma, wrench, torques, status, residual, relative: kernel(
+        gamma, wrench, threshold, torques, status, residual, relative
+    )
+
+
 def min_norm_d2(gamma: Array, wrench: Array, *, rcond: float | None = None):
     """τ, status and residuals of the minimum-norm closed form for a flat d = 2 batch."""
     gamma = np.ascontiguousarray(gamma, dtype=np.float64)

@@ -87,6 +87,25 @@ def _single_set_d2(gamma, wrench, method, rcond, first, second, set_rcond, torqu
     _SINGLE_SETS[actuators](gamma, wrench, method, rcond, first, second, set_rcond, torques, status, residual, relative, chosen)
 
 
+def instance_kernel(
+    n_actuators: int, choice: int, *, rcond: float | None = None, primary: tuple[int, int] = (0, 1), set_rcond: float | None = None
+):
+    """``run(gamma (1, r, 2), wrench (1, 2), τ, status, residual, relative)`` of :func:`single_set_d2`, its constants bound."""
+    if n_actuators not in _SINGLE_SETS:
+        _SINGLE_SETS[n_actuators] = _make_single_set(n_actuators)
+    kernel = _SINGLE_SETS[n_actuators]
+    first, second = sorted(primary)
+    threshold = 2 * np.finfo(np.float64).eps if set_rcond is None else float(set_rcond)
+    rank_rcond = default_rcond(n_actuators, rcond)
+    chosen = np.empty(1, dtype=np.int64)
+
+    def run(gamma: Array, wrench: Array, torques: Array, status: np.ndarray, residual: Array, relative: Array) -> None:
+        chosen[0] = -1
+        kernel(gamma, wrench, choice, rank_rcond, first, second, threshold, torques, status, residual, relative, chosen)
+
+    return run
+
+
 def single_set_d2(
     gamma: Array,
     wrench: Array,
