@@ -136,21 +136,20 @@ class MinimumPeak(Distributor):
         output.per_instance["objective"] = peak
         return output
 
+    def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
+        """One instance per call (:meth:`prepare`): the d = 2 dual kernels, else one warm HiGHS model (the 'highspy' method)."""
+        if self.method != "highspy":
+            return None
+        from distributors.single_solvers import min_peak_fast
+
+        return min_peak_fast(n_actuators, task_dim, limits, dual_d2=self.dual_d2, rcond=self.rcond, time_limit=self.time_limit)
+
     def _highspy_solver(self, problem: ForceProblem) -> Callable[..., tuple[Array | None, str, dict[str, Any]]]:
         import highspy
 
         n_actuators, task_dim = problem.n_actuators, problem.task_dim
         infinity = highspy.kHighsInf
-        highs = new_highs()
-        highs.setOptionValue("simplex_strategy", 1)
-        highs.addVars(n_actuators + 1, np.r_[np.full(n_actuators, -infinity), 0.0], np.full(n_actuators + 1, infinity))
-        highs.changeColCost(n_actuators, 1.0)
-        actuators = np.arange(n_actuators, dtype=np.int32)
-        for _ in range(task_dim):  # the equilibrium rows; their coefficients are set per instance
-            highs.addRow(0.0, 0.0, n_actuators, actuators, np.ones(n_actuators))
-        for actuator in range(n_actuators):
-            for sign in (1.0, -1.0):
-                highs.addRow(-infinity, 0.0, 2, np.array([actuator, n_actuators], dtype=np.int32), np.array([sign, -1.0]))
+        highs = peak_model(n_actuators, task_dim)
         optimal = highspy.HighsModelStatus.kOptimal
 
         def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
@@ -192,6 +191,25 @@ class MinimumPeak(Distributor):
             return answer, result.message, {"iterations": getattr(result, "nit", -1)}
 
         return solve_instance
+
+
+def peak_model(n_actuators: int, task_dim: int) -> Any:
+    """min t s.t. Γᵀτ = w, ±τᵢ − t ≤ 0 as a silent HiGHS model (dual simplex); Γ's coefficients, w and the limits are
+    the caller's to set per instance (the columns are τ, then t)."""
+    import highspy
+
+    infinity = highspy.kHighsInf
+    highs = new_highs()
+    highs.setOptionValue("simplex_strategy", 1)
+    highs.addVars(n_actuators + 1, np.r_[np.full(n_actuators, -infinity), 0.0], np.full(n_actuators + 1, infinity))
+    highs.changeColCost(n_actuators, 1.0)
+    actuators = np.arange(n_actuators, dtype=np.int32)
+    for _ in range(task_dim):  # the equilibrium rows; their coefficients are set per instance
+        highs.addRow(0.0, 0.0, n_actuators, actuators, np.ones(n_actuators))
+    for actuator in range(n_actuators):
+        for sign in (1.0, -1.0):
+            highs.addRow(-infinity, 0.0, 2, np.array([actuator, n_actuators], dtype=np.int32), np.array([sign, -1.0]))
+    return highs
 
 
 def _dual_d2_attempt(problem: ForceProblem) -> Attempt:

@@ -278,6 +278,29 @@ class QuadraticProgram(Distributor):
             stages.append(replace(fallback, after_certificates=True))
         return stages
 
+    def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
+        """One instance per call (:meth:`prepare`): quadprog or daqp called directly on buffers kept between calls.
+
+        Without any finite limit and ``unlimited='closed-form'``, the closed form of ``min-norm`` (its d = 2 kernel).
+        """
+        if self.unlimited == "closed-form" and not limits.any_finite:
+            return MinimumNorm(self.weights, rcond=self.rcond)._instance_fast(n_actuators, task_dim, limits)
+        if self._record.name not in ("daqp", "quadprog") or not self.direct or self.solver_options:
+            return None
+        from distributors.single_solvers import qp_fast
+
+        capabilities = self.capabilities
+        return qp_fast(
+            self._record.name,
+            diagonal_weights(self.weights, n_actuators),
+            task_dim,
+            limits,
+            rcond=self.rcond,
+            equilibrium_rtol=capabilities.equilibrium_rtol,
+            limit_atol=capabilities.limit_atol,
+            time_limit=self.time_limit,
+        )
+
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         capabilities = self.capabilities
         tolerances = Tolerances(capabilities.equilibrium_rtol, capabilities.limit_atol)

@@ -20,7 +20,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from distributors.kernels.warmup import warm_up
+from distributors.kernels.box_qp import _screen_box_qp
+from distributors.kernels.min_peak import _min_peak_d2, _min_peak_limits_d2
+from distributors.kernels.warmup import read_only, warm_up
 
 RANK_MARGIN = 1e-10
 """δ of the rank certificate, relative to trace(ΓᵀΓ)/a²: ΓᵀΓ/a² − δ·trace·I positive definite proves
@@ -165,6 +167,212 @@ def answer_checks(gamma, wrench, lower, upper, answer, torque_scale, torques, nu
     numbers[4] = relative_violation
 
 
+RCOND, EQUILIBRIUM_RTOL, LIMIT_ATOL, KKT_RTOL, GAMMA_SCALE, TORQUE_SCALE, NUMBERS = range(7)
+"""Where a QP workspace (:func:`qp_layout`) keeps its scalars; ``NUMBERS`` starts the six of :func:`answer_checks`."""
+
+CONVENTION, LOWER_COUNT, UPPER_COUNT = range(3)
+"""Where a QP workspace's integer array keeps the multiplier convention and the counts of finite limits (their
+indices follow: the lower ones, then the upper ones)."""
+
+
+@njit(cache=True, nogil=True)
+def qp_layout(n_actuators, task_dim):
+    """Offsets in a QP workspace's float array: lower, upper, weights, τ, (Γ/a)ᵀ, daqp's upper and lower bounds, the
+    Cholesky work (d, d), and its length. One array, so that each compiled call takes a few arguments."""
+    lower = NUMBERS + 6
+    upper = lower + n_actuators
+    weights = upper + n_actuators
+    torques = weights + n_actuators
+    transposed = torques + n_actuators
+    high = transposed + task_dim * n_actuators
+    low = high + n_actuators + task_dim
+    work = low + n_actuators + task_dim
+    return lower, upper, weights, torques, transposed, high, low, work, work + task_dim * task_dim
+
+
+@njit(cache=True, nogil=True)
+def daqp_inputs(gamma, wrench, data):
+    """:func:`unit_scale_certified`, then :func:`fill_daqp` into the workspace ``data``: a (b/a kept there), or 0
+    when not certified."""
+    n_actuators, task_dim = gamma.shape
+    lower, upper, _, _, transposed, high, low, work, _ = qp_layout(n_actuators, task_dim)
+    gamma_scale, wrench_scale = unit_scale_certified(
+        gamma, wrench, data[RCOND], data[work : work + task_dim * task_dim].reshape((task_dim, task_dim))
+    )
+    if gamma_scale == 0.0:
+        return 0.0
+    fill_daqp(
+        gamma,
+        wrench,
+        data[lower:upper],
+        data[upper : upper + n_actuators],
+        gamma_scale,
+        wrench_scale,
+        data[transposed:high].reshape((task_dim, n_actuators)),
+        data[high:low],
+        data[low:work],
+    )
+    data[GAMMA_SCALE], data[TORQUE_SCALE] = gamma_scale, wrench_scale / gamma_scale
+    return gamma_scale
+
+
+@njit(cache=True, nogil=True)
+def quadprog_inputs(gamma, wrench, data, index, constraints, rhs):
+    """:func:`unit_scale_certified`, then :func:`fill_quadprog`: a (b/a kept in ``data``), or 0 when not certified."""
+    n_actuators, task_dim = gamma.shape
+    lower, upper, _, _, _, _, _, work, _ = qp_layout(n_actuators, task_dim)
+    gamma_scale, wrench_scale = unit_scale_certified(
+        gamma, wrench, data[RCOND], data[work : work + task_dim * task_dim].reshape((task_dim, task_dim))
+    )
+    if gamma_scale == 0.0:
+        return 0.0
+    lower_end = UPPER_COUNT + 1 + index[LOWER_COUNT]
+    fill_quadprog(
+        gamma,
+        wrench,
+        data[lower:upper],
+        data[upper : upper + n_actuators],
+        index[UPPER_COUNT + 1 : lower_end],
+        index[lower_end : lower_end + index[UPPER_COUNT]],
+        gamma_scale,
+        wrench_scale,
+        constraints,
+        rhs,
+    )
+    data[GAMMA_SCALE], data[TORQUE_SCALE] = gamma_scale, wrench_scale / gamma_scale
+    return gamma_scale
+
+
+DAQP_MULTIPLIERS, QUADPROG_MULTIPLIERS = 0, 1
+"""How a backend reports its multipliers: daqp's λ (r bounds, then d rows; Hx + λ_b + Aᵀλ_e = 0) or quadprog's
+(d equalities, then the finite lower and upper limits, all ≥ 0; Gx = Cλ)."""
+
+
+@njit(cache=True, nogil=True)
+def qp_multipliers_pass(
+    gamma, lower, upper, answer, multipliers, convention, lower_index, upper_index, gamma_scale, torque_scale, weights, kkt_rtol
+):
+    """The KKT conditions of min ½xᵀWx s.t. (Γ/a)ᵀx = w/b, l·a/b ≤ x ≤ u·a/b at the backend's answer x (unit scale),
+    with the backend's own multipliers.
+
+    In the convention Wx = (Γ/a)λ + ν (ν the bound multipliers, λ the
+    equality ones), stationarity must hold to ``kkt_rtol``·‖Wx‖∞, and ν may
+    only push a variable off a bound it is at (ν > 0 at a lower one, ν < 0 at
+    an upper one; activity within ``kkt_rtol``·max(1, |bound|)). Sufficient for
+    optimality of this convex QP; the pipeline fits λ from the free rows
+    instead, and the two agree where both apply.
+    """
+    n_actuators, task_dim = gamma.shape
+    bound_multipliers = np.zeros(n_actuators)
+    equality = np.empty(task_dim)
+    if convention == DAQP_MULTIPLIERS:
+        for i in range(n_actuators):
+            bound_multipliers[i] = -multipliers[i]
+        for j in range(task_dim):
+            equality[j] = -multipliers[n_actuators + j]
+    else:
+        for j in range(task_dim):
+            equality[j] = multipliers[j]
+        offset = task_dim
+        for i in lower_index:
+            bound_multipliers[i] += multipliers[offset]
+            offset += 1
+        for i in upper_index:
+            bound_multipliers[i] -= multipliers[offset]
+            offset += 1
+    scale = 1e-300
+    for i in range(n_actuators):
+        scale = max(scale, abs(weights[i] * answer[i]))
+    for i in range(n_actuators):
+        fitted = bound_multipliers[i]
+        for j in range(task_dim):
+            fitted += gamma[i, j] / gamma_scale * equality[j]
+        if not abs(weights[i] * answer[i] - fitted) <= kkt_rtol * scale:
+            return False
+        low, high = lower[i] / torque_scale, upper[i] / torque_scale
+        at_lower = np.isfinite(low) and answer[i] <= low + kkt_rtol * max(1.0, abs(low))
+        at_upper = np.isfinite(high) and answer[i] >= high - kkt_rtol * max(1.0, abs(high))
+        if bound_multipliers[i] > kkt_rtol * scale and not at_lower:
+            return False
+        if bound_multipliers[i] < -kkt_rtol * scale and not at_upper:
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def qp_answer_passes(gamma, wrench, answer, multipliers, data, index):
+    """τ = answer·b/a into the workspace, :func:`answer_checks` into its numbers, and whether τ passes every check of
+    the solve pipeline: finite, the equilibrium and limit tolerances, and the KKT conditions, with the backend's
+    ``multipliers`` (:func:`qp_multipliers_pass`) or, when it gives none (an empty array), by the compiled screen of
+    :mod:`distributors.kernels.box_qp`, which the tests hold to the numpy checks."""
+    n_actuators, task_dim = gamma.shape
+    lower, upper, weights, torques, _, _, _, _, _ = qp_layout(n_actuators, task_dim)
+    lower_limits, upper_limits = data[lower:upper], data[upper:weights]
+    torque_row, numbers = data[torques : torques + n_actuators], data[NUMBERS : NUMBERS + 6]
+    answer_checks(gamma, wrench, lower_limits, upper_limits, answer, data[TORQUE_SCALE], torque_row, numbers)
+    if not (numbers[0] == 1.0 and numbers[2] <= data[EQUILIBRIUM_RTOL] and numbers[4] <= data[LIMIT_ATOL]):
+        return False
+    if multipliers.size:
+        lower_end = UPPER_COUNT + 1 + index[LOWER_COUNT]
+        return qp_multipliers_pass(
+            gamma,
+            lower_limits,
+            upper_limits,
+            answer,
+            multipliers,
+            index[CONVENTION],
+            index[UPPER_COUNT + 1 : lower_end],
+            index[lower_end : lower_end + index[UPPER_COUNT]],
+            data[GAMMA_SCALE],
+            data[TORQUE_SCALE],
+            data[weights:torques],
+            data[KKT_RTOL],
+        )
+    passes = np.empty(1, dtype=np.bool_)
+    _screen_box_qp(
+        gamma.reshape((1, n_actuators, task_dim)),
+        wrench.reshape((1, task_dim)),
+        lower_limits.reshape((1, n_actuators)),
+        upper_limits.reshape((1, n_actuators)),
+        torque_row.reshape((1, n_actuators)),
+        data[weights:torques],
+        data[EQUILIBRIUM_RTOL],
+        data[LIMIT_ATOL],
+        data[KKT_RTOL],
+        passes,
+    )
+    return passes[0]
+
+
+@njit(cache=True, nogil=True)
+def min_peak_d2_passes(gamma, wrench, lower_rows, upper_rows, unlimited, rcond, work, torques_rows, numbers, duality_rtol):
+    """The d = 2 minimum-peak LP of one instance with every check of its pipeline stage: the finite test and the rank
+    certificate, the dual kernel (:mod:`distributors.kernels.min_peak`), the equilibrium and limit checks (1e-9) and
+    the certificate peak ≤ bound·(1 + ``duality_rtol``). τ goes to ``torques_rows`` (1, r), ``numbers`` as in
+    :func:`answer_checks` plus the peak in ``numbers[5]``."""
+    n_actuators = gamma.shape[0]
+    gamma_scale, _ = unit_scale_certified(gamma, wrench, rcond, work)
+    if gamma_scale == 0.0:
+        return False
+    bound = np.empty(1)
+    settled = np.empty(1, dtype=np.bool_)
+    gamma_rows, wrench_rows = gamma.reshape((1, n_actuators, 2)), wrench.reshape((1, 2))
+    if unlimited:
+        _min_peak_d2(gamma_rows, wrench_rows, torques_rows, bound, settled)
+    else:
+        _min_peak_limits_d2(gamma_rows, wrench_rows, lower_rows, upper_rows, torques_rows, bound, settled)
+    if not settled[0]:
+        return False
+    answer_checks(gamma, wrench, lower_rows[0], upper_rows[0], torques_rows[0], 1.0, torques_rows[0], numbers)
+    if not (numbers[0] == 1.0 and numbers[2] <= 1e-9 and numbers[4] <= 1e-9):
+        return False
+    peak = 0.0
+    for i in range(n_actuators):
+        peak = max(peak, abs(torques_rows[0, i]))
+    numbers[5] = peak
+    return peak <= bound[0] * (1.0 + duality_rtol)
+
+
 @njit(cache=True, nogil=True)
 def closed_form_checks(torques, status, relative, lower, upper, rtol):
     """The checks ``distribute`` makes of a d = 2 kernel's answer (τ (1, r)): −1 unless the status is OK, τ is finite and
@@ -182,25 +390,22 @@ def closed_form_checks(torques, status, relative, lower, upper, rtol):
 
 @warm_up
 def _compile_instance() -> None:
+    """The signatures the single-instance path uses: writeable Γ, w; read-only (r,) limits; writeable (1, r) rows."""
     for task_dim in (2, 3):
         n_actuators = task_dim + 1
         gamma = np.vstack((np.eye(task_dim), np.ones((1, task_dim))))
         wrench = np.arange(1.0, task_dim + 1.0)
-        lower, upper = np.full(n_actuators, -5.0), np.full(n_actuators, 5.0)
-        a, b = unit_scale_certified(gamma, wrench, 1e-15, np.empty((task_dim, task_dim)))
-        fill_daqp(
-            gamma,
-            wrench,
-            lower,
-            upper,
-            a,
-            b,
-            np.empty((task_dim, n_actuators)),
-            np.empty(n_actuators + task_dim),
-            np.empty(n_actuators + task_dim),
-        )
-        index = np.arange(n_actuators)
-        constraints = np.empty((n_actuators, task_dim + 2 * n_actuators))
-        fill_quadprog(gamma, wrench, lower, upper, index, index, a, b, constraints, np.empty(task_dim + 2 * n_actuators))
-        answer_checks(gamma, wrench, lower, upper, np.ones(n_actuators), b / a, np.empty(n_actuators), np.empty(5))
-        closed_form_checks(np.ones((1, n_actuators)), np.zeros(1, dtype=np.int8), np.zeros(1), lower, upper, 1e-9)
+        lower, upper = read_only(np.full(n_actuators, -5.0), np.full(n_actuators, 5.0))
+        lower_rows, upper_rows = lower[None].copy(), upper[None].copy()
+        work, rows, numbers = np.empty((task_dim, task_dim)), np.empty((1, n_actuators)), np.empty(6)
+        data = np.zeros(qp_layout(n_actuators, task_dim)[-1])
+        index = np.array([DAQP_MULTIPLIERS, n_actuators, n_actuators, *range(n_actuators), *range(n_actuators)])
+        constraints, rhs = np.zeros((n_actuators, task_dim + 2 * n_actuators)), np.empty(task_dim + 2 * n_actuators)
+        daqp_inputs(gamma, wrench, data)
+        quadprog_inputs(gamma, wrench, data, index, constraints, rhs)
+        for multipliers in (np.zeros(n_actuators + task_dim), np.zeros(0)):
+            qp_answer_passes(gamma, wrench, np.ones(n_actuators), multipliers, data, index)
+        closed_form_checks(rows, np.zeros(1, dtype=np.int8), np.zeros(1), lower, upper, 1e-9)
+        if task_dim == 2:
+            for unlimited in (True, False):
+                min_peak_d2_passes(gamma, wrench, lower_rows, upper_rows, unlimited, 1e-15, work, rows, numbers, 1e-9)
