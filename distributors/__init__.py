@@ -8,6 +8,12 @@ Gardner (1990), and a wrench w (..., d); a solution is τ (..., r) with
     result = distributors.get("mu").distribute(gamma, wrench)
     result.torques, result.status, result.residual
 
+For one instance per control cycle, ``prepare`` fixes the sizes and limits once
+(:mod:`distributors.single`)::
+
+    solve = distributors.get("qp-daqp").prepare(4, 2, lower=-1.0, upper=1.0)
+    answer = solve(gamma, wrench)  # an InstanceResult: answer.torques, answer.status
+
 :func:`names` lists the registered methods; :func:`register` adds one.
 This package knows only arrays: nothing here depends on mechanisms or runs.
 """
@@ -34,6 +40,7 @@ from distributors.registry import (
     spec_name,
     unregister,
 )
+from distributors.single import InstanceResult, PreparedCall
 
 __all__ = [
     "Array",
@@ -42,7 +49,9 @@ __all__ = [
     "Distributor",
     "DistributorError",
     "ForceProblem",
+    "InstanceResult",
     "InvalidProblemError",
+    "PreparedCall",
     "SolveOutput",
     "SolverReport",
     "SolverNotAvailableError",
