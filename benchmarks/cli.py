@@ -134,6 +134,7 @@ PERF_MINIMA = (
     ("--solver-count", lambda a: a.solver_count, 2, "the warm-started path needs two consecutive instances"),
     ("--loop-sample", lambda a: a.loop_sample, 1, "a loop needs an instance"),
     ("--repeats", lambda a: a.repeats, 1, "a median needs a timing"),
+    ("--latency-calls", lambda a: a.latency_calls, 0, "0 skips the latency rows"),
 )
 """The least value of each ``bench perf`` size option, and why."""
 
@@ -166,6 +167,8 @@ def command_perf(arguments: argparse.Namespace) -> int:
         loop_sample=arguments.loop_sample,
         memory_size=arguments.memory_size,
         repeats=arguments.repeats,
+        latency_calls=arguments.latency_calls,
+        latency_budget=arguments.latency_budget,
         log=log,
     )
     write_csv(table, paths.perf)
@@ -366,6 +369,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="instances pushed through mu in chunks in a fresh process (0 skips; default 10000000)",
     )
     perf_parser.add_argument("--repeats", type=int, default=5, help="timed repeats after one warm-up (default 5)")
+    perf_parser.add_argument(
+        "--latency-calls", type=int, default=10_000, help="single-instance calls per method and size (default 10000; 0 skips)"
+    )
+    perf_parser.add_argument(
+        "--latency-budget", type=float, default=2.0, help="seconds one method may take at one size; slower ones make fewer calls"
+    )
     perf_parser.add_argument("--output", default="results", help="folder that receives the run folder (default: results)")
     perf_parser.add_argument("--run-id", help="name of the run folder")
     perf_parser.add_argument("--no-report", action="store_true", help="do not render report.html")

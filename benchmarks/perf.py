@@ -430,6 +430,12 @@ for name in {names!r}:
     second = time.perf_counter()
     method.distribute(gamma, wrench, -1.0, 1.0)
     seconds[name] = (second - first, time.perf_counter() - second)
+    call = method.prepare(4, 2, -1.0, 1.0)
+    first = time.perf_counter()
+    call(gamma, wrench)
+    second = time.perf_counter()
+    call(gamma, wrench)
+    seconds[name + ", prepared"] = (second - first, time.perf_counter() - second)
 print(json.dumps(seconds))
 """
 
@@ -466,9 +472,14 @@ def measure_all(
     loop_sample: int = 2000,
     memory_size: int = 10_000_000,
     repeats: int = 5,
+    latency_calls: int = 10_000,
+    latency_budget: float = 2.0,
     log: Callable[[str], None] | None = None,
 ) -> pd.DataFrame:
-    """Every speed measurement of the suite, as one table (see :data:`PERF_COLUMNS`)."""
+    """Every speed measurement of the suite, as one table (see :data:`PERF_COLUMNS`); ``latency_calls`` = 0 skips the
+    per-call latency rows (:mod:`benchmarks.latency`), ``latency_budget`` caps the seconds of one method at one size."""
+    from benchmarks.latency import latency_rows
+
     rng = np.random.default_rng(20261215)
     rows: list[dict[str, Any]] = []
     for title, work in (
@@ -476,6 +487,7 @@ def measure_all(
         ("QP and LP paths", lambda: solver_rows(solver_count, rng, repeats)),
         ("memory", lambda: [memory_row(memory_size, 250_000)] if memory_size else []),
         ("start-up", startup_rows),
+        ("latency", lambda: latency_rows(latency_calls, budget_seconds=latency_budget, log=log) if latency_calls else []),
     ):
         if log is not None:
             log(f"perf: {title}")

@@ -328,6 +328,8 @@ PERF = Schema(
         Column("ns_median", "float", "median time per instance over the repeats, ns", "ns / instance (median)"),
         Column("ns_q1", "float", "its first quartile", "q1"),
         Column("ns_q3", "float", "its third quartile", "q3"),
+        Column("ns_p99", "float", "latency rows: the 99th percentile over the calls, ns", "p99"),
+        Column("ns_max", "float", "latency rows: the slowest call, ns", "max"),
         Column("per_second", "float", "instances per second", "instances / s"),
         _text("baseline", "the row this one is compared with", "baseline"),
         Column("baseline_ns", "float", "the baseline's median, ns"),

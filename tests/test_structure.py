@@ -51,7 +51,14 @@ def test_run_folder_paths_are_built_only_in_run_format():
 def test_no_distributor_name_decides_what_runs_or_is_drawn():
     """Skips, perf groups, lower bounds and figure members come from capabilities, never from a list of names."""
     names = {"min-max", "min-norm", "qp-osqp", "qp-clarabel", "qp-cvxpy", "smooth-qp", "qp-quadprog"}
-    modules = ("benchmarks/skips.py", "benchmarks/runner.py", "benchmarks/summary.py", "benchmarks/perf.py", "report/render.py")
+    modules = (
+        "benchmarks/skips.py",
+        "benchmarks/runner.py",
+        "benchmarks/summary.py",
+        "benchmarks/perf.py",
+        "benchmarks/latency.py",
+        "report/render.py",
+    )
     for module in modules:
         found = {value for value in string_constants(ROOT / module) if value in names}
         assert not found, f"{module} names {sorted(found)}"
