@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -47,6 +48,17 @@ class MinimumNorm(Distributor):
 
     def _compiled(self, problem: ForceProblem):
         return min_norm_d2.compiled_min_norm(problem, rcond=self.rcond) if self._has_kernel(problem.task_dim) else None
+
+    def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
+        """One instance per call (:meth:`prepare`): the d = 2 kernel, else a compiled Cholesky solve for any d."""
+        if self._has_kernel(task_dim) or self.kernel == "generic":
+            return super()._instance_fast(n_actuators, task_dim, limits)
+        from distributors.single import min_norm_any
+
+        weights = np.ones(n_actuators) if self.weights is None else np.asarray(self.weights, dtype=np.float64)
+        if weights.size != n_actuators:
+            return None  # distribute raises the error that names the count
+        return min_norm_any(1.0 / weights, limits, self.capabilities.equilibrium_rtol)
 
     def _instance_kernel(self, n_actuators: int, task_dim: int):
         return min_norm_d2.instance_kernel(n_actuators, rcond=self.rcond) if self._has_kernel(task_dim) else None

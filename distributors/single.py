@@ -256,6 +256,43 @@ def closed_form_d2(
     return fast
 
 
+def min_norm_any(inverse_weights: Array, limits: InstanceLimits, rtol: float) -> FastPath:
+    """The fast path of the minimum-norm closed form for any d (:func:`~distributors.kernels.instance_closed.min_norm_passes`)."""
+    from distributors.kernels.instance_closed import min_norm_passes
+
+    numbers, torques = np.empty(6), np.empty(inverse_weights.size)
+    lower, upper = limits.lower, limits.upper
+
+    def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
+        if not min_norm_passes(gamma, wrench, inverse_weights, lower, upper, rtol, torques, numbers):
+            return None
+        _, residual, relative, violation, _, _ = numbers.tolist()
+        return InstanceResult(torques.copy(), Status.OK, residual, relative, violation)
+
+    return fast
+
+
+def mu_average_any_d(
+    sets: np.ndarray, labels: list[str], power: float, set_rcond: float, rcond: float, limits: InstanceLimits, rtol: float
+) -> FastPath:
+    """The fast path of eq. (14), ρ = μᵖ, for any d (:func:`~distributors.kernels.instance_closed.mu_average_passes`);
+    ``info`` holds the normalised weights and the set labels, as ``distribute`` gives them."""
+    from distributors.kernels.instance_closed import mu_average_passes
+
+    n_actuators = limits.lower.size
+    numbers, torques, weights = np.empty(6), np.empty((1, n_actuators)), np.empty((1, sets.shape[0]))
+    lower, upper = limits.lower, limits.upper
+
+    def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
+        if not mu_average_passes(gamma, wrench, sets, power, set_rcond, rcond, lower, upper, rtol, torques, weights, numbers):
+            return None
+        _, residual, relative, violation, _, _ = numbers.tolist()
+        info = {"primary_sets": labels, "weights": weights[0].copy()}
+        return InstanceResult(torques[0].copy(), Status.OK, residual, relative, violation, info=info)
+
+    return fast
+
+
 def timed_out(started: float, time_limit: float | None) -> bool:
     """Whether a solve that started at ``started`` (``time.perf_counter``) ran past ``time_limit`` s."""
     return time_limit is not None and time.perf_counter() - started > time_limit

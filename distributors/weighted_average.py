@@ -14,7 +14,7 @@ minimum 2-norm solution Γ(ΓᵀΓ)⁻¹w, so ``mu2`` equals ``min-norm``.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -148,6 +148,19 @@ class WeightedAverage(Distributor):
     def _instance_kernel(self, n_actuators: int, task_dim: int):
         weighting = self._kernel_weighting(task_dim)
         return None if weighting is None else averages.instance_kernel(n_actuators, weighting, power=self.power, rcond=self.rcond)
+
+    def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
+        """One instance per call (:meth:`prepare`): the d = 2 kernel, else for ρ = μᵖ the compiled LU kernel of any d."""
+        if self._kernel_weighting(task_dim) is not None or self.weighting != "mu" or self.kernel == "generic":
+            return super()._instance_fast(n_actuators, task_dim, limits)
+        from distributors.single import mu_average_any_d
+        from distributors.single_solvers import default_rcond
+
+        sets = primary_sets(n_actuators, task_dim)
+        labels = primary_set_labels(n_actuators, task_dim)
+        rcond = default_rcond(n_actuators, task_dim, self.rcond)
+        rtol = self.capabilities.equilibrium_rtol
+        return mu_average_any_d(np.ascontiguousarray(sets, dtype=np.int64), labels, self.power, self.set_rcond, rcond, limits, rtol)
 
     def working_bytes(self, n_actuators: int, task_dim: int) -> int:
         """Every set's Γ_S, its SVD or LU and its solve: about six copies of Γ_S per instance (5.6 measured for r)."""

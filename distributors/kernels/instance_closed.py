@@ -1,0 +1,129 @@
+"""Compiled closed forms of one instance for any d (the single-instance path, :mod:`distributors.single`).
+
+- :func:`min_norm_passes`: τ = W⁻¹Γ(ΓᵀW⁻¹Γ)⁻¹w by a Cholesky factorisation of
+  the d × d normal matrix, with one step of iterative refinement;
+- :func:`mu_average_passes`: eq. (14) with ρ = μᵖ through the LU kernel of
+  :mod:`distributors.kernels.mu_any`.
+
+Both first certify the rank (:func:`~distributors.kernels.instance.unit_scale_certified`)
+and then make the checks of ``distribute`` (finite τ, the relative residual
+of eq. 7) and compute the limit violation; they return False whenever
+``distribute`` should decide instead.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from distributors.kernels.instance import answer_checks, unit_scale_certified
+from distributors.kernels.mu_any import _mu_average_any
+from distributors.kernels.warmup import read_only, warm_up
+
+MIN_NORM_RCOND = 1e-4
+"""The rank certificate the normal equations ask for: with ΓᵀΓ/a² − 1e-6·trace·I positive definite, cond(Γ) stays
+below about 10³·√d, so the squared condition of the normal matrix costs at most about 12 of the 16 digits (and the
+refinement step wins most back)."""
+
+
+@njit(cache=True, nogil=True)
+def _cholesky_solve(matrix, vector, out):
+    """out = matrix⁻¹ vector for a symmetric positive definite (d, d) ``matrix`` (overwritten by its factor); False if
+    a pivot is not positive."""
+    size = vector.shape[0]
+    for j in range(size):
+        pivot = matrix[j, j]
+        for k in range(j):
+            pivot -= matrix[j, k] * matrix[j, k]
+        if not pivot > 0.0:
+            return False
+        root = np.sqrt(pivot)
+        matrix[j, j] = root
+        for i in range(j + 1, size):
+            total = matrix[i, j]
+            for k in range(j):
+                total -= matrix[i, k] * matrix[j, k]
+            matrix[i, j] = total / root
+    for i in range(size):  # L z = v
+        total = vector[i]
+        for k in range(i):
+            total -= matrix[i, k] * out[k]
+        out[i] = total / matrix[i, i]
+    for i in range(size - 1, -1, -1):  # Lᵀ y = z
+        total = out[i]
+        for k in range(i + 1, size):
+            total -= matrix[k, i] * out[k]
+        out[i] = total / matrix[i, i]
+    return True
+
+
+@njit(cache=True, nogil=True)
+def min_norm_passes(gamma, wrench, inverse_weights, lower, upper, rtol, torques, numbers):
+    """The minimum-norm τ of one instance into ``torques`` (r,), ``numbers`` as in
+    :func:`~distributors.kernels.instance.answer_checks`; False where ``distribute`` should decide."""
+    n_actuators, task_dim = gamma.shape
+    work = np.empty((task_dim, task_dim))
+    gamma_scale, _ = unit_scale_certified(gamma, wrench, MIN_NORM_RCOND, work)
+    if gamma_scale == 0.0:
+        return False
+    scaled = gamma / gamma_scale
+    normal = np.zeros((task_dim, task_dim))
+    for j in range(task_dim):
+        for k in range(j + 1):
+            total = 0.0
+            for i in range(n_actuators):
+                total += scaled[i, j] * inverse_weights[i] * scaled[i, k]
+            normal[j, k] = normal[k, j] = total
+    factor = normal.copy()
+    load = wrench / gamma_scale
+    multipliers = np.empty(task_dim)
+    if not _cholesky_solve(factor, load.copy(), multipliers):
+        return False
+    correction = np.empty(task_dim)
+    residual = np.empty(task_dim)
+    for j in range(task_dim):  # one step of refinement: (ΓᵀW⁻¹Γ)δ = w/a − (ΓᵀW⁻¹Γ)y
+        total = load[j]
+        for k in range(task_dim):
+            total -= normal[j, k] * multipliers[k]
+        residual[j] = total
+    factor = normal.copy()
+    _cholesky_solve(factor, residual, correction)
+    for j in range(task_dim):
+        multipliers[j] += correction[j]
+    for i in range(n_actuators):
+        total = 0.0
+        for j in range(task_dim):
+            total += scaled[i, j] * multipliers[j]
+        torques[i] = inverse_weights[i] * total
+    answer_checks(gamma, wrench, lower, upper, torques, 1.0, torques, numbers)
+    return numbers[0] == 1.0 and numbers[2] <= rtol
+
+
+@njit(cache=True, nogil=True)
+def mu_average_passes(gamma, wrench, sets, power, set_rcond, rcond, lower, upper, rtol, torques, weights, numbers):
+    """Eq. (14), ρ = μᵖ, of one instance into ``torques`` (1, r) and ``weights`` (1, C); False where ``distribute``
+    should decide (the rank not certified, a set in limit form, a check that fails)."""
+    n_actuators, task_dim = gamma.shape
+    work = np.empty((task_dim, task_dim))
+    gamma_scale, _ = unit_scale_certified(gamma, wrench, rcond, work)
+    if gamma_scale == 0.0:
+        return False
+    flagged = np.empty(1, dtype=np.bool_)
+    _mu_average_any(
+        gamma.reshape((1, n_actuators, task_dim)), wrench.reshape((1, task_dim)), sets, power, set_rcond, torques, weights, flagged
+    )
+    if flagged[0]:
+        return False
+    answer_checks(gamma, wrench, lower, upper, torques[0], 1.0, torques[0], numbers)
+    return numbers[0] == 1.0 and numbers[2] <= rtol
+
+
+@warm_up
+def _compile_instance_closed() -> None:
+    gamma = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]])
+    wrench = np.array([1.0, 2.0, 3.0])
+    lower, upper = read_only(np.full(4, -5.0), np.full(4, 5.0))
+    numbers = np.empty(6)
+    min_norm_passes(gamma, wrench, np.ones(4), lower, upper, 1e-9, np.empty(4), numbers)
+    sets = np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]], dtype=np.int64)
+    mu_average_passes(gamma, wrench, sets, 1.0, 1e-8, 1e-15, lower, upper, 1e-9, np.empty((1, 4)), np.empty((1, 4)), numbers)
