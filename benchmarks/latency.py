@@ -93,16 +93,16 @@ def statistics(samples: np.ndarray) -> tuple[Timing, float, float]:
     return Timing(median * 1e-9, q1 * 1e-9, q3 * 1e-9), float(p99), float(np.max(samples))
 
 
-def direct_baseline(method: distributors.Distributor, gammas: list, wrenches: list, limit: float):
-    """(label, call(k), target) of the direct backend call a method is held to, or None."""
-    n_actuators, task_dim = gammas[0].shape
+def direct_baselines(method: distributors.Distributor, gammas: list, wrenches: list, limit: float) -> list[tuple]:
+    """(label, call(k), target) of each direct backend call a method is held to (none for most)."""
+    task_dim = gammas[0].shape[1]
     if isinstance(method, QuadraticProgram) and method.solver in ("daqp", "quadprog") and not method.solver_options:
-        return _direct_qp(method.solver, gammas, wrenches, limit)
+        return [_direct_qp(method.solver, gammas, wrenches, limit)]
     if isinstance(method, MinimumPeak) and method.method == "highspy":
-        if task_dim == 2 and method.dual_d2:
-            return _direct_peak_kernel(gammas, wrenches, limit)
-        return _warm_highs(gammas, wrenches, limit)
-    return None
+        if task_dim == 2 and method.dual_d2:  # its own kernel, and the LP solver it replaces
+            return [_direct_peak_kernel(gammas, wrenches, limit), _warm_highs(gammas, wrenches, limit)]
+        return [_warm_highs(gammas, wrenches, limit)]
+    return []
 
 
 def _direct_qp(backend: str, gammas: list, wrenches: list, limit: float):
@@ -163,16 +163,22 @@ def _warm_highs(gammas: list, wrenches: list, limit: float):
 
 
 def latency_rows(
-    calls: int = 10_000, *, budget_seconds: float = 2.0, seed: int = 20261215, log: Callable[[str], None] | None = None
+    calls: int = 10_000,
+    *,
+    budget_seconds: float = 2.0,
+    names: list[str] | None = None,
+    shapes: tuple[tuple[int, int], ...] = LATENCY_SHAPES,
+    seed: int = 20261215,
+    log: Callable[[str], None] | None = None,
 ) -> list[dict[str, Any]]:
-    """The latency rows of every registered distributor at each of :data:`LATENCY_SHAPES` (see the module docstring)."""
+    """The latency rows of every registered distributor (or ``names``) at each of ``shapes`` (see the module docstring)."""
     from benchmarks.perf import _row
 
     rng = np.random.default_rng(seed)
     rows: list[dict[str, Any]] = []
-    for shape in LATENCY_SHAPES:
+    for shape in shapes:
         gammas, wrenches, limit = latency_problems(rng, calls, *shape)
-        for name in distributors.names():
+        for name in distributors.names() if names is None else names:
             capabilities = distributors.capabilities(name)
             most = capabilities.max_redundancy
             if most is not None and shape[0] - shape[1] > most:
@@ -198,9 +204,9 @@ def _method_rows(
     each = (time.perf_counter() - started) / 20
     count = int(min(calls, max(100, budget / max(each, 1e-9))))
     functions: dict[str, Callable[[int], Any]] = {name: lambda k: call(gammas[k], wrenches[k])}
-    direct = direct_baseline(method, gammas, wrenches, limit)
-    if direct is not None:
-        functions[direct[0]] = direct[1]
+    directs = direct_baselines(method, gammas, wrenches, limit)
+    for label, function, _ in directs:
+        functions[label] = function
     samples = time_calls(functions, count)
     answers = [call(gammas[k], wrenches[k]) for k in range(0, count, max(1, count // 200))]
     fast = np.mean([answer.answered_by == distributors.single.FAST for answer in answers])
@@ -209,19 +215,17 @@ def _method_rows(
     if count < calls:
         note += f"; {count} calls (about {each * 1e3:.2g} ms each) in the time budget"
     timing, p99, most = statistics(samples[name])
-    if direct is not None:
-        label, _, target = direct
+    rows = []
+    for label, _, target in directs:
         direct_timing, direct_p99, direct_max = statistics(samples[label])
         row = make_row("latency", name, shape, count, timing, label, direct_timing.median * 1e9, target, note)
-        rows = [
-            _with_tail(row, p99, most),
-            _with_tail(make_row("latency", label, shape, count, direct_timing, note=note), direct_p99, direct_max),
-        ]
-    elif method.capabilities.closed_form and not method.capabilities.needs_bounds:
+        rows.append(_with_tail(row, p99, most))
+        rows.append(_with_tail(make_row("latency", label, shape, count, direct_timing, note=note), direct_p99, direct_max))
+    if not directs and method.capabilities.closed_form and not method.capabilities.needs_bounds:
         row = make_row("latency", name, shape, count, timing, "5 µs per call", CLOSED_FORM_BUDGET_NS, "<= 1", note)
-        rows = [_with_tail(row, p99, most)]
-    else:
-        rows = [_with_tail(make_row("latency", name, shape, count, timing, note=note), p99, most)]
+        rows.append(_with_tail(row, p99, most))
+    elif not directs:
+        rows.append(_with_tail(make_row("latency", name, shape, count, timing, note=note), p99, most))
     if call.has_fast_path:
         order = np.random.default_rng(0).permutation(count)
         shuffled = time_calls({name: lambda k: call(gammas[order[k]], wrenches[order[k]])}, count)[name]

@@ -184,19 +184,24 @@ def min_peak_fast(
 
     threshold = default_rcond(n_actuators, task_dim, rcond)
     lower, upper = limits.lower, limits.upper
-    lower_rows, upper_rows = lower[None].copy(), upper[None].copy()
     work, rows, numbers = np.empty((task_dim, task_dim)), np.empty((1, n_actuators)), np.empty(6)
     if task_dim == 2 and dual_d2:
         unlimited = not limits.any_finite
+        lower_at, upper_at, torques_at, _, size = kernels.peak_layout(n_actuators)
+        data = np.zeros(size)
+        data[kernels.RCOND], data[kernels.EQUILIBRIUM_RTOL] = threshold, DUALITY_RTOL
+        data[lower_at:upper_at], data[upper_at:torques_at] = lower, upper
+        torques, numbers, passes = (
+            data[torques_at : torques_at + n_actuators],
+            data[kernels.NUMBERS : kernels.NUMBERS + 6],
+            kernels.min_peak_d2_passes,
+        )
 
         def dual(gamma: np.ndarray, wrench: np.ndarray) -> InstanceResult | None:
-            checks = (unlimited, threshold, work, rows, numbers, DUALITY_RTOL)
-            if not kernels.min_peak_d2_passes(gamma, wrench, lower_rows, upper_rows, *checks):
+            if not passes(gamma, wrench, data, unlimited):
                 return None
-            peak = numbers[5]
-            return InstanceResult(
-                rows[0].copy(), Status.OK, numbers[1], numbers[2], numbers[3], info={"peak": peak, "objective": peak}
-            )
+            _, residual, relative, violation, _, peak = numbers.tolist()
+            return InstanceResult(torques.copy(), OK, residual, relative, violation, info={"peak": peak, "objective": peak})
 
         return dual
     solve = _highs_solver(n_actuators, task_dim, limits)

@@ -435,32 +435,6 @@ def torque_versus_distance(frames: Mapping[str, pd.DataFrame], title: str, bins:
     return to_data_uri(figure)
 
 
-def speed_bars(perf: pd.DataFrame) -> str:
-    """Nanoseconds per instance of every timed method, log scale, one colour per group."""
-    rows = perf[np.isfinite(perf["ns_median"].to_numpy(dtype=float))].reset_index(drop=True)
-    rows = rows[~rows["method"].str.contains("speedup")].reset_index(drop=True)
-    figure, axis = plt.subplots(figsize=(9, 0.28 * max(len(rows), 4) + 1))
-    groups = list(dict.fromkeys(rows["group"]))
-    colours = {group: OKABE_ITO[index % len(OKABE_ITO)] for index, group in enumerate(groups)}
-    positions = np.arange(len(rows))[::-1]
-    axis.barh(
-        positions,
-        rows["ns_median"],
-        color=[colours[group] for group in rows["group"]],
-        xerr=[rows["ns_median"] - rows["ns_q1"], rows["ns_q3"] - rows["ns_median"]],
-        capsize=2,
-    )
-    axis.set_yticks(positions, [f"{method} {shape}" for method, shape in zip(rows["method"], rows["shape"])], fontsize=7)
-    axis.set_xscale("log")
-    axis.set_xlabel("ns per instance (median; bars: quartiles)")
-    for group in groups:
-        axis.barh([], [], color=colours[group], label=group)
-    axis.legend(fontsize=7, loc="lower right")
-    axis.grid(alpha=0.3, axis="x", which="both")
-    figure.tight_layout()
-    return to_data_uri(figure)
-
-
 def literal(text: str) -> str:
     """``text`` shown as written: a ``$`` from a user's file would otherwise start matplotlib's mathtext."""
     return str(text).replace("$", r"\$")

@@ -21,7 +21,7 @@ import jinja2
 import numpy as np
 import pandas as pd
 
-from report import figures
+from report import figures, speed_figures
 from report.configuration_figures import singular_configurations_figure
 from report.spatial_figures import contact_count, contact_forces_along_path, path_in_space, sketched_in_space
 from report.tables import (
@@ -407,7 +407,8 @@ def _page(files: RunFiles, sections: list[Section]) -> str:
         reliability=reliability_table(summary),
         speed=speed_table(perf) if perf is not None else None,
         study=study_section(files.folder, files.manifest),
-        speed_figure=figures.speed_bars(perf) if perf is not None and not perf.empty else None,
+        speed_figure=speed_figures.speed_bars(perf) if perf is not None and not perf.empty else None,
+        latency_figure=speed_figures.latency_panels(perf) if perf is not None and not perf.empty else None,
     )
 
 

@@ -135,6 +135,8 @@ def test_bench_perf_writes_its_table_and_report(tmp_path, capsys):
             "0",
             "--repeats",
             "1",
+            "--latency-calls",
+            "0",
             "--output",
             str(tmp_path),
             "--run-id",
@@ -144,6 +146,7 @@ def test_bench_perf_writes_its_table_and_report(tmp_path, capsys):
     )
     assert code == 0
     table = pd.read_csv(tmp_path / "p" / "perf.csv")
+    assert "latency" not in set(table["group"])  # --latency-calls 0 skips them (tests/test_perf_measure.py times them)
     assert list(table.columns) == PERF_COLUMNS
     expected = {"mu", "min-norm", "qp-quadprog", "qp-batched (the whole batch at once)"}
     assert expected | {"min-max, dual_d2=False (HiGHS updated in place)"} <= set(table["method"])

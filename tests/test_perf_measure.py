@@ -37,3 +37,66 @@ def test_start_up_costs_are_measured_in_a_fresh_interpreter():
     for name in methods:
         first = rows[f"{name}, first call"]
         assert first["ns_median"] > 0 and first["baseline_ns"] > 0 and first["ratio"] == first["ns_median"] / first["baseline_ns"]
+
+
+def test_latency_calls_are_timed_one_by_one_interleaved_in_rotating_order():
+    from benchmarks.latency import WARM_UP_CALLS, time_calls
+
+    calls: list[tuple[str, int]] = []
+    functions = {name: (lambda k, name=name: calls.append((name, k))) for name in ("a", "b")}
+    samples = time_calls(functions, 4)
+    timed = calls[min(WARM_UP_CALLS, 4) * 2 :]
+    assert timed == [("a", 0), ("b", 0), ("b", 1), ("a", 1), ("a", 2), ("b", 2), ("b", 3), ("a", 3)]
+    assert all(samples[name].shape == (4,) and (samples[name] > 0).all() for name in functions)
+
+
+def test_the_latency_path_keeps_one_limit_feasible_and_active(rng):
+    """Checked at every point with an independent LP (scipy) and the pseudo-inverse: least peak < limit < min-norm peak."""
+    from scipy.optimize import linprog
+
+    from benchmarks.latency import latency_problems
+
+    gammas, wrenches, limit = latency_problems(rng, 1200, 4, 2)
+    assert len(gammas) == 1200
+    for gamma, wrench in list(zip(gammas, wrenches))[::100]:
+        cost = np.r_[np.zeros(4), 1.0]
+        rows = np.block([[np.eye(4), -np.ones((4, 1))], [-np.eye(4), -np.ones((4, 1))]])
+        equality = np.hstack([gamma.T, np.zeros((2, 1))])
+        least = linprog(cost, A_ub=rows, b_ub=np.zeros(8), A_eq=equality, b_eq=wrench, bounds=[(None, None)] * 4 + [(0, None)]).x[
+            -1
+        ]
+        assert least < limit < np.abs(np.linalg.pinv(gamma.T) @ wrench).max()
+    steps = [np.abs(b - a).max() for a, b in zip(gammas[:-1], gammas[1:])]
+    assert max(steps) < 1e-3  # consecutive calls see nearly the same Γ: a path
+
+
+def test_latency_rows_hold_each_method_to_its_direct_call_or_budget():
+    import distributors
+    from benchmarks.latency import CLOSED_FORM_BUDGET_NS, latency_rows
+
+    closed = next(name for name in distributors.names() if distributors.capabilities(name).closed_form)
+    peak = next(name for name in distributors.names() if distributors.capabilities(name).lower_bound_of == "peak")
+    rows = latency_rows(300, budget_seconds=0.2, names=[closed, "qp-daqp", peak], shapes=((4, 2),))
+    by_method = {row["method"]: row for row in rows}
+    assert by_method[closed]["baseline_ns"] == CLOSED_FORM_BUDGET_NS and by_method[closed]["target"] == "<= 1"
+    assert by_method["daqp.solve directly"]["ns_median"] > 0
+    held = [row for row in rows if row["method"] == "qp-daqp" and row["baseline"] == "daqp.solve directly"]
+    assert len(held) == 1 and held[0]["ratio"] == held[0]["ns_median"] / held[0]["baseline_ns"]
+    assert {row["baseline"] for row in rows if row["method"] == peak} >= {
+        "the d = 2 peak kernel directly",
+        "a warm HiGHS model directly",
+    }
+    for row in rows:
+        assert (
+            row["ns_q1"] <= row["ns_median"] <= row["ns_q3"] <= row["ns_max"] and row["ns_median"] <= row["ns_p99"] <= row["ns_max"]
+        )
+    assert f"{closed}, shuffled" in by_method
+
+    import pandas as pd
+
+    from report.speed_figures import latency_panels, speed_bars
+
+    table = pd.DataFrame(rows)
+    assert latency_panels(table).startswith("data:image/png;base64,")
+    assert latency_panels(table[table["group"] != "latency"]) is None
+    assert speed_bars(pd.concat([table, table.assign(group="QP", method="other")])).startswith("data:image/png;base64,")

@@ -345,32 +345,44 @@ def qp_answer_passes(gamma, wrench, answer, multipliers, data, index):
 
 
 @njit(cache=True, nogil=True)
-def min_peak_d2_passes(gamma, wrench, lower_rows, upper_rows, unlimited, rcond, work, torques_rows, numbers, duality_rtol):
+def peak_layout(n_actuators):
+    """Offsets in a d = 2 minimum-peak workspace (after rcond, the duality tolerance and the six numbers): lower,
+    upper, τ, the (2, 2) Cholesky work, and its length."""
+    lower = NUMBERS + 6
+    return lower, lower + n_actuators, lower + 2 * n_actuators, lower + 3 * n_actuators, lower + 3 * n_actuators + 4
+
+
+@njit(cache=True, nogil=True)
+def min_peak_d2_passes(gamma, wrench, data, unlimited):
     """The d = 2 minimum-peak LP of one instance with every check of its pipeline stage: the finite test and the rank
     certificate, the dual kernel (:mod:`distributors.kernels.min_peak`), the equilibrium and limit checks (1e-9) and
-    the certificate peak ≤ bound·(1 + ``duality_rtol``). τ goes to ``torques_rows`` (1, r), ``numbers`` as in
-    :func:`answer_checks` plus the peak in ``numbers[5]``."""
+    the certificate peak ≤ bound·(1 + duality tolerance). ``data`` is the workspace of :func:`peak_layout` (rcond in
+    slot 0, the tolerance in slot 1); τ and the numbers of :func:`answer_checks` go there, the peak in the last one."""
     n_actuators = gamma.shape[0]
-    gamma_scale, _ = unit_scale_certified(gamma, wrench, rcond, work)
+    lower, upper, torques, work, _ = peak_layout(n_actuators)
+    gamma_scale, _ = unit_scale_certified(gamma, wrench, data[RCOND], data[work : work + 4].reshape((2, 2)))
     if gamma_scale == 0.0:
         return False
     bound = np.empty(1)
     settled = np.empty(1, dtype=np.bool_)
+    rows = data[torques : torques + n_actuators].reshape((1, n_actuators))
     gamma_rows, wrench_rows = gamma.reshape((1, n_actuators, 2)), wrench.reshape((1, 2))
     if unlimited:
-        _min_peak_d2(gamma_rows, wrench_rows, torques_rows, bound, settled)
+        _min_peak_d2(gamma_rows, wrench_rows, rows, bound, settled)
     else:
-        _min_peak_limits_d2(gamma_rows, wrench_rows, lower_rows, upper_rows, torques_rows, bound, settled)
+        lower_rows, upper_rows = data[lower:upper].reshape((1, n_actuators)), data[upper:torques].reshape((1, n_actuators))
+        _min_peak_limits_d2(gamma_rows, wrench_rows, lower_rows, upper_rows, rows, bound, settled)
     if not settled[0]:
         return False
-    answer_checks(gamma, wrench, lower_rows[0], upper_rows[0], torques_rows[0], 1.0, torques_rows[0], numbers)
+    numbers = data[NUMBERS : NUMBERS + 6]
+    answer_checks(gamma, wrench, data[lower:upper], data[upper:torques], rows[0], 1.0, rows[0], numbers)
     if not (numbers[0] == 1.0 and numbers[2] <= 1e-9 and numbers[4] <= 1e-9):
         return False
     peak = 0.0
     for i in range(n_actuators):
-        peak = max(peak, abs(torques_rows[0, i]))
+        peak = max(peak, abs(rows[0, i]))
     numbers[5] = peak
-    return peak <= bound[0] * (1.0 + duality_rtol)
+    return peak <= bound[0] * (1.0 + data[EQUILIBRIUM_RTOL])
 
 
 @njit(cache=True, nogil=True)
@@ -396,8 +408,7 @@ def _compile_instance() -> None:
         gamma = np.vstack((np.eye(task_dim), np.ones((1, task_dim))))
         wrench = np.arange(1.0, task_dim + 1.0)
         lower, upper = read_only(np.full(n_actuators, -5.0), np.full(n_actuators, 5.0))
-        lower_rows, upper_rows = lower[None].copy(), upper[None].copy()
-        work, rows, numbers = np.empty((task_dim, task_dim)), np.empty((1, n_actuators)), np.empty(6)
+        rows = np.empty((1, n_actuators))
         data = np.zeros(qp_layout(n_actuators, task_dim)[-1])
         index = np.array([DAQP_MULTIPLIERS, n_actuators, n_actuators, *range(n_actuators), *range(n_actuators)])
         constraints, rhs = np.zeros((n_actuators, task_dim + 2 * n_actuators)), np.empty(task_dim + 2 * n_actuators)
@@ -407,5 +418,6 @@ def _compile_instance() -> None:
             qp_answer_passes(gamma, wrench, np.ones(n_actuators), multipliers, data, index)
         closed_form_checks(rows, np.zeros(1, dtype=np.int8), np.zeros(1), lower, upper, 1e-9)
         if task_dim == 2:
+            peak_data = np.zeros(peak_layout(n_actuators)[-1])
             for unlimited in (True, False):
-                min_peak_d2_passes(gamma, wrench, lower_rows, upper_rows, unlimited, 1e-15, work, rows, numbers, 1e-9)
+                min_peak_d2_passes(gamma, wrench, peak_data, unlimited)
