@@ -10,7 +10,6 @@ Nothing here is asserted by the tests: the machine is shared and noisy.
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import sys
 import time
@@ -22,10 +21,10 @@ import pandas as pd
 
 import distributors
 from benchmarks.cases import paper_vertical
+from benchmarks.perf_any_d import any_d_rows
 from benchmarks.timing import Timing, stream_task_bytes, time_interleaved, time_per_instance
 from distributors.batched_qp import BatchedQuadraticProgram
 from distributors.min_max import MinimumPeak
-from distributors.min_norm import MinimumNorm
 from distributors.qp import QuadraticProgram
 from distributors.qp_cvxpy import CvxpyQuadraticProgram
 from distributors.smooth_qp import SmoothQuadraticProgram
@@ -151,29 +150,6 @@ def _closed_form_rows_for(
     return rows
 
 
-def _generic_rows(size: int, rng: np.random.Generator, repeats: int) -> list[dict[str, Any]]:
-    """``mu`` for any (r, d): the compiled LU path against the numpy path at (6, 3) and (12, 6), with min-norm beside."""
-    rows = []
-    for shape, count in (((6, 3), min(max(size // 100, 200), 10_000)), ((12, 6), min(max(size // 10_000, 20), 200))):
-        gamma_big, wrench_big = random_problems(rng, count, *shape)
-        numpy_row = None
-        for label, distributor, how in (
-            ("mu (numpy path)", distributors.get("mu", kernel="generic"), "numpy: batched LU determinants and solves"),
-            ("mu", distributors.get("mu"), "compiled: an LU of every Γ_Sᵀ, instance by instance"),
-            ("minimum norm", MinimumNorm(), "numpy pseudo-inverses"),
-        ):
-            timing = time_per_instance(lambda: distributor.distribute(gamma_big, wrench_big), count, repeats=min(repeats, 3))
-            note = f"C({shape[0]}, {shape[1]}) = {math.comb(*shape)} primary sets; {how}"
-            row = _row("generic (r, d)", label, str(shape), count, timing, note=note)
-            if label == "mu (numpy path)":
-                numpy_row = row
-            elif label == "mu" and numpy_row is not None:
-                baseline_ns = numpy_row["ns_median"]
-                row.update(baseline="mu (numpy path)", baseline_ns=baseline_ns, ratio=row["ns_median"] / baseline_ns)
-            rows.append(row)
-    return rows
-
-
 def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repeats: int) -> list[dict[str, Any]]:
     """The closed forms at N = size, (4, 2): in rounds with a pass moving exactly their bytes, and against per-instance calls."""
     gamma, wrench = random_problems(rng, size, 4, 2)
@@ -192,7 +168,7 @@ def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repe
     generic = distributors.get("mu", kernel="generic")
     slow = time_per_instance(lambda: generic.distribute(gamma[: size // 10], wrench[: size // 10]), size // 10, repeats=repeats)
     rows.append(_row("closed form", "mu (generic numpy path)", "(4, 2)", size // 10, slow, note="kernel='generic'"))
-    return rows + _generic_rows(size, rng, repeats)
+    return rows + any_d_rows(max(size, 20_000), rng, repeats, _row)
 
 
 def _raw_quadprog(gamma: np.ndarray, wrench: np.ndarray, limit: float) -> None:

@@ -219,8 +219,43 @@ class Distributor(abc.ABC):
         except NUMERICAL_ERRORS:  # the generic path below decides, and keeps any error per instance
             compiled = None
         if compiled is not None:
-            self._fill_rank_deficient(problem, *compiled)
-            return self._finish(problem, *compiled, per_instance={}, meta={})
+            torques, status, residual, relative, messages, *extra = compiled
+            per_instance, meta = extra if extra else ({}, {})
+            self._fill_rank_deficient(problem, torques, status, residual, relative, messages)
+            return self._finish(problem, torques, status, residual, relative, messages, per_instance=per_instance, meta=meta)
+        return self._standard_path(problem)
+
+    def _with_deferred(
+        self,
+        problem: ForceProblem,
+        torques: Array,
+        decided: npt.NDArray[np.bool_],
+        residual: Array,
+        relative: Array,
+        per_instance: dict[str, np.ndarray] | None = None,
+        meta: dict[str, Any] | None = None,
+    ) -> tuple:
+        """A :meth:`_compiled` result: OK where a compiled pass ``decided`` (and the instance is valid), and for every
+        other instance what :meth:`_standard_path` gives (its info arrays merged into ``per_instance``)."""
+        decided = decided & problem.valid
+        status = np.where(decided, Status.OK, Status.INVALID).astype(np.int8)
+        messages = blank_texts(problem.size)
+        per_instance = dict(per_instance or {})
+        rest = np.flatnonzero(~decided)
+        torques[rest] = np.nan
+        if rest.size:
+            other = self._standard_path(replace(problem.subset(rest), batch_shape=(rest.size,)))
+            torques[rest], status[rest], messages[rest] = other.torques, other.status, other.messages
+            residual[rest], relative[rest] = other.residual, other.relative_residual
+            for key, values in other.info.items():
+                if key in per_instance and isinstance(values, np.ndarray) and values.shape[:1] == rest.shape:
+                    per_instance[key][rest] = values
+        return torques, status, residual, relative, messages, per_instance, dict(meta or {})
+
+    def _standard_path(self, problem: ForceProblem) -> Distribution:
+        """:meth:`distribute` without the compiled path: the rank screen, :meth:`_solve` on the full-rank instances, the
+        checks. A :meth:`_compiled` path hands it the instances it leaves undecided (a flat sub-batch)."""
+        fused = type(self)._compiled is not Distributor._compiled
         if fused and problem.lower is None and problem.upper is None:
             problem = replace(problem, valid=usable_numbers(problem.gamma, problem.wrench, None, None))
         size, n_actuators = problem.size, problem.n_actuators
@@ -424,7 +459,9 @@ class Distributor(abc.ABC):
 
         When given, it returns τ, status, residual, relative residual and
         messages for every instance (invalid and rank-deficient ones
-        included), as :meth:`distribute` would; see :mod:`distributors.kernels`.
+        included), as :meth:`distribute` would, optionally followed by the
+        per-instance info arrays and the meta dict; see :mod:`distributors.kernels`.
+        Instances it cannot decide it hands to :meth:`_standard_path`.
         """
         return None
 

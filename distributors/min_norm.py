@@ -47,7 +47,25 @@ class MinimumNorm(Distributor):
         return self.kernel != "generic" and task_dim == 2 and self.weights is None
 
     def _compiled(self, problem: ForceProblem):
-        return min_norm_d2.compiled_min_norm(problem, rcond=self.rcond) if self._has_kernel(problem.task_dim) else None
+        """d = 2: the compiled kernel. d ≥ 3: the normal equations in compiled code, their Cholesky factor shared by
+        the rank certificate and the solve; what it does not certify goes the numpy way (pseudo-inverses)."""
+        if self._has_kernel(problem.task_dim):
+            return min_norm_d2.compiled_min_norm(problem, rcond=self.rcond)
+        if self.kernel == "generic" or problem.task_dim == 2 or not self._weights_fit(problem.n_actuators):
+            return None
+        from distributors.kernels.any_d import min_norm_batch
+
+        inverse = 1.0 / self._weight_array(problem.n_actuators)
+        torques, decided, residual, relative = min_norm_batch(
+            problem.gamma, problem.wrench, inverse, self.capabilities.equilibrium_rtol
+        )
+        return self._with_deferred(problem, torques, decided, residual, relative)
+
+    def _weights_fit(self, n_actuators: int) -> bool:
+        return self.weights is None or len(self.weights) == n_actuators
+
+    def _weight_array(self, n_actuators: int) -> np.ndarray:
+        return np.ones(n_actuators) if self.weights is None else np.asarray(self.weights, dtype=np.float64)
 
     def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
         """One instance per call (:meth:`prepare`): the d = 2 kernel, else a compiled Cholesky solve for any d."""
@@ -55,10 +73,9 @@ class MinimumNorm(Distributor):
             return super()._instance_fast(n_actuators, task_dim, limits)
         from distributors.single import min_norm_any
 
-        weights = np.ones(n_actuators) if self.weights is None else np.asarray(self.weights, dtype=np.float64)
-        if weights.size != n_actuators:
+        if not self._weights_fit(n_actuators):
             return None  # distribute raises the error that names the count
-        return min_norm_any(1.0 / weights, limits, self.capabilities.equilibrium_rtol)
+        return min_norm_any(1.0 / self._weight_array(n_actuators), task_dim, limits, self.capabilities.equilibrium_rtol)
 
     def _instance_kernel(self, n_actuators: int, task_dim: int):
         return min_norm_d2.instance_kernel(n_actuators, rcond=self.rcond) if self._has_kernel(task_dim) else None

@@ -302,5 +302,13 @@ def full_rank_mask(gamma: Array, rcond: float | None = None) -> npt.NDArray[np.b
         g01 = np.einsum("nr,nr->n", gamma[..., 0], gamma[..., 1])
         largest = 0.5 * (g00 + g11 + np.sqrt((g00 - g11) ** 2 + 4.0 * g01**2))
         return (largest > 0) & (gram_det > rcond * rcond * largest * largest)
-    singular_values = np.linalg.svd(gamma, compute_uv=False)
-    return (singular_values[:, -1] > rcond * singular_values[:, 0]) & (singular_values[:, 0] > 0)
+    # a Cholesky certificate (compiled, about d³/6 flops) settles the instances far from rank deficiency; only the
+    # others pay for an SVD, whose verdict the certificate never contradicts
+    from distributors.kernels.any_d import certified_full_rank
+
+    full = certified_full_rank(gamma, rcond)
+    doubtful = np.flatnonzero(~full)
+    if doubtful.size:
+        singular_values = np.linalg.svd(gamma[doubtful], compute_uv=False)
+        full[doubtful] = (singular_values[:, -1] > rcond * singular_values[:, 0]) & (singular_values[:, 0] > 0)
+    return full

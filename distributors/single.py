@@ -256,15 +256,16 @@ def closed_form_d2(
     return fast
 
 
-def min_norm_any(inverse_weights: Array, limits: InstanceLimits, rtol: float) -> FastPath:
+def min_norm_any(inverse_weights: Array, task_dim: int, limits: InstanceLimits, rtol: float) -> FastPath:
     """The fast path of the minimum-norm closed form for any d (:func:`~distributors.kernels.instance_closed.min_norm_passes`)."""
-    from distributors.kernels.instance_closed import min_norm_passes
+    from distributors.kernels.instance_closed import min_norm_passes, min_norm_scratch
 
     numbers, torques = np.empty(6), np.empty(inverse_weights.size)
     lower, upper = limits.lower, limits.upper
+    scratch = min_norm_scratch(task_dim)
 
     def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
-        if not min_norm_passes(gamma, wrench, inverse_weights, lower, upper, rtol, torques, numbers):
+        if not min_norm_passes(gamma, wrench, inverse_weights, lower, upper, rtol, torques, numbers, scratch):
             return None
         _, residual, relative, violation, _, _ = numbers.tolist()
         return InstanceResult(torques.copy(), Status.OK, residual, relative, violation)

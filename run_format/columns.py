@@ -321,7 +321,9 @@ CROSSINGS = Schema(
 
 PERF = Schema(
     (
-        _text("group", "what is measured: closed form, generic (r, d), QP, LP, memory", "group"),
+        _text(
+            "group", "what is measured: closed form, closed form d ≥ 3, compute bound, QP, LP, memory, start-up, latency", "group"
+        ),
         _text("method", "the distributor or direct call", "method"),
         _text("shape", "(r, d) of the instances", "(r, d)"),
         Column("instances", "int", "instances per timed run", "instances"),
@@ -336,6 +338,13 @@ PERF = Schema(
         Column("ratio", "float", "ns_median / baseline_ns", "ratio"),
         _text("target", "the target the ratio is held to, e.g. '<= 5' or '>= 1000'", "target"),
         _text("meets", "yes / no", "meets"),
+        Column(
+            "gflop_per_s",
+            "float",
+            "d ≥ 3 closed forms and their numpy baselines: the baseline's arithmetic (flops counted) per second; the "
+            "compute-bound row: a large matrix product's",
+            "GFLOP/s",
+        ),
         Column(
             "times_faster_than_cvxpy",
             "float",

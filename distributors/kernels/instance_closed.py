@@ -57,44 +57,53 @@ def _cholesky_solve(matrix, vector, out):
     return True
 
 
+def min_norm_scratch(task_dim: int) -> np.ndarray:
+    """The scratch buffer :func:`min_norm_passes` works in: three (d, d) matrices and four d-vectors."""
+    return np.empty(3 * task_dim * task_dim + 4 * task_dim)
+
+
 @njit(cache=True, nogil=True)
-def min_norm_passes(gamma, wrench, inverse_weights, lower, upper, rtol, torques, numbers):
+def min_norm_passes(gamma, wrench, inverse_weights, lower, upper, rtol, torques, numbers, scratch):
     """The minimum-norm τ of one instance into ``torques`` (r,), ``numbers`` as in
-    :func:`~distributors.kernels.instance.answer_checks`; False where ``distribute`` should decide."""
+    :func:`~distributors.kernels.instance.answer_checks`; False where ``distribute`` should decide. ``scratch`` is
+    :func:`min_norm_scratch` (no allocation per call)."""
     n_actuators, task_dim = gamma.shape
-    work = np.empty((task_dim, task_dim))
+    square = task_dim * task_dim
+    work = scratch[:square].reshape((task_dim, task_dim))
+    normal = scratch[square : 2 * square].reshape((task_dim, task_dim))
+    factor = scratch[2 * square : 3 * square].reshape((task_dim, task_dim))
+    vectors = scratch[3 * square :]
+    load, multipliers = vectors[:task_dim], vectors[task_dim : 2 * task_dim]
+    correction, residual = vectors[2 * task_dim : 3 * task_dim], vectors[3 * task_dim : 4 * task_dim]
     gamma_scale, _ = unit_scale_certified(gamma, wrench, MIN_NORM_RCOND, work)
     if gamma_scale == 0.0:
         return False
-    scaled = gamma / gamma_scale
-    normal = np.zeros((task_dim, task_dim))
+    inverse_scale = 1.0 / gamma_scale  # a power of two: exact
     for j in range(task_dim):
         for k in range(j + 1):
             total = 0.0
             for i in range(n_actuators):
-                total += scaled[i, j] * inverse_weights[i] * scaled[i, k]
-            normal[j, k] = normal[k, j] = total
-    factor = normal.copy()
-    load = wrench / gamma_scale
-    multipliers = np.empty(task_dim)
-    if not _cholesky_solve(factor, load.copy(), multipliers):
+                total += gamma[i, j] * inverse_weights[i] * gamma[i, k]
+            normal[j, k] = normal[k, j] = total * inverse_scale * inverse_scale
+        load[j] = wrench[j] * inverse_scale
+    factor[:, :] = normal
+    residual[:] = load
+    if not _cholesky_solve(factor, residual, multipliers):
         return False
-    correction = np.empty(task_dim)
-    residual = np.empty(task_dim)
     for j in range(task_dim):  # one step of refinement: (ΓᵀW⁻¹Γ)δ = w/a − (ΓᵀW⁻¹Γ)y
         total = load[j]
         for k in range(task_dim):
             total -= normal[j, k] * multipliers[k]
         residual[j] = total
-    factor = normal.copy()
+    factor[:, :] = normal
     _cholesky_solve(factor, residual, correction)
     for j in range(task_dim):
         multipliers[j] += correction[j]
     for i in range(n_actuators):
         total = 0.0
         for j in range(task_dim):
-            total += scaled[i, j] * multipliers[j]
-        torques[i] = inverse_weights[i] * total
+            total += gamma[i, j] * multipliers[j]
+        torques[i] = inverse_weights[i] * total * inverse_scale
     answer_checks(gamma, wrench, lower, upper, torques, 1.0, torques, numbers)
     return numbers[0] == 1.0 and numbers[2] <= rtol
 
@@ -124,6 +133,6 @@ def _compile_instance_closed() -> None:
     wrench = np.array([1.0, 2.0, 3.0])
     lower, upper = read_only(np.full(4, -5.0), np.full(4, 5.0))
     numbers = np.empty(6)
-    min_norm_passes(gamma, wrench, np.ones(4), lower, upper, 1e-9, np.empty(4), numbers)
+    min_norm_passes(gamma, wrench, np.ones(4), lower, upper, 1e-9, np.empty(4), numbers, min_norm_scratch(3))
     sets = np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]], dtype=np.int64)
     mu_average_passes(gamma, wrench, sets, 1.0, 1e-8, 1e-15, lower, upper, 1e-9, np.empty((1, 4)), np.empty((1, 4)), numbers)

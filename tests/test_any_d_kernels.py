@@ -1,0 +1,56 @@
+"""The d ≥ 3 batch paths (distributors.kernels.any_d): the rank certificate never contradicts the SVD rank test, and the
+minimum norm through the shared Cholesky factor equals the pseudo-inverse path, instance by instance and status by
+status."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from distributors.kernels.any_d import certified_full_rank
+from distributors.min_norm import MinimumNorm
+from distributors.problem import full_rank_mask
+
+
+def _planted(rng, count, n_actuators, task_dim, smallest):
+    """Γ = U diag(1, …, 1, smallest) Vᵀ · 2^k: σ_min/σ_max = smallest exactly up to rounding, at any scale."""
+    gammas = []
+    for value in smallest:
+        u = np.linalg.qr(rng.normal(size=(n_actuators, task_dim)))[0]
+        v = np.linalg.qr(rng.normal(size=(task_dim, task_dim)))[0]
+        sigma = np.r_[np.ones(task_dim - 1), value]
+        gammas.append(u @ np.diag(sigma) @ v.T * 2.0 ** rng.integers(-60, 60))
+    return np.array(gammas)
+
+
+@pytest.mark.parametrize("shape", [(6, 3), (8, 6), (12, 6)])
+def test_the_certificate_only_ever_certifies_what_the_svd_calls_full_rank(shape, rng):
+    smallest = 10.0 ** rng.uniform(-18, 0, size=300)
+    gamma = _planted(rng, 300, *shape, smallest)
+    rcond = max(shape) * np.finfo(float).eps
+    sigma = np.linalg.svd(gamma, compute_uv=False)
+    by_svd = sigma[:, -1] > rcond * sigma[:, 0]
+    certified = certified_full_rank(gamma, rcond)
+    assert not (certified & ~by_svd).any()
+    assert certified[smallest > 1e-3].all()  # well conditioned: certified, no SVD needed
+    np.testing.assert_array_equal(full_rank_mask(gamma, rcond), by_svd)  # the screen keeps the SVD's verdicts
+
+
+@pytest.mark.parametrize("shape", [(6, 3), (8, 4), (12, 6)])
+def test_min_norm_through_the_shared_factor_equals_the_pseudo_inverse_path(shape, rng):
+    count = 400
+    smallest = np.where(rng.random(count) < 0.2, 10.0 ** rng.uniform(-17, -5, size=count), rng.uniform(0.1, 1, size=count))
+    gamma = _planted(rng, count, *shape, smallest)
+    wrench = rng.normal(size=(count, shape[1]))
+    gamma[0] = np.outer(np.arange(shape[0]), np.ones(shape[1]))  # rank 1
+    gamma[1, 0, 0] = np.nan
+    wrench[2, 0] = np.inf
+    for weights in (None, rng.uniform(0.5, 2.0, size=shape[0])):
+        compiled = MinimumNorm(weights).distribute(gamma, wrench)
+        reference = MinimumNorm(weights, kernel="generic").distribute(gamma, wrench)
+        np.testing.assert_array_equal(compiled.status, reference.status)
+        np.testing.assert_array_equal(compiled.messages, reference.messages)
+        ok = reference.status == 0
+        scale = np.abs(reference.torques[ok]).max(axis=1, keepdims=True)
+        assert np.all(np.abs(compiled.torques[ok] - reference.torques[ok]) <= 1e-10 * np.maximum(scale, 1.0))
+        assert np.nanmax(compiled.relative_residual) <= 1e-9
