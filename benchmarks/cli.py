@@ -135,6 +135,7 @@ PERF_MINIMA = (
     ("--loop-sample", lambda a: a.loop_sample, 1, "a loop needs an instance"),
     ("--repeats", lambda a: a.repeats, 1, "a median needs a timing"),
     ("--latency-calls", lambda a: a.latency_calls, 0, "0 skips the latency rows"),
+    ("--study-rounds", lambda a: a.study_rounds, 0, "0 skips the study rows"),
 )
 """The least value of each ``bench perf`` size option, and why."""
 
@@ -169,6 +170,7 @@ def command_perf(arguments: argparse.Namespace) -> int:
         repeats=arguments.repeats,
         latency_calls=arguments.latency_calls,
         latency_budget=arguments.latency_budget,
+        study_rounds=arguments.study_rounds,
         log=log,
     )
     write_csv(table, paths.perf)
@@ -241,15 +243,14 @@ def command_sweep(arguments: argparse.Namespace) -> int:
             progress=None if not arguments.quiet else False,
         )
     else:
-        from distributed import Client, LocalCluster
+        from distributed import Client
+
+        from benchmarks.cluster import local_cluster
 
         if arguments.scheduler is not None:
             client, cluster = _connect(Client, arguments.scheduler), None
         else:
-            cluster = LocalCluster(
-                n_workers=arguments.workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-            )
-            client = Client(cluster)
+            client, cluster = local_cluster(arguments.workers)
         try:
             folder = run_study(
                 study,
@@ -371,6 +372,12 @@ def build_parser() -> argparse.ArgumentParser:
     perf_parser.add_argument("--repeats", type=int, default=5, help="timed repeats after one warm-up (default 5)")
     perf_parser.add_argument(
         "--latency-calls", type=int, default=10_000, help="single-instance calls per method and size (default 10000; 0 skips)"
+    )
+    perf_parser.add_argument(
+        "--study-rounds",
+        type=int,
+        default=3,
+        help="rounds of the study timed in-process and on 2 Dask workers (default 3; 0 skips)",
     )
     perf_parser.add_argument(
         "--latency-budget", type=float, default=2.0, help="seconds one method may take at one size; slower ones make fewer calls"

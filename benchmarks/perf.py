@@ -450,11 +450,14 @@ def measure_all(
     repeats: int = 5,
     latency_calls: int = 10_000,
     latency_budget: float = 2.0,
+    study_rounds: int = 3,
     log: Callable[[str], None] | None = None,
 ) -> pd.DataFrame:
     """Every speed measurement of the suite, as one table (see :data:`PERF_COLUMNS`); ``latency_calls`` = 0 skips the
-    per-call latency rows (:mod:`benchmarks.latency`), ``latency_budget`` caps the seconds of one method at one size."""
+    per-call latency rows (:mod:`benchmarks.latency`), ``latency_budget`` caps the seconds of one method at one size,
+    ``study_rounds`` = 0 skips the Dask scaling rows (:mod:`benchmarks.perf_study`)."""
     from benchmarks.latency import latency_rows
+    from benchmarks.perf_study import study_rows
 
     rng = np.random.default_rng(20261215)
     rows: list[dict[str, Any]] = []
@@ -464,6 +467,7 @@ def measure_all(
         ("memory", lambda: [memory_row(memory_size, 250_000)] if memory_size else []),
         ("start-up", startup_rows),
         ("latency", lambda: latency_rows(latency_calls, budget_seconds=latency_budget, log=log) if latency_calls else []),
+        ("study scaling", lambda: study_rows(study_rounds, _row) if study_rounds else []),
     ):
         if log is not None:
             log(f"perf: {title}")

@@ -249,16 +249,26 @@ def plan_tasks(study: Study) -> list[Task]:
     return tasks
 
 
-def run_task(file: str, combination: Combination, distributor: str, start: int, stop: int) -> dict[str, np.ndarray]:
-    """Compute one task: per point of the chunk and per load, peak, norm, status and singularity distances.
+def run_chunk(file: str, combination: Combination, names: list[str], start: int, stop: int) -> dict[str, dict[str, np.ndarray]]:
+    """Compute the tasks of one chunk of points for each distributor of ``names`` (see :func:`run_task`).
 
-    Everything it needs is in its arguments (plain data), so it runs the same
-    in this process and on any Dask worker.
+    The case, Γ of the chunk's points and their singularity analysis are built
+    once and shared by the distributors: the same numbers as one task each.
     """
     case = build_case(file, combination)
     points = case.points[start:stop]
     kinematics = case.mechanism.gamma(points, ordered=case.follow_branch)
     analysis = analyse_singularities(case.mechanism, kinematics)
+    return {name: _task_arrays(case, points, kinematics, analysis, name) for name in names}
+
+
+def run_task(file: str, combination: Combination, distributor: str, start: int, stop: int) -> dict[str, np.ndarray]:
+    """One task: per point of the chunk and per load, peak, norm, status and singularity distances. Its arguments are
+    plain data, so it runs the same in this process and on any Dask worker."""
+    return run_chunk(file, combination, [distributor], start, stop)[distributor]
+
+
+def _task_arrays(case: Case, points: np.ndarray, kinematics: Any, analysis: Any, distributor: str) -> dict[str, np.ndarray]:
     method = distributors.get(distributor)
     peaks, norms, violations, statuses = [], [], [], []
     shape = (points.shape[0], case.mechanism.n_actuators)
@@ -351,26 +361,40 @@ def unfinished(tasks: Iterable[Task], folder: Path) -> list[Task]:
 def execute(
     tasks: Iterable[Task], file: str, folder: Path, *, client: Any = None, progress: Callable[[int], None] | None = None
 ) -> int:
-    """Run the tasks whose results are missing, in this process or on a Dask client; return how many ran."""
+    """Run the tasks whose results are missing, in this process or on a Dask client; return how many ran.
+
+    The pending tasks of one combination and chunk run as one job (:func:`run_chunk`), which builds the case, Γ and
+    the singularity analysis once for all their distributors; each task's result is still written on its own.
+    """
     pending = unfinished(tasks, folder)
+    by_chunk: dict[tuple[str, int, int], list[Task]] = {}
+    for task in pending:  # one job per combination and chunk, in the order of their first task
+        by_chunk.setdefault((task.combination.label, task.start, task.stop), []).append(task)
+    groups = list(by_chunk.values())
     if client is None:
-        for task in pending:
-            write_task(folder, task, run_task(file, task.combination, task.distributor, task.start, task.stop))
+        for group in groups:
+            first = group[0]
+            results = run_chunk(file, first.combination, [task.distributor for task in group], first.start, first.stop)
+            for task in group:
+                write_task(folder, task, results[task.distributor])
             if progress is not None:
-                progress(1)
+                progress(len(group))
         return len(pending)
     from distributed import as_completed
 
-    futures = {
-        client.submit(
-            run_task, file, task.combination, task.distributor, task.start, task.stop, key=f"task-{task.key}", pure=False, retries=3
-        ): task
-        for task in pending
-    }
-    for future, result in as_completed(list(futures), with_results=True):
-        write_task(folder, futures[future], result)  # the one write of this task
+    futures = {}
+    for group in groups:
+        first = group[0]
+        names = [task.distributor for task in group]
+        key = f"chunk-{first.combination.label}-{first.chunk_index:05d}-{digest(*names)[:8]}"
+        futures[
+            client.submit(run_chunk, file, first.combination, names, first.start, first.stop, key=key, pure=False, retries=3)
+        ] = group
+    for future, results in as_completed(list(futures), with_results=True):
+        for task in futures[future]:
+            write_task(folder, task, results[task.distributor])  # the one write of this task
         if progress is not None:
-            progress(1)
+            progress(len(futures[future]))
     return len(pending)
 
 

@@ -12,7 +12,6 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linprog
 
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.distribution import SolverReport
@@ -173,6 +172,8 @@ class MinimumPeak(Distributor):
         return solve_instance
 
     def _linprog_solver(self, problem: ForceProblem) -> Callable[..., tuple[Array | None, str, dict[str, Any]]]:
+        from scipy.optimize import linprog  # imported here: scipy.optimize alone takes half a second to import
+
         n_actuators, task_dim = problem.n_actuators, problem.task_dim
         cost = np.zeros(n_actuators + 1)
         cost[-1] = 1.0

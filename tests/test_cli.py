@@ -137,6 +137,8 @@ def test_bench_perf_writes_its_table_and_report(tmp_path, capsys):
             "1",
             "--latency-calls",
             "0",
+            "--study-rounds",
+            "0",
             "--output",
             str(tmp_path),
             "--run-id",

@@ -100,3 +100,22 @@ def test_latency_rows_hold_each_method_to_its_direct_call_or_budget():
     assert latency_panels(table).startswith("data:image/png;base64,")
     assert latency_panels(table[table["group"] != "latency"]) is None
     assert speed_bars(pd.concat([table, table.assign(group="QP", method="other")])).startswith("data:image/png;base64,")
+
+
+def test_the_study_rows_time_both_ways_alike_and_leave_no_worker_behind():
+    import psutil
+
+    from benchmarks.perf import _row
+    from benchmarks.perf_study import IN_PROCESS, ON_WORKERS, STUDY, study_rows
+
+    tiny = STUDY.replace("141]", "21]").replace("chunk = 1000", "chunk = 200")
+    before = {child.pid for child in psutil.Process().children(recursive=True)}
+    rows = {row["method"]: row for row in study_rows(1, _row, study_text=tiny)}
+    assert "identical study.csv in every round" in rows[IN_PROCESS]["note"]
+    held = rows[ON_WORKERS]
+    assert (
+        held["baseline"] == IN_PROCESS and held["ratio"] == held["ns_median"] / held["baseline_ns"] and held["target"] == "<= 0.625"
+    )
+    assert rows[f"{ON_WORKERS}, with the cluster start"]["ns_median"] > held["ns_median"]
+    after = {child.pid for child in psutil.Process().children(recursive=True) if child.is_running()}
+    assert after <= before  # the workers ended with the cluster
