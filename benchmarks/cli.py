@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 import zlib
 from collections.abc import Sequence
 from pathlib import Path
@@ -105,6 +106,7 @@ def command_run(arguments: argparse.Namespace) -> int:
         raise UsageError(f"--jobs must be at least 1; got {arguments.jobs}")
     quiet = arguments.quiet
     log = None if quiet else (lambda line: print(line, file=sys.stderr))
+    started = time.perf_counter()
     summary = run(
         cases,
         names,
@@ -118,11 +120,17 @@ def command_run(arguments: argparse.Namespace) -> int:
         jobs=arguments.jobs,
         variants=not arguments.no_variants,
     )
+    runs_seconds = time.perf_counter() - started
     print(f"results: {summary.folder}")
+    report_seconds = 0.0
     if not arguments.no_report:
         from report import render_run
 
+        started = time.perf_counter()
         print(f"report:  {render_run(summary.folder)}")
+        report_seconds = time.perf_counter() - started
+    total = runs_seconds + report_seconds
+    print(f"time:    {total:.0f} s: runs, claims and variants {runs_seconds:.0f} s, report {report_seconds:.0f} s")
     if not summary.ran_anything:
         print("nothing ran: every case × distributor was skipped or failed", file=sys.stderr)
         return EXIT_NOTHING_RAN

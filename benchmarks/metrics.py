@@ -115,14 +115,17 @@ def discontinuities(
     if count < 3:
         return np.zeros(0, dtype=np.intp)
     peak = float(np.abs(torques[np.isfinite(torques).all(axis=-1)]).max())
-    jumps = []
-    for k in range(count):
-        neighbours = np.concatenate([steps.per_interval[max(0, k - window) : k], steps.per_interval[k + 1 : k + 1 + window]])
-        local = float(np.median(neighbours))
-        value = steps.per_interval[k]
-        if value > floor * peak and value > factor * local:
-            jumps.append(steps.start[k])
-    return np.asarray(jumps, dtype=np.intp)
+    per_interval = steps.per_interval
+    # the median of the up to 2·window steps around each step, without it, for all steps at once: NaN pads the ends
+    # and sorts last, so each row's median is that of its n real values, (s[(n−1)//2] + s[n//2]) / 2 as np.median's
+    padded = np.concatenate((np.full(window, np.nan), per_interval, np.full(window, np.nan)))
+    rows = np.lib.stride_tricks.sliding_window_view(padded, 2 * window + 1)
+    neighbours = np.sort(np.delete(rows, window, axis=1), axis=1)
+    real = np.isfinite(neighbours).sum(axis=1)
+    index = np.arange(count)
+    local = (neighbours[index, (real - 1) // 2] + neighbours[index, real // 2]) / 2
+    jumps = (per_interval > floor * peak) & (per_interval > factor * local)
+    return steps.start[jumps].astype(np.intp)
 
 
 def slope_changes(torques: Array, parameter: Array) -> tuple[npt.NDArray[np.intp], Array]:
