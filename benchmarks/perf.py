@@ -168,7 +168,7 @@ def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repe
     generic = distributors.get("mu", kernel="generic")
     slow = time_per_instance(lambda: generic.distribute(gamma[: size // 10], wrench[: size // 10]), size // 10, repeats=repeats)
     rows.append(_row("closed form", "mu (generic numpy path)", "(4, 2)", size // 10, slow, note="kernel='generic'"))
-    return rows + any_d_rows(max(size, 20_000), rng, repeats, _row)
+    return rows + any_d_rows(max(size // 50, 20), rng, repeats, _row)  # 20,000 instances × sets at the default size
 
 
 def _raw_quadprog(gamma: np.ndarray, wrench: np.ndarray, limit: float) -> None:
