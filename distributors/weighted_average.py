@@ -254,6 +254,11 @@ class WeightedAverage(Distributor):
         return _averaged(problem, weighted, weights, scale)
 
 
+ADJUGATE_SET_RCOND = 1e-8
+"""The Hadamard ratio at or below which a set's adjugate is computed from its minors rather than as det Γ_S · u_S
+(as ``WeightedAverage``'s ``set_rcond``): that solve would lose digits."""
+
+
 class AdjugateAverage(Distributor):
     """The μ-weighted average through adjugates, eq. (15) with the sign kept.
 
@@ -300,6 +305,30 @@ class AdjugateAverage(Distributor):
         return set_temporaries_bytes(n_actuators, task_dim, copies=8)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
+        """The compiled LU kernel (adj(Γ_Sᵀ)w = det Γ_S · u_S) where every set is well conditioned, the adjugates
+        of :meth:`_solve_adjugates` for the instances it flags (and with ``kernel='generic'``)."""
+        if self.kernel == "generic" or not getattr(self, "transpose", True):
+            return self._solve_adjugates(problem)
+        from distributors.kernels.mu_any import ADJUGATE_PRINTED, ADJUGATE_SIGNED
+
+        sets = primary_sets(problem.n_actuators, problem.task_dim)
+        mode = ADJUGATE_SIGNED if self.keep_sign else ADJUGATE_PRINTED
+        torques, dets, flagged = kernels.mu_average_any(problem.gamma, problem.wrench, sets, 1.0, ADJUGATE_SET_RCOND, mode)
+        signs = np.sign(dets).astype(np.int8) if self.keep_sign else np.ones_like(dets, dtype=np.int8)
+        output = SolveOutput(
+            torques=torques,
+            per_instance={"det_signs": signs},
+            meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
+        )
+        if flagged.any():
+            index = np.flatnonzero(flagged)
+            bytes_per_instance = self.working_bytes(problem.n_actuators, problem.task_dim)
+            exact = solve_within_budget(self._solve_adjugates, problem.subset(index), bytes_per_instance, self.memory_budget)
+            output.torques[index] = exact.torques
+            output.per_instance["det_signs"][index] = exact.per_instance["det_signs"]
+        return output
+
+    def _solve_adjugates(self, problem: ForceProblem) -> SolveOutput:
         scale = _instance_scale(problem.gamma)
         gamma = problem.gamma / scale[:, None, None]
         numerators, dets = self._numerators(gamma, problem.wrench)

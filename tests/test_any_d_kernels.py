@@ -54,3 +54,25 @@ def test_min_norm_through_the_shared_factor_equals_the_pseudo_inverse_path(shape
         scale = np.abs(reference.torques[ok]).max(axis=1, keepdims=True)
         assert np.all(np.abs(compiled.torques[ok] - reference.torques[ok]) <= 1e-10 * np.maximum(scale, 1.0))
         assert np.nanmax(compiled.relative_residual) <= 1e-9
+
+
+@pytest.mark.parametrize("name", ["mu-adjugate", "eq15-as-printed"])
+@pytest.mark.parametrize("shape", [(4, 3), (6, 3), (8, 6)])
+def test_eq15_through_lu_equals_the_adjugates(name, shape, rng):
+    """adj(Γ_Sᵀ)w = det Γ_S · u_S: the compiled LU path against the minors (kernel='generic'), with a set made singular
+    (its instance takes the adjugates), a rank-deficient Γ and a NaN."""
+    import distributors
+
+    count = 200
+    gamma, wrench = rng.normal(size=(count, *shape)), rng.normal(size=(count, shape[1]))
+    gamma[0] = np.outer(np.arange(shape[0]), np.ones(shape[1]))
+    gamma[1, 0, 0] = np.nan
+    gamma[2, 1] = 2.0 * gamma[2, 0]  # every set holding rows 1 and 2 is singular
+    gamma[3, 1] = gamma[3, 0] * (1 + 1e-10)  # nearly
+    compiled = distributors.get(name).distribute(gamma, wrench)
+    reference = distributors.get(name, kernel="generic").distribute(gamma, wrench)
+    np.testing.assert_array_equal(compiled.status, reference.status)
+    ok = reference.status == 0
+    scale = np.maximum(np.abs(reference.torques[ok]).max(axis=1, keepdims=True), 1.0)
+    assert np.all(np.abs(compiled.torques[ok] - reference.torques[ok]) <= 1e-12 * scale)
+    np.testing.assert_array_equal(compiled.info["det_signs"][ok], reference.info["det_signs"][ok])

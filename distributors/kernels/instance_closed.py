@@ -119,7 +119,15 @@ def mu_average_passes(gamma, wrench, sets, power, set_rcond, rcond, lower, upper
         return False
     flagged = np.empty(1, dtype=np.bool_)
     _mu_average_any(
-        gamma.reshape((1, n_actuators, task_dim)), wrench.reshape((1, task_dim)), sets, power, set_rcond, torques, weights, flagged
+        gamma.reshape((1, n_actuators, task_dim)),
+        wrench.reshape((1, task_dim)),
+        sets,
+        power,
+        set_rcond,
+        0,
+        torques,
+        weights,
+        flagged,
     )
     if flagged[0]:
         return False
