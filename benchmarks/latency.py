@@ -203,11 +203,12 @@ def _method_rows(
         call(gammas[k % len(gammas)], wrenches[k % len(gammas)])
     each = (time.perf_counter() - started) / 20
     count = int(min(calls, max(100, budget / max(each, 1e-9))))
-    functions: dict[str, Callable[[int], Any]] = {name: lambda k: call(gammas[k], wrenches[k])}
+    prepared: Callable[[int], Any] = lambda k: call(gammas[k], wrenches[k])  # noqa: E731
     directs = direct_baselines(method, gammas, wrenches, limit)
-    for label, function, _ in directs:
-        functions[label] = function
-    samples = time_calls(functions, count)
+    # each direct call is interleaved with the prepared call on its own: a slow third function between them would
+    # disturb the caches of both
+    paired = [time_calls({name: prepared, label: function}, count) for label, function, _ in directs]
+    samples = paired[0] if paired else time_calls({name: prepared}, count)
     answers = [call(gammas[k], wrenches[k]) for k in range(0, count, max(1, count // 200))]
     fast = np.mean([answer.answered_by == distributors.single.FAST for answer in answers])
     ok = np.mean([answer.ok for answer in answers])
@@ -216,10 +217,11 @@ def _method_rows(
         note += f"; {count} calls (about {each * 1e3:.2g} ms each) in the time budget"
     timing, p99, most = statistics(samples[name])
     rows = []
-    for label, _, target in directs:
-        direct_timing, direct_p99, direct_max = statistics(samples[label])
-        row = make_row("latency", name, shape, count, timing, label, direct_timing.median * 1e9, target, note)
-        rows.append(_with_tail(row, p99, most))
+    for (label, _, target), pair in zip(directs, paired):
+        direct_timing, direct_p99, direct_max = statistics(pair[label])
+        own, own_p99, own_max = statistics(pair[name])
+        row = make_row("latency", name, shape, count, own, label, direct_timing.median * 1e9, target, note)
+        rows.append(_with_tail(row, own_p99, own_max))
         rows.append(_with_tail(make_row("latency", label, shape, count, direct_timing, note=note), direct_p99, direct_max))
     if not directs and method.capabilities.closed_form and not method.capabilities.needs_bounds:
         row = make_row("latency", name, shape, count, timing, "5 µs per call", CLOSED_FORM_BUDGET_NS, "<= 1", note)

@@ -84,7 +84,8 @@ def any_d_rows(instances_per_set: int, rng: np.random.Generator, repeats: int, m
         if distributors.capabilities(name).closed_form and not distributors.capabilities(name).needs_bounds
     ]
     for shape in SHAPES:
-        count = max(10, instances_per_set // math.comb(*shape))
+        # at least 200 instances (fewer only when asked for fewer): a call's fixed cost must not be what is timed
+        count = max(min(200, instances_per_set), instances_per_set // math.comb(*shape))
         gamma, wrench = rng.normal(size=(count, *shape)), rng.normal(size=(count, shape[1]))
         runs = {SET_WORK: _set_baseline(gamma, wrench), NORMAL_WORK: _normal_baseline(gamma, wrench)}
         methods = {}
