@@ -314,7 +314,9 @@ class AdjugateAverage(Distributor):
         sets = primary_sets(problem.n_actuators, problem.task_dim)
         mode = ADJUGATE_SIGNED if self.keep_sign else ADJUGATE_PRINTED
         torques, dets, flagged = kernels.mu_average_any(problem.gamma, problem.wrench, sets, 1.0, ADJUGATE_SET_RCOND, mode)
-        signs = np.sign(dets).astype(np.int8) if self.keep_sign else np.ones_like(dets, dtype=np.int8)
+        signs = np.ones(dets.shape, dtype=np.int8)
+        if self.keep_sign:  # a flagged instance's dets are partial (its sets are redone below)
+            signs[~flagged] = np.sign(dets[~flagged])
         output = SolveOutput(
             torques=torques,
             per_instance={"det_signs": signs},
