@@ -70,6 +70,20 @@ def _averaged(problem: ForceProblem, weighted: Array, weights: Array, scale: Arr
     )
 
 
+def _redo_flagged(
+    method: Distributor, problem: ForceProblem, output: SolveOutput, flagged: np.ndarray, key: str, exact
+) -> SolveOutput:
+    """``output`` of a compiled pass with its ``flagged`` instances (a set it cannot solve to full accuracy) computed
+    again by ``exact(subproblem)``, within the memory budget; their τ and ``info[key]`` replaced."""
+    if flagged.any():
+        index = np.flatnonzero(flagged)
+        bytes_per_instance = method.working_bytes(problem.n_actuators, problem.task_dim)
+        redone = solve_within_budget(exact, problem.subset(index), bytes_per_instance, method.memory_budget)
+        output.torques[index] = redone.torques
+        output.per_instance[key][index] = redone.per_instance[key]
+    return output
+
+
 class WeightedAverage(Distributor):
     """Weighted average of all C(r, d) basic solutions, eq. (14).
 
@@ -216,13 +230,7 @@ class WeightedAverage(Distributor):
             per_instance={"weights": weights},
             meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
         )
-        if flagged.any():
-            index = np.flatnonzero(flagged)
-            bytes_per_instance = self.working_bytes(problem.n_actuators, problem.task_dim)
-            limit_form = solve_within_budget(self._solve_mu, problem.subset(index), bytes_per_instance, self.memory_budget)
-            output.torques[index] = limit_form.torques
-            output.per_instance["weights"][index] = limit_form.per_instance["weights"]
-        return output
+        return _redo_flagged(self, problem, output, flagged, "weights", self._solve_mu)
 
     def _solve_mu(self, problem: ForceProblem) -> SolveOutput:
         """ρ = μᵖ without an SVD of every set: LU determinants and solves, and the limit form where they would lose digits.
@@ -322,13 +330,7 @@ class AdjugateAverage(Distributor):
             per_instance={"det_signs": signs},
             meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
         )
-        if flagged.any():
-            index = np.flatnonzero(flagged)
-            bytes_per_instance = self.working_bytes(problem.n_actuators, problem.task_dim)
-            exact = solve_within_budget(self._solve_adjugates, problem.subset(index), bytes_per_instance, self.memory_budget)
-            output.torques[index] = exact.torques
-            output.per_instance["det_signs"][index] = exact.per_instance["det_signs"]
-        return output
+        return _redo_flagged(self, problem, output, flagged, "det_signs", self._solve_adjugates)
 
     def _solve_adjugates(self, problem: ForceProblem) -> SolveOutput:
         scale = _instance_scale(problem.gamma)

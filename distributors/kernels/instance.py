@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from distributors.kernels.box_qp import _screen_box_qp
+from distributors.kernels.linear_algebra import _cholesky_in_place
 from distributors.kernels.min_peak import _min_peak_d2, _min_peak_limits_d2
 from distributors.kernels.warmup import read_only, warm_up
 
@@ -75,19 +76,8 @@ def unit_scale_certified(gamma, wrench, rcond, work):
             work[j, k] = total
         trace += work[j, j]
     margin = max(RANK_MARGIN, 100.0 * rcond * rcond) * trace
-    for j in range(task_dim):  # in-place Cholesky of the lower triangle of G − δI
-        pivot = work[j, j] - margin
-        for k in range(j):
-            pivot -= work[j, k] * work[j, k]
-        if not pivot > 0.0:
-            return 0.0, 0.0
-        root = np.sqrt(pivot)
-        work[j, j] = root
-        for i in range(j + 1, task_dim):
-            total = work[i, j]
-            for k in range(j):
-                total -= work[i, k] * work[j, k]
-            work[i, j] = total / root
+    if not _cholesky_in_place(work, task_dim, margin):  # the lower triangle of G − δI
+        return 0.0, 0.0
     return gamma_scale, _power_of_two(loads)
 
 

@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit
 
 from distributors.kernels.instance import answer_checks, unit_scale_certified
+from distributors.kernels.linear_algebra import _cholesky_in_place
 from distributors.kernels.mu_any import _mu_average_any
 from distributors.kernels.warmup import read_only, warm_up
 
@@ -31,19 +32,8 @@ def _cholesky_solve(matrix, vector, out):
     """out = matrix⁻¹ vector for a symmetric positive definite (d, d) ``matrix`` (overwritten by its factor); False if
     a pivot is not positive."""
     size = vector.shape[0]
-    for j in range(size):
-        pivot = matrix[j, j]
-        for k in range(j):
-            pivot -= matrix[j, k] * matrix[j, k]
-        if not pivot > 0.0:
-            return False
-        root = np.sqrt(pivot)
-        matrix[j, j] = root
-        for i in range(j + 1, size):
-            total = matrix[i, j]
-            for k in range(j):
-                total -= matrix[i, k] * matrix[j, k]
-            matrix[i, j] = total / root
+    if not _cholesky_in_place(matrix, size, 0.0):
+        return False
     for i in range(size):  # L z = v
         total = vector[i]
         for k in range(i):

@@ -53,3 +53,23 @@ def _solve_small(matrix, vector, out):
         out[:] = np.nan
         return
     _back_substitute(matrix, vector, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _cholesky_in_place(matrix, size, shift):
+    """The lower Cholesky factor of ``matrix[:size, :size]`` − ``shift``·I, in place (the lower triangle is read);
+    False at the first pivot that is not positive."""
+    for j in range(size):
+        pivot = matrix[j, j] - shift
+        for k in range(j):
+            pivot -= matrix[j, k] * matrix[j, k]
+        if not pivot > 0.0:
+            return False
+        root = np.sqrt(pivot)
+        matrix[j, j] = root
+        for i in range(j + 1, size):
+            total = matrix[i, j]
+            for k in range(j):
+                total -= matrix[i, k] * matrix[j, k]
+            matrix[i, j] = total / root
+    return True
