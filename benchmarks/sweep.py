@@ -250,7 +250,9 @@ def plan_tasks(study: Study) -> list[Task]:
 
 
 def run_chunk(file: str, combination: Combination, names: list[str], start: int, stop: int) -> dict[str, dict[str, np.ndarray]]:
-    """Compute the tasks of one chunk of points for each distributor of ``names`` (see :func:`run_task`).
+    """Compute the tasks of one chunk of points for each distributor of ``names``: per point and per load, peak,
+    norm, status and singularity distances. Its arguments are plain data, so it runs the same in this process and on
+    any Dask worker.
 
     The case, Γ of the chunk's points and their singularity analysis are built
     once and shared by the distributors: the same numbers as one task each.
@@ -260,12 +262,6 @@ def run_chunk(file: str, combination: Combination, names: list[str], start: int,
     kinematics = case.mechanism.gamma(points, ordered=case.follow_branch)
     analysis = analyse_singularities(case.mechanism, kinematics)
     return {name: _task_arrays(case, points, kinematics, analysis, name) for name in names}
-
-
-def run_task(file: str, combination: Combination, distributor: str, start: int, stop: int) -> dict[str, np.ndarray]:
-    """One task: per point of the chunk and per load, peak, norm, status and singularity distances. Its arguments are
-    plain data, so it runs the same in this process and on any Dask worker."""
-    return run_chunk(file, combination, [distributor], start, stop)[distributor]
 
 
 def _task_arrays(case: Case, points: np.ndarray, kinematics: Any, analysis: Any, distributor: str) -> dict[str, np.ndarray]:

@@ -244,7 +244,8 @@ class Distributor(abc.ABC):
         rest = np.flatnonzero(~decided)
         torques[rest] = np.nan
         if rest.size:
-            other = self._standard_path(replace(problem.subset(rest), batch_shape=(rest.size,)))
+            # distribute fills the rank-deficient instances of the whole batch afterwards: not here as well
+            other = self._standard_path(replace(problem.subset(rest), batch_shape=(rest.size,)), fill_rank_deficient=False)
             torques[rest], status[rest], messages[rest] = other.torques, other.status, other.messages
             residual[rest], relative[rest] = other.residual, other.relative_residual
             for key, values in other.info.items():
@@ -252,7 +253,7 @@ class Distributor(abc.ABC):
                     per_instance[key][rest] = values
         return torques, status, residual, relative, messages, per_instance, dict(meta or {})
 
-    def _standard_path(self, problem: ForceProblem) -> Distribution:
+    def _standard_path(self, problem: ForceProblem, *, fill_rank_deficient: bool = True) -> Distribution:
         """:meth:`distribute` without the compiled path: the rank screen, :meth:`_solve` on the full-rank instances, the
         checks. A :meth:`_compiled` path hands it the instances it leaves undecided (a flat sub-batch)."""
         fused = type(self)._compiled is not Distributor._compiled
@@ -285,7 +286,8 @@ class Distributor(abc.ABC):
                 report.put(index, output.solver)
         torques[status != Status.OK] = np.nan
         residual, relative = equilibrium_residuals(problem.gamma, problem.wrench, torques)
-        self._fill_rank_deficient(problem, torques, status, residual, relative, messages)
+        if fill_rank_deficient:
+            self._fill_rank_deficient(problem, torques, status, residual, relative, messages)
         return self._finish(
             problem, torques, status, residual, relative, messages, per_instance=per_instance, meta=meta, solver=report
         )

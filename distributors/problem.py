@@ -271,6 +271,11 @@ def prepare_problem(
     )
 
 
+def rank_threshold(n_actuators: int, task_dim: int, rcond: float | None = None) -> float:
+    """``rcond`` of :func:`full_rank_mask`: the one given, else ``max(r, d) · eps`` (numpy's ``matrix_rank`` convention)."""
+    return max(n_actuators, task_dim) * float(np.finfo(np.float64).eps) if rcond is None else float(rcond)
+
+
 def full_rank_mask(gamma: Array, rcond: float | None = None) -> npt.NDArray[np.bool_]:
     """Which instances of Γ (N, r, d) have rank d.
 
@@ -282,8 +287,7 @@ def full_rank_mask(gamma: Array, rcond: float | None = None) -> npt.NDArray[np.b
     if gamma.shape[0] == 0:
         return np.zeros(0, dtype=bool)
     n_actuators, task_dim = gamma.shape[1:]
-    if rcond is None:
-        rcond = max(n_actuators, task_dim) * np.finfo(np.float64).eps
+    rcond = rank_threshold(n_actuators, task_dim, rcond)
     if task_dim == 2:
         # σ_min > rcond·σ_max ⇔ det(ΓᵀΓ) > rcond²·λ_max², with det(ΓᵀΓ) = Σ_{i<j} (Γᵢ₀Γⱼ₁ − Γᵢ₁Γⱼ₀)² by
         # Cauchy–Binet: accurate from the entries themselves, and the test the compiled kernels use; made on Γ/s,

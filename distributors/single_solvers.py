@@ -29,17 +29,13 @@ import numpy as np
 
 from distributors.distribution import Status
 from distributors.kernels import instance as kernels
+from distributors.problem import rank_threshold
 from distributors.single import FastPath, InstanceLimits, InstanceResult, timed_out
 
 OK = Status.OK
 
 KKT_RTOL = 1e-6
 """The KKT tolerance of :func:`~distributors.verification.qp_optimality_batch`, the pipeline's optimality check."""
-
-
-def default_rcond(n_actuators: int, task_dim: int, rcond: float | None) -> float:
-    """The rank threshold of :func:`~distributors.problem.full_rank_mask`."""
-    return max(n_actuators, task_dim) * float(np.finfo(np.float64).eps) if rcond is None else float(rcond)
 
 
 class QPWorkspace:
@@ -58,7 +54,8 @@ class QPWorkspace:
         self.numbers = self.data[kernels.NUMBERS : kernels.NUMBERS + 6]
         self.transposed = self.data[transposed:high].reshape(task_dim, n_actuators)
         self.high, self.low = self.data[high:low], self.data[low : low + n_actuators + task_dim]
-        lower_index, upper_index = np.flatnonzero(np.isfinite(limits.lower)), np.flatnonzero(np.isfinite(limits.upper))
+        self.lower_finite, self.upper_finite = np.isfinite(limits.lower), np.isfinite(limits.upper)
+        lower_index, upper_index = np.flatnonzero(self.lower_finite), np.flatnonzero(self.upper_finite)
         self.index = np.concatenate(([convention, lower_index.size, upper_index.size], lower_index, upper_index)).astype(np.int64)
 
 
@@ -81,9 +78,9 @@ def qp_fast(
     """
     n_actuators = weights.size
     convention = kernels.DAQP_MULTIPLIERS if backend == "daqp" else kernels.QUADPROG_MULTIPLIERS
-    tolerances = (default_rcond(n_actuators, task_dim, rcond), equilibrium_rtol, limit_atol, KKT_RTOL)
+    tolerances = (rank_threshold(n_actuators, task_dim, rcond), equilibrium_rtol, limit_atol, KKT_RTOL)
     space = QPWorkspace(weights, task_dim, limits, convention, tolerances)
-    scale_and_solve = (_daqp_solver if backend == "daqp" else _quadprog_solver)(weights, task_dim, limits, space)
+    scale_and_solve = (_daqp_solver if backend == "daqp" else _quadprog_solver)(weights, task_dim, space)
     passes, clock, data, index, torques, numbers = (
         kernels.qp_answer_passes,
         time.perf_counter,
@@ -107,7 +104,7 @@ def qp_fast(
     return fast
 
 
-def _daqp_solver(weights: np.ndarray, task_dim: int, limits: InstanceLimits, space: QPWorkspace):
+def _daqp_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
     """``solve(gamma, wrench)``: daqp's answer at unit scale and its multipliers, or (None, ·).
 
     One ``daqp.Model``, set up on the first call and updated in place after
@@ -148,14 +145,14 @@ def _daqp_solver(weights: np.ndarray, task_dim: int, limits: InstanceLimits, spa
     return solve
 
 
-def _quadprog_solver(weights: np.ndarray, task_dim: int, limits: InstanceLimits, space: QPWorkspace):
+def _quadprog_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
     """``solve(gamma, wrench)``: quadprog's answer at unit scale and its multipliers, or (None, ·) (no warm start)."""
     import quadprog
 
     from distributors.backends.quadprog import _limit_block
 
     n_actuators = weights.size
-    block = _limit_block(n_actuators, np.isfinite(limits.lower), np.isfinite(limits.upper))
+    block = _limit_block(n_actuators, space.lower_finite, space.upper_finite)
     constraints = np.empty((n_actuators, task_dim + block.shape[1]))
     constraints[:, task_dim:] = block
     rhs = np.empty(task_dim + block.shape[1])
@@ -182,9 +179,8 @@ def min_peak_fast(
     the d = 2 dual kernels with their certificate where enabled, else the warm HiGHS model."""
     from distributors.min_max import DUALITY_RTOL
 
-    threshold = default_rcond(n_actuators, task_dim, rcond)
+    threshold = rank_threshold(n_actuators, task_dim, rcond)
     lower, upper = limits.lower, limits.upper
-    work, rows, numbers = np.empty((task_dim, task_dim)), np.empty((1, n_actuators)), np.empty(6)
     if task_dim == 2 and dual_d2:
         unlimited = not limits.any_finite
         lower_at, upper_at, torques_at, _, size = kernels.peak_layout(n_actuators)
@@ -205,6 +201,7 @@ def min_peak_fast(
 
         return dual
     solve = _highs_solver(n_actuators, task_dim, limits)
+    work, rows, numbers = np.empty((task_dim, task_dim)), np.empty((1, n_actuators)), np.empty(6)
 
     def fast(gamma: np.ndarray, wrench: np.ndarray) -> InstanceResult | None:
         gamma_scale, wrench_scale = kernels.unit_scale_certified(gamma, wrench, threshold, work)

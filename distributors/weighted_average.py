@@ -31,7 +31,7 @@ from distributors.primary_sets import (
     set_temporaries_bytes,
     submatrices,
 )
-from distributors.problem import Array, ForceProblem
+from distributors.problem import Array, ForceProblem, rank_threshold
 
 Weighting = Literal["mu", "r"]
 
@@ -168,11 +168,10 @@ class WeightedAverage(Distributor):
         if self._kernel_weighting(task_dim) is not None or self.weighting != "mu" or self.kernel == "generic":
             return super()._instance_fast(n_actuators, task_dim, limits)
         from distributors.single import mu_average_any_d
-        from distributors.single_solvers import default_rcond
 
         sets = primary_sets(n_actuators, task_dim)
         labels = primary_set_labels(n_actuators, task_dim)
-        rcond = default_rcond(n_actuators, task_dim, self.rcond)
+        rcond = rank_threshold(n_actuators, task_dim, self.rcond)
         rtol = self.capabilities.equilibrium_rtol
         return mu_average_any_d(np.ascontiguousarray(sets, dtype=np.int64), labels, self.power, self.set_rcond, rcond, limits, rtol)
 

@@ -26,7 +26,7 @@ from numba import njit
 
 from distributors.base import equilibrium_residuals
 from distributors.distribution import Status, blank_texts
-from distributors.problem import Array, ForceProblem
+from distributors.problem import Array, ForceProblem, rank_threshold
 
 _OK, _SINGULAR, _INVALID = int(Status.OK), int(Status.SINGULAR), int(Status.INVALID)
 
@@ -108,8 +108,8 @@ def _r_and_sigma(a0, a1, b0, b1, det):
 
 
 def default_rcond(n_actuators: int, rcond: float | None) -> float:
-    """The rank threshold of the generic path, max(r, 2)·eps, unless one is given."""
-    return float(max(n_actuators, 2) * np.finfo(np.float64).eps if rcond is None else rcond)
+    """The rank threshold of the generic path for d = 2 (:func:`~distributors.problem.rank_threshold`)."""
+    return rank_threshold(n_actuators, 2, rcond)
 
 
 def at_unit_scale(gamma: Array, wrench: Array, first: tuple, run) -> tuple:

@@ -181,14 +181,20 @@ def qp_layout(n_actuators, task_dim):
 
 
 @njit(cache=True, nogil=True)
+def _workspace_scales(gamma, wrench, data):
+    """:func:`unit_scale_certified` with the rank threshold and the Cholesky work of the workspace ``data``."""
+    task_dim = gamma.shape[1]
+    work = qp_layout(gamma.shape[0], task_dim)[7]
+    return unit_scale_certified(gamma, wrench, data[RCOND], data[work : work + task_dim * task_dim].reshape((task_dim, task_dim)))
+
+
+@njit(cache=True, nogil=True)
 def daqp_inputs(gamma, wrench, data):
     """:func:`unit_scale_certified`, then :func:`fill_daqp` into the workspace ``data``: a (b/a kept there), or 0
     when not certified."""
     n_actuators, task_dim = gamma.shape
     lower, upper, _, _, transposed, high, low, work, _ = qp_layout(n_actuators, task_dim)
-    gamma_scale, wrench_scale = unit_scale_certified(
-        gamma, wrench, data[RCOND], data[work : work + task_dim * task_dim].reshape((task_dim, task_dim))
-    )
+    gamma_scale, wrench_scale = _workspace_scales(gamma, wrench, data)
     if gamma_scale == 0.0:
         return 0.0
     fill_daqp(
@@ -209,11 +215,9 @@ def daqp_inputs(gamma, wrench, data):
 @njit(cache=True, nogil=True)
 def quadprog_inputs(gamma, wrench, data, index, constraints, rhs):
     """:func:`unit_scale_certified`, then :func:`fill_quadprog`: a (b/a kept in ``data``), or 0 when not certified."""
-    n_actuators, task_dim = gamma.shape
-    lower, upper, _, _, _, _, _, work, _ = qp_layout(n_actuators, task_dim)
-    gamma_scale, wrench_scale = unit_scale_certified(
-        gamma, wrench, data[RCOND], data[work : work + task_dim * task_dim].reshape((task_dim, task_dim))
-    )
+    n_actuators = gamma.shape[0]
+    lower, upper, _, _, _, _, _, _, _ = qp_layout(n_actuators, gamma.shape[1])
+    gamma_scale, wrench_scale = _workspace_scales(gamma, wrench, data)
     if gamma_scale == 0.0:
         return 0.0
     lower_end = UPPER_COUNT + 1 + index[LOWER_COUNT]
