@@ -27,6 +27,7 @@ from math import comb
 import numpy as np
 import numpy.typing as npt
 
+from distributors.kernels.zonotope import facet_normals_compiled, outside_compiled
 from distributors.problem import Array
 
 MAX_NORMALS = 20_000
@@ -38,8 +39,43 @@ def normal_count(n_actuators: int, task_dim: int) -> int:
     return comb(n_actuators, task_dim - 1)
 
 
+def row_sets(gamma: Array) -> npt.NDArray[np.intp]:
+    """The C(r, d − 1) sets of d − 1 rows of Γ (N, r, d), one per row of the result.
+
+    Raises
+    ------
+    ValueError
+        More than :data:`MAX_NORMALS` sets, or d < 2.
+    """
+    _, n_actuators, task_dim = gamma.shape
+    if task_dim < 2:
+        raise ValueError(f"facet normals need d ≥ 2; got d = {task_dim}")
+    if normal_count(n_actuators, task_dim) > MAX_NORMALS:
+        raise ValueError(
+            f"C({n_actuators}, {task_dim - 1}) = {normal_count(n_actuators, task_dim):,} facet normals exceed {MAX_NORMALS:,}"
+        )
+    return np.array(list(combinations(range(n_actuators), task_dim - 1)), dtype=np.intp).reshape(-1, task_dim - 1)
+
+
 def facet_normals(gamma: Array) -> Array:
     """Unit candidate facet normals of Z: one per set of d − 1 rows, shape (N, C(r, d − 1), d).
+
+    The normal of rows g₁ … g_{d−1} is orthogonal to all of them: the null
+    vector of one QR factorisation (:mod:`distributors.kernels.zonotope`). Its
+    sign is arbitrary (every use takes ±n). Rows whose volume
+    √det(AAᵀ), the norm of their generalised cross product, is at most
+    10⁻¹² max|A|^(d−1) give NaN (no facet).
+
+    Raises
+    ------
+    ValueError
+        More than :data:`MAX_NORMALS` candidates, or d < 2.
+    """
+    return facet_normals_compiled(gamma, row_sets(gamma))
+
+
+def facet_normals_numpy(gamma: Array) -> Array:
+    """:func:`facet_normals` by d determinants per set, with the cross product's sign: the reference of the kernel.
 
     The normal of rows g₁ … g_{d−1} is their generalised cross product:
     component j is (−1)ʲ times the minor with column j left out, so it is
@@ -51,14 +87,8 @@ def facet_normals(gamma: Array) -> Array:
     ValueError
         More than :data:`MAX_NORMALS` candidates, or d < 2.
     """
-    count, n_actuators, task_dim = gamma.shape
-    if task_dim < 2:
-        raise ValueError(f"facet normals need d ≥ 2; got d = {task_dim}")
-    if normal_count(n_actuators, task_dim) > MAX_NORMALS:
-        raise ValueError(
-            f"C({n_actuators}, {task_dim - 1}) = {normal_count(n_actuators, task_dim):,} facet normals exceed {MAX_NORMALS:,}"
-        )
-    sets = np.array(list(combinations(range(n_actuators), task_dim - 1)), dtype=np.intp)
+    sets = row_sets(gamma)
+    task_dim = gamma.shape[2]
     rows = gamma[:, sets, :]  # (N, K, d-1, d)
     normals = np.empty(rows.shape[:2] + (task_dim,))
     for column in range(task_dim):
@@ -126,7 +156,18 @@ def outside_zonotope(gamma: Array, wrench: Array, lower: Array, upper: Array, *,
     each w outside Z is found. ``rtol`` sets the round-off allowance,
     relative to |yᵀw| + Σᵢ max(|lᵢ|, |uᵢ|)|gᵢ·y|.
     """
-    normals = facet_normals(gamma)
+    return outside_compiled(gamma, wrench, lower, upper, row_sets(gamma), rtol)
+
+
+def outside_zonotope_numpy(gamma: Array, wrench: Array, lower: Array, upper: Array, *, rtol: float = 1e-9) -> npt.NDArray[np.bool_]:
+    """:func:`outside_zonotope` in numpy, with the (N, K, r) intermediates: the reference of the kernel.
+
+    Any τ in the box gives yᵀw = τᵀ(Γy) ≤ h_Z(y), so a y that breaks the
+    inequality is a proof; and since the normals contain every facet normal,
+    each w outside Z is found. ``rtol`` sets the round-off allowance,
+    relative to |yᵀw| + Σᵢ max(|lᵢ|, |uᵢ|)|gᵢ·y|.
+    """
+    normals = facet_normals_numpy(gamma)
     both = np.concatenate([normals, -normals], axis=1)
     signal = np.abs(np.einsum("nrd,nkd->nkr", gamma, both))
     reach = (signal * np.maximum(np.abs(lower), np.abs(upper))[:, None, :]).sum(axis=-1)

@@ -22,6 +22,8 @@ import pandas as pd  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
+from report.crossing_marks import crossings_note, mark_crossings  # noqa: E402
+
 DPI = 90
 CLIP_PERCENTILE = 98.0
 CLIP_FACTOR = 1.5
@@ -70,40 +72,6 @@ def _clip_limit(values: np.ndarray) -> float:
 
 def _clipped(values: np.ndarray, limit: float) -> bool:
     return bool(np.any(np.abs(values[np.isfinite(values)]) > limit))
-
-
-CROSSING_LABEL_GAP = 0.04
-"""Crossings closer than this (in s) get their letters on alternate rows, so that no two overprint."""
-
-
-def crossing_label_rows(positions: Sequence[float], gap: float = CROSSING_LABEL_GAP) -> list[int]:
-    """The row (0, 1, …) of each crossing's letter: the lowest row whose last letter is at least ``gap`` away."""
-    rows: list[int] = []
-    last: dict[int, float] = {}
-    for position in positions:
-        row = 0
-        while row in last and abs(position - last[row]) < gap:
-            row += 1
-        last[row] = position
-        rows.append(row)
-    return rows
-
-
-def _mark_crossings(axis: plt.Axes, meta: Mapping[str, Any], *, labels: bool = True) -> None:
-    crossings = sorted(meta.get("crossings", []), key=lambda crossing: crossing["s"])
-    rows = crossing_label_rows([crossing["s"] for crossing in crossings])
-    for crossing, row in zip(crossings, rows):
-        axis.axvline(crossing["s"], color="0.5", linestyle=":", linewidth=0.9)
-        if labels:
-            axis.annotate(
-                crossing["case"],
-                (crossing["s"], 1.0 + 0.07 * row),
-                xycoords=("data", "axes fraction"),
-                ha="center",
-                va="bottom",
-                fontsize=8,
-                color="0.3",
-            )
 
 
 def path_on_workspace(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
@@ -161,7 +129,7 @@ def basic_solutions_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame) 
                 linewidth=1.2,
                 label=f"u{label.replace('-', '')},{member_index + 1} = τ{column.rsplit('tau', 1)[1]}",
             )
-        _mark_crossings(axis, meta, labels=index < columns)
+        mark_crossings(axis, meta, labels=index < columns)
         name = meta["singularity_names"].get(label, "")
         note = f", clipped at ±{limit:.3g}" if _clipped(values, limit) else ""
         axis.set_title(f"set {label}" + (f" (case {name})" if name and name != label else "") + note, fontsize=9, pad=12)
@@ -195,7 +163,7 @@ def indices_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame, threshol
     right.set_ylabel("μ_S")
     mu_title = "μ_S = |det Γ_S| (eq. 10)" + (f", clipped at {limit:.3g}" if _clipped(mu_values, limit) else "")
     for axis, title in ((left, "r_S = 1/cond Γ_S (eq. 10)"), (right, mu_title)):
-        _mark_crossings(axis, meta)
+        mark_crossings(axis, meta)
         axis.set_title(title, fontsize=9, pad=12)
         axis.set_xlabel("s")
         axis.grid(alpha=0.3)
@@ -267,7 +235,7 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
             for bound in (meta.get("lower") or []) + (meta.get("upper") or []):
                 if bound is not None and abs(bound) < 1e300:
                     axis.axhline(bound, color="k", linewidth=0.6, linestyle="--")
-        _mark_crossings(axis, meta)
+        mark_crossings(axis, meta, labels=index < columns)
         letter = (meta.get("subfigures") or {}).get(name)
         paper = f" — {meta.get('figure', '')}({letter})" if letter else ""
         axis.set_title(name + paper + (f" (clipped at ±{limit:.3g})" if _clipped(torques, limit) else ""), fontsize=9, pad=12)
@@ -280,7 +248,7 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
         axis.set_xlabel("s")
     for axis in axes[:, 0]:
         axis.set_ylabel("τᵢ")
-    figure.suptitle(f"{meta['name']}: torques", fontsize=10)
+    figure.suptitle(f"{meta['name']}: torques{crossings_note(meta)}", fontsize=10)
     figure.tight_layout()
     return to_data_uri(figure)
 
@@ -319,11 +287,14 @@ def workspace_heatmaps(
         axis = axes.flat[index]
         grid = np.asarray(peaks[name], dtype=np.float64).reshape(shape)
         mesh = axis.pcolormesh(x_axis, y_axis, np.where(grid > 0, grid, np.nan), norm=norm, cmap="viridis", shading="auto")
+        # the mesh sets the limits, once: the curves and paths drawn on it must not re-scale the shared axes
+        axis.set_xlim(*axis.dataLim.intervalx)
+        axis.set_ylim(*axis.dataLim.intervaly)
         if index == 0:
             curves = _singular_curves(axis, meta, analysis, x_axis, y_axis, labels=True)
         else:  # the same curves, traced once, labelled on every panel
             for segments, colour in curves:
-                axis.add_collection(LineCollection(segments, colors=[colour], linewidths=0.8))
+                axis.add_collection(LineCollection(segments, colors=[colour], linewidths=0.8), autolim=False)
             _label_curves(axis, meta, curves)
         for path_index, (path_name, ends) in enumerate(paths):  # the run's straight paths on this mechanism
             (x0, y0), (x1, y1) = (point[:2] for point in ends)

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from report import figures
+from report import crossing_marks, figures
 
 
 @pytest.fixture
@@ -62,9 +62,28 @@ def test_torque_legends_say_tau(drawn):
 
 
 def test_crossing_letters_close_together_go_on_alternate_rows():
-    rows = figures.crossing_label_rows([0.10, 0.11, 0.12, 0.30, 0.31])
+    rows = crossing_marks.crossing_label_rows([0.10, 0.11, 0.12, 0.30, 0.31])
     assert rows == [0, 1, 2, 0, 1]
     positions = [0.10, 0.11, 0.12, 0.30, 0.31]
     for row in set(rows):  # within a row, letters are at least the gap apart: none overprint
         placed = [p for p, r in zip(positions, rows) if r == row]
-        assert all(b - a >= figures.CROSSING_LABEL_GAP for a, b in zip(placed, placed[1:]))
+        assert all(b - a >= crossing_marks.CROSSING_LABEL_GAP for a, b in zip(placed, placed[1:]))
+
+
+@pytest.mark.parametrize("count", [3, crossing_marks.MAX_LABELLED_CROSSINGS + 1, 690])
+def test_crossings_are_one_collection_that_leaves_the_limits_alone(drawn, count):
+    s = np.linspace(0.05, 0.95, count)
+    meta = {"name": "p", "lower": None, "upper": None, "crossings": [{"s": float(x), "case": f"S{i}"} for i, x in enumerate(s)]}
+    frame = pd.DataFrame({"s": np.linspace(0, 1, 20), "tau_1": np.linspace(-1, 1, 20), "status": "OK"})
+    figures.torques_along_path(meta, {name: frame for name in ("mu", "mu2", "r", "qp", "min-max")})  # 3 columns, 2 rows
+    axes = drawn[0].axes
+    many = count > crossing_marks.MAX_LABELLED_CROSSINGS
+    for index, axis in enumerate(axes[:5]):
+        (lines,) = axis.collections
+        segments = lines.get_segments()
+        assert [segment[0][0] for segment in segments] == pytest.approx(list(s))
+        assert {segment[1][1] for segment in segments} == ({0.05} if many else {1.0})  # a rug, or full height
+        assert axis.get_ylim()[0] > -1.5 and axis.get_ylim()[1] < 1.5  # the marks (axes fraction) do not stretch y
+        letters = [text.get_text() for text in axis.texts]
+        assert letters == ([] if many or index >= 3 else [f"S{i}" for i in range(count)])  # letters on the top row only
+    assert ("ticked on the s axis" in drawn[0]._suptitle.get_text()) == many

@@ -9,6 +9,7 @@
 - :mod:`~distributors.kernels.box_qp`: the limits QP's dual Newton method and its fused checks;
 - :mod:`~distributors.kernels.linear_algebra`: the small solves they share;
 - :mod:`~distributors.kernels.any_d`: the rank certificate of any d, and the minimum norm that shares its factorisation;
+- :mod:`~distributors.kernels.zonotope`: the facet normals of the wrench zonotope and its Farkas test;
 - :mod:`~distributors.kernels.instance` and :mod:`~distributors.kernels.instance_closed`: the single-instance path's
   rank certificate, backend buffers and checks, and its closed forms for any d.
 
@@ -22,7 +23,18 @@ from __future__ import annotations
 from distributors.kernels.warmup import kernel_cache
 
 with kernel_cache():  # every kernel decorated on import caches where a change in any helper is noticed
-    from distributors.kernels import any_d, averages, box_qp, instance, instance_closed, min_norm_d2, min_peak, mu_any, single_set
+    from distributors.kernels import (
+        any_d,
+        averages,
+        box_qp,
+        instance,
+        instance_closed,
+        min_norm_d2,
+        min_peak,
+        mu_any,
+        single_set,
+        zonotope,
+    )
 from distributors.kernels.box_qp import dual_newton_compiled, screen_box_qp
 from distributors.kernels.min_peak import min_peak_d2, min_peak_limits_d2
 from distributors.kernels.mu_any import mu_average_any
@@ -58,4 +70,5 @@ __all__ = [
     "screen_box_qp",
     "single_set",
     "validated_kernel",
+    "zonotope",
 ]
