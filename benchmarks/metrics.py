@@ -116,16 +116,28 @@ def discontinuities(
         return np.zeros(0, dtype=np.intp)
     peak = float(np.abs(torques[np.isfinite(torques).all(axis=-1)]).max())
     per_interval = steps.per_interval
-    # the median of the up to 2·window steps around each step, without it, for all steps at once: NaN pads the ends
-    # and sorts last, so each row's median is that of its n real values, (s[(n−1)//2] + s[n//2]) / 2 as np.median's
-    padded = np.concatenate((np.full(window, np.nan), per_interval, np.full(window, np.nan)))
-    rows = np.lib.stride_tricks.sliding_window_view(padded, 2 * window + 1)
-    neighbours = np.sort(np.delete(rows, window, axis=1), axis=1)
-    real = np.isfinite(neighbours).sum(axis=1)
-    index = np.arange(count)
-    local = (neighbours[index, (real - 1) // 2] + neighbours[index, real // 2]) / 2
+    local = neighbour_medians(per_interval, window)
     jumps = (per_interval > floor * peak) & (per_interval > factor * local)
     return steps.start[jumps].astype(np.intp)
+
+
+def neighbour_medians(values: Array, window: int) -> Array:
+    """For each k, the median of the up to 2·``window`` values around values[k], without it (as ``np.median`` gives it:
+    NaN if one of them is NaN), for all k at once.
+
+    NaN pads the ends and sorts last, so each row's median is that of its n
+    real values, (s[(n−1)//2] + s[n//2]) / 2. Needs at least two values.
+    """
+    count = values.size
+    padded = np.concatenate((np.full(window, np.nan), values, np.full(window, np.nan)))
+    neighbours = np.delete(np.lib.stride_tricks.sliding_window_view(padded, 2 * window + 1), window, axis=1)
+    index = np.arange(count)
+    real = np.minimum(index, window) + np.minimum(count - 1 - index, window)
+    has_nan = np.isnan(neighbours).sum(axis=1) > 2 * window - real  # a NaN among the real values, not only the pads
+    ordered = np.sort(neighbours, axis=1)
+    local = (ordered[index, (real - 1) // 2] + ordered[index, real // 2]) / 2
+    local[has_nan] = np.nan
+    return local
 
 
 def slope_changes(torques: Array, parameter: Array) -> tuple[npt.NDArray[np.intp], Array]:
@@ -161,14 +173,14 @@ def kinks(
     span = float(np.ptp(parameter[finite])) or 1.0
     threshold = floor * float(np.abs(torques[finite]).max()) / span
     jumps = set(discontinuities(torques).tolist())
+    with np.errstate(invalid="ignore"):
+        candidates = np.flatnonzero((change > threshold) & (change > factor * neighbour_medians(change, window)))
     found = []
-    for k in range(change.size):
-        neighbours = np.concatenate([change[max(0, k - window) : k], change[k + 1 : k + 1 + window]])
-        if change[k] > threshold and change[k] > factor * float(np.median(neighbours)):
-            point = int(where[k])
-            before = int(where[k - 1]) if k else point - 1
-            if not jumps & {point, before}:  # a jump from before to point, or from point onwards, is not a kink
-                found.append(point)
+    for k in candidates.tolist():
+        point = int(where[k])
+        before = int(where[k - 1]) if k else point - 1
+        if not jumps & {point, before}:  # a jump from before to point, or from point onwards, is not a kink
+            found.append(point)
     return np.asarray(found, dtype=np.intp)
 
 

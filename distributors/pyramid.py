@@ -16,6 +16,7 @@ an LP through HiGHS).
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -159,12 +160,48 @@ class PyramidMinMax(Distributor):
         self.facets = validated_facets(facets)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
-        output = each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)
+        output = each_at_unit_scale(problem, self._warm_solver(problem), self.capabilities.limit_atol)
         peak = np.abs(output.torques).max(axis=1)
         output.per_instance.update(peak=peak, objective=peak)
         return output
 
+    def _warm_solver(self, problem: ForceProblem):
+        """``solve_one`` for :func:`each_at_unit_scale`: one HiGHS model per batch (per count of pyramid rows), each
+        instance's coefficients, bounds and right-hand sides set in place, so that each solve starts from the last basis."""
+        import highspy
+
+        n_actuators, task_dim = problem.n_actuators, problem.task_dim
+        infinity, optimal = highspy.kHighsInf, highspy.HighsModelStatus.kOptimal
+        models: dict[int, Any] = {}
+
+        def solve_one(single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
+            rows, right = _linear_rows(single, self.facets)
+            count = 0 if rows is None else rows.shape[1]
+            highs = models.get(count)
+            if highs is None:
+                highs = models[count] = _pyramid_peak_model(n_actuators, task_dim, count)
+            gamma, wrench = single.gamma[0], single.wrench[0]
+            for column in range(task_dim):
+                for actuator in range(n_actuators):
+                    highs.changeCoeff(column, actuator, float(gamma[actuator, column]))
+                highs.changeRowBounds(column, float(wrench[column]), float(wrench[column]))
+            first = task_dim + 2 * n_actuators  # the pyramid rows follow the equilibrium and peak rows
+            for row in range(count):
+                for actuator in range(n_actuators):
+                    highs.changeCoeff(first + row, actuator, float(rows[0, row, actuator]))
+                highs.changeRowBounds(first + row, -infinity, float(right[0, row]))
+            for actuator, (low, high) in enumerate(_variable_bounds(*_bounds(single, 0), n_actuators)):
+                highs.changeColBounds(actuator, -infinity if low is None else low, infinity if high is None else high)
+            highs.run()
+            if highs.getModelStatus() == optimal:
+                return np.array(highs.getSolution().col_value[:n_actuators]), Status.OK, "", None
+            highs.clearSolver()  # no stale basis for the next instance
+            return (None, *settle_unanswered(single, rows, right, 0))
+
+        return solve_one
+
     def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
+        """One instance through scipy's ``linprog`` (HiGHS): the reference that the warm model is tested against."""
         from scipy.optimize import linprog
 
         n_actuators = single.n_actuators
@@ -184,3 +221,17 @@ class PyramidMinMax(Distributor):
         if result.status == 0:
             return result.x[:-1], Status.OK, "", None
         return (None, *settle_unanswered(single, rows, right, 0))
+
+
+def _pyramid_peak_model(n_actuators: int, task_dim: int, pyramid_rows: int) -> Any:
+    """:func:`~distributors.min_max.peak_model` with ``pyramid_rows`` rows Gτ ≤ h after its own, whose coefficients and
+    right-hand sides, like Γ's, w and the limits, the caller sets per instance."""
+    import highspy
+
+    from distributors.min_max import peak_model
+
+    highs = peak_model(n_actuators, task_dim)
+    actuators = np.arange(n_actuators, dtype=np.int32)
+    for _ in range(pyramid_rows):
+        highs.addRow(-highspy.kHighsInf, 0.0, n_actuators, actuators, np.ones(n_actuators))
+    return highs

@@ -176,3 +176,30 @@ def test_without_cones_socp_is_the_limits_qp(rng):
         assert (socp.status == qp.status).all()
         ok = qp.ok
         np.testing.assert_allclose(socp.torques[ok], qp.torques[ok], atol=1e-6)
+
+
+def test_the_warm_pyramid_lp_gives_the_peaks_and_statuses_of_scipys_linprog(finger_problem):
+    """min-max-cones keeps one HiGHS model warm across a batch; scipy's linprog, instance by instance, is the reference."""
+    from distributors.pyramid import PyramidMinMax
+    from distributors.socp import each_at_unit_scale
+
+    class ThroughLinprog(PyramidMinMax):
+        def _solve(self, problem):
+            output = each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)
+            output.per_instance.update(peak=np.abs(output.torques).max(axis=1))
+            return output
+
+    mechanism, poses, kinematics = finger_problem
+    factors = np.array([0.5, 1.0, 3.0, 10.0, 30.0, 1.0, 0.2])  # the last loads come after infeasible ones
+    gamma = np.repeat(kinematics.gamma, len(factors), axis=0)
+    wrench = np.repeat(mechanism.weight_wrench(poses), len(factors), axis=0) * np.tile(factors, len(poses))[:, None]
+    cones = _finger_cones(
+        mechanism, np.repeat(poses, len(factors), axis=0), mechanism.gamma(np.repeat(poses, len(factors), axis=0))
+    )
+    warm = PyramidMinMax().distribute(gamma, wrench, -0.36, 0.36, cones=cones)
+    reference = ThroughLinprog().distribute(gamma, wrench, -0.36, 0.36, cones=cones)
+    np.testing.assert_array_equal(warm.status, reference.status)
+    assert {Status.OK, Status.INFEASIBLE} <= set(warm.status.tolist())
+    ok = warm.ok
+    np.testing.assert_allclose(np.abs(warm.torques[ok]).max(axis=1), np.abs(reference.torques[ok]).max(axis=1), rtol=1e-7)
+    assert (warm.cone_violation[ok] <= 1e-9).all() and (np.abs(warm.torques[ok]) <= 0.36 + 1e-9).all()

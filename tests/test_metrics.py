@@ -83,3 +83,61 @@ def test_growth_slope_recovers_a_power_law(exponent):
 def test_ratio_summary():
     worst, median = metrics.ratio_summary(np.array([1.0, 3.0, 2.0, np.nan]), np.array([1.0, 1.0, 2.0, 1.0]))
     assert worst == 3.0 and median == 1.0
+
+
+def _naive_jumps(torques, factor=metrics.JUMP_FACTOR, window=metrics.JUMP_WINDOW, floor=metrics.JUMP_FLOOR):
+    """The rule of metrics.discontinuities, one step at a time with np.median."""
+    steps = metrics.path_steps(torques)
+    if steps.size.size < 3:
+        return []
+    peak = np.abs(torques[np.isfinite(torques).all(axis=-1)]).max()
+    found = []
+    for k, value in enumerate(steps.per_interval):
+        local = np.median(np.concatenate([steps.per_interval[max(0, k - window) : k], steps.per_interval[k + 1 : k + 1 + window]]))
+        if value > floor * peak and value > factor * local:
+            found.append(int(steps.start[k]))
+    return found
+
+
+def _naive_kinks(torques, parameter, factor=metrics.JUMP_FACTOR, window=metrics.JUMP_WINDOW, floor=metrics.JUMP_FLOOR):
+    """The rule of metrics.kinks, one point at a time with np.median."""
+    where, change = metrics.slope_changes(torques, parameter)
+    if change.size < 3:
+        return []
+    finite = np.isfinite(torques).all(axis=-1)
+    threshold = floor * np.abs(torques[finite]).max() / (float(np.ptp(parameter[finite])) or 1.0)
+    jumps, found = set(_naive_jumps(torques)), []
+    for k in range(change.size):
+        with np.errstate(invalid="ignore"):
+            local = np.median(np.concatenate([change[max(0, k - window) : k], change[k + 1 : k + 1 + window]]))
+            candidate = change[k] > threshold and change[k] > factor * local
+        if candidate and not jumps & {int(where[k]), int(where[k - 1]) if k else int(where[k]) - 1}:
+            found.append(int(where[k]))
+    return found
+
+
+def test_vectorised_jumps_and_kinks_follow_their_rules_point_by_point(rng):
+    for trial in range(300):
+        count = int(rng.integers(3, 80))
+        s = np.sort(rng.uniform(0, 1, count))
+        if trial % 5 == 0:
+            s[count // 2] = s[count // 2 - 1]  # a repeated parameter: an infinite or undefined slope
+        torques = np.cumsum(rng.normal(size=(count, 3)) * rng.uniform(0.01, 1.0), axis=0)
+        torques[rng.random(count) < 0.05] += rng.normal(size=3) * 20  # spikes
+        torques[rng.random(count) < 0.1] = np.nan  # unsolved points
+        torques += np.abs(s - rng.uniform())[:, None] * rng.normal(size=3) * 5  # a kink
+        np.testing.assert_array_equal(metrics.discontinuities(torques), _naive_jumps(torques))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            np.testing.assert_array_equal(metrics.kinks(torques, s), _naive_kinks(torques, s))
+
+
+def test_neighbour_medians_are_np_medians_with_infinities_and_nans(rng):
+    for _ in range(200):
+        values = rng.normal(size=int(rng.integers(2, 30)))
+        values[rng.random(values.size) < 0.1] = np.inf
+        values[rng.random(values.size) < 0.05] = np.nan
+        window = int(rng.integers(1, 6))
+        expected = [
+            np.median(np.concatenate([values[max(0, k - window) : k], values[k + 1 : k + 1 + window]])) for k in range(values.size)
+        ]
+        np.testing.assert_array_equal(metrics.neighbour_medians(values, window), expected)
