@@ -59,6 +59,12 @@ def _executor(context: Any, workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=die_with_parent, initargs=(os.getpid(),))
 
 
+def forked_pool(workers: int) -> ProcessPoolExecutor:
+    """``workers`` forked processes that die with this one, sharing the kernels compiled here first."""
+    compile_all()
+    return _executor(multiprocessing.get_context("fork"), workers)
+
+
 def _run_pair(case_index: int, name: str, resume: bool) -> Any:
     prepared: PreparedCase = _STATE["prepared"][case_index]
     return _STATE["work"](_STATE["paths"], prepared, name, resume)

@@ -317,13 +317,13 @@ def _warn_if_unsolvable(prepared: PreparedCase) -> PreparedCase:
     return prepared
 
 
-def _write_claims(paths: RunPaths, variants: bool, log: Callable[[str], None] | None) -> pd.DataFrame:
-    """``claims.csv``: the paper's claims measured on the run, and (``variants``) on 16 variants of it."""
+def _write_claims(paths: RunPaths, variants: bool, log: Callable[[str], None] | None, jobs: int) -> pd.DataFrame:
+    """``claims.csv``: the paper's claims measured on the run, and (``variants``) on 16 variants of it, on ``jobs`` workers."""
     claims = evaluate_claims(paths.folder)
     if variants and (claims["holds"] != "not measured").any():
         from benchmarks.variants import with_variants
 
-        claims = with_variants(paths, claims, log)
+        claims = with_variants(paths, claims, log, jobs)
     write_csv(claims, paths.claims)
     return claims
 
@@ -414,7 +414,7 @@ def run(
     write_csv(summary, paths.summary)
     write_json(schema.to_list(), paths.summary_columns)
     write_csv(pd.DataFrame(crossing, columns=CROSSING_COLUMNS), paths.crossings)
-    claims = _write_claims(paths, variants, log)
+    claims = _write_claims(paths, variants, log, worker_count(jobs))
     close_run(paths, manifest)
     return RunSummary(folder=paths.folder, summary=summary, claims=claims, manifest=manifest)
 

@@ -14,9 +14,12 @@ holds (``holds_in_variants``), and ``claim_variants.csv`` has every verdict.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import tempfile
 from collections.abc import Callable
+from concurrent.futures import as_completed
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +27,8 @@ import pandas as pd
 
 from benchmarks import cases
 from benchmarks.mechanisms import DualArm2R
-from run_format import RunPaths, write_csv
+from benchmarks.pool import forked_pool
+from run_format import RunPaths, worker_count, write_csv
 
 VARIANT_POINTS = 501
 """Points per path in a variant (the claims rest on refinement, not on the sampling)."""
@@ -68,21 +72,48 @@ def _paths(mechanism: DualArm2R | None = None, load: np.ndarray | None = None) -
     return build
 
 
-def measure_variants(log: Callable[[str], None] | None = None) -> pd.DataFrame:
-    """Every claim's verdict on every variant: columns ``claim_id``, ``variant``, ``holds``, ``value``."""
+def _variant_verdicts(index: int) -> list[dict[str, object]]:
+    """The claims measured on variant ``index`` of :func:`claim_variants` (its run in a scratch folder)."""
     from benchmarks.claims import evaluate_claims
     from benchmarks.runner import run
 
-    rows = []
-    with tempfile.TemporaryDirectory(prefix="claim-variants-") as scratch:
-        for index, (label, build) in enumerate(claim_variants()):
-            if log is not None:
-                log(f"claim variants: {index + 1}/16, {label}")
-            done = run(build(), VARIANT_DISTRIBUTORS, output_root=Path(scratch), run_id=f"v{index:02d}", progress=False, jobs=1)
-            folder = done.folder
-            claims = evaluate_claims(folder, builtin_only=False)
-            for record in claims.to_dict("records"):
-                rows.append({"claim_id": record["claim_id"], "variant": label, "holds": record["holds"], "value": record["value"]})
+    label, build = claim_variants()[index]
+    with tempfile.TemporaryDirectory(prefix="claim-variant-") as scratch:
+        done = run(build(), VARIANT_DISTRIBUTORS, output_root=Path(scratch), run_id=f"v{index:02d}", progress=False, jobs=1)
+        claims = evaluate_claims(done.folder, builtin_only=False)
+    return [
+        {"claim_id": record["claim_id"], "variant": label, "holds": record["holds"], "value": record["value"]}
+        for record in claims.to_dict("records")
+    ]
+
+
+def measure_variants(log: Callable[[str], None] | None = None, jobs: int | None = 1) -> pd.DataFrame:
+    """Every claim's verdict on every variant: columns ``claim_id``, ``variant``, ``holds``, ``value``.
+
+    ``jobs`` forked workers (None: one per core) measure the variants, each
+    whole; the table is in the variants' order whatever their number. A
+    variant whose worker dies is measured again in this process.
+    """
+    labels = [label for label, _ in claim_variants()]
+    verdicts: dict[int, list[dict[str, object]]] = {}
+
+    def done(index: int) -> None:
+        if log is not None:
+            log(f"claim variants: {len(verdicts)}/{len(labels)} measured, the last {labels[index]}")
+
+    workers = worker_count(jobs, len(labels))
+    if workers > 1:
+        with forked_pool(workers) as pool:
+            futures = {pool.submit(_variant_verdicts, index): index for index in range(len(labels))}
+            for future in as_completed(futures):
+                with contextlib.suppress(BrokenProcessPool):  # measured again below
+                    verdicts[futures[future]] = future.result()
+                    done(futures[future])
+    for index in range(len(labels)):
+        if index not in verdicts:
+            verdicts[index] = _variant_verdicts(index)
+            done(index)
+    rows = [row for index in range(len(labels)) for row in verdicts[index]]
     return pd.DataFrame(rows, columns=["claim_id", "variant", "holds", "value"])
 
 
@@ -96,10 +127,12 @@ def holds_in_variants(variants: pd.DataFrame) -> dict[str, str]:
     return summary
 
 
-def with_variants(paths: RunPaths, claims: pd.DataFrame, log: Callable[[str], None] | None = None) -> pd.DataFrame:
+def with_variants(
+    paths: RunPaths, claims: pd.DataFrame, log: Callable[[str], None] | None = None, jobs: int | None = 1
+) -> pd.DataFrame:
     """``claims`` with how many of the variants each holds in (``holds_in_variants``); every verdict is written to
-    ``claim_variants.csv``."""
-    verdicts = measure_variants(log)
+    ``claim_variants.csv``. ``jobs`` as :func:`measure_variants`'s."""
+    verdicts = measure_variants(log, jobs)
     write_csv(verdicts, paths.claim_variants)
     counts = holds_in_variants(verdicts)
     return claims.assign(holds_in_variants=[counts.get(claim_id, "not measured") for claim_id in claims["claim_id"]])

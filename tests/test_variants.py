@@ -50,3 +50,15 @@ def test_identities_hold_in_every_variant(tmp_path):
         assert table.loc[claim, "holds_in_variants"] == "16 of 16", claim
     verdicts = pd.read_csv(summary.folder / "claim_variants.csv")
     assert set(verdicts["variant"]) and len(verdicts) == 16 * len(table)
+
+
+def test_variants_on_two_workers_give_the_table_of_one(monkeypatch):
+    everything = variants.claim_variants()
+    monkeypatch.setattr(variants, "VARIANT_POINTS", 101)
+    monkeypatch.setattr(variants, "claim_variants", lambda: [everything[0], everything[9], everything[3]])  # forked: seen there
+    lines = []
+    alone = variants.measure_variants(jobs=1)
+    together = variants.measure_variants(lines.append, jobs=2)
+    pd.testing.assert_frame_equal(alone, together)
+    assert list(dict.fromkeys(together["variant"])) == [everything[0][0], everything[9][0], everything[3][0]]
+    assert len(lines) == 3 and lines[-1].startswith("claim variants: 3/3 measured")
