@@ -139,7 +139,12 @@ def reciprocal_condition(gamma: Array) -> Array:
 
     0 for a singular Γ_S (including Γ_S = 0).
     """
-    sigma = np.linalg.svd(submatrices(gamma), compute_uv=False)
+    return rcond_of_singular_values(np.linalg.svd(submatrices(gamma), compute_uv=False))
+
+
+def rcond_of_singular_values(sigma: Array) -> Array:
+    """σ_min / σ_max from singular values in descending order (..., d): :func:`reciprocal_condition`'s r_S, 0 where
+    σ_max = 0."""
     largest = sigma[..., 0]
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(largest > 0, sigma[..., -1] / np.where(largest > 0, largest, 1.0), 0.0)

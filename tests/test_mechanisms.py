@@ -281,3 +281,15 @@ def test_bad_geometry_and_shapes_raise_with_the_value():
         PAPER.gamma(np.zeros((3, 3)))
     with pytest.raises(ValueError, match="min_tension"):
         CableRobot4(min_tension=0.0)
+
+
+def test_analysis_rcond_is_eq10_whether_or_not_the_axes_are_kept(rng):
+    from distributors.primary_sets import reciprocal_condition
+
+    platform = PlanarPlatform3RRR.default()
+    for mechanism, points in ((PAPER, random_reachable_points(PAPER, rng, 20)), (platform, rng.uniform(-0.1, 0.1, (20, 3)))):
+        kinematics = mechanism.gamma(points)
+        analysis = analyse_singularities(mechanism, kinematics)
+        valid = kinematics.valid
+        np.testing.assert_allclose(analysis.rcond[valid], reciprocal_condition(kinematics.gamma[valid]), rtol=1e-12, atol=1e-15)
+        assert (analysis.ellipsoid_directions is None) == (mechanism.task_dim != 2)

@@ -27,7 +27,7 @@ from distributors.primary_sets import (
     ellipsoid_axes,
     primary_set_labels,
     primary_sets,
-    reciprocal_condition,
+    rcond_of_singular_values,
     submatrices,
 )
 from distributors.problem import Array
@@ -52,7 +52,8 @@ class SingularityAnalysis:
         and the row-normalised distance to a static singularity.
     ellipsoid_lengths : Array, shape (N, C, d)
         Semi-axes of the force ellipsoids (eq. 11).
-    ellipsoid_directions : Array, shape (N, C, d, d)
+    ellipsoid_directions : Array, shape (N, C, d, d), or None
+        Their unit axes, ``[..., :, k]`` along length k; for d = 2 only (None otherwise).
     chain_det, chain_rcond : Array, shape (N, n_chains)
     kind : ndarray of str, shape (N,)
         'regular', 'static', 'kinematic' or 'unreachable'.
@@ -70,7 +71,7 @@ class SingularityAnalysis:
     rcond: Array
     static_distance: Array
     ellipsoid_lengths: Array
-    ellipsoid_directions: Array
+    ellipsoid_directions: Array | None
     chain_det: Array
     chain_rcond: Array
     kind: npt.NDArray[np.str_]
@@ -111,9 +112,12 @@ def analyse_singularities(
     case_labels = [names.get(label, label) for label in set_labels]
     valid = kinematics.valid
     det = determinants(gamma)
-    rcond = reciprocal_condition(gamma)
-    lengths, directions = ellipsoid_axes(gamma)
-    for array in (det, rcond, lengths, directions):
+    if task_dim == 2:  # the report draws the ellipses of planar paths only: their axes are needed there alone
+        lengths, directions = ellipsoid_axes(gamma)
+    else:
+        lengths, directions = np.linalg.svd(submatrices(gamma), compute_uv=False), None
+    rcond = rcond_of_singular_values(lengths)  # eq. (10) from the same σ_k: one SVD per set and point
+    for array in (det, rcond, lengths) if directions is None else (det, rcond, lengths, directions):
         array[~valid] = np.nan
     cleared_det = determinants(np.nan_to_num(kinematics.cleared_gamma))
     static = _row_normalised_rcond(kinematics.cleared_gamma)
