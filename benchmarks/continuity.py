@@ -129,17 +129,44 @@ def features(prepared: PreparedCase, name: str, load_index: int, torques: Array)
         ordered = distributor.capabilities.needs_ordered_batch
     except Exception:  # noqa: BLE001 - a distributor that cannot be built again: its candidates stay unrefined
         distributor, ordered = None, True
+    if ordered or distributor is None:
+        found = [Feature(kind, float(np.mean(parameter[group])), coarse, np.nan, True) for kind, group, coarse in candidates]
+        return sorted(found, key=lambda feature: feature.s)
+    windows = [(max(group[0] - WINDOW, 0), min(group[-1] + WINDOW + 1, case.count - 1)) for _, group, _ in candidates]
+    fine_of = _solved_windows(prepared, distributor, load_index, windows)
     found = []
-    for kind, group, coarse in candidates:
-        where = float(np.mean(parameter[group]))
-        if ordered or distributor is None:
-            found.append(Feature(kind, where, coarse, np.nan, True))
-            continue
-        start, stop = max(group[0] - WINDOW, 0), min(group[-1] + WINDOW + 1, case.count - 1)
-        fine_torques, fine_parameter = _fine_torques(prepared, distributor, load_index, start, stop)
-        fine = _measure(kind, fine_torques, fine_parameter)
-        found.append(Feature(kind, where, coarse, fine, bool(fine >= KEEPS * coarse)))
+    for (kind, group, coarse), window in zip(candidates, windows):
+        fine = _measure(kind, *fine_of[window])
+        found.append(Feature(kind, float(np.mean(parameter[group])), coarse, fine, bool(fine >= KEEPS * coarse)))
     return sorted(found, key=lambda feature: feature.s)
+
+
+def _solved_windows(
+    prepared: PreparedCase, distributor: distributors.Distributor, load_index: int, windows: list[tuple[int, int]]
+) -> dict[tuple[int, int], tuple[Array, Array]]:
+    """The refined torques and s of each window (start, stop), the windows that overlap solved once as their union.
+
+    The fine points of a window are those of any longer window around it (the
+    same multiples of 1/REFINEMENT of a coarse interval), and a distributor
+    that is not ``needs_ordered_batch`` answers each point alone; so each
+    window is a slice of its union's solution, and neighbouring candidates
+    (a jump and the kinks at its ends, the same break under several loads)
+    cost one solve.
+    """
+    unions: list[list[int]] = []
+    for start, stop in sorted(set(windows)):
+        if unions and start <= unions[-1][1]:
+            unions[-1][1] = max(unions[-1][1], stop)
+        else:
+            unions.append([start, stop])
+    solved = {}
+    for first, last in unions:
+        torques, parameter = _fine_torques(prepared, distributor, load_index, first, last)
+        for start, stop in windows:
+            if first <= start and stop <= last:
+                part = slice((start - first) * REFINEMENT, (stop - first) * REFINEMENT + 1)
+                solved[start, stop] = torques[part], parameter[part]
+    return solved
 
 
 def continuity_columns(found: list[Feature]) -> dict[str, object]:

@@ -167,36 +167,50 @@ class PyramidMinMax(Distributor):
 
     def _warm_solver(self, problem: ForceProblem):
         """``solve_one`` for :func:`each_at_unit_scale`: one HiGHS model per batch (per count of pyramid rows), each
-        instance's coefficients, bounds and right-hand sides set in place, so that each solve starts from the last basis."""
+        instance's coefficients, bounds and right-hand sides set in place, so that each solve starts from the last basis.
+
+        Only the coefficients that differ from the model's are changed: a
+        pyramid row is zero outside its contact's actuators, so most of its
+        entries never change.
+        """
         import highspy
 
         n_actuators, task_dim = problem.n_actuators, problem.task_dim
         infinity, optimal = highspy.kHighsInf, highspy.HighsModelStatus.kOptimal
-        models: dict[int, Any] = {}
+        models: dict[int, tuple[Any, Array, np.ndarray]] = {}
+        columns = np.arange(n_actuators, dtype=np.int32)
+
+        def model(count: int) -> tuple[Any, Array, np.ndarray]:
+            if count not in models:  # the model, its coefficients of τ (all ones when built), and their row numbers
+                first = task_dim + 2 * n_actuators  # the pyramid rows follow the equilibrium and peak rows
+                rows = np.r_[np.arange(task_dim), first + np.arange(count)].astype(np.int32)
+                models[count] = (_pyramid_peak_model(n_actuators, task_dim, count), np.ones((rows.size, n_actuators)), rows)
+            return models[count]
 
         def solve_one(single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
-            rows, right = _linear_rows(single, self.facets)
-            count = 0 if rows is None else rows.shape[1]
-            highs = models.get(count)
-            if highs is None:
-                highs = models[count] = _pyramid_peak_model(n_actuators, task_dim, count)
-            gamma, wrench = single.gamma[0], single.wrench[0]
-            for column in range(task_dim):
-                for actuator in range(n_actuators):
-                    highs.changeCoeff(column, actuator, float(gamma[actuator, column]))
-                highs.changeRowBounds(column, float(wrench[column]), float(wrench[column]))
-            first = task_dim + 2 * n_actuators  # the pyramid rows follow the equilibrium and peak rows
-            for row in range(count):
-                for actuator in range(n_actuators):
-                    highs.changeCoeff(first + row, actuator, float(rows[0, row, actuator]))
-                highs.changeRowBounds(first + row, -infinity, float(right[0, row]))
-            for actuator, (low, high) in enumerate(_variable_bounds(*_bounds(single, 0), n_actuators)):
-                highs.changeColBounds(actuator, -infinity if low is None else low, infinity if high is None else high)
+            pyramid, right = _linear_rows(single, self.facets)
+            count = 0 if pyramid is None else pyramid.shape[1]
+            highs, current, rows = model(count)
+            wanted = single.gamma[0].T if pyramid is None else np.vstack([single.gamma[0].T, pyramid[0]])
+            for row, column in zip(*np.nonzero(wanted != current)):
+                highs.changeCoeff(int(rows[row]), int(column), float(wanted[row, column]))
+            current[...] = wanted
+            wrench = single.wrench[0].astype(np.float64)
+            low = np.r_[wrench, np.full(count, -infinity)]
+            high = np.r_[wrench, np.zeros(0) if right is None else right[0]]
+            highs.changeRowsBounds(rows.size, rows, low, high)
+            lower, upper = _bounds(single, 0)
+            highs.changeColsBounds(
+                n_actuators,
+                columns,
+                np.full(n_actuators, -infinity) if lower is None else np.where(np.isfinite(lower), lower, -infinity),
+                np.full(n_actuators, infinity) if upper is None else np.where(np.isfinite(upper), upper, infinity),
+            )
             highs.run()
             if highs.getModelStatus() == optimal:
                 return np.array(highs.getSolution().col_value[:n_actuators]), Status.OK, "", None
             highs.clearSolver()  # no stale basis for the next instance
-            return (None, *settle_unanswered(single, rows, right, 0))
+            return (None, *settle_unanswered(single, pyramid, right, 0))
 
         return solve_one
 

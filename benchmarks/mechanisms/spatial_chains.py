@@ -67,8 +67,9 @@ def skew(vector: Array) -> Array:
 
 def moved_twists(columns: Array, origin: Array, reference: Array) -> Array:
     """Twists (6, k) given at point ``origin`` moved to ``reference``: v' = v + ω × (reference − origin)."""
+    x, y, z = reference - origin
     moved = columns.copy()
-    moved[:3] += np.cross(columns[3:].T, reference - origin).T
+    moved[:3] -= np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]]) @ columns[3:]  # ω × d = −[d]× ω
     return moved
 
 

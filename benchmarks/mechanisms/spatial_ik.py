@@ -16,6 +16,7 @@ continuity. Chains of other shapes use damped Newton (:mod:`benchmarks.mechanism
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +32,11 @@ def _rotation(axis: Array, angle: float) -> Array:
     x, y, z = axis
     cross = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
     return np.eye(3) + np.sin(angle) * cross + (1 - np.cos(angle)) * cross @ cross
+
+
+def _cross(a: Array, b: Array) -> Array:
+    """a × b for two 3-vectors (np.cross costs microseconds of argument handling per call)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def _wrap(angle: float) -> float:
@@ -66,33 +72,38 @@ class AbductionPlanarIK:
             return None
         return cls(origins[0], axes[0], origins[1], axes[1], origins[2], float(np.sign(axes[1] @ axes[2])), tip.copy())
 
+    @functools.cached_property
+    def _constants(self) -> tuple[Array, Array, Array, float, Array, Array, tuple[float, float], float]:
+        """What every target shares: u₁ × u₂, the plane's axes, the invariant, both links in the plane, their lengths
+        and the phase between them."""
+        normal = _cross(self.axis1, self.axis2)
+        helper = np.array([1.0, 0.0, 0.0]) if abs(self.axis2[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        first = _cross(self.axis2, helper)
+        first = first / np.linalg.norm(first)
+        second = _cross(self.axis2, first)
+        invariant = float((self.tip0 - self.origin1) @ self.axis2)
+        upper = np.array([(self.origin3 - self.origin2) @ first, (self.origin3 - self.origin2) @ second])
+        lower = np.array([(self.tip0 - self.origin2) @ first, (self.tip0 - self.origin2) @ second]) - upper
+        lengths = float(np.linalg.norm(upper)), float(np.linalg.norm(lower))
+        phase = float(np.arctan2(upper[1], upper[0]) - np.arctan2(lower[1], lower[0]))
+        return normal, first, second, invariant, upper, lower, lengths, phase
+
     def candidates(self, target: Array) -> list[Array]:
         """Every (q₁, q₂, q₃) that puts the tip at ``target`` (root frame), before any joint limit."""
+        normal, first, second, invariant, upper, lower, lengths, phase = self._constants
         offset = target - self.origin1
-        normal = np.cross(self.axis1, self.axis2)
         along, across = offset @ self.axis2, offset @ normal
-        invariant = (self.tip0 - self.origin1) @ self.axis2
         radius = np.hypot(along, across)
         if radius == 0 or abs(invariant) > radius:
             return []
         base, spread = np.arctan2(across, along), np.arccos(np.clip(invariant / radius, -1.0, 1.0))
-        first = self._plane_axis()
-        second = np.cross(self.axis2, first)
-
-        def planar(point: Array) -> Array:
-            relative = point - self.origin2
-            return np.array([relative @ first, relative @ second])
-
-        upper, lower = planar(self.origin3), planar(self.tip0) - planar(self.origin3)
-        lengths = np.linalg.norm(upper), np.linalg.norm(lower)
         found = []
         for q1 in (base + spread, base - spread):
-            local = self.origin1 + _rotation(self.axis1, q1).T @ offset
-            goal = planar(local)
+            relative = self.origin1 + _rotation(self.axis1, q1).T @ offset - self.origin2
+            goal = np.array([relative @ first, relative @ second])
             cosine = (goal @ goal - lengths[0] ** 2 - lengths[1] ** 2) / (2 * lengths[0] * lengths[1])
             if abs(cosine) > 1 + 1e-12:
                 continue
-            phase = np.arctan2(upper[1], upper[0]) - np.arctan2(lower[1], lower[0])
             for bend in (np.arccos(np.clip(cosine, -1.0, 1.0)), -np.arccos(np.clip(cosine, -1.0, 1.0))):
                 phi = bend + phase
                 rotated = np.array(
@@ -102,11 +113,6 @@ class AbductionPlanarIK:
                 q2 = np.arctan2(goal[1], goal[0]) - np.arctan2(reach[1], reach[0])
                 found.append(np.array([_wrap(q1), _wrap(q2), _wrap(self.sign3 * phi)]))
         return found
-
-    def _plane_axis(self) -> Array:
-        helper = np.array([1.0, 0.0, 0.0]) if abs(self.axis2[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-        first = np.cross(self.axis2, helper)
-        return first / np.linalg.norm(first)
 
 
 def solve_closed_form(chain, solver: AbductionPlanarIK, target: Array, start: Array) -> Array | None:
