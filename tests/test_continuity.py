@@ -83,3 +83,23 @@ def test_summary_columns_count_and_place_the_confirmed_breaks():
         ]
     )
     assert columns == {"jumps": 1, "jumps_at": "0.250", "kinks": 1, "kinks_at": "0.750"}
+
+
+@pytest.mark.parametrize(("case_name", "name"), [("paper-vertical", "mu"), ("solo12-stance-path", "min-max-cones")])
+def test_overlapping_windows_solved_as_their_union_are_the_windows_solved_alone(case_name, name):
+    prepared = prepare_case(get_case(case_name))
+    distributor = distributors.get(name)
+    windows = [(10, 17), (12, 19), (15, 18), (30, 37), (37, 44), (60, 67)]  # overlapping, nested, touching, alone
+    together = continuity._solved_windows(prepared, distributor, 0, windows)
+    assert set(together) == set(windows)
+    for start, stop in windows:
+        alone_torques, alone_s = continuity._fine_torques(prepare_case(get_case(case_name)), distributor, 0, start, stop)
+        torques, s = together[start, stop]
+        assert len(s) == (stop - start) * continuity.REFINEMENT + 1
+        np.testing.assert_allclose(s, alone_s, rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(np.isnan(torques), np.isnan(alone_torques))
+        ok = np.isfinite(torques).all(axis=1)
+        if distributor.capabilities.unique_solution:
+            np.testing.assert_allclose(torques[ok], alone_torques[ok], rtol=1e-9, atol=1e-12)
+        else:  # the least peak is unique, its τ need not be
+            np.testing.assert_allclose(np.abs(torques[ok]).max(axis=1), np.abs(alone_torques[ok]).max(axis=1), rtol=1e-7)
