@@ -65,6 +65,37 @@ def forked_pool(workers: int) -> ProcessPoolExecutor:
     return _executor(multiprocessing.get_context("fork"), workers)
 
 
+_MAPPED: dict[str, Callable[[int], Any]] = {}
+"""The function of :func:`forked_map`, set before its workers fork (so that it need not be picklable)."""
+
+
+def _mapped(index: int) -> Any:
+    return _MAPPED["function"](index)
+
+
+def forked_map(function: Callable[[int], Any], count: int, workers: int) -> list[Any]:
+    """``[function(i) for i in range(count)]``, computed on ``workers`` forked processes (in this one if 1).
+
+    The results come back pickled, in order. An index whose worker dies is
+    computed again in this process, so that its error (if any) is raised here.
+    """
+    if workers <= 1 or count <= 1:
+        return [function(index) for index in range(count)]
+    _MAPPED["function"] = function
+    results: dict[int, Any] = {}
+    try:
+        with forked_pool(min(workers, count)) as pool:
+            futures = {pool.submit(_mapped, index): index for index in range(count)}
+            for future in as_completed(futures):
+                try:
+                    results[futures[future]] = future.result()
+                except BrokenProcessPool:
+                    continue
+    finally:
+        _MAPPED.clear()
+    return [results[index] if index in results else function(index) for index in range(count)]
+
+
 def _run_pair(case_index: int, name: str, resume: bool) -> Any:
     prepared: PreparedCase = _STATE["prepared"][case_index]
     return _STATE["work"](_STATE["paths"], prepared, name, resume)

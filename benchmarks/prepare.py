@@ -8,6 +8,7 @@ indices of every primary set and chain, and the basic solutions u_S).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -57,11 +58,25 @@ class PreparedCase:
 
 def prepare_case(case: Case) -> PreparedCase:
     """Γ, the singularity analysis and (for paths) the singularity crossings of ``case``."""
+    return PreparedCase(case, *_derived(case))
+
+
+def _derived(case: Case) -> tuple[Kinematics, SingularityAnalysis, list[Crossing], str, FrictionCones | None]:
+    """What :func:`prepare_case` computes: arrays only, so that a worker process can send them back."""
     kinematics = case.mechanism.gamma(case.points, ordered=case.follow_branch)
     analysis = analyse_singularities(case.mechanism, kinematics)
     found = crossings(case.mechanism, analysis) if case.layout == "path" else []
     cones = case.mechanism.friction_cones(kinematics, case.points)
-    return PreparedCase(case, kinematics, analysis, found, case_fingerprint(case, kinematics.gamma), cones)
+    return kinematics, analysis, found, case_fingerprint(case, kinematics.gamma), cones
+
+
+def prepare_cases(cases: Sequence[Case], workers: int = 1) -> list[PreparedCase]:
+    """:func:`prepare_case` of every case, on ``workers`` forked processes (the cases' mechanisms stay here: only the
+    arrays travel back)."""
+    from benchmarks.pool import forked_map
+
+    derived = forked_map(lambda index: _derived(cases[index]), len(cases), workers)
+    return [PreparedCase(case, *parts) for case, parts in zip(cases, derived)]
 
 
 def set_tag(label: str) -> str:

@@ -32,7 +32,7 @@ from benchmarks.cases import Case
 from benchmarks.claims import evaluate_claims
 from benchmarks.fingerprints import differences, pair_fingerprint, run_inputs
 from benchmarks.pool import Pair, run_pairs
-from benchmarks.prepare import PreparedCase, prepare_case, write_case_files
+from benchmarks.prepare import PreparedCase, prepare_cases, write_case_files
 from benchmarks.resume import close_run, open_run, read_manifest
 from benchmarks.run_folders import check_name
 from benchmarks.singular_points import evaluate_at_singularities
@@ -403,9 +403,10 @@ def run(
     if log is not None:
         for case in cases:
             log(f"{case.name}: {case.count} points × {len(case.loads)} load(s) — {case.description}")
-    prepared_cases = [_warn_if_unsolvable(prepare_case(case)) for case in cases]
+    workers = worker_count(jobs, len(work.pairs))
+    prepared_cases = [_warn_if_unsolvable(prepared) for prepared in prepare_cases(cases, workers)]
     manifest["inputs"] = _changed_inputs(manifest, prepared_cases, names, resume)
-    manifest["jobs"] = workers = worker_count(jobs, len(work.pairs))
+    manifest["jobs"] = workers
     write_json(manifest, paths.manifest)
     results = _run_with_progress(paths, cases, prepared_cases, work, resume, workers, progress, names)
     rows, crossing = _tables(cases, names, results)

@@ -93,3 +93,19 @@ def test_the_report_is_the_same_page_whatever_the_number_of_workers(small_run):
     assert one.count(b"data:image/png;base64,") >= 10
     with pytest.raises(ValueError, match="jobs must be a positive number"):
         render_run(folder, jobs=0)
+
+
+def test_cases_prepared_on_workers_are_the_cases_prepared_here():
+    from benchmarks.cases import get_case
+    from benchmarks.prepare import prepare_cases
+
+    cases = [get_case(name) for name in ("paper-vertical", "trifinger-cube-path", "cable-robot-path", "ipanema2-path")]
+    here, there = prepare_cases(cases, 1), prepare_cases(cases, 2)
+    for alone, forked in zip(here, there):
+        assert forked.case is alone.case or forked.case == alone.case
+        assert forked.fingerprint == alone.fingerprint and forked.crossings == alone.crossings
+        np.testing.assert_array_equal(forked.kinematics.gamma, alone.kinematics.gamma)
+        np.testing.assert_array_equal(forked.analysis.static_distance, alone.analysis.static_distance)
+        assert (forked.cones is None) == (alone.cones is None)
+        if alone.cones is not None:
+            np.testing.assert_array_equal(forked.cones.force_maps, alone.cones.force_maps)
