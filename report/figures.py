@@ -35,6 +35,10 @@ OKABE_ITO = ("#000000", "#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "
 
 LINE_STYLES = ("-", "--", ":", "-.")
 
+MAX_LABELLED_CURVES = 8
+"""A heat map with more singular curves than this labels them on its first panel only (the colours are listed under
+the figure): dozens of names on every panel overprint each other and the map."""
+
 
 def series_style(index: int) -> dict[str, Any]:
     """Colour and line style of series ``index`` of a figure: 8 colours × 4 styles, so 32 series never share both."""
@@ -292,10 +296,11 @@ def workspace_heatmaps(
         axis.set_ylim(*axis.dataLim.intervaly)
         if index == 0:
             curves = _singular_curves(axis, meta, analysis, x_axis, y_axis, labels=True)
-        else:  # the same curves, traced once, labelled on every panel
+        else:  # the same curves, traced once, labelled on every panel while the labels stay few enough to read
             for segments, colour in curves:
                 axis.add_collection(LineCollection(segments, colors=[colour], linewidths=0.8), autolim=False)
-            _label_curves(axis, meta, curves)
+            if len(curves) <= MAX_LABELLED_CURVES:
+                _label_curves(axis, meta, curves)
         for path_index, (path_name, ends) in enumerate(paths):  # the run's straight paths on this mechanism
             (x0, y0), (x1, y1) = (point[:2] for point in ends)
             style = LINE_STYLES[path_index % len(LINE_STYLES)]
