@@ -400,9 +400,8 @@ def run(
     expected = {"kind": "run", "cases": [case.name for case in cases], "distributors": asked}
     paths, manifest = open_run(output_root, run_id, resume=resume, expected=expected, command=command, targets=targets)
     work = plan(cases, names, case_only)
-    if log is not None:
-        for case in cases:
-            log(f"{case.name}: {case.count} points × {len(case.loads)} load(s) — {case.description}")
+    for case in cases if log is not None else ():
+        log(f"{case.name}: {case.count} points × {len(case.loads)} load(s) — {case.description}")
     workers = worker_count(jobs, len(work.pairs))
     prepared_cases = [_warn_if_unsolvable(prepared) for prepared in prepare_cases(cases, workers)]
     manifest["inputs"] = _changed_inputs(manifest, prepared_cases, names, resume)
