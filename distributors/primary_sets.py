@@ -123,10 +123,14 @@ def adjugate_by_svd(matrices: Array) -> Array:
 
 def determinants(gamma: Array) -> Array:
     """det Γ_S for every primary set, shape (..., C). Its sign matters for eq. (15)."""
-    sub = submatrices(gamma)
-    if sub.shape[-1] == 2:
-        return sub[..., 0, 0] * sub[..., 1, 1] - sub[..., 0, 1] * sub[..., 1, 0]
-    return np.linalg.det(sub)
+    return square_determinants(submatrices(gamma))
+
+
+def square_determinants(matrices: Array) -> Array:
+    """det A of each square matrix (..., d, d): the closed form for d = 2 (exact to rounding), LU beyond."""
+    if matrices.shape[-1] == 2:
+        return matrices[..., 0, 0] * matrices[..., 1, 1] - matrices[..., 0, 1] * matrices[..., 1, 0]
+    return np.linalg.det(matrices)
 
 
 def manipulability(gamma: Array) -> Array:

@@ -26,9 +26,11 @@ from distributors.primary_sets import (
     determinants,
     primary_set_labels,
     primary_sets,
+    rcond_of_singular_values,
     scaled_basic_solutions,
     scatter_to_actuators,
     set_temporaries_bytes,
+    square_determinants,
     submatrices,
 )
 from distributors.problem import Array, ForceProblem, rank_threshold
@@ -82,6 +84,25 @@ def _redo_flagged(
         output.torques[index] = redone.torques
         output.per_instance[key][index] = redone.per_instance[key]
     return output
+
+
+def _r_limit_form(sub: Array, sigma: Array, wrench: Array, power: float) -> Array:
+    """r_Sᵖ u_S = (r_Sᵖ / det Γ_S)·adj(Γ_Sᵀ)w for sets (S, d, d) with singular values ``sigma`` (S, d), descending.
+
+    r_Sᵖ / det Γ_S = sign(det Γ_S) · σ_minᵖ⁻¹ / (σ_maxᵖ ∏_{k<d} σ_k): no division by σ_min, so the product stays finite
+    as Γ_S becomes singular. A set with σ_max = 0 contributes 0.
+    """
+    largest = sigma[:, 0]
+    head = np.prod(sigma[:, :-1], axis=-1)
+    sign = np.sign(square_determinants(sub))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        coefficient = np.where(
+            largest > 0,
+            sign * sigma[:, -1] ** (power - 1.0) / (np.where(largest > 0, largest, 1.0) ** power * np.where(head > 0, head, 1.0)),
+            0.0,
+        )
+    numerators = np.einsum("sji,sj->si", adjugate(sub), wrench)
+    return coefficient[:, None] * numerators
 
 
 class WeightedAverage(Distributor):
@@ -184,36 +205,27 @@ class WeightedAverage(Distributor):
             if self.kernel == "generic":
                 return self._solve_mu(problem)
             return self._solve_mu_compiled(problem)
-        # ρ = r_S^p needs the singular values of every set anyway
+        return self._solve_r(problem)
+
+    def _solve_r(self, problem: ForceProblem) -> SolveOutput:
+        """ρ = r_Sᵖ: one SVD of every set for the weights, LU solves for the well-conditioned sets, and the limit form
+        (r_Sᵖ / det Γ_S)·adj(Γ_Sᵀ)w only for the sets with r_S ≤ ``set_rcond`` (only they pay for an adjugate and a
+        determinant's sign)."""
         scale = _instance_scale(problem.gamma)
         gamma = problem.gamma / scale[:, None, None]
         sub = submatrices(gamma)
         sigma = np.linalg.svd(sub, compute_uv=False)
-        numerators, dets = scaled_basic_solutions(gamma, problem.wrench)
-        largest = sigma[..., 0]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            set_rcond = np.where(largest > 0, sigma[..., -1] / np.where(largest > 0, largest, 1.0), 0.0)
+        set_rcond = rcond_of_singular_values(sigma)
         exact = exactly_singular(set_rcond, problem.task_dim)
         weights = np.where(exact, 0.0, set_rcond**self.power)
-        # r_S / det Γ_S = sign · σ_min^(p−1) / (σ_max^p · ∏_{k<d} σ_k): no division by σ_min.
-        head = np.prod(sigma[..., :-1], axis=-1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            limit_coefficient = np.where(
-                largest > 0,
-                np.sign(dets)
-                * sigma[..., -1] ** (self.power - 1.0)
-                / (np.where(largest > 0, largest, 1.0) ** self.power * np.where(head > 0, head, 1.0)),
-                0.0,
-            )
         well_conditioned = set_rcond > self.set_rcond
         safe_sub = np.where(well_conditioned[..., None, None], sub, np.eye(sub.shape[-1]))
-        wrench = np.broadcast_to(problem.wrench[:, None, :, None], numerators.shape + (1,))
+        wrench = np.broadcast_to(problem.wrench[:, None, :, None], set_rcond.shape + (problem.task_dim, 1))
         solutions = np.linalg.solve(np.swapaxes(safe_sub, -1, -2), wrench)[..., 0]
-        weighted = np.where(
-            well_conditioned[..., None],
-            weights[..., None] * solutions,
-            np.where(exact[..., None], 0.0, limit_coefficient[..., None] * numerators),
-        )
+        weighted = np.where(well_conditioned[..., None], weights[..., None] * solutions, 0.0)
+        poor = np.nonzero(~well_conditioned & ~exact)
+        if poor[0].size:
+            weighted[poor] = _r_limit_form(sub[poor], sigma[poor], problem.wrench[poor[0]], self.power)
         return _averaged(problem, weighted, weights, scale)
 
     def _solve_mu_compiled(self, problem: ForceProblem) -> SolveOutput:

@@ -307,6 +307,31 @@ def test_generic_mu_with_a_nearly_singular_set_against_the_adjugate_form(power, 
         np.testing.assert_allclose(result.torques[k], numerator / total, rtol=1e-8, atol=1e-10)
 
 
+@pytest.mark.parametrize("power", [1.0, 2.0])
+@pytest.mark.parametrize("shape", [(5, 3), (6, 4)])
+def test_r_with_a_nearly_singular_set_against_the_adjugate_form(shape, power, rng):
+    """Eq. (14) with ρ = r_Sᵖ where one set is nearly singular (r_S ≈ 1e-10, below ``set_rcond``): r_Sᵖ u_S written
+    as (r_Sᵖ / det Γ_S)·adj(Γ_Sᵀ)w, with r_S from ``np.linalg.cond``, det Γ_S by LU and the adjugate by cofactors.
+    Both ways lose about cond·eps ≈ 1e-6 of that set's term, hence the tolerance; a set dropped or of the wrong
+    sign would be off by the whole term."""
+    n_actuators, task_dim = shape
+    gamma, wrench = well_conditioned(rng, 5, n_actuators, task_dim)
+    gamma[:, task_dim - 1] = gamma[:, : task_dim - 1].sum(axis=1) + 1e-9 * rng.normal(size=(5, task_dim))
+    near = 1.0 / np.linalg.cond(gamma[:, :task_dim])
+    assert np.all((near > 1e-14) & (near < distributors.get("r").set_rcond))  # the limit form's range
+    result = distributors.get("r", power=power).distribute(gamma, wrench)
+    assert result.all_ok()
+    for k in range(5):
+        numerator, total = np.zeros(n_actuators), 0.0
+        for members in itertools.combinations(range(n_actuators), task_dim):
+            block = gamma[k, list(members)]
+            weight = (1.0 / np.linalg.cond(block)) ** power
+            numerator[list(members)] += weight / np.linalg.det(block) * (_cofactor_adjugate(block.T) @ wrench[k])
+            total += weight
+        expected = numerator / total
+        np.testing.assert_allclose(result.torques[k], expected, rtol=0, atol=1e-4 * np.abs(expected).max())
+
+
 @pytest.mark.parametrize("name", ["mu", "mu-adjugate"])
 def test_an_exactly_singular_set_contributes_nothing_at_d3(name, rng):
     """Rows 1 and 2 parallel (row 2 = 3 × row 1): every set holding both is singular in exact arithmetic, whatever
