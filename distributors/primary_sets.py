@@ -197,6 +197,38 @@ def scaled_basic_solutions(gamma: Array, wrench: Array) -> tuple[Array, Array]:
     return numerators, dets
 
 
+def scaled_basic_solutions_by_solve(
+    gamma: Array, wrench: Array, set_rcond: float, *, transpose: bool = True
+) -> tuple[Array, Array]:
+    """:func:`scaled_basic_solutions` for d ≥ 4 at the cost of LU: det Γ_S · u_S by a solve where Γ_S is well
+    conditioned, the SVD adjugate only for the sets whose Hadamard ratio |det Γ_S| / ∏‖rows‖ is at most ``set_rcond``.
+
+    The two agree to rounding wherever the solve is accurate (adj(A) = det(A)·A⁻¹); the adjugate keeps the numerator
+    finite and continuous where it is not (eq. 15). ``transpose=False`` gives adj(Γ_S) w = det Γ_S · Γ_S⁻¹ w instead
+    of adj(Γ_Sᵀ) w.
+
+    Returns
+    -------
+    numerators : Array, shape (..., C, d)
+    dets : Array, shape (..., C)
+    """
+    sub = submatrices(gamma)
+    dets = square_determinants(sub)
+    row_norms = np.prod(np.linalg.norm(sub, axis=-1), axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        hadamard = np.where(row_norms > 0, np.abs(dets) / np.where(row_norms > 0, row_norms, 1.0), 0.0)
+    poor = hadamard <= set_rcond
+    safe = np.where(poor[..., None, None], np.eye(sub.shape[-1]), sub)
+    systems = np.swapaxes(safe, -1, -2) if transpose else safe
+    right = np.broadcast_to(wrench[..., None, :, None], dets.shape + (sub.shape[-1], 1))
+    numerators = dets[..., None] * np.linalg.solve(systems, right)[..., 0]
+    where = np.nonzero(poor)
+    if where[0].size:
+        adjugates = adjugate(sub[where])
+        numerators[where] = np.einsum("sji,sj->si" if transpose else "sij,sj->si", adjugates, wrench[where[:-1]])
+    return numerators, dets
+
+
 def scatter_to_actuators(set_values: Array, n_actuators: int) -> Array:
     """Place per-set torques (..., C, d) on the r actuators: (..., C, r), zeros elsewhere."""
     count, task_dim = set_values.shape[-2:]

@@ -28,6 +28,7 @@ from distributors.primary_sets import (
     primary_sets,
     rcond_of_singular_values,
     scaled_basic_solutions,
+    scaled_basic_solutions_by_solve,
     scatter_to_actuators,
     set_temporaries_bytes,
     square_determinants,
@@ -363,7 +364,11 @@ class AdjugateAverage(Distributor):
         )
 
     def _numerators(self, gamma: Array, wrench: Array) -> tuple[Array, Array]:
-        return scaled_basic_solutions(gamma, wrench)
+        """adj(Γ_Sᵀ) w and det Γ_S of every set: closed-form adjugates for d ≤ 3, LU solves with the SVD adjugate
+        only for the poorly conditioned sets beyond (:func:`scaled_basic_solutions_by_solve`)."""
+        if gamma.shape[-1] <= 3:
+            return scaled_basic_solutions(gamma, wrench)
+        return scaled_basic_solutions_by_solve(gamma, wrench, ADJUGATE_SET_RCOND)
 
 
 class PrintedEquation15(AdjugateAverage):
@@ -394,7 +399,8 @@ class PrintedEquation15(AdjugateAverage):
         self.transpose = bool(transpose)
 
     def _numerators(self, gamma: Array, wrench: Array) -> tuple[Array, Array]:
-        numerators, dets = scaled_basic_solutions(gamma, wrench)
-        if not self.transpose:
-            numerators = np.einsum("...cij,...j->...ci", adjugate(submatrices(gamma)), wrench)
-        return numerators, dets
+        if self.transpose:
+            return super()._numerators(gamma, wrench)
+        if gamma.shape[-1] > 3:
+            return scaled_basic_solutions_by_solve(gamma, wrench, ADJUGATE_SET_RCOND, transpose=False)
+        return np.einsum("...cij,...j->...ci", adjugate(submatrices(gamma)), wrench), determinants(gamma)

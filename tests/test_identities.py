@@ -11,7 +11,13 @@ from scipy.optimize import minimize_scalar
 
 import distributors
 from distributors import Status
-from distributors.primary_sets import adjugate, adjugate_by_svd, basic_solutions, determinants
+from distributors.primary_sets import (
+    adjugate,
+    adjugate_by_svd,
+    basic_solutions,
+    determinants,
+    scaled_basic_solutions_by_solve,
+)
 
 QP_NAMES = [n for n in distributors.names() if n.startswith("qp")]
 
@@ -244,6 +250,24 @@ def test_adjugate_closed_forms_against_svd_and_inverse(task_dim, rng):
     singular[:, -1] = 0.0 if task_dim == 1 else singular[:, 0]
     product = np.einsum("nij,njk->nik", adjugate(singular), singular)
     np.testing.assert_allclose(product, 0, atol=1e-10)
+
+
+@pytest.mark.parametrize("transpose", [True, False])
+@pytest.mark.parametrize("shape", [(6, 4), (7, 5)])
+def test_numerators_by_solve_against_cofactor_adjugates(shape, transpose, rng):
+    """adj(Γ_Sᵀ)w (or adj(Γ_S)w) of every set, where some sets are exactly singular (two parallel rows) and some
+    nearly so (Hadamard ratio ≈ 1e-10, below the threshold, so they take the adjugate branch), against cofactors."""
+    n_actuators, task_dim = shape
+    gamma, wrench = well_conditioned(rng, 4, n_actuators, task_dim)
+    gamma[0, 1] = 2.0 * gamma[0, 0]
+    gamma[1, 2] = gamma[1, 0] + 1e-10 * rng.normal(size=task_dim)
+    numerators, dets = scaled_basic_solutions_by_solve(gamma, wrench, 1e-8, transpose=transpose)
+    for k in range(4):
+        for c, members in enumerate(itertools.combinations(range(n_actuators), task_dim)):
+            block = gamma[k, list(members)]
+            expected = _cofactor_adjugate(block.T if transpose else block) @ wrench[k]
+            np.testing.assert_allclose(numerators[k, c], expected, rtol=0, atol=1e-9 * max(1.0, np.abs(expected).max()))
+            np.testing.assert_allclose(dets[k, c], np.linalg.det(block), rtol=1e-12, atol=1e-14)
 
 
 def test_basic_solutions_solve_eq9(rng):
