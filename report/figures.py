@@ -23,6 +23,7 @@ from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
 from report.crossing_marks import crossings_note, mark_crossings  # noqa: E402
+from report.log_ticks import plain_log_labels  # noqa: E402
 
 DPI = 90
 CLIP_PERCENTILE = 98.0
@@ -306,17 +307,20 @@ def workspace_heatmaps(
             style = LINE_STYLES[path_index % len(LINE_STYLES)]
             axis.plot([x0, x1], [y0, y1], color="white", linewidth=1.6, linestyle=style)
             axis.annotate(literal(path_name), (x1, y1), color="white", fontsize=6)
-        axis.set_title(name, fontsize=9)
+        axis.set_title(name, fontsize=9, y=1.0)  # placed, not searched for: nothing is drawn above a map
         axis.set_aspect("equal")
-        axis.set_xlabel(meta["coordinates"][0], fontsize=8)
-        axis.set_ylabel(meta["coordinates"][1], fontsize=8)
+        if index + columns >= len(names):  # the lowest panel of its column: the axes are shared
+            axis.set_xlabel(meta["coordinates"][0], fontsize=8)
+        if index % columns == 0:
+            axis.set_ylabel(meta["coordinates"][1], fontsize=8)
     for axis in axes.flat[len(names) :]:
         axis.set_visible(False)
     saturated = bool(stacked.size) and (stacked.min() < norm.vmin or stacked.max() > norm.vmax)
     if mesh is not None:
-        figure.colorbar(
+        colorbar = figure.colorbar(
             mesh, ax=axes.ravel().tolist(), shrink=0.8, label="peak |τ| (log scale)", extend="both" if saturated else "neither"
         )
+        plain_log_labels(colorbar.ax.yaxis)
     if saturated:
         title += f" (colours saturate outside {norm.vmin:.3g} … {norm.vmax:.3g}, the 1st–99th percentiles)"
     figure.suptitle(title, fontsize=10)
@@ -400,6 +404,8 @@ def torque_versus_distance(frames: Mapping[str, pd.DataFrame], title: str, bins:
         if drawn:
             axis.set_xscale("log")
             axis.set_yscale("log")
+            plain_log_labels(axis.xaxis)
+            plain_log_labels(axis.yaxis)
         axis.set_xlabel(f"distance to the nearest {label}")
         axis.grid(alpha=0.3, which="both")
     axes[0].set_ylabel("largest peak |τ| in the bin")

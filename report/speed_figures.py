@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 
 from report.figures import OKABE_ITO, to_data_uri
+from report.log_ticks import plain_log_labels
 
 LATENCY = "latency"
 """The group of the per-call latency rows (:mod:`benchmarks.latency`)."""
@@ -29,6 +30,7 @@ def speed_bars(perf: pd.DataFrame) -> str:
     )
     axis.set_yticks(positions, [f"{method} {shape}" for method, shape in zip(rows["method"], rows["shape"])], fontsize=7)
     axis.set_xscale("log")
+    plain_log_labels(axis.xaxis)
     axis.set_xlabel("ns per instance (median; bars: quartiles)")
     for group in groups:
         axis.barh([], [], color=colours[group], label=group)
@@ -56,6 +58,7 @@ def latency_panels(perf: pd.DataFrame) -> str | None:
         axis.axvline(1000.0, color="grey", linewidth=0.8, linestyle="--")  # 1 ms: the period of a 1 kHz controller
         axis.set_yticks(positions, panel["method"], fontsize=6)
         axis.set_xscale("log")
+        plain_log_labels(axis.xaxis)
         axis.set_xlabel("µs per call")
         axis.set_title(f"(r, d) = {shape}", fontsize=9)
         axis.grid(alpha=0.3, axis="x", which="both")
