@@ -19,8 +19,9 @@ from typing import Any, Literal
 import numpy as np
 
 from distributors import kernels
-from distributors.base import Capabilities, Distributor, SolveOutput, solve_within_budget
+from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.kernels import averages, validated_kernel
+from distributors.kernels.mu_any import ADJUGATE_PRINTED, ADJUGATE_SIGNED, MU_WEIGHTS
 from distributors.primary_sets import (
     adjugate,
     determinants,
@@ -73,18 +74,49 @@ def _averaged(problem: ForceProblem, weighted: Array, weights: Array, scale: Arr
     )
 
 
-def _redo_flagged(
-    method: Distributor, problem: ForceProblem, output: SolveOutput, flagged: np.ndarray, key: str, exact
-) -> SolveOutput:
-    """``output`` of a compiled pass with its ``flagged`` instances (a set it cannot solve to full accuracy) computed
-    again by ``exact(subproblem)``, within the memory budget; their τ and ``info[key]`` replaced."""
-    if flagged.any():
-        index = np.flatnonzero(flagged)
-        bytes_per_instance = method.working_bytes(problem.n_actuators, problem.task_dim)
-        redone = solve_within_budget(exact, problem.subset(index), bytes_per_instance, method.memory_budget)
-        output.torques[index] = redone.torques
-        output.per_instance[key][index] = redone.per_instance[key]
-    return output
+KERNEL_FLOOR_MARGIN = 100.0
+"""The compiled kernels drop a set as exactly singular only where its Hadamard ratio is below
+``EXACTLY_SINGULAR / KERNEL_FLOOR_MARGIN``. Near the floor, two LU factorisations can disagree about the ratio by a
+large factor (the determinant is then mostly rounding), so the sets between are handed back as poor and classified
+with LAPACK's determinant, exactly as the numpy paths do."""
+
+
+def kernel_floor(task_dim: int) -> float:
+    """The compiled kernels' exactly-singular threshold (see :data:`KERNEL_FLOOR_MARGIN`; −1, none, for d = 2)."""
+    return EXACTLY_SINGULAR / KERNEL_FLOOR_MARGIN if task_dim >= 3 else -1.0
+
+
+def _finished_sums(problem: ForceProblem, sets: np.ndarray, sums: kernels.SetSums, mode: int, power: float) -> Array:
+    """τ of eq. (14) or (15) from the compiled sums (:func:`distributors.kernels.mu_average_sets`), completed in place.
+
+    The poor sets' terms are added in limit form, c_S·adj(Γ_Sᵀ)w on Γ_S / max|Γ| as in the kernel, with
+    c_S = sign(det Γ_S)|det Γ_S|ᵖ⁻¹ (eq. 14), sign(det Γ_S) (eq. 15) or 1 (eq. 15 as printed), det Γ_S by LAPACK
+    as in the numpy paths. Those that are exactly singular by :func:`exactly_singular` contribute nothing (but as
+    printed): their ρ_S leaves ``totals``, their weight and det become 0. Then τ = Σ / Σρ / max|Γ|.
+    """
+    accumulated = sums.accumulated
+    where = np.nonzero(sums.poor)
+    if where[0].size:
+        instances, members = where[0], sets[where[1]]
+        sub = problem.gamma[instances[:, None], members] / sums.scales[instances][:, None, None]
+        numerators = np.einsum("sji,sj->si", adjugate(sub), problem.wrench[instances])
+        det = square_determinants(sub)
+        row_norms = np.prod(np.linalg.norm(sub, axis=-1), axis=-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            hadamard = np.where(row_norms > 0, np.abs(det) / np.where(row_norms > 0, row_norms, 1.0), 0.0)
+        exact = exactly_singular(hadamard, problem.task_dim) & (mode != ADJUGATE_PRINTED)
+        rho = sums.weights[where] if mode == MU_WEIGHTS else np.abs(sums.weights[where])
+        np.subtract.at(sums.totals, instances[exact], rho[exact])
+        det = np.where(exact, 0.0, det)
+        sums.dets[where] = det
+        sums.weights[where] = np.where(exact, 0.0, sums.weights[where])
+        if mode == MU_WEIGHTS:
+            coefficient = np.sign(det) * np.abs(det) ** (power - 1.0)
+        else:
+            coefficient = np.sign(det) if mode == ADJUGATE_SIGNED else np.ones_like(det)
+        np.add.at(accumulated, (instances[:, None], members), coefficient[:, None] * numerators)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return accumulated / sums.totals[:, None] / sums.scales[:, None]
 
 
 def _r_limit_form(sub: Array, sigma: Array, wrench: Array, power: float) -> Array:
@@ -230,19 +262,21 @@ class WeightedAverage(Distributor):
         return _averaged(problem, weighted, weights, scale)
 
     def _solve_mu_compiled(self, problem: ForceProblem) -> SolveOutput:
-        """ρ = μᵖ for any (r, d) in compiled code (:func:`distributors.kernels.mu_average_any`).
-
-        Instances with a set whose Hadamard ratio is at most ``set_rcond`` are
-        done by :meth:`_solve_mu` (the numpy path, with the limit form).
-        """
+        """ρ = μᵖ for any (r, d) in compiled code (:func:`distributors.kernels.mu_average_sets`), with the terms of the
+        sets whose Hadamard ratio is at most ``set_rcond`` added in limit form from their adjugates, as in
+        :meth:`_solve_mu` (the numpy path)."""
         sets = primary_sets(problem.n_actuators, problem.task_dim)
-        torques, weights, flagged = kernels.mu_average_any(problem.gamma, problem.wrench, sets, self.power, self.set_rcond)
-        output = SolveOutput(
+        sums = kernels.mu_average_sets(
+            problem.gamma, problem.wrench, sets, self.power, self.set_rcond, kernel_floor(problem.task_dim)
+        )
+        torques = _finished_sums(problem, sets, sums, MU_WEIGHTS, self.power)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            weights = sums.weights / sums.totals[:, None]
+        return SolveOutput(
             torques=torques,
             per_instance={"weights": weights},
             meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
         )
-        return _redo_flagged(self, problem, output, flagged, "weights", self._solve_mu)
 
     def _solve_mu(self, problem: ForceProblem) -> SolveOutput:
         """ρ = μᵖ without an SVD of every set: LU determinants and solves, and the limit form where they would lose digits.
@@ -329,20 +363,18 @@ class AdjugateAverage(Distributor):
         of :meth:`_solve_adjugates` for the instances it flags (and with ``kernel='generic'``)."""
         if self.kernel == "generic" or not getattr(self, "transpose", True):
             return self._solve_adjugates(problem)
-        from distributors.kernels.mu_any import ADJUGATE_PRINTED, ADJUGATE_SIGNED
-
         sets = primary_sets(problem.n_actuators, problem.task_dim)
         mode = ADJUGATE_SIGNED if self.keep_sign else ADJUGATE_PRINTED
-        torques, dets, flagged = kernels.mu_average_any(problem.gamma, problem.wrench, sets, 1.0, ADJUGATE_SET_RCOND, mode)
-        signs = np.ones(dets.shape, dtype=np.int8)
-        if self.keep_sign:  # a flagged instance's dets are partial (its sets are redone below)
-            signs[~flagged] = np.sign(dets[~flagged])
-        output = SolveOutput(
+        # as printed, an exactly singular set still adds its adj(Γ_Sᵀ)w (of rank 1, not 0): it goes with the poor ones
+        floor = kernel_floor(problem.task_dim) if self.keep_sign else -1.0
+        sums = kernels.mu_average_sets(problem.gamma, problem.wrench, sets, 1.0, ADJUGATE_SET_RCOND, floor, mode)
+        torques = _finished_sums(problem, sets, sums, mode, 1.0)  # (it settles the dets of the poor sets)
+        signs = np.sign(sums.dets).astype(np.int8) if self.keep_sign else np.ones(sums.dets.shape, dtype=np.int8)
+        return SolveOutput(
             torques=torques,
             per_instance={"det_signs": signs},
             meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
         )
-        return _redo_flagged(self, problem, output, flagged, "det_signs", self._solve_adjugates)
 
     def _solve_adjugates(self, problem: ForceProblem) -> SolveOutput:
         scale = _instance_scale(problem.gamma)

@@ -169,6 +169,29 @@ def test_compiled_screen_gives_the_numpy_checks_verdicts(shape, rng):
     assert 0.1 < compiled.mean() < 0.9  # both verdicts occur
 
 
+@pytest.mark.parametrize("shape", [(5, 3), (7, 4), (9, 6)])
+@pytest.mark.parametrize("spec", [("mu", {}), ("mu", {"power": 2.0}), ("mu-adjugate", {}), ("eq15-as-printed", {})])
+def test_compiled_sums_with_exactly_and_nearly_singular_sets_equal_the_numpy_path(shape, spec, rng):
+    """The compiled sums with the poor sets' terms added from their adjugates (``mu_average_sets``) against the numpy
+    paths, where some instances hold exactly singular sets (row 3 = 2 × row 1: dropped, or as printed kept) and some
+    nearly singular ones (limit form), and some both. Statuses, τ and the info must agree."""
+    name, options = spec
+    n_actuators, task_dim = shape
+    gamma, wrench = well_conditioned(rng, 40, n_actuators, task_dim)
+    gamma[::2, 2] = 2.0 * gamma[::2, 0]
+    gamma[::3, 1] = gamma[::3, 0] + 1e-11 * rng.normal(size=(len(gamma[::3]), task_dim))
+    compiled = distributors.get(name, **options).distribute(gamma, wrench)
+    generic = distributors.get(name, kernel="generic", **options).distribute(gamma, wrench)
+    np.testing.assert_array_equal(compiled.status, generic.status)
+    scale = np.abs(generic.torques).max(axis=1, keepdims=True)
+    np.testing.assert_allclose(compiled.torques / scale, generic.torques / scale, rtol=0, atol=1e-9)
+    key = "weights" if name == "mu" else "det_signs"
+    np.testing.assert_allclose(compiled.info[key], generic.info[key], rtol=0, atol=1e-12)
+    if name != "eq15-as-printed":
+        residual = np.abs(np.einsum("nrd,nr->nd", gamma, compiled.torques) - wrench).max()
+        assert residual < 1e-8
+
+
 @pytest.mark.parametrize("shape", [(4, 3), (6, 3), (7, 4), (8, 5)])
 @pytest.mark.parametrize("power", [1.0, 2.0, 3.0])
 def test_generic_mu_compiled_equals_the_numpy_path(shape, power, rng):

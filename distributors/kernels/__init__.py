@@ -37,7 +37,7 @@ with kernel_cache():  # every kernel decorated on import caches where a change i
     )
 from distributors.kernels.box_qp import dual_newton_compiled, screen_box_qp
 from distributors.kernels.min_peak import min_peak_d2, min_peak_limits_d2
-from distributors.kernels.mu_any import mu_average_any
+from distributors.kernels.mu_any import SetSums, mu_average_any, mu_average_sets
 from distributors.kernels.warmup import compile_all, registered
 
 KERNELS = ("auto", "compiled", "generic")
@@ -66,6 +66,8 @@ __all__ = [
     "min_peak_limits_d2",
     "mu_any",
     "mu_average_any",
+    "mu_average_sets",
+    "SetSums",
     "registered",
     "screen_box_qp",
     "single_set",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -18,31 +19,36 @@ det Γ_S/Σ μ_S (their signs are the sets' det signs)."""
 
 
 @njit(cache=True, nogil=True)
-def _mu_average_any(gamma, wrench, sets, power, set_rcond, mode, torques, weights, flagged):  # noqa: C901
-    """Eq. (14) with ρ = μᵖ, or eq. (15) (``mode``), for any (r, d), one instance at a time: an LU of every Γ_Sᵀ
-    gives det Γ_S and u_S, and adj(Γ_Sᵀ)w = det Γ_S · u_S.
+def _mu_average_sets(  # noqa: C901
+    gamma, wrench, sets, power, set_rcond, exact_floor, mode, accumulated, totals, scales, weights, dets, poor
+):
+    """The sums of eq. (14) with ρ = μᵖ, or of eq. (15) (``mode``), for any (r, d), one instance at a time, over
+    the sets an LU solves to full accuracy.
 
-    As in the numpy path, Γ is first divided by max|Γ| (τ scales back), and a
-    set whose Hadamard ratio |det Γ_S| / ∏ₖ‖rowₖ Γ_S‖ is at most ``set_rcond``
-    would lose digits in the solve; such an instance is ``flagged`` and left
-    to the numpy path, which evaluates those sets in limit form (or by their adjugates).
+    Γ is first divided by s = max|Γ| (τ scales back: ``scales``). An LU of every Γ_Sᵀ gives det Γ_S (``dets``) and
+    u_S. With the Hadamard ratio h = |det Γ_S| / ∏ₖ‖rowₖ Γ_S‖ (scale-free) a set is
+
+    - exactly singular where h ≤ ``exact_floor``: it contributes nothing (``dets`` and ``weights`` 0);
+    - ``poor`` where h ≤ ``set_rcond``: its ρ_S is in ``totals`` and ``weights``, but its term, which the solve would
+      get wrong, is left to the caller (in limit form, from the set's adjugate);
+    - else its term ρ_S u_S (or sign·|det|·u_S, det·u_S) is added to ``accumulated`` (N, r).
+
+    ``weights`` holds ρ_S (``MU_WEIGHTS``) or det Γ_S, not normalised; ``totals`` Σ ρ_S (Σ μ_S for eq. 15).
     """
     count, n_actuators, task_dim = gamma.shape
     n_sets = sets.shape[0]
     matrix = np.empty((task_dim, task_dim))
     vector = np.empty(task_dim)
     solution = np.empty(task_dim)
-    accumulated = np.empty(n_actuators)
     for n in range(count):
-        flagged[n] = False
         scale = 0.0
         for i in range(n_actuators):
+            accumulated[n, i] = 0.0
             for j in range(task_dim):
                 scale = max(scale, abs(gamma[n, i, j]))
         if scale == 0.0:
             scale = 1.0
-        for i in range(n_actuators):
-            accumulated[i] = 0.0
+        scales[n] = scale
         total = 0.0
         for c in range(n_sets):
             norms = 1.0
@@ -56,23 +62,48 @@ def _mu_average_any(gamma, wrench, sets, power, set_rcond, mode, torques, weight
                 vector[k] = wrench[n, k]
             det = _eliminate(matrix, vector)  # an LU of Γ_Sᵀ, applied to w as it goes
             hadamard = abs(det) / norms if norms > 0.0 else 0.0
-            if not hadamard > set_rcond:
-                flagged[n] = True
-                break
-            _back_substitute(matrix, vector, solution)
+            poor[n, c] = False
+            if hadamard <= exact_floor:  # (a NaN ratio is poor, not exact)
+                dets[n, c] = 0.0
+                weights[n, c] = 0.0
+                continue
+            dets[n, c] = det
             size = abs(det)
             rho = size if power == 1.0 else (size * size if power == 2.0 else size**power)
             weights[n, c] = rho if mode == MU_WEIGHTS else det
             total += rho
+            if not hadamard > set_rcond:
+                poor[n, c] = True
+                continue
+            _back_substitute(matrix, vector, solution)
             factor = det if mode == ADJUGATE_PRINTED else rho
             for k in range(task_dim):
-                accumulated[sets[c, k]] += factor * solution[k]
+                accumulated[n, sets[c, k]] += factor * solution[k]
+        totals[n] = total
+
+
+@njit(cache=True, nogil=True)
+def _mu_average_any(gamma, wrench, sets, power, set_rcond, mode, torques, weights, flagged):
+    """τ (N, r) and the normalised weights of :func:`_mu_average_sets`, where no set is poor or exactly singular;
+    an instance with such a set is ``flagged`` (the single-instance path hands it to ``distribute``)."""
+    count, n_actuators, _ = gamma.shape
+    n_sets = sets.shape[0]
+    totals = np.empty(count)
+    scales = np.empty(count)
+    dets = np.empty((count, n_sets))
+    poor = np.empty((count, n_sets), dtype=np.bool_)
+    _mu_average_sets(gamma, wrench, sets, power, set_rcond, -1.0, mode, torques, totals, scales, weights, dets, poor)
+    for n in range(count):
+        flagged[n] = False
+        for c in range(n_sets):
+            if poor[n, c]:
+                flagged[n] = True
         if flagged[n]:
             continue
         for i in range(n_actuators):
-            torques[n, i] = accumulated[i] / total / scale
+            torques[n, i] = torques[n, i] / totals[n] / scales[n]
         for c in range(n_sets):
-            weights[n, c] /= total
+            weights[n, c] /= totals[n]
 
 
 def mu_average_any(
@@ -99,6 +130,38 @@ def mu_average_any(
     return torques, weights, flagged
 
 
+class SetSums(NamedTuple):
+    """What :func:`mu_average_sets` returns (see :func:`_mu_average_sets`)."""
+
+    accumulated: Array  # (N, r), in units of Γ / max|Γ|
+    totals: Array  # (N,)
+    scales: Array  # (N,) max|Γ|
+    weights: Array  # (N, C) ρ_S, or det Γ_S for eq. (15)
+    dets: Array  # (N, C), 0 for the exactly singular sets
+    poor: np.ndarray  # (N, C) bool: the sets whose terms are not in ``accumulated``
+
+
+def mu_average_sets(
+    gamma: Array, wrench: Array, sets: np.ndarray, power: float, set_rcond: float, exact_floor: float, mode: int = MU_WEIGHTS
+) -> SetSums:
+    """The sums of eq. (14) with ρ = μᵖ (or of eq. 15, ``mode``) over the sets an LU solves well, any (r, d)."""
+    gamma = np.ascontiguousarray(gamma, dtype=np.float64)
+    count, n_actuators = gamma.shape[:2]
+    n_sets = sets.shape[0]
+    sums = SetSums(
+        np.empty((count, n_actuators)),
+        np.empty(count),
+        np.empty(count),
+        np.empty((count, n_sets)),
+        np.empty((count, n_sets)),
+        np.empty((count, n_sets), dtype=np.bool_),
+    )
+    wrench = np.ascontiguousarray(wrench, dtype=np.float64)
+    members = np.ascontiguousarray(sets, dtype=np.int64)
+    _mu_average_sets(gamma, wrench, members, float(power), float(set_rcond), float(exact_floor), int(mode), *sums)
+    return sums
+
+
 @warm_up
 def _compile_mu_any() -> None:
     gamma = np.array([[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]]])
@@ -109,3 +172,6 @@ def _compile_mu_any() -> None:
             mu_average_any(example, load, members, power, 1e-8)
         for mode in (ADJUGATE_SIGNED, ADJUGATE_PRINTED):
             mu_average_any(example, load, members, 1.0, 1e-8, mode)
+        for mode in (MU_WEIGHTS, ADJUGATE_SIGNED, ADJUGATE_PRINTED):
+            for power in (1.0, 2.0, 3.0) if mode == MU_WEIGHTS else (1.0,):
+                mu_average_sets(example, load, members, power, 1e-8, 1e-15, mode)
