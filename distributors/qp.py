@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from distributors.backends import Backend, require_qpsolvers_backend
+from distributors.backends import Backend, finite_bounds_as_inequalities, require_qpsolvers_backend
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.distribution import SolverReport, Status
 from distributors.min_norm import MinimumNorm
@@ -84,23 +84,6 @@ def unlimited_instances(problem: ForceProblem) -> npt.NDArray[np.bool_]:
     return unlimited
 
 
-def finite_bounds_as_inequalities(lower: Array | None, upper: Array | None, n_actuators: int) -> tuple[Array | None, Array | None]:
-    """G τ ≤ h from the finite entries of the limits (None when there are none)."""
-    rows, bounds = [], []
-    eye = np.eye(n_actuators)
-    if upper is not None:
-        finite = np.isfinite(upper)
-        rows.append(eye[finite])
-        bounds.append(upper[finite])
-    if lower is not None:
-        finite = np.isfinite(lower)
-        rows.append(-eye[finite])
-        bounds.append(-lower[finite])
-    if not rows or sum(len(b) for b in bounds) == 0:
-        return None, None
-    return np.vstack(rows), np.concatenate(bounds)
-
-
 def _status_text(extras: dict[str, Any]) -> str:
     for key in ("status", "info"):
         value = extras.get(key)
@@ -158,18 +141,18 @@ def backend_stage(
 ) -> Stage:
     """The stage that calls ``record``'s backend once per instance: directly where it has a direct path, else through qpsolvers."""
     optimality = kkt_check(weights)
-    if direct and record.direct is not None and not solver_options:
-        return per_instance_stage(prepare=record.direct(weights), time_limit=time_limit, optimality=optimality)
     settings = {**record.settings, **solver_options}
     if time_limit is not None and record.time_limit_key is not None:
         settings.setdefault(record.time_limit_key, time_limit)
+    if direct and record.direct is not None and not solver_options:
+        return per_instance_stage(prepare=record.direct(weights, settings), time_limit=time_limit, optimality=optimality)
     solve_instance = qpsolvers_instance_solver(record.name, weights, settings)
     return per_instance_stage(solve_instance, time_limit=time_limit, optimality=optimality)
 
 
 class QuadraticProgram(Distributor):
-    """min ½τᵀWτ s.t. Γᵀτ = w (eq. 7), lower ≤ τ ≤ upper: quadprog and daqp called directly, any other backend
-    through qpsolvers.
+    """min ½τᵀWτ s.t. Γᵀτ = w (eq. 7), lower ≤ τ ≤ upper: quadprog, daqp and osqp called directly, any other
+    backend through qpsolvers.
 
     Solved instance by instance. With no active limits the answer is the
     minimum-norm solution. Limits are honoured; an instance whose limits
@@ -190,11 +173,13 @@ class QuadraticProgram(Distributor):
         Seconds per instance before it is stopped as ``FAILED`` ("timeout");
         None for no limit.
     direct : bool
-        For quadprog and daqp (without ``solver_options``): call
-        ``quadprog.solve_qp`` or ``daqp.solve`` itself rather than through
-        qpsolvers, which is several times faster on these small problems
-        (the limits go to daqp as its simple bounds). The answers are the
-        same; ``direct=False`` keeps the qpsolvers path.
+        For quadprog, daqp and osqp (without ``solver_options``): call
+        ``quadprog.solve_qp``, ``daqp.solve`` or ``osqp.OSQP`` itself rather
+        than through qpsolvers, which is several times faster on these small
+        problems for the first two (the limits go to daqp as its simple
+        bounds) and 1.2–1.5 times for OSQP (its own iterations dominate; it
+        gets qpsolvers' very matrices, so its answers are the same bit for
+        bit). ``direct=False`` keeps the qpsolvers path.
     fallback : str or None
         A second backend for the instances the first leaves unsolved, tried
         before an instance is called ``FAILED`` or ``INFEASIBLE``: 'auto'
@@ -251,13 +236,12 @@ class QuadraticProgram(Distributor):
     @property
     def capabilities(self) -> Capabilities:  # type: ignore[override]
         """Limits honoured; equilibrium to the backend's tolerance; the backend's cost class."""
-        fast = self.direct and self._record.direct is not None and not self.solver_options
         return Capabilities(
             honours_limits=True,
             closed_form=False,
             equilibrium_rtol=self._record.rtol,
             limit_atol=1e-8,
-            cost="per-instance" if fast or self._record.cost == "per-instance" else "slow",
+            cost=self._record.cost,  # a direct path (osqp's) makes a slow backend faster, not fast
             family="baseline",
             # min ½‖τ‖² within the limits: no τ that balances w within them has a smaller 2-norm
             lower_bound_of="norm2" if self.weights is None or len(set(self.weights)) == 1 else None,

@@ -29,6 +29,21 @@ def test_daqp_direct_equals_daqp_through_qpsolvers(rng):
     assert all(text.startswith("not solved (daqp exit flag") for text in failed)
 
 
+def test_osqp_direct_gives_the_qpsolvers_answers_bit_for_bit(rng):
+    """The direct OSQP call hands OSQP the matrices qpsolvers builds: the answers, statuses and backend texts are
+    identical, on limits of every pattern (none, one-sided, infeasible); and every instance gets its own solver, so
+    an instance's answer does not depend on the others (the batch reversed gives the same rows)."""
+    gamma, wrench, lower, upper = limited_batch(rng, count=120)
+    direct = distributors.get("qp-osqp").distribute(gamma, wrench, lower, upper)
+    wrapped = distributors.get("qp-osqp", direct=False).distribute(gamma, wrench, lower, upper)
+    np.testing.assert_array_equal(direct.status, wrapped.status)
+    assert {Status.OK, Status.INFEASIBLE} <= set(direct.status.tolist())
+    np.testing.assert_array_equal(direct.torques, wrapped.torques)
+    np.testing.assert_array_equal(direct.solver.solver_status, wrapped.solver.solver_status)
+    reversed_order = distributors.get("qp-osqp").distribute(gamma[::-1], wrench[::-1], lower[::-1], upper[::-1])
+    np.testing.assert_array_equal(reversed_order.torques[::-1], direct.torques)
+
+
 def test_daqp_direct_agrees_with_quadprog(rng):
     gamma, wrench, lower, upper = limited_batch(rng, n_actuators=5)
     daqp = distributors.get("qp-daqp").distribute(gamma, wrench, lower, upper)

@@ -15,12 +15,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from distributors.errors import SolverNotAvailableError
 from distributors.pipeline import InstanceAnswer
 from distributors.problem import Array, ForceProblem
 
-DirectPath = Callable[[Array], Callable[[ForceProblem], Callable[[int], InstanceAnswer]]]
-"""``direct(weights)`` → ``prepare(problem)`` → ``solve(k)``: a backend called itself, on a unit-scale batch."""
+DirectPath = Callable[[Array, dict[str, Any]], Callable[[ForceProblem], Callable[[int], InstanceAnswer]]]
+"""``direct(weights, settings)`` → ``prepare(problem)`` → ``solve(k)``: a backend called itself, on a unit-scale batch,
+with its record's settings (and its own time limit, where it has one)."""
 
 
 @dataclass(frozen=True)
@@ -59,6 +62,23 @@ class Backend:
     registered: bool = False
     cost: str = "slow"
     cvxpy_settings: dict[str, Any] = field(default_factory=dict)
+
+
+def finite_bounds_as_inequalities(lower: Array | None, upper: Array | None, n_actuators: int) -> tuple[Array | None, Array | None]:
+    """G τ ≤ h from the finite entries of the limits (None when there are none)."""
+    rows, bounds = [], []
+    eye = np.eye(n_actuators)
+    if upper is not None:
+        finite = np.isfinite(upper)
+        rows.append(eye[finite])
+        bounds.append(upper[finite])
+    if lower is not None:
+        finite = np.isfinite(lower)
+        rows.append(-eye[finite])
+        bounds.append(-lower[finite])
+    if not rows or sum(len(b) for b in bounds) == 0:
+        return None, None
+    return np.vstack(rows), np.concatenate(bounds)
 
 
 MODULES = ("quadprog", "daqp", "osqp", "clarabel", "proxqp", "piqp", "scs", "highs", "ecos", "cvxopt", "gurobi", "mosek")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -19,7 +20,7 @@ INFINITY = 1e30
 EXIT_FLAGS = {-1: "infeasible", -2: "cycling", -3: "unbounded", -4: "iteration limit", -5: "non-convex", -6: "overdetermined"}
 
 
-def direct(weights: Array) -> Callable[[ForceProblem], Callable[[int], InstanceAnswer]]:
+def direct(weights: Array, settings: dict[str, Any] | None = None) -> Callable[[ForceProblem], Callable[[int], InstanceAnswer]]:
     """min ½τᵀWτ with Γᵀτ = w and the limits as simple bounds, by ``daqp.solve``, per instance."""
     cost = np.diag(weights)
 

@@ -1,10 +1,63 @@
-"""The osqp backend: OSQP (ADMM, sparse), through qpsolvers.
+"""The osqp backend: OSQP (ADMM, sparse), called directly or through qpsolvers.
 
 Its defaults are off by about 1e-2 on these problems, hence the tight
 tolerances and polishing; its answers are held to 1e-8.
 """
 
-from distributors.backends import Backend
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from distributors.backends import Backend, finite_bounds_as_inequalities
+from distributors.pipeline import InstanceAnswer
+from distributors.problem import Array, ForceProblem
+
+
+def direct(weights: Array, settings: dict[str, Any] | None = None) -> Callable[[ForceProblem], Callable[[int], InstanceAnswer]]:
+    """min ½τᵀWτ s.t. Γᵀτ = w and the finite limits, by a new ``osqp.OSQP`` per instance, set up with the very
+    matrices qpsolvers would give it: A = [G; Γᵀ] (G τ ≤ h the finite limits), l = [−∞; w], u = [h; w].
+
+    The answers are those of the qpsolvers path, bit for bit (same data, same settings, no warm start from another
+    instance); what is saved is qpsolvers' building and checking of the problem, about half of a call's time.
+    """
+    from scipy import sparse
+
+    cost = sparse.csc_matrix(np.diag(weights))
+    options = {"verbose": False, **(settings or {})}
+
+    def prepare(problem: ForceProblem) -> Callable[[int], InstanceAnswer]:
+        import osqp
+
+        n_actuators = problem.n_actuators
+        linear = np.zeros(n_actuators)
+        solved = osqp.SolverStatus.OSQP_SOLVED
+
+        def solve(k: int) -> InstanceAnswer:
+            gamma, wrench = problem.gamma[k], problem.wrench[k]
+            lower = None if problem.lower is None else problem.lower[k]
+            upper = None if problem.upper is None else problem.upper[k]
+            inequality, bound = finite_bounds_as_inequalities(lower, upper, n_actuators)
+            if inequality is None:
+                rows, low, high = gamma.T, wrench, wrench
+            else:
+                rows = np.vstack((inequality, gamma.T))
+                low = np.concatenate((np.full(bound.shape, -np.inf), wrench))
+                high = np.concatenate((bound, wrench))
+            solver = osqp.OSQP()
+            solver.setup(P=cost, q=linear, A=sparse.csc_matrix(rows), l=low, u=high, **options)
+            result = solver.solve()
+            iterations = int(getattr(result.info, "iter", -1))
+            if result.info.status_val != solved:
+                return None, f"not solved ({result.info.status})", {"iterations": iterations}
+            return result.x, "solved", {"iterations": iterations}
+
+        return solve
+
+    return prepare
+
 
 BACKEND = Backend(
     name="osqp",
@@ -19,6 +72,7 @@ BACKEND = Backend(
     },
     rtol=1e-8,
     time_limit_key="time_limit",
+    direct=direct,
     registered=True,
     cvxpy_settings={"eps_abs": 1e-10, "eps_rel": 1e-10, "polish": True, "max_iter": 200_000},
 )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -51,7 +52,7 @@ def solve_one(cost: Array, gamma: Array, wrench: Array, lower: Array | None, upp
     return solution, "solved", {"iterations": iterations[0]}
 
 
-def direct(weights: Array) -> Callable[[ForceProblem], Callable[[int], InstanceAnswer]]:
+def direct(weights: Array, settings: dict[str, Any] | None = None) -> Callable[[ForceProblem], Callable[[int], InstanceAnswer]]:
     """quadprog's constraint matrices [Γ, I_lower, −I_upper] and right-hand sides for a whole batch, built at once.
 
     When every instance has the same pattern of finite limits (the usual case)
