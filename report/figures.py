@@ -36,6 +36,9 @@ OKABE_ITO = ("#000000", "#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "
 
 LINE_STYLES = ("-", "--", ":", "-.")
 
+LEGEND_ROWS = 16
+"""The most names a legend beside a 3.8-inch-high figure lists in one column (at 7 points)."""
+
 MAX_LABELLED_CURVES = 8
 """A heat map with more singular curves than this labels them on its first panel only (the colours are listed under
 the figure): dozens of names on every panel overprint each other and the map."""
@@ -375,7 +378,9 @@ def torque_versus_distance(frames: Mapping[str, pd.DataFrame], title: str, bins:
 
     Each line is the largest peak in logarithmic bins of the distance.
     """
-    figure, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    columns = 1 if len(frames) <= LEGEND_ROWS else 2  # more names than fit the figure's height: two columns
+    right = 0.8 if columns == 1 else 0.68
+    figure, axes = plt.subplots(1, 2, figsize=(10 if columns == 1 else 12.5, 3.8), sharey=True)
     for panel, (column, label) in enumerate(
         (("static_distance", "static (det Γ_S → 0)"), ("kinematic_distance", "kinematic (det ⁱJ → 0)"))
     ):
@@ -411,9 +416,11 @@ def torque_versus_distance(frames: Mapping[str, pd.DataFrame], title: str, bins:
     axes[0].set_ylabel("largest peak |τ| in the bin")
     handles, names = axes[0].get_legend_handles_labels()
     if handles:
-        figure.legend(handles, names, loc="center left", bbox_to_anchor=(0.81, 0.5), fontsize=7)
+        figure.legend(handles, names, loc="center left", bbox_to_anchor=(right + 0.01, 0.5), fontsize=7, ncols=columns)
     figure.suptitle(title, fontsize=10)
-    figure.tight_layout(rect=(0, 0, 0.8, 1))
+    # fixed margins rather than tight_layout, which cost 40 % of the figure: its labels are of bounded width
+    # (log ticks such as 4×10⁻¹⁵ on both axes, one line of axis label each)
+    figure.subplots_adjust(left=0.085, right=right, bottom=0.14, top=0.89, wspace=0.06)
     return to_data_uri(figure)
 
 
