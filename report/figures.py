@@ -285,7 +285,9 @@ def workspace_heatmaps(
     names = list(peaks)
     columns = 4 if len(names) > 6 else min(3, max(len(names), 1))
     rows = max(int(np.ceil(len(names) / columns)), 1)
-    figure, axes = plt.subplots(rows, columns, figsize=(3.4 * columns, 3.0 * rows), sharex=True, sharey=True, squeeze=False)
+    # not shared axes: every panel has the same limits (the grid's), and the inner ones no ticks at all, which
+    # saves drawing (and laying out) ticks nobody reads
+    figure, axes = plt.subplots(rows, columns, figsize=(3.4 * columns, 3.0 * rows), squeeze=False)
     stacked = np.concatenate([values[np.isfinite(values) & (values > 0)] for values in peaks.values()]) if peaks else np.zeros(0)
     low, high = (np.percentile(stacked, 1), np.percentile(stacked, 99)) if stacked.size else (1e-3, 1.0)
     norm = LogNorm(vmin=max(low, 1e-12), vmax=max(high, low * 1.0001, 1e-12))
@@ -312,10 +314,14 @@ def workspace_heatmaps(
             axis.annotate(literal(path_name), (x1, y1), color="white", fontsize=6)
         axis.set_title(name, fontsize=9, y=1.0)  # placed, not searched for: nothing is drawn above a map
         axis.set_aspect("equal")
-        if index + columns >= len(names):  # the lowest panel of its column: the axes are shared
+        if index + columns >= len(names):  # the lowest panel of its column
             axis.set_xlabel(meta["coordinates"][0], fontsize=8)
+        else:
+            axis.set_xticks([])
         if index % columns == 0:
             axis.set_ylabel(meta["coordinates"][1], fontsize=8)
+        else:
+            axis.set_yticks([])
     for axis in axes.flat[len(names) :]:
         axis.set_visible(False)
     saturated = bool(stacked.size) and (stacked.min() < norm.vmin or stacked.max() > norm.vmax)
