@@ -18,7 +18,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from benchmarks.prepare import PreparedCase
-from distributors.kernels import compile_all
+from distributors.kernels import compile_all, registered, run_warm_up
 from run_format import RunPaths
 
 Pair = tuple[int, str]
@@ -59,9 +59,42 @@ def _executor(context: Any, workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=die_with_parent, initargs=(os.getpid(),))
 
 
+_KERNELS_READY: list[bool] = []
+"""Set once :func:`compile_kernels` has run in this process (the kernels are then in memory)."""
+
+
+def compile_kernels(workers: int) -> None:
+    """:func:`~distributors.kernels.compile_all` in this process, before it forks workers that then share the kernels.
+
+    On a machine whose kernel cache is cold (the first run, or after a change of the kernels' sources) compiling them
+    all takes over a minute on one core. With ``workers`` > 1 the modules' warm-ups are shared out: ``workers`` − 1
+    forked processes take them from the front of the list, compiling into the on-disk cache, while this process takes
+    them from the back; it then loads what the others compiled. A warm-up that fails in a forked process is left to
+    this one, which raises its error. Once per process; on a warm cache it costs what ``compile_all`` does.
+    """
+    if _KERNELS_READY:
+        return
+    names = registered()
+    if workers > 1 and len(names) > 1:
+        try:
+            with _executor(multiprocessing.get_context("fork"), min(workers - 1, len(names) - 1)) as pool:
+                futures = [pool.submit(run_warm_up, name) for name in names]
+                for name, future in zip(reversed(names), reversed(futures)):
+                    if not future.cancel():  # already started over there: the rest are theirs too
+                        break
+                    run_warm_up(name)
+                for future in futures:
+                    if not future.cancelled():
+                        future.exception()  # wait; an error is raised below, by compile_all
+        except BrokenProcessPool:
+            pass
+    compile_all()
+    _KERNELS_READY.append(True)
+
+
 def forked_pool(workers: int) -> ProcessPoolExecutor:
     """``workers`` forked processes that die with this one, sharing the kernels compiled here first."""
-    compile_all()
+    compile_kernels(workers)
     return _executor(multiprocessing.get_context("fork"), workers)
 
 
@@ -129,7 +162,7 @@ def run_pairs(
                 results[pair] = _run_pair(*pair, resume)
                 finished(pair)
             return results
-        compile_all()  # once here, not once per worker: the forked workers share the compiled kernels
+        compile_kernels(workers)  # once here, not once per worker: the forked workers share the compiled kernels
         context = multiprocessing.get_context("fork")
         lost = _in_pool(context, workers, pairs, resume, meanwhile, finished, results)
         for pair in sorted(lost, key=pairs.index):  # one worker each, so that a pair that kills it is found

@@ -109,3 +109,37 @@ def test_cases_prepared_on_workers_are_the_cases_prepared_here():
         assert (forked.cones is None) == (alone.cones is None)
         if alone.cones is not None:
             np.testing.assert_array_equal(forked.cones.force_maps, alone.cones.force_maps)
+
+
+_MARKS: dict = {}
+
+
+def _marking_warm_up(name):
+    """A stand-in for a kernel module's warm-up: it leaves a file named after itself and its process."""
+    import time
+
+    (_MARKS["folder"] / f"{name}.{os.getpid()}").write_text("")
+    time.sleep(0.05)
+
+
+def test_kernel_warm_ups_are_shared_between_this_process_and_a_forked_one(tmp_path, monkeypatch):
+    """compile_kernels(2): every warm-up runs once in one of the two processes (the forked one from the front of the
+    list, this one from the back), then compile_all runs here, once per process."""
+    from benchmarks import pool
+
+    names = [f"warm-up {k}" for k in range(12)]
+    loaded = []
+    monkeypatch.setitem(_MARKS, "folder", tmp_path)  # set before the fork
+    monkeypatch.setattr(pool, "registered", lambda: names)
+    monkeypatch.setattr(pool, "run_warm_up", _marking_warm_up)  # module level: it travels to the worker by name
+    monkeypatch.setattr(pool, "compile_all", lambda: loaded.append(True))
+    monkeypatch.setattr(pool, "_KERNELS_READY", [])
+    pool.compile_kernels(2)
+    runs = [path.name.rsplit(".", 1) for path in tmp_path.iterdir()]
+    assert sorted(name for name, _ in runs) == sorted(names)  # each exactly once
+    here = {name for name, pid in runs if int(pid) == os.getpid()}
+    assert here and len(here) < len(names)  # both processes took some
+    assert names[-1] in here and names[0] not in here
+    assert loaded == [True]
+    pool.compile_kernels(2)  # once per process
+    assert loaded == [True]

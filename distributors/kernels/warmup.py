@@ -37,6 +37,11 @@ def registered() -> list[str]:
     return list(_WARM_UPS)
 
 
+def run_warm_up(name: str) -> None:
+    """Run the registered warm-up ``name`` (one of :func:`registered`): compile, or load, its module's kernels."""
+    _WARM_UPS[name]()
+
+
 def read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
     """Read-only views of ``arrays``: numba compiles a kernel apart for read-only inputs, and the distributors
     hand their kernels the read-only views that :func:`~distributors.problem.prepare_problem` makes."""
