@@ -97,7 +97,8 @@ def test_a_toy_distributor_and_metric_reach_the_tables_and_the_report(tmp_path):
 
 
 def test_compile_all_leaves_nothing_to_compile_in_a_fresh_process(tmp_path):
-    """In a new process, after compile_all(), the suite's distributors on its shapes compile (or load) no kernel."""
+    """In a new process, after compile_all(), the suite's distributors on its shapes compile (or load) no kernel,
+    with a load of its own at every point or one load broadcast over them all (as the built-in cases give it)."""
     script = """
 import numpy as np
 from numba.core import event
@@ -108,11 +109,13 @@ rng = np.random.default_rng(0)
 with event.install_recorder("numba:compile") as recorder:
     for n_actuators, task_dim in ((3, 2), (4, 2), (4, 3), (6, 3)):
         gamma, wrench = rng.normal(size=(5, n_actuators, task_dim)), rng.normal(size=(5, task_dim))
+        shared = np.broadcast_to(wrench[0], wrench.shape)
         for name in distributors.names():
             most = distributors.capabilities(name).max_redundancy
             if distributors.capabilities(name).cost != "slow" and (most is None or n_actuators - task_dim <= most):
-                distributors.get(name).distribute(gamma, wrench)
-                distributors.get(name).distribute(gamma, wrench, -0.5, 0.5)
+                for load in (wrench, shared):
+                    distributors.get(name).distribute(gamma, load)
+                    distributors.get(name).distribute(gamma, load, -0.5, 0.5)
 compiled = sorted({str(record.data["dispatcher"].py_func.__qualname__) for _, record in recorder.buffer})
 print("compiled after compile_all:", compiled)
 """

@@ -16,7 +16,7 @@ from numba import njit
 
 from distributors.kernels.instance import unit_scale_certified
 from distributors.kernels.instance_closed import min_norm_passes
-from distributors.kernels.warmup import read_only, warm_up
+from distributors.kernels.warmup import kernel_inputs, read_only, warm_up
 
 
 @njit(cache=True, nogil=True)
@@ -32,7 +32,7 @@ def certified_full_rank(gamma: np.ndarray, rcond: float) -> np.ndarray:
     """Per instance of Γ (N, r, d), whether the Cholesky certificate proves rank d with σ_min/σ_max ≫ ``rcond``
     (False never means rank-deficient: only that an SVD must decide)."""
     certified = np.empty(gamma.shape[0], dtype=np.bool_)
-    _certify(np.ascontiguousarray(gamma, dtype=np.float64), float(rcond), certified)
+    _certify(*kernel_inputs(gamma), float(rcond), certified)
     return certified
 
 
@@ -53,8 +53,7 @@ def _min_norm_batch(gamma, wrench, inverse_weights, rtol, torques, decided, resi
 def min_norm_batch(gamma: np.ndarray, wrench: np.ndarray, inverse_weights: np.ndarray, rtol: float):
     """τ (N, r), decided (N,), residual and relative residual of the minimum-norm closed form for a flat batch of any
     d; undecided instances (not finite, not certified as well conditioned, a check that fails) are the caller's."""
-    gamma = np.ascontiguousarray(gamma, dtype=np.float64)
-    wrench = np.ascontiguousarray(wrench, dtype=np.float64)
+    gamma, wrench = kernel_inputs(gamma, wrench)
     count, n_actuators = gamma.shape[:2]
     torques = np.empty((count, n_actuators))
     decided = np.empty(count, dtype=np.bool_)

@@ -28,7 +28,7 @@ from distributors.kernels.d2_common import (
     outputs,
     with_messages,
 )
-from distributors.kernels.warmup import kernel_cache, read_only, warm_up
+from distributors.kernels.warmup import kernel_cache, kernel_inputs, read_only, warm_up
 from distributors.problem import Array, ForceProblem
 
 MU_POWER, R_WEIGHTS, PRINTED_EQ15 = 0, 1, 2
@@ -144,8 +144,7 @@ def instance_kernel(n_actuators: int, weighting: int, *, power: float = 1.0, rco
 
 def average_d2(gamma: Array, wrench: Array, weighting: int, *, power: float = 1.0, rcond: float | None = None):
     """τ, status and residuals of the d = 2 average (``weighting``: one of this module's codes) for a flat batch."""
-    gamma = np.ascontiguousarray(gamma, dtype=np.float64)
-    wrench = np.ascontiguousarray(wrench, dtype=np.float64)
+    gamma, wrench = kernel_inputs(gamma, wrench)
     torques, status, residual, relative = outputs(gamma)
     _average_d2(gamma, wrench, weighting, float(power), default_rcond(gamma.shape[1], rcond), torques, status, residual, relative)
     again = lambda scaled, load: average_d2(scaled, load, weighting, power=power, rcond=rcond)  # noqa: E731

@@ -17,7 +17,7 @@ from distributors.kernels.d2_common import (
     outputs,
     with_messages,
 )
-from distributors.kernels.warmup import kernel_cache, read_only, warm_up
+from distributors.kernels.warmup import kernel_cache, kernel_inputs, read_only, warm_up
 from distributors.problem import Array, ForceProblem
 
 
@@ -64,8 +64,7 @@ def instance_kernel(n_actuators: int, *, rcond: float | None = None):
 
 def min_norm_d2(gamma: Array, wrench: Array, *, rcond: float | None = None):
     """τ, status and residuals of the minimum-norm closed form for a flat d = 2 batch."""
-    gamma = np.ascontiguousarray(gamma, dtype=np.float64)
-    wrench = np.ascontiguousarray(wrench, dtype=np.float64)
+    gamma, wrench = kernel_inputs(gamma, wrench)
     torques, status, residual, relative = outputs(gamma)
     _min_norm_d2(gamma, wrench, default_rcond(gamma.shape[1], rcond), torques, status, residual, relative)
     again = lambda scaled, load: min_norm_d2(scaled, load, rcond=rcond)  # noqa: E731

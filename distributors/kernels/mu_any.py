@@ -9,7 +9,7 @@ import numpy as np
 from numba import njit
 
 from distributors.kernels.linear_algebra import _back_substitute, _eliminate
-from distributors.kernels.warmup import read_only, warm_up
+from distributors.kernels.warmup import kernel_inputs, read_only, warm_up
 from distributors.problem import Array
 
 MU_WEIGHTS, ADJUGATE_SIGNED, ADJUGATE_PRINTED = 0, 1, 2
@@ -111,14 +111,14 @@ def mu_average_any(
 ) -> tuple[Array, Array, np.ndarray]:
     """τ and the normalised weights of eq. (14), ρ = μᵖ (or of eq. 15, ``mode``), any (r, d); ``flagged`` instances
     need the numpy path."""
-    gamma = np.ascontiguousarray(gamma, dtype=np.float64)
+    gamma, wrench = kernel_inputs(gamma, wrench)
     count, n_actuators = gamma.shape[:2]
     torques = np.empty((count, n_actuators))
     weights = np.empty((count, sets.shape[0]))
     flagged = np.empty(count, dtype=np.bool_)
     _mu_average_any(
         gamma,
-        np.ascontiguousarray(wrench, dtype=np.float64),
+        wrench,
         np.ascontiguousarray(sets, dtype=np.int64),
         float(power),
         float(set_rcond),
@@ -145,7 +145,7 @@ def mu_average_sets(
     gamma: Array, wrench: Array, sets: np.ndarray, power: float, set_rcond: float, exact_floor: float, mode: int = MU_WEIGHTS
 ) -> SetSums:
     """The sums of eq. (14) with ρ = μᵖ (or of eq. 15, ``mode``) over the sets an LU solves well, any (r, d)."""
-    gamma = np.ascontiguousarray(gamma, dtype=np.float64)
+    gamma, wrench = kernel_inputs(gamma, wrench)
     count, n_actuators = gamma.shape[:2]
     n_sets = sets.shape[0]
     sums = SetSums(
@@ -156,7 +156,6 @@ def mu_average_sets(
         np.empty((count, n_sets)),
         np.empty((count, n_sets), dtype=np.bool_),
     )
-    wrench = np.ascontiguousarray(wrench, dtype=np.float64)
     members = np.ascontiguousarray(sets, dtype=np.int64)
     _mu_average_sets(gamma, wrench, members, float(power), float(set_rcond), float(exact_floor), int(mode), *sums)
     return sums

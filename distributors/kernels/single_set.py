@@ -23,7 +23,7 @@ from distributors.kernels.d2_common import (
     outputs,
     with_messages,
 )
-from distributors.kernels.warmup import kernel_cache, read_only, warm_up
+from distributors.kernels.warmup import kernel_cache, kernel_inputs, read_only, warm_up
 from distributors.problem import Array, ForceProblem
 
 SWITCH_MU, SWITCH_R, MASTER_SLAVE = 0, 1, 2
@@ -120,8 +120,7 @@ def single_set_d2(
     ``primary`` is the fixed set of ``MASTER_SLAVE`` (0-based), singular when
     r_S ≤ ``set_rcond`` (default 2·eps).
     """
-    gamma = np.ascontiguousarray(gamma, dtype=np.float64)
-    wrench = np.ascontiguousarray(wrench, dtype=np.float64)
+    gamma, wrench = kernel_inputs(gamma, wrench)
     torques, status, residual, relative = outputs(gamma)
     chosen = np.empty(gamma.shape[0], dtype=np.int64)
     chosen.fill(-1)

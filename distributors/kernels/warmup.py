@@ -53,6 +53,17 @@ def read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
     return tuple(views)
 
 
+def kernel_inputs(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``arrays`` as C-contiguous float64 and read-only, whatever they were: the form every batch kernel is given.
+
+    Numba compiles a kernel once per combination of writable and read-only arguments. ``distribute`` hands over
+    read-only views, but a wrench broadcast over the points (one load for a whole case) is copied to contiguous
+    memory and so came out writable beside a read-only Γ: a combination no warm-up had compiled, which each worker
+    compiled for seconds on a fresh machine. Read-only throughout, there is one.
+    """
+    return read_only(*(np.ascontiguousarray(array, dtype=np.float64) for array in arrays))
+
+
 def _cache_folder() -> str | None:
     """Where the kernels' numba cache lives: a folder named after a hash of every source file of this package.
 
