@@ -37,7 +37,7 @@ from report.tables import (
     speed_table,
 )
 from report.workspace_figures import has_workspace, served_fractions, workspace_maps
-from run_format import RunPaths, Schema, read_table, worker_count
+from run_format import RunPaths, Schema, read_columns, read_table, worker_count
 from run_format.columns import CROSSINGS, STUDY, SUMMARY
 from run_format.files import read_json, write_text
 
@@ -66,7 +66,9 @@ def read_figure_points(folder: Path, case: str, distributor: str, loads: int, to
     path = RunPaths(folder).points(case, distributor)
     if not path.exists():
         return None
-    frame = pd.read_csv(path, usecols=lambda column: column in FIGURE_COLUMNS or column.startswith(FIGURE_PREFIXES))
+    frame = read_columns(
+        path, lambda column: column in FIGURE_COLUMNS or column.startswith(FIGURE_PREFIXES), text=("status",), integer=("load",)
+    )
     tau = [column for column in frame.columns if column.startswith("tau_")]
     with np.errstate(invalid="ignore"):
         peak = np.abs(frame[tau].to_numpy(dtype=float)).max(axis=1)  # τ is empty (NaN) unless OK

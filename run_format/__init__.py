@@ -13,8 +13,18 @@ name or a heading is spelled once.
 """
 
 from run_format.columns import Column, Schema
-from run_format.files import read_table, write_atomically, write_csv, write_json
+from run_format.files import read_columns, read_table, write_atomically, write_csv, write_json
 from run_format.paths import RunPaths
 from run_format.workers import worker_count
 
-__all__ = ["Column", "RunPaths", "Schema", "read_table", "worker_count", "write_atomically", "write_csv", "write_json"]
+__all__ = [
+    "Column",
+    "RunPaths",
+    "Schema",
+    "read_columns",
+    "read_table",
+    "worker_count",
+    "write_atomically",
+    "write_csv",
+    "write_json",
+]

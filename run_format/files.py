@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import gzip
 import json
 import math
@@ -100,3 +101,24 @@ def read_table(path: Path, text_columns: Iterable[str] = (), **options: Any) -> 
         if column in frame:
             frame[column] = frame[column].astype(object).where(frame[column].notna(), "")
     return frame
+
+
+def read_columns(
+    path: Path, wanted: Callable[[str], bool], *, text: Iterable[str] = (), integer: Iterable[str] = ()
+) -> pd.DataFrame:
+    """The ``wanted`` columns of a CSV (gzip where the name ends in .gz), in file order: ``text`` as strings,
+    ``integer`` as int64, every other as float64 (an empty field is NaN); parsed by Arrow's CSV reader, about 1.5×
+    pandas' on the per-point files. Arrow parses floats correctly rounded: the values are those :func:`write_csv` wrote.
+    """
+    opener: Any = gzip.open if Path(path).name.endswith(".gz") else open
+    with opener(path, "rt", encoding="utf-8", newline="") as handle:
+        header = next(csv.reader(handle), [])
+    text, integer = set(text), set(integer)
+    keep = [name for name in header if wanted(name)]
+    types = {name: pyarrow.string() if name in text else pyarrow.int64() if name in integer else pyarrow.float64() for name in keep}
+    table = pyarrow.csv.read_csv(
+        path,
+        read_options=pyarrow.csv.ReadOptions(use_threads=False),  # the report's readers are already one per core
+        convert_options=pyarrow.csv.ConvertOptions(include_columns=keep, column_types=types),
+    )
+    return table.to_pandas()

@@ -7,7 +7,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from run_format import Column, RunPaths, Schema, worker_count, write_csv
+from run_format import Column, RunPaths, Schema, read_columns, worker_count, write_csv
 from run_format.columns import SCHEMAS, SUMMARY, markdown_table
 from run_format.readme import marked_sections, with_generated_tables
 
@@ -78,3 +78,30 @@ def test_an_interrupted_write_leaves_no_file(tmp_path, monkeypatch):
     with pytest.raises(OSError, match="disk full"):
         write_csv(pd.DataFrame({"a": [1.0]}), target)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("name", ["table.csv", "table.csv.gz"])
+def test_read_columns_gives_back_what_write_csv_wrote(tmp_path, name):
+    """The wanted columns only, in file order, with the values written: floats to the last bit (NaN where empty),
+    integers as int64, text as text, whichever form pandas itself would parse."""
+    import numpy as np
+
+    rng = np.random.default_rng(3)
+    frame = pd.DataFrame(
+        {
+            "load": np.arange(50) % 3,
+            "s": np.linspace(0.0, 1.0, 50),
+            "status": np.where(np.arange(50) % 7 == 0, "SINGULAR", "OK"),
+            "tau_1": rng.normal(size=50) * 10.0 ** rng.integers(-300, 300, size=50),
+            "tau_2": np.where(np.arange(50) % 7 == 0, np.nan, rng.normal(size=50)),
+            "message": ["a, \"quoted\" text"] * 50,
+        }
+    )
+    write_csv(frame, tmp_path / name)
+    read = read_columns(tmp_path / name, lambda column: column != "message", text=("status",), integer=("load",))
+    assert list(read.columns) == ["load", "s", "status", "tau_1", "tau_2"]
+    assert read["load"].dtype == np.int64 and read["tau_2"].dtype == np.float64
+    np.testing.assert_array_equal(read["load"].to_numpy(), frame["load"].to_numpy())
+    for column in ("s", "tau_1", "tau_2"):
+        np.testing.assert_array_equal(read[column].to_numpy(), frame[column].to_numpy())
+    assert read["status"].tolist() == frame["status"].tolist()
