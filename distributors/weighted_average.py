@@ -359,8 +359,9 @@ class AdjugateAverage(Distributor):
         return set_temporaries_bytes(n_actuators, task_dim, copies=8)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
-        """The compiled LU kernel (adj(Γ_Sᵀ)w = det Γ_S · u_S) where every set is well conditioned, the adjugates
-        of :meth:`_solve_adjugates` for the instances it flags (and with ``kernel='generic'``)."""
+        """The compiled LU kernel (adj(Γ_Sᵀ)w = det Γ_S · u_S) for the well-conditioned sets, and the adjugates of
+        the others added by :func:`_finished_sums`; :meth:`_solve_adjugates` with ``kernel='generic'`` (and for
+        ``transpose=False``)."""
         if self.kernel == "generic" or not getattr(self, "transpose", True):
             return self._solve_adjugates(problem)
         sets = primary_sets(problem.n_actuators, problem.task_dim)
