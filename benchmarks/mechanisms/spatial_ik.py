@@ -118,14 +118,11 @@ class AbductionPlanarIK:
 def solve_closed_form(chain, solver: AbductionPlanarIK, target: Array, start: Array) -> Array | None:
     """The candidate within the chain's joint limits that reaches ``target`` and lies nearest ``start``; None if none does."""
     low, high = chain.limits
-    best, distance = None, np.inf
-    for angles in solver.candidates(target):
-        if (angles < low - 1e-12).any() or (angles > high + 1e-12).any():
-            continue
+    within = [angles for angles in solver.candidates(target) if not ((angles < low - 1e-12).any() or (angles > high + 1e-12).any())]
+    # nearest first (a stable sort: of equally near ones, the first found), so that the forward kinematics that
+    # confirms a candidate usually runs once rather than for every candidate
+    for angles in sorted(within, key=lambda angles: float(np.abs(angles - start).sum())):
         position, _, _ = chain.tip_in_root(angles)
-        if np.abs(position - target).max() > CLOSED_FORM_TOLERANCE:
-            continue
-        gap = float(np.abs(angles - start).sum())
-        if gap < distance:
-            best, distance = np.clip(angles, low, high), gap
-    return best
+        if np.abs(position - target).max() <= CLOSED_FORM_TOLERANCE:
+            return np.clip(angles, low, high)
+    return None
