@@ -133,6 +133,14 @@ def square_determinants(matrices: Array) -> Array:
     return np.linalg.det(matrices)
 
 
+def hadamard_ratios(matrices: Array, dets: Array) -> Array:
+    """|det A| / ∏ᵢ‖rowᵢ A‖ of each square matrix (..., d, d) with its determinant ``dets`` (...): scale-free, 1 for
+    orthogonal rows, 0 for dependent ones (and for a zero row)."""
+    row_norms = np.prod(np.linalg.norm(matrices, axis=-1), axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(row_norms > 0, np.abs(dets) / np.where(row_norms > 0, row_norms, 1.0), 0.0)
+
+
 def manipulability(gamma: Array) -> Array:
     """μ_S = sqrt(det(Γ_S Γ_Sᵀ)) = |det Γ_S| (eq. 10), shape (..., C)."""
     return np.abs(determinants(gamma))
@@ -214,10 +222,7 @@ def scaled_basic_solutions_by_solve(
     """
     sub = submatrices(gamma)
     dets = square_determinants(sub)
-    row_norms = np.prod(np.linalg.norm(sub, axis=-1), axis=-1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        hadamard = np.where(row_norms > 0, np.abs(dets) / np.where(row_norms > 0, row_norms, 1.0), 0.0)
-    poor = hadamard <= set_rcond
+    poor = hadamard_ratios(sub, dets) <= set_rcond
     safe = np.where(poor[..., None, None], np.eye(sub.shape[-1]), sub)
     systems = np.swapaxes(safe, -1, -2) if transpose else safe
     right = np.broadcast_to(wrench[..., None, :, None], dets.shape + (sub.shape[-1], 1))

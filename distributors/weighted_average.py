@@ -25,6 +25,7 @@ from distributors.kernels.mu_any import ADJUGATE_PRINTED, ADJUGATE_SIGNED, MU_WE
 from distributors.primary_sets import (
     adjugate,
     determinants,
+    hadamard_ratios,
     primary_set_labels,
     primary_sets,
     rcond_of_singular_values,
@@ -101,10 +102,7 @@ def _finished_sums(problem: ForceProblem, sets: np.ndarray, sums: kernels.SetSum
         sub = problem.gamma[instances[:, None], members] / sums.scales[instances][:, None, None]
         numerators = np.einsum("sji,sj->si", adjugate(sub), problem.wrench[instances])
         det = square_determinants(sub)
-        row_norms = np.prod(np.linalg.norm(sub, axis=-1), axis=-1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            hadamard = np.where(row_norms > 0, np.abs(det) / np.where(row_norms > 0, row_norms, 1.0), 0.0)
-        exact = exactly_singular(hadamard, problem.task_dim) & (mode != ADJUGATE_PRINTED)
+        exact = exactly_singular(hadamard_ratios(sub, det), problem.task_dim) & (mode != ADJUGATE_PRINTED)
         rho = sums.weights[where] if mode == MU_WEIGHTS else np.abs(sums.weights[where])
         np.subtract.at(sums.totals, instances[exact], rho[exact])
         det = np.where(exact, 0.0, det)
@@ -289,10 +287,8 @@ class WeightedAverage(Distributor):
         scale = _instance_scale(problem.gamma)
         gamma = problem.gamma / scale[:, None, None]
         sub = submatrices(gamma)
-        dets = determinants(gamma)
-        row_norms = np.prod(np.linalg.norm(sub, axis=-1), axis=-1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            hadamard = np.where(row_norms > 0, np.abs(dets) / np.where(row_norms > 0, row_norms, 1.0), 0.0)
+        dets = square_determinants(sub)
+        hadamard = hadamard_ratios(sub, dets)
         well_conditioned = hadamard > self.set_rcond
         exact = exactly_singular(hadamard, problem.task_dim)
         weights = np.where(exact, 0.0, np.abs(dets) ** self.power)
@@ -381,11 +377,7 @@ class AdjugateAverage(Distributor):
         scale = _instance_scale(problem.gamma)
         gamma = problem.gamma / scale[:, None, None]
         numerators, dets = self._numerators(gamma, problem.wrench)
-        sub = submatrices(gamma)
-        row_norms = np.prod(np.linalg.norm(sub, axis=-1), axis=-1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            hadamard = np.where(row_norms > 0, np.abs(dets) / np.where(row_norms > 0, row_norms, 1.0), 0.0)
-        exact = exactly_singular(hadamard, problem.task_dim)
+        exact = exactly_singular(hadamard_ratios(submatrices(gamma), dets), problem.task_dim)
         dets = np.where(exact, 0.0, dets)
         signs = np.sign(dets) if self.keep_sign else np.ones_like(dets)
         summed = scatter_to_actuators(signs[..., None] * numerators, problem.n_actuators).sum(axis=1)

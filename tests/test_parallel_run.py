@@ -119,7 +119,7 @@ def _marking_warm_up(name):
     import time
 
     (_MARKS["folder"] / f"{name}.{os.getpid()}").write_text("")
-    time.sleep(0.05)
+    time.sleep(0.2)  # long beside a fork, so that both processes get some on a loaded machine too
 
 
 def test_kernel_warm_ups_are_shared_between_this_process_and_a_forked_one(tmp_path, monkeypatch):

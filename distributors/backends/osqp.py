@@ -21,7 +21,8 @@ def direct(weights: Array, settings: dict[str, Any] | None = None) -> Callable[[
     matrices qpsolvers would give it: A = [G; Γᵀ] (G τ ≤ h the finite limits), l = [−∞; w], u = [h; w].
 
     The answers are those of the qpsolvers path, bit for bit (same data, same settings, no warm start from another
-    instance); what is saved is qpsolvers' building and checking of the problem, about half of a call's time.
+    instance); what is saved is qpsolvers' building and checking of the problem, a sixth to a third of a call's time
+    on the built-in paths (measured interleaved against the qpsolvers path).
     """
     from scipy import sparse
 

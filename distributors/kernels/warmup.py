@@ -54,7 +54,8 @@ def read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
 
 
 def kernel_inputs(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
-    """``arrays`` as C-contiguous float64 and read-only, whatever they were: the form every batch kernel is given.
+    """``arrays`` as C-contiguous float64 and read-only, whatever they were: the form the closed forms' batch kernels
+    (d = 2 averages, single sets, minimum norm; any-d minimum norm and μ sums) are given.
 
     Numba compiles a kernel once per combination of writable and read-only arguments. ``distribute`` hands over
     read-only views, but a wrench broadcast over the points (one load for a whole case) is copied to contiguous
