@@ -26,6 +26,8 @@ import numpy as np
 import numpy.typing as npt
 
 from distributors.base import Capabilities
+from distributors.kernels import validated_kernel
+from distributors.kernels.barrier import centre_compiled
 from distributors.problem import Array, ForceProblem
 from distributors.tension import _BoundedMethod, closed_form
 
@@ -175,6 +177,7 @@ def centre(
     weight: float = 0.0,
     power: float | None = None,
     basis: Array | None = None,
+    compiled: bool = True,
 ) -> tuple[Array, npt.NDArray[np.bool_]]:
     """Minimise :func:`_objective` s.t. Γᵀx = w, from x strictly inside the bounds with Γᵀx = w.
 
@@ -186,12 +189,27 @@ def centre(
     objective (Armijo) until the squared decrement is below 1e-6, where full
     steps converge quadratically. Returns x (a new array) and where the squared Newton
     decrement fell below 1e-18 · max(1, weight) or 1e-15 of the objective.
+    ``compiled``: the iterations run per instance in :func:`~distributors.kernels.barrier.centre_compiled`
+    (the same method, 5–10× faster); False runs them here, on the whole batch at once: the reference.
     """
+    # steps Nz keep Γᵀx = w; the reduced Hessian NᵀHN has no H⁻¹ to lose digits in
+    basis = null_space(gamma) if basis is None else basis
+    if compiled:
+        x, done = centre_compiled(basis, lower, upper, x, weight, power, NEWTON_ITERATIONS)
+    else:
+        x, done = _centre_batched(basis, lower, upper, x, weight, power)
+    # the steps keep Γᵀx = w up to round-off that grows with the Hessian's range: remove it (a change of that size)
+    x = x + closed_form(gamma, wrench - np.einsum("nrd,nr->nd", gamma, x), np.zeros_like(x))
+    return x, done
+
+
+def _centre_batched(
+    basis: Array, lower: Array, upper: Array, x: Array, weight: float, power: float | None
+) -> tuple[Array, npt.NDArray[np.bool_]]:
+    """The Newton iterations of :func:`centre` on the whole batch at once (before its equilibrium correction)."""
     x = x.copy()
     done = np.zeros(x.shape[0], dtype=bool)
     work = np.arange(x.shape[0])
-    # steps Nz keep Γᵀx = w; the reduced Hessian NᵀHN has no H⁻¹ to lose digits in
-    basis = null_space(gamma) if basis is None else basis
     for _ in range(NEWTON_ITERATIONS):
         if work.size == 0:
             break
@@ -222,8 +240,6 @@ def centre(
         x[work[moving]] = xs[moving] + length[moving, None] * step[moving]
         done[work[converged]] = True
         work = work[moving & (length > 1e-14)]
-    # the steps keep Γᵀx = w up to round-off that grows with the Hessian's range: remove it (a change of that size)
-    x = x + closed_form(gamma, wrench - np.einsum("nrd,nr->nd", gamma, x), np.zeros_like(x))
     return x, done
 
 
@@ -235,7 +251,7 @@ def _scaled(problem: ForceProblem) -> tuple[Array, Array, Array, Array, Array]:
 
 
 def interior_centres(
-    gamma: Array, wrench: Array, lower: Array, upper: Array, basis: Array | None = None
+    gamma: Array, wrench: Array, lower: Array, upper: Array, basis: Array | None = None, compiled: bool = True
 ) -> tuple[Array, npt.NDArray[np.bool_]]:
     """The analytic centres of {x : Γᵀx = w, l ≤ x ≤ u}, by shrinking relaxed bounds onto the true ones.
 
@@ -247,7 +263,7 @@ def interior_centres(
     then lowers δ by 0.9 of the centre's smallest slack m, or to 0 once δ < 0.9m
     — so x stays strictly inside. At δ = 0 the last centring gives the answer.
     Where the bounds cannot be reached (no interior, or infeasible), δ stalls
-    and the instance is reported as not found.
+    and the instance is reported as not found. ``compiled`` as in :func:`centre`.
     """
     basis = null_space(gamma) if basis is None else basis
     width = (upper - lower).max(axis=1)
@@ -264,7 +280,9 @@ def interior_centres(
         if work.size == 0:
             break
         shift = relax[work, None]
-        x[work], centred = centre(gamma[work], wrench[work], lower[work] - shift, upper[work] + shift, x[work], basis=basis[work])
+        x[work], centred = centre(
+            gamma[work], wrench[work], lower[work] - shift, upper[work] + shift, x[work], basis=basis[work], compiled=compiled
+        )
         finished = centred & (relax[work] == 0.0)
         found[work[finished]] = True
         slack = np.minimum(x[work] - lower[work] + shift, upper[work] + shift - x[work]).min(axis=1)
@@ -274,10 +292,10 @@ def interior_centres(
     return x, found
 
 
-def analytic_centres(problem: ForceProblem) -> tuple[Array, npt.NDArray[np.bool_]]:
-    """The analytic centre of P per instance (scaled back to τ), and where it was found."""
+def analytic_centres(problem: ForceProblem, compiled: bool = True) -> tuple[Array, npt.NDArray[np.bool_]]:
+    """The analytic centre of P per instance (scaled back to τ), and where it was found (``compiled``: see :func:`centre`)."""
     lower, upper, wrench, sigma, gamma = _scaled(problem)
-    x, found = interior_centres(gamma, wrench, lower, upper)
+    x, found = interior_centres(gamma, wrench, lower, upper, compiled=compiled)
     return x * sigma[:, None], found
 
 
@@ -289,17 +307,27 @@ class AnalyticCentre(_BoundedMethod):
     an interior. Solved for the whole batch by Newton's method from a
     strictly feasible start (:func:`interior_centres`). Instances where P has no interior (a bound touched by
     every feasible τ) fail with that reason. Registered as ``analytic-centre``.
+
+    Parameters
+    ----------
+    kernel : {'auto', 'compiled', 'generic'}
+        'generic' runs the Newton iterations in numpy on the whole batch (the reference); the others per
+        instance in compiled code (:mod:`distributors.kernels.barrier`), with the same answers to round-off.
     """
 
-    # batched, but tens of Newton steps per instance: about 30 µs (analytic centre) and 85 µs (p-norm) per
-    # instance on the 92 000 instances of cable-robot-grid, one run each
+    # tens of Newton steps per instance, compiled: about 17 µs (analytic centre) and 40 µs (p-norm) per instance on
+    # cable-robot-grid (the numpy batch: 18 and 78 µs, run interleaved with it)
     capabilities = Capabilities(
         honours_limits=True, needs_bounds=True, closed_form=False, cost="per-instance", family="tension distribution"
     )
     certify_first = True
 
+    def __init__(self, *, kernel: str = "auto", rcond: float | None = None) -> None:
+        super().__init__(rcond=rcond)
+        self.kernel = validated_kernel(kernel)
+
     def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
-        tensions, done = analytic_centres(problem)
+        tensions, done = analytic_centres(problem, compiled=self.kernel != "generic")
         tensions[~done] = np.nan
         return tensions, np.full(problem.size, "no strictly feasible tension was found (Newton did not converge)", dtype=object)
 
@@ -330,17 +358,20 @@ class PNorm(_BoundedMethod):
     ----------
     p : float
         The norm's exponent, > 1 (default 10).
+    kernel : {'auto', 'compiled', 'generic'}
+        As for :class:`AnalyticCentre`.
     """
 
-    # batched, but tens of Newton steps per instance: about 30 µs (analytic centre) and 85 µs (p-norm) per
-    # instance on the 92 000 instances of cable-robot-grid, one run each
+    # tens of Newton steps per instance, compiled: about 17 µs (analytic centre) and 40 µs (p-norm) per instance on
+    # cable-robot-grid (the numpy batch: 18 and 78 µs, run interleaved with it)
     capabilities = Capabilities(
         honours_limits=True, needs_bounds=True, closed_form=False, cost="per-instance", family="tension distribution"
     )
     certify_first = True
 
-    def __init__(self, p: float = 10.0, *, rcond: float | None = None) -> None:
+    def __init__(self, p: float = 10.0, *, kernel: str = "auto", rcond: float | None = None) -> None:
         super().__init__(rcond=rcond)
+        self.kernel = validated_kernel(kernel)
         if isinstance(p, bool) or not isinstance(p, int | float) or not (np.isfinite(p) and p > 1):
             raise ValueError(f"p must be a finite number > 1; got {p!r}")
         self.p = float(p)
@@ -348,7 +379,8 @@ class PNorm(_BoundedMethod):
     def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
         lower, upper, wrench, sigma, gamma = _scaled(problem)
         basis = null_space(gamma)  # one basis per instance for every centring
-        x, done = interior_centres(gamma, wrench, lower, upper, basis)
+        compiled = self.kernel != "generic"
+        x, done = interior_centres(gamma, wrench, lower, upper, basis, compiled)
         scale, best, best_scale = sigma.copy(), np.full_like(x, np.nan), sigma.copy()
         gap = np.full(problem.size, np.inf)  # the duality gap of the best centring, relative to its objective
         weight, final = 1.0, 2 * problem.n_actuators * self.p * 1e8  # gap 2r/t ≤ 1e-8 · (objective ≥ 1/p)
@@ -365,7 +397,7 @@ class PNorm(_BoundedMethod):
             )
             scale[index] *= peak[:, 0]
             x[index], solved = centre(
-                gamma[index], wrench[index], lower[index], upper[index], x[index], weight, self.p, basis[index]
+                gamma[index], wrench[index], lower[index], upper[index], x[index], weight, self.p, basis[index], compiled
             )
             kept = index[solved]
             objective = (np.abs(x[kept]) ** self.p).sum(axis=1) / self.p

@@ -9,6 +9,7 @@
 - :mod:`~distributors.kernels.box_qp`: the limits QP's dual Newton method and its fused checks;
 - :mod:`~distributors.kernels.linear_algebra`: the small solves they share;
 - :mod:`~distributors.kernels.any_d`: the rank certificate of any d, and the minimum norm that shares its factorisation;
+- :mod:`~distributors.kernels.barrier`: the Newton centring of the log barrier (analytic centre, p-norm), per instance;
 - :mod:`~distributors.kernels.zonotope`: the facet normals of the wrench zonotope and its Farkas test;
 - :mod:`~distributors.kernels.instance` and :mod:`~distributors.kernels.instance_closed`: the single-instance path's
   rank certificate, backend buffers and checks, and its closed forms for any d.
@@ -26,6 +27,7 @@ with kernel_cache():  # every kernel decorated on import caches where a change i
     from distributors.kernels import (
         any_d,
         averages,
+        barrier,
         box_qp,
         instance,
         instance_closed,
@@ -55,6 +57,7 @@ __all__ = [
     "KERNELS",
     "any_d",
     "averages",
+    "barrier",
     "box_qp",
     "instance",
     "instance_closed",
