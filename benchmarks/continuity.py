@@ -15,11 +15,13 @@ from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 import distributors
 from benchmarks import metrics
+from benchmarks.mechanisms import Kinematics
 from benchmarks.prepare import PreparedCase
 from distributors.problem import Array
 
@@ -67,19 +69,49 @@ def _fine_path(prepared: PreparedCase, start: int, stop: int) -> tuple[Array, Ar
     return points, np.interp(fine, coarse, case.parameter[start : stop + 1])
 
 
-def _fine_window(prepared: PreparedCase, start: int, stop: int):
-    """The refined points, s, kinematics and friction cones of a window, computed once per prepared case and window."""
-    key = (start, stop)
-    if key not in prepared.windows:
-        case = prepared.case
-        points, parameter = _fine_path(prepared, start, stop)
-        options = {}
-        elbow = prepared.kinematics.elbow
-        if elbow.size and "elbows" in inspect.signature(case.mechanism.gamma).parameters:
-            options["elbows"] = tuple(int(sign) for sign in elbow[start])  # the branch the coarse path is on here
-        kinematics = case.mechanism.gamma(points, ordered=case.follow_branch, **options)
-        prepared.windows[key] = (points, parameter, kinematics, case.mechanism.friction_cones(kinematics, points))
-    return prepared.windows[key]
+def _fine_window(prepared: PreparedCase, start: int, stop: int) -> tuple[Array, Array, Kinematics, Any]:
+    """The refined points, s, kinematics and friction cones of a window, from refined coarse intervals.
+
+    Each coarse interval is refined once per prepared case, for every window, load and method that covers it:
+    the windows of different methods and loads overlap (the same break seen by many), and the kinematics of the
+    fine points (inverse kinematics, for the spatial mechanisms) cost more than the methods' answers. Intervals
+    not refined yet are refined in contiguous runs, each on the branch (``elbows``) of the coarse path at its start.
+    """
+    missing = [interval for interval in range(start, stop) if interval not in prepared.windows]
+    for first, last in _runs(missing):
+        points, parameter = _fine_path(prepared, first, last + 1)
+        kinematics = _fine_kinematics(prepared, first, points)
+        for interval in range(first, last + 1):
+            rows = slice((interval - first) * REFINEMENT, (interval - first + 1) * REFINEMENT + 1)
+            prepared.windows[interval] = (points[rows], parameter[rows], kinematics.rows(rows))
+    pieces = [prepared.windows[interval] for interval in range(start, stop)]
+    # neighbouring intervals share an end point: every piece but the last gives its first REFINEMENT points
+    own = [slice(0, REFINEMENT)] * (len(pieces) - 1) + [slice(0, REFINEMENT + 1)]
+    points = np.concatenate([piece[0][rows] for piece, rows in zip(pieces, own)])
+    parameter = np.concatenate([piece[1][rows] for piece, rows in zip(pieces, own)])
+    kinematics = Kinematics.joined([piece[2].rows(rows) for piece, rows in zip(pieces, own)])
+    return points, parameter, kinematics, prepared.case.mechanism.friction_cones(kinematics, points)
+
+
+def _runs(indices: list[int]) -> list[tuple[int, int]]:
+    """(first, last) of each run of consecutive integers in the sorted ``indices``."""
+    runs: list[tuple[int, int]] = []
+    for index in indices:
+        if runs and index == runs[-1][1] + 1:
+            runs[-1] = (runs[-1][0], index)
+        else:
+            runs.append((index, index))
+    return runs
+
+
+def _fine_kinematics(prepared: PreparedCase, first: int, points: Array) -> Kinematics:
+    """The mechanism's kinematics at refined ``points`` that start at coarse point ``first``, on its branch there."""
+    case = prepared.case
+    options = {}
+    elbow = prepared.kinematics.elbow
+    if elbow.size and "elbows" in inspect.signature(case.mechanism.gamma).parameters:
+        options["elbows"] = tuple(int(sign) for sign in elbow[first])  # the branch the coarse path is on here
+    return case.mechanism.gamma(points, ordered=case.follow_branch, **options)
 
 
 def _fine_torques(prepared: PreparedCase, distributor: distributors.Distributor, load_index: int, start: int, stop: int):

@@ -43,9 +43,9 @@ class PreparedCase:
     """:func:`benchmarks.fingerprints.case_fingerprint` of the case and its Γ."""
     cones: FrictionCones | None = None
     """The friction cones of the mechanism's point contacts at every point, or None (:meth:`Mechanism.friction_cones`)."""
-    windows: dict[tuple[int, int], Any] = field(default_factory=dict, repr=False, compare=False)
-    """Refined stretches of the path (points, s, kinematics, cones), kept for every load and method that refines them
-    (:mod:`benchmarks.continuity`)."""
+    windows: dict[int, Any] = field(default_factory=dict, repr=False, compare=False)
+    """Refined coarse intervals of the path (points, s, kinematics), kept for every load and method whose windows
+    cover them (:mod:`benchmarks.continuity`)."""
 
     @property
     def crossing_s(self) -> Array:

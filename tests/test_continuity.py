@@ -103,3 +103,33 @@ def test_overlapping_windows_solved_as_their_union_are_the_windows_solved_alone(
             np.testing.assert_allclose(torques[ok], alone_torques[ok], rtol=1e-9, atol=1e-12)
         else:  # the least peak is unique, its τ need not be
             np.testing.assert_allclose(np.abs(torques[ok]).max(axis=1), np.abs(alone_torques[ok]).max(axis=1), rtol=1e-7)
+
+
+def test_each_coarse_interval_is_refined_once_for_every_window_that_covers_it(monkeypatch):
+    prepared = prepare_case(get_case("paper-vertical"))
+    mechanism = prepared.case.mechanism
+    asked: list[int] = []
+    original = mechanism.gamma
+
+    def counted(points, **options):
+        asked.append(len(points))
+        return original(points, **options)
+
+    monkeypatch.setattr(mechanism, "gamma", counted)
+    wide = continuity._fine_window(prepared, 10, 17)
+    assert asked == [7 * continuity.REFINEMENT + 1]
+    inner = continuity._fine_window(prepared, 12, 15)  # covered already: nothing computed
+    assert asked == [7 * continuity.REFINEMENT + 1]
+    rows = slice(2 * continuity.REFINEMENT, 5 * continuity.REFINEMENT + 1)
+    np.testing.assert_array_equal(inner[0], wide[0][rows])
+    np.testing.assert_array_equal(inner[1], wide[1][rows])
+    np.testing.assert_array_equal(inner[2].gamma, wide[2].gamma[rows])
+    np.testing.assert_array_equal(inner[2].angles, wide[2].angles[rows])
+    continuity._fine_window(prepared, 15, 20)  # only the three intervals past 17 are new
+    assert asked[1:] == [3 * continuity.REFINEMENT + 1]
+    # a window's points are the path refined between its ends, as one call would give them
+    points, parameter = continuity._fine_path(prepared, 10, 20)
+    joined = continuity._fine_window(prepared, 10, 20)
+    np.testing.assert_allclose(joined[0], points, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(joined[1], parameter, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(joined[2].gamma, original(points, ordered=prepared.case.follow_branch).gamma, rtol=1e-12, atol=1e-12)

@@ -9,6 +9,7 @@ distributors see only arrays.
 from __future__ import annotations
 
 import abc
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -63,12 +64,33 @@ class Kinematics:
         """Points where Γ is finite and can be handed to a distributor."""
         return self.reachable & ~self.kinematic_singular
 
+    def rows(self, index: slice | npt.NDArray[np.intp]) -> Kinematics:
+        """The kinematics at points ``index`` only (every per-point field indexed alike)."""
+        return Kinematics(**{name: _point_rows(value, len(self.gamma), index) for name, value in vars(self).items()})
+
+    @staticmethod
+    def joined(parts: Sequence[Kinematics]) -> Kinematics:
+        """The kinematics of ``parts``' points one after another (parts of one mechanism)."""
+        count = [len(part.gamma) for part in parts]
+        fields = vars(parts[0])
+        joined = {}
+        for name, value in fields.items():
+            pieces = [vars(part)[name] for part, size in zip(parts, count)]
+            per_point = all(np.ndim(piece) and len(piece) == size for piece, size in zip(pieces, count))
+            joined[name] = np.concatenate(pieces) if per_point else value
+        return Kinematics(**joined)
+
     @property
     def chain_determinants(self) -> Array:
         """det ⁱJ per chain, shape (N, n_chains) (square chains only)."""
         dets = np.linalg.det(np.nan_to_num(self.chain_jacobians))
         dets[~self.reachable] = np.nan
         return dets
+
+
+def _point_rows(value: object, count: int, index: slice | npt.NDArray[np.intp]) -> object:
+    """``value[index]`` for a per-point array (first axis of length ``count``); anything else as it is."""
+    return value[index] if isinstance(value, np.ndarray) and value.ndim and len(value) == count else value
 
 
 def chain_rcond(jacobians: Array, reachable: npt.NDArray[np.bool_]) -> Array:
