@@ -57,13 +57,25 @@ def mark_crossings(axis: Axes, meta: Mapping[str, Any], *, labels: bool = True) 
     for crossing, row in zip(crossings, crossing_label_rows(positions)):
         axis.annotate(
             crossing["case"],
-            (crossing["s"], 1.0 + 0.07 * row),
+            (crossing["s"], 1.0 + LABEL_ROW_STEP * row),
             xycoords=("data", "axes fraction"),
             ha="center",
             va="bottom",
             fontsize=8,
             color="0.3",
         )
+
+
+LABEL_ROW_STEP = 0.07
+"""Rows of crossing letters are this fraction of the panel's height apart."""
+
+
+def letter_rows(meta: Mapping[str, Any]) -> int:
+    """How many rows of crossing letters :func:`mark_crossings` puts above a labelled panel (0 for none, or a rug)."""
+    crossings = meta.get("crossings", [])
+    if not crossings or len(crossings) > MAX_LABELLED_CROSSINGS:
+        return 0
+    return 1 + max(crossing_label_rows(sorted(float(crossing["s"]) for crossing in crossings)))
 
 
 def crossings_note(meta: Mapping[str, Any]) -> str:

@@ -22,7 +22,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
-from report.crossing_marks import crossings_note, mark_crossings  # noqa: E402
+from report.crossing_marks import LABEL_ROW_STEP, crossings_note, letter_rows, mark_crossings  # noqa: E402
 from report.log_ticks import plain_log_labels  # noqa: E402
 
 DPI = 90
@@ -69,6 +69,56 @@ def warm_up() -> None:
     axis.set_title("μ_S, r_S")
     axis.legend()
     to_data_uri(figure)
+
+
+TICK_POWER_LIMITS = (-3, 4)
+"""Linear axes of panel grids write |values| outside 10⁻³ … 10⁴ with a ×10ᵏ offset: a tick label is then at most
+about seven characters wide, which the fixed margins of :func:`grid_margins` leave room for."""
+
+
+def bounded_tick_labels(axis: plt.Axes) -> None:
+    """Keep ``axis``'s y tick labels within seven characters or so (see :data:`TICK_POWER_LIMITS`)."""
+    formatter = axis.yaxis.get_major_formatter()
+    if hasattr(formatter, "set_powerlimits"):
+        formatter.set_powerlimits(TICK_POWER_LIMITS)
+
+
+def grid_margins(
+    figure: plt.Figure,
+    rows: int,
+    columns: int,
+    *,
+    left: float = 0.85,
+    right: float = 0.15,
+    top: float = 0.7,
+    bottom: float = 0.5,
+    wspace: float = 0.7,
+    hspace: float = 0.45,
+) -> None:
+    """Place a grid of panels with fixed margins and gaps, given in inches, instead of ``tight_layout``.
+
+    ``tight_layout`` lays out every tick label of every panel to measure it, and that cost about 40 % of the
+    path figures. Their decorations are of bounded size: one line of title per panel and of suptitle, tick labels of
+    at most about seven characters (:func:`bounded_tick_labels`), the y label on the left and the x label below;
+    so fixed room fits them, whatever the data.
+    """
+    width, height = figure.get_size_inches()
+    panel_width = (width - left - right - (columns - 1) * wspace) / columns
+    panel_height = (height - top - bottom - (rows - 1) * hspace) / rows
+    figure.subplots_adjust(
+        left=left / width,
+        right=1 - right / width,
+        bottom=bottom / height,
+        top=1 - top / height,
+        wspace=wspace / panel_width,
+        hspace=hspace / panel_height,
+    )
+
+
+def letter_rise(meta: Mapping[str, Any], panel_height: float) -> float:
+    """Inches the crossing letters above a panel ``panel_height`` inches high need beyond its title's pad (the first
+    row of letters sits in the pad)."""
+    return LABEL_ROW_STEP * panel_height * max(letter_rows(meta) - 1, 0)
 
 
 def _clip_limit(values: np.ndarray) -> float:
@@ -127,6 +177,7 @@ def basic_solutions_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame) 
     s = analysis["s"].to_numpy()
     for index, label in enumerate(sets):
         axis = axes.flat[index]
+        bounded_tick_labels(axis)
         members = [column for column in analysis.columns if column.startswith(f"u_{label}_tau")]
         values = analysis[members].to_numpy()
         limit = _clip_limit(values)
@@ -148,7 +199,7 @@ def basic_solutions_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame) 
     for axis in axes[-1]:
         axis.set_xlabel("s")
     figure.suptitle(f"{meta['name']}: basic solutions u_S of eq. (9)", fontsize=10)
-    figure.tight_layout()
+    grid_margins(figure, rows, columns, left=0.7, top=0.7 + letter_rise(meta, 1.9))
     return to_data_uri(figure)
 
 
@@ -171,6 +222,7 @@ def indices_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame, threshol
     right.set_ylabel("μ_S")
     mu_title = "μ_S = |det Γ_S| (eq. 10)" + (f", clipped at {limit:.3g}" if _clipped(mu_values, limit) else "")
     for axis, title in ((left, "r_S = 1/cond Γ_S (eq. 10)"), (right, mu_title)):
+        bounded_tick_labels(axis)
         mark_crossings(axis, meta)
         axis.set_title(title, fontsize=9, pad=12)
         axis.set_xlabel("s")
@@ -178,7 +230,7 @@ def indices_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame, threshol
     left.set_ylim(0, 1.02)
     left.legend(fontsize=7, ncol=2)
     figure.suptitle(meta["name"], fontsize=10)
-    figure.tight_layout()
+    grid_margins(figure, 1, 2, top=0.7 + letter_rise(meta, 2.2), wspace=0.95)
     return to_data_uri(figure)
 
 
@@ -231,18 +283,19 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
     columns = 4 if len(names) > 6 else min(3, max(len(names), 1))
     rows = max(int(np.ceil(len(names) / columns)), 1)
     figure, axes = plt.subplots(rows, columns, figsize=(3.1 * columns, 2.3 * rows), sharex=True, squeeze=False)
+    bounds = (meta.get("lower") or []) + (meta.get("upper") or [])
+    bound_lines = sorted({float(bound) for bound in bounds if bound is not None and abs(bound) < 1e300})  # one line each
     for index, name in enumerate(names):
         axis = axes.flat[index]
+        bounded_tick_labels(axis)
         frame = frames[name]
         torques = _torques(frame)
         limit = _clip_limit(torques)
         for actuator in range(torques.shape[1]):
             clipped = np.clip(torques[:, actuator], -limit, limit)
             axis.plot(frame["s"], clipped, linewidth=1.1, label=torque_label(actuator), **series_style(actuator))
-        if meta.get("lower") is not None or meta.get("upper") is not None:
-            for bound in (meta.get("lower") or []) + (meta.get("upper") or []):
-                if bound is not None and abs(bound) < 1e300:
-                    axis.axhline(bound, color="k", linewidth=0.6, linestyle="--")
+        for bound in bound_lines:
+            axis.axhline(bound, color="k", linewidth=0.6, linestyle="--")
         mark_crossings(axis, meta, labels=index < columns)
         letter = (meta.get("subfigures") or {}).get(name)
         paper = f" — {meta.get('figure', '')}({letter})" if letter else ""
@@ -257,7 +310,7 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
     for axis in axes[:, 0]:
         axis.set_ylabel("τᵢ")
     figure.suptitle(f"{meta['name']}: torques{crossings_note(meta)}", fontsize=10)
-    figure.tight_layout()
+    grid_margins(figure, rows, columns, top=0.7 + letter_rise(meta, 1.8))
     return to_data_uri(figure)
 
 

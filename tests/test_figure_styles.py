@@ -87,3 +87,33 @@ def test_crossings_are_one_collection_that_leaves_the_limits_alone(drawn, count)
         letters = [text.get_text() for text in axis.texts]
         assert letters == ([] if many or index >= 3 else [f"S{i}" for i in range(count)])  # letters on the top row only
     assert ("ticked on the s axis" in drawn[0]._suptitle.get_text()) == many
+
+
+def _decoration_boxes(figure):
+    """Each visible panel's box with its tick labels, axis labels and title (the room tight_layout would measure)."""
+    renderer = figure.canvas.get_renderer()
+    return [axis.get_tightbbox(renderer) for axis in figure.axes if axis.get_visible()]
+
+
+@pytest.mark.parametrize("scale", [1e-7, 1.0, 123456.0, -9.87e8])
+def test_path_panels_with_fixed_margins_keep_their_labels_apart_and_inside(drawn, scale):
+    """No tick label, axis label or title of a panel reaches into another panel's, nor out of the figure, for values of
+    any size: fixed margins replaced tight_layout, and the tick labels' width is bounded (an offset takes the rest)."""
+    s = np.linspace(0, 1, 50)
+    meta = {"name": "p", "lower": [-2.5 * abs(scale)] * 3, "upper": [2.5 * abs(scale)] * 3, "crossings": [{"s": 0.5, "case": "A"}]}
+    frame = pd.DataFrame({"s": s, "status": "OK", **{f"tau_{i}": scale * (np.sin(7 * s + i) + 0.001 * i) for i in (1, 2, 3)}})
+    figures.torques_along_path(meta, {f"method-{index}": frame for index in range(10)})  # 4 columns, 3 rows
+    figure = drawn[0]
+    figure.canvas.draw()
+    boxes = _decoration_boxes(figure)
+    width, height = figure.canvas.get_width_height()
+    for box in boxes:
+        assert box.x0 >= 0 and box.y0 >= 0 and box.x1 <= width and box.y1 <= height, box
+    for first in range(len(boxes)):
+        for second in range(first + 1, len(boxes)):
+            a, b = boxes[first], boxes[second]
+            overlap_x = min(a.x1, b.x1) - max(a.x0, b.x0)
+            overlap_y = min(a.y1, b.y1) - max(a.y0, b.y0)
+            assert overlap_x <= 0 or overlap_y <= 0, (first, second, a, b)
+    labels = [label.get_text() for axis in figure.axes for label in axis.get_yticklabels()]
+    assert max(len(label) for label in labels) <= 7, labels
