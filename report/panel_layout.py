@@ -1,0 +1,63 @@
+"""Fixed layouts for the report's grids of panels: margins in inches and tick labels of bounded width.
+
+``tight_layout`` lays out every tick label of every panel to measure it, and that cost about 40 % of the path
+figures. Their decorations are of bounded size, so fixed room fits them whatever the data.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import matplotlib.pyplot as plt
+
+from report.crossing_marks import LABEL_ROW_STEP, letter_rows
+
+TICK_POWER_LIMITS = (-3, 4)
+"""Linear axes of panel grids write |values| outside 10⁻³ … 10⁴ with a ×10ᵏ offset: a tick label is then at most
+about seven characters wide, which the fixed margins of :func:`grid_margins` leave room for."""
+
+
+def bounded_tick_labels(axis: plt.Axes) -> None:
+    """Keep ``axis``'s y tick labels within seven characters or so (see :data:`TICK_POWER_LIMITS`)."""
+    formatter = axis.yaxis.get_major_formatter()
+    if hasattr(formatter, "set_powerlimits"):
+        formatter.set_powerlimits(TICK_POWER_LIMITS)
+
+
+def grid_margins(
+    figure: plt.Figure,
+    rows: int,
+    columns: int,
+    *,
+    left: float = 0.85,
+    right: float = 0.15,
+    top: float = 0.7,
+    bottom: float = 0.5,
+    wspace: float = 0.7,
+    hspace: float = 0.45,
+) -> None:
+    """Place a grid of panels with fixed margins and gaps, given in inches, instead of ``tight_layout``.
+
+    ``tight_layout`` lays out every tick label of every panel to measure it, and that cost about 40 % of the
+    path figures. Their decorations are of bounded size: one line of title per panel and of suptitle, tick labels of
+    at most about seven characters (:func:`bounded_tick_labels`), the y label on the left and the x label below;
+    so fixed room fits them, whatever the data.
+    """
+    width, height = figure.get_size_inches()
+    panel_width = (width - left - right - (columns - 1) * wspace) / columns
+    panel_height = (height - top - bottom - (rows - 1) * hspace) / rows
+    figure.subplots_adjust(
+        left=left / width,
+        right=1 - right / width,
+        bottom=bottom / height,
+        top=1 - top / height,
+        wspace=wspace / panel_width,
+        hspace=hspace / panel_height,
+    )
+
+
+def letter_rise(meta: Mapping[str, Any], panel_height: float) -> float:
+    """Inches the crossing letters above a panel ``panel_height`` inches high need beyond its title's pad (the first
+    row of letters sits in the pad)."""
+    return LABEL_ROW_STEP * panel_height * max(letter_rows(meta) - 1, 0)
