@@ -15,6 +15,7 @@ from typing import Any
 import pandas as pd
 import pyarrow
 import pyarrow.csv
+from isal import igzip
 
 
 def _current_umask() -> int:
@@ -50,8 +51,10 @@ def write_csv(frame: pd.DataFrame, path: Path) -> None:
 
     Arrow's CSV writer formats the numbers (about 7× faster than pandas');
     floats are written at round-trip precision, so that anything recomputed
-    from the files matches the run exactly. The gzip header holds no name and
-    no time, so equal tables give equal bytes.
+    from the files matches the run exactly. ISA-L's deflate compresses them
+    (about 3× faster than zlib's level 1, into standard gzip that any reader
+    takes). The gzip header holds no name and no time, so equal tables give
+    equal bytes.
     """
     table = pyarrow.Table.from_pandas(frame, preserve_index=False)
 
@@ -60,7 +63,7 @@ def write_csv(frame: pd.DataFrame, path: Path) -> None:
             if not Path(path).name.endswith(".gz"):
                 pyarrow.csv.write_csv(table, raw)
                 return
-            with gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0, compresslevel=1) as compressed:
+            with igzip.IGzipFile(filename="", mode="wb", fileobj=raw, mtime=0, compresslevel=1) as compressed:
                 pyarrow.csv.write_csv(table, compressed)
 
     write_atomically(path, write)

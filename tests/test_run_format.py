@@ -105,3 +105,24 @@ def test_read_columns_gives_back_what_write_csv_wrote(tmp_path, name):
     for column in ("s", "tau_1", "tau_2"):
         np.testing.assert_array_equal(read[column].to_numpy(), frame[column].to_numpy())
     assert read["status"].tolist() == frame["status"].tolist()
+
+
+def test_gzipped_tables_are_standard_gzip_and_equal_tables_give_equal_bytes(tmp_path):
+    """Any gzip reader (here the standard library's, and pandas') reads the file back; writing the same table again,
+    at another time and under another name, gives the same bytes (no name, no time in the header)."""
+    import gzip
+    import io
+    import os
+
+    import numpy as np
+
+    frame = pd.DataFrame({"s": np.linspace(0.0, 1.0, 2000), "tau_1": np.sin(np.arange(2000.0)), "status": "OK"})
+    first, second = tmp_path / "a.csv.gz", tmp_path / "b.csv.gz"
+    write_csv(frame, first)
+    os.utime(first, (0, 0))
+    write_csv(frame, second)
+    assert first.read_bytes() == second.read_bytes()
+    text = gzip.decompress(first.read_bytes()).decode("utf-8")
+    back = pd.read_csv(io.StringIO(text))
+    np.testing.assert_array_equal(back["tau_1"].to_numpy(), frame["tau_1"].to_numpy())
+    pd.testing.assert_frame_equal(pd.read_csv(first), back)
