@@ -150,16 +150,20 @@ class MinimumPeak(Distributor):
         infinity = highspy.kHighsInf
         highs = peak_model(n_actuators, task_dim)
         optimal = highspy.HighsModelStatus.kOptimal
+        rows, columns = np.arange(task_dim, dtype=np.int32), np.arange(n_actuators, dtype=np.int32)
+        free = np.full(n_actuators, infinity)
 
         def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
-            for column in range(task_dim):
-                for actuator in range(n_actuators):
-                    highs.changeCoeff(column, actuator, float(gamma[actuator, column]))
-                highs.changeRowBounds(column, float(wrench[column]), float(wrench[column]))
-            for actuator in range(n_actuators):
-                low = -infinity if lower is None or np.isneginf(lower[actuator]) else float(lower[actuator])
-                high = infinity if upper is None or np.isposinf(upper[actuator]) else float(upper[actuator])
-                highs.changeColBounds(actuator, low, high)
+            # the same model changes as one call per coefficient and bound, with far fewer calls: the rows' and
+            # columns' bounds in one call each, the coefficients from Python floats (a third of the cost of indexing)
+            for actuator, coefficients in enumerate(gamma.tolist()):
+                for column, value in enumerate(coefficients):
+                    highs.changeCoeff(column, actuator, value)
+            balance = np.array(wrench, dtype=np.float64)
+            highs.changeRowsBounds(task_dim, rows, balance, balance)
+            low = -free if lower is None else np.array(lower, dtype=np.float64)  # ±inf is HiGHS's infinity
+            high = free if upper is None else np.array(upper, dtype=np.float64)
+            highs.changeColsBounds(n_actuators, columns, low, high)
             highs.run()
             model_status = highs.getModelStatus()
             iterations = highs.getInfoValue("simplex_iteration_count")[1]

@@ -192,8 +192,9 @@ class PyramidMinMax(Distributor):
             count = 0 if pyramid is None else pyramid.shape[1]
             highs, current, rows = model(count)
             wanted = single.gamma[0].T if pyramid is None else np.vstack([single.gamma[0].T, pyramid[0]])
-            for row, column in zip(*np.nonzero(wanted != current)):
-                highs.changeCoeff(int(rows[row]), int(column), float(wanted[row, column]))
+            changed, column_of = np.nonzero(wanted != current)
+            for row, column, value in zip(rows[changed].tolist(), column_of.tolist(), wanted[changed, column_of].tolist()):
+                highs.changeCoeff(row, column, value)
             current[...] = wanted
             wrench = single.wrench[0].astype(np.float64)
             low = np.r_[wrench, np.full(count, -infinity)]

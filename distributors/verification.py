@@ -215,20 +215,24 @@ class FeasibilityLP:
         columns = np.arange(n_actuators, dtype=np.int32)
         for _ in range(task_dim):
             self._highs.addRow(0.0, 0.0, n_actuators, columns, np.ones(n_actuators))
+        self._rows, self._columns = np.arange(task_dim, dtype=np.int32), columns
+        self._free_low, self._free_high = np.full(n_actuators, -self._infinity), np.full(n_actuators, self._infinity)
 
     def __call__(self, gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> bool | None:
         gamma_scale, wrench_scale = (float(scale[0]) for scale in unit_scales(gamma[None], wrench[None], "batch"))
         torque_scale = wrench_scale / gamma_scale
         highs, infinity = self._highs, self._infinity
-        for column in range(self.task_dim):
-            for actuator in range(self.n_actuators):
-                highs.changeCoeff(column, actuator, float(gamma[actuator, column] / gamma_scale))
-            value = float(wrench[column] / wrench_scale)
-            highs.changeRowBounds(column, value, value)
-        for actuator in range(self.n_actuators):
-            low = -infinity if lower is None or not np.isfinite(lower[actuator]) else float(lower[actuator] / torque_scale)
-            high = infinity if upper is None or not np.isfinite(upper[actuator]) else float(upper[actuator] / torque_scale)
-            highs.changeColBounds(actuator, low, high)
+        # the rows' and columns' bounds in one call each, the coefficients from Python floats: the same model as one
+        # call per entry, for far fewer calls
+        for actuator, coefficients in enumerate((gamma / gamma_scale).tolist()):
+            for column, value in enumerate(coefficients):
+                highs.changeCoeff(column, actuator, value)
+        balance = np.array(wrench / wrench_scale, dtype=np.float64)
+        highs.changeRowsBounds(self.task_dim, self._rows, balance, balance)
+        with np.errstate(invalid="ignore"):
+            low = self._free_low if lower is None else np.where(np.isfinite(lower), lower / torque_scale, -infinity)
+            high = self._free_high if upper is None else np.where(np.isfinite(upper), upper / torque_scale, infinity)
+        highs.changeColsBounds(self.n_actuators, self._columns, low, high)
         highs.run()
         status = highs.getModelStatus()
         if status == self._status.kOptimal:
