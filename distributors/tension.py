@@ -83,15 +83,56 @@ INFEASIBLE_MESSAGE = "the bounds cannot balance the wrench (a facet of the avail
 
 
 def proven_infeasible(problem: ForceProblem) -> npt.NDArray[np.bool_]:
-    """Where no tension within the (finite) bounds balances w: a zonotope facet, or a feasibility LP for large C(r, d − 1)."""
-    if problem.size == 0:
-        return np.zeros(0, dtype=bool)
+    """Where no tension within the (finite) bounds balances w: a zonotope facet, or a feasibility LP for large C(r, d − 1).
+
+    With :data:`WITNESS_FROM_NORMALS` candidate facets or more, instances that :func:`feasible_by_witness` proves
+    feasible are not searched: a facet cannot separate a w that a tension within the bounds balances, and the search
+    costs C(r, d − 1) factorisations per instance (792 at (12, 6): 80× the witness there, 18× at (9, 6), 1.3× at
+    (8, 6); at (4, 2) the four facets cost a third of it).
+    """
+    proven = np.zeros(problem.size, dtype=bool)
+    index = np.arange(problem.size)
+    if problem.size and normal_count(problem.n_actuators, problem.task_dim) >= WITNESS_FROM_NORMALS:
+        index = np.flatnonzero(~feasible_by_witness(problem))
+    if index.size == 0:
+        return proven
+    undecided = problem if index.size == problem.size else problem.subset(index)
     if normal_count(problem.n_actuators, problem.task_dim) <= MAX_NORMALS:
-        return outside_zonotope(problem.gamma, problem.wrench, problem.lower, problem.upper)
+        proven[index] = outside_zonotope(undecided.gamma, undecided.wrench, undecided.lower, undecided.upper)
+        return proven
     lp = FeasibilityLP(problem.n_actuators, problem.task_dim)
-    return np.array(
-        [lp(problem.gamma[k], problem.wrench[k], problem.lower[k], problem.upper[k]) is False for k in range(problem.size)]
-    )
+    proven[index] = [
+        lp(undecided.gamma[k], undecided.wrench[k], undecided.lower[k], undecided.upper[k]) is False for k in range(index.size)
+    ]
+    return proven
+
+
+WITNESS_FROM_NORMALS = 32
+"""From this many candidate facet normals C(r, d − 1) on, a feasibility witness is tried before the facets."""
+
+WITNESS_RTOL = 1e-12
+"""A witness counts where ‖Γᵀτ − w‖∞ ≤ this × (‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼ τᵢ|): a thousandth of the facet test's allowance."""
+
+
+def feasible_by_witness(problem: ForceProblem) -> npt.NDArray[np.bool_]:
+    """Where the τ nearest the middle of the bounds that balances w (Pott's closed form) lies within them, exactly.
+
+    Such a τ proves the instance feasible. Elsewhere nothing is decided (most of a feasible workspace is witnessed).
+    An exactly singular ΓᵀΓ gives no witness.
+    """
+    gamma, wrench, lower, upper = problem.gamma, problem.wrench, problem.lower, problem.upper
+    normal = np.einsum("nrd,nre->nde", gamma, gamma)
+    with np.errstate(all="ignore"):
+        singular = np.linalg.slogdet(normal)[0] == 0  # exactly the matrices that np.linalg.solve refuses
+        normal[singular] = np.eye(problem.task_dim)
+        reference = middle(problem)
+        defect = wrench - np.einsum("nrd,nr->nd", gamma, reference)
+        tau = reference + np.einsum("nrd,nd->nr", gamma, np.linalg.solve(normal, defect[..., None])[..., 0])
+        residual = np.abs(np.einsum("nrd,nr->nd", gamma, tau) - wrench).max(axis=1)
+        scale = np.abs(wrench).max(axis=1) + np.abs(gamma * tau[..., None]).sum(axis=1).max(axis=1)
+        balanced = residual <= WITNESS_RTOL * scale
+        inside = ((tau >= lower) & (tau <= upper)).all(axis=1)
+    return inside & balanced & ~singular
 
 
 def settle_failures(problem: ForceProblem, failed: npt.NDArray[np.bool_], reason: npt.NDArray[np.object_] | str) -> tuple:

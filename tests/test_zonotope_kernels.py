@@ -84,3 +84,37 @@ def test_margin_and_farkas_test_agree_on_the_sign(rng):
     proven = outside_zonotope(gamma, wrench, lower, upper)
     clear = np.abs(margin) > 1e-9
     np.testing.assert_array_equal(proven[clear], margin[clear] < 0)
+
+
+@pytest.mark.parametrize(("n_actuators", "task_dim"), [(4, 2), (8, 6), (9, 6), (12, 6)])
+def test_a_feasibility_witness_settles_what_the_facets_would_and_spares_their_search(n_actuators, task_dim, rng, monkeypatch):
+    """proven_infeasible's verdicts are the facet test's alone; a witnessed instance is feasible by construction
+    (a τ within the bounds that balances w, checked here), and from 32 candidate facets on it is not searched."""
+    from distributors import tension
+    from distributors.problem import prepare_problem
+    from distributors.zonotope import normal_count
+
+    count = 300
+    gamma = hostile_batch(rng, count, n_actuators, task_dim)
+    gamma[5, 0, 0] = 1.0  # no NaN here: the distributors hand over finite instances only
+    lower = rng.uniform(-0.5, 0.5, (count, n_actuators))
+    upper = lower + rng.uniform(0.05, 2.0, (count, n_actuators))
+    inside = np.einsum("nrd,nr->nd", gamma, rng.uniform(lower, upper))
+    wrench = np.where(rng.random(count)[:, None] < 0.6, inside, 3.0 * rng.normal(size=(count, task_dim)))
+    problem = prepare_problem(gamma, wrench, lower, upper)
+    witnessed = tension.feasible_by_witness(problem)
+    assert 0.05 < witnessed.mean() < 0.95
+    # a witness is what it claims: τ = τ_m + Γ(ΓᵀΓ)⁻¹(w − Γᵀτ_m), recomputed by least squares, within the bounds and balanced
+    for k in np.flatnonzero(witnessed)[:20]:
+        middle = 0.5 * (lower[k] + upper[k])
+        tau = middle + np.linalg.lstsq(gamma[k].T, wrench[k] - gamma[k].T @ middle, rcond=None)[0]
+        assert (tau >= lower[k] - 1e-9).all() and (tau <= upper[k] + 1e-9).all()
+        np.testing.assert_allclose(gamma[k].T @ tau, wrench[k], atol=1e-9)
+    searched = []
+    original = tension.outside_zonotope
+    monkeypatch.setattr(tension, "outside_zonotope", lambda g, *rest: searched.append(len(g)) or original(g, *rest))
+    proven = tension.proven_infeasible(problem)
+    np.testing.assert_array_equal(proven, outside_zonotope(gamma, wrench, lower, upper))
+    assert not (proven & witnessed).any()
+    spared = normal_count(n_actuators, task_dim) >= tension.WITNESS_FROM_NORMALS
+    assert searched == [count - witnessed.sum() if spared else count]
