@@ -15,6 +15,7 @@ an LP through HiGHS).
 
 from __future__ import annotations
 
+import threading
 from dataclasses import replace
 from typing import Any
 
@@ -50,21 +51,42 @@ def _bounds(problem: ForceProblem, index: int) -> tuple[Array | None, Array | No
     return lower, upper
 
 
-def pyramid_feasible(problem: ForceProblem, rows: Array | None, right: Array | None, index: int) -> bool:
-    """Whether some τ balances instance ``index`` within its limits and pyramids (an LP through HiGHS)."""
-    from scipy.optimize import linprog
+_FEASIBILITY = threading.local()
+"""The thread's ``Highs`` object for :func:`pyramid_feasible` (a Highs object is not thread-safe)."""
 
-    bounds = _variable_bounds(*_bounds(problem, index), problem.n_actuators)
-    result = linprog(
-        np.zeros(problem.n_actuators),
-        A_ub=None if rows is None else rows[index],
-        b_ub=None if right is None else right[index],
-        A_eq=problem.gamma[index].T,
-        b_eq=problem.wrench[index],
-        bounds=bounds,
-        method="highs",
-    )
-    return result.status == 0
+
+def pyramid_feasible(problem: ForceProblem, rows: Array | None, right: Array | None, index: int) -> bool:
+    """Whether some τ balances instance ``index`` within its limits and pyramids: a feasibility LP through HiGHS.
+
+    The LP goes to ``highspy`` directly, built afresh in one ``Highs`` object kept per thread (as scipy's
+    ``linprog`` would build it: no cost, Γᵀτ = w, Gτ ≤ h, the finite limits as bounds, no warm start);
+    ``linprog``'s checks of its arguments cost most of its 1.4 ms a call.
+    """
+    import highspy
+
+    from distributors.verification import new_highs
+
+    n_actuators, infinity = problem.n_actuators, highspy.kHighsInf
+    lower, upper = _bounds(problem, index)
+    low = np.full(n_actuators, -infinity) if lower is None else np.where(np.isfinite(lower), lower, -infinity)
+    high = np.full(n_actuators, infinity) if upper is None else np.where(np.isfinite(upper), upper, infinity)
+    matrix, wrench = problem.gamma[index].T, problem.wrench[index].astype(np.float64)
+    row_low, row_high = wrench, wrench
+    if rows is not None:
+        matrix = np.vstack([matrix, rows[index]])
+        row_low = np.r_[wrench, np.full(len(rows[index]), -infinity)]
+        row_high = np.r_[wrench, right[index]]
+    highs = getattr(_FEASIBILITY, "highs", None)
+    if highs is None:
+        highs = _FEASIBILITY.highs = new_highs()  # made once per thread: a new Highs costs more than the LP
+    highs.clearModel()
+    highs.addVars(n_actuators, low.astype(np.float64), high.astype(np.float64))
+    row_of, column_of = np.nonzero(matrix)
+    starts = np.searchsorted(row_of, np.arange(len(matrix))).astype(np.int32)
+    values = matrix[row_of, column_of].astype(np.float64)
+    highs.addRows(len(matrix), row_low, row_high, row_of.size, starts, column_of.astype(np.int32), values)
+    highs.run()
+    return highs.getModelStatus() == highspy.HighsModelStatus.kOptimal
 
 
 def settle_unanswered(problem: ForceProblem, rows: Array | None, right: Array | None, index: int) -> tuple[int, str, Array | None]:

@@ -203,3 +203,35 @@ def test_the_warm_pyramid_lp_gives_the_peaks_and_statuses_of_scipys_linprog(fing
     ok = warm.ok
     np.testing.assert_allclose(np.abs(warm.torques[ok]).max(axis=1), np.abs(reference.torques[ok]).max(axis=1), rtol=1e-7)
     assert (warm.cone_violation[ok] <= 1e-9).all() and (np.abs(warm.torques[ok]) <= 0.36 + 1e-9).all()
+
+
+def test_the_pyramid_feasibility_lp_agrees_with_scipys_linprog_and_the_construction(rng):
+    """Feasible by construction (a τ strictly inside the limits and the rows), infeasible by construction (w beyond
+    what the limits can reach), and random ones in between: the direct HiGHS LP and scipy's linprog say the same."""
+    from scipy.optimize import linprog
+
+    from distributors.problem import prepare_problem
+    from distributors.pyramid import pyramid_feasible
+
+    count, n_actuators, task_dim, extra = 60, 6, 3, 5
+    gamma = rng.normal(size=(count, n_actuators, task_dim))
+    lower, upper = -np.ones((count, n_actuators)), np.ones((count, n_actuators))
+    inside = rng.uniform(-0.8, 0.8, (count, n_actuators))
+    rows = rng.normal(size=(count, extra, n_actuators))
+    right = np.einsum("nkr,nr->nk", rows, inside) + rng.uniform(0.05, 0.5, (count, extra))
+    wrench = np.einsum("nrd,nr->nd", gamma, inside)
+    beyond = np.abs(gamma).sum(axis=1) * 2.0  # |Γᵀτ| ≤ Σ|Γᵢ| within the limits: twice that is out of reach
+    kind = np.arange(count) % 3  # 0 feasible, 1 infeasible, 2 random
+    wrench[kind == 1] = beyond[kind == 1]
+    wrench[kind == 2] = rng.normal(size=(np.count_nonzero(kind == 2), task_dim))
+    problem = prepare_problem(gamma, wrench, lower, upper)
+    for k in range(count):
+        ours = pyramid_feasible(problem, rows, right, k)
+        theirs = linprog(
+            np.zeros(n_actuators), A_ub=rows[k], b_ub=right[k], A_eq=gamma[k].T, b_eq=wrench[k],
+            bounds=list(zip(lower[k], upper[k])), method="highs",
+        ).status == 0  # fmt: skip
+        assert ours == theirs, k
+        if kind[k] < 2:
+            assert ours == (kind[k] == 0), k
+    assert pyramid_feasible(problem, None, None, 0)  # the limits alone
