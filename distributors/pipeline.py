@@ -328,13 +328,14 @@ def _decide_unsolved(problem: ForceProblem, unsolved: np.ndarray, reasons: np.nd
     status_text = outcome.report.solver_status
     unsolved = np.setdiff1d(unsolved, _prove_planar(problem, unsolved, outcome), assume_unique=True)
     feasibility: FeasibilityLP | None = None
-    for k in unsolved:
+    gamma_scales, wrench_scales = unit_scales(problem.gamma[unsolved], problem.wrench[unsolved], "instance")  # all at once
+    for k, scales in zip(unsolved, zip(gamma_scales.tolist(), wrench_scales.tolist())):
         lower = None if problem.lower is None else problem.lower[k]
         upper = None if problem.upper is None else problem.upper[k]
         has_limits = any(bound is not None and np.isfinite(bound).any() for bound in (lower, upper))
         if has_limits and feasibility is None:
             feasibility = FeasibilityLP(problem.n_actuators, problem.task_dim)
-        feasible = feasibility(problem.gamma[k], problem.wrench[k], lower, upper) if has_limits and feasibility else True
+        feasible = feasibility(problem.gamma[k], problem.wrench[k], lower, upper, scales) if has_limits and feasibility else True
         if feasible is False:
             outcome.status[k] = Status.INFEASIBLE
             outcome.messages[k] = f"limits cannot balance the wrench (solver status: {status_text[k]})"

@@ -218,8 +218,13 @@ class FeasibilityLP:
         self._rows, self._columns = np.arange(task_dim, dtype=np.int32), columns
         self._free_low, self._free_high = np.full(n_actuators, -self._infinity), np.full(n_actuators, self._infinity)
 
-    def __call__(self, gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> bool | None:
-        gamma_scale, wrench_scale = (float(scale[0]) for scale in unit_scales(gamma[None], wrench[None], "batch"))
+    def __call__(
+        self, gamma: Array, wrench: Array, lower: Array | None, upper: Array | None, scales: tuple[float, float] | None = None
+    ) -> bool | None:
+        """The verdict on one instance; ``scales`` are its :func:`unit_scales` (a, b) if the caller has them (batched)."""
+        if scales is None:
+            scales = (float(scale[0]) for scale in unit_scales(gamma[None], wrench[None], "instance"))
+        gamma_scale, wrench_scale = scales
         torque_scale = wrench_scale / gamma_scale
         highs, infinity = self._highs, self._infinity
         # the rows' and columns' bounds in one call each, the coefficients from Python floats: the same model as one
