@@ -12,9 +12,10 @@ r − d. Methods that pick a point of P by a rule that moves continuously with
 - :class:`PNorm` — the minimiser of ‖τ‖_p on P: for large p, a smooth
   approximation of the minimum peak.
 
-The last two are solved for the whole batch at once by Newton's method on the
-log barrier, from a strictly feasible start (Boyd & Vandenberghe, Convex
-Optimization, §10.2 and §11.3). Instances they cannot solve are settled like those of
+The last two are solved by Newton's method on the log barrier, from a strictly
+feasible start (Boyd & Vandenberghe, Convex Optimization, §10.2 and §11.3): the
+centrings per instance in compiled code (:mod:`distributors.kernels.barrier`), or
+for the whole batch at once in numpy (``kernel="generic"``, the reference). Instances they cannot solve are settled like those of
 :mod:`distributors.tension`: ``INFEASIBLE`` where a zonotope facet proves it.
 """
 
