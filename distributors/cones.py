@@ -30,6 +30,14 @@ def _batch(value: Array, ndim: int) -> Array:
     return value if value.ndim == ndim else value[None]
 
 
+def cross(a: Array, b: Array) -> Array:
+    """``np.cross`` of 3-vectors along the last axis, with the same products and differences in the same order (so the
+    same bits), without its generic set-up, which costs more than the arithmetic on one instance's contacts."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 @dataclass(frozen=True)
 class FrictionCones:
     """The point contacts of a batch of problems.
@@ -72,6 +80,15 @@ class FrictionCones:
         object.__setattr__(self, "friction", friction)
         object.__setattr__(self, "min_normal", least)
 
+    @classmethod
+    def checked_already(cls, force_maps: Array, normals: Array, friction: Array, min_normal: Array) -> FrictionCones:
+        """Cones from arrays already in checked form (float64 (N, K, 3, r) maps, unit (N, K, 3) normals, (K,) friction
+        and least normal forces), taken as they are: no checks, no copies, no renormalisation."""
+        cones = object.__new__(cls)
+        for name, value in (("force_maps", force_maps), ("normals", normals), ("friction", friction), ("min_normal", min_normal)):
+            object.__setattr__(cones, name, value)
+        return cones
+
     @property
     def count(self) -> int:
         """K, the number of contacts."""
@@ -108,9 +125,9 @@ class FrictionCones:
         """Two unit vectors t₁, t₂ (N, K, 3) that complete each normal to a right-handed frame."""
         normals = np.nan_to_num(self.normals)
         helper = np.where(np.abs(normals[..., :1]) < 0.9, np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
-        first = np.cross(normals, helper)
+        first = cross(normals, helper)
         first /= np.linalg.norm(first, axis=-1, keepdims=True)
-        return first, np.cross(normals, first)
+        return first, cross(normals, first)
 
     def forces(self, torques: Array) -> Array:
         """f_k = A_k τ for torques (N, r), shape (N, K, 3)."""

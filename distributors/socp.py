@@ -13,6 +13,7 @@ leaves the instance FAILED.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import replace
 from typing import Any
 
@@ -70,6 +71,25 @@ def conic_data(
     return np.vstack(rows), np.concatenate(right), kinds
 
 
+@functools.lru_cache(maxsize=64)
+def identity_csc(size: int) -> Any:
+    """The identity (size × size) in CSC, made once per size (the solvers copy their data; none writes into it)."""
+    from scipy import sparse
+
+    return sparse.identity(size, format="csc")
+
+
+def dense_to_csc(matrix: Array) -> Any:
+    """``scipy.sparse.csc_matrix(matrix)`` built directly: the nonzeros column by column, rows ascending (the same
+    arrays scipy gives, without the conversions through COO that cost more than a small solve)."""
+    from scipy import sparse
+
+    columns, rows = np.nonzero(matrix.T)
+    counts = np.bincount(columns, minlength=matrix.shape[1])
+    pointers = np.concatenate(([0], np.cumsum(counts))).astype(np.int32)
+    return sparse.csc_matrix((matrix[rows, columns], rows.astype(np.int32), pointers), shape=matrix.shape)
+
+
 def _clarabel_cones(kinds: list[tuple[str, int]]) -> list[Any]:
     clarabel = _clarabel()
     make = {"zero": clarabel.ZeroConeT, "nonnegative": clarabel.NonnegativeConeT, "soc": clarabel.SecondOrderConeT}
@@ -120,7 +140,7 @@ def exact_certificate(
     matrix, right, kinds = conic_data(gamma, wrench, lower, upper, cones, index)
     n_actuators = gamma.shape[1]
     solver = _clarabel().DefaultSolver(
-        sparse.csc_matrix((n_actuators, n_actuators)), np.zeros(n_actuators), sparse.csc_matrix(matrix), right,
+        sparse.csc_matrix((n_actuators, n_actuators)), np.zeros(n_actuators), dense_to_csc(matrix), right,
         _clarabel_cones(kinds), _settings(feasibility=True),
     )  # fmt: skip
     solution = solver.solve()
@@ -173,6 +193,40 @@ def unit_scaled(problem: ForceProblem) -> tuple[ForceProblem, float, tuple[float
     return scaled, 1.0 / ratio, (gamma_scale, wrench_scale)
 
 
+def _unit_scaled_instances(problem: ForceProblem):
+    """(index, single, b/a, (a, b)) for each instance: what ``unit_scaled(problem.subset([index]))`` gives, to the bit,
+    without building and checking two cone objects per instance (the checks held for the batch).
+
+    Each of those two objects normalised the cone axes again, so the axes here are normalised twice more, for the
+    whole batch at once; the scales are the per-instance powers of two of :func:`unit_scales`.
+    """
+    gamma_scales, wrench_scales = unit_scales(problem.gamma, problem.wrench, "instance")
+    cones = problem.cones
+    if cones is not None:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            normals = cones.normals / np.linalg.norm(cones.normals, axis=2, keepdims=True)  # as subset() did
+            normals = normals / np.linalg.norm(normals, axis=2, keepdims=True)  # as unit_scaled() did
+    for index, (gamma_scale, wrench_scale) in enumerate(zip(gamma_scales.tolist(), wrench_scales.tolist())):
+        ratio = gamma_scale / wrench_scale
+        rows = slice(index, index + 1)
+        single_cones = None
+        if cones is not None:
+            single_cones = FrictionCones.checked_already(
+                cones.force_maps[rows], normals[rows], cones.friction, cones.min_normal * ratio
+            )
+        single = replace(
+            problem,
+            gamma=problem.gamma[rows] / gamma_scale,
+            wrench=problem.wrench[rows] / wrench_scale,
+            lower=None if problem.lower is None else problem.lower[rows] * ratio,
+            upper=None if problem.upper is None else problem.upper[rows] * ratio,
+            valid=problem.valid[rows],
+            flat_index=problem.flat_index[rows],
+            cones=single_cones,
+        )
+        yield index, single, 1.0 / ratio, (gamma_scale, wrench_scale)
+
+
 def each_at_unit_scale(problem: ForceProblem, solve_one, limit_atol: float = 1e-7) -> SolveOutput:
     """``solve_one`` on each instance brought to its own unit scale (:func:`unit_scaled`).
 
@@ -187,23 +241,25 @@ def each_at_unit_scale(problem: ForceProblem, solve_one, limit_atol: float = 1e-
     status = np.full(size, Status.FAILED, dtype=np.int8)
     messages = blank_texts(size)
     certificates: dict[int, Array] = {}
-    for index in range(size):
-        instance = problem.subset(np.array([index]))
-        single, factor, scales = unit_scaled(instance)
+    found_at = np.zeros(size, dtype=bool)
+    for index, single, factor, scales in _unit_scaled_instances(problem):
         found, status[index], messages[index], certificate = solve_one(single)
         if found is not None:
             torques[index] = np.asarray(found) * factor
-            bounds = [None if bound is None else bound[index : index + 1] for bound in (problem.lower, problem.upper)]
-            excess = relative_limit_violations(torques[index : index + 1], *bounds)[0]
-            if not excess <= limit_atol:  # the solver's "solved" is re-checked, not trusted
-                torques[index], status[index] = np.nan, Status.FAILED
-                messages[index] = f"failed: the solver's answer leaves a limit by {excess:.3g} of its scale"
+            found_at[index] = True
         if status[index] == Status.INFEASIBLE:
+            instance = problem.subset(np.array([index]))
             original = None if certificate is None else _rescaled_certificate(instance, certificate, scales)
             if original is None:
                 status[index], messages[index] = Status.FAILED, "failed: the solver's infeasibility certificate does not check"
             else:
                 certificates[index] = original
+    index = np.flatnonzero(found_at)  # the solver's "solved" is re-checked, not trusted: all answers at once
+    bounds = [None if bound is None else bound[index] for bound in (problem.lower, problem.upper)]
+    excess = relative_limit_violations(torques[index], *bounds)
+    for k, amount in zip(index[~(excess <= limit_atol)], excess[~(excess <= limit_atol)]):
+        torques[k], status[k] = np.nan, Status.FAILED
+        messages[k] = f"failed: the solver's answer leaves a limit by {amount:.3g} of its scale"
     per_instance = {}
     if certificates:
         width = max(len(z) for z in certificates.values())
@@ -246,13 +302,11 @@ class ConeSOCP(Distributor):
         return each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)
 
     def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
-        from scipy import sparse
 
         n_actuators = single.n_actuators
         matrix, right, kinds = conic_data(single.gamma, single.wrench, single.lower, single.upper, single.cones, 0)
         solver = _clarabel().DefaultSolver(
-            sparse.identity(n_actuators, format="csc"), np.zeros(n_actuators), sparse.csc_matrix(matrix), right,
-            _clarabel_cones(kinds), _settings(),
+            identity_csc(n_actuators), np.zeros(n_actuators), dense_to_csc(matrix), right, _clarabel_cones(kinds), _settings(),
         )  # fmt: skip
         solution = solver.solve()
         said = str(solution.status)

@@ -235,3 +235,41 @@ def test_the_pyramid_feasibility_lp_agrees_with_scipys_linprog_and_the_construct
         if kind[k] < 2:
             assert ours == (kind[k] == 0), k
     assert pyramid_feasible(problem, None, None, 0)  # the limits alone
+
+
+def test_the_instances_at_unit_scale_are_those_of_one_instance_problems_to_the_bit(rng):
+    """each_at_unit_scale's instances, made for the whole batch at once, are unit_scaled(problem.subset([k])): the
+    same Γ, w, limits, cone axes, tangents and least normal forces, bit for bit (so the same solver calls). Random
+    axes of random length: normalising one again changes its last bits now and then, which this would see."""
+    from distributors.problem import prepare_problem
+    from distributors.socp import _unit_scaled_instances, unit_scaled
+
+    count, contacts, n_actuators, task_dim = 300, 4, 6, 3
+    cones = FrictionCones(
+        rng.normal(size=(count, contacts, 3, n_actuators)),
+        rng.normal(size=(count, contacts, 3)) * 3.7,
+        rng.uniform(0.3, 0.9, contacts),
+        rng.uniform(0.0, 0.2, contacts),
+    )
+    gamma = rng.normal(size=(count, n_actuators, task_dim)) * 10.0 ** rng.uniform(-4, 4, (count, 1, 1))  # own scales
+    wrench = rng.normal(size=(count, task_dim)) * 10.0 ** rng.uniform(-3, 3, (count, 1))
+    problem = prepare_problem(gamma, wrench, -np.full(n_actuators, 2.5), np.full(n_actuators, 2.5), cones=cones)
+    made = list(_unit_scaled_instances(problem))
+    assert [index for index, *_ in made] == list(range(count))
+    for index, single, factor, scales in made:
+        expected, expected_factor, expected_scales = unit_scaled(problem.subset(np.array([index])))
+        assert factor == expected_factor and scales == expected_scales
+        for name in ("gamma", "wrench", "lower", "upper", "valid", "flat_index"):
+            np.testing.assert_array_equal(getattr(single, name), getattr(expected, name))
+        for name in ("force_maps", "normals", "friction", "min_normal"):
+            np.testing.assert_array_equal(getattr(single.cones, name), getattr(expected.cones, name))
+        for ours, theirs in zip(single.cones.tangents(), expected.cones.tangents()):
+            np.testing.assert_array_equal(ours, theirs)
+
+
+def test_the_cross_product_is_numpys_to_the_bit(rng):
+    from distributors.cones import cross
+
+    a, b = rng.normal(size=(50, 4, 3)), rng.normal(size=(50, 4, 3)) * 1e-3
+    np.testing.assert_array_equal(cross(a, b), np.cross(a, b))
+    np.testing.assert_array_equal(cross(a, b[:1]), np.cross(a, b[:1]))
