@@ -29,6 +29,7 @@ import numpy.typing as npt
 from distributors.base import Capabilities
 from distributors.kernels import validated_kernel
 from distributors.kernels.barrier import centre_compiled
+from distributors.kernels.polygon import polygon_centroids
 from distributors.problem import Array, ForceProblem
 from distributors.tension import _BoundedMethod, closed_form
 
@@ -78,19 +79,36 @@ class Barycentre(_BoundedMethod):
     Reference: M. Gouttefarde, J. Lamaury, C. Reichert, T. Bruckmann, "A
     versatile tension distribution algorithm for n-DOF parallel robots driven
     by n + 2 cables", IEEE Transactions on Robotics 31(6), 2015.
+
+    Parameters
+    ----------
+    kernel : {'auto', 'compiled', 'generic'}
+        'generic' finds the polygon's vertices and centroid in numpy for the whole batch (the reference); the
+        others per instance in compiled code (:mod:`distributors.kernels.polygon`), the same to round-off.
     """
 
     capabilities = Capabilities(
         honours_limits=True, needs_bounds=True, max_redundancy=2, closed_form=False, family="tension distribution"
     )
 
+    def __init__(self, *, kernel: str = "auto", rcond: float | None = None) -> None:
+        super().__init__(rcond=rcond)
+        self.kernel = validated_kernel(kernel)
+
     def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
-        tensions = barycentres(problem.gamma, problem.wrench, problem.lower, problem.upper)
+        compiled = self.kernel != "generic"
+        tensions = barycentres(problem.gamma, problem.wrench, problem.lower, problem.upper, compiled=compiled)
         return tensions, np.full(problem.size, "the feasible set is empty", dtype=object)
 
 
-def barycentres(gamma: Array, wrench: Array, lower: Array, upper: Array, basis: Array | None = None) -> Array:
-    """The centroid of {τ : Γᵀτ = w, l ≤ τ ≤ u} per instance for r − d ≤ 2 (NaN where it is empty); see :class:`Barycentre`."""
+def barycentres(
+    gamma: Array, wrench: Array, lower: Array, upper: Array, basis: Array | None = None, compiled: bool = True
+) -> Array:
+    """The centroid of {τ : Γᵀτ = w, l ≤ τ ≤ u} per instance for r − d ≤ 2 (NaN where it is empty); see :class:`Barycentre`.
+
+    ``compiled``: for r − d = 2 the polygon's vertices and centroid per instance in compiled code
+    (:mod:`distributors.kernels.polygon`, the same rules and tolerances); False, in numpy here: the reference.
+    """
     start = closed_form(gamma, wrench, np.zeros_like(lower))
     if gamma.shape[1] == gamma.shape[2]:
         return start
@@ -110,6 +128,11 @@ def barycentres(gamma: Array, wrench: Array, lower: Array, upper: Array, basis: 
         still = (np.abs(column) <= 1e-14) & (bound < -tolerance)
         z = np.where((bottom <= top) & ~still.any(axis=1), 0.5 * (bottom + top), np.nan)
         return start + basis[..., 0] * z[:, None]
+    if compiled:
+        centroid, found = polygon_centroids(normals, offsets, tolerance)
+        tensions = start + np.einsum("nrk,nk->nr", basis, centroid)
+        tensions[~found] = np.nan
+        return tensions
     pairs = np.array(list(combinations(range(normals.shape[1]), 2)), dtype=np.intp)
     matrices = np.stack([normals[:, pairs[:, 0], :], normals[:, pairs[:, 1], :]], axis=2)  # (N, P, 2, 2)
     rhs = np.stack([offsets[:, pairs[:, 0]], offsets[:, pairs[:, 1]]], axis=2)
@@ -272,7 +295,7 @@ def interior_centres(
     relax = np.maximum(np.maximum(lower - x, x - upper).max(axis=1), 0.0) + 0.1 * np.maximum(width, 1e-300)
     if gamma.shape[1] - gamma.shape[2] <= 2:  # the centroid of P is strictly inside it wherever P has an interior
         with np.errstate(invalid="ignore"):
-            centroid = barycentres(gamma, wrench, lower, upper, basis)
+            centroid = barycentres(gamma, wrench, lower, upper, basis, compiled)
             inside = (np.minimum(centroid - lower, upper - centroid).min(axis=1) > 1e-9 * width) & np.isfinite(centroid).all(axis=1)
         x[inside], relax[inside] = centroid[inside], 0.0
     found = np.zeros(x.shape[0], dtype=bool)

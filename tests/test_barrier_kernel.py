@@ -78,3 +78,30 @@ def test_the_distributors_answer_alike_with_either_kernel(name, n_actuators, tas
 def test_an_unknown_kernel_is_named():
     with pytest.raises(ValueError, match="'fast'"):
         distributors.get("p-norm", kernel="fast")
+
+
+@pytest.mark.parametrize(("n_actuators", "task_dim"), [(4, 2), (5, 3), (8, 6)])
+def test_the_compiled_polygon_centroids_are_the_reference_to_round_off(n_actuators, task_dim, rng):
+    """r − d = 2: the same vertices, the same verdict (empty, flat, a polygon) and the same centroid as numpy's, on
+    feasible and infeasible instances, intervals of zero width (a flat polygon: the mean of its vertices) and
+    nearly parallel bounding lines."""
+    from distributors.centres import barycentres
+
+    count = 2000
+    gamma = rng.normal(size=(count, n_actuators, task_dim))
+    gamma[::11, 1] = gamma[::11, 0] * (1 + 1e-13)  # two cables nearly alike: nearly parallel lines
+    lower = rng.uniform(0.0, 0.5, (count, n_actuators))
+    upper = lower + rng.uniform(0.01, 2.0, (count, n_actuators))
+    upper[::7, 0] = lower[::7, 0]  # no width: the polygon is flat
+    upper[3::7, 1] = lower[3::7, 1] + 1e-6  # thin, not flat: its centroid, not the mean of its vertices
+    upper[5::7, 1] = lower[5::7, 1] + 4e-9 * np.maximum(np.abs(lower[5::7, 1]), 1.0)  # within a few tolerances
+    inside = np.einsum("nrd,nr->nd", gamma, rng.uniform(lower, upper))
+    upper[6::7, 2] = lower[6::7, 2] - 3e-9 * np.maximum(np.abs(lower[6::7, 2]), 1.0)  # empty by three tolerances
+    wrench = np.where(rng.random(count)[:, None] < 0.7, inside, 3.0 * rng.normal(size=(count, task_dim)))
+    compiled = barycentres(gamma, wrench, lower, upper, compiled=True)
+    reference = barycentres(gamma, wrench, lower, upper, compiled=False)
+    np.testing.assert_array_equal(np.isnan(compiled), np.isnan(reference))
+    found = np.isfinite(reference).all(axis=1)
+    assert 0.5 < found.mean() < 0.95 and found[::7].any()
+    scale = np.abs(reference[found]).max(axis=1, keepdims=True)
+    np.testing.assert_allclose(compiled[found] / scale, reference[found] / scale, rtol=0, atol=1e-12)

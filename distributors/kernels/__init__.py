@@ -10,6 +10,7 @@
 - :mod:`~distributors.kernels.linear_algebra`: the small solves they share;
 - :mod:`~distributors.kernels.any_d`: the rank certificate of any d, and the minimum norm that shares its factorisation;
 - :mod:`~distributors.kernels.barrier`: the Newton centring of the log barrier (analytic centre, p-norm), per instance;
+- :mod:`~distributors.kernels.polygon`: the centroid of the feasible tensions' polygon when r − d = 2;
 - :mod:`~distributors.kernels.zonotope`: the facet normals of the wrench zonotope and its Farkas test;
 - :mod:`~distributors.kernels.instance` and :mod:`~distributors.kernels.instance_closed`: the single-instance path's
   rank certificate, backend buffers and checks, and its closed forms for any d.
@@ -34,6 +35,7 @@ with kernel_cache():  # every kernel decorated on import caches where a change i
         min_norm_d2,
         min_peak,
         mu_any,
+        polygon,
         single_set,
         zonotope,
     )
@@ -68,6 +70,7 @@ __all__ = [
     "min_peak_d2",
     "min_peak_limits_d2",
     "mu_any",
+    "polygon",
     "mu_average_any",
     "mu_average_sets",
     "SetSums",
