@@ -30,7 +30,7 @@ from distributors.pipeline import (
 from distributors.problem import Array, ForceProblem
 from distributors.qp import unlimited_instances
 from distributors.rows import row_max
-from distributors.verification import new_highs
+from distributors.verification import new_highs, set_balance_coefficients
 
 METHODS = ("highspy", "highs", "highs-ds", "highs-ipm")
 
@@ -154,11 +154,7 @@ class MinimumPeak(Distributor):
         free = np.full(n_actuators, infinity)
 
         def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
-            # the same model changes as one call per coefficient and bound, with far fewer calls: the rows' and
-            # columns' bounds in one call each, the coefficients from Python floats (a third of the cost of indexing)
-            for actuator, coefficients in enumerate(gamma.tolist()):
-                for column, value in enumerate(coefficients):
-                    highs.changeCoeff(column, actuator, value)
+            set_balance_coefficients(highs, gamma)  # and the rows' and columns' bounds in one call each
             balance = np.array(wrench, dtype=np.float64)
             highs.changeRowsBounds(task_dim, rows, balance, balance)
             low = -free if lower is None else np.array(lower, dtype=np.float64)  # ±inf is HiGHS's infinity

@@ -225,6 +225,7 @@ def _highs_solver(n_actuators: int, task_dim: int, limits: InstanceLimits):
     import highspy
 
     from distributors.min_max import peak_model
+    from distributors.verification import set_balance_coefficients
 
     highs = peak_model(n_actuators, task_dim)
     infinity = highspy.kHighsInf
@@ -235,9 +236,7 @@ def _highs_solver(n_actuators: int, task_dim: int, limits: InstanceLimits):
 
     def solve(gamma: np.ndarray, wrench: np.ndarray, gamma_scale: float, wrench_scale: float) -> np.ndarray | None:
         torque_scale = wrench_scale / gamma_scale
-        for column in range(task_dim):
-            for actuator in range(n_actuators):
-                highs.changeCoeff(column, actuator, gamma[actuator, column] / gamma_scale)
+        set_balance_coefficients(highs, gamma / gamma_scale)
         load = wrench / wrench_scale
         highs.changeRowsBounds(task_dim, rows, load, load)
         highs.changeColsBounds(

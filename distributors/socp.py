@@ -173,7 +173,9 @@ def unit_scaled(problem: ForceProblem) -> tuple[ForceProblem, float, tuple[float
     """``problem`` brought to unit scale by one exact power-of-two pair (a, b) for the batch, b/a, and (a, b).
 
     τ of (Γ/a, w/b, limits·a/b, f_min·a/b) times b/a is τ of the problem (eq. 7 and the cones are homogeneous, and
-    the least normal force scales with τ), so a solver sees numbers near 1 whatever the units.
+    the least normal force scales with τ), so a solver sees numbers near 1 whatever the units. For one instance,
+    this is what :func:`each_at_unit_scale` gives each of its instances (made there for the batch at once); the
+    tests hold the two to each other.
     """
     gamma_scale, wrench_scale = (
         float(values[0]) if len(values) else 1.0 for values in unit_scales(problem.gamma, problem.wrench, "batch")

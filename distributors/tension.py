@@ -125,9 +125,7 @@ def feasible_by_witness(problem: ForceProblem) -> npt.NDArray[np.bool_]:
     with np.errstate(all="ignore"):
         singular = np.linalg.slogdet(normal)[0] == 0  # exactly the matrices that np.linalg.solve refuses
         normal[singular] = np.eye(problem.task_dim)
-        reference = middle(problem)
-        defect = wrench - np.einsum("nrd,nr->nd", gamma, reference)
-        tau = reference + np.einsum("nrd,nd->nr", gamma, np.linalg.solve(normal, defect[..., None])[..., 0])
+        tau = closed_form(gamma, wrench, middle(problem), normal)
         residual = np.abs(np.einsum("nrd,nr->nd", gamma, tau) - wrench).max(axis=1)
         scale = np.abs(wrench).max(axis=1) + np.abs(gamma * tau[..., None]).sum(axis=1).max(axis=1)
         balanced = residual <= WITNESS_RTOL * scale
@@ -194,9 +192,10 @@ def middle(problem: ForceProblem) -> Array:
     return 0.5 * (problem.lower + problem.upper)
 
 
-def closed_form(gamma: Array, wrench: Array, reference: Array) -> Array:
-    """τ = τ_ref + Γ(ΓᵀΓ)⁻¹(w − Γᵀτ_ref): the τ nearest τ_ref (in 2-norm) that balances w."""
-    normal = np.einsum("nrd,nre->nde", gamma, gamma)
+def closed_form(gamma: Array, wrench: Array, reference: Array, normal: Array | None = None) -> Array:
+    """τ = τ_ref + Γ(ΓᵀΓ)⁻¹(w − Γᵀτ_ref): the τ nearest τ_ref (in 2-norm) that balances w (``normal``: ΓᵀΓ, if the
+    caller has it)."""
+    normal = np.einsum("nrd,nre->nde", gamma, gamma) if normal is None else normal
     defect = wrench - np.einsum("nrd,nr->nd", gamma, reference)
     return reference + np.einsum("nrd,nd->nr", gamma, np.linalg.solve(normal, defect[..., None])[..., 0])
 

@@ -195,6 +195,14 @@ def planar_infeasibility(gamma: Array, wrench: Array, lower: Array, upper: Array
     return proven
 
 
+def set_balance_coefficients(highs: Any, gamma: Array) -> None:
+    """Put Γᵀ (from Γ, (r, d)) into the first d rows of a HiGHS model whose first r columns are τ: one call per
+    entry, from Python floats (indexing numpy scalars costs three times as much)."""
+    for actuator, coefficients in enumerate(gamma.tolist()):
+        for column, value in enumerate(coefficients):
+            highs.changeCoeff(column, actuator, value)
+
+
 class FeasibilityLP:
     """Whether some τ satisfies Γᵀτ = w and lower ≤ τ ≤ upper: one HiGHS LP, updated in place per instance.
 
@@ -227,11 +235,7 @@ class FeasibilityLP:
         gamma_scale, wrench_scale = scales
         torque_scale = wrench_scale / gamma_scale
         highs, infinity = self._highs, self._infinity
-        # the rows' and columns' bounds in one call each, the coefficients from Python floats: the same model as one
-        # call per entry, for far fewer calls
-        for actuator, coefficients in enumerate((gamma / gamma_scale).tolist()):
-            for column, value in enumerate(coefficients):
-                highs.changeCoeff(column, actuator, value)
+        set_balance_coefficients(highs, gamma / gamma_scale)  # the rows' and columns' bounds in one call each
         balance = np.array(wrench / wrench_scale, dtype=np.float64)
         highs.changeRowsBounds(self.task_dim, self._rows, balance, balance)
         with np.errstate(invalid="ignore"):
