@@ -79,6 +79,7 @@ class SmoothQuadraticProgram(Distributor):
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         import osqp
 
+        algebra = osqp.default_algebra()  # what osqp.OSQP() picks, looked up once (each look-up tries absent imports)
         n_actuators = problem.n_actuators
         length = problem.batch_shape[-1] if problem.batch_shape else 1
         trajectory = problem.flat_index // max(length, 1)
@@ -95,7 +96,7 @@ class SmoothQuadraticProgram(Distributor):
             previous = state["previous"]
             linear = np.zeros(n_actuators) if previous is None else -2.0 * self.smoothing * previous
             if state["solver"] is None:
-                solver = osqp.OSQP()
+                solver = osqp.OSQP(algebra=algebra)
                 settings = dict(backend("osqp").settings, verbose=False, time_limit=self.time_limit or 0.0)
                 solver.setup(hessian, linear, _constraint_matrix(gamma), low, high, **settings)
                 state["solver"] = solver

@@ -44,6 +44,36 @@ def test_osqp_direct_gives_the_qpsolvers_answers_bit_for_bit(rng):
     np.testing.assert_array_equal(reversed_order.torques[::-1], direct.torques)
 
 
+@pytest.mark.parametrize("name", ["qp-osqp", "smooth-qp"])
+def test_osqp_solvers_get_the_default_algebra_looked_up_once(name, rng, monkeypatch):
+    """Every OSQP solver our paths build uses the linear-algebra backend that ``osqp.OSQP()`` would pick
+    (``osqp.default_algebra()``, which honours OSQP_ALGEBRA_BACKEND), and the look-up is made once per batch,
+    not once per instance."""
+    import osqp
+
+    picked, built = [], []
+    original_default, original_solver = osqp.default_algebra, osqp.OSQP
+
+    def counted_default():
+        picked.append(original_default())
+        return picked[-1]
+
+    class Recorded(original_solver):
+        def __init__(self, *args, **kwargs):
+            built.append(kwargs.get("algebra"))
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(osqp, "default_algebra", counted_default)
+    monkeypatch.setattr(osqp, "OSQP", Recorded)
+    gamma, wrench, lower, upper = limited_batch(rng, count=40)
+    if name == "smooth-qp":  # one trajectory of 40 steps within loose limits, so that several solvers are built
+        gamma, wrench, lower, upper = gamma[None], wrench[None], np.full((1, 40, 4), -9.0), np.full((1, 40, 4), 9.0)
+    result = distributors.get(name).distribute(gamma, wrench, lower, upper)
+    assert result.ok.any()
+    assert built and set(built) == {original_default()}
+    assert 1 <= len(picked) < len(built) or len(built) == 1
+
+
 def test_daqp_direct_agrees_with_quadprog(rng):
     gamma, wrench, lower, upper = limited_batch(rng, n_actuators=5)
     daqp = distributors.get("qp-daqp").distribute(gamma, wrench, lower, upper)

@@ -94,7 +94,7 @@ def test_read_columns_gives_back_what_write_csv_wrote(tmp_path, name):
             "status": np.where(np.arange(50) % 7 == 0, "SINGULAR", "OK"),
             "tau_1": rng.normal(size=50) * 10.0 ** rng.integers(-300, 300, size=50),
             "tau_2": np.where(np.arange(50) % 7 == 0, np.nan, rng.normal(size=50)),
-            "message": ["a, \"quoted\" text"] * 50,
+            "message": ['a, "quoted" text'] * 50,
         }
     )
     write_csv(frame, tmp_path / name)

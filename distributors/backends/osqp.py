@@ -22,7 +22,9 @@ def direct(weights: Array, settings: dict[str, Any] | None = None) -> Callable[[
 
     The answers are those of the qpsolvers path, bit for bit (same data, same settings, no warm start from another
     instance); what is saved is qpsolvers' building and checking of the problem, a sixth to a third of a call's time
-    on the built-in paths (measured interleaved against the qpsolvers path).
+    on the built-in paths (measured interleaved against the qpsolvers path). The linear-algebra backend is the one
+    ``osqp.OSQP()`` would choose, looked up once per batch instead of once per instance (each look-up tries to import
+    the CUDA and MKL backends, about 0.1 ms when they are absent).
     """
     from scipy import sparse
 
@@ -32,6 +34,7 @@ def direct(weights: Array, settings: dict[str, Any] | None = None) -> Callable[[
     def prepare(problem: ForceProblem) -> Callable[[int], InstanceAnswer]:
         import osqp
 
+        algebra = osqp.default_algebra()  # the one osqp.OSQP() picks, found once: each pick tries to import the absent ones
         n_actuators = problem.n_actuators
         linear = np.zeros(n_actuators)
         solved = osqp.SolverStatus.OSQP_SOLVED
@@ -47,7 +50,7 @@ def direct(weights: Array, settings: dict[str, Any] | None = None) -> Callable[[
                 rows = np.vstack((inequality, gamma.T))
                 low = np.concatenate((np.full(bound.shape, -np.inf), wrench))
                 high = np.concatenate((bound, wrench))
-            solver = osqp.OSQP()
+            solver = osqp.OSQP(algebra=algebra)
             solver.setup(P=cost, q=linear, A=sparse.csc_matrix(rows), l=low, u=high, **options)
             result = solver.solve()
             iterations = int(getattr(result.info, "iter", -1))
