@@ -151,8 +151,8 @@ def backend_stage(
 
 
 class QuadraticProgram(Distributor):
-    """min ½τᵀWτ s.t. Γᵀτ = w (eq. 7), lower ≤ τ ≤ upper: quadprog, daqp and osqp called directly, any other
-    backend through qpsolvers.
+    """min ½τᵀWτ s.t. Γᵀτ = w (eq. 7), lower ≤ τ ≤ upper: quadprog, daqp, osqp and clarabel called directly, any
+    other backend through qpsolvers.
 
     Solved instance by instance. With no active limits the answer is the
     minimum-norm solution. Limits are honoured; an instance whose limits
@@ -173,13 +173,14 @@ class QuadraticProgram(Distributor):
         Seconds per instance before it is stopped as ``FAILED`` ("timeout");
         None for no limit.
     direct : bool
-        For quadprog, daqp and osqp (without ``solver_options``): call
-        ``quadprog.solve_qp``, ``daqp.solve`` or ``osqp.OSQP`` itself rather
-        than through qpsolvers, which is several times faster on these small
-        problems for the first two (the limits go to daqp as its simple
-        bounds) and 1.2–1.5 times for OSQP (its own iterations dominate; it
-        gets qpsolvers' very matrices, so its answers are the same bit for
-        bit). ``direct=False`` keeps the qpsolvers path.
+        For quadprog, daqp, osqp and clarabel (without ``solver_options``):
+        call ``quadprog.solve_qp``, ``daqp.solve``, ``osqp.OSQP`` or
+        ``clarabel.DefaultSolver`` itself rather than through qpsolvers, which
+        is several times faster on these small problems for the first two (the
+        limits go to daqp as its simple bounds), 1.2–1.5 times for OSQP (its
+        own iterations dominate) and about 2 times for Clarabel; the last two
+        get qpsolvers' very matrices, so their answers are the same bit for
+        bit. ``direct=False`` keeps the qpsolvers path.
     fallback : str or None
         A second backend for the instances the first leaves unsolved, tried
         before an instance is called ``FAILED`` or ``INFEASIBLE``: 'auto'

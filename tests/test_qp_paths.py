@@ -29,18 +29,22 @@ def test_daqp_direct_equals_daqp_through_qpsolvers(rng):
     assert all(text.startswith("not solved (daqp exit flag") for text in failed)
 
 
-def test_osqp_direct_gives_the_qpsolvers_answers_bit_for_bit(rng):
-    """The direct OSQP call hands OSQP the matrices qpsolvers builds: the answers, statuses and backend texts are
-    identical, on limits of every pattern (none, one-sided, infeasible); and every instance gets its own solver, so
-    an instance's answer does not depend on the others (the batch reversed gives the same rows)."""
+@pytest.mark.parametrize("name", ["qp-osqp", "qp-clarabel"])
+def test_direct_paths_give_the_qpsolvers_answers_bit_for_bit(name, rng):
+    """The direct OSQP and Clarabel calls hand the solver the matrices (and cones) qpsolvers builds: the answers,
+    statuses and backend texts are identical, on limits of every pattern (none, one-sided, infeasible); and every
+    instance gets its own solver, so an instance's answer does not depend on the others (the batch reversed gives
+    the same rows)."""
     gamma, wrench, lower, upper = limited_batch(rng, count=120)
-    direct = distributors.get("qp-osqp").distribute(gamma, wrench, lower, upper)
-    wrapped = distributors.get("qp-osqp", direct=False).distribute(gamma, wrench, lower, upper)
+    direct = distributors.get(name).distribute(gamma, wrench, lower, upper)
+    wrapped = distributors.get(name, direct=False).distribute(gamma, wrench, lower, upper)
     np.testing.assert_array_equal(direct.status, wrapped.status)
     assert {Status.OK, Status.INFEASIBLE} <= set(direct.status.tolist())
     np.testing.assert_array_equal(direct.torques, wrapped.torques)
     np.testing.assert_array_equal(direct.solver.solver_status, wrapped.solver.solver_status)
-    reversed_order = distributors.get("qp-osqp").distribute(gamma[::-1], wrench[::-1], lower[::-1], upper[::-1])
+    limited = (direct.solver.solver_status == "solved") & (np.isfinite(lower) | np.isfinite(upper)).any(axis=1)
+    assert limited.any() and (direct.solver.iterations[limited] > 0).all()  # the backend's own count: the direct path ran
+    reversed_order = distributors.get(name).distribute(gamma[::-1], wrench[::-1], lower[::-1], upper[::-1])
     np.testing.assert_array_equal(reversed_order.torques[::-1], direct.torques)
 
 
