@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow
 
 from benchmarks import metrics
 from benchmarks.prepare import PreparedCase, coordinate_frame, set_tag
@@ -65,16 +66,24 @@ def point_columns(case: Any, n_actuators: int, contacts: int = 0) -> list[str]:
     return [*head, *tau_columns(n_actuators), *tail, *per_contact, "solver_claimed", "message"]
 
 
-def point_frame(prepared: PreparedCase, name: str, load_index: int, result: Distribution) -> pd.DataFrame:
-    """The per-point rows of one distributor on one load (the columns of :data:`run_format.columns.POINTS`).
+def point_table(prepared: PreparedCase, name: str, load_index: int, result: Distribution) -> pyarrow.Table:
+    """The per-point rows of one distributor on one load (the columns of :data:`run_format.columns.POINTS`), as an
+    Arrow table built from the arrays (the CSV writer's own input: no DataFrame on the way, whose string columns
+    cost more to build than the file to write).
 
     What does not depend on the distributor (distances to singularities, the
     kind of point) is in the case's analysis file, once, and ‖τ‖∞, ‖τ‖₂
     follow from the τ columns; only the distributor's own results are here.
     """
     case = prepared.case
-    columns: dict[str, Any] = {"case": case.name, "distributor": name, "load": load_index}
-    columns["load_label"] = case.load_labels[load_index]
+    count = case.count
+
+    def text(value: str) -> pyarrow.Array:
+        return pyarrow.repeat(pyarrow.scalar(value, pyarrow.string()), count)
+
+    columns: dict[str, Any] = {"case": text(case.name), "distributor": text(name)}
+    columns["load"] = pyarrow.repeat(pyarrow.scalar(load_index, pyarrow.int64()), count)
+    columns["load_label"] = text(case.load_labels[load_index])
     columns.update(coordinate_frame(case))
     for actuator, column in enumerate(tau_columns(result.torques.shape[1])):
         columns[column] = result.torques[:, actuator]
@@ -82,12 +91,24 @@ def point_frame(prepared: PreparedCase, name: str, load_index: int, result: Dist
     columns["residual"] = result.residual
     columns["relative_residual"] = result.relative_residual
     columns["limit_violation"] = result.limit_violation
-    columns["cone_violation"] = np.full(case.count, np.nan) if result.cone_violation is None else result.cone_violation
+    columns["cone_violation"] = np.full(count, np.nan) if result.cone_violation is None else result.cone_violation
     columns.update(contact_columns(prepared, result))
     claimed = None if result.solver is None else result.solver.claimed_solved
-    columns["solver_claimed"] = np.full(case.count, "", dtype=object) if claimed is None else np.where(claimed, "yes", "no")
+    columns["solver_claimed"] = text("") if claimed is None else np.where(claimed, "yes", "no")
     columns["message"] = result.messages
-    return pd.DataFrame(columns)
+    return pyarrow.table({key: _arrow_column(value) for key, value in columns.items()})
+
+
+def _arrow_column(values: Any) -> pyarrow.Array:
+    """One column: floats with NaN as null (an empty field, as pandas writes it), text as strings."""
+    if isinstance(values, pyarrow.Array):
+        return values
+    values = np.asarray(values)
+    if values.dtype.kind == "f":
+        return pyarrow.array(values, from_pandas=True)
+    if values.dtype.kind in "OU":
+        return pyarrow.array(values.astype(object), type=pyarrow.string())
+    return pyarrow.array(values)
 
 
 def contact_columns(prepared: PreparedCase, result: Distribution) -> dict[str, Array]:
@@ -108,7 +129,7 @@ def contact_columns(prepared: PreparedCase, result: Distribution) -> dict[str, A
 
 
 def distribution_of(rows: pd.DataFrame, n_actuators: int) -> Distribution:
-    """The :class:`Distribution` of one load's rows of a per-point file (what :func:`point_frame` wrote)."""
+    """The :class:`Distribution` of one load's rows of a per-point file (what :func:`point_table` wrote)."""
     claimed = rows["solver_claimed"].to_numpy()
     solver = None
     if not (claimed == "").all():
@@ -152,14 +173,14 @@ def write_outcomes(
     The marker records ``fingerprint`` (:func:`benchmarks.fingerprints.pair_fingerprint`),
     the row count, and ``retry`` (the pair's worker died: a resume computes it again).
     """
-    frames = []
+    tables = []
     for load_index, outcome in enumerate(outcomes):
         assert outcome.distribution is not None
-        frames.append(point_frame(prepared, name, load_index, outcome.distribution))
+        tables.append(point_table(prepared, name, load_index, outcome.distribution))
     case = prepared.case.name
-    frame = pd.concat(frames, ignore_index=True)
-    write_csv(frame, paths.points(case, name))
-    marker = {"inputs": fingerprint, "rows": len(frame), "retry": retry}
+    table = pyarrow.concat_tables(tables)
+    write_csv(table, paths.points(case, name))
+    marker = {"inputs": fingerprint, "rows": table.num_rows, "retry": retry}
     marker["loads"] = [{"seconds": o.seconds, "message": o.message} for o in outcomes]
     write_json(marker, paths.done_marker(case, name))
 

@@ -46,8 +46,9 @@ def write_atomically(path: Path, write: Callable[[Path], Any]) -> None:
         raise
 
 
-def write_csv(frame: pd.DataFrame, path: Path) -> None:
-    """Write ``frame`` to ``path`` atomically (gzip, level 1, if the name ends in .gz).
+def write_csv(frame: pd.DataFrame | pyarrow.Table, path: Path) -> None:
+    """Write ``frame`` (a DataFrame, or an Arrow table built without pandas) to ``path`` atomically (gzip, level 1,
+    if the name ends in .gz).
 
     Arrow's CSV writer formats the numbers (about 7× faster than pandas');
     floats are written at round-trip precision, so that anything recomputed
@@ -56,7 +57,7 @@ def write_csv(frame: pd.DataFrame, path: Path) -> None:
     takes). The gzip header holds no name and no time, so equal tables give
     equal bytes.
     """
-    table = pyarrow.Table.from_pandas(frame, preserve_index=False)
+    table = frame if isinstance(frame, pyarrow.Table) else pyarrow.Table.from_pandas(frame, preserve_index=False)
 
     def write(temporary: Path) -> None:
         with open(temporary, "wb") as raw:
