@@ -19,8 +19,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
-from matplotlib.collections import LineCollection  # noqa: E402
-from matplotlib.colors import LogNorm  # noqa: E402
 
 from report.crossing_marks import crossings_note, mark_crossings  # noqa: E402
 from report.log_ticks import plain_log_labels  # noqa: E402
@@ -39,10 +37,6 @@ LINE_STYLES = ("-", "--", ":", "-.")
 
 LEGEND_ROWS = 16
 """The most names a legend beside a 3.8-inch-high figure lists in one column (at 7 points)."""
-
-MAX_LABELLED_CURVES = 8
-"""A heat map with more singular curves than this labels them on its first panel only (the colours are listed under
-the figure): dozens of names on every panel overprint each other and the map."""
 
 
 def series_style(index: int) -> dict[str, Any]:
@@ -270,107 +264,6 @@ def _torques(frame: pd.DataFrame) -> np.ndarray:
     torques = frame[columns].to_numpy(dtype=np.float64, copy=True)
     torques[frame["status"].to_numpy() != "OK"] = np.nan
     return torques
-
-
-def workspace_heatmaps(
-    meta: Mapping[str, Any],
-    analysis: pd.DataFrame,
-    peaks: Mapping[str, np.ndarray],
-    title: str,
-    paths: Sequence[tuple[str, Sequence[Sequence[float]]]] = (),
-) -> str:
-    """Peak |τ| over the grid for each distributor, with every primary set's singular curves drawn on top.
-
-    The curves are the zero sets of the cleared det Γ_S (Table I's conditions
-    for the dual arm), labelled with the mechanism's name for each set.
-    """
-    x_axis, y_axis = (np.asarray(axis) for axis in meta["grid_axes"])
-    shape = (y_axis.size, x_axis.size)
-    names = list(peaks)
-    columns = 4 if len(names) > 6 else min(3, max(len(names), 1))
-    rows = max(int(np.ceil(len(names) / columns)), 1)
-    # not shared axes: every panel has the same limits (the grid's), and the inner ones no ticks at all, which
-    # saves drawing (and laying out) ticks nobody reads
-    figure, axes = plt.subplots(rows, columns, figsize=(3.4 * columns, 3.0 * rows), squeeze=False)
-    stacked = np.concatenate([values[np.isfinite(values) & (values > 0)] for values in peaks.values()]) if peaks else np.zeros(0)
-    low, high = (np.percentile(stacked, 1), np.percentile(stacked, 99)) if stacked.size else (1e-3, 1.0)
-    norm = LogNorm(vmin=max(low, 1e-12), vmax=max(high, low * 1.0001, 1e-12))
-    mesh = None
-    curves: list[tuple[list[np.ndarray], tuple[float, float, float]]] = []
-    for index, name in enumerate(names):
-        axis = axes.flat[index]
-        grid = np.asarray(peaks[name], dtype=np.float64).reshape(shape)
-        mesh = axis.pcolormesh(x_axis, y_axis, np.where(grid > 0, grid, np.nan), norm=norm, cmap="viridis", shading="auto")
-        # the mesh sets the limits, once: the curves and paths drawn on it must not re-scale the shared axes
-        axis.set_xlim(*axis.dataLim.intervalx)
-        axis.set_ylim(*axis.dataLim.intervaly)
-        if index == 0:
-            curves = _singular_curves(axis, meta, analysis, x_axis, y_axis, labels=True)
-        else:  # the same curves, traced once, labelled on every panel while the labels stay few enough to read
-            for segments, colour in curves:
-                axis.add_collection(LineCollection(segments, colors=[colour], linewidths=0.8), autolim=False)
-            if len(curves) <= MAX_LABELLED_CURVES:
-                _label_curves(axis, meta, curves)
-        for path_index, (path_name, ends) in enumerate(paths):  # the run's straight paths on this mechanism
-            (x0, y0), (x1, y1) = (point[:2] for point in ends)
-            style = LINE_STYLES[path_index % len(LINE_STYLES)]
-            axis.plot([x0, x1], [y0, y1], color="white", linewidth=1.6, linestyle=style)
-            axis.annotate(literal(path_name), (x1, y1), color="white", fontsize=6)
-        axis.set_title(name, fontsize=9, y=1.0)  # placed, not searched for: nothing is drawn above a map
-        axis.set_aspect("equal")
-        if index + columns >= len(names):  # the lowest panel of its column
-            axis.set_xlabel(meta["coordinates"][0], fontsize=8)
-        else:
-            axis.set_xticks([])
-        if index % columns == 0:
-            axis.set_ylabel(meta["coordinates"][1], fontsize=8)
-        else:
-            axis.set_yticks([])
-    for axis in axes.flat[len(names) :]:
-        axis.set_visible(False)
-    saturated = bool(stacked.size) and (stacked.min() < norm.vmin or stacked.max() > norm.vmax)
-    if mesh is not None:
-        colorbar = figure.colorbar(
-            mesh, ax=axes.ravel().tolist(), shrink=0.8, label="peak |τ| (log scale)", extend="both" if saturated else "neither"
-        )
-        plain_log_labels(colorbar.ax.yaxis)
-    if saturated:
-        title += f" (colours saturate outside {norm.vmin:.3g} … {norm.vmax:.3g}, the 1st–99th percentiles)"
-    figure.suptitle(title, fontsize=10)
-    return to_data_uri(figure)
-
-
-def _singular_curves(
-    axis: plt.Axes, meta: Mapping[str, Any], analysis: pd.DataFrame, x_axis: np.ndarray, y_axis: np.ndarray, *, labels: bool
-) -> list[tuple[list[np.ndarray], tuple[float, float, float]]]:
-    """Draw each set's zero curve of the cleared det on ``axis``; return the segments for reuse."""
-    shape = (y_axis.size, x_axis.size)
-    traced = []
-    for index, label in enumerate(meta["primary_sets"]):
-        if f"cleared_det_{label}" not in analysis:  # too many sets to keep their columns (benchmarks.prepare)
-            continue
-        values = analysis[f"cleared_det_{label}"].to_numpy().reshape(shape)
-        if not np.isfinite(values).any() or np.nanmin(values) > 0 or np.nanmax(values) < 0:
-            continue
-        colour = OKABE_ITO[index % len(OKABE_ITO)]
-        contour = axis.contour(x_axis, y_axis, values, levels=[0.0], colors=[colour], linewidths=0.8)
-        traced.append((list(contour.allsegs[0]), colour))
-        if labels:
-            name = meta["singularity_names"].get(label, label)
-            axis.clabel(contour, fmt={0.0: name}, fontsize=7, inline=True)
-    return traced
-
-
-def _label_curves(axis: plt.Axes, meta: Mapping[str, Any], curves: list[tuple[list[np.ndarray], Any]]) -> None:
-    """The singularity's name beside the middle of each traced curve (what clabel does on the first panel)."""
-    colours = {OKABE_ITO[index % len(OKABE_ITO)]: label for index, label in enumerate(meta["primary_sets"])}
-    for segments, colour in curves:
-        longest = max(segments, key=len, default=None)
-        if longest is None or not len(longest):
-            continue
-        x, y = longest[len(longest) // 2]
-        label = colours.get(colour, "")
-        axis.annotate(meta["singularity_names"].get(label, label), (x, y), color=colour, fontsize=6)
 
 
 def singular_curves_legend(meta: Mapping[str, Any]) -> list[tuple[str, str, str]]:

@@ -23,6 +23,7 @@ import pandas as pd
 
 from report import figures, speed_figures
 from report.configuration_figures import singular_configurations_figure
+from report.heat_maps import workspace_heatmaps
 from report.spatial_figures import contact_count, contact_forces_along_path, path_in_space, sketched_in_space
 from report.tables import (
     BALANCED,
@@ -151,7 +152,7 @@ def _grid_figures(
         jobs.append(
             (
                 f"Peak |τ| over the grid, load {meta['load_labels'][0]}",
-                (figures.workspace_heatmaps, (meta, analysis, first_load, title, paths or ())),
+                (workspace_heatmaps, (meta, analysis, first_load, title, paths or ())),
             )
         )
     if len(meta["loads"]) > 1 and points:
@@ -165,7 +166,7 @@ def _grid_figures(
         jobs.append(
             (
                 f"Worst peak |τ| over the {len(meta['loads'])} loads",
-                (figures.workspace_heatmaps, (meta, analysis, worst, title, paths or ())),
+                (workspace_heatmaps, (meta, analysis, worst, title, paths or ())),
             )
         )
     if has_workspace(analysis):
