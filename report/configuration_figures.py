@@ -60,7 +60,7 @@ def singular_configurations_figure(configurations: Sequence[Mapping[str, Any]], 
         axis.set_ylabel("y")
         aligned = ", ".join(str(j) for j in found["collinear"])
         axis.set_title(
-            f"({found['case']}) set {found['set'].replace('-', ',')}, {found['kind']}: axes {aligned} aligned", fontsize=8
+            f"({found['case']}) set {found['set'].replace('-', ',')}, {found['kind']}: axes {aligned} aligned", fontsize=8, y=1.0
         )
     for axis in list(axes.flat)[count:]:
         axis.set_visible(False)

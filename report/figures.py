@@ -107,7 +107,7 @@ def path_on_workspace(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
     axis.set_aspect("equal")
     axis.set_xlabel(x)
     axis.set_ylabel(y)
-    axis.set_title(f"{meta['name']}: path, mechanism at s = 0, ¼, ½, ¾, 1", fontsize=9)
+    axis.set_title(f"{meta['name']}: path, mechanism at s = 0, ¼, ½, ¾, 1", fontsize=9, y=1.0)
     axis.grid(alpha=0.3)
     figure.tight_layout()
     return to_data_uri(figure)
@@ -136,7 +136,7 @@ def basic_solutions_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame) 
         mark_crossings(axis, meta, labels=index < columns)
         name = meta["singularity_names"].get(label, "")
         note = f", clipped at ±{limit:.3g}" if _clipped(values, limit) else ""
-        axis.set_title(f"set {label}" + (f" (case {name})" if name and name != label else "") + note, fontsize=9, pad=12)
+        axis.set_title(f"set {label}" + (f" (case {name})" if name and name != label else "") + note, fontsize=9, pad=12, y=1.0)
         axis.legend(fontsize=7, loc="best")
         axis.grid(alpha=0.3)
     for axis in axes.flat[len(sets) :]:
@@ -169,7 +169,7 @@ def indices_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame, threshol
     for axis, title in ((left, "r_S = 1/cond Γ_S (eq. 10)"), (right, mu_title)):
         bounded_tick_labels(axis)
         mark_crossings(axis, meta)
-        axis.set_title(title, fontsize=9, pad=12)
+        axis.set_title(title, fontsize=9, pad=12, y=1.0)
         axis.set_xlabel("s")
         axis.grid(alpha=0.3)
     left.set_ylim(0, 1.02)
@@ -210,7 +210,7 @@ def force_ellipsoids_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame)
             ellipse.set_edgecolor(OKABE_ITO[(index + 1) % len(OKABE_ITO)])
             axis.add_patch(ellipse)
         name = meta["singularity_names"].get(label, "")
-        axis.set_title(f"set {label}" + (f" (singular at {name})" if name else ""), fontsize=9)
+        axis.set_title(f"set {label}" + (f" (singular at {name})" if name else ""), fontsize=9, y=1.0)
         axis.set_aspect("equal")
         axis.set_xlabel(x, fontsize=8)
         axis.set_ylabel(y, fontsize=8)
@@ -244,7 +244,9 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
         mark_crossings(axis, meta, labels=index < columns)
         letter = (meta.get("subfigures") or {}).get(name)
         paper = f" — {meta.get('figure', '')}({letter})" if letter else ""
-        axis.set_title(name + paper + (f" (clipped at ±{limit:.3g})" if _clipped(torques, limit) else ""), fontsize=9, pad=12)
+        axis.set_title(
+            name + paper + (f" (clipped at ±{limit:.3g})" if _clipped(torques, limit) else ""), fontsize=9, pad=12, y=1.0
+        )
         axis.grid(alpha=0.3)
         if index == 0:
             axis.legend(fontsize=7)
@@ -353,7 +355,7 @@ def study_axes(study: pd.DataFrame, axes: list[str], metrics: list[tuple[str, st
                 axis.plot(np.array(x)[order], worst.to_numpy()[order], marker="o", label=literal(name), **style)
             ticks = [literal(label if len(label) < 28 else label[:25] + "…") for label in labels]
             axis.set_xticks(range(len(labels)), ticks, fontsize=7, rotation=15)
-            axis.set_title(f"{title} against {literal(axis_name)}", fontsize=9)
+            axis.set_title(f"{title} against {literal(axis_name)}", fontsize=9, y=1.0)
             axis.grid(alpha=0.3)
     grid[0, 0].legend(fontsize=7)
     figure.tight_layout()

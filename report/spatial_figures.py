@@ -74,7 +74,7 @@ def contact_forces_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.D
                         frame["s"], frame[column], linewidth=1.1, label=name if contact == 0 and row == 0 else None, **style
                     )
     for contact in range(contacts):
-        axes[0, contact].set_title(f"contact {contact + 1}", fontsize=8)
+        axes[0, contact].set_title(f"contact {contact + 1}", fontsize=8, y=1.0)
         axes[1, contact].axhline(0.0, color="crimson", linewidth=0.8, linestyle=":")
         axes[1, contact].set_xlabel("s")
         for row in range(2):

@@ -60,7 +60,7 @@ def latency_panels(perf: pd.DataFrame) -> str | None:
         axis.set_xscale("log")
         plain_log_labels(axis.xaxis)
         axis.set_xlabel("µs per call")
-        axis.set_title(f"(r, d) = {shape}", fontsize=9)
+        axis.set_title(f"(r, d) = {shape}", fontsize=9, y=1.0)
         axis.grid(alpha=0.3, axis="x", which="both")
     axes[0][0].legend(fontsize=6, loc="lower right")
     figure.tight_layout()

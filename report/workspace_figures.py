@@ -31,17 +31,17 @@ def workspace_maps(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
     feasible = analysis["wrench_feasible_loads"].to_numpy(dtype=float).reshape(shape)
     mesh = axes[0].pcolormesh(x_axis, y_axis, feasible, cmap="viridis", vmin=0, vmax=loads, shading="auto")
     figure.colorbar(mesh, ax=axes[0], shrink=0.8, label=f"loads balanced (of {loads})")
-    axes[0].set_title("wrench feasibility", fontsize=9)
+    axes[0].set_title("wrench feasibility", fontsize=9, y=1.0)
     margin = analysis["capacity_margin"].to_numpy(dtype=float).reshape(shape)
     reach = float(np.nanmax(np.abs(margin))) if np.isfinite(margin).any() else 1.0
     mesh = axes[1].pcolormesh(x_axis, y_axis, margin, cmap="RdBu", vmin=-reach, vmax=reach, shading="auto")
     if np.isfinite(margin).any() and np.nanmin(margin) < 0 < np.nanmax(margin):
         axes[1].contour(x_axis, y_axis, margin, levels=[0.0], colors="black", linewidths=1.0)
     figure.colorbar(mesh, ax=axes[1], shrink=0.8, label="capacity margin (worst load)")
-    axes[1].set_title("capacity margin: distance to the zonotope's boundary", fontsize=9)
+    axes[1].set_title("capacity margin: distance to the zonotope's boundary", fontsize=9, y=1.0)
     closure = analysis["wrench_closure"].astype(bool).to_numpy().reshape(shape).astype(float)
     axes[2].pcolormesh(x_axis, y_axis, closure, cmap="Greys", vmin=0, vmax=1.5, shading="auto")
-    axes[2].set_title(f"wrench closure: {closure.mean():.0%} of the grid (grey)", fontsize=9)
+    axes[2].set_title(f"wrench closure: {closure.mean():.0%} of the grid (grey)", fontsize=9, y=1.0)
     for axis in axes:
         axis.set_aspect("equal")
         axis.set_xlabel(meta["coordinates"][0], fontsize=8)
