@@ -8,6 +8,7 @@ the outer panels only, in fixed margins given in inches (no layout search).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -76,6 +77,7 @@ _MEASURE = RendererAgg(8, 8, 72)
 """A renderer at 72 dpi, to measure text in points before the figure exists."""
 
 
+@functools.lru_cache(maxsize=4096)  # the same names and tick labels recur in every figure of a report
 def text_inches(text: str, size: float) -> float:
     """The width in inches of ``text`` (its longest line) at ``size`` points in matplotlib's default font."""
     font = FontProperties(size=size)
