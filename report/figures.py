@@ -214,11 +214,12 @@ def force_ellipsoids_along_path(meta: Mapping[str, Any], analysis: pd.DataFrame)
         axis.set_aspect("equal")
         axis.set_xlabel(x, fontsize=8)
         axis.set_ylabel(y, fontsize=8)
+        bounded_tick_labels(axis, both=True)
     for axis in axes.flat[len(labels) :]:
         axis.set_visible(False)
     note = ", clipped at 3× the spacing of the points" if clipped else ""
     figure.suptitle(f"{meta['name']}: force ellipses of eq. (11), one scale for all{note}", fontsize=10)
-    figure.tight_layout()
+    grid_margins(figure, rows, columns, hspace=0.65)  # each row's x label above the next row's titles
     return to_data_uri(figure)
 
 

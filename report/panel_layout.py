@@ -18,11 +18,13 @@ TICK_POWER_LIMITS = (-3, 4)
 about seven characters wide, which the fixed margins of :func:`grid_margins` leave room for."""
 
 
-def bounded_tick_labels(axis: plt.Axes) -> None:
-    """Keep ``axis``'s y tick labels within seven characters or so (see :data:`TICK_POWER_LIMITS`)."""
-    formatter = axis.yaxis.get_major_formatter()
-    if hasattr(formatter, "set_powerlimits"):
-        formatter.set_powerlimits(TICK_POWER_LIMITS)
+def bounded_tick_labels(axis: plt.Axes, *, both: bool = False) -> None:
+    """Keep ``axis``'s y tick labels (and its x tick labels, with ``both``) within seven characters or so (see
+    :data:`TICK_POWER_LIMITS`)."""
+    for part in (axis.yaxis, axis.xaxis) if both else (axis.yaxis,):
+        formatter = part.get_major_formatter()
+        if hasattr(formatter, "set_powerlimits"):
+            formatter.set_powerlimits(TICK_POWER_LIMITS)
 
 
 def grid_margins(

@@ -117,3 +117,34 @@ def test_path_panels_with_fixed_margins_keep_their_labels_apart_and_inside(drawn
             assert overlap_x <= 0 or overlap_y <= 0, (first, second, a, b)
     labels = [label.get_text() for axis in figure.axes for label in axis.get_yticklabels()]
     assert max(len(label) for label in labels) <= 7, labels
+
+
+@pytest.mark.parametrize(("scale", "sets", "tall"), [(1e-6, 6, True), (1.0, 3, False), (2.5e5, 10, True), (-7.5e8, 4, False)])
+def test_force_ellipse_panels_with_fixed_margins_keep_their_labels_apart_and_inside(drawn, scale, sets, tall):
+    """The force-ellipse panels, placed by fixed margins instead of tight_layout: no tick label, axis label or title
+    of a panel reaches into another's or out of the figure, for coordinates of any size, 1–4 rows, and paths that
+    fill the panels' width or their height (equal aspect)."""
+    s = np.linspace(0, 1, 40)
+    analysis = pd.DataFrame({"x": scale * (0.3 + (0.3 if tall else 1.0) * s), "y": scale * (1.7 - (2.0 if tall else 0.5) * s)})
+    labels = [f"{i},{i + 1}" for i in range(sets)]
+    ellipses = {label: [(abs(scale) * 0.05 * (1 + k % 3), abs(scale) * 0.01, 10.0 * k) for k in range(5)] for label in labels}
+    meta = {
+        "name": "p",
+        "coordinates": ["x", "y"],
+        "singularity_names": {labels[0]: "A"},
+        "ellipsoids": {"sets": ellipses, "points": [0, 10, 20, 30, 39]},
+    }
+    figures.force_ellipsoids_along_path(meta, analysis)
+    figure = drawn[0]
+    figure.canvas.draw()
+    boxes = _decoration_boxes(figure)
+    assert len(boxes) == sets
+    width, height = figure.canvas.get_width_height()
+    for box in boxes:
+        assert box.x0 >= 0 and box.y0 >= 0 and box.x1 <= width and box.y1 <= height, box
+    for first in range(len(boxes)):
+        for second in range(first + 1, len(boxes)):
+            a, b = boxes[first], boxes[second]
+            assert min(a.x1, b.x1) - max(a.x0, b.x0) <= 0 or min(a.y1, b.y1) - max(a.y0, b.y0) <= 0, (first, second, a, b)
+    suptitle = figure._suptitle.get_window_extent(figure.canvas.get_renderer())
+    assert suptitle.y1 <= height and all(suptitle.y0 >= box.y1 - 1 for box in boxes)
