@@ -25,12 +25,9 @@ runs them on a flat batch of valid, full-rank instances:
 
 from __future__ import annotations
 
-import contextlib
-import signal
-import threading
 import time
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -39,8 +36,9 @@ import numpy.typing as npt
 
 from distributors.base import SolveOutput
 from distributors.distribution import SolverReport, Status, blank_texts
+from distributors.instance_clock import InstanceTimeout, alarm, as_count
 from distributors.problem import Array, ForceProblem
-from distributors.verification import FeasibilityLP, check_answers, planar_infeasibility, unit_scales
+from distributors.verification import FeasibilityLP, check_answers, proven_infeasible, unit_scales
 
 DEFAULT_TIME_LIMIT = 10.0
 """Seconds one instance may take before it is stopped and recorded as FAILED ("timeout")."""
@@ -53,10 +51,6 @@ InstanceSolver = Callable[[Array, Array, "Array | None", "Array | None"], Instan
 
 Optimality = Callable[[Array, Array, "Array | None", "Array | None"], npt.NDArray[np.object_]]
 """``check(gamma, torques, lower, upper)`` of a batch: per instance '' where the answer is optimal, else why not."""
-
-
-class InstanceTimeout(Exception):
-    """Raised inside a solver call that ran past its time limit."""
 
 
 @dataclass
@@ -113,6 +107,11 @@ class Stage:
         Before this stage, the instances that a d = 2 Farkas certificate
         proves infeasible are settled as ``INFEASIBLE`` (a fallback backend
         then meets only the instances worth its time).
+    certify_first : bool
+        Before this stage, for any d, the instances that
+        :func:`~distributors.verification.proven_infeasible` proves infeasible
+        are settled as ``INFEASIBLE``: an iterative backend (OSQP) would spend
+        up to its iteration limit on each before giving up.
     """
 
     attempt: Callable[[ForceProblem], Attempt]
@@ -121,6 +120,7 @@ class Stage:
     optimality: Optimality | None = None
     judge: Callable[[ForceProblem, Array, Attempt], npt.NDArray[np.bool_]] | None = None
     after_certificates: bool = False
+    certify_first: bool = False
 
 
 @dataclass(frozen=True)
@@ -192,8 +192,9 @@ def solve_in_stages(problem: ForceProblem, stages: list[Stage], tolerances: Tole
         if remaining.size == 0:
             break
         last = position == len(stages) - 1
-        if stage.after_certificates and outcome.report is not None:
-            proven = _prove_planar(problem, remaining, outcome)
+        if stage.certify_first or (stage.after_certificates and outcome.report is not None):
+            outcome.report = SolverReport.blank(problem.size) if outcome.report is None else outcome.report
+            proven = _prove_planar(problem, remaining, outcome, any_d=stage.certify_first)
             pending[proven] = False
             remaining = np.flatnonzero(pending)
         tried = remaining if stage.applies is None else remaining[stage.applies(problem.subset(remaining))]
@@ -308,18 +309,19 @@ def _refuted(
     return refuted
 
 
-def _prove_planar(problem: ForceProblem, unsolved: np.ndarray, outcome: _Outcome) -> np.ndarray:
-    """d = 2 with limits: settle as INFEASIBLE the instances that a Farkas certificate proves so; return them."""
-    if unsolved.size == 0 or problem.task_dim != 2 or (problem.lower is None and problem.upper is None):
+def _prove_planar(problem: ForceProblem, unsolved: np.ndarray, outcome: _Outcome, *, any_d: bool = False) -> np.ndarray:
+    """With limits: settle as INFEASIBLE the instances that a d = 2 Farkas certificate (``any_d``: or for d ≥ 3 a
+    feasibility LP, :func:`~distributors.verification.proven_infeasible`) proves so; return them."""
+    if unsolved.size == 0 or (problem.task_dim != 2 and not any_d) or (problem.lower is None and problem.upper is None):
         return unsolved[:0]
     status_text = outcome.report.solver_status
-    shape = (unsolved.size, problem.n_actuators)
-    lower = np.full(shape, -np.inf) if problem.lower is None else problem.lower[unsolved]
-    upper = np.full(shape, np.inf) if problem.upper is None else problem.upper[unsolved]
-    proven = unsolved[planar_infeasibility(problem.gamma[unsolved], problem.wrench[unsolved], lower, upper)]
+    lower = None if problem.lower is None else problem.lower[unsolved]
+    upper = None if problem.upper is None else problem.upper[unsolved]
+    mask, means = proven_infeasible(problem.gamma[unsolved], problem.wrench[unsolved], lower, upper)
+    proven = unsolved[mask]
     for k in proven:
         outcome.status[k] = Status.INFEASIBLE
-        outcome.messages[k] = f"limits cannot balance the wrench (a Farkas certificate; solver status: {status_text[k]})"
+        outcome.messages[k] = f"limits cannot balance the wrench ({means}; solver status: {status_text[k] or 'not run'})"
     return proven
 
 
@@ -406,7 +408,7 @@ def _solve_each(problem: ForceProblem, solve: Callable[[int], InstanceAnswer], t
     report = SolverReport.blank(size)
     verdict = np.full(size, Status.OK, dtype=np.int8)
     messages = blank_texts(size)
-    with warnings.catch_warnings(), _alarm(time_limit) as arm:
+    with warnings.catch_warnings(), alarm(time_limit) as arm:
         warnings.simplefilter("ignore")
         for k in range(size):
             started = time.perf_counter()
@@ -430,44 +432,6 @@ def _solve_each(problem: ForceProblem, solve: Callable[[int], InstanceAnswer], t
             verdict[k] = Status.FAILED
             messages[k] = f"timeout: {report.wall_time[k]:.3g} s > {time_limit:g} s (solver status: {report.solver_status[k]})"
     return Attempt(torques=answers, report=report, verdict=verdict, messages=messages)
-
-
-@contextlib.contextmanager
-def _alarm(seconds: float | None) -> Iterator[Callable[[bool], None]]:
-    """The SIGALRM handler installed once; ``arm(True)`` (re)starts one instance's clock, ``arm(False)`` stops it.
-
-    The loop restarts the clock before each instance and the context stops it
-    at the end, so the little work between two solves runs on the next
-    instance's clock, well inside any sensible limit.
-    """
-    usable = seconds is not None and hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
-    if not usable:
-        yield lambda on: None
-        return
-
-    def expire(signum: int, frame: Any) -> None:
-        raise InstanceTimeout(f"timeout: no answer within {seconds:g} s")
-
-    def arm(on: bool) -> None:
-        signal.setitimer(signal.ITIMER_REAL, seconds if on else 0)
-
-    previous = signal.signal(signal.SIGALRM, expire)
-    try:
-        yield arm
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-
-
-def as_count(value: Any) -> int:
-    """An iteration count from whatever a backend reports (-1 if none)."""
-    if isinstance(value, int | np.integer):
-        return int(value)
-    try:
-        flat = np.ravel(np.asarray(value, dtype=np.float64))
-    except (TypeError, ValueError):
-        return -1
-    return int(flat[0]) if flat.size and np.isfinite(flat[0]) else -1
 
 
 def batch_stage(

@@ -145,9 +145,12 @@ def backend_stage(
     if time_limit is not None and record.time_limit_key is not None:
         settings.setdefault(record.time_limit_key, time_limit)
     if direct and record.direct is not None and not solver_options:
-        return per_instance_stage(prepare=record.direct(weights, settings), time_limit=time_limit, optimality=optimality)
-    solve_instance = qpsolvers_instance_solver(record.name, weights, settings)
-    return per_instance_stage(solve_instance, time_limit=time_limit, optimality=optimality)
+        stage = per_instance_stage(prepare=record.direct(weights, settings), time_limit=time_limit, optimality=optimality)
+    else:
+        stage = per_instance_stage(
+            qpsolvers_instance_solver(record.name, weights, settings), time_limit=time_limit, optimality=optimality
+        )
+    return replace(stage, certify_first=record.certify_first)
 
 
 class QuadraticProgram(Distributor):

@@ -21,6 +21,7 @@ from distributors.backends import backend
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.pipeline import DEFAULT_TIME_LIMIT, Tolerances, per_instance_stage, solve_in_stages, validated_time_limit
 from distributors.problem import Array, ForceProblem
+from distributors.verification import proven_infeasible
 
 
 def _constraint_matrix(gamma: Array) -> sparse.csc_matrix:
@@ -85,14 +86,20 @@ class SmoothQuadraticProgram(Distributor):
         trajectory = problem.flat_index // max(length, 1)
         hessian = sparse.triu(sparse.identity(n_actuators) * 2.0 * (1.0 + self.smoothing), format="csc")
         state: dict[str, Any] = {"k": 0, "trajectory": None, "solver": None, "previous": None}
+        # OSQP runs up to its iteration limit on an instance its limits cannot balance: those proven so are not given to
+        # it, and leave the warm start as its failure would (a new solver for the next step, the same previous τ)
+        infeasible = proven_infeasible(problem.gamma, problem.wrench, problem.lower, problem.upper)[0]
 
         def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
             k = state["k"]
             state["k"] += 1
-            low = np.r_[wrench, np.full(n_actuators, -np.inf) if lower is None else lower]
-            high = np.r_[wrench, np.full(n_actuators, np.inf) if upper is None else upper]
             if trajectory[k] != state["trajectory"]:
                 state.update(trajectory=trajectory[k], solver=None, previous=None)
+            if infeasible[k]:
+                state["solver"] = None
+                return None, "not run: proven infeasible", {"iterations": 0}
+            low = np.r_[wrench, np.full(n_actuators, -np.inf) if lower is None else lower]
+            high = np.r_[wrench, np.full(n_actuators, np.inf) if upper is None else upper]
             previous = state["previous"]
             linear = np.zeros(n_actuators) if previous is None else -2.0 * self.smoothing * previous
             if state["solver"] is None:

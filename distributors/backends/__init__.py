@@ -51,6 +51,10 @@ class Backend:
         generic path (0.2–1 ms per instance) that large cases leave out.
     cvxpy_settings : dict
         The same settings in cvxpy's spelling, for ``qp-cvxpy`` with this solver.
+    certify_first : bool
+        An iterative backend that may run to its iteration limit on an infeasible instance (OSQP at 1e-12
+        infeasibility tolerances: up to 200,000 iterations): the instances that a certificate proves infeasible
+        are settled before it runs (:attr:`distributors.pipeline.Stage.certify_first`).
     """
 
     name: str
@@ -62,6 +66,7 @@ class Backend:
     registered: bool = False
     cost: str = "slow"
     cvxpy_settings: dict[str, Any] = field(default_factory=dict)
+    certify_first: bool = False
 
 
 def finite_bounds_as_inequalities(lower: Array | None, upper: Array | None, n_actuators: int) -> tuple[Array | None, Array | None]:

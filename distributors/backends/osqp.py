@@ -79,4 +79,5 @@ BACKEND = Backend(
     direct=direct,
     registered=True,
     cvxpy_settings={"eps_abs": 1e-10, "eps_rel": 1e-10, "polish": True, "max_iter": 200_000},
+    certify_first=True,
 )
