@@ -211,3 +211,21 @@ def pytest_sessionfinish(session, exitstatus):
     except pytest.fail.Exception as error:
         print(f"\n{error}")
         session.exitstatus = 1
+
+
+@pytest.fixture
+def drawn(monkeypatch):
+    """The matplotlib figures the report's functions draw, kept open instead of encoded (closed afterwards)."""
+    from report import figures, heat_maps
+
+    kept = []
+
+    def keep(figure):
+        kept.append(figure)
+        return "data:image/png;base64,"
+
+    monkeypatch.setattr(figures, "to_data_uri", keep)
+    monkeypatch.setattr(heat_maps, "to_data_uri", keep)
+    yield kept
+    for figure in kept:
+        figures.plt.close(figure)

@@ -9,21 +9,6 @@ import pytest
 from report import crossing_marks, figures
 
 
-@pytest.fixture
-def drawn(monkeypatch):
-    """The matplotlib figures the report's functions draw, kept open instead of encoded."""
-    kept = []
-
-    def keep(figure):
-        kept.append(figure)
-        return "data:image/png;base64,"
-
-    monkeypatch.setattr(figures, "to_data_uri", keep)
-    yield kept
-    for figure in kept:
-        figures.plt.close(figure)
-
-
 def styles(axis):
     return [(line.get_color(), line.get_linestyle()) for line in axis.get_lines() if not line.get_label().startswith("_")]
 
@@ -89,6 +74,20 @@ def test_crossings_are_one_collection_that_leaves_the_limits_alone(drawn, count)
     assert ("ticked on the s axis" in drawn[0]._suptitle.get_text()) == many
 
 
+def _apart_and_inside(figure):
+    """Draw ``figure``; assert that no panel's decorations reach into another's or out of the figure; return them."""
+    figure.canvas.draw()
+    boxes = _decoration_boxes(figure)
+    width, height = figure.canvas.get_width_height()
+    for box in boxes:
+        assert box.x0 >= 0 and box.y0 >= 0 and box.x1 <= width and box.y1 <= height, box
+    for first in range(len(boxes)):
+        for second in range(first + 1, len(boxes)):
+            a, b = boxes[first], boxes[second]
+            assert min(a.x1, b.x1) - max(a.x0, b.x0) <= 0 or min(a.y1, b.y1) - max(a.y0, b.y0) <= 0, (first, second, a, b)
+    return boxes
+
+
 def _decoration_boxes(figure):
     """Each visible panel's box with its tick labels, axis labels and title (the room tight_layout would measure)."""
     renderer = figure.canvas.get_renderer()
@@ -104,17 +103,7 @@ def test_path_panels_with_fixed_margins_keep_their_labels_apart_and_inside(drawn
     frame = pd.DataFrame({"s": s, "status": "OK", **{f"tau_{i}": scale * (np.sin(7 * s + i) + 0.001 * i) for i in (1, 2, 3)}})
     figures.torques_along_path(meta, {f"method-{index}": frame for index in range(10)})  # 4 columns, 3 rows
     figure = drawn[0]
-    figure.canvas.draw()
-    boxes = _decoration_boxes(figure)
-    width, height = figure.canvas.get_width_height()
-    for box in boxes:
-        assert box.x0 >= 0 and box.y0 >= 0 and box.x1 <= width and box.y1 <= height, box
-    for first in range(len(boxes)):
-        for second in range(first + 1, len(boxes)):
-            a, b = boxes[first], boxes[second]
-            overlap_x = min(a.x1, b.x1) - max(a.x0, b.x0)
-            overlap_y = min(a.y1, b.y1) - max(a.y0, b.y0)
-            assert overlap_x <= 0 or overlap_y <= 0, (first, second, a, b)
+    _apart_and_inside(figure)
     labels = [label.get_text() for axis in figure.axes for label in axis.get_yticklabels()]
     assert max(len(label) for label in labels) <= 7, labels
 
@@ -136,15 +125,8 @@ def test_force_ellipse_panels_with_fixed_margins_keep_their_labels_apart_and_ins
     }
     figures.force_ellipsoids_along_path(meta, analysis)
     figure = drawn[0]
-    figure.canvas.draw()
-    boxes = _decoration_boxes(figure)
+    boxes = _apart_and_inside(figure)
     assert len(boxes) == sets
-    width, height = figure.canvas.get_width_height()
-    for box in boxes:
-        assert box.x0 >= 0 and box.y0 >= 0 and box.x1 <= width and box.y1 <= height, box
-    for first in range(len(boxes)):
-        for second in range(first + 1, len(boxes)):
-            a, b = boxes[first], boxes[second]
-            assert min(a.x1, b.x1) - max(a.x0, b.x0) <= 0 or min(a.y1, b.y1) - max(a.y0, b.y0) <= 0, (first, second, a, b)
+    height = figure.canvas.get_width_height()[1]
     suptitle = figure._suptitle.get_window_extent(figure.canvas.get_renderer())
     assert suptitle.y1 <= height and all(suptitle.y0 >= box.y1 - 1 for box in boxes)

@@ -12,21 +12,6 @@ from matplotlib.colors import LogNorm
 from report import figures, heat_maps
 
 
-@pytest.fixture
-def drawn(monkeypatch):
-    """The figures drawn, kept open instead of encoded."""
-    kept = []
-
-    def keep(figure):
-        kept.append(figure)
-        return "data:image/png;base64,"
-
-    monkeypatch.setattr(heat_maps, "to_data_uri", keep)
-    yield kept
-    for figure in kept:
-        figures.plt.close(figure)
-
-
 def _case(x_span: tuple[float, float], y_span: tuple[float, float], count: int, *, two_lines: bool = False):
     """A grid (31 × 17 cells), one map per distributor whose values grow along x and differ between panels, and a
     singular curve (x = middle) of one primary set."""

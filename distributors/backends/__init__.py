@@ -86,6 +86,15 @@ def finite_bounds_as_inequalities(lower: Array | None, upper: Array | None, n_ac
     return np.vstack(rows), np.concatenate(bounds)
 
 
+def instance_rows(problem: ForceProblem, k: int) -> tuple[Array, Array, Array | None, Array | None]:
+    """Instance ``k`` of ``problem`` as a QP's data: Γ (r, d), w (d,), and G τ ≤ h from its finite limits (None, None
+    when it has none), as qpsolvers would build them."""
+    lower = None if problem.lower is None else problem.lower[k]
+    upper = None if problem.upper is None else problem.upper[k]
+    inequality, bound = finite_bounds_as_inequalities(lower, upper, problem.n_actuators)
+    return problem.gamma[k], problem.wrench[k], inequality, bound
+
+
 MODULES = ("quadprog", "daqp", "osqp", "clarabel", "proxqp", "piqp", "scs", "highs", "ecos", "cvxopt", "gurobi", "mosek")
 """The backend modules, in the order their distributors are registered."""
 

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from distributors.backends import Backend, finite_bounds_as_inequalities
+from distributors.backends import Backend, instance_rows
 from distributors.pipeline import InstanceAnswer
 from distributors.problem import Array, ForceProblem
 
@@ -40,10 +40,7 @@ def direct(weights: Array, settings: dict[str, Any] | None = None) -> Callable[[
         solved = osqp.SolverStatus.OSQP_SOLVED
 
         def solve(k: int) -> InstanceAnswer:
-            gamma, wrench = problem.gamma[k], problem.wrench[k]
-            lower = None if problem.lower is None else problem.lower[k]
-            upper = None if problem.upper is None else problem.upper[k]
-            inequality, bound = finite_bounds_as_inequalities(lower, upper, n_actuators)
+            gamma, wrench, inequality, bound = instance_rows(problem, k)
             if inequality is None:
                 rows, low, high = gamma.T, wrench, wrench
             else:
