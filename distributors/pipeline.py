@@ -38,7 +38,7 @@ from distributors.base import SolveOutput
 from distributors.distribution import SolverReport, Status, blank_texts
 from distributors.instance_clock import InstanceTimeout, alarm, as_count
 from distributors.problem import Array, ForceProblem
-from distributors.verification import FeasibilityLP, check_answers, proven_infeasible, unit_scales
+from distributors.verification import check_answers, infeasible_by_lp, proven_infeasible, unit_scales
 
 DEFAULT_TIME_LIMIT = 10.0
 """Seconds one instance may take before it is stopped and recorded as FAILED ("timeout")."""
@@ -194,7 +194,7 @@ def solve_in_stages(problem: ForceProblem, stages: list[Stage], tolerances: Tole
         last = position == len(stages) - 1
         if stage.certify_first or (stage.after_certificates and outcome.report is not None):
             outcome.report = SolverReport.blank(problem.size) if outcome.report is None else outcome.report
-            proven = _prove_planar(problem, remaining, outcome, any_d=stage.certify_first)
+            proven = _prove_infeasible(problem, remaining, outcome, any_d=stage.certify_first)
             pending[proven] = False
             remaining = np.flatnonzero(pending)
         tried = remaining if stage.applies is None else remaining[stage.applies(problem.subset(remaining))]
@@ -309,7 +309,7 @@ def _refuted(
     return refuted
 
 
-def _prove_planar(problem: ForceProblem, unsolved: np.ndarray, outcome: _Outcome, *, any_d: bool = False) -> np.ndarray:
+def _prove_infeasible(problem: ForceProblem, unsolved: np.ndarray, outcome: _Outcome, *, any_d: bool = False) -> np.ndarray:
     """With limits: settle as INFEASIBLE the instances that a d = 2 Farkas certificate (``any_d``: or for d ≥ 3 a
     feasibility LP, :func:`~distributors.verification.proven_infeasible`) proves so; return them."""
     if unsolved.size == 0 or (problem.task_dim != 2 and not any_d) or (problem.lower is None and problem.upper is None):
@@ -328,17 +328,12 @@ def _prove_planar(problem: ForceProblem, unsolved: np.ndarray, outcome: _Outcome
 def _decide_unsolved(problem: ForceProblem, unsolved: np.ndarray, reasons: np.ndarray, outcome: _Outcome) -> None:
     """INFEASIBLE where a Farkas certificate or a feasibility LP proves the limits cannot balance w, else FAILED."""
     status_text = outcome.report.solver_status
-    unsolved = np.setdiff1d(unsolved, _prove_planar(problem, unsolved, outcome), assume_unique=True)
-    feasibility: FeasibilityLP | None = None
-    gamma_scales, wrench_scales = unit_scales(problem.gamma[unsolved], problem.wrench[unsolved], "instance")  # all at once
-    for k, scales in zip(unsolved, zip(gamma_scales.tolist(), wrench_scales.tolist())):
-        lower = None if problem.lower is None else problem.lower[k]
-        upper = None if problem.upper is None else problem.upper[k]
-        has_limits = any(bound is not None and np.isfinite(bound).any() for bound in (lower, upper))
-        if has_limits and feasibility is None:
-            feasibility = FeasibilityLP(problem.n_actuators, problem.task_dim)
-        feasible = feasibility(problem.gamma[k], problem.wrench[k], lower, upper, scales) if has_limits and feasibility else True
-        if feasible is False:
+    unsolved = np.setdiff1d(unsolved, _prove_infeasible(problem, unsolved, outcome), assume_unique=True)
+    lower = None if problem.lower is None else problem.lower[unsolved]
+    upper = None if problem.upper is None else problem.upper[unsolved]
+    infeasible = infeasible_by_lp(problem.gamma[unsolved], problem.wrench[unsolved], lower, upper)
+    for k, proven in zip(unsolved, infeasible.tolist()):
+        if proven:
             outcome.status[k] = Status.INFEASIBLE
             outcome.messages[k] = f"limits cannot balance the wrench (solver status: {status_text[k]})"
         else:

@@ -25,7 +25,7 @@ import numpy.typing as npt
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.distribution import Status, blank_texts
 from distributors.problem import Array, ForceProblem
-from distributors.verification import FeasibilityLP
+from distributors.verification import infeasible_by_lp
 from distributors.zonotope import MAX_NORMALS, normal_count, outside_zonotope
 
 BOUND_RTOL = 1e-9
@@ -100,10 +100,7 @@ def proven_infeasible(problem: ForceProblem) -> npt.NDArray[np.bool_]:
     if normal_count(problem.n_actuators, problem.task_dim) <= MAX_NORMALS:
         proven[index] = outside_zonotope(undecided.gamma, undecided.wrench, undecided.lower, undecided.upper)
         return proven
-    lp = FeasibilityLP(problem.n_actuators, problem.task_dim)
-    proven[index] = [
-        lp(undecided.gamma[k], undecided.wrench[k], undecided.lower[k], undecided.upper[k]) is False for k in range(index.size)
-    ]
+    proven[index] = infeasible_by_lp(undecided.gamma, undecided.wrench, undecided.lower, undecided.upper)
     return proven
 
 

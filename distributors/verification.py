@@ -252,26 +252,33 @@ class FeasibilityLP:
         return None
 
 
-def proven_infeasible(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> tuple[np.ndarray, str]:
-    """Where the limits provably cannot balance w (N,), and by what: for d = 2 a Farkas certificate
-    (:func:`planar_infeasibility`, which leaves instances too close to call unproven), else one feasibility LP per
-    instance with a finite limit (:class:`FeasibilityLP`, at unit scale)."""
+def infeasible_by_lp(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> np.ndarray:
+    """Where one feasibility LP per instance with a finite limit (:class:`FeasibilityLP`, at unit scale, the scales
+    computed for all at once) proves that the limits cannot balance w (N,); False where HiGHS finds τ or no verdict."""
     count, n_actuators, task_dim = gamma.shape
     shape = (count, n_actuators)
     low = np.full(shape, -np.inf) if lower is None else np.broadcast_to(lower, shape)
     high = np.full(shape, np.inf) if upper is None else np.broadcast_to(upper, shape)
-    limited = np.isfinite(low).any(axis=1) | np.isfinite(high).any(axis=1)
+    index = np.flatnonzero(np.isfinite(low).any(axis=1) | np.isfinite(high).any(axis=1))
     proven = np.zeros(count, dtype=bool)
-    if task_dim == 2:
-        proven[limited] = planar_infeasibility(gamma[limited], wrench[limited], low[limited], high[limited])
-        return proven, "a Farkas certificate"
-    index = np.flatnonzero(limited)
     if index.size:
         feasibility = FeasibilityLP(n_actuators, task_dim)
         gamma_scales, wrench_scales = unit_scales(gamma[index], wrench[index], "instance")
         for k, scales in zip(index, zip(gamma_scales.tolist(), wrench_scales.tolist())):
             proven[k] = feasibility(gamma[k], wrench[k], low[k], high[k], scales) is False
-    return proven, "a feasibility LP"
+    return proven
+
+
+def proven_infeasible(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> tuple[np.ndarray, str]:
+    """Where the limits provably cannot balance w (N,), and by what: for d = 2 a Farkas certificate
+    (:func:`planar_infeasibility`, which leaves instances too close to call unproven), else
+    :func:`infeasible_by_lp`."""
+    if gamma.shape[2] != 2:
+        return infeasible_by_lp(gamma, wrench, lower, upper), "a feasibility LP"
+    shape = gamma.shape[:2]
+    low = np.full(shape, -np.inf) if lower is None else np.broadcast_to(lower, shape)
+    high = np.full(shape, np.inf) if upper is None else np.broadcast_to(upper, shape)
+    return planar_infeasibility(gamma, wrench, low, high), "a Farkas certificate"
 
 
 def _free_row_multipliers(normal: Array, right: Array) -> tuple[np.ndarray, Array]:

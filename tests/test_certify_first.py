@@ -11,7 +11,7 @@ import distributors
 import distributors.pipeline as pipeline
 import distributors.smooth_qp as smooth_qp
 from distributors import Status
-from distributors.verification import proven_infeasible
+from distributors.verification import infeasible_by_lp, proven_infeasible
 
 
 def _limited(rng, count, n_actuators, task_dim, spread=0.6):
@@ -40,6 +40,8 @@ def test_the_proof_agrees_with_an_independent_lp(rng, n_actuators, task_dim):
     assert not (proven & verdicts).any()  # nothing feasible is ever called infeasible
     assert proven.sum() >= 0.9 * (~verdicts).sum() > 10  # and the infeasible ones are (nearly all) proven
     assert not proven[::7].any()  # no limits, no proof
+    by_lp = infeasible_by_lp(gamma, wrench, lower, upper)  # the LP alone, also at d = 2 (the pipeline's last word)
+    assert not (by_lp & verdicts).any() and by_lp.sum() >= 0.9 * (~verdicts).sum() and not by_lp[::7].any()
 
 
 @pytest.mark.parametrize("task_dim", [2, 3])

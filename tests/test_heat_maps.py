@@ -58,7 +58,7 @@ def test_panels_keep_their_scales_colours_and_labels_in_place(drawn, x_span, y_s
     norm = LogNorm(np.percentile(stacked, 1), np.percentile(stacked, 99))
     frames = []
     for index, (name, values) in enumerate(peaks.items()):
-        corners = np.array([[edges[0], edges[2]], [edges[1], edges[3]]]) + [heat_maps_offset(axis, meshes[index], edges)]
+        corners = np.array([[edges[0], edges[2]], [edges[1], edges[3]]]) + [_mesh_offset(meshes[index], edges)]
         left, right, bottom, top = _pixel_box(axis, corners)
         frames.append((left, right, bottom, top))
         # equal scales: the panel's pixel aspect is the grid's
@@ -110,7 +110,7 @@ def test_panels_keep_their_scales_colours_and_labels_in_place(drawn, x_span, y_s
     assert all(suptitle.y0 >= box.y1 for box in titles)
 
 
-def heat_maps_offset(axis, mesh, edges):
+def _mesh_offset(mesh, edges):
     """Panel offset (dx, dy) read from its mesh's own coordinates (its first cell's lower-left corner)."""
     coordinates = mesh.get_coordinates()
     return coordinates[0, 0, 0] - edges[0], coordinates[0, 0, 1] - edges[2]
