@@ -38,7 +38,14 @@ from distributors.base import SolveOutput
 from distributors.distribution import SolverReport, Status, blank_texts
 from distributors.instance_clock import InstanceTimeout, alarm, as_count
 from distributors.problem import Array, ForceProblem
-from distributors.verification import check_answers, infeasible_by_lp, proven_infeasible, unit_scales
+from distributors.verification import (
+    CERTIFICATE,
+    certified_infeasible,
+    check_answers,
+    infeasible_by_lp,
+    proven_infeasible,
+    unit_scales,
+)
 
 DEFAULT_TIME_LIMIT = 10.0
 """Seconds one instance may take before it is stopped and recorded as FAILED ("timeout")."""
@@ -104,9 +111,11 @@ class Stage:
         ``judge(problem, torques, attempt)``: the accepted mask, replacing the
         default checks (e.g. their compiled twin).
     after_certificates : bool
-        Before this stage, the instances that a d = 2 Farkas certificate
-        proves infeasible are settled as ``INFEASIBLE`` (a fallback backend
-        then meets only the instances worth its time).
+        Before this stage, the instances that a Farkas certificate
+        (:func:`~distributors.verification.certified_infeasible`: an edge of the
+        zonotope for d = 2, a facet of it for d ≥ 3) proves infeasible are
+        settled as ``INFEASIBLE`` (a fallback backend then meets only the
+        instances worth its time).
     certify_first : bool
         Before this stage, for any d, the instances that
         :func:`~distributors.verification.proven_infeasible` proves infeasible
@@ -194,7 +203,7 @@ def solve_in_stages(problem: ForceProblem, stages: list[Stage], tolerances: Tole
         last = position == len(stages) - 1
         if stage.certify_first or (stage.after_certificates and outcome.report is not None):
             outcome.report = SolverReport.blank(problem.size) if outcome.report is None else outcome.report
-            proven = _prove_infeasible(problem, remaining, outcome, any_d=stage.certify_first)
+            proven = _prove_infeasible(problem, remaining, outcome, with_lp=stage.certify_first)
             pending[proven] = False
             remaining = np.flatnonzero(pending)
         tried = remaining if stage.applies is None else remaining[stage.applies(problem.subset(remaining))]
@@ -309,20 +318,25 @@ def _refuted(
     return refuted
 
 
-def _prove_infeasible(problem: ForceProblem, unsolved: np.ndarray, outcome: _Outcome, *, any_d: bool = False) -> np.ndarray:
-    """With limits: settle as INFEASIBLE the instances that a d = 2 Farkas certificate (``any_d``: or for d ≥ 3 a
-    feasibility LP, :func:`~distributors.verification.proven_infeasible`) proves so; return them."""
-    if unsolved.size == 0 or (problem.task_dim != 2 and not any_d) or (problem.lower is None and problem.upper is None):
+def _prove_infeasible(problem: ForceProblem, unsolved: np.ndarray, outcome: _Outcome, *, with_lp: bool = False) -> np.ndarray:
+    """With limits: settle as INFEASIBLE the instances that a Farkas certificate
+    (:func:`~distributors.verification.certified_infeasible`; ``with_lp``: and for d ≥ 3 then a feasibility LP,
+    :func:`~distributors.verification.proven_infeasible`) proves so; return them."""
+    if unsolved.size == 0 or (problem.lower is None and problem.upper is None):
         return unsolved[:0]
     status_text = outcome.report.solver_status
     lower = None if problem.lower is None else problem.lower[unsolved]
     upper = None if problem.upper is None else problem.upper[unsolved]
-    mask, means = proven_infeasible(problem.gamma[unsolved], problem.wrench[unsolved], lower, upper)
-    proven = unsolved[mask]
-    for k in proven:
+    gamma, wrench = problem.gamma[unsolved], problem.wrench[unsolved]
+    if with_lp:
+        mask, means = proven_infeasible(gamma, wrench, lower, upper)
+    else:
+        mask = certified_infeasible(gamma, wrench, lower, upper)
+        means = np.where(mask, CERTIFICATE, "")
+    for k, how in zip(unsolved[mask], means[mask]):
         outcome.status[k] = Status.INFEASIBLE
-        outcome.messages[k] = f"limits cannot balance the wrench ({means}; solver status: {status_text[k] or 'not run'})"
-    return proven
+        outcome.messages[k] = f"limits cannot balance the wrench ({how}; solver status: {status_text[k] or 'not run'})"
+    return unsolved[mask]
 
 
 def _decide_unsolved(problem: ForceProblem, unsolved: np.ndarray, reasons: np.ndarray, outcome: _Outcome) -> None:

@@ -269,16 +269,60 @@ def infeasible_by_lp(gamma: Array, wrench: Array, lower: Array | None, upper: Ar
     return proven
 
 
-def proven_infeasible(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> tuple[np.ndarray, str]:
-    """Where the limits provably cannot balance w (N,), and by what: for d = 2 a Farkas certificate
-    (:func:`planar_infeasibility`, which leaves instances too close to call unproven), else
-    :func:`infeasible_by_lp`."""
-    if gamma.shape[2] != 2:
-        return infeasible_by_lp(gamma, wrench, lower, upper), "a feasibility LP"
+FACET_PROOF_MAX_NORMALS = 256
+"""Up to this many candidate facet normals C(r, d − 1), a d ≥ 3 instance with a finite box is first tried by the
+zonotope's facets (compiled: about 1, 9 and 27 µs an instance at (4, 3), (8, 6) and (9, 6), against about 130–200 µs
+for the LP); beyond (792 at (12, 6): 360 µs) the LP is cheaper."""
+
+
+def certified_infeasible(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> np.ndarray:
+    """Where a Farkas certificate proves that the limits cannot balance w (N,), without an LP.
+
+    d = 2: an edge normal of the zonotope Σᵢ Γᵢ[lᵢ, uᵢ] (:func:`planar_infeasibility`). d ≥ 3: a facet normal of it
+    (:func:`distributors.zonotope.outside_zonotope`), for the instances whose limits are all finite, when there are at
+    most :data:`FACET_PROOF_MAX_NORMALS` candidates. False means "not proven": a feasible instance, one too close to
+    call, or one left to :func:`infeasible_by_lp`.
+    """
+    from distributors.zonotope import normal_count, outside_zonotope
+
+    count, n_actuators, task_dim = gamma.shape
+    shape = (count, n_actuators)
+    low = np.full(shape, -np.inf) if lower is None else np.broadcast_to(lower, shape)
+    high = np.full(shape, np.inf) if upper is None else np.broadcast_to(upper, shape)
+    if task_dim == 2:
+        return planar_infeasibility(gamma, wrench, low, high)
+    proven = np.zeros(count, dtype=bool)
+    if task_dim < 2 or normal_count(n_actuators, task_dim) > FACET_PROOF_MAX_NORMALS:
+        return proven
+    boxed = np.flatnonzero(row_all(np.isfinite(low) & np.isfinite(high)))
+    if boxed.size:
+        box_low, box_high = np.ascontiguousarray(low[boxed]), np.ascontiguousarray(high[boxed])
+        proven[boxed] = outside_zonotope(gamma[boxed], wrench[boxed], box_low, box_high)
+    return proven
+
+
+CERTIFICATE = "a Farkas certificate"
+LP_PROOF = "a feasibility LP"
+
+
+def proven_infeasible(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> tuple[np.ndarray, np.ndarray]:
+    """Where the limits provably cannot balance w (N,), and by what (N,; '' where not proven).
+
+    First a Farkas certificate (:func:`certified_infeasible`); for d = 2 that is all (it leaves instances too close
+    to call unproven), for d ≥ 3 the instances it leaves go to :func:`infeasible_by_lp`.
+    """
     shape = gamma.shape[:2]
     low = np.full(shape, -np.inf) if lower is None else np.broadcast_to(lower, shape)
     high = np.full(shape, np.inf) if upper is None else np.broadcast_to(upper, shape)
-    return planar_infeasibility(gamma, wrench, low, high), "a Farkas certificate"
+    proven = certified_infeasible(gamma, wrench, low, high)
+    means = blank_texts(gamma.shape[0])
+    means[proven] = CERTIFICATE
+    if gamma.shape[2] != 2:
+        rest = np.flatnonzero(~proven)
+        by_lp = infeasible_by_lp(gamma[rest], wrench[rest], low[rest], high[rest])
+        proven[rest[by_lp]] = True
+        means[rest[by_lp]] = LP_PROOF
+    return proven, means
 
 
 def _free_row_multipliers(normal: Array, right: Array) -> tuple[np.ndarray, Array]:

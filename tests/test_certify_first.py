@@ -35,13 +35,34 @@ def _feasible_by_linprog(gamma, wrench, lower, upper):
 def test_the_proof_agrees_with_an_independent_lp(rng, n_actuators, task_dim):
     gamma, wrench, lower, upper = _limited(rng, 120, n_actuators, task_dim)
     proven, means = proven_infeasible(gamma, wrench, lower, upper)
-    assert means == ("a Farkas certificate" if task_dim == 2 else "a feasibility LP")
+    assert set(means[proven]) <= {"a Farkas certificate", "a feasibility LP"} and not means[~proven].any()
     verdicts = np.array([_feasible_by_linprog(*instance) for instance in zip(gamma, wrench, lower, upper)])
     assert not (proven & verdicts).any()  # nothing feasible is ever called infeasible
     assert proven.sum() >= 0.9 * (~verdicts).sum() > 10  # and the infeasible ones are (nearly all) proven
     assert not proven[::7].any()  # no limits, no proof
     by_lp = infeasible_by_lp(gamma, wrench, lower, upper)  # the LP alone, also at d = 2 (the pipeline's last word)
     assert not (by_lp & verdicts).any() and by_lp.sum() >= 0.9 * (~verdicts).sum() and not by_lp[::7].any()
+    if task_dim > 2:  # the facets (cheap) and the LP (the last word) reach the same verdicts
+        np.testing.assert_array_equal(proven, by_lp)
+
+
+@pytest.mark.parametrize(("n_actuators", "task_dim", "facets"), [(6, 3, True), (9, 6, True), (12, 6, False)])
+def test_d3_proofs_by_facets_where_they_are_cheap_and_by_lp_elsewhere(rng, n_actuators, task_dim, facets):
+    """A finite box with at most FACET_PROOF_MAX_NORMALS candidate facets is proven by a facet (no LP is built);
+    (12, 6), with 792 candidates, and a box with one infinite bound go to the LP; the verdicts are scipy's."""
+    gamma, wrench, lower, upper = _limited(rng, 60, n_actuators, task_dim)
+    lower[1::7, 0] = -np.inf  # one open bound: no finite box, so no zonotope
+    verdicts = np.array([_feasible_by_linprog(*instance) for instance in zip(gamma, wrench, lower, upper)])
+    proven, means = proven_infeasible(gamma, wrench, lower, upper)
+    assert not (proven & verdicts).any() and proven.sum() >= 0.9 * (~verdicts).sum() > 5
+    open_box = np.zeros(len(gamma), dtype=bool)
+    open_box[1::7] = True
+    by_facet = means == "a Farkas certificate"
+    if facets:
+        np.testing.assert_array_equal(by_facet, proven & ~open_box)
+    else:
+        assert not by_facet.any()
+    np.testing.assert_array_equal(means == "a feasibility LP", proven & ~by_facet)
 
 
 @pytest.mark.parametrize("task_dim", [2, 3])
