@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 from matplotlib.collections import LineCollection, QuadMesh
 from matplotlib.colors import LogNorm
+from matplotlib.image import AxesImage
 
 from report import figures, heat_maps
 
@@ -50,8 +51,8 @@ def test_panels_keep_their_scales_colours_and_labels_in_place(drawn, x_span, y_s
     x_axis, y_axis = (np.asarray(values) for values in meta["grid_axes"])
     half_x, half_y = 0.5 * (x_axis[1] - x_axis[0]), 0.5 * (y_axis[1] - y_axis[0])
     edges = (x_axis[0] - half_x, x_axis[-1] + half_x, y_axis[0] - half_y, y_axis[-1] + half_y)
-    meshes = [child for child in axis.get_children() if isinstance(child, QuadMesh)]
-    assert len(meshes) == count
+    meshes = [child for child in axis.get_children() if isinstance(child, AxesImage)]  # an evenly spaced grid: images
+    assert len(meshes) == count and not any(isinstance(child, QuadMesh) for child in axis.get_children())
     image = np.asarray(figure.canvas.buffer_rgba())
     width, height = figure.canvas.get_width_height()
     stacked = np.concatenate(list(peaks.values()))
@@ -110,10 +111,37 @@ def test_panels_keep_their_scales_colours_and_labels_in_place(drawn, x_span, y_s
     assert all(suptitle.y0 >= box.y1 for box in titles)
 
 
-def _mesh_offset(mesh, edges):
-    """Panel offset (dx, dy) read from its mesh's own coordinates (its first cell's lower-left corner)."""
-    coordinates = mesh.get_coordinates()
-    return coordinates[0, 0, 0] - edges[0], coordinates[0, 0, 1] - edges[2]
+def _mesh_offset(image, edges):
+    """Panel offset (dx, dy) read from its image's own extent (its first cell's lower-left corner)."""
+    x0, _, y0, _ = image.get_extent()
+    return x0 - edges[0], y0 - edges[2]
+
+
+def test_an_unevenly_spaced_grid_is_drawn_cell_by_cell(drawn):
+    """Cells of unequal widths cannot be an image's pixels: each panel is a mesh on the grid's own cell edges, and
+    every cell's colour is its value's."""
+    x_axis, y_axis = np.geomspace(1.0, 50.0, 9), np.linspace(-1.0, 1.0, 5)
+    xx, _ = np.meshgrid(x_axis, y_axis)
+    meta = {"grid_axes": [x_axis.tolist(), y_axis.tolist()], "primary_sets": [], "singularity_names": {}, "coordinates": ["x", "y"]}
+    peaks = {"a": 1.0 + np.arange(xx.size, dtype=float), "b": 2.0 + np.arange(xx.size, dtype=float)}
+    assert heat_maps.is_evenly_spaced(y_axis) and not heat_maps.is_evenly_spaced(x_axis)
+    heat_maps.workspace_heatmaps(meta, pd.DataFrame(index=range(xx.size)), peaks, "uneven")
+    figure = drawn[0]
+    figure.canvas.draw()
+    axis = figure.axes[0]
+    meshes = [child for child in axis.get_children() if isinstance(child, QuadMesh)]
+    assert len(meshes) == 2 and not any(isinstance(child, AxesImage) for child in axis.get_children())
+    image = np.asarray(figure.canvas.buffer_rgba())
+    height = figure.canvas.get_width_height()[1]
+    norm = meshes[0].norm
+    for mesh, values in zip(meshes, peaks.values()):
+        corners = mesh.get_coordinates()  # (rows + 1, columns + 1, 2) cell corners, in the mosaic's coordinates
+        for row, column in ((1, 5), (2, 6), (3, 7)):  # wide cells, away from the frame
+            centre = 0.5 * (corners[row, column] + corners[row + 1, column + 1])
+            x_pixel, y_pixel = axis.transData.transform(centre)
+            expected = np.array(figures.plt.get_cmap("viridis")(norm(values[row * 9 + column]))[:3]) * 255
+            got = image[int(round(height - y_pixel)), int(round(x_pixel)), :3].astype(float)
+            assert np.abs(got - expected).max() <= 3, (row, column, got, expected)
 
 
 def _ticks_sit_at_their_values(axis, texts, frames, edges):
