@@ -222,6 +222,28 @@ def test_vertical_path_crosses_c_d_b_in_order():
     assert all(c.kind == "static" for c in found)
 
 
+@pytest.mark.parametrize("noise", [1.7e-17, -1.7e-17, 0.0])
+def test_a_path_that_starts_on_a_singularity_meets_it_whatever_the_rounding(noise):
+    """det Γ_S of ±1e-17 at s = 0 (a path that starts on the singularity of a set) is a zero whatever its sign, so every
+    machine finds the same crossings; a genuine sign change is found where it interpolates."""
+    from types import SimpleNamespace
+
+    from benchmarks.mechanisms.singularities import crossings as path_crossings
+
+    s = np.linspace(0.0, 1.0, 11)
+    starts_singular = np.r_[noise, -0.1 * s[1:]]  # zero (up to rounding) at s = 0, then negative
+    changes_sign = s - 0.55  # through zero between points 5 and 6
+    regular = 1.0 + s
+    analysis = SimpleNamespace(
+        cleared_det=np.stack([starts_singular, changes_sign, regular], axis=1),
+        set_labels=["1,2", "1,3", "2,3"],
+        case_labels=["P", "Q", "R"],
+    )
+    mechanism = SimpleNamespace(chain_of_actuator=[0, 1, 2])
+    found = path_crossings(mechanism, analysis)
+    assert [(c.case, c.position) for c in found] == [("P", 0.0), ("Q", pytest.approx(5.5))]
+
+
 def test_force_ellipsoid_axes_satisfy_eq11(rng):
     points = random_reachable_points(PAPER, rng, 5)
     kinematics = PAPER.gamma(points)

@@ -175,8 +175,16 @@ class Crossing:
     kind: str
 
 
+ROUND_OFF_ZERO = 1e-12
+"""A cleared det Γ_S within this fraction of its largest |value| along the path counts as zero: its sign there is
+rounding. A path that starts on a singularity of a set (the 3-RRR path at s = 0) has det Γ_S of ±1e-17 there, of
+either sign depending on the machine's arithmetic; taken at face value, one machine found a crossing and another
+none."""
+
+
 def crossings(mechanism: Mechanism, analysis: SingularityAnalysis) -> list[Crossing]:
-    """Every zero of a cleared det Γ_S along an ordered path, in path order."""
+    """Every zero of a cleared det Γ_S along an ordered path, in path order: a sign change (at the interpolated
+    position) or a value within :data:`ROUND_OFF_ZERO` of the path's largest (at its point, once per run of them)."""
     values = analysis.cleared_det
     found: list[Crossing] = []
     chain_of = np.array(mechanism.chain_of_actuator)
@@ -185,6 +193,9 @@ def crossings(mechanism: Mechanism, analysis: SingularityAnalysis) -> list[Cross
     combos = primary_sets(n_actuators, task_dim)
     for s, label in enumerate(analysis.set_labels):
         column = values[:, s]
+        finite = np.abs(column[np.isfinite(column)])
+        if finite.size:
+            column = np.where(np.abs(column) <= ROUND_OFF_ZERO * finite.max(), 0.0, column)
         single_chain = len(set(chain_of[combos[s]])) == 1
         kind = "kinematic" if single_chain else "static"
         k = 0
