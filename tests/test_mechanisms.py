@@ -223,9 +223,10 @@ def test_vertical_path_crosses_c_d_b_in_order():
 
 
 @pytest.mark.parametrize("noise", [1.7e-17, -1.7e-17, 0.0])
-def test_a_path_that_starts_on_a_singularity_meets_it_whatever_the_rounding(noise):
+def test_crossings_are_zeros_of_the_determinant_not_of_its_rounding(rng, noise):
     """det Γ_S of ±1e-17 at s = 0 (a path that starts on the singularity of a set) is a zero whatever its sign, so every
-    machine finds the same crossings; a genuine sign change is found where it interpolates."""
+    machine finds the same crossings; a genuine sign change is found where it interpolates; and a set singular all
+    along the path (its determinant rounding noise of random sign, its static index ~1e-17) has none."""
     from types import SimpleNamespace
 
     from benchmarks.mechanisms.singularities import crossings as path_crossings
@@ -234,12 +235,15 @@ def test_a_path_that_starts_on_a_singularity_meets_it_whatever_the_rounding(nois
     starts_singular = np.r_[noise, -0.1 * s[1:]]  # zero (up to rounding) at s = 0, then negative
     changes_sign = s - 0.55  # through zero between points 5 and 6
     regular = 1.0 + s
+    singular_throughout = rng.choice([-1.0, 1.0], s.size) * 1e-17  # a sign change at nearly every step
+    determinants = np.stack([starts_singular, changes_sign, regular, singular_throughout], axis=1)
     analysis = SimpleNamespace(
-        cleared_det=np.stack([starts_singular, changes_sign, regular], axis=1),
-        set_labels=["1,2", "1,3", "2,3"],
-        case_labels=["P", "Q", "R"],
+        cleared_det=determinants,
+        static_distance=np.c_[np.abs(determinants[:, :3]) / 2.0, np.full(s.size, 3e-17)],
+        set_labels=["1,2", "1,3", "2,3", "1,4"],
+        case_labels=["P", "Q", "R", "S"],
     )
-    mechanism = SimpleNamespace(chain_of_actuator=[0, 1, 2])
+    mechanism = SimpleNamespace(chain_of_actuator=[0, 1, 2, 3])
     found = path_crossings(mechanism, analysis)
     assert [(c.case, c.position) for c in found] == [("P", 0.0), ("Q", pytest.approx(5.5))]
 

@@ -181,10 +181,18 @@ rounding. A path that starts on a singularity of a set (the 3-RRR path at s = 0)
 either sign depending on the machine's arithmetic; taken at face value, one machine found a crossing and another
 none."""
 
+SINGULAR_THROUGHOUT = 1e-10
+"""A set whose scale-free static index (σ_min/σ_max of its row-normalised cleared Γ_S, ``static_distance``) is at or
+below this at every point of the path is singular along all of it, like a point contact's set that leaves a direction
+unresisted (1e-19 to 1e-11 on the built-in paths, where a set next to a genuine crossing has 1e-6 or more): its
+determinant is rounding noise, and the noise's sign changes (hundreds on the Solo12, dual-UR5 and TriFinger paths,
+and a different number on each machine) are not crossings."""
+
 
 def crossings(mechanism: Mechanism, analysis: SingularityAnalysis) -> list[Crossing]:
     """Every zero of a cleared det Γ_S along an ordered path, in path order: a sign change (at the interpolated
-    position) or a value within :data:`ROUND_OFF_ZERO` of the path's largest (at its point, once per run of them)."""
+    position) or a value within :data:`ROUND_OFF_ZERO` of the path's largest (at its point, once per run of them).
+    A set singular all along the path (:data:`SINGULAR_THROUGHOUT`) has none."""
     values = analysis.cleared_det
     found: list[Crossing] = []
     chain_of = np.array(mechanism.chain_of_actuator)
@@ -192,6 +200,9 @@ def crossings(mechanism: Mechanism, analysis: SingularityAnalysis) -> list[Cross
     task_dim = len(analysis.set_labels[0].split(","))
     combos = primary_sets(n_actuators, task_dim)
     for s, label in enumerate(analysis.set_labels):
+        index = analysis.static_distance[:, s]
+        if np.isfinite(index).any() and np.nanmax(index) <= SINGULAR_THROUGHOUT:
+            continue
         column = values[:, s]
         finite = np.abs(column[np.isfinite(column)])
         if finite.size:
