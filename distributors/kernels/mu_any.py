@@ -40,6 +40,8 @@ def _mu_average_sets(  # noqa: C901
     matrix = np.empty((task_dim, task_dim))
     vector = np.empty(task_dim)
     solution = np.empty(task_dim)
+    scaled = np.empty((n_actuators, task_dim))  # Γ / s, and each row's norm: once per instance, not once per set
+    row_norms = np.empty(n_actuators)
     for n in range(count):
         scale = 0.0
         for i in range(n_actuators):
@@ -49,16 +51,21 @@ def _mu_average_sets(  # noqa: C901
         if scale == 0.0:
             scale = 1.0
         scales[n] = scale
+        for i in range(n_actuators):
+            row = 0.0
+            for j in range(task_dim):
+                value = gamma[n, i, j] / scale
+                scaled[i, j] = value
+                row += value * value
+            row_norms[i] = math.sqrt(row)
         total = 0.0
         for c in range(n_sets):
             norms = 1.0
             for k in range(task_dim):
-                row = 0.0
+                actuator = sets[c, k]
                 for j in range(task_dim):
-                    value = gamma[n, sets[c, k], j] / scale
-                    matrix[j, k] = value  # Γ_Sᵀ
-                    row += value * value
-                norms *= math.sqrt(row)
+                    matrix[j, k] = scaled[actuator, j]  # Γ_Sᵀ
+                norms *= row_norms[actuator]
                 vector[k] = wrench[n, k]
             det = _eliminate(matrix, vector)  # an LU of Γ_Sᵀ, applied to w as it goes
             hadamard = abs(det) / norms if norms > 0.0 else 0.0
