@@ -24,6 +24,7 @@ from distributors.base import equilibrium_residuals
 from distributors.distribution import blank_texts
 from distributors.problem import Array
 from distributors.rows import row_all, row_max, row_sum
+from distributors.zonotope import normal_count, outside_zonotope
 
 
 def limit_scale(lower: Array | None, upper: Array | None) -> float:
@@ -283,8 +284,6 @@ def certified_infeasible(gamma: Array, wrench: Array, lower: Array | None, upper
     most :data:`FACET_PROOF_MAX_NORMALS` candidates. False means "not proven": a feasible instance, one too close to
     call, or one left to :func:`infeasible_by_lp`.
     """
-    from distributors.zonotope import normal_count, outside_zonotope
-
     count, n_actuators, task_dim = gamma.shape
     shape = (count, n_actuators)
     low = np.full(shape, -np.inf) if lower is None else np.broadcast_to(lower, shape)
