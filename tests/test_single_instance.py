@@ -142,6 +142,31 @@ def test_each_call_returns_its_own_arrays(name, rng):
     np.testing.assert_array_equal(first.torques, kept)
 
 
+@pytest.mark.parametrize("name", ["mu", "min-max", "qp-daqp"])
+def test_inputs_of_any_layout_and_type_give_the_answer_of_a_native_array(name, rng):
+    """Lists, integers, float32, big-endian float64 and strided views are taken as the float64 array they hold: the
+    same answer as for a native contiguous array (only that one skips the conversion)."""
+    ((gamma, wrench),) = _cases(rng, (4, 2), 1)
+    call = distributors.get(name).prepare(4, 2, -50.0, 50.0)
+    native = call(gamma, wrench)
+    wide = np.zeros((4, 4))
+    wide[:, ::2] = gamma  # every other column: a view that is not contiguous
+    for other_gamma, other_wrench in (
+        (gamma.tolist(), wrench.tolist()),
+        (gamma.astype(">f8"), wrench.astype(">f8")),
+        (wide[:, ::2], np.repeat(wrench, 2)[::2]),
+    ):
+        answer = call(other_gamma, other_wrench)
+        np.testing.assert_array_equal(answer.torques, native.torques)
+        assert answer.status == native.status and answer.residual == native.residual
+    integers = call(np.round(gamma * 8), np.round(wrench * 8).astype(np.int64))
+    np.testing.assert_array_equal(integers.torques, call(np.round(gamma * 8), np.round(wrench * 8)).torques)
+    single = call(gamma.astype(np.float32), wrench.astype(np.float32))
+    np.testing.assert_array_equal(
+        single.torques, call(gamma.astype(np.float32).astype(np.float64), wrench.astype(np.float32).astype(np.float64)).torques
+    )
+
+
 @pytest.mark.parametrize("name, shape", [("qp-daqp", (4, 2)), ("qp-daqp", (9, 6)), ("min-max", (9, 6)), ("qp-quadprog", (4, 2))])
 def test_warm_started_calls_along_a_path_agree_with_cold_distribute(name, shape, rng):
     """Consecutive calls on a smoothly changing Γ(s) (daqp and HiGHS start from the last call's active set or basis)."""
