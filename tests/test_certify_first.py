@@ -138,3 +138,26 @@ def _reach(gamma, direction):
     equality = np.hstack((gamma.T, -direction[:, None]))
     bounds = [(-1.0, 1.0)] * n_actuators + [(0.0, None)]
     return -linprog(cost, A_eq=equality, b_eq=np.zeros(gamma.shape[1]), bounds=bounds, method="highs-ipm").fun
+
+
+@pytest.mark.parametrize(("n_actuators", "task_dim"), [(6, 3), (9, 6)])
+def test_the_fallback_meets_only_instances_no_facet_proves_infeasible(rng, monkeypatch, n_actuators, task_dim):
+    """qp's daqp fallback (after quadprog) is not called for an instance a facet of the zonotope proves infeasible
+    at d ≥ 3: those are INFEASIBLE by the certificate, the statuses are scipy's verdicts, and every message says how."""
+    import daqp
+
+    gamma, wrench, lower, upper = _limited(rng, 60, n_actuators, task_dim)
+    calls = []
+    original = daqp.solve
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(daqp, "solve", counted)
+    result = distributors.get("qp").distribute(gamma, wrench, lower, upper)
+    verdicts = np.array([_feasible_by_linprog(*instance) for instance in zip(gamma, wrench, lower, upper)])
+    infeasible = result.status == Status.INFEASIBLE
+    np.testing.assert_array_equal(infeasible, ~verdicts)
+    assert infeasible.sum() > 5 and all("a Farkas certificate" in message for message in result.messages[infeasible])
+    assert len(calls) == 0  # quadprog solved every feasible instance: nothing was left for the fallback
