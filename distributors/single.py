@@ -41,9 +41,6 @@ if TYPE_CHECKING:
     from distributors.base import Distributor
     from distributors.cones import FrictionCones
 
-FLOAT64 = np.dtype(np.float64)
-"""The dtype of a native float64 array (one object: ``array.dtype is FLOAT64`` tests it in a few nanoseconds)."""
-
 FAST = "fast path"
 """``InstanceResult.answered_by`` of an answer that the fast path certified."""
 
@@ -185,7 +182,6 @@ class PreparedCall:
             else distributor._instance_fast(self.n_actuators, self.task_dim, self.limits)
         )
         self._fast: FastPath | None = fast
-        self._shapes = ((self.n_actuators, self.task_dim), (self.task_dim,))
         self.has_fast_path = fast is not None
 
     def __repr__(self) -> str:
@@ -199,12 +195,11 @@ class PreparedCall:
         InvalidProblemError
             Γ or w of another shape, or not numeric. Bad numbers never raise: the instance is ``INVALID``.
         """
-        # the common case first, cheaply (a native float64 array's dtype is numpy's one float64 dtype)
-        if not (type(gamma) is np.ndarray and gamma.dtype is FLOAT64 and gamma.flags.c_contiguous):
+        if not (type(gamma) is np.ndarray and gamma.dtype == np.float64 and gamma.flags.c_contiguous):
             gamma = np.ascontiguousarray(_numeric(gamma, "gamma"), dtype=np.float64)
-        if not (type(wrench) is np.ndarray and wrench.dtype is FLOAT64 and wrench.flags.c_contiguous):
+        if not (type(wrench) is np.ndarray and wrench.dtype == np.float64 and wrench.flags.c_contiguous):
             wrench = np.ascontiguousarray(_numeric(wrench, "wrench"), dtype=np.float64)
-        if gamma.shape != self._shapes[0] or wrench.shape != self._shapes[1]:
+        if gamma.shape != (self.n_actuators, self.task_dim) or wrench.shape != (self.task_dim,):
             raise InvalidProblemError(
                 f"this call was prepared for gamma ({self.n_actuators}, {self.task_dim}) and wrench ({self.task_dim},); "
                 f"got gamma {gamma.shape} and wrench {wrench.shape}"

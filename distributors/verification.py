@@ -253,13 +253,18 @@ class FeasibilityLP:
         return None
 
 
+def full_limits(lower: Array | None, upper: Array | None, shape: tuple[int, int]) -> tuple[Array, Array]:
+    """The limits as (N, r) arrays: ±inf where there are none, broadcast views where they are given."""
+    low = np.full(shape, -np.inf) if lower is None else np.broadcast_to(lower, shape)
+    high = np.full(shape, np.inf) if upper is None else np.broadcast_to(upper, shape)
+    return low, high
+
+
 def infeasible_by_lp(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> np.ndarray:
     """Where one feasibility LP per instance with a finite limit (:class:`FeasibilityLP`, at unit scale, the scales
     computed for all at once) proves that the limits cannot balance w (N,); False where HiGHS finds τ or no verdict."""
     count, n_actuators, task_dim = gamma.shape
-    shape = (count, n_actuators)
-    low = np.full(shape, -np.inf) if lower is None else np.broadcast_to(lower, shape)
-    high = np.full(shape, np.inf) if upper is None else np.broadcast_to(upper, shape)
+    low, high = full_limits(lower, upper, (count, n_actuators))
     index = np.flatnonzero(np.isfinite(low).any(axis=1) | np.isfinite(high).any(axis=1))
     proven = np.zeros(count, dtype=bool)
     if index.size:
@@ -272,8 +277,8 @@ def infeasible_by_lp(gamma: Array, wrench: Array, lower: Array | None, upper: Ar
 
 FACET_PROOF_MAX_NORMALS = 256
 """Up to this many candidate facet normals C(r, d − 1), a d ≥ 3 instance with a finite box is first tried by the
-zonotope's facets (compiled: about 1, 9 and 27 µs an instance at (4, 3), (8, 6) and (9, 6), against about 130–200 µs
-for the LP); beyond (792 at (12, 6): 360 µs) the LP is cheaper."""
+zonotope's facets (compiled; interleaved with the LP: 0.8, 7 and 28 µs an instance at (4, 3), (8, 6) and (9, 6)
+against 45, 106 and 140 µs); beyond, the LP is cheaper (792 candidates at (12, 6): 259 against 106 µs)."""
 
 
 def certified_infeasible(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None) -> np.ndarray:
@@ -285,9 +290,7 @@ def certified_infeasible(gamma: Array, wrench: Array, lower: Array | None, upper
     call, or one left to :func:`infeasible_by_lp`.
     """
     count, n_actuators, task_dim = gamma.shape
-    shape = (count, n_actuators)
-    low = np.full(shape, -np.inf) if lower is None else np.broadcast_to(lower, shape)
-    high = np.full(shape, np.inf) if upper is None else np.broadcast_to(upper, shape)
+    low, high = full_limits(lower, upper, (count, n_actuators))
     if task_dim == 2:
         return planar_infeasibility(gamma, wrench, low, high)
     proven = np.zeros(count, dtype=bool)
@@ -310,9 +313,7 @@ def proven_infeasible(gamma: Array, wrench: Array, lower: Array | None, upper: A
     First a Farkas certificate (:func:`certified_infeasible`); for d = 2 that is all (it leaves instances too close
     to call unproven), for d ≥ 3 the instances it leaves go to :func:`infeasible_by_lp`.
     """
-    shape = gamma.shape[:2]
-    low = np.full(shape, -np.inf) if lower is None else np.broadcast_to(lower, shape)
-    high = np.full(shape, np.inf) if upper is None else np.broadcast_to(upper, shape)
+    low, high = full_limits(lower, upper, gamma.shape[:2])
     proven = certified_infeasible(gamma, wrench, low, high)
     means = blank_texts(gamma.shape[0])
     means[proven] = CERTIFICATE
