@@ -9,7 +9,9 @@ limits, and then, per call:
 1. checks that Γ is (r, d) and w is (d,) (an :class:`~distributors.errors.InvalidProblemError`
    naming the shapes otherwise);
 2. runs the method's *fast path* where it has one (the compiled d = 2 closed
-   forms, the direct quadprog and daqp QPs, the minimum-peak LP): preallocated
+   forms, the closed forms of any d (the weighted averages of eqs. 14 and 15,
+   the switching schemes, master–slave, the minimum norm), the direct quadprog
+   and daqp QPs, the minimum-peak LP): preallocated
    buffers, the finite test, a rank certificate, the solve and every check
    ``distribute`` makes (equilibrium, limits, the QP's KKT conditions, the
    LP's dual bound), fused in compiled code around the backend call;
@@ -274,22 +276,109 @@ def min_norm_any(inverse_weights: Array, task_dim: int, limits: InstanceLimits, 
 
 
 def mu_average_any_d(
-    sets: np.ndarray, labels: list[str], power: float, set_rcond: float, rcond: float, limits: InstanceLimits, rtol: float
+    sets: np.ndarray,
+    labels: list[str],
+    power: float,
+    set_rcond: float,
+    rcond: float,
+    limits: InstanceLimits,
+    rtol: float,
+    mode: int = 0,
 ) -> FastPath:
-    """The fast path of eq. (14), ρ = μᵖ, for any d (:func:`~distributors.kernels.instance_closed.mu_average_passes`);
-    ``info`` holds the normalised weights and the set labels, as ``distribute`` gives them."""
+    """The fast path of eq. (14), ρ = μᵖ, or of eq. (15) (``mode``: ``ADJUGATE_SIGNED``, ``ADJUGATE_PRINTED`` of
+    :mod:`distributors.kernels.mu_any`), for any d (:func:`~distributors.kernels.instance_closed.mu_average_passes`).
+
+    ``info`` holds what ``distribute`` gives: the set labels and the normalised weights (eq. 14), or the signs of
+    det Γ_S (eq. 15; all +1 as printed).
+    """
     from distributors.kernels.instance_closed import mu_average_passes
+    from distributors.kernels.mu_any import ADJUGATE_PRINTED, MU_WEIGHTS
 
     n_actuators = limits.lower.size
     numbers, torques, weights = np.empty(6), np.empty((1, n_actuators)), np.empty((1, sets.shape[0]))
     lower, upper = limits.lower, limits.upper
 
     def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
-        if not mu_average_passes(gamma, wrench, sets, power, set_rcond, rcond, lower, upper, rtol, torques, weights, numbers):
+        if not mu_average_passes(gamma, wrench, sets, power, set_rcond, mode, rcond, lower, upper, rtol, torques, weights, numbers):
             return None
         _, residual, relative, violation, _, _ = numbers.tolist()
-        info = {"primary_sets": labels, "weights": weights[0].copy()}
+        if mode == MU_WEIGHTS:
+            info = {"primary_sets": labels, "weights": weights[0].copy()}
+        elif mode == ADJUGATE_PRINTED:
+            info = {"primary_sets": labels, "det_signs": np.ones(sets.shape[0], dtype=np.int8)}
+        else:
+            info = {"primary_sets": labels, "det_signs": np.sign(weights[0]).astype(np.int8)}
         return InstanceResult(torques[0].copy(), Status.OK, residual, relative, violation, info=info)
+
+    return fast
+
+
+def _set_rconds(gamma: Array, sets: np.ndarray) -> Array | None:
+    """r_S = σ_min/σ_max of every set by LAPACK's singular values, as ``distribute`` computes them; None where Γ is
+    not finite (the instance is ``distribute``'s)."""
+    from distributors.primary_sets import rcond_of_singular_values
+
+    if not np.isfinite(gamma).all():
+        return None
+    return rcond_of_singular_values(np.linalg.svd(gamma[sets], compute_uv=False))
+
+
+def single_set_any_d(
+    sets: np.ndarray, labels: list[str] | None, criterion: int, rcond: float, set_rcond: float, limits: InstanceLimits, rtol: float
+) -> FastPath:
+    """The fast path of the switching schemes (``criterion`` ``SWITCH_MU`` or ``SWITCH_R``, the best of ``sets``) and
+    of master–slave (``MASTER_SLAVE``, ``sets`` holding its one set) for any d
+    (:func:`~distributors.kernels.instance_sets.single_set_passes`).
+
+    ``info`` holds what ``distribute`` gives: for the switching schemes the set labels, the chosen set's index and
+    its score; nothing for master–slave (``labels`` None).
+    """
+    from distributors.kernels.instance_sets import single_set_passes
+    from distributors.kernels.single_set import SWITCH_R
+
+    n_actuators = limits.lower.size
+    numbers, torques, scores = np.empty(6), np.empty(n_actuators), np.zeros(sets.shape[0])
+    lower, upper = limits.lower, limits.upper
+
+    def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
+        if criterion == SWITCH_R:
+            rconds = _set_rconds(gamma, sets)
+            if rconds is None:
+                return None
+            scores[:] = rconds
+        best = single_set_passes(gamma, wrench, sets, scores, criterion, rcond, set_rcond, lower, upper, rtol, torques, numbers)
+        if best < 0:
+            return None
+        _, residual, relative, violation, _, _ = numbers.tolist()
+        info = {} if labels is None else {"primary_sets": labels, "chosen_set": np.int64(best), "chosen_score": scores[best]}
+        return InstanceResult(torques.copy(), Status.OK, residual, relative, violation, info=info)
+
+    return fast
+
+
+def r_average_any_d(
+    sets: np.ndarray, labels: list[str], power: float, set_rcond: float, rcond: float, limits: InstanceLimits, rtol: float
+) -> FastPath:
+    """The fast path of eq. (14) with ρ = r_Sᵖ for any d: LAPACK's singular values of every set (one batched call),
+    then the LU solves and checks of :func:`~distributors.kernels.instance_sets.r_average_passes`."""
+    from distributors.kernels.instance_sets import r_average_passes
+
+    n_actuators = limits.lower.size
+    numbers, torques, weights = np.empty(6), np.empty(n_actuators), np.empty(sets.shape[0])
+    lower, upper = limits.lower, limits.upper
+
+    def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
+        rconds = _set_rconds(gamma, sets)
+        if rconds is None:
+            return None
+        if not r_average_passes(
+            gamma, wrench, sets, rconds, power, set_rcond, rcond, lower, upper, rtol, torques, weights, numbers
+        ):
+            return None
+        _, residual, relative, violation, _, _ = numbers.tolist()
+        return InstanceResult(
+            torques.copy(), Status.OK, residual, relative, violation, info={"primary_sets": labels, "weights": weights.copy()}
+        )
 
     return fast
 

@@ -10,7 +10,7 @@ one fixed set (Figs. 3(b), 3(c) use sets 1,2 and 3,4).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -24,7 +24,7 @@ from distributors.primary_sets import (
     reciprocal_condition,
     set_temporaries_bytes,
 )
-from distributors.problem import Array, ForceProblem
+from distributors.problem import Array, ForceProblem, rank_threshold
 
 
 def _solve_set(gamma: Array, wrench: Array, chosen: Array) -> Array:
@@ -80,6 +80,18 @@ class Switching(Distributor):
         if self.kernel == "generic" or task_dim != 2:
             return None
         return single_set.instance_kernel(n_actuators, self._choice(), rcond=self.rcond)
+
+    def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
+        """One instance per call (:meth:`prepare`): the d = 2 kernel, else the compiled LU kernel of any d, which
+        scores the sets by their determinants (μ) or by LAPACK's singular values (r), as :meth:`_solve` does."""
+        if task_dim == 2 or self.kernel == "generic":
+            return super()._instance_fast(n_actuators, task_dim, limits)
+        from distributors.single import single_set_any_d
+
+        sets = np.ascontiguousarray(primary_sets(n_actuators, task_dim), dtype=np.int64)
+        labels = primary_set_labels(n_actuators, task_dim)
+        rcond = rank_threshold(n_actuators, task_dim, self.rcond)
+        return single_set_any_d(sets, labels, self._choice(), rcond, 0.0, limits, self.capabilities.equilibrium_rtol)
 
     def working_bytes(self, n_actuators: int, task_dim: int) -> int:
         """The scores of every set need about two copies of its Γ_S per instance (measured: 0.9–1.0)."""
@@ -154,6 +166,19 @@ class MasterSlave(Distributor):
         return single_set.instance_kernel(
             n_actuators, single_set.MASTER_SLAVE, rcond=self.rcond, primary=chosen, set_rcond=self.set_rcond
         )
+
+    def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
+        """One instance per call (:meth:`prepare`): the d = 2 kernel, else the compiled LU kernel of any d, which
+        answers only where it certifies r_S well above the singular threshold (a SINGULAR set is distribute's)."""
+        chosen = tuple(range(task_dim)) if self.primary is None else self.primary
+        if task_dim == 2 or self.kernel == "generic" or len(chosen) != task_dim or max(chosen) >= n_actuators:
+            return super()._instance_fast(n_actuators, task_dim, limits)
+        from distributors.single import single_set_any_d
+
+        sets = np.array([chosen], dtype=np.int64)
+        rcond = rank_threshold(n_actuators, task_dim, self.rcond)
+        threshold = task_dim * np.finfo(np.float64).eps if self.set_rcond is None else float(self.set_rcond)
+        return single_set_any_d(sets, None, single_set.MASTER_SLAVE, rcond, threshold, limits, self.capabilities.equilibrium_rtol)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         task_dim, n_actuators = problem.task_dim, problem.n_actuators

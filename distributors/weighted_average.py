@@ -216,16 +216,19 @@ class WeightedAverage(Distributor):
         return None if weighting is None else averages.instance_kernel(n_actuators, weighting, power=self.power, rcond=self.rcond)
 
     def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
-        """One instance per call (:meth:`prepare`): the d = 2 kernel, else for ρ = μᵖ the compiled LU kernel of any d."""
-        if self._kernel_weighting(task_dim) is not None or self.weighting != "mu" or self.kernel == "generic":
+        """One instance per call (:meth:`prepare`): the d = 2 kernel, else the compiled LU kernel of any d (for
+        ρ = r_Sᵖ after LAPACK's singular values of every set, as in :meth:`_solve_r`)."""
+        if self._kernel_weighting(task_dim) is not None or self.kernel == "generic":
             return super()._instance_fast(n_actuators, task_dim, limits)
-        from distributors.single import mu_average_any_d
+        from distributors.single import mu_average_any_d, r_average_any_d
 
-        sets = primary_sets(n_actuators, task_dim)
+        sets = np.ascontiguousarray(primary_sets(n_actuators, task_dim), dtype=np.int64)
         labels = primary_set_labels(n_actuators, task_dim)
         rcond = rank_threshold(n_actuators, task_dim, self.rcond)
         rtol = self.capabilities.equilibrium_rtol
-        return mu_average_any_d(np.ascontiguousarray(sets, dtype=np.int64), labels, self.power, self.set_rcond, rcond, limits, rtol)
+        if self.weighting == "r":
+            return r_average_any_d(sets, labels, self.power, self.set_rcond, rcond, limits, rtol)
+        return mu_average_any_d(sets, labels, self.power, self.set_rcond, rcond, limits, rtol)
 
     def working_bytes(self, n_actuators: int, task_dim: int) -> int:
         """Every set's Γ_S, its SVD or LU and its solve: about six copies of Γ_S per instance (5.6 measured for r)."""
@@ -349,6 +352,21 @@ class AdjugateAverage(Distributor):
     def _instance_kernel(self, n_actuators: int, task_dim: int):
         weighting = self._kernel_weighting(task_dim)
         return None if weighting is None else averages.instance_kernel(n_actuators, weighting, rcond=self.rcond)
+
+    def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
+        """One instance per call (:meth:`prepare`): the d = 2 kernel, else the compiled LU kernel of :meth:`_solve`
+        (the numpy path for ``kernel='generic'`` and ``transpose=False``)."""
+        if self._kernel_weighting(task_dim) is not None or self.kernel == "generic" or not getattr(self, "transpose", True):
+            return super()._instance_fast(n_actuators, task_dim, limits)
+        from distributors.single import mu_average_any_d
+
+        sets = np.ascontiguousarray(primary_sets(n_actuators, task_dim), dtype=np.int64)
+        labels = primary_set_labels(n_actuators, task_dim)
+        rcond = rank_threshold(n_actuators, task_dim, self.rcond)
+        capabilities = self.capabilities
+        rtol = capabilities.equilibrium_rtol if capabilities.balances_wrench else np.inf
+        mode = ADJUGATE_SIGNED if self.keep_sign else ADJUGATE_PRINTED
+        return mu_average_any_d(sets, labels, 1.0, ADJUGATE_SET_RCOND, rcond, limits, rtol, mode)
 
     def working_bytes(self, n_actuators: int, task_dim: int) -> int:
         """Every set's Γ_S, its adjugate and numerators: about five copies of Γ_S per instance (measured 4.6); eight declared."""

@@ -12,8 +12,9 @@
 - :mod:`~distributors.kernels.barrier`: the Newton centring of the log barrier (analytic centre, p-norm), per instance;
 - :mod:`~distributors.kernels.polygon`: the centroid of the feasible tensions' polygon when r − d = 2;
 - :mod:`~distributors.kernels.zonotope`: the facet normals of the wrench zonotope and its Farkas test;
-- :mod:`~distributors.kernels.instance` and :mod:`~distributors.kernels.instance_closed`: the single-instance path's
-  rank certificate, backend buffers and checks, and its closed forms for any d.
+- :mod:`~distributors.kernels.instance`, :mod:`~distributors.kernels.instance_closed` and
+  :mod:`~distributors.kernels.instance_sets`: the single-instance path's rank certificate, backend buffers and
+  checks, and its closed forms for any d.
 
 Each module registers a warm-up (:func:`~distributors.kernels.warmup.warm_up`);
 :func:`compile_all` runs every one, so that forked workers share the compiled
@@ -32,6 +33,7 @@ with kernel_cache():  # every kernel decorated on import caches where a change i
         box_qp,
         instance,
         instance_closed,
+        instance_sets,
         min_norm_d2,
         min_peak,
         mu_any,
@@ -63,6 +65,7 @@ __all__ = [
     "box_qp",
     "instance",
     "instance_closed",
+    "instance_sets",
     "compile_all",
     "dual_newton_compiled",
     "min_norm_d2",

@@ -2,8 +2,8 @@
 
 - :func:`min_norm_passes`: τ = W⁻¹Γ(ΓᵀW⁻¹Γ)⁻¹w by a Cholesky factorisation of
   the d × d normal matrix, with one step of iterative refinement;
-- :func:`mu_average_passes`: eq. (14) with ρ = μᵖ through the LU kernel of
-  :mod:`distributors.kernels.mu_any`.
+- :func:`mu_average_passes`: eq. (14) with ρ = μᵖ, or eq. (15), through the LU
+  kernel of :mod:`distributors.kernels.mu_any`.
 
 Both first certify the rank (:func:`~distributors.kernels.instance.unit_scale_certified`)
 and then make the checks of ``distribute`` (finite τ, the relative residual
@@ -99,9 +99,10 @@ def min_norm_passes(gamma, wrench, inverse_weights, lower, upper, rtol, torques,
 
 
 @njit(cache=True, nogil=True)
-def mu_average_passes(gamma, wrench, sets, power, set_rcond, rcond, lower, upper, rtol, torques, weights, numbers):
-    """Eq. (14), ρ = μᵖ, of one instance into ``torques`` (1, r) and ``weights`` (1, C); False where ``distribute``
-    should decide (the rank not certified, a set in limit form, a check that fails)."""
+def mu_average_passes(gamma, wrench, sets, power, set_rcond, mode, rcond, lower, upper, rtol, torques, weights, numbers):
+    """Eq. (14), ρ = μᵖ, or eq. (15) (``mode``, as in :func:`~distributors.kernels.mu_any._mu_average_sets`), of one
+    instance into ``torques`` (1, r) and ``weights`` (1, C); False where ``distribute`` should decide (the rank not
+    certified, a set in limit form, a check that fails)."""
     n_actuators, task_dim = gamma.shape
     work = np.empty((task_dim, task_dim))
     gamma_scale, _ = unit_scale_certified(gamma, wrench, rcond, work)
@@ -114,7 +115,7 @@ def mu_average_passes(gamma, wrench, sets, power, set_rcond, rcond, lower, upper
         sets,
         power,
         set_rcond,
-        0,
+        mode,
         torques,
         weights,
         flagged,
@@ -133,4 +134,4 @@ def _compile_instance_closed() -> None:
     numbers = np.empty(6)
     min_norm_passes(gamma, wrench, np.ones(4), lower, upper, 1e-9, np.empty(4), numbers, min_norm_scratch(3))
     sets = np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]], dtype=np.int64)
-    mu_average_passes(gamma, wrench, sets, 1.0, 1e-8, 1e-15, lower, upper, 1e-9, np.empty((1, 4)), np.empty((1, 4)), numbers)
+    mu_average_passes(gamma, wrench, sets, 1.0, 1e-8, 0, 1e-15, lower, upper, 1e-9, np.empty((1, 4)), np.empty((1, 4)), numbers)
