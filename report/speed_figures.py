@@ -16,7 +16,8 @@ LATENCY = "latency"
 def speed_bars(perf: pd.DataFrame) -> str:
     """Nanoseconds per instance of every timed method but the per-call latencies, log scale, one colour per group."""
     rows = perf[np.isfinite(perf["ns_median"].to_numpy(dtype=float))].reset_index(drop=True)
-    rows = rows[~rows["method"].str.contains("speedup") & (rows["group"] != LATENCY)].reset_index(drop=True)
+    rows = rows[~rows["method"].str.contains("speedup") & (rows["group"] != LATENCY)]
+    rows = rows.drop_duplicates(["group", "method", "shape"]).reset_index(drop=True)  # one bar per timing, not per baseline
     figure, axis = plt.subplots(figsize=(9, 0.28 * max(len(rows), 4) + 1))
     groups = list(dict.fromkeys(rows["group"]))
     colours = {group: OKABE_ITO[index % len(OKABE_ITO)] for index, group in enumerate(groups)}

@@ -119,3 +119,21 @@ def test_the_study_rows_time_both_ways_alike_and_leave_no_worker_behind():
     assert rows[f"{ON_WORKERS}, with the cluster start"]["ns_median"] > held["ns_median"]
     after = {child.pid for child in psutil.Process().children(recursive=True) if child.is_running()}
     assert after <= before  # the workers ended with the cluster
+
+
+def test_methods_weighted_by_r_are_also_held_to_numpy_singular_values_and_solve(monkeypatch, rng):
+    """r_S needs the singular values of every set: ``r`` and ``switch-r`` get a second row against numpy's batched
+    SVD and solve, whose counted arithmetic (8d³/3 more per set) is above the solve's; the μ methods get one row."""
+    import benchmarks.perf_any_d as any_d
+    from benchmarks.perf import _row
+
+    monkeypatch.setattr(any_d, "SHAPES", ((5, 3),))
+    rows = any_d.any_d_rows(20, rng, 3, _row)
+    baselines: dict[str, list[str]] = {}
+    for row in rows[1:]:
+        if row["baseline"]:
+            baselines.setdefault(row["method"], []).append(row["baseline"])
+            assert row["ratio"] == row["ns_median"] / row["baseline_ns"]
+    assert baselines["r"] == baselines["switch-r"] == [any_d.SET_WORK, any_d.SINGULAR_WORK]
+    assert baselines["mu"] == baselines["switch-mu"] == [any_d.SET_WORK]
+    assert any_d.singular_flops(5, 3) == any_d.set_flops(5, 3) + 10 * 8 * 27 / 3  # C(5, 3) = 10 sets
