@@ -9,6 +9,8 @@ from itertools import combinations
 import numpy as np
 import pytest
 from conftest import well_conditioned
+from hypothesis import given
+from test_fuzz_distributors import FUZZ_SETTINGS, hostile_problems
 from test_single_instance import assert_same
 
 import distributors
@@ -135,3 +137,29 @@ def test_a_near_singular_set_is_left_to_distribute_by_the_r_average():
     _assert_same_info(answer, reference)
     gamma[3] = [0.3, 0.4, 1.0]
     assert call(gamma, wrench).answered_by == FAST
+
+
+CLOSED_ANY_D = ["mu", "mu2", "min-norm", *SET_METHODS]
+
+
+@pytest.mark.parametrize("name", CLOSED_ANY_D)
+@FUZZ_SETTINGS
+@given(problem=hostile_problems())
+def test_hostile_numbers_give_the_status_and_answer_of_distribute(name, problem):
+    """Zeros, subnormals, the ends of the float range, NaN, repeated rows: per instance, the prepared call's status is
+    distribute's, and so is τ where it is OK (on whichever path answered)."""
+    gamma, wrench, lower, upper = problem
+    method = distributors.get(name)
+    shape = gamma.shape[1:]
+    try:
+        call = method.prepare(*shape, lower, upper)
+    except distributors.InvalidProblemError:
+        return  # limits of the wrong shape for prepare (a batch of them): distribute's usage error
+    with np.errstate(all="ignore"):
+        for instance in range(gamma.shape[0]):
+            answer = call(gamma[instance], wrench[instance])
+            reference = method.distribute(gamma[instance], wrench[instance], lower, upper)
+            assert answer.status == Status(int(reference.status)), (answer.answered_by, answer.messages, str(reference.messages))
+            if answer.ok:
+                scale = max(1.0, float(np.abs(reference.torques).max()))
+                np.testing.assert_allclose(answer.torques, reference.torques, rtol=1e-8, atol=1e-8 * scale)

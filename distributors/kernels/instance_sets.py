@@ -27,6 +27,12 @@ TIE = 1e-9
 matter of round-off (an LU's determinant here, LAPACK's in ``distribute``), so ``distribute`` decides."""
 
 
+NORMAL_SCORES = (1e-280, 1e280)
+"""μ_S of the chosen set, on Γ's own scale, must lie between these: ``distribute`` computes the determinants of the
+unscaled Γ_S, which at the ends of the float range underflow or overflow (all of them 0 or ∞: a tie it breaks by
+order), so there it decides."""
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _load_set(gamma, members, inverse_scale, wrench, matrix, vector):
     """matrix ← Γ_Sᵀ/a for the actuators ``members``, vector ← w."""
@@ -89,6 +95,8 @@ def single_set_passes(gamma, wrench, sets, scores, criterion, rcond, set_rcond, 
         return -1
     if criterion == SWITCH_MU:
         scores[best] *= gamma_scale**task_dim
+        if not NORMAL_SCORES[0] < scores[best] < NORMAL_SCORES[1]:
+            return -1
     return best
 
 
