@@ -388,7 +388,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="rounds of the study timed in-process and on 2 Dask workers (default 3; 0 skips)",
     )
     perf_parser.add_argument(
-        "--latency-budget", type=float, default=2.0, help="seconds one method may take at one size; slower ones make fewer calls"
+        "--latency-budget",
+        type=float,
+        default=None,
+        help="seconds one method may take at one size, slower ones making fewer calls (default: none, every method "
+        "makes --latency-calls calls)",
     )
     perf_parser.add_argument("--output", default="results", help="folder that receives the run folder (default: results)")
     perf_parser.add_argument("--run-id", help="name of the run folder")

@@ -165,13 +165,17 @@ def _warm_highs(gammas: list, wrenches: list, limit: float):
 def latency_rows(
     calls: int = 10_000,
     *,
-    budget_seconds: float = 2.0,
+    budget_seconds: float | None = None,
     names: list[str] | None = None,
     shapes: tuple[tuple[int, int], ...] = LATENCY_SHAPES,
     seed: int = 20261215,
     log: Callable[[str], None] | None = None,
 ) -> list[dict[str, Any]]:
-    """The latency rows of every registered distributor (or ``names``) at each of ``shapes`` (see the module docstring)."""
+    """The latency rows of every registered distributor (or ``names``) at each of ``shapes`` (see the module docstring).
+
+    Every method makes ``calls`` calls (10⁴ by default: the median, p99 and maximum of issue 16), unless
+    ``budget_seconds`` caps the seconds one method may take at one size; ``log`` hears each method's expected time.
+    """
     from benchmarks.perf import _row
 
     rng = np.random.default_rng(seed)
@@ -183,14 +187,19 @@ def latency_rows(
             most = capabilities.max_redundancy
             if most is not None and shape[0] - shape[1] > most:
                 continue
-            if log is not None:
-                log(f"latency: {name} {shape}")
-            rows.extend(_method_rows(name, gammas, wrenches, limit, calls, budget_seconds, _row))
+            rows.extend(_method_rows(name, gammas, wrenches, limit, calls, budget_seconds, _row, log))
     return rows
 
 
 def _method_rows(
-    name: str, gammas: list, wrenches: list, limit: float, calls: int, budget: float, make_row
+    name: str,
+    gammas: list,
+    wrenches: list,
+    limit: float,
+    calls: int,
+    budget: float | None,
+    make_row: Callable[..., dict[str, Any]],
+    log: Callable[[str], None] | None = None,
 ) -> list[dict[str, Any]]:
     """The rows of one method at one shape: along the path, and (with a fast path) shuffled."""
     method = distributors.get(name)
@@ -202,9 +211,12 @@ def _method_rows(
     for k in range(3, 23):
         call(gammas[k % len(gammas)], wrenches[k % len(gammas)])
     each = (time.perf_counter() - started) / 20
-    count = int(min(calls, max(100, budget / max(each, 1e-9))))
-    prepared: Callable[[int], Any] = lambda k: call(gammas[k], wrenches[k])  # noqa: E731
+    count = calls if budget is None else int(min(calls, max(100, budget / max(each, 1e-9))))
     directs = direct_baselines(method, gammas, wrenches, limit)
+    if log is not None:  # timed beside each direct call (both count), or alone; then shuffled if it has a fast path
+        passes = (2 * len(directs) if directs else 1) + (1 if call.has_fast_path else 0)
+        log(f"latency: {name} {shape}: {count:,} calls, about {passes * count * each:.0f} s")
+    prepared: Callable[[int], Any] = lambda k: call(gammas[k], wrenches[k])  # noqa: E731
     # each direct call is interleaved with the prepared call on its own: a slow third function between them would
     # disturb the caches of both
     paired = [time_calls({name: prepared, label: function}, count) for label, function, _ in directs]

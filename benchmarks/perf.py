@@ -449,12 +449,12 @@ def measure_all(
     memory_size: int = 10_000_000,
     repeats: int = 5,
     latency_calls: int = 10_000,
-    latency_budget: float = 2.0,
+    latency_budget: float | None = None,
     study_rounds: int = 3,
     log: Callable[[str], None] | None = None,
 ) -> pd.DataFrame:
     """Every speed measurement of the suite, as one table (see :data:`PERF_COLUMNS`); ``latency_calls`` = 0 skips the
-    per-call latency rows (:mod:`benchmarks.latency`), ``latency_budget`` caps the seconds of one method at one size,
+    per-call latency rows (:mod:`benchmarks.latency`), ``latency_budget`` (None: no cap) caps the seconds of one method at one size,
     ``study_rounds`` = 0 skips the Dask scaling rows (:mod:`benchmarks.perf_study`)."""
     from benchmarks.latency import latency_rows
     from benchmarks.perf_study import study_rows
