@@ -264,10 +264,10 @@ def min_norm_any(inverse_weights: Array, task_dim: int, limits: InstanceLimits, 
 
     numbers, torques = np.empty(6), np.empty(inverse_weights.size)
     lower, upper = limits.lower, limits.upper
-    scratch = min_norm_scratch(task_dim)
+    matrices, vectors = min_norm_scratch(task_dim)
 
     def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
-        if not min_norm_passes(gamma, wrench, inverse_weights, lower, upper, rtol, torques, numbers, scratch):
+        if not min_norm_passes(gamma, wrench, inverse_weights, lower, upper, rtol, torques, numbers, matrices, vectors):
             return None
         _, residual, relative, violation, _, _ = numbers.tolist()
         return InstanceResult(torques.copy(), Status.OK, residual, relative, violation)
@@ -313,13 +313,17 @@ def mu_average_any_d(
     return fast
 
 
-def _set_rconds(gamma: Array, sets: np.ndarray) -> Array | None:
-    """r_S = σ_min/σ_max of every set by LAPACK's singular values, as ``distribute`` computes them; None where Γ is
-    not finite (the instance is ``distribute``'s)."""
+def _set_rconds(gamma: Array, sets: np.ndarray, *, scaled: bool) -> Array | None:
+    """r_S = σ_min/σ_max of every set by LAPACK's singular values, of Γ/max|Γ| (``scaled``, as the r weights of
+    ``distribute`` take them) or of Γ (as its switching scheme does): the same numbers as ``distribute``'s. None
+    where Γ is not finite (the instance is ``distribute``'s)."""
     from distributors.primary_sets import rcond_of_singular_values
 
     if not np.isfinite(gamma).all():
         return None
+    if scaled:
+        largest = np.abs(gamma).max()
+        gamma = gamma / (largest if largest > 0 else 1.0)
     return rcond_of_singular_values(np.linalg.svd(gamma[sets], compute_uv=False))
 
 
@@ -342,7 +346,7 @@ def single_set_any_d(
 
     def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
         if criterion == SWITCH_R:
-            rconds = _set_rconds(gamma, sets)
+            rconds = _set_rconds(gamma, sets, scaled=False)
             if rconds is None:
                 return None
             scores[:] = rconds
@@ -368,7 +372,7 @@ def r_average_any_d(
     lower, upper = limits.lower, limits.upper
 
     def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
-        rconds = _set_rconds(gamma, sets)
+        rconds = _set_rconds(gamma, sets, scaled=True)
         if rconds is None:
             return None
         if not r_average_passes(

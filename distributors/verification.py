@@ -101,11 +101,16 @@ def check_answers(
     return messages
 
 
+LARGEST_POWER = 1023.0
+"""log₂ of the largest finite power of two: above 2^1023.5 the nearest power, 2^1024, is no float."""
+
+
 def power_of_two(value: float) -> float:
-    """The power of two nearest to ``value`` (1 for 0 or non-finite): scaling by it is exact in floating point."""
+    """The power of two nearest to ``value`` (1 for 0 or non-finite; 2^1023 above 2^1023.5, where the nearest is
+    ∞): scaling by it is exact in floating point."""
     if not (np.isfinite(value) and value > 0):
         return 1.0
-    return float(2.0 ** np.round(np.log2(value)))
+    return float(2.0 ** min(np.round(np.log2(value)), LARGEST_POWER))
 
 
 def powers_of_two(values: Array) -> Array:
@@ -113,7 +118,8 @@ def powers_of_two(values: Array) -> Array:
     values = np.asarray(values, dtype=np.float64)
     usable = np.isfinite(values) & (values > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(usable, 2.0 ** np.round(np.log2(np.where(usable, values, 1.0))), 1.0)
+        exponents = np.minimum(np.round(np.log2(np.where(usable, values, 1.0))), LARGEST_POWER)
+        return np.where(usable, 2.0**exponents, 1.0)
 
 
 SCALINGS = ("instance", "batch", "none")

@@ -76,3 +76,23 @@ def test_eq15_through_lu_equals_the_adjugates(name, shape, rng):
     scale = np.maximum(np.abs(reference.torques[ok]).max(axis=1, keepdims=True), 1.0)
     assert np.all(np.abs(compiled.torques[ok] - reference.torques[ok]) <= 1e-12 * scale)
     np.testing.assert_array_equal(compiled.info["det_signs"][ok], reference.info["det_signs"][ok])
+
+
+def test_the_compiled_power_of_two_is_the_formula_of_distribute_everywhere(rng):
+    """The single-instance and batch kernels scale by :func:`~distributors.kernels.instance._power_of_two` (a shortcut
+    through frexp), ``distribute`` by :func:`~distributors.verification.power_of_two` (2^round(log₂ v)): the same
+    power for values over the whole float range, subnormals included, and for values within a few ulps of
+    2^-½·2^k, where the rounding of log₂ decides, and of the edges of the band the shortcut leaves to the formula."""
+    from distributors.kernels.instance import _power_of_two
+    from distributors.verification import power_of_two
+
+    values = list(np.exp(rng.uniform(-744.0, 709.0, size=4000)))
+    edge = 2.0**-0.5
+    for exponent in range(-1070, 1024, 7):
+        for offset in (0.0, 1.0000001e-12, 1.5e-12, 3e-12, 1e-11):  # on 2^-½, and just beyond the shortcut's band
+            for steps in range(-4, 5):
+                for sign in (-1.0, 1.0):
+                    values.append(float(np.ldexp(edge + sign * offset + steps * np.spacing(edge), exponent)))
+    values += [5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, 0.0, np.inf, np.nan, -1.0]
+    assert [_power_of_two(value) for value in values] == [power_of_two(value) for value in values]
+    assert power_of_two(1.7976931348623157e308) == _power_of_two(1.7976931348623157e308) == 2.0**1023  # not ∞

@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from distributors.kernels.instance import unit_scale_certified
-from distributors.kernels.instance_closed import min_norm_passes
+from distributors.kernels.instance_closed import _min_norm_instance
 from distributors.kernels.warmup import kernel_inputs, read_only, warm_up
 
 
@@ -43,9 +43,11 @@ def _min_norm_batch(gamma, wrench, inverse_weights, rtol, torques, decided, resi
     upper = np.full(n_actuators, np.inf)
     task_dim = gamma.shape[2]
     numbers = np.empty(6)
-    scratch = np.empty(3 * task_dim * task_dim + 4 * task_dim)  # min_norm_scratch(d)
+    matrices, vectors = np.empty((3, task_dim, task_dim)), np.empty((4, task_dim))  # min_norm_scratch(d)
     for n in range(count):
-        decided[n] = min_norm_passes(gamma[n], wrench[n], inverse_weights, lower, upper, rtol, torques[n], numbers, scratch)
+        decided[n] = _min_norm_instance(
+            gamma[n], wrench[n], inverse_weights, lower, upper, rtol, torques[n], numbers, matrices, vectors
+        )
         residual[n] = numbers[1]
         relative[n] = numbers[2]
 

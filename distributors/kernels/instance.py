@@ -17,6 +17,8 @@ decides it; they never decide a status themselves.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -35,10 +37,18 @@ DAQP_INFINITY = 1e30
 
 @njit(cache=True, nogil=True)
 def _power_of_two(value):
-    """:func:`~distributors.verification.power_of_two`, the same formula (1 for 0 or non-finite)."""
+    """:func:`~distributors.verification.power_of_two`, the same result (1 for 0 or non-finite, at most 2^1023)."""
     if not (np.isfinite(value) and value > 0.0):
         return 1.0
-    return 2.0 ** np.round(np.log2(value))
+    fraction, exponent = math.frexp(value)  # value = fraction·2^exponent, fraction in [0.5, 1)
+    # log₂ value = exponent + log₂ fraction rounds to exponent above fraction = 2^-½, to exponent − 1 below it;
+    # within 1e-12 of 2^-½ (far wider than log₂'s rounding, at most 1.2e-13 for |log₂ value| ≤ 1075) the formula
+    # itself decides, so that the result is always the formula's
+    if fraction > 0.7071067811865476 + 1e-12:
+        return math.ldexp(1.0, min(exponent, 1023))  # 2^1024 is no float (LARGEST_POWER)
+    if fraction < 0.7071067811865476 - 1e-12:
+        return math.ldexp(1.0, exponent - 1)
+    return 2.0 ** min(np.round(np.log2(value)), 1023.0)
 
 
 @njit(cache=True, nogil=True)
@@ -67,12 +77,13 @@ def unit_scale_certified(gamma, wrench, rcond, work):
     if largest == 0.0:
         return 0.0, 0.0
     gamma_scale = _power_of_two(largest)
+    inverse_scale = 1.0 / gamma_scale  # a power of two: x·(1/a) is x/a exactly, and a multiplication is cheaper
     trace = 0.0
     for j in range(task_dim):
         for k in range(j + 1):
             total = 0.0
             for i in range(n_actuators):
-                total += (gamma[i, j] / gamma_scale) * (gamma[i, k] / gamma_scale)
+                total += (gamma[i, j] * inverse_scale) * (gamma[i, k] * inverse_scale)
             work[j, k] = total
         trace += work[j, j]
     margin = max(RANK_MARGIN, 100.0 * rcond * rcond) * trace

@@ -1,7 +1,7 @@
 """Compiled closed forms of one instance for any d (the single-instance path, :mod:`distributors.single`).
 
 - :func:`min_norm_passes`: τ = W⁻¹Γ(ΓᵀW⁻¹Γ)⁻¹w by a Cholesky factorisation of
-  the d × d normal matrix, with one step of iterative refinement;
+  the d × d normal matrix, with one step of iterative refinement by the same factor;
 - :func:`mu_average_passes`: eq. (14) with ρ = μᵖ, or eq. (15), through the LU
   kernel of :mod:`distributors.kernels.mu_any`.
 
@@ -27,44 +27,34 @@ below about 10³·√d, so the squared condition of the normal matrix costs at m
 refinement step wins most back)."""
 
 
-@njit(cache=True, nogil=True)
-def _cholesky_solve(matrix, vector, out):
-    """out = matrix⁻¹ vector for a symmetric positive definite (d, d) ``matrix`` (overwritten by its factor); False if
-    a pivot is not positive."""
+@njit(cache=True, nogil=True, inline="always")
+def _cholesky_substitute(factor, vector, out):
+    """out = (L Lᵀ)⁻¹ vector for the lower Cholesky factor L that :func:`_cholesky_in_place` left in ``factor``."""
     size = vector.shape[0]
-    if not _cholesky_in_place(matrix, size, 0.0):
-        return False
     for i in range(size):  # L z = v
         total = vector[i]
         for k in range(i):
-            total -= matrix[i, k] * out[k]
-        out[i] = total / matrix[i, i]
+            total -= factor[i, k] * out[k]
+        out[i] = total / factor[i, i]
     for i in range(size - 1, -1, -1):  # Lᵀ y = z
         total = out[i]
         for k in range(i + 1, size):
-            total -= matrix[k, i] * out[k]
-        out[i] = total / matrix[i, i]
-    return True
+            total -= factor[k, i] * out[k]
+        out[i] = total / factor[i, i]
 
 
-def min_norm_scratch(task_dim: int) -> np.ndarray:
-    """The scratch buffer :func:`min_norm_passes` works in: three (d, d) matrices and four d-vectors."""
-    return np.empty(3 * task_dim * task_dim + 4 * task_dim)
+def min_norm_scratch(task_dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """The scratch buffers :func:`min_norm_passes` works in: three (d, d) matrices and four d-vectors (separate rows,
+    so that no call reshapes a buffer: a reshape cost a (6, 3) instance a fifth of its time)."""
+    return np.empty((3, task_dim, task_dim)), np.empty((4, task_dim))
 
 
-@njit(cache=True, nogil=True)
-def min_norm_passes(gamma, wrench, inverse_weights, lower, upper, rtol, torques, numbers, scratch):
-    """The minimum-norm τ of one instance into ``torques`` (r,), ``numbers`` as in
-    :func:`~distributors.kernels.instance.answer_checks`; False where ``distribute`` should decide. ``scratch`` is
-    :func:`min_norm_scratch` (no allocation per call)."""
+@njit(cache=True, nogil=True, inline="always")
+def _min_norm_instance(gamma, wrench, inverse_weights, lower, upper, rtol, torques, numbers, matrices, vectors):
+    """:func:`min_norm_passes`, inlined where a batch loop calls it (a call per instance cost a tenth of its time)."""
     n_actuators, task_dim = gamma.shape
-    square = task_dim * task_dim
-    work = scratch[:square].reshape((task_dim, task_dim))
-    normal = scratch[square : 2 * square].reshape((task_dim, task_dim))
-    factor = scratch[2 * square : 3 * square].reshape((task_dim, task_dim))
-    vectors = scratch[3 * square :]
-    load, multipliers = vectors[:task_dim], vectors[task_dim : 2 * task_dim]
-    correction, residual = vectors[2 * task_dim : 3 * task_dim], vectors[3 * task_dim : 4 * task_dim]
+    work, normal, factor = matrices[0], matrices[1], matrices[2]
+    load, multipliers, correction, residual = vectors[0], vectors[1], vectors[2], vectors[3]
     gamma_scale, _ = unit_scale_certified(gamma, wrench, MIN_NORM_RCOND, work)
     if gamma_scale == 0.0:
         return False
@@ -77,16 +67,15 @@ def min_norm_passes(gamma, wrench, inverse_weights, lower, upper, rtol, torques,
             normal[j, k] = normal[k, j] = total * inverse_scale * inverse_scale
         load[j] = wrench[j] * inverse_scale
     factor[:, :] = normal
-    residual[:] = load
-    if not _cholesky_solve(factor, residual, multipliers):
+    if not _cholesky_in_place(factor, task_dim, 0.0):
         return False
-    for j in range(task_dim):  # one step of refinement: (ΓᵀW⁻¹Γ)δ = w/a − (ΓᵀW⁻¹Γ)y
+    _cholesky_substitute(factor, load, multipliers)
+    for j in range(task_dim):  # one step of refinement: (ΓᵀW⁻¹Γ)δ = w/a − (ΓᵀW⁻¹Γ)y, by the same factor
         total = load[j]
         for k in range(task_dim):
             total -= normal[j, k] * multipliers[k]
         residual[j] = total
-    factor[:, :] = normal
-    _cholesky_solve(factor, residual, correction)
+    _cholesky_substitute(factor, residual, correction)
     for j in range(task_dim):
         multipliers[j] += correction[j]
     for i in range(n_actuators):
@@ -96,6 +85,14 @@ def min_norm_passes(gamma, wrench, inverse_weights, lower, upper, rtol, torques,
         torques[i] = inverse_weights[i] * total * inverse_scale
     answer_checks(gamma, wrench, lower, upper, torques, 1.0, torques, numbers)
     return numbers[0] == 1.0 and numbers[2] <= rtol
+
+
+@njit(cache=True, nogil=True)
+def min_norm_passes(gamma, wrench, inverse_weights, lower, upper, rtol, torques, numbers, matrices, vectors):
+    """The minimum-norm τ of one instance into ``torques`` (r,), ``numbers`` as in
+    :func:`~distributors.kernels.instance.answer_checks`; False where ``distribute`` should decide. ``matrices`` and
+    ``vectors`` are :func:`min_norm_scratch` (no allocation per call)."""
+    return _min_norm_instance(gamma, wrench, inverse_weights, lower, upper, rtol, torques, numbers, matrices, vectors)
 
 
 @njit(cache=True, nogil=True)
@@ -132,6 +129,6 @@ def _compile_instance_closed() -> None:
     wrench = np.array([1.0, 2.0, 3.0])
     lower, upper = read_only(np.full(4, -5.0), np.full(4, 5.0))
     numbers = np.empty(6)
-    min_norm_passes(gamma, wrench, np.ones(4), lower, upper, 1e-9, np.empty(4), numbers, min_norm_scratch(3))
+    min_norm_passes(gamma, wrench, np.ones(4), lower, upper, 1e-9, np.empty(4), numbers, *min_norm_scratch(3))
     sets = np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]], dtype=np.int64)
     mu_average_passes(gamma, wrench, sets, 1.0, 1e-8, 0, 1e-15, lower, upper, 1e-9, np.empty((1, 4)), np.empty((1, 4)), numbers)
