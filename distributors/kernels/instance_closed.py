@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from distributors.kernels.instance import answer_checks, unit_scale_certified
-from distributors.kernels.linear_algebra import _cholesky_in_place
+from distributors.kernels.linear_algebra import _cholesky_in_place, _cholesky_substitute
 from distributors.kernels.mu_any import _mu_average_any
 from distributors.kernels.warmup import read_only, warm_up
 
@@ -25,22 +25,6 @@ MIN_NORM_RCOND = 1e-4
 """The rank certificate the normal equations ask for: with ΓᵀΓ/a² − 1e-6·trace·I positive definite, cond(Γ) stays
 below about 10³·√d, so the squared condition of the normal matrix costs at most about 12 of the 16 digits (and the
 refinement step wins most back)."""
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _cholesky_substitute(factor, vector, out):
-    """out = (L Lᵀ)⁻¹ vector for the lower Cholesky factor L that :func:`_cholesky_in_place` left in ``factor``."""
-    size = vector.shape[0]
-    for i in range(size):  # L z = v
-        total = vector[i]
-        for k in range(i):
-            total -= factor[i, k] * out[k]
-        out[i] = total / factor[i, i]
-    for i in range(size - 1, -1, -1):  # Lᵀ y = z
-        total = out[i]
-        for k in range(i + 1, size):
-            total -= factor[k, i] * out[k]
-        out[i] = total / factor[i, i]
 
 
 def min_norm_scratch(task_dim: int) -> tuple[np.ndarray, np.ndarray]:

@@ -43,6 +43,16 @@ def _load_set(gamma, members, inverse_scale, wrench, matrix, vector):
         vector[k] = wrench[k]
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _solve_set(gamma, members, inverse_scale, wrench, matrix, vector, solution):
+    """solution ← u_S of (Γ_S/a)ᵀ u = w (eq. 9) by an LU of Γ_Sᵀ/a; False where a pivot is exactly 0."""
+    _load_set(gamma, members, inverse_scale, wrench, matrix, vector)
+    if _eliminate(matrix, vector) == 0.0:
+        return False
+    _back_substitute(matrix, vector, solution)
+    return True
+
+
 @njit(cache=True, nogil=True)
 def single_set_passes(gamma, wrench, sets, scores, criterion, rcond, set_rcond, lower, upper, rtol, torques, numbers):
     """u_S (eq. 9) of one chosen set into ``torques`` (r,); returns the chosen row of ``sets``, or −1 where
@@ -83,10 +93,8 @@ def single_set_passes(gamma, wrench, sets, scores, criterion, rcond, set_rcond, 
         for c in range(n_sets):
             if c != best and scores[c] >= scores[best] * (1.0 - TIE):
                 return -1
-    _load_set(gamma, sets[best], inverse_scale, wrench, matrix, vector)
-    if _eliminate(matrix, vector) == 0.0:
+    if not _solve_set(gamma, sets[best], inverse_scale, wrench, matrix, vector, solution):
         return -1
-    _back_substitute(matrix, vector, solution)
     answer = np.zeros(n_actuators)
     for k in range(task_dim):
         answer[sets[best, k]] = solution[k]
@@ -122,10 +130,8 @@ def r_average_passes(gamma, wrench, sets, rconds, power, set_rcond, rcond, lower
         rho = ratio if power == 1.0 else ratio**power
         weights[c] = rho
         total += rho
-        _load_set(gamma, sets[c], inverse_scale, wrench, matrix, vector)
-        if _eliminate(matrix, vector) == 0.0:
+        if not _solve_set(gamma, sets[c], inverse_scale, wrench, matrix, vector, solution):
             return False
-        _back_substitute(matrix, vector, solution)
         for k in range(task_dim):
             answer[sets[c, k]] += rho * solution[k]
     for i in range(n_actuators):

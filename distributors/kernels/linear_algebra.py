@@ -1,4 +1,4 @@
-"""Small dense linear algebra for the compiled kernels: Gaussian elimination and back substitution, in place."""
+"""Small dense linear algebra for the compiled kernels: Gaussian elimination, back substitution and Cholesky, in place."""
 
 from __future__ import annotations
 
@@ -73,3 +73,19 @@ def _cholesky_in_place(matrix, size, shift):
                 total -= matrix[i, k] * matrix[j, k]
             matrix[i, j] = total / root
     return True
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _cholesky_substitute(factor, vector, out):
+    """out = (L Lᵀ)⁻¹ vector for the lower Cholesky factor L that :func:`_cholesky_in_place` left in ``factor``."""
+    size = vector.shape[0]
+    for i in range(size):  # L z = v
+        total = vector[i]
+        for k in range(i):
+            total -= factor[i, k] * out[k]
+        out[i] = total / factor[i, i]
+    for i in range(size - 1, -1, -1):  # Lᵀ y = z
+        total = out[i]
+        for k in range(i + 1, size):
+            total -= factor[k, i] * out[k]
+        out[i] = total / factor[i, i]
