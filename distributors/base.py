@@ -381,6 +381,51 @@ class Distributor(abc.ABC):
     ) -> Distribution:
         """The checks every method shares, then the Distribution in the caller's shape."""
         n_actuators = problem.n_actuators
+        unlimited = problem.lower is None and problem.upper is None
+        violation = self._screened(problem, torques, status, relative, unlimited) if problem.cones is None else None
+        cone_violation = None
+        if violation is None:  # something to catch (or cones to judge): the checks in numpy, with their messages
+            cone_violation = self._checked_answers(problem, torques, status, residual, relative, messages)
+            violation = np.where(status == Status.OK, 0.0, np.nan) if unlimited else None
+        if violation is None:
+            violation = limit_violations(torques, problem.lower, problem.upper)
+        shape = problem.batch_shape
+        info = dict(meta)
+        info.update({key: value.reshape(shape + value.shape[1:]) for key, value in per_instance.items()})
+        return Distribution(
+            torques=torques.reshape(shape + (n_actuators,)),
+            status=status.reshape(shape),
+            residual=residual.reshape(shape),
+            relative_residual=relative.reshape(shape),
+            limit_violation=violation.reshape(shape),
+            messages=messages.reshape(shape),
+            info=info,
+            solver=None if solver is None else solver.reshaped(shape),
+            cone_violation=None if cone_violation is None else cone_violation.reshape(shape),
+        )
+
+    def _screened(self, problem: ForceProblem, torques: Array, status: np.ndarray, relative: Array, unlimited: bool):
+        """One compiled pass of :meth:`_checked_answers`'s two rules where they catch nothing (no cones): the limit
+        violations of an unlimited problem (τ is NaN exactly where the status is not OK), an empty array with limits
+        (computed next), or None where a rule catches something or the arrays are not the kernel's types."""
+        arrays = (torques, status, relative)
+        if not (torques.dtype == relative.dtype == np.float64 and status.dtype == np.int8) or not all(
+            array.flags.c_contiguous and array.flags.writeable for array in arrays
+        ):
+            return None
+        from distributors.kernels.answer_screen import screen_answers  # the kernels package imports this module
+
+        capabilities = self.capabilities
+        violation = np.empty(problem.size) if unlimited else None
+        caught = screen_answers(torques, status, relative, capabilities.equilibrium_rtol, capabilities.balances_wrench, violation)
+        if caught:
+            return None
+        return violation if unlimited else limit_violations(torques, problem.lower, problem.upper)
+
+    def _checked_answers(self, problem, torques, status, residual, relative, messages) -> Array | None:
+        """The checks every method shares, in place: an OK answer with a non-finite τ, one that does not balance w
+        (``balances_wrench``) or that leaves a friction cone (``honours_cones``) becomes FAILED, with its message.
+        Returns the cone violations (None without cones)."""
         capabilities = self.capabilities
         unanswered = (status == Status.OK) & ~row_all(np.isfinite(torques))
         if unanswered.any():  # an OK with an infinite or NaN τ is no answer, whatever the method
@@ -400,25 +445,7 @@ class Distributor(abc.ABC):
                 status[inaccurate] = Status.FAILED
                 torques[inaccurate] = np.nan
                 residual[inaccurate] = relative[inaccurate] = np.nan
-        cone_violation = judge_cones(problem.cones, torques, status, messages, residual, relative, capabilities.honours_cones)
-        if problem.lower is None and problem.upper is None:
-            violation = np.where(status == Status.OK, 0.0, np.nan)  # τ is NaN exactly where the status is not OK
-        else:
-            violation = limit_violations(torques, problem.lower, problem.upper)
-        shape = problem.batch_shape
-        info = dict(meta)
-        info.update({key: value.reshape(shape + value.shape[1:]) for key, value in per_instance.items()})
-        return Distribution(
-            torques=torques.reshape(shape + (n_actuators,)),
-            status=status.reshape(shape),
-            residual=residual.reshape(shape),
-            relative_residual=relative.reshape(shape),
-            limit_violation=violation.reshape(shape),
-            messages=messages.reshape(shape),
-            info=info,
-            solver=None if solver is None else solver.reshaped(shape),
-            cone_violation=None if cone_violation is None else cone_violation.reshape(shape),
-        )
+        return judge_cones(problem.cones, torques, status, messages, residual, relative, capabilities.honours_cones)
 
     def prepare(
         self,

@@ -8,6 +8,7 @@
 - :mod:`~distributors.kernels.min_peak`: the minimum-peak LP for d = 2, each answer with its dual bound;
 - :mod:`~distributors.kernels.box_qp`: the limits QP's dual Newton method and its fused checks;
 - :mod:`~distributors.kernels.linear_algebra`: the small solves they share;
+- :mod:`~distributors.kernels.answer_screen`: the last checks every answer gets, fused into one pass;
 - :mod:`~distributors.kernels.any_d`: the rank certificate of any d, and the minimum norm that shares its factorisation;
 - :mod:`~distributors.kernels.barrier`: the Newton centring of the log barrier (analytic centre, p-norm), per instance;
 - :mod:`~distributors.kernels.polygon`: the centroid of the feasible tensions' polygon when r − d = 2;
@@ -27,6 +28,7 @@ from distributors.kernels.warmup import kernel_cache
 
 with kernel_cache():  # every kernel decorated on import caches where a change in any helper is noticed
     from distributors.kernels import (
+        answer_screen,
         any_d,
         averages,
         barrier,
@@ -59,6 +61,7 @@ def validated_kernel(kernel: str) -> str:
 
 __all__ = [
     "KERNELS",
+    "answer_screen",
     "any_d",
     "averages",
     "barrier",

@@ -158,13 +158,17 @@ def with_messages(
     instance to the label (1-based, e.g. '1,3') of the primary set whose
     singularity made it SINGULAR; the others are SINGULAR for the whole Γ.
     """
-    invalid = ~problem.valid
-    status[invalid] = _INVALID
-    torques[invalid] = np.nan
-    residual[invalid] = relative[invalid] = np.nan
+    if not problem.valid.all():
+        invalid = ~problem.valid
+        status[invalid] = _INVALID
+        torques[invalid] = np.nan
+        residual[invalid] = relative[invalid] = np.nan
     messages = blank_texts(problem.size)
-    messages[status == _INVALID] = "non-finite entry in gamma, wrench or limits"
-    messages[status == _SINGULAR] = "rank of gamma is below d"
+    not_ok = np.flatnonzero(status != _OK)  # one pass over the statuses; the rest only where they are not OK
+    if not_ok.size:
+        codes = status[not_ok]
+        messages[not_ok[codes == _INVALID]] = "non-finite entry in gamma, wrench or limits"
+        messages[not_ok[codes == _SINGULAR]] = "rank of gamma is below d"
     for k, label in (singular_sets or {}).items():
         if status[k] == _SINGULAR:
             messages[k] = f"primary set {label} is singular"
