@@ -65,8 +65,9 @@ class ForceProblem:
         The broadcast leading shape of the inputs; N = prod(batch_shape).
     flat_index : ndarray of int
         Shape (N,): position of each instance in the flattened batch. Equal to
-        ``arange(N)`` for a full problem; a subset keeps its original indices
-        so that order-dependent distributors can find trajectory boundaries.
+        ``arange(N)`` for a full problem (made when first asked for); a subset
+        keeps its original indices so that order-dependent distributors can
+        find trajectory boundaries.
     cones : FrictionCones or None
         The point contacts' friction cones (:mod:`distributors.cones`), one
         batch entry per instance; ``None`` when there are none.
@@ -78,8 +79,14 @@ class ForceProblem:
     upper: Array | None
     valid: npt.NDArray[np.bool_]
     batch_shape: tuple[int, ...]
-    flat_index: npt.NDArray[np.intp]
+    positions: npt.NDArray[np.intp] | None = None
+    """A subset's positions in the full batch; None for a full problem (``flat_index`` is then ``arange(N)``)."""
     cones: FrictionCones | None = None
+
+    @property
+    def flat_index(self) -> npt.NDArray[np.intp]:
+        """Shape (N,): the position of each instance in the flattened batch (see the class docstring)."""
+        return np.arange(self.size, dtype=np.intp) if self.positions is None else self.positions
 
     @property
     def size(self) -> int:
@@ -110,7 +117,7 @@ class ForceProblem:
             lower=None if self.lower is None else self.lower[index],
             upper=None if self.upper is None else self.upper[index],
             valid=self.valid[index],
-            flat_index=self.flat_index[index],
+            positions=self.flat_index[index],
             cones=None if self.cones is None else self.cones.subset(index),
         )
 
@@ -266,7 +273,6 @@ def prepare_problem(
         upper=upper_flat,
         valid=valid,
         batch_shape=tuple(int(n) for n in batch_shape),
-        flat_index=np.arange(size, dtype=np.intp),
         cones=cones,
     )
 

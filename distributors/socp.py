@@ -223,7 +223,7 @@ def _unit_scaled_instances(problem: ForceProblem):
             lower=None if problem.lower is None else problem.lower[rows] * ratio,
             upper=None if problem.upper is None else problem.upper[rows] * ratio,
             valid=problem.valid[rows],
-            flat_index=problem.flat_index[rows],
+            positions=problem.flat_index[rows],
             cones=single_cones,
         )
         yield index, single, 1.0 / ratio, (gamma_scale, wrench_scale)

@@ -66,11 +66,13 @@ def exactly_singular(index: Array, task_dim: int) -> Array:
 def _averaged(problem: ForceProblem, weighted: Array, weights: Array, scale: Array) -> SolveOutput:
     """Σ_S ρ_S u_S / Σ_S ρ_S on the actuators (eq. 14), from the per-set products ρ_S u_S (N, C, d) and ρ_S (N, C)."""
     total = weights.sum(axis=1)
-    torques = scatter_to_actuators(weighted, problem.n_actuators).sum(axis=1) / total[:, None]
-    torques /= scale[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):  # Σ ρ_S = 0 (every ρ_S underflowed): NaN τ, which fails the checks
+        torques = scatter_to_actuators(weighted, problem.n_actuators).sum(axis=1) / total[:, None]
+        torques /= scale[:, None]
+        normalised = weights / total[:, None]
     return SolveOutput(
         torques=torques,
-        per_instance={"weights": weights / total[:, None]},
+        per_instance={"weights": normalised},
         meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
     )
 

@@ -1,4 +1,4 @@
-"""Compiled eq. (14) with ρ = μᵖ or r, and eq. (15) as printed, for d = 2: one fused pass per instance.
+"""Compiled eq. (14) with ρ = μᵖ or r, and eq. (15) as printed, for d = 2: one fused pass over blocks of instances.
 
 For the primary set S = {i, j}, ρ_S u_S = sign(det Γ_S)·|det Γ_S|^(p−1)·(numerator)
 for ρ = μᵖ, so no division by a vanishing determinant ever happens (eqs. 14,
@@ -14,16 +14,23 @@ import numpy as np
 from numba import njit
 
 from distributors.kernels.d2_common import (
-    _INVALID,
+    _DEGENERATE,
+    _GRAM,
+    _INVERSE,
     _OK,
     _RESCALE,
-    _SINGULAR,
-    SAFE_HIGH,
-    SAFE_LOW,
+    _SIZE,
+    _TOTAL,
+    BLOCK,
     CompiledResult,
-    _finish,
+    _classify_block,
+    _gram_block,
+    _load_block,
     _r_and_sigma,
+    _residual_block,
+    _store_block,
     at_unit_scale,
+    block_scratch,
     default_rcond,
     outputs,
     with_messages,
@@ -37,84 +44,84 @@ MU_POWER, R_WEIGHTS, PRINTED_EQ15 = 0, 1, 2
 MU_ONE, MU_TWO, MU_ANY = 0, 1, 2
 """Exponent cases of ρ = μᵖ: p = 1 and p = 2 need no power function."""
 
+NORMAL_LOW = float(np.finfo(np.float64).tiny)
+"""The smallest normal float: a sum of weights below it (or infinite) has left the float range."""
+
 
 def _make_average(actuators: int, method: int, exponent: int):  # noqa: C901 - one kernel per (r, method, exponent)
     """Eq. (14) with ρ = μᵖ (``MU_POWER``) or r (``R_WEIGHTS``), or eq. (15) as printed (``PRINTED_EQ15``), for r = ``actuators``.
 
     The three arguments are closure constants that numba freezes, so the
-    compiled kernel has fixed loop bounds (unrolled: about twice as fast as
-    with r known only at run time) and only its own branch; numba caches each
-    (r, method, exponent) on disk under its own key. One loop over the pairs
-    computes each det Γ_S once, for the weights and for det(ΓᵀΓ) of the rank
-    test; a non-finite input makes ``probe`` NaN.
+    compiled kernel has fixed loop bounds and only its own branch; numba
+    caches each (r, method, exponent) on disk under its own key. One loop over
+    the pairs computes each det Γ_S once, for the weights and for det(ΓᵀΓ) of
+    the rank test. The instances go through in blocks (:data:`BLOCK`), each
+    step a loop over the block's instances.
+
+    With ρ = μᵖ for p other than 1 and 2, Σ μ_Sᵖ can leave the float range
+    well inside the safe range of Γ (|det Γ_S|³ underflows for |Γ| ≈ 1e-58):
+    such an instance is solved again at unit scale (RESCALE), and one that
+    stays out of range there is DEGENERATE, which :func:`average_d2` hands to
+    the generic path.
     """
     ACTUATORS, METHOD, EXPONENT = actuators, method, exponent  # noqa: N806 - constants of the compiled kernel
 
     def kernel(gamma, wrench, power, rcond, torques, status, residual, relative):
         count, n_actuators = gamma.shape[0], ACTUATORS
-        accumulated = np.empty(n_actuators)
-        for n in range(count):
-            w0 = wrench[n, 0]
-            w1 = wrench[n, 1]
-            probe = w0 * 0.0 + w1 * 0.0
-            g00 = 0.0
-            g01 = 0.0
-            g11 = 0.0
-            size = 0.0
+        rows, load, block, lanes, codes, _ = block_scratch(ACTUATORS)
+        for start in range(0, count, BLOCK):
+            here = min(BLOCK, count - start)
+            _load_block(gamma, wrench, start, here, rows, load, n_actuators)
+            _gram_block(rows, load, here, lanes, n_actuators)
             for i in range(n_actuators):
-                a0 = gamma[n, i, 0]
-                a1 = gamma[n, i, 1]
-                probe += a0 * 0.0 + a1 * 0.0
-                size = max(size, abs(a0), abs(a1))
-                g00 += a0 * a0
-                g01 += a0 * a1
-                g11 += a1 * a1
-                accumulated[i] = 0.0
-            total = 0.0
-            gram_det = 0.0
+                for k in range(here):
+                    block[i, k] = 0.0
             for i in range(n_actuators):
-                a0 = gamma[n, i, 0]
-                a1 = gamma[n, i, 1]
                 for j in range(i + 1, n_actuators):
-                    b0 = gamma[n, j, 0]
-                    b1 = gamma[n, j, 1]
-                    det = a0 * b1 - a1 * b0
-                    gram_det += det * det
-                    if METHOD == MU_POWER:
-                        if EXPONENT == MU_ONE:
-                            factor = np.float64(det > 0.0) - np.float64(det < 0.0)
-                            total += abs(det)
-                        elif EXPONENT == MU_TWO:
-                            factor = det
-                            total += det * det
+                    for k in range(here):
+                        a0 = rows[i, 0, k]
+                        a1 = rows[i, 1, k]
+                        b0 = rows[j, 0, k]
+                        b1 = rows[j, 1, k]
+                        w0 = load[0, k]
+                        w1 = load[1, k]
+                        det = a0 * b1 - a1 * b0
+                        lanes[_GRAM, k] += det * det
+                        if METHOD == MU_POWER:
+                            if EXPONENT == MU_ONE:
+                                factor = np.float64(det > 0.0) - np.float64(det < 0.0)
+                                lanes[_TOTAL, k] += abs(det)
+                            elif EXPONENT == MU_TWO:
+                                factor = det
+                                lanes[_TOTAL, k] += det * det
+                            else:
+                                factor = math.copysign(abs(det) ** (power - 1.0), det) if det != 0.0 else 0.0
+                                lanes[_TOTAL, k] += abs(det) ** power
+                        elif METHOD == R_WEIGHTS:
+                            weight, squared = _r_and_sigma(a0, a1, b0, b1, det)
+                            factor = math.copysign(1.0 / squared, det) if squared > 0.0 and det != 0.0 else 0.0
+                            lanes[_TOTAL, k] += weight
                         else:
-                            factor = math.copysign(abs(det) ** (power - 1.0), det) if det != 0.0 else 0.0
-                            total += abs(det) ** power
-                    elif METHOD == R_WEIGHTS:
-                        weight, squared = _r_and_sigma(a0, a1, b0, b1, det)
-                        factor = math.copysign(1.0 / squared, det) if squared > 0.0 and det != 0.0 else 0.0
-                        total += weight
-                    else:
-                        factor = 1.0
-                        total += abs(det)
-                    accumulated[i] += factor * (w0 * b1 - w1 * b0)
-                    accumulated[j] += factor * (a0 * w1 - a1 * w0)
-            largest = 0.5 * (g00 + g11 + math.sqrt((g00 - g11) * (g00 - g11) + 4.0 * g01 * g01))
-            if probe != 0.0:
-                code = _INVALID
-            elif size > 0.0 and not (SAFE_LOW < size < SAFE_HIGH):
-                code = _RESCALE
-            elif not (largest > 0.0 and gram_det > rcond * rcond * largest * largest):
-                code = _SINGULAR
-            else:
-                code = _OK
-                inverse = 1.0 / total
-                for i in range(n_actuators):
-                    torques[n, i] = accumulated[i] * inverse
-            _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators)
+                            factor = 1.0
+                            lanes[_TOTAL, k] += abs(det)
+                        block[i, k] += factor * (w0 * b1 - w1 * b0)
+                        block[j, k] += factor * (a0 * w1 - a1 * w0)
+            _classify_block(here, rcond, lanes, codes)
+            for k in range(here):
+                total = lanes[_TOTAL, k]
+                code = codes[k]
+                if METHOD == MU_POWER and EXPONENT == MU_ANY and code == _OK and not (NORMAL_LOW <= total < np.inf):
+                    code = _DEGENERATE if 0.5 <= lanes[_SIZE, k] < 1.0 else _RESCALE  # Γ/s has max|Γ| in [0.5, 1)
+                codes[k] = code
+                lanes[_INVERSE, k] = 1.0 / total
+            for i in range(n_actuators):
+                for k in range(here):
+                    block[i, k] = block[i, k] * lanes[_INVERSE, k]
+            _residual_block(rows, load, here, block, lanes, codes, n_actuators)
+            _store_block(torques, status, residual, relative, start, here, block, lanes, codes, n_actuators)
 
     with kernel_cache():  # made at run time, after the import: cached with the others
-        return njit(cache=True, nogil=True)(kernel)
+        return njit(cache=True, nogil=True, error_model="numpy")(kernel)
 
 
 _AVERAGES: dict[tuple[int, int, int], Any] = {}
@@ -148,7 +155,10 @@ def average_d2(gamma: Array, wrench: Array, weighting: int, *, power: float = 1.
     torques, status, residual, relative = outputs(gamma)
     _average_d2(gamma, wrench, weighting, float(power), default_rcond(gamma.shape[1], rcond), torques, status, residual, relative)
     again = lambda scaled, load: average_d2(scaled, load, weighting, power=power, rcond=rcond)  # noqa: E731
-    return at_unit_scale(gamma, wrench, (torques, status, residual, relative), again)
+    result = at_unit_scale(gamma, wrench, (torques, status, residual, relative), again)
+    if (result[1] == _DEGENERATE).any():  # an arithmetic error: distribute hands the batch to the generic path
+        raise FloatingPointError(f"Σ μ_Sᵖ with p = {power} leaves the float range even at unit scale")
+    return result
 
 
 def compiled_average(problem: ForceProblem, weighting: int, *, power: float = 1.0, rcond: float | None = None) -> CompiledResult:

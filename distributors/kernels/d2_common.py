@@ -3,7 +3,8 @@
 Each kernel reads Γ (N, r, 2) and w (N, 2) once and writes τ (N, r), a status
 and the equilibrium residuals, doing in one pass what the generic numpy path
 does in several: the finite check, the rank test, the solution and the
-residual. They exist beside the generic (any r, d) implementations, which stay
+residual. It works on blocks of :data:`BLOCK` instances, each step a loop over
+the block that runs in vector instructions. They exist beside the generic (any r, d) implementations, which stay
 the reference; the tests check that the two agree.
 
 For d = 2 everything is closed form. For the primary set S = {i, j}, with
@@ -40,64 +41,128 @@ CompiledResult = tuple[Array, np.ndarray, Array, Array, np.ndarray]
 """τ, status, residual, relative residual and messages of every instance, as :meth:`Distributor.distribute` gives them."""
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _check(gamma, wrench, n, rcond, n_actuators):
-    """Finite and rank test of instance n: the status code, and det(ΓᵀΓ) and the Gram entries.
+_DEGENERATE = 6
+"""A status that never leaves this package: at unit scale, the kernel's own sums left the float range (ρ = μᵖ with a
+large p); the generic path decides the batch."""
 
-    ``n_actuators`` is r, passed in so that a kernel specialised on r hands it down as a constant.
-    """
-    finite = np.isfinite(wrench[n, 0]) and np.isfinite(wrench[n, 1])
-    g00 = 0.0
-    g01 = 0.0
-    g11 = 0.0
-    size = 0.0
-    for i in range(n_actuators):
-        a0 = gamma[n, i, 0]
-        a1 = gamma[n, i, 1]
-        finite = finite and np.isfinite(a0) and np.isfinite(a1)
-        size = max(size, abs(a0), abs(a1))
-        g00 += a0 * a0
-        g01 += a0 * a1
-        g11 += a1 * a1
-    if not finite:
-        return _INVALID, 0.0, g00, g01, g11
-    if size > 0.0 and not (SAFE_LOW < size < SAFE_HIGH):
-        return _RESCALE, 0.0, g00, g01, g11
-    gram_det = 0.0
-    for i in range(n_actuators):
-        for j in range(i + 1, n_actuators):
-            det = gamma[n, i, 0] * gamma[n, j, 1] - gamma[n, i, 1] * gamma[n, j, 0]
-            gram_det += det * det
-    largest = 0.5 * (g00 + g11 + np.sqrt((g00 - g11) * (g00 - g11) + 4.0 * g01 * g01))
-    if not (largest > 0.0 and gram_det > rcond * rcond * largest * largest):
-        return _SINGULAR, gram_det, g00, g01, g11
-    return _OK, gram_det, g00, g01, g11
+BLOCK = 64
+"""Instances per block. Each kernel copies a block of Γ and w into rows of one entry per instance (``block_scratch``)
+and runs every step as a loop over the block's instances, which the compiler turns into vector instructions; the
+arithmetic of each instance is the per-instance formula's, in the same order, so the answers are those of a loop
+over instances to the bit. 64 instances of r = 4 fill 5 kB, within the first-level cache."""
+
+_PROBE, _SIZE, _G00, _G01, _G11, _GRAM, _TOTAL, _INVERSE = 0, 1, 2, 3, 4, 5, 6, 7
+_BALANCED0, _BALANCED1, _SIZE0, _SIZE1, _RESIDUAL, _RELATIVE = 8, 9, 10, 11, 12, 13
+FREE_ROW = 14
+"""The first row of a block's ``lanes`` that the shared steps leave to a kernel's own quantities."""
+LANE_ROWS = 24
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators):
-    """Write the status; NaN τ unless OK; the residuals of eq. (7) (``n_actuators`` as in :func:`_check`)."""
-    status[n] = code
-    if code != _OK:
+def block_scratch(n_actuators):
+    """The buffers of one block: Γ's entries (r, 2, BLOCK), w (2, BLOCK), τ (r, BLOCK), per-instance quantities
+    (LANE_ROWS, BLOCK), status codes (BLOCK,) and two set indices (2, BLOCK).
+
+    A kernel allocates them itself, so that the compiler sees that they overlap nothing else and turns the block's
+    loops into vector instructions (handed in as arguments, the loops ran half as fast, and the call on one
+    instance was slower too: six arrays to unbox cost more than to allocate)."""
+    return (
+        np.empty((n_actuators, 2, BLOCK)),
+        np.empty((2, BLOCK)),
+        np.empty((n_actuators, BLOCK)),
+        np.empty((LANE_ROWS, BLOCK)),
+        np.empty(BLOCK, dtype=np.int8),
+        np.empty((2, BLOCK), dtype=np.int64),
+    )
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _load_block(gamma, wrench, start, count, rows, load, n_actuators):
+    """Copy instances start … start + count − 1 of Γ and w into the block's rows (one entry per instance)."""
+    for k in range(count):
+        n = start + k
         for i in range(n_actuators):
-            torques[n, i] = np.nan
-        residual[n] = np.nan
-        relative[n] = np.nan
-        return
-    balanced0 = 0.0
-    balanced1 = 0.0
-    size0 = 0.0
-    size1 = 0.0
+            rows[i, 0, k] = gamma[n, i, 0]
+            rows[i, 1, k] = gamma[n, i, 1]
+        load[0, k] = wrench[n, 0]
+        load[1, k] = wrench[n, 1]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _gram_block(rows, load, count, lanes, n_actuators):
+    """Per instance: a probe that is NaN exactly where Γ or w has a non-finite entry (x·0), max|Γ|, the entries of
+    ΓᵀΓ; det(ΓᵀΓ) and the kernel's total set to 0 for the pair loop to accumulate."""
+    for k in range(count):
+        lanes[_PROBE, k] = load[0, k] * 0.0 + load[1, k] * 0.0
+        lanes[_SIZE, k] = 0.0
+        lanes[_G00, k] = 0.0
+        lanes[_G01, k] = 0.0
+        lanes[_G11, k] = 0.0
+        lanes[_GRAM, k] = 0.0
+        lanes[_TOTAL, k] = 0.0
     for i in range(n_actuators):
-        t = torques[n, i]
-        balanced0 += gamma[n, i, 0] * t
-        balanced1 += gamma[n, i, 1] * t
-        size0 += abs(gamma[n, i, 0] * t)
-        size1 += abs(gamma[n, i, 1] * t)
-    worst = max(abs(balanced0 - wrench[n, 0]), abs(balanced1 - wrench[n, 1]))
-    scale = max(abs(wrench[n, 0]), abs(wrench[n, 1])) + max(size0, size1)
-    residual[n] = worst
-    relative[n] = worst / scale if scale > 0.0 else worst
+        for k in range(count):
+            a0 = rows[i, 0, k]
+            a1 = rows[i, 1, k]
+            lanes[_PROBE, k] += a0 * 0.0 + a1 * 0.0
+            lanes[_SIZE, k] = max(lanes[_SIZE, k], abs(a0), abs(a1))
+            lanes[_G00, k] += a0 * a0
+            lanes[_G01, k] += a0 * a1
+            lanes[_G11, k] += a1 * a1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _classify_block(count, rcond, lanes, codes):
+    """The status code of each instance: INVALID (a non-finite entry), RESCALE (max|Γ| out of the safe range),
+    SINGULAR (σ_min ≤ rcond·σ_max, by det(ΓᵀΓ) = Σ_S det Γ_S² against λ_max²) or OK."""
+    for k in range(count):
+        g00 = lanes[_G00, k]
+        g01 = lanes[_G01, k]
+        g11 = lanes[_G11, k]
+        size = lanes[_SIZE, k]
+        largest = 0.5 * (g00 + g11 + np.sqrt((g00 - g11) * (g00 - g11) + 4.0 * g01 * g01))
+        singular = not (largest > 0.0 and lanes[_GRAM, k] > rcond * rcond * largest * largest)
+        rescale = size > 0.0 and not (SAFE_LOW < size < SAFE_HIGH)
+        codes[k] = _INVALID if lanes[_PROBE, k] != 0.0 else (_RESCALE if rescale else (_SINGULAR if singular else _OK))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _residual_block(rows, load, count, block, lanes, codes, n_actuators):
+    """τ NaN where the code is not OK; elsewhere the residuals of eq. (7), absolute and relative to the size of
+    the terms, into the block's ``_RESIDUAL`` and ``_RELATIVE`` rows (NaN where not OK)."""
+    for k in range(count):
+        lanes[_BALANCED0, k] = 0.0
+        lanes[_BALANCED1, k] = 0.0
+        lanes[_SIZE0, k] = 0.0
+        lanes[_SIZE1, k] = 0.0
+    for i in range(n_actuators):
+        for k in range(count):
+            t = block[i, k] if codes[k] == _OK else np.nan
+            block[i, k] = t
+            lanes[_BALANCED0, k] += rows[i, 0, k] * t
+            lanes[_BALANCED1, k] += rows[i, 1, k] * t
+            lanes[_SIZE0, k] += abs(rows[i, 0, k] * t)
+            lanes[_SIZE1, k] += abs(rows[i, 1, k] * t)
+    for k in range(count):
+        w0 = load[0, k]
+        w1 = load[1, k]
+        worst = max(abs(lanes[_BALANCED0, k] - w0), abs(lanes[_BALANCED1, k] - w1))
+        scale = max(abs(w0), abs(w1)) + max(lanes[_SIZE0, k], lanes[_SIZE1, k])
+        ok = codes[k] == _OK
+        lanes[_RESIDUAL, k] = worst if ok else np.nan
+        lanes[_RELATIVE, k] = (worst / scale if scale > 0.0 else worst) if ok else np.nan
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _store_block(torques, status, residual, relative, start, count, block, lanes, codes, n_actuators):
+    """Copy the block's τ, codes and residuals back to instances start … start + count − 1."""
+    for k in range(count):
+        n = start + k
+        for i in range(n_actuators):
+            torques[n, i] = block[i, k]
+        status[n] = codes[k]
+        residual[n] = lanes[_RESIDUAL, k]
+        relative[n] = lanes[_RELATIVE, k]
 
 
 @njit(cache=True, nogil=True, inline="always")

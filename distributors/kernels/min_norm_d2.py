@@ -8,11 +8,20 @@ import numpy as np
 from numba import njit
 
 from distributors.kernels.d2_common import (
-    _OK,
+    _G00,
+    _G01,
+    _G11,
+    _GRAM,
+    BLOCK,
+    FREE_ROW,
     CompiledResult,
-    _check,
-    _finish,
+    _classify_block,
+    _gram_block,
+    _load_block,
+    _residual_block,
+    _store_block,
     at_unit_scale,
+    block_scratch,
     default_rcond,
     outputs,
     with_messages,
@@ -20,25 +29,40 @@ from distributors.kernels.d2_common import (
 from distributors.kernels.warmup import kernel_cache, kernel_inputs, read_only, warm_up
 from distributors.problem import Array, ForceProblem
 
+_Y0, _Y1 = FREE_ROW, FREE_ROW + 1
+"""Rows of a block's lanes: y = (ΓᵀΓ)⁻¹w, τ = Γy."""
+
 
 def _make_min_norm(actuators: int):
     """The minimum-norm kernel, specialised on r (as in :mod:`distributors.kernels.averages`)."""
     ACTUATORS = actuators  # noqa: N806 - a constant of the compiled kernel
 
     def kernel(gamma, wrench, rcond, torques, status, residual, relative):
-        """τ = Γ(ΓᵀΓ)⁻¹w, det(ΓᵀΓ) by Cauchy–Binet."""
+        """τ = Γ(ΓᵀΓ)⁻¹w, det(ΓᵀΓ) by Cauchy–Binet, in blocks of instances (:data:`BLOCK`)."""
         count, n_actuators = gamma.shape[0], ACTUATORS
-        for n in range(count):
-            code, gram_det, g00, g01, g11 = _check(gamma, wrench, n, rcond, n_actuators)
-            if code == _OK:
-                y0 = (g11 * wrench[n, 0] - g01 * wrench[n, 1]) / gram_det
-                y1 = (g00 * wrench[n, 1] - g01 * wrench[n, 0]) / gram_det
-                for i in range(n_actuators):
-                    torques[n, i] = gamma[n, i, 0] * y0 + gamma[n, i, 1] * y1
-            _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators)
+        rows, load, block, lanes, codes, _ = block_scratch(ACTUATORS)
+        for start in range(0, count, BLOCK):
+            here = min(BLOCK, count - start)
+            _load_block(gamma, wrench, start, here, rows, load, n_actuators)
+            _gram_block(rows, load, here, lanes, n_actuators)
+            for i in range(n_actuators):
+                for j in range(i + 1, n_actuators):
+                    for k in range(here):
+                        det = rows[i, 0, k] * rows[j, 1, k] - rows[i, 1, k] * rows[j, 0, k]
+                        lanes[_GRAM, k] += det * det
+            _classify_block(here, rcond, lanes, codes)
+            for k in range(here):
+                gram_det = lanes[_GRAM, k]
+                lanes[_Y0, k] = (lanes[_G11, k] * load[0, k] - lanes[_G01, k] * load[1, k]) / gram_det
+                lanes[_Y1, k] = (lanes[_G00, k] * load[1, k] - lanes[_G01, k] * load[0, k]) / gram_det
+            for i in range(n_actuators):
+                for k in range(here):
+                    block[i, k] = rows[i, 0, k] * lanes[_Y0, k] + rows[i, 1, k] * lanes[_Y1, k]
+            _residual_block(rows, load, here, block, lanes, codes, n_actuators)
+            _store_block(torques, status, residual, relative, start, here, block, lanes, codes, n_actuators)
 
     with kernel_cache():  # made at run time, after the import: cached with the others
-        return njit(cache=True, nogil=True)(kernel)
+        return njit(cache=True, nogil=True, error_model="numpy")(kernel)
 
 
 _MIN_NORMS: dict[int, Any] = {}

@@ -12,13 +12,20 @@ import numpy as np
 from numba import njit
 
 from distributors.kernels.d2_common import (
+    _GRAM,
     _OK,
     _SINGULAR,
+    BLOCK,
+    FREE_ROW,
     CompiledResult,
-    _check,
-    _finish,
+    _classify_block,
+    _gram_block,
+    _load_block,
     _r_and_sigma,
+    _residual_block,
+    _store_block,
     at_unit_scale,
+    block_scratch,
     default_rcond,
     outputs,
     with_messages,
@@ -29,51 +36,74 @@ from distributors.problem import Array, ForceProblem
 SWITCH_MU, SWITCH_R, MASTER_SLAVE = 0, 1, 2
 """Which set: the largest μ_S, the largest r_S (the switching scheme of section IV), or a fixed one."""
 
+_BEST, _A0, _A1, _B0, _B1, _U0, _U1 = range(FREE_ROW, FREE_ROW + 7)
+"""Rows of a block's lanes: the best score so far, the chosen set's rows (a, b), and u_S (eq. 9)."""
+
 
 def _make_single_set(actuators: int):
     """The kernel of :func:`single_set_d2` for one primary set per instance, specialised on r (see averages)."""
     ACTUATORS = actuators  # noqa: N806 - a constant of the compiled kernel
 
     def kernel(gamma, wrench, method, rcond, first, second, set_rcond, torques, status, residual, relative, chosen):
-        """One primary set per instance: the best by μ (SWITCH_MU) or r (SWITCH_R), or a fixed one (MASTER_SLAVE)."""
+        """One primary set per instance: the best by μ (SWITCH_MU) or r (SWITCH_R), or a fixed one (MASTER_SLAVE),
+        in blocks of instances (:data:`BLOCK`). The best is the first set of the largest score, as in a loop over
+        the pairs in order; its rows are carried along instead of looked up."""
         count, n_actuators = gamma.shape[0], ACTUATORS
-        for n in range(count):
-            code, _, _, _, _ = _check(gamma, wrench, n, rcond, n_actuators)
-            chosen[n] = -1
-            if code == _OK:
-                best_i = first
-                best_j = second
-                if method != MASTER_SLAVE:
-                    best = -1.0
-                    for i in range(n_actuators):
-                        a0 = gamma[n, i, 0]
-                        a1 = gamma[n, i, 1]
-                        for j in range(i + 1, n_actuators):
-                            b0 = gamma[n, j, 0]
-                            b1 = gamma[n, j, 1]
-                            det = a0 * b1 - a1 * b0
+        rows, load, block, lanes, codes, picks = block_scratch(ACTUATORS)
+        for start in range(0, count, BLOCK):
+            here = min(BLOCK, count - start)
+            _load_block(gamma, wrench, start, here, rows, load, n_actuators)
+            _gram_block(rows, load, here, lanes, n_actuators)
+            for k in range(here):
+                lanes[_BEST, k] = -1.0
+                picks[0, k] = first
+                picks[1, k] = second
+                lanes[_A0, k] = rows[first, 0, k]
+                lanes[_A1, k] = rows[first, 1, k]
+                lanes[_B0, k] = rows[second, 0, k]
+                lanes[_B1, k] = rows[second, 1, k]
+            for i in range(n_actuators):
+                for j in range(i + 1, n_actuators):
+                    for k in range(here):
+                        a0 = rows[i, 0, k]
+                        a1 = rows[i, 1, k]
+                        b0 = rows[j, 0, k]
+                        b1 = rows[j, 1, k]
+                        det = a0 * b1 - a1 * b0
+                        lanes[_GRAM, k] += det * det
+                        if method != MASTER_SLAVE:
                             score = abs(det) if method == SWITCH_MU else _r_and_sigma(a0, a1, b0, b1, det)[0]
-                            if score > best:
-                                best = score
-                                best_i = i
-                                best_j = j
-                a0 = gamma[n, best_i, 0]
-                a1 = gamma[n, best_i, 1]
-                b0 = gamma[n, best_j, 0]
-                b1 = gamma[n, best_j, 1]
+                            better = score > lanes[_BEST, k]
+                            lanes[_BEST, k] = score if better else lanes[_BEST, k]
+                            picks[0, k] = i if better else picks[0, k]
+                            picks[1, k] = j if better else picks[1, k]
+                            lanes[_A0, k] = a0 if better else lanes[_A0, k]
+                            lanes[_A1, k] = a1 if better else lanes[_A1, k]
+                            lanes[_B0, k] = b0 if better else lanes[_B0, k]
+                            lanes[_B1, k] = b1 if better else lanes[_B1, k]
+            _classify_block(here, rcond, lanes, codes)
+            for k in range(here):
+                a0 = lanes[_A0, k]
+                a1 = lanes[_A1, k]
+                b0 = lanes[_B0, k]
+                b1 = lanes[_B1, k]
+                w0 = load[0, k]
+                w1 = load[1, k]
                 det = a0 * b1 - a1 * b0
-                chosen[n] = best_i * n_actuators + best_j
-                if det == 0.0 or (method == MASTER_SLAVE and _r_and_sigma(a0, a1, b0, b1, det)[0] <= set_rcond):
-                    code = _SINGULAR
-                else:
-                    for i in range(n_actuators):
-                        torques[n, i] = 0.0
-                    torques[n, best_i] = (wrench[n, 0] * b1 - wrench[n, 1] * b0) / det
-                    torques[n, best_j] = (a0 * wrench[n, 1] - a1 * wrench[n, 0]) / det
-            _finish(gamma, wrench, n, torques, status, residual, relative, code, n_actuators)
+                ok = codes[k] == _OK
+                chosen[start + k] = picks[0, k] * n_actuators + picks[1, k] if ok else -1
+                set_singular = det == 0.0 or (method == MASTER_SLAVE and _r_and_sigma(a0, a1, b0, b1, det)[0] <= set_rcond)
+                codes[k] = _SINGULAR if ok and set_singular else codes[k]
+                lanes[_U0, k] = (w0 * b1 - w1 * b0) / det
+                lanes[_U1, k] = (a0 * w1 - a1 * w0) / det
+            for i in range(n_actuators):
+                for k in range(here):
+                    block[i, k] = lanes[_U0, k] if i == picks[0, k] else (lanes[_U1, k] if i == picks[1, k] else 0.0)
+            _residual_block(rows, load, here, block, lanes, codes, n_actuators)
+            _store_block(torques, status, residual, relative, start, here, block, lanes, codes, n_actuators)
 
     with kernel_cache():  # made at run time, after the import: cached with the others
-        return njit(cache=True, nogil=True)(kernel)
+        return njit(cache=True, nogil=True, error_model="numpy")(kernel)
 
 
 _SINGLE_SETS: dict[int, Any] = {}
@@ -97,10 +127,9 @@ def instance_kernel(
     first, second = sorted(primary)
     threshold = 2 * np.finfo(np.float64).eps if set_rcond is None else float(set_rcond)
     rank_rcond = default_rcond(n_actuators, rcond)
-    chosen = np.empty(1, dtype=np.int64)
+    chosen = np.empty(1, dtype=np.int32)
 
     def run(gamma: Array, wrench: Array, torques: Array, status: np.ndarray, residual: Array, relative: Array) -> None:
-        chosen[0] = -1
         kernel(gamma, wrench, choice, rank_rcond, first, second, threshold, torques, status, residual, relative, chosen)
 
     return run
@@ -115,14 +144,14 @@ def single_set_d2(
     primary: tuple[int, int] = (0, 1),
     set_rcond: float | None = None,
 ):
-    """τ, status, residuals and the chosen set (as i·r + j, −1 for none) of a flat batch.
+    """τ, status, residuals and the chosen set (as i·r + j in int32, −1 for none) of a flat batch.
 
     ``primary`` is the fixed set of ``MASTER_SLAVE`` (0-based), singular when
     r_S ≤ ``set_rcond`` (default 2·eps).
     """
     gamma, wrench = kernel_inputs(gamma, wrench)
     torques, status, residual, relative = outputs(gamma)
-    chosen = np.empty(gamma.shape[0], dtype=np.int64)
+    chosen = np.empty(gamma.shape[0], dtype=np.int32)
     chosen.fill(-1)
     first, second = sorted(primary)
     threshold = 2 * np.finfo(np.float64).eps if set_rcond is None else set_rcond

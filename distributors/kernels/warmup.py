@@ -70,7 +70,7 @@ def _cache_folder() -> str | None:
 
     Numba's on-disk cache notices a change in the file that defines a kernel,
     but not in a helper that the kernel calls from another module (say
-    ``d2_common._check``): a cached kernel would keep the old helper. With the
+    ``d2_common._gram_block``): a cached kernel would keep the old helper. With the
     folder named after all the sources, any change starts a fresh cache. None
     (numba's own choice) when the user set ``NUMBA_CACHE_DIR``.
     """
