@@ -2,9 +2,9 @@
 
 A kernel fills a block's rows with up to BLOCK instances and runs each step over the whole block. A step that
 read a row another instance had written, or a remainder block that kept the previous block's values, would make
-an instance's answer depend on its neighbours. The kernel on one instance (the single-instance path's call,
-where nothing is shared) is the reference, to the bit. The numpy paths stay the reference for the numbers
-themselves (``tests/test_kernels.py``).
+an instance's answer depend on its neighbours. The single-instance path's kernel, the same code compiled for
+blocks of one instance and called on each instance alone, is the reference, to the bit. The numpy paths stay
+the reference for the numbers themselves (``tests/test_kernels.py``).
 """
 
 from __future__ import annotations
@@ -40,13 +40,6 @@ def _same_bits(first, second):
         assert one.dtype == other.dtype and np.array_equal(one.view(np.uint8), other.view(np.uint8))
 
 
-def _kernel(kernels: dict, key, make):
-    """The module's compiled kernel of ``key``, made and kept as the module itself would."""
-    if key not in kernels:
-        kernels[key] = make(*key) if isinstance(key, tuple) else make(key)
-    return kernels[key]
-
-
 @pytest.mark.parametrize("count", [1, BLOCK - 1, BLOCK, 3 * BLOCK + 5])
 @pytest.mark.parametrize("n_actuators", [3, 4])  # the suite's r, compiled by the warm-ups
 def test_every_kernel_answers_each_instance_of_a_batch_as_alone(count, n_actuators, rng):
@@ -54,14 +47,13 @@ def test_every_kernel_answers_each_instance_of_a_batch_as_alone(count, n_actuato
     gamma, wrench = np.ascontiguousarray(gamma), np.ascontiguousarray(wrench)
     rcond = 4 * np.finfo(float).eps
     for weighting, power in AVERAGES:
-        exponent = averages.MU_ONE if power == 1.0 else averages.MU_TWO if power == 2.0 else averages.MU_ANY
-        average = _kernel(averages._AVERAGES, (n_actuators, weighting, exponent), averages._make_average)
+        average = averages._kernel(n_actuators, weighting, power)
         alone = averages.instance_kernel(n_actuators, weighting, power=power, rcond=rcond)
         _same_bits(*_batch_and_alone(lambda g, w, *out, k=average, p=power: k(g, w, p, rcond, *out), alone, gamma, wrench))
-    minimum = _kernel(min_norm_d2._MIN_NORMS, n_actuators, min_norm_d2._make_min_norm)
+    minimum = min_norm_d2._kernel(n_actuators)
     alone = min_norm_d2.instance_kernel(n_actuators, rcond=rcond)
     _same_bits(*_batch_and_alone(lambda g, w, *out: minimum(g, w, rcond, *out), alone, gamma, wrench))
-    one_set = _kernel(single_set._SINGLE_SETS, n_actuators, single_set._make_single_set)
+    one_set = single_set._kernel(n_actuators)
     chosen = np.empty(count, dtype=np.int32)
     for choice in (single_set.SWITCH_MU, single_set.SWITCH_R, single_set.MASTER_SLAVE):
         alone = single_set.instance_kernel(n_actuators, choice, rcond=rcond, primary=(0, 2), set_rcond=1e-3)

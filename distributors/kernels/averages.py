@@ -48,7 +48,7 @@ NORMAL_LOW = float(np.finfo(np.float64).tiny)
 """The smallest normal float: a sum of weights below it (or infinite) has left the float range."""
 
 
-def _make_average(actuators: int, method: int, exponent: int):  # noqa: C901 - one kernel per (r, method, exponent)
+def _make_average(actuators: int, method: int, exponent: int, block_size: int = BLOCK):  # noqa: C901 - one kernel per (r, method, exponent)
     """Eq. (14) with ρ = μᵖ (``MU_POWER``) or r (``R_WEIGHTS``), or eq. (15) as printed (``PRINTED_EQ15``), for r = ``actuators``.
 
     The three arguments are closure constants that numba freezes, so the
@@ -64,13 +64,13 @@ def _make_average(actuators: int, method: int, exponent: int):  # noqa: C901 - o
     stays out of range there is DEGENERATE, which :func:`average_d2` hands to
     the generic path.
     """
-    ACTUATORS, METHOD, EXPONENT = actuators, method, exponent  # noqa: N806 - constants of the compiled kernel
+    ACTUATORS, METHOD, EXPONENT, BLOCK_SIZE = actuators, method, exponent, block_size  # noqa: N806 - constants of the compiled kernel
 
     def kernel(gamma, wrench, power, rcond, torques, status, residual, relative):
         count, n_actuators = gamma.shape[0], ACTUATORS
-        rows, load, block, lanes, codes, _ = block_scratch(ACTUATORS)
-        for start in range(0, count, BLOCK):
-            here = min(BLOCK, count - start)
+        rows, load, block, lanes, codes, _ = block_scratch(ACTUATORS, BLOCK_SIZE)
+        for start in range(0, count, BLOCK_SIZE):
+            here = min(BLOCK_SIZE, count - start)
             _load_block(gamma, wrench, start, here, rows, load, n_actuators)
             _gram_block(rows, load, here, lanes, n_actuators)
             for i in range(n_actuators):
@@ -124,26 +124,29 @@ def _make_average(actuators: int, method: int, exponent: int):  # noqa: C901 - o
         return njit(cache=True, nogil=True, error_model="numpy")(kernel)
 
 
-_AVERAGES: dict[tuple[int, int, int], Any] = {}
+_AVERAGES: dict[tuple[int, int, int, int], Any] = {}
+"""The kernel of each (r, method, exponent case, block size), made on first use."""
+
+
+def _kernel(n_actuators: int, method: int, power: float, block_size: int = BLOCK):
+    """The kernel of (r, method, exponent of ρ = μᵖ: 1, 2 or any p, block size), compiling it on first use."""
+    exponent = (MU_ONE if power == 1.0 else MU_TWO if power == 2.0 else MU_ANY) if method == MU_POWER else MU_ONE
+    key = (n_actuators, method, exponent, block_size)
+    if key not in _AVERAGES:
+        _AVERAGES[key] = _make_average(*key)
+    return _AVERAGES[key]
 
 
 def _average_d2(gamma, wrench, method, power, rcond, torques, status, residual, relative):
-    """Run the kernel of (r, method, exponent of ρ = μᵖ: 1, 2 or any p), compiling it on first use."""
-    exponent = (MU_ONE if power == 1.0 else MU_TWO if power == 2.0 else MU_ANY) if method == MU_POWER else MU_ONE
-    key = (gamma.shape[1], method, exponent)
-    if key not in _AVERAGES:
-        _AVERAGES[key] = _make_average(*key)
-    _AVERAGES[key](gamma, wrench, power, rcond, torques, status, residual, relative)
+    """Run the kernel of (r, method, exponent of ρ = μᵖ), compiling it on first use."""
+    _kernel(gamma.shape[1], method, power)(gamma, wrench, power, rcond, torques, status, residual, relative)
 
 
 def instance_kernel(n_actuators: int, weighting: int, *, power: float = 1.0, rcond: float | None = None):
     """``run(gamma (1, r, 2), wrench (1, 2), τ, status, residual, relative)``: the kernel of :func:`average_d2` for one
-    instance, its constants bound (the single-instance path, :mod:`distributors.single`)."""
-    exponent = (MU_ONE if power == 1.0 else MU_TWO if power == 2.0 else MU_ANY) if weighting == MU_POWER else MU_ONE
-    key = (n_actuators, weighting, exponent)
-    if key not in _AVERAGES:
-        _AVERAGES[key] = _make_average(*key)
-    kernel, exponent_value, threshold = _AVERAGES[key], float(power), default_rcond(n_actuators, rcond)
+    instance, its constants bound, compiled for blocks of one (the single-instance path, :mod:`distributors.single`)."""
+    kernel = _kernel(n_actuators, weighting, power, block_size=1)
+    exponent_value, threshold = float(power), default_rcond(n_actuators, rcond)
     return lambda gamma, wrench, torques, status, residual, relative: kernel(
         gamma, wrench, exponent_value, threshold, torques, status, residual, relative
     )
@@ -175,3 +178,5 @@ def _compile_averages() -> None:
         for gamma, load in ((example, wrench), read_only(example, wrench)):
             for weighting, power in ((MU_POWER, 1.0), (MU_POWER, 2.0), (MU_POWER, 3.0), (R_WEIGHTS, 1.0), (PRINTED_EQ15, 1.0)):
                 average_d2(gamma, load, weighting, power=power)
+        for weighting, power in ((MU_POWER, 1.0), (MU_POWER, 2.0), (R_WEIGHTS, 1.0), (PRINTED_EQ15, 1.0)):  # prepare's
+            instance_kernel(example.shape[1], weighting, power=power)(example, wrench, *outputs(example))

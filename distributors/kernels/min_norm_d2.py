@@ -33,16 +33,16 @@ _Y0, _Y1 = FREE_ROW, FREE_ROW + 1
 """Rows of a block's lanes: y = (ΓᵀΓ)⁻¹w, τ = Γy."""
 
 
-def _make_min_norm(actuators: int):
+def _make_min_norm(actuators: int, block_size: int = BLOCK):
     """The minimum-norm kernel, specialised on r (as in :mod:`distributors.kernels.averages`)."""
-    ACTUATORS = actuators  # noqa: N806 - a constant of the compiled kernel
+    ACTUATORS, BLOCK_SIZE = actuators, block_size  # noqa: N806 - constants of the compiled kernel
 
     def kernel(gamma, wrench, rcond, torques, status, residual, relative):
         """τ = Γ(ΓᵀΓ)⁻¹w, det(ΓᵀΓ) by Cauchy–Binet, in blocks of instances (:data:`BLOCK`)."""
         count, n_actuators = gamma.shape[0], ACTUATORS
-        rows, load, block, lanes, codes, _ = block_scratch(ACTUATORS)
-        for start in range(0, count, BLOCK):
-            here = min(BLOCK, count - start)
+        rows, load, block, lanes, codes, _ = block_scratch(ACTUATORS, BLOCK_SIZE)
+        for start in range(0, count, BLOCK_SIZE):
+            here = min(BLOCK_SIZE, count - start)
             _load_block(gamma, wrench, start, here, rows, load, n_actuators)
             _gram_block(rows, load, here, lanes, n_actuators)
             for i in range(n_actuators):
@@ -65,22 +65,25 @@ def _make_min_norm(actuators: int):
         return njit(cache=True, nogil=True, error_model="numpy")(kernel)
 
 
-_MIN_NORMS: dict[int, Any] = {}
+_MIN_NORMS: dict[tuple[int, int], Any] = {}
+"""The kernel of each (r, block size), made on first use."""
+
+
+def _kernel(n_actuators: int, block_size: int = BLOCK):
+    if (n_actuators, block_size) not in _MIN_NORMS:
+        _MIN_NORMS[n_actuators, block_size] = _make_min_norm(n_actuators, block_size)
+    return _MIN_NORMS[n_actuators, block_size]
 
 
 def _min_norm_d2(gamma, wrench, rcond, torques, status, residual, relative):
     """τ = Γ(ΓᵀΓ)⁻¹w, det(ΓᵀΓ) by Cauchy–Binet."""
-    actuators = gamma.shape[1]
-    if actuators not in _MIN_NORMS:
-        _MIN_NORMS[actuators] = _make_min_norm(actuators)
-    _MIN_NORMS[actuators](gamma, wrench, rcond, torques, status, residual, relative)
+    _kernel(gamma.shape[1])(gamma, wrench, rcond, torques, status, residual, relative)
 
 
 def instance_kernel(n_actuators: int, *, rcond: float | None = None):
-    """``run(gamma (1, r, 2), wrench (1, 2), τ, status, residual, relative)`` of :func:`min_norm_d2`, its constants bound."""
-    if n_actuators not in _MIN_NORMS:
-        _MIN_NORMS[n_actuators] = _make_min_norm(n_actuators)
-    kernel, threshold = _MIN_NORMS[n_actuators], default_rcond(n_actuators, rcond)
+    """``run(gamma (1, r, 2), wrench (1, 2), τ, status, residual, relative)`` of :func:`min_norm_d2`, its constants bound,
+    compiled for blocks of one."""
+    kernel, threshold = _kernel(n_actuators, block_size=1), default_rcond(n_actuators, rcond)
     return lambda gamma, wrench, torques, status, residual, relative: kernel(
         gamma, wrench, threshold, torques, status, residual, relative
     )
@@ -108,3 +111,4 @@ def _compile_min_norm() -> None:
     for example in (three, four):
         for gamma, load in ((example, wrench), read_only(example, wrench)):
             min_norm_d2(gamma, load)
+        instance_kernel(example.shape[1])(example, wrench, *outputs(example))  # prepare's

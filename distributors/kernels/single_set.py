@@ -40,18 +40,18 @@ _BEST, _A0, _A1, _B0, _B1, _U0, _U1 = range(FREE_ROW, FREE_ROW + 7)
 """Rows of a block's lanes: the best score so far, the chosen set's rows (a, b), and u_S (eq. 9)."""
 
 
-def _make_single_set(actuators: int):
+def _make_single_set(actuators: int, block_size: int = BLOCK):
     """The kernel of :func:`single_set_d2` for one primary set per instance, specialised on r (see averages)."""
-    ACTUATORS = actuators  # noqa: N806 - a constant of the compiled kernel
+    ACTUATORS, BLOCK_SIZE = actuators, block_size  # noqa: N806 - constants of the compiled kernel
 
     def kernel(gamma, wrench, method, rcond, first, second, set_rcond, torques, status, residual, relative, chosen):
         """One primary set per instance: the best by μ (SWITCH_MU) or r (SWITCH_R), or a fixed one (MASTER_SLAVE),
         in blocks of instances (:data:`BLOCK`). The best is the first set of the largest score, as in a loop over
         the pairs in order; its rows are carried along instead of looked up."""
         count, n_actuators = gamma.shape[0], ACTUATORS
-        rows, load, block, lanes, codes, picks = block_scratch(ACTUATORS)
-        for start in range(0, count, BLOCK):
-            here = min(BLOCK, count - start)
+        rows, load, block, lanes, codes, picks = block_scratch(ACTUATORS, BLOCK_SIZE)
+        for start in range(0, count, BLOCK_SIZE):
+            here = min(BLOCK_SIZE, count - start)
             _load_block(gamma, wrench, start, here, rows, load, n_actuators)
             _gram_block(rows, load, here, lanes, n_actuators)
             for k in range(here):
@@ -106,24 +106,27 @@ def _make_single_set(actuators: int):
         return njit(cache=True, nogil=True, error_model="numpy")(kernel)
 
 
-_SINGLE_SETS: dict[int, Any] = {}
+_SINGLE_SETS: dict[tuple[int, int], Any] = {}
+"""The kernel of each (r, block size), made on first use."""
+
+
+def _kernel(n_actuators: int, block_size: int = BLOCK):
+    if (n_actuators, block_size) not in _SINGLE_SETS:
+        _SINGLE_SETS[n_actuators, block_size] = _make_single_set(n_actuators, block_size)
+    return _SINGLE_SETS[n_actuators, block_size]
 
 
 def _single_set_d2(gamma, wrench, method, rcond, first, second, set_rcond, torques, status, residual, relative, chosen):
     """One primary set per instance: the best by μ (SWITCH_MU) or r (SWITCH_R), or a fixed one (MASTER_SLAVE)."""
-    actuators = gamma.shape[1]
-    if actuators not in _SINGLE_SETS:
-        _SINGLE_SETS[actuators] = _make_single_set(actuators)
-    _SINGLE_SETS[actuators](gamma, wrench, method, rcond, first, second, set_rcond, torques, status, residual, relative, chosen)
+    _kernel(gamma.shape[1])(gamma, wrench, method, rcond, first, second, set_rcond, torques, status, residual, relative, chosen)
 
 
 def instance_kernel(
     n_actuators: int, choice: int, *, rcond: float | None = None, primary: tuple[int, int] = (0, 1), set_rcond: float | None = None
 ):
-    """``run(gamma (1, r, 2), wrench (1, 2), τ, status, residual, relative)`` of :func:`single_set_d2`, its constants bound."""
-    if n_actuators not in _SINGLE_SETS:
-        _SINGLE_SETS[n_actuators] = _make_single_set(n_actuators)
-    kernel = _SINGLE_SETS[n_actuators]
+    """``run(gamma (1, r, 2), wrench (1, 2), τ, status, residual, relative)`` of :func:`single_set_d2`, its constants bound,
+    compiled for blocks of one."""
+    kernel = _kernel(n_actuators, block_size=1)
     first, second = sorted(primary)
     threshold = 2 * np.finfo(np.float64).eps if set_rcond is None else float(set_rcond)
     rank_rcond = default_rcond(n_actuators, rcond)
@@ -189,3 +192,4 @@ def _compile_single_sets() -> None:
         for gamma, load in ((example, wrench), read_only(example, wrench)):
             for choice in (SWITCH_MU, SWITCH_R, MASTER_SLAVE):
                 single_set_d2(gamma, load, choice)
+        instance_kernel(example.shape[1], SWITCH_MU)(example, wrench, *outputs(example))  # prepare's (one kernel for all three)
