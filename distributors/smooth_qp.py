@@ -12,6 +12,8 @@ once and updated in place, so each step is warm-started from the last.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -19,7 +21,8 @@ import scipy.sparse as sparse
 
 from distributors.backends import backend
 from distributors.base import Capabilities, Distributor, SolveOutput
-from distributors.pipeline import DEFAULT_TIME_LIMIT, Tolerances, per_instance_stage, solve_in_stages, validated_time_limit
+from distributors.distribution import Status, blank_texts
+from distributors.pipeline import DEFAULT_TIME_LIMIT, Attempt, Tolerances, per_instance_stage, solve_in_stages, validated_time_limit
 from distributors.problem import Array, ForceProblem
 from distributors.verification import proven_infeasible
 
@@ -88,7 +91,7 @@ class SmoothQuadraticProgram(Distributor):
         state: dict[str, Any] = {"k": 0, "trajectory": None, "solver": None, "previous": None}
         # OSQP runs up to its iteration limit on an instance its limits cannot balance: those proven so are not given to
         # it, and leave the warm start as its failure would (a new solver for the next step, the same previous τ)
-        infeasible = proven_infeasible(problem.gamma, problem.wrench, problem.lower, problem.upper)[0]
+        infeasible, proofs = proven_infeasible(problem.gamma, problem.wrench, problem.lower, problem.upper)
 
         def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
             k = state["k"]
@@ -119,5 +122,23 @@ class SmoothQuadraticProgram(Distributor):
             return (np.array(result.x) if solved else None), str(result.info.status), {"iterations": result.info.iter}
 
         stage = per_instance_stage(solve_instance, time_limit=self.time_limit, scaling="batch")
+        stage = replace(stage, attempt=_with_proofs(stage.attempt, infeasible, proofs))
         tolerances = Tolerances(self.capabilities.equilibrium_rtol, self.capabilities.limit_atol)
         return solve_in_stages(problem, [stage], tolerances)[0]
+
+
+def _with_proofs(attempt: Callable[[ForceProblem], Attempt], infeasible: np.ndarray, proofs: np.ndarray):
+    """``attempt`` (on the whole batch, in order) with the instances proven ``infeasible`` settled as INFEASIBLE by
+    their proofs, so that the pipeline does not prove them again among the unsolved."""
+
+    def proven(problem: ForceProblem) -> Attempt:
+        if problem.size != infeasible.size:  # the stage is the only one, and no instance is settled before it
+            raise ValueError(f"the attempt got {problem.size} instances; the proofs are of {infeasible.size}")
+        found = attempt(problem)
+        verdict = np.where(infeasible, Status.INFEASIBLE, Status.OK if found.verdict is None else found.verdict).astype(np.int8)
+        messages = found.messages.copy() if found.messages is not None else blank_texts(problem.size)
+        for k in np.flatnonzero(infeasible):
+            messages[k] = f"limits cannot balance the wrench ({proofs[k]}; solver status: {found.report.solver_status[k]})"
+        return replace(found, verdict=verdict, messages=messages)
+
+    return proven

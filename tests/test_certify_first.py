@@ -121,6 +121,9 @@ def test_smooth_qp_skips_proven_instances_and_keeps_its_warm_start(rng, monkeypa
     result = distributors.get("smooth-qp").distribute(gamma[None], wrench[None], -bound[None], bound[None])
     assert (result.status[0][proven] == Status.INFEASIBLE).all() and (result.status[0] == Status.OK).sum() > 10
     assert len(solves) == (~proven).sum()
+    how = proven_infeasible(gamma, wrench, -bound, bound)[1]
+    for message, proof in zip(result.messages[0][proven], how[proven]):
+        assert message == f"limits cannot balance the wrench ({proof}; solver status: not run: proven infeasible)"
     original = smooth_qp.proven_infeasible
     monkeypatch.setattr(smooth_qp, "proven_infeasible", lambda *a: (np.zeros(a[0].shape[0], dtype=bool), original(*a)[1]))
     solves.clear()
@@ -161,3 +164,19 @@ def test_the_fallback_meets_only_instances_no_facet_proves_infeasible(rng, monke
     np.testing.assert_array_equal(infeasible, ~verdicts)
     assert infeasible.sum() > 5 and all("a Farkas certificate" in message for message in result.messages[infeasible])
     assert len(calls) == 0  # quadprog solved every feasible instance: nothing was left for the fallback
+
+
+@pytest.mark.parametrize("task_dim", [2, 6])
+def test_smooth_qp_proves_each_infeasible_instance_once(rng, monkeypatch, task_dim):
+    """smooth-qp's own proof settles its instances: the pipeline's proofs of the unsolved meet none of them."""
+    gamma, wrench, lower, upper = _limited(rng, 60, task_dim + 3, task_dim)
+    proven = proven_infeasible(gamma, wrench, lower, upper)[0]
+    assert proven.sum() > 5
+    seen = []
+    certified, by_lp = pipeline.certified_infeasible, pipeline.infeasible_by_lp
+    monkeypatch.setattr(pipeline, "certified_infeasible", lambda g, *a: seen.append(g.copy()) or certified(g, *a))
+    monkeypatch.setattr(pipeline, "infeasible_by_lp", lambda g, *a: seen.append(g.copy()) or by_lp(g, *a))
+    result = distributors.get("smooth-qp").distribute(gamma, wrench, lower, upper)
+    assert (result.status[proven] == Status.INFEASIBLE).all()
+    proven_rows = {instance.tobytes() for instance in gamma[proven]}
+    assert not any(instance.tobytes() in proven_rows for batch in seen for instance in batch)
