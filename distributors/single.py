@@ -185,6 +185,8 @@ class PreparedCall:
         )
         self._fast: FastPath | None = fast
         self.has_fast_path = fast is not None
+        # shapes and strides of a C-contiguous float64 Γ and w of these sizes: such inputs are used as they are
+        self._layout = ((self.n_actuators, self.task_dim), (8 * self.task_dim, 8), (self.task_dim,), (8,))
 
     def __repr__(self) -> str:
         return f"PreparedCall({self.distributor!r}, r={self.n_actuators}, d={self.task_dim}, fast path: {self.has_fast_path})"
@@ -197,20 +199,30 @@ class PreparedCall:
         InvalidProblemError
             Γ or w of another shape, or not numeric. Bad numbers never raise: the instance is ``INVALID``.
         """
-        if not (type(gamma) is np.ndarray and gamma.dtype == np.float64 and gamma.flags.c_contiguous):
-            gamma = np.ascontiguousarray(_numeric(gamma, "gamma"), dtype=np.float64)
-        if not (type(wrench) is np.ndarray and wrench.dtype == np.float64 and wrench.flags.c_contiguous):
-            wrench = np.ascontiguousarray(_numeric(wrench, "wrench"), dtype=np.float64)
-        if gamma.shape != (self.n_actuators, self.task_dim) or wrench.shape != (self.task_dim,):
-            raise InvalidProblemError(
-                f"this call was prepared for gamma ({self.n_actuators}, {self.task_dim}) and wrench ({self.task_dim},); "
-                f"got gamma {gamma.shape} and wrench {wrench.shape}"
-            )
+        if not (
+            type(gamma) is np.ndarray
+            and type(wrench) is np.ndarray
+            and gamma.dtype is _FLOAT64
+            and wrench.dtype is _FLOAT64
+            and (gamma.shape, gamma.strides, wrench.shape, wrench.strides) == self._layout
+        ):
+            gamma, wrench = self._checked(gamma, wrench)
         if self._fast is not None:
             answer = self._fast(gamma, wrench)
             if answer is not None:
                 return answer
         return self.general(gamma, wrench)
+
+    def _checked(self, gamma: ArrayLike, wrench: ArrayLike) -> tuple[Array, Array]:
+        """Γ and w as C-contiguous float64 arrays of the prepared shapes, else an InvalidProblemError naming them."""
+        gamma = np.ascontiguousarray(_numeric(gamma, "gamma"), dtype=np.float64)
+        wrench = np.ascontiguousarray(_numeric(wrench, "wrench"), dtype=np.float64)
+        if gamma.shape != (self.n_actuators, self.task_dim) or wrench.shape != (self.task_dim,):
+            raise InvalidProblemError(
+                f"this call was prepared for gamma ({self.n_actuators}, {self.task_dim}) and wrench ({self.task_dim},); "
+                f"got gamma {gamma.shape} and wrench {wrench.shape}"
+            )
+        return gamma, wrench
 
     def general(self, gamma: Array, wrench: Array) -> InstanceResult:
         """The instance through ``distribute``, with the prepared limits and cones."""
@@ -218,6 +230,10 @@ class PreparedCall:
         return InstanceResult.from_distribution(
             self.distributor.distribute(gamma, wrench, limits.given_lower, limits.given_upper, cones=self.cones)
         )
+
+
+_FLOAT64 = np.dtype(np.float64)
+"""numpy's float64 dtype, the one its float64 arrays carry (a byte-swapped twin is another object, and is converted)."""
 
 
 def _scalar(value: Any) -> Any:

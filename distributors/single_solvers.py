@@ -197,7 +197,7 @@ def min_peak_fast(
             if not passes(gamma, wrench, data, unlimited):
                 return None
             _, residual, relative, violation, _, peak = numbers.tolist()
-            return InstanceResult(torques.copy(), OK, residual, relative, violation, info={"peak": peak, "objective": peak})
+            return InstanceResult(torques.copy(), OK, residual, relative, violation, "", {"peak": peak, "objective": peak})
 
         return dual
     solve = _highs_solver(n_actuators, task_dim, limits)
