@@ -21,13 +21,10 @@ only a result that arrives is written.
 from __future__ import annotations
 
 import copy
-import io
 import itertools
 import json
 import math
 import sys
-import zipfile
-import zlib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,15 +44,14 @@ from benchmarks.resume import close_run, open_run
 from benchmarks.run_folders import check_name
 from benchmarks.runner import canonical_name, has_limits, lower_bounds
 from benchmarks.summary import LIMIT_RTOL
-from benchmarks.tables import DamagedPairError
+from benchmarks.task_files import RESULT_FIELDS, KeptResults, read_task, unfinished, write_task
 from distributors import Status
 from distributors.verification import relative_limit_violations
-from run_format import RunPaths, write_atomically, write_csv
+from run_format import write_csv
 from run_format.columns import STUDY
 
 STUDY_KEYS = (CASE_KEYS - {"skip"}) | {"distributors", "chunk", "axes"}
 """A study's keys: a case's (its cases are built by the same reader), less ``skip``, and the study's own."""
-RESULT_FIELDS = ("peak", "norm2", "violation", "status", "static_distance", "kinematic_distance")
 
 
 @dataclass(frozen=True)
@@ -293,75 +289,28 @@ def _task_arrays(case: Case, points: np.ndarray, kinematics: Any, analysis: Any,
     }
 
 
-def task_path(folder: Path, task: Task) -> Path:
-    """Where the result of ``task`` is written (:meth:`run_format.RunPaths.task`)."""
-    return RunPaths(folder).task(task.combination.label, task.distributor, task.chunk_index)
-
-
-def write_task(folder: Path, task: Task, result: dict[str, np.ndarray]) -> None:
-    """Write one task's arrays and its fingerprint atomically (numpy's npz, no pickled objects)."""
-
-    def write(temporary: Path) -> None:
-        buffer = io.BytesIO()
-        arrays = {field: np.asarray(result[field]) for field in RESULT_FIELDS}
-        np.savez(buffer, **arrays, fingerprint=np.array(task.fingerprint))
-        temporary.write_bytes(buffer.getvalue())
-
-    write_atomically(task_path(folder, task), write)
-
-
-def read_task(folder: Path, task: Task) -> dict[str, np.ndarray]:
-    """The arrays of a finished task (loaded without pickle), checked against the task.
-
-    Raises
-    ------
-    DamagedPairError
-        The file cannot be read, lacks a field, has the wrong shapes, or was
-        computed from other inputs than ``task``'s.
-    """
-    path = task_path(folder, task)
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {field: data[field] for field in (*RESULT_FIELDS, "fingerprint")}
-    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error) as error:
-        raise DamagedPairError(path, f"the task file cannot be read ({type(error).__name__}: {error})") from None
-    if str(arrays.pop("fingerprint")) != task.fingerprint:
-        raise DamagedPairError(path, "it was computed from other inputs (the study, the distributor or the code changed)")
-    points = task.stop - task.start
-    peak = arrays["peak"]
-    shapes_ok = peak.ndim == 2 and peak.shape[1] == points and arrays["norm2"].shape == arrays["violation"].shape == peak.shape
-    shapes_ok = shapes_ok and arrays["status"].shape == peak.shape
-    shapes_ok = shapes_ok and all(arrays[field].shape == (points,) for field in ("static_distance", "kinematic_distance"))
-    if not shapes_ok:
-        raise DamagedPairError(path, f"its arrays do not have the shapes of a task of {points} points")
-    if not np.isin(arrays["status"], [int(member) for member in Status]).all():
-        raise DamagedPairError(path, "it holds unknown status codes")
-    return arrays
-
-
-def unfinished(tasks: Iterable[Task], folder: Path) -> list[Task]:
-    """The tasks without a usable result file; a damaged or stale one gets a line on stderr and is recomputed."""
-    pending = []
-    for task in tasks:
-        if not task_path(folder, task).exists():
-            pending.append(task)
-            continue
-        try:
-            read_task(folder, task)
-        except DamagedPairError as error:
-            print(f"resume: recomputing task {task.key}: {error}", file=sys.stderr)
-            pending.append(task)
-    return pending
-
-
 def execute(
-    tasks: Iterable[Task], file: str, folder: Path, *, client: Any = None, progress: Callable[[int], None] | None = None
+    tasks: Iterable[Task],
+    file: str,
+    folder: Path,
+    *,
+    client: Any = None,
+    progress: Callable[[int], None] | None = None,
+    kept: KeptResults | None = None,
 ) -> int:
     """Run the tasks whose results are missing, in this process or on a Dask client; return how many ran.
 
     The pending tasks of one combination and chunk run as one job (:func:`run_chunk`), which builds the case, Γ and
     the singularity analysis once for all their distributors; each task's result is still written on its own.
+    With ``kept``, the arrays written are also kept there (:class:`~benchmarks.task_files.KeptResults`), so that
+    :func:`summarise` need not read them back.
     """
+
+    def write(task: Task, result: dict[str, np.ndarray]) -> None:
+        arrays = write_task(folder, task, result)
+        if kept is not None:
+            kept.add(task.key, arrays)
+
     pending = unfinished(tasks, folder)
     by_chunk: dict[tuple[str, int, int], list[Task]] = {}
     for task in pending:  # one job per combination and chunk, in the order of their first task
@@ -372,7 +321,7 @@ def execute(
             first = group[0]
             results = run_chunk(file, first.combination, [task.distributor for task in group], first.start, first.stop)
             for task in group:
-                write_task(folder, task, results[task.distributor])
+                write(task, results[task.distributor])
             if progress is not None:
                 progress(len(group))
         return len(pending)
@@ -388,7 +337,7 @@ def execute(
         ] = group
     for future, results in as_completed(list(futures), with_results=True):
         for task in futures[future]:
-            write_task(folder, task, results[task.distributor])  # the one write of this task
+            write(task, results[task.distributor])  # the one write of this task
         if progress is not None:
             progress(len(futures[future]))
     return len(pending)
@@ -398,8 +347,9 @@ STUDY_COLUMNS = [name for name in STUDY.names if name != "<axis>"]
 """Columns of ``study.csv`` besides one per axis, which follow ``distributor`` (:data:`run_format.columns.STUDY`)."""
 
 
-def summarise(study: Study, tasks: list[Task], folder: Path) -> pd.DataFrame:
-    """One row per combination × distributor, from the task files."""
+def summarise(study: Study, tasks: list[Task], folder: Path, kept: KeptResults | None = None) -> pd.DataFrame:
+    """One row per combination × distributor, from the task files (or the arrays just written, ``kept``)."""
+    kept = kept or KeptResults()
     by_pair: dict[tuple[str, str], list[Task]] = {}
     for task in tasks:
         by_pair.setdefault((task.combination.label, task.distributor), []).append(task)
@@ -407,7 +357,8 @@ def summarise(study: Study, tasks: list[Task], folder: Path) -> pd.DataFrame:
     def gather(label: str, name: str) -> dict[str, np.ndarray] | None:
         if (label, name) not in by_pair:
             return None
-        parts = [read_task(folder, task) for task in sorted(by_pair[(label, name)], key=lambda t: t.start)]
+        ordered = sorted(by_pair[(label, name)], key=lambda t: t.start)
+        parts = [kept.get(task.key) or read_task(folder, task) for task in ordered]
         return {field: np.concatenate([part[field] for part in parts], axis=-1) for field in RESULT_FIELDS}
 
     rows = []
@@ -486,8 +437,9 @@ def run_study(
     show = sys.stderr.isatty() if progress is None else progress
     done = len(tasks) - len(unfinished(tasks, folder))
     with tqdm(total=len(tasks), initial=done, desc=study.name, unit="task", disable=not show, file=sys.stderr) as bar:
-        ran = execute(tasks, study.file, folder, client=client, progress=bar.update)
-    summary = summarise(study, tasks, folder)
+        kept = KeptResults()
+        ran = execute(tasks, study.file, folder, client=client, progress=bar.update, kept=kept)
+    summary = summarise(study, tasks, folder, kept)
     write_csv(summary, paths.study)
     close_run(paths, manifest, tasks=len(tasks), tasks_run=ran)
     return folder

@@ -143,6 +143,29 @@ def test_resume_runs_only_what_is_missing(tmp_path):
     assert (folder / "study.csv").read_bytes() == before
 
 
+@pytest.mark.parametrize("budget", [0, 20_000, None])
+def test_the_summary_of_kept_arrays_is_the_summary_of_the_files(tmp_path, monkeypatch, budget):
+    """The summary reads back only the task files whose arrays were not kept (all, some, or none within the
+    budget), and is the same to the byte whichever it reads."""
+    study = sweep.load_study(study_file(tmp_path))
+    reads = []
+    original = sweep.read_task
+    monkeypatch.setattr(sweep, "read_task", lambda folder, task: reads.append(task.key) or original(folder, task))
+    monkeypatch.setattr(sweep.KeptResults, "BUDGET", 0)
+    from_files = (sweep.run_study(study, output_root=tmp_path / "out", run_id="files") / "study.csv").read_bytes()
+    every_read, reads[:] = len(reads), []
+    assert every_read >= len(sweep.plan_tasks(study))
+    monkeypatch.setattr(sweep.KeptResults, "BUDGET", 2**40 if budget is None else budget)
+    folder = sweep.run_study(study, output_root=tmp_path / "out", run_id="kept")
+    assert (folder / "study.csv").read_bytes() == from_files
+    if budget == 0:
+        assert len(reads) == every_read
+    elif budget is None:
+        assert reads == []
+    else:
+        assert 0 < len(reads) < every_read
+
+
 def test_a_worker_killed_mid_study_loses_nothing(tmp_path, cluster, monkeypatch):
     _, client = cluster
     slow = STUDY.replace('["mu", "mu2", "min-norm", "qp", "min-max"]', '["mu", "qp-cvxpy", "min-max"]').replace(
@@ -155,7 +178,7 @@ def test_a_worker_killed_mid_study_loses_nothing(tmp_path, cluster, monkeypatch)
 
     def counted(folder, task, result):
         writes[task.key] = writes.get(task.key, 0) + 1
-        original(folder, task, result)
+        return original(folder, task, result)
 
     monkeypatch.setattr(sweep, "write_task", counted)
     outcome: dict[str, object] = {}
