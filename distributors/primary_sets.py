@@ -128,9 +128,10 @@ def determinants(gamma: Array) -> Array:
 
 def square_determinants(matrices: Array) -> Array:
     """det A of each square matrix (..., d, d): the closed form for d = 2 (exact to rounding), LU beyond."""
-    if matrices.shape[-1] == 2:
-        return matrices[..., 0, 0] * matrices[..., 1, 1] - matrices[..., 0, 1] * matrices[..., 1, 0]
-    return np.linalg.det(matrices)
+    with np.errstate(over="ignore", invalid="ignore"):  # ±inf or NaN at the ends of the float range: the callers judge
+        if matrices.shape[-1] == 2:
+            return matrices[..., 0, 0] * matrices[..., 1, 1] - matrices[..., 0, 1] * matrices[..., 1, 0]
+        return np.linalg.det(matrices)
 
 
 def hadamard_ratios(matrices: Array, dets: Array) -> Array:

@@ -113,7 +113,7 @@ class SmoothQuadraticProgram(Distributor):
             else:
                 solver = state["solver"]
                 solver.update(q=linear, Ax=_constraint_values(gamma), l=low, u=high)
-            result = solver.solve()
+            result = solver.solve(raise_error=False)  # a failed solve is a status, as it always was (no warning)
             solved = result.info.status == "solved"
             if solved:
                 state["previous"] = np.array(result.x)

@@ -53,11 +53,11 @@ def test_every_kernel_answers_each_instance_of_a_batch_as_alone(count, n_actuato
     minimum = min_norm_d2._kernel(n_actuators)
     alone = min_norm_d2.instance_kernel(n_actuators, rcond=rcond)
     _same_bits(*_batch_and_alone(lambda g, w, *out: minimum(g, w, rcond, *out), alone, gamma, wrench))
-    one_set = single_set._kernel(n_actuators)
     chosen = np.empty(count, dtype=np.int32)
     for choice in (single_set.SWITCH_MU, single_set.SWITCH_R, single_set.MASTER_SLAVE):
+        one_set = single_set._kernel(n_actuators, choice)
         alone = single_set.instance_kernel(n_actuators, choice, rcond=rcond, primary=(0, 2), set_rcond=1e-3)
-        batch = lambda g, w, *out, c=choice: one_set(g, w, c, rcond, 0, 2, 1e-3, *out, chosen)  # noqa: E731
+        batch = lambda g, w, *out, k=one_set: k(g, w, rcond, 0, 2, 1e-3, *out, chosen)  # noqa: E731
         _same_bits(*_batch_and_alone(batch, alone, gamma, wrench))
 
 

@@ -49,7 +49,7 @@ def direct(weights: Array, settings: dict[str, Any] | None = None) -> Callable[[
                 high = np.concatenate((bound, wrench))
             solver = osqp.OSQP(algebra=algebra)
             solver.setup(P=cost, q=linear, A=sparse.csc_matrix(rows), l=low, u=high, **options)
-            result = solver.solve()
+            result = solver.solve(raise_error=False)  # a failed solve is a status, as it always was (no warning)
             iterations = int(getattr(result.info, "iter", -1))
             if result.info.status_val != solved:
                 return None, f"not solved ({result.info.status})", {"iterations": iterations}

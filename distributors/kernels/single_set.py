@@ -40,11 +40,12 @@ _BEST, _A0, _A1, _B0, _B1, _U0, _U1 = range(FREE_ROW, FREE_ROW + 7)
 """Rows of a block's lanes: the best score so far, the chosen set's rows (a, b), and u_S (eq. 9)."""
 
 
-def _make_single_set(actuators: int, block_size: int = BLOCK):
-    """The kernel of :func:`single_set_d2` for one primary set per instance, specialised on r (see averages)."""
-    ACTUATORS, BLOCK_SIZE = actuators, block_size  # noqa: N806 - constants of the compiled kernel
+def _make_single_set(actuators: int, method: int, block_size: int = BLOCK):
+    """The kernel of :func:`single_set_d2` for one primary set per instance, specialised on r and the choice of the
+    set (see averages: each its own loops, without the others' branches)."""
+    ACTUATORS, METHOD, BLOCK_SIZE = actuators, method, block_size  # noqa: N806 - constants of the compiled kernel
 
-    def kernel(gamma, wrench, method, rcond, first, second, set_rcond, torques, status, residual, relative, chosen):
+    def kernel(gamma, wrench, rcond, first, second, set_rcond, torques, status, residual, relative, chosen):
         """One primary set per instance: the best by μ (SWITCH_MU) or r (SWITCH_R), or a fixed one (MASTER_SLAVE),
         in blocks of instances (:data:`BLOCK`). The best is the first set of the largest score, as in a loop over
         the pairs in order; its rows are carried along instead of looked up."""
@@ -71,8 +72,8 @@ def _make_single_set(actuators: int, block_size: int = BLOCK):
                         b1 = rows[j, 1, k]
                         det = a0 * b1 - a1 * b0
                         lanes[_GRAM, k] += det * det
-                        if method != MASTER_SLAVE:
-                            score = abs(det) if method == SWITCH_MU else _r_and_sigma(a0, a1, b0, b1, det)[0]
+                        if METHOD != MASTER_SLAVE:
+                            score = abs(det) if METHOD == SWITCH_MU else _r_and_sigma(a0, a1, b0, b1, det)[0]
                             better = score > lanes[_BEST, k]
                             lanes[_BEST, k] = score if better else lanes[_BEST, k]
                             picks[0, k] = i if better else picks[0, k]
@@ -92,7 +93,7 @@ def _make_single_set(actuators: int, block_size: int = BLOCK):
                 det = a0 * b1 - a1 * b0
                 ok = codes[k] == _OK
                 chosen[start + k] = picks[0, k] * n_actuators + picks[1, k] if ok else -1
-                set_singular = det == 0.0 or (method == MASTER_SLAVE and _r_and_sigma(a0, a1, b0, b1, det)[0] <= set_rcond)
+                set_singular = det == 0.0 or (METHOD == MASTER_SLAVE and _r_and_sigma(a0, a1, b0, b1, det)[0] <= set_rcond)
                 codes[k] = _SINGULAR if ok and set_singular else codes[k]
                 lanes[_U0, k] = (w0 * b1 - w1 * b0) / det
                 lanes[_U1, k] = (a0 * w1 - a1 * w0) / det
@@ -106,19 +107,20 @@ def _make_single_set(actuators: int, block_size: int = BLOCK):
         return njit(cache=True, nogil=True, error_model="numpy")(kernel)
 
 
-_SINGLE_SETS: dict[tuple[int, int], Any] = {}
-"""The kernel of each (r, block size), made on first use."""
+_SINGLE_SETS: dict[tuple[int, int, int], Any] = {}
+"""The kernel of each (r, choice of the set, block size), made on first use."""
 
 
-def _kernel(n_actuators: int, block_size: int = BLOCK):
-    if (n_actuators, block_size) not in _SINGLE_SETS:
-        _SINGLE_SETS[n_actuators, block_size] = _make_single_set(n_actuators, block_size)
-    return _SINGLE_SETS[n_actuators, block_size]
+def _kernel(n_actuators: int, method: int, block_size: int = BLOCK):
+    key = (n_actuators, method, block_size)
+    if key not in _SINGLE_SETS:
+        _SINGLE_SETS[key] = _make_single_set(*key)
+    return _SINGLE_SETS[key]
 
 
 def _single_set_d2(gamma, wrench, method, rcond, first, second, set_rcond, torques, status, residual, relative, chosen):
     """One primary set per instance: the best by μ (SWITCH_MU) or r (SWITCH_R), or a fixed one (MASTER_SLAVE)."""
-    _kernel(gamma.shape[1])(gamma, wrench, method, rcond, first, second, set_rcond, torques, status, residual, relative, chosen)
+    _kernel(gamma.shape[1], method)(gamma, wrench, rcond, first, second, set_rcond, torques, status, residual, relative, chosen)
 
 
 def instance_kernel(
@@ -126,14 +128,14 @@ def instance_kernel(
 ):
     """``run(gamma (1, r, 2), wrench (1, 2), τ, status, residual, relative)`` of :func:`single_set_d2`, its constants bound,
     compiled for blocks of one."""
-    kernel = _kernel(n_actuators, block_size=1)
+    kernel = _kernel(n_actuators, choice, block_size=1)
     first, second = sorted(primary)
     threshold = 2 * np.finfo(np.float64).eps if set_rcond is None else float(set_rcond)
     rank_rcond = default_rcond(n_actuators, rcond)
     chosen = np.empty(1, dtype=np.int32)
 
     def run(gamma: Array, wrench: Array, torques: Array, status: np.ndarray, residual: Array, relative: Array) -> None:
-        kernel(gamma, wrench, choice, rank_rcond, first, second, threshold, torques, status, residual, relative, chosen)
+        kernel(gamma, wrench, rank_rcond, first, second, threshold, torques, status, residual, relative, chosen)
 
     return run
 
@@ -192,4 +194,5 @@ def _compile_single_sets() -> None:
         for gamma, load in ((example, wrench), read_only(example, wrench)):
             for choice in (SWITCH_MU, SWITCH_R, MASTER_SLAVE):
                 single_set_d2(gamma, load, choice)
-        instance_kernel(example.shape[1], SWITCH_MU)(example, wrench, *outputs(example))  # prepare's (one kernel for all three)
+        for choice in (SWITCH_MU, SWITCH_R, MASTER_SLAVE):  # prepare's
+            instance_kernel(example.shape[1], choice)(example, wrench, *outputs(example))
