@@ -15,7 +15,6 @@ from numba import njit
 
 from distributors.kernels.d2_common import (
     _DEGENERATE,
-    _GRAM,
     _INVERSE,
     _OK,
     _RESCALE,
@@ -24,8 +23,8 @@ from distributors.kernels.d2_common import (
     BLOCK,
     CompiledResult,
     _classify_block,
-    _gram_block,
-    _load_block,
+    _open_block,
+    _pair_rows,
     _r_and_sigma,
     _residual_block,
     _store_block,
@@ -71,22 +70,16 @@ def _make_average(actuators: int, method: int, exponent: int, block_size: int = 
         rows, load, block, lanes, codes, _ = block_scratch(ACTUATORS, BLOCK_SIZE)
         for start in range(0, count, BLOCK_SIZE):
             here = min(BLOCK_SIZE, count - start)
-            _load_block(gamma, wrench, start, here, rows, load, n_actuators)
-            _gram_block(rows, load, here, lanes, n_actuators)
+            _open_block(gamma, wrench, start, here, rows, load, lanes, n_actuators)
             for i in range(n_actuators):
                 for k in range(here):
                     block[i, k] = 0.0
             for i in range(n_actuators):
                 for j in range(i + 1, n_actuators):
                     for k in range(here):
-                        a0 = rows[i, 0, k]
-                        a1 = rows[i, 1, k]
-                        b0 = rows[j, 0, k]
-                        b1 = rows[j, 1, k]
+                        a0, a1, b0, b1, det = _pair_rows(rows, lanes, i, j, k)
                         w0 = load[0, k]
                         w1 = load[1, k]
-                        det = a0 * b1 - a1 * b0
-                        lanes[_GRAM, k] += det * det
                         if METHOD == MU_POWER:
                             if EXPONENT == MU_ONE:
                                 factor = np.float64(det > 0.0) - np.float64(det < 0.0)

@@ -114,6 +114,27 @@ def _gram_block(rows, load, count, lanes, n_actuators):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _open_block(gamma, wrench, start, count, rows, load, lanes, n_actuators):
+    """The first two steps of every kernel on instances start … start + count − 1: copy them into the block's rows
+    (:func:`_load_block`) and set up their finite probe, size and ΓᵀΓ (:func:`_gram_block`)."""
+    _load_block(gamma, wrench, start, count, rows, load, n_actuators)
+    _gram_block(rows, load, count, lanes, n_actuators)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _pair_rows(rows, lanes, i, j, k):
+    """The rows a = Γᵢ, b = Γⱼ of primary set S = {i, j} at instance k of the block and det Γ_S (eq. 9), whose square
+    is added to the instance's det(ΓᵀΓ) (Cauchy–Binet): the start of every kernel's loop over the pairs."""
+    a0 = rows[i, 0, k]
+    a1 = rows[i, 1, k]
+    b0 = rows[j, 0, k]
+    b1 = rows[j, 1, k]
+    det = a0 * b1 - a1 * b0
+    lanes[_GRAM, k] += det * det
+    return a0, a1, b0, b1, det
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _classify_block(count, rcond, lanes, codes):
     """The status code of each instance: INVALID (a non-finite entry), RESCALE (max|Γ| out of the safe range),
     SINGULAR (σ_min ≤ rcond·σ_max, by det(ΓᵀΓ) = Σ_S det Γ_S² against λ_max²) or OK."""

@@ -16,8 +16,8 @@ from distributors.kernels.d2_common import (
     FREE_ROW,
     CompiledResult,
     _classify_block,
-    _gram_block,
-    _load_block,
+    _open_block,
+    _pair_rows,
     _residual_block,
     _store_block,
     at_unit_scale,
@@ -43,13 +43,11 @@ def _make_min_norm(actuators: int, block_size: int = BLOCK):
         rows, load, block, lanes, codes, _ = block_scratch(ACTUATORS, BLOCK_SIZE)
         for start in range(0, count, BLOCK_SIZE):
             here = min(BLOCK_SIZE, count - start)
-            _load_block(gamma, wrench, start, here, rows, load, n_actuators)
-            _gram_block(rows, load, here, lanes, n_actuators)
+            _open_block(gamma, wrench, start, here, rows, load, lanes, n_actuators)
             for i in range(n_actuators):
                 for j in range(i + 1, n_actuators):
                     for k in range(here):
-                        det = rows[i, 0, k] * rows[j, 1, k] - rows[i, 1, k] * rows[j, 0, k]
-                        lanes[_GRAM, k] += det * det
+                        _pair_rows(rows, lanes, i, j, k)
             _classify_block(here, rcond, lanes, codes)
             for k in range(here):
                 gram_det = lanes[_GRAM, k]

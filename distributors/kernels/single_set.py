@@ -12,15 +12,14 @@ import numpy as np
 from numba import njit
 
 from distributors.kernels.d2_common import (
-    _GRAM,
     _OK,
     _SINGULAR,
     BLOCK,
     FREE_ROW,
     CompiledResult,
     _classify_block,
-    _gram_block,
-    _load_block,
+    _open_block,
+    _pair_rows,
     _r_and_sigma,
     _residual_block,
     _store_block,
@@ -53,8 +52,7 @@ def _make_single_set(actuators: int, method: int, block_size: int = BLOCK):
         rows, load, block, lanes, codes, picks = block_scratch(ACTUATORS, BLOCK_SIZE)
         for start in range(0, count, BLOCK_SIZE):
             here = min(BLOCK_SIZE, count - start)
-            _load_block(gamma, wrench, start, here, rows, load, n_actuators)
-            _gram_block(rows, load, here, lanes, n_actuators)
+            _open_block(gamma, wrench, start, here, rows, load, lanes, n_actuators)
             for k in range(here):
                 lanes[_BEST, k] = -1.0
                 picks[0, k] = first
@@ -66,12 +64,7 @@ def _make_single_set(actuators: int, method: int, block_size: int = BLOCK):
             for i in range(n_actuators):
                 for j in range(i + 1, n_actuators):
                     for k in range(here):
-                        a0 = rows[i, 0, k]
-                        a1 = rows[i, 1, k]
-                        b0 = rows[j, 0, k]
-                        b1 = rows[j, 1, k]
-                        det = a0 * b1 - a1 * b0
-                        lanes[_GRAM, k] += det * det
+                        a0, a1, b0, b1, det = _pair_rows(rows, lanes, i, j, k)
                         if METHOD != MASTER_SLAVE:
                             score = abs(det) if METHOD == SWITCH_MU else _r_and_sigma(a0, a1, b0, b1, det)[0]
                             better = score > lanes[_BEST, k]
