@@ -297,8 +297,10 @@ def execute(
     client: Any = None,
     progress: Callable[[int], None] | None = None,
     kept: KeptResults | None = None,
+    pending: list[Task] | None = None,
 ) -> int:
-    """Run the tasks whose results are missing, in this process or on a Dask client; return how many ran.
+    """Run the tasks whose results are missing (``pending``, if the caller has found them with :func:`unfinished`), in
+    this process or on a Dask client; return how many ran.
 
     The pending tasks of one combination and chunk run as one job (:func:`run_chunk`), which builds the case, Γ and
     the singularity analysis once for all their distributors; each task's result is still written on its own.
@@ -311,7 +313,7 @@ def execute(
         if kept is not None:
             kept.add(task.key, arrays)
 
-    pending = unfinished(tasks, folder)
+    pending = unfinished(tasks, folder, kept) if pending is None else pending
     by_chunk: dict[tuple[str, int, int], list[Task]] = {}
     for task in pending:  # one job per combination and chunk, in the order of their first task
         by_chunk.setdefault((task.combination.label, task.start, task.stop), []).append(task)
@@ -435,10 +437,11 @@ def run_study(
     if log is not None:
         log(f"{study.name}: {len(study.combinations)} combinations × {len(study.distributors)} distributors = {len(tasks)} tasks")
     show = sys.stderr.isatty() if progress is None else progress
-    done = len(tasks) - len(unfinished(tasks, folder))
+    kept = KeptResults()
+    pending = unfinished(tasks, folder, kept)  # each finished task's file read (and checked) once, and kept
+    done = len(tasks) - len(pending)
     with tqdm(total=len(tasks), initial=done, desc=study.name, unit="task", disable=not show, file=sys.stderr) as bar:
-        kept = KeptResults()
-        ran = execute(tasks, study.file, folder, client=client, progress=bar.update, kept=kept)
+        ran = execute(tasks, study.file, folder, client=client, progress=bar.update, kept=kept, pending=pending)
     summary = summarise(study, tasks, folder, kept)
     write_csv(summary, paths.study)
     close_run(paths, manifest, tasks=len(tasks), tasks_run=ran)

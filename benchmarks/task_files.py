@@ -97,16 +97,20 @@ def read_task(folder: Path, task: Task) -> dict[str, np.ndarray]:
     return arrays
 
 
-def unfinished(tasks: Iterable[Task], folder: Path) -> list[Task]:
-    """The tasks without a usable result file; a damaged or stale one gets a line on stderr and is recomputed."""
+def unfinished(tasks: Iterable[Task], folder: Path, kept: KeptResults | None = None) -> list[Task]:
+    """The tasks without a usable result file; a damaged or stale one gets a line on stderr and is recomputed. The
+    arrays of the usable ones go into ``kept``, if given (the summary needs them next)."""
     pending = []
     for task in tasks:
         if not task_path(folder, task).exists():
             pending.append(task)
             continue
         try:
-            read_task(folder, task)
+            arrays = read_task(folder, task)
         except DamagedPairError as error:
             print(f"resume: recomputing task {task.key}: {error}", file=sys.stderr)
             pending.append(task)
+            continue
+        if kept is not None:
+            kept.add(task.key, arrays)
     return pending

@@ -382,12 +382,13 @@ class Distributor(abc.ABC):
         """The checks every method shares, then the Distribution in the caller's shape."""
         n_actuators = problem.n_actuators
         unlimited = problem.lower is None and problem.upper is None
-        violation = self._screened(problem, torques, status, relative, unlimited) if problem.cones is None else None
+        violation = np.empty(problem.size) if unlimited else None  # without limits: 0 where OK, NaN elsewhere
         cone_violation = None
-        if violation is None:  # something to catch (or cones to judge): the checks in numpy, with their messages
+        if problem.cones is not None or not self._nothing_to_catch(torques, status, relative, violation):
             cone_violation = self._checked_answers(problem, torques, status, residual, relative, messages)
-            violation = np.where(status == Status.OK, 0.0, np.nan) if unlimited else None
-        if violation is None:
+            if unlimited:
+                violation = np.where(status == Status.OK, 0.0, np.nan)  # τ is NaN exactly where the status is not OK
+        if not unlimited:
             violation = limit_violations(torques, problem.lower, problem.upper)
         shape = problem.batch_shape
         info = dict(meta)
@@ -404,23 +405,19 @@ class Distributor(abc.ABC):
             cone_violation=None if cone_violation is None else cone_violation.reshape(shape),
         )
 
-    def _screened(self, problem: ForceProblem, torques: Array, status: np.ndarray, relative: Array, unlimited: bool):
-        """One compiled pass of :meth:`_checked_answers`'s two rules where they catch nothing (no cones): the limit
-        violations of an unlimited problem (τ is NaN exactly where the status is not OK), an empty array with limits
-        (computed next), or None where a rule catches something or the arrays are not the kernel's types."""
+    def _nothing_to_catch(self, torques: Array, status: np.ndarray, relative: Array, violation: Array | None) -> bool:
+        """Whether :meth:`_checked_answers`'s two rules (a finite τ, the residual within tolerance) catch nothing, by
+        one compiled pass (:mod:`distributors.kernels.answer_screen`), which also fills ``violation`` (if given) with
+        0 where OK and NaN elsewhere. False (the numpy checks decide) where the arrays are not the pass's types."""
         arrays = (torques, status, relative)
         if not (torques.dtype == relative.dtype == np.float64 and status.dtype == np.int8) or not all(
             array.flags.c_contiguous and array.flags.writeable for array in arrays
         ):
-            return None
+            return False
         from distributors.kernels.answer_screen import screen_answers  # the kernels package imports this module
 
-        capabilities = self.capabilities
-        violation = np.empty(problem.size) if unlimited else None
-        caught = screen_answers(torques, status, relative, capabilities.equilibrium_rtol, capabilities.balances_wrench, violation)
-        if caught:
-            return None
-        return violation if unlimited else limit_violations(torques, problem.lower, problem.upper)
+        rtol, balances = self.capabilities.equilibrium_rtol, self.capabilities.balances_wrench
+        return screen_answers(torques, status, relative, rtol, balances, violation) == 0
 
     def _checked_answers(self, problem, torques, status, residual, relative, messages) -> Array | None:
         """The checks every method shares, in place: an OK answer with a non-finite τ, one that does not balance w

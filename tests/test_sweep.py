@@ -143,6 +143,33 @@ def test_resume_runs_only_what_is_missing(tmp_path):
     assert (folder / "study.csv").read_bytes() == before
 
 
+def test_a_resumed_study_reads_each_finished_task_once(tmp_path, monkeypatch, capsys):
+    """Resuming checks every task file already there once (for the bar's start and for what to run) and keeps its
+    arrays for the summary; a damaged file is reported once and its task run again."""
+    from benchmarks import task_files
+
+    study = sweep.load_study(study_file(tmp_path))
+    folder = sweep.run_study(study, output_root=tmp_path / "out", run_id="r")
+    before = (folder / "study.csv").read_bytes()
+    files = sorted((folder / "tasks").rglob("*.npz"))
+    for path in files[::5]:
+        path.unlink()
+    files[1].write_bytes(b"not an npz")
+    reads: dict[str, int] = {}
+    original = task_files.read_task
+
+    def counted(where, task):
+        reads[task.key] = reads.get(task.key, 0) + 1
+        return original(where, task)
+
+    monkeypatch.setattr(task_files, "read_task", counted)
+    monkeypatch.setattr(sweep, "read_task", counted)
+    sweep.run_study(study, output_root=tmp_path / "out", run_id="r", resume=True)
+    assert (folder / "study.csv").read_bytes() == before
+    assert len(reads) == len(files) - len(files[::5]) and set(reads.values()) == {1}
+    assert capsys.readouterr().err.count("resume: recomputing task") == 1
+
+
 @pytest.mark.parametrize("budget", [0, 20_000, None])
 def test_the_summary_of_kept_arrays_is_the_summary_of_the_files(tmp_path, monkeypatch, budget):
     """The summary reads back only the task files whose arrays were not kept (all, some, or none within the

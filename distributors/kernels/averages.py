@@ -50,9 +50,9 @@ NORMAL_LOW = float(np.finfo(np.float64).tiny)
 def _make_average(actuators: int, method: int, exponent: int, block_size: int = BLOCK):  # noqa: C901 - one kernel per (r, method, exponent)
     """Eq. (14) with ρ = μᵖ (``MU_POWER``) or r (``R_WEIGHTS``), or eq. (15) as printed (``PRINTED_EQ15``), for r = ``actuators``.
 
-    The three arguments are closure constants that numba freezes, so the
+    The four arguments are closure constants that numba freezes, so the
     compiled kernel has fixed loop bounds and only its own branch; numba
-    caches each (r, method, exponent) on disk under its own key. One loop over
+    caches each (r, method, exponent, block size) on disk under its own key. One loop over
     the pairs computes each det Γ_S once, for the weights and for det(ΓᵀΓ) of
     the rank test. The instances go through in blocks (:data:`BLOCK`), each
     step a loop over the block's instances.
