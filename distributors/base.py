@@ -20,6 +20,7 @@ import numpy.typing as npt
 from distributors.cones import FrictionCones, judge_cones
 from distributors.distribution import Distribution, SolverReport, Status, blank_texts
 from distributors.errors import InvalidProblemError
+from distributors.output_pool import empty
 from distributors.problem import Array, ArrayLike, ForceProblem, full_rank_mask, prepare_problem, usable_numbers
 from distributors.residuals import equilibrium_residuals, limit_violations
 from distributors.rows import row_all
@@ -382,7 +383,7 @@ class Distributor(abc.ABC):
         """The checks every method shares, then the Distribution in the caller's shape."""
         n_actuators = problem.n_actuators
         unlimited = problem.lower is None and problem.upper is None
-        violation = np.empty(problem.size) if unlimited else None  # without limits: 0 where OK, NaN elsewhere
+        violation = empty(problem.size) if unlimited else None  # without limits: 0 where OK, NaN elsewhere
         cone_violation = None
         if problem.cones is not None or not self._nothing_to_catch(torques, status, relative, violation):
             cone_violation = self._checked_answers(problem, torques, status, residual, relative, messages)

@@ -27,6 +27,7 @@ from numba import njit
 
 from distributors.base import equilibrium_residuals
 from distributors.distribution import Status, blank_texts
+from distributors.output_pool import empty
 from distributors.problem import Array, ForceProblem, rank_threshold
 
 _OK, _SINGULAR, _INVALID = int(Status.OK), int(Status.SINGULAR), int(Status.INVALID)
@@ -226,9 +227,10 @@ def at_unit_scale(gamma: Array, wrench: Array, first: tuple, run) -> tuple:
 
 
 def outputs(gamma: Array) -> tuple[Array, np.ndarray, Array, Array]:
-    """Empty τ (N, r), status (N,), residual and relative residual (N,) for a kernel to fill."""
+    """Empty τ (N, r), status (N,), residual and relative residual (N,) for a kernel to fill (on reused memory
+    when large: :mod:`distributors.output_pool`)."""
     count, n_actuators = gamma.shape[:2]
-    return np.empty((count, n_actuators)), np.empty(count, dtype=np.int8), np.empty(count), np.empty(count)
+    return empty((count, n_actuators)), empty(count, dtype=np.int8), empty(count), empty(count)
 
 
 def with_messages(
