@@ -53,28 +53,33 @@ def _make_single_set(actuators: int, method: int, block_size: int = BLOCK):
         for start in range(0, count, BLOCK_SIZE):
             here = min(BLOCK_SIZE, count - start)
             _open_block(gamma, wrench, start, here, rows, load, lanes, n_actuators)
-            for k in range(here):
-                lanes[_BEST, k] = -1.0
-                picks[0, k] = first
-                picks[1, k] = second
-                lanes[_A0, k] = rows[first, 0, k]
-                lanes[_A1, k] = rows[first, 1, k]
-                lanes[_B0, k] = rows[second, 0, k]
-                lanes[_B1, k] = rows[second, 1, k]
-            for i in range(n_actuators):
-                for j in range(i + 1, n_actuators):
-                    for k in range(here):
+            for k in range(here):  # the pairs inside: r is a constant, so they unroll, and the best stays in registers
+                best = -1.0
+                pick0 = first
+                pick1 = second
+                best_a0 = rows[first, 0, k]
+                best_a1 = rows[first, 1, k]
+                best_b0 = rows[second, 0, k]
+                best_b1 = rows[second, 1, k]
+                for i in range(n_actuators):
+                    for j in range(i + 1, n_actuators):
                         a0, a1, b0, b1, det = _pair_rows(rows, lanes, i, j, k)
                         if METHOD != MASTER_SLAVE:
                             score = abs(det) if METHOD == SWITCH_MU else _r_and_sigma(a0, a1, b0, b1, det)[0]
-                            better = score > lanes[_BEST, k]
-                            lanes[_BEST, k] = score if better else lanes[_BEST, k]
-                            picks[0, k] = i if better else picks[0, k]
-                            picks[1, k] = j if better else picks[1, k]
-                            lanes[_A0, k] = a0 if better else lanes[_A0, k]
-                            lanes[_A1, k] = a1 if better else lanes[_A1, k]
-                            lanes[_B0, k] = b0 if better else lanes[_B0, k]
-                            lanes[_B1, k] = b1 if better else lanes[_B1, k]
+                            better = score > best
+                            best = score if better else best
+                            pick0 = i if better else pick0
+                            pick1 = j if better else pick1
+                            best_a0 = a0 if better else best_a0
+                            best_a1 = a1 if better else best_a1
+                            best_b0 = b0 if better else best_b0
+                            best_b1 = b1 if better else best_b1
+                picks[0, k] = pick0
+                picks[1, k] = pick1
+                lanes[_A0, k] = best_a0
+                lanes[_A1, k] = best_a1
+                lanes[_B0, k] = best_b0
+                lanes[_B1, k] = best_b1
             _classify_block(here, rcond, lanes, codes)
             for k in range(here):
                 a0 = lanes[_A0, k]
