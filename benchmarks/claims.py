@@ -158,8 +158,14 @@ def _weight_shares(files: RunFiles, case: str) -> list[tuple[str, str, float, fl
     for record in here.to_dict("records"):
         column = columns.index(f"mu_{record['set']}")
         band = np.abs(s - float(record["s"])) <= metrics.BAND_HALF_WIDTH
-        near = np.nanmin(shares[band, column]) if record["kind"] == "static" else np.nanmax(shares[band, column])
-        found.append((str(record["crossing"]), str(record["kind"]), float(near), float(np.nanmedian(shares[~band, column]))))
+        inside, outside = shares[band, column], shares[~band, column]
+        if not (np.isfinite(inside).any() and np.isfinite(outside).any()):  # too coarse a path: no verdict, not a NaN one
+            raise MissingData(
+                f"no finite μ weight share of set {record['set']} within ±{metrics.BAND_HALF_WIDTH} of crossing "
+                f"{record['crossing']} (s = {float(record['s']):.4g}) or away from it on case {case!r}: sample the path finer"
+            )
+        near = np.nanmin(inside) if record["kind"] == "static" else np.nanmax(inside)
+        found.append((str(record["crossing"]), str(record["kind"]), float(near), float(np.nanmedian(outside))))
     return found
 
 

@@ -75,3 +75,21 @@ def test_an_unsolvable_case_warns_and_says_why_each_point_is_invalid(tmp_path, c
     assert "no point is reachable; every instance will be INVALID" in capfd.readouterr().err
     frame = pd.read_csv(tmp_path / "far" / "points" / "my-cables" / "mu.csv.gz")
     assert (frame["status"] == "INVALID").all() and frame["message"].str.startswith("unreachable").all()
+
+
+def test_a_path_too_coarse_to_see_near_a_crossing_gives_no_verdict_rather_than_a_nan_one(tmp_path):
+    """On 41 points of path 1 the only point within the band of crossing A is A itself, where every μ share is
+    NaN (the crossed set is singular): the claim is 'not measured' with the reason, not 'no' from a NaN ratio."""
+    import warnings
+
+    from benchmarks import cases
+    from benchmarks.runner import run
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # nanmin of an all-NaN band warned before
+        claims = run([cases.paper_horizontal(41)], ["mu"], output_root=tmp_path, run_id="coarse", progress=False).claims
+    claim = claims.set_index("claim_id").loc["mu-favours-kinematic-singularities"]
+    assert claim["holds"] == "not measured"
+    assert "crossing A" in claim["note"] and "sample the path finer" in claim["note"]
+    fine = run([cases.paper_horizontal(201)], ["mu"], output_root=tmp_path, run_id="fine", progress=False).claims
+    assert fine.set_index("claim_id").loc["mu-favours-kinematic-singularities", "holds"] == "yes"
