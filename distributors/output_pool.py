@@ -87,9 +87,10 @@ class _PooledMemory:
         self.__array_interface__ = {"data": (start, False), "shape": shape, "typestr": dtype.str, "version": 3}
 
     def __del__(self) -> None:
-        pool = _POOL
-        if pool is not None:  # None only while the interpreter shuts down
-            pool.give_back(self.block)
+        try:
+            _POOL.give_back(self.block)
+        except (NameError, AttributeError, TypeError):  # the interpreter is shutting down and the module is gone
+            pass
 
 
 def empty(shape: int | tuple[int, ...], dtype: npt.DTypeLike = np.float64) -> np.ndarray:
