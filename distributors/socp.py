@@ -14,6 +14,7 @@ leaves the instance FAILED.
 from __future__ import annotations
 
 import functools
+import warnings
 from dataclasses import replace
 from typing import Any
 
@@ -364,7 +365,9 @@ class CvxpyConeSOCP(Distributor):
                 constraints += [normal >= cones.min_normal[k], cp.SOC(cones.friction[k] * normal, tangential)]
         program = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(tau)), constraints)
         try:
-            program.solve(solver=self.solver, **(CVXPY_SETTINGS if self.solver == "CLARABEL" else {}))
+            with warnings.catch_warnings():  # an inaccurate optimum is judged below and re-checked like every answer
+                warnings.filterwarnings("ignore", message="Solution may be inaccurate", category=UserWarning)
+                program.solve(solver=self.solver, **(CVXPY_SETTINGS if self.solver == "CLARABEL" else {}))
         except cp.error.SolverError as error:
             return None, Status.FAILED, f"cvxpy: {error}", None
         if program.status in ("optimal", "optimal_inaccurate") and tau.value is not None:
