@@ -18,6 +18,7 @@ the sizes used least recently first; arrays under :data:`SMALLEST` bytes come fr
 
 from __future__ import annotations
 
+import math
 import threading
 from collections import OrderedDict
 
@@ -110,7 +111,7 @@ def empty(shape: int | tuple[int, ...], dtype: npt.DTypeLike = np.float64) -> np
     """
     shape = (shape,) if isinstance(shape, int | np.integer) else tuple(shape)
     dtype = np.dtype(dtype)
-    nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+    nbytes = math.prod(shape) * dtype.itemsize  # a tenth of np.prod's cost: small calls pay for this test only
     if nbytes < SMALLEST or dtype.hasobject or _POOL.limit < nbytes:
         return np.empty(shape, dtype=dtype)
     return np.asarray(_PooledMemory(_POOL.take(nbytes), shape, dtype))

@@ -27,7 +27,7 @@ from numba import njit
 
 from distributors.base import equilibrium_residuals
 from distributors.distribution import Status, blank_texts
-from distributors.output_pool import empty
+from distributors.output_pool import SMALLEST, empty
 from distributors.problem import Array, ForceProblem, rank_threshold
 
 _OK, _SINGULAR, _INVALID = int(Status.OK), int(Status.SINGULAR), int(Status.INVALID)
@@ -230,7 +230,8 @@ def outputs(gamma: Array) -> tuple[Array, np.ndarray, Array, Array]:
     """Empty τ (N, r), status (N,), residual and relative residual (N,) for a kernel to fill (on reused memory
     when large: :mod:`distributors.output_pool`)."""
     count, n_actuators = gamma.shape[:2]
-    return empty((count, n_actuators)), empty(count, dtype=np.int8), empty(count), empty(count)
+    allocate = np.empty if count * n_actuators * 8 < SMALLEST else empty  # τ is the largest: one test for all four
+    return allocate((count, n_actuators)), allocate(count, dtype=np.int8), allocate(count), allocate(count)
 
 
 def with_messages(
