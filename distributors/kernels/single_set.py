@@ -154,8 +154,7 @@ def single_set_d2(
     """
     gamma, wrench = kernel_inputs(gamma, wrench)
     torques, status, residual, relative = outputs(gamma)
-    chosen = np.empty(gamma.shape[0], dtype=np.int32)
-    chosen.fill(-1)
+    chosen = np.empty(gamma.shape[0], dtype=np.int32)  # the kernel writes every entry (−1 where the rank test fails)
     first, second = sorted(primary)
     threshold = 2 * np.finfo(np.float64).eps if set_rcond is None else set_rcond
     rank_rcond = default_rcond(gamma.shape[1], rcond)
@@ -177,7 +176,8 @@ def compiled_single_set(
     )
     n_actuators = problem.n_actuators
     labels = {}
-    for k in np.flatnonzero((status == _SINGULAR) & (chosen >= 0)):
+    not_ok = np.flatnonzero(status != _OK)  # a pass over the statuses; the set's label only where they are not OK
+    for k in not_ok[(status[not_ok] == _SINGULAR) & (chosen[not_ok] >= 0)]:
         members = fixed if choice == MASTER_SLAVE else (chosen[k] // n_actuators, chosen[k] % n_actuators)
         labels[int(k)] = ",".join(str(i + 1) for i in members)
     return with_messages(problem, torques, status, residual, relative, labels)
