@@ -150,6 +150,16 @@ def _closed_form_rows_for(
     return rows
 
 
+FRESH_OUTPUTS = "mu, outputs on fresh memory (output pool paused)"
+
+
+def _on_fresh_memory(distributor: distributors.Distributor, gamma: np.ndarray, wrench: np.ndarray) -> Any:
+    from distributors.output_pool import paused
+
+    with paused():
+        return distributor.distribute(gamma, wrench)
+
+
 def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repeats: int) -> list[dict[str, Any]]:
     """The closed forms at N = size, (4, 2): in rounds with a pass moving exactly their bytes, and against per-instance calls."""
     gamma, wrench = random_problems(rng, size, 4, 2)
@@ -159,12 +169,16 @@ def closed_form_rows(size: int, loop_sample: int, rng: np.random.Generator, repe
     for name in closed_form_names():
         distributor = distributors.get(name)
         runs[name] = lambda distributor=distributor: distributor.distribute(gamma, wrench)
+    runs[FRESH_OUTPUTS] = lambda: _on_fresh_memory(distributors.get("mu"), gamma, wrench)
     timings = time_interleaved(runs, size, rounds=max(repeats, 3))
     copy = timings[MEMORY_BOUND]
     note = "a compiled pass that reads Γ and w and writes τ: 80 + 32 = 112 bytes per instance, the task's own"
     rows = [_row("memory", MEMORY_BOUND, "(4, 2)", size, copy, note=note)]
     for name in closed_form_names():
         rows.extend(_closed_form_rows_for(name, gamma, wrench, timings[name], 1e9 * copy.median, loop_sample, repeats))
+    pooled_note = "ratio = on fresh memory / with the output pool (distributors.output_pool), in the same rounds"
+    fresh, pooled_ns = timings[FRESH_OUTPUTS], 1e9 * timings["mu"].median
+    rows.append(_row("closed form", FRESH_OUTPUTS, "(4, 2)", size, fresh, "mu", pooled_ns, note=pooled_note))
     generic = distributors.get("mu", kernel="generic")
     slow = time_per_instance(lambda: generic.distribute(gamma[: size // 10], wrench[: size // 10]), size // 10, repeats=repeats)
     rows.append(_row("closed form", "mu (generic numpy path)", "(4, 2)", size // 10, slow, note="kernel='generic'"))

@@ -21,6 +21,8 @@ from __future__ import annotations
 import math
 import threading
 from collections import OrderedDict
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
 import numpy.typing as npt
@@ -39,6 +41,7 @@ class _Pool:
 
     def __init__(self, limit: int) -> None:
         self.limit = limit
+        self.paused = 0
         self.cached = 0
         self.free: OrderedDict[int, list[np.ndarray]] = OrderedDict()
         self.lock = threading.RLock()  # an owner may die (and give back) in a collection inside take()
@@ -112,7 +115,7 @@ def empty(shape: int | tuple[int, ...], dtype: npt.DTypeLike = np.float64) -> np
     shape = (shape,) if isinstance(shape, int | np.integer) else tuple(shape)
     dtype = np.dtype(dtype)
     nbytes = math.prod(shape) * dtype.itemsize  # a tenth of np.prod's cost: small calls pay for this test only
-    if nbytes < SMALLEST or dtype.hasobject or _POOL.limit < nbytes:
+    if nbytes < SMALLEST or dtype.hasobject or _POOL.limit < nbytes or _POOL.paused:
         return np.empty(shape, dtype=dtype)
     return np.asarray(_PooledMemory(_POOL.take(nbytes), shape, dtype))
 
@@ -133,6 +136,19 @@ def pool_limit(limit: int | None = None) -> int:
             if _POOL.cached > _POOL.limit:
                 _POOL.release()
     return _POOL.limit
+
+
+@contextmanager
+def paused() -> Iterator[None]:
+    """Within it, :func:`empty` hands out fresh memory (``np.empty``), and the pool keeps what it holds: for
+    measuring what the pool saves (``bench perf``) without emptying it."""
+    with _POOL.lock:
+        _POOL.paused += 1
+    try:
+        yield
+    finally:
+        with _POOL.lock:
+            _POOL.paused -= 1
 
 
 def release_pool() -> int:

@@ -152,3 +152,19 @@ def test_threads_taking_and_giving_back_keep_the_books(fresh_pool):
     gc.collect()
     assert not failures
     assert 0 <= output_pool.pooled_bytes() <= output_pool.pool_limit()
+
+
+def test_paused_hands_out_fresh_memory_and_keeps_what_the_pool_holds(fresh_pool):
+    size = output_pool.SMALLEST
+    kept = output_pool.empty(size, dtype=np.uint8)
+    address = _address(kept)
+    del kept
+    gc.collect()
+    held = output_pool.pooled_bytes()
+    with output_pool.paused():
+        with output_pool.paused():  # nested: still paused after the inner one ends
+            pass
+        fresh = output_pool.empty(size, dtype=np.uint8)
+        assert not _pooled(fresh) and output_pool.pooled_bytes() == held
+    again = output_pool.empty(size, dtype=np.uint8)
+    assert _pooled(again) and _address(again) == address

@@ -137,3 +137,24 @@ def test_methods_weighted_by_r_are_also_held_to_numpy_singular_values_and_solve(
     assert baselines["r"] == baselines["switch-r"] == [any_d.SET_WORK, any_d.SINGULAR_WORK]
     assert baselines["mu"] == baselines["switch-mu"] == [any_d.SET_WORK]
     assert any_d.singular_flops(5, 3) == any_d.set_flops(5, 3) + 10 * 8 * 27 / 3  # C(5, 3) = 10 sets
+
+
+def test_the_fresh_memory_row_runs_mu_with_the_output_pool_paused(rng):
+    """`bench perf`'s row for what the output pool saves: the same distribute call, its outputs on fresh memory."""
+    import distributors
+    from benchmarks.perf import _on_fresh_memory
+    from distributors import output_pool
+
+    count = output_pool.SMALLEST // 32 + 1  # τ (count, 4) is large enough to be pooled
+    gamma, wrench = rng.normal(size=(count, 4, 2)), rng.normal(size=(count, 2))
+    mu = distributors.get("mu")
+
+    def pooled(array: np.ndarray) -> bool:
+        base = array.base
+        while isinstance(base, np.ndarray):
+            base = base.base
+        return isinstance(base, output_pool._PooledMemory)
+
+    fresh, usual = _on_fresh_memory(mu, gamma, wrench), mu.distribute(gamma, wrench)
+    assert not pooled(fresh.torques) and pooled(usual.torques)
+    np.testing.assert_array_equal(fresh.torques, usual.torques)
