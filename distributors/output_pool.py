@@ -4,16 +4,17 @@ Why: a batched ``distribute`` on 10⁶ instances returns some 60 MB of fresh arr
 result, the C allocator gives most of that memory back to the operating system (glibc trims the top of its
 heap once more than about 64 MB lie free there, and allocations of more than 32 MiB are unmapped at once),
 so the next call's outputs start on fresh pages, each faulted in and zeroed by the kernel. On the 2-core
-virtual machine of ``bench perf`` that cost about as much as the closed form's own arithmetic (29 against
-18 ns per (4, 2) instance with trimming turned off). Here the memory of an output that is no longer
+virtual machine of ``bench perf`` that cost about as much as the closed form's own arithmetic (29–31 against
+17–19 ns per (4, 2) instance of ``mu`` with glibc's trimming turned off). Here the memory of an output that is no longer
 referenced anywhere goes back to a small pool, and the next output of the same size reuses it, as the
 caching allocators of GPU array libraries do.
 
-How: :func:`empty` returns an array whose ``base`` is a :class:`_PooledMemory` owner. numpy makes every view
-of that array (reshapes, slices) hold the owner itself, so the owner dies, and its memory returns to the
-pool, only when the last array that could read it is gone. An output is never shared with another that is
-alive. The pool keeps at most :func:`pool_limit` bytes (256 MiB unless changed; 0 turns it off), dropping
-the sizes used least recently first; arrays under :data:`SMALLEST` bytes come from ``np.empty`` as usual.
+How: :func:`empty` returns an array whose ``base`` is a :class:`_PooledMemory` owner. Every view of that
+array (reshapes, slices) keeps it, and so the owner, alive through its chain of bases, so the owner dies,
+and its memory returns to the pool, only when the last array that could read it is gone. An output is
+never shared with another that is alive. The pool keeps at most :func:`pool_limit` bytes (256 MiB unless
+changed; 0 turns it off), dropping the sizes used least recently first; arrays under :data:`SMALLEST` bytes
+come from ``np.empty`` as usual.
 """
 
 from __future__ import annotations
