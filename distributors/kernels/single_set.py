@@ -35,8 +35,8 @@ from distributors.problem import Array, ForceProblem
 SWITCH_MU, SWITCH_R, MASTER_SLAVE = 0, 1, 2
 """Which set: the largest μ_S, the largest r_S (the switching scheme of section IV), or a fixed one."""
 
-_BEST, _A0, _A1, _B0, _B1, _U0, _U1 = range(FREE_ROW, FREE_ROW + 7)
-"""Rows of a block's lanes: the best score so far, the chosen set's rows (a, b), and u_S (eq. 9)."""
+_A0, _A1, _B0, _B1, _U0, _U1 = range(FREE_ROW, FREE_ROW + 6)
+"""Rows of a block's lanes: the chosen set's rows (a, b), and u_S (eq. 9)."""
 
 
 def _make_single_set(actuators: int, method: int, block_size: int = BLOCK):
