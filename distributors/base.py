@@ -383,9 +383,10 @@ class Distributor(abc.ABC):
         """The checks every method shares, then the Distribution in the caller's shape."""
         n_actuators = problem.n_actuators
         unlimited = problem.lower is None and problem.upper is None
-        violation = empty(problem.size) if unlimited else None  # without limits: 0 where OK, NaN elsewhere
+        screened = problem.cones is None  # cones are judged by the numpy checks
+        violation = empty(problem.size) if unlimited and screened else None  # the screen writes 0 where OK, NaN elsewhere
         cone_violation = None
-        if problem.cones is not None or not self._nothing_to_catch(torques, status, relative, violation):
+        if not screened or not self._nothing_to_catch(torques, status, relative, violation):
             cone_violation = self._checked_answers(problem, torques, status, residual, relative, messages)
             if unlimited:
                 violation = np.where(status == Status.OK, 0.0, np.nan)  # τ is NaN exactly where the status is not OK

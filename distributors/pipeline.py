@@ -318,6 +318,12 @@ def _refuted(
     return refuted
 
 
+def proven_infeasible_message(how: str, solver_status: str) -> str:
+    """The message of an instance settled INFEASIBLE by a proof (``how``: the certificate or the LP), with what its
+    solver said."""
+    return f"limits cannot balance the wrench ({how}; solver status: {solver_status or 'not run'})"
+
+
 def _prove_infeasible(problem: ForceProblem, unsolved: np.ndarray, outcome: _Outcome, *, with_lp: bool = False) -> np.ndarray:
     """With limits: settle as INFEASIBLE the instances that a Farkas certificate
     (:func:`~distributors.verification.certified_infeasible`; ``with_lp``: and for d ≥ 3 then a feasibility LP,
@@ -335,7 +341,7 @@ def _prove_infeasible(problem: ForceProblem, unsolved: np.ndarray, outcome: _Out
         means = np.where(mask, CERTIFICATE, "")
     for k, how in zip(unsolved[mask], means[mask]):
         outcome.status[k] = Status.INFEASIBLE
-        outcome.messages[k] = f"limits cannot balance the wrench ({how}; solver status: {status_text[k] or 'not run'})"
+        outcome.messages[k] = proven_infeasible_message(how, status_text[k])
     return unsolved[mask]
 
 

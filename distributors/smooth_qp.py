@@ -22,7 +22,15 @@ import scipy.sparse as sparse
 from distributors.backends import backend
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.distribution import Status, blank_texts
-from distributors.pipeline import DEFAULT_TIME_LIMIT, Attempt, Tolerances, per_instance_stage, solve_in_stages, validated_time_limit
+from distributors.pipeline import (
+    DEFAULT_TIME_LIMIT,
+    Attempt,
+    Tolerances,
+    per_instance_stage,
+    proven_infeasible_message,
+    solve_in_stages,
+    validated_time_limit,
+)
 from distributors.problem import Array, ForceProblem
 from distributors.verification import proven_infeasible
 
@@ -138,7 +146,7 @@ def _with_proofs(attempt: Callable[[ForceProblem], Attempt], infeasible: np.ndar
         verdict = np.where(infeasible, Status.INFEASIBLE, Status.OK if found.verdict is None else found.verdict).astype(np.int8)
         messages = found.messages.copy() if found.messages is not None else blank_texts(problem.size)
         for k in np.flatnonzero(infeasible):
-            messages[k] = f"limits cannot balance the wrench ({proofs[k]}; solver status: {found.report.solver_status[k]})"
+            messages[k] = proven_infeasible_message(proofs[k], found.report.solver_status[k])
         return replace(found, verdict=verdict, messages=messages)
 
     return proven
