@@ -5,9 +5,9 @@ result, the C allocator gives most of that memory back to the operating system (
 heap once more than about 64 MB lie free there, and allocations of more than 32 MiB are unmapped at once),
 so the next call's outputs start on fresh pages, each faulted in and zeroed by the kernel. On the 2-core
 virtual machine of ``bench perf`` that cost about as much as the closed form's own arithmetic (29–31 against
-17–19 ns per (4, 2) instance of ``mu`` with glibc's trimming turned off). Here the memory of an output that is no longer
-referenced anywhere goes back to a small pool, and the next output of the same size reuses it, as the
-caching allocators of GPU array libraries do.
+17–19 ns per (4, 2) instance of ``mu``, in alternating runs with glibc's trimming on and off). Here the
+memory of an output that is no longer referenced anywhere goes back to a small pool, and the next output of
+the same size reuses it, as the caching allocators of GPU array libraries do.
 
 How: :func:`empty` returns an array whose ``base`` is a :class:`_PooledMemory` owner. Every view of that
 array (reshapes, slices) keeps it, and so the owner, alive through its chain of bases, so the owner dies,
