@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from distributors.cones import FrictionCones, judge_cones
-from distributors.distribution import Distribution, SolverReport, Status, blank_texts
+from distributors.distribution import Distribution, MessageTexts, PendingTexts, SolverReport, Status, blank_texts
 from distributors.errors import InvalidProblemError
 from distributors.output_pool import empty
 from distributors.problem import Array, ArrayLike, ForceProblem, full_rank_mask, prepare_problem, usable_numbers
@@ -240,7 +240,7 @@ class Distributor(abc.ABC):
         other instance what :meth:`_standard_path` gives (its info arrays merged into ``per_instance``)."""
         decided = decided & problem.valid
         status = np.where(decided, Status.OK, Status.INVALID).astype(np.int8)
-        messages = blank_texts(problem.size)
+        messages = PendingTexts(problem.size)
         per_instance = dict(per_instance or {})
         rest = np.flatnonzero(~decided)
         torques[rest] = np.nan
@@ -263,8 +263,9 @@ class Distributor(abc.ABC):
         size, n_actuators = problem.size, problem.n_actuators
         torques = np.full((size, n_actuators), np.nan)
         status = np.full(size, Status.INVALID, dtype=np.int8)
-        messages = blank_texts(size)
-        messages[~problem.valid] = "non-finite entry in gamma, wrench or limits"
+        messages = PendingTexts(size)  # the object array is built when someone reads it
+        if not problem.valid.all():
+            messages[~problem.valid] = "non-finite entry in gamma, wrench or limits"
 
         solvable = self._rank_screen(problem, status, messages)
 
@@ -293,7 +294,7 @@ class Distributor(abc.ABC):
             problem, torques, status, residual, relative, messages, per_instance=per_instance, meta=meta, solver=report
         )
 
-    def _rank_screen(self, problem: ForceProblem, status: npt.NDArray[np.int8], messages: npt.NDArray[np.object_]):
+    def _rank_screen(self, problem: ForceProblem, status: npt.NDArray[np.int8], messages: MessageTexts):
         """The valid instances of full rank; the others of rank < d are marked SINGULAR (in place)."""
         solvable = problem.valid.copy()
         valid_index = np.flatnonzero(problem.valid)
@@ -318,7 +319,7 @@ class Distributor(abc.ABC):
         status: npt.NDArray[np.int8],
         residual: Array,
         relative: Array,
-        messages: npt.NDArray[np.object_],
+        messages: MessageTexts,
     ) -> None:
         """Solve, in place, the SINGULAR instances whose w is in the range of Γᵀ (see ``solves_rank_deficient``)."""
         if not self.capabilities.solves_rank_deficient:
@@ -374,7 +375,7 @@ class Distributor(abc.ABC):
         status: npt.NDArray[np.int8],
         residual: Array,
         relative: Array,
-        messages: npt.NDArray[np.object_],
+        messages: MessageTexts,
         *,
         per_instance: dict[str, np.ndarray],
         meta: dict[str, Any],
@@ -482,7 +483,7 @@ class Distributor(abc.ABC):
         """The batch kernel of :meth:`_compiled` for one instance (see :func:`distributors.single.closed_form_d2`), or None."""
         return None
 
-    def _compiled(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.int8], Array, Array, npt.NDArray[np.object_]] | None:
+    def _compiled(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.int8], Array, Array, MessageTexts] | None:
         """A fused compiled path for the whole flat batch, or None to use :meth:`_solve`.
 
         When given, it returns τ, status, residual, relative residual and

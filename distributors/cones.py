@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from distributors.distribution import Status
+from distributors.distribution import MessageTexts, Status
 from distributors.errors import InvalidProblemError
 from distributors.problem import Array
 
@@ -204,7 +204,7 @@ def judge_cones(
     cones: FrictionCones | None,
     torques: Array,
     status: np.ndarray,
-    messages: np.ndarray,
+    messages: MessageTexts,
     residual: Array,
     relative: Array,
     honours: bool,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
+from math import prod
 from typing import Any, ClassVar
 
 import numpy as np
@@ -36,6 +37,81 @@ def blank_texts(size: int) -> npt.NDArray[np.object_]:
     texts = np.empty(size, dtype=object)
     texts.fill("")
     return texts
+
+
+class PendingTexts:
+    """The messages of a batch, kept as the entries written until someone reads them.
+
+    Most batches have no message at all, yet an object array of N empty
+    strings costs about 2 ns per instance to fill, which is a third of what a
+    d = 2 closed form costs. A compiled path hands this to
+    :class:`Distribution` instead; :attr:`Distribution.messages` builds the
+    array on its first read (:meth:`materialized`) and keeps it, so every
+    read sees the same array, and in-place changes to it last.
+
+    It takes exactly the writes the solve path makes: ``texts[index] = value``
+    with an integer, an integer array or a boolean mask, and a string or an
+    array of strings (both are copied, so later changes to them do not leak
+    in), and ``reshape`` to the caller's batch shape.
+    """
+
+    __slots__ = ("shape", "_writes")
+
+    def __init__(self, size: int, *, shape: tuple[int, ...] | None = None, writes: tuple = ()) -> None:
+        self.shape = (size,) if shape is None else tuple(shape)
+        self._writes: list[tuple[Any, Any]] = list(writes)
+
+    @property
+    def size(self) -> int:
+        """Number of instances."""
+        return prod(self.shape)
+
+    def __len__(self) -> int:
+        return self.shape[0]
+
+    def __setitem__(self, index: Any, value: Any) -> None:
+        if len(self.shape) != 1:
+            raise TypeError(f"PendingTexts takes writes only while flat; its shape is {self.shape}")
+        index = np.array(index, copy=True) if isinstance(index, np.ndarray) else index
+        value = np.array(value, dtype=object, copy=True) if isinstance(value, np.ndarray) else value
+        self._writes.append((index, value))
+
+    def reshape(self, shape: tuple[int, ...] | int) -> PendingTexts:
+        """The same messages in the batch ``shape`` (of the same size)."""
+        shape = (shape,) if isinstance(shape, int | np.integer) else tuple(shape)
+        if prod(shape) != self.size:
+            raise ValueError(f"cannot reshape {self.size} messages into shape {shape}")
+        return PendingTexts(self.size, shape=shape, writes=tuple(self._writes))
+
+    def materialized(self) -> npt.NDArray[np.object_]:
+        """The object array: '' everywhere but the entries written, in the order they were written."""
+        texts = blank_texts(self.size)
+        for index, value in self._writes:
+            texts[index] = value
+        return texts.reshape(self.shape)
+
+
+MessageTexts = npt.NDArray[np.object_] | PendingTexts
+"""What the solve path writes messages into: an object array, or :class:`PendingTexts` until read."""
+
+
+class _MessagesField:
+    """:attr:`Distribution.messages`: an object array, built from :class:`PendingTexts` on the first read and kept."""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self._slot = f"_{name}"
+
+    def __get__(self, instance: Any, owner: type | None = None) -> npt.NDArray[np.object_]:
+        if instance is None:
+            raise AttributeError("messages has no default")  # a dataclass field without a default
+        texts = instance.__dict__[self._slot]
+        if isinstance(texts, PendingTexts):
+            texts = texts.materialized()
+            instance.__dict__[self._slot] = texts
+        return texts
+
+    def __set__(self, instance: Any, value: Any) -> None:
+        instance.__dict__[self._slot] = value  # only the dataclass's __init__ gets here: the instance is frozen
 
 
 @dataclass(frozen=True)
@@ -105,7 +181,9 @@ class Distribution:
         (0 inside, and 0 when no limits were given).
     messages : ndarray of object
         Shape (...): a message per instance ('' where there is none), e.g.
-        the solver's text for ``FAILED``.
+        the solver's text for ``FAILED``. The compiled paths build this array
+        on its first read (:class:`PendingTexts`); every read gives the same
+        array.
     info : dict
         Whatever else the method exposes: per-instance arrays with leading
         shape (...) (e.g. ``weights`` of the primary sets, ``peak``), and
@@ -124,7 +202,7 @@ class Distribution:
     residual: Array
     relative_residual: Array
     limit_violation: Array
-    messages: npt.NDArray[np.object_]
+    messages: npt.NDArray[np.object_] = _MessagesField()  # type: ignore[assignment]
     info: dict[str, Any] = field(default_factory=dict)
     solver: SolverReport | None = None
     cone_violation: Array | None = None

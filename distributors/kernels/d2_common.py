@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 
 from distributors.base import equilibrium_residuals
-from distributors.distribution import Status, blank_texts
+from distributors.distribution import MessageTexts, PendingTexts, Status
 from distributors.output_pool import SMALLEST, empty
 from distributors.problem import Array, ForceProblem, rank_threshold
 
@@ -38,7 +38,7 @@ _RESCALE = 5
 SAFE_LOW, SAFE_HIGH = 2.0**-200, 2.0**200
 """max|Γ| outside this range means products of four entries of Γ would underflow or overflow."""
 
-CompiledResult = tuple[Array, np.ndarray, Array, Array, np.ndarray]
+CompiledResult = tuple[Array, np.ndarray, Array, Array, MessageTexts]
 """τ, status, residual, relative residual and messages of every instance, as :meth:`Distributor.distribute` gives them."""
 
 
@@ -254,7 +254,7 @@ def with_messages(
         status[invalid] = _INVALID
         torques[invalid] = np.nan
         residual[invalid] = relative[invalid] = np.nan
-    messages = blank_texts(problem.size)
+    messages = PendingTexts(problem.size)  # the object array is built when someone reads it
     not_ok = np.flatnonzero(status != _OK)  # one pass over the statuses; the rest only where they are not OK
     if not_ok.size:
         codes = status[not_ok]
