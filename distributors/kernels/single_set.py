@@ -90,11 +90,14 @@ def _make_single_set(actuators: int, method: int, block_size: int = BLOCK):
                 w1 = load[1, k]
                 det = a0 * b1 - a1 * b0
                 ok = codes[k] == _OK
-                chosen[start + k] = picks[0, k] * n_actuators + picks[1, k] if ok else -1
                 set_singular = det == 0.0 or (METHOD == MASTER_SLAVE and _r_and_sigma(a0, a1, b0, b1, det)[0] <= set_rcond)
                 codes[k] = _SINGULAR if ok and set_singular else codes[k]
+                picks[0, k] = picks[0, k] if ok else -1  # the set's label is wanted only where the rank test passed
                 lanes[_U0, k] = (w0 * b1 - w1 * b0) / det
                 lanes[_U1, k] = (a0 * w1 - a1 * w0) / det
+            for k in range(here):  # the chosen set only where the status is not OK: rare, and the branch is predicted
+                if codes[k] != _OK:
+                    chosen[start + k] = picks[0, k] * n_actuators + picks[1, k] if picks[0, k] >= 0 else -1
             for i in range(n_actuators):
                 for k in range(here):
                     block[i, k] = lanes[_U0, k] if i == picks[0, k] else (lanes[_U1, k] if i == picks[1, k] else 0.0)
@@ -154,7 +157,7 @@ def single_set_d2(
     """
     gamma, wrench = kernel_inputs(gamma, wrench)
     torques, status, residual, relative = outputs(gamma)
-    chosen = np.empty(gamma.shape[0], dtype=np.int32)  # the kernel writes every entry (−1 where the rank test fails)
+    chosen = np.empty(gamma.shape[0], dtype=np.int32)  # written only where the status is not OK (−1: the rank test failed)
     first, second = sorted(primary)
     threshold = 2 * np.finfo(np.float64).eps if set_rcond is None else set_rcond
     rank_rcond = default_rcond(gamma.shape[1], rcond)
