@@ -147,12 +147,26 @@ def manipulability(gamma: Array) -> Array:
     return np.abs(determinants(gamma))
 
 
-def reciprocal_condition(gamma: Array) -> Array:
+def set_singular_values(matrices: Array, *, compiled: bool = True) -> Array:
+    """The singular values of square matrices Γ_S (..., d, d), descending, shape (..., d).
+
+    ``compiled``: by the compiled one-sided Jacobi method (:mod:`distributors.kernels.singular_values`, 3–16×
+    faster than LAPACK for d = 3…6, and as accurate); else by LAPACK (``np.linalg.svd``), the numpy reference that
+    ``kernel='generic'`` keeps.
+    """
+    if not compiled:
+        return np.linalg.svd(matrices, compute_uv=False)
+    from distributors.kernels.singular_values import singular_values  # the kernels package imports distributors
+
+    return singular_values(matrices)
+
+
+def reciprocal_condition(gamma: Array, *, compiled: bool = True) -> Array:
     """r_S = σ_min(Γ_S) / σ_max(Γ_S) = 1 / cond(Γ_S) (eq. 10), shape (..., C).
 
-    0 for a singular Γ_S (including Γ_S = 0).
+    0 for a singular Γ_S (including Γ_S = 0). ``compiled``: see :func:`set_singular_values`.
     """
-    return rcond_of_singular_values(np.linalg.svd(submatrices(gamma), compute_uv=False))
+    return rcond_of_singular_values(set_singular_values(submatrices(gamma), compiled=compiled))
 
 
 def rcond_of_singular_values(sigma: Array) -> Array:

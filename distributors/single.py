@@ -330,17 +330,17 @@ def mu_average_any_d(
 
 
 def _set_rconds(gamma: Array, sets: np.ndarray, *, scaled: bool) -> Array | None:
-    """r_S = σ_min/σ_max of every set by LAPACK's singular values, of Γ/max|Γ| (``scaled``, as the r weights of
+    """r_S = σ_min/σ_max of every set by the compiled singular values, of Γ/max|Γ| (``scaled``, as the r weights of
     ``distribute`` take them) or of Γ (as its switching scheme does): the same numbers as ``distribute``'s. None
     where Γ is not finite (the instance is ``distribute``'s)."""
-    from distributors.primary_sets import rcond_of_singular_values
+    from distributors.primary_sets import rcond_of_singular_values, set_singular_values
 
     if not np.isfinite(gamma).all():
         return None
     if scaled:
         largest = np.abs(gamma).max()
         gamma = gamma / (largest if largest > 0 else 1.0)
-    return rcond_of_singular_values(np.linalg.svd(gamma[sets], compute_uv=False))
+    return rcond_of_singular_values(set_singular_values(gamma[sets]))
 
 
 def single_set_any_d(
@@ -379,7 +379,7 @@ def single_set_any_d(
 def r_average_any_d(
     sets: np.ndarray, labels: list[str], power: float, set_rcond: float, rcond: float, limits: InstanceLimits, rtol: float
 ) -> FastPath:
-    """The fast path of eq. (14) with ρ = r_Sᵖ for any d: LAPACK's singular values of every set (one batched call),
+    """The fast path of eq. (14) with ρ = r_Sᵖ for any d: the compiled singular values of every set (one batched call),
     then the LU solves and checks of :func:`~distributors.kernels.instance_sets.r_average_passes`."""
     from distributors.kernels.instance_sets import r_average_passes
 

@@ -83,7 +83,7 @@ class Switching(Distributor):
 
     def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
         """One instance per call (:meth:`prepare`): the d = 2 kernel, else the compiled LU kernel of any d, which
-        scores the sets by their determinants (μ) or by LAPACK's singular values (r), as :meth:`_solve` does."""
+        scores the sets by their determinants (μ) or by their compiled singular values (r), as :meth:`_solve` does."""
         if task_dim == 2 or self.kernel == "generic":
             return super()._instance_fast(n_actuators, task_dim, limits)
         from distributors.single import single_set_any_d
@@ -98,7 +98,8 @@ class Switching(Distributor):
         return set_temporaries_bytes(n_actuators, task_dim, copies=2)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
-        score = manipulability(problem.gamma) if self.criterion == "mu" else reciprocal_condition(problem.gamma)
+        compiled = self.kernel != "generic"
+        score = manipulability(problem.gamma) if self.criterion == "mu" else reciprocal_condition(problem.gamma, compiled=compiled)
         best = np.argmax(score, axis=1)
         combos = primary_sets(problem.n_actuators, problem.task_dim)
         torques = _solve_set(problem.gamma, problem.wrench, combos[best])

@@ -32,6 +32,7 @@ from distributors.primary_sets import (
     scaled_basic_solutions,
     scaled_basic_solutions_by_solve,
     scatter_to_actuators,
+    set_singular_values,
     set_temporaries_bytes,
     square_determinants,
     submatrices,
@@ -219,7 +220,7 @@ class WeightedAverage(Distributor):
 
     def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
         """One instance per call (:meth:`prepare`): the d = 2 kernel, else the compiled LU kernel of any d (for
-        ρ = r_Sᵖ after LAPACK's singular values of every set, as in :meth:`_solve_r`)."""
+        ρ = r_Sᵖ after the compiled singular values of every set, as in :meth:`_solve_r`)."""
         if self._kernel_weighting(task_dim) is not None or self.kernel == "generic":
             return super()._instance_fast(n_actuators, task_dim, limits)
         from distributors.single import mu_average_any_d, r_average_any_d
@@ -250,7 +251,7 @@ class WeightedAverage(Distributor):
         scale = _instance_scale(problem.gamma)
         gamma = problem.gamma / scale[:, None, None]
         sub = submatrices(gamma)
-        sigma = np.linalg.svd(sub, compute_uv=False)
+        sigma = set_singular_values(sub, compiled=self.kernel != "generic")
         set_rcond = rcond_of_singular_values(sigma)
         exact = exactly_singular(set_rcond, problem.task_dim)
         weights = np.where(exact, 0.0, set_rcond**self.power)

@@ -12,6 +12,7 @@
 - :mod:`~distributors.kernels.any_d`: the rank certificate of any d, and the minimum norm that shares its factorisation;
 - :mod:`~distributors.kernels.barrier`: the Newton centring of the log barrier (analytic centre, p-norm), per instance;
 - :mod:`~distributors.kernels.polygon`: the centroid of the feasible tensions' polygon when r − d = 2;
+- :mod:`~distributors.kernels.singular_values`: the singular values of every Γ_S (one-sided Jacobi), for the r weights of d ≥ 3;
 - :mod:`~distributors.kernels.zonotope`: the facet normals of the wrench zonotope and its Farkas test;
 - :mod:`~distributors.kernels.instance`, :mod:`~distributors.kernels.instance_closed` and
   :mod:`~distributors.kernels.instance_sets`: the single-instance path's rank certificate, backend buffers and
@@ -41,6 +42,7 @@ with kernel_cache():  # every kernel decorated on import caches where a change i
         mu_any,
         polygon,
         single_set,
+        singular_values,
         zonotope,
     )
 from distributors.kernels.box_qp import dual_newton_compiled, screen_box_qp
@@ -85,5 +87,6 @@ __all__ = [
     "screen_box_qp",
     "single_set",
     "validated_kernel",
+    "singular_values",
     "zonotope",
 ]
