@@ -242,7 +242,9 @@ class WeightedAverage(Distributor):
             if self.kernel == "generic":
                 return self._solve_mu(problem)
             return self._solve_mu_compiled(problem)
-        return self._solve_r(problem)
+        if self.kernel == "generic":
+            return self._solve_r(problem)
+        return self._solve_r_compiled(problem)
 
     def _solve_r(self, problem: ForceProblem) -> SolveOutput:
         """ρ = r_Sᵖ: one SVD of every set for the weights, LU solves for the well-conditioned sets, and the limit form
@@ -251,7 +253,7 @@ class WeightedAverage(Distributor):
         scale = _instance_scale(problem.gamma)
         gamma = problem.gamma / scale[:, None, None]
         sub = submatrices(gamma)
-        sigma = set_singular_values(sub, compiled=self.kernel != "generic")
+        sigma = np.linalg.svd(sub, compute_uv=False)
         set_rcond = rcond_of_singular_values(sigma)
         exact = exactly_singular(set_rcond, problem.task_dim)
         weights = np.where(exact, 0.0, set_rcond**self.power)
@@ -264,6 +266,31 @@ class WeightedAverage(Distributor):
         if poor[0].size:
             weighted[poor] = _r_limit_form(sub[poor], sigma[poor], problem.wrench[poor[0]], self.power)
         return _averaged(problem, weighted, weights, scale)
+
+    def _solve_r_compiled(self, problem: ForceProblem) -> SolveOutput:
+        """ρ = r_Sᵖ in compiled code: the singular values of every set (:mod:`distributors.kernels.singular_values`),
+        the LU sums of the sets it finds well conditioned (:func:`distributors.kernels.r_average_sets`), and the
+        limit form of :meth:`_solve_r` for the sets with r_S ≤ ``set_rcond``."""
+        scale = _instance_scale(problem.gamma)
+        sub = submatrices(problem.gamma / scale[:, None, None])
+        sigma = set_singular_values(sub)
+        sets = primary_sets(problem.n_actuators, problem.task_dim)
+        exact_floor = EXACTLY_SINGULAR if problem.task_dim >= 3 else -1.0  # as exactly_singular
+        sums = kernels.r_average_sets(
+            problem.gamma, problem.wrench, sets, rcond_of_singular_values(sigma), self.power, self.set_rcond, exact_floor
+        )
+        poor = np.nonzero(sums.poor)
+        if poor[0].size:
+            terms = _r_limit_form(sub[poor], sigma[poor], problem.wrench[poor[0]], self.power)
+            np.add.at(sums.accumulated, (poor[0][:, None], sets[poor[1]]), terms)
+        with np.errstate(divide="ignore", invalid="ignore"):  # Σ ρ_S = 0: NaN τ, which fails the checks
+            torques = sums.accumulated / sums.totals[:, None] / sums.scales[:, None]
+            weights = sums.weights / sums.totals[:, None]
+        return SolveOutput(
+            torques=torques,
+            per_instance={"weights": weights},
+            meta={"primary_sets": primary_set_labels(problem.n_actuators, problem.task_dim)},
+        )
 
     def _solve_mu_compiled(self, problem: ForceProblem) -> SolveOutput:
         """ρ = μᵖ for any (r, d) in compiled code (:func:`distributors.kernels.mu_average_sets`), with the terms of the

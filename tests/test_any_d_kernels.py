@@ -96,3 +96,33 @@ def test_the_compiled_power_of_two_is_the_formula_of_distribute_everywhere(rng):
     values += [5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, 0.0, np.inf, np.nan, -1.0]
     assert [_power_of_two(value) for value in values] == [power_of_two(value) for value in values]
     assert power_of_two(1.7976931348623157e308) == _power_of_two(1.7976931348623157e308) == 2.0**1023  # not ∞
+
+
+@pytest.mark.parametrize("spec", ["r", "r(power=2.0)", "r(power=3.5)", "switch-r"])
+@pytest.mark.parametrize("shape", [(4, 3), (6, 3), (8, 4), (8, 6)])
+def test_r_by_jacobi_and_lu_equals_the_lapack_path(spec, shape, rng):
+    """ρ = r_Sᵖ with the compiled singular values and LU sums against the numpy path (LAPACK's SVD and solve,
+    kernel='generic'): the same statuses, sets and torques, with exactly singular sets (rows 1 and 2 dependent: their
+    weights are 0), nearly singular ones (their terms in limit form), a rank-deficient Γ, a NaN and badly scaled Γ."""
+    import distributors
+
+    count = 300
+    gamma, wrench = rng.normal(size=(count, *shape)), rng.normal(size=(count, shape[1]))
+    gamma[0] = np.outer(np.arange(shape[0]), np.ones(shape[1]))
+    gamma[1, 0, 0] = np.nan
+    gamma[2::7, 1] = 2.0 * gamma[2::7, 0]
+    gamma[3::11, 1] = gamma[3::11, 0] * (1 + 1e-10)
+    gamma[5::13] *= 1e-120
+    name, options = distributors.registry.parse_spec(spec)
+    compiled = distributors.get(name, **options).distribute(gamma, wrench)
+    reference = distributors.get(name, kernel="generic", **options).distribute(gamma, wrench)
+    np.testing.assert_array_equal(compiled.status, reference.status)
+    ok = reference.status == 0
+    assert ok.sum() > 0.9 * count
+    scale = np.abs(reference.torques[ok]).max(axis=1, keepdims=True)
+    assert np.all(np.abs(compiled.torques[ok] - reference.torques[ok]) <= 1e-10 * scale)
+    if name == "r":
+        assert np.all(np.abs(compiled.info["weights"][ok] - reference.info["weights"][ok]) <= 1e-12)
+        assert (compiled.info["weights"][2::7][ok[2::7]].min(axis=1) == 0).all()  # the exactly singular sets
+    else:
+        np.testing.assert_array_equal(compiled.info["chosen_set"][ok], reference.info["chosen_set"][ok])

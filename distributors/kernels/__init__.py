@@ -47,7 +47,7 @@ with kernel_cache():  # every kernel decorated on import caches where a change i
     )
 from distributors.kernels.box_qp import dual_newton_compiled, screen_box_qp
 from distributors.kernels.min_peak import min_peak_d2, min_peak_limits_d2
-from distributors.kernels.mu_any import SetSums, mu_average_any, mu_average_sets
+from distributors.kernels.mu_any import SetSums, mu_average_any, mu_average_sets, r_average_sets
 from distributors.kernels.warmup import compile_all, registered, run_warm_up
 
 KERNELS = ("auto", "compiled", "generic")
@@ -81,6 +81,7 @@ __all__ = [
     "polygon",
     "mu_average_any",
     "mu_average_sets",
+    "r_average_sets",
     "SetSums",
     "registered",
     "run_warm_up",

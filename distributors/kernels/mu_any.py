@@ -1,4 +1,4 @@
-"""Compiled eq. (14) with ρ = μᵖ for any (r, d): an LU of every Γ_Sᵀ, instance by instance."""
+"""Compiled eq. (14) with ρ = μᵖ (or r_Sᵖ, from given r_S) for any (r, d): an LU of every Γ_Sᵀ, instance by instance."""
 
 from __future__ import annotations
 
@@ -16,6 +16,28 @@ MU_WEIGHTS, ADJUGATE_SIGNED, ADJUGATE_PRINTED = 0, 1, 2
 """What :func:`_mu_average_any` sums: ρ_S u_S with ``weights`` = ρ_S/Σρ (eq. 14); sign(det)·adj(Γ_Sᵀ)w = |det| u_S
 (eq. 15 with the sign kept) or adj(Γ_Sᵀ)w = det·u_S (eq. 15 as printed), both over Σ μ_S, with ``weights`` =
 det Γ_S/Σ μ_S (their signs are the sets' det signs)."""
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _open_instance(gamma, n, accumulated, scales, scaled, row_norms):
+    """Instance n's Γ / s into ``scaled`` with s = max|Γ| (1 for Γ = 0) into ``scales``, its rows' norms, and its
+    row of ``accumulated`` set to 0."""
+    n_actuators, task_dim = scaled.shape
+    scale = 0.0
+    for i in range(n_actuators):
+        accumulated[n, i] = 0.0
+        for j in range(task_dim):
+            scale = max(scale, abs(gamma[n, i, j]))
+    if scale == 0.0:
+        scale = 1.0
+    scales[n] = scale
+    for i in range(n_actuators):
+        row = 0.0
+        for j in range(task_dim):
+            value = gamma[n, i, j] / scale
+            scaled[i, j] = value
+            row += value * value
+        row_norms[i] = math.sqrt(row)
 
 
 @njit(cache=True, nogil=True)
@@ -43,21 +65,7 @@ def _mu_average_sets(  # noqa: C901
     scaled = np.empty((n_actuators, task_dim))  # Γ / s, and each row's norm: once per instance, not once per set
     row_norms = np.empty(n_actuators)
     for n in range(count):
-        scale = 0.0
-        for i in range(n_actuators):
-            accumulated[n, i] = 0.0
-            for j in range(task_dim):
-                scale = max(scale, abs(gamma[n, i, j]))
-        if scale == 0.0:
-            scale = 1.0
-        scales[n] = scale
-        for i in range(n_actuators):
-            row = 0.0
-            for j in range(task_dim):
-                value = gamma[n, i, j] / scale
-                scaled[i, j] = value
-                row += value * value
-            row_norms[i] = math.sqrt(row)
+        _open_instance(gamma, n, accumulated, scales, scaled, row_norms)
         total = 0.0
         for c in range(n_sets):
             norms = 1.0
@@ -86,6 +94,50 @@ def _mu_average_sets(  # noqa: C901
             factor = det if mode == ADJUGATE_PRINTED else rho
             for k in range(task_dim):
                 accumulated[n, sets[c, k]] += factor * solution[k]
+        totals[n] = total
+
+
+@njit(cache=True, nogil=True)
+def _r_average_sets(gamma, wrench, sets, rconds, power, set_rcond, exact_floor, accumulated, totals, scales, weights, poor):
+    """The sums of eq. (14) with ρ = r_Sᵖ for any (r, d), from the sets' r_S = σ_min/σ_max (``rconds``, N × C, of
+    Γ / max|Γ|), one instance at a time: like :func:`_mu_average_sets`, but a set is classified by its r_S before
+    any LU, so that only the sets an LU solves well are factorised.
+
+    A set is exactly singular where r_S ≤ ``exact_floor`` (``weights`` 0, out of ``totals``), ``poor`` where
+    r_S ≤ ``set_rcond`` (its ρ_S in ``totals`` and ``weights``, its term left to the caller, in limit form), and
+    else its term ρ_S u_S is added to ``accumulated`` (N, r), in units of Γ / max|Γ|.
+    """
+    count, n_actuators, task_dim = gamma.shape
+    n_sets = sets.shape[0]
+    matrix = np.empty((task_dim, task_dim))
+    vector = np.empty(task_dim)
+    solution = np.empty(task_dim)
+    scaled = np.empty((n_actuators, task_dim))
+    row_norms = np.empty(n_actuators)
+    for n in range(count):
+        _open_instance(gamma, n, accumulated, scales, scaled, row_norms)
+        total = 0.0
+        for c in range(n_sets):
+            ratio = rconds[n, c]
+            poor[n, c] = False
+            if ratio <= exact_floor:
+                weights[n, c] = 0.0
+                continue
+            rho = ratio if power == 1.0 else (ratio * ratio if power == 2.0 else ratio**power)
+            weights[n, c] = rho
+            total += rho
+            if not ratio > set_rcond:  # (a NaN ratio is poor)
+                poor[n, c] = True
+                continue
+            for k in range(task_dim):
+                actuator = sets[c, k]
+                for j in range(task_dim):
+                    matrix[j, k] = scaled[actuator, j]  # Γ_Sᵀ
+                vector[k] = wrench[n, k]
+            _eliminate(matrix, vector)
+            _back_substitute(matrix, vector, solution)
+            for k in range(task_dim):
+                accumulated[n, sets[c, k]] += rho * solution[k]
         totals[n] = total
 
 
@@ -168,6 +220,30 @@ def mu_average_sets(
     return sums
 
 
+def r_average_sets(
+    gamma: Array, wrench: Array, sets: np.ndarray, rconds: Array, power: float, set_rcond: float, exact_floor: float
+) -> SetSums:
+    """The sums of eq. (14) with ρ = r_Sᵖ over the sets an LU solves well, any (r, d), from the sets' r_S (N, C) of
+    Γ / max|Γ| (see :func:`_r_average_sets`); ``dets`` is not computed (empty)."""
+    gamma, wrench = kernel_inputs(gamma, wrench)
+    count, n_actuators = gamma.shape[:2]
+    n_sets = sets.shape[0]
+    sums = SetSums(
+        np.empty((count, n_actuators)),
+        np.empty(count),
+        np.empty(count),
+        np.empty((count, n_sets)),
+        np.empty((0, 0)),
+        np.empty((count, n_sets), dtype=np.bool_),
+    )
+    members = np.ascontiguousarray(sets, dtype=np.int64)
+    ratios = np.ascontiguousarray(rconds, dtype=np.float64)
+    accumulated, totals, scales, weights, _, poor = sums
+    numbers = float(power), float(set_rcond), float(exact_floor)
+    _r_average_sets(gamma, wrench, members, ratios, *numbers, accumulated, totals, scales, weights, poor)
+    return sums
+
+
 @warm_up
 def _compile_mu_any() -> None:
     gamma = np.array([[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]]])
@@ -181,3 +257,5 @@ def _compile_mu_any() -> None:
         for mode in (MU_WEIGHTS, ADJUGATE_SIGNED, ADJUGATE_PRINTED):
             for power in (1.0, 2.0, 3.0) if mode == MU_WEIGHTS else (1.0,):
                 mu_average_sets(example, load, members, power, 1e-8, 1e-15, mode)
+        for power in (1.0, 2.0, 3.0):
+            r_average_sets(example, load, members, np.full((1, 4), 0.5), power, 1e-8, 1e-15)
