@@ -55,9 +55,15 @@ def set_temporaries_bytes(n_actuators: int, task_dim: int, copies: float) -> int
     return int(copies * comb(n_actuators, task_dim) * task_dim * (task_dim + 1) * 8)
 
 
+@lru_cache(maxsize=64)
+def _labels_cached(n_actuators: int, task_dim: int) -> tuple[str, ...]:
+    return tuple(",".join(str(i + 1) for i in combo) for combo in primary_sets(n_actuators, task_dim))
+
+
 def primary_set_labels(n_actuators: int, task_dim: int) -> list[str]:
-    """Labels of the primary sets in the paper's 1-based numbering, e.g. '1,3'."""
-    return [",".join(str(i + 1) for i in combo) for combo in primary_sets(n_actuators, task_dim)]
+    """Labels of the primary sets in the paper's 1-based numbering, e.g. '1,3' (a new list of shared strings: a
+    batch solved in slices, one list per slice, does not hold C(r, d) new strings per slice)."""
+    return list(_labels_cached(n_actuators, task_dim))
 
 
 def submatrices(gamma: Array) -> Array:
@@ -147,26 +153,30 @@ def manipulability(gamma: Array) -> Array:
     return np.abs(determinants(gamma))
 
 
-def set_singular_values(matrices: Array, *, compiled: bool = True) -> Array:
-    """The singular values of square matrices Γ_S (..., d, d), descending, shape (..., d).
+def singular_values_of_sets(gamma: Array, *, compiled: bool = True) -> Array:
+    """The singular values of every primary set's Γ_S (eq. 9), descending, shape (..., C, d).
 
-    ``compiled``: by the compiled one-sided Jacobi method (:mod:`distributors.kernels.singular_values`, 3–16×
-    faster than LAPACK for d = 3…6, and as accurate); else by LAPACK (``np.linalg.svd``), the numpy reference that
-    ``kernel='generic'`` keeps.
+    ``compiled``: by the compiled one-sided Jacobi method (:mod:`distributors.kernels.singular_values`, 5–16×
+    faster than LAPACK for d = 3…6, as accurate, and without copying every Γ_S); else by LAPACK
+    (``np.linalg.svd`` of :func:`submatrices`), the numpy reference that ``kernel='generic'`` keeps.
     """
     if not compiled:
-        return np.linalg.svd(matrices, compute_uv=False)
-    from distributors.kernels.singular_values import singular_values  # the kernels package imports distributors
+        return np.linalg.svd(submatrices(gamma), compute_uv=False)
+    from distributors.kernels.singular_values import set_singular_values  # the kernels package imports distributors
 
-    return singular_values(matrices)
+    gamma = np.asarray(gamma, dtype=np.float64)
+    n_actuators, task_dim = gamma.shape[-2:]
+    sets = primary_sets(n_actuators, task_dim)
+    flat = gamma.reshape((-1, n_actuators, task_dim))
+    return set_singular_values(flat, sets).reshape(gamma.shape[:-2] + sets.shape)
 
 
 def reciprocal_condition(gamma: Array, *, compiled: bool = True) -> Array:
     """r_S = σ_min(Γ_S) / σ_max(Γ_S) = 1 / cond(Γ_S) (eq. 10), shape (..., C).
 
-    0 for a singular Γ_S (including Γ_S = 0). ``compiled``: see :func:`set_singular_values`.
+    0 for a singular Γ_S (including Γ_S = 0). ``compiled``: see :func:`singular_values_of_sets`.
     """
-    return rcond_of_singular_values(set_singular_values(submatrices(gamma), compiled=compiled))
+    return rcond_of_singular_values(singular_values_of_sets(gamma, compiled=compiled))
 
 
 def rcond_of_singular_values(sigma: Array) -> Array:

@@ -329,18 +329,16 @@ def mu_average_any_d(
     return fast
 
 
-def _set_rconds(gamma: Array, sets: np.ndarray, *, scaled: bool) -> Array | None:
-    """r_S = σ_min/σ_max of every set by the compiled singular values, of Γ/max|Γ| (``scaled``, as the r weights of
-    ``distribute`` take them) or of Γ (as its switching scheme does): the same numbers as ``distribute``'s. None
-    where Γ is not finite (the instance is ``distribute``'s)."""
-    from distributors.primary_sets import rcond_of_singular_values, set_singular_values
+def _set_rconds(gamma: Array, sets: np.ndarray) -> Array | None:
+    """r_S = σ_min/σ_max of every set by the compiled singular values (which scale each Γ_S by its own max|Γ_S|): the
+    numbers of ``distribute``'s r weights and switching scheme. None where Γ is not finite (the instance is
+    ``distribute``'s)."""
+    from distributors.kernels.singular_values import set_singular_values
+    from distributors.primary_sets import rcond_of_singular_values
 
     if not np.isfinite(gamma).all():
         return None
-    if scaled:
-        largest = np.abs(gamma).max()
-        gamma = gamma / (largest if largest > 0 else 1.0)
-    return rcond_of_singular_values(set_singular_values(gamma[sets]))
+    return rcond_of_singular_values(set_singular_values(gamma[None], sets)[0])
 
 
 def single_set_any_d(
@@ -362,7 +360,7 @@ def single_set_any_d(
 
     def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
         if criterion == SWITCH_R:
-            rconds = _set_rconds(gamma, sets, scaled=False)
+            rconds = _set_rconds(gamma, sets)
             if rconds is None:
                 return None
             scores[:] = rconds
@@ -388,7 +386,7 @@ def r_average_any_d(
     lower, upper = limits.lower, limits.upper
 
     def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
-        rconds = _set_rconds(gamma, sets, scaled=True)
+        rconds = _set_rconds(gamma, sets)
         if rconds is None:
             return None
         if not r_average_passes(

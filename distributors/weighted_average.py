@@ -22,6 +22,7 @@ from distributors import kernels
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.kernels import averages, validated_kernel
 from distributors.kernels.mu_any import ADJUGATE_PRINTED, ADJUGATE_SIGNED, MU_WEIGHTS
+from distributors.kernels.singular_values import singular_values
 from distributors.primary_sets import (
     adjugate,
     determinants,
@@ -32,8 +33,8 @@ from distributors.primary_sets import (
     scaled_basic_solutions,
     scaled_basic_solutions_by_solve,
     scatter_to_actuators,
-    set_singular_values,
     set_temporaries_bytes,
+    singular_values_of_sets,
     square_determinants,
     submatrices,
 )
@@ -271,17 +272,14 @@ class WeightedAverage(Distributor):
         """ρ = r_Sᵖ in compiled code: the singular values of every set (:mod:`distributors.kernels.singular_values`),
         the LU sums of the sets it finds well conditioned (:func:`distributors.kernels.r_average_sets`), and the
         limit form of :meth:`_solve_r` for the sets with r_S ≤ ``set_rcond``."""
-        scale = _instance_scale(problem.gamma)
-        sub = submatrices(problem.gamma / scale[:, None, None])
-        sigma = set_singular_values(sub)
         sets = primary_sets(problem.n_actuators, problem.task_dim)
+        set_rcond = rcond_of_singular_values(singular_values_of_sets(problem.gamma))  # r_S is scale-free
         exact_floor = EXACTLY_SINGULAR if problem.task_dim >= 3 else -1.0  # as exactly_singular
-        sums = kernels.r_average_sets(
-            problem.gamma, problem.wrench, sets, rcond_of_singular_values(sigma), self.power, self.set_rcond, exact_floor
-        )
+        sums = kernels.r_average_sets(problem.gamma, problem.wrench, sets, set_rcond, self.power, self.set_rcond, exact_floor)
         poor = np.nonzero(sums.poor)
-        if poor[0].size:
-            terms = _r_limit_form(sub[poor], sigma[poor], problem.wrench[poor[0]], self.power)
+        if poor[0].size:  # the limit form on Γ_S / max|Γ|, as in the kernel's sums
+            sub = problem.gamma[poor[0][:, None], sets[poor[1]]] / sums.scales[poor[0]][:, None, None]
+            terms = _r_limit_form(sub, singular_values(sub), problem.wrench[poor[0]], self.power)
             np.add.at(sums.accumulated, (poor[0][:, None], sets[poor[1]]), terms)
         with np.errstate(divide="ignore", invalid="ignore"):  # Σ ρ_S = 0: NaN τ, which fails the checks
             torques = sums.accumulated / sums.totals[:, None] / sums.scales[:, None]

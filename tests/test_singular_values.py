@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from distributors.kernels.singular_values import LANES, singular_values
+from distributors.kernels.singular_values import LANES, set_singular_values, singular_values
+from distributors.primary_sets import primary_sets
 from distributors.weighted_average import EXACTLY_SINGULAR
 
 EPS = np.finfo(np.float64).eps
@@ -86,3 +87,21 @@ def test_non_finite_and_zero_matrices_and_bad_shapes():
     assert singular_values(matrices.reshape(5, 1, 3, 3)).shape == (5, 1, 3)
     with pytest.raises(ValueError, match=r"got shape \(4, 3, 2\)"):
         singular_values(np.ones((4, 3, 2)))
+
+
+@pytest.mark.parametrize("shape", [(4, 3), (8, 4), (9, 6)])
+def test_the_sets_gathered_in_the_kernel_are_the_copied_sets(shape):
+    """σ of every Γ_S read through the set's rows: the numbers of the same kernel on the copied Γ_S, to the bit, and
+    LAPACK's to a few eps."""
+    gamma = _hostile(np.random.default_rng(sum(shape)), 37, shape[0])[:, :, : shape[1]].copy()
+    sets = primary_sets(*shape)
+    gathered = set_singular_values(gamma, sets)
+    assert gathered.shape == (37, len(sets), shape[1])
+    np.testing.assert_array_equal(gathered, singular_values(gamma[:, sets]))
+    lapack = np.linalg.svd(gamma[:, sets], compute_uv=False)
+    assert (np.abs(gathered - lapack).max(axis=-1) <= 4 * shape[1] * EPS * lapack[..., 0]).all()
+    size = shape[1]
+    with pytest.raises(ValueError, match=f"rows outside 0 … {size}: 2 … {size + 1}"):
+        set_singular_values(gamma[:, : size + 1], np.arange(size)[None] + 2)
+    with pytest.raises(ValueError, match=r"got shapes \(3, 4\) and"):
+        set_singular_values(np.ones((3, 4)), sets)

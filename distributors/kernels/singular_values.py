@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from distributors.kernels.warmup import kernel_cache, warm_up
+from distributors.kernels.warmup import kernel_cache, read_only, warm_up
 from distributors.problem import Array
 
 MAX_SWEEPS = 60
@@ -38,27 +38,33 @@ the bit; the block sweeps until no lane rotates, so every matrix's σ are those 
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _load_lanes(matrices, start, here, columns, norms, largest, probe, negligible):
-    """Matrices start … start + here − 1 into the lanes: their columns divided by max|A| (a zero matrix in place of
-    a non-finite or zero one, which never rotates), squared column norms, max|A|, the finite probe (NaN exactly
-    where an entry is not finite) and the squared norm below which a column is rounding noise."""
+def _load_lanes(gamma, sets, start, here, columns, norms, largest, probe, negligible):
+    """Matrices start … start + here − 1 into the lanes, matrix m being Γ_S = rows ``sets[m % C]`` of
+    ``gamma[m // C]``: their columns divided by max|A| (a zero matrix in place of a non-finite or zero one, which
+    never rotates), squared column norms, max|A|, the finite probe (NaN exactly where an entry is not finite) and
+    the squared norm below which a column is rounding noise."""
     size = columns.shape[0]
+    n_sets = sets.shape[0]
     for k in range(here):
         largest[k] = 0.0
         probe[k] = 0.0
+        n = (start + k) // n_sets
+        c = start + k - n * n_sets
         for i in range(size):
             for j in range(size):
-                value = matrices[start + k, i, j]
+                value = gamma[n, sets[c, i], j]
                 probe[k] += value * 0.0
                 largest[k] = max(largest[k], abs(value))
     for k in range(here):
         usable = probe[k] == 0.0 and largest[k] > 0.0
         divisor = largest[k] if usable else 1.0
+        n = (start + k) // n_sets
+        c = start + k - n * n_sets
         frobenius = 0.0
         for j in range(size):
             total = 0.0
             for i in range(size):
-                value = matrices[start + k, i, j] / divisor if usable else 0.0
+                value = gamma[n, sets[c, i], j] / divisor if usable else 0.0
                 columns[j, i, k] = value
                 total += value * value
             norms[j, k] = total
@@ -88,15 +94,16 @@ def _make_kernel(size: int):
     """The kernel for d × d matrices, d a compile-time constant (the loops over d in the sweeps unroll)."""
     SIZE = size  # noqa: N806 - a constant of the compiled kernel
 
-    def kernel(matrices, out):
-        """σ of each matrix (count, d, d) into ``out`` (count, d), descending; NaN for a non-finite matrix, 0 for 0."""
-        count = matrices.shape[0]
+    def kernel(gamma, sets, out):
+        """σ of every Γ_S, the rows ``sets`` (C, d) of each Γ (N, r, d), into ``out`` (N·C, d), descending; NaN for
+        a non-finite Γ_S, 0 for Γ_S = 0."""
+        count = out.shape[0]
         columns = np.empty((SIZE, SIZE, LANES))  # columns[j, :, k]: column j of lane k's A / max|A|
         norms = np.empty((SIZE, LANES))  # their squared norms
         largest, probe, negligible = np.empty(LANES), np.empty(LANES), np.empty(LANES)
         for start in range(0, count, LANES):
             here = min(LANES, count - start)
-            _load_lanes(matrices, start, here, columns, norms, largest, probe, negligible)
+            _load_lanes(gamma, sets, start, here, columns, norms, largest, probe, negligible)
             for _ in range(MAX_SWEEPS):
                 rotations = 0
                 for p in range(SIZE - 1):
@@ -140,6 +147,17 @@ _KERNELS: dict[int, Any] = {}
 """The kernel of each size d, made on first use."""
 
 
+def _run(gamma: Array, sets: np.ndarray) -> Array:
+    """The kernel of size d on Γ (N, r, d) and ``sets`` (C, d): the singular values (N·C, d)."""
+    size = sets.shape[1]
+    out = np.empty((gamma.shape[0] * sets.shape[0], size))
+    if size not in _KERNELS:
+        _KERNELS[size] = _make_kernel(size)
+    if out.shape[0]:
+        _KERNELS[size](gamma, sets, out)
+    return out
+
+
 def singular_values(matrices: Array) -> Array:
     """The singular values of each square matrix of ``matrices`` (..., d, d), descending, shape (..., d).
 
@@ -151,15 +169,24 @@ def singular_values(matrices: Array) -> Array:
         raise ValueError(f"singular_values takes square matrices (..., d, d); got shape {matrices.shape}")
     size = matrices.shape[-1]
     flat = np.ascontiguousarray(matrices.reshape((-1, size, size)))
-    out = np.empty((flat.shape[0], size))
-    if size not in _KERNELS:
-        _KERNELS[size] = _make_kernel(size)
-    if flat.shape[0]:
-        _KERNELS[size](flat, out)
-    return out.reshape(matrices.shape[:-1])
+    return set_singular_values(flat, np.arange(size)[None]).reshape(matrices.shape[:-1])
+
+
+def set_singular_values(gamma: Array, sets: np.ndarray) -> Array:
+    """The singular values of every primary set's Γ_S (the rows ``sets`` (C, d) of each Γ (N, r, d)), descending,
+    shape (N, C, d): :func:`singular_values` of ``gamma[:, sets]``, without making that (N, C, d, d) copy."""
+    gamma = np.ascontiguousarray(gamma, dtype=np.float64)  # read-only or not: both are warmed up
+    sets = np.array(sets, dtype=np.int64)  # a writable copy (C × d), so that the kernel has one signature for it
+    if gamma.ndim != 3 or sets.ndim != 2 or sets.shape[1] != gamma.shape[2]:
+        raise ValueError(f"set_singular_values takes Γ (N, r, d) and sets (C, d); got shapes {gamma.shape} and {sets.shape}")
+    if sets.size and not (0 <= sets.min() and sets.max() < gamma.shape[1]):
+        raise ValueError(f"sets name rows outside 0 … {gamma.shape[1] - 1}: {sets.min()} … {sets.max()}")
+    return _run(gamma, sets).reshape(gamma.shape[0], sets.shape[0], sets.shape[1])
 
 
 @warm_up
 def _compile_singular_values() -> None:
-    for size in (3, 4, 6):  # the d of the built-in spatial cases and the benchmark's shapes
-        singular_values(np.eye(size)[None])
+    for size in range(2, 7):  # every d of the built-in cases and the benchmark's shapes (d = 2: r's weights for p ≠ 1)
+        gamma = np.eye(size + 1, size)[None]
+        for example in (gamma, read_only(gamma)[0]):
+            set_singular_values(example, np.arange(size)[None])
