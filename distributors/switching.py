@@ -44,6 +44,12 @@ def _solve_set(gamma: Array, wrench: Array, chosen: Array) -> Array:
     return torques
 
 
+R_TIE = 1e-12
+"""For d ≥ 3, sets whose r_S agree to this relative amount tie, and the first in order wins: symmetry makes sets'
+r_S equal (a symmetric cable robot, a grasp), and the last bits of an SVD (LAPACK's or the compiled one) must not
+decide between them. The single-instance path leaves near ties (within 1e-9) to ``distribute``."""
+
+
 class Switching(Distributor):
     """Use the single best primary set at each instance; the others stay idle.
 
@@ -100,7 +106,10 @@ class Switching(Distributor):
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         compiled = self.kernel != "generic"
         score = manipulability(problem.gamma) if self.criterion == "mu" else reciprocal_condition(problem.gamma, compiled=compiled)
-        best = np.argmax(score, axis=1)
+        if self.criterion == "r" and problem.task_dim >= 3:  # the first of the sets that tie (see R_TIE)
+            best = np.argmax(score >= score.max(axis=1, keepdims=True) * (1.0 - R_TIE), axis=1)
+        else:
+            best = np.argmax(score, axis=1)
         combos = primary_sets(problem.n_actuators, problem.task_dim)
         torques = _solve_set(problem.gamma, problem.wrench, combos[best])
         return SolveOutput(

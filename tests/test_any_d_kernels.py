@@ -126,3 +126,21 @@ def test_r_by_jacobi_and_lu_equals_the_lapack_path(spec, shape, rng):
         assert (compiled.info["weights"][2::7][ok[2::7]].min(axis=1) == 0).all()  # the exactly singular sets
     else:
         np.testing.assert_array_equal(compiled.info["chosen_set"][ok], reference.info["chosen_set"][ok])
+
+
+@pytest.mark.parametrize("kernel", ["auto", "generic"])
+def test_switch_r_resolves_ties_by_order_not_by_rounding(kernel, rng):
+    """Rows e₁, e₂, e₃, −e₁ turned by a random rotation: sets {1,2,3} and {2,3,4} both have r_S = 1 exactly, which an
+    SVD gets only to a few ulps; every instance must choose the first of them, with either SVD."""
+    import distributors
+    from distributors.primary_sets import primary_sets
+
+    count = 400
+    rotations = np.linalg.qr(rng.normal(size=(count, 3, 3)))[0]
+    rows = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0], [-1.0, 0, 0]])
+    gamma = (rows @ rotations) * rng.uniform(0.5, 2.0, size=(count, 1, 1))
+    wrench = rng.normal(size=(count, 3))
+    result = distributors.get("switch-r", kernel=kernel).distribute(gamma, wrench)
+    assert result.all_ok()
+    first = [tuple(s) for s in primary_sets(4, 3)].index((0, 1, 2))
+    assert (result.info["chosen_set"] == first).all()
