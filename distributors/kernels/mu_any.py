@@ -199,22 +199,25 @@ class SetSums(NamedTuple):
     dets: Array  # (N, C), 0 for the exactly singular sets
     poor: np.ndarray  # (N, C) bool: the sets whose terms are not in ``accumulated``
 
+    @classmethod
+    def empty(cls, count: int, n_actuators: int, n_sets: int, *, with_dets: bool = True) -> SetSums:
+        """Empty sums of ``count`` instances for a kernel to fill (``dets`` (0, 0) when the kernel computes none)."""
+        return cls(
+            np.empty((count, n_actuators)),
+            np.empty(count),
+            np.empty(count),
+            np.empty((count, n_sets)),
+            np.empty((count, n_sets) if with_dets else (0, 0)),
+            np.empty((count, n_sets), dtype=np.bool_),
+        )
+
 
 def mu_average_sets(
     gamma: Array, wrench: Array, sets: np.ndarray, power: float, set_rcond: float, exact_floor: float, mode: int = MU_WEIGHTS
 ) -> SetSums:
     """The sums of eq. (14) with ρ = μᵖ (or of eq. 15, ``mode``) over the sets an LU solves well, any (r, d)."""
     gamma, wrench = kernel_inputs(gamma, wrench)
-    count, n_actuators = gamma.shape[:2]
-    n_sets = sets.shape[0]
-    sums = SetSums(
-        np.empty((count, n_actuators)),
-        np.empty(count),
-        np.empty(count),
-        np.empty((count, n_sets)),
-        np.empty((count, n_sets)),
-        np.empty((count, n_sets), dtype=np.bool_),
-    )
+    sums = SetSums.empty(*gamma.shape[:2], sets.shape[0])
     members = np.ascontiguousarray(sets, dtype=np.int64)
     _mu_average_sets(gamma, wrench, members, float(power), float(set_rcond), float(exact_floor), int(mode), *sums)
     return sums
@@ -226,16 +229,7 @@ def r_average_sets(
     """The sums of eq. (14) with ρ = r_Sᵖ over the sets an LU solves well, any (r, d), from the sets' r_S (N, C) of
     Γ / max|Γ| (see :func:`_r_average_sets`); ``dets`` is not computed (empty)."""
     gamma, wrench = kernel_inputs(gamma, wrench)
-    count, n_actuators = gamma.shape[:2]
-    n_sets = sets.shape[0]
-    sums = SetSums(
-        np.empty((count, n_actuators)),
-        np.empty(count),
-        np.empty(count),
-        np.empty((count, n_sets)),
-        np.empty((0, 0)),
-        np.empty((count, n_sets), dtype=np.bool_),
-    )
+    sums = SetSums.empty(*gamma.shape[:2], sets.shape[0], with_dets=False)
     members = np.ascontiguousarray(sets, dtype=np.int64)
     ratios = np.ascontiguousarray(rconds, dtype=np.float64)
     accumulated, totals, scales, weights, _, poor = sums
