@@ -99,8 +99,8 @@ def _mu_average_sets(  # noqa: C901
 
 @njit(cache=True, nogil=True)
 def _r_average_sets(gamma, wrench, sets, rconds, power, set_rcond, exact_floor, accumulated, totals, scales, weights, poor):
-    """The sums of eq. (14) with ρ = r_Sᵖ for any (r, d), from the sets' r_S = σ_min/σ_max (``rconds``, N × C, of
-    Γ / max|Γ|), one instance at a time: like :func:`_mu_average_sets`, but a set is classified by its r_S before
+    """The sums of eq. (14) with ρ = r_Sᵖ for any (r, d), from the sets' r_S = σ_min/σ_max (``rconds``, N × C;
+    scale-free), one instance at a time: like :func:`_mu_average_sets`, but a set is classified by its r_S before
     any LU, so that only the sets an LU solves well are factorised.
 
     A set is exactly singular where r_S ≤ ``exact_floor`` (``weights`` 0, out of ``totals``), ``poor`` where
@@ -226,8 +226,8 @@ def mu_average_sets(
 def r_average_sets(
     gamma: Array, wrench: Array, sets: np.ndarray, rconds: Array, power: float, set_rcond: float, exact_floor: float
 ) -> SetSums:
-    """The sums of eq. (14) with ρ = r_Sᵖ over the sets an LU solves well, any (r, d), from the sets' r_S (N, C) of
-    Γ / max|Γ| (see :func:`_r_average_sets`); ``dets`` is not computed (empty)."""
+    """The sums of eq. (14) with ρ = r_Sᵖ over the sets an LU solves well, any (r, d), from the sets' r_S (N, C)
+    (see :func:`_r_average_sets`); ``dets`` is not computed (empty)."""
     gamma, wrench = kernel_inputs(gamma, wrench)
     sums = SetSums.empty(*gamma.shape[:2], sets.shape[0], with_dets=False)
     members = np.ascontiguousarray(sets, dtype=np.int64)
