@@ -104,7 +104,6 @@ def _finished_sums(problem: ForceProblem, sets: np.ndarray, sums: kernels.SetSum
     if where[0].size:
         instances, members = where[0], sets[where[1]]
         sub = problem.gamma[instances[:, None], members] / sums.scales[instances][:, None, None]
-        numerators = np.einsum("sji,sj->si", adjugate(sub), problem.wrench[instances])
         det = square_determinants(sub)
         exact = exactly_singular(hadamard_ratios(sub, det), problem.task_dim) & (mode != ADJUGATE_PRINTED)
         rho = sums.weights[where] if mode == MU_WEIGHTS else np.abs(sums.weights[where])
@@ -116,6 +115,9 @@ def _finished_sums(problem: ForceProblem, sets: np.ndarray, sums: kernels.SetSum
             coefficient = np.sign(det) * np.abs(det) ** (power - 1.0)
         else:
             coefficient = np.sign(det) if mode == ADJUGATE_SIGNED else np.ones_like(det)
+        kept = ~exact  # an exactly singular set's coefficient is 0: its adjugate (an SVD for d > 3) is not needed
+        instances, members, sub, coefficient = instances[kept], members[kept], sub[kept], coefficient[kept]
+        numerators = np.einsum("sji,sj->si", adjugate(sub), problem.wrench[instances])
         np.add.at(accumulated, (instances[:, None], members), coefficient[:, None] * numerators)
     with np.errstate(divide="ignore", invalid="ignore"):
         return accumulated / sums.totals[:, None] / sums.scales[:, None]
