@@ -94,8 +94,8 @@ def kernel_floor(task_dim: int) -> float:
 def _finished_sums(problem: ForceProblem, sets: np.ndarray, sums: kernels.SetSums, mode: int, power: float) -> Array:
     """τ of eq. (14) or (15) from the compiled sums (:func:`distributors.kernels.mu_average_sets`), completed in place.
 
-    The poor sets' terms are added in limit form, c_S·adj(Γ_Sᵀ)w on Γ_S / max|Γ| as in the kernel, with
-    c_S = sign(det Γ_S)|det Γ_S|ᵖ⁻¹ (eq. 14), sign(det Γ_S) (eq. 15) or 1 (eq. 15 as printed), det Γ_S by LAPACK
+    The poor sets' terms are added in limit form, c_S·adj(Γ_Sᵀ)w (:func:`limit_form_numerators`) on Γ_S / max|Γ| as in
+    the kernel, with c_S = sign(det Γ_S)|det Γ_S|ᵖ⁻¹ (eq. 14), sign(det Γ_S) (eq. 15) or 1 (eq. 15 as printed), det Γ_S by LAPACK
     as in the numpy paths. Those that are exactly singular by :func:`exactly_singular` contribute nothing (but as
     printed): their ρ_S leaves ``totals``, their weight and det become 0. Then τ = Σ / Σρ / max|Γ|.
     """
@@ -117,17 +117,28 @@ def _finished_sums(problem: ForceProblem, sets: np.ndarray, sums: kernels.SetSum
             coefficient = np.sign(det) if mode == ADJUGATE_SIGNED else np.ones_like(det)
         kept = ~exact  # an exactly singular set's coefficient is 0: its adjugate (an SVD for d > 3) is not needed
         instances, members, sub, coefficient = instances[kept], members[kept], sub[kept], coefficient[kept]
-        numerators = np.einsum("sji,sj->si", adjugate(sub), problem.wrench[instances])
+        numerators = limit_form_numerators(sub, problem.wrench[instances])
         np.add.at(accumulated, (instances[:, None], members), coefficient[:, None] * numerators)
     with np.errstate(divide="ignore", invalid="ignore"):
         return accumulated / sums.totals[:, None] / sums.scales[:, None]
 
 
-def _r_limit_form(sub: Array, sigma: Array, wrench: Array, power: float) -> Array:
+def limit_form_numerators(sub: Array, wrench: Array) -> Array:
+    """adj(Γ_Sᵀ)w = det Γ_S · u_S for sets (S, d, d) and their wrenches (S, d), the numerators of the limit-form terms
+    of the compiled paths: numpy's closed-form adjugates for d ≤ 3, beyond them the compiled pivoted-QR adjugate
+    (:func:`distributors.kernels.adjugate_transpose_times`, 0.5 µs a 6 × 6 set against 4.6 µs or more for the SVD
+    adjugate that the numpy paths keep)."""
+    if sub.shape[-1] <= 3:
+        return np.einsum("sji,sj->si", adjugate(sub), wrench)
+    return kernels.adjugate_transpose_times(sub, wrench)
+
+
+def _r_limit_form(sub: Array, sigma: Array, wrench: Array, power: float, *, compiled: bool = False) -> Array:
     """r_Sᵖ u_S = (r_Sᵖ / det Γ_S)·adj(Γ_Sᵀ)w for sets (S, d, d) with singular values ``sigma`` (S, d), descending.
 
     r_Sᵖ / det Γ_S = sign(det Γ_S) · σ_minᵖ⁻¹ / (σ_maxᵖ ∏_{k<d} σ_k): no division by σ_min, so the product stays finite
-    as Γ_S becomes singular. A set with σ_max = 0 contributes 0.
+    as Γ_S becomes singular. A set with σ_max = 0 contributes 0. ``compiled``: adj(Γ_Sᵀ)w by
+    :func:`limit_form_numerators`, else (the numpy reference) from :func:`~distributors.primary_sets.adjugate`.
     """
     largest = sigma[:, 0]
     head = np.prod(sigma[:, :-1], axis=-1)
@@ -138,7 +149,7 @@ def _r_limit_form(sub: Array, sigma: Array, wrench: Array, power: float) -> Arra
             sign * sigma[:, -1] ** (power - 1.0) / (np.where(largest > 0, largest, 1.0) ** power * np.where(head > 0, head, 1.0)),
             0.0,
         )
-    numerators = np.einsum("sji,sj->si", adjugate(sub), wrench)
+    numerators = limit_form_numerators(sub, wrench) if compiled else np.einsum("sji,sj->si", adjugate(sub), wrench)
     return coefficient[:, None] * numerators
 
 
@@ -281,7 +292,7 @@ class WeightedAverage(Distributor):
         poor = np.nonzero(sums.poor)
         if poor[0].size:  # the limit form on Γ_S / max|Γ|, as in the kernel's sums
             sub = problem.gamma[poor[0][:, None], sets[poor[1]]] / sums.scales[poor[0]][:, None, None]
-            terms = _r_limit_form(sub, singular_values(sub), problem.wrench[poor[0]], self.power)
+            terms = _r_limit_form(sub, singular_values(sub), problem.wrench[poor[0]], self.power, compiled=True)
             np.add.at(sums.accumulated, (poor[0][:, None], sets[poor[1]]), terms)
         with np.errstate(divide="ignore", invalid="ignore"):  # Σ ρ_S = 0: NaN τ, which fails the checks
             torques = sums.accumulated / sums.totals[:, None] / sums.scales[:, None]

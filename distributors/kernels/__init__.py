@@ -5,6 +5,7 @@
 - :mod:`~distributors.kernels.min_norm_d2`: the minimum-norm closed form for d = 2;
 - :mod:`~distributors.kernels.d2_common`: what those three share (the rank test, the residuals, the messages);
 - :mod:`~distributors.kernels.mu_any`: eq. (14) with ρ = μᵖ for any (r, d);
+- :mod:`~distributors.kernels.adjugate`: adj(Γ_Sᵀ)w of the nearly singular sets (the limit-form terms of eqs. 14, 15), d ≥ 4;
 - :mod:`~distributors.kernels.min_peak`: the minimum-peak LP for d = 2, each answer with its dual bound;
 - :mod:`~distributors.kernels.box_qp`: the limits QP's dual Newton method and its fused checks;
 - :mod:`~distributors.kernels.linear_algebra`: the small solves they share;
@@ -29,6 +30,7 @@ from distributors.kernels.warmup import kernel_cache
 
 with kernel_cache():  # every kernel decorated on import caches where a change in any helper is noticed
     from distributors.kernels import (
+        adjugate,
         answer_screen,
         any_d,
         averages,
@@ -45,6 +47,7 @@ with kernel_cache():  # every kernel decorated on import caches where a change i
         singular_values,
         zonotope,
     )
+from distributors.kernels.adjugate import adjugate_transpose_times
 from distributors.kernels.box_qp import dual_newton_compiled, screen_box_qp
 from distributors.kernels.min_peak import min_peak_d2, min_peak_limits_d2
 from distributors.kernels.mu_any import SetSums, mu_average_any, mu_average_sets, r_average_sets
@@ -63,6 +66,8 @@ def validated_kernel(kernel: str) -> str:
 
 __all__ = [
     "KERNELS",
+    "adjugate",
+    "adjugate_transpose_times",
     "answer_screen",
     "any_d",
     "averages",
