@@ -34,12 +34,14 @@ SLOW_PATH = (
 SKIP_SLOW = {name: SLOW_PATH for name in ("qp-osqp", "qp-clarabel", "qp-cvxpy", "socp-cvxpy")}
 
 MANY_SETS = (
-    "924 primary sets at r = 12, d = 6: an SVD (r_S) or adjugate (eq. 15) of every 6 × 6 Γ_S costs 15–20 ms per instance, "
-    "minutes per case; mu and mu2 give eq. (14) through compiled LU, switch-mu the switching scheme"
+    "924 primary sets at r = 12, d = 6: r_S needs the singular values of every 6 × 6 Γ_S, 0.4–1.0 ms per instance "
+    "(compiled), about 9 CPU-s over the four r = 12 cases with the continuity check's refinements, which would take "
+    "bench run --all past 60 s; mu, mu2, mu-adjugate and eq15-as-printed give eqs. (14) and (15) here through compiled "
+    "LU, switch-mu the switching scheme"
 )
-SKIP_MANY_SETS = {name: MANY_SETS for name in ("r", "switch-r", "mu-adjugate", "eq15-as-printed")}
-"""The r = 12 cases also leave out the methods that need an SVD or adjugate of each of the 924 sets (measured: 10–17 s each
-per case on this machine)."""
+SKIP_MANY_SETS = {name: MANY_SETS for name in ("r", "switch-r")}
+"""The r = 12 cases also leave out the two methods weighted by r_S, whose singular values of each of the 924 sets cost
+0.4–1.0 ms per instance (measured here; :mod:`distributors.kernels.singular_values`)."""
 """The generic per-instance paths (cvxpy, OSQP, Clarabel through qpsolvers) are left out, as on the cable cases; the
 same problems run here through qp, qp-quadprog, qp-daqp and socp."""
 
