@@ -240,15 +240,25 @@ def band_peaks(peak: Array, parameter: Array, crossing_s: Array, half_width: flo
     return per_crossing, nanmax_or_nan(peak[~near_any])
 
 
-def growth_slope(peak: Array, distance: Array, below: float = NEAR_DISTANCE, minimum_points: int = 10) -> float:
-    """Slope of log ‖τ‖∞ against log distance over the points nearer than ``below``.
+ROUNDING_DISTANCE = 1e-10
+"""A scale-free distance at or below this is a point on the singularity to rounding (as
+:data:`benchmarks.mechanisms.singularities.SINGULAR_THROUGHOUT`): its logarithm is noise (1e-19 or 1e-16 from two
+ways of computing the same σ_min), so the growth fit leaves it out, as it leaves out a distance of exactly 0."""
+
+
+def growth_slope(
+    peak: Array, distance: Array, below: float = NEAR_DISTANCE, minimum_points: int = 10, *, floor: float = ROUNDING_DISTANCE
+) -> float:
+    """Slope of log ‖τ‖∞ against log distance over the points nearer than ``below`` and farther than ``floor``.
 
     A slope of −1 means the torque grows like 1/distance as a singularity is
     approached; 0 means it stays bounded; positive means it falls (a
     kinematic singularity being exploited). NaN with fewer than
-    ``minimum_points`` usable points.
+    ``minimum_points`` usable points. Points at or below ``floor``
+    (:data:`ROUNDING_DISTANCE`) are on the singularity to rounding, where
+    the logarithm of the distance is noise.
     """
-    use = np.isfinite(peak) & np.isfinite(distance) & (distance > 0) & (distance < below) & (peak > 0)
+    use = np.isfinite(peak) & np.isfinite(distance) & (distance > floor) & (distance < below) & (peak > 0)
     if np.count_nonzero(use) < minimum_points or np.ptp(np.log(distance[use])) == 0:
         return float("nan")
     slope, _ = np.polyfit(np.log(distance[use]), np.log(peak[use]), 1)

@@ -235,8 +235,8 @@ SUMMARY = Schema(
         Column(
             "static_growth_slope",
             "float",
-            "slope of log ‖τ‖∞ against log distance over the points nearer than 0.1 to a static singularity: "
-            "−1 is a 1/distance blow-up, 0 bounded",
+            "slope of log ‖τ‖∞ against log distance over the points nearer than 0.1 to a static singularity (and "
+            "farther than 1e-10, below which the distance is rounding): −1 is a 1/distance blow-up, 0 bounded",
             "slope (static)",
             "mean",
         ),

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -230,6 +232,7 @@ def test_crossings_are_zeros_of_the_determinant_not_of_its_rounding(rng, noise):
     from types import SimpleNamespace
 
     from benchmarks.mechanisms.singularities import crossings as path_crossings
+    from benchmarks.mechanisms.singularities import singular_throughout as throughout
 
     s = np.linspace(0.0, 1.0, 11)
     starts_singular = np.r_[noise, -0.1 * s[1:]]  # zero (up to rounding) at s = 0, then negative
@@ -237,15 +240,54 @@ def test_crossings_are_zeros_of_the_determinant_not_of_its_rounding(rng, noise):
     regular = 1.0 + s
     singular_throughout = rng.choice([-1.0, 1.0], s.size) * 1e-17  # a sign change at nearly every step
     determinants = np.stack([starts_singular, changes_sign, regular, singular_throughout], axis=1)
+    static_distance = np.c_[np.abs(determinants[:, :3]) / 2.0, np.full(s.size, 3e-17)]
     analysis = SimpleNamespace(
         cleared_det=determinants,
-        static_distance=np.c_[np.abs(determinants[:, :3]) / 2.0, np.full(s.size, 3e-17)],
+        static_distance=static_distance,
+        singular_throughout=throughout(static_distance),
         set_labels=["1,2", "1,3", "2,3", "1,4"],
         case_labels=["P", "Q", "R", "S"],
     )
     mechanism = SimpleNamespace(chain_of_actuator=[0, 1, 2, 3])
     found = path_crossings(mechanism, analysis)
     assert [(c.case, c.position) for c in found] == [("P", 0.0), ("Q", pytest.approx(5.5))]
+
+
+def test_singular_throughout_needs_every_defined_point_and_three_of_them():
+    from benchmarks.mechanisms.singularities import SINGULAR_THROUGHOUT, singular_throughout
+
+    noise = np.full(6, 1e-17)
+    once = np.r_[1e-17, np.full(5, 0.3)]  # singular at one point only
+    almost = np.r_[np.full(5, 1e-17), 10 * SINGULAR_THROUGHOUT]  # above the floor at one point
+    gaps = np.r_[1e-17, np.nan, 1e-17, np.nan, 1e-17, np.nan]  # undefined where unreachable: judged where defined
+    short = np.r_[1e-17, 1e-17, np.full(4, np.nan)]  # two defined points: too few to tell
+    table = np.stack([noise, once, almost, gaps, short], axis=1)
+    np.testing.assert_array_equal(singular_throughout(table), [True, False, False, True, False])
+
+
+def test_a_set_singular_at_every_point_is_not_the_nearest_static_singularity(rng):
+    """A fourth cable from 1e-12 beside the third one's anchor: Γ has two rows equal to 1e-12, so the set of those two
+    is singular at every point (its index about 1e-12), and the nearest static singularity is that of the other sets.
+    Expected values: the other sets' indices, computed here from their 2 × 2 Γ_S directly."""
+    robot = CableRobot4(anchors=((-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (0.5 - 1e-12, 0.5), (-0.5, 0.5)))
+    points = rng.uniform(-0.3, 0.3, size=(40, 2))
+    analysis = analyse_singularities(robot, robot.gamma(points))
+    pairs = list(itertools.combinations(range(5), 2))
+    duplicate = pairs.index((2, 3))
+    np.testing.assert_array_equal(analysis.singular_throughout, np.arange(len(pairs)) == duplicate)
+    gamma = robot.gamma(points).gamma
+    others = [pair for pair in pairs if pair != (2, 3)]
+    expected = np.min([_row_normalised_rcond_2x2(gamma[:, list(pair)]) for pair in others], axis=0)
+    np.testing.assert_allclose(analysis.nearest_static, expected, rtol=1e-12)
+    assert (analysis.nearest_static_set != duplicate).all()
+    few = analyse_singularities(robot, robot.gamma(points[:2]))  # two points cannot tell: the set counts
+    assert not few.singular_throughout.any() and (few.nearest_static <= 1e-11).all()
+
+
+def _row_normalised_rcond_2x2(sub: np.ndarray) -> np.ndarray:
+    unit = sub / np.linalg.norm(sub, axis=-1, keepdims=True)
+    sigma = np.linalg.svd(unit, compute_uv=False)
+    return sigma[:, -1] / sigma[:, 0]
 
 
 def test_force_ellipsoid_axes_satisfy_eq11(rng):

@@ -80,6 +80,17 @@ def test_growth_slope_recovers_a_power_law(exponent):
     assert np.isnan(metrics.growth_slope(distance[:5], distance[:5]))
 
 
+def test_growth_slope_leaves_out_distances_at_rounding():
+    """Points at 1e-19…1e-16 (a singular set's σ_min is rounding there) have noise for a logarithm: the fit leaves
+    them out, and recovers the power law of the others; with the floor at 0 they would pull the slope."""
+    rng = np.random.default_rng(0)
+    distance = np.r_[np.logspace(-6, -1.5, 40), 10.0 ** rng.uniform(-19, -16, 10)]
+    peak = 3.0 * distance**-1.0
+    peak[40:] = rng.uniform(1.0, 2.0, 10)  # bounded where the distance is noise
+    assert metrics.growth_slope(peak, distance) == pytest.approx(-1.0, abs=1e-9)
+    assert abs(metrics.growth_slope(peak, distance, floor=0.0) + 1.0) > 0.1
+
+
 def test_ratio_summary():
     worst, median = metrics.ratio_summary(np.array([1.0, 3.0, 2.0, np.nan]), np.array([1.0, 1.0, 2.0, 1.0]))
     assert worst == 3.0 and median == 1.0

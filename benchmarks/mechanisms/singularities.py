@@ -36,6 +36,18 @@ SINGULAR_DISTANCE = 1e-3
 """A point counts as at a singularity when its scale-free distance is below this."""
 
 
+SINGULAR_THROUGHOUT = 1e-10
+"""A set whose scale-free static index (σ_min/σ_max of its row-normalised cleared Γ_S, ``static_distance``) is at or
+below this at every point of a path or grid is singular throughout it, like a point contact's set that leaves a
+direction unresisted (1e-19 to 1e-11 on the built-in cases, where a set next to a genuine crossing has 1e-6 or more):
+its determinant is rounding noise, and the noise's sign changes (hundreds on the Solo12, dual-UR5 and TriFinger paths,
+and a different number on each machine) are not crossings, nor is its index the distance to a singularity."""
+
+THROUGHOUT_MIN_POINTS = 3
+""":data:`SINGULAR_THROUGHOUT` is judged only over at least this many points where the index is defined: at one or
+two points a set that is singular there cannot be told from one that always is."""
+
+
 @dataclass(frozen=True)
 class SingularityAnalysis:
     """Indices of every primary set and chain at N points.
@@ -58,9 +70,13 @@ class SingularityAnalysis:
     kind : ndarray of str, shape (N,)
         'regular', 'static', 'kinematic' or 'unreachable'.
     nearest_static, nearest_kinematic : Array, shape (N,)
-        Smallest static distance over the sets, kinematic over the chains.
+        Smallest static distance over the sets that are not singular throughout (``singular_throughout``),
+        kinematic over the chains.
     nearest_static_set, nearest_kinematic_chain : ndarray of int, shape (N,)
         Which set / chain (0-based; −1 where not defined).
+    singular_throughout : ndarray of bool, shape (C,)
+        The sets singular at every point (:func:`singular_throughout`), such as a point contact's set that leaves a
+        direction unresisted: their distance is rounding noise everywhere, not a singularity that the points approach.
     """
 
     set_labels: list[str]
@@ -79,6 +95,16 @@ class SingularityAnalysis:
     nearest_static_set: npt.NDArray[np.intp]
     nearest_kinematic: Array
     nearest_kinematic_chain: npt.NDArray[np.intp]
+    singular_throughout: npt.NDArray[np.bool_]
+
+
+def singular_throughout(static_distance: Array) -> npt.NDArray[np.bool_]:
+    """Which sets (C,) are singular at every point of ``static_distance`` (N, C; NaN where undefined): at or below
+    :data:`SINGULAR_THROUGHOUT` wherever defined, at :data:`THROUGHOUT_MIN_POINTS` points or more."""
+    defined = np.isfinite(static_distance)
+    with np.errstate(invalid="ignore"):
+        below = np.where(defined, static_distance <= SINGULAR_THROUGHOUT, True).all(axis=0)
+    return below & (defined.sum(axis=0) >= THROUGHOUT_MIN_POINTS)
 
 
 def _row_normalised_rcond(cleared: Array) -> Array:
@@ -104,7 +130,14 @@ def _nanargmin(values: Array) -> tuple[Array, npt.NDArray[np.intp]]:
 def analyse_singularities(
     mechanism: Mechanism, kinematics: Kinematics, *, threshold: float = SINGULAR_DISTANCE
 ) -> SingularityAnalysis:
-    """Per-set and per-chain singularity indices and a classification per point."""
+    """Per-set and per-chain singularity indices and a classification per point.
+
+    The nearest static singularity of a point (``nearest_static``, and the 'static' kind) is over the sets that are
+    not singular throughout the points (:func:`singular_throughout`): the distance of one that is, a structural
+    property of the mechanism, is rounding noise at every point (1e-19 to 1e-11), and took the nearest static
+    distance of every point of the TriFinger, Solo12 and dual-UR5 cases, and with it their growth slopes and
+    the report's torque against distance, down to that noise.
+    """
     gamma = np.nan_to_num(kinematics.gamma)
     count, n_actuators, task_dim = kinematics.gamma.shape
     set_labels = primary_set_labels(n_actuators, task_dim)
@@ -125,7 +158,8 @@ def analyse_singularities(
     static[~kinematics.reachable] = np.nan
     chain_det = kinematics.chain_determinants
     chain_rcond = kinematics.chain_rcond
-    nearest_static, static_set = _nanargmin(static)
+    throughout = singular_throughout(static)
+    nearest_static, static_set = _nanargmin(np.where(throughout[None, :], np.nan, static))
     nearest_kinematic, kinematic_chain = _nanargmin(chain_rcond)
     kind = np.full(count, "regular", dtype="<U11")
     kind[nearest_static < threshold] = "static"
@@ -148,6 +182,7 @@ def analyse_singularities(
         nearest_static_set=static_set,
         nearest_kinematic=nearest_kinematic,
         nearest_kinematic_chain=kinematic_chain,
+        singular_throughout=throughout,
     )
 
 
@@ -181,13 +216,6 @@ rounding. A path that starts on a singularity of a set (the 3-RRR path at s = 0)
 either sign depending on the machine's arithmetic; taken at face value, one machine found a crossing and another
 none."""
 
-SINGULAR_THROUGHOUT = 1e-10
-"""A set whose scale-free static index (σ_min/σ_max of its row-normalised cleared Γ_S, ``static_distance``) is at or
-below this at every point of the path is singular along all of it, like a point contact's set that leaves a direction
-unresisted (1e-19 to 1e-11 on the built-in paths, where a set next to a genuine crossing has 1e-6 or more): its
-determinant is rounding noise, and the noise's sign changes (hundreds on the Solo12, dual-UR5 and TriFinger paths,
-and a different number on each machine) are not crossings."""
-
 
 def crossings(mechanism: Mechanism, analysis: SingularityAnalysis) -> list[Crossing]:
     """Every zero of a cleared det Γ_S along an ordered path, in path order: a sign change (at the interpolated
@@ -200,8 +228,7 @@ def crossings(mechanism: Mechanism, analysis: SingularityAnalysis) -> list[Cross
     task_dim = len(analysis.set_labels[0].split(","))
     combos = primary_sets(n_actuators, task_dim)
     for s, label in enumerate(analysis.set_labels):
-        index = analysis.static_distance[:, s]
-        if np.isfinite(index).any() and np.nanmax(index) <= SINGULAR_THROUGHOUT:
+        if analysis.singular_throughout[s]:
             continue
         column = values[:, s]
         finite = np.abs(column[np.isfinite(column)])
