@@ -28,7 +28,7 @@ from distributors.primary_sets import (
     primary_set_labels,
     primary_sets,
     rcond_of_singular_values,
-    submatrices,
+    singular_values_of_sets,
 )
 from distributors.problem import Array
 
@@ -108,13 +108,16 @@ def singular_throughout(static_distance: Array) -> npt.NDArray[np.bool_]:
 
 
 def _row_normalised_rcond(cleared: Array) -> Array:
-    sub = submatrices(np.nan_to_num(cleared))
-    norms = np.linalg.norm(sub, axis=-1, keepdims=True)
+    """σ_min/σ_max of every set's Γ_S with its rows scaled to unit length (the static distance), shape (N, C).
+
+    The rows of Γ_S are rows of Γ, so Γ's rows are normalised once; the singular values are the compiled ones
+    (:func:`~distributors.primary_sets.singular_values_of_sets`, LAPACK's to a few eps·σ_max).
+    """
+    gamma = np.nan_to_num(cleared)
+    norms = np.linalg.norm(gamma, axis=-1, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore"):
-        unit = np.where(norms > 0, sub / np.where(norms > 0, norms, 1.0), 0.0)
-    sigma = np.linalg.svd(unit, compute_uv=False)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(sigma[..., 0] > 0, sigma[..., -1] / np.where(sigma[..., 0] > 0, sigma[..., 0], 1.0), 0.0)
+        unit = np.where(norms > 0, gamma / np.where(norms > 0, norms, 1.0), 0.0)
+    return rcond_of_singular_values(singular_values_of_sets(unit))
 
 
 def _nanargmin(values: Array) -> tuple[Array, npt.NDArray[np.intp]]:
@@ -148,7 +151,7 @@ def analyse_singularities(
     if task_dim == 2:  # the report draws the ellipses of planar paths only: their axes are needed there alone
         lengths, directions = ellipsoid_axes(gamma)
     else:
-        lengths, directions = np.linalg.svd(submatrices(gamma), compute_uv=False), None
+        lengths, directions = singular_values_of_sets(gamma), None
     rcond = rcond_of_singular_values(lengths)  # eq. (10) from the same σ_k: one SVD per set and point
     for array in (det, rcond, lengths) if directions is None else (det, rcond, lengths, directions):
         array[~valid] = np.nan
