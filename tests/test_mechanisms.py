@@ -263,6 +263,10 @@ def test_singular_throughout_needs_every_defined_point_and_three_of_them():
     short = np.r_[1e-17, 1e-17, np.full(4, np.nan)]  # two defined points: too few to tell
     table = np.stack([noise, once, almost, gaps, short], axis=1)
     np.testing.assert_array_equal(singular_throughout(table), [True, False, False, True, False])
+    from benchmarks.mechanisms.singularities import left_out_of_nearest
+
+    np.testing.assert_array_equal(left_out_of_nearest(np.array([True, False])), [True, False])
+    np.testing.assert_array_equal(left_out_of_nearest(np.array([True, True])), [False, False])  # all: Γ singular everywhere
 
 
 def test_a_set_singular_at_every_point_is_not_the_nearest_static_singularity(rng):

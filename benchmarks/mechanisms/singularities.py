@@ -107,6 +107,12 @@ def singular_throughout(static_distance: Array) -> npt.NDArray[np.bool_]:
     return below & (defined.sum(axis=0) >= THROUGHOUT_MIN_POINTS)
 
 
+def left_out_of_nearest(throughout: npt.NDArray[np.bool_]) -> npt.NDArray[np.bool_]:
+    """The sets left out of the nearest static singularity: those singular throughout, unless every set is (Γ is then
+    rank-deficient at every point, and every point is at a static singularity)."""
+    return throughout if not throughout.all() else np.zeros_like(throughout)
+
+
 def _row_normalised_rcond(cleared: Array) -> Array:
     """σ_min/σ_max of every set's Γ_S with its rows scaled to unit length (the static distance), shape (N, C).
 
@@ -162,7 +168,7 @@ def analyse_singularities(
     chain_det = kinematics.chain_determinants
     chain_rcond = kinematics.chain_rcond
     throughout = singular_throughout(static)
-    nearest_static, static_set = _nanargmin(np.where(throughout[None, :], np.nan, static))
+    nearest_static, static_set = _nanargmin(np.where(left_out_of_nearest(throughout)[None, :], np.nan, static))
     nearest_kinematic, kinematic_chain = _nanargmin(chain_rcond)
     kind = np.full(count, "regular", dtype="<U11")
     kind[nearest_static < threshold] = "static"
