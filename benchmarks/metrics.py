@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from benchmarks.mechanisms.singularities import SINGULAR_THROUGHOUT
 from distributors.problem import Array
 
 JUMP_FACTOR = 10.0
@@ -240,9 +241,9 @@ def band_peaks(peak: Array, parameter: Array, crossing_s: Array, half_width: flo
     return per_crossing, nanmax_or_nan(peak[~near_any])
 
 
-ROUNDING_DISTANCE = 1e-10
-"""A scale-free distance at or below this is a point on the singularity to rounding (as
-:data:`benchmarks.mechanisms.singularities.SINGULAR_THROUGHOUT`): its logarithm is noise (1e-19 or 1e-16 from two
+ROUNDING_DISTANCE = SINGULAR_THROUGHOUT
+"""A scale-free distance at or below this is a point on the singularity to rounding (the floor below which
+:mod:`benchmarks.mechanisms.singularities` counts a set as singular): its logarithm is noise (1e-19 or 1e-16 from two
 ways of computing the same σ_min), so the growth fit leaves it out, as it leaves out a distance of exactly 0."""
 
 

@@ -22,7 +22,6 @@ from distributors import kernels
 from distributors.base import Capabilities, Distributor, SolveOutput
 from distributors.kernels import averages, validated_kernel
 from distributors.kernels.mu_any import ADJUGATE_PRINTED, ADJUGATE_SIGNED, MU_WEIGHTS
-from distributors.kernels.singular_values import singular_values
 from distributors.primary_sets import (
     adjugate,
     determinants,
@@ -286,13 +285,15 @@ class WeightedAverage(Distributor):
         the LU sums of the sets it finds well conditioned (:func:`distributors.kernels.r_average_sets`), and the
         limit form of :meth:`_solve_r` for the sets with r_S ≤ ``set_rcond``."""
         sets = primary_sets(problem.n_actuators, problem.task_dim)
-        set_rcond = rcond_of_singular_values(singular_values_of_sets(problem.gamma))  # r_S is scale-free
+        sigma = singular_values_of_sets(problem.gamma)  # (N, C, d); r_S is scale-free
+        set_rcond = rcond_of_singular_values(sigma)
         exact_floor = EXACTLY_SINGULAR if problem.task_dim >= 3 else -1.0  # as exactly_singular
         sums = kernels.r_average_sets(problem.gamma, problem.wrench, sets, set_rcond, self.power, self.set_rcond, exact_floor)
         poor = np.nonzero(sums.poor)
         if poor[0].size:  # the limit form on Γ_S / max|Γ|, as in the kernel's sums
             sub = problem.gamma[poor[0][:, None], sets[poor[1]]] / sums.scales[poor[0]][:, None, None]
-            terms = _r_limit_form(sub, singular_values(sub), problem.wrench[poor[0]], self.power, compiled=True)
+            scaled_sigma = sigma[poor] / sums.scales[poor[0]][:, None]  # σ(Γ_S / s) = σ(Γ_S) / s: not computed again
+            terms = _r_limit_form(sub, scaled_sigma, problem.wrench[poor[0]], self.power, compiled=True)
             np.add.at(sums.accumulated, (poor[0][:, None], sets[poor[1]]), terms)
         with np.errstate(divide="ignore", invalid="ignore"):  # Σ ρ_S = 0: NaN τ, which fails the checks
             torques = sums.accumulated / sums.totals[:, None] / sums.scales[:, None]
