@@ -125,7 +125,7 @@ def _finished_sums(problem: ForceProblem, sets: np.ndarray, sums: kernels.SetSum
 def limit_form_numerators(sub: Array, wrench: Array) -> Array:
     """adj(Γ_Sᵀ)w = det Γ_S · u_S for sets (S, d, d) and their wrenches (S, d), the numerators of the limit-form terms
     of the compiled paths: numpy's closed-form adjugates for d ≤ 3, beyond them the compiled pivoted-QR adjugate
-    (:func:`distributors.kernels.adjugate_transpose_times`, 0.5 µs a 6 × 6 set against 4.6 µs or more for the SVD
+    (:func:`distributors.kernels.adjugate_transpose_times`, 0.6 µs a 6 × 6 set against 13 µs for the SVD
     adjugate that the numpy paths keep)."""
     if sub.shape[-1] <= 3:
         return np.einsum("sji,sj->si", adjugate(sub), wrench)

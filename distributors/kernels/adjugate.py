@@ -3,7 +3,7 @@
 Where a primary set's Γ_S is nearly singular, the weighted averages add its term as c_S·adj(Γ_Sᵀ)w instead of
 c_S·det Γ_S·u_S, since the solve of Γ_Sᵀu_S = w would lose most digits while the adjugate stays finite
 (:func:`distributors.weighted_average._finished_sums`). numpy's reference takes adj(A) from a full SVD of A
-(:func:`distributors.primary_sets.adjugate_by_svd`), about 4.6 µs for each 6 × 6 matrix, most of it the fixed cost of
+(:func:`distributors.primary_sets.adjugate_by_svd`), about 13 µs for each 6 × 6 matrix, most of it the fixed cost of
 one LAPACK call per matrix. This kernel gets the same vector from a Householder QR with column pivoting of B = Aᵀ,
 B P = Q R, without ever dividing by R's last, small, pivot:
 
