@@ -1,11 +1,12 @@
 # Two entry points for a fresh machine; each creates .venv and installs what it needs.
 #   make bench   run every built-in case through every distributor (bench run --all) and print where the report is
-#   make test    run the test suite
+#   make test    lint, then run every test
+#   make test-fast  lint, then the tests not marked integration (the edit loop: a couple of minutes)
 PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: bench test lint system-packages clean
+.PHONY: bench test test-fast lint system-packages clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +25,10 @@ bench: $(STAMP)
 test: $(STAMP) system-packages
 	$(VENV)/bin/ruff check distributors benchmarks report run_format tests
 	$(VENV)/bin/python -m pytest -q
+
+test-fast: $(STAMP)
+	$(VENV)/bin/ruff check distributors benchmarks report run_format tests
+	$(VENV)/bin/python -m pytest -q -m "not integration"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check distributors benchmarks report run_format tests

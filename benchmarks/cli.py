@@ -16,12 +16,12 @@ from pathlib import Path
 from typing import Any
 
 import distributors
-from benchmarks.case_files import MAX_INSTANCES, CaseFileError, load_case_file
-from benchmarks.cases import Case, UnknownCaseError, case_names, describe_case, get_case
-from benchmarks.resume import check_resumable
-from benchmarks.run_folders import OutputError, UnsafeNameError, check_name
-from benchmarks.runner import canonical_name, read_manifest, run
-from benchmarks.sweep import MAX_COMBINATIONS
+from benchmarks.run.folders import OutputError, UnsafeNameError, check_name
+from benchmarks.run.resume import check_resumable
+from benchmarks.run.runner import canonical_name, read_manifest, run
+from benchmarks.suite.case_files import MAX_INSTANCES, CaseFileError, load_case_file
+from benchmarks.suite.cases import Case, UnknownCaseError, case_names, describe_case, get_case
+from benchmarks.sweep.study import MAX_COMBINATIONS
 
 EXIT_OK, EXIT_NOTHING_RAN, EXIT_USAGE = 0, 1, 2
 
@@ -150,8 +150,8 @@ PERF_MINIMA = (
 
 def command_perf(arguments: argparse.Namespace) -> int:
     """``bench perf``: the speed measurements, side by side, into a run folder with its report."""
-    from benchmarks.perf import measure_all
-    from benchmarks.resume import close_run, open_run
+    from benchmarks.perf.targets import measure_all
+    from benchmarks.run.resume import close_run, open_run
     from run_format import write_csv
 
     for label, value, least, why in PERF_MINIMA:
@@ -227,7 +227,7 @@ def _connect(client_type: Any, address: str) -> Any:
 
 def command_sweep(arguments: argparse.Namespace) -> int:
     """``bench sweep STUDY.toml``: every combination of the study's axes, in-process or on a Dask cluster."""
-    from benchmarks.sweep import load_study, run_study
+    from benchmarks.sweep.study import load_study, run_study
 
     if arguments.workers is not None and arguments.scheduler is not None:
         raise UsageError("give --workers N (a local cluster) or --scheduler ADDRESS (an existing one), not both")
@@ -253,7 +253,7 @@ def command_sweep(arguments: argparse.Namespace) -> int:
     else:
         from distributed import Client
 
-        from benchmarks.cluster import local_cluster
+        from benchmarks.sweep.cluster import local_cluster
 
         if arguments.scheduler is not None:
             client, cluster = _connect(Client, arguments.scheduler), None

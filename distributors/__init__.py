@@ -9,7 +9,7 @@ Gardner (1990), and a wrench w (..., d); a solution is τ (..., r) with
     result.torques, result.status, result.residual
 
 For one instance per control cycle, ``prepare`` fixes the sizes and limits once
-(:mod:`distributors.single`)::
+(:mod:`distributors.prepared.call`)::
 
     solve = distributors.get("qp-daqp").prepare(4, 2, lower=-1.0, upper=1.0)
     answer = solve(gamma, wrench)  # an InstanceResult: answer.torques, answer.status
@@ -18,15 +18,18 @@ For one instance per control cycle, ``prepare`` fixes the sizes and limits once
 This package knows only arrays: nothing here depends on mechanisms or runs.
 """
 
-from distributors.base import Capabilities, Distributor, SolveOutput
-from distributors.distribution import Distribution, SolverReport, Status
-from distributors.errors import (
+from distributors import compat  # noqa: F401 - the modules' former places stay importable
+from distributors.core.capabilities import Capabilities, Guarantees, Needs, Performance, Tolerances
+from distributors.core.distribution import Distribution, SolverReport, Status
+from distributors.core.distributor import Distributor, SolveOutput
+from distributors.core.errors import (
     DistributorError,
     InvalidProblemError,
     SolverNotAvailableError,
     UnknownDistributorError,
 )
-from distributors.problem import Array, ForceProblem
+from distributors.core.problem import Array, ForceProblem
+from distributors.prepared.call import InstanceResult, PreparedCall
 from distributors.registry import (
     capabilities,
     describe,
@@ -40,11 +43,14 @@ from distributors.registry import (
     spec_name,
     unregister,
 )
-from distributors.single import InstanceResult, PreparedCall
 
 __all__ = [
     "Array",
     "Capabilities",
+    "Guarantees",
+    "Needs",
+    "Performance",
+    "Tolerances",
     "Distribution",
     "Distributor",
     "DistributorError",

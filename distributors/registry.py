@@ -1,29 +1,24 @@
-"""Registry of distributors by name: the names the CLI and CSV files use."""
+"""Registry of distributors by name: the names the CLI and CSV files use.
+
+The built-in names come from the table :data:`distributors.methods.REGISTRATIONS`; :func:`register` adds one of
+your own (for the process that calls it).
+"""
 
 from __future__ import annotations
 
 import re
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
-from distributors.base import Capabilities, Distributor
-from distributors.errors import UnknownDistributorError
+from distributors.core.capabilities import Capabilities
+from distributors.core.distributor import Distributor
+from distributors.core.errors import SolverNotAvailableError, UnknownDistributorError
+from distributors.core.registration import Registration
+from distributors.methods import REGISTRATIONS
 
 Factory = Callable[..., Distributor]
 
-
-@dataclass(frozen=True)
-class Entry:
-    """A registered distributor: how to build it, one line about it, and the problem it solves exactly."""
-
-    factory: Factory
-    description: str
-    defaults: dict[str, Any]
-    solves: str | None = None
-
-
-_REGISTRY: dict[str, Entry] = {}
+_REGISTRY: dict[str, Registration] = {}
 
 
 def register(
@@ -35,8 +30,9 @@ def register(
     ----------
     name : str
         The name used by :func:`get`, the CLI and the CSV files.
-    factory : callable
-        Returns a :class:`Distributor`; called as ``factory(**defaults, **options)``.
+    factory : callable or str
+        Returns a :class:`Distributor`; called as ``factory(**defaults, **options)``. A string
+        ``"package.module:Name"`` is imported when the name is first built.
     description : str
         One line for ``bench list``.
     solves : str, optional
@@ -53,9 +49,9 @@ def register(
         raise ValueError(f"a distributor name must be a non-empty string; got {name!r}")
     if name in _REGISTRY and not replace:
         raise ValueError(f"a distributor named {name!r} is already registered; pass replace=True to overwrite it")
-    if not callable(factory):
-        raise TypeError(f"factory for {name!r} must be callable; got {factory!r}")
-    _REGISTRY[name] = Entry(factory=factory, description=description, defaults=dict(defaults), solves=solves)
+    if not (callable(factory) or (isinstance(factory, str) and ":" in factory)):
+        raise TypeError(f"factory for {name!r} must be callable or 'package.module:Name'; got {factory!r}")
+    _REGISTRY[name] = Registration(name, factory, description, dict(defaults), solves)
 
 
 def get(name: str, **options: Any) -> Distributor:
@@ -74,9 +70,9 @@ def get(name: str, **options: Any) -> Distributor:
     """
     base, spec_options = parse_spec(name)
     entry = _REGISTRY[base]
-    arguments = {**entry.defaults, **spec_options, **options}
+    arguments = {**entry.options, **spec_options, **options}
     try:
-        return entry.factory(**arguments)
+        return entry.load()(**arguments)
     except TypeError as error:
         if not spec_options and not options:
             raise
@@ -161,8 +157,6 @@ def known(name: str) -> bool:
     A registered name is known even if it cannot be built here (a solver that is not installed): a run then records
     its instances as FAILED, with the reason.
     """
-    from distributors.errors import SolverNotAvailableError
-
     try:
         _, options = parse_spec(name)
         if options:
@@ -204,153 +198,13 @@ def registration(name: str) -> tuple[Factory, dict[str, Any]]:
     """The factory and bound options of a registered name or spec (what :func:`get` builds it from)."""
     base, options = parse_spec(name)
     entry = _REGISTRY[base]
-    return entry.factory, {**entry.defaults, **options}
+    return entry.load(), {**entry.options, **options}
 
 
 def capabilities(name: str) -> Capabilities:
-    """The :class:`~distributors.base.Capabilities` declared by the class behind ``name``."""
+    """The :class:`~distributors.core.distributor.Capabilities` declared by the class behind ``name``."""
     return get(name).capabilities
 
 
-def _register_builtins() -> None:
-    from distributors.backends import BACKENDS
-    from distributors.batched_qp import BatchedQuadraticProgram
-    from distributors.min_max import MinimumPeak
-    from distributors.min_norm import MinimumNorm
-    from distributors.qp import QuadraticProgram
-    from distributors.qp_cvxpy import CvxpyQuadraticProgram
-    from distributors.smooth_qp import SmoothQuadraticProgram
-    from distributors.switching import MasterSlave, Switching
-    from distributors.weighted_average import AdjugateAverage, PrintedEquation15, WeightedAverage
-
-    mu_weighted = "eq. (14), rho = mu"
-    register(
-        "mu",
-        WeightedAverage,
-        weighting="mu",
-        power=1.0,
-        solves=mu_weighted,
-        description="eq. (14): basic solutions averaged with weights mu_S = |det Gamma_S|",
-    )
-    register(
-        "mu2",
-        WeightedAverage,
-        weighting="mu",
-        power=2.0,
-        description="eq. (14) with weights mu_S^2 (equals min-norm by Cauchy-Binet)",
-    )
-    register("r", WeightedAverage, weighting="r", power=1.0, description="eq. (14) with weights r_S = 1/cond(Gamma_S)")
-    register(
-        "mu-adjugate",
-        AdjugateAverage,
-        solves=mu_weighted,
-        description="eq. (15) with adjugates and the sign of det Gamma_S kept (equals mu)",
-    )
-    register(
-        "eq15-as-printed",
-        PrintedEquation15,
-        description="eq. (15) exactly as printed, without sign(det Gamma_S): violates equilibrium",
-    )
-    register("switch-mu", Switching, criterion="mu", description="the single primary set with the largest mu_S; the others idle")
-    register("switch-r", Switching, criterion="r", description="the single primary set with the largest r_S; the others idle")
-    register("master-slave", MasterSlave, description="a fixed primary set (option primary=, default the first d actuators)")
-    register("min-norm", MinimumNorm, description="minimum 2-norm torques, pseudo-inverse closed form")
-    register(
-        "qp",
-        QuadraticProgram,
-        unlimited="closed-form",
-        solves="QP",
-        description="min 1/2 tau'W tau with equilibrium and limits: the closed form where there are no limits, else quadprog "
-        "called directly, daqp for what quadprog refuses (solver= any qpsolvers backend)",
-    )
-    for record in BACKENDS.values():
-        if record.registered:
-            how = "called directly" if record.direct is not None else "through qpsolvers"
-            register(
-                f"qp-{record.name}",
-                QuadraticProgram,
-                solver=record.name,
-                fallback=None,  # each backend on its own, so that what it claims is its own
-                solves="QP",
-                description=f"the limits QP solved by {record.name}, {how}",
-            )
-    register(
-        "qp-batched",
-        BatchedQuadraticProgram,
-        solves="QP",
-        description="the limits QP for the whole batch at once: exact dual Newton, compiled, quadprog for what it leaves",
-    )
-    register(
-        "qp-cvxpy",
-        CvxpyQuadraticProgram,
-        solves="QP",
-        description="the limits QP as a parameterised cvxpy problem, built once and re-solved",
-    )
-    register("min-max", MinimumPeak, description="minimum peak |tau| (LP, HiGHS): the lower bound on peak torque")
-    register(
-        "smooth-qp",
-        SmoothQuadraticProgram,
-        description="min |tau_k|^2 + lambda |tau_k - tau_k-1|^2 along a trajectory, OSQP warm-started",
-    )
-
-
-def _register_tension_methods() -> None:
-    """The cable-robot field's tension distributors (:mod:`distributors.tension`, :mod:`distributors.centres`)."""
-    from distributors.centres import AnalyticCentre, Barycentre, PNorm
-    from distributors.tension import ClosedForm, ImprovedClosedForm, Puncture
-
-    register(
-        "cable-closed-form",
-        ClosedForm,
-        description="Pott 2009: tau = tau_m + Gamma (Gamma'Gamma)^-1 (w - Gamma' tau_m); fails where it leaves the bounds",
-    )
-    register(
-        "cable-improved-closed-form",
-        ImprovedClosedForm,
-        description="Pott 2014: fix the worst cable at its bound and re-solve until all are in; fails when the redundancy runs out",
-    )
-    register(
-        "cable-puncture",
-        Puncture,
-        description="from the min-norm tensions along the null-space part of the bounds' middle, to where they enter the bounds",
-    )
-    register(
-        "cable-barycentre",
-        Barycentre,
-        description="the centroid of the feasible tensions for r - d <= 2 (Gouttefarde et al. 2015): continuous",
-    )
-    register(
-        "analytic-centre",
-        AnalyticCentre,
-        description="the analytic centre of the feasible tensions (log barrier, batched Newton): continuous",
-    )
-    register("p-norm", PNorm, p=10.0, description="min |tau|_p within the bounds (option p, default 10): a smooth min-max")
-
-
-_register_builtins()
-_register_tension_methods()
-
-
-def _register_cone_methods() -> None:
-    """Methods that keep contact forces inside friction cones (:mod:`distributors.socp`, :mod:`distributors.pyramid`)."""
-    from distributors.pyramid import PyramidMinMax, PyramidQP
-    from distributors.socp import ConeSOCP, CvxpyConeSOCP
-
-    register(
-        "socp",
-        ConeSOCP,
-        solves="SOCP",
-        description="min-norm tau within the limits and the exact friction cones (Clarabel, per instance; certified INFEASIBLE)",
-    )
-    register("socp-cvxpy", CvxpyConeSOCP, solves="SOCP", description="the socp problem through cvxpy (cp.SOC), per instance")
-    register(
-        "qp-cones",
-        PyramidQP,
-        description="min-norm tau in the limits and inscribed friction pyramids (facets = 4; solver: any qpsolvers backend)",
-    )
-    register(
-        "min-max-cones", PyramidMinMax, description="least peak |tau| within the limits and inscribed friction pyramids (HiGHS LP)"
-    )
-
-
-_register_cone_methods()
+for _row in REGISTRATIONS:
+    _REGISTRY[_row.name] = _row

@@ -239,7 +239,7 @@ def singular_curves(
     shape = (y_axis.size, x_axis.size)
     traced = []
     for index, label in enumerate(meta["primary_sets"]):
-        if f"cleared_det_{label}" not in analysis:  # too many sets to keep their columns (benchmarks.prepare)
+        if f"cleared_det_{label}" not in analysis:  # too many sets to keep their columns (benchmarks.run.prepare)
             continue
         values = analysis[f"cleared_det_{label}"].to_numpy().reshape(shape)
         if not np.isfinite(values).any() or np.nanmin(values) > 0 or np.nanmax(values) < 0:

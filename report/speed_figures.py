@@ -10,7 +10,7 @@ from report.figures import OKABE_ITO, to_data_uri
 from report.log_ticks import plain_log_labels
 
 LATENCY = "latency"
-"""The group of the per-call latency rows (:mod:`benchmarks.latency`)."""
+"""The group of the per-call latency rows (:mod:`benchmarks.perf.latency`)."""
 
 
 def speed_bars(perf: pd.DataFrame) -> str:

@@ -1,6 +1,6 @@
 """The workspace of a bounded case: wrench feasibility, capacity margin and wrench closure maps, and who serves it.
 
-Drawn from the columns :mod:`benchmarks.workspace` writes to a case's
+Drawn from the columns :mod:`benchmarks.analysis.workspace` writes to a case's
 analysis file; the fractions come from the distributors' per-point files.
 """
 

@@ -3,8 +3,8 @@
 A :class:`Schema` is an ordered tuple of :class:`Column` records. The writers
 (``benchmarks``) build their tables in schema order, the report takes its
 headings, aggregations and "best" directions from the same records, and the
-README's column tables are generated from them (:func:`markdown_table`; a
-test checks that the README agrees).
+documentation's column tables (``docs/results-format.md``) are generated from them (:func:`markdown_table`;
+a test checks that the page agrees).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ class Column:
     dtype : {'text', 'int', 'float', 'bool'}
         What its values are; text columns read back as '' where empty.
     description : str
-        One line for the README.
+        One line for the documentation.
     heading : str
         The report's heading ('' for the name itself).
     aggregation : {'sum', 'max', 'min', 'mean', 'all'} or None
@@ -391,11 +391,11 @@ STUDY = Schema(
 """Columns of ``study.csv`` (``bench sweep``); ``<axis>`` stands for one column per axis."""
 
 SCHEMAS = {"summary": SUMMARY, "points": POINTS, "crossings": CROSSINGS, "perf": PERF, "study": STUDY}
-"""Every schema by the name the README's generated tables use."""
+"""Every schema by the name the documentation's generated tables use."""
 
 
 def markdown_table(schema: Schema) -> str:
-    """The README table of a schema: column, type, meaning, and (where declared) how loads combine and what is better."""
+    """The documentation's table of a schema: column, type, meaning, and (where declared) how loads combine and what is better."""
     with_report = any(column.aggregation or column.better for column in schema)
     header = "| column | type | meaning |" + (" over loads | better |" if with_report else "")
     rule = "| --- | --- | --- |" + (" --- | --- |" if with_report else "")

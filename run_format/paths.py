@@ -62,7 +62,7 @@ class RunPaths:
 
     @property
     def claim_variants(self) -> Path:
-        """``claim_variants.csv``: every claim's verdict on each nearby variant (:mod:`benchmarks.variants`)."""
+        """``claim_variants.csv``: every claim's verdict on each nearby variant (:mod:`benchmarks.analysis.variants`)."""
         return self.folder / "claim_variants.csv"
 
     @property

@@ -1,8 +1,9 @@
-"""Regenerate the README's column tables from :mod:`run_format.columns`: ``python -m run_format.readme [README.md]``.
+"""Regenerate the documentation's column tables from :mod:`run_format.columns`:
+``python -m run_format.readme [docs/results-format.md]``.
 
 Each table sits between ``<!-- columns:NAME -->`` and ``<!-- /columns:NAME -->``
 with NAME a key of :data:`run_format.columns.SCHEMAS`; a test checks that the
-committed README equals what this writes.
+committed page (``docs/results-format.md``) equals what this writes.
 """
 
 from __future__ import annotations
@@ -12,6 +13,9 @@ import sys
 from pathlib import Path
 
 from run_format.columns import SCHEMAS, markdown_table
+
+PAGE = "docs/results-format.md"
+"""The page of the documentation that holds every table's columns."""
 
 _SECTION = re.compile(r"(<!-- columns:(?P<name>[a-z]+) -->\n)(?P<body>.*?)(<!-- /columns:(?P=name) -->)", re.DOTALL)
 
@@ -31,8 +35,8 @@ def marked_sections(text: str) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Rewrite the README given (default ``README.md``) in place."""
-    path = Path((argv if argv is not None else sys.argv[1:] or ["README.md"])[0])
+    """Rewrite the page given (default :data:`PAGE`) in place."""
+    path = Path((argv if argv is not None else sys.argv[1:] or [PAGE])[0])
     text = path.read_text(encoding="utf-8")
     path.write_text(with_generated_tables(text), encoding="utf-8")
     return 0

@@ -7,13 +7,10 @@ import pytest
 
 
 def well_conditioned(rng: np.random.Generator, batch: int, n_actuators: int, task_dim: int, max_cond: float = 50.0):
-    """Random Γ (batch, r, d) whose every instance has cond(Γ) ≤ max_cond, and w (batch, d)."""
-    gammas = []
-    while len(gammas) < batch:
-        candidate = rng.normal(size=(n_actuators, task_dim))
-        if np.linalg.cond(candidate) <= max_cond:
-            gammas.append(candidate)
-    return np.array(gammas), rng.normal(size=(batch, task_dim))
+    """Random Γ (batch, r, d) whose every instance has cond(Γ) ≤ max_cond, and w (batch, d) (the contract's problems)."""
+    from distributors import contract
+
+    return contract.well_conditioned(rng, batch, n_actuators, task_dim, max_cond)
 
 
 WIDE_BOUND = 1e3
@@ -23,16 +20,17 @@ WIDE_BOUND = 1e3
 def no_limits(name: str) -> dict:
     """No limits, or for a method defined by its bounds (``needs_bounds``) a box that never binds on unit-scale problems."""
     import distributors
+    from distributors import contract
 
-    return {"lower": -WIDE_BOUND, "upper": WIDE_BOUND} if distributors.capabilities(name).needs_bounds else {}
+    return contract.no_limits(distributors.get(name))
 
 
 def fits(name: str, shape: tuple[int, ...]) -> bool:
     """Whether the method handles problems of this (…, r, d) (its ``max_redundancy``)."""
     import distributors
+    from distributors import contract
 
-    most = distributors.capabilities(name).max_redundancy
-    return most is None or shape[-2] - shape[-1] <= most
+    return contract.fits(distributors.get(name), shape)
 
 
 @pytest.fixture
@@ -62,13 +60,13 @@ def small_cases():
     """The paper's paths at 201 points, a coarse workspace grid and the cable path: a run in seconds."""
     import dataclasses
 
-    from benchmarks import cases
+    from benchmarks.suite import cases, paper_cases
 
     hostile = dataclasses.replace(cases.cable_path(41), description=HOSTILE_DESCRIPTION)
     return [
         cases.paper_horizontal(201),
         cases.paper_vertical(201),
-        cases._paper_workspace("paper-workspace", resolution=24, ring=None),
+        paper_cases.workspace_case("paper-workspace", resolution=24, ring=None),
         hostile,
     ]
 
@@ -81,8 +79,8 @@ HOSTILE_DESCRIPTION = 'cable path <script>window.__pwned = 1</script><img src=x 
 def small_run(tmp_path_factory):
     """One run of :func:`small_cases` × SMALL_RUN_DISTRIBUTORS, with the report rendered."""
     import distributors
-    from benchmarks.runner import run
-    from distributors.base import Distributor
+    from benchmarks.run.runner import run
+    from distributors.core.distributor import Distributor
     from report import render_run
 
     class Raises(Distributor):
@@ -109,6 +107,13 @@ def small_run(tmp_path_factory):
         distributors.unregister("test-unbuildable")
     render_run(summary.folder)
     return summary
+
+
+def pytest_collection_modifyitems(config, items):
+    """A test that reads the shared small run (a whole ``bench run`` and its report) is an integration test too."""
+    for item in items:
+        if "small_run" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.integration)
 
 
 # --- no process outlives the test that started it -------------------------------------------------

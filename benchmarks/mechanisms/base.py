@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from distributors.cones import FrictionCones
-from distributors.problem import Array
+from distributors.core.problem import Array
+from distributors.geometry.cones import FrictionCones
 
 KINEMATIC_RCOND = 1e-10
 """A chain whose Jacobian has σ_min/σ_max at or below this is treated as exactly
@@ -142,7 +142,7 @@ class Mechanism(abc.ABC):
         """The statics in the chains' forces (τ = A f, P f = 0, G f = w) at points ``index``, where the mechanism has them.
 
         Used to evaluate the μ-weighted averages at kinematic singularities
-        (:mod:`distributors.force_form`); a mechanism without chains raises NotImplementedError.
+        (:mod:`distributors.methods.paper.force_form`); a mechanism without chains raises NotImplementedError.
         """
         raise NotImplementedError(f"{type(self).__name__} has no force formulation")
 
@@ -152,7 +152,7 @@ class Mechanism(abc.ABC):
         return False
 
     def friction_cones(self, kinematics: Kinematics, points: npt.ArrayLike) -> FrictionCones | None:
-        """The friction cones of the mechanism's point contacts at ``points`` (:mod:`distributors.cones`), or None."""
+        """The friction cones of the mechanism's point contacts at ``points`` (:mod:`distributors.geometry.cones`), or None."""
         return None
 
     def weight_wrench(self, points: npt.ArrayLike) -> Array:

@@ -27,7 +27,7 @@ import numpy.typing as npt
 
 from benchmarks.mechanisms.base import Kinematics, as_points
 from benchmarks.mechanisms.cable_robot import CableMechanism
-from distributors.problem import Array
+from distributors.core.problem import Array
 
 GRAVITY = 9.81
 """m/s², along −z (spatial robots); planar robots here lie flat, so their weight is not in their plane."""

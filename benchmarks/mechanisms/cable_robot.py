@@ -8,7 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 from benchmarks.mechanisms.base import Kinematics, Mechanism, as_points
-from distributors.problem import Array
+from distributors.core.problem import Array
 
 DEFAULT_ANCHORS = ((-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5))
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from benchmarks.mechanisms.planar_chains import HybridMechanism, PlanarChain
-from distributors.problem import Array
+from distributors.core.problem import Array
 
 TABLE_I: dict[str, tuple[str, str, str]] = {
     "1,2": ("A", "kinematic", "axes 1, 2, 5 coplanar: arm 1 fully extended or retracted (sin θ2 = 0)"),

@@ -25,9 +25,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from benchmarks.mechanisms.dual_arm import TABLE_I, DualArm2R
-from benchmarks.mechanisms.singularities import _row_normalised_rcond
-from distributors.primary_sets import primary_set_labels
-from distributors.problem import Array
+from benchmarks.mechanisms.singularities import row_normalised_rcond
+from distributors.core.problem import Array
+from distributors.geometry.primary_sets import primary_set_labels
 
 COLLINEAR_JOINTS: dict[str, tuple[int, int, int]] = {
     "1,2": (1, 2, 5),
@@ -152,7 +152,7 @@ def singular_configurations(mechanism: DualArm2R, box: tuple[float, float, float
         if not len(angles):
             continue
         kinematics = mechanism.gamma_at(angles)
-        rcond = _row_normalised_rcond(kinematics.cleared_gamma)  # (K, C)
+        rcond = row_normalised_rcond(kinematics.cleared_gamma)  # (K, C)
         others = np.delete(rcond, set_index, axis=1).min(axis=1)
         best = int(np.argmax(others))
         joints = joint_centres(mechanism, angles[best : best + 1])[0]

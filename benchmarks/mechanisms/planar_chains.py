@@ -28,8 +28,8 @@ import numpy as np
 import numpy.typing as npt
 
 from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, as_points, chain_rcond
-from distributors.primary_sets import adjugate
-from distributors.problem import Array
+from distributors.core.problem import Array
+from distributors.geometry.primary_sets import adjugate
 
 REACH_TOLERANCE = 1e-12
 """|cos θ₂| may exceed 1 by this much (rounding at the workspace boundary)."""
@@ -383,7 +383,7 @@ class HybridMechanism(Mechanism):
         point, or a wrench (fx, fy, m) at the platform's reference point);
         joint j of chain i carries the torque ⁱJ[:, j] · fᵢ (the transpose of
         eq. 1), and G = [I I …] sums the chains' forces. Finite at kinematic
-        singularities, where Γ is not (see :mod:`distributors.force_form`).
+        singularities, where Γ is not (see :mod:`distributors.methods.paper.force_form`).
 
         Returns
         -------

@@ -22,7 +22,8 @@ import numpy as np
 import numpy.typing as npt
 
 from benchmarks.mechanisms.base import Kinematics, Mechanism
-from distributors.primary_sets import (
+from distributors.core.problem import Array
+from distributors.geometry.primary_sets import (
     determinants,
     ellipsoid_axes,
     primary_set_labels,
@@ -30,7 +31,6 @@ from distributors.primary_sets import (
     rcond_of_singular_values,
     singular_values_of_sets,
 )
-from distributors.problem import Array
 
 SINGULAR_DISTANCE = 1e-3
 """A point counts as at a singularity when its scale-free distance is below this."""
@@ -113,11 +113,11 @@ def left_out_of_nearest(throughout: npt.NDArray[np.bool_]) -> npt.NDArray[np.boo
     return throughout if not throughout.all() else np.zeros_like(throughout)
 
 
-def _row_normalised_rcond(cleared: Array) -> Array:
+def row_normalised_rcond(cleared: Array) -> Array:
     """σ_min/σ_max of every set's Γ_S with its rows scaled to unit length (the static distance), shape (N, C).
 
     The rows of Γ_S are rows of Γ, so Γ's rows are normalised once; the singular values are the compiled ones
-    (:func:`~distributors.primary_sets.singular_values_of_sets`, LAPACK's to a few eps·σ_max).
+    (:func:`~distributors.geometry.primary_sets.singular_values_of_sets`, LAPACK's to a few eps·σ_max).
     """
     gamma = np.nan_to_num(cleared)
     norms = np.linalg.norm(gamma, axis=-1, keepdims=True)
@@ -162,7 +162,7 @@ def analyse_singularities(
     for array in (det, rcond, lengths) if directions is None else (det, rcond, lengths, directions):
         array[~valid] = np.nan
     cleared_det = determinants(np.nan_to_num(kinematics.cleared_gamma))
-    static = _row_normalised_rcond(kinematics.cleared_gamma)
+    static = row_normalised_rcond(kinematics.cleared_gamma)
     cleared_det[~kinematics.reachable] = np.nan
     static[~kinematics.reachable] = np.nan
     chain_det = kinematics.chain_determinants

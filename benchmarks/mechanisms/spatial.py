@@ -22,11 +22,11 @@ import numpy.typing as npt
 
 from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, as_points
 from benchmarks.mechanisms.cable_platform import rotations
-from benchmarks.mechanisms.spatial_chains import SpatialChain, _pinocchio, moved_twists
+from benchmarks.mechanisms.spatial_chains import SpatialChain, moved_twists, pinocchio_module
 from benchmarks.mechanisms.spatial_ik import AbductionPlanarIK, solve_closed_form
-from distributors.cones import FrictionCones
-from distributors.primary_sets import adjugate_by_svd
-from distributors.problem import Array
+from distributors.core.problem import Array
+from distributors.geometry.cones import FrictionCones
+from distributors.geometry.primary_sets import adjugate_by_svd
 
 IK_TOLERANCE = 1e-10
 """Inverse kinematics converges when the tip's position error (m) and orientation error (rad) are below this."""
@@ -153,7 +153,7 @@ class SpatialMechanism(Mechanism):
 
     def _newton(self, chain: SpatialChain, point: Array, rotation: Array | None, start: Array) -> Array | None:
         """Damped Newton from ``start`` to put the tip at ``point`` (and ``rotation``); None if it does not converge."""
-        pin = _pinocchio()
+        pin = pinocchio_module()
         low, high = chain.limits
         angles = np.clip(start.astype(np.float64), low, high)
         for _ in range(IK_ITERATIONS):
@@ -300,7 +300,7 @@ class SpatialMechanism(Mechanism):
 
         f stacks each chain's wrench W_i (force, moment about the reference point); joint j of chain i carries
         ⁱJ[:, j] · W_i (virtual work), the passive joints (a point contact's rotations among them) none, and
-        G = [I I …] sums the wrenches. Finite at kinematic singularities (see :mod:`distributors.force_form`).
+        G = [I I …] sums the wrenches. Finite at kinematic singularities (see :mod:`distributors.methods.paper.force_form`).
         """
         jacobians = kinematics.chain_jacobians[index]
         count, total = len(index), 6 * len(self.chains)

@@ -37,13 +37,14 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from distributors.problem import Array
+from distributors.core.problem import Array
 
 CONTACTS = ("rigid", "point")
 MOUNTS = ("ground", "object")
 
 
-def _pinocchio():
+def pinocchio_module():
+    """The ``pinocchio`` module, imported on first use (it takes a second to load, and only URDF chains need it)."""
     import pinocchio
 
     return pinocchio
@@ -55,7 +56,7 @@ def load_model(urdf: str):
     path = Path(urdf)
     if not path.is_file():
         raise ValueError(f"urdf: no such file {urdf!r}")
-    return _pinocchio().buildModelFromUrdf(str(path))
+    return pinocchio_module().buildModelFromUrdf(str(path))
 
 
 def skew(vector: Array) -> Array:
@@ -155,14 +156,22 @@ class SpatialChain:
         if self.mount not in MOUNTS:
             raise ValueError(f"chain {self.name!r}: mount must be one of {MOUNTS}; got {self.mount!r}")
         if self.contact == "point":
-            if not (np.isfinite(self.friction) and self.friction > 0):
-                raise ValueError(f"chain {self.name!r}: friction must be a number > 0; got {self.friction!r}")
-            if not (np.isfinite(self.min_normal) and self.min_normal >= 0):
-                raise ValueError(f"chain {self.name!r}: min_normal must be a number >= 0; got {self.min_normal!r}")
-            norm = np.linalg.norm(self.normal)
-            if norm == 0:
-                raise ValueError(f"chain {self.name!r}: normal must not be zero")
-            object.__setattr__(self, "normal", self.normal / norm)
+            self._check_point_contact()
+        self._check_against_model()
+
+    def _check_point_contact(self) -> None:
+        """A point contact's friction, least normal force and unit normal."""
+        if not (np.isfinite(self.friction) and self.friction > 0):
+            raise ValueError(f"chain {self.name!r}: friction must be a number > 0; got {self.friction!r}")
+        if not (np.isfinite(self.min_normal) and self.min_normal >= 0):
+            raise ValueError(f"chain {self.name!r}: min_normal must be a number >= 0; got {self.min_normal!r}")
+        norm = np.linalg.norm(self.normal)
+        if norm == 0:
+            raise ValueError(f"chain {self.name!r}: normal must not be zero")
+        object.__setattr__(self, "normal", self.normal / norm)
+
+    def _check_against_model(self) -> None:
+        """The tip frame and the joints exist in the URDF, move the tip, and are as many as the contact needs."""
         model = load_model(self.urdf)
         if not model.existFrame(self.tip_frame):
             frames = ", ".join(frame.name for frame in model.frames)
@@ -253,7 +262,7 @@ class SpatialChain:
 
         The Jacobian's columns are the twists (v of the tip frame's origin, ω) of :attr:`joints`, actuated first.
         """
-        pin = _pinocchio()
+        pin = pinocchio_module()
         model = self.model
         data = self._data
         index_q, index_v, frame = self._indices

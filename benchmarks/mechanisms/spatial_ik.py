@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from distributors.problem import Array
+from distributors.core.problem import Array
 
 CLOSED_FORM_TOLERANCE = 1e-9
 """A candidate counts when its forward kinematics put the tip within this (m) of the target."""

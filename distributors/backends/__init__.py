@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from distributors.errors import SolverNotAvailableError
-from distributors.pipeline import InstanceAnswer
-from distributors.problem import Array, ForceProblem
+from distributors.checks.pipeline import InstanceAnswer
+from distributors.core.errors import SolverNotAvailableError
+from distributors.core.problem import Array, ForceProblem
 
 DirectPath = Callable[[Array, dict[str, Any]], Callable[[ForceProblem], Callable[[int], InstanceAnswer]]]
 """``direct(weights, settings)`` → ``prepare(problem)`` → ``solve(k)``: a backend called itself, on a unit-scale batch,
@@ -54,7 +54,7 @@ class Backend:
     certify_first : bool
         An iterative backend that may run to its iteration limit on an infeasible instance (OSQP at 1e-12
         infeasibility tolerances: up to 200,000 iterations): the instances that a certificate proves infeasible
-        are settled before it runs (:attr:`distributors.pipeline.Stage.certify_first`).
+        are settled before it runs (:attr:`distributors.checks.pipeline.Stage.certify_first`).
     """
 
     name: str

@@ -8,8 +8,8 @@ from typing import Any
 import numpy as np
 
 from distributors.backends import Backend, instance_rows
-from distributors.pipeline import InstanceAnswer
-from distributors.problem import Array, ForceProblem
+from distributors.checks.pipeline import InstanceAnswer
+from distributors.core.problem import Array, ForceProblem
 
 
 def direct(weights: Array, settings: dict[str, Any] | None = None) -> Callable[[ForceProblem], Callable[[int], InstanceAnswer]]:

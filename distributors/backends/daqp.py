@@ -8,8 +8,8 @@ from typing import Any
 import numpy as np
 
 from distributors.backends import Backend
-from distributors.pipeline import InstanceAnswer
-from distributors.problem import Array, ForceProblem
+from distributors.checks.pipeline import InstanceAnswer
+from distributors.core.problem import Array, ForceProblem
 
 EQUALITY = 5
 """daqp's sense flag for a constraint that is active and stays so: an equality."""

@@ -9,13 +9,13 @@ import numpy as np
 import numpy.typing as npt
 
 from distributors.backends import Backend
-from distributors.pipeline import InstanceAnswer
-from distributors.problem import Array, ForceProblem
+from distributors.checks.pipeline import InstanceAnswer
+from distributors.core.problem import Array, ForceProblem
 
 _LIMIT_BLOCKS: dict[tuple[int, bytes, bytes], Array] = {}
 
 
-def _limit_block(n_actuators: int, lower_finite: npt.NDArray[np.bool_], upper_finite: npt.NDArray[np.bool_]) -> Array:
+def limit_block(n_actuators: int, lower_finite: npt.NDArray[np.bool_], upper_finite: npt.NDArray[np.bool_]) -> Array:
     """[I_lower, −I_upper]: the columns of quadprog's Cᵀτ ≥ b for the finite limits (cached per pattern)."""
     key = (n_actuators, lower_finite.tobytes(), upper_finite.tobytes())
     block = _LIMIT_BLOCKS.get(key)
@@ -35,7 +35,7 @@ def solve_one(cost: Array, gamma: Array, wrench: Array, lower: Array | None, upp
     lower_finite = none if lower is None else np.isfinite(lower)
     upper_finite = none if upper is None else np.isfinite(upper)
     if lower_finite.any() or upper_finite.any():
-        constraints = np.concatenate((gamma, _limit_block(n_actuators, lower_finite, upper_finite)), axis=1)
+        constraints = np.concatenate((gamma, limit_block(n_actuators, lower_finite, upper_finite)), axis=1)
         rhs = np.concatenate(
             (
                 wrench,
@@ -74,7 +74,7 @@ def direct(weights: Array, settings: dict[str, Any] | None = None) -> Callable[[
             return lambda k: solve_one(
                 cost, gamma[k], wrench[k], None if lower is None else lower[k], None if upper is None else upper[k]
             )
-        block = _limit_block(n_actuators, lower_finite[0], upper_finite[0])
+        block = limit_block(n_actuators, lower_finite[0], upper_finite[0])
         constraints = np.concatenate((gamma, np.broadcast_to(block, (count,) + block.shape)), axis=2)
         rhs = np.concatenate(
             (

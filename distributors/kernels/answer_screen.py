@@ -1,4 +1,4 @@
-"""The shared last checks of every answer (:meth:`distributors.base.Distributor._finish`), fused into one pass.
+"""The shared last checks of every answer (:meth:`distributors.core.distributor.Distributor._finish`), fused into one pass.
 
 ``_finish`` holds every method's OK answers to two rules: τ is finite, and (for a method that balances w) the
 relative residual of eq. (7) is within the method's tolerance. Where neither rule catches anything, which is
@@ -12,17 +12,17 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from distributors.distribution import Status
+from distributors.core.distribution import Status
 from distributors.kernels.warmup import warm_up
 
-_OK = int(Status.OK)
+CODE_OK = int(Status.OK)
 
 
 @njit(cache=True, nogil=True)
 def _screen(torques, status, relative, rtol, balances, violation, write_violation):
     caught = 0
     for n in range(torques.shape[0]):
-        ok = status[n] == _OK
+        ok = status[n] == CODE_OK
         if ok:
             finite = True
             for i in range(torques.shape[1]):

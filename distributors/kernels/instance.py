@@ -1,10 +1,10 @@
-"""Compiled helpers of the single-instance path (:mod:`distributors.single`): one Γ (r, d), one w (d,) per call.
+"""Compiled helpers of the single-instance path (:mod:`distributors.prepared.call`): one Γ (r, d), one w (d,) per call.
 
-What :meth:`~distributors.base.Distributor.distribute` does in several numpy
+What :meth:`~distributors.core.distributor.Distributor.distribute` does in several numpy
 passes over a batch, done here in one pass over one instance:
 
 - :func:`unit_scale_certified`: the finite test, the powers of two (a, b) of
-  :func:`~distributors.verification.unit_scales` and a certificate that Γ has
+  :func:`~distributors.checks.verification.unit_scales` and a certificate that Γ has
   full rank far above the rank threshold (a Cholesky of ΓᵀΓ/a² − δI);
 - :func:`fill_daqp` and :func:`fill_quadprog`: the unit-scale data of the
   direct backends, written into buffers the caller keeps;
@@ -22,9 +22,9 @@ import math
 import numpy as np
 from numba import njit
 
-from distributors.kernels.box_qp import _screen_box_qp
-from distributors.kernels.linear_algebra import _cholesky_in_place
-from distributors.kernels.min_peak import _min_peak_d2, _min_peak_limits_d2
+from distributors.kernels.baselines.box_qp import screen_box_qp_kernel
+from distributors.kernels.baselines.min_peak import min_peak_d2_kernel, min_peak_limits_d2_kernel
+from distributors.kernels.linear_algebra import cholesky_in_place
 from distributors.kernels.warmup import read_only, warm_up
 
 RANK_MARGIN = 1e-10
@@ -37,7 +37,7 @@ DAQP_INFINITY = 1e30
 
 @njit(cache=True, nogil=True)
 def _power_of_two(value):
-    """:func:`~distributors.verification.power_of_two`, the same result (1 for 0 or non-finite, at most 2^1023)."""
+    """:func:`~distributors.checks.verification.power_of_two`, the same result (1 for 0 or non-finite, at most 2^1023)."""
     if not (np.isfinite(value) and value > 0.0):
         return 1.0
     fraction, exponent = math.frexp(value)  # value = fraction·2^exponent, fraction in [0.5, 1)
@@ -87,7 +87,7 @@ def unit_scale_certified(gamma, wrench, rcond, work):
             work[j, k] = total
         trace += work[j, j]
     margin = max(RANK_MARGIN, 100.0 * rcond * rcond) * trace
-    if not _cholesky_in_place(work, task_dim, margin):  # the lower triangle of G − δI
+    if not cholesky_in_place(work, task_dim, margin):  # the lower triangle of G − δI
         return 0.0, 0.0
     return gamma_scale, _power_of_two(loads)
 
@@ -129,10 +129,10 @@ def fill_quadprog(gamma, wrench, lower, upper, lower_index, upper_index, gamma_s
 def answer_checks(gamma, wrench, lower, upper, answer, torque_scale, torques, numbers):
     """τ = answer·``torque_scale`` into ``torques``; ``numbers`` ← (finite, residual, relative, violation, relative violation).
 
-    The residuals are those of :func:`~distributors.residuals.equilibrium_residuals`
+    The residuals are those of :func:`~distributors.checks.residuals.equilibrium_residuals`
     (‖Γᵀτ − w‖∞ and its ratio to ‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼτᵢ|), the violations those of
-    :func:`~distributors.residuals.limit_violations` and
-    :func:`~distributors.verification.relative_limit_violations` (each bound over max(1, |bound|)).
+    :func:`~distributors.checks.residuals.limit_violations` and
+    :func:`~distributors.checks.verification.relative_limit_violations` (each bound over max(1, |bound|)).
     """
     n_actuators, task_dim = gamma.shape
     finite = True
@@ -309,7 +309,7 @@ def qp_answer_passes(gamma, wrench, answer, multipliers, data, index):
     """τ = answer·b/a into the workspace, :func:`answer_checks` into its numbers, and whether τ passes every check of
     the solve pipeline: finite, the equilibrium and limit tolerances, and the KKT conditions, with the backend's
     ``multipliers`` (:func:`qp_multipliers_pass`) or, when it gives none (an empty array), by the compiled screen of
-    :mod:`distributors.kernels.box_qp`, which the tests hold to the numpy checks."""
+    :mod:`distributors.kernels.baselines.box_qp`, which the tests hold to the numpy checks."""
     n_actuators, task_dim = gamma.shape
     lower, upper, weights, torques, _, _, _, _, _ = qp_layout(n_actuators, task_dim)
     lower_limits, upper_limits = data[lower:upper], data[upper:weights]
@@ -334,7 +334,7 @@ def qp_answer_passes(gamma, wrench, answer, multipliers, data, index):
             data[KKT_RTOL],
         )
     passes = np.empty(1, dtype=np.bool_)
-    _screen_box_qp(
+    screen_box_qp_kernel(
         gamma.reshape((1, n_actuators, task_dim)),
         wrench.reshape((1, task_dim)),
         lower_limits.reshape((1, n_actuators)),
@@ -360,7 +360,7 @@ def peak_layout(n_actuators):
 @njit(cache=True, nogil=True)
 def min_peak_d2_passes(gamma, wrench, data, unlimited):
     """The d = 2 minimum-peak LP of one instance with every check of its pipeline stage: the finite test and the rank
-    certificate, the dual kernel (:mod:`distributors.kernels.min_peak`), the equilibrium and limit checks (1e-9) and
+    certificate, the dual kernel (:mod:`distributors.kernels.baselines.min_peak`), the equilibrium and limit checks (1e-9) and
     the certificate peak ≤ bound·(1 + duality tolerance). ``data`` is the workspace of :func:`peak_layout` (rcond in
     slot 0, the tolerance in slot 1); τ and the numbers of :func:`answer_checks` go there, the peak in the last one."""
     n_actuators = gamma.shape[0]
@@ -373,10 +373,10 @@ def min_peak_d2_passes(gamma, wrench, data, unlimited):
     rows = data[torques : torques + n_actuators].reshape((1, n_actuators))
     gamma_rows, wrench_rows = gamma.reshape((1, n_actuators, 2)), wrench.reshape((1, 2))
     if unlimited:
-        _min_peak_d2(gamma_rows, wrench_rows, rows, bound, settled)
+        min_peak_d2_kernel(gamma_rows, wrench_rows, rows, bound, settled)
     else:
         lower_rows, upper_rows = data[lower:upper].reshape((1, n_actuators)), data[upper:torques].reshape((1, n_actuators))
-        _min_peak_limits_d2(gamma_rows, wrench_rows, lower_rows, upper_rows, rows, bound, settled)
+        min_peak_limits_d2_kernel(gamma_rows, wrench_rows, lower_rows, upper_rows, rows, bound, settled)
     if not settled[0]:
         return False
     numbers = data[NUMBERS : NUMBERS + 6]
@@ -393,7 +393,7 @@ def min_peak_d2_passes(gamma, wrench, data, unlimited):
 @njit(cache=True, nogil=True)
 def closed_form_checks(torques, status, relative, lower, upper, rtol):
     """The checks ``distribute`` makes of a d = 2 kernel's answer (τ (1, r)): −1 unless the status is OK, τ is finite and
-    the relative residual is at most ``rtol``; else the limit violation of :func:`~distributors.residuals.limit_violations`."""
+    the relative residual is at most ``rtol``; else the limit violation (``limit_violations``)."""
     if status[0] != 0 or not relative[0] <= rtol:
         return -1.0
     violation = 0.0

@@ -7,7 +7,7 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _eliminate(matrix, vector):
+def eliminate(matrix, vector):
     """Gaussian elimination with partial pivoting, in place (matrix → U, vector → L⁻¹Pv); returns det(matrix).
 
     Stops at an exactly zero pivot (the determinant is then 0).
@@ -36,8 +36,8 @@ def _eliminate(matrix, vector):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _back_substitute(matrix, vector, out):
-    """out = U⁻¹ vector for the upper triangle U that :func:`_eliminate` left in ``matrix``."""
+def back_substitute(matrix, vector, out):
+    """out = U⁻¹ vector for the upper triangle U that :func:`eliminate` left in ``matrix``."""
     size = vector.shape[0]
     for row in range(size - 1, -1, -1):
         total = vector[row]
@@ -47,16 +47,16 @@ def _back_substitute(matrix, vector, out):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _solve_small(matrix, vector, out):
+def solve_small(matrix, vector, out):
     """out = matrix⁻¹ vector (matrix and vector are overwritten); NaN if the matrix is exactly singular."""
-    if _eliminate(matrix, vector) == 0.0:
+    if eliminate(matrix, vector) == 0.0:
         out[:] = np.nan
         return
-    _back_substitute(matrix, vector, out)
+    back_substitute(matrix, vector, out)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _cholesky_in_place(matrix, size, shift):
+def cholesky_in_place(matrix, size, shift):
     """The lower Cholesky factor of ``matrix[:size, :size]`` − ``shift``·I, in place (the lower triangle is read);
     False at the first pivot that is not positive."""
     for j in range(size):
@@ -76,8 +76,8 @@ def _cholesky_in_place(matrix, size, shift):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _cholesky_substitute(factor, vector, out):
-    """out = (L Lᵀ)⁻¹ vector for the lower Cholesky factor L that :func:`_cholesky_in_place` left in ``factor``."""
+def cholesky_substitute(factor, vector, out):
+    """out = (L Lᵀ)⁻¹ vector for the lower Cholesky factor L that :func:`cholesky_in_place` left in ``factor``."""
     size = vector.shape[0]
     for i in range(size):  # L z = v
         total = vector[i]

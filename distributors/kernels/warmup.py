@@ -44,7 +44,7 @@ def run_warm_up(name: str) -> None:
 
 def read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
     """Read-only views of ``arrays``: numba compiles a kernel apart for read-only inputs, and the distributors
-    hand their kernels the read-only views that :func:`~distributors.problem.prepare_problem` makes."""
+    hand their kernels the read-only views that :func:`~distributors.core.problem.prepare_problem` makes."""
     views = []
     for array in arrays:
         view = array.view()
@@ -65,21 +65,41 @@ def kernel_inputs(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
     return read_only(*(np.ascontiguousarray(array, dtype=np.float64) for array in arrays))
 
 
+CACHE_VARIABLE = "DISTRIBUTORS_KERNEL_CACHE"
+"""The environment variable that names the folder of the kernels' cache (default: the user's cache folder)."""
+
+
+def user_cache_root() -> Path:
+    """Where the compiled kernels are cached unless :data:`CACHE_VARIABLE` says otherwise: ``$XDG_CACHE_HOME`` (else
+    ``~/.cache``) ``/closed-chain-force-bench/kernels``, outside the source tree, so that a checkout stays clean and a
+    read-only install still caches."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "closed-chain-force-bench" / "kernels"
+
+
 def _cache_folder() -> str | None:
     """Where the kernels' numba cache lives: a folder named after a hash of every source file of this package.
 
     Numba's on-disk cache notices a change in the file that defines a kernel,
     but not in a helper that the kernel calls from another module (say
-    ``d2_common._gram_block``): a cached kernel would keep the old helper. With the
-    folder named after all the sources, any change starts a fresh cache. None
-    (numba's own choice) when the user set ``NUMBA_CACHE_DIR``.
+    ``d2_blocks.open_block``): a cached kernel would keep the old helper. With the
+    folder named after all the sources, any change starts a fresh cache. The folder is under
+    ``$DISTRIBUTORS_KERNEL_CACHE`` when set, else :func:`user_cache_root`; if that cannot be written, under the
+    system's temporary folder. None (numba's own choice) when the user set ``NUMBA_CACHE_DIR``.
     """
     if os.environ.get("NUMBA_CACHE_DIR"):
         return None
     here = Path(__file__).resolve().parent
-    digest = hashlib.sha256(b"".join(path.read_bytes() for path in sorted(here.glob("*.py")))).hexdigest()[:16]
-    base = here / "__pycache__" if os.access(here, os.W_OK) else Path(tempfile.gettempdir()) / "distributors-kernels"
-    return str(base / f"numba-{digest}")
+    digest = hashlib.sha256(b"".join(path.read_bytes() for path in sorted(here.rglob("*.py")))).hexdigest()[:16]
+    root = Path(os.environ[CACHE_VARIABLE]) if os.environ.get(CACHE_VARIABLE) else user_cache_root()
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        writable = os.access(root, os.W_OK)
+    except OSError:
+        writable = False
+    if not writable:
+        root = Path(tempfile.gettempdir()) / "distributors-kernels"
+    return str(root / f"numba-{digest}")
 
 
 CACHE_FOLDER = _cache_folder()

@@ -1,0 +1,141 @@
+"""Content hashes of a run's inputs, so that a resumed run never mixes results of different problems.
+
+A finished piece of work (a case × distributor pair of ``bench run``, a task
+of ``bench sweep``) records the hash of everything its numbers depend on:
+
+- the code version (:func:`code_version`): the source of the packages that
+  compute the numbers and the installed versions of the libraries they call;
+- the input as resolved: the case as built (its points, loads, limits, and
+  Γ at every point, so a change of geometry shows even when the case file
+  text does not change), or a study combination's table;
+- the distributor's registration (:func:`distributor_fingerprint`): its
+  factory and bound options.
+
+Resuming reuses a piece only when its recorded hash equals the one computed
+now; otherwise the piece is recomputed, and the run says what changed.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import distributors
+from benchmarks.run.manifest import package_versions
+
+SOURCE_PACKAGES = ("distributors", "benchmarks", "run_format")
+"""Packages whose source files make up :func:`code_version`."""
+
+
+def _update(hasher: Any, value: Any) -> None:
+    """Feed ``value`` to ``hasher`` unambiguously: arrays by dtype, shape and bytes; the rest as canonical JSON."""
+    if isinstance(value, np.ndarray):
+        array = np.ascontiguousarray(value)
+        hasher.update(f"array:{array.dtype.str}:{array.shape}:".encode())
+        hasher.update(array.tobytes() if array.dtype != object else json.dumps(array.tolist(), default=str).encode())
+        return
+    if isinstance(value, list | tuple) and any(isinstance(item, np.ndarray) for item in value):
+        hasher.update(f"sequence:{len(value)}:".encode())
+        for item in value:
+            _update(hasher, item)
+        return
+    hasher.update(b"json:" + json.dumps(value, sort_keys=True, default=repr).encode() + b";")
+
+
+def digest(*parts: Any) -> str:
+    """The SHA-256 (hex) of ``parts``: numpy arrays by content, everything else as sorted JSON."""
+    hasher = hashlib.sha256()
+    for part in parts:
+        _update(hasher, part)
+    return hasher.hexdigest()
+
+
+def _source_files(package: str) -> Iterable[Path]:
+    root = Path(__import__(package).__file__).resolve().parent
+    return sorted(root.rglob("*.py"))
+
+
+@functools.cache
+def code_version() -> str:
+    """A hash of the source of :data:`SOURCE_PACKAGES` and the installed library versions (computed once per process).
+
+    Uncommitted edits change it too, unlike the git commit, which the
+    manifest records beside it.
+    """
+    hasher = hashlib.sha256()
+    for package in SOURCE_PACKAGES:
+        root = Path(__import__(package).__file__).resolve().parent
+        for path in _source_files(package):
+            hasher.update(f"{package}/{path.relative_to(root).as_posix()}:".encode())  # the path within the package
+            hasher.update(path.read_bytes())
+    _update(hasher, package_versions())
+    return hasher.hexdigest()
+
+
+def distributor_fingerprint(name: str) -> str:
+    """A hash of the registration of ``name``: its factory (module and qualified name) and bound options."""
+    factory, defaults = distributors.registration(name)
+    where = f"{getattr(factory, '__module__', '')}.{getattr(factory, '__qualname__', repr(factory))}"
+    return digest(name, where, {key: repr(value) for key, value in defaults.items()})
+
+
+def differences(recorded: Mapping[str, Any] | None, current: Mapping[str, Any]) -> list[str]:
+    """What changed between two ``inputs`` records of a manifest, one phrase each (empty when nothing did).
+
+    A record maps 'code' to a hash, and 'cases' / 'distributors' (or
+    'study') to hashes per name.
+    """
+    if not isinstance(recorded, Mapping):
+        return ["the run recorded no input hashes (it was started by an older version)"]
+    changes = []
+    if recorded.get("code") != current.get("code"):
+        changes.append("the code version (source or library versions)")
+    for group, values in current.items():
+        if group == "code" or not isinstance(values, Mapping):
+            continue
+        before = recorded.get(group)
+        before = before if isinstance(before, Mapping) else {}
+        changed = [key for key, value in values.items() if key in before and before[key] != value]
+        if changed:
+            changes.append(f"{group} {', '.join(map(repr, changed))}")
+    return changes
+
+
+def case_fingerprint(case: Any, gamma: np.ndarray) -> str:
+    """A hash of a case as resolved: every field of the :class:`~benchmarks.suite.cases.Case`, and Γ at its points."""
+    given = (case.points, case.loads, case.lower, case.upper, case.parameter, *(case.grid_axes or ()))
+    arrays = [np.zeros(0) if value is None else np.asarray(value, dtype=np.float64) for value in given]
+    header = {
+        "name": case.name,
+        "description": case.description,
+        "layout": case.layout,
+        "load_labels": list(case.load_labels),
+        "follow_branch": bool(case.follow_branch),
+        "figure": case.figure,
+        "skip": dict(case.skip),
+        "mechanism": type(case.mechanism).__qualname__,
+        "limits_given": [case.lower is not None, case.upper is not None],
+        "weight": bool(getattr(case, "weight", False)),
+        "mechanism_description": case.mechanism.describe(),
+    }
+    return digest(header, arrays, np.asarray(gamma))
+
+
+def pair_fingerprint(case_hash: str, name: str) -> str:
+    """What a case × distributor's results depend on: the code version, the case as resolved, the registration."""
+    return digest(code_version(), case_hash, distributor_fingerprint(name))
+
+
+def run_inputs(case_hashes: Mapping[str, str], names: Iterable[str]) -> dict[str, Any]:
+    """The ``inputs`` record of a ``bench run`` manifest: code version, and a hash per case and per distributor."""
+    return {
+        "code": code_version(),
+        "cases": dict(case_hashes),
+        "distributors": {name: distributor_fingerprint(name) for name in names},
+    }

@@ -1,0 +1,266 @@
+"""A case made ready to run: Γ at every point, the singularity analysis, the crossings, and the case's files.
+
+What depends only on the case (not on any distributor) is computed once
+here and written once per run: ``cases/<case>.json`` (what the report needs
+to draw it) and ``analysis/<case>.csv.gz`` (per point, the singularity
+indices of every primary set and chain, and the basic solutions u_S).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from benchmarks.analysis.workspace import workspace_columns
+from benchmarks.mechanisms import Kinematics, SingularityAnalysis, analyse_singularities, crossings
+from benchmarks.mechanisms.dual_arm import DualArm2R
+from benchmarks.mechanisms.fig2 import singular_configurations
+from benchmarks.mechanisms.singularities import Crossing
+from benchmarks.run.fingerprints import case_fingerprint
+from benchmarks.run.pool import forked_map
+from benchmarks.suite.cases import PAPER_SUBFIGURES, Case
+from distributors.core.problem import Array
+from distributors.geometry.cones import FrictionCones
+from distributors.geometry.primary_sets import basic_solutions, primary_sets
+from run_format import RunPaths, write_csv, write_json
+
+SKETCH_POSITIONS = (0.0, 0.25, 0.5, 0.75, 1.0)
+"""Where along a path the report draws the mechanism (nearest solvable point)."""
+
+
+@dataclass
+class PreparedCase:
+    """A case with its kinematics, singularity analysis and path crossings, computed once."""
+
+    case: Case
+    kinematics: Kinematics
+    analysis: SingularityAnalysis
+    crossings: list[Crossing]
+    fingerprint: str = ""
+    """:func:`benchmarks.run.fingerprints.case_fingerprint` of the case and its Γ."""
+    cones: FrictionCones | None = None
+    """The friction cones of the mechanism's point contacts at every point, or None (:meth:`Mechanism.friction_cones`)."""
+    windows: dict[int, Any] = field(default_factory=dict, repr=False, compare=False)
+    """Refined coarse intervals of the path (points, s, kinematics), kept for every load and method whose windows
+    cover them (:mod:`benchmarks.analysis.continuity`)."""
+
+    @property
+    def crossing_s(self) -> Array:
+        """The path parameter s of every crossing (empty for grids)."""
+        if self.case.layout != "path" or self.case.parameter is None:
+            return np.zeros(0)
+        positions = np.array([crossing.position for crossing in self.crossings])
+        return np.interp(positions, np.arange(self.case.count), self.case.parameter) if positions.size else positions
+
+
+def prepare_case(case: Case) -> PreparedCase:
+    """Γ, the singularity analysis and (for paths) the singularity crossings of ``case``."""
+    return PreparedCase(case, *_derived(case))
+
+
+def _derived(case: Case) -> tuple[Kinematics, SingularityAnalysis, list[Crossing], str, FrictionCones | None]:
+    """What :func:`prepare_case` computes: arrays only, so that a worker process can send them back."""
+    kinematics = case.mechanism.gamma(case.points, ordered=case.follow_branch)
+    analysis = analyse_singularities(case.mechanism, kinematics)
+    found = crossings(case.mechanism, analysis) if case.layout == "path" else []
+    cones = case.mechanism.friction_cones(kinematics, case.points)
+    return kinematics, analysis, found, case_fingerprint(case, kinematics.gamma), cones
+
+
+def prepare_cases(cases: Sequence[Case], workers: int = 1) -> list[PreparedCase]:
+    """:func:`prepare_case` of every case, on ``workers`` forked processes (the cases' mechanisms stay here: only the
+    arrays travel back)."""
+    derived = forked_map(lambda index: _derived(cases[index]), len(cases), workers)
+    return [PreparedCase(case, *parts) for case, parts in zip(cases, derived)]
+
+
+def set_tag(label: str) -> str:
+    """A primary set's label as used in column and file names: '1,3' → '1-3'."""
+    return label.replace(",", "-")
+
+
+def coordinate_frame(case: Case) -> dict[str, Array]:
+    """The per-point columns that locate a point: ``point``, ``s`` and the task coordinates."""
+    columns: dict[str, Array] = {"point": np.arange(case.count)}
+    columns["s"] = case.parameter if case.parameter is not None else np.full(case.count, np.nan)
+    for index, name in enumerate(case.mechanism.coordinate_names):
+        columns[name] = case.points[:, index]
+    return columns
+
+
+def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
+    """Per point: the singularity indices of every primary set and chain, the basic solutions u_S, and for bounded
+    cases the workspace columns of :mod:`benchmarks.analysis.workspace` (capacity margin, wrench feasibility and closure).
+
+    u_S (eq. 9) is given for the case's first load, as columns
+    ``u_<set>_tau<i>`` with i the actuator (the paper's u_ij,1 and u_ij,2).
+    With more than :data:`PER_SET_COLUMNS_MAX` primary sets (924 for r = 12,
+    d = 6) the per-set columns and u_S are left out: the analysis still
+    finds the nearest static singularity over every set (``nearest_static``,
+    ``nearest_static_set``), but thousands of columns per point would make
+    the file tens of MB and tell a reader nothing a figure could show.
+    """
+    case, analysis = prepared.case, prepared.analysis
+    columns: dict[str, Any] = {"case": case.name, **coordinate_frame(case)}
+    columns["kind"] = analysis.kind
+    columns["nearest_static"] = analysis.nearest_static
+    labels = np.array([set_tag(label) for label in analysis.set_labels] + [""])
+    columns["nearest_static_set"] = labels[analysis.nearest_static_set]
+    columns["nearest_kinematic"] = analysis.nearest_kinematic
+    columns["nearest_kinematic_chain"] = np.where(analysis.nearest_kinematic_chain >= 0, analysis.nearest_kinematic_chain + 1, 0)
+    per_set = len(analysis.set_labels) <= PER_SET_COLUMNS_MAX
+    for index, label in enumerate(analysis.set_labels if per_set else ()):
+        tag = set_tag(label)
+        columns[f"det_{tag}"] = analysis.det[:, index]
+        columns[f"cleared_det_{tag}"] = analysis.cleared_det[:, index]
+        columns[f"mu_{tag}"] = analysis.mu[:, index]
+        columns[f"rcond_{tag}"] = analysis.rcond[:, index]
+        columns[f"static_distance_{tag}"] = analysis.static_distance[:, index]
+    for chain in range(analysis.chain_rcond.shape[1]):
+        columns[f"chain_det_{chain + 1}"] = analysis.chain_det[:, chain]
+        columns[f"chain_rcond_{chain + 1}"] = analysis.chain_rcond[:, chain]
+    columns.update(workspace_columns(case, prepared.kinematics))
+    gamma = prepared.kinematics.gamma
+    n_actuators, task_dim = gamma.shape[-2:]
+    if not per_set:
+        return pd.DataFrame(columns)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        solutions = basic_solutions(np.nan_to_num(gamma), case.wrench(0))
+    solutions[~prepared.kinematics.valid] = np.nan
+    for index, members in enumerate(primary_sets(n_actuators, task_dim)):
+        tag = set_tag(analysis.set_labels[index])
+        for actuator in members:
+            columns[f"u_{tag}_tau{actuator + 1}"] = solutions[:, index, actuator]
+    return pd.DataFrame(columns)
+
+
+PER_SET_COLUMNS_MAX = 84
+"""The most primary sets whose per-set columns the analysis file holds (84 = C(9, 6), the three-finger grasp)."""
+
+
+def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None) -> dict[str, Any]:
+    """What the report needs to describe and draw a case (written to ``cases/<case>.json``).
+
+    ``skipped`` maps the distributors of the run that the case leaves out to
+    the reason (default: the case's own ``skip`` table).
+    """
+    case, kinematics = prepared.case, prepared.kinematics
+    mechanism = case.mechanism
+    sketches = []
+    if case.layout == "path":
+        solvable = np.flatnonzero(kinematics.valid)
+        for position in SKETCH_POSITIONS:
+            if solvable.size:
+                index = int(solvable[np.argmin(np.abs(solvable - position * (case.count - 1)))])
+                lines = mechanism.sketch(case.points[index], kinematics, index)
+                sketches.append({"point": index, "lines": [line.tolist() for line in lines]})
+    else:
+        centre = np.flatnonzero(kinematics.valid)
+        if centre.size:
+            index = int(centre[centre.size // 2])
+            sketches.append(
+                {"point": index, "lines": [line.tolist() for line in mechanism.sketch(case.points[index], kinematics, index)]}
+            )
+    return {
+        "name": case.name,
+        "description": case.description,
+        "mechanism": mechanism.describe(),
+        "mechanism_type": type(mechanism).__name__,
+        "ends": case.points[[0, -1]].tolist(),
+        "layout": case.layout,
+        "figure": case.figure,
+        "points": case.count,
+        "coordinates": list(mechanism.coordinate_names),
+        "actuators": mechanism.actuator_labels,
+        "n_actuators": mechanism.n_actuators,
+        "task_dim": mechanism.task_dim,
+        "loads": case.loads.tolist(),
+        "load_labels": list(case.load_labels),
+        "lower": None if case.lower is None else case.lower.tolist(),
+        "upper": None if case.upper is None else case.upper.tolist(),
+        "primary_sets": [set_tag(label) for label in prepared.analysis.set_labels],
+        "per_set_columns": len(prepared.analysis.set_labels) <= PER_SET_COLUMNS_MAX,
+        "singularity_names": {
+            set_tag(label): name for label, name in zip(prepared.analysis.set_labels, prepared.analysis.case_labels)
+        },
+        "grid_axes": None if case.grid_axes is None else [axis.tolist() for axis in case.grid_axes],
+        "crossings": [
+            {
+                "s": float(s),
+                "position": crossing.position,
+                "set": set_tag(crossing.set_label),
+                "case": crossing.case,
+                "kind": crossing.kind,
+            }
+            for crossing, s in zip(prepared.crossings, prepared.crossing_s)
+        ],
+        "sketches": sketches,
+        "singular_configurations": fig2_configurations(case),
+        "ellipsoids": force_ellipsoids(prepared),
+        "subfigures": PAPER_SUBFIGURES.get(case.figure, {}),
+        "skip": dict(case.skip if skipped is None else skipped),
+    }
+
+
+def fig2_configurations(case: Case) -> list[dict[str, Any]] | None:
+    """For a workspace grid of the dual arm: one configuration per case A–F of Table I (Fig. 2), found in the grid's box.
+
+    None for other mechanisms, and for paths (the grids of the same mechanism carry them, once per report).
+    """
+    if not isinstance(case.mechanism, DualArm2R) or case.layout != "grid" or case.grid_axes is None:
+        return None
+    box = (float(case.grid_axes[0][0]), float(case.grid_axes[0][-1]), float(case.grid_axes[1][0]), float(case.grid_axes[1][-1]))
+    return [
+        {
+            "set": set_tag(found.set_label),
+            "case": found.case,
+            "kind": found.kind,
+            "point": found.point.tolist(),
+            "joints": found.joints.tolist(),
+            "collinear": list(found.collinear),
+            "clearance": found.clearance,
+        }
+        for found in singular_configurations(case.mechanism, box)
+    ]
+
+
+ELLIPSOID_POINTS = 11
+"""Points along a planar path at which the report draws each set's force ellipsoid (eq. 11)."""
+
+
+def force_ellipsoids(prepared: PreparedCase) -> dict[str, Any] | None:
+    """For a path with d = 2: at evenly spaced solvable points, each set's semi-axes σ₁ ≥ σ₂ and the angle of σ₁'s axis.
+
+    Eq. (11): the wrenches that need ‖u_S‖ = 1 fill the ellipse with semi-axes
+    the singular values of Γ_S along its right singular vectors. None for grids
+    and for d ≠ 2 (the report draws planar ellipses only).
+    """
+    case, analysis = prepared.case, prepared.analysis
+    if case.layout != "path" or case.mechanism.task_dim != 2:
+        return None
+    solvable = np.flatnonzero(prepared.kinematics.valid & np.isfinite(analysis.ellipsoid_lengths).all(axis=(1, 2)))
+    if solvable.size == 0:
+        return None
+    targets = np.linspace(0, case.count - 1, ELLIPSOID_POINTS)
+    chosen = sorted({int(solvable[np.argmin(np.abs(solvable - target))]) for target in targets})
+    lengths = analysis.ellipsoid_lengths[chosen]  # (k, C, 2)
+    first_axis = analysis.ellipsoid_directions[chosen][..., :, 0]  # (k, C, 2)
+    angles = np.degrees(np.arctan2(first_axis[..., 1], first_axis[..., 0]))
+    return {
+        "points": chosen,
+        "sets": {
+            set_tag(label): [[float(lengths[k, c, 0]), float(lengths[k, c, 1]), float(angles[k, c])] for k in range(len(chosen))]
+            for c, label in enumerate(analysis.set_labels)
+        },
+    }
+
+
+def write_case_files(paths: RunPaths, prepared_cases: list[PreparedCase], skipped: list[dict[str, str]] | None = None) -> None:
+    """``cases/<case>.json`` and ``analysis/<case>.csv.gz`` of every case (``skipped``: per case, see :func:`case_metadata`)."""
+    for index, prepared in enumerate(prepared_cases):
+        write_json(case_metadata(prepared, None if skipped is None else skipped[index]), paths.case_metadata(prepared.case.name))
+        write_csv(analysis_frame(prepared), paths.analysis(prepared.case.name))

@@ -1,0 +1,2 @@
+"""What the suite poses: built-in cases (paper, cable, spatial), user case files, and the paper's claims.
+"""

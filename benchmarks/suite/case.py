@@ -1,0 +1,192 @@
+"""A benchmark case: a mechanism, task points (a path or a grid), loads and optional limits, and the helpers that make them.
+
+Sign convention: a load's wrench ``w`` is what the actuators must *supply*
+(Γᵀτ = w, eq. 7), i.e. minus the load applied to the object. The paper's
+load −i − 2j is therefore w = (1, 2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from benchmarks.mechanisms import Mechanism
+from distributors.core.types import Array
+
+
+@dataclass(frozen=True)
+class Case:
+    """One benchmark case.
+
+    Attributes
+    ----------
+    name : str
+        Identifier used by the CLI and the CSV files.
+    description : str
+        One line for ``bench list`` and the report.
+    mechanism : Mechanism
+    points : Array, shape (N, d)
+        Task points, in path order for a path and in C order (y slowest) for a grid.
+    layout : {'path', 'grid'}
+    loads : Array, shape (L, d)
+        Wrenches w the actuators must supply (minus the applied loads).
+    load_labels : tuple of str
+        One label per load, e.g. 'w=(1, 2)' or 'ring 45°'.
+    lower, upper : Array, shape (r,), optional
+        Torque limits (±inf where there is none).
+    parameter : Array, shape (N,), optional
+        The path parameter s ∈ [0, 1] (paths only).
+    grid_axes : tuple of Array, optional
+        (x values, y values) of a grid; points[k] = (x[k % nx], y[k // nx], *fixed).
+    follow_branch : bool
+        Paths: let the elbow branches follow by continuity (see
+        :meth:`HybridMechanism.gamma`). Grids never follow.
+    figure : str
+        The paper figure the case reproduces ('' for none).
+    skip : dict
+        Distributor name → why it does not apply to this case.
+    weight : bool
+        Add the mechanism's own weight wrench at each point
+        (:meth:`Mechanism.weight_wrench`, which depends on the pose) to every
+        load: ``loads`` then holds the disturbances on top of it.
+    distributors : tuple of str
+        Distributors this case asks for beyond the run's, with their options
+        (``"qp(solver=daqp)"``, ``"mu(power=3)"``); they run on this case only.
+    """
+
+    name: str
+    description: str
+    mechanism: Mechanism
+    points: Array
+    layout: str
+    loads: Array
+    load_labels: tuple[str, ...]
+    lower: Array | None = None
+    upper: Array | None = None
+    parameter: Array | None = None
+    grid_axes: tuple[Array, Array] | None = None
+    follow_branch: bool = False
+    figure: str = ""
+    skip: dict[str, str] = field(default_factory=dict)
+    weight: bool = False
+    distributors: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        task_dim, n_actuators = self.mechanism.task_dim, self.mechanism.n_actuators
+        if self.layout not in ("path", "grid"):
+            raise ValueError(f"case {self.name!r}: layout must be 'path' or 'grid'; got {self.layout!r}")
+        if self.points.ndim != 2 or self.points.shape[1] != task_dim or self.points.shape[0] < 1:
+            raise ValueError(f"case {self.name!r}: points must have shape (N, {task_dim}); got {self.points.shape}")
+        if self.loads.ndim != 2 or self.loads.shape[1] != task_dim or self.loads.shape[0] < 1:
+            raise ValueError(f"case {self.name!r}: loads must have shape (L, {task_dim}); got {self.loads.shape}")
+        if not np.isfinite(self.loads).all():
+            raise ValueError(f"case {self.name!r}: loads must be finite; got {self.loads.tolist()}")
+        if len(self.load_labels) != self.loads.shape[0]:
+            raise ValueError(f"case {self.name!r}: {self.loads.shape[0]} loads but {len(self.load_labels)} labels")
+        for side, limit in (("lower", self.lower), ("upper", self.upper)):
+            if limit is not None and limit.shape != (n_actuators,):
+                raise ValueError(f"case {self.name!r}: {side} limits must have shape ({n_actuators},); got {limit.shape}")
+        if self.lower is not None and self.upper is not None and np.any(self.lower > self.upper):
+            raise ValueError(f"case {self.name!r}: lower limits {self.lower.tolist()} exceed upper {self.upper.tolist()}")
+        if self.layout == "grid" and self.grid_axes is None:
+            raise ValueError(f"case {self.name!r}: a grid needs grid_axes")
+        if self.grid_axes is not None and self.grid_axes[0].size * self.grid_axes[1].size != self.points.shape[0]:
+            raise ValueError(
+                f"case {self.name!r}: grid axes of sizes {[a.size for a in self.grid_axes]} "
+                f"do not match {self.points.shape[0]} points"
+            )
+
+    def wrench(self, load_index: int, points: Array | None = None) -> Array:
+        """The wrench of load ``load_index`` at ``points`` (default: the case's), shape (N, d) with the weight, else (d,)."""
+        load = self.loads[load_index]
+        if not self.weight:
+            return load
+        return load[None, :] + self.mechanism.weight_wrench(self.points if points is None else points)
+
+    @property
+    def count(self) -> int:
+        """Number of task points N."""
+        return int(self.points.shape[0])
+
+    @property
+    def has_limits(self) -> bool:
+        """Whether any finite torque limit is set."""
+        return any(limit is not None and np.isfinite(limit).any() for limit in (self.lower, self.upper))
+
+
+def line_path(start: Sequence[float], end: Sequence[float], count: int) -> tuple[Array, Array]:
+    """Points evenly spaced from ``start`` to ``end`` and their parameter s ∈ [0, 1]."""
+    if count < 2:
+        raise ValueError(f"a path needs at least 2 points; got {count}")
+    s = np.linspace(0.0, 1.0, count)
+    start_array, end_array = np.asarray(start, dtype=np.float64), np.asarray(end, dtype=np.float64)
+    return start_array + s[:, None] * (end_array - start_array), s
+
+
+def grid_points(
+    x_range: tuple[float, float, int], y_range: tuple[float, float, int], fixed: Sequence[float] = ()
+) -> tuple[Array, tuple[Array, Array]]:
+    """A regular grid over x and y (C order, y slowest), with further coordinates held at ``fixed``."""
+    x = np.linspace(*x_range[:2], int(x_range[2]))
+    y = np.linspace(*y_range[:2], int(y_range[2]))
+    xx, yy = np.meshgrid(x, y)
+    columns = [xx.ravel(), yy.ravel()] + [np.full(xx.size, float(value)) for value in fixed]
+    return np.stack(columns, axis=1), (x, y)
+
+
+def load_ring(count: int, magnitude: float = 1.0) -> tuple[Array, tuple[str, ...]]:
+    """``count`` planar loads of equal magnitude in evenly spaced directions."""
+    if count < 1:
+        raise ValueError(f"a load ring needs at least 1 direction; got {count}")
+    angles = np.arange(count) * 360.0 / count
+    loads = magnitude * np.stack([np.cos(np.radians(angles)), np.sin(np.radians(angles))], axis=1)
+    loads[np.abs(loads) < 1e-15] = 0.0
+    return loads, tuple(f"ring {angle:g}°" for angle in angles)
+
+
+def wrench_label(wrench: Sequence[float]) -> str:
+    """'w=(1, 2)' style label of a wrench."""
+    return "w=(" + ", ".join(f"{value:g}" for value in wrench) + ")"
+
+
+def reachable_box(
+    mechanism: Mechanism,
+    search: tuple[float, float, float, float],
+    *,
+    resolution: int = 241,
+    margin: float = 0.02,
+    fixed: Sequence[float] = (),
+) -> tuple[float, float, float, float]:
+    """The bounding box (x0, x1, y0, y1) of the points every chain reaches, found on a search grid.
+
+    The box is widened by ``margin`` times its size so that the workspace
+    boundary lies inside the grid.
+    """
+    points, _ = grid_points((search[0], search[1], resolution), (search[2], search[3], resolution), fixed)
+    reachable = mechanism.gamma(points).reachable
+    if not reachable.any():
+        raise ValueError(f"no point of the search box {search} is reachable by {mechanism.describe()}")
+    inside = points[reachable]
+    low, high = inside[:, :2].min(axis=0), inside[:, :2].max(axis=0)
+    pad = margin * (high - low)
+    return float(low[0] - pad[0]), float(high[0] + pad[0]), float(low[1] - pad[1]), float(high[1] + pad[1])
+
+
+def symmetric_limits(n_actuators: int, torque_max: float) -> tuple[Array, Array]:
+    """Limits |τᵢ| ≤ τ_max on every actuator."""
+    return np.full(n_actuators, -float(torque_max)), np.full(n_actuators, float(torque_max))
+
+
+def as_limit(value: npt.ArrayLike | None, n_actuators: int, side: str) -> Array | None:
+    """A scalar or per-actuator limit as an array (r,), with a clear error otherwise."""
+    if value is None:
+        return None
+    array = np.asarray(value, dtype=np.float64)
+    if array.ndim == 0:
+        return np.full(n_actuators, float(array))
+    if array.shape != (n_actuators,):
+        raise ValueError(f"{side} limits must be a number or {n_actuators} numbers; got {np.asarray(value).tolist()}")
+    return array

@@ -1,0 +1,347 @@
+"""User cases from TOML files (``bench run my_cases.toml``).
+
+A file holds one or more ``[[case]]`` tables::
+
+    [[case]]
+    name = "long-arms"                    # letters, digits, . _ + -
+    description = "the paper's path with a longer arm 2"
+    mechanism = "dual-arm-2r"             # dual-arm-2r | platform-3rrr | cable-robot | cable-platform | urdf-chains
+    parameters = { lengths = [1.0, 1.4, 1.8, 1.25] }   # the mechanism's constructor arguments
+    path = { start = [-0.5, 0.1], end = [0.5, 0.1], points = 1001, follow_branch = true }
+    # or: grid = { x = [-1.0, 1.0, 101], y = [-1.0, 1.0, 101], fixed = [] }
+    loads = [[1.0, 2.0]]                  # or: load_ring = 8 (unit loads)
+    lower = -1.5                          # optional: a number or one per actuator
+    upper = 1.5
+    # weight = true                       # cable-platform: add the platform's weight at each pose to every load
+    # distributors = ["qp(solver=daqp)", "mu(power=3)"]   # run these too, on this case only, with their options
+
+Every error names the file, the key and what was expected. Nothing in a
+file is executed; names become file names only after :func:`check_name`.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import distributors
+from benchmarks.mechanisms import CableDrivenPlatform, CableRobot4, DualArm2R, Mechanism, PlanarPlatform3RRR
+from benchmarks.mechanisms.spatial import UrdfMechanism
+from benchmarks.run.folders import SAFE_NAME
+from benchmarks.suite.cases import Case, as_limit, case_names, grid_points, line_path, load_ring, wrench_label
+
+MECHANISM_TYPES: dict[str, type[Mechanism]] = {
+    "dual-arm-2r": DualArm2R,
+    "platform-3rrr": PlanarPlatform3RRR,
+    "cable-robot": CableRobot4,
+    "cable-platform": CableDrivenPlatform,
+    "urdf-chains": UrdfMechanism,
+}
+"""Mechanism types a case file may name, and the class each one builds."""
+
+MAX_INSTANCES = 4_000_000
+"""Default bound on a case's points × loads (each instance costs about a kB across Γ, τ, the checks and the files)."""
+
+CASE_KEYS = {
+    "name",
+    "description",
+    "mechanism",
+    "parameters",
+    "path",
+    "grid",
+    "loads",
+    "load_ring",
+    "lower",
+    "upper",
+    "skip",
+    "weight",
+    "distributors",
+}
+
+
+class CaseFileError(ValueError):
+    """A case file that cannot be read, or a value in it that is not what was expected."""
+
+    def __init__(self, file: str | Path, key: str, expected: str, got: Any = None, *, has_value: bool = True) -> None:
+        self.file, self.key, self.expected = str(file), key, expected
+        detail = f"; got {got!r}" if has_value else ""
+        super().__init__(f"{self.file}: {key}: expected {expected}{detail}")
+
+
+def register_mechanism_type(name: str, mechanism_class: type[Mechanism], *, replace: bool = False) -> None:
+    """Let case files build ``mechanism_class`` under ``mechanism = "name"``."""
+    if name in MECHANISM_TYPES and not replace:
+        raise ValueError(f"a mechanism type named {name!r} is already registered; pass replace=True to overwrite it")
+    MECHANISM_TYPES[name] = mechanism_class
+
+
+class CaseFileReader:
+    """Reads the values of one TOML file, each checked against what its key expects; a mistake is a
+    :class:`CaseFileError` that names the file, the key, what was expected and what was found."""
+
+    def __init__(self, file: Path, max_instances: int | None = MAX_INSTANCES) -> None:
+        self.file = file
+        self.max_instances = max_instances
+
+    def within_bound(self, key: str, what: str, instances: int) -> None:
+        """Refuse, before anything is allocated, a case larger than :attr:`max_instances` (None: no bound)."""
+        if self.max_instances is not None and instances > self.max_instances:
+            raise self.fail(
+                key,
+                f"at most {self.max_instances:,} instances (points × loads) per case; {what} = {instances:,}. "
+                "Raise the bound with --max-instances N (about 1 kB of memory per instance), or split the case",
+                None,
+                has_value=False,
+            )
+
+    def fail(self, key: str, expected: str, got: Any = None, *, has_value: bool = True) -> CaseFileError:
+        return CaseFileError(self.file, key, expected, got, has_value=has_value)
+
+    def number(self, value: Any, key: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise self.fail(key, "a finite number", value)
+        return float(value)
+
+    def integer(self, value: Any, key: str, minimum: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise self.fail(key, f"an integer ≥ {minimum}", value)
+        return value
+
+    def vector(self, value: Any, key: str, length: int | None = None) -> list[float]:
+        if not isinstance(value, list) or (length is not None and len(value) != length) or not value:
+            raise self.fail(key, f"a list of {length} numbers" if length else "a non-empty list of numbers", value)
+        return [self.number(item, f"{key}[{index}]") for index, item in enumerate(value)]
+
+    def table(self, value: Any, key: str) -> Mapping[str, Any]:
+        if not isinstance(value, dict):
+            raise self.fail(key, "a table", value)
+        return value
+
+
+def _as_constructor_value(value: Any) -> Any:
+    if isinstance(value, list):
+        return tuple(_as_constructor_value(item) for item in value)
+    return value
+
+
+def _with_urdf_beside(file: Path, chain: Any) -> Any:
+    """A chain table whose relative ``urdf`` path is taken from the case file's folder (shipped model names stay)."""
+    from benchmarks.robots import ROBOTS
+
+    if not isinstance(chain, Mapping) or not isinstance(chain.get("urdf"), str) or chain["urdf"] in ROBOTS:
+        return chain
+    path = Path(chain["urdf"])
+    return {**chain, "urdf": str(path if path.is_absolute() else file.parent / path)}
+
+
+def _mechanism(reader: CaseFileReader, entry: Mapping[str, Any], key: str) -> Mechanism:
+    kind = entry.get("mechanism")
+    if kind not in MECHANISM_TYPES:
+        raise reader.fail(
+            f"{key}.mechanism", f"one of {', '.join(repr(name) for name in MECHANISM_TYPES)}", kind, has_value=kind is not None
+        )
+    mechanism_class = MECHANISM_TYPES[kind]
+    parameters = reader.table(entry.get("parameters", {}), f"{key}.parameters")
+    allowed = [name for name in inspect.signature(mechanism_class.__init__).parameters if name not in ("self", "name")]
+    for name in parameters:
+        if name not in allowed:
+            raise reader.fail(f"{key}.parameters.{name}", f"a parameter of {kind}: one of {', '.join(allowed)}", name)
+    values = {name: _as_constructor_value(value) for name, value in parameters.items()}
+    if mechanism_class is UrdfMechanism:  # a URDF path is relative to the case file
+        values["chains"] = [_with_urdf_beside(reader.file, chain) for chain in values.get("chains", ())]
+    try:
+        return mechanism_class(**values)
+    except (TypeError, ValueError) as error:
+        raise reader.fail(f"{key}.parameters", f"valid {kind} parameters ({error})", dict(parameters)) from error
+
+
+def _points(reader: CaseFileReader, entry: dict[str, Any], key: str, task_dim: int):
+    """The case's points from its ``path`` or ``grid`` table: layout, points, s, grid axes, whether branches follow."""
+    if ("path" in entry) == ("grid" in entry):
+        raise reader.fail(key, "exactly one of 'path' and 'grid'", sorted(k for k in ("path", "grid") if k in entry))
+    if "path" in entry:
+        path = reader.table(entry["path"], f"{key}.path")
+        start = reader.vector(path.get("start"), f"{key}.path.start", task_dim)
+        end = reader.vector(path.get("end"), f"{key}.path.end", task_dim)
+        count = reader.integer(path.get("points", 201), f"{key}.path.points", 2)
+        reader.within_bound(f"{key}.path.points", "points", count)
+        follow = path.get("follow_branch", True)
+        if not isinstance(follow, bool):
+            raise reader.fail(f"{key}.path.follow_branch", "true or false", follow)
+        points, parameter = line_path(start, end, count)
+        return "path", points, parameter, None, follow
+    grid = reader.table(entry["grid"], f"{key}.grid")
+    axes = []
+    for axis in ("x", "y"):
+        values = grid.get(axis)
+        if not isinstance(values, list) or len(values) != 3:
+            raise reader.fail(f"{key}.grid.{axis}", "[start, stop, count]", values, has_value=values is not None)
+        low, high = reader.number(values[0], f"{key}.grid.{axis}[0]"), reader.number(values[1], f"{key}.grid.{axis}[1]")
+        axes.append((low, high, reader.integer(values[2], f"{key}.grid.{axis}[2]", 1)))
+    reader.within_bound(f"{key}.grid", f"{axes[0][2]:,} × {axes[1][2]:,} points", axes[0][2] * axes[1][2])
+    fixed = reader.vector(grid.get("fixed"), f"{key}.grid.fixed", task_dim - 2) if task_dim > 2 else []
+    points, grid_axes = grid_points(axes[0], axes[1], fixed)
+    return "grid", points, None, grid_axes, False
+
+
+def _loads(reader: CaseFileReader, entry: dict[str, Any], key: str, task_dim: int):
+    """The case's loads (L, d) and their labels, from ``loads`` or ``load_ring``."""
+    if ("loads" in entry) == ("load_ring" in entry):
+        raise reader.fail(key, "exactly one of 'loads' and 'load_ring'", sorted(k for k in ("loads", "load_ring") if k in entry))
+    if "loads" in entry:
+        loads_value = entry["loads"]
+        if not isinstance(loads_value, list) or not loads_value:
+            raise reader.fail(f"{key}.loads", f"a list of loads, each a list of {task_dim} numbers", loads_value)
+        loads = np.array([reader.vector(load, f"{key}.loads[{index}]", task_dim) for index, load in enumerate(loads_value)])
+        return loads, tuple(wrench_label(load) for load in loads)
+    if task_dim != 2:
+        raise reader.fail(f"{key}.load_ring", "'loads' instead: a ring of loads is planar (d = 2)", entry["load_ring"])
+    count = reader.integer(entry["load_ring"], f"{key}.load_ring", 1)
+    reader.within_bound(f"{key}.load_ring", "loads", count)
+    return load_ring(count)
+
+
+def _limit(reader: CaseFileReader, value: Any, key: str, n_actuators: int, side: str):
+    """One side of the limits: None, a number for every actuator, or a list of r numbers."""
+    if value is None:
+        return None
+    if isinstance(value, list):
+        reader.vector(value, key, n_actuators)
+    elif isinstance(value, bool) or not isinstance(value, int | float) or math.isnan(value):
+        raise reader.fail(key, f"a number or a list of {n_actuators} numbers", value)
+    return as_limit(value, n_actuators, side)
+
+
+def _requested_distributors(reader: CaseFileReader, value: Any, key: str) -> tuple[str, ...]:
+    """A case's own distributors: names or specs with options, each canonical (options sorted) and checked to build."""
+    expected = 'a list of distributor names or specs with options, such as ["qp(solver=daqp)", "mu(power=3)"]'
+    if not isinstance(value, list) or not all(isinstance(item, str) for item in value):
+        raise reader.fail(key, expected, value)
+    requested = []
+    for item in value:
+        try:
+            spec = distributors.spec_name(*distributors.parse_spec(item))
+        except (distributors.DistributorError, ValueError) as error:
+            raise reader.fail(key, f"{expected} ({error})", item) from None
+        if not distributors.known(spec):
+            raise reader.fail(key, f"options that {distributors.parse_spec(spec)[0]!r} takes", item)
+        requested.append(spec)
+    return tuple(dict.fromkeys(requested))
+
+
+def case_from_table(reader: CaseFileReader, entry: Any, key: str) -> Case:
+    """The :class:`~benchmarks.suite.case.Case` of one ``[[case]]`` table (``key`` names it in errors), checked whole."""
+    entry = reader.table(entry, key)
+    for name in entry:
+        if name not in CASE_KEYS:
+            raise reader.fail(f"{key}.{name}", f"one of the case keys {', '.join(sorted(CASE_KEYS))}", name)
+    name = entry.get("name")
+    if not isinstance(name, str) or not SAFE_NAME.match(name):
+        raise reader.fail(
+            f"{key}.name", "a name of letters, digits and . _ + - (not starting with . _ + -)", name, has_value=name is not None
+        )
+    description = entry.get("description", f"user case from {reader.file.name}")
+    if not isinstance(description, str):
+        raise reader.fail(f"{key}.description", "a string", description)
+    mechanism = _mechanism(reader, entry, key)
+    task_dim, n_actuators = mechanism.task_dim, mechanism.n_actuators
+
+    layout, points, parameter, grid_axes, follow = _points(reader, entry, key, task_dim)
+    loads, labels = _loads(reader, entry, key, task_dim)
+    reader.within_bound(key, f"{len(points):,} points × {len(loads):,} loads", len(points) * len(loads))
+    limits = {side: _limit(reader, entry.get(side), f"{key}.{side}", n_actuators, side) for side in ("lower", "upper")}
+    own = mechanism.default_limits()
+    if own is not None and "lower" not in entry and "upper" not in entry:  # e.g. a cable robot's tension bounds
+        limits = {"lower": np.asarray(own[0], dtype=float), "upper": np.asarray(own[1], dtype=float)}
+    skip = reader.table(entry.get("skip", {}), f"{key}.skip")
+    for distributor, reason in skip.items():
+        if distributor not in distributors.names():
+            expected = f"a registered distributor ({', '.join(distributors.names())})"
+            raise reader.fail(f"{key}.skip.{distributor}", expected, distributor)
+        if not isinstance(reason, str):
+            raise reader.fail(f"{key}.skip.{distributor}", "a reason (a string)", reason)
+    weight = entry.get("weight", False)
+    if not isinstance(weight, bool):
+        raise reader.fail(f"{key}.weight", "true or false", weight)
+    if weight and type(mechanism).weight_wrench is Mechanism.weight_wrench:
+        raise reader.fail(f"{key}.weight", f"false: {entry.get('mechanism')} has no modelled mass", weight)
+    requested = _requested_distributors(reader, entry.get("distributors", []), f"{key}.distributors")
+    try:
+        return Case(
+            name=name,
+            description=description,
+            mechanism=mechanism,
+            points=points,
+            layout=layout,
+            loads=loads,
+            load_labels=labels,
+            lower=limits["lower"],
+            upper=limits["upper"],
+            parameter=parameter,
+            grid_axes=grid_axes,
+            follow_branch=follow,
+            skip=dict(skip),
+            weight=weight,
+            distributors=requested,
+        )
+    except ValueError as error:
+        raise reader.fail(key, f"a consistent case ({error})", None, has_value=False) from error
+
+
+def load_case_file(path: str | Path, *, max_instances: int | None = MAX_INSTANCES) -> list[Case]:
+    """Every case in the TOML file at ``path``.
+
+    ``max_instances`` bounds each case's points × loads (None: no bound); a
+    larger case is refused before its points are made.
+
+    Raises
+    ------
+    CaseFileError
+        The file cannot be read or parsed, or a value is missing or of the
+        wrong type; the message names the file, the key and what was expected.
+    """
+    reader = CaseFileReader(Path(path), max_instances)
+    try:
+        return _cases(reader, read_toml(reader))
+    except RecursionError:  # a table nested thousands deep: bad input, not a crash
+        raise reader.fail("(syntax)", "TOML nested less deeply (reading it ran out of stack)", None, has_value=False) from None
+
+
+def read_toml(reader: CaseFileReader) -> dict[str, Any]:
+    """The TOML document of ``reader.file``; a CaseFileError for a file that cannot be read or parsed."""
+    try:
+        return tomllib.loads(reader.file.read_text(encoding="utf-8"))
+    except OSError as error:
+        raise reader.fail("(file)", "a readable file", error.strerror or str(error)) from error
+    except UnicodeDecodeError as error:
+        raise reader.fail("(file)", "UTF-8 text", str(error)) from error
+    except tomllib.TOMLDecodeError as error:
+        raise reader.fail("(syntax)", "valid TOML", str(error)) from error
+    except RecursionError:
+        raise reader.fail("(syntax)", "TOML nested less deeply (the parser ran out of stack)", None, has_value=False) from None
+
+
+def _cases(reader: CaseFileReader, data: dict[str, Any]) -> list[Case]:
+    entries = data.get("case")
+    if isinstance(entries, dict):
+        entries = [entries]
+    if not isinstance(entries, list) or not entries:
+        raise reader.fail("case", "one or more [[case]] tables", entries, has_value=entries is not None)
+    unknown = sorted(set(data) - {"case"})
+    if unknown:
+        raise reader.fail(unknown[0], "only [[case]] tables at the top level", unknown[0])
+    cases = [case_from_table(reader, entry, f"case[{index}]") for index, entry in enumerate(entries)]
+    for index, case in enumerate(cases):
+        if case.name in case_names():  # the paper's claims are measured on the built-in cases, by name
+            raise reader.fail(f"case[{index}].name", "a name that is not a built-in case's (see bench list)", case.name)
+    names = [case.name for case in cases]
+    repeated = sorted({name for name in names if names.count(name) > 1})
+    if repeated:
+        raise reader.fail("case.name", "a different name for each case", repeated)
+    return cases

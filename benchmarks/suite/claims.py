@@ -1,0 +1,443 @@
+"""The paper's claims about Figs. 3 and 4, and our own findings, measured from a run's files.
+
+Each claim becomes one row of ``claims.csv``: what is claimed, where, what we
+measured, the number, the criterion and whether it holds. A claim whose data
+is not in the run (a case or distributor left out) is a row that says so.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from benchmarks.analysis import metrics
+from benchmarks.run.reader import MissingData, RunFiles
+from run_format import RunPaths
+
+PATH_1 = "paper-horizontal"
+PATH_2 = "paper-vertical"
+
+SAME_PEAK_TOLERANCE = 0.10
+"""'Approximately the same' maximum torque: within 10 % (our reading of the paper's words)."""
+
+IDENTITY_TOLERANCE = 1e-9
+"""Relative agreement that counts as equal for μ² against min-norm."""
+
+EQUILIBRIUM_BROKEN = 1e-6
+"""A relative residual above this breaks equilibrium (every sound method stays near 1e-15)."""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A claim and how to measure it: ``measure`` returns (value, holds, note)."""
+
+    claim_id: str
+    claim: str
+    source: str
+    case: str
+    measure_text: str
+    criterion: str
+    measure: Callable[[RunFiles], tuple[float, bool, str]]
+
+
+def _peak(torques: np.ndarray) -> float:
+    return metrics.magnitude(torques)["peak_torque"]
+
+
+def _best_rcond(files: RunFiles, case: str) -> tuple[float, bool, str]:
+    analysis = files.analysis(case)
+    columns = [column for column in analysis.columns if column.startswith("rcond_")]
+    best = analysis[columns].max(axis=1, skipna=True).to_numpy()
+    worst = int(np.nanargmin(best))
+    return float(np.nanmin(best)), True, f"lowest at s = {analysis['s'].iloc[worst]:.3f}"
+
+
+def _rcond_claim(case: str, threshold: float) -> Callable[[RunFiles], tuple[float, bool, str]]:
+    def measure(files: RunFiles) -> tuple[float, bool, str]:
+        value, _, note = _best_rcond(files, case)
+        return value, value >= threshold, note
+
+    return measure
+
+
+def _u12_versus_u34(files: RunFiles) -> tuple[float, bool, str]:
+    analysis = files.analysis(PATH_1)
+    u12 = analysis[["u_1-2_tau1", "u_1-2_tau2"]].abs().max(axis=1).to_numpy()
+    u34 = analysis[["u_3-4_tau3", "u_3-4_tau4"]].abs().max(axis=1).to_numpy()
+    ratio = float(np.nanmax(u12) / np.nanmax(u34))
+    share = float(np.nanmean(u12 < u34))
+    return (
+        ratio,
+        ratio < 1,
+        f"peak ‖u12‖∞ = {np.nanmax(u12):.3g}, peak ‖u34‖∞ = {np.nanmax(u34):.3g}; "
+        f"‖u12‖∞ < ‖u34‖∞ at {100 * share:.0f} % of the points",
+    )
+
+
+def _mu_versus_r(case: str) -> Callable[[RunFiles], tuple[float, bool, str]]:
+    def measure(files: RunFiles) -> tuple[float, bool, str]:
+        mu, r = _peak(files.torques(case, "mu")), _peak(files.torques(case, "r"))
+        return mu / r, mu < r, f"peak |τ|: mu {mu:.4g}, r {r:.4g}"
+
+    return measure
+
+
+def _breaks(files: RunFiles, case: str, name: str) -> tuple[list[float], list[float]]:
+    """Where the torques of ``name`` jump and where they kink on ``case``, confirmed by refinement (summary.csv)."""
+    row = files.summary_row(case, name)
+
+    def places(text: object) -> list[float]:
+        return [float(part) for part in str(text or "").split(";") if part.strip()]
+
+    return places(row["jumps_at"]), places(row["kinks_at"])
+
+
+def _named(files: RunFiles, case: str, places: list[float]) -> str:
+    """'0.500 (A), 0.731': each place with the letter of a singularity crossing within 0.01 of it."""
+    crossings = files.crossings(case) if places else {}
+    named = []
+    for place in places:
+        letters = [letter for letter, s in crossings.items() if abs(s - place) <= 0.01]
+        named.append(f"{place:.3f}" + (f" ({', '.join(letters)})" if letters else ""))
+    return ", ".join(named) or "none"
+
+
+def _mu_smooth_path1(files: RunFiles) -> tuple[float, bool, str]:
+    jumps, kinks = _breaks(files, PATH_1, "mu")
+    note = f"jumps in value at s = {_named(files, PATH_1, jumps)}; kinks (slope breaks) at s = {_named(files, PATH_1, kinks)}"
+    return float(len(jumps) + len(kinks)), not jumps and not kinks, note
+
+
+def _mu2_smoother(files: RunFiles) -> tuple[float, bool, str]:
+    mu_jumps, mu_kinks = _breaks(files, PATH_2, "mu")
+    mu2_jumps, mu2_kinks = _breaks(files, PATH_2, "mu2")
+    parameter = files.points(PATH_2, "mu")["s"].to_numpy()
+    rough_mu = metrics.smoothness(files.torques(PATH_2, "mu"), parameter)["roughness"]
+    rough_mu2 = metrics.smoothness(files.torques(PATH_2, "mu2"), parameter)["roughness"]
+    breaks_mu, breaks_mu2 = len(mu_jumps) + len(mu_kinks), len(mu2_jumps) + len(mu2_kinks)
+    holds = breaks_mu2 < breaks_mu and rough_mu2 < rough_mu
+    return (
+        float(breaks_mu2),
+        holds,
+        (
+            f"jumps + kinks: mu2 {breaks_mu2}, mu {breaks_mu} (mu jumps at s = {_named(files, PATH_2, mu_jumps)}); "
+            f"roughness: mu2 {rough_mu2:.3g}, mu {rough_mu:.3g}"
+        ),
+    )
+
+
+def _mu_kind_of_discontinuity(files: RunFiles) -> tuple[float, bool, str]:
+    jumps, kinks = _breaks(files, PATH_2, "mu")
+    note = (
+        f"eq. (14) with ρ = μ jumps in value at s = {_named(files, PATH_2, jumps)} (μ_S·u_S changes sign with det Γ_S); "
+        f"kinks at s = {_named(files, PATH_2, kinks)}. See eq15-as-printed-draws-fig-4d for what the figure shows"
+    )
+    return float(len(jumps)), not jumps and bool(kinks), note
+
+
+def _weight_shares(files: RunFiles, case: str) -> list[tuple[str, str, float, float]]:
+    """Per singularity crossing of ``case``: its letter, kind, the crossed set's least (static) or largest (kinematic)
+    share of the μ weights within ±0.02 of it, and the set's median share elsewhere on the path."""
+    analysis = files.analysis(case)
+    path = RunPaths(files.folder).crossings
+    crossings = pd.read_csv(path, dtype={"crossing": str, "set": str}) if path.exists() else pd.DataFrame()
+    if crossings.empty or case not in set(crossings["case"]):
+        raise MissingData(f"needs the singularity crossings of case {case!r}")
+    here = crossings[crossings["case"] == case].drop_duplicates("crossing")
+    columns = [column for column in analysis.columns if column.startswith("mu_")]
+    weights = analysis[columns].to_numpy(dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        shares = weights / np.nansum(weights, axis=1, keepdims=True)
+    s = analysis["s"].to_numpy(dtype=float)
+    found = []
+    for record in here.to_dict("records"):
+        column = columns.index(f"mu_{record['set']}")
+        band = np.abs(s - float(record["s"])) <= metrics.BAND_HALF_WIDTH
+        inside, outside = shares[band, column], shares[~band, column]
+        if not (np.isfinite(inside).any() and np.isfinite(outside).any()):  # too coarse a path: no verdict, not a NaN one
+            raise MissingData(
+                f"no finite μ weight share of set {record['set']} within ±{metrics.BAND_HALF_WIDTH} of crossing "
+                f"{record['crossing']} (s = {float(record['s']):.4g}) or away from it on case {case!r}: sample the path finer"
+            )
+        near = np.nanmin(inside) if record["kind"] == "static" else np.nanmax(inside)
+        found.append((str(record["crossing"]), str(record["kind"]), float(near), float(np.nanmedian(outside))))
+    return found
+
+
+def _mu_avoids_static(files: RunFiles) -> tuple[float, bool, str]:
+    found = [entry for entry in _weight_shares(files, PATH_2) if entry[1] == "static"]
+    if not found:
+        raise MissingData(f"needs static crossings on case {PATH_2!r}")
+    worst = max(near for _, _, near, _ in found)
+    note = "; ".join(f"{letter}: {near:.2%} near it, {elsewhere:.1%} elsewhere" for letter, _, near, elsewhere in found)
+    return worst, worst <= 0.01, f"share of μ weight of the crossed set at its crossing: {note}"
+
+
+def _mu_favours_kinematic(files: RunFiles) -> tuple[float, bool, str]:
+    found = [entry for entry in _weight_shares(files, PATH_1) if entry[1] == "kinematic"]
+    if not found:
+        raise MissingData(f"needs kinematic crossings on case {PATH_1!r}")
+    ratio = min(near / elsewhere for _, _, near, elsewhere in found)
+    note = "; ".join(f"{letter}: {near:.1%} near it, {elsewhere:.1%} elsewhere" for letter, _, near, elsewhere in found)
+    analysis = files.analysis(PATH_1)
+    total = analysis[[column for column in analysis.columns if column.startswith("mu_")]].sum(axis=1, min_count=1).to_numpy()
+    s = analysis["s"].to_numpy(dtype=float)
+    crossing_s = files.crossings(PATH_1)
+    band = np.zeros(s.size, dtype=bool)
+    for letter, _, _, _ in found:
+        band |= np.abs(s - crossing_s[letter]) <= metrics.BAND_HALF_WIDTH
+    growth = float(np.nanmax(total[band]) / np.nanmedian(total[~band]))
+    note += f"; the total weight Σμ near A is {growth:.3g}× its median elsewhere"
+    return ratio, ratio > 1, f"share of μ weight of the singular chain's set: {note}"
+
+
+FIG_4D_CROSSINGS = ("C", "D", "B")
+"""Where Fig. 4(d) shows its slope breaks: the static singularities path 2 crosses."""
+
+
+def _printed_eq15_draws_fig_4d(files: RunFiles) -> tuple[float, bool, str]:
+    jumps, kinks = _breaks(files, PATH_2, "eq15-as-printed")
+    crossings = files.crossings(PATH_2)
+    missing = [letter for letter in FIG_4D_CROSSINGS if letter not in crossings]
+    if missing:
+        raise MissingData(f"needs the crossings {', '.join(missing)} of case {PATH_2!r}")
+    kinked = [letter for letter in FIG_4D_CROSSINGS if any(abs(crossings[letter] - place) <= 0.01 for place in kinks)]
+    residual = float(files.points(PATH_2, "eq15-as-printed")["relative_residual"].max())
+    holds = not jumps and len(kinked) == len(FIG_4D_CROSSINGS) and residual > EQUILIBRIUM_BROKEN
+    note = (
+        f"eq. (15) as printed: no jumps{'' if not jumps else ' except at s = ' + _named(files, PATH_2, jumps)}, kinks at "
+        f"s = {_named(files, PATH_2, kinks)}, largest relative residual {residual:.3g}: continuous torques with slope "
+        "breaks at C, D and B, as Fig. 4(d) draws them, from a formula that does not balance the load"
+    )
+    return float(len(kinked)), holds, note
+
+
+def _same_peak(files: RunFiles) -> tuple[float, bool, str]:
+    mu, mu2 = _peak(files.torques(PATH_2, "mu")), _peak(files.torques(PATH_2, "mu2"))
+    ratio = mu2 / mu
+    return ratio, abs(ratio - 1) <= SAME_PEAK_TOLERANCE, f"peak |τ|: mu2 {mu2:.4g}, mu {mu:.4g}"
+
+
+def _mu2_is_min_norm(files: RunFiles) -> tuple[float, bool, str]:
+    worst = 0.0
+    for case in (PATH_1, PATH_2):
+        mu2, min_norm = files.torques(case, "mu2"), files.torques(case, "min-norm")
+        both = np.isfinite(mu2).all(axis=1) & np.isfinite(min_norm).all(axis=1)
+        scale = np.abs(min_norm[both]).max()
+        worst = max(worst, float(np.abs(mu2[both] - min_norm[both]).max() / scale))
+    return worst, worst <= IDENTITY_TOLERANCE, "largest |τ_mu2 − τ_min-norm| / max |τ_min-norm| over both paths"
+
+
+def _printed_eq15(files: RunFiles) -> tuple[float, bool, str]:
+    printed, signed = 0.0, 0.0
+    for case in (PATH_1, PATH_2):
+        printed = max(printed, float(files.points(case, "eq15-as-printed")["relative_residual"].max()))
+        signed = max(signed, float(files.points(case, "mu-adjugate")["relative_residual"].max()))
+    holds = printed > EQUILIBRIUM_BROKEN and signed <= EQUILIBRIUM_BROKEN
+    return printed, holds, f"largest relative residual: as printed {printed:.3g}, with the sign of det Γ_S {signed:.3g}"
+
+
+ONE_SIDED_TOLERANCE = 1e-4
+"""Relative agreement of the value at a kinematic singularity with its one-sided limits (extrapolated from 3 points a side)."""
+
+
+def _one_sided_limits(s: np.ndarray, torques: np.ndarray, at: int) -> tuple[np.ndarray, np.ndarray]:
+    """The limits of τ at s[at] from the left and from the right: quadratics through the 3 nearest points on each side."""
+    limits = []
+    for side in (np.arange(at - 3, at), np.arange(at + 1, at + 4)):
+        if side.min() < 0 or side.max() >= len(s) or not np.isfinite(torques[side]).all():
+            raise MissingData("needs three answered points on each side of the singular point")
+        limits.append(np.array([np.polyval(np.polyfit(s[side], torques[side, j], 2), s[at]) for j in range(torques.shape[1])]))
+    return limits[0], limits[1]
+
+
+def _value_at_kinematic_singularity(files: RunFiles) -> tuple[float, bool, str]:
+    worst, notes = 0.0, []
+    for name in ("mu", "min-norm"):
+        frame = files.points(PATH_1, name)
+        messages = frame["message"].to_numpy(dtype=object)
+        singular = np.flatnonzero([isinstance(text, str) and text.startswith("kinematic singularity") for text in messages])
+        if singular.size == 0:
+            raise MissingData(f"case {PATH_1!r} has no point at a kinematic singularity")
+        torques = files.torques(PATH_1, name)
+        for at in singular:
+            if not np.isfinite(torques[at]).all():
+                return np.inf, False, f"{name}: no value at s = {frame['s'][at]:.4g} (status {frame['status'][at]})"
+            left, right = _one_sided_limits(frame["s"].to_numpy(), torques, at)
+            scale = np.abs(torques[at]).max()
+            worst = max(worst, float(max(np.abs(left - torques[at]).max(), np.abs(right - torques[at]).max()) / scale))
+            notes.append(f"{name} at s = {frame['s'][at]:.4g}: τ = ({', '.join(f'{x:.4g}' for x in torques[at])})")
+    return worst, worst <= ONE_SIDED_TOLERANCE, "; ".join(notes) + " (the force formulation τ = A f, G f = w)"
+
+
+CLAIMS: list[Claim] = [
+    Claim(
+        "switching-r-path-1",
+        "A switching scheme keeps the best r_ij above 0.3 along path 1",
+        "Fig. 3(d), section IV",
+        PATH_1,
+        "min over s of max over sets of r_ij",
+        "≥ 0.3",
+        _rcond_claim(PATH_1, 0.3),
+    ),
+    Claim(
+        "switching-r-path-2",
+        "A switching scheme keeps the best r_ij above 0.33 along path 2",
+        "Fig. 4(c), section IV",
+        PATH_2,
+        "min over s of max over sets of r_ij",
+        "≥ 0.33",
+        _rcond_claim(PATH_2, 0.33),
+    ),
+    Claim(
+        "u12-preferable-to-u34",
+        "Arm 1 is near a kinematic singularity, so u12 is preferable to u34 on path 1",
+        "Fig. 3(b)–(c), section IV",
+        PATH_1,
+        "peak ‖u12‖∞ / peak ‖u34‖∞",
+        "< 1",
+        _u12_versus_u34,
+    ),
+    Claim(
+        "mu-less-torque-than-r-path-1",
+        "μ weighting needs less torque than r weighting",
+        "Fig. 3(e)–(f), section IV",
+        PATH_1,
+        "peak |τ| of mu / peak |τ| of r",
+        "< 1",
+        _mu_versus_r(PATH_1),
+    ),
+    Claim(
+        "mu-less-torque-than-r-path-2",
+        "μ weighting needs less torque than r weighting (on path 2 too)",
+        "ours, after section IV",
+        PATH_2,
+        "peak |τ| of mu / peak |τ| of r",
+        "< 1",
+        _mu_versus_r(PATH_2),
+    ),
+    Claim(
+        "mu-smooth-path-1",
+        "The μ-weighted torques vary smoothly along path 1",
+        "Fig. 3(f), section IV",
+        PATH_1,
+        "jumps + kinks of mu, confirmed by refinement",
+        "= 0",
+        _mu_smooth_path1,
+    ),
+    Claim(
+        "mu-slope-discontinuous-path-2",
+        "On path 2 the μ-weighted torques are discontinuous only in the slope",
+        "Fig. 4(d), section IV",
+        PATH_2,
+        "jumps in value of mu, confirmed by refinement",
+        "= 0, with kinks",
+        _mu_kind_of_discontinuity,
+    ),
+    Claim(
+        "eq15-as-printed-draws-fig-4d",
+        "Fig. 4(d) (continuous, slope breaks at C, D, B) shows eq. (15) as printed, without sign(det Γ_S)",
+        "ours, explaining Fig. 4(d)",
+        PATH_2,
+        "crossings C, D, B where eq15-as-printed kinks (after refinement)",
+        f"all 3, no jumps, and relative residual > {EQUILIBRIUM_BROKEN:g}",
+        _printed_eq15_draws_fig_4d,
+    ),
+    Claim(
+        "mu-avoids-static-singularities",
+        "μ weighting avoids static singularities (B–D on path 2)",
+        "section IV",
+        PATH_2,
+        "largest share of the μ weight the crossed set keeps at its crossing",
+        "≤ 1 %",
+        _mu_avoids_static,
+    ),
+    Claim(
+        "mu-favours-kinematic-singularities",
+        "μ weighting favours kinematic singularities (A on path 1)",
+        "section IV",
+        PATH_1,
+        "share of the μ weight of the singular chain's set near A over its share elsewhere",
+        "> 1",
+        _mu_favours_kinematic,
+    ),
+    Claim(
+        "mu2-smoother-path-2",
+        "With ρ = μ² the torques are much smoother than with μ on path 2",
+        "Fig. 4(f), section IV",
+        PATH_2,
+        "jumps + kinks of mu2 (and roughness) against mu",
+        "fewer breaks and lower roughness",
+        _mu2_smoother,
+    ),
+    Claim(
+        "mu2-same-peak-path-2",
+        "…with approximately the same maximum torque",
+        "Fig. 4(f), section IV",
+        PATH_2,
+        "peak |τ| of mu2 / peak |τ| of mu",
+        f"within ±{100 * SAME_PEAK_TOLERANCE:.0f} %",
+        _same_peak,
+    ),
+    Claim(
+        "mu-finite-at-kinematic-singularity",
+        "The μ-weighted torques have a finite value at the kinematic singularity A itself: the limit from either side",
+        "section IV (μ exploits kinematic singularities); ours (force formulation)",
+        PATH_1,
+        "largest |τ(A) − one-sided limit| / max |τ(A)|, mu and min-norm (= μ²)",
+        f"≤ {ONE_SIDED_TOLERANCE:g}",
+        _value_at_kinematic_singularity,
+    ),
+    Claim(
+        "mu2-equals-min-norm",
+        "μ² weighting equals the minimum-norm solution Γ(ΓᵀΓ)⁻¹w",
+        "ours (Cauchy–Binet)",
+        f"{PATH_1}, {PATH_2}",
+        "relative difference",
+        f"≤ {IDENTITY_TOLERANCE:g}",
+        _mu2_is_min_norm,
+    ),
+    Claim(
+        "eq15-as-printed-violates-equilibrium",
+        "Eq. (15) as printed (|det| in the denominator) violates equilibrium",
+        "ours",
+        f"{PATH_1}, {PATH_2}",
+        "largest relative residual of eq15-as-printed",
+        f"> {EQUILIBRIUM_BROKEN:g} (and mu-adjugate ≤ {EQUILIBRIUM_BROKEN:g})",
+        _printed_eq15,
+    ),
+]
+"""Every claim the report checks, in the order it shows them."""
+
+CLAIM_COLUMNS = ["claim_id", "claim", "source", "case", "measure", "value", "criterion", "holds", "note"]
+
+
+def evaluate_claims(folder: str | Path, *, builtin_only: bool = True) -> pd.DataFrame:
+    """Measure every claim from the files of the run in ``folder``.
+
+    ``holds`` is 'yes', 'no' or 'not measured' (the note then says what is missing). With ``builtin_only`` (the
+    default) a claim is measured only on the built-in case it names; :mod:`benchmarks.analysis.variants` turns that off.
+    """
+    files = RunFiles(Path(folder), builtin_only)
+    rows: list[dict[str, Any]] = []
+    for claim in CLAIMS:
+        row = {
+            "claim_id": claim.claim_id,
+            "claim": claim.claim,
+            "source": claim.source,
+            "case": claim.case,
+            "measure": claim.measure_text,
+            "criterion": claim.criterion,
+        }
+        try:
+            value, holds, note = claim.measure(files)
+            row.update(value=value, holds="yes" if holds else "no", note=note)
+        except MissingData as missing:
+            row.update(value=np.nan, holds="not measured", note=str(missing))
+        rows.append(row)
+    return pd.DataFrame(rows, columns=CLAIM_COLUMNS)

@@ -1,0 +1,228 @@
+"""Friction cones of point contacts, as arrays: the data, the exact check, and the inscribed pyramid.
+
+A point contact k carries a force f_k = A_k τ (a linear map from the torques,
+which the mechanism provides), an axis n_k (the inward normal of the object,
+or the ground's upward normal), a friction coefficient μ_k and a least normal
+force f_min,k. The force honours the contact when
+
+    f_n = n_k · f_k ≥ f_min,k    and    ‖f_k − f_n n_k‖ ≤ μ_k f_n,
+
+a second-order cone (with f_min = 0, the Coulomb cone itself). The pyramid of
+:func:`pyramid_rows` has m facets (default 4) at distance μ cos(π/m) from the
+axis per unit of f_n: it is the regular m-gon *inscribed* in the cone's
+circle, so a force inside the pyramid is always inside the cone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from distributors.core.distribution import MessageTexts, Status
+from distributors.core.errors import InvalidProblemError
+from distributors.core.problem import Array
+
+DEFAULT_FACETS = 4
+
+
+def _batch(value: Array, ndim: int) -> Array:
+    return value if value.ndim == ndim else value[None]
+
+
+def cross(a: Array, b: Array) -> Array:
+    """``np.cross`` of 3-vectors along the last axis, with the same products and differences in the same order (so the
+    same bits), without its generic set-up, which costs more than the arithmetic on one instance's contacts."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+@dataclass(frozen=True)
+class FrictionCones:
+    """The point contacts of a batch of problems.
+
+    Parameters
+    ----------
+    force_maps : array_like, shape (N, K, 3, r) or (K, 3, r)
+        A_k: the force f_k = A_k τ that contact k transmits to the object.
+    normals : array_like, shape (N, K, 3) or (K, 3)
+        The cone axes (normalised here).
+    friction : array_like, shape (K,)
+        μ_k > 0.
+    min_normal : array_like, shape (K,), optional
+        f_min,k ≥ 0 (default 0).
+    """
+
+    force_maps: Array
+    normals: Array
+    friction: Array
+    min_normal: Array | None = None
+
+    def __post_init__(self) -> None:
+        maps = _batch(np.asarray(self.force_maps, dtype=np.float64), 4)
+        normals = _batch(np.asarray(self.normals, dtype=np.float64), 3)
+        if maps.ndim != 4 or maps.shape[2] != 3:
+            raise InvalidProblemError(f"cones: force_maps must have shape (N, K, 3, r); got {np.shape(self.force_maps)}")
+        count = maps.shape[1]
+        if normals.shape[1:] != (count, 3) or normals.shape[0] not in (1, maps.shape[0]) and maps.shape[0] != 1:
+            raise InvalidProblemError(f"cones: normals must have shape (N, {count}, 3); got {np.shape(self.normals)}")
+        friction = np.broadcast_to(np.asarray(self.friction, dtype=np.float64), (count,)).copy()
+        if not (np.isfinite(friction).all() and (friction > 0).all()):
+            raise InvalidProblemError(f"cones: friction must be finite and > 0 for every contact; got {friction.tolist()}")
+        least = np.zeros(count) if self.min_normal is None else np.broadcast_to(np.asarray(self.min_normal, float), (count,)).copy()
+        if not (np.isfinite(least).all() and (least >= 0).all()):
+            raise InvalidProblemError(f"cones: min_normal must be finite and >= 0 for every contact; got {least.tolist()}")
+        with np.errstate(invalid="ignore", divide="ignore"):
+            unit = normals / np.linalg.norm(normals, axis=2, keepdims=True)
+        object.__setattr__(self, "force_maps", maps)
+        object.__setattr__(self, "normals", unit)
+        object.__setattr__(self, "friction", friction)
+        object.__setattr__(self, "min_normal", least)
+
+    @classmethod
+    def checked_already(cls, force_maps: Array, normals: Array, friction: Array, min_normal: Array) -> FrictionCones:
+        """Cones from arrays already in checked form (float64 (N, K, 3, r) maps, unit (N, K, 3) normals, (K,) friction
+        and least normal forces), taken as they are: no checks, no copies, no renormalisation."""
+        cones = object.__new__(cls)
+        for name, value in (("force_maps", force_maps), ("normals", normals), ("friction", friction), ("min_normal", min_normal)):
+            object.__setattr__(cones, name, value)
+        return cones
+
+    @property
+    def count(self) -> int:
+        """K, the number of contacts."""
+        return int(self.force_maps.shape[1])
+
+    @property
+    def n_actuators(self) -> int:
+        return int(self.force_maps.shape[3])
+
+    def broadcast(self, size: int) -> FrictionCones:
+        """The cones of a batch of ``size`` instances (a batch of one is repeated)."""
+        maps, normals = self.force_maps, self.normals
+        if maps.shape[0] not in (1, size) or normals.shape[0] not in (1, size):
+            raise InvalidProblemError(
+                f"cones: a batch of {size} instances needs force_maps (N, K, 3, r) and normals (N, K, 3) with N = {size} or 1; "
+                f"got {maps.shape} and {normals.shape}"
+            )
+        return FrictionCones(
+            np.broadcast_to(maps, (size,) + maps.shape[1:]),
+            np.broadcast_to(normals, (size,) + normals.shape[1:]),
+            self.friction,
+            self.min_normal,
+        )
+
+    def subset(self, index: np.ndarray) -> FrictionCones:
+        """The cones of the instances at ``index`` (of a batch already broadcast)."""
+        return FrictionCones(self.force_maps[index], self.normals[index], self.friction, self.min_normal)
+
+    def usable(self) -> np.ndarray:
+        """Per instance: every map and normal is finite."""
+        return np.isfinite(self.force_maps).all(axis=(1, 2, 3)) & np.isfinite(self.normals).all(axis=(1, 2))
+
+    def tangents(self) -> tuple[Array, Array]:
+        """Two unit vectors t₁, t₂ (N, K, 3) that complete each normal to a right-handed frame."""
+        normals = np.nan_to_num(self.normals)
+        helper = np.where(np.abs(normals[..., :1]) < 0.9, np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
+        first = cross(normals, helper)
+        first /= np.linalg.norm(first, axis=-1, keepdims=True)
+        return first, cross(normals, first)
+
+    def forces(self, torques: Array) -> Array:
+        """f_k = A_k τ for torques (N, r), shape (N, K, 3)."""
+        return np.einsum("nkir,nr->nki", self.force_maps, torques)
+
+
+def force_parts(cones: FrictionCones, torques: Array) -> tuple[Array, Array]:
+    """The normal force f_n (N, K) and the tangential magnitude ‖f_t‖ (N, K) of each contact."""
+    forces = cones.forces(torques)
+    normal = np.einsum("nki,nki->nk", forces, cones.normals)
+    tangential = np.linalg.norm(forces - normal[..., None] * cones.normals, axis=-1)
+    return normal, tangential
+
+
+def friction_margins(cones: FrictionCones, torques: Array) -> Array:
+    """μ f_n − ‖f_t‖ per contact (N, K): how far inside its friction cone each force is (negative: slipping)."""
+    normal, tangential = force_parts(cones, torques)
+    return cones.friction * normal - tangential
+
+
+def cone_violations(cones: FrictionCones, torques: Array) -> Array:
+    """The largest amount (N) by which any contact leaves its cone: max over k of ‖f_t‖ − μ f_n and f_min − f_n (0 inside).
+
+    NaN where τ is NaN.
+    """
+    normal, tangential = force_parts(cones, torques)
+    excess = np.maximum(tangential - cones.friction * normal, cones.min_normal - normal)
+    violation = np.maximum(excess.max(axis=1, initial=0.0), 0.0)
+    violation[~np.isfinite(torques).all(axis=1)] = np.nan
+    return violation
+
+
+def cone_scale(cones: FrictionCones, torques: Array) -> Array:
+    """The size of the contact forces per instance (N): the tolerance of :func:`cone_violations` is relative to it."""
+    forces = np.abs(cones.forces(np.nan_to_num(torques))).max(axis=(1, 2), initial=0.0)
+    return np.maximum(forces, cones.min_normal.max(initial=0.0))
+
+
+def validated_facets(facets: int) -> int:
+    """``facets`` as an int, or an InvalidProblemError that names it (a pyramid needs at least 3 side facets)."""
+    if isinstance(facets, bool) or int(facets) != facets or facets < 3:
+        raise InvalidProblemError(f"facets must be an integer >= 3; got {facets!r}")
+    return int(facets)
+
+
+def pyramid_rows(cones: FrictionCones, facets: int = DEFAULT_FACETS) -> tuple[Array, Array]:
+    """The inscribed pyramids as G τ ≤ h: for each contact, ``facets`` side facets and f_n ≥ f_min.
+
+    Returns
+    -------
+    G : Array, shape (N, K · (facets + 1), r)
+    h : Array, shape (N, K · (facets + 1))
+    """
+    facets = validated_facets(facets)
+    first, second = cones.tangents()
+    angles = 2 * np.pi * np.arange(facets) / facets
+    directions = np.cos(angles)[None, None, :, None] * first[:, :, None] + np.sin(angles)[None, None, :, None] * second[:, :, None]
+    inscribed = (cones.friction * np.cos(np.pi / facets))[None, :, None, None]
+    rows_in_force = directions - inscribed * cones.normals[:, :, None, :]  # (N, K, m, 3): (d_j − μ cos(π/m) n)·f ≤ 0
+    sides = np.einsum("nkmi,nkir->nkmr", rows_in_force, cones.force_maps)
+    floor = -np.einsum("nki,nkir->nkr", cones.normals, cones.force_maps)[:, :, None]  # −n·f ≤ −f_min
+    matrix = np.concatenate([sides, floor], axis=2)
+    count = matrix.shape[0]
+    least = np.broadcast_to(cones.min_normal, (count, cones.count))[..., None]
+    bound = np.concatenate([np.zeros((count, cones.count, facets)), -least], axis=2)
+    return matrix.reshape(count, -1, matrix.shape[-1]), bound.reshape(count, -1)
+
+
+CONE_RTOL = 1e-6
+"""An OK answer of a cone-honouring method may leave a cone by at most this times the size of its contact forces."""
+
+
+def judge_cones(
+    cones: FrictionCones | None,
+    torques: Array,
+    status: np.ndarray,
+    messages: MessageTexts,
+    residual: Array,
+    relative: Array,
+    honours: bool,
+) -> Array | None:
+    """Every answer's cone violation (N), re-checked against the exact cones; None without cones.
+
+    For a method that ``honours`` cones, an OK answer that leaves a cone by more than :data:`CONE_RTOL` of its
+    contact forces is not OK: it becomes FAILED (in place), with a message naming the amount.
+    """
+    if cones is None:
+        return None
+    violation = cone_violations(cones, torques)
+    if honours:
+        ok = status == Status.OK
+        broken = ok & ~(violation <= CONE_RTOL * np.maximum(cone_scale(cones, torques), 1e-300))
+        for k in np.flatnonzero(broken):
+            messages[k] = f"failed: the answer leaves a friction cone by {violation[k]:.3g}"
+        status[broken] = Status.FAILED
+        torques[broken] = np.nan
+        residual[broken] = relative[broken] = violation[broken] = np.nan
+    return violation

@@ -1,0 +1,323 @@
+"""Minimum peak torque: min maxᵢ |τᵢ| s.t. Γᵀτ = w (and limits), an LP.
+
+The answer is the lower bound on peak torque at each instance: no τ that
+balances w (eq. 7) within the same limits has a smaller ∞-norm. The benchmark
+reports every other method's gap to it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from distributors.checks.pipeline import (
+    DEFAULT_TIME_LIMIT,
+    Attempt,
+    Stage,
+    Tolerances,
+    batch_stage,
+    indexed,
+    per_instance_stage,
+    solve_in_stages,
+    validated_time_limit,
+)
+from distributors.checks.verification import new_highs, set_balance_coefficients
+from distributors.core.capabilities import Guarantees
+from distributors.core.distribution import SolverReport, Status
+from distributors.core.distributor import Capabilities, Distributor, SolveOutput
+from distributors.core.problem import Array, ForceProblem, rank_threshold
+from distributors.core.rows import row_max
+from distributors.kernels import instance as kernels
+from distributors.kernels import min_peak_d2, min_peak_limits_d2
+from distributors.methods.baselines.qp import unlimited_instances
+from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, timed_out
+
+METHODS = ("highspy", "highs", "highs-ds", "highs-ipm")
+
+DUALITY_RTOL = 1e-9
+"""A d = 2 dual solution is accepted when its peak is within this of its own lower bound (weak duality)."""
+
+DUAL_STATUS = "dual d = 2 (certified)"
+"""The solver status of an instance that the d = 2 dual kernels settled."""
+
+
+class MinimumPeak(Distributor):
+    """min t s.t. Γᵀτ = w, −t ≤ τᵢ ≤ t, lower ≤ τ ≤ upper, solved with HiGHS.
+
+    Variables (τ, t). Registered as ``min-max``.
+
+    Parameters
+    ----------
+    method : str
+        'highspy' (default): one HiGHS model per call, built once and updated
+        in place for each instance (the coefficients of Γ, the right-hand
+        side w, the limits), so each solve starts from the previous optimal
+        basis — about 30× faster than building the LP afresh. 'highs',
+        'highs-ds' (dual simplex) or 'highs-ipm': a fresh LP per instance
+        through ``scipy.optimize.linprog``.
+    dual_d2 : bool
+        True (default): instances with d = 2 are solved in compiled kernels.
+        Without limits, through the LP's dual, max wᵀλ s.t. ‖Γλ‖₁ ≤ 1, by a
+        weighted median (:func:`distributors.kernels.min_peak_d2`); with
+        limits, as the least t whose zonotope Σᵢ Γᵢ[max(lᵢ, −t), min(uᵢ, t)]
+        holds w (:func:`distributors.kernels.min_peak_limits_d2`). Each
+        answer carries its own certificate: a dual point whose Lagrangian
+        bound its peak must meet within ``DUALITY_RTOL`` (no τ that balances
+        w within the limits has a smaller peak), and it must pass the checks
+        every solver's answer passes (equilibrium, limits). Whatever fails
+        the certificate, or where the construction does not apply (ties,
+        the box bound binding, infeasible limits), goes to HiGHS. False:
+        HiGHS for all.
+    time_limit : float, optional
+        Seconds per instance before it is stopped as ``FAILED`` ("timeout").
+    rcond : float, optional
+        Rank threshold of Γ (see :class:`Distributor`).
+
+    Notes
+    -----
+    Only the peak is unique; the minimiser need not be (any τ on the optimal
+    face is a minimiser). With warm starts, which optimal τ is returned can
+    depend on the instances solved before it, so ``capabilities`` declares
+    ``unique_solution=False`` and ``info['objective']`` (= ``info['peak']``,
+    the optimal t) is what agrees between batched and per-instance calls.
+    Repeated calls on the same batch are bitwise identical.
+    """
+
+    def __init__(
+        self,
+        method: str = "highspy",
+        *,
+        dual_d2: bool = True,
+        time_limit: float | None = DEFAULT_TIME_LIMIT,
+        rcond: float | None = None,
+    ) -> None:
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}; got {method!r}")
+        if not isinstance(dual_d2, bool):
+            raise ValueError(f"dual_d2 must be True or False; got {dual_d2!r}")
+        super().__init__(rcond=rcond)
+        self.method = method
+        self.dual_d2 = dual_d2
+        self.time_limit = validated_time_limit(time_limit)
+
+    @property
+    def capabilities(self) -> Capabilities:  # type: ignore[override]
+        """Limits honoured; the minimiser is unique only without warm starts (see Notes); the lower bound on peak torque."""
+        return Capabilities(
+            guarantees=Guarantees(
+                honours_limits=True,
+                unique_solution=self.method != "highspy",
+                lower_bound_of="peak",
+                solves_rank_deficient=True,
+                balances_wrench=True,
+                deterministic=True,
+                complete=True,
+            ),
+            family="baseline",
+        )
+
+    def stages(self, problem: ForceProblem) -> list[Stage]:
+        """The d = 2 dual kernels (where enabled), then HiGHS per instance.
+
+        Before HiGHS, an instance whose limits a d = 2 Farkas certificate proves infeasible is settled as INFEASIBLE
+        (a few µs, where HiGHS would take tens), as the QP does.
+        """
+        stages = [batch_stage(_dual_d2_attempt, status_text=DUAL_STATUS)] if self.dual_d2 and problem.task_dim == 2 else []
+        prepare = self._highspy_solver if self.method == "highspy" else self._linprog_solver
+        solver = per_instance_stage(prepare=lambda sub: indexed(prepare(sub), sub), time_limit=self.time_limit)
+        stages.append(replace(solver, after_certificates=True))
+        return stages
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        tolerances = Tolerances(self.capabilities.equilibrium_rtol, self.capabilities.limit_atol)
+        output, _ = solve_in_stages(problem, self.stages(problem), tolerances)
+        peak = row_max(np.abs(output.torques))
+        output.per_instance["peak"] = peak
+        output.per_instance["objective"] = peak
+        return output
+
+    def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
+        """One instance per call (:meth:`prepare`): the d = 2 dual kernels, else one warm HiGHS model (the 'highspy' method)."""
+        if self.method != "highspy":
+            return None
+        return min_peak_fast(n_actuators, task_dim, limits, dual_d2=self.dual_d2, rcond=self.rcond, time_limit=self.time_limit)
+
+    def _highspy_solver(self, problem: ForceProblem) -> Callable[..., tuple[Array | None, str, dict[str, Any]]]:
+        import highspy
+
+        n_actuators, task_dim = problem.n_actuators, problem.task_dim
+        infinity = highspy.kHighsInf
+        highs = peak_model(n_actuators, task_dim)
+        optimal = highspy.HighsModelStatus.kOptimal
+        rows, columns = np.arange(task_dim, dtype=np.int32), np.arange(n_actuators, dtype=np.int32)
+        free = np.full(n_actuators, infinity)
+
+        def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
+            set_balance_coefficients(highs, gamma)  # and the rows' and columns' bounds in one call each
+            balance = np.array(wrench, dtype=np.float64)
+            highs.changeRowsBounds(task_dim, rows, balance, balance)
+            low = -free if lower is None else np.array(lower, dtype=np.float64)  # ±inf is HiGHS's infinity
+            high = free if upper is None else np.array(upper, dtype=np.float64)
+            highs.changeColsBounds(n_actuators, columns, low, high)
+            highs.run()
+            model_status = highs.getModelStatus()
+            iterations = highs.getInfoValue("simplex_iteration_count")[1]
+            if model_status != optimal:
+                text = highs.modelStatusToString(model_status)
+                highs.clearSolver()
+                return None, text, {"iterations": iterations}
+            return np.array(highs.getSolution().col_value[:n_actuators]), "Optimal", {"iterations": iterations}
+
+        return solve_instance
+
+    def _linprog_solver(self, problem: ForceProblem) -> Callable[..., tuple[Array | None, str, dict[str, Any]]]:
+        from scipy.optimize import linprog  # imported here: scipy.optimize alone takes half a second to import
+
+        n_actuators, task_dim = problem.n_actuators, problem.task_dim
+        cost = np.zeros(n_actuators + 1)
+        cost[-1] = 1.0
+        eye = np.eye(n_actuators)
+        peak_rows = np.block([[eye, -np.ones((n_actuators, 1))], [-eye, -np.ones((n_actuators, 1))]])
+        peak_bounds = np.zeros(2 * n_actuators)
+
+        def solve_instance(gamma: Array, wrench: Array, lower: Array | None, upper: Array | None):
+            equality = np.hstack([gamma.T, np.zeros((task_dim, 1))])
+            low = np.full(n_actuators, -np.inf) if lower is None else lower
+            high = np.full(n_actuators, np.inf) if upper is None else upper
+            bounds = [(None if np.isinf(a) else a, None if np.isinf(b) else b) for a, b in zip(low, high)]
+            bounds.append((0.0, None))
+            result = linprog(cost, A_ub=peak_rows, b_ub=peak_bounds, A_eq=equality, b_eq=wrench, bounds=bounds, method=self.method)
+            answer = result.x[:n_actuators] if result.status == 0 else None
+            return answer, result.message, {"iterations": getattr(result, "nit", -1)}
+
+        return solve_instance
+
+
+def peak_model(n_actuators: int, task_dim: int) -> Any:
+    """min t s.t. Γᵀτ = w, ±τᵢ − t ≤ 0 as a silent HiGHS model (dual simplex); Γ's coefficients, w and the limits are
+    the caller's to set per instance (the columns are τ, then t)."""
+    import highspy
+
+    infinity = highspy.kHighsInf
+    highs = new_highs()
+    highs.setOptionValue("simplex_strategy", 1)
+    highs.addVars(n_actuators + 1, np.r_[np.full(n_actuators, -infinity), 0.0], np.full(n_actuators + 1, infinity))
+    highs.changeColCost(n_actuators, 1.0)
+    actuators = np.arange(n_actuators, dtype=np.int32)
+    for _ in range(task_dim):  # the equilibrium rows; their coefficients are set per instance
+        highs.addRow(0.0, 0.0, n_actuators, actuators, np.ones(n_actuators))
+    for actuator in range(n_actuators):
+        for sign in (1.0, -1.0):
+            highs.addRow(-infinity, 0.0, 2, np.array([actuator, n_actuators], dtype=np.int32), np.array([sign, -1.0]))
+    return highs
+
+
+def _dual_d2_attempt(problem: ForceProblem) -> Attempt:
+    """The d = 2 dual kernels (see ``MinimumPeak``'s ``dual_d2``), each answer with its certificate: its peak meets its bound."""
+    count, n_actuators = problem.size, problem.n_actuators
+    unlimited = unlimited_instances(problem)
+    torques = np.full((count, n_actuators), np.nan)
+    bound = np.full(count, np.nan)
+    settled = np.zeros(count, dtype=bool)
+    free = np.flatnonzero(unlimited)
+    if free.size:
+        torques[free], bound[free], settled[free] = min_peak_d2(problem.gamma[free], problem.wrench[free])
+    limited = np.flatnonzero(~unlimited)
+    if limited.size:
+        lower = np.full((limited.size, n_actuators), -np.inf) if problem.lower is None else problem.lower[limited]
+        upper = np.full((limited.size, n_actuators), np.inf) if problem.upper is None else problem.upper[limited]
+        torques[limited], bound[limited], settled[limited] = min_peak_limits_d2(
+            problem.gamma[limited], problem.wrench[limited], lower, upper
+        )
+    candidates = settled & np.isfinite(torques).all(axis=1)
+    peak = row_max(np.abs(np.where(candidates[:, None], torques, 0.0)))
+    with np.errstate(invalid="ignore"):
+        certified = peak <= bound * (1.0 + DUALITY_RTOL)
+    report = SolverReport.blank(count)
+    report.claimed_solved[:] = candidates
+    return Attempt(torques=np.where(candidates[:, None], torques, np.nan), report=report, certified=certified)
+
+
+
+# --- the prepared call's fast path (one instance per call; see distributors.prepared.call) ---------------------------
+# For d = 2 the dual kernels with their certificate (peak ≤ dual bound); otherwise one HiGHS model kept warm between
+# calls, its coefficients updated in place, so each solve starts from the last optimal basis. The finite test and a
+# rank certificate stand in for distribute's rank SVD; whatever it cannot certify returns None, and distribute decides.
+
+def min_peak_fast(
+    n_actuators: int, task_dim: int, limits: InstanceLimits, *, dual_d2: bool, rcond: float | None, time_limit: float | None
+) -> FastPath:
+    """min t s.t. Γᵀτ = w, |τᵢ| ≤ t, lower ≤ τ ≤ upper for one instance (``min-max``'s pipeline, its first stage):
+    the d = 2 dual kernels with their certificate where enabled, else the warm HiGHS model."""
+    threshold = rank_threshold(n_actuators, task_dim, rcond)
+    lower, upper = limits.lower, limits.upper
+    if task_dim == 2 and dual_d2:
+        unlimited = not limits.any_finite
+        lower_at, upper_at, torques_at, _, size = kernels.peak_layout(n_actuators)
+        data = np.zeros(size)
+        data[kernels.RCOND], data[kernels.EQUILIBRIUM_RTOL] = threshold, DUALITY_RTOL
+        data[lower_at:upper_at], data[upper_at:torques_at] = lower, upper
+        torques, numbers, passes = (
+            data[torques_at : torques_at + n_actuators],
+            data[kernels.NUMBERS : kernels.NUMBERS + 6],
+            kernels.min_peak_d2_passes,
+        )
+
+        def dual(gamma: np.ndarray, wrench: np.ndarray) -> InstanceResult | None:
+            if not passes(gamma, wrench, data, unlimited):
+                return None
+            _, residual, relative, violation, _, peak = numbers.tolist()
+            return InstanceResult(torques.copy(), Status.OK, residual, relative, violation, "", {"peak": peak, "objective": peak})
+
+        return dual
+    solve = _highs_solver(n_actuators, task_dim, limits)
+    work, rows, numbers = np.empty((task_dim, task_dim)), np.empty((1, n_actuators)), np.empty(6)
+
+    def fast(gamma: np.ndarray, wrench: np.ndarray) -> InstanceResult | None:
+        gamma_scale, wrench_scale = kernels.unit_scale_certified(gamma, wrench, threshold, work)
+        if gamma_scale == 0.0:
+            return None
+        started = time.perf_counter()
+        answer = solve(gamma, wrench, gamma_scale, wrench_scale)
+        if answer is None or timed_out(started, time_limit):
+            return None
+        kernels.answer_checks(gamma, wrench, lower, upper, answer, wrench_scale / gamma_scale, rows[0], numbers)
+        if not (numbers[0] == 1.0 and numbers[2] <= 1e-9 and numbers[4] <= 1e-9):
+            return None
+        peak = float(np.abs(rows[0]).max())
+        return InstanceResult(rows[0].copy(), Status.OK, numbers[1], numbers[2], numbers[3], info={"peak": peak, "objective": peak})
+
+    return fast
+
+
+def _highs_solver(n_actuators: int, task_dim: int, limits: InstanceLimits):
+    """``solve(gamma, wrench, a, b)``: the LP at unit scale on one HiGHS model kept warm between calls."""
+    import highspy
+
+
+    highs = peak_model(n_actuators, task_dim)
+    infinity = highspy.kHighsInf
+    optimal = highspy.HighsModelStatus.kOptimal
+    columns = np.arange(n_actuators, dtype=np.int32)
+    rows = np.arange(task_dim, dtype=np.int32)
+    lower, upper = limits.lower, limits.upper
+
+    def solve(gamma: np.ndarray, wrench: np.ndarray, gamma_scale: float, wrench_scale: float) -> np.ndarray | None:
+        torque_scale = wrench_scale / gamma_scale
+        set_balance_coefficients(highs, gamma / gamma_scale)
+        load = wrench / wrench_scale
+        highs.changeRowsBounds(task_dim, rows, load, load)
+        highs.changeColsBounds(
+            n_actuators, columns, np.maximum(lower / torque_scale, -infinity), np.minimum(upper / torque_scale, infinity)
+        )
+        highs.run()
+        if highs.getModelStatus() != optimal:
+            highs.clearSolver()
+            return None
+        return np.array(highs.getSolution().col_value[:n_actuators])
+
+    return solve

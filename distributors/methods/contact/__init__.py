@@ -1,0 +1,2 @@
+"""Torques within friction cones: the exact second-order cone program and the linearised pyramids (QP and LP).
+"""

@@ -1,0 +1,277 @@
+"""The friction cones linearised as inscribed pyramids, for every QP backend and for the min-max LP.
+
+Each cone becomes ``facets`` half-spaces (default 4) and f_n ≥ f_min
+(:func:`distributors.geometry.cones.pyramid_rows`). The pyramid is inscribed, so an
+answer inside it is inside the exact cone; but it is conservative, so a load
+it cannot balance may still be balanced within the cones. An instance the
+pyramid cannot balance is therefore INFEASIBLE only when the exact problem is
+proven infeasible (:func:`distributors.methods.contact.socp.exact_certificate`); otherwise it
+is FAILED, with a message that says the exact cones can balance it.
+
+Registered as ``qp-cones`` (min ½ τᵀτ through qpsolvers, option ``solver``:
+any installed backend, default quadprog) and ``min-max-cones`` (min max |τᵢ|,
+an LP through HiGHS).
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from distributors.checks.verification import new_highs
+from distributors.core.capabilities import Guarantees, Performance, Tolerances
+from distributors.core.distribution import Status
+from distributors.core.distributor import Capabilities, Distributor, SolveOutput
+from distributors.core.errors import SolverNotAvailableError
+from distributors.core.problem import Array, ForceProblem
+from distributors.geometry.cones import DEFAULT_FACETS, pyramid_rows, validated_facets
+from distributors.methods.baselines.min_max import peak_model
+from distributors.methods.contact.socp import INFEASIBLE_MESSAGE, each_at_unit_scale, exact_certificate
+
+PYRAMID_CAPABILITIES = Capabilities(
+    guarantees=Guarantees(
+        honours_limits=True,
+        honours_cones=True,
+        balances_wrench=True,
+        deterministic=True,
+        unique_solution=True,
+        complete=True,
+    ),
+    tolerances=Tolerances(equilibrium_rtol=1e-7, limit_atol=1e-7),
+    performance=Performance(cost="slow"),
+    family="baseline",
+)
+
+
+def _linear_rows(problem: ForceProblem, facets: int) -> tuple[Array | None, Array | None]:
+    if problem.cones is None:
+        return None, None
+    return pyramid_rows(problem.cones, facets)
+
+
+def _bounds(problem: ForceProblem, index: int) -> tuple[Array | None, Array | None]:
+    lower = None if problem.lower is None else problem.lower[index]
+    upper = None if problem.upper is None else problem.upper[index]
+    return lower, upper
+
+
+_FEASIBILITY = threading.local()
+"""The thread's ``Highs`` object for :func:`pyramid_feasible` (a Highs object is not thread-safe)."""
+
+
+def pyramid_feasible(problem: ForceProblem, rows: Array | None, right: Array | None, index: int) -> bool:
+    """Whether some τ balances instance ``index`` within its limits and pyramids: a feasibility LP through HiGHS.
+
+    The LP goes to ``highspy`` directly, built afresh in one ``Highs`` object kept per thread (as scipy's
+    ``linprog`` would build it: no cost, Γᵀτ = w, Gτ ≤ h, the finite limits as bounds, no warm start);
+    ``linprog``'s checks of its arguments cost most of its 1.4 ms a call.
+    """
+    import highspy
+
+    n_actuators, infinity = problem.n_actuators, highspy.kHighsInf
+    lower, upper = _bounds(problem, index)
+    low = np.full(n_actuators, -infinity) if lower is None else np.where(np.isfinite(lower), lower, -infinity)
+    high = np.full(n_actuators, infinity) if upper is None else np.where(np.isfinite(upper), upper, infinity)
+    matrix, wrench = problem.gamma[index].T, problem.wrench[index].astype(np.float64)
+    row_low, row_high = wrench, wrench
+    if rows is not None:
+        matrix = np.vstack([matrix, rows[index]])
+        row_low = np.r_[wrench, np.full(len(rows[index]), -infinity)]
+        row_high = np.r_[wrench, right[index]]
+    highs = getattr(_FEASIBILITY, "highs", None)
+    if highs is None:
+        highs = _FEASIBILITY.highs = new_highs()  # made once per thread: a new Highs costs more than the LP
+    highs.clearModel()
+    highs.addVars(n_actuators, low.astype(np.float64), high.astype(np.float64))
+    row_of, column_of = np.nonzero(matrix)
+    starts = np.searchsorted(row_of, np.arange(len(matrix))).astype(np.int32)
+    values = matrix[row_of, column_of].astype(np.float64)
+    highs.addRows(len(matrix), row_low, row_high, row_of.size, starts, column_of.astype(np.int32), values)
+    highs.run()
+    return highs.getModelStatus() == highspy.HighsModelStatus.kOptimal
+
+
+def settle_unanswered(problem: ForceProblem, rows: Array | None, right: Array | None, index: int) -> tuple[int, str, Array | None]:
+    """The status, message and (if INFEASIBLE) the exact problem's certificate of an instance with no answer in the pyramids."""
+    certificate = exact_certificate(problem.gamma, problem.wrench, problem.lower, problem.upper, problem.cones, index)
+    if certificate is not None:
+        return Status.INFEASIBLE, INFEASIBLE_MESSAGE, certificate
+    if not pyramid_feasible(problem, rows, right, index):
+        return (
+            Status.FAILED,
+            "failed: the inscribed pyramids cannot balance w, though the exact cones can (the pyramid is conservative)",
+            None,
+        )
+    return Status.FAILED, "failed: the solver gave no answer, though the pyramids can balance w", None
+
+
+class PyramidQP(Distributor):
+    """Minimum-norm torques within the limits and the inscribed friction pyramids, through any qpsolvers backend.
+
+    Registered as ``qp-cones``. ``OK`` answers are re-checked against the
+    *exact* cones by :meth:`Distributor.distribute`. Each instance is solved at unit scale.
+
+    Parameters
+    ----------
+    solver : str
+        A qpsolvers backend (``qpsolvers.available_solvers``), default 'quadprog'.
+    facets : int
+        Side facets of each pyramid (≥ 3, default 4).
+    """
+
+    capabilities = PYRAMID_CAPABILITIES
+
+    def __init__(self, solver: str = "quadprog", facets: int = DEFAULT_FACETS, *, rcond: float | None = None) -> None:
+        super().__init__(rcond=rcond)
+        import qpsolvers
+
+        if solver not in qpsolvers.available_solvers:
+            raise SolverNotAvailableError(
+                f"qpsolvers backend {solver!r} is not installed; installed: {qpsolvers.available_solvers}"
+            )
+        self.solver = str(solver)
+        self.facets = validated_facets(facets)
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        return each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)
+
+    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
+        import qpsolvers
+
+        n_actuators = single.n_actuators
+        rows, right = _linear_rows(single, self.facets)
+        lower, upper = _bounds(single, 0)
+        try:
+            found = qpsolvers.solve_qp(
+                np.eye(n_actuators), np.zeros(n_actuators),
+                G=None if rows is None else rows[0], h=None if right is None else right[0],
+                A=single.gamma[0].T, b=single.wrench[0],
+                lb=None if lower is None else np.where(np.isfinite(lower), lower, -1e20),
+                ub=None if upper is None else np.where(np.isfinite(upper), upper, 1e20),
+                solver=self.solver,
+            )  # fmt: skip
+        except Exception as error:  # noqa: BLE001 - a backend's error is this instance's FAILED message
+            status, message, certificate = settle_unanswered(single, rows, right, 0)
+            return None, status, f"{message} ({self.solver}: {type(error).__name__}: {error})", certificate
+        if found is not None and np.isfinite(found).all():
+            return found, Status.OK, "", None
+        return (None, *settle_unanswered(single, rows, right, 0))
+
+
+def _variable_bounds(lower: Array | None, upper: Array | None, n_actuators: int) -> list[tuple[float | None, float | None]]:
+    def side(bound: Array | None, i: int) -> float | None:
+        return None if bound is None or not np.isfinite(bound[i]) else float(bound[i])
+
+    return [(side(lower, i), side(upper, i)) for i in range(n_actuators)]
+
+
+class PyramidMinMax(Distributor):
+    """The least peak max |τᵢ| within the limits and the inscribed pyramids: an LP through HiGHS.
+
+    Registered as ``min-max-cones``. Its optimal face may hold many τ; the peak
+    (``info['objective']``) is what is unique. Each instance is solved at unit scale.
+
+    Parameters
+    ----------
+    facets : int
+        Side facets of each pyramid (≥ 3, default 4).
+    """
+
+    capabilities = replace(PYRAMID_CAPABILITIES, unique_solution=False)
+
+    def __init__(self, facets: int = DEFAULT_FACETS, *, rcond: float | None = None) -> None:
+        super().__init__(rcond=rcond)
+        self.facets = validated_facets(facets)
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        output = each_at_unit_scale(problem, self._warm_solver(problem), self.capabilities.limit_atol)
+        peak = np.abs(output.torques).max(axis=1)
+        output.per_instance.update(peak=peak, objective=peak)
+        return output
+
+    def _warm_solver(self, problem: ForceProblem):
+        """``solve_one`` for :func:`each_at_unit_scale`: one HiGHS model per batch (per count of pyramid rows), each
+        instance's coefficients, bounds and right-hand sides set in place, so that each solve starts from the last basis.
+
+        Only the coefficients that differ from the model's are changed: a
+        pyramid row is zero outside its contact's actuators, so most of its
+        entries never change.
+        """
+        import highspy
+
+        n_actuators, task_dim = problem.n_actuators, problem.task_dim
+        infinity, optimal = highspy.kHighsInf, highspy.HighsModelStatus.kOptimal
+        models: dict[int, tuple[Any, Array, np.ndarray]] = {}
+        columns = np.arange(n_actuators, dtype=np.int32)
+
+        def model(count: int) -> tuple[Any, Array, np.ndarray]:
+            if count not in models:  # the model, its coefficients of τ (all ones when built), and their row numbers
+                first = task_dim + 2 * n_actuators  # the pyramid rows follow the equilibrium and peak rows
+                rows = np.r_[np.arange(task_dim), first + np.arange(count)].astype(np.int32)
+                models[count] = (_pyramid_peak_model(n_actuators, task_dim, count), np.ones((rows.size, n_actuators)), rows)
+            return models[count]
+
+        def solve_one(single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
+            pyramid, right = _linear_rows(single, self.facets)
+            count = 0 if pyramid is None else pyramid.shape[1]
+            highs, current, rows = model(count)
+            wanted = single.gamma[0].T if pyramid is None else np.vstack([single.gamma[0].T, pyramid[0]])
+            changed, column_of = np.nonzero(wanted != current)
+            for row, column, value in zip(rows[changed].tolist(), column_of.tolist(), wanted[changed, column_of].tolist()):
+                highs.changeCoeff(row, column, value)
+            current[...] = wanted
+            wrench = single.wrench[0].astype(np.float64)
+            low = np.r_[wrench, np.full(count, -infinity)]
+            high = np.r_[wrench, np.zeros(0) if right is None else right[0]]
+            highs.changeRowsBounds(rows.size, rows, low, high)
+            lower, upper = _bounds(single, 0)
+            highs.changeColsBounds(
+                n_actuators,
+                columns,
+                np.full(n_actuators, -infinity) if lower is None else np.where(np.isfinite(lower), lower, -infinity),
+                np.full(n_actuators, infinity) if upper is None else np.where(np.isfinite(upper), upper, infinity),
+            )
+            highs.run()
+            if highs.getModelStatus() == optimal:
+                return np.array(highs.getSolution().col_value[:n_actuators]), Status.OK, "", None
+            highs.clearSolver()  # no stale basis for the next instance
+            return (None, *settle_unanswered(single, pyramid, right, 0))
+
+        return solve_one
+
+    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
+        """One instance through scipy's ``linprog`` (HiGHS): the reference that the warm model is tested against."""
+        from scipy.optimize import linprog
+
+        n_actuators = single.n_actuators
+        rows, right = _linear_rows(single, self.facets)
+        identity, ones = np.eye(n_actuators), np.ones((n_actuators, 1))
+        inequality = np.vstack([np.hstack([identity, -ones]), np.hstack([-identity, -ones])])
+        limit = np.zeros(2 * n_actuators)
+        if rows is not None:
+            inequality = np.vstack([inequality, np.hstack([rows[0], np.zeros((len(rows[0]), 1))])])
+            limit = np.concatenate([limit, right[0]])
+        cost = np.zeros(n_actuators + 1)
+        cost[-1] = 1.0
+        result = linprog(
+            cost, A_ub=inequality, b_ub=limit, A_eq=np.hstack([single.gamma[0].T, np.zeros((single.task_dim, 1))]),
+            b_eq=single.wrench[0], bounds=_variable_bounds(*_bounds(single, 0), n_actuators) + [(0, None)], method="highs",
+        )  # fmt: skip
+        if result.status == 0:
+            return result.x[:-1], Status.OK, "", None
+        return (None, *settle_unanswered(single, rows, right, 0))
+
+
+def _pyramid_peak_model(n_actuators: int, task_dim: int, pyramid_rows: int) -> Any:
+    """:func:`~distributors.methods.baselines.min_max.peak_model` with ``pyramid_rows`` rows Gτ ≤ h after its own, whose
+    coefficients and right-hand sides, like Γ's, w and the limits, the caller sets per instance."""
+    import highspy
+
+    highs = peak_model(n_actuators, task_dim)
+    actuators = np.arange(n_actuators, dtype=np.int32)
+    for _ in range(pyramid_rows):
+        highs.addRow(-highspy.kHighsInf, 0.0, n_actuators, actuators, np.ones(n_actuators))
+    return highs

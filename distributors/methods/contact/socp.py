@@ -1,0 +1,383 @@
+"""Torques within exact friction cones: the minimum-norm SOCP, through Clarabel directly and through cvxpy.
+
+    min ½ τᵀτ   subject to   Γᵀτ = w (eq. 7),   lower ≤ τ ≤ upper,
+                             n_k·A_k τ ≥ f_min,k,   ‖(t₁, t₂)ᵀ A_k τ‖ ≤ μ_k n_k·A_k τ   for each contact k.
+
+Registered as ``socp`` (Clarabel, one solver per instance) and ``socp-cvxpy``.
+Without cones the problem is the limits QP. Where Clarabel reports the
+problem infeasible, its Farkas certificate z (Aᵀz = 0, bᵀz < 0, z in the dual
+cone) is re-checked here from the problem data before the verdict is
+INFEASIBLE (:func:`exact_certificate`); a certificate that does not check
+leaves the instance FAILED.
+"""
+
+from __future__ import annotations
+
+import functools
+import warnings
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from distributors.checks.verification import relative_limit_violations, unit_scales
+from distributors.core.capabilities import Guarantees, Tolerances
+from distributors.core.distribution import Status, blank_texts
+from distributors.core.distributor import Capabilities, Distributor, SolveOutput
+from distributors.core.errors import SolverNotAvailableError
+from distributors.core.problem import Array, ForceProblem
+from distributors.geometry.cones import FrictionCones
+
+CERTIFICATE_RTOL = 1e-7
+"""A certificate checks when ‖Aᵀz‖∞ ≤ this · ‖A‖∞‖z‖∞, bᵀz < −this · ‖b‖∞‖z‖∞ and z lies in the dual cone within it."""
+
+
+def _clarabel():
+    try:
+        import clarabel
+    except ImportError as error:  # pragma: no cover - a declared dependency
+        raise SolverNotAvailableError("the socp distributor needs clarabel: pip install clarabel") from error
+    return clarabel
+
+
+def conic_data(
+    gamma: Array, wrench: Array, lower: Array | None, upper: Array | None, cones: FrictionCones | None, index: int
+) -> tuple[Array, Array, list[tuple[str, int]]]:
+    """Clarabel's A, b (A τ + s = b, s in K) for instance ``index``, and the cones as (kind, size), in Clarabel's order."""
+    n_actuators = gamma.shape[1]
+    rows, right, kinds = [gamma[index].T], [wrench[index]], [("zero", gamma.shape[2])]
+    inequalities, bounds = [], []
+    for bound, sign in ((upper, 1.0), (lower, -1.0)):
+        if bound is not None:
+            finite = np.flatnonzero(np.isfinite(bound[index]))
+            inequalities.append(sign * np.eye(n_actuators)[finite])
+            bounds.append(sign * bound[index][finite])
+    soc_rows, soc_right = [], []
+    if cones is not None:
+        maps, normals = cones.force_maps[index], cones.normals[index]
+        first, second = (axis[index] for axis in cones.tangents())
+        for k in range(cones.count):
+            normal_row = normals[k] @ maps[k]
+            inequalities.append(-normal_row[None])
+            bounds.append(np.array([-cones.min_normal[k]]))
+            soc_rows.append(-np.vstack([cones.friction[k] * normal_row, first[k] @ maps[k], second[k] @ maps[k]]))
+            soc_right.append(np.zeros(3))
+    if inequalities:
+        rows.append(np.vstack(inequalities))
+        right.append(np.concatenate(bounds))
+        kinds.append(("nonnegative", sum(len(b) for b in bounds)))
+    for block, value in zip(soc_rows, soc_right):
+        rows.append(block)
+        right.append(value)
+        kinds.append(("soc", 3))
+    return np.vstack(rows), np.concatenate(right), kinds
+
+
+@functools.lru_cache(maxsize=64)
+def identity_csc(size: int) -> Any:
+    """The identity (size × size) in CSC, made once per size (the solvers copy their data; none writes into it)."""
+    from scipy import sparse
+
+    return sparse.identity(size, format="csc")
+
+
+def dense_to_csc(matrix: Array) -> Any:
+    """``scipy.sparse.csc_matrix(matrix)`` built directly: the nonzeros column by column, rows ascending (the same
+    arrays scipy gives, without the conversions through COO that cost more than a small solve)."""
+    from scipy import sparse
+
+    columns, rows = np.nonzero(matrix.T)
+    counts = np.bincount(columns, minlength=matrix.shape[1])
+    pointers = np.concatenate(([0], np.cumsum(counts))).astype(np.int32)
+    return sparse.csc_matrix((matrix[rows, columns], rows.astype(np.int32), pointers), shape=matrix.shape)
+
+
+def _clarabel_cones(kinds: list[tuple[str, int]]) -> list[Any]:
+    clarabel = _clarabel()
+    make = {"zero": clarabel.ZeroConeT, "nonnegative": clarabel.NonnegativeConeT, "soc": clarabel.SecondOrderConeT}
+    return [make[kind](size) for kind, size in kinds if size > 0]
+
+
+def certificate_checks(matrix: Array, right: Array, kinds: list[tuple[str, int]], certificate: Array) -> bool:
+    """Whether z proves {τ : A τ + s = b, s ∈ K} empty: Aᵀz = 0, bᵀz < 0 and z ∈ K* (free, ≥ 0, SOC), to tolerance."""
+    size = float(np.abs(certificate).max(initial=0.0))
+    if not np.isfinite(certificate).all() or size == 0:
+        return False
+    scale = CERTIFICATE_RTOL * size
+    if np.abs(matrix.T @ certificate).max(initial=0.0) > scale * max(float(np.abs(matrix).max(initial=0.0)), 1.0):
+        return False
+    if not right @ certificate < -scale * max(float(np.abs(right).max(initial=0.0)), 1e-300):
+        return False
+    start = 0
+    for kind, length in kinds:
+        part = certificate[start : start + length]
+        start += length
+        if kind == "nonnegative" and part.min(initial=0.0) < -scale:
+            return False
+        if kind == "soc" and part[0] < np.linalg.norm(part[1:]) - scale:
+            return False
+    return True
+
+
+TOLERANCE = 1e-10
+"""Clarabel's gap and feasibility tolerances (its defaults are 1e-8), as for the ``qp-clarabel`` backend."""
+
+
+def _settings(feasibility: bool = False) -> Any:
+    settings = _clarabel().DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = TOLERANCE
+    if feasibility:
+        settings.max_iter = 200
+    return settings
+
+
+def exact_certificate(
+    gamma: Array, wrench: Array, lower: Array | None, upper: Array | None, cones: FrictionCones | None, index: int
+) -> Array | None:
+    """A Farkas certificate z that instance ``index`` is infeasible with the exact cones (Clarabel's, re-checked here
+    by :func:`certificate_checks`), or None if there is none."""
+    from scipy import sparse
+
+    matrix, right, kinds = conic_data(gamma, wrench, lower, upper, cones, index)
+    n_actuators = gamma.shape[1]
+    solver = _clarabel().DefaultSolver(
+        sparse.csc_matrix((n_actuators, n_actuators)), np.zeros(n_actuators), dense_to_csc(matrix), right,
+        _clarabel_cones(kinds), _settings(feasibility=True),
+    )  # fmt: skip
+    solution = solver.solve()
+    if str(solution.status) not in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
+        return None
+    certificate = np.asarray(solution.z)
+    return certificate if certificate_checks(matrix, right, kinds, certificate) else None
+
+
+def _rescaled_certificate(single: ForceProblem, certificate: Array, scales: tuple[float, float]) -> Array | None:
+    """A certificate of the unit-scaled instance as one of the instance itself (None if their rows differ).
+
+    Each row of the scaled data is a positive multiple of the original's (1/b for equilibrium, a/b for the limits and
+    cones), so z ⊙ those multiples proves the original infeasible too, and stays in the dual cone (each cone's rows
+    share one multiple). It was checked on the scaled data, where the solver worked; a test checks the rescaled one
+    on the data as given.
+    """
+    gamma_scale, wrench_scale = scales
+    _, right, kinds = conic_data(single.gamma, single.wrench, single.lower, single.upper, single.cones, 0)
+    if len(certificate) != len(right):  # a limit became infinite (or finite) at unit scale: the rows differ
+        return None
+    multiples = np.full(len(right), gamma_scale / wrench_scale)
+    multiples[: kinds[0][1]] = 1.0 / wrench_scale
+    with np.errstate(over="ignore", invalid="ignore"):
+        original = certificate * multiples
+    return original if np.isfinite(original).all() else None
+
+
+def unit_scaled(problem: ForceProblem) -> tuple[ForceProblem, float, tuple[float, float]]:
+    """``problem`` brought to unit scale by one exact power-of-two pair (a, b) for the batch, b/a, and (a, b).
+
+    τ of (Γ/a, w/b, limits·a/b, f_min·a/b) times b/a is τ of the problem (eq. 7 and the cones are homogeneous, and
+    the least normal force scales with τ), so a solver sees numbers near 1 whatever the units. For one instance,
+    this is what :func:`each_at_unit_scale` gives each of its instances (made there for the batch at once); the
+    tests hold the two to each other.
+    """
+    gamma_scale, wrench_scale = (
+        float(values[0]) if len(values) else 1.0 for values in unit_scales(problem.gamma, problem.wrench, "batch")
+    )
+    ratio = gamma_scale / wrench_scale
+    cones = problem.cones
+    if cones is not None:
+        cones = FrictionCones(cones.force_maps, cones.normals, cones.friction, cones.min_normal * ratio)
+    scaled = replace(
+        problem,
+        gamma=problem.gamma / gamma_scale,
+        wrench=problem.wrench / wrench_scale,
+        lower=None if problem.lower is None else problem.lower * ratio,
+        upper=None if problem.upper is None else problem.upper * ratio,
+        cones=cones,
+    )
+    return scaled, 1.0 / ratio, (gamma_scale, wrench_scale)
+
+
+def _unit_scaled_instances(problem: ForceProblem):
+    """(index, single, b/a, (a, b)) for each instance: what ``unit_scaled(problem.subset([index]))`` gives, to the bit,
+    without building and checking two cone objects per instance (the checks held for the batch).
+
+    Each of those two objects normalised the cone axes again, so the axes here are normalised twice more, for the
+    whole batch at once; the scales are the per-instance powers of two of :func:`unit_scales`.
+    """
+    gamma_scales, wrench_scales = unit_scales(problem.gamma, problem.wrench, "instance")
+    cones = problem.cones
+    if cones is not None:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            normals = cones.normals / np.linalg.norm(cones.normals, axis=2, keepdims=True)  # as subset() did
+            normals = normals / np.linalg.norm(normals, axis=2, keepdims=True)  # as unit_scaled() did
+    for index, (gamma_scale, wrench_scale) in enumerate(zip(gamma_scales.tolist(), wrench_scales.tolist())):
+        ratio = gamma_scale / wrench_scale
+        rows = slice(index, index + 1)
+        single_cones = None
+        if cones is not None:
+            single_cones = FrictionCones.checked_already(
+                cones.force_maps[rows], normals[rows], cones.friction, cones.min_normal * ratio
+            )
+        single = replace(
+            problem,
+            gamma=problem.gamma[rows] / gamma_scale,
+            wrench=problem.wrench[rows] / wrench_scale,
+            lower=None if problem.lower is None else problem.lower[rows] * ratio,
+            upper=None if problem.upper is None else problem.upper[rows] * ratio,
+            valid=problem.valid[rows],
+            positions=problem.flat_index[rows],
+            cones=single_cones,
+        )
+        yield index, single, 1.0 / ratio, (gamma_scale, wrench_scale)
+
+
+def each_at_unit_scale(problem: ForceProblem, solve_one, limit_atol: float = 1e-7) -> SolveOutput:
+    """``solve_one`` on each instance brought to its own unit scale (:func:`unit_scaled`).
+
+    ``solve_one(single)`` takes a one-instance problem and returns (τ or None, status, message, certificate or None).
+    τ is scaled back here, and is FAILED if it leaves a limit by more than ``limit_atol`` of the limit's scale; an
+    INFEASIBLE instance's certificate is turned into one of the instance itself (:func:`_rescaled_certificate`).
+    ``info['certificate']`` holds it (NaN-padded, one row per instance; the rows follow :func:`conic_data`).
+    Scaling each instance alone keeps a batched call equal to per-instance calls.
+    """
+    size, n_actuators = problem.size, problem.n_actuators
+    torques = np.full((size, n_actuators), np.nan)
+    status = np.full(size, Status.FAILED, dtype=np.int8)
+    messages = blank_texts(size)
+    certificates: dict[int, Array] = {}
+    found_at = np.zeros(size, dtype=bool)
+    for index, single, factor, scales in _unit_scaled_instances(problem):
+        found, status[index], messages[index], certificate = solve_one(single)
+        if found is not None:
+            torques[index] = np.asarray(found) * factor
+            found_at[index] = True
+        if status[index] == Status.INFEASIBLE:
+            instance = problem.subset(np.array([index]))
+            original = None if certificate is None else _rescaled_certificate(instance, certificate, scales)
+            if original is None:
+                status[index], messages[index] = Status.FAILED, "failed: the solver's infeasibility certificate does not check"
+            else:
+                certificates[index] = original
+    index = np.flatnonzero(found_at)  # the solver's "solved" is re-checked, not trusted: all answers at once
+    bounds = [None if bound is None else bound[index] for bound in (problem.lower, problem.upper)]
+    excess = relative_limit_violations(torques[index], *bounds)
+    for k, amount in zip(index[~(excess <= limit_atol)], excess[~(excess <= limit_atol)]):
+        torques[k], status[k] = np.nan, Status.FAILED
+        messages[k] = f"failed: the solver's answer leaves a limit by {amount:.3g} of its scale"
+    per_instance = {}
+    if certificates:
+        width = max(len(z) for z in certificates.values())
+        table = np.full((size, width), np.nan)
+        for index, certificate in certificates.items():
+            table[index, : len(certificate)] = certificate
+        per_instance["certificate"] = table
+    return SolveOutput(torques=torques, status=status, messages=messages, per_instance=per_instance)
+
+
+CVXPY_SETTINGS = {"tol_gap_abs": TOLERANCE, "tol_gap_rel": TOLERANCE, "tol_feas": TOLERANCE}
+
+INFEASIBLE_MESSAGE = "infeasible: the limits and friction cones cannot balance w (Farkas certificate re-checked)"
+
+
+class ConeSOCP(Distributor):
+    """Minimum-norm torques within the limits and the exact friction cones, one Clarabel solve per instance.
+
+    Registered as ``socp``. ``OK`` answers are re-checked for equilibrium,
+    limits and cones by :meth:`Distributor.distribute`; ``INFEASIBLE`` carries
+    a re-checked Farkas certificate. Each instance is solved at unit scale.
+
+    Parameters
+    ----------
+    rcond : float, optional
+        Rank threshold of Γ (see :class:`Distributor`).
+    """
+
+    capabilities = Capabilities(
+        guarantees=Guarantees(
+            honours_limits=True,
+            honours_cones=True,
+            balances_wrench=True,
+            deterministic=True,
+            unique_solution=True,
+            complete=True,
+        ),
+        tolerances=Tolerances(equilibrium_rtol=1e-7, limit_atol=1e-7),
+        family="baseline",
+    )
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        return each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)
+
+    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
+
+        n_actuators = single.n_actuators
+        matrix, right, kinds = conic_data(single.gamma, single.wrench, single.lower, single.upper, single.cones, 0)
+        solver = _clarabel().DefaultSolver(
+            identity_csc(n_actuators), np.zeros(n_actuators), dense_to_csc(matrix), right, _clarabel_cones(kinds), _settings(),
+        )  # fmt: skip
+        solution = solver.solve()
+        said = str(solution.status)
+        if said in ("Solved", "AlmostSolved"):
+            return np.asarray(solution.x), Status.OK, "", None
+        if "Infeasible" in said and certificate_checks(matrix, right, kinds, np.asarray(solution.z)):
+            return None, Status.INFEASIBLE, INFEASIBLE_MESSAGE, np.asarray(solution.z)
+        suffix = " (its certificate does not check)" if "Infeasible" in said else ""
+        return None, Status.FAILED, f"clarabel: {said}{suffix}", None
+
+
+class CvxpyConeSOCP(Distributor):
+    """The SOCP of :class:`ConeSOCP` through cvxpy (``cp.SOC``), per instance; registered as ``socp-cvxpy``.
+
+    Where cvxpy says infeasible, the verdict is INFEASIBLE only if the exact
+    problem's certificate checks (:func:`exact_certificate`), else FAILED.
+
+    Parameters
+    ----------
+    solver : str
+        A cvxpy solver that takes second-order cones (default 'CLARABEL'; 'SCS', 'ECOS' where installed).
+    """
+
+    capabilities = replace(ConeSOCP.capabilities, cost="slow")
+
+    def __init__(self, solver: str = "CLARABEL", *, rcond: float | None = None) -> None:
+        super().__init__(rcond=rcond)
+        self.solver = str(solver)
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        import cvxpy as cp
+
+        if self.solver not in cp.installed_solvers():
+            raise SolverNotAvailableError(f"cvxpy solver {self.solver!r} is not installed; installed: {cp.installed_solvers()}")
+        return each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)
+
+    def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
+        import cvxpy as cp
+
+        tau = cp.Variable(single.n_actuators)
+        constraints = [single.gamma[0].T @ tau == single.wrench[0]]
+        for bound, upper_side in ((single.upper, True), (single.lower, False)):
+            if bound is not None and np.isfinite(bound[0]).any():
+                finite = np.flatnonzero(np.isfinite(bound[0]))
+                constraints.append(tau[finite] <= bound[0][finite] if upper_side else tau[finite] >= bound[0][finite])
+        cones = single.cones
+        if cones is not None:
+            first, second = cones.tangents()
+            for k in range(cones.count):
+                force = cones.force_maps[0, k] @ tau
+                normal = cones.normals[0, k] @ force
+                tangential = cp.hstack([first[0, k] @ force, second[0, k] @ force])
+                constraints += [normal >= cones.min_normal[k], cp.SOC(cones.friction[k] * normal, tangential)]
+        program = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(tau)), constraints)
+        try:
+            with warnings.catch_warnings():  # an inaccurate optimum is judged below and re-checked like every answer
+                warnings.filterwarnings("ignore", message="Solution may be inaccurate", category=UserWarning)
+                program.solve(solver=self.solver, **(CVXPY_SETTINGS if self.solver == "CLARABEL" else {}))
+        except cp.error.SolverError as error:
+            return None, Status.FAILED, f"cvxpy: {error}", None
+        if program.status in ("optimal", "optimal_inaccurate") and tau.value is not None:
+            return tau.value, Status.OK, "", None
+        if program.status in ("infeasible", "infeasible_inaccurate"):
+            certificate = exact_certificate(single.gamma, single.wrench, single.lower, single.upper, cones, 0)
+            if certificate is not None:
+                return None, Status.INFEASIBLE, INFEASIBLE_MESSAGE, certificate
+        return None, Status.FAILED, f"cvxpy: {program.status}", None

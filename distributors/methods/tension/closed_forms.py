@@ -1,0 +1,300 @@
+"""The cable-robot field's closed-form tension distributors, beside the paper's methods.
+
+Cables only pull and their tensions must stay in [t_min, t_max]: every method
+here needs finite bounds on every actuator (``needs_bounds``), and works on any
+box, so it applies to motors with |τᵢ| ≤ τ_max too. Γ is the structure matrix
+transposed: its rows are the cables' unit wrenches, Γᵀτ = w (eq. 7 of Kumar &
+Gardner 1990).
+
+- :class:`ClosedForm` — Pott, Bruckmann & Mikelsons (2009);
+- :class:`ImprovedClosedForm` — Pott (2014);
+- :class:`Puncture` — from the minimum-norm τ along the null-space projection of
+  the interval's middle.
+
+Where a method's answer leaves the bounds, it fails and says so: the instance
+is ``INFEASIBLE`` when a facet of the available-wrench zonotope proves that no
+tension in the bounds balances w (:func:`settle_failures`), else ``FAILED``
+with the method's reason and the note that the problem is feasible.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from distributors.checks.verification import infeasible_by_lp
+from distributors.core.capabilities import Guarantees, Needs, Performance
+from distributors.core.distribution import Status, blank_texts
+from distributors.core.distributor import Capabilities, Distributor, SolveOutput
+from distributors.core.problem import Array, ForceProblem
+from distributors.geometry.zonotope import MAX_NORMALS, normal_count, outside_zonotope
+
+BOUND_RTOL = 1e-9
+"""A tension counts as within a bound up to this times :func:`allowance_scales` (relative: the tests scale problems)."""
+
+
+def allowance_scales(torques: Array, bound: Array) -> Array:
+    """max(|bound_i|, max_j |τ_j|) per tension: round-off in τ grows with the whole answer, and each bound is its own.
+
+    No floor at 1, so that scaling a problem scales its tolerances, and no bound
+    of another actuator: a huge upper bound on one cable must not loosen the
+    check of another's lower bound.
+    """
+    with np.errstate(invalid="ignore"):
+        size = np.nan_to_num(np.abs(torques), nan=0.0).max(axis=1, keepdims=True)
+    return np.maximum(np.abs(bound), size)
+
+
+TENSION_CAPABILITIES = Capabilities(
+    needs=Needs(needs_bounds=True),
+    guarantees=Guarantees(honours_limits=True, balances_wrench=True, deterministic=True, unique_solution=True),
+    # not `closed_form`: that flag marks the unbounded closed forms with compiled d = 2 twins, which these are not
+    performance=Performance(cost="batch"),
+    family="tension distribution",
+)
+"""What the three closed-form tension methods declare: they honour the bounds, need them, and may miss a feasible τ."""
+
+
+def bounded_instances(problem: ForceProblem) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.object_]]:
+    """Which instances have finite lower and upper bounds on every actuator, and why the others are INVALID."""
+    messages = blank_texts(problem.size)
+    if problem.lower is None or problem.upper is None:
+        messages.fill("needs finite lower and upper limits on every actuator; got none on one side")
+        return np.zeros(problem.size, dtype=bool), messages
+    finite = np.isfinite(problem.lower) & np.isfinite(problem.upper)
+    bounded = finite.all(axis=1)
+    for k in np.flatnonzero(~bounded):
+        actuator = int(np.flatnonzero(~finite[k])[0])
+        messages[k] = (
+            f"needs finite lower and upper limits on every actuator; actuator {actuator + 1} has "
+            f"[{problem.lower[k, actuator]:g}, {problem.upper[k, actuator]:g}]"
+        )
+    return bounded, messages
+
+
+def within_bounds(torques: Array, lower: Array, upper: Array) -> npt.NDArray[np.bool_]:
+    """Every tension within its bounds, up to :data:`BOUND_RTOL` · :func:`allowance_scales` (NaN counts as outside)."""
+    slack_low = (torques - lower) >= -BOUND_RTOL * allowance_scales(torques, lower)
+    slack_high = (upper - torques) >= -BOUND_RTOL * allowance_scales(torques, upper)
+    return (slack_low & slack_high).all(axis=1)
+
+
+INFEASIBLE_MESSAGE = "the bounds cannot balance the wrench (a facet of the available-wrench zonotope separates it)"
+
+
+def proven_infeasible(problem: ForceProblem) -> npt.NDArray[np.bool_]:
+    """Where no tension within the (finite) bounds balances w: a zonotope facet, or a feasibility LP for large C(r, d − 1).
+
+    With :data:`WITNESS_FROM_NORMALS` candidate facets or more, instances that :func:`feasible_by_witness` proves
+    feasible are not searched: a facet cannot separate a w that a tension within the bounds balances, and the search
+    costs C(r, d − 1) factorisations per instance (792 at (12, 6): 80× the witness there, 18× at (9, 6), 1.3× at
+    (8, 6); at (4, 2) the four facets cost a third of it).
+    """
+    proven = np.zeros(problem.size, dtype=bool)
+    index = np.arange(problem.size)
+    if problem.size and normal_count(problem.n_actuators, problem.task_dim) >= WITNESS_FROM_NORMALS:
+        index = np.flatnonzero(~feasible_by_witness(problem))
+    if index.size == 0:
+        return proven
+    undecided = problem if index.size == problem.size else problem.subset(index)
+    if normal_count(problem.n_actuators, problem.task_dim) <= MAX_NORMALS:
+        proven[index] = outside_zonotope(undecided.gamma, undecided.wrench, undecided.lower, undecided.upper)
+        return proven
+    proven[index] = infeasible_by_lp(undecided.gamma, undecided.wrench, undecided.lower, undecided.upper)
+    return proven
+
+
+WITNESS_FROM_NORMALS = 32
+"""From this many candidate facet normals C(r, d − 1) on, a feasibility witness is tried before the facets."""
+
+WITNESS_RTOL = 1e-12
+"""A witness counts where ‖Γᵀτ − w‖∞ ≤ this × (‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼ τᵢ|): a thousandth of the facet test's allowance."""
+
+
+def feasible_by_witness(problem: ForceProblem) -> npt.NDArray[np.bool_]:
+    """Where the τ nearest the middle of the bounds that balances w (Pott's closed form) lies within them, exactly.
+
+    Such a τ proves the instance feasible. Elsewhere nothing is decided (most of a feasible workspace is witnessed).
+    An exactly singular ΓᵀΓ gives no witness.
+    """
+    gamma, wrench, lower, upper = problem.gamma, problem.wrench, problem.lower, problem.upper
+    normal = np.einsum("nrd,nre->nde", gamma, gamma)
+    with np.errstate(all="ignore"):
+        singular = np.linalg.slogdet(normal)[0] == 0  # exactly the matrices that np.linalg.solve refuses
+        normal[singular] = np.eye(problem.task_dim)
+        tau = closed_form(gamma, wrench, middle(problem), normal)
+        residual = np.abs(np.einsum("nrd,nr->nd", gamma, tau) - wrench).max(axis=1)
+        scale = np.abs(wrench).max(axis=1) + np.abs(gamma * tau[..., None]).sum(axis=1).max(axis=1)
+        balanced = residual <= WITNESS_RTOL * scale
+        inside = ((tau >= lower) & (tau <= upper)).all(axis=1)
+    return inside & balanced & ~singular
+
+
+def settle_failures(problem: ForceProblem, failed: npt.NDArray[np.bool_], reason: npt.NDArray[np.object_] | str) -> tuple:
+    """Statuses and messages for instances a method could not solve: INFEASIBLE where proven, else FAILED.
+
+    The proof is a facet of the zonotope of available wrenches that separates
+    w (:func:`distributors.geometry.zonotope.outside_zonotope`), or a feasibility LP
+    when C(r, d − 1) is too large to enumerate (:func:`proven_infeasible`).
+    """
+    status = np.where(failed, Status.FAILED, Status.OK).astype(np.int8)
+    messages = blank_texts(problem.size)
+    index = np.flatnonzero(failed)
+    if index.size == 0:
+        return status, messages
+    reasons = np.broadcast_to(np.asarray(reason, dtype=object), (problem.size,))
+    proven = proven_infeasible(problem.subset(index))
+    for k, is_proven in zip(index, proven):
+        if is_proven:
+            status[k] = Status.INFEASIBLE
+            messages[k] = INFEASIBLE_MESSAGE
+        else:
+            messages[k] = f"{reasons[k]}; the problem is feasible (no facet of the available-wrench zonotope separates w)"
+    return status, messages
+
+
+class BoundedMethod(Distributor):
+    """The shared frame: INVALID without bounds, the method on the rest, failures settled by certificates."""
+
+    certify_first: bool = False
+    """Iterative methods: settle the provably infeasible instances before running the method on the others."""
+
+    def _solve(self, problem: ForceProblem) -> SolveOutput:
+        bounded, invalid_messages = bounded_instances(problem)
+        torques = np.full((problem.size, problem.n_actuators), np.nan)
+        status = np.full(problem.size, Status.INVALID, dtype=np.int8)
+        messages = invalid_messages
+        index = np.flatnonzero(bounded)
+        if self.certify_first and index.size:
+            proven = proven_infeasible(problem.subset(index))
+            status[index[proven]] = Status.INFEASIBLE
+            messages[index[proven]] = INFEASIBLE_MESSAGE
+            index = index[~proven]
+        if index.size:
+            sub = problem.subset(index)
+            found, reasons = self._tensions(sub)
+            ok = within_bounds(found, sub.lower, sub.upper) & np.isfinite(found).all(axis=1)
+            sub_status, sub_messages = settle_failures(sub, ~ok, reasons)
+            torques[index] = np.where(ok[:, None], found, np.nan)
+            status[index], messages[index] = sub_status, sub_messages
+        return SolveOutput(torques=torques, status=status, messages=messages)
+
+    def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
+        """τ for every instance (NaN or out of bounds where the method fails), and each failure's reason."""
+        raise NotImplementedError
+
+
+def middle(problem: ForceProblem) -> Array:
+    """τ_m = (t_min + t_max)/2 per cable, shape (N, r)."""
+    return 0.5 * (problem.lower + problem.upper)
+
+
+def closed_form(gamma: Array, wrench: Array, reference: Array, normal: Array | None = None) -> Array:
+    """τ = τ_ref + Γ(ΓᵀΓ)⁻¹(w − Γᵀτ_ref): the τ nearest τ_ref (in 2-norm) that balances w (``normal``: ΓᵀΓ, if the
+    caller has it)."""
+    normal = np.einsum("nrd,nre->nde", gamma, gamma) if normal is None else normal
+    defect = wrench - np.einsum("nrd,nr->nd", gamma, reference)
+    return reference + np.einsum("nrd,nd->nr", gamma, np.linalg.solve(normal, defect[..., None])[..., 0])
+
+
+class ClosedForm(BoundedMethod):
+    """Pott, Bruckmann & Mikelsons (2009): τ = τ_m + Γ(ΓᵀΓ)⁻¹(w − Γᵀτ_m), τ_m the middle of the bounds.
+
+    The τ nearest the middle of the tension interval that balances w (eq. 7).
+    It is continuous and costs one d × d solve, but it ignores the bounds:
+    where it leaves them the method fails. Registered as ``cable-closed-form``.
+
+    Reference: A. Pott, T. Bruckmann, L. Mikelsons, "Closed-form force
+    distribution for parallel wire robots", Computational Kinematics, 2009.
+    """
+
+    capabilities = TENSION_CAPABILITIES
+
+    def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
+        tensions = closed_form(problem.gamma, problem.wrench, middle(problem))
+        return tensions, np.full(problem.size, "the closed form leaves the bounds", dtype=object)
+
+
+class ImprovedClosedForm(BoundedMethod):
+    """Pott (2014): the closed form, then, while a cable is out of bounds, fix the worst one at its bound and re-solve.
+
+    Each round fixes the free cable with the largest violation at the bound it
+    crossed, takes its tension out of w and solves the closed form on the
+    cables still free. It fails only when the redundancy runs out: d free
+    cables remain and still some leaves its bounds, or the free rows lose
+    rank. Registered as ``cable-improved-closed-form``. Fixing a cable
+    switches the answer, so it is not continuous along paths.
+
+    Reference: A. Pott, "An improved force distribution algorithm for
+    over-constrained cable-driven parallel robots", Computational Kinematics,
+    2014.
+    """
+
+    capabilities = TENSION_CAPABILITIES
+
+    def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
+        count, n_actuators, task_dim = problem.gamma.shape
+        lower, upper, reference = problem.lower, problem.upper, middle(problem)
+        free = np.ones((count, n_actuators), dtype=bool)
+        fixed = np.zeros((count, n_actuators))
+        tensions = np.full((count, n_actuators), np.nan)
+        reasons = np.full(count, "", dtype=object)
+        open_ = np.arange(count)
+        for _ in range(n_actuators - task_dim + 1):
+            if open_.size == 0:
+                break
+            gamma_free = problem.gamma[open_] * free[open_][..., None]
+            wrench_left = problem.wrench[open_] - np.einsum("nrd,nr->nd", problem.gamma[open_], fixed[open_])
+            rank_ok = np.linalg.matrix_rank(gamma_free) == task_dim
+            trial = np.full((open_.size, n_actuators), np.nan)
+            if rank_ok.any():
+                trial[rank_ok] = closed_form(
+                    gamma_free[rank_ok], wrench_left[rank_ok], reference[open_][rank_ok] * free[open_][rank_ok]
+                )
+            trial = np.where(free[open_], trial, fixed[open_])
+            excess = np.maximum(lower[open_] - trial, trial - upper[open_])  # Pott: the largest violation is fixed first
+            excess = np.where(free[open_], excess, -np.inf)
+            inside = rank_ok & within_bounds(trial, lower[open_], upper[open_])
+            tensions[open_[inside]] = trial[inside]
+            exhausted = ~rank_ok | (~inside & (free[open_].sum(axis=1) <= task_dim))
+            reasons[open_[exhausted & ~rank_ok]] = "the cables still free lose rank: the redundancy ran out"
+            reasons[open_[exhausted & rank_ok]] = "d cables remain free and one still leaves its bounds: the redundancy ran out"
+            tensions[open_[exhausted]] = trial[exhausted]
+            going = ~inside & ~exhausted
+            rows, worst = np.flatnonzero(going), np.argmax(excess[going], axis=1)
+            targets = open_[rows]
+            crossed_low = trial[rows, worst] < lower[targets, worst]
+            fixed[targets, worst] = np.where(crossed_low, lower[targets, worst], upper[targets, worst])
+            free[targets, worst] = False
+            open_ = targets
+        return tensions, reasons
+
+
+class Puncture(BoundedMethod):
+    """From the minimum-norm τ₀, move along p = NNᵀτ_m (N a null-space basis of Γᵀ) until τ enters the bounds.
+
+    τ(λ) = τ₀ + λp with the least λ ≥ 0 at which l ≤ τ(λ) ≤ u: the line pierces
+    the box of bounds where the null-space direction of the interval's middle
+    first takes every tension inside. It fails when the line misses the box
+    for every λ ≥ 0, though another τ may still lie in it. Registered as
+    ``cable-puncture``. The entry point can jump when the set of cables that
+    bind on entry changes.
+    """
+
+    capabilities = TENSION_CAPABILITIES
+
+    def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
+        gamma, lower, upper = problem.gamma, problem.lower, problem.upper
+        start = closed_form(gamma, problem.wrench, np.zeros_like(lower))
+        reference = middle(problem)
+        direction = closed_form(gamma, np.zeros_like(problem.wrench), reference)  # τ_m − Γ(ΓᵀΓ)⁻¹Γᵀτ_m = NNᵀτ_m
+        with np.errstate(divide="ignore", invalid="ignore"):
+            first = (lower - start) / direction
+            second = (upper - start) / direction
+        moving = np.abs(direction) > 1e-14 * np.abs(reference).max(axis=1, keepdims=True)  # relative to τ_m, whose part p is
+        entry = np.where(moving, np.minimum(first, second), np.where(start >= lower, -np.inf, np.inf))
+        leave = np.where(moving, np.maximum(first, second), np.where(start <= upper, np.inf, -np.inf))
+        low, high = np.maximum(entry.max(axis=1), 0.0), leave.min(axis=1)
+        hits = (low <= high) & np.isfinite(low)  # an idle tension outside its bounds makes the entry point +inf: a miss
+        tensions = np.where(hits[:, None], start + np.where(hits, low, 0.0)[:, None] * np.where(moving, direction, 0.0), np.nan)
+        return tensions, np.full(problem.size, "the line from the minimum-norm tensions misses the bounds", dtype=object)

@@ -1,0 +1,271 @@
+"""Resumes that cannot mix results: changed inputs are recomputed, damaged files repaired, wrong runs refused.
+
+Each expected file comes from an independent fresh run of the same inputs,
+never from the resumed run itself.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from benchmarks.cli import main
+from benchmarks.run import fingerprints
+
+pytestmark = pytest.mark.integration  # whole runs, subprocesses, workers, clusters or a browser
+
+CASE_FILE = """
+[[case]]
+name = "vertical"
+description = "Fig. 4's path"
+mechanism = "dual-arm-2r"
+path = {{ start = [0.5, -0.5], end = [0.5, 1.5], points = 41, follow_branch = false }}
+loads = [[{load}]]
+lower = -1.2
+upper = 1.2
+"""
+DISTRIBUTORS = ["min-norm", "qp", "mu"]
+TIMING = ["seconds", "us_per_instance"]
+
+
+def write_case(path: Path, load: str = "1.0, 2.0") -> Path:
+    path.write_text(CASE_FILE.format(load=load))
+    return path
+
+
+def run(case: Path | str, output: Path, run_id: str) -> int:
+    arguments = ["run", str(case), "--distributors", *DISTRIBUTORS, "--output", str(output), "--run-id", run_id]
+    return main([*arguments, "--quiet", "--no-report"])
+
+
+def resume(output: Path, run_id: str) -> int:
+    return main(["run", "--resume", run_id, "--output", str(output), "--quiet", "--no-report"])
+
+
+def point_bytes(folder: Path) -> dict[str, bytes]:
+    return {str(path.relative_to(folder)): path.read_bytes() for path in sorted((folder / "points").rglob("*.csv.gz"))}
+
+
+def assert_same_tables(folder: Path, expected: Path) -> None:
+    assert point_bytes(folder) == point_bytes(expected)
+    pd.testing.assert_frame_equal(
+        pd.read_csv(folder / "summary.csv").drop(columns=TIMING), pd.read_csv(expected / "summary.csv").drop(columns=TIMING)
+    )
+
+
+def test_an_edited_case_file_is_recomputed_on_resume(tmp_path, capfd):
+    case = write_case(tmp_path / "case.toml")
+    output = tmp_path / "results"
+    assert run(case, output, "edited") == 0
+    write_case(case, "-7.0, 30.0")
+    capfd.readouterr()
+    assert resume(output, "edited") == 0
+    stderr = capfd.readouterr().err
+    assert "cases 'vertical'" in stderr and "recomputing vertical × min-norm" in stderr
+    assert run(case, output, "fresh") == 0  # the edited problem, from scratch
+    assert_same_tables(output / "edited", output / "fresh")
+    summary = pd.read_csv(output / "edited" / "summary.csv")
+    assert set(summary["load_label"]) == set(pd.read_csv(output / "fresh" / "summary.csv")["load_label"])
+
+
+def test_a_changed_code_version_is_recomputed(tmp_path, capfd, monkeypatch):
+    case = write_case(tmp_path / "case.toml")
+    output = tmp_path / "results"
+    assert run(case, output, "code") == 0
+    marker = output / "code" / "points" / "vertical" / "qp.done.json"
+    before = json.loads(marker.read_text())["inputs"]
+    monkeypatch.setattr(fingerprints, "code_version", lambda: "another version")
+    capfd.readouterr()
+    assert resume(output, "code") == 0
+    assert "the code version" in capfd.readouterr().err
+    after = json.loads(marker.read_text())["inputs"]
+    assert after != before and after == fingerprints.digest("another version", *_case_and_registration(output / "code", "qp"))
+
+
+def _case_and_registration(folder: Path, name: str) -> tuple[str, str]:
+    manifest = json.loads((folder / "manifest.json").read_text())
+    return manifest["inputs"]["cases"]["vertical"], fingerprints.distributor_fingerprint(name)
+
+
+def test_unchanged_inputs_are_read_back_not_recomputed(tmp_path, capfd):
+    case = write_case(tmp_path / "case.toml")
+    output = tmp_path / "results"
+    assert run(case, output, "same") == 0
+    markers = {path: path.stat().st_mtime_ns for path in (output / "same" / "points").rglob("*.done.json")}
+    capfd.readouterr()
+    assert resume(output, "same") == 0
+    assert "recomputing" not in capfd.readouterr().err
+    assert {path: path.stat().st_mtime_ns for path in markers} == markers
+
+
+def test_a_resume_from_another_directory_reads_the_same_case_file(tmp_path, monkeypatch, capfd):
+    first, second = tmp_path / "first", tmp_path / "second"
+    first.mkdir()
+    second.mkdir()
+    write_case(first / "case.toml")
+    write_case(second / "case.toml", "-7.0, 30.0")  # same relative name, another problem
+    output = tmp_path / "results"
+    monkeypatch.chdir(first)
+    assert run("case.toml", output, "moved") == 0
+    expected = point_bytes(output / "moved")
+    monkeypatch.chdir(second)
+    capfd.readouterr()
+    assert resume(output, "moved") == 0
+    assert "recomputing" not in capfd.readouterr().err
+    assert point_bytes(output / "moved") == expected
+
+
+def _truncate(path: Path) -> None:
+    path.write_bytes(path.read_bytes()[: len(path.read_bytes()) // 2])
+
+
+def _fewer_rows(path: Path) -> None:
+    with gzip.open(path, "rt") as handle:
+        lines = handle.readlines()
+    with gzip.open(path, "wt") as handle:
+        handle.writelines(lines[:-3])
+
+
+def _swap_columns(path: Path) -> None:
+    frame = pd.read_csv(path)
+    frame[list(reversed(frame.columns))].to_csv(path, index=False)
+
+
+DAMAGES = {
+    "truncated gzip": ("qp.csv.gz", _truncate),
+    "empty points": ("qp.csv.gz", lambda path: path.write_bytes(b"")),
+    "not gzip": ("qp.csv.gz", lambda path: path.write_text("case,distributor\nvertical,qp\n")),
+    "rows missing": ("qp.csv.gz", _fewer_rows),
+    "columns reordered": ("qp.csv.gz", _swap_columns),
+    "marker not JSON": ("qp.done.json", lambda path: path.write_text("{not json")),
+    "marker a list": ("qp.done.json", lambda path: path.write_text("[1, 2]")),
+    "marker without loads": ("qp.done.json", lambda path: path.write_text('{"inputs": "x"}')),
+}
+
+
+@pytest.mark.parametrize("damage", list(DAMAGES))
+def test_a_damaged_pair_is_repaired_by_recomputing_it(tmp_path, capfd, damage):
+    case = write_case(tmp_path / "case.toml")
+    output = tmp_path / "results"
+    assert run(case, output, "whole") == 0
+    assert run(case, output, "damaged") == 0
+    name, spoil = DAMAGES[damage]
+    spoilt = output / "damaged" / "points" / "vertical" / name
+    spoil(spoilt)
+    capfd.readouterr()
+    assert resume(output, "damaged") == 0
+    stderr = capfd.readouterr().err
+    assert "recomputing vertical × qp" in stderr and str(spoilt.name) in stderr
+    assert "recomputing vertical × mu" not in stderr and "recomputing vertical × min-norm" not in stderr
+    assert_same_tables(output / "damaged", output / "whole")
+
+
+@pytest.mark.parametrize("content", ["{truncated", "", "[]", "\x00\xff"])
+def test_a_damaged_manifest_is_refused_naming_the_file(tmp_path, capfd, content):
+    case = write_case(tmp_path / "case.toml")
+    output = tmp_path / "results"
+    assert run(case, output, "broken") == 0
+    (output / "broken" / "manifest.json").write_bytes(content.encode("latin-1"))
+    capfd.readouterr()
+    assert resume(output, "broken") == 2
+    stderr = capfd.readouterr().err
+    assert "manifest.json" in stderr and "damaged" in stderr and "Traceback" not in stderr
+
+
+def test_a_manifest_without_what_to_resume_is_refused(tmp_path, capfd):
+    case = write_case(tmp_path / "case.toml")
+    output = tmp_path / "results"
+    assert run(case, output, "partial") == 0
+    path = output / "partial" / "manifest.json"
+    manifest = json.loads(path.read_text())
+    manifest["distributors"] = "qp"
+    path.write_text(json.dumps(manifest))
+    capfd.readouterr()
+    assert resume(output, "partial") == 2
+    assert "lists no distributors" in capfd.readouterr().err
+
+
+STUDY = """
+[study]
+name = "tiny"
+mechanism = "dual-arm-2r"
+path = { start = [0.5, -0.5], end = [0.5, 1.5], points = 21 }
+loads = [[1.0, 2.0]]
+distributors = ["mu", "min-max"]
+
+[study.axes]
+limit = [0, 1.5]
+"""
+
+
+def test_resuming_a_run_of_the_other_kind_is_refused(tmp_path, capfd):
+    study = tmp_path / "study.toml"
+    study.write_text(STUDY)
+    case = write_case(tmp_path / "case.toml")
+    output = tmp_path / "results"
+    assert main(["sweep", str(study), "--output", str(output), "--run-id", "a-sweep", "--quiet", "--no-report"]) == 0
+    assert run(case, output, "a-run") == 0
+    capfd.readouterr()
+    assert resume(output, "a-sweep") == 2
+    assert "is a sweep run, not a run run; resume it with bench sweep" in capfd.readouterr().err
+    assert main(["sweep", str(study), "--output", str(output), "--resume", "a-run", "--quiet", "--no-report"]) == 2
+    assert "is a run run, not a sweep run; resume it with bench run --resume" in capfd.readouterr().err
+    assert main(["sweep", str(study), "--output", str(output), "--resume", "no-such-run", "--quiet", "--no-report"]) == 2
+    assert "no run at" in capfd.readouterr().err
+    assert resume(output, "../a-run") == 2
+
+
+def _study_peaks(folder: Path) -> pd.DataFrame:
+    return pd.read_csv(folder / "study.csv")
+
+
+def test_a_sweep_resumed_with_other_axis_values_recomputes_them(tmp_path, capfd):
+    study = tmp_path / "study.toml"
+    study.write_text(STUDY)
+    output = tmp_path / "results"
+    assert main(["sweep", str(study), "--output", str(output), "--run-id", "changed", "--quiet", "--no-report"]) == 0
+    study.write_text(STUDY.replace("limit = [0, 1.5]", "limit = [0, 1.2]"))
+    capfd.readouterr()
+    assert main(["sweep", str(study), "--output", str(output), "--resume", "changed", "--quiet", "--no-report"]) == 0
+    stderr = capfd.readouterr().err
+    assert "combinations 'tiny-0001'" in stderr and "recomputing task tiny-0001/min-max" in stderr
+    assert "recomputing task tiny-0000" not in stderr
+    assert main(["sweep", str(study), "--output", str(output), "--run-id", "fresh", "--quiet", "--no-report"]) == 0
+    pd.testing.assert_frame_equal(_study_peaks(output / "changed"), _study_peaks(output / "fresh"))
+    limited = pd.read_csv(output / "changed" / "study.csv").query("distributor == 'min-max' and limit == 1.2")
+    assert len(limited) == 1 and not limited["peak_torque"].iloc[0] > 1.2 * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("spoil", ["truncate", "empty", "text"])
+def test_a_damaged_sweep_task_is_recomputed(tmp_path, capfd, spoil):
+    study = tmp_path / "study.toml"
+    study.write_text(STUDY)
+    output = tmp_path / "results"
+    for run_id in ("whole", "damaged"):
+        assert main(["sweep", str(study), "--output", str(output), "--run-id", run_id, "--quiet", "--no-report"]) == 0
+    task = next(path for path in sorted((output / "damaged").rglob("*.npz")))
+    data = task.read_bytes()
+    task.write_bytes({"truncate": data[: len(data) // 2], "empty": b"", "text": b"not a zip"}[spoil])
+    capfd.readouterr()
+    assert main(["sweep", str(study), "--output", str(output), "--resume", "damaged", "--quiet", "--no-report"]) == 0
+    assert "recomputing task" in capfd.readouterr().err
+    assert task.read_bytes() == (output / "whole" / task.relative_to(output / "damaged")).read_bytes()
+    pd.testing.assert_frame_equal(_study_peaks(output / "damaged"), _study_peaks(output / "whole"))
+
+
+def test_fingerprints_see_every_input(tmp_path):
+    from benchmarks.run.prepare import prepare_case
+    from benchmarks.suite.cases import get_case
+
+    prepared = prepare_case(get_case("paper-horizontal"))
+    same = prepare_case(get_case("paper-horizontal"))
+    assert prepared.fingerprint == same.fingerprint
+    case = prepared.case
+    moved = type(case)(**{**vars(case), "loads": case.loads + 1e-12})
+    assert fingerprints.case_fingerprint(moved, prepared.kinematics.gamma) != prepared.fingerprint
+    assert fingerprints.case_fingerprint(case, prepared.kinematics.gamma * (1 + 1e-15)) != prepared.fingerprint
+    assert fingerprints.distributor_fingerprint("mu") != fingerprints.distributor_fingerprint("mu2")  # power=1 vs 2
