@@ -17,11 +17,12 @@ from typing import Any
 
 import distributors
 from benchmarks.run.folders import OutputError, UnsafeNameError, check_name
-from benchmarks.run.resume import check_resumable
+from benchmarks.run.resume import check_resumable, close_run, open_run
 from benchmarks.run.runner import canonical_name, read_manifest, run
 from benchmarks.suite.case_files import MAX_INSTANCES, CaseFileError, load_case_file
 from benchmarks.suite.cases import Case, UnknownCaseError, case_names, describe_case, get_case
-from benchmarks.sweep.study import MAX_COMBINATIONS
+from benchmarks.sweep.study import MAX_COMBINATIONS, load_study, run_study
+from run_format import write_csv
 
 EXIT_OK, EXIT_NOTHING_RAN, EXIT_USAGE = 0, 1, 2
 
@@ -151,8 +152,6 @@ PERF_MINIMA = (
 def command_perf(arguments: argparse.Namespace) -> int:
     """``bench perf``: the speed measurements, side by side, into a run folder with its report."""
     from benchmarks.perf.targets import measure_all
-    from benchmarks.run.resume import close_run, open_run
-    from run_format import write_csv
 
     for label, value, least, why in PERF_MINIMA:
         if value(arguments) < least:
@@ -227,7 +226,6 @@ def _connect(client_type: Any, address: str) -> Any:
 
 def command_sweep(arguments: argparse.Namespace) -> int:
     """``bench sweep STUDY.toml``: every combination of the study's axes, in-process or on a Dask cluster."""
-    from benchmarks.sweep.study import load_study, run_study
 
     if arguments.workers is not None and arguments.scheduler is not None:
         raise UsageError("give --workers N (a local cluster) or --scheduler ADDRESS (an existing one), not both")

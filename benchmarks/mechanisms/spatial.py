@@ -24,6 +24,7 @@ from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, a
 from benchmarks.mechanisms.cable_platform import rotations
 from benchmarks.mechanisms.spatial_chains import SpatialChain, moved_twists, pinocchio_module
 from benchmarks.mechanisms.spatial_ik import AbductionPlanarIK, solve_closed_form
+from benchmarks.robots import ROBOTS, robot_file
 from distributors.core.problem import Array
 from distributors.geometry.cones import FrictionCones
 from distributors.geometry.primary_sets import adjugate_by_svd
@@ -409,8 +410,6 @@ class UrdfMechanism(SpatialMechanism):
         reference: str = "the object frame's origin",
         name: str = "urdf chains",
     ) -> None:
-        from benchmarks.robots import ROBOTS, robot_file
-
         if isinstance(chains, Mapping) or not isinstance(chains, Sequence) or not chains:
             raise ValueError(f"chains must be a non-empty list of chain tables; got {chains!r}")
         records = []

@@ -25,6 +25,7 @@ import numpy as np
 
 import distributors
 from benchmarks.perf.timing import Timing, measurement_row
+from distributors.kernels.baselines.min_peak import min_peak_limits_d2_kernel
 from distributors.methods.baselines.min_max import MinimumPeak, peak_model
 from distributors.methods.baselines.min_norm import MinimumNorm
 from distributors.methods.baselines.qp import QuadraticProgram
@@ -135,8 +136,6 @@ def _direct_qp(backend: str, gammas: list, wrenches: list, limit: float):
 
 
 def _direct_peak_kernel(gammas: list, wrenches: list, limit: float):
-    from distributors.kernels.baselines.min_peak import min_peak_limits_d2_kernel
-
     n_actuators = gammas[0].shape[0]
     rows = [(g[None], w[None]) for g, w in zip(gammas, wrenches)]
     lower, upper = np.full((1, n_actuators), -limit), np.full((1, n_actuators), limit)

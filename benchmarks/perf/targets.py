@@ -21,9 +21,13 @@ import pandas as pd
 
 import distributors
 from benchmarks.perf.any_d import any_d_rows
+from benchmarks.perf.latency import latency_rows
+from benchmarks.perf.study import study_rows
 from benchmarks.perf.timing import Timing, stream_task_bytes, time_interleaved, time_per_instance
 from benchmarks.perf.timing import measurement_row as perf_row
 from benchmarks.suite.cases import paper_vertical
+from distributors.checks.verification import new_highs
+from distributors.core.output_pool import paused
 from distributors.methods.baselines.batched_qp import BatchedQuadraticProgram
 from distributors.methods.baselines.min_max import MinimumPeak
 from distributors.methods.baselines.qp import QuadraticProgram
@@ -120,8 +124,6 @@ FRESH_OUTPUTS = "mu, outputs on fresh memory (output pool paused)"
 
 
 def _on_fresh_memory(distributor: distributors.Distributor, gamma: np.ndarray, wrench: np.ndarray) -> Any:
-    from distributors.core.output_pool import paused
-
     with paused():
         return distributor.distribute(gamma, wrench)
 
@@ -167,8 +169,6 @@ def _raw_quadprog(gamma: np.ndarray, wrench: np.ndarray, limit: float) -> None:
 
 def _raw_highspy(gamma: np.ndarray, wrench: np.ndarray) -> None:
     import highspy
-
-    from distributors.checks.verification import new_highs
 
     count, n_actuators, task_dim = gamma.shape
     infinity = highspy.kHighsInf
@@ -436,9 +436,6 @@ def measure_all(
     per-call latency rows (:mod:`~benchmarks.perf.latency`),
     ``latency_budget`` (None: no cap) caps the seconds of one method at one size,
     ``study_rounds`` = 0 skips the Dask scaling rows (:mod:`benchmarks.perf.study`)."""
-    from benchmarks.perf.latency import latency_rows
-    from benchmarks.perf.study import study_rows
-
     rng = np.random.default_rng(20261215)
     rows: list[dict[str, Any]] = []
     for title, work in (

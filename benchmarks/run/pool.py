@@ -9,6 +9,7 @@ pair's per-point file itself.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import signal
@@ -17,6 +18,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import TYPE_CHECKING, Any
 
+import distributors
 from distributors.kernels import compile_all, registered, run_warm_up
 from run_format import RunPaths
 
@@ -76,6 +78,9 @@ def compile_kernels(workers: int) -> None:
     """
     if _KERNELS_READY:
         return
+    for name in distributors.names():  # a method's own kernels register their warm-ups when its module is imported
+        with contextlib.suppress(Exception):  # a factory that cannot load fails on its own pairs, with its message
+            distributors.registration(name)
     names = registered()
     if workers > 1 and len(names) > 1:
         try:

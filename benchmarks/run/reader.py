@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from benchmarks.suite.cases import case_names, get_case
 from run_format import RunPaths, read_table
 from run_format.files import read_json
 
@@ -26,8 +27,6 @@ class MissingData(LookupError):
 @functools.cache
 def _builtin_problem(case: str) -> str | None:
     """What the paper's claims on the built-in case ``case`` rest on: its mechanism, loads, limits and path ends."""
-    from benchmarks.suite.cases import case_names, get_case
-
     return _problem_of(get_case(case)) if case in case_names() else None
 
 

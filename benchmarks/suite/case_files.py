@@ -33,6 +33,7 @@ import numpy as np
 import distributors
 from benchmarks.mechanisms import CableDrivenPlatform, CableRobot4, DualArm2R, Mechanism, PlanarPlatform3RRR
 from benchmarks.mechanisms.spatial import UrdfMechanism
+from benchmarks.robots import ROBOTS
 from benchmarks.run.folders import SAFE_NAME
 from benchmarks.suite.cases import Case, as_limit, case_names, grid_points, line_path, load_ring, wrench_label
 
@@ -132,8 +133,6 @@ def _as_constructor_value(value: Any) -> Any:
 
 def _with_urdf_beside(file: Path, chain: Any) -> Any:
     """A chain table whose relative ``urdf`` path is taken from the case file's folder (shipped model names stay)."""
-    from benchmarks.robots import ROBOTS
-
     if not isinstance(chain, Mapping) or not isinstance(chain.get("urdf"), str) or chain["urdf"] in ROBOTS:
         return chain
     path = Path(chain["urdf"])

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from benchmarks.suite.cable_cases import CABLE_CASES
 from benchmarks.suite.case import Case, as_limit, grid_points, line_path, load_ring, reachable_box, symmetric_limits, wrench_label
 from benchmarks.suite.paper_cases import (
+    PAPER_CASES,
     PAPER_SUBFIGURES,
     PAPER_TORQUE_LIMIT,
     PAPER_WRENCH,
@@ -59,20 +60,6 @@ __all__ = [
     "unregister_case",
     "wrench_label",
 ]
-
-PAPER_CASES: list[tuple[str, Callable[[], Case], str]] = [
-    ("paper-horizontal", paper_horizontal, "Fig. 3: dual arm, horizontal path through case A, w = (1, 2)"),
-    ("paper-vertical", paper_vertical, "Fig. 4: dual arm, vertical path through cases C, D, B, w = (1, 2)"),
-    ("paper-horizontal-limits", paper_horizontal_limits, "Fig. 3's path with |τ| ≤ 1: limits active and infeasible in places"),
-    ("paper-vertical-limits", paper_vertical_limits, "Fig. 4's path with |τ| ≤ 1: limits active and infeasible in places"),
-    ("paper-workspace", paper_workspace, "dual arm, 200 × 200 workspace grid, w = (1, 2)"),
-    ("paper-workspace-ring", paper_workspace_ring, "dual arm, 100 × 100 workspace grid, 8 unit loads around the circle"),
-    ("platform-3rrr-path", platform_path, "3-RRR platform (r = 6, d = 3) on a turning path"),
-    ("cable-robot-path", cable_path, "4-cable robot on a diagonal, tension bounds"),
-    ("cable-robot-grid", cable_grid, "4-cable robot over its frame, tension bounds, 9 loads"),
-]
-"""(name, factory, description) of the paper's and the planar built-in cases, in the order ``bench list`` shows."""
-
 
 @dataclass(frozen=True)
 class CaseEntry:

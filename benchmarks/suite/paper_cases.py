@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from benchmarks.mechanisms import CableRobot4, DualArm2R, PlanarPlatform3RRR
@@ -182,3 +184,17 @@ def cable_path(count: int = 501) -> Case:
         upper=np.full(4, mechanism.max_tension),
         parameter=s,
     )
+
+
+PAPER_CASES: list[tuple[str, Callable[[], Case], str]] = [
+    ("paper-horizontal", paper_horizontal, "Fig. 3: dual arm, horizontal path through case A, w = (1, 2)"),
+    ("paper-vertical", paper_vertical, "Fig. 4: dual arm, vertical path through cases C, D, B, w = (1, 2)"),
+    ("paper-horizontal-limits", paper_horizontal_limits, "Fig. 3's path with |τ| ≤ 1: limits active and infeasible in places"),
+    ("paper-vertical-limits", paper_vertical_limits, "Fig. 4's path with |τ| ≤ 1: limits active and infeasible in places"),
+    ("paper-workspace", paper_workspace, "dual arm, 200 × 200 workspace grid, w = (1, 2)"),
+    ("paper-workspace-ring", paper_workspace_ring, "dual arm, 100 × 100 workspace grid, 8 unit loads around the circle"),
+    ("platform-3rrr-path", platform_path, "3-RRR platform (r = 6, d = 3) on a turning path"),
+    ("cable-robot-path", cable_path, "4-cable robot on a diagonal, tension bounds"),
+    ("cable-robot-grid", cable_grid, "4-cable robot over its frame, tension bounds, 9 loads"),
+]
+"""(name, factory, description) of the paper's and the planar built-in cases, in the order ``bench list`` shows."""
