@@ -30,6 +30,7 @@ from benchmarks.mechanisms import DualArm2R
 from benchmarks.run.pool import forked_pool
 from benchmarks.suite import cases
 from benchmarks.suite.claims import evaluate_claims
+from distributors.kernels.warmup import Scope
 from run_format import RunPaths, worker_count, write_csv
 
 VARIANT_POINTS = 501
@@ -40,6 +41,9 @@ PERTURBATION = 0.03
 
 VARIANT_DISTRIBUTORS = ["mu", "mu2", "r", "min-norm", "mu-adjugate", "eq15-as-printed"]
 """What the claims read."""
+
+VARIANT_SCOPE = Scope(frozenset({(DualArm2R.paper().n_actuators, DualArm2R.paper().task_dim)}), prepared_calls=False)
+"""The compiled kernels the variants' runs need: the dual arm's batches."""
 
 
 def claim_variants() -> list[tuple[str, Callable[[], list[cases.Case]]]]:
@@ -107,7 +111,7 @@ def measure_variants(run_cases: RunCases, log: Callable[[str], None] | None = No
 
     workers = worker_count(jobs, len(labels))
     if workers > 1:
-        with forked_pool(workers) as pool:
+        with forked_pool(workers, VARIANT_SCOPE) as pool:
             futures = {pool.submit(_variant_verdicts, index, run_cases): index for index in range(len(labels))}
             for future in as_completed(futures):
                 with contextlib.suppress(BrokenProcessPool):  # measured again below

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import distributors
 from distributors.kernels import compile_all, registered, run_warm_up
+from distributors.kernels.warmup import EVERYTHING, Scope
 from run_format import RunPaths
 
 if TYPE_CHECKING:  # the prepared cases are this module's payload; preparing them uses its forked map
@@ -63,20 +64,22 @@ def _executor(context: Any, workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=die_with_parent, initargs=(os.getpid(),))
 
 
-_KERNELS_READY: list[bool] = []
-"""Set once :func:`compile_kernels` has run in this process (the kernels are then in memory)."""
+_KERNELS_READY: list[Scope] = []
+"""The scopes :func:`compile_kernels` has compiled in this process (their kernels are then in memory)."""
 
 
-def compile_kernels(workers: int) -> None:
+def compile_kernels(workers: int, scope: Scope = EVERYTHING) -> None:
     """:func:`~distributors.kernels.compile_all` in this process, before it forks workers that then share the kernels.
 
     On a machine whose kernel cache is cold (the first run, or after a change of the kernels' sources) compiling them
     all takes over a minute on one core. With ``workers`` > 1 the modules' warm-ups are shared out: ``workers`` − 1
     forked processes take them from the front of the list, compiling into the on-disk cache, while this process takes
     them from the back; it then loads what the others compiled. A warm-up that fails in a forked process is left to
-    this one, which raises its error. Once per process; on a warm cache it costs what ``compile_all`` does.
+    this one, which raises its error. Once per process and scope (a run's :class:`~distributors.kernels.warmup.Scope`
+    names its cases' shapes and leaves out the prepared calls' kernels); on a warm cache it costs what
+    ``compile_all`` does.
     """
-    if _KERNELS_READY:
+    if any(done.covers(scope) for done in _KERNELS_READY):
         return
     for name in distributors.names():  # a method's own kernels register their warm-ups when its module is imported
         with contextlib.suppress(Exception):  # a factory that cannot load fails on its own pairs, with its message
@@ -85,23 +88,23 @@ def compile_kernels(workers: int) -> None:
     if workers > 1 and len(names) > 1:
         try:
             with _executor(multiprocessing.get_context("fork"), min(workers - 1, len(names) - 1)) as pool:
-                futures = [pool.submit(run_warm_up, name) for name in names]
+                futures = [pool.submit(run_warm_up, name, scope) for name in names]
                 for name, future in zip(reversed(names), reversed(futures)):
                     if not future.cancel():  # already started over there: the rest are theirs too
                         break
-                    run_warm_up(name)
+                    run_warm_up(name, scope)
                 for future in futures:
                     if not future.cancelled():
                         future.exception()  # wait; an error is raised below, by compile_all
         except BrokenProcessPool:
             pass
-    compile_all()
-    _KERNELS_READY.append(True)
+    compile_all(scope)
+    _KERNELS_READY.append(scope)
 
 
-def forked_pool(workers: int) -> ProcessPoolExecutor:
-    """``workers`` forked processes that die with this one, sharing the kernels compiled here first."""
-    compile_kernels(workers)
+def forked_pool(workers: int, scope: Scope = EVERYTHING) -> ProcessPoolExecutor:
+    """``workers`` forked processes that die with this one, sharing the kernels (of ``scope``) compiled here first."""
+    compile_kernels(workers, scope)
     return _executor(multiprocessing.get_context("fork"), workers)
 
 
@@ -113,7 +116,7 @@ def _mapped(index: int) -> Any:
     return _MAPPED["function"](index)
 
 
-def forked_map(function: Callable[[int], Any], count: int, workers: int) -> list[Any]:
+def forked_map(function: Callable[[int], Any], count: int, workers: int, scope: Scope = EVERYTHING) -> list[Any]:
     """``[function(i) for i in range(count)]``, computed on ``workers`` forked processes (in this one if 1).
 
     The results come back pickled, in order. An index whose worker dies is
@@ -124,7 +127,7 @@ def forked_map(function: Callable[[int], Any], count: int, workers: int) -> list
     _MAPPED["function"] = function
     results: dict[int, Any] = {}
     try:
-        with forked_pool(min(workers, count)) as pool:
+        with forked_pool(min(workers, count), scope) as pool:
             futures = {pool.submit(_mapped, index): index for index in range(count)}
             for future in as_completed(futures):
                 try:
@@ -152,6 +155,7 @@ def run_pairs(
     workers: int,
     meanwhile: Callable[[], None],
     finished: Callable[[Pair], None],
+    scope: Scope = EVERYTHING,
 ) -> dict[Pair, Any]:
     """Every pair's result: in this process (one worker) or in forked worker processes, as they finish.
 
@@ -169,7 +173,7 @@ def run_pairs(
                 results[pair] = _run_pair(*pair, resume)
                 finished(pair)
             return results
-        compile_kernels(workers)  # once here, not once per worker: the forked workers share the compiled kernels
+        compile_kernels(workers, scope)  # once here, not once per worker: the forked workers share the compiled kernels
         context = multiprocessing.get_context("fork")
         lost = _in_pool(context, workers, pairs, resume, meanwhile, finished, results)
         for pair in sorted(lost, key=pairs.index):  # one worker each, so that a pair that kills it is found

@@ -26,6 +26,7 @@ from benchmarks.suite.cases import PAPER_SUBFIGURES, Case
 from distributors.core.problem import Array
 from distributors.geometry.cones import FrictionCones
 from distributors.geometry.primary_sets import basic_solutions, primary_sets
+from distributors.kernels.warmup import EVERYTHING, Scope
 from run_format import RunPaths, write_csv, write_json
 
 SKETCH_POSITIONS = (0.0, 0.25, 0.5, 0.75, 1.0)
@@ -71,10 +72,10 @@ def _derived(case: Case) -> tuple[Kinematics, SingularityAnalysis, list[Crossing
     return kinematics, analysis, found, case_fingerprint(case, kinematics.gamma), cones
 
 
-def prepare_cases(cases: Sequence[Case], workers: int = 1) -> list[PreparedCase]:
+def prepare_cases(cases: Sequence[Case], workers: int = 1, scope: Scope = EVERYTHING) -> list[PreparedCase]:
     """:func:`prepare_case` of every case, on ``workers`` forked processes (the cases' mechanisms stay here: only the
     arrays travel back)."""
-    derived = forked_map(lambda index: _derived(cases[index]), len(cases), workers)
+    derived = forked_map(lambda index: _derived(cases[index]), len(cases), workers, scope)
     return [PreparedCase(case, *parts) for case, parts in zip(cases, derived)]
 
 

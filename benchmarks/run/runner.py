@@ -49,6 +49,7 @@ from benchmarks.run.skips import known_capabilities, skip_reason
 from benchmarks.suite.cases import Case
 from benchmarks.suite.claims import evaluate_claims
 from distributors.core.problem import Array
+from distributors.kernels.warmup import Scope
 from run_format import RunPaths, worker_count, write_csv, write_json
 from run_format.columns import CROSSINGS, SUMMARY
 
@@ -309,6 +310,11 @@ def _run_names(cases: Sequence[Case], distributor_names: Sequence[str] | None) -
     return asked, asked + list(case_only), case_only
 
 
+def kernel_scope(cases: Sequence[Case]) -> Scope:
+    """The compiled kernels a run of ``cases`` needs: their shapes (r, d), and no prepared call's."""
+    return Scope(frozenset((case.mechanism.n_actuators, case.mechanism.task_dim) for case in cases), prepared_calls=False)
+
+
 def _warn_if_unsolvable(prepared: PreparedCase) -> PreparedCase:
     """``prepared``, after a line on stderr if no point of it can be solved (a path out of reach, cable anchors out of order)."""
     kinematics = prepared.kinematics
@@ -402,11 +408,12 @@ def run(
     for case in cases if log is not None else ():
         log(f"{case.name}: {case.count} points × {len(case.loads)} load(s) — {case.description}")
     workers = worker_count(jobs, len(work.pairs))
-    prepared_cases = [_warn_if_unsolvable(prepared) for prepared in prepare_cases(cases, workers)]
+    scope = kernel_scope(cases)
+    prepared_cases = [_warn_if_unsolvable(prepared) for prepared in prepare_cases(cases, workers, scope)]
     manifest["inputs"] = _changed_inputs(manifest, prepared_cases, names, resume)
     manifest["jobs"] = workers
     write_json(manifest, paths.manifest)
-    results = _run_with_progress(paths, cases, prepared_cases, work, resume, workers, progress, names)
+    results = _run_with_progress(paths, cases, prepared_cases, work, resume, workers, progress, names, scope)
     rows, crossing = _tables(cases, names, results)
     schema = summary_schema()
     summary = ordered_summary(work.skipped_rows + rows, [case.name for case in cases], names, schema)
@@ -427,6 +434,7 @@ def _run_with_progress(
     workers: int,
     progress: bool | None,
     names: list[str],
+    scope: Scope,
 ) -> dict[Pair, PairResult]:
     """The pairs on the pool, with a progress bar; the case files and ``distributors.json`` written meanwhile."""
     bar = tqdm(
@@ -455,6 +463,7 @@ def _run_with_progress(
             workers=workers,
             meanwhile=meanwhile,
             finished=finished,
+            scope=scope,
         )
     finally:
         bar.close()

@@ -4,32 +4,80 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import inspect
 import os
 import tempfile
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-_WARM_UPS: dict[str, Callable[[], None]] = {}
+
+@dataclass(frozen=True)
+class Scope:
+    """Which specialisations the warm-ups compile: every one (:data:`EVERYTHING`), or those a run needs.
+
+    The compiled d = 2 closed forms are specialised on r (fixed loop bounds) and on the block size (one instance
+    per call for :meth:`~distributors.core.distributor.Distributor.prepare`); a run of cases with known shapes needs
+    only its own r and no single-instance kernels, which saves most of a cold compilation.
+
+    Attributes
+    ----------
+    shapes : frozenset of (r, d), or None
+        The shapes of the batches to be distributed; None: the shapes the warm-ups name (r = 3 and 4 at d = 2).
+    prepared_calls : bool
+        Whether to compile the single-instance kernels of ``prepare`` too.
+    """
+
+    shapes: frozenset[tuple[int, int]] | None = None
+    prepared_calls: bool = True
+
+    def sizes(self, task_dim: int, default: tuple[int, ...]) -> tuple[int, ...]:
+        """The r to compile for batches of this d: ``default`` unless the scope names its shapes."""
+        if self.shapes is None:
+            return default
+        return tuple(sorted({n_actuators for n_actuators, dim in self.shapes if dim == task_dim}))
+
+    def covers(self, other: Scope) -> bool:
+        """Whether compiling this scope compiles everything ``other`` asks for."""
+        if self.shapes is None:
+            return self.prepared_calls or not other.prepared_calls
+        return other.shapes is not None and other.shapes <= self.shapes and (self.prepared_calls or not other.prepared_calls)
 
 
-def warm_up(function: Callable[[], None]) -> Callable[[], None]:
-    """Register ``function`` (no arguments) as the warm-up of its kernel module: it calls every kernel once."""
+EVERYTHING = Scope()
+"""Every specialisation the warm-ups know (what :func:`compile_all` compiles by default)."""
+
+_WARM_UPS: dict[str, Callable[..., None]] = {}
+
+
+def warm_up(function: Callable[..., None]) -> Callable[..., None]:
+    """Register ``function`` as the warm-up of its kernel module: it calls every kernel once.
+
+    It takes no argument, or one: the :class:`Scope` to compile (a warm-up whose kernels do not depend on the shapes
+    ignores it)."""
     _WARM_UPS[f"{function.__module__}.{function.__qualname__}"] = function
     return function
 
 
-def compile_all() -> None:
+def _run(function: Callable[..., None], scope: Scope) -> None:
+    if inspect.signature(function).parameters:
+        function(scope)
+    else:
+        function()
+
+
+def compile_all(scope: Scope = EVERYTHING) -> None:
     """Compile every registered kernel now (e.g. once, before forking worker processes that then share them).
 
     Each kernel module registers a warm-up that calls each of its kernels on
-    a tiny input of every type signature the distributors use. Kernels are
+    a tiny input of every type signature the distributors use (within ``scope``). Kernels are
     cached on disk after their first compilation, so this is quick after the
     first run on a machine.
     """
     for function in list(_WARM_UPS.values()):
-        function()
+        _run(function, scope)
 
 
 def registered() -> list[str]:
@@ -37,9 +85,15 @@ def registered() -> list[str]:
     return list(_WARM_UPS)
 
 
-def run_warm_up(name: str) -> None:
+def run_warm_up(name: str, scope: Scope = EVERYTHING) -> None:
     """Run the registered warm-up ``name`` (one of :func:`registered`): compile, or load, its module's kernels."""
-    _WARM_UPS[name]()
+    _run(_WARM_UPS[name], scope)
+
+
+def d2_example(n_actuators: int) -> np.ndarray:
+    """A full-rank Γ (1, r, 2) of r unit rows at angles kπ/r: what a d = 2 warm-up compiles its kernels on."""
+    angles = np.arange(n_actuators) * np.pi / n_actuators
+    return np.stack([np.cos(angles), np.sin(angles)], axis=1)[None]
 
 
 def read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:

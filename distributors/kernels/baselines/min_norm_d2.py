@@ -28,7 +28,7 @@ from distributors.kernels.d2_blocks import (
     store_block,
     with_messages,
 )
-from distributors.kernels.warmup import kernel_cache, kernel_inputs, read_only, warm_up
+from distributors.kernels.warmup import EVERYTHING, Scope, d2_example, kernel_cache, kernel_inputs, read_only, warm_up
 
 _Y0, _Y1 = FREE_ROW, FREE_ROW + 1
 """Rows of a block's lanes: y = (ΓᵀΓ)⁻¹w, τ = Γy."""
@@ -103,11 +103,11 @@ def compiled_min_norm(problem: ForceProblem, *, rcond: float | None = None) -> C
 
 
 @warm_up
-def _compile_min_norm() -> None:
+def _compile_min_norm(scope: Scope = EVERYTHING) -> None:
     wrench = np.array([[1.0, 2.0]])
-    three = np.array([[[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]])
-    four = np.array([[[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, -1.0]]])
-    for example in (three, four):
+    for n_actuators in scope.sizes(2, (3, 4)):
+        example = d2_example(n_actuators)
         for gamma, load in ((example, wrench), read_only(example, wrench)):
             min_norm_d2(gamma, load)
-        instance_kernel(example.shape[1])(example, wrench, *outputs(example))  # prepare's
+        if scope.prepared_calls:
+            instance_kernel(n_actuators)(example, wrench, *outputs(example))

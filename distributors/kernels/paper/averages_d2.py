@@ -36,7 +36,7 @@ from distributors.kernels.d2_blocks import (
     store_block,
     with_messages,
 )
-from distributors.kernels.warmup import kernel_cache, kernel_inputs, read_only, warm_up
+from distributors.kernels.warmup import EVERYTHING, Scope, d2_example, kernel_cache, kernel_inputs, read_only, warm_up
 
 MU_POWER, R_WEIGHTS, PRINTED_EQ15 = 0, 1, 2
 """The weightings of the average: ρ = μᵖ (eq. 14), ρ = r (eq. 14), and eq. (15) as printed (no sign of det Γ_S)."""
@@ -164,13 +164,13 @@ def compiled_average(problem: ForceProblem, weighting: int, *, power: float = 1.
 
 
 @warm_up
-def _compile_averages() -> None:
-    three = np.array([[[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]])
-    four = np.array([[[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, -1.0]]])
+def _compile_averages(scope: Scope = EVERYTHING) -> None:
     wrench = np.array([[1.0, 2.0]])
-    for example in (three, four):  # the kernels are specialised on r: the suite's r = 3 and 4
+    for n_actuators in scope.sizes(2, (3, 4)):  # the kernels are specialised on r: the suite's r = 3 and 4
+        example = d2_example(n_actuators)
         for gamma, load in ((example, wrench), read_only(example, wrench)):
             for weighting, power in ((MU_POWER, 1.0), (MU_POWER, 2.0), (MU_POWER, 3.0), (R_WEIGHTS, 1.0), (PRINTED_EQ15, 1.0)):
                 average_d2(gamma, load, weighting, power=power)
-        for weighting, power in ((MU_POWER, 1.0), (MU_POWER, 2.0), (R_WEIGHTS, 1.0), (PRINTED_EQ15, 1.0)):  # prepare's
-            instance_kernel(example.shape[1], weighting, power=power)(example, wrench, *outputs(example))
+        if scope.prepared_calls:
+            for weighting, power in ((MU_POWER, 1.0), (MU_POWER, 2.0), (R_WEIGHTS, 1.0), (PRINTED_EQ15, 1.0)):
+                instance_kernel(n_actuators, weighting, power=power)(example, wrench, *outputs(example))

@@ -31,7 +31,7 @@ from distributors.kernels.d2_blocks import (
     store_block,
     with_messages,
 )
-from distributors.kernels.warmup import kernel_cache, kernel_inputs, read_only, warm_up
+from distributors.kernels.warmup import EVERYTHING, Scope, d2_example, kernel_cache, kernel_inputs, read_only, warm_up
 
 SWITCH_MU, SWITCH_R, MASTER_SLAVE = 0, 1, 2
 """Which set: the largest μ_S, the largest r_S (the switching scheme of section IV), or a fixed one."""
@@ -189,13 +189,13 @@ def compiled_single_set(
 
 
 @warm_up
-def _compile_single_sets() -> None:
-    three = np.array([[[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]])
-    four = np.array([[[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, -1.0]]])
+def _compile_single_sets(scope: Scope = EVERYTHING) -> None:
     wrench = np.array([[1.0, 2.0]])
-    for example in (three, four):
+    for n_actuators in scope.sizes(2, (3, 4)):
+        example = d2_example(n_actuators)
         for gamma, load in ((example, wrench), read_only(example, wrench)):
             for choice in (SWITCH_MU, SWITCH_R, MASTER_SLAVE):
                 single_set_d2(gamma, load, choice)
-        for choice in (SWITCH_MU, SWITCH_R, MASTER_SLAVE):  # prepare's
-            instance_kernel(example.shape[1], choice)(example, wrench, *outputs(example))
+        if scope.prepared_calls:
+            for choice in (SWITCH_MU, SWITCH_R, MASTER_SLAVE):
+                instance_kernel(n_actuators, choice)(example, wrench, *outputs(example))

@@ -116,7 +116,7 @@ def test_cases_prepared_on_workers_are_the_cases_prepared_here():
 _MARKS: dict = {}
 
 
-def _marking_warm_up(name):
+def _marking_warm_up(name, scope=None):
     """A stand-in for a kernel module's warm-up: it leaves a file named after itself and its process."""
     import time
 
@@ -134,7 +134,7 @@ def test_kernel_warm_ups_are_shared_between_this_process_and_a_forked_one(tmp_pa
     monkeypatch.setitem(_MARKS, "folder", tmp_path)  # set before the fork
     monkeypatch.setattr(pool, "registered", lambda: names)
     monkeypatch.setattr(pool, "run_warm_up", _marking_warm_up)  # module level: it travels to the worker by name
-    monkeypatch.setattr(pool, "compile_all", lambda: loaded.append(True))
+    monkeypatch.setattr(pool, "compile_all", lambda scope: loaded.append(True))
     monkeypatch.setattr(pool, "_KERNELS_READY", [])
     pool.compile_kernels(2)
     runs = [path.name.rsplit(".", 1) for path in tmp_path.iterdir()]
