@@ -9,34 +9,40 @@ from __future__ import annotations
 import datetime as dt
 import os
 import platform
+import re
 import subprocess
 import sys
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-PACKAGES = (
-    "numpy",
-    "scipy",
-    "pandas",
-    "cvxpy",
-    "qpsolvers",
-    "quadprog",
-    "daqp",
-    "osqp",
-    "clarabel",
-    "highspy",
-    "proxsuite",
-    "piqp",
-    "scs",
-    "jinja2",
-    "matplotlib",
-    "tqdm",
-    "numba",
-    "pyarrow",
-    "dask",
-    "distributed",
-)
+DISTRIBUTION = "closed-chain-force-bench"
+"""The project's distribution, whose declared requirements name the packages a manifest records."""
+
+REQUIREMENT = re.compile(r"\s*([A-Za-z0-9][A-Za-z0-9._-]*)\s*(?:\[([^\]]*)\])?")
+
+
+def required_packages() -> tuple[str, ...]:
+    """Every package the project requires to run (``pyproject.toml``'s dependencies and its ``solvers`` extra, as the
+    installed metadata declares them), with the extras they pull in (``dask[distributed]``: dask and distributed);
+    the ``dev`` extra (tests, lint) is left out. One list, kept by the packaging: no second one here."""
+    try:
+        requirements = metadata.requires(DISTRIBUTION) or []
+    except metadata.PackageNotFoundError:  # run from a source tree that was never installed
+        return ()
+    names: list[str] = []
+    for requirement in requirements:
+        if 'extra == "dev"' in requirement:
+            continue
+        match = REQUIREMENT.match(requirement)
+        if match is None:
+            continue
+        names.append(match.group(1))
+        names += [extra.strip() for extra in (match.group(2) or "").split(",") if extra.strip()]
+    return tuple(dict.fromkeys(names))
+
+
+PACKAGES = required_packages()
 """Packages whose versions every manifest records (every solver included)."""
 
 

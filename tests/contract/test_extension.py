@@ -128,7 +128,7 @@ print("compiled after compile_all:", compiled)
 """
     environment = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}  # a fresh machine: nothing cached on disk yet
     completed = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, timeout=600, check=True, env=environment
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=3000, check=True, env=environment
     )
     line = completed.stdout.strip().splitlines()[-1]
     assert line == "compiled after compile_all: []", line

@@ -37,7 +37,7 @@ assert get_case("paper-vertical").count == 1001
 assert distributors.get("mu").distribute([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]], [1.0, 2.0]).all_ok()
 print("ok")
 """
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1800)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "ok"
 

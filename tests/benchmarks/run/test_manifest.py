@@ -27,3 +27,20 @@ def test_manifest_is_json_and_names_the_commit(tmp_path):
     if head.returncode == 0:
         assert again["git"]["commit"] == head.stdout.strip()
     assert git_commit(tmp_path) == {"commit": None, "dirty": None}
+
+
+def test_the_recorded_packages_are_those_pyproject_requires():
+    """One list of packages, the packaging's: every dependency and every solver of the ``solvers`` extra, not the
+    ``dev`` tools (read here from pyproject.toml itself)."""
+    import re
+    import tomllib
+    from pathlib import Path
+
+    from benchmarks.run.manifest import PACKAGES
+
+    project = tomllib.loads((Path(__file__).resolve().parents[3] / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    declared = project["dependencies"] + project["optional-dependencies"]["solvers"]
+    names = {re.match(r"[A-Za-z0-9._-]+", requirement).group(0) for requirement in declared}
+    assert names <= set(PACKAGES)
+    assert "distributed" in PACKAGES  # dask[distributed]
+    assert not {re.match(r"[A-Za-z0-9._-]+", r).group(0) for r in project["optional-dependencies"]["dev"]} & set(PACKAGES)

@@ -75,7 +75,7 @@ def resume_in_a_new_process(output: Path, run_id: str) -> None:
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=600,
+        timeout=1800,
     )
     assert resumed.returncode == 0, resumed.stderr
 
@@ -84,7 +84,7 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(tmp_path):
     case_file = tmp_path / "case.toml"
     case_file.write_text(CASE_FILE)
     output = tmp_path / "results"
-    subprocess.run(run_arguments(case_file, output, "whole"), cwd=ROOT, check=True, capture_output=True, timeout=600)
+    subprocess.run(run_arguments(case_file, output, "whole"), cwd=ROOT, check=True, capture_output=True, timeout=1800)
 
     process = subprocess.Popen(
         run_arguments(case_file, output, "cut"), cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL

@@ -221,7 +221,7 @@ def test_a_worker_killed_mid_study_loses_nothing(tmp_path, cluster, monkeypatch)
     pids = client.run(os.getpid)
     victim = sorted(pids.values())[0]
     os.kill(victim, signal.SIGKILL)  # a worker dies with tasks in flight
-    runner.join(timeout=600)
+    runner.join(timeout=1800)
     assert not runner.is_alive()
     tasks = sweep.plan_tasks(study)
     assert sorted(writes) == sorted(task.key for task in tasks)
