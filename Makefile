@@ -24,11 +24,11 @@ bench: $(STAMP)
 
 test: $(STAMP) system-packages
 	$(VENV)/bin/ruff check distributors benchmarks report run_format tests
-	$(VENV)/bin/python -m pytest -q
+	$(VENV)/bin/python -m pytest -q -n 2 --dist loadfile
 
 test-fast: $(STAMP)
 	$(VENV)/bin/ruff check distributors benchmarks report run_format tests
-	$(VENV)/bin/python -m pytest -q -m "not integration"
+	$(VENV)/bin/python -m pytest -q -n 2 --dist loadfile -m "not integration"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check distributors benchmarks report run_format tests

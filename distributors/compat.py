@@ -13,8 +13,9 @@ import importlib
 import importlib.abc
 import importlib.util
 import sys
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from types import ModuleType
+from typing import Any
 
 MOVED: dict[str, str] = {
     "distributors.base": "distributors.core.distributor",
@@ -87,6 +88,19 @@ class MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
 
     def exec_module(self, module: ModuleType) -> None:
         """Nothing to run: the module was executed at its new place."""
+
+
+def forwarded_names(package: str, module: str) -> Callable[[str], Any]:
+    """A module ``__getattr__`` for ``package``, a package that was once a module: the names of that former module,
+    now in ``module``, imported on first use (so that the package's other submodules load without it)."""
+
+    def __getattr__(name: str) -> Any:
+        try:
+            return getattr(importlib.import_module(module), name)
+        except AttributeError:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}") from None
+
+    return __getattr__
 
 
 def install(moved: Mapping[str, str]) -> None:

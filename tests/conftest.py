@@ -209,8 +209,25 @@ def no_process_left_behind(request):
         assert_no_process_left(before, "the test that started them")
 
 
+def _xdist_controller(config) -> bool:
+    """Whether this process hands the tests out to pytest-xdist workers (``-n N``) rather than running them."""
+    return not hasattr(config, "workerinput") and bool(getattr(config.option, "numprocesses", None))
+
+
+def pytest_configure(config):
+    """With xdist workers, compile the kernels once here, on two processes, before the workers start and load them
+    from the on-disk cache (each would otherwise compile all of them on a cold cache)."""
+    if _xdist_controller(config):
+        from benchmarks.run.pool import compile_kernels
+
+        compile_kernels(2)
+
+
 def pytest_sessionfinish(session, exitstatus):
-    """After the session fixtures are torn down, nothing the suite started may still run."""
+    """After the session fixtures are torn down, nothing the suite started may still run (each xdist worker checks
+    its own; the controller's children are the workers themselves)."""
+    if _xdist_controller(session.config):
+        return
     try:
         assert_no_process_left(set(), "the test suite")
     except pytest.fail.Exception as error:

@@ -5,14 +5,6 @@ The targets are :mod:`benchmarks.perf.targets`, with :mod:`~benchmarks.perf.any_
 :mod:`~benchmarks.perf.timing` (how things are timed). ``from benchmarks.perf import X`` of the former module still works.
 """
 
-import importlib
+from distributors.compat import forwarded_names
 
-
-def __getattr__(name: str):
-    """The names of the former module ``benchmarks.perf``, now in :mod:`benchmarks.perf.targets`."""
-    targets = importlib.import_module("benchmarks.perf.targets")  # on first use only: the submodules load without it
-
-    try:
-        return getattr(targets, name)
-    except AttributeError:
-        raise AttributeError(f"module 'benchmarks.perf' has no attribute {name!r}") from None
+__getattr__ = forwarded_names("benchmarks.perf", "benchmarks.perf.targets")

@@ -4,14 +4,6 @@ The study itself is :mod:`benchmarks.sweep.study`; its tasks' files are :mod:`be
 local cluster :mod:`benchmarks.sweep.cluster`. ``from benchmarks.sweep import X`` of the former module still works.
 """
 
-import importlib
+from distributors.compat import forwarded_names
 
-
-def __getattr__(name: str):
-    """The names of the former module ``benchmarks.sweep``, now in :mod:`benchmarks.sweep.study`."""
-    study = importlib.import_module("benchmarks.sweep.study")  # on first use only: the submodules load without it
-
-    try:
-        return getattr(study, name)
-    except AttributeError:
-        raise AttributeError(f"module 'benchmarks.sweep' has no attribute {name!r}") from None
+__getattr__ = forwarded_names("benchmarks.sweep", "benchmarks.sweep.study")
