@@ -25,7 +25,7 @@ from numba import njit
 from distributors.kernels.baselines.box_qp import screen_box_qp_kernel
 from distributors.kernels.baselines.min_peak import min_peak_d2_kernel, min_peak_limits_d2_kernel
 from distributors.kernels.linear_algebra import cholesky_in_place
-from distributors.kernels.warmup import read_only, warm_up
+from distributors.kernels.warmup import EVERYTHING, Scope, read_only, warm_up
 
 RANK_MARGIN = 1e-10
 """δ of the rank certificate, relative to trace(ΓᵀΓ)/a²: ΓᵀΓ/a² − δ·trace·I positive definite proves
@@ -406,8 +406,11 @@ def closed_form_checks(torques, status, relative, lower, upper, rtol):
 
 
 @warm_up
-def _compile_instance() -> None:
-    """The signatures the single-instance path uses: writeable Γ, w; read-only (r,) limits; writeable (1, r) rows."""
+def _compile_instance(scope: Scope = EVERYTHING) -> None:
+    """The signatures the single-instance path uses: writeable Γ, w; read-only (r,) limits; writeable (1, r) rows.
+    Nothing without prepared calls: the batch kernels that call these helpers compile them with themselves."""
+    if not scope.prepared_calls:
+        return
     for task_dim in (2, 3):
         n_actuators = task_dim + 1
         gamma = np.vstack((np.eye(task_dim), np.ones((1, task_dim))))

@@ -13,7 +13,7 @@ from numba import njit
 
 from distributors.kernels.instance import answer_checks, unit_scale_certified
 from distributors.kernels.linear_algebra import cholesky_in_place, cholesky_substitute
-from distributors.kernels.warmup import kernel_inputs, read_only, warm_up
+from distributors.kernels.warmup import EVERYTHING, Scope, kernel_inputs, read_only, warm_up
 
 MIN_NORM_RCOND = 1e-4
 """The rank certificate the normal equations ask for: with ΓᵀΓ/a² − 1e-6·trace·I positive definite, cond(Γ) stays
@@ -104,10 +104,12 @@ def min_norm_batch(gamma: np.ndarray, wrench: np.ndarray, inverse_weights: np.nd
 
 
 @warm_up
-def _compile_min_norm_any() -> None:
+def _compile_min_norm_any(scope: Scope = EVERYTHING) -> None:
     gamma = np.array([[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]]])
     wrench = np.array([[1.0, 2.0, 3.0]])
     for data in ((gamma, wrench), read_only(gamma, wrench)):
         min_norm_batch(*data, np.ones(4), 1e-9)
+    if not scope.prepared_calls:
+        return
     lower, upper = read_only(np.full(4, -5.0), np.full(4, 5.0))
     min_norm_passes(gamma[0], wrench[0], np.ones(4), lower, upper, 1e-9, np.empty(4), np.empty(6), *min_norm_scratch(3))

@@ -20,7 +20,7 @@ from numba import njit
 from distributors.kernels.instance import answer_checks, unit_scale_certified
 from distributors.kernels.linear_algebra import back_substitute, eliminate
 from distributors.kernels.paper.single_set_d2 import MASTER_SLAVE, SWITCH_MU
-from distributors.kernels.warmup import read_only, warm_up
+from distributors.kernels.warmup import EVERYTHING, Scope, read_only, warm_up
 
 TIE = 1e-9
 """Two sets whose scores differ by less than this fraction of the larger are a tie: which one is best is then a
@@ -143,7 +143,9 @@ def r_average_passes(gamma, wrench, sets, rconds, power, set_rcond, rcond, lower
 
 
 @warm_up
-def _compile_instance_sets() -> None:
+def _compile_instance_sets(scope: Scope = EVERYTHING) -> None:
+    if not scope.prepared_calls:  # these are the prepared call's alone
+        return
     gamma = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]])
     wrench = np.array([1.0, 2.0, 3.0])
     lower, upper = read_only(np.full(4, -5.0), np.full(4, 5.0))

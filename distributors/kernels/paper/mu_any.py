@@ -14,7 +14,7 @@ from numba import njit
 from distributors.core.types import Array
 from distributors.kernels.instance import answer_checks, unit_scale_certified
 from distributors.kernels.linear_algebra import back_substitute, eliminate
-from distributors.kernels.warmup import kernel_inputs, read_only, warm_up
+from distributors.kernels.warmup import EVERYTHING, Scope, kernel_inputs, read_only, warm_up
 
 MU_WEIGHTS, ADJUGATE_SIGNED, ADJUGATE_PRINTED = 0, 1, 2
 """What :func:`_mu_average_any` sums: ρ_S u_S with ``weights`` = ρ_S/Σρ (eq. 14); sign(det)·adj(Γ_Sᵀ)w = |det| u_S
@@ -271,7 +271,7 @@ def mu_average_passes(gamma, wrench, sets, power, set_rcond, mode, rcond, lower,
 
 
 @warm_up
-def _compile_mu_any() -> None:
+def _compile_mu_any(scope: Scope = EVERYTHING) -> None:
     gamma = np.array([[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]]])
     wrench = np.array([[1.0, 2.0, 3.0]])
     sets = np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]], dtype=np.int64)
@@ -285,6 +285,8 @@ def _compile_mu_any() -> None:
                 mu_average_sets(example, load, members, power, 1e-8, 1e-15, mode)
         for power in (1.0, 2.0, 3.0):
             r_average_sets(example, load, members, np.full((1, 4), 0.5), power, 1e-8, 1e-15)
+    if not scope.prepared_calls:
+        return
     lower, upper = read_only(np.full(4, -5.0), np.full(4, 5.0))
     mu_average_passes(
         gamma[0], wrench[0], sets, 1.0, 1e-8, 0, 1e-15, lower, upper, 1e-9, np.empty((1, 4)), np.empty((1, 4)), np.empty(6)
