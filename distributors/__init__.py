@@ -19,6 +19,7 @@ This package knows only arrays: nothing here depends on mechanisms or runs.
 """
 
 from distributors import compat  # noqa: F401 - the modules' former places stay importable
+from distributors.contract import check_distributor
 from distributors.core.capabilities import Capabilities, Guarantees, Needs, Performance, Tolerances
 from distributors.core.distribution import Distribution, SolverReport, Status
 from distributors.core.distributor import Distributor, SolveOutput
@@ -64,6 +65,7 @@ __all__ = [
     "Status",
     "UnknownDistributorError",
     "capabilities",
+    "check_distributor",
     "describe",
     "get",
     "known",
