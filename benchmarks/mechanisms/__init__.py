@@ -9,6 +9,9 @@
   with the published geometries of :data:`GEOMETRIES` (IPAnema 2, CoGiRo, KNTU).
 """
 
+import importlib
+import pkgutil
+
 from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism
 from benchmarks.mechanisms.cable_platform import GEOMETRIES, CableDrivenPlatform, CableGeometry
 from benchmarks.mechanisms.cable_robot import CableRobot4
@@ -16,6 +19,26 @@ from benchmarks.mechanisms.dual_arm import TABLE_I, DualArm2R
 from benchmarks.mechanisms.planar_chains import HybridMechanism, PlanarChain
 from benchmarks.mechanisms.platform_3rrr import PlanarPlatform3RRR
 from benchmarks.mechanisms.singularities import SingularityAnalysis, analyse_singularities, crossings
+
+
+def mechanism_types() -> dict[str, type[Mechanism]]:
+    """Every mechanism class of this package that case files may name, by its own ``case_file_type``, sorted by name.
+
+    The package's modules are the table: each is imported, and a :class:`Mechanism` subclass defined in it that sets
+    ``case_file_type`` itself is found, so a new mechanism module needs no list to be edited elsewhere.
+    """
+    for module in pkgutil.iter_modules(__path__):
+        importlib.import_module(f"{__name__}.{module.name}")
+    found: dict[str, type[Mechanism]] = {}
+    pending = list(Mechanism.__subclasses__())
+    while pending:
+        kind = pending.pop()
+        pending.extend(kind.__subclasses__())
+        name = vars(kind).get("case_file_type")
+        if name and kind.__module__.startswith(f"{__name__}."):
+            found[name] = kind
+    return dict(sorted(found.items()))
+
 
 __all__ = [
     "KINEMATIC_RCOND",
@@ -33,4 +56,5 @@ __all__ = [
     "SingularityAnalysis",
     "analyse_singularities",
     "crossings",
+    "mechanism_types",
 ]

@@ -108,6 +108,9 @@ class Mechanism(abc.ABC):
     name: str = "mechanism"
     task_dim: int
     n_actuators: int
+    case_file_type: str | None = None
+    """What a TOML case file calls this class (``mechanism = "..."``), or None where case files cannot name it; a
+    subclass names itself, it does not inherit its parent's (:func:`benchmarks.mechanisms.mechanism_types`)."""
 
     @property
     @abc.abstractmethod

@@ -150,6 +150,9 @@ class CableDrivenPlatform(CableMechanism):
         Where the geometry comes from (cited in the report).
     """
 
+    case_file_type = "cable-platform"
+    """What a TOML case file calls it (``mechanism = "cable-platform"``)."""
+
     def __init__(
         self,
         anchors: Sequence[Sequence[float]],

@@ -66,6 +66,9 @@ class CableRobot4(CableMechanism):
         The tension bounds the cases use (0 < min < max).
     """
 
+    case_file_type = "cable-robot"
+    """What a TOML case file calls it (``mechanism = "cable-robot"``)."""
+
     name = "cable robot"
     task_dim = 2
 

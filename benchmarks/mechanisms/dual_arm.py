@@ -41,6 +41,9 @@ class DualArm2R(HybridMechanism):
     chosen because it reproduces the crossings the text describes.
     """
 
+    case_file_type = "dual-arm-2r"
+    """What a TOML case file calls it (``mechanism = "dual-arm-2r"``)."""
+
     def __init__(
         self,
         base1: tuple[float, float] = (0.0, -0.3),

@@ -27,6 +27,9 @@ class PlanarPlatform3RRR(HybridMechanism):
         Default elbow signs.
     """
 
+    case_file_type = "platform-3rrr"
+    """What a TOML case file calls it (``mechanism = "platform-3rrr"``)."""
+
     def __init__(
         self,
         base_radius: float = 1.0,

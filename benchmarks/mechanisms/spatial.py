@@ -402,6 +402,9 @@ class UrdfMechanism(SpatialMechanism):
         As :class:`SpatialMechanism`.
     """
 
+    case_file_type = "urdf-chains"
+    """What a TOML case file calls it (``mechanism = "urdf-chains"``)."""
+
     def __init__(
         self,
         chains: Sequence[Mapping[str, object] | SpatialChain],

@@ -31,20 +31,15 @@ from typing import Any
 import numpy as np
 
 import distributors
-from benchmarks.mechanisms import CableDrivenPlatform, CableRobot4, DualArm2R, Mechanism, PlanarPlatform3RRR
+from benchmarks.mechanisms import Mechanism, mechanism_types
 from benchmarks.mechanisms.spatial import UrdfMechanism
 from benchmarks.robots import ROBOTS
 from benchmarks.run.folders import SAFE_NAME
 from benchmarks.suite.cases import Case, as_limit, case_names, grid_points, line_path, load_ring, wrench_label
 
-MECHANISM_TYPES: dict[str, type[Mechanism]] = {
-    "dual-arm-2r": DualArm2R,
-    "platform-3rrr": PlanarPlatform3RRR,
-    "cable-robot": CableRobot4,
-    "cable-platform": CableDrivenPlatform,
-    "urdf-chains": UrdfMechanism,
-}
-"""Mechanism types a case file may name, and the class each one builds."""
+MECHANISM_TYPES: dict[str, type[Mechanism]] = mechanism_types()
+"""Mechanism types a case file may name, and the class each one builds: every mechanism module's class that sets its
+``case_file_type`` (:func:`benchmarks.mechanisms.mechanism_types`), and those :func:`register_mechanism_type` adds."""
 
 MAX_INSTANCES = 4_000_000
 """Default bound on a case's points × loads (each instance costs about a kB across Γ, τ, the checks and the files)."""

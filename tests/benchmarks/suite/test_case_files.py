@@ -66,7 +66,11 @@ LINE = "path = { start = [0, 0], end = [1, 0] }\n"
     [
         ('[[case]]\nmechanism = "dual-arm-2r"\n', "case[0].name", "a name of letters"),
         ('[[case]]\nname = "a b"\n', "case[0].name", "a name of letters"),
-        ('[[case]]\nname = "x"\nmechanism = "tripod"\n', "case[0].mechanism", "one of 'dual-arm-2r'"),
+        (
+            '[[case]]\nname = "x"\nmechanism = "tripod"\n',
+            "case[0].mechanism",
+            "one of 'cable-platform', 'cable-robot', 'dual-arm-2r', 'platform-3rrr', 'urdf-chains'",
+        ),
         (
             '[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\nparameters = { wings = 2 }\n',
             "case[0].parameters.wings",
