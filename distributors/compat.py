@@ -77,6 +77,7 @@ class MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
 
     def __init__(self, moved: Mapping[str, str]) -> None:
         self.moved = dict(moved)
+        self._specs: dict[str, importlib.machinery.ModuleSpec | None] = {}
 
     def find_spec(self, fullname: str, path: object = None, target: object = None) -> importlib.machinery.ModuleSpec | None:
         if fullname not in self.moved:
@@ -84,10 +85,14 @@ class MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
         return importlib.util.spec_from_loader(fullname, self)
 
     def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType:
-        return importlib.import_module(self.moved[spec.name])
+        module = importlib.import_module(self.moved[spec.name])
+        self._specs[module.__name__] = module.__spec__
+        return module
 
     def exec_module(self, module: ModuleType) -> None:
-        """Nothing to run: the module was executed at its new place."""
+        """Nothing to run: the module was executed at its new place. The import system has just given it the former
+        name's spec; its own is put back, so that it stays the module of its new place in every respect."""
+        module.__spec__ = self._specs.pop(module.__name__, module.__spec__)
 
 
 def forwarded_names(package: str, module: str) -> Callable[[str], Any]:

@@ -16,7 +16,9 @@ MOVES = {**LIBRARY_MOVES, **HARNESS_MOVES}
 
 @pytest.mark.parametrize("former, current", sorted(MOVES.items()))
 def test_a_former_path_imports_the_module_at_its_new_place(former, current):
-    assert importlib.import_module(former) is importlib.import_module(current)
+    module = importlib.import_module(former)
+    assert module is importlib.import_module(current)
+    assert module.__name__ == module.__spec__.name == current  # still the module of its new place
 
 
 def test_the_imports_the_former_readme_showed():
