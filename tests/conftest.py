@@ -13,10 +13,6 @@ def well_conditioned(rng: np.random.Generator, batch: int, n_actuators: int, tas
     return contract.well_conditioned(rng, batch, n_actuators, task_dim, max_cond)
 
 
-WIDE_BOUND = 1e3
-"""The box a method that needs bounds is given where a test poses a problem without limits: wide enough never to bind."""
-
-
 def no_limits(name: str) -> dict:
     """No limits, or for a method defined by its bounds (``needs_bounds``) a box that never binds on unit-scale problems."""
     import distributors

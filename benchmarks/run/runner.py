@@ -49,7 +49,7 @@ from benchmarks.run.skips import known_capabilities, skip_reason
 from benchmarks.suite.cases import Case
 from benchmarks.suite.claims import evaluate_claims
 from distributors.core.problem import Array
-from distributors.kernels.warmup import Scope
+from distributors.kernels.warmup import EVERYTHING, Scope
 from run_format import RunPaths, worker_count, write_csv, write_json
 from run_format.columns import CROSSINGS, SUMMARY
 
@@ -311,8 +311,12 @@ def _run_names(cases: Sequence[Case], distributor_names: Sequence[str] | None) -
 
 
 def kernel_scope(cases: Sequence[Case]) -> Scope:
-    """The compiled kernels a run of ``cases`` needs: their shapes (r, d), and no prepared call's."""
-    return Scope(frozenset((case.mechanism.n_actuators, case.mechanism.task_dim) for case in cases), prepared_calls=False)
+    """The compiled kernels a run of ``cases`` needs: their shapes (r, d), and no prepared call's; every kernel
+    (:data:`~distributors.kernels.warmup.EVERYTHING`) when a mechanism of a user's own does not say its sizes."""
+    shapes = [(getattr(case.mechanism, "n_actuators", None), getattr(case.mechanism, "task_dim", None)) for case in cases]
+    if any(not isinstance(size, int) for shape in shapes for size in shape):
+        return EVERYTHING
+    return Scope(frozenset(shapes), prepared_calls=False)
 
 
 def _warn_if_unsolvable(prepared: PreparedCase) -> PreparedCase:

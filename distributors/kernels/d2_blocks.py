@@ -40,10 +40,6 @@ CODE_RESCALE = 5
 SAFE_LOW, SAFE_HIGH = 2.0**-200, 2.0**200
 """max|Γ| outside this range means products of four entries of Γ would underflow or overflow."""
 
-CompiledResult = CompiledOutput
-"""τ, status, residual, relative residual and messages of every instance, as :meth:`Distributor.distribute` gives them."""
-
-
 CODE_DEGENERATE = 6
 """A status that never leaves this package: at unit scale, the kernel's own sums left the float range (ρ = μᵖ with a
 large p); the generic path decides the batch."""
@@ -246,7 +242,7 @@ def with_messages(
     residual: Array,
     relative: Array,
     singular_sets: dict[int, str] | None = None,
-) -> CompiledResult:
+) -> CompiledOutput:
     """The kernel's outputs with the messages :meth:`Distributor.distribute` gives.
 
     Instances that :func:`~distributors.core.problem.prepare_problem` found invalid

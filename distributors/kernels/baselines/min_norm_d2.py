@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit
 
 from distributors.core.problem import ForceProblem
+from distributors.core.solve_output import CompiledOutput
 from distributors.core.types import Array
 from distributors.kernels.d2_blocks import (
     BLOCK,
@@ -16,7 +17,6 @@ from distributors.kernels.d2_blocks import (
     LANE_G01,
     LANE_G11,
     LANE_GRAM,
-    CompiledResult,
     at_unit_scale,
     block_scratch,
     classify_block,
@@ -97,7 +97,7 @@ def min_norm_d2(gamma: Array, wrench: Array, *, rcond: float | None = None):
     return at_unit_scale(gamma, wrench, (torques, status, residual, relative), again)
 
 
-def compiled_min_norm(problem: ForceProblem, *, rcond: float | None = None) -> CompiledResult:
+def compiled_min_norm(problem: ForceProblem, *, rcond: float | None = None) -> CompiledOutput:
     """The compiled path of :class:`~distributors.methods.baselines.min_norm.MinimumNorm` without weights (d = 2)."""
     return with_messages(problem, *min_norm_d2(problem.gamma, problem.wrench, rcond=rcond))
 

@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit
 
 from distributors.core.problem import ForceProblem
+from distributors.core.solve_output import CompiledOutput
 from distributors.core.types import Array
 from distributors.kernels.d2_blocks import (
     BLOCK,
@@ -23,7 +24,6 @@ from distributors.kernels.d2_blocks import (
     LANE_INVERSE,
     LANE_SIZE,
     LANE_TOTAL,
-    CompiledResult,
     at_unit_scale,
     block_scratch,
     classify_block,
@@ -158,7 +158,7 @@ def average_d2(gamma: Array, wrench: Array, weighting: int, *, power: float = 1.
     return result
 
 
-def compiled_average(problem: ForceProblem, weighting: int, *, power: float = 1.0, rcond: float | None = None) -> CompiledResult:
+def compiled_average(problem: ForceProblem, weighting: int, *, power: float = 1.0, rcond: float | None = None) -> CompiledOutput:
     """The compiled path of :class:`~distributors.methods.paper.weighted_average.WeightedAverage` and its eq. (15) forms (d = 2)."""
     return with_messages(problem, *average_d2(problem.gamma, problem.wrench, weighting, power=power, rcond=rcond))
 

@@ -12,13 +12,13 @@ import numpy as np
 from numba import njit
 
 from distributors.core.problem import ForceProblem
+from distributors.core.solve_output import CompiledOutput
 from distributors.core.types import Array
 from distributors.kernels.d2_blocks import (
     BLOCK,
     CODE_OK,
     CODE_SINGULAR,
     FREE_ROW,
-    CompiledResult,
     at_unit_scale,
     block_scratch,
     classify_block,
@@ -172,7 +172,7 @@ def single_set_d2(
 
 def compiled_single_set(
     problem: ForceProblem, choice: int, *, rcond: float | None = None, primary: tuple[int, int] | None = None, set_rcond=None
-) -> CompiledResult:
+) -> CompiledOutput:
     """The compiled path of :class:`~distributors.methods.paper.switching.Switching` and
     :class:`~distributors.methods.paper.switching.MasterSlave` (d = 2)."""
     fixed = (0, 1) if primary is None else tuple(primary)

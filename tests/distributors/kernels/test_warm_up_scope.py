@@ -16,7 +16,7 @@ def test_a_scope_names_the_r_of_each_d_and_what_it_covers():
     assert EVERYTHING.sizes(2, (3, 4)) == (3, 4)
     assert RUN.sizes(2, (3, 4)) == (4,) and RUN.sizes(3, ()) == (6,) and RUN.sizes(5, (3,)) == ()
     assert EVERYTHING.covers(RUN) and not RUN.covers(EVERYTHING)
-    assert Scope(frozenset({(4, 2), (5, 2)})).covers(RUN.__class__(frozenset({(4, 2)}), prepared_calls=True))
+    assert Scope(frozenset({(4, 2), (5, 2)})).covers(Scope(frozenset({(4, 2)}), prepared_calls=True))
     assert not RUN.covers(Scope(frozenset({(4, 2)})))  # it left out the prepared calls
     assert not RUN.covers(Scope(frozenset({(5, 2)}), prepared_calls=False))
 
