@@ -117,7 +117,9 @@ def _fine_kinematics(prepared: PreparedCase, first: int, points: Array) -> Kinem
 def _fine_torques(prepared: PreparedCase, distributor: distributors.Distributor, load_index: int, start: int, stop: int):
     case = prepared.case
     points, parameter, kinematics, cones = _fine_window(prepared, start, stop)
-    result = distributor.distribute(kinematics.gamma, case.wrench(load_index, points), case.lower, case.upper, cones=cones)
+    result = distributor.distribute(
+        kinematics.gamma, case.wrench(load_index, points, kinematics), case.lower, case.upper, cones=cones
+    )
     return np.where(result.ok[:, None], result.torques, np.nan), parameter
 
 

@@ -33,7 +33,7 @@ def is_bounded(case: Case) -> bool:
 
 def workspace_columns(case: Case, kinematics: Kinematics) -> dict[str, Array]:
     """The per-point workspace columns of a bounded case (none for an unbounded one, or too many facets to enumerate)."""
-    n_actuators, task_dim = case.mechanism.n_actuators, case.mechanism.task_dim
+    n_actuators, task_dim = case.mechanism.n_actuators, kinematics.gamma.shape[-1]
     if not is_bounded(case) or task_dim < 2 or normal_count(n_actuators, task_dim) > MAX_NORMALS:
         return {}
     margins = np.full((case.count, len(case.loads)), np.nan)
@@ -45,7 +45,11 @@ def workspace_columns(case: Case, kinematics: Kinematics) -> dict[str, Array]:
         lower = np.broadcast_to(case.lower, (index.size, n_actuators))
         upper = np.broadcast_to(case.upper, (index.size, n_actuators))
         wrenches = np.stack(
-            [np.broadcast_to(case.wrench(k, case.points[index]), (index.size, task_dim)) for k in range(len(case.loads))], 1
+            [
+                np.broadcast_to(case.wrench(k, case.points[index], kinematics.rows(index)), (index.size, task_dim))
+                for k in range(len(case.loads))
+            ],
+            1,
         )
         normals = facet_normals(gamma)  # the costly part, shared by the margins and the closure test
         margins[index] = capacity_margin(gamma, wrenches, lower, upper, normals=normals)

@@ -48,6 +48,16 @@ class Kinematics:
         singularity (0 at it, NaN where unreachable).
     elbow : ndarray of int, shape (N, n_chains)
         Branch of each chain's inverse kinematics (+1 or −1; 0 where unreachable).
+    gravity_torques : Array, shape (N, r), optional
+        g(q) of the actuated joints: the torques that hold the chains' own links against gravity (None: weightless).
+    joint_gravity : Array, shape (N, Σ n_i), optional
+        g(q) of every joint of every chain (a point contact's rotations: 0), chain by chain, for the statics.
+    wrench_map, wrench_offset : Array, shape (N, d, 6) and (N, d), optional
+        The right-hand side Γᵀτ = L w + c of chains of any length and weight
+        (:mod:`benchmarks.mechanisms.spatial_statics`): None for L = I (d = 6 square chains) and c = 0.
+    carried_weight : Array, shape (N, 6), optional
+        The wrench (about the reference point) of the chains' own weight that the contacts carry besides the load,
+        for chains riding on the object (a leg's weight, carried by the ground through its foot); None: none.
     """
 
     gamma: Array
@@ -58,6 +68,32 @@ class Kinematics:
     cleared_gamma: Array
     chain_rcond: Array
     elbow: npt.NDArray[np.int8] = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int8))
+    gravity_torques: Array | None = None
+    joint_gravity: Array | None = None
+    wrench_map: Array | None = None
+    wrench_offset: Array | None = None
+    carried_weight: Array | None = None
+    chain_det: Array | None = None
+    """det ⁱJ per chain (N, n_chains) where the mechanism gives it (for wide chains: the product of its 6 singular
+    values, the volume of ⁱJ; 0 for chains of fewer than 6 columns); None: computed from :attr:`chain_jacobians`."""
+
+    def supplied(self, wrench: npt.ArrayLike) -> Array:
+        """ŵ = L w + c, the right-hand side Γᵀτ = ŵ for the task wrench ``w`` (N, 6) or (6,) the chains must supply
+        at each point (shape (N, d)); ``w`` itself where L = I and c = 0."""
+        wrench = np.asarray(wrench, dtype=np.float64)
+        if not self.adds_to_wrench:
+            return wrench
+        count = len(self.gamma)
+        full = np.broadcast_to(wrench, (count, wrench.shape[-1]))
+        if self.carried_weight is not None:
+            full = full + self.carried_weight
+        supplied = full if self.wrench_map is None else np.einsum("nij,nj->ni", self.wrench_map, full)
+        return supplied if self.wrench_offset is None else supplied + self.wrench_offset
+
+    @property
+    def adds_to_wrench(self) -> bool:
+        """Whether Γᵀτ's right-hand side differs from the task wrench (chains with weight or of any length)."""
+        return self.wrench_map is not None or self.wrench_offset is not None or self.carried_weight is not None
 
     @property
     def valid(self) -> npt.NDArray[np.bool_]:
@@ -82,7 +118,9 @@ class Kinematics:
 
     @property
     def chain_determinants(self) -> Array:
-        """det ⁱJ per chain, shape (N, n_chains) (square chains only)."""
+        """det ⁱJ per chain, shape (N, n_chains) (square chains; otherwise the mechanism's :attr:`chain_det`)."""
+        if self.chain_det is not None:
+            return self.chain_det
         dets = np.linalg.det(np.nan_to_num(self.chain_jacobians))
         dets[~self.reachable] = np.nan
         return dets
@@ -148,6 +186,12 @@ class Mechanism(abc.ABC):
         (:mod:`distributors.methods.paper.force_form`); a mechanism without chains raises NotImplementedError.
         """
         raise NotImplementedError(f"{type(self).__name__} has no force formulation")
+
+    @property
+    def adds_to_wrench(self) -> bool:
+        """Whether Γᵀτ's right-hand side at a point is not the task wrench alone but needs the point's kinematics
+        (:meth:`Kinematics.supplied`): chains with their own weight, or of any length. False here."""
+        return False
 
     @property
     def has_contacts(self) -> bool:

@@ -22,18 +22,14 @@ import numpy.typing as npt
 
 from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, as_points
 from benchmarks.mechanisms.cable_platform import rotations
-from benchmarks.mechanisms.spatial_chains import SpatialChain, moved_twists, pinocchio_module
-from benchmarks.mechanisms.spatial_ik import AbductionPlanarIK, solve_closed_form
+from benchmarks.mechanisms.spatial_chains import SpatialChain, moved_twists
+from benchmarks.mechanisms.spatial_ik import AbductionPlanarIK, solve_closed_form, solve_newton
+from benchmarks.mechanisms.spatial_statics import ChainStatics, chain_statics, expected_rank, task_dimension
 from benchmarks.robots import ROBOTS, robot_file
 from distributors.core.problem import Array
 from distributors.geometry.cones import FrictionCones
 from distributors.geometry.primary_sets import adjugate_by_svd
 
-IK_TOLERANCE = 1e-10
-"""Inverse kinematics converges when the tip's position error (m) and orientation error (rad) are below this."""
-
-IK_ITERATIONS = 60
-IK_DAMPING = 1e-10
 CLOSURE_TOLERANCE = 1e-8
 """gamma_at: joint angles close the chains when the fitted pose puts every contact within this (m) of its tip."""
 
@@ -71,6 +67,10 @@ class SpatialMechanism(Mechanism):
         In the object frame.
     reference : str
         What the reference point of twists and wrenches is, in words (the cube's centre, the body origin).
+    chain_weight : bool
+        Include the chains' own weight (default True): each chain's gravity torques g(q) from its URDF's inertias,
+        world gravity (0, 0, −9.81) carried through its mounting (for legs, through the body's pose), and for chains
+        riding on the object, their links' weight carried by their contacts. False: weightless chains.
     """
 
     task_dim = 6
@@ -83,8 +83,12 @@ class SpatialMechanism(Mechanism):
         mass: float = 0.0,
         centre_of_mass: Sequence[float] = (0.0, 0.0, 0.0),
         reference: str = "the object frame's origin",
+        chain_weight: bool = True,
     ) -> None:
         chains = tuple(chains)
+        if not isinstance(chain_weight, bool | np.bool_):
+            raise ValueError(f"chain_weight must be true or false; got {chain_weight!r}")
+        self.chain_weight = bool(chain_weight)
         if not chains:
             raise ValueError("a spatial mechanism needs at least one chain")
         if not all(isinstance(chain, SpatialChain) for chain in chains):
@@ -146,33 +150,11 @@ class SpatialMechanism(Mechanism):
         closed = self._closed_forms.get(id(chain))
         if closed is not None:
             return solve_closed_form(chain, closed, point, start)
-        return self._newton(chain, point, rotation, start)
+        return solve_newton(chain, point, rotation, start)
 
     @functools.cached_property
     def _closed_forms(self) -> dict[int, AbductionPlanarIK | None]:
         return {id(chain): AbductionPlanarIK.of(chain) for chain in self.chains}
-
-    def _newton(self, chain: SpatialChain, point: Array, rotation: Array | None, start: Array) -> Array | None:
-        """Damped Newton from ``start`` to put the tip at ``point`` (and ``rotation``); None if it does not converge."""
-        pin = pinocchio_module()
-        low, high = chain.limits
-        angles = np.clip(start.astype(np.float64), low, high)
-        for _ in range(IK_ITERATIONS):
-            position, tip_rotation, jacobian = chain.tip_in_root(angles)
-            error = point - position
-            if rotation is not None:
-                error = np.concatenate([error, pin.log3(rotation @ tip_rotation.T)])
-            else:
-                jacobian = jacobian[:3]
-            if np.abs(error).max() <= IK_TOLERANCE:
-                return angles
-            normal = jacobian.T @ jacobian
-            step = np.linalg.solve(normal + IK_DAMPING * np.eye(len(angles)) * max(1.0, np.trace(normal)), jacobian.T @ error)
-            largest = np.abs(step).max()
-            if largest > 0.5:
-                step *= 0.5 / largest
-            angles = np.clip(angles + step, low, high)
-        return None
 
     def inverse_kinematics(self, points: npt.ArrayLike, *, ordered: bool = False) -> tuple[Array, npt.NDArray[np.bool_]]:
         """Joint positions (N, Σ joints: each chain's actuated, then passive) at object poses (N, 6), NaN where some chain
@@ -242,10 +224,37 @@ class SpatialMechanism(Mechanism):
             poses[index] = np.concatenate([position, _euler(rotation)])
         return poses, residual
 
-    def gamma_at(self, angles: npt.ArrayLike, *, poses: Array | None = None) -> Kinematics:
-        """Γ (eq. 4) at joint positions (N, Σ joints; the actuated angles (N, r) when the URDFs have no passive joints).
+    @property
+    def chain_widths(self) -> tuple[int, ...]:
+        """n_i, the columns of each chain's ⁱJ: its joints, and a point contact's three rotations."""
+        return tuple(len(chain.joints) + (3 if chain.contact == "point" else 0) for chain in self.chains)
 
-        ``poses`` (N, 6) if known, else fitted from the contacts.
+    @property
+    def square_chains(self) -> bool:
+        """Every ⁱJ is 6 × 6: Γ is eq. (4)'s, by the adjugate; otherwise :mod:`benchmarks.mechanisms.spatial_statics`."""
+        return all(width == 6 for width in self.chain_widths)
+
+    def chain_gravity(self, chain: SpatialChain, own: Array, rotation: Array, position: Array) -> tuple[Array, Array]:
+        """g_i (n_i,: zeros at a point contact's rotations) of chain ``chain`` at its joint positions ``own``, the object
+        at (``rotation``, ``position``); and the wrench (6,) of its moving links' weight about the reference point where
+        the chain rides on the object (a leg, whose weight its foot carries), else zeros."""
+        root_rotation, root_position = self._root_placement(chain, rotation, position)
+        torques = chain.gravity_torques(own, root_rotation.T @ GRAVITY)
+        if chain.contact == "point":
+            torques = np.concatenate([torques, np.zeros(3)])
+        carried = np.zeros(6)
+        if chain.mount == "object":
+            mass, centre = chain.moving_mass(own)
+            force = -mass * GRAVITY
+            carried = np.concatenate([force, np.cross(root_position + root_rotation @ centre - position, force)])
+        return torques, carried
+
+    def gamma_at(self, angles: npt.ArrayLike, *, poses: Array | None = None) -> Kinematics:
+        """Γ (eq. 4, or its generalisation to chains of any length) at joint positions (N, Σ joints; the actuated angles
+        (N, r) when the URDFs have no passive joints).
+
+        ``poses`` (N, 6) if known, else fitted from the contacts. With :attr:`chain_weight`, the kinematics carry the
+        gravity torques g(q) and the right-hand side's offset (:meth:`Kinematics.supplied`).
         """
         angles = np.atleast_2d(np.asarray(angles, dtype=np.float64))
         if angles.shape[1] != self.n_joints:
@@ -257,27 +266,40 @@ class SpatialMechanism(Mechanism):
             reachable = residual <= CLOSURE_TOLERANCE
         else:
             reachable = np.isfinite(angles).all(axis=1) & np.isfinite(poses).all(axis=1)
-        count, n_chains = len(angles), len(self.chains)
-        jacobians = np.full((count, n_chains, 6, 6), np.nan)
+        count, n_chains, widths = len(angles), len(self.chains), self.chain_widths
+        jacobians = np.zeros((count, n_chains, 6, max(widths)))
+        jacobians[~reachable] = np.nan
+        gravity = np.zeros((count, sum(widths))) if self.chain_weight else None
+        carried = np.zeros((count, 6)) if self.chain_weight and any(c.mount == "object" for c in self.chains) else None
         offsets = np.cumsum([0] + [len(chain.joints) for chain in self.chains])
+        columns = np.cumsum((0,) + widths)
         rotation = rotations(np.nan_to_num(poses[:, 3:]))
         for index in np.flatnonzero(reachable):
             for number, chain in enumerate(self.chains):
                 own = angles[index, offsets[number] : offsets[number + 1]]
-                jacobians[index, number] = self.chain_jacobian(chain, own, rotation[index], poses[index, :3])
-        sigma = np.linalg.svd(np.nan_to_num(jacobians), compute_uv=False)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            rcond = np.where(sigma[..., 0] > 0, sigma[..., -1] / sigma[..., 0], 0.0)
+                jacobians[index, number, :, : widths[number]] = self.chain_jacobian(chain, own, rotation[index], poses[index, :3])
+                if gravity is not None:
+                    torques, weight = self.chain_gravity(chain, own, rotation[index], poses[index, :3])
+                    gravity[index, columns[number] : columns[number + 1]] = torques
+                    if carried is not None:
+                        carried[index] += weight
+        rcond = np.full((count, n_chains), np.nan)
+        for number, width in enumerate(widths):
+            sigma = np.linalg.svd(np.nan_to_num(jacobians[:, number, :, :width]), compute_uv=False)
+            rank = expected_rank(width)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rcond[:, number] = np.where(sigma[:, 0] > 0, sigma[:, rank - 1] / sigma[:, 0], 0.0)
         rcond[~reachable] = np.nan
         singular = reachable & (np.nan_to_num(rcond, nan=0.0) <= KINEMATIC_RCOND).any(axis=1)
-        adjugates = adjugate_by_svd(np.nan_to_num(jacobians))
-        dets = np.linalg.det(np.nan_to_num(jacobians))
-        rows = [(number, joint) for number, chain in enumerate(self.chains) for joint in range(len(chain.actuated))]
-        cleared = np.stack([adjugates[:, number, joint] for number, joint in rows], axis=1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            gamma = np.stack([adjugates[:, number, joint] / dets[:, number, None] for number, joint in rows], axis=1)
-        gamma[~(reachable & ~singular)] = np.nan
-        cleared[~reachable] = np.nan
+        if self.square_chains:
+            gamma, cleared, wrench_map, wrench_offset, dets = self._square_gamma(jacobians, gravity, reachable, singular)
+        else:
+            gamma, wrench_map, wrench_offset, singular = self._general_gamma(jacobians, gravity, reachable, singular)
+            cleared = np.where((reachable & ~singular)[:, None, None], gamma, np.nan)
+            dets = np.prod(np.linalg.svd(np.nan_to_num(jacobians), compute_uv=False)[..., :6], axis=-1)
+            dets[:, [number for number, width in enumerate(widths) if width < 6]] = 0.0
+            dets[~reachable] = np.nan
+        actuated = np.concatenate([columns[number] + np.arange(len(chain.actuated)) for number, chain in enumerate(self.chains)])
         return Kinematics(
             gamma=gamma,
             reachable=reachable,
@@ -287,7 +309,59 @@ class SpatialMechanism(Mechanism):
             cleared_gamma=cleared,
             chain_rcond=rcond,
             elbow=np.zeros((count, n_chains), dtype=np.int8),
+            gravity_torques=None if gravity is None else gravity[:, actuated],
+            joint_gravity=gravity,
+            wrench_map=wrench_map,
+            wrench_offset=wrench_offset,
+            carried_weight=carried,
+            chain_det=dets,
         )
+
+    def _square_gamma(self, jacobians: Array, gravity: Array | None, reachable, singular):
+        """Γ of eq. (4) by the adjugate (finite cleared rows at singularities), and c = Σ ⁱJ⁻ᵀ g_i with the weight."""
+        adjugates = adjugate_by_svd(np.nan_to_num(jacobians))
+        dets = np.linalg.det(np.nan_to_num(jacobians))
+        rows = [(number, joint) for number, chain in enumerate(self.chains) for joint in range(len(chain.actuated))]
+        cleared = np.stack([adjugates[:, number, joint] for number, joint in rows], axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gamma = np.stack([adjugates[:, number, joint] / dets[:, number, None] for number, joint in rows], axis=1)
+        gamma[~(reachable & ~singular)] = np.nan
+        cleared[~reachable] = np.nan
+        offset = None
+        if gravity is not None:
+            offset = np.full((len(gamma), 6), np.nan)
+            usable = reachable & ~singular
+            weights = gravity.reshape(len(gamma), len(self.chains), 6)
+            offset[usable] = np.linalg.solve(np.swapaxes(jacobians[usable], 2, 3), weights[usable][..., None])[..., 0].sum(
+                axis=1
+            )  # Σ ⁱJ⁻ᵀ g_i
+        dets[~reachable] = np.nan
+        return gamma, cleared, None, offset, dets
+
+    def _general_gamma(self, jacobians: Array, gravity: Array | None, reachable, singular):
+        """Γ, L and c of :func:`benchmarks.mechanisms.spatial_statics.chain_statics` at every usable point; a point
+        whose structure differs from the rest (d changes) is treated as singular."""
+        widths, count = self.chain_widths, len(jacobians)
+        columns = np.cumsum((0,) + widths)
+        actuated = [len(chain.actuated) for chain in self.chains]
+        found: dict[int, ChainStatics] = {}
+        for index in np.flatnonzero(reachable & ~singular):
+            weights = [
+                np.zeros(w) if gravity is None else gravity[index, columns[k] : columns[k + 1]] for k, w in enumerate(widths)
+            ]
+            found[index] = chain_statics([jacobians[index, k, :, :w] for k, w in enumerate(widths)], weights, actuated)
+        sizes = [statics.gamma.shape[1] for statics in found.values()]
+        task = task_dimension(widths) or (max(set(sizes), key=sizes.count) if sizes else 6)
+        gamma = np.full((count, self.n_actuators, task), np.nan)
+        wrench_map = np.full((count, task, 6), np.nan)
+        wrench_offset = np.full((count, task), np.nan)
+        singular = singular.copy()
+        for index, statics in found.items():
+            if statics.gamma.shape[1] != task:
+                singular[index] = True
+                continue
+            gamma[index], wrench_map[index], wrench_offset[index] = statics.gamma, statics.wrench_map, statics.wrench_offset
+        return gamma, wrench_map, wrench_offset if gravity is not None else None, singular
 
     def gamma(self, points: npt.ArrayLike, *, ordered: bool = False) -> Kinematics:
         """Γ at object poses (N, 6); unreachable poses are NaN and masked, never an exception."""
@@ -303,6 +377,10 @@ class SpatialMechanism(Mechanism):
         ⁱJ[:, j] · W_i (virtual work), the passive joints (a point contact's rotations among them) none, and
         G = [I I …] sums the wrenches. Finite at kinematic singularities (see :mod:`distributors.methods.paper.force_form`).
         """
+        if self.chain_weight or not self.square_chains:
+            raise NotImplementedError(
+                f"{self.name}: the force formulation at kinematic singularities is written for weightless square chains"
+            )
         jacobians = kinematics.chain_jacobians[index]
         count, total = len(index), 6 * len(self.chains)
         actuated_rows, passive_rows = [], []
@@ -316,38 +394,86 @@ class SpatialMechanism(Mechanism):
         return np.stack(actuated_rows, axis=1), passive, grasp
 
     @property
+    def adds_to_wrench(self) -> bool:
+        """Chains with weight, or not all square, change Γᵀτ's right-hand side (:meth:`Kinematics.supplied`)."""
+        return self.chain_weight or not self.square_chains
+
+    @property
     def has_contacts(self) -> bool:
-        """Whether some chain meets the object (or the ground) at a point contact with friction."""
-        return any(chain.contact == "point" for chain in self.chains)
+        """Whether some chain meets the object (or the ground) at a point contact with friction whose force the torques
+        fix (not where some chain's structure carries a share of the load: :attr:`cone_refusal`)."""
+        return any(chain.contact == "point" for chain in self.chains) and not self.cone_refusal
+
+    @property
+    def cone_refusal(self) -> str:
+        """Why the friction cones are not offered ('' where they are): a chain of fewer than 6 columns carries part of
+        its contact force in its structure, which no torque fixes, so the contact forces are not functions of τ."""
+        narrow = [chain.name for chain, width in zip(self.chains, self.chain_widths) if width < 6]
+        if not narrow or not any(chain.contact == "point" for chain in self.chains):
+            return ""
+        return (
+            f"chains {narrow} carry part of their contact force in their structure (fewer than 6 joints with the contact's): "
+            "the contact forces are not functions of τ, so the cones would need those forces as unknowns (not built)"
+        )
 
     def friction_cones(self, kinematics: Kinematics, points: npt.ArrayLike) -> FrictionCones | None:
-        """The point contacts' cones at each point: f_k = A_k τ, the force part of W_i = (ⁱJ)⁻ᵀ (τ_i, 0); None without any.
+        """The point contacts' cones at each point: f_k = A_k τ + b_k, the force part of W_i = ⁱJ⁺ᵀ (τ̄_i − g_i); None
+        without any (or where :attr:`cone_refusal` says why not).
 
-        W_i is the wrench chain i exerts on the object (virtual work: ⁱJᵀ W_i = (τ_i, 0)); for a point contact it is a
-        pure force at the contact, whose axis is the object's inward normal (world axes) or, for a leg, the ground's.
+        W_i is the wrench chain i exerts on the object (ⁱJᵀ W_i = τ̄_i − g_i, τ̄_i the chain's actuated torques and
+        zeros at its passive joints, g_i its gravity torques); for a point contact it is a pure force at the contact,
+        whose axis is the object's inward normal (world axes) or, for a leg, the ground's. For square chains ⁱJ⁺ is
+        ⁱJ⁻¹; the offset b_k is −(ⁱJ⁺ᵀ g_i)'s force part (zero for weightless chains).
         """
         contacts = [number for number, chain in enumerate(self.chains) if chain.contact == "point"]
-        if not contacts:
+        if not contacts or self.cone_refusal:
             return None
         poses = as_points(points, 6)
         rotation = rotations(np.nan_to_num(poses[:, 3:]))
-        count = len(poses)
+        count, widths = len(poses), self.chain_widths
+        columns = np.cumsum((0,) + widths)
         maps = np.zeros((count, len(contacts), 3, self.n_actuators))
         normals = np.zeros((count, len(contacts), 3))
+        forces = np.zeros((count, len(contacts), 3)) if kinematics.joint_gravity is not None else None
         starts = np.cumsum([0] + [len(chain.actuated) for chain in self.chains])
         with np.errstate(invalid="ignore"):
             for slot, number in enumerate(contacts):
-                chain = self.chains[number]
-                jacobians = kinematics.chain_jacobians[:, number]
-                usable = np.isfinite(jacobians).all(axis=(1, 2)) & (np.abs(np.linalg.det(np.nan_to_num(jacobians))) > 0)
-                inverse = np.full_like(jacobians, np.nan)
-                inverse[usable] = np.linalg.inv(jacobians[usable])
-                block = np.swapaxes(inverse, 1, 2)[:, :3, : len(chain.actuated)]
-                maps[:, slot, :, starts[number] : starts[number + 1]] = block
+                chain, width = self.chains[number], widths[number]
+                jacobians = kinematics.chain_jacobians[:, number, :, :width]
+                inverse = np.full((count, width, 6), np.nan)
+                if width == 6:
+                    usable = np.isfinite(jacobians).all(axis=(1, 2)) & (np.abs(np.linalg.det(np.nan_to_num(jacobians))) > 0)
+                    inverse[usable] = np.linalg.inv(jacobians[usable])
+                else:
+                    usable = np.isfinite(jacobians).all(axis=(1, 2)) & kinematics.valid
+                    inverse[usable] = np.linalg.pinv(jacobians[usable])
+                transposed = np.swapaxes(inverse, 1, 2)  # ⁱJ⁺ᵀ (count, 6, width)
+                maps[:, slot, :, starts[number] : starts[number + 1]] = transposed[:, :3, : len(chain.actuated)]
+                if forces is not None:
+                    weight = kinematics.joint_gravity[:, columns[number] : columns[number + 1]]
+                    forces[:, slot] = -np.einsum("nij,nj->ni", transposed[:, :3], weight)
                 normals[:, slot] = chain.normal if chain.mount == "object" else np.einsum("nij,j->ni", rotation, chain.normal)
         friction = [self.chains[number].friction for number in contacts]
         least = [self.chains[number].min_normal for number in contacts]
-        return FrictionCones(maps, normals, friction, least)
+        return FrictionCones(maps, normals, friction, least, forces)
+
+    def chain_wrenches(self, kinematics: Kinematics, torques: Array) -> Array:
+        """W_i = ⁱJ⁺ᵀ (τ̄_i − g_i) (N, n_chains, 6) of torques (N, r): each chain's wrench on the object (for a leg, the
+        ground's on its foot), about the reference point in world axes; what a reader checks Σ W_i = w and the cones
+        against. Chains whose structure carries a share (:attr:`cone_refusal`) get only the part the torques fix."""
+        widths, count = self.chain_widths, len(torques)
+        columns = np.cumsum((0,) + widths)
+        starts = np.cumsum([0] + [len(chain.actuated) for chain in self.chains])
+        wrenches = np.full((count, len(self.chains), 6), np.nan)
+        for number, (chain, width) in enumerate(zip(self.chains, widths)):
+            jacobians = kinematics.chain_jacobians[:, number, :, :width]
+            usable = np.isfinite(jacobians).all(axis=(1, 2)) & np.isfinite(torques).all(axis=1)
+            joint = np.zeros((count, width))
+            joint[:, : len(chain.actuated)] = torques[:, starts[number] : starts[number + 1]]
+            if kinematics.joint_gravity is not None:
+                joint -= kinematics.joint_gravity[:, columns[number] : columns[number + 1]]
+            wrenches[usable, number] = np.einsum("nji,nj->ni", np.linalg.pinv(jacobians[usable]), joint[usable])
+        return wrenches
 
     def sketch(self, point: Array, kinematics: Kinematics, index: int) -> list[Array]:
         """Polylines (k, 3) in the world: each chain from its root through its joints to its tip, then the polygon of

@@ -9,11 +9,14 @@ Conventions (every spatial mechanism):
 
 A chain's joint rates map to the object's twist by ⁱJ (eq. 1), a 6 × 6 matrix
 whose columns are the twists of its actuated joints, then of its passive ones.
-A ``"rigid"`` contact welds the tip to the object (the chain's own joints must
-then number 6); a ``"point"`` contact is a passive spherical joint at the
-contact point (3 joints of the chain, 3 passive rotations), so the chain
-transmits a pure force there. The rows of (ⁱJ)⁻¹ that belong to actuated
-joints are the chain's rows of Γ (eqs. 3–4).
+A ``"rigid"`` contact welds the tip to the object; a ``"point"`` contact is a
+passive spherical joint at the contact point (3 passive rotations after the
+chain's own joints), so the chain transmits a pure force there. ⁱJ is 6 × n_i
+for a chain of n_i joints in all (its own and the contact's): square for a
+6-joint arm or a 3-joint finger, whose actuated rows of (ⁱJ)⁻¹ are the chain's
+rows of Γ (eqs. 3–4); wider for a 7-joint arm or a 4-joint finger (self-motion)
+and narrower for a 2-joint leg (a share of the load carried by the structure),
+for which :mod:`benchmarks.mechanisms.spatial_statics` generalises Γ.
 
 A chain runs one of two ways (``mount``):
 
@@ -184,12 +187,8 @@ class SpatialChain:
         strays = [joint for joint in self.actuated if joint not in moving]
         if strays:
             raise ValueError(f"chain {self.name!r}: joints {strays} do not move {self.tip_frame!r}; the joints that do: {moving}")
-        needed = 6 if self.contact == "rigid" else 3
-        if len(moving) != needed:
-            raise ValueError(
-                f"chain {self.name!r}: a {self.contact} contact needs {needed} joints in the chain for a square 6 × 6 "
-                f"Jacobian (the point contact adds 3 passive rotations); got {len(moving)} ({', '.join(moving)})"
-            )
+        if not moving:
+            raise ValueError(f"chain {self.name!r}: no joint moves {self.tip_frame!r}; a chain needs at least one")
         if self.rest is not None and len(self.rest) != len(moving):
             raise ValueError(
                 f"chain {self.name!r}: rest must give {len(moving)} angles (actuated, then passive); got {self.rest!r}"
@@ -242,6 +241,35 @@ class SpatialChain:
             return np.asarray(self.rest, dtype=np.float64)
         low, high = self.limits
         return np.where(np.isfinite(low) & np.isfinite(high), 0.5 * (low + high), 0.0)
+
+    def gravity_torques(self, angles: Array, gravity: Array) -> Array:
+        """g(q) of the chain's joints (actuated, then passive), the torques that hold its links against ``gravity``
+        (m/s², root axes): Pinocchio's generalised gravity of the URDF's inertias, the other joints of the model at
+        their neutral positions (they move no link of this chain's)."""
+        pin = pinocchio_module()
+        model, data = self.model, self._data
+        index_q, index_v, _ = self._indices
+        q = pin.neutral(model)
+        q[index_q] = angles
+        saved = model.gravity.linear.copy()
+        model.gravity.linear = np.asarray(gravity, dtype=np.float64)
+        try:
+            torques = pin.computeGeneralizedGravity(model, data, q)
+        finally:
+            model.gravity.linear = saved
+        return torques[index_v].copy()
+
+    def moving_mass(self, angles: Array) -> tuple[float, Array]:
+        """The mass (kg) of the links the chain's joints move, and their centre of mass (root frame): what a leg adds
+        to the body's weight."""
+        pin = pinocchio_module()
+        model, data = self.model, self._data
+        index_q, _, _ = self._indices
+        q = pin.neutral(model)
+        q[index_q] = angles
+        pin.centerOfMass(model, data, q, False)
+        first = model.getJointId(self._moving_joints()[0])
+        return float(data.mass[first]), data.com[first].copy()
 
     def effort_limits(self) -> Array:
         """The URDF's effort limits of the actuated joints (placeholders in some models: cite real ones instead)."""

@@ -11,7 +11,8 @@ p(q) = o₁ + R(u₁, q₁)(P(q₂, q₃) − o₁) is solved for in two steps:
 
 Of the up to four candidates, those inside the URDF's joint limits whose forward kinematics reach the target are
 kept, and the one nearest the starting angles (the last point of a path) is chosen, so the branch follows by
-continuity. Chains of other shapes use damped Newton (:mod:`benchmarks.mechanisms.spatial`).
+continuity. Chains of other shapes use damped Newton (:func:`solve_newton`), which also resolves a redundant
+chain's self-motion (a 7-joint arm, a 4-joint finger): see there.
 """
 
 from __future__ import annotations
@@ -21,7 +22,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from benchmarks.mechanisms.spatial_chains import pinocchio_module
 from distributors.core.problem import Array
+
+IK_TOLERANCE = 1e-10
+"""Inverse kinematics converges when the tip's position error (m) and orientation error (rad) are below this."""
+
+IK_ITERATIONS = 60
+IK_DAMPING = 1e-10
+NULL_SPACE_GAIN = 0.5
+"""A redundant chain's step toward its rest posture, in its self-motion, per iteration (a fraction of the distance)."""
 
 CLOSED_FORM_TOLERANCE = 1e-9
 """A candidate counts when its forward kinematics put the tip within this (m) of the target."""
@@ -125,4 +135,44 @@ def solve_closed_form(chain, solver: AbductionPlanarIK, target: Array, start: Ar
         position, _, _ = chain.tip_in_root(angles)
         if np.abs(position - target).max() <= CLOSED_FORM_TOLERANCE:
             return np.clip(angles, low, high)
+    return None
+
+
+def solve_newton(chain, point: Array, rotation: Array | None, start: Array) -> Array | None:
+    """Damped least squares from ``start`` to put the tip at ``point`` (and ``rotation``, for a rigid contact), within
+    the joint limits; None if it does not converge in :data:`IK_ITERATIONS` steps.
+
+    Each step is the least joint motion that removes the tip's error (Levenberg–Marquardt damping, at most 0.5 rad
+    per joint). A redundant chain (more joints than the contact constrains) adds, in its self-motion (the null space
+    of its Jacobian), a step of :data:`NULL_SPACE_GAIN` toward its rest posture, so that of the configurations that
+    reach the target the one found is where the self-motion stops pulling toward rest: a local minimum of
+    ‖q − q_rest‖ on the grasp (Liégeois' gradient projection, with the rest posture as the secondary goal). Along a
+    path each point starts from the last one solved, so the solution follows by continuity.
+    """
+    pin = pinocchio_module()
+    low, high = chain.limits
+    angles = np.clip(start.astype(np.float64), low, high)
+    rest = np.clip(chain.rest_angles, low, high)
+    for _ in range(IK_ITERATIONS):
+        position, tip_rotation, jacobian = chain.tip_in_root(angles)
+        error = point - position
+        if rotation is not None:
+            error = np.concatenate([error, pin.log3(rotation @ tip_rotation.T)])
+        else:
+            jacobian = jacobian[:3]
+        normal = jacobian.T @ jacobian
+        damped = normal + IK_DAMPING * np.eye(len(angles)) * max(1.0, np.trace(normal))
+        step = np.linalg.solve(damped, jacobian.T @ error)
+        redundant = jacobian.shape[1] > jacobian.shape[0]
+        if redundant:
+            projector = np.eye(len(angles)) - np.linalg.pinv(jacobian) @ jacobian
+            step = step + NULL_SPACE_GAIN * projector @ (rest - angles)
+        if np.abs(error).max() <= IK_TOLERANCE and (not redundant or np.abs(step).max() <= 1e-9):
+            return angles
+        largest = np.abs(step).max()
+        if largest > 0.5:
+            step *= 0.5 / largest
+        angles = np.clip(angles + step, low, high)
+    if redundant and np.abs(error).max() <= IK_TOLERANCE:
+        return angles  # the grasp is reached; the self-motion has not settled on rest within the iterations
     return None

@@ -52,7 +52,7 @@ def _rz(angle: float) -> np.ndarray:
     return rotations(np.array([[0.0, 0.0, angle]]))[0]
 
 
-def trifinger(friction: float = 0.5, min_normal: float = 0.05) -> SpatialMechanism:
+def trifinger(friction: float = 0.5, min_normal: float = 0.05, *, chain_weight: bool = True) -> SpatialMechanism:
     """Three ``finger_edu`` fingers at 0°, 120° and 240° holding the cube at its centre by point contacts.
 
     The fingers' roots are 0.15 m from the arena's centre, each turned to face it (as on the TriFinger platform).
@@ -76,10 +76,12 @@ def trifinger(friction: float = 0.5, min_normal: float = 0.05) -> SpatialMechani
                 friction=friction, min_normal=min_normal, rest=(0.0, 0.7, -1.4), name=f"finger{number}",
             )
         )  # fmt: skip
-    return SpatialMechanism(chains, name="TriFinger holding a cube", mass=CUBE_MASS, reference="the cube's centre")
+    return SpatialMechanism(
+        chains, name="TriFinger holding a cube", mass=CUBE_MASS, reference="the cube's centre", chain_weight=chain_weight
+    )
 
 
-def solo12(friction: float = 0.6, min_normal: float = 0.5) -> SpatialMechanism:
+def solo12(friction: float = 0.6, min_normal: float = 0.5, *, chain_weight: bool = True) -> SpatialMechanism:
     """Solo12 standing on its four feet: each leg's root rides on the body, its foot stands on the ground (z = 0).
 
     The feet stay at :data:`SOLO12_FEET`; the ground's normal is +z. The reference point is the body's origin.
@@ -94,10 +96,12 @@ def solo12(friction: float = 0.6, min_normal: float = 0.5) -> SpatialMechanism:
                 rest=(0.0, 0.8 * knee, -1.6 * knee), name=leg,
             )
         )  # fmt: skip
-    return SpatialMechanism(chains, name="Solo12 standing", mass=SOLO12_MASS, reference="the body's origin")
+    return SpatialMechanism(
+        chains, name="Solo12 standing", mass=SOLO12_MASS, reference="the body's origin", chain_weight=chain_weight
+    )
 
 
-def dual_ur5() -> SpatialMechanism:
+def dual_ur5(*, chain_weight: bool = True) -> SpatialMechanism:
     """Two UR5 arms, bases 0.9 m apart on the y axis facing each other, holding a box rigidly by its ±y faces.
 
     Each tool flange (``tool0``) is welded to the middle of a face, its z axis into the box. The reference point is
@@ -114,4 +118,6 @@ def dual_ur5() -> SpatialMechanism:
                 rest=(1.5, -1.2, 1.5, -1.8, -1.57, 0.0), name=f"arm{number + 1}",
             )
         )  # fmt: skip
-    return SpatialMechanism(chains, name="two UR5 arms holding a box", mass=BOX_MASS, reference="the box's centre")
+    return SpatialMechanism(
+        chains, name="two UR5 arms holding a box", mass=BOX_MASS, reference="the box's centre", chain_weight=chain_weight
+    )

@@ -130,7 +130,7 @@ def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
     if not per_set:
         return pd.DataFrame(columns)
     with np.errstate(invalid="ignore", divide="ignore"):
-        solutions = basic_solutions(np.nan_to_num(gamma), case.wrench(0))
+        solutions = basic_solutions(np.nan_to_num(gamma), case.wrench(0, kinematics=prepared.kinematics))
     solutions[~prepared.kinematics.valid] = np.nan
     for index, members in enumerate(primary_sets(n_actuators, task_dim)):
         tag = set_tag(analysis.set_labels[index])

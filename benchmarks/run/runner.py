@@ -86,14 +86,24 @@ def distribute_case(prepared: PreparedCase, distributor: distributors.Distributo
     start = time.perf_counter()
     try:
         result = distributor.distribute(
-            prepared.kinematics.gamma, case.wrench(load_index), case.lower, case.upper, cones=prepared.cones
+            prepared.kinematics.gamma,
+            case.wrench(load_index, kinematics=prepared.kinematics),
+            case.lower,
+            case.upper,
+            cones=prepared.cones,
         )
     except Exception as error:  # noqa: BLE001 - failure is data: recorded, and the run goes on
         message = f"{type(error).__name__}: {error}"
         seconds = time.perf_counter() - start
         return LoadOutcome(failed_distribution(case.count, case.mechanism.n_actuators, message), seconds, message)
     evaluate_at_singularities(
-        prepared.kinematics, case.mechanism, distributor, result, case.wrench(load_index), case.lower, case.upper
+        prepared.kinematics,
+        case.mechanism,
+        distributor,
+        result,
+        case.wrench(load_index, kinematics=prepared.kinematics),
+        case.lower,
+        case.upper,
     )
     seconds = time.perf_counter() - start
     explain_invalid(prepared, result)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from benchmarks.mechanisms import Mechanism
+from benchmarks.mechanisms import Kinematics, Mechanism
 from distributors.core.types import Array
 
 
@@ -99,12 +99,30 @@ class Case:
                 f"do not match {self.points.shape[0]} points"
             )
 
-    def wrench(self, load_index: int, points: Array | None = None) -> Array:
-        """The wrench of load ``load_index`` at ``points`` (default: the case's), shape (N, d) with the weight, else (d,)."""
+    def task_wrench(self, load_index: int, points: Array | None = None) -> Array:
+        """The wrench w the chains must supply at ``points`` (default: the case's) for load ``load_index``: the load, and
+        with :attr:`weight` the object's weight (shape (N, d) then, else (d,))."""
         load = self.loads[load_index]
         if not self.weight:
             return load
         return load[None, :] + self.mechanism.weight_wrench(self.points if points is None else points)
+
+    def wrench(self, load_index: int, points: Array | None = None, kinematics: Kinematics | None = None) -> Array:
+        """The right-hand side of Γᵀτ = ŵ that the distributors get for load ``load_index`` at ``points``.
+
+        It is :meth:`task_wrench`, and where the mechanism's chains have weight or are not square
+        (:attr:`Mechanism.adds_to_wrench`), that moved through ``kinematics`` (Γ's at the same points,
+        :meth:`Kinematics.supplied`), which such a mechanism needs.
+        """
+        wrench = self.task_wrench(load_index, points)
+        if kinematics is not None and kinematics.adds_to_wrench:
+            return kinematics.supplied(wrench)
+        if kinematics is None and self.mechanism.adds_to_wrench:
+            raise ValueError(
+                f"case {self.name!r}: {self.mechanism.name}'s chains add their own weight or self-motion to Γᵀτ = w, "
+                "which depends on the configuration: pass the kinematics of the same points"
+            )
+        return wrench
 
     @property
     def count(self) -> int:

@@ -61,6 +61,7 @@ __all__ = [
     "wrench_label",
 ]
 
+
 @dataclass(frozen=True)
 class CaseEntry:
     """A registered case: a factory with no arguments and one line about it."""

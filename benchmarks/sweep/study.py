@@ -290,7 +290,7 @@ def _task_arrays(case: Case, points: np.ndarray, kinematics: Any, analysis: Any,
     upper = None if case.upper is None else np.broadcast_to(case.upper, shape)
     for load_index in range(len(case.loads)):
         try:
-            result = method.distribute(kinematics.gamma, case.wrench(load_index, points), case.lower, case.upper)
+            result = method.distribute(kinematics.gamma, case.wrench(load_index, points, kinematics), case.lower, case.upper)
             torques = np.where(result.ok[:, None], result.torques, np.nan)
             status = result.status
         except Exception:  # noqa: BLE001 - failure is data

@@ -25,7 +25,6 @@ if TYPE_CHECKING:
     from distributors.geometry.cones import FrictionCones
 
 
-
 def _as_float_array(value: ArrayLike, name: str) -> Array:
     array = np.asarray(value)
     if array.dtype == object:

@@ -41,7 +41,6 @@ class SolveOutput:
     solver: SolverReport | None = None
 
 
-
 @dataclass
 class CompiledOutput:
     """What :meth:`Distributor._compiled` returns for the whole flat batch of N instances, invalid and rank-deficient

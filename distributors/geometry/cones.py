@@ -1,7 +1,9 @@
 """Friction cones of point contacts, as arrays: the data, the exact check, and the inscribed pyramid.
 
-A point contact k carries a force f_k = A_k τ (a linear map from the torques,
-which the mechanism provides), an axis n_k (the inward normal of the object,
+A point contact k carries a force f_k = A_k τ + b_k (an affine map from the
+torques, which the mechanism provides: b_k is what the contact feels when every
+actuator is at zero torque, e.g. the weight of the chain that leads to it, and
+zero for weightless chains), an axis n_k (the inward normal of the object,
 or the ground's upward normal), a friction coefficient μ_k and a least normal
 force f_min,k. The force honours the contact when
 
@@ -45,19 +47,23 @@ class FrictionCones:
     Parameters
     ----------
     force_maps : array_like, shape (N, K, 3, r) or (K, 3, r)
-        A_k: the force f_k = A_k τ that contact k transmits to the object.
+        A_k: the force f_k = A_k τ + b_k that contact k transmits to the object.
     normals : array_like, shape (N, K, 3) or (K, 3)
         The cone axes (normalised here).
     friction : array_like, shape (K,)
         μ_k > 0.
     min_normal : array_like, shape (K,), optional
         f_min,k ≥ 0 (default 0).
+    offsets : array_like, shape (N, K, 3) or (K, 3), optional
+        b_k, the force at τ = 0 (default none: f_k = A_k τ). A chain with weight presses on (or pulls at) its contact
+        with its own weight's share even when no actuator pushes.
     """
 
     force_maps: Array
     normals: Array
     friction: Array
     min_normal: Array | None = None
+    offsets: Array | None = None
 
     def __post_init__(self) -> None:
         maps = _batch(np.asarray(self.force_maps, dtype=np.float64), 4)
@@ -75,19 +81,41 @@ class FrictionCones:
             raise InvalidProblemError(f"cones: min_normal must be finite and >= 0 for every contact; got {least.tolist()}")
         with np.errstate(invalid="ignore", divide="ignore"):
             unit = normals / np.linalg.norm(normals, axis=2, keepdims=True)
+        offsets = None
+        if self.offsets is not None:
+            offsets = _batch(np.asarray(self.offsets, dtype=np.float64), 3)
+            if offsets.shape[1:] != (count, 3) or offsets.shape[0] not in (1, maps.shape[0]) and maps.shape[0] != 1:
+                raise InvalidProblemError(f"cones: offsets must have shape (N, {count}, 3); got {np.shape(self.offsets)}")
+            if not np.any(offsets):
+                offsets = None  # f = A τ exactly: the homogeneous form every method has a fast path for
         object.__setattr__(self, "force_maps", maps)
         object.__setattr__(self, "normals", unit)
         object.__setattr__(self, "friction", friction)
         object.__setattr__(self, "min_normal", least)
+        object.__setattr__(self, "offsets", offsets)
 
     @classmethod
-    def checked_already(cls, force_maps: Array, normals: Array, friction: Array, min_normal: Array) -> FrictionCones:
+    def checked_already(
+        cls, force_maps: Array, normals: Array, friction: Array, min_normal: Array, offsets: Array | None = None
+    ) -> FrictionCones:
         """Cones from arrays already in checked form (float64 (N, K, 3, r) maps, unit (N, K, 3) normals, (K,) friction
-        and least normal forces), taken as they are: no checks, no copies, no renormalisation."""
+        and least normal forces, (N, K, 3) offsets or None), taken as they are: no checks, no copies, no renormalisation."""
         cones = object.__new__(cls)
-        for name, value in (("force_maps", force_maps), ("normals", normals), ("friction", friction), ("min_normal", min_normal)):
+        values = (("force_maps", force_maps), ("normals", normals), ("friction", friction), ("min_normal", min_normal))
+        for name, value in values + (("offsets", offsets),):
             object.__setattr__(cones, name, value)
         return cones
+
+    def offset_rows(self, index: int | slice) -> Array:
+        """b_k at instance(s) ``index`` (zeros where the cones have no offsets)."""
+        if self.offsets is None:
+            return np.zeros(self.normals[index].shape)
+        return self.offsets[index]
+
+    def scaled(self, ratio: float) -> FrictionCones:
+        """The cones of the problem whose τ is ``ratio`` times this one's: f_min and b scale with τ, A does not."""
+        offsets = None if self.offsets is None else self.offsets * ratio
+        return FrictionCones.checked_already(self.force_maps, self.normals, self.friction, self.min_normal * ratio, offsets)
 
     @property
     def count(self) -> int:
@@ -106,20 +134,30 @@ class FrictionCones:
                 f"cones: a batch of {size} instances needs force_maps (N, K, 3, r) and normals (N, K, 3) with N = {size} or 1; "
                 f"got {maps.shape} and {normals.shape}"
             )
+        offsets = self.offsets
+        if offsets is not None:
+            if offsets.shape[0] not in (1, size):
+                raise InvalidProblemError(f"cones: a batch of {size} instances needs offsets (N, K, 3) with N = {size} or 1")
+            offsets = np.broadcast_to(offsets, (size,) + offsets.shape[1:])
         return FrictionCones(
             np.broadcast_to(maps, (size,) + maps.shape[1:]),
             np.broadcast_to(normals, (size,) + normals.shape[1:]),
             self.friction,
             self.min_normal,
+            offsets,
         )
 
     def subset(self, index: np.ndarray) -> FrictionCones:
         """The cones of the instances at ``index`` (of a batch already broadcast)."""
-        return FrictionCones(self.force_maps[index], self.normals[index], self.friction, self.min_normal)
+        offsets = None if self.offsets is None else self.offsets[index]
+        return FrictionCones(self.force_maps[index], self.normals[index], self.friction, self.min_normal, offsets)
 
     def usable(self) -> np.ndarray:
-        """Per instance: every map and normal is finite."""
-        return np.isfinite(self.force_maps).all(axis=(1, 2, 3)) & np.isfinite(self.normals).all(axis=(1, 2))
+        """Per instance: every map, normal and offset is finite."""
+        usable = np.isfinite(self.force_maps).all(axis=(1, 2, 3)) & np.isfinite(self.normals).all(axis=(1, 2))
+        if self.offsets is not None:
+            usable &= np.isfinite(self.offsets).all(axis=(1, 2))
+        return usable
 
     def tangents(self) -> tuple[Array, Array]:
         """Two unit vectors t₁, t₂ (N, K, 3) that complete each normal to a right-handed frame."""
@@ -130,8 +168,9 @@ class FrictionCones:
         return first, cross(normals, first)
 
     def forces(self, torques: Array) -> Array:
-        """f_k = A_k τ for torques (N, r), shape (N, K, 3)."""
-        return np.einsum("nkir,nr->nki", self.force_maps, torques)
+        """f_k = A_k τ + b_k for torques (N, r), shape (N, K, 3)."""
+        forces = np.einsum("nkir,nr->nki", self.force_maps, torques)
+        return forces if self.offsets is None else forces + self.offsets
 
 
 def force_parts(cones: FrictionCones, torques: Array) -> tuple[Array, Array]:
@@ -174,7 +213,8 @@ def validated_facets(facets: int) -> int:
 
 
 def pyramid_rows(cones: FrictionCones, facets: int = DEFAULT_FACETS) -> tuple[Array, Array]:
-    """The inscribed pyramids as G τ ≤ h: for each contact, ``facets`` side facets and f_n ≥ f_min.
+    """The inscribed pyramids as G τ ≤ h: for each contact, ``facets`` side facets and f_n ≥ f_min (with f = A τ + b,
+    each row's b part moves to h).
 
     Returns
     -------
@@ -193,6 +233,9 @@ def pyramid_rows(cones: FrictionCones, facets: int = DEFAULT_FACETS) -> tuple[Ar
     count = matrix.shape[0]
     least = np.broadcast_to(cones.min_normal, (count, cones.count))[..., None]
     bound = np.concatenate([np.zeros((count, cones.count, facets)), -least], axis=2)
+    if cones.offsets is not None:  # (row)·(A τ + b) ≤ h  ⇔  (row)·A τ ≤ h − (row)·b
+        in_force = np.concatenate([rows_in_force, -cones.normals[:, :, None, :]], axis=2)
+        bound = bound - np.einsum("nkmi,nki->nkm", in_force, cones.offsets)
     return matrix.reshape(count, -1, matrix.shape[-1]), bound.reshape(count, -1)
 
 

@@ -260,7 +260,6 @@ def closed_form_d2(
     balance the wrench) is returned, with its limit violation.
     """
 
-
     torques, status = np.empty((1, n_actuators)), np.empty(1, dtype=np.int8)
     residual, relative = np.empty(1), np.empty(1)
     lower, upper = limits.lower, limits.upper

@@ -242,11 +242,11 @@ def _dual_d2_attempt(problem: ForceProblem) -> Attempt:
     return Attempt(torques=np.where(candidates[:, None], torques, np.nan), report=report, certified=certified)
 
 
-
 # --- the prepared call's fast path (one instance per call; see distributors.prepared.call) ---------------------------
 # For d = 2 the dual kernels with their certificate (peak ≤ dual bound); otherwise one HiGHS model kept warm between
 # calls, its coefficients updated in place, so each solve starts from the last optimal basis. The finite test and a
 # rank certificate stand in for distribute's rank SVD; whatever it cannot certify returns None, and distribute decides.
+
 
 def min_peak_fast(
     n_actuators: int, task_dim: int, limits: InstanceLimits, *, dual_d2: bool, rcond: float | None, time_limit: float | None
@@ -297,7 +297,6 @@ def min_peak_fast(
 def _highs_solver(n_actuators: int, task_dim: int, limits: InstanceLimits):
     """``solve(gamma, wrench, a, b)``: the LP at unit scale on one HiGHS model kept warm between calls."""
     import highspy
-
 
     highs = peak_model(n_actuators, task_dim)
     infinity = highspy.kHighsInf

@@ -303,7 +303,6 @@ class QuadraticProgram(Distributor):
         return solve_in_stages(problem, self.stages(problem.n_actuators), tolerances)[0]
 
 
-
 # --- the prepared call's fast path (one instance per call; see distributors.prepared.call) ---------------------------
 # It does what the solve pipeline does for an instance its first stage settles, in the same order and on the same
 # numbers, with the data written into buffers kept between calls: unit scaling by powers of two (with the rank
@@ -319,6 +318,7 @@ class QPWorkspace:
     """The buffers of one prepared QP: one float array (:func:`~distributors.kernels.instance.qp_layout`) for the
     tolerances, scales, limits, weights, τ and daqp's data, and one integer array for the multiplier convention and
     the finite limits' indices, so that each compiled call takes a few arguments."""
+
     def __init__(self, weights: np.ndarray, task_dim: int, limits: InstanceLimits, convention: int, tolerances: tuple) -> None:
         n_actuators = weights.size
         lower, upper, weight_start, torques, transposed, high, low, _, size = kernels.qp_layout(n_actuators, task_dim)
@@ -389,7 +389,6 @@ def _daqp_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
     """
     import daqp
 
-
     n_actuators = weights.size
     cost, linear = np.diag(weights), np.zeros(n_actuators)
     sense = np.zeros(n_actuators + task_dim, dtype=np.intc)
@@ -423,7 +422,6 @@ def _daqp_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
 def _quadprog_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
     """``solve(gamma, wrench)``: quadprog's answer at unit scale and its multipliers, or (None, ·) (no warm start)."""
     import quadprog
-
 
     n_actuators = weights.size
     block = limit_block(n_actuators, space.lower_finite, space.upper_finite)

@@ -1,2 +1,1 @@
-"""Torques within friction cones: the exact second-order cone program and the linearised pyramids (QP and LP).
-"""
+"""Torques within friction cones: the exact second-order cone program and the linearised pyramids (QP and LP)."""

@@ -54,14 +54,15 @@ def conic_data(
             bounds.append(sign * bound[index][finite])
     soc_rows, soc_right = [], []
     if cones is not None:
-        maps, normals = cones.force_maps[index], cones.normals[index]
+        maps, normals, offsets = cones.force_maps[index], cones.normals[index], cones.offset_rows(index)
         first, second = (axis[index] for axis in cones.tangents())
         for k in range(cones.count):
+            # f = A τ + b: n·f ≥ f_min is −n·A τ ≤ n·b − f_min, and (μ n·f, t₁·f, t₂·f) ∈ SOC has s = b' − A' τ
             normal_row = normals[k] @ maps[k]
             inequalities.append(-normal_row[None])
-            bounds.append(np.array([-cones.min_normal[k]]))
+            bounds.append(np.array([normals[k] @ offsets[k] - cones.min_normal[k]]))
             soc_rows.append(-np.vstack([cones.friction[k] * normal_row, first[k] @ maps[k], second[k] @ maps[k]]))
-            soc_right.append(np.zeros(3))
+            soc_right.append(np.array([cones.friction[k] * normals[k] @ offsets[k], first[k] @ offsets[k], second[k] @ offsets[k]]))
     if inequalities:
         rows.append(np.vstack(inequalities))
         right.append(np.concatenate(bounds))
@@ -171,6 +172,10 @@ def _rescaled_certificate(single: ForceProblem, certificate: Array, scales: tupl
     return original if np.isfinite(original).all() else None
 
 
+def _times(offsets: Array | None, ratio: float) -> Array | None:
+    return None if offsets is None else offsets * ratio
+
+
 def unit_scaled(problem: ForceProblem) -> tuple[ForceProblem, float, tuple[float, float]]:
     """``problem`` brought to unit scale by one exact power-of-two pair (a, b) for the batch, b/a, and (a, b).
 
@@ -185,7 +190,9 @@ def unit_scaled(problem: ForceProblem) -> tuple[ForceProblem, float, tuple[float
     ratio = gamma_scale / wrench_scale
     cones = problem.cones
     if cones is not None:
-        cones = FrictionCones(cones.force_maps, cones.normals, cones.friction, cones.min_normal * ratio)
+        cones = FrictionCones(
+            cones.force_maps, cones.normals, cones.friction, cones.min_normal * ratio, _times(cones.offsets, ratio)
+        )
     scaled = replace(
         problem,
         gamma=problem.gamma / gamma_scale,
@@ -216,8 +223,9 @@ def _unit_scaled_instances(problem: ForceProblem):
         single_cones = None
         if cones is not None:
             single_cones = FrictionCones.checked_already(
-                cones.force_maps[rows], normals[rows], cones.friction, cones.min_normal * ratio
-            )
+                cones.force_maps[rows], normals[rows], cones.friction, cones.min_normal * ratio,
+                None if cones.offsets is None else cones.offsets[rows] * ratio,
+            )  # fmt: skip
         single = replace(
             problem,
             gamma=problem.gamma[rows] / gamma_scale,
@@ -363,7 +371,7 @@ class CvxpyConeSOCP(Distributor):
         if cones is not None:
             first, second = cones.tangents()
             for k in range(cones.count):
-                force = cones.force_maps[0, k] @ tau
+                force = cones.force_maps[0, k] @ tau + cones.offset_rows(0)[k]
                 normal = cones.normals[0, k] @ force
                 tangential = cp.hstack([first[0, k] @ force, second[0, k] @ force])
                 constraints += [normal >= cones.min_normal[k], cp.SOC(cones.friction[k] * normal, tangential)]

@@ -10,6 +10,7 @@ from benchmarks.mechanisms import DualArm2R
 from benchmarks.mechanisms.cable_platform import rotations
 from benchmarks.mechanisms.spatial import SpatialMechanism, fit_pose
 from benchmarks.mechanisms.spatial_chains import SpatialChain
+from benchmarks.mechanisms.spatial_ik import solve_newton
 from benchmarks.mechanisms.spatial_robots import dual_ur5, solo12, trifinger
 from benchmarks.robots import robot_file
 
@@ -195,7 +196,7 @@ def test_unreachable_poses_are_masked():
     [
         ({"urdf": "no/such/file.urdf"}, "no such file 'no/such/file.urdf'"),
         ({"tip_frame": "no_frame"}, "tip_frame 'no_frame' is not in"),
-        ({"actuated": FINGER_JOINTS[:2], "contact": "rigid"}, "needs 6 joints in the chain for a square 6 × 6 Jacobian"),
+        ({"rest": (0.0, 0.1)}, "rest must give 3 angles (actuated, then passive); got (0.0, 0.1)"),
         ({"actuated": (*FINGER_JOINTS[:2], "nonexistent")}, "joints ['nonexistent'] are not in"),
         ({"friction": 0.0}, "friction must be a number > 0; got 0.0"),
         ({"friction": -0.3}, "friction must be a number > 0; got -0.3"),
@@ -236,7 +237,10 @@ def test_the_closed_form_inverse_kinematics_finds_every_configuration(build, rng
             assert min(np.abs(candidate - angles).max() for candidate in candidates) <= 1e-8
             assert max(np.abs(chain.tip_in_root(candidate)[0] - target).max() for candidate in candidates) <= 1e-12
             chosen = solve_closed_form(chain, solver, target, angles + 0.01)
-            newton = mechanism._newton(chain, target, None, angles + 0.01)
+            newton = solve_newton(chain, target, None, angles + 0.01)
+            if abs(angles[2]) < 0.05:  # a nearly straight knee: its mirror branch is about as near the start
+                assert np.abs(chain.tip_in_root(chosen)[0] - target).max() <= 1e-9
+                continue
             np.testing.assert_allclose(chosen, angles, atol=1e-8)
             if newton is not None:
                 np.testing.assert_allclose(newton, chosen, atol=1e-7)

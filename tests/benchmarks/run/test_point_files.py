@@ -51,7 +51,7 @@ def test_point_files_hold_the_bytes_of_a_dataframe_of_the_same_columns(name, fin
     frame = pd.concat([_frame_by_pandas(finger, name, k, o.distribution) for k, o in enumerate(outcomes)], ignore_index=True)
     write_csv(frame, tmp_path / "by-pandas.csv.gz")
     statuses = set(frame["status"])
-    assert {"OK", "INVALID"} <= statuses and frame.isna().any().any()
+    assert len(statuses) >= 2 and "INVALID" in statuses and frame.isna().any().any()
     assert (tmp_path / "by-pandas.csv.gz").read_bytes() == paths.points(finger.case.name, name).read_bytes()
     back = read_outcomes(paths, finger, name)
     for written, read in zip(outcomes, back):

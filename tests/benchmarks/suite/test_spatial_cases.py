@@ -87,7 +87,8 @@ def test_answers_that_leave_the_cones_never_count_as_within_limits(finger_run):
     assert slipping["socp"] == 0 and within["socp"]
     assert slipping["mu"] > 0 and not within["mu"] and slipping["qp"] > 0 and not within["qp"]
     assert slipping["qp-cones"] == 0  # inside the inscribed pyramids, so inside the cones
-    assert (summary.loc[summary["distributor"] == "socp", "max_cone_violation"] <= 1e-7).all()
+    answered = summary.loc[summary["distributor"] == "socp", "max_cone_violation"].dropna()
+    assert len(answered) and (answered <= 1e-7).all()  # NaN: a load with no OK answer (the fingers' weight)
 
 
 def test_the_least_friction_margin_is_the_least_over_the_points(finger_run):

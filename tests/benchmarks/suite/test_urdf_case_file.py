@@ -54,7 +54,8 @@ def test_a_case_file_builds_the_built_in_trifinger(tmp_path, urdf):
     mine, theirs = case.mechanism.gamma(case.points, ordered=True), built_in.gamma(case.points, ordered=True)
     assert mine.valid.all()
     np.testing.assert_allclose(mine.gamma, theirs.gamma, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(case.wrench(0), built_in.weight_wrench(case.points))
+    np.testing.assert_allclose(case.task_wrench(0), built_in.weight_wrench(case.points))
+    np.testing.assert_allclose(mine.wrench_offset, theirs.wrench_offset, rtol=1e-12, atol=1e-15)  # the fingers' weight
 
 
 @pytest.mark.parametrize(

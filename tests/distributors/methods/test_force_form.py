@@ -179,7 +179,7 @@ def test_the_spatial_force_form_equals_the_gamma_form():
     equals eq. (14) through Γ, for μ and μ²."""
     from benchmarks.mechanisms.spatial_robots import trifinger
 
-    mechanism = trifinger()
+    mechanism = trifinger(chain_weight=False)
     poses = np.array([[0.0, 0.0, 0.06, 0.0, 0.0, 0.0], [0.004, -0.003, 0.064, 0.05, -0.04, 0.1]])
     kinematics = mechanism.gamma(poses)
     wrench = mechanism.weight_wrench(poses) + np.array([0.1, -0.05, 0.2, 0.001, 0.002, -0.003])
