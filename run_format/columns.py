@@ -297,6 +297,18 @@ POINTS = Schema(
         ),
         Column("normal_force_<k>", "float", "point contact k's normal force n·f (cases with friction cones only)"),
         Column("friction_margin_<k>", "float", "μ n·f − ‖f_t‖ of contact k: negative where it would slip (cases with cones only)"),
+        Column(
+            "g_<i>",
+            "float",
+            "the gravity torque of actuator i's chain links at the point: the part of τᵢ that holds the robot itself up "
+            "(chains with weight only)",
+        ),
+        Column(
+            "w_<j>",
+            "float",
+            "the task wrench the chains supply at the point, component j of (force, moment about the reference): the "
+            "load and the object's weight (chains with weight only; a leg's own weight comes on top, through its foot)",
+        ),
         _text("solver_claimed", "yes / no: whether the backend returned the instance as solved (empty for closed forms)"),
         _text("message", "why there is no answer, or the solver's message"),
     )

@@ -524,8 +524,8 @@ class UrdfMechanism(SpatialMechanism):
         Each chain's :class:`SpatialChain` fields (``urdf``, ``base``, ``tip_frame``, ``actuated``, ``contact``,
         ``mount``, ``contact_point``, …). ``urdf`` is a file, or the name of a shipped model
         (:data:`benchmarks.robots.ROBOTS`).
-    mass, centre_of_mass, reference, name
-        As :class:`SpatialMechanism`.
+    mass, centre_of_mass, reference, name, chain_weight
+        As :class:`SpatialMechanism` (``chain_weight = false`` in a case file leaves the chains weightless).
     """
 
     case_file_type = "urdf-chains"
@@ -538,6 +538,7 @@ class UrdfMechanism(SpatialMechanism):
         centre_of_mass: Sequence[float] = (0.0, 0.0, 0.0),
         reference: str = "the object frame's origin",
         name: str = "urdf chains",
+        chain_weight: bool = True,
     ) -> None:
         if isinstance(chains, Mapping) or not isinstance(chains, Sequence) or not chains:
             raise ValueError(f"chains must be a non-empty list of chain tables; got {chains!r}")
@@ -562,4 +563,6 @@ class UrdfMechanism(SpatialMechanism):
                 records.append(SpatialChain(**fields))
             except TypeError as error:
                 raise ValueError(f"chains[{number}]: {error}") from None
-        super().__init__(records, name=name, mass=mass, centre_of_mass=centre_of_mass, reference=reference)
+        super().__init__(
+            records, name=name, mass=mass, centre_of_mass=centre_of_mass, reference=reference, chain_weight=chain_weight
+        )

@@ -267,9 +267,9 @@ class SpatialChain:
         index_q, _, _ = self._indices
         q = pin.neutral(model)
         q[index_q] = angles
-        pin.centerOfMass(model, data, q, False)
+        pin.centerOfMass(model, data, q, True)  # with every subtree's mass and centre
         first = model.getJointId(self._moving_joints()[0])
-        return float(data.mass[first]), data.com[first].copy()
+        return float(data.mass[first]), data.oMi[first].act(data.com[first])  # the subtree's centre is in its joint's frame
 
     def effort_limits(self) -> Array:
         """The URDF's effort limits of the actuated joints (placeholders in some models: cite real ones instead)."""

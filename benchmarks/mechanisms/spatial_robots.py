@@ -7,6 +7,8 @@ placeholder effort of 1000.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from benchmarks.mechanisms.cable_platform import rotations
@@ -33,7 +35,9 @@ CUBE_HALF_SIDE = 0.0325
 CUBE_MASS = 0.094
 
 SOLO12_MASS = 2.5
-"""kg, Solo12's total mass, carried by the legs (the legs themselves are taken as massless)."""
+"""kg, Solo12's total mass (its URDF's links): the body's 1.16 kg and the legs' 1.34 kg. With the chains' weight, the
+body's share is the object's and each leg's own weight is carried through its foot; without it, the legs are massless
+and the body carries all 2.5 kg."""
 SOLO12_FEET = {"FL": (0.1946, 0.147), "FR": (0.1946, -0.147), "HL": (-0.1946, 0.147), "HR": (-0.1946, -0.147)}
 """The feet's ground points (m): below the hips at the standing pose, HFE = ±0.8 rad, KFE = ∓1.6 rad."""
 
@@ -52,12 +56,21 @@ def _rz(angle: float) -> np.ndarray:
     return rotations(np.array([[0.0, 0.0, angle]]))[0]
 
 
-def trifinger(friction: float = 0.5, min_normal: float = 0.05, *, chain_weight: bool = True) -> SpatialMechanism:
-    """Three ``finger_edu`` fingers at 0°, 120° and 240° holding the cube at its centre by point contacts.
+TRIFINGER_MOUNT_RADIUS = 0.0455
+"""m: each finger's base sits this far from the arena's centre, turned by −(0°, 120°, 240°) about the vertical, as the
+TriFinger Edu is assembled (``distance_to_center`` = −(``offset_x_base_to_front`` + 0.02) of
+open-dynamic-robot-initiative/robot_properties_fingers, ``xacro/edu/trifingeredu.urdf.xacro``); the finger_edu URDF's
+root is the arena floor, from which its upper joint hangs at 0.283 m (the xacro's ``distance_to_ground``)."""
 
-    The fingers' roots are 0.15 m from the arena's centre, each turned to face it (as on the TriFinger platform).
-    Finger 0 touches the +x face, fingers 1 and 2 the +y and −y faces where the lines from the centre at 120° and
-    240° cross them; the normals are the faces' inward normals. The reference point is the cube's centre.
+
+def trifinger(friction: float = 0.5, min_normal: float = 0.05, *, chain_weight: bool = True) -> SpatialMechanism:
+    """Three ``finger_edu`` fingers hanging from the upper frame, as on the real TriFinger Edu, holding the cube by point
+    contacts; with their own weight by default (g(q) from the URDF's links: about 0.12 N·m of the 0.36 N·m limit).
+
+    The fingers are placed by :data:`TRIFINGER_MOUNT_RADIUS` at −0°, −120° and −240°, the whole arrangement turned
+    about the vertical so that finger 0's rest posture points its tip at the cube's +x face (a cube can be set down at
+    any yaw). Finger 0 touches the +x face, fingers 1 and 2 the +y and −y faces where the lines from the centre at 120°
+    and 240° cross them; the normals are the faces' inward normals. The reference point is the cube's centre.
     """
     half = CUBE_HALF_SIDE
     offset = half / np.sqrt(3.0)  # where the 120° line meets the ±y face
@@ -66,16 +79,20 @@ def trifinger(friction: float = 0.5, min_normal: float = 0.05, *, chain_weight: 
         ((-offset, half, 0.0), (0.0, -1.0, 0.0)),
         ((-offset, -half, 0.0), (0.0, 1.0, 0.0)),
     ]
+    rest = (0.0, 0.7, -1.4)
     chains = []
     for number, (point, normal) in enumerate(contacts):
-        angle = np.arctan2(point[1], point[0])
-        base = _placement(_rz(angle - np.pi / 2), 0.15 * np.array([np.cos(angle), np.sin(angle), 0.0]))
+        mount = -np.radians(120.0 * number)
+        base = _placement(_rz(mount), -TRIFINGER_MOUNT_RADIUS * np.array([np.cos(mount), np.sin(mount), 0.0]))
         chains.append(
             SpatialChain(
                 robot_file("finger_edu"), base, "finger_tip_link", FINGER_JOINTS, "point", contact_point=point, normal=normal,
-                friction=friction, min_normal=min_normal, rest=(0.0, 0.7, -1.4), name=f"finger{number}",
+                friction=friction, min_normal=min_normal, rest=rest, name=f"finger{number}",
             )
         )  # fmt: skip
+    tip = chains[0].base[:3, :3] @ chains[0].tip_in_root(np.array(rest))[0] + chains[0].base[:3, 3]
+    turn = _placement(_rz(-np.arctan2(tip[1], tip[0])))
+    chains = [dataclasses.replace(chain, base=turn @ chain.base) for chain in chains]
     return SpatialMechanism(
         chains, name="TriFinger holding a cube", mass=CUBE_MASS, reference="the cube's centre", chain_weight=chain_weight
     )
@@ -96,9 +113,12 @@ def solo12(friction: float = 0.6, min_normal: float = 0.5, *, chain_weight: bool
                 rest=(0.0, 0.8 * knee, -1.6 * knee), name=leg,
             )
         )  # fmt: skip
+    body = chains[0].model.inertias[0]  # the URDF's root link, the body
+    mass, centre = (body.mass, body.lever.copy()) if chain_weight else (SOLO12_MASS, np.zeros(3))
     return SpatialMechanism(
-        chains, name="Solo12 standing", mass=SOLO12_MASS, reference="the body's origin", chain_weight=chain_weight
-    )
+        chains, name="Solo12 standing", mass=mass, centre_of_mass=centre, reference="the body's origin",
+        chain_weight=chain_weight,
+    )  # fmt: skip
 
 
 def dual_ur5(*, chain_weight: bool = True) -> SpatialMechanism:
@@ -121,3 +141,94 @@ def dual_ur5(*, chain_weight: bool = True) -> SpatialMechanism:
     return SpatialMechanism(
         chains, name="two UR5 arms holding a box", mass=BOX_MASS, reference="the box's centre", chain_weight=chain_weight
     )
+
+
+PANDA_JOINTS = tuple(f"panda_joint{k}" for k in range(1, 8))
+PANDA_TORQUE = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
+"""N·m: the Franka Emika Panda's joint torque limits, as its URDF (``franka_description``) and Franka's datasheet give
+them."""
+
+PANDA_REST = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
+"""The rest posture the inverse kinematics starts from and pulls toward (rad): Franka's "ready" pose, hand down."""
+
+PANDA_BOX_MASS = 2.0
+"""kg: a box within the pair's payload (3 kg each)."""
+
+
+PANDA_BASE_HALF_DISTANCE = 0.5
+PANDA_HANDLE_HEIGHT = 0.05
+"""m: the hands hold the box on its top face, this far above its centre, at y = ±:data:`BOX_HALF_WIDTH`."""
+
+
+def dual_panda(*, chain_weight: bool = True) -> SpatialMechanism:
+    """Two Franka Panda arms (7 joints each), bases 1 m apart on the y axis facing each other, holding a box rigidly
+    from above by two handles on its top face, each hand's tool centre point (``panda_hand_tcp``) pointing down and
+    its fingers across the box.
+
+    A top grasp keeps the arms in the posture they are built for (a hand pointing forward and level needs joint 6 at
+    its lower stop). A 7-joint arm on a rigid grasp has one self-motion: Γ is 14 × 8
+    (:mod:`benchmarks.mechanisms.spatial_statics`), and the inverse kinematics resolves it toward :data:`PANDA_REST`
+    (:func:`~benchmarks.mechanisms.spatial_ik.solve_newton`).
+    """
+    chains = []
+    for number, side in enumerate((-1.0, 1.0)):
+        down = np.array([0.0, 0.0, -1.0])  # the hand's z axis
+        across = np.array([0.0, -side, 0.0])  # the hand's x axis, toward the other arm
+        grip = np.column_stack([across, np.cross(down, across), down])
+        chains.append(
+            SpatialChain(
+                robot_file("panda"), _placement(_rz(-side * np.pi / 2), (0.0, PANDA_BASE_HALF_DISTANCE * side, 0.0)),
+                "panda_hand_tcp", PANDA_JOINTS, "rigid",
+                contact_point=(0.0, BOX_HALF_WIDTH * side, PANDA_HANDLE_HEIGHT), contact_rotation=grip,
+                rest=PANDA_REST, name=f"panda{number + 1}",
+            )
+        )  # fmt: skip
+    return SpatialMechanism(
+        chains, name="two Panda arms holding a box", mass=PANDA_BOX_MASS, reference="the box's centre", chain_weight=chain_weight
+    )
+
+
+ALLEGRO_TORQUE = 0.7
+"""N·m per joint: the Allegro Hand V4's joint torque (Wonik Robotics' specifications); its URDF carries 15."""
+
+ALLEGRO_FINGERS = {"index": 0, "middle": 4, "ring": 8, "thumb": 12}
+"""The first joint's number of each finger (``joint_<k>.0`` … ``joint_<k+3>.0``, tip ``link_<k+3>.0_tip``)."""
+
+ALLEGRO_GRASP = {"index": (0.0, 0.6, 0.6, 0.6), "middle": (0.0, 0.6, 0.6, 0.6), "ring": (0.0, 0.6, 0.6, 0.6),
+                 "thumb": (1.2, 0.3, 0.5, 0.6)}  # fmt: skip
+"""The grasp posture (rad) that places the contacts: the three fingers half curled, the thumb opposed."""
+
+ALLEGRO_BALL_MASS = 0.1
+
+
+def allegro_hand(friction: float = 0.8, min_normal: float = 0.1, *, chain_weight: bool = True) -> SpatialMechanism:
+    """A right Allegro hand, palm down 0.3 m above the table and fingers forward, holding a 100 g object by its four
+    fingertips (4 joints each, point contacts, friction 0.8 of rubber tips).
+
+    The contacts are where the fingertips are in :data:`ALLEGRO_GRASP`, and each contact's normal points from the
+    fingertip to their centroid, the object's centre and reference point: a roughly round object the size of the
+    grasp. A 4-joint finger on a point contact has one self-motion: Γ is 16 × 10.
+    """
+    palm_down = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # hand x down, y left, z forward
+    base = _placement(palm_down, (0.0, 0.0, 0.3))
+    urdf = robot_file("allegro_right_hand")
+    probes = []
+    for finger, first in ALLEGRO_FINGERS.items():
+        joints = tuple(f"joint_{first + k}.0" for k in range(4))
+        probes.append(SpatialChain(urdf, base, f"link_{first + 3}.0_tip", joints, "point", name=finger))
+    tips = np.array([base[:3, :3] @ chain.tip_in_root(np.array(ALLEGRO_GRASP[chain.name]))[0] + base[:3, 3] for chain in probes])
+    centre = tips.mean(axis=0)
+    chains = []
+    for chain, tip in zip(probes, tips):
+        chains.append(
+            dataclasses.replace(
+                chain, contact_point=tip - centre, normal=(centre - tip) / np.linalg.norm(centre - tip), friction=friction,
+                min_normal=min_normal, rest=ALLEGRO_GRASP[chain.name],
+            )
+        )  # fmt: skip
+    mechanism = SpatialMechanism(
+        chains, name="Allegro hand holding an object", mass=ALLEGRO_BALL_MASS, reference="the object's centre",
+        chain_weight=chain_weight,
+    )  # fmt: skip
+    mechanism.grasp_centre = centre
+    return mechanism

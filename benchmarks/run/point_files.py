@@ -63,7 +63,30 @@ def point_columns(case: Any, n_actuators: int, contacts: int = 0) -> list[str]:
     head = ["case", "distributor", "load", "load_label", *coordinate_frame(case)]
     tail = ["status", "residual", "relative_residual", "limit_violation", "cone_violation"]
     per_contact = [f"{kind}_{k + 1}" for k in range(contacts) for kind in ("normal_force", "friction_margin")]
-    return [*head, *tau_columns(n_actuators), *tail, *per_contact, "solver_claimed", "message"]
+    statics = [*gravity_columns(n_actuators), *wrench_columns(6)] if getattr(case.mechanism, "chain_weight", False) else []
+    return [*head, *tau_columns(n_actuators), *tail, *per_contact, *statics, "solver_claimed", "message"]
+
+
+def gravity_columns(n_actuators: int) -> list[str]:
+    """``g_1`` … ``g_r``: the gravity torques of the chains' own links at each point."""
+    return [f"g_{actuator + 1}" for actuator in range(n_actuators)]
+
+
+def wrench_columns(task_dim: int) -> list[str]:
+    """``w_1`` … ``w_d``: the task wrench the chains must supply (the load and the object's weight)."""
+    return [f"w_{axis + 1}" for axis in range(task_dim)]
+
+
+def statics_columns(prepared: PreparedCase, load_index: int) -> dict[str, Array]:
+    """For chains with weight: g(q) of every actuator and the load's task wrench w at every point, so that a reader
+    checks τ − g = Jᵀ f and Σ f = w (plus a leg's own weight) from the file alone; none for weightless chains."""
+    gravity = prepared.kinematics.gravity_torques
+    if gravity is None:
+        return {}
+    columns = {name: gravity[:, k] for k, name in enumerate(gravity_columns(gravity.shape[1]))}
+    wrench = np.broadcast_to(prepared.case.task_wrench(load_index), (prepared.case.count, 6))
+    columns.update({name: wrench[:, k] for k, name in enumerate(wrench_columns(6))})
+    return columns
 
 
 def point_table(prepared: PreparedCase, name: str, load_index: int, result: Distribution) -> pyarrow.Table:
@@ -93,6 +116,7 @@ def point_table(prepared: PreparedCase, name: str, load_index: int, result: Dist
     columns["limit_violation"] = result.limit_violation
     columns["cone_violation"] = np.full(count, np.nan) if result.cone_violation is None else result.cone_violation
     columns.update(contact_columns(prepared, result))
+    columns.update(statics_columns(prepared, load_index))
     claimed = None if result.solver is None else result.solver.claimed_solved
     columns["solver_claimed"] = text("") if claimed is None else np.where(claimed, "yes", "no")
     columns["message"] = result.messages

@@ -13,14 +13,19 @@ import numpy as np
 from benchmarks.mechanisms.cable_platform import GRAVITY
 from benchmarks.mechanisms.spatial import SpatialMechanism
 from benchmarks.mechanisms.spatial_robots import (
+    ALLEGRO_TORQUE,
+    PANDA_TORQUE,
     SOLO12_MASS,
     SOLO12_TORQUE,
     TRIFINGER_TORQUE,
     UR5_TORQUE,
+    allegro_hand,
+    dual_panda,
     dual_ur5,
     solo12,
     trifinger,
 )
+from benchmarks.mechanisms.spatial_statics import task_dimension
 from benchmarks.suite.cable_cases import weight_disturbances
 from benchmarks.suite.case import Case, grid_points, line_path
 
@@ -46,23 +51,34 @@ SKIP_MANY_SETS = {name: MANY_SETS for name in ("r", "switch-r")}
 same problems run here through qp, qp-quadprog, qp-daqp and socp."""
 
 
-def _case(name: str, mechanism: SpatialMechanism, limit, loads, labels, what: str, *, path=None, grid=None, skip=None) -> Case:
+def _shape(mechanism: SpatialMechanism) -> str:
+    """'r = 12, d = 6' and, for chains with self-motions, where d comes from; with the chains' weight, that too."""
+    widths = mechanism.chain_widths
+    task = task_dimension(widths)
+    extra = "" if task in (None, 6) else f" (6 + {task - 6} self-motions)"
+    weight = ", with the chains' own weight" if mechanism.chain_weight else ", weightless chains"
+    return f"r = {mechanism.n_actuators}, d = {task or '6'}{extra}{weight}"
+
+
+def _case(
+    name: str, mechanism: SpatialMechanism, limit, loads, labels, what: str, *, path=None, grid=None, skip=None, count=None
+) -> Case:
     upper = (
         np.broadcast_to(np.asarray(limit, dtype=float), (mechanism.n_actuators,)).copy()
         if np.ndim(limit) == 0
-        else np.tile(limit, 2)
+        else np.tile(limit, len(mechanism.chains))
     )
     lower = -upper
     limits = f"|τ| ≤ {sorted(set(upper.tolist()))} N·m"
     if path is not None:
-        points, s = line_path(*path, PATH_POINTS)
-        description = f"{mechanism.name} (r = {mechanism.n_actuators}, d = 6), {what}, {len(loads)} loads, {limits}"
+        points, s = line_path(*path, count or PATH_POINTS)
+        description = f"{mechanism.name} ({_shape(mechanism)}), {what}, {len(loads)} loads, {limits}"
         return Case(name, description, mechanism, points, "path", loads, labels, lower, upper, parameter=s, follow_branch=True,
                     weight=True, skip={**SKIP_SLOW, **(skip or {})})  # fmt: skip
     (x0, x1), (y0, y1), fixed = grid
     points, axes = grid_points((x0, x1, GRID_SIZE), (y0, y1, GRID_SIZE), fixed)
     description = (
-        f"{mechanism.name} (r = {mechanism.n_actuators}, d = 6), {GRID_SIZE} × {GRID_SIZE} grid of x, y at z = {fixed[0]:g}, "
+        f"{mechanism.name} ({_shape(mechanism)}), {GRID_SIZE} × {GRID_SIZE} grid of x, y at z = {fixed[0]:g}, "
         f"level, {len(loads)} loads, {limits}"
     )
     return Case(name, description, mechanism, points, "grid", loads, labels, lower, upper, grid_axes=axes, weight=True,
@@ -126,6 +142,36 @@ def dual_ur5_grid() -> Case:
     return _case("dual-ur5-box-grid", dual_ur5(), UR5_TORQUE, loads, labels, "box positions", grid=grid, skip=SKIP_MANY_SETS)
 
 
+def dual_panda_path() -> Case:
+    """The box is carried 15 cm forward, 10 cm sideways and 15 cm up while it yaws by 0.2 rad."""
+    loads, labels = weight_disturbances(2.0, 1.0)
+    path = ((0.0, -0.05, 0.25, 0.0, 0.0, -0.1), (0.15, 0.05, 0.4, 0.0, 0.0, 0.1))
+    return _case("dual-panda-box-path", dual_panda(), PANDA_TORQUE, loads, labels, "the box carried", path=path,
+                 skip=SKIP_MANY_SETS)  # fmt: skip
+
+
+def dual_panda_grid() -> Case:
+    """The box over x ∈ [−0.1, 0.2] m and y ∈ ±0.1 m at 0.3 m, level."""
+    loads, labels = weight_disturbances(2.0, 1.0)
+    grid = ((-0.1, 0.2), (-0.1, 0.1), (0.3, 0.0, 0.0, 0.0))
+    return _case("dual-panda-box-grid", dual_panda(), PANDA_TORQUE, loads, labels, "box positions", grid=grid,
+                 skip=SKIP_MANY_SETS)  # fmt: skip
+
+
+ALLEGRO_POINTS = 41
+"""The hand's path is shorter than the others: at r = 16, d = 10, the paper's averages visit 8,008 primary sets."""
+
+
+def allegro_path() -> Case:
+    """The object moves 1 cm forward and 1 cm up and yaws by 0.1 rad in the hand's grasp."""
+    mechanism = allegro_hand()
+    loads, labels = weight_disturbances(0.2, 0.005)
+    centre = mechanism.grasp_centre
+    path = ((*centre, 0.0, 0.0, 0.0), (centre[0] + 0.01, centre[1], centre[2] + 0.01, 0.0, 0.0, 0.1))
+    return _case("allegro-grasp-path", mechanism, ALLEGRO_TORQUE, loads, labels, "the object moved in the grasp", path=path,
+                 skip=SKIP_MANY_SETS, count=ALLEGRO_POINTS)  # fmt: skip
+
+
 SPATIAL_CASES = (
     (
         "trifinger-cube-path",
@@ -137,5 +183,8 @@ SPATIAL_CASES = (
     ("solo12-stance-grid", solo12_grid, "Solo12 standing over body positions; friction 0.6"),
     ("dual-ur5-box-path", dual_ur5_path, "two UR5 (r = 12, d = 6) carrying a box rigidly"),
     ("dual-ur5-box-grid", dual_ur5_grid, "two UR5 holding a box over x, y"),
+    ("dual-panda-box-path", dual_panda_path, "two Franka Panda (7 joints each: r = 14, d = 8) carrying a box rigidly"),
+    ("dual-panda-box-grid", dual_panda_grid, "two Franka Panda holding a box over x, y"),
+    ("allegro-grasp-path", allegro_path, "an Allegro hand (4 fingers of 4 joints: r = 16, d = 10) holding an object; friction 0.8"),
 )
 """(name, factory, description) of the built-in spatial cases, registered by :mod:`benchmarks.suite.cases`."""

@@ -50,4 +50,3 @@ def test_a_d2_warm_up_compiles_only_the_scope(monkeypatch, module, warm_up, batc
     calls.clear()
     getattr(module, warm_up)(EVERYTHING)
     assert {(kind, r) for kind, r in calls} == {("batch", 3), ("batch", 4), ("single", 3), ("single", 4)}
-
