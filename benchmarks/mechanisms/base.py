@@ -54,7 +54,7 @@ class Kinematics:
         g(q) of every joint of every chain (a point contact's rotations: 0), chain by chain, for the statics.
     wrench_map, wrench_offset : Array, shape (N, d, 6) and (N, d), optional
         The right-hand side Γᵀτ = L w + c of chains of any length and weight
-        (:mod:`benchmarks.mechanisms.spatial_statics`): None for L = I (d = 6 square chains) and c = 0.
+        (:mod:`benchmarks.mechanisms.urdf.statics`): None for L = I (d = 6 square chains) and c = 0.
     carried_weight : Array, shape (N, 6), optional
         The wrench (about the reference point) of the chains' own weight that the contacts carry besides the load,
         for chains riding on the object (a leg's weight, carried by the ground through its foot); None: none.

@@ -1,7 +1,7 @@
-"""Spatial hybrid mechanisms: several URDF chains on one object, d = 6 (see :mod:`benchmarks.mechanisms.spatial_chains`).
+"""Spatial hybrid mechanisms: several URDF chains on one object, d = 6 (see :mod:`benchmarks.mechanisms.urdf.chains`).
 
 ``mechanism.gamma(poses)`` solves each chain's inverse kinematics (in closed
-form for an abduction then a planar 2R, :mod:`benchmarks.mechanisms.spatial_ik`;
+form for an abduction then a planar 2R, :mod:`benchmarks.mechanisms.urdf.ik`;
 otherwise damped Newton on Pinocchio's Jacobians; within the URDF's joint
 limits; along a path each point starts from the last, so the branch follows
 by continuity) and
@@ -22,9 +22,9 @@ import numpy.typing as npt
 
 from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, as_points
 from benchmarks.mechanisms.cable_platform import rotations
-from benchmarks.mechanisms.spatial_chains import SpatialChain, moved_twists
-from benchmarks.mechanisms.spatial_ik import AbductionPlanarIK, solve_closed_form, solve_newton
-from benchmarks.mechanisms.spatial_statics import ChainStatics, chain_statics, expected_rank, task_dimension
+from benchmarks.mechanisms.urdf.chains import SpatialChain, moved_twists
+from benchmarks.mechanisms.urdf.ik import AbductionPlanarIK, solve_closed_form, solve_newton
+from benchmarks.mechanisms.urdf.statics import ChainStatics, chain_statics, expected_rank, task_dimension
 from benchmarks.robots import ROBOTS, robot_file
 from distributors.core.problem import Array
 from distributors.geometry.cones import FrictionCones
@@ -144,7 +144,7 @@ class SpatialMechanism(Mechanism):
         return point, tip_rotation
 
     def _solve_chain(self, chain: SpatialChain, point: Array, rotation: Array | None, start: Array) -> Array | None:
-        """The closed form where the chain has one (:mod:`benchmarks.mechanisms.spatial_ik`, the branch nearest
+        """The closed form where the chain has one (:mod:`benchmarks.mechanisms.urdf.ik`, the branch nearest
         ``start``), else damped Newton from ``start``, to put the tip at ``point`` (and ``rotation``); None if neither
         reaches it within the joint limits."""
         closed = self._closed_forms.get(id(chain))
@@ -231,7 +231,7 @@ class SpatialMechanism(Mechanism):
 
     @property
     def square_chains(self) -> bool:
-        """Every ⁱJ is 6 × 6: Γ is eq. (4)'s, by the adjugate; otherwise :mod:`benchmarks.mechanisms.spatial_statics`."""
+        """Every ⁱJ is 6 × 6: Γ is eq. (4)'s, by the adjugate; otherwise :mod:`benchmarks.mechanisms.urdf.statics`."""
         return all(width == 6 for width in self.chain_widths)
 
     def chain_gravity(self, chain: SpatialChain, own: Array, rotation: Array, position: Array) -> tuple[Array, Array]:
@@ -339,7 +339,7 @@ class SpatialMechanism(Mechanism):
         return gamma, cleared, None, offset, dets
 
     def _general_gamma(self, jacobians: Array, gravity: Array | None, reachable, singular):
-        """Γ, L and c of :func:`benchmarks.mechanisms.spatial_statics.chain_statics` at every usable point; a point
+        """Γ, L and c of :func:`benchmarks.mechanisms.urdf.statics.chain_statics` at every usable point; a point
         whose structure differs from the rest (d changes) is treated as singular."""
         widths, count = self.chain_widths, len(jacobians)
         columns = np.cumsum((0,) + widths)

@@ -2,7 +2,7 @@
 two arms carrying a box, each on a path and a grid.
 
 Every case carries the object's (or body's) weight at each pose (``weight = True``) and, as further loads,
-disturbances on top of it; the torque limits are the published ones of :mod:`benchmarks.mechanisms.spatial_robots`.
+disturbances on top of it; the torque limits are the published ones of :mod:`benchmarks.mechanisms.urdf.robots`.
 The TriFinger and Solo12 cases have point contacts with friction cones, which the runner hands to every distributor.
 """
 
@@ -12,7 +12,7 @@ import numpy as np
 
 from benchmarks.mechanisms.cable_platform import GRAVITY
 from benchmarks.mechanisms.spatial import SpatialMechanism
-from benchmarks.mechanisms.spatial_robots import (
+from benchmarks.mechanisms.urdf.robots import (
     ALLEGRO_TORQUE,
     PANDA_TORQUE,
     SOLO12_MASS,
@@ -25,7 +25,7 @@ from benchmarks.mechanisms.spatial_robots import (
     solo12,
     trifinger,
 )
-from benchmarks.mechanisms.spatial_statics import task_dimension
+from benchmarks.mechanisms.urdf.statics import task_dimension
 from benchmarks.suite.cable_cases import weight_disturbances
 from benchmarks.suite.case import Case, grid_points, line_path
 

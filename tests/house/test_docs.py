@@ -20,7 +20,7 @@ def blocks(page: str, language: str) -> list[str]:
     return re.findall(rf"```{language}\n(.*?)```", text, re.DOTALL)
 
 
-@pytest.mark.parametrize("page", ["README.md", "docs/extending.md"])
+@pytest.mark.parametrize("page", ["README.md", "docs/extending.md", "docs/your-robot.md"])
 def test_the_python_examples_run_as_printed(page):
     namespace: dict = {}
     printed = io.StringIO()
@@ -29,10 +29,12 @@ def test_the_python_examples_run_as_printed(page):
             exec(compile(block, page, "exec"), namespace)  # noqa: S102 - the page's own examples
     if page == "README.md":
         assert printed.getvalue().splitlines() == ["['OK', 'OK']", "OK fast path"]  # what the comments promise
+    if page == "docs/your-robot.md":
+        assert printed.getvalue().splitlines() == ["OK True"]
 
 
 def test_the_readme_case_file_is_the_trifinger_it_describes(tmp_path):
-    from benchmarks.mechanisms.spatial_robots import trifinger
+    from benchmarks.mechanisms.urdf.robots import trifinger
     from benchmarks.suite.case_files import load_case_file
 
     (toml,) = [block for block in blocks("README.md", "toml") if "urdf-chains" in block]
@@ -42,4 +44,5 @@ def test_the_readme_case_file_is_the_trifinger_it_describes(tmp_path):
     mine, built_in = case.mechanism.gamma(case.points, ordered=True), trifinger().gamma(case.points, ordered=True)
     assert mine.valid.all() and case.count == 21 and case.loads.shape == (2, 6)
     np.testing.assert_allclose(mine.gamma, built_in.gamma, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(case.wrench(0), trifinger().weight_wrench(case.points))  # weight = true, zero disturbance
+    np.testing.assert_allclose(case.task_wrench(0), trifinger().weight_wrench(case.points))  # weight = true, zero disturbance
+    np.testing.assert_allclose(mine.wrench_offset, built_in.wrench_offset, rtol=1e-12, atol=1e-15)  # the fingers' weight

@@ -16,8 +16,8 @@ import pytest
 import distributors
 from benchmarks.mechanisms.cable_platform import rotations
 from benchmarks.mechanisms.spatial import GRAVITY
-from benchmarks.mechanisms.spatial_robots import allegro_hand, dual_panda, dual_ur5, solo12, trifinger
-from benchmarks.mechanisms.spatial_statics import chain_statics
+from benchmarks.mechanisms.urdf.robots import allegro_hand, dual_panda, dual_ur5, solo12, trifinger
+from benchmarks.mechanisms.urdf.statics import chain_statics
 from benchmarks.suite.case_files import load_case_file
 from distributors.geometry.cones import FrictionCones, pyramid_rows
 

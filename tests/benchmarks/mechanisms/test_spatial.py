@@ -9,9 +9,9 @@ import pytest
 from benchmarks.mechanisms import DualArm2R
 from benchmarks.mechanisms.cable_platform import rotations
 from benchmarks.mechanisms.spatial import SpatialMechanism, fit_pose
-from benchmarks.mechanisms.spatial_chains import SpatialChain
-from benchmarks.mechanisms.spatial_ik import solve_newton
-from benchmarks.mechanisms.spatial_robots import dual_ur5, solo12, trifinger
+from benchmarks.mechanisms.urdf.chains import SpatialChain
+from benchmarks.mechanisms.urdf.ik import solve_newton
+from benchmarks.mechanisms.urdf.robots import dual_ur5, solo12, trifinger
 from benchmarks.robots import robot_file
 
 FINGER_JOINTS = ("finger_base_to_upper_joint", "finger_upper_to_middle_joint", "finger_middle_to_lower_joint")
@@ -24,7 +24,7 @@ def _placement(rotation=None, translation=(0.0, 0.0, 0.0)):
 
 
 _finger_mechanism, _legs, _arms = trifinger, solo12, dual_ur5
-"""The built-in mechanisms (benchmarks/mechanisms/spatial_robots.py): fingers, legs and arms."""
+"""The built-in mechanisms (benchmarks/mechanisms/urdf/robots.py): fingers, legs and arms."""
 
 
 MECHANISMS = {
@@ -223,7 +223,7 @@ def test_bad_chains_name_the_value(change, fragment):
 def test_the_closed_form_inverse_kinematics_finds_every_configuration(build, rng_module):
     """Forward kinematics of random angles, then the closed form: the angles are among its candidates, and each
     candidate reaches the target; and it agrees with damped Newton started nearby."""
-    from benchmarks.mechanisms.spatial_ik import AbductionPlanarIK, solve_closed_form
+    from benchmarks.mechanisms.urdf.ik import AbductionPlanarIK, solve_closed_form
 
     mechanism = build()
     for chain in mechanism.chains:
@@ -247,6 +247,6 @@ def test_the_closed_form_inverse_kinematics_finds_every_configuration(build, rng
 
 
 def test_arms_with_six_joints_have_no_closed_form_here():
-    from benchmarks.mechanisms.spatial_ik import AbductionPlanarIK
+    from benchmarks.mechanisms.urdf.ik import AbductionPlanarIK
 
     assert all(AbductionPlanarIK.of(chain) is None for chain in _arms().chains)

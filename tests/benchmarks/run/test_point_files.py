@@ -25,6 +25,11 @@ def _frame_by_pandas(prepared, name, load_index, result) -> pd.DataFrame:
     columns.update(residual=result.residual, relative_residual=result.relative_residual, limit_violation=result.limit_violation)
     columns["cone_violation"] = np.full(case.count, np.nan) if result.cone_violation is None else result.cone_violation
     columns.update(contact_columns(prepared, result))
+    gravity = prepared.kinematics.gravity_torques
+    if gravity is not None:  # the chains' weight: g(q) per actuator and the task wrench per point
+        columns.update({f"g_{k + 1}": gravity[:, k] for k in range(gravity.shape[1])})
+        wrench = np.broadcast_to(case.task_wrench(load_index), (case.count, 6))
+        columns.update({f"w_{k + 1}": wrench[:, k] for k in range(6)})
     claimed = result.solver.claimed_solved if result.solver is not None else None
     columns["solver_claimed"] = [""] * case.count if claimed is None else np.where(claimed, "yes", "no")
     columns["message"] = result.messages

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from benchmarks.mechanisms.cable_platform import rotations
-from benchmarks.mechanisms.spatial_robots import SOLO12_TORQUE, TRIFINGER_TORQUE, UR5_TORQUE
+from benchmarks.mechanisms.urdf.robots import SOLO12_TORQUE, TRIFINGER_TORQUE, UR5_TORQUE
 from benchmarks.run.prepare import case_metadata, prepare_case
 from benchmarks.run.runner import run
 from benchmarks.suite.cases import get_case

@@ -9,7 +9,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from benchmarks.mechanisms.spatial_robots import trifinger
+from benchmarks.mechanisms.urdf.robots import trifinger
 from benchmarks.robots import robot_file
 from benchmarks.suite.case_files import CaseFileError, load_case_file
 

@@ -177,7 +177,7 @@ def test_the_run_writes_the_value_at_case_a():
 def test_the_spatial_force_form_equals_the_gamma_form():
     """The three fingers (d = 6, 84 primary sets, three passive rotations per chain): eq. (14) in the chains' wrenches
     equals eq. (14) through Γ, for μ and μ²."""
-    from benchmarks.mechanisms.spatial_robots import trifinger
+    from benchmarks.mechanisms.urdf.robots import trifinger
 
     mechanism = trifinger(chain_weight=False)
     poses = np.array([[0.0, 0.0, 0.06, 0.0, 0.0, 0.0], [0.004, -0.003, 0.064, 0.05, -0.04, 0.1]])

@@ -1,7 +1,7 @@
 """Statics of chains of any length on one object: Γ generalised beyond square chains, and the chains' own weight.
 
 A chain i has n_i joints (its actuated ones, its URDF's passive ones, and for a point contact three passive
-rotations at the contact), whose rates move the object by ⁱJ (6 × n_i, :mod:`benchmarks.mechanisms.spatial_chains`).
+rotations at the contact), whose rates move the object by ⁱJ (6 × n_i, :mod:`benchmarks.mechanisms.urdf.chains`).
 The joint torques balance the wrench W_i the chain exerts on the object and the chain's own weight:
 
     τ̄_i = g_i(q) + ⁱJᵀ W_i                                                    (statics of chain i)

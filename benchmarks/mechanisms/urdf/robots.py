@@ -13,7 +13,7 @@ import numpy as np
 
 from benchmarks.mechanisms.cable_platform import rotations
 from benchmarks.mechanisms.spatial import SpatialMechanism
-from benchmarks.mechanisms.spatial_chains import SpatialChain
+from benchmarks.mechanisms.urdf.chains import SpatialChain
 from benchmarks.robots import robot_file
 
 FINGER_JOINTS = ("finger_base_to_upper_joint", "finger_upper_to_middle_joint", "finger_middle_to_lower_joint")
@@ -167,8 +167,8 @@ def dual_panda(*, chain_weight: bool = True) -> SpatialMechanism:
 
     A top grasp keeps the arms in the posture they are built for (a hand pointing forward and level needs joint 6 at
     its lower stop). A 7-joint arm on a rigid grasp has one self-motion: Γ is 14 × 8
-    (:mod:`benchmarks.mechanisms.spatial_statics`), and the inverse kinematics resolves it toward :data:`PANDA_REST`
-    (:func:`~benchmarks.mechanisms.spatial_ik.solve_newton`).
+    (:mod:`benchmarks.mechanisms.urdf.statics`), and the inverse kinematics resolves it toward :data:`PANDA_REST`
+    (:func:`~benchmarks.mechanisms.urdf.ik.solve_newton`).
     """
     chains = []
     for number, side in enumerate((-1.0, 1.0)):

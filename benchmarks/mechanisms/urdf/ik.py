@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from benchmarks.mechanisms.spatial_chains import pinocchio_module
+from benchmarks.mechanisms.urdf.chains import pinocchio_module
 from distributors.core.problem import Array
 
 IK_TOLERANCE = 1e-10

@@ -16,7 +16,7 @@ for a chain of n_i joints in all (its own and the contact's): square for a
 6-joint arm or a 3-joint finger, whose actuated rows of (ⁱJ)⁻¹ are the chain's
 rows of Γ (eqs. 3–4); wider for a 7-joint arm or a 4-joint finger (self-motion)
 and narrower for a 2-joint leg (a share of the load carried by the structure),
-for which :mod:`benchmarks.mechanisms.spatial_statics` generalises Γ.
+for which :mod:`benchmarks.mechanisms.urdf.statics` generalises Γ.
 
 A chain runs one of two ways (``mount``):
 
