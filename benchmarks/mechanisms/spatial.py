@@ -119,7 +119,9 @@ class SpatialMechanism(Mechanism):
         parts = [
             f"{chain.name}: {_file_name(chain.urdf)} to {chain.tip_frame} ({chain.contact}, {chain.mount})" for chain in self.chains
         ]
-        return f"{self.name} (d = 6, r = {self.n_actuators}, reference: {self.reference}): " + "; ".join(parts)
+        weight = "with the chains' own weight" if self.chain_weight else "weightless chains"
+        task = "6" if self.square_chains else "6, generalised: " + "/".join(str(width) for width in self.chain_widths) + " columns"
+        return f"{self.name} (d = {task}, r = {self.n_actuators}, {weight}, reference: {self.reference}): " + "; ".join(parts)
 
     # --- kinematics -------------------------------------------------------------------------------
 

@@ -9,6 +9,7 @@ the case asks for (for legs, the whole robot's weight, from Pinocchio's centre o
 from __future__ import annotations
 
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -100,19 +101,25 @@ def test_the_chains_balance_the_load_by_pinocchios_own_statics(name):
         scale = np.abs(result.torques[index]).max() + np.abs(task[index]).max()
         assert residual <= 1e-9 * scale  # τ − g lies in the range of Jᵀ: the self-motions are held still
         np.testing.assert_allclose(kinematics.gravity_torques[index], gravity, rtol=1e-10, atol=1e-12)
-        expected = task[index].copy()
-        legs = [chain for chain in mechanism.chains if chain.mount == "object"]
-        if legs:  # the ground carries the legs' weight too: the whole robot's, from every link's centre of mass
-            model = pin.buildModelFromUrdf(legs[0].urdf)
-            data = model.createData()
-            body = model.inertias[0]  # the root link, which Pinocchio's centre of mass leaves to the universe
-            moving = pin.centerOfMass(model, data, full_q[legs[0].urdf])
-            robot_mass = body.mass + data.mass[0]
-            centre = (body.mass * body.lever + data.mass[0] * moving) / robot_mass
-            rotation = rotations(pose[None, 3:])[0]
-            force = -robot_mass * GRAVITY
-            expected = load + np.concatenate([force, np.cross(rotation @ centre, force)])
+        expected = _expected_sum(mechanism, pose, load, task[index], full_q)
         np.testing.assert_allclose(total, expected, atol=1e-9 * scale)
+
+
+def _expected_sum(mechanism, pose, load, task, full_q):
+    """What the chains' wrenches must sum to: the task wrench, or for legs the load and the whole robot's weight (the
+    ground carries the legs' weight too), from every link's centre of mass by Pinocchio."""
+    legs = [chain for chain in mechanism.chains if chain.mount == "object"]
+    if not legs:
+        return task
+    model = pin.buildModelFromUrdf(legs[0].urdf)
+    data = model.createData()
+    body = model.inertias[0]  # the root link, which Pinocchio's centre of mass leaves to the universe
+    moving = pin.centerOfMass(model, data, full_q[legs[0].urdf])
+    robot_mass = body.mass + data.mass[0]
+    centre = (body.mass * body.lever + data.mass[0] * moving) / robot_mass
+    rotation = rotations(pose[None, 3:])[0]
+    force = -robot_mass * GRAVITY
+    return load + np.concatenate([force, np.cross(rotation @ centre, force)])
 
 
 @pytest.mark.parametrize("name", ["trifinger", "solo12", "dual_ur5"])
@@ -240,3 +247,178 @@ def test_two_joint_legs_run_from_a_case_file(tmp_path):
     for name in ("min-norm", "qp", "min-max", "mu"):
         result = distributors.get(name).distribute(kinematics.gamma, wrench, case.lower, case.upper)
         assert result.ok.all(), (name, result.messages)
+
+
+# --- robots the suite does not ship, from case files (tests/benchmarks/mechanisms/robots) ---------------------------
+
+OTHER_ROBOTS = Path(__file__).with_name("robots")
+
+
+def _placement_text(matrix: np.ndarray) -> str:
+    return "[" + ", ".join("[" + ", ".join(repr(float(value)) for value in row) + "]" for row in matrix) + "]"
+
+
+def _tip_in_world(urdf: str, frame: str, joints: dict[str, float], base: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where a tip frame is, world axes, with the URDF's root at ``base`` and the named joints at their angles."""
+    model = pin.buildModelFromUrdf(urdf)
+    data = model.createData()
+    q = pin.neutral(model)
+    for name, angle in joints.items():
+        q[model.joints[model.getJointId(name)].idx_q] = angle
+    pin.framesForwardKinematics(model, data, q)
+    placement = data.oMf[model.getFrameId(frame)]
+    return base[:3, :3] @ placement.translation + base[:3, 3], base[:3, :3] @ placement.rotation
+
+
+def _case_file(
+    tmp_path, name: str, chains: list[str], mass, start, end, limit: float | None = None, centre=(0.0, 0.0, 0.0)
+) -> Path:
+    limits = "" if limit is None else f"lower = {-limit}\nupper = {limit}\n"
+    text = (
+        f'[[case]]\nname = "{name}"\nmechanism = "urdf-chains"\n'
+        f"parameters = {{ mass = {float(mass)!r}, centre_of_mass = {[float(x) for x in centre]}, "
+        f"chains = [{', '.join(chains)}] }}\n"
+        f"path = {{ start = {list(map(float, start))}, end = {list(map(float, end))}, points = 5 }}\n"
+        f"loads = [[0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.5, 0.0, 0.5, 0.0, 0.0, 0.05]]\nweight = true\n{limits}"
+    )
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _go1_case(tmp_path) -> Path:
+    """Go1 standing (3-joint legs, point feet): the feet where its standing posture puts them, 0.31 m below the body."""
+    urdf = str(OTHER_ROBOTS / "go1.urdf")
+    chains = []
+    for leg in ("FL", "FR", "RL", "RR"):
+        posture = {f"{leg}_hip_joint": 0.0, f"{leg}_thigh_joint": 0.8, f"{leg}_calf_joint": -1.5}
+        foot, _ = _tip_in_world(urdf, f"{leg}_foot", posture, np.eye(4))
+        chains.append(
+            f'{{ urdf = "{urdf}", base = {_placement_text(np.eye(4))}, tip_frame = "{leg}_foot", '
+            f'actuated = {list(posture)!r}, contact = "point", mount = "object", '
+            f"contact_point = [{float(foot[0])!r}, {float(foot[1])!r}, 0.0], friction = 0.6, min_normal = 1.0, "
+            f'rest = {list(posture.values())!r}, name = "{leg}" }}'.replace("'", '"')
+        )
+    height = 0.3113
+    body = pin.buildModelFromUrdf(urdf).inertias[0]  # the trunk: the object the legs carry, with its own centre of mass
+    end = (0.02, 0.01, height - 0.02, 0.03, 0.02, 0.05)
+    return _case_file(tmp_path, "go1-standing", chains, body.mass, (0, 0, height, 0, 0, 0), end, 23.7, body.lever)
+
+
+def _xarm7_case(tmp_path) -> Path:
+    """Two xArm7 (7 joints each) holding a box from above: the hands where their rest postures put them."""
+    urdf = str(OTHER_ROBOTS / "xarm7.urdf")
+    rest = [0.0, -0.2, 0.0, 0.9, 0.0, 1.1, 0.0]
+    names = [f"joint{k}" for k in range(1, 8)]
+    tips, bases = [], []
+    for side in (-1.0, 1.0):
+        base = np.eye(4)
+        angle = -side * np.pi / 2
+        base[:2, :2] = [[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]]
+        base[1, 3] = 0.5 * side
+        bases.append(base)
+        tips.append(_tip_in_world(urdf, "link_eef", dict(zip(names, rest)), base))
+    centre = (tips[0][0] + tips[1][0]) / 2
+    chains = []
+    for number, (base, (position, rotation)) in enumerate(zip(bases, tips)):
+        chains.append(
+            f'{{ urdf = "{urdf}", base = {_placement_text(base)}, tip_frame = "link_eef", actuated = {names!r}, '
+            f'contact = "rigid", contact_point = {(position - centre).tolist()!r}, '
+            f'contact_rotation = {_placement_text(rotation)}, rest = {rest!r}, name = "xarm{number + 1}" }}'.replace("'", '"')
+        )
+    end = centre + [0.03, 0.0, 0.03]
+    return _case_file(tmp_path, "dual-xarm7", chains, 1.0, (*centre, 0, 0, 0), (*end, 0, 0, 0.05), 20.0)
+
+
+def _left_allegro_case(tmp_path) -> Path:
+    """A left Allegro hand (4-joint fingers), upright, holding an object where its grasp posture puts the tips."""
+    urdf = str(OTHER_ROBOTS / "allegro_left_hand.urdf")
+    fingers = {0: (0.0, 0.6, 0.6, 0.6), 4: (0.0, 0.6, 0.6, 0.6), 8: (0.0, 0.6, 0.6, 0.6), 12: (1.2, 0.3, 0.5, 0.6)}
+    tips = {}
+    for first, posture in fingers.items():
+        joints = {f"joint_{first + k}.0": angle for k, angle in enumerate(posture)}
+        tips[first] = (_tip_in_world(urdf, f"link_{first + 3}.0_tip", joints, np.eye(4))[0], joints)
+    centre = np.mean([tip for tip, _ in tips.values()], axis=0)
+    chains = []
+    for first, (tip, joints) in tips.items():
+        normal = (centre - tip) / np.linalg.norm(centre - tip)
+        chains.append(
+            f'{{ urdf = "{urdf}", base = {_placement_text(np.eye(4))}, tip_frame = "link_{first + 3}.0_tip", '
+            f'actuated = {list(joints)!r}, contact = "point", contact_point = {(tip - centre).tolist()!r}, '
+            f'normal = {normal.tolist()!r}, friction = 0.8, rest = {list(joints.values())!r}, name = "f{first}" }}'.replace(
+                "'", '"'
+            )
+        )
+    end = centre + [0.003, 0.0, 0.003]
+    return _case_file(tmp_path, "left-allegro", chains, 0.05, (*centre, 0, 0, 0), (*end, 0, 0, 0.02))
+
+
+@pytest.mark.parametrize(
+    ("build", "methods", "shape"),
+    [
+        (_go1_case, ("qp", "min-norm", "socp", "mu"), (12, 6)),
+        (_xarm7_case, ("qp", "min-norm", "min-max", "mu"), (14, 8)),
+        (_left_allegro_case, ("qp", "min-norm", "min-max"), (16, 10)),
+    ],
+)
+def test_robots_not_in_the_suite_run_from_their_urdfs(tmp_path, build, methods, shape):
+    """A quadruped, a pair of 7-joint arms and a 4-joint-finger hand the suite does not ship, written as case files:
+    most points reachable (a pose out of a finger's reach is INVALID, as in a run), every method OK at every reachable
+    point, and Pinocchio's own statics balance the load there."""
+    (case,) = load_case_file(build(tmp_path))
+    mechanism = case.mechanism
+    kinematics = mechanism.gamma(case.points, ordered=True)
+    valid = kinematics.valid
+    assert valid.sum() >= 4 and kinematics.gamma.shape[1:] == shape
+    cones = mechanism.friction_cones(kinematics, case.points)
+    for load in range(len(case.loads)):
+        wrench = case.wrench(load, kinematics=kinematics)
+        for name in methods:
+            result = distributors.get(name).distribute(kinematics.gamma, wrench, case.lower, case.upper, cones=cones)
+            assert result.ok[valid].all() and not result.ok[~valid].any(), (name, load, result.messages)
+    result = distributors.get("min-norm").distribute(kinematics.gamma, case.wrench(1, kinematics=kinematics))
+    task = case.task_wrench(1)
+    for index in np.flatnonzero(valid):
+        pose = case.points[index]
+        total, residual, gravity, full_q = _independent_sum(mechanism, kinematics, result.torques[index], index, pose)
+        scale = np.abs(result.torques[index]).max() + np.abs(task[index]).max()
+        assert residual <= 1e-9 * scale
+        np.testing.assert_allclose(kinematics.gravity_torques[index], gravity, rtol=1e-10, atol=1e-12)
+        expected = _expected_sum(mechanism, pose, case.loads[1], task[index], full_q)
+        np.testing.assert_allclose(total, expected, atol=1e-9 * scale)
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize("name", ["dual-panda-box-path", "solo12-stance-path"])
+def test_the_per_point_files_balance_by_pinocchios_statics(tmp_path, name):
+    """A run's per-point file alone (τ, g, w) with the angles the mechanism gives its points: g is Pinocchio's, and
+    τ − g balances w (for legs, w and the legs' own weight) through each chain's Jacobian."""
+    import dataclasses
+
+    import pandas as pd
+
+    from benchmarks.run.runner import run
+    from benchmarks.suite.cases import get_case
+    from run_format import RunPaths
+
+    case = get_case(name)
+    short = dataclasses.replace(case, points=case.points[::25], parameter=case.parameter[::25])
+    outcome = run([short], ["qp"], output_root=tmp_path, run_id="statics", progress=False)
+    frame = pd.read_csv(RunPaths(outcome.folder).points(name, "qp"))
+    assert len(frame) and (frame["status"] == "OK").all()
+    mechanism = short.mechanism
+    kinematics = mechanism.gamma(short.points, ordered=True)
+    r = mechanism.n_actuators
+    for row in frame.itertuples(index=False):
+        values = row._asdict()
+        index = int(values["point"])
+        torques = np.array([values[f"tau_{k + 1}"] for k in range(r)])
+        gravity_column = np.array([values[f"g_{k + 1}"] for k in range(r)])
+        task = np.array([values[f"w_{k + 1}"] for k in range(6)])
+        pose = short.points[index]
+        total, residual, gravity, full_q = _independent_sum(mechanism, kinematics, torques, index, pose)
+        scale = np.abs(torques).max() + np.abs(task).max()
+        np.testing.assert_allclose(gravity_column, gravity, rtol=1e-9, atol=1e-12)
+        assert residual <= 1e-8 * scale
+        load = short.loads[int(values["load"])]
+        np.testing.assert_allclose(total, _expected_sum(mechanism, pose, load, task, full_q), atol=1e-8 * scale)
