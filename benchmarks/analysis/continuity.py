@@ -69,7 +69,7 @@ def _fine_path(prepared: PreparedCase, start: int, stop: int) -> tuple[Array, Ar
     return points, np.interp(fine, coarse, case.parameter[start : stop + 1])
 
 
-def _fine_window(prepared: PreparedCase, start: int, stop: int) -> tuple[Array, Array, Kinematics, Any]:
+def _fine_window(prepared: PreparedCase, start: int, stop: int, load_index: int = 0) -> tuple[Array, Array, Kinematics, Any]:
     """The refined points, s, kinematics and friction cones of a window, from refined coarse intervals.
 
     Each coarse interval is refined once per prepared case, for every window, load and method that covers it:
@@ -90,7 +90,9 @@ def _fine_window(prepared: PreparedCase, start: int, stop: int) -> tuple[Array, 
     points = np.concatenate([piece[0][rows] for piece, rows in zip(pieces, own)])
     parameter = np.concatenate([piece[1][rows] for piece, rows in zip(pieces, own)])
     kinematics = Kinematics.joined([piece[2].rows(rows) for piece, rows in zip(pieces, own)])
-    return points, parameter, kinematics, prepared.case.mechanism.friction_cones(kinematics, points)
+    mechanism = prepared.case.mechanism
+    wrench = prepared.case.task_wrench(load_index, points) if mechanism.cones_depend_on_load else None
+    return points, parameter, kinematics, mechanism.friction_cones(kinematics, points, wrench)
 
 
 def _runs(indices: list[int]) -> list[tuple[int, int]]:
@@ -116,7 +118,7 @@ def _fine_kinematics(prepared: PreparedCase, first: int, points: Array) -> Kinem
 
 def _fine_torques(prepared: PreparedCase, distributor: distributors.Distributor, load_index: int, start: int, stop: int):
     case = prepared.case
-    points, parameter, kinematics, cones = _fine_window(prepared, start, stop)
+    points, parameter, kinematics, cones = _fine_window(prepared, start, stop, load_index)
     result = distributor.distribute(
         kinematics.gamma, case.wrench(load_index, points, kinematics), case.lower, case.upper, cones=cones
     )

@@ -250,8 +250,9 @@ def _correctness(result: LoadResult) -> dict[str, Any]:
     upper = None if case.upper is None else np.broadcast_to(case.upper, distribution.torques[ok].shape)
     outside = int(np.count_nonzero(relative_limit_violations(distribution.torques[ok], lower, upper) > LIMIT_RTOL))
     slipping, worst_cone, margin = 0, np.nan, np.nan
-    if distribution.cone_violation is not None and result.prepared.cones is not None:
-        cones = result.prepared.cones.subset(np.flatnonzero(ok))
+    all_cones = result.prepared.cones_for(result.load_index)
+    if distribution.cone_violation is not None and all_cones is not None:
+        cones = all_cones.subset(np.flatnonzero(ok))
         scale = np.maximum(cone_scale(cones, distribution.torques[ok]), 1e-300)
         slipping = int(np.count_nonzero(~(distribution.cone_violation[ok] <= CONE_RTOL * scale)))
         worst_cone = float(np.nanmax(distribution.cone_violation[ok])) if ok.any() else np.nan

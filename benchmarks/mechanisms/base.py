@@ -198,8 +198,16 @@ class Mechanism(abc.ABC):
         """Whether the mechanism has point contacts with friction cones (:meth:`friction_cones` gives them)."""
         return False
 
-    def friction_cones(self, kinematics: Kinematics, points: npt.ArrayLike) -> FrictionCones | None:
-        """The friction cones of the mechanism's point contacts at ``points`` (:mod:`distributors.geometry.cones`), or None."""
+    @property
+    def cones_depend_on_load(self) -> bool:
+        """Whether :meth:`friction_cones` needs the task wrench (contact forces that τ alone does not fix). False here."""
+        return False
+
+    def friction_cones(
+        self, kinematics: Kinematics, points: npt.ArrayLike, wrench: npt.ArrayLike | None = None
+    ) -> FrictionCones | None:
+        """The friction cones of the mechanism's point contacts at ``points`` (:mod:`distributors.geometry.cones`), or None;
+        ``wrench`` is the task wrench, for mechanisms whose cones depend on it (:attr:`cones_depend_on_load`)."""
         return None
 
     def weight_wrench(self, points: npt.ArrayLike) -> Array:

@@ -24,7 +24,14 @@ from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, a
 from benchmarks.mechanisms.cable_platform import rotations
 from benchmarks.mechanisms.urdf.chains import SpatialChain, moved_twists
 from benchmarks.mechanisms.urdf.ik import AbductionPlanarIK, solve_closed_form, solve_newton
-from benchmarks.mechanisms.urdf.statics import ChainStatics, chain_statics, expected_rank, task_dimension
+from benchmarks.mechanisms.urdf.statics import (
+    ChainStatics,
+    chain_force_maps,
+    chain_statics,
+    expected_rank,
+    structural_force_maps,
+    task_dimension,
+)
 from benchmarks.robots import ROBOTS, robot_file
 from distributors.core.problem import Array
 from distributors.geometry.cones import FrictionCones
@@ -402,67 +409,60 @@ class SpatialMechanism(Mechanism):
 
     @property
     def has_contacts(self) -> bool:
-        """Whether some chain meets the object (or the ground) at a point contact with friction whose force the torques
-        fix (not where some chain's structure carries a share of the load: :attr:`cone_refusal`)."""
-        return any(chain.contact == "point" for chain in self.chains) and not self.cone_refusal
+        """Whether some chain meets the object (or the ground) at a point contact with friction."""
+        return any(chain.contact == "point" for chain in self.chains)
 
     @property
-    def cone_refusal(self) -> str:
-        """Why the friction cones are not offered ('' where they are): a chain of fewer than 6 columns carries part of
-        its contact force in its structure, which no torque fixes, so the contact forces are not functions of τ."""
-        narrow = [chain.name for chain, width in zip(self.chains, self.chain_widths) if width < 6]
-        if not narrow or not any(chain.contact == "point" for chain in self.chains):
-            return ""
-        return (
-            f"chains {narrow} carry part of their contact force in their structure (fewer than 6 joints with the contact's): "
-            "the contact forces are not functions of τ, so the cones would need those forces as unknowns (not built)"
-        )
+    def _actuated_counts(self) -> list[int]:
+        return [len(chain.actuated) for chain in self.chains]
 
-    def friction_cones(self, kinematics: Kinematics, points: npt.ArrayLike) -> FrictionCones | None:
-        """The point contacts' cones at each point: f_k = A_k τ + b_k, the force part of W_i = ⁱJ⁺ᵀ (τ̄_i − g_i); None
-        without any (or where :attr:`cone_refusal` says why not).
+    @property
+    def cones_depend_on_load(self) -> bool:
+        """Whether a chain's structure carries part of its contact force (fewer than 6 columns: a 2-joint leg's lateral
+        force), so that the contact forces depend on the load as well as on τ (:meth:`friction_cones` needs it)."""
+        return self.has_contacts and any(width < 6 for width in self.chain_widths)
+
+    def friction_cones(
+        self, kinematics: Kinematics, points: npt.ArrayLike, wrench: npt.ArrayLike | None = None
+    ) -> FrictionCones | None:
+        """The point contacts' cones at each point: f_k = A_k τ + b_k, the force part of the chain's wrench W_i; None
+        without point contacts.
 
         W_i is the wrench chain i exerts on the object (ⁱJᵀ W_i = τ̄_i − g_i, τ̄_i the chain's actuated torques and
         zeros at its passive joints, g_i its gravity torques); for a point contact it is a pure force at the contact,
-        whose axis is the object's inward normal (world axes) or, for a leg, the ground's. For square chains ⁱJ⁺ is
-        ⁱJ⁻¹; the offset b_k is −(ⁱJ⁺ᵀ g_i)'s force part (zero for weightless chains).
+        whose axis is the object's inward normal (world axes) or, for a leg, the ground's. W_i = ⁱJ⁺ᵀ (τ̄_i − g_i) for
+        square chains (ⁱJ⁺ = ⁱJ⁻¹) and wider ones. Where a chain's structure carries a share (:attr:`cones_depend_on_load`),
+        W_i adds Z_i λ_i with λ the least-norm structural wrenches that balance the task ``wrench`` w (N, 6) or (6,),
+        which must then be given: no stiffness decides between the statically indeterminate shares, so the least-norm
+        one is taken, and a cone it leaves may still be kept by another (a conservative check).
         """
         contacts = [number for number, chain in enumerate(self.chains) if chain.contact == "point"]
-        if not contacts or self.cone_refusal:
+        if not contacts:
             return None
         poses = as_points(points, 6)
+        count = len(poses)
+        if self.cones_depend_on_load:
+            if wrench is None:
+                why = "a chain's structure carries a share"
+                raise ValueError(f"{self.name}: the contact forces depend on the load here ({why}): pass the task wrench")
+            full = np.broadcast_to(np.asarray(wrench, dtype=np.float64), (count, 6))
+            maps, forces = structural_force_maps(kinematics, self.chain_widths, self._actuated_counts, full)
+        else:
+            maps, forces = chain_force_maps(kinematics, self.chain_widths, self._actuated_counts, self.n_actuators)
         rotation = rotations(np.nan_to_num(poses[:, 3:]))
-        count, widths = len(poses), self.chain_widths
-        columns = np.cumsum((0,) + widths)
-        maps = np.zeros((count, len(contacts), 3, self.n_actuators))
         normals = np.zeros((count, len(contacts), 3))
-        forces = np.zeros((count, len(contacts), 3)) if kinematics.joint_gravity is not None else None
-        starts = np.cumsum([0] + [len(chain.actuated) for chain in self.chains])
-        with np.errstate(invalid="ignore"):
-            for slot, number in enumerate(contacts):
-                chain, width = self.chains[number], widths[number]
-                jacobians = kinematics.chain_jacobians[:, number, :, :width]
-                inverse = np.full((count, width, 6), np.nan)
-                if width == 6:
-                    usable = np.isfinite(jacobians).all(axis=(1, 2)) & (np.abs(np.linalg.det(np.nan_to_num(jacobians))) > 0)
-                    inverse[usable] = np.linalg.inv(jacobians[usable])
-                else:
-                    usable = np.isfinite(jacobians).all(axis=(1, 2)) & kinematics.valid
-                    inverse[usable] = np.linalg.pinv(jacobians[usable])
-                transposed = np.swapaxes(inverse, 1, 2)  # ⁱJ⁺ᵀ (count, 6, width)
-                maps[:, slot, :, starts[number] : starts[number + 1]] = transposed[:, :3, : len(chain.actuated)]
-                if forces is not None:
-                    weight = kinematics.joint_gravity[:, columns[number] : columns[number + 1]]
-                    forces[:, slot] = -np.einsum("nij,nj->ni", transposed[:, :3], weight)
-                normals[:, slot] = chain.normal if chain.mount == "object" else np.einsum("nij,j->ni", rotation, chain.normal)
+        for slot, number in enumerate(contacts):
+            chain = self.chains[number]
+            normals[:, slot] = chain.normal if chain.mount == "object" else np.einsum("nij,j->ni", rotation, chain.normal)
         friction = [self.chains[number].friction for number in contacts]
         least = [self.chains[number].min_normal for number in contacts]
-        return FrictionCones(maps, normals, friction, least, forces)
+        return FrictionCones(maps[:, contacts], normals, friction, least, None if forces is None else forces[:, contacts])
 
     def chain_wrenches(self, kinematics: Kinematics, torques: Array) -> Array:
         """W_i = ⁱJ⁺ᵀ (τ̄_i − g_i) (N, n_chains, 6) of torques (N, r): each chain's wrench on the object (for a leg, the
         ground's on its foot), about the reference point in world axes; what a reader checks Σ W_i = w and the cones
-        against. Chains whose structure carries a share (:attr:`cone_refusal`) get only the part the torques fix."""
+        against. Chains whose structure carries a share (:attr:`cones_depend_on_load`) get only the part the torques fix;
+        their contact forces are :meth:`friction_cones`' (given the load)."""
         widths, count = self.chain_widths, len(torques)
         columns = np.cumsum((0,) + widths)
         starts = np.cumsum([0] + [len(chain.actuated) for chain in self.chains])

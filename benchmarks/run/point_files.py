@@ -115,7 +115,7 @@ def point_table(prepared: PreparedCase, name: str, load_index: int, result: Dist
     columns["relative_residual"] = result.relative_residual
     columns["limit_violation"] = result.limit_violation
     columns["cone_violation"] = np.full(count, np.nan) if result.cone_violation is None else result.cone_violation
-    columns.update(contact_columns(prepared, result))
+    columns.update(contact_columns(prepared, result, load_index))
     columns.update(statics_columns(prepared, load_index))
     claimed = None if result.solver is None else result.solver.claimed_solved
     columns["solver_claimed"] = text("") if claimed is None else np.where(claimed, "yes", "no")
@@ -135,10 +135,10 @@ def _arrow_column(values: Any) -> pyarrow.Array:
     return pyarrow.array(values)
 
 
-def contact_columns(prepared: PreparedCase, result: Distribution) -> dict[str, Array]:
+def contact_columns(prepared: PreparedCase, result: Distribution, load_index: int = 0) -> dict[str, Array]:
     """Per point contact k (1-based): its normal force ``normal_force_<k>`` and friction margin ``friction_margin_<k>``
     (μ f_n − ‖f_t‖: negative where the contact would slip), from the answer's τ; none for a case without cones."""
-    cones = prepared.cones
+    cones = prepared.cones_for(load_index)
     if cones is None:
         return {}
     torques = np.where(result.ok[:, None], result.torques, np.nan)
@@ -238,7 +238,7 @@ def _read_points(paths: RunPaths, prepared: PreparedCase, name: str) -> pd.DataF
         frame = read_table(path, ("message", "solver_claimed", "case", "distributor", "load_label", "status"))
     except (OSError, EOFError, ValueError, zlib.error) as error:
         raise DamagedPairError(path, f"the per-point file cannot be read ({type(error).__name__}: {error})") from None
-    expected = point_columns(case, case.mechanism.n_actuators, 0 if prepared.cones is None else prepared.cones.count)
+    expected = point_columns(case, case.mechanism.n_actuators, 0 if prepared.cones_for(0) is None else prepared.cones_for(0).count)
     if list(frame.columns) != expected:
         raise DamagedPairError(path, f"its columns are {list(frame.columns)}, expected {expected}")
     rows = case.count * len(case.loads)

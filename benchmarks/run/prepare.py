@@ -48,6 +48,19 @@ class PreparedCase:
     windows: dict[int, Any] = field(default_factory=dict, repr=False, compare=False)
     """Refined coarse intervals of the path (points, s, kinematics), kept for every load and method whose windows
     cover them (:mod:`benchmarks.analysis.continuity`)."""
+    load_cones: dict[int, FrictionCones | None] = field(default_factory=dict, repr=False, compare=False)
+    """The cones of each load where they depend on it (:meth:`cones_for`)."""
+
+    def cones_for(self, load_index: int) -> FrictionCones | None:
+        """The cones of load ``load_index``: :attr:`cones`, or where the contact forces depend on the load
+        (:attr:`Mechanism.cones_depend_on_load`), the cones at that load's task wrench (made once per load)."""
+        mechanism = self.case.mechanism
+        if not mechanism.cones_depend_on_load:
+            return self.cones
+        if load_index not in self.load_cones:
+            wrench = self.case.task_wrench(load_index)
+            self.load_cones[load_index] = mechanism.friction_cones(self.kinematics, self.case.points, wrench)
+        return self.load_cones[load_index]
 
     @property
     def crossing_s(self) -> Array:
@@ -68,7 +81,7 @@ def _derived(case: Case) -> tuple[Kinematics, SingularityAnalysis, list[Crossing
     kinematics = case.mechanism.gamma(case.points, ordered=case.follow_branch)
     analysis = analyse_singularities(case.mechanism, kinematics)
     found = crossings(case.mechanism, analysis) if case.layout == "path" else []
-    cones = case.mechanism.friction_cones(kinematics, case.points)
+    cones = None if case.mechanism.cones_depend_on_load else case.mechanism.friction_cones(kinematics, case.points)
     return kinematics, analysis, found, case_fingerprint(case, kinematics.gamma), cones
 
 

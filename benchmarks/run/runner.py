@@ -90,7 +90,7 @@ def distribute_case(prepared: PreparedCase, distributor: distributors.Distributo
             case.wrench(load_index, kinematics=prepared.kinematics),
             case.lower,
             case.upper,
-            cones=prepared.cones,
+            cones=prepared.cones_for(load_index),
         )
     except Exception as error:  # noqa: BLE001 - failure is data: recorded, and the run goes on
         message = f"{type(error).__name__}: {error}"

@@ -28,7 +28,8 @@ depend on the bases chosen (a change of basis multiplies every det Γ_S alike); 
 
 The wrench W_i of a point contact is a pure force there: its force part is the contact force, an affine function of
 τ (the chain's weight gives the offset), which the friction cones take (:class:`distributors.geometry.cones.FrictionCones`).
-Where structure carries a share (Z non-empty), the contact forces are not fixed by τ, and cones are not offered.
+Where structure carries a share (Z non-empty), the contact forces are not fixed by τ: :func:`structural_force_maps`
+takes the least-norm share that balances the load, so those cones depend on the load.
 """
 
 from __future__ import annotations
@@ -134,3 +135,70 @@ def task_dimension(joints: Sequence[int]) -> int | None:
     if any(count < 6 for count in joints):
         return None
     return 6 + sum(count - 6 for count in joints)
+
+
+def chain_force_maps(kinematics, widths: Sequence[int], actuated: Sequence[int], n_actuators: int) -> tuple[Array, Array | None]:
+    """A (N, n_chains, 3, r) and b (N, n_chains, 3) of every chain's force, W_i = ⁱJ⁺ᵀ (τ̄_i − g_i), where τ fixes it
+    (every chain of 6 columns or more); b is None for weightless chains. ``kinematics`` is a
+    :class:`benchmarks.mechanisms.base.Kinematics` (its ``chain_jacobians``, ``joint_gravity`` and ``valid``)."""
+    count = len(kinematics.chain_jacobians)
+    columns = np.cumsum((0, *widths))
+    starts = np.cumsum((0, *actuated))
+    maps = np.zeros((count, len(widths), 3, n_actuators))
+    forces = np.zeros((count, len(widths), 3)) if kinematics.joint_gravity is not None else None
+    with np.errstate(invalid="ignore"):
+        for number, width in enumerate(widths):
+            jacobians = kinematics.chain_jacobians[:, number, :, :width]
+            inverse = np.full((count, width, 6), np.nan)
+            if width == 6:
+                usable = np.isfinite(jacobians).all(axis=(1, 2)) & (np.abs(np.linalg.det(np.nan_to_num(jacobians))) > 0)
+                inverse[usable] = np.linalg.inv(jacobians[usable])
+            else:
+                usable = np.isfinite(jacobians).all(axis=(1, 2)) & kinematics.valid
+                inverse[usable] = np.linalg.pinv(jacobians[usable])
+            transposed = np.swapaxes(inverse, 1, 2)  # ⁱJ⁺ᵀ (count, 6, width)
+            maps[:, number, :, starts[number] : starts[number + 1]] = transposed[:, :3, : actuated[number]]
+            if forces is not None:
+                weight = kinematics.joint_gravity[:, columns[number] : columns[number + 1]]
+                forces[:, number] = -np.einsum("nij,nj->ni", transposed[:, :3], weight)
+    return maps, forces
+
+
+def structural_force_maps(kinematics, widths: Sequence[int], actuated: Sequence[int], wrench: Array) -> tuple[Array, Array]:
+    """A and b of every chain's force where structure carries a share, at the task ``wrench`` (N, 6).
+
+    W_i = ⁱJ⁺ᵀ u_i + Z_i λ_i with u = S τ − g and λ = Z⁺ (w̄ − Σ ⁱJ⁺ᵀ u_j), w̄ the task wrench with the legs' own weight:
+    the least-norm structural wrenches that balance the load (no stiffness model decides between the statically
+    indeterminate shares), affine in τ.
+    """
+    count, n_actuators = len(wrench), int(sum(actuated))
+    columns = np.cumsum((0, *widths))
+    starts = np.cumsum((0, *actuated))
+    maps = np.full((count, len(widths), 3, n_actuators), np.nan)
+    forces = np.full((count, len(widths), 3), np.nan)
+    carried = np.zeros((count, 6)) if kinematics.carried_weight is None else kinematics.carried_weight
+    select = [np.zeros((width, n_actuators)) for width in widths]  # S_i: τ into chain i's joint torques
+    for number, own in enumerate(actuated):
+        select[number][np.arange(own), starts[number] + np.arange(own)] = 1.0
+    for index in np.flatnonzero(kinematics.valid):
+        inverses, structure = [], []
+        for number, width in enumerate(widths):
+            u, sigma, vt = np.linalg.svd(kinematics.chain_jacobians[index, number, :, :width])
+            rank = expected_rank(width)
+            inverses.append(((vt[:rank].T / sigma[:rank]) @ u[:, :rank].T).T)  # ⁱJ⁺ᵀ (6, width)
+            structure.append(u[:, rank:])
+        shares = np.linalg.pinv(np.hstack(structure))  # Z⁺: the least-norm structural wrenches
+        gravity = [np.zeros(width) for width in widths]
+        if kinematics.joint_gravity is not None:
+            gravity = [kinematics.joint_gravity[index, columns[k] : columns[k + 1]] for k in range(len(widths))]
+        transmitted = sum(inverse @ chosen for inverse, chosen in zip(inverses, select))  # Σ ⁱJ⁺ᵀ S_j (6, r)
+        held = wrench[index] + carried[index] + sum(inverse @ weight for inverse, weight in zip(inverses, gravity))
+        lam_map, lam_offset = -shares @ transmitted, shares @ held  # λ = lam_map τ + lam_offset
+        first = 0
+        for number, (inverse, part) in enumerate(zip(inverses, structure)):
+            rows = slice(first, first + part.shape[1])
+            first += part.shape[1]
+            linear = inverse @ select[number] + part @ lam_map[rows]
+            offset = -inverse @ gravity[number] + part @ lam_offset[rows]
+            maps[index, number], forces[index, number] = linear[:3], offset[:3]
+    return maps, forces

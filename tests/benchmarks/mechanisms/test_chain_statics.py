@@ -223,7 +223,7 @@ def _solo8_case_text() -> str:
         [[case]]
         name = "solo8-standing"
         mechanism = "urdf-chains"
-        parameters = {{ mass = 1.433, chains = [{", ".join(legs)}] }}
+        parameters = {{ mass = 1.43315091, chains = [{", ".join(legs)}] }}
         path = {{ start = [0.0, 0.0, {height!r}, 0.0, 0.0, 0.0], end = [0.02, 0.0, {height - 0.02!r}, 0.0, 0.05, 0.0], points = 5 }}
         loads = [[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]]
         weight = true
@@ -235,18 +235,53 @@ def _solo8_case_text() -> str:
 
 def test_two_joint_legs_run_from_a_case_file(tmp_path):
     """Solo8's legs have 2 joints: a share of each foot's force is carried by the leg's structure, so Γ has fewer
-    columns than 6, the cones are refused with the reason, and the distributors answer at every reachable point."""
+    columns than 6 and the contact forces depend on the load (the least-norm structural share). The distributors
+    answer at every point, socp within the cones, and by Pinocchio's own statics each foot force balances its leg
+    (Jᵀ F = g − τ) and the feet carry the whole robot and the load."""
     path = tmp_path / "solo8.toml"
     path.write_text(_solo8_case_text(), encoding="utf-8")
     (case,) = load_case_file(path)
     mechanism = case.mechanism
     kinematics = mechanism.gamma(case.points, ordered=True)
     assert kinematics.valid.all(), kinematics.reachable
-    assert kinematics.gamma.shape[2] < 6 and not mechanism.has_contacts and "structure" in mechanism.cone_refusal
+    assert kinematics.gamma.shape[2] < 6 and mechanism.has_contacts and mechanism.cones_depend_on_load
     wrench = case.wrench(0, kinematics=kinematics)
-    for name in ("min-norm", "qp", "min-max", "mu"):
-        result = distributors.get(name).distribute(kinematics.gamma, wrench, case.lower, case.upper)
+    cones = mechanism.friction_cones(kinematics, case.points, case.task_wrench(0))
+    for name in ("min-norm", "qp", "min-max", "mu", "socp"):
+        result = distributors.get(name).distribute(kinematics.gamma, wrench, case.lower, case.upper, cones=cones)
         assert result.ok.all(), (name, result.messages)
+    forces = cones.forces(result.torques)  # socp's
+    model = pin.buildModelFromUrdf(mechanism.chains[0].urdf)
+    data = model.createData()
+    for index, pose in enumerate(case.points):
+        rotation = rotations(pose[None, 3:])[0]
+        q, total = pin.neutral(model), np.zeros(6)
+        offset = 0
+        for chain in mechanism.chains:
+            for name, angle in zip(chain.joints, kinematics.angles[index, offset : offset + len(chain.joints)]):
+                q[model.joints[model.getJointId(name)].idx_q] = angle
+            offset += len(chain.joints)
+        model.gravity.linear = rotation.T @ GRAVITY
+        gravity = pin.rnea(model, data, q, np.zeros(model.nv), np.zeros(model.nv))
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        start = 0
+        for slot, chain in enumerate(mechanism.chains):
+            frame = model.getFrameId(chain.tip_frame)
+            columns = [model.joints[model.getJointId(name)].idx_v for name in chain.joints]
+            jacobian = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:3, columns]
+            torques = result.torques[index, start : start + len(chain.actuated)]
+            start += len(chain.actuated)
+            foot = rotation.T @ forces[index, slot]  # in the body's axes, the model's root
+            np.testing.assert_allclose(-jacobian.T @ foot, torques - gravity[columns], atol=1e-9)
+            lever = rotation @ data.oMf[frame].translation
+            total += np.concatenate([forces[index, slot], np.cross(lever, forces[index, slot])])
+        body = model.inertias[0]
+        moving = pin.centerOfMass(model, data, q)
+        mass = body.mass + data.mass[0]
+        centre = rotation @ ((body.mass * body.lever + data.mass[0] * moving) / mass)
+        weight = -mass * GRAVITY
+        np.testing.assert_allclose(total, case.loads[0] + np.concatenate([weight, np.cross(centre, weight)]), atol=1e-9)
 
 
 # --- robots the suite does not ship, from case files (tests/benchmarks/mechanisms/robots) ---------------------------
