@@ -424,7 +424,7 @@ def test_robots_not_in_the_suite_run_from_their_urdfs(tmp_path, build, methods, 
 
 
 @pytest.mark.integration
-@pytest.mark.parametrize("name", ["dual-panda-box-path", "solo12-stance-path"])
+@pytest.mark.parametrize("name", ["dual-panda-box-path", "solo12-stance-path", "trifinger-cube-path", "allegro-grasp-path"])
 def test_the_per_point_files_balance_by_pinocchios_statics(tmp_path, name):
     """A run's per-point file alone (τ, g, w) with the angles the mechanism gives its points: g is Pinocchio's, and
     τ − g balances w (for legs, w and the legs' own weight) through each chain's Jacobian."""
