@@ -44,8 +44,9 @@ def workspace_maps(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
     axes[2].set_title(f"wrench closure: {closure.mean():.0%} of the grid (grey)", fontsize=9, y=1.0)
     for axis in axes:
         axis.set_aspect("equal")
-        axis.set_xlabel(meta["coordinates"][0], fontsize=8)
-        axis.set_ylabel(meta["coordinates"][1], fontsize=8)
+        first, second = meta.get("grid_coordinates") or meta["coordinates"][:2]  # the grid's two coordinates
+        axis.set_xlabel(first, fontsize=8)
+        axis.set_ylabel(second, fontsize=8)
     figure.suptitle(literal(f"{meta['name']}: where the loads can be balanced within the tension bounds"), fontsize=10)
     return to_data_uri(figure)
 

@@ -284,6 +284,7 @@ POINTS = Schema(
         _text("load_label", "the load"),
         Column("point", "int", "index of the point in the case"),
         Column("s", "float", "path parameter (empty on grids)"),
+        Column("t", "float", "time (s) along a timed path (timed paths only)"),
         Column("<coordinates>", "float", "the task coordinates: x, y, and phi for a platform"),
         Column("tau_<i>", "float", "τᵢ for actuator i = 1 … r (empty unless the status is OK)"),
         _text("status", "OK, SINGULAR, INFEASIBLE, INVALID or FAILED"),

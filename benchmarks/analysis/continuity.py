@@ -91,7 +91,7 @@ def _fine_window(prepared: PreparedCase, start: int, stop: int, load_index: int 
     parameter = np.concatenate([piece[1][rows] for piece, rows in zip(pieces, own)])
     kinematics = Kinematics.joined([piece[2].rows(rows) for piece, rows in zip(pieces, own)])
     mechanism = prepared.case.mechanism
-    wrench = prepared.case.task_wrench(load_index, points) if mechanism.cones_depend_on_load else None
+    wrench = prepared.case.task_wrench(load_index, points, parameter) if mechanism.cones_depend_on_load else None
     return points, parameter, kinematics, mechanism.friction_cones(kinematics, points, wrench)
 
 
@@ -120,7 +120,7 @@ def _fine_torques(prepared: PreparedCase, distributor: distributors.Distributor,
     case = prepared.case
     points, parameter, kinematics, cones = _fine_window(prepared, start, stop, load_index)
     result = distributor.distribute(
-        kinematics.gamma, case.wrench(load_index, points, kinematics), case.lower, case.upper, cones=cones
+        kinematics.gamma, case.wrench(load_index, points, kinematics, parameter), case.lower, case.upper, cones=cones
     )
     return np.where(result.ok[:, None], result.torques, np.nan), parameter
 

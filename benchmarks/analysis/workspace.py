@@ -44,11 +44,10 @@ def workspace_columns(case: Case, kinematics: Kinematics) -> dict[str, Array]:
         gamma = kinematics.gamma[index]
         lower = np.broadcast_to(case.lower, (index.size, n_actuators))
         upper = np.broadcast_to(case.upper, (index.size, n_actuators))
+        rows, space = kinematics.rows(index), case.mechanism.task_dim
+        tasks = [np.broadcast_to(case.task_wrench(k), (case.count, space))[index] for k in range(len(case.loads))]
         wrenches = np.stack(
-            [
-                np.broadcast_to(case.wrench(k, case.points[index], kinematics.rows(index)), (index.size, task_dim))
-                for k in range(len(case.loads))
-            ],
+            [np.broadcast_to(rows.supplied(task), (index.size, task_dim)) for task in tasks],
             1,
         )
         normals = facet_normals(gamma)  # the costly part, shared by the margins and the closure test

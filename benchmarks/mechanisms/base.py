@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
+from benchmarks.mechanisms.rigid_body import inertial_wrench
 from distributors.core.problem import Array
 from distributors.geometry.cones import FrictionCones
 
@@ -217,6 +218,15 @@ class Mechanism(abc.ABC):
         weight of one is a mistake.
         """
         raise ValueError(f"{self.describe()} has no modelled mass: a case on it cannot add its weight")
+
+    def inertial_wrench(self, poses: Array, velocities: Array, accelerations: Array) -> Array:
+        """The object's inertial wrench (N, d) along a timed path (:mod:`benchmarks.mechanisms.rigid_body`): what the
+        actuators add to the weight to move it. Mechanisms with ``mass``, ``centre_of_mass`` and ``inertia`` give it;
+        others raise (a case that asks for dynamics on one is a mistake)."""
+        mass, centre, inertia = (getattr(self, name, None) for name in ("mass", "centre_of_mass", "inertia"))
+        if mass is None or centre is None or inertia is None or self.task_dim not in (3, 6):
+            raise ValueError(f"{self.describe()} has no modelled mass and inertia: a case on it cannot ask for dynamics")
+        return inertial_wrench(poses, velocities, accelerations, mass, np.asarray(centre), inertia)
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:

@@ -50,6 +50,21 @@ def planar_rotations(angle: Array) -> Array:
     return np.stack([c, -s, s, c], axis=1).reshape(-1, 2, 2)
 
 
+def checked_inertia(inertia, space: int) -> np.ndarray:
+    """An inertia about the centre of mass as a symmetric positive semi-definite 3 × 3 (or, in the plane, I_zz in a
+    3 × 3), with an error that names the value otherwise; zero where none is given."""
+    if inertia is None:
+        return np.zeros((3, 3))
+    array = np.asarray(inertia, dtype=np.float64)
+    if space == 2 and array.ndim == 0:
+        array = np.diag([0.0, 0.0, float(array)])
+    if array.shape != (3, 3) or not np.isfinite(array).all() or not np.allclose(array, array.T):
+        raise ValueError(f"inertia must be a symmetric 3 × 3 matrix (kg·m²){' or I_zz' if space == 2 else ''}; got {inertia!r}")
+    if np.linalg.eigvalsh(array).min() < -1e-12 * max(1.0, np.abs(array).max()):
+        raise ValueError(f"inertia must be positive semi-definite; got {inertia!r}")
+    return array
+
+
 @dataclass(frozen=True)
 class CableGeometry:
     """A published cable robot: anchors, attachments, tension bounds, mass and centre of mass, and where it comes from."""
@@ -62,6 +77,8 @@ class CableGeometry:
     mass: float
     centre_of_mass: tuple[float, ...]
     source: str
+    inertia: tuple[tuple[float, ...], ...] | None = None
+    """About the centre of mass, platform axes (kg·m²), as the model file gives it; None where it gives none."""
 
 
 IPANEMA_2 = CableGeometry(
@@ -81,6 +98,7 @@ IPANEMA_2 = CableGeometry(
     max_tension=200.0,
     mass=10.0,
     centre_of_mass=(0.0, 0.0, 0.5),
+    inertia=((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),  # IPAnema_2_bodies.xml
     source="CASPR (darwinlau/CASPR), data/model_config/models/SCDM/spatial_manipulators/IPAnema_2/"
     "IPAnema_2_cables.xml (cable set 'original') and IPAnema_2_bodies.xml (Fraunhofer IPA)",
 )
@@ -111,6 +129,7 @@ COGIRO = CableGeometry(
     max_tension=5000.0,
     mass=91.058,
     centre_of_mass=(-0.034, -0.013, 0.264),
+    inertia=((36.598, -0.453, 3.012), (-0.453, 35.982, -1.539), (3.012, -1.539, 25.439)),  # CoGiRo_bodies.xml
     source="CASPR (darwinlau/CASPR), data/model_config/models/SCDM/spatial_manipulators/CoGiRo/CoGiRo_cables.xml and "
     "CoGiRo_bodies.xml (LIRMM / Tecnalia, a suspended robot)",
 )
@@ -145,6 +164,8 @@ class CableDrivenPlatform(CableMechanism):
     mass : float
         Platform mass in kg (≥ 0); its weight acts at ``centre_of_mass``.
     centre_of_mass : point, platform frame
+    inertia : 3 × 3 (spatial) or a number I_zz (planar), optional
+        About the centre of mass, platform axes (kg·m²): for :meth:`inertial_wrench` (default zero).
     name : str
     source : str
         Where the geometry comes from (cited in the report).
@@ -164,6 +185,7 @@ class CableDrivenPlatform(CableMechanism):
         centre_of_mass: Sequence[float] | None = None,
         name: str = "cable robot",
         source: str = "",
+        inertia: Sequence[Sequence[float]] | float | None = None,
     ) -> None:
         anchor_array = np.asarray(anchors, dtype=np.float64)
         attachment_array = np.asarray(attachments, dtype=np.float64)
@@ -190,6 +212,7 @@ class CableDrivenPlatform(CableMechanism):
         self.n_actuators = anchor_array.shape[0]
         self.min_tension, self.max_tension, self.mass = float(min_tension), float(max_tension), float(mass)
         self.name, self.source = name, source
+        self.inertia = checked_inertia(inertia, space)
 
     @classmethod
     def published(cls, geometry: CableGeometry | str) -> CableDrivenPlatform:
@@ -207,6 +230,7 @@ class CableDrivenPlatform(CableMechanism):
             centre_of_mass=geometry.centre_of_mass,
             name=geometry.name,
             source=geometry.source,
+            inertia=geometry.inertia,
         )
 
     @property

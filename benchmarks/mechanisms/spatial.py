@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, as_points
-from benchmarks.mechanisms.cable_platform import rotations
+from benchmarks.mechanisms.cable_platform import checked_inertia, rotations
 from benchmarks.mechanisms.urdf.chains import SpatialChain, moved_twists
 from benchmarks.mechanisms.urdf.ik import AbductionPlanarIK, solve_closed_form, solve_newton
 from benchmarks.mechanisms.urdf.statics import (
@@ -74,6 +74,8 @@ class SpatialMechanism(Mechanism):
         In the object frame.
     reference : str
         What the reference point of twists and wrenches is, in words (the cube's centre, the body origin).
+    inertia : array_like, shape (3, 3), optional
+        The object's inertia about its centre of mass, object axes (kg·m²), for dynamic loads (default zero).
     chain_weight : bool
         Include the chains' own weight (default True): each chain's gravity torques g(q) from its URDF's inertias,
         world gravity (0, 0, −9.81) carried through its mounting (for legs, through the body's pose), and for chains
@@ -91,8 +93,10 @@ class SpatialMechanism(Mechanism):
         centre_of_mass: Sequence[float] = (0.0, 0.0, 0.0),
         reference: str = "the object frame's origin",
         chain_weight: bool = True,
+        inertia: Sequence[Sequence[float]] | None = None,
     ) -> None:
         chains = tuple(chains)
+        self.inertia = checked_inertia(inertia, 3)
         if not isinstance(chain_weight, bool | np.bool_):
             raise ValueError(f"chain_weight must be true or false; got {chain_weight!r}")
         self.chain_weight = bool(chain_weight)
@@ -526,7 +530,7 @@ class UrdfMechanism(SpatialMechanism):
         Each chain's :class:`SpatialChain` fields (``urdf``, ``base``, ``tip_frame``, ``actuated``, ``contact``,
         ``mount``, ``contact_point``, …). ``urdf`` is a file, or the name of a shipped model
         (:data:`benchmarks.robots.ROBOTS`).
-    mass, centre_of_mass, reference, name, chain_weight
+    mass, centre_of_mass, reference, name, chain_weight, inertia
         As :class:`SpatialMechanism` (``chain_weight = false`` in a case file leaves the chains weightless).
     """
 
@@ -541,6 +545,7 @@ class UrdfMechanism(SpatialMechanism):
         reference: str = "the object frame's origin",
         name: str = "urdf chains",
         chain_weight: bool = True,
+        inertia: Sequence[Sequence[float]] | None = None,
     ) -> None:
         if isinstance(chains, Mapping) or not isinstance(chains, Sequence) or not chains:
             raise ValueError(f"chains must be a non-empty list of chain tables; got {chains!r}")
@@ -566,5 +571,6 @@ class UrdfMechanism(SpatialMechanism):
             except TypeError as error:
                 raise ValueError(f"chains[{number}]: {error}") from None
         super().__init__(
-            records, name=name, mass=mass, centre_of_mass=centre_of_mass, reference=reference, chain_weight=chain_weight
-        )
+            records, name=name, mass=mass, centre_of_mass=centre_of_mass, reference=reference, chain_weight=chain_weight,
+            inertia=inertia,
+        )  # fmt: skip

@@ -101,6 +101,8 @@ def coordinate_frame(case: Case) -> dict[str, Array]:
     """The per-point columns that locate a point: ``point``, ``s`` and the task coordinates."""
     columns: dict[str, Array] = {"point": np.arange(case.count)}
     columns["s"] = case.parameter if case.parameter is not None else np.full(case.count, np.nan)
+    if case.time is not None:
+        columns["t"] = case.time
     for index, name in enumerate(case.mechanism.coordinate_names):
         columns[name] = case.points[:, index]
     return columns
@@ -202,6 +204,11 @@ def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None)
             set_tag(label): name for label, name in zip(prepared.analysis.set_labels, prepared.analysis.case_labels)
         },
         "grid_axes": None if case.grid_axes is None else [axis.tolist() for axis in case.grid_axes],
+        "grid_coordinates": None
+        if case.grid_axes is None
+        else [case.mechanism.coordinate_names[axis] for axis in case.grid_coordinates],
+        "duration": None if case.time is None else float(case.time[-1] - case.time[0]),
+        "dynamics": case.inertial is not None,
         "crossings": [
             {
                 "s": float(s),

@@ -5,9 +5,11 @@ carry their platform's weight (:meth:`CableDrivenPlatform.weight_wrench`, which
 changes with the orientation because the centre of mass is off the origin)
 and, as further loads, the weight plus a disturbance of a tenth of it along
 each of ±x, ±y and ±z. The planar KNTU robot lies flat: its loads are a ring
-of in-plane forces. The paths are CASPR's trajectories of the same robots
-(its quintic splines run along the straight segment between their rest
-points, so the geometric path is that segment).
+of in-plane forces. The spatial paths are CASPR's timed trajectories of the same
+robots (its quintic splines run along the straight segment between their rest
+points in the file's time, 1 s and 2 s), and their loads carry the platform's
+inertial wrench along them (:mod:`benchmarks.mechanisms.rigid_body`) beside the
+weight. ``ipanema2-orientation-grid`` sweeps roll and pitch.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 
 from benchmarks.mechanisms.cable_platform import GRAVITY, CableDrivenPlatform
 from benchmarks.suite.case import Case, grid_points, line_path, load_ring
+from benchmarks.suite.trajectories import waypoint_trajectory
 
 PATH_POINTS = 101
 GRID_SIZE = (31, 23)
@@ -49,43 +52,60 @@ def _spatial_loads(mechanism: CableDrivenPlatform) -> tuple[np.ndarray, tuple[st
     return weight_disturbances(0.1 * mechanism.mass * GRAVITY)
 
 
-def _spatial_case(robot: str, name: str, start, end, *, grid: tuple | None = None) -> Case:
+def _spatial_case(robot: str, name: str, start, end, *, grid: tuple | None = None, duration: float = 1.0) -> Case:
     mechanism = CableDrivenPlatform.published(robot)
     loads, labels = _spatial_loads(mechanism)
     lower, upper = mechanism.default_limits()
     bounds = f"tensions in [{mechanism.min_tension:g}, {mechanism.max_tension:g}] N"
     if grid is None:
-        points, s = line_path(start, end, PATH_POINTS)
+        timed = waypoint_trajectory([start, end], [duration], duration / (PATH_POINTS - 1))
         description = (
-            f"{robot} (r = 8, d = 6) on CASPR's path from {list(start)} to {list(end)}, weight and 6 disturbances, {bounds}"
+            f"{robot} (r = 8, d = 6) on CASPR's path from {list(start)} to {list(end)} in {duration:g} s (quintic, rest to "
+            f"rest), with the platform's inertial load, weight and 6 disturbances, {bounds}"
         )
         return Case(
             name,
             description,
             mechanism,
-            points,
+            timed.poses,
             "path",
             loads,
             labels,
             lower,
             upper,
-            parameter=s,
+            parameter=timed.parameter,
             weight=True,
             skip=dict(SKIP_SLOW),
+            time=timed.time,
+            inertial=mechanism.inertial_wrench(timed.poses, timed.velocities, timed.accelerations),
         )
-    (x0, x1), (y0, y1), fixed = grid
-    points, axes = grid_points((x0, x1, GRID_SIZE[0]), (y0, y1, GRID_SIZE[1]), fixed)
-    description = (
-        f"{robot} (r = 8, d = 6), {GRID_SIZE[0]} × {GRID_SIZE[1]} grid of x, y at z = {fixed[0]:g}, level, "
-        f"weight and 6 disturbances, {bounds}"
-    )
+    (x0, x1), (y0, y1), fixed, *turned = grid
+    coordinates = turned[0] if turned else (0, 1)
+    size = GRID_SIZE if not turned else (ORIENTATION_GRID, ORIENTATION_GRID)
+    points, axes = grid_points((x0, x1, size[0]), (y0, y1, size[1]), fixed, coordinates)
+    if turned:
+        names = mechanism.coordinate_names
+        where = f"grid of {names[coordinates[0]]}, {names[coordinates[1]]} at {dict(zip(_others(names, coordinates), fixed))}"
+    else:
+        where = f"grid of x, y at z = {fixed[0]:g}, level"
+    description = f"{robot} (r = 8, d = 6), {size[0]} × {size[1]} {where}, weight and 6 disturbances, {bounds}"
     return Case(
-        name, description, mechanism, points, "grid", loads, labels, lower, upper, grid_axes=axes, weight=True, skip=dict(SKIP_SLOW)
-    )
+        name, description, mechanism, points, "grid", loads, labels, lower, upper, grid_axes=axes, weight=True,
+        skip=dict(SKIP_SLOW), grid_coordinates=coordinates,
+    )  # fmt: skip
+
+
+ORIENTATION_GRID = 15
+"""Points per axis of the orientation sweep."""
+
+
+def _others(names: tuple[str, ...], coordinates: tuple[int, int]) -> list[str]:
+    return [name for index, name in enumerate(names) if index not in coordinates]
 
 
 def ipanema_path() -> Case:
-    """IPAnema 2 along CASPR's 'traj_1': it moves 4.9 m and turns by up to 0.4 rad."""
+    """IPAnema 2 along CASPR's 'traj_1' (1 s): it moves 4.9 m and turns by up to 0.4 rad; its inertia reaches 2.97 times
+    its weight."""
     return _spatial_case("IPAnema 2", "ipanema2-path", (-2.0, -1.0, 4.0, 0.2, -0.4, 0.1), (2.0, 1.0, 2.0, 0.3, 0.0, -0.2))
 
 
@@ -94,9 +114,16 @@ def ipanema_grid() -> Case:
     return _spatial_case("IPAnema 2", "ipanema2-grid", None, None, grid=((-3.6, 3.6), (-2.7, 2.7), (3.0, 0.0, 0.0, 0.0)))
 
 
+def ipanema_orientation_grid() -> Case:
+    """IPAnema 2 turned over roll and pitch (±0.5 rad) at the workspace's centre (0, 0, 3), yaw 0: a rotation sweep."""
+    grid = ((-0.5, 0.5), (-0.5, 0.5), (0.0, 0.0, 3.0, 0.0), (3, 4))
+    return _spatial_case("IPAnema 2", "ipanema2-orientation-grid", None, None, grid=grid)
+
+
 def cogiro_path() -> Case:
-    """CoGiRo along the first segment of CASPR's 'general_1'."""
-    return _spatial_case("CoGiRo", "cogiro-path", (-3.0, -1.0, 2.0, -0.5, 0.2, 0.3), (2.0, -3.0, 4.0, 0.2, -0.1, 0.1))
+    """CoGiRo along the first segment of CASPR's 'general_1' (2 s)."""
+    start, end = (-3.0, -1.0, 2.0, -0.5, 0.2, 0.3), (2.0, -3.0, 4.0, 0.2, -0.1, 0.1)
+    return _spatial_case("CoGiRo", "cogiro-path", start, end, duration=2.0)
 
 
 def cogiro_grid() -> Case:
@@ -131,9 +158,10 @@ def kntu_grid() -> Case:
 
 
 CABLE_CASES = (
-    ("ipanema2-path", ipanema_path, "IPAnema 2 (8 cables, 6-DoF) on CASPR's traj_1, weight and disturbances"),
+    ("ipanema2-path", ipanema_path, "IPAnema 2 (8 cables, 6-DoF) on CASPR's traj_1 in 1 s: inertia, weight and disturbances"),
     ("ipanema2-grid", ipanema_grid, "IPAnema 2 over x, y at z = 3, weight and disturbances"),
-    ("cogiro-path", cogiro_path, "CoGiRo (8 cables, 6-DoF) on CASPR's general_1, weight and disturbances"),
+    ("ipanema2-orientation-grid", ipanema_orientation_grid, "IPAnema 2 turned over roll and pitch at (0, 0, 3)"),
+    ("cogiro-path", cogiro_path, "CoGiRo (8 cables, 6-DoF) on CASPR's general_1 in 2 s: inertia, weight and disturbances"),
     ("cogiro-grid", cogiro_grid, "CoGiRo over x, y at z = 2, weight and disturbances"),
     ("kntu-planar-path", kntu_path, "KNTU planar (4 cables, 3-DoF) on CASPR's general_1, 8 forces"),
     ("kntu-planar-grid", kntu_grid, "KNTU planar over its frame, 8 forces"),

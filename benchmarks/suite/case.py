@@ -8,7 +8,7 @@ load −i − 2j is therefore w = (1, 2).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -55,6 +55,14 @@ class Case:
     distributors : tuple of str
         Distributors this case asks for beyond the run's, with their options
         (``"qp(solver=daqp)"``, ``"mu(power=3)"``); they run on this case only.
+    time : Array, shape (N,), optional
+        The time (s) of each point of a timed path (:mod:`benchmarks.suite.trajectories`); the per-point files carry it.
+    inertial : Array, shape (N, d), optional
+        The object's inertial wrench along a timed path (:func:`benchmarks.mechanisms.rigid_body.inertial_wrench`):
+        with ``dynamics = true``, added to every load beside the weight, so that the loads are m(a − g) and
+        Iα + ω × Iω with the disturbances on top.
+    grid_coordinates : tuple of int
+        The two task coordinates a grid varies (default x and y); the others are fixed.
     """
 
     name: str
@@ -73,6 +81,9 @@ class Case:
     skip: dict[str, str] = field(default_factory=dict)
     weight: bool = False
     distributors: tuple[str, ...] = ()
+    time: Array | None = None
+    inertial: Array | None = None
+    grid_coordinates: tuple[int, int] = (0, 1)
 
     def __post_init__(self) -> None:
         task_dim, n_actuators = self.mechanism.task_dim, self.mechanism.n_actuators
@@ -91,6 +102,7 @@ class Case:
                 raise ValueError(f"case {self.name!r}: {side} limits must have shape ({n_actuators},); got {limit.shape}")
         if self.lower is not None and self.upper is not None and np.any(self.lower > self.upper):
             raise ValueError(f"case {self.name!r}: lower limits {self.lower.tolist()} exceed upper {self.upper.tolist()}")
+        self._check_timing()
         if self.layout == "grid" and self.grid_axes is None:
             raise ValueError(f"case {self.name!r}: a grid needs grid_axes")
         if self.grid_axes is not None and self.grid_axes[0].size * self.grid_axes[1].size != self.points.shape[0]:
@@ -99,22 +111,42 @@ class Case:
                 f"do not match {self.points.shape[0]} points"
             )
 
-    def task_wrench(self, load_index: int, points: Array | None = None) -> Array:
-        """The wrench w the chains must supply at ``points`` (default: the case's) for load ``load_index``: the load, and
-        with :attr:`weight` the object's weight (shape (N, d) then, else (d,))."""
-        load = self.loads[load_index]
-        if not self.weight:
-            return load
-        return load[None, :] + self.mechanism.weight_wrench(self.points if points is None else points)
+    def _check_timing(self) -> None:
+        """A timed path's times and inertial wrenches: one per point, times increasing."""
+        if self.time is not None and (self.time.shape != (self.points.shape[0],) or not (np.diff(self.time) > 0).all()):
+            raise ValueError(f"case {self.name!r}: time must be {self.points.shape[0]} increasing numbers; got {self.time.shape}")
+        if self.inertial is not None and self.inertial.shape != self.points.shape:
+            raise ValueError(f"case {self.name!r}: inertial must have shape {self.points.shape}; got {self.inertial.shape}")
 
-    def wrench(self, load_index: int, points: Array | None = None, kinematics: Kinematics | None = None) -> Array:
+    def task_wrench(self, load_index: int, points: Array | None = None, parameter: Array | None = None) -> Array:
+        """The wrench w the chains must supply at ``points`` (default: the case's) for load ``load_index``: the load, with
+        :attr:`weight` the object's weight, and with :attr:`inertial` its inertial wrench (shape (N, d) with either,
+        else (d,)). At points between the case's (a refined path), the inertial wrench is interpolated linearly in the
+        path parameter ``parameter``, as the poses are."""
+        wrench = self.loads[load_index]
+        if self.weight:
+            wrench = wrench[None, :] + self.mechanism.weight_wrench(self.points if points is None else points)
+        if self.inertial is not None:
+            wrench = wrench + self._inertial_at(points, parameter)
+        return wrench
+
+    def _inertial_at(self, points: Array | None, parameter: Array | None) -> Array:
+        if points is None or (points.shape == self.points.shape and np.array_equal(points, self.points)):
+            return self.inertial
+        if parameter is None or self.parameter is None:
+            raise ValueError(f"case {self.name!r}: a timed load between the case's points needs their path parameter s")
+        return np.column_stack([np.interp(parameter, self.parameter, column) for column in self.inertial.T])
+
+    def wrench(
+        self, load_index: int, points: Array | None = None, kinematics: Kinematics | None = None, parameter: Array | None = None
+    ) -> Array:
         """The right-hand side of Γᵀτ = ŵ that the distributors get for load ``load_index`` at ``points``.
 
         It is :meth:`task_wrench`, and where the mechanism's chains have weight or are not square
         (:attr:`Mechanism.adds_to_wrench`), that moved through ``kinematics`` (Γ's at the same points,
         :meth:`Kinematics.supplied`), which such a mechanism needs.
         """
-        wrench = self.task_wrench(load_index, points)
+        wrench = self.task_wrench(load_index, points, parameter)
         if kinematics is not None and kinematics.adds_to_wrench:
             return kinematics.supplied(wrench)
         if kinematics is None and self.mechanism.adds_to_wrench:
@@ -123,6 +155,17 @@ class Case:
                 "which depends on the configuration: pass the kinematics of the same points"
             )
         return wrench
+
+    def every(self, step: int) -> Case:
+        """The case at every ``step``-th point of its path (its times and inertial wrenches with them): a shorter run of
+        the same problem."""
+        if self.layout != "path":
+            raise ValueError(f"case {self.name!r}: only a path can be thinned; it is a {self.layout}")
+        rows = slice(None, None, int(step))
+        thinned = {"points": self.points[rows], "parameter": None if self.parameter is None else self.parameter[rows]}
+        thinned["time"] = None if self.time is None else self.time[rows]
+        thinned["inertial"] = None if self.inertial is None else self.inertial[rows]
+        return replace(self, **thinned)
 
     @property
     def count(self) -> int:
@@ -145,13 +188,26 @@ def line_path(start: Sequence[float], end: Sequence[float], count: int) -> tuple
 
 
 def grid_points(
-    x_range: tuple[float, float, int], y_range: tuple[float, float, int], fixed: Sequence[float] = ()
+    x_range: tuple[float, float, int],
+    y_range: tuple[float, float, int],
+    fixed: Sequence[float] = (),
+    coordinates: tuple[int, int] = (0, 1),
 ) -> tuple[Array, tuple[Array, Array]]:
-    """A regular grid over x and y (C order, y slowest), with further coordinates held at ``fixed``."""
+    """A regular grid over two task coordinates (default x and y; C order, the second slowest), the others held at
+    ``fixed`` in their order."""
     x = np.linspace(*x_range[:2], int(x_range[2]))
     y = np.linspace(*y_range[:2], int(y_range[2]))
     xx, yy = np.meshgrid(x, y)
-    columns = [xx.ravel(), yy.ravel()] + [np.full(xx.size, float(value)) for value in fixed]
+    task_dim = 2 + len(fixed)
+    if len(set(coordinates)) != 2 or not all(0 <= axis < task_dim for axis in coordinates):
+        raise ValueError(f"a grid varies two different coordinates of {task_dim}; got {coordinates}")
+    others = iter(float(value) for value in fixed)
+    columns = []
+    for axis in range(task_dim):
+        if axis in coordinates:
+            columns.append(xx.ravel() if axis == coordinates[0] else yy.ravel())
+        else:
+            columns.append(np.full(xx.size, next(others)))
     return np.stack(columns, axis=1), (x, y)
 
 

@@ -8,7 +8,10 @@ A file holds one or more ``[[case]]`` tables::
     mechanism = "dual-arm-2r"             # dual-arm-2r | platform-3rrr | cable-robot | cable-platform | urdf-chains
     parameters = { lengths = [1.0, 1.4, 1.8, 1.25] }   # the mechanism's constructor arguments
     path = { start = [-0.5, 0.1], end = [0.5, 0.1], points = 1001, follow_branch = true }
-    # or: grid = { x = [-1.0, 1.0, 101], y = [-1.0, 1.0, 101], fixed = [] }
+    # or a timed path: path = { waypoints = [[...], [...], [...]], durations = [1.0, 2.0], time_step = 0.01 }
+    #   (quintic, rest to rest), path = { start = [...], end = [...], duration = 1.0 }, or path = { csv = "traj.csv" }
+    # or: grid = { x = [-1.0, 1.0, 101], y = [-1.0, 1.0, 101], fixed = [] }   (any two coordinates: yaw = [...], …)
+    # dynamics = true                     # a timed path: add the object's inertial wrench along it
     loads = [[1.0, 2.0]]                  # or: load_ring = 8 (unit loads)
     lower = -1.5                          # optional: a number or one per actuator
     upper = 1.5
@@ -25,6 +28,7 @@ import inspect
 import math
 import tomllib
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +40,7 @@ from benchmarks.mechanisms.spatial import UrdfMechanism
 from benchmarks.robots import ROBOTS
 from benchmarks.run.folders import SAFE_NAME
 from benchmarks.suite.cases import Case, as_limit, case_names, grid_points, line_path, load_ring, wrench_label
+from benchmarks.suite.trajectories import Trajectory, csv_trajectory, waypoint_trajectory
 
 MECHANISM_TYPES: dict[str, type[Mechanism]] = mechanism_types()
 """Mechanism types a case file may name, and the class each one builds: every mechanism module's class that sets its
@@ -58,6 +63,7 @@ CASE_KEYS = {
     "skip",
     "weight",
     "distributors",
+    "dynamics",
 }
 
 
@@ -155,33 +161,105 @@ def _mechanism(reader: CaseFileReader, entry: Mapping[str, Any], key: str) -> Me
         raise reader.fail(f"{key}.parameters", f"valid {kind} parameters ({error})", dict(parameters)) from error
 
 
-def _points(reader: CaseFileReader, entry: dict[str, Any], key: str, task_dim: int):
-    """The case's points from its ``path`` or ``grid`` table: layout, points, s, grid axes, whether branches follow."""
+@dataclass
+class _Placement:
+    """Where a case's points come from: the layout, the points, s, the grid's axes, branch following, and for a timed
+    path its trajectory (:mod:`benchmarks.suite.trajectories`)."""
+
+    layout: str
+    points: np.ndarray
+    parameter: np.ndarray | None = None
+    grid_axes: tuple | None = None
+    follow: bool = False
+    trajectory: Trajectory | None = None
+    grid_coordinates: tuple[int, int] = (0, 1)
+
+
+PATH_KEYS = {"start", "end", "points", "follow_branch", "duration", "waypoints", "durations", "time_step", "csv"}
+
+
+def _points(reader: CaseFileReader, entry: dict[str, Any], key: str, mechanism: Mechanism) -> _Placement:
+    """The case's points from its ``path`` or ``grid`` table."""
+    task_dim = mechanism.task_dim
     if ("path" in entry) == ("grid" in entry):
         raise reader.fail(key, "exactly one of 'path' and 'grid'", sorted(k for k in ("path", "grid") if k in entry))
     if "path" in entry:
         path = reader.table(entry["path"], f"{key}.path")
+        for name in path:
+            if name not in PATH_KEYS:
+                raise reader.fail(f"{key}.path.{name}", f"one of the path keys {', '.join(sorted(PATH_KEYS))}", name)
+        follow = path.get("follow_branch", True)
+        if not isinstance(follow, bool):
+            raise reader.fail(f"{key}.path.follow_branch", "true or false", follow)
+        trajectory = _timed_path(reader, path, f"{key}.path", mechanism)
+        if trajectory is not None:
+            reader.within_bound(f"{key}.path", "points", len(trajectory.poses))
+            return _Placement("path", trajectory.poses, trajectory.parameter, None, follow, trajectory)
         start = reader.vector(path.get("start"), f"{key}.path.start", task_dim)
         end = reader.vector(path.get("end"), f"{key}.path.end", task_dim)
         count = reader.integer(path.get("points", 201), f"{key}.path.points", 2)
         reader.within_bound(f"{key}.path.points", "points", count)
-        follow = path.get("follow_branch", True)
-        if not isinstance(follow, bool):
-            raise reader.fail(f"{key}.path.follow_branch", "true or false", follow)
         points, parameter = line_path(start, end, count)
-        return "path", points, parameter, None, follow
-    grid = reader.table(entry["grid"], f"{key}.grid")
+        return _Placement("path", points, parameter, None, follow)
+    return _grid(reader, reader.table(entry["grid"], f"{key}.grid"), f"{key}.grid", mechanism)
+
+
+def _timed_path(reader: CaseFileReader, path: dict[str, Any], key: str, mechanism: Mechanism) -> Trajectory | None:
+    """A timed path: ``waypoints`` with ``durations``, ``start``/``end`` with a ``duration`` (quintic, rest to rest,
+    sampled every ``time_step``, default 0.01 s as CASPR's), or a ``csv`` file beside the case file; None for an
+    untimed straight line."""
+    task_dim = mechanism.task_dim
+    if "csv" in path:
+        name = path["csv"]
+        if not isinstance(name, str):
+            raise reader.fail(f"{key}.csv", "the name of a CSV file beside the case file", name)
+        try:
+            return csv_trajectory((reader.file.parent / name).resolve(), mechanism.coordinate_names)
+        except ValueError as error:
+            raise reader.fail(f"{key}.csv", f"a CSV trajectory ({error})", name) from None
+    if "waypoints" not in path and "duration" not in path:
+        return None
+    step = reader.number(path.get("time_step", 0.01), f"{key}.time_step")
+    if "waypoints" in path:
+        waypoints = path["waypoints"]
+        if not isinstance(waypoints, list) or len(waypoints) < 2:
+            raise reader.fail(f"{key}.waypoints", f"a list of at least 2 poses of {task_dim} numbers", waypoints)
+        poses = [reader.vector(pose, f"{key}.waypoints[{index}]", task_dim) for index, pose in enumerate(waypoints)]
+        durations = path.get("durations")
+        if not isinstance(durations, list) or len(durations) != len(poses) - 1:
+            raise reader.fail(f"{key}.durations", f"{len(poses) - 1} durations (s), one per segment", durations)
+        durations = [reader.number(value, f"{key}.durations[{index}]") for index, value in enumerate(durations)]
+    else:
+        poses = [reader.vector(path.get(side), f"{key}.{side}", task_dim) for side in ("start", "end")]
+        durations = [reader.number(path.get("duration"), f"{key}.duration")]
+    try:
+        return waypoint_trajectory(poses, durations, step)
+    except ValueError as error:
+        raise reader.fail(key, f"a timed path ({error})", None, has_value=False) from None
+
+
+def _grid(reader: CaseFileReader, grid: dict[str, Any], key: str, mechanism: Mechanism) -> _Placement:
+    """A grid over any two task coordinates (``x = [start, stop, count]``, ``yaw = [...]``), the others ``fixed``."""
+    task_dim, names = mechanism.task_dim, mechanism.coordinate_names
+    varied = [name for name in grid if name != "fixed"]
+    unknown = [name for name in varied if name not in names]
+    if not unknown and len(varied) < 2:  # one axis given: the other of x and y is the one missing
+        missing = next(name for name in names[:2] + names if name not in varied)
+        raise reader.fail(f"{key}.{missing}", "[start, stop, count]", None, has_value=False)
+    if unknown or len(varied) != 2:
+        raise reader.fail(key, f"two of the coordinates {', '.join(names)} (and 'fixed' for the others)", sorted(grid))
+    coordinates = tuple(sorted(names.index(name) for name in varied))
     axes = []
-    for axis in ("x", "y"):
-        values = grid.get(axis)
+    for axis in coordinates:
+        values = grid[names[axis]]
         if not isinstance(values, list) or len(values) != 3:
-            raise reader.fail(f"{key}.grid.{axis}", "[start, stop, count]", values, has_value=values is not None)
-        low, high = reader.number(values[0], f"{key}.grid.{axis}[0]"), reader.number(values[1], f"{key}.grid.{axis}[1]")
-        axes.append((low, high, reader.integer(values[2], f"{key}.grid.{axis}[2]", 1)))
-    reader.within_bound(f"{key}.grid", f"{axes[0][2]:,} × {axes[1][2]:,} points", axes[0][2] * axes[1][2])
-    fixed = reader.vector(grid.get("fixed"), f"{key}.grid.fixed", task_dim - 2) if task_dim > 2 else []
-    points, grid_axes = grid_points(axes[0], axes[1], fixed)
-    return "grid", points, None, grid_axes, False
+            raise reader.fail(f"{key}.{names[axis]}", "[start, stop, count]", values)
+        low, high = reader.number(values[0], f"{key}.{names[axis]}[0]"), reader.number(values[1], f"{key}.{names[axis]}[1]")
+        axes.append((low, high, reader.integer(values[2], f"{key}.{names[axis]}[2]", 1)))
+    reader.within_bound(key, f"{axes[0][2]:,} × {axes[1][2]:,} points", axes[0][2] * axes[1][2])
+    fixed = reader.vector(grid.get("fixed"), f"{key}.fixed", task_dim - 2) if task_dim > 2 else []
+    points, grid_axes = grid_points(axes[0], axes[1], fixed, coordinates)
+    return _Placement("grid", points, None, grid_axes, False, None, coordinates)
 
 
 def _loads(reader: CaseFileReader, entry: dict[str, Any], key: str, task_dim: int):
@@ -246,9 +324,9 @@ def case_from_table(reader: CaseFileReader, entry: Any, key: str) -> Case:
     mechanism = _mechanism(reader, entry, key)
     task_dim, n_actuators = mechanism.task_dim, mechanism.n_actuators
 
-    layout, points, parameter, grid_axes, follow = _points(reader, entry, key, task_dim)
+    placement = _points(reader, entry, key, mechanism)
     loads, labels = _loads(reader, entry, key, task_dim)
-    reader.within_bound(key, f"{len(points):,} points × {len(loads):,} loads", len(points) * len(loads))
+    reader.within_bound(key, f"{len(placement.points):,} points × {len(loads):,} loads", len(placement.points) * len(loads))
     limits = {side: _limit(reader, entry.get(side), f"{key}.{side}", n_actuators, side) for side in ("lower", "upper")}
     own = mechanism.default_limits()
     if own is not None and "lower" not in entry and "upper" not in entry:  # e.g. a cable robot's tension bounds
@@ -266,26 +344,47 @@ def case_from_table(reader: CaseFileReader, entry: Any, key: str) -> Case:
     if weight and type(mechanism).weight_wrench is Mechanism.weight_wrench:
         raise reader.fail(f"{key}.weight", f"false: {entry.get('mechanism')} has no modelled mass", weight)
     requested = _requested_distributors(reader, entry.get("distributors", []), f"{key}.distributors")
+    inertial = _dynamics(reader, entry, key, mechanism, placement)
+    timed = placement.trajectory
     try:
         return Case(
             name=name,
             description=description,
             mechanism=mechanism,
-            points=points,
-            layout=layout,
+            points=placement.points,
+            layout=placement.layout,
             loads=loads,
             load_labels=labels,
             lower=limits["lower"],
             upper=limits["upper"],
-            parameter=parameter,
-            grid_axes=grid_axes,
-            follow_branch=follow,
+            parameter=placement.parameter,
+            grid_axes=placement.grid_axes,
+            follow_branch=placement.follow,
             skip=dict(skip),
             weight=weight,
             distributors=requested,
+            time=None if timed is None else timed.time,
+            inertial=inertial,
+            grid_coordinates=placement.grid_coordinates,
         )
     except ValueError as error:
         raise reader.fail(key, f"a consistent case ({error})", None, has_value=False) from error
+
+
+def _dynamics(reader: CaseFileReader, entry: dict[str, Any], key: str, mechanism: Mechanism, placement: _Placement):
+    """The inertial wrench along a timed path with ``dynamics = true`` (None without)."""
+    dynamics = entry.get("dynamics", False)
+    if not isinstance(dynamics, bool):
+        raise reader.fail(f"{key}.dynamics", "true or false", dynamics)
+    if not dynamics:
+        return None
+    timed = placement.trajectory
+    if timed is None:
+        raise reader.fail(f"{key}.dynamics", "false, or a timed path (waypoints and durations, a duration, or a csv)", True)
+    try:
+        return mechanism.inertial_wrench(timed.poses, timed.velocities, timed.accelerations)
+    except ValueError as error:
+        raise reader.fail(f"{key}.dynamics", f"false ({error})", True) from None
 
 
 def load_case_file(path: str | Path, *, max_instances: int | None = MAX_INSTANCES) -> list[Case]:

@@ -28,6 +28,7 @@ from benchmarks.mechanisms.urdf.robots import (
 from benchmarks.mechanisms.urdf.statics import task_dimension
 from benchmarks.suite.cable_cases import weight_disturbances
 from benchmarks.suite.case import Case, grid_points, line_path
+from benchmarks.suite.trajectories import waypoint_trajectory
 
 PATH_POINTS = 101
 GRID_SIZE = 11
@@ -61,7 +62,18 @@ def _shape(mechanism: SpatialMechanism) -> str:
 
 
 def _case(
-    name: str, mechanism: SpatialMechanism, limit, loads, labels, what: str, *, path=None, grid=None, skip=None, count=None
+    name: str,
+    mechanism: SpatialMechanism,
+    limit,
+    loads,
+    labels,
+    what: str,
+    *,
+    path=None,
+    grid=None,
+    skip=None,
+    count=None,
+    duration: float | None = None,
 ) -> Case:
     upper = (
         np.broadcast_to(np.asarray(limit, dtype=float), (mechanism.n_actuators,)).copy()
@@ -72,9 +84,16 @@ def _case(
     limits = f"|τ| ≤ {sorted(set(upper.tolist()))} N·m"
     if path is not None:
         points, s = line_path(*path, count or PATH_POINTS)
+        timing = {}
+        if duration is not None:  # rest to rest in ``duration`` s (quintic), with the object's inertial wrench
+            timed = waypoint_trajectory(list(path), [duration], duration / ((count or PATH_POINTS) - 1))
+            points, s = timed.poses, timed.parameter
+            inertial = mechanism.inertial_wrench(timed.poses, timed.velocities, timed.accelerations)
+            timing = {"time": timed.time, "inertial": inertial}
+            what = f"{what} in {duration:g} s (quintic, rest to rest; with the object's inertia)"
         description = f"{mechanism.name} ({_shape(mechanism)}), {what}, {len(loads)} loads, {limits}"
         return Case(name, description, mechanism, points, "path", loads, labels, lower, upper, parameter=s, follow_branch=True,
-                    weight=True, skip={**SKIP_SLOW, **(skip or {})})  # fmt: skip
+                    weight=True, skip={**SKIP_SLOW, **(skip or {})}, **timing)  # fmt: skip
     (x0, x1), (y0, y1), fixed = grid
     points, axes = grid_points((x0, x1, GRID_SIZE), (y0, y1, GRID_SIZE), fixed)
     description = (
@@ -89,11 +108,17 @@ def _trifinger_loads():
     return weight_disturbances(0.2, 0.005)
 
 
+TRIFINGER_PATH_SECONDS = 0.3
+"""A quick turn and lift: the cube's inertia peaks at about a sixth of its weight."""
+PANDA_PATH_SECONDS = 0.8
+
+
 def trifinger_path() -> Case:
-    """The cube moves 2 cm and rises 1.5 cm while it turns by up to 0.25 rad."""
+    """The cube moves 2 cm and rises 1.5 cm while it turns by up to 0.25 rad, in 0.3 s."""
     loads, labels = _trifinger_loads()
     path = ((-0.01, 0.0, 0.055, 0.0, 0.0, -0.1), (0.01, 0.005, 0.07, 0.1, 0.05, 0.15))
-    return _case("trifinger-cube-path", trifinger(), TRIFINGER_TORQUE, loads, labels, "the cube moved and turned", path=path)
+    return _case("trifinger-cube-path", trifinger(), TRIFINGER_TORQUE, loads, labels, "the cube moved and turned", path=path,
+                 duration=TRIFINGER_PATH_SECONDS)  # fmt: skip
 
 
 def trifinger_grid() -> Case:
@@ -147,7 +172,7 @@ def dual_panda_path() -> Case:
     loads, labels = weight_disturbances(2.0, 1.0)
     path = ((0.0, -0.05, 0.25, 0.0, 0.0, -0.1), (0.15, 0.05, 0.4, 0.0, 0.0, 0.1))
     return _case("dual-panda-box-path", dual_panda(), PANDA_TORQUE, loads, labels, "the box carried", path=path,
-                 skip=SKIP_MANY_SETS)  # fmt: skip
+                 skip=SKIP_MANY_SETS, duration=PANDA_PATH_SECONDS)  # fmt: skip
 
 
 def dual_panda_grid() -> Case:

@@ -33,6 +33,8 @@ UR5_TORQUE = (150.0, 150.0, 150.0, 28.0, 28.0, 28.0)
 CUBE_HALF_SIDE = 0.0325
 """The TriFinger cube: 65 mm a side, 94 g (the Real Robot Challenge cube)."""
 CUBE_MASS = 0.094
+CUBE_INERTIA = np.eye(3) * CUBE_MASS * (2 * CUBE_HALF_SIDE) ** 2 / 6
+"""About its centre: a uniform cube's m s²/6 on every axis."""
 
 SOLO12_MASS = 2.5
 """kg, Solo12's total mass (its URDF's links): the body's 1.16 kg and the legs' 1.34 kg. With the chains' weight, the
@@ -94,8 +96,9 @@ def trifinger(friction: float = 0.5, min_normal: float = 0.05, *, chain_weight: 
     turn = _placement(_rz(-np.arctan2(tip[1], tip[0])))
     chains = [dataclasses.replace(chain, base=turn @ chain.base) for chain in chains]
     return SpatialMechanism(
-        chains, name="TriFinger holding a cube", mass=CUBE_MASS, reference="the cube's centre", chain_weight=chain_weight
-    )
+        chains, name="TriFinger holding a cube", mass=CUBE_MASS, reference="the cube's centre", chain_weight=chain_weight,
+        inertia=CUBE_INERTIA,
+    )  # fmt: skip
 
 
 def solo12(friction: float = 0.6, min_normal: float = 0.5, *, chain_weight: bool = True) -> SpatialMechanism:
@@ -153,6 +156,8 @@ PANDA_REST = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
 
 PANDA_BOX_MASS = 2.0
 """kg: a box within the pair's payload (3 kg each)."""
+PANDA_BOX_INERTIA = np.diag([0.2**2 + 0.1**2, 0.2**2 + 0.1**2, 0.2**2 + 0.2**2]) * PANDA_BOX_MASS / 12
+"""About its centre: a uniform box 0.2 m (x) × 0.2 m (y, between the handles' ±0.1 m) × 0.1 m tall (our choice)."""
 
 
 PANDA_BASE_HALF_DISTANCE = 0.5
@@ -184,8 +189,9 @@ def dual_panda(*, chain_weight: bool = True) -> SpatialMechanism:
             )
         )  # fmt: skip
     return SpatialMechanism(
-        chains, name="two Panda arms holding a box", mass=PANDA_BOX_MASS, reference="the box's centre", chain_weight=chain_weight
-    )
+        chains, name="two Panda arms holding a box", mass=PANDA_BOX_MASS, reference="the box's centre", chain_weight=chain_weight,
+        inertia=PANDA_BOX_INERTIA,
+    )  # fmt: skip
 
 
 ALLEGRO_TORQUE = 0.7

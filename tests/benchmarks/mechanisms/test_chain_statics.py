@@ -428,7 +428,6 @@ def test_robots_not_in_the_suite_run_from_their_urdfs(tmp_path, build, methods, 
 def test_the_per_point_files_balance_by_pinocchios_statics(tmp_path, name):
     """A run's per-point file alone (τ, g, w) with the angles the mechanism gives its points: g is Pinocchio's, and
     τ − g balances w (for legs, w and the legs' own weight) through each chain's Jacobian."""
-    import dataclasses
 
     import pandas as pd
 
@@ -437,7 +436,7 @@ def test_the_per_point_files_balance_by_pinocchios_statics(tmp_path, name):
     from run_format import RunPaths
 
     case = get_case(name)
-    short = dataclasses.replace(case, points=case.points[::25], parameter=case.parameter[::25])
+    short = case.every(25)
     outcome = run([short], ["qp"], output_root=tmp_path, run_id="statics", progress=False)
     frame = pd.read_csv(RunPaths(outcome.folder).points(name, "qp"))
     assert len(frame) and (frame["status"] == "OK").all()

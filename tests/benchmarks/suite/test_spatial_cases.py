@@ -60,8 +60,7 @@ def test_the_sketch_ends_each_finger_at_its_contact_point():
 @pytest.fixture(scope="module")
 def finger_run(tmp_path_factory):
     case = get_case("trifinger-cube-path")
-    points = case.points[::10]
-    short = dataclasses.replace(case, points=points, parameter=case.parameter[::10])
+    short = case.every(10)
     return run(
         [short], ["mu", "qp", "socp", "qp-cones"], output_root=tmp_path_factory.mktemp("spatial"), run_id="fingers", progress=False
     )
@@ -69,7 +68,7 @@ def finger_run(tmp_path_factory):
 
 def test_contact_columns_follow_from_the_torques(finger_run):
     case = get_case("trifinger-cube-path")
-    short = dataclasses.replace(case, points=case.points[::10], parameter=case.parameter[::10])
+    short = case.every(10)
     cones = prepare_case(short).cones
     frame = pd.read_csv(RunPaths(finger_run.folder).points("trifinger-cube-path", "socp"))
     first = frame[frame["load"] == 0].reset_index(drop=True)
