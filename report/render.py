@@ -318,6 +318,15 @@ def _case_section(files: RunFiles, case: str, meta: dict[str, Any], rows: pd.Dat
         figure=meta.get("figure", ""),
         table=case_table(rows, files.schema),
     )
+    if meta.get("characteristic_length"):
+        section.notes.append(
+            f"Characteristic length L = {meta['characteristic_length']:.4g} m: the rotational coordinates are taken in "
+            "units of length (twists (v, Lω), wrenches (f, m/L)), so r_S, the methods weighted by it and the capacity "
+            "margin do not change with the unit of length."
+        )
+    if meta.get("duration"):
+        dynamic = " with the object's inertial load along it" if meta.get("dynamics") else ""
+        section.notes.append(f"A timed path of {meta['duration']:.3g} s{dynamic}; the per-point files carry t.")
     if len(meta["loads"]) > 1:
         section.notes.append(
             f"{len(meta['loads'])} loads: counts are summed, peaks and worst cases are over all loads, means are over loads."

@@ -113,7 +113,7 @@ def _fine_kinematics(prepared: PreparedCase, first: int, points: Array) -> Kinem
     elbow = prepared.kinematics.elbow
     if elbow.size and "elbows" in inspect.signature(case.mechanism.gamma).parameters:
         options["elbows"] = tuple(int(sign) for sign in elbow[first])  # the branch the coarse path is on here
-    return case.mechanism.gamma(points, ordered=case.follow_branch, **options)
+    return case.kinematics(points, **options)
 
 
 def _fine_torques(prepared: PreparedCase, distributor: distributors.Distributor, load_index: int, start: int, stop: int):

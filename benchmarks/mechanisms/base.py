@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -90,6 +90,30 @@ class Kinematics:
             full = full + self.carried_weight
         supplied = full if self.wrench_map is None else np.einsum("nij,nj->ni", self.wrench_map, full)
         return supplied if self.wrench_offset is None else supplied + self.wrench_offset
+
+    def nondimensional(self, rotational: tuple[int, ...], length: float) -> Kinematics:
+        """The same statics with the rotational task coordinates in units of length: Γ' = Γ D, ŵ' = D ŵ with D the
+        identity but 1/``length`` at the ``rotational`` columns (Γ'ᵀτ = ŵ' ⇔ Γᵀτ = ŵ: every τ stays).
+
+        A twist (v, ω) becomes (v, L ω), a wrench (f, m) becomes (f, m / L): every column of Γ' and every component of
+        ŵ' has one unit, so what compares columns or components (r_S = σ_min/σ_max of Γ_S, a capacity margin, a norm
+        over wrenches) no longer changes with the unit of length: in mm instead of m, Γ' and ŵ' scale as a whole.
+        """
+        if not rotational:
+            return self
+        if not (np.isfinite(length) and length > 0):
+            raise ValueError(f"the characteristic length must be a number > 0 (m); got {length!r}")
+        count, task_dim = self.gamma.shape[0], self.gamma.shape[-1]
+        scale = np.ones(task_dim)
+        scale[list(rotational)] = 1.0 / length
+        mapped = np.broadcast_to(np.eye(task_dim), (count, task_dim, task_dim)) if self.wrench_map is None else self.wrench_map
+        return replace(
+            self,
+            gamma=self.gamma * scale,
+            cleared_gamma=self.cleared_gamma * scale,
+            wrench_map=mapped * scale[:, None],
+            wrench_offset=None if self.wrench_offset is None else self.wrench_offset * scale,
+        )
 
     @property
     def adds_to_wrench(self) -> bool:
@@ -187,6 +211,16 @@ class Mechanism(abc.ABC):
         (:mod:`distributors.methods.paper.force_form`); a mechanism without chains raises NotImplementedError.
         """
         raise NotImplementedError(f"{type(self).__name__} has no force formulation")
+
+    rotational_coordinates: tuple[int, ...] = ()
+    """The task coordinates that are angles (φ of a platform; roll, pitch, yaw): scaled by the characteristic length
+    (:meth:`Kinematics.nondimensional`)."""
+
+    @property
+    def characteristic_length(self) -> float | None:
+        """The length (m) that puts the rotational task coordinates in units of length, documented by each mechanism
+        (None without rotational coordinates)."""
+        return None
 
     @property
     def adds_to_wrench(self) -> bool:

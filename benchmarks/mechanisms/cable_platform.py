@@ -234,6 +234,17 @@ class CableDrivenPlatform(CableMechanism):
         )
 
     @property
+    def rotational_coordinates(self) -> tuple[int, ...]:
+        """roll, pitch, yaw (spatial) or φ (planar)."""
+        return (3, 4, 5) if self.spatial else (2,)
+
+    @property
+    def characteristic_length(self) -> float | None:
+        """The platform's radius: the farthest cable attachment from its origin (m)."""
+        radius = float(np.linalg.norm(self.attachments, axis=1).max())
+        return radius if radius > 0 else None
+
+    @property
     def spatial(self) -> bool:
         """Whether the platform moves in space (d = 6) rather than in the plane (d = 3)."""
         return self.task_dim == 6

@@ -209,6 +209,19 @@ class HybridMechanism(Mechanism):
         self.n_actuators = sum(len(chain.actuated) for chain in chains)
 
     @property
+    def rotational_coordinates(self) -> tuple[int, ...]:
+        """φ of a platform; none for a point."""
+        return (2,) if self.task_dim == 3 else ()
+
+    @property
+    def characteristic_length(self) -> float | None:
+        """A platform's radius: the farthest chain attachment from its origin (m); None for a point."""
+        if self.task_dim != 3:
+            return None
+        radius = max(float(np.hypot(*chain.attachment)) for chain in self.chains)
+        return radius if radius > 0 else None
+
+    @property
     def actuator_labels(self) -> list[str]:
         labels, counter = [], 0
         for chain in self.chains:

@@ -407,6 +407,21 @@ class SpatialMechanism(Mechanism):
         return np.stack(actuated_rows, axis=1), passive, grasp
 
     @property
+    def rotational_coordinates(self) -> tuple[int, ...]:
+        """roll, pitch, yaw; none where a chain's structure carries a share (Γ's columns then mix the object's twists)."""
+        return () if any(width < 6 for width in self.chain_widths) else (3, 4, 5)
+
+    @property
+    def characteristic_length(self) -> float | None:
+        """The grasp's (or stance's) radius (m): the farthest contact from the reference point, in the object frame for
+        chains on the ground, horizontally for legs (their feet's spread about the body)."""
+        spans = [
+            float(np.linalg.norm(chain.contact_point if chain.mount == "ground" else chain.contact_point[:2]))
+            for chain in self.chains
+        ]
+        return max(spans) if max(spans) > 0 else None
+
+    @property
     def adds_to_wrench(self) -> bool:
         """Chains with weight, or not all square, change Γᵀτ's right-hand side (:meth:`Kinematics.supplied`)."""
         return self.chain_weight or not self.square_chains

@@ -78,7 +78,7 @@ def prepare_case(case: Case) -> PreparedCase:
 
 def _derived(case: Case) -> tuple[Kinematics, SingularityAnalysis, list[Crossing], str, FrictionCones | None]:
     """What :func:`prepare_case` computes: arrays only, so that a worker process can send them back."""
-    kinematics = case.mechanism.gamma(case.points, ordered=case.follow_branch)
+    kinematics = case.kinematics()
     analysis = analyse_singularities(case.mechanism, kinematics)
     found = crossings(case.mechanism, analysis) if case.layout == "path" else []
     cones = None if case.mechanism.cones_depend_on_load else case.mechanism.friction_cones(kinematics, case.points)
@@ -208,6 +208,7 @@ def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None)
         if case.grid_axes is None
         else [case.mechanism.coordinate_names[axis] for axis in case.grid_coordinates],
         "duration": None if case.time is None else float(case.time[-1] - case.time[0]),
+        "characteristic_length": case.length,
         "dynamics": case.inertial is not None,
         "crossings": [
             {

@@ -63,6 +63,10 @@ class Case:
         Iα + ω × Iω with the disturbances on top.
     grid_coordinates : tuple of int
         The two task coordinates a grid varies (default x and y); the others are fixed.
+    characteristic_length : float, optional
+        The length (m) that puts the rotational task coordinates in units of length (:meth:`Kinematics.nondimensional`),
+        so that the unit of length changes no answer; default the mechanism's documented one
+        (:attr:`Mechanism.characteristic_length`).
     """
 
     name: str
@@ -84,6 +88,7 @@ class Case:
     time: Array | None = None
     inertial: Array | None = None
     grid_coordinates: tuple[int, int] = (0, 1)
+    characteristic_length: float | None = None
 
     def __post_init__(self) -> None:
         task_dim, n_actuators = self.mechanism.task_dim, self.mechanism.n_actuators
@@ -110,6 +115,21 @@ class Case:
                 f"case {self.name!r}: grid axes of sizes {[a.size for a in self.grid_axes]} "
                 f"do not match {self.points.shape[0]} points"
             )
+
+    @property
+    def length(self) -> float | None:
+        """The characteristic length this case's statics use (its own, else the mechanism's); None: no scaling."""
+        if not self.mechanism.rotational_coordinates:
+            return None
+        return self.characteristic_length if self.characteristic_length is not None else self.mechanism.characteristic_length
+
+    def kinematics(self, points: Array | None = None, **options) -> Kinematics:
+        """Γ at ``points`` (default the case's; ``ordered`` as :attr:`follow_branch`), in the units of
+        :meth:`Kinematics.nondimensional` with :attr:`length`: what the distributors get (with :meth:`wrench`)."""
+        options.setdefault("ordered", self.follow_branch)
+        kinematics = self.mechanism.gamma(self.points if points is None else points, **options)
+        length = self.length
+        return kinematics if length is None else kinematics.nondimensional(self.mechanism.rotational_coordinates, length)
 
     def _check_timing(self) -> None:
         """A timed path's times and inertial wrenches: one per point, times increasing."""
@@ -149,10 +169,10 @@ class Case:
         wrench = self.task_wrench(load_index, points, parameter)
         if kinematics is not None and kinematics.adds_to_wrench:
             return kinematics.supplied(wrench)
-        if kinematics is None and self.mechanism.adds_to_wrench:
+        if kinematics is None and (self.mechanism.adds_to_wrench or self.length is not None):
             raise ValueError(
-                f"case {self.name!r}: {self.mechanism.name}'s chains add their own weight or self-motion to Γᵀτ = w, "
-                "which depends on the configuration: pass the kinematics of the same points"
+                f"case {self.name!r}: {self.mechanism.name}'s Γᵀτ = ŵ takes the kinematics of the same points (the "
+                "chains' own weight or self-motions, or the characteristic length's units): pass them (Case.kinematics)"
             )
         return wrench
 

@@ -12,6 +12,7 @@ A file holds one or more ``[[case]]`` tables::
     #   (quintic, rest to rest), path = { start = [...], end = [...], duration = 1.0 }, or path = { csv = "traj.csv" }
     # or: grid = { x = [-1.0, 1.0, 101], y = [-1.0, 1.0, 101], fixed = [] }   (any two coordinates: yaw = [...], …)
     # dynamics = true                     # a timed path: add the object's inertial wrench along it
+    # characteristic_length = 0.3         # the length that puts angles in units of length (default: the mechanism's)
     loads = [[1.0, 2.0]]                  # or: load_ring = 8 (unit loads)
     lower = -1.5                          # optional: a number or one per actuator
     upper = 1.5
@@ -64,6 +65,7 @@ CASE_KEYS = {
     "weight",
     "distributors",
     "dynamics",
+    "characteristic_length",
 }
 
 
@@ -345,6 +347,7 @@ def case_from_table(reader: CaseFileReader, entry: Any, key: str) -> Case:
         raise reader.fail(f"{key}.weight", f"false: {entry.get('mechanism')} has no modelled mass", weight)
     requested = _requested_distributors(reader, entry.get("distributors", []), f"{key}.distributors")
     inertial = _dynamics(reader, entry, key, mechanism, placement)
+    length = _length(reader, entry, key)
     timed = placement.trajectory
     try:
         return Case(
@@ -366,9 +369,18 @@ def case_from_table(reader: CaseFileReader, entry: Any, key: str) -> Case:
             time=None if timed is None else timed.time,
             inertial=inertial,
             grid_coordinates=placement.grid_coordinates,
+            characteristic_length=length,
         )
     except ValueError as error:
         raise reader.fail(key, f"a consistent case ({error})", None, has_value=False) from error
+
+
+def _length(reader: CaseFileReader, entry: dict[str, Any], key: str) -> float | None:
+    """The case's ``characteristic_length``, a length > 0 (None: the mechanism's)."""
+    length = entry.get("characteristic_length")
+    if length is not None and (isinstance(length, bool) or not isinstance(length, int | float) or not length > 0):
+        raise reader.fail(f"{key}.characteristic_length", "a length > 0 (in the case's unit of length)", length)
+    return None if length is None else float(length)
 
 
 def _dynamics(reader: CaseFileReader, entry: dict[str, Any], key: str, mechanism: Mechanism, placement: _Placement):

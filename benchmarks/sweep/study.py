@@ -277,7 +277,7 @@ def run_chunk(file: str, combination: Combination, names: list[str], start: int,
     """
     case = build_case(file, combination)
     points = case.points[start:stop]
-    kinematics = case.mechanism.gamma(points, ordered=case.follow_branch)
+    kinematics = case.kinematics(points)
     analysis = analyse_singularities(case.mechanism, kinematics)
     return {name: _task_arrays(case, points, kinematics, analysis, name) for name in names}
 

@@ -204,13 +204,16 @@ def test_wrench_closure_against_an_lp(rng):
 
 def test_cable_cases_hold_the_weight_and_every_run_is_a_row():
     case = cases.get_case("ipanema2-path")
-    assert case.weight and case.wrench(0).shape == (case.count, 6)
-    np.testing.assert_allclose(case.wrench(0)[:, 2], 98.1)
-    kinematics = case.mechanism.gamma(case.points)
-    result = distributors.get("cable-barycentre").distribute(kinematics.gamma, case.wrench(0), case.lower, case.upper)
+    assert case.weight and case.task_wrench(0).shape == (case.count, 6)
+    np.testing.assert_allclose(case.task_wrench(0)[:, 2], 98.1 + case.inertial[:, 2])  # the weight and the inertia
+    kinematics = case.kinematics()
+    wrench = case.wrench(0, kinematics=kinematics)
+    result = distributors.get("cable-barycentre").distribute(kinematics.gamma, wrench, case.lower, case.upper)
     assert set(np.unique(result.status)) <= {Status.OK, Status.INFEASIBLE}
-    residual = np.einsum("nrd,nr->nd", kinematics.gamma, result.torques) - case.wrench(0)
-    assert np.nanmax(np.abs(residual)) < 1e-9 * 200
+    # the same tensions balance the wrench in metres and newton-metres: Γ of eq. (4) and w themselves
+    physical = case.mechanism.gamma(case.points)
+    residual = np.einsum("nrd,nr->nd", physical.gamma, result.torques) - case.task_wrench(0)
+    assert np.nanmax(np.abs(residual)) < 1e-9 * 400
 
 
 def test_served_fractions_count_only_answers_for_every_load_within_the_bounds():
@@ -239,7 +242,8 @@ def test_centre_methods_are_continuous_along_the_cable_paths(case_name):
     case = prepared.case
     found = {}
     for name in ("cable-barycentre", "analytic-centre", "p-norm", "cable-improved-closed-form"):
-        result = distributors.get(name).distribute(prepared.kinematics.gamma, case.wrench(0), case.lower, case.upper)
+        wrench = case.wrench(0, kinematics=prepared.kinematics)
+        result = distributors.get(name).distribute(prepared.kinematics.gamma, wrench, case.lower, case.upper)
         torques = np.where(result.ok[:, None], result.torques, np.nan)
         found[name] = [feature.kind for feature in features(prepared, name, 0, torques) if feature.confirmed]
     assert "jump" not in found["cable-barycentre"] + found["p-norm"] + found["analytic-centre"]
@@ -266,7 +270,7 @@ weight = true
     (case,) = load_case_file(tmp_path / "cables.toml")
     assert case.weight and case.lower.tolist() == [0.0] * 8 and case.upper.tolist() == [200.0] * 8  # the robot's bounds
     builtin = cases.get_case("ipanema2-path")  # the same robot and path: the same Γ and weight at the ends
-    np.testing.assert_allclose(case.wrench(0)[[0, -1]], builtin.wrench(0)[[0, -1]], rtol=1e-12)
+    np.testing.assert_allclose(case.task_wrench(0)[[0, -1]], builtin.task_wrench(0)[[0, -1]], rtol=1e-12)  # at rest
     bad = '[[case]]\nname = "x"\nmechanism = "cable-robot"\npath = { start = [0, 0], end = [0.1, 0], points = 3 }\n'
     (tmp_path / "bad.toml").write_text(bad + "loads = [[0, 1]]\nweight = true\n", encoding="utf-8")
     with pytest.raises(CaseFileError, match=r"weight.*no modelled mass"):
