@@ -22,14 +22,13 @@ import numpy.typing as npt
 
 from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, as_points
 from benchmarks.mechanisms.cable_platform import checked_inertia, rotations
-from benchmarks.mechanisms.urdf.chains import SpatialChain, moved_twists
+from benchmarks.mechanisms.urdf.chains import PASSIVE_ROTATIONS, SpatialChain, moved_twists, tangent_axes
+from benchmarks.mechanisms.urdf.contacts import contact_cones
 from benchmarks.mechanisms.urdf.ik import AbductionPlanarIK, solve_closed_form, solve_newton
 from benchmarks.mechanisms.urdf.statics import (
     ChainStatics,
-    chain_force_maps,
     chain_statics,
     expected_rank,
-    structural_force_maps,
     task_dimension,
 )
 from benchmarks.robots import ROBOTS, robot_file
@@ -76,6 +75,11 @@ class SpatialMechanism(Mechanism):
         What the reference point of twists and wrenches is, in words (the cube's centre, the body origin).
     inertia : array_like, shape (3, 3), optional
         The object's inertia about its centre of mass, object axes (kg·m²), for dynamic loads (default zero).
+    friction_margin : float
+        A safety margin on every contact's friction, 0 ≤ margin < 1: the cones use μ (1 − margin) (default 0).
+    squeeze : float
+        A least normal force (N) at every contact, on top of each chain's ``min_normal``: the grasp's required
+        internal (squeeze) force (default 0).
     chain_weight : bool
         Include the chains' own weight (default True): each chain's gravity torques g(q) from its URDF's inertias,
         world gravity (0, 0, −9.81) carried through its mounting (for legs, through the body's pose), and for chains
@@ -94,8 +98,15 @@ class SpatialMechanism(Mechanism):
         reference: str = "the object frame's origin",
         chain_weight: bool = True,
         inertia: Sequence[Sequence[float]] | None = None,
+        friction_margin: float = 0.0,
+        squeeze: float = 0.0,
     ) -> None:
         chains = tuple(chains)
+        if not (isinstance(friction_margin, int | float) and 0 <= friction_margin < 1):
+            raise ValueError(f"friction_margin must be a number in [0, 1); got {friction_margin!r}")
+        if not (isinstance(squeeze, int | float) and np.isfinite(squeeze) and squeeze >= 0):
+            raise ValueError(f"squeeze must be a force >= 0 (N); got {squeeze!r}")
+        self.friction_margin, self.squeeze = float(friction_margin), float(squeeze)
         self.inertia = checked_inertia(inertia, 3)
         if not isinstance(chain_weight, bool | np.bool_):
             raise ValueError(f"chain_weight must be true or false; got {chain_weight!r}")
@@ -153,7 +164,7 @@ class SpatialMechanism(Mechanism):
         else:
             world_point, world_rotation = chain.contact_point, None
         point = root_rotation.T @ (world_point - root_position)
-        tip_rotation = None if chain.contact == "point" or world_rotation is None else root_rotation.T @ world_rotation
+        tip_rotation = None if chain.contact != "rigid" or world_rotation is None else root_rotation.T @ world_rotation
         return point, tip_rotation
 
     def _solve_chain(self, chain: SpatialChain, point: Array, rotation: Array | None, start: Array) -> Array | None:
@@ -209,8 +220,16 @@ class SpatialMechanism(Mechanism):
             actuated = -actuated
         if chain.contact == "rigid":
             return actuated
-        passive = moved_twists(np.vstack([np.zeros((3, 3)), np.eye(3)]), tip_world, position)
+        axes = np.eye(3)
+        if chain.contact == "soft":  # free about the two tangents only: it holds the turn about the normal
+            axes = np.column_stack(tangent_axes(self.contact_normal(chain, rotation)))
+        passive = moved_twists(np.vstack([np.zeros((3, axes.shape[1])), axes]), tip_world, position)
         return np.hstack([actuated, passive])
+
+    @staticmethod
+    def contact_normal(chain: SpatialChain, rotation: Array) -> Array:
+        """The contact's normal in world axes: the object's inward normal turned with it, or a leg's ground normal."""
+        return chain.normal if chain.mount == "object" else rotation @ chain.normal
 
     def poses_of(self, angles: Array) -> tuple[Array, Array]:
         """The object poses (N, 6) that joint positions (N, Σ joints) put the contacts at, and the largest closure residual."""
@@ -240,7 +259,7 @@ class SpatialMechanism(Mechanism):
     @property
     def chain_widths(self) -> tuple[int, ...]:
         """n_i, the columns of each chain's ⁱJ: its joints, and a point contact's three rotations."""
-        return tuple(len(chain.joints) + (3 if chain.contact == "point" else 0) for chain in self.chains)
+        return tuple(len(chain.joints) + PASSIVE_ROTATIONS[chain.contact] for chain in self.chains)
 
     @property
     def square_chains(self) -> bool:
@@ -253,8 +272,7 @@ class SpatialMechanism(Mechanism):
         the chain rides on the object (a leg, whose weight its foot carries), else zeros."""
         root_rotation, root_position = self._root_placement(chain, rotation, position)
         torques = chain.gravity_torques(own, root_rotation.T @ GRAVITY)
-        if chain.contact == "point":
-            torques = np.concatenate([torques, np.zeros(3)])
+        torques = np.concatenate([torques, np.zeros(PASSIVE_ROTATIONS[chain.contact])])
         carried = np.zeros(6)
         if chain.mount == "object":
             mass, centre = chain.moving_mass(own)
@@ -429,7 +447,7 @@ class SpatialMechanism(Mechanism):
     @property
     def has_contacts(self) -> bool:
         """Whether some chain meets the object (or the ground) at a point contact with friction."""
-        return any(chain.contact == "point" for chain in self.chains)
+        return any(chain.contact != "rigid" for chain in self.chains)
 
     @property
     def _actuated_counts(self) -> list[int]:
@@ -444,38 +462,10 @@ class SpatialMechanism(Mechanism):
     def friction_cones(
         self, kinematics: Kinematics, points: npt.ArrayLike, wrench: npt.ArrayLike | None = None
     ) -> FrictionCones | None:
-        """The point contacts' cones at each point: f_k = A_k τ + b_k, the force part of the chain's wrench W_i; None
-        without point contacts.
-
-        W_i is the wrench chain i exerts on the object (ⁱJᵀ W_i = τ̄_i − g_i, τ̄_i the chain's actuated torques and
-        zeros at its passive joints, g_i its gravity torques); for a point contact it is a pure force at the contact,
-        whose axis is the object's inward normal (world axes) or, for a leg, the ground's. W_i = ⁱJ⁺ᵀ (τ̄_i − g_i) for
-        square chains (ⁱJ⁺ = ⁱJ⁻¹) and wider ones. Where a chain's structure carries a share (:attr:`cones_depend_on_load`),
-        W_i adds Z_i λ_i with λ the least-norm structural wrenches that balance the task ``wrench`` w (N, 6) or (6,),
-        which must then be given: no stiffness decides between the statically indeterminate shares, so the least-norm
-        one is taken, and a cone it leaves may still be kept by another (a conservative check).
-        """
-        contacts = [number for number, chain in enumerate(self.chains) if chain.contact == "point"]
-        if not contacts:
-            return None
-        poses = as_points(points, 6)
-        count = len(poses)
-        if self.cones_depend_on_load:
-            if wrench is None:
-                why = "a chain's structure carries a share"
-                raise ValueError(f"{self.name}: the contact forces depend on the load here ({why}): pass the task wrench")
-            full = np.broadcast_to(np.asarray(wrench, dtype=np.float64), (count, 6))
-            maps, forces = structural_force_maps(kinematics, self.chain_widths, self._actuated_counts, full)
-        else:
-            maps, forces = chain_force_maps(kinematics, self.chain_widths, self._actuated_counts, self.n_actuators)
-        rotation = rotations(np.nan_to_num(poses[:, 3:]))
-        normals = np.zeros((count, len(contacts), 3))
-        for slot, number in enumerate(contacts):
-            chain = self.chains[number]
-            normals[:, slot] = chain.normal if chain.mount == "object" else np.einsum("nij,j->ni", rotation, chain.normal)
-        friction = [self.chains[number].friction for number in contacts]
-        least = [self.chains[number].min_normal for number in contacts]
-        return FrictionCones(maps[:, contacts], normals, friction, least, None if forces is None else forces[:, contacts])
+        """The contacts' cones at each point (:func:`benchmarks.mechanisms.urdf.contacts.contact_cones`): f_k = A_k τ + b_k,
+        for soft fingers also m_k = T_k τ + t_k; None without point or soft contacts. ``wrench`` is the task wrench,
+        needed where a chain's structure carries a share (:attr:`cones_depend_on_load`)."""
+        return contact_cones(self, kinematics, points, wrench)
 
     def chain_wrenches(self, kinematics: Kinematics, torques: Array) -> Array:
         """W_i = ⁱJ⁺ᵀ (τ̄_i − g_i) (N, n_chains, 6) of torques (N, r): each chain's wrench on the object (for a leg, the
@@ -545,7 +535,7 @@ class UrdfMechanism(SpatialMechanism):
         Each chain's :class:`SpatialChain` fields (``urdf``, ``base``, ``tip_frame``, ``actuated``, ``contact``,
         ``mount``, ``contact_point``, …). ``urdf`` is a file, or the name of a shipped model
         (:data:`benchmarks.robots.ROBOTS`).
-    mass, centre_of_mass, reference, name, chain_weight, inertia
+    mass, centre_of_mass, reference, name, chain_weight, inertia, friction_margin, squeeze
         As :class:`SpatialMechanism` (``chain_weight = false`` in a case file leaves the chains weightless).
     """
 
@@ -561,6 +551,8 @@ class UrdfMechanism(SpatialMechanism):
         name: str = "urdf chains",
         chain_weight: bool = True,
         inertia: Sequence[Sequence[float]] | None = None,
+        friction_margin: float = 0.0,
+        squeeze: float = 0.0,
     ) -> None:
         if isinstance(chains, Mapping) or not isinstance(chains, Sequence) or not chains:
             raise ValueError(f"chains must be a non-empty list of chain tables; got {chains!r}")
@@ -587,5 +579,5 @@ class UrdfMechanism(SpatialMechanism):
                 raise ValueError(f"chains[{number}]: {error}") from None
         super().__init__(
             records, name=name, mass=mass, centre_of_mass=centre_of_mass, reference=reference, chain_weight=chain_weight,
-            inertia=inertia,
+            inertia=inertia, friction_margin=friction_margin, squeeze=squeeze,
         )  # fmt: skip

@@ -197,6 +197,23 @@ def allegro_path() -> Case:
                  skip=SKIP_MANY_SETS, count=ALLEGRO_POINTS)  # fmt: skip
 
 
+ALLEGRO_SQUEEZE = 1.0
+"""N: the soft grasp's required normal force at every fingertip (its squeeze)."""
+ALLEGRO_MARGIN = 0.2
+"""The soft grasp's friction margin: the cones use 0.8 of μ."""
+
+
+def allegro_soft_path() -> Case:
+    """The same hand and object with soft fingertips, a squeeze of 1 N and a friction margin of 20 %, moved in 0.5 s."""
+    mechanism = allegro_hand(contact="soft", squeeze=ALLEGRO_SQUEEZE, friction_margin=ALLEGRO_MARGIN)
+    loads, labels = weight_disturbances(0.2, 0.005)
+    centre = mechanism.grasp_centre
+    path = ((*centre, 0.0, 0.0, 0.0), (centre[0] + 0.01, centre[1], centre[2] + 0.01, 0.0, 0.0, 0.1))
+    what = f"the object moved in a soft grasp (torsion γ = 4 mm, squeeze {ALLEGRO_SQUEEZE:g} N, friction margin 20 %)"
+    return _case("allegro-soft-grasp-path", mechanism, ALLEGRO_TORQUE, loads, labels, what, path=path,
+                 skip=SKIP_MANY_SETS, count=ALLEGRO_POINTS, duration=0.5)  # fmt: skip
+
+
 SPATIAL_CASES = (
     (
         "trifinger-cube-path",
@@ -211,5 +228,6 @@ SPATIAL_CASES = (
     ("dual-panda-box-path", dual_panda_path, "two Franka Panda (7 joints each: r = 14, d = 8) carrying a box rigidly"),
     ("dual-panda-box-grid", dual_panda_grid, "two Franka Panda holding a box over x, y"),
     ("allegro-grasp-path", allegro_path, "an Allegro hand (4 fingers of 4 joints: r = 16, d = 10) holding an object; friction 0.8"),
+    ("allegro-soft-grasp-path", allegro_soft_path, "the Allegro hand with soft fingertips, a squeeze and a friction margin, timed"),
 )
 """(name, factory, description) of the built-in spatial cases, registered by :mod:`benchmarks.suite.cases`."""

@@ -9,7 +9,12 @@ force f_min,k. The force honours the contact when
 
     f_n = n_k · f_k ≥ f_min,k    and    ‖f_k − f_n n_k‖ ≤ μ_k f_n,
 
-a second-order cone (with f_min = 0, the Coulomb cone itself). The pyramid of
+a second-order cone (with f_min = 0, the Coulomb cone itself). A soft-finger
+contact also transmits a moment m_n about its normal (:class:`Torsion`), kept by
+|m_n| ≤ γ_k f_n, two half-spaces: the soft-finger model with its torsional
+limit taken apart from the Coulomb cone (Kao and Cutkosky, "Quasistatic
+manipulation with compliance and sliding", IJRR 11(1), 1992, whose coupled
+ellipse this bounds from outside by the two separate limits). The pyramid of
 :func:`pyramid_rows` has m facets (default 4) at distance μ cos(π/m) from the
 axis per unit of f_n: it is the regular m-gon *inscribed* in the cone's
 circle, so a force inside the pyramid is always inside the cone.
@@ -41,6 +46,53 @@ def cross(a: Array, b: Array) -> Array:
 
 
 @dataclass(frozen=True)
+class Torsion:
+    """The moments about their normals that soft-finger contacts transmit: m_k = T_k τ + t_k, kept by |m_k| ≤ γ_k f_n.
+
+    Parameters
+    ----------
+    maps : array_like, shape (N, K, r)
+        T_k (zero rows for point contacts, which transmit no moment).
+    coefficients : array_like, shape (K,)
+        γ_k ≥ 0 (a length: the torsional friction, m); 0 for point contacts, whose rows are left out.
+    offsets : array_like, shape (N, K), optional
+        t_k, the moment at τ = 0 (a chain's weight).
+    """
+
+    maps: Array
+    coefficients: Array
+    offsets: Array | None = None
+
+    def __post_init__(self) -> None:
+        maps = _batch(np.asarray(self.maps, dtype=np.float64), 3)
+        coefficients = np.asarray(self.coefficients, dtype=np.float64).reshape(-1)
+        if maps.ndim != 3 or coefficients.shape != (maps.shape[1],):
+            raise InvalidProblemError(f"cones: torsion maps must be (N, K, r) with K coefficients; got {np.shape(self.maps)}")
+        if not (np.isfinite(coefficients).all() and (coefficients >= 0).all()):
+            raise InvalidProblemError(f"cones: torsion coefficients must be finite and >= 0; got {coefficients.tolist()}")
+        offsets = None if self.offsets is None else _batch(np.asarray(self.offsets, dtype=np.float64), 2)
+        object.__setattr__(self, "maps", maps)
+        object.__setattr__(self, "coefficients", coefficients)
+        object.__setattr__(self, "offsets", offsets)
+
+    def moments(self, torques: Array) -> Array:
+        """m_k = T_k τ + t_k, shape (N, K)."""
+        moments = np.einsum("nkr,nr->nk", self.maps, torques)
+        return moments if self.offsets is None else moments + self.offsets
+
+    def rows(self, index) -> Torsion:
+        return Torsion(self.maps[index], self.coefficients, None if self.offsets is None else self.offsets[index])
+
+    def broadcast(self, size: int) -> Torsion:
+        offsets = None if self.offsets is None else np.broadcast_to(self.offsets, (size,) + self.offsets.shape[1:])
+        return Torsion(np.broadcast_to(self.maps, (size,) + self.maps.shape[1:]), self.coefficients, offsets)
+
+    def scaled(self, ratio: float) -> Torsion:
+        """For τ ``ratio`` times this one's: the offsets scale with τ, the maps do not."""
+        return Torsion(self.maps, self.coefficients, None if self.offsets is None else self.offsets * ratio)
+
+
+@dataclass(frozen=True)
 class FrictionCones:
     """The point contacts of a batch of problems.
 
@@ -57,6 +109,8 @@ class FrictionCones:
     offsets : array_like, shape (N, K, 3) or (K, 3), optional
         b_k, the force at τ = 0 (default none: f_k = A_k τ). A chain with weight presses on (or pulls at) its contact
         with its own weight's share even when no actuator pushes.
+    torsion : Torsion, optional
+        The soft-finger contacts' moments about their normals and their limits (default none: point contacts).
     """
 
     force_maps: Array
@@ -64,6 +118,7 @@ class FrictionCones:
     friction: Array
     min_normal: Array | None = None
     offsets: Array | None = None
+    torsion: Torsion | None = None
 
     def __post_init__(self) -> None:
         maps = _batch(np.asarray(self.force_maps, dtype=np.float64), 4)
@@ -93,16 +148,27 @@ class FrictionCones:
         object.__setattr__(self, "friction", friction)
         object.__setattr__(self, "min_normal", least)
         object.__setattr__(self, "offsets", offsets)
+        if self.torsion is not None:
+            if not isinstance(self.torsion, Torsion) or self.torsion.maps.shape[1:] != (count, maps.shape[3]):
+                raise InvalidProblemError(f"cones: torsion must be a Torsion of maps (N, {count}, {maps.shape[3]})")
+            if not (self.torsion.coefficients > 0).any():
+                object.__setattr__(self, "torsion", None)
 
     @classmethod
     def checked_already(
-        cls, force_maps: Array, normals: Array, friction: Array, min_normal: Array, offsets: Array | None = None
+        cls,
+        force_maps: Array,
+        normals: Array,
+        friction: Array,
+        min_normal: Array,
+        offsets: Array | None = None,
+        torsion: Torsion | None = None,
     ) -> FrictionCones:
         """Cones from arrays already in checked form (float64 (N, K, 3, r) maps, unit (N, K, 3) normals, (K,) friction
         and least normal forces, (N, K, 3) offsets or None), taken as they are: no checks, no copies, no renormalisation."""
         cones = object.__new__(cls)
         values = (("force_maps", force_maps), ("normals", normals), ("friction", friction), ("min_normal", min_normal))
-        for name, value in values + (("offsets", offsets),):
+        for name, value in values + (("offsets", offsets), ("torsion", torsion)):
             object.__setattr__(cones, name, value)
         return cones
 
@@ -115,7 +181,10 @@ class FrictionCones:
     def scaled(self, ratio: float) -> FrictionCones:
         """The cones of the problem whose τ is ``ratio`` times this one's: f_min and b scale with τ, A does not."""
         offsets = None if self.offsets is None else self.offsets * ratio
-        return FrictionCones.checked_already(self.force_maps, self.normals, self.friction, self.min_normal * ratio, offsets)
+        torsion = None if self.torsion is None else self.torsion.scaled(ratio)
+        return FrictionCones.checked_already(
+            self.force_maps, self.normals, self.friction, self.min_normal * ratio, offsets, torsion
+        )
 
     @property
     def count(self) -> int:
@@ -145,18 +214,24 @@ class FrictionCones:
             self.friction,
             self.min_normal,
             offsets,
+            None if self.torsion is None else self.torsion.broadcast(size),
         )
 
     def subset(self, index: np.ndarray) -> FrictionCones:
         """The cones of the instances at ``index`` (of a batch already broadcast)."""
         offsets = None if self.offsets is None else self.offsets[index]
-        return FrictionCones(self.force_maps[index], self.normals[index], self.friction, self.min_normal, offsets)
+        torsion = None if self.torsion is None else self.torsion.rows(index)
+        return FrictionCones(self.force_maps[index], self.normals[index], self.friction, self.min_normal, offsets, torsion)
 
     def usable(self) -> np.ndarray:
         """Per instance: every map, normal and offset is finite."""
         usable = np.isfinite(self.force_maps).all(axis=(1, 2, 3)) & np.isfinite(self.normals).all(axis=(1, 2))
         if self.offsets is not None:
             usable &= np.isfinite(self.offsets).all(axis=(1, 2))
+        if self.torsion is not None:
+            usable &= np.isfinite(self.torsion.maps).all(axis=(1, 2))
+            if self.torsion.offsets is not None:
+                usable &= np.isfinite(self.torsion.offsets).all(axis=1)
         return usable
 
     def tangents(self) -> tuple[Array, Array]:
@@ -194,6 +269,10 @@ def cone_violations(cones: FrictionCones, torques: Array) -> Array:
     """
     normal, tangential = force_parts(cones, torques)
     excess = np.maximum(tangential - cones.friction * normal, cones.min_normal - normal)
+    if cones.torsion is not None:  # |m_n| ≤ γ f_n at the soft-finger contacts (γ = 0: a point contact, no moment)
+        soft = cones.torsion.coefficients > 0
+        twist = np.abs(cones.torsion.moments(torques)) - cones.torsion.coefficients * normal
+        excess = np.where(soft, np.maximum(excess, twist), excess)
     violation = np.maximum(excess.max(axis=1, initial=0.0), 0.0)
     violation[~np.isfinite(torques).all(axis=1)] = np.nan
     return violation
@@ -236,7 +315,29 @@ def pyramid_rows(cones: FrictionCones, facets: int = DEFAULT_FACETS) -> tuple[Ar
     if cones.offsets is not None:  # (row)·(A τ + b) ≤ h  ⇔  (row)·A τ ≤ h − (row)·b
         in_force = np.concatenate([rows_in_force, -cones.normals[:, :, None, :]], axis=2)
         bound = bound - np.einsum("nkmi,nki->nkm", in_force, cones.offsets)
-    return matrix.reshape(count, -1, matrix.shape[-1]), bound.reshape(count, -1)
+    matrix, bound = matrix.reshape(count, -1, matrix.shape[-1]), bound.reshape(count, -1)
+    if cones.torsion is None:
+        return matrix, bound
+    twist, limit = torsion_rows(cones)
+    return np.concatenate([matrix, twist], axis=1), np.concatenate([bound, limit], axis=1)
+
+
+def torsion_rows(cones: FrictionCones) -> tuple[Array, Array]:
+    """|m_n| ≤ γ f_n of the soft-finger contacts as G τ ≤ h: ±(T τ + t) − γ n·(A τ + b) ≤ 0, shape (N, 2K', r), (N, 2K')."""
+    torsion = cones.torsion
+    if torsion is None:
+        count = cones.force_maps.shape[0]
+        return np.zeros((count, 0, cones.n_actuators)), np.zeros((count, 0))
+    soft = np.flatnonzero(torsion.coefficients > 0)
+    gamma = torsion.coefficients[soft][None, :, None]
+    normal_rows = np.einsum("nki,nkir->nkr", cones.normals[:, soft], cones.force_maps[:, soft])  # n·A
+    normal_offsets = np.einsum("nki,nki->nk", cones.normals[:, soft], cones.offset_rows(slice(None))[:, soft])
+    moment_offsets = np.zeros_like(normal_offsets) if torsion.offsets is None else torsion.offsets[:, soft]
+    rows, limits = [], []
+    for sign in (1.0, -1.0):
+        rows.append(sign * torsion.maps[:, soft] - gamma * normal_rows)
+        limits.append(-sign * moment_offsets + gamma[..., 0] * normal_offsets)
+    return np.concatenate(rows, axis=1), np.concatenate(limits, axis=1)
 
 
 CONE_RTOL = 1e-6

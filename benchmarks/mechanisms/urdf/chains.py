@@ -11,7 +11,10 @@ A chain's joint rates map to the object's twist by ⁱJ (eq. 1), a 6 × 6 matrix
 whose columns are the twists of its actuated joints, then of its passive ones.
 A ``"rigid"`` contact welds the tip to the object; a ``"point"`` contact is a
 passive spherical joint at the contact point (3 passive rotations after the
-chain's own joints), so the chain transmits a pure force there. ⁱJ is 6 × n_i
+chain's own joints), so the chain transmits a pure force there; a ``"soft"``
+finger turns freely only about the two tangents (2 passive rotations), so it
+also transmits a moment about the normal, limited by ``torsion`` times the
+normal force. ⁱJ is 6 × n_i
 for a chain of n_i joints in all (its own and the contact's): square for a
 6-joint arm or a 3-joint finger, whose actuated rows of (ⁱJ)⁻¹ are the chain's
 rows of Γ (eqs. 3–4); wider for a 7-joint arm or a 4-joint finger (self-motion)
@@ -42,7 +45,10 @@ import numpy.typing as npt
 
 from distributors.core.problem import Array
 
-CONTACTS = ("rigid", "point")
+CONTACTS = ("rigid", "point", "soft")
+"""A weld; a point contact with friction (force only); a soft finger (force and a moment about the normal)."""
+PASSIVE_ROTATIONS = {"rigid": 0, "point": 3, "soft": 2}
+"""The contact's own passive rotations, after the chain's joints: a soft finger cannot turn about its normal."""
 MOUNTS = ("ground", "object")
 
 
@@ -75,6 +81,14 @@ def moved_twists(columns: Array, origin: Array, reference: Array) -> Array:
     moved = columns.copy()
     moved[:3] -= np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]]) @ columns[3:]  # ω × d = −[d]× ω
     return moved
+
+
+def tangent_axes(normal: Array) -> tuple[Array, Array]:
+    """Two unit vectors that complete the unit ``normal`` (3,) to a right-handed frame."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    first = np.cross(normal, helper)
+    first /= np.linalg.norm(first)
+    return first, np.cross(normal, first)
 
 
 def _homogeneous(matrix: npt.ArrayLike, name: str) -> Array:
@@ -119,7 +133,9 @@ class SpatialChain:
         exerts on the object: the object's inward surface normal (object frame)
         for ``mount='ground'``, the ground's upward normal (world) for a leg.
     friction : float
-        Point contacts: the friction coefficient μ > 0.
+        Point and soft contacts: the friction coefficient μ > 0.
+    torsion : float
+        Soft contacts: γ > 0 (m), the largest moment about the normal per newton of normal force (|m_n| ≤ γ f_n).
     min_normal : float
         Point contacts: the least normal force.
     rest : tuple of float, optional
@@ -138,6 +154,7 @@ class SpatialChain:
     normal: Array = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     friction: float = 0.5
     min_normal: float = 0.0
+    torsion: float = 0.0
     rest: tuple[float, ...] | None = None
     name: str = "chain"
 
@@ -158,8 +175,12 @@ class SpatialChain:
             raise ValueError(f"chain {self.name!r}: contact must be one of {CONTACTS}; got {self.contact!r}")
         if self.mount not in MOUNTS:
             raise ValueError(f"chain {self.name!r}: mount must be one of {MOUNTS}; got {self.mount!r}")
-        if self.contact == "point":
+        if self.contact != "rigid":
             self._check_point_contact()
+        if self.contact == "soft" and not (np.isfinite(self.torsion) and self.torsion > 0):
+            raise ValueError(
+                f"chain {self.name!r}: a soft contact needs torsion > 0 (m: |m_n| ≤ torsion · f_n); got {self.torsion!r}"
+            )
         self._check_against_model()
 
     def _check_point_contact(self) -> None:

@@ -68,7 +68,7 @@ class AbductionPlanarIK:
     @classmethod
     def of(cls, chain) -> AbductionPlanarIK | None:
         """The closed form of ``chain`` (a SpatialChain with a point contact), or None if its geometry is another."""
-        if chain.contact != "point" or len(chain.joints) != 3:
+        if chain.contact == "rigid" or len(chain.joints) != 3:
             return None
         model = chain.model
         joints = [model.getJointId(name) for name in chain.joints]

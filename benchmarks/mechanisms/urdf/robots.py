@@ -207,13 +207,28 @@ ALLEGRO_GRASP = {"index": (0.0, 0.6, 0.6, 0.6), "middle": (0.0, 0.6, 0.6, 0.6), 
 ALLEGRO_BALL_MASS = 0.1
 
 
-def allegro_hand(friction: float = 0.8, min_normal: float = 0.1, *, chain_weight: bool = True) -> SpatialMechanism:
+ALLEGRO_TORSION = 0.004
+"""m: the soft fingertips' torsional friction, γ of |m_n| ≤ γ f_n: about μ times a contact patch of 5 mm radius (rubber
+tips of 15 mm radius pressed by a few newtons; our estimate, after Kao and Cutkosky 1992)."""
+
+
+def allegro_hand(
+    friction: float = 0.8,
+    min_normal: float = 0.1,
+    *,
+    chain_weight: bool = True,
+    contact: str = "point",
+    squeeze: float = 0.0,
+    friction_margin: float = 0.0,
+) -> SpatialMechanism:
     """A right Allegro hand, palm down 0.3 m above the table and fingers forward, holding a 100 g object by its four
     fingertips (4 joints each, point contacts, friction 0.8 of rubber tips).
 
     The contacts are where the fingertips are in :data:`ALLEGRO_GRASP`, and each contact's normal points from the
     fingertip to their centroid, the object's centre and reference point: a roughly round object the size of the
-    grasp. A 4-joint finger on a point contact has one self-motion: Γ is 16 × 10.
+    grasp. A 4-joint finger on a point contact has one self-motion: Γ is 16 × 10. With ``contact = "soft"`` each
+    fingertip also holds a moment about its normal (:data:`ALLEGRO_TORSION`): 4 joints for 4 contact constraints, Γ
+    16 × 6. ``squeeze`` (N) and ``friction_margin`` tighten every contact (:class:`SpatialMechanism`).
     """
     palm_down = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # hand x down, y left, z forward
     base = _placement(palm_down, (0.0, 0.0, 0.3))
@@ -221,7 +236,7 @@ def allegro_hand(friction: float = 0.8, min_normal: float = 0.1, *, chain_weight
     probes = []
     for finger, first in ALLEGRO_FINGERS.items():
         joints = tuple(f"joint_{first + k}.0" for k in range(4))
-        probes.append(SpatialChain(urdf, base, f"link_{first + 3}.0_tip", joints, "point", name=finger))
+        probes.append(SpatialChain(urdf, base, f"link_{first + 3}.0_tip", joints, contact, torsion=ALLEGRO_TORSION, name=finger))
     tips = np.array([base[:3, :3] @ chain.tip_in_root(np.array(ALLEGRO_GRASP[chain.name]))[0] + base[:3, 3] for chain in probes])
     centre = tips.mean(axis=0)
     chains = []
@@ -233,8 +248,9 @@ def allegro_hand(friction: float = 0.8, min_normal: float = 0.1, *, chain_weight
             )
         )  # fmt: skip
     mechanism = SpatialMechanism(
-        chains, name="Allegro hand holding an object", mass=ALLEGRO_BALL_MASS, reference="the object's centre",
-        chain_weight=chain_weight,
+        chains, name="Allegro hand holding an object" + (" with soft fingertips" if contact == "soft" else ""),
+        mass=ALLEGRO_BALL_MASS, reference="the object's centre", chain_weight=chain_weight, squeeze=squeeze,
+        friction_margin=friction_margin, inertia=np.eye(3) * 0.4 * ALLEGRO_BALL_MASS * 0.04**2,
     )  # fmt: skip
     mechanism.grasp_centre = centre
     return mechanism

@@ -138,14 +138,15 @@ def task_dimension(joints: Sequence[int]) -> int | None:
 
 
 def chain_force_maps(kinematics, widths: Sequence[int], actuated: Sequence[int], n_actuators: int) -> tuple[Array, Array | None]:
-    """A (N, n_chains, 3, r) and b (N, n_chains, 3) of every chain's force, W_i = ⁱJ⁺ᵀ (τ̄_i − g_i), where τ fixes it
+    """A (N, n_chains, 6, r) and b (N, n_chains, 6) of every chain's wrench W_i = ⁱJ⁺ᵀ (τ̄_i − g_i) (force, moment about
+    the reference point), where τ fixes it
     (every chain of 6 columns or more); b is None for weightless chains. ``kinematics`` is a
     :class:`benchmarks.mechanisms.base.Kinematics` (its ``chain_jacobians``, ``joint_gravity`` and ``valid``)."""
     count = len(kinematics.chain_jacobians)
     columns = np.cumsum((0, *widths))
     starts = np.cumsum((0, *actuated))
-    maps = np.zeros((count, len(widths), 3, n_actuators))
-    forces = np.zeros((count, len(widths), 3)) if kinematics.joint_gravity is not None else None
+    maps = np.zeros((count, len(widths), 6, n_actuators))
+    forces = np.zeros((count, len(widths), 6)) if kinematics.joint_gravity is not None else None
     with np.errstate(invalid="ignore"):
         for number, width in enumerate(widths):
             jacobians = kinematics.chain_jacobians[:, number, :, :width]
@@ -157,15 +158,16 @@ def chain_force_maps(kinematics, widths: Sequence[int], actuated: Sequence[int],
                 usable = np.isfinite(jacobians).all(axis=(1, 2)) & kinematics.valid
                 inverse[usable] = np.linalg.pinv(jacobians[usable])
             transposed = np.swapaxes(inverse, 1, 2)  # ⁱJ⁺ᵀ (count, 6, width)
-            maps[:, number, :, starts[number] : starts[number + 1]] = transposed[:, :3, : actuated[number]]
+            maps[:, number, :, starts[number] : starts[number + 1]] = transposed[:, :, : actuated[number]]
             if forces is not None:
                 weight = kinematics.joint_gravity[:, columns[number] : columns[number + 1]]
-                forces[:, number] = -np.einsum("nij,nj->ni", transposed[:, :3], weight)
+                forces[:, number] = -np.einsum("nij,nj->ni", transposed, weight)
     return maps, forces
 
 
 def structural_force_maps(kinematics, widths: Sequence[int], actuated: Sequence[int], wrench: Array) -> tuple[Array, Array]:
-    """A and b of every chain's force where structure carries a share, at the task ``wrench`` (N, 6).
+    """A and b of every chain's wrench (N, n_chains, 6, r), (N, n_chains, 6) where structure carries a share, at the task
+    ``wrench`` (N, 6).
 
     W_i = ⁱJ⁺ᵀ u_i + Z_i λ_i with u = S τ − g and λ = Z⁺ (w̄ − Σ ⁱJ⁺ᵀ u_j), w̄ the task wrench with the legs' own weight:
     the least-norm structural wrenches that balance the load (no stiffness model decides between the statically
@@ -174,8 +176,8 @@ def structural_force_maps(kinematics, widths: Sequence[int], actuated: Sequence[
     count, n_actuators = len(wrench), int(sum(actuated))
     columns = np.cumsum((0, *widths))
     starts = np.cumsum((0, *actuated))
-    maps = np.full((count, len(widths), 3, n_actuators), np.nan)
-    forces = np.full((count, len(widths), 3), np.nan)
+    maps = np.full((count, len(widths), 6, n_actuators), np.nan)
+    forces = np.full((count, len(widths), 6), np.nan)
     carried = np.zeros((count, 6)) if kinematics.carried_weight is None else kinematics.carried_weight
     select = [np.zeros((width, n_actuators)) for width in widths]  # S_i: τ into chain i's joint torques
     for number, own in enumerate(actuated):
@@ -200,5 +202,5 @@ def structural_force_maps(kinematics, widths: Sequence[int], actuated: Sequence[
             first += part.shape[1]
             linear = inverse @ select[number] + part @ lam_map[rows]
             offset = -inverse @ gravity[number] + part @ lam_offset[rows]
-            maps[index, number], forces[index, number] = linear[:3], offset[:3]
+            maps[index, number], forces[index, number] = linear, offset
     return maps, forces

@@ -26,7 +26,7 @@ from distributors.core.distribution import Status, blank_texts
 from distributors.core.distributor import Capabilities, Distributor, SolveOutput
 from distributors.core.errors import SolverNotAvailableError
 from distributors.core.problem import Array, ForceProblem
-from distributors.geometry.cones import FrictionCones
+from distributors.geometry.cones import FrictionCones, torsion_rows
 
 CERTIFICATE_RTOL = 1e-7
 """A certificate checks when ‖Aᵀz‖∞ ≤ this · ‖A‖∞‖z‖∞, bᵀz < −this · ‖b‖∞‖z‖∞ and z lies in the dual cone within it."""
@@ -63,6 +63,10 @@ def conic_data(
             bounds.append(np.array([normals[k] @ offsets[k] - cones.min_normal[k]]))
             soc_rows.append(-np.vstack([cones.friction[k] * normal_row, first[k] @ maps[k], second[k] @ maps[k]]))
             soc_right.append(np.array([cones.friction[k] * normals[k] @ offsets[k], first[k] @ offsets[k], second[k] @ offsets[k]]))
+        twist, limit = torsion_rows(cones.subset(np.array([index])) if cones.torsion is not None else cones)
+        if twist.shape[1]:  # soft fingers: |m_n| ≤ γ f_n, two half-spaces each
+            inequalities.append(twist[0])
+            bounds.append(limit[0])
     if inequalities:
         rows.append(np.vstack(inequalities))
         right.append(np.concatenate(bounds))
@@ -190,8 +194,9 @@ def unit_scaled(problem: ForceProblem) -> tuple[ForceProblem, float, tuple[float
     ratio = gamma_scale / wrench_scale
     cones = problem.cones
     if cones is not None:
+        torsion = None if cones.torsion is None else cones.torsion.scaled(ratio)
         cones = FrictionCones(
-            cones.force_maps, cones.normals, cones.friction, cones.min_normal * ratio, _times(cones.offsets, ratio)
+            cones.force_maps, cones.normals, cones.friction, cones.min_normal * ratio, _times(cones.offsets, ratio), torsion
         )
     scaled = replace(
         problem,
@@ -225,6 +230,7 @@ def _unit_scaled_instances(problem: ForceProblem):
             single_cones = FrictionCones.checked_already(
                 cones.force_maps[rows], normals[rows], cones.friction, cones.min_normal * ratio,
                 None if cones.offsets is None else cones.offsets[rows] * ratio,
+                None if cones.torsion is None else cones.torsion.rows(rows).scaled(ratio),
             )  # fmt: skip
         single = replace(
             problem,
@@ -375,6 +381,10 @@ class CvxpyConeSOCP(Distributor):
                 normal = cones.normals[0, k] @ force
                 tangential = cp.hstack([first[0, k] @ force, second[0, k] @ force])
                 constraints += [normal >= cones.min_normal[k], cp.SOC(cones.friction[k] * normal, tangential)]
+                if cones.torsion is not None and cones.torsion.coefficients[k] > 0:  # a soft finger: |m_n| ≤ γ f_n
+                    offset = 0.0 if cones.torsion.offsets is None else cones.torsion.offsets[0, k]
+                    moment = cones.torsion.maps[0, k] @ tau + offset
+                    constraints.append(cp.abs(moment) <= cones.torsion.coefficients[k] * normal)
         program = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(tau)), constraints)
         try:
             with warnings.catch_warnings():  # an inaccurate optimum is judged below and re-checked like every answer

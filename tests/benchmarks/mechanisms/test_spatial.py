@@ -200,7 +200,7 @@ def test_unreachable_poses_are_masked():
         ({"actuated": (*FINGER_JOINTS[:2], "nonexistent")}, "joints ['nonexistent'] are not in"),
         ({"friction": 0.0}, "friction must be a number > 0; got 0.0"),
         ({"friction": -0.3}, "friction must be a number > 0; got -0.3"),
-        ({"contact": "glue"}, "contact must be one of ('rigid', 'point'); got 'glue'"),
+        ({"contact": "glue"}, "contact must be one of ('rigid', 'point', 'soft'); got 'glue'"),
         ({"base": np.ones((4, 4))}, "must be a rotation"),
     ],
 )
