@@ -124,21 +124,29 @@ def solo12(friction: float = 0.6, min_normal: float = 0.5, *, chain_weight: bool
     )  # fmt: skip
 
 
-def dual_ur5(*, chain_weight: bool = True) -> SpatialMechanism:
-    """Two UR5 arms, bases 0.9 m apart on the y axis facing each other, holding a box rigidly by its ±y faces.
+def dual_ur5(*, chain_weight: bool = True, grasp: str = "weld", friction: float = 0.6, torsion: float = 0.01) -> SpatialMechanism:
+    """Two UR5 arms, bases 0.9 m apart on the y axis facing each other, holding a box by its ±y faces.
 
-    Each tool flange (``tool0``) is welded to the middle of a face, its z axis into the box. The reference point is
-    the box's centre.
+    Each tool flange (``tool0``) meets the middle of a face, its z axis into the box. ``grasp = "weld"`` (default)
+    welds it there: the flanges may pull and shear without limit, as if bolted. ``grasp = "friction"`` says what
+    pressing two flat flanges on a box really is: soft-finger contacts at the faces (friction ``friction``, torsion
+    ``torsion`` m), each arm then free to turn its flange about the face's tangents (two self-motions each). The
+    reference point is the box's centre.
     """
+    if grasp not in ("weld", "friction"):
+        raise ValueError(f"grasp must be 'weld' or 'friction'; got {grasp!r}")
     tool_in = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     chains = []
     for number, (side, yaw) in enumerate(((-1.0, 0.0), (1.0, np.pi))):
         grip = rotations(np.array([[side * np.pi / 2, 0.0, 0.0]]))[0] @ tool_in
+        contact = {"contact": "rigid"} if grasp == "weld" else {
+            "contact": "soft", "normal": (0.0, -side, 0.0), "friction": friction, "torsion": torsion,
+        }  # fmt: skip
         chains.append(
             SpatialChain(
-                robot_file("ur5_robot"), _placement(_rz(yaw), (0.0, 0.45 * side, 0.0)), "tool0", UR5_JOINTS, "rigid",
+                robot_file("ur5_robot"), _placement(_rz(yaw), (0.0, 0.45 * side, 0.0)), "tool0", UR5_JOINTS,
                 contact_point=(0.0, BOX_HALF_WIDTH * side, 0.0), contact_rotation=grip,
-                rest=(1.5, -1.2, 1.5, -1.8, -1.57, 0.0), name=f"arm{number + 1}",
+                rest=(1.5, -1.2, 1.5, -1.8, -1.57, 0.0), name=f"arm{number + 1}", **contact,
             )
         )  # fmt: skip
     return SpatialMechanism(

@@ -100,3 +100,40 @@ def test_soft_fingers_with_squeeze_and_margin_match_an_independent_socp():
         forces = cones.forces(answer.torques[ok])
         across = np.linalg.norm(forces - normal[..., None] * cones.normals[ok], axis=-1)
         assert (across <= 0.8 * 0.8 * normal + 1e-7).all(), name  # μ (1 − margin)
+
+
+def test_a_weld_stated_as_the_friction_grasp_it_is():
+    """The dual UR5's flanges welded to the box shear it harder than friction 0.6 allows; stated as soft-finger contacts
+    at the faces, socp finds a squeeze that holds it within the cones (the weld's answer slips)."""
+    from benchmarks.mechanisms.urdf.robots import UR5_TORQUE, dual_ur5
+
+    poses = np.array([[0.4, 0.0, 0.3, 0.0, 0.0, 0.0], [0.45, 0.05, 0.35, 0.0, 0.0, 0.1]])
+    limit = np.tile(UR5_TORQUE, 2)
+    weld = dual_ur5()
+    kinematics = weld.gamma(poses, ordered=True)
+    welded = distributors.get("qp").distribute(kinematics.gamma, kinematics.supplied(weld.weight_wrench(poses)), -limit, limit)
+    wrenches = weld.chain_wrenches(kinematics, welded.torques)
+    needed = []
+    turned = rotations(poses[:, 3:])
+    for arm, side in enumerate((-1.0, 1.0)):
+        normal = turned @ np.array([0.0, -side, 0.0])
+        force = wrenches[:, arm, :3]
+        along = np.einsum("ni,ni->n", force, normal)
+        needed.append(np.linalg.norm(force - along[:, None] * normal, axis=1) / along)
+    assert np.max(needed) > 0.6  # the weld's answer would slip at μ = 0.6
+    grasp = dual_ur5(grasp="friction", friction=0.6)
+    kinematics = grasp.gamma(poses, ordered=True)
+    assert kinematics.gamma.shape[1:] == (12, 10)  # two self-motions per arm: the flanges may tilt on the faces
+    cones = grasp.friction_cones(kinematics, poses)
+    result = distributors.get("socp").distribute(
+        kinematics.gamma, kinematics.supplied(grasp.weight_wrench(poses)), -limit, limit, cones=cones
+    )
+    assert result.ok.all()
+    wrenches = grasp.chain_wrenches(kinematics, result.torques)
+    turned = rotations(poses[:, 3:])
+    for arm, side in enumerate((-1.0, 1.0)):  # the arms' own statics: each flange's force inside its cone
+        normal = turned @ np.array([0.0, -side, 0.0])  # the face's normal turns with the box
+        force = wrenches[:, arm, :3]
+        along = np.einsum("ni,ni->n", force, normal)
+        slack = 1e-6 * np.abs(force).max()  # the cone check's relative tolerance (CONE_RTOL)
+        assert (np.linalg.norm(force - along[:, None] * normal, axis=1) <= 0.6 * along + slack).all()
