@@ -163,7 +163,7 @@ def test_what_each_case_skips_and_why():
             case.lower is not None and case.upper is not None and np.isfinite(case.lower).all() and np.isfinite(case.upper).all()
         ):
             expected |= bounded_only
-        if not any(getattr(chain, "contact", None) == "point" for chain in getattr(mechanism, "chains", ())):
+        if not any(getattr(chain, "contact", None) in ("point", "soft") for chain in getattr(mechanism, "chains", ())):
             expected |= cone_methods  # no point contacts: no cones to keep to
         redundancy = mechanism.n_actuators - mechanism.task_dim
         expected |= {n for n in names if capabilities[n].max_redundancy is not None and redundancy > capabilities[n].max_redundancy}
