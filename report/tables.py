@@ -19,6 +19,9 @@ import pandas as pd
 from run_format import Schema
 from run_format.columns import PERF, SUMMARY
 
+NAME_COLUMNS = ("distributor", "run_status")
+"""The columns that say which row is which: never behind the 'all columns' toggle."""
+
 BALANCED = 1e-6
 """Rows whose largest relative residual exceeds this do not balance the load and are never marked best."""
 
@@ -131,7 +134,8 @@ def case_table(rows: pd.DataFrame, schema: Schema = SUMMARY) -> Table:
         table_rows.append(cells)
     headings = [schema[column].title if column in schema else column for column in shown]
     keyed = any(column.key for column in schema)  # a run written before columns were marked key shows them all
-    extra = [keyed and column in schema and not schema[column].key for column in shown]
+    # the row's name and whether it ran are always shown: numbers without their method's name say nothing
+    extra = [keyed and column in schema and not schema[column].key and column not in NAME_COLUMNS for column in shown]
     return Table(headings, table_rows, extra=extra)
 
 

@@ -150,3 +150,18 @@ def test_figures_name_the_panels_of_the_paper_they_redraw(page):
     captions = page.evaluate("Array.from(document.querySelectorAll('figcaption')).map(c => c.textContent)")
     for expected in ("Fig. 3(a)", "Fig. 3(b, c)", "Fig. 3(d)", "Fig. 4(a)", "Fig. 4(b)", "Fig. 4(c)"):
         assert any(expected in caption for caption in captions), expected
+
+
+def test_every_summary_table_names_its_rows_at_1400_px(page):
+    """The distributor column is visible in every case table before 'all columns' is pressed, and its cells hold the
+    methods' names (issue 36: the tables once showed numbers without names)."""
+    tables = page.locator("table.summary")
+    assert tables.count() > 0
+    for index in range(tables.count()):
+        table = tables.nth(index)
+        shown = "t => Array.from(t.querySelectorAll('thead th')).filter(h => h.offsetParent !== null)"
+        headings = table.evaluate(f"{shown}.map(h => h.textContent.trim())")
+        assert headings and headings[0] == "distributor", headings
+        first_cells = "t => Array.from(t.querySelectorAll('tbody tr td:first-child'))"
+        names = table.evaluate(f"{first_cells}.filter(c => c.offsetParent !== null).map(c => c.textContent.trim())")
+        assert names and all(names), names
