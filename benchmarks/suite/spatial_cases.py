@@ -74,6 +74,7 @@ def _case(
     skip=None,
     count=None,
     duration: float | None = None,
+    extra: tuple[str, ...] = (),
 ) -> Case:
     upper = (
         np.broadcast_to(np.asarray(limit, dtype=float), (mechanism.n_actuators,)).copy()
@@ -93,7 +94,7 @@ def _case(
             what = f"{what} in {duration:g} s (quintic, rest to rest; with the object's inertia)"
         description = f"{mechanism.name} ({_shape(mechanism)}), {what}, {len(loads)} loads, {limits}"
         return Case(name, description, mechanism, points, "path", loads, labels, lower, upper, parameter=s, follow_branch=True,
-                    weight=True, skip={**SKIP_SLOW, **(skip or {})}, **timing)  # fmt: skip
+                    weight=True, skip={**SKIP_SLOW, **(skip or {})}, distributors=extra, **timing)  # fmt: skip
     (x0, x1), (y0, y1), fixed = grid
     points, axes = grid_points((x0, x1, GRID_SIZE), (y0, y1, GRID_SIZE), fixed)
     description = (
@@ -101,12 +102,16 @@ def _case(
         f"level, {len(loads)} loads, {limits}"
     )
     return Case(name, description, mechanism, points, "grid", loads, labels, lower, upper, grid_axes=axes, weight=True,
-                skip={**SKIP_SLOW, **(skip or {})})  # fmt: skip
+                skip={**SKIP_SLOW, **(skip or {})}, distributors=extra)  # fmt: skip
 
 
 def _trifinger_loads():
     return weight_disturbances(0.2, 0.005)
 
+
+FINER_PYRAMIDS = ("qp-cones(facets=8)", "min-max-cones(facets=8)")
+"""Beside the 4-facet pyramids, the TriFinger cases run 8 facets, so that the report shows what the facet count does
+(the 4-facet pyramid fails 146 of the path's 909 instances the exact cones solve, 8 facets none)."""
 
 TRIFINGER_PATH_SECONDS = 0.3
 """A quick turn and lift: the cube's inertia peaks at about a sixth of its weight."""
@@ -118,14 +123,15 @@ def trifinger_path() -> Case:
     loads, labels = _trifinger_loads()
     path = ((-0.01, 0.0, 0.055, 0.0, 0.0, -0.1), (0.01, 0.005, 0.07, 0.1, 0.05, 0.15))
     return _case("trifinger-cube-path", trifinger(), TRIFINGER_TORQUE, loads, labels, "the cube moved and turned", path=path,
-                 duration=TRIFINGER_PATH_SECONDS)  # fmt: skip
+                 duration=TRIFINGER_PATH_SECONDS, extra=FINER_PYRAMIDS)  # fmt: skip
 
 
 def trifinger_grid() -> Case:
     """The cube over ±1.5 cm in x and y at 6 cm, level."""
     loads, labels = _trifinger_loads()
     grid = ((-0.015, 0.015), (-0.015, 0.015), (0.06, 0.0, 0.0, 0.0))
-    return _case("trifinger-cube-grid", trifinger(), TRIFINGER_TORQUE, loads, labels, "cube positions", grid=grid)
+    return _case("trifinger-cube-grid", trifinger(), TRIFINGER_TORQUE, loads, labels, "cube positions", grid=grid,
+                 extra=FINER_PYRAMIDS)  # fmt: skip
 
 
 def _solo_loads():

@@ -17,7 +17,10 @@ manipulation with compliance and sliding", IJRR 11(1), 1992, whose coupled
 ellipse this bounds from outside by the two separate limits). The pyramid of
 :func:`pyramid_rows` has m facets (default 4) at distance μ cos(π/m) from the
 axis per unit of f_n: it is the regular m-gon *inscribed* in the cone's
-circle, so a force inside the pyramid is always inside the cone.
+circle, so a force inside the pyramid is always inside the cone. Its edges lie
+along the tangent axes (t₁ vertical for a horizontal normal, the direction that
+carries an object's weight), where it reaches the cone; between two edges it
+gives up 1 − cos(π/m) of μ (29 % with 4 facets, 8 % with 8).
 """
 
 from __future__ import annotations
@@ -235,7 +238,8 @@ class FrictionCones:
         return usable
 
     def tangents(self) -> tuple[Array, Array]:
-        """Two unit vectors t₁, t₂ (N, K, 3) that complete each normal to a right-handed frame."""
+        """Two unit vectors t₁, t₂ (N, K, 3) that complete each normal to a right-handed frame: t₁ = n × x̂ (n × ŷ where n
+        is near x̂), so that for a normal in the horizontal plane t₁ is vertical."""
         normals = np.nan_to_num(self.normals)
         helper = np.where(np.abs(normals[..., :1]) < 0.9, np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
         first = cross(normals, helper)
@@ -302,7 +306,10 @@ def pyramid_rows(cones: FrictionCones, facets: int = DEFAULT_FACETS) -> tuple[Ar
     """
     facets = validated_facets(facets)
     first, second = cones.tangents()
-    angles = 2 * np.pi * np.arange(facets) / facets
+    # the facets' outward directions sit between the tangent axes, so that t₁ and t₂ are edges of the pyramid, where
+    # it reaches the cone itself: for a horizontal normal t₁ is vertical (:meth:`FrictionCones.tangents`), the
+    # direction a weight loads, which a facet there would cap at μ cos(π/m)
+    angles = 2 * np.pi * (np.arange(facets) + 0.5) / facets
     directions = np.cos(angles)[None, None, :, None] * first[:, :, None] + np.sin(angles)[None, None, :, None] * second[:, :, None]
     inscribed = (cones.friction * np.cos(np.pi / facets))[None, :, None, None]
     rows_in_force = directions - inscribed * cones.normals[:, :, None, :]  # (N, K, m, 3): (d_j − μ cos(π/m) n)·f ≤ 0

@@ -94,17 +94,19 @@ def pyramid_feasible(problem: ForceProblem, rows: Array | None, right: Array | N
     return highs.getModelStatus() == highspy.HighsModelStatus.kOptimal
 
 
+PYRAMID_SHORT_MESSAGE = (
+    "failed: the inscribed pyramids cannot balance w, though the exact cones can (the pyramid is conservative): "
+    "more facets (facets=8) or the exact cones (socp) would solve it"
+)
+
+
 def settle_unanswered(problem: ForceProblem, rows: Array | None, right: Array | None, index: int) -> tuple[int, str, Array | None]:
     """The status, message and (if INFEASIBLE) the exact problem's certificate of an instance with no answer in the pyramids."""
     certificate = exact_certificate(problem.gamma, problem.wrench, problem.lower, problem.upper, problem.cones, index)
     if certificate is not None:
         return Status.INFEASIBLE, INFEASIBLE_MESSAGE, certificate
     if not pyramid_feasible(problem, rows, right, index):
-        return (
-            Status.FAILED,
-            "failed: the inscribed pyramids cannot balance w, though the exact cones can (the pyramid is conservative)",
-            None,
-        )
+        return Status.FAILED, PYRAMID_SHORT_MESSAGE, None
     return Status.FAILED, "failed: the solver gave no answer, though the pyramids can balance w", None
 
 

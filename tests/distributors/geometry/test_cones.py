@@ -36,9 +36,10 @@ def test_the_pyramid_is_inscribed_and_touches_the_cone(facets, rng):
     inside = (forces @ rows[0].T <= right[0]).all(axis=1)
     assert inside.sum() > 1000
     assert (cone_violations(cones.broadcast(inside.sum()), forces[inside]) == 0).all()  # pyramid ⊂ cone
-    # the facet planes meet at the vertices of the regular m-gon of radius μ f_n: the cone's circle
+    # the facet planes meet at the vertices of the regular m-gon of radius μ f_n, the cone's circle, and the first
+    # vertex (an edge of the pyramid) lies along the tangent axis t₁
     first, second = cones.tangents()
-    angles = 2 * np.pi * (np.arange(facets) + 0.5) / facets
+    angles = 2 * np.pi * np.arange(facets) / facets
     vertices = 0.7 * (np.cos(angles)[:, None] * first[0, 0] + np.sin(angles)[:, None] * second[0, 0]) + np.array([0, 0, 1.0])
     values = vertices @ rows[0][:facets].T  # rows·f − 0 ≤ 0 inside
     assert np.abs(values.max(axis=1)).max() <= 1e-12  # each vertex lies on the pyramid's boundary…
@@ -58,7 +59,9 @@ def test_bad_cones_name_the_value():
 @pytest.mark.parametrize("name", CONE_METHODS)
 def test_a_load_inside_the_cone_only_the_exact_methods_balance(name):
     gamma, cones = _direct(0.5)
-    inside_cone = np.array([0.49, 0.0, 1.0])  # ‖f_t‖ = 0.49 ≤ 0.5, but beyond the 4-facet pyramid (0.354)
+    first, second = (axis[0, 0] for axis in cones.tangents())
+    # ‖f_t‖ = 0.49 ≤ 0.5, midway between two edges, where the 4-facet pyramid reaches 0.354 only
+    inside_cone = 0.49 * (first + second) / np.sqrt(2) + np.array([0.0, 0.0, 1.0])
     result = distributors.get(name).distribute(gamma, inside_cone, cones=cones)
     if name.startswith("socp"):
         assert result.status == Status.OK
