@@ -335,11 +335,14 @@ def _case_section(files: RunFiles, case: str, meta: dict[str, Any], rows: pd.Dat
         ran = rows[rows["run_status"] == "ran"]
         kept = ran["within_limits_all"].map(is_true)
         leaving = list(dict.fromkeys(ran.loc[~kept.to_numpy(dtype=bool), "distributor"]))
+        if "max_relative_residual" in ran:  # an answer that does not balance the load serves nothing either
+            unbalanced = ran["max_relative_residual"].to_numpy(dtype=float) > BALANCED
+            leaving += [name for name in dict.fromkeys(ran.loc[unbalanced, "distributor"]) if name not in leaving]
         section.leaving = leaving
         if leaving:
             section.notes.append(
-                f"{', '.join(leaving)} leave the limits at some points: they solve another problem, so they are never marked "
-                "best, and the gaps are to bounds that keep to the limits."
+                f"{', '.join(leaving)} leave the limits or do not balance the load at some points: they solve another "
+                "problem, so they are never marked best, serve no share, and the gaps are to bounds that keep to the limits."
             )
     for data in points.values():  # the distances are the case's, in its analysis file
         data.first_load["static_distance"] = analysis["nearest_static"].to_numpy()

@@ -90,8 +90,9 @@ def _sort_key(value: Any) -> str:
 
 
 def case_table(rows: pd.DataFrame, schema: Schema = SUMMARY) -> Table:
-    """One row per distributor (combined over loads), best value per column marked among rows that balance the load
-    within the limits (``within_limits_all``).
+    """One row per distributor (combined over loads), best value per column marked among the rows that rank: they ran,
+    answer (OK) as many instances as the row that answers most (so that peaks are compared over the same coverage),
+    balance the load and stay within the limits and cones (``within_limits_all``). A skipped pair's numbers are empty.
 
     The columns are those of ``schema`` that declare how loads combine, in its
     order. A column is marked only where the eligible rows differ.
@@ -106,6 +107,13 @@ def case_table(rows: pd.DataFrame, schema: Schema = SUMMARY) -> Table:
     combined = grouped.agg({column: aggregate[column] for column in columns}).reset_index()
     combined.insert(1, "run_status", grouped["run_status"].agg(lambda values: "/".join(sorted(set(values)))).to_numpy())
     eligible = combined["run_status"].str.contains("ran").to_numpy().copy()
+    for column in columns:  # a skipped pair has no numbers: not zeros, not "within limits"
+        kept = combined[column] if combined[column].dtype.kind == "f" else combined[column].astype(object)
+        combined[column] = kept.where(eligible, np.nan)
+    if "OK" in combined:  # coverage: only rows that answer as many instances as the most complete one rank
+        answered = combined["OK"].to_numpy(dtype=float)
+        most = np.nanmax(np.where(eligible, answered, np.nan)) if eligible.any() else np.nan
+        eligible &= answered >= most
     if "max_relative_residual" in combined:
         eligible &= ~(combined["max_relative_residual"].to_numpy(dtype=float) > BALANCED)
     if "within_limits_all" in combined:  # an answer outside the limits solves another problem: it never ranks best

@@ -88,7 +88,8 @@ def test_sorting_by_a_column(page):
 
 def test_best_peak_is_the_smallest_among_balancing_rows(page, small_run):
     summary = small_run.summary.query("case == 'paper-horizontal' and run_status == 'ran'")
-    balancing = summary[summary["max_relative_residual"] <= 1e-6]
+    covered = summary.groupby("distributor")["OK"].transform("sum") == summary.groupby("distributor")["OK"].sum().max()
+    balancing = summary[(summary["max_relative_residual"] <= 1e-6) & covered]  # balanced, and answering as many as any
     smallest = balancing["peak_torque"].min()
     table = page.locator("table.summary").first
     headings = table.locator("thead th")

@@ -27,11 +27,22 @@ def test_best_is_the_smallest_among_rows_that_balance():
 
 
 def test_failed_and_skipped_rows_are_never_best():
-    frame = rows(peak_torque=[2.0, float("nan"), 3.0], OK=[5, 0, 4])
+    frame = rows(peak_torque=[2.0, float("nan"), 3.0], OK=[5, 0, 5])
     frame.loc[1, "run_status"] = "failed"
     table = case_table(frame)
     assert marks(table, "peak |τ|") == [True, False, False]
-    assert marks(table, "OK") == [True, False, False]
+
+
+def test_a_row_that_answers_fewer_instances_is_never_best_and_a_skipped_row_has_no_numbers():
+    """Issue 36: a method that answers 4 of 5 instances with a lower peak is not better than the ones that answer all."""
+    frame = pd.DataFrame(
+        {"distributor": ["a", "b", "c", "d"], "run_status": ["ran", "ran", "ran", "skipped"], "load": [0, 0, 0, 0],
+         "peak_torque": [2.0, 1.0, 3.0, 0.5], "OK": [5, 4, 5, 0]}
+    )  # fmt: skip
+    table = case_table(frame)
+    assert marks(table, "peak |τ|") == [True, False, False, False]
+    skipped = {heading: cell.text for heading, cell in zip(table.headings, table.rows[3])}
+    assert skipped["OK"] == "–" and skipped["peak |τ|"] == "–"
 
 
 def test_loads_combine_by_the_declared_rule():
