@@ -169,17 +169,22 @@ def dead_worker_pair(paths: RunPaths, prepared: PreparedCase, name: str, error: 
     return pair_result(prepared, name, outcomes)
 
 
-def lower_bounds(names: Sequence[str], limited: bool = False) -> dict[str, str]:
+def lower_bounds(names: Sequence[str], limited: bool = False, cones: bool = False) -> dict[str, str]:
     """Per kind of lower bound ('peak', 'norm2'), the first distributor of the run that declares it is that bound.
 
-    On a case with limits (``limited``) only a bound that honours them counts: a method that leaves the limits is
-    no bound for the methods that keep to them (``min-norm`` is the 2-norm bound without limits, ``qp`` with them).
+    A bound keeps the constraints of the methods it bounds: on a case with limits (``limited``) only a bound that
+    honours them counts (``min-norm`` is the 2-norm bound without limits, ``qp`` with them), and on a case with
+    friction cones (``cones``) only one that honours the exact cones (``socp`` for the 2-norm; no method gives the
+    exact-cone peak, so the peak gaps of such a case are empty rather than measured against ``min-max``, which
+    ignores the cones).
     """
     bounds: dict[str, str] = {}
     for name in names:
         capabilities = _capabilities(name)
         kind = capabilities.get("lower_bound_of")
         if kind is None or kind in bounds or (limited and not capabilities.get("honours_limits")):
+            continue
+        if cones and not capabilities.get("honours_cones"):
             continue
         bounds[kind] = name
     return bounds
@@ -218,7 +223,8 @@ def distributor_records(names: Sequence[str]) -> dict[str, Any]:
 
 def pair_order(names: Sequence[str]) -> list[str]:
     """The distributors in the order their pairs run (and their crossing rows are written): the lower bounds first."""
-    bounds = list(dict.fromkeys([*lower_bounds(names).values(), *lower_bounds(names, limited=True).values()]))
+    kinds = (lower_bounds(names), lower_bounds(names, limited=True), lower_bounds(names, limited=True, cones=True))
+    bounds = list(dict.fromkeys(name for found in kinds for name in found.values()))
     return bounds + [name for name in names if name not in bounds]
 
 
@@ -262,7 +268,7 @@ def _tables(
     rows: list[dict[str, Any]] = []
     crossing: list[dict[str, Any]] = []
     for case_index, case in enumerate(cases):
-        bounds = lower_bounds(names, has_limits(case))
+        bounds = lower_bounds(names, has_limits(case), case.mechanism.has_contacts)
         references: list[dict[str, tuple[Array, Array]]] = [{} for _ in case.loads]
         for kind, name in bounds.items():
             if (case_index, name) in results:

@@ -388,7 +388,8 @@ def summarise(study: Study, tasks: list[Task], folder: Path, kept: KeptResults |
     rows = []
     for combination in study.combinations:
         chosen = list(combination.distributors or study.distributors)
-        peak_bound = lower_bounds(chosen, has_limits(study.case(combination))).get("peak")
+        built = study.case(combination)
+        peak_bound = lower_bounds(chosen, has_limits(built), built.mechanism.has_contacts).get("peak")
         reference = gather(combination.label, peak_bound) if peak_bound is not None else None
         for name in chosen:
             data = gather(combination.label, name)

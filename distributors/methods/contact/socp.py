@@ -308,6 +308,7 @@ class ConeSOCP(Distributor):
 
     capabilities = Capabilities(
         guarantees=Guarantees(
+            lower_bound_of="norm2",
             honours_limits=True,
             honours_cones=True,
             balances_wrench=True,
