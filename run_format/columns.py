@@ -262,8 +262,19 @@ SUMMARY = Schema(
             "‖τ‖₂ / bound (worst)",
             "max",
         ),
-        Column("seconds", "float", "wall time of the distribute call"),
-        _lower("us_per_instance", "float", "wall time per instance, µs", "µs / instance", "mean"),
+        Column("seconds", "float", "wall time of the distribute call (after the pair's warm-up call)"),
+        _lower(
+            "us_per_instance",
+            "float",
+            "wall time per instance, µs: steady state, the one-time set-up apart",
+            "µs / instance",
+            "mean",
+        ),
+        Column(
+            "setup_seconds",
+            "float",
+            "the pair's one-time cost: an untimed warm-up call on its first 2 points (set-up, caches, compilation)",
+        ),
     )
 )
 """Columns of ``summary.csv``: one row per case × distributor × load; torque statistics use the OK points only."""

@@ -128,7 +128,36 @@ def compute_outcomes(prepared: PreparedCase, name: str) -> list[LoadOutcome]:
     except Exception as error:  # noqa: BLE001 - e.g. a solver that is not installed
         message = f"{type(error).__name__}: {error}"
         return [LoadOutcome(failed_distribution(case.count, case.mechanism.n_actuators, message), 0.0, message) for _ in case.loads]
-    return [distribute_case(prepared, distributor, load_index) for load_index in range(len(case.loads))]
+    setup = _warm_up(prepared, distributor)
+    outcomes = [distribute_case(prepared, distributor, load_index) for load_index in range(len(case.loads))]
+    for outcome in outcomes:
+        outcome.setup_seconds = setup
+    return outcomes
+
+
+WARM_UP_POINTS = 2
+"""The warm-up call of a pair runs on this many of the case's first points."""
+
+
+def _warm_up(prepared: PreparedCase, distributor: distributors.Distributor) -> float:
+    """One untimed call on the case's first :data:`WARM_UP_POINTS` points, so that the timed calls measure steady-state
+    solves, not a method's one-time set-up (caches, compilation, a solver's first import); its wall time, reported
+    apart (``setup_seconds``). A warm-up that raises is ignored: the timed call reports the error."""
+    case, kinematics = prepared.case, prepared.kinematics
+    rows = np.arange(min(WARM_UP_POINTS, case.count))
+    start = time.perf_counter()
+    try:
+        part = kinematics.rows(rows)
+        wrench = np.broadcast_to(case.wrench(0, kinematics=kinematics), (case.count, kinematics.gamma.shape[-1]))[rows]
+        cones = prepared.cones_for(0)
+        lower, upper = (
+            None if bound is None else np.broadcast_to(bound, (case.count, bound.shape[-1]))[rows]
+            for bound in (case.lower, case.upper)
+        )
+        distributor.distribute(part.gamma, wrench, lower, upper, cones=None if cones is None else cones.subset(rows))
+    except Exception:  # noqa: BLE001 - the timed call meets the same error and records it
+        pass
+    return time.perf_counter() - start
 
 
 def pair_result(prepared: PreparedCase, name: str, outcomes: list[LoadOutcome]) -> PairResult:
