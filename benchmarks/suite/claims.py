@@ -140,60 +140,120 @@ def _mu_kind_of_discontinuity(files: RunFiles) -> tuple[float, bool, str]:
     return float(len(jumps)), not jumps and bool(kinks), note
 
 
-def _weight_shares(files: RunFiles, case: str) -> list[tuple[str, str, float, float]]:
-    """Per singularity crossing of ``case``: its letter, kind, the crossed set's least (static) or largest (kinematic)
-    share of the μ weights within ±0.02 of it, and the set's median share elsewhere on the path."""
-    analysis = files.analysis(case)
+def _crossing_records(files: RunFiles, case: str) -> list[dict[str, Any]]:
+    """The singularity crossings of ``case`` (crossings.csv), one record per crossing letter."""
     path = RunPaths(files.folder).crossings
     crossings = pd.read_csv(path, dtype={"crossing": str, "set": str}) if path.exists() else pd.DataFrame()
     if crossings.empty or case not in set(crossings["case"]):
         raise MissingData(f"needs the singularity crossings of case {case!r}")
-    here = crossings[crossings["case"] == case].drop_duplicates("crossing")
+    return crossings[crossings["case"] == case].drop_duplicates("crossing").to_dict("records")
+
+
+def _mu_shares(files: RunFiles, case: str) -> tuple[np.ndarray, list[str], np.ndarray]:
+    """s (N,), the set labels and each set's share of the μ weights (N, C) along ``case`` (eq. 14's ρ_S / Σ ρ)."""
+    analysis = files.analysis(case)
     columns = [column for column in analysis.columns if column.startswith("mu_")]
     weights = analysis[columns].to_numpy(dtype=float)
     with np.errstate(invalid="ignore", divide="ignore"):
         shares = weights / np.nansum(weights, axis=1, keepdims=True)
-    s = analysis["s"].to_numpy(dtype=float)
-    found = []
-    for record in here.to_dict("records"):
-        column = columns.index(f"mu_{record['set']}")
-        band = np.abs(s - float(record["s"])) <= metrics.BAND_HALF_WIDTH
-        inside, outside = shares[band, column], shares[~band, column]
-        if not (np.isfinite(inside).any() and np.isfinite(outside).any()):  # too coarse a path: no verdict, not a NaN one
-            raise MissingData(
-                f"no finite μ weight share of set {record['set']} within ±{metrics.BAND_HALF_WIDTH} of crossing "
-                f"{record['crossing']} (s = {float(record['s']):.4g}) or away from it on case {case!r}: sample the path finer"
-            )
-        near = np.nanmin(inside) if record["kind"] == "static" else np.nanmax(inside)
-        found.append((str(record["crossing"]), str(record["kind"]), float(near), float(np.nanmedian(outside))))
-    return found
+    return analysis["s"].to_numpy(dtype=float), [column[3:] for column in columns], shares
+
+
+def _share_near(s: np.ndarray, share: np.ndarray, record: dict[str, Any], case: str, which: str) -> tuple[float, float]:
+    """The least share within ±BAND_HALF_WIDTH of a crossing and the median share away from it (MissingData where the
+    band or the rest holds no finite share: too coarse a path gives no verdict rather than a NaN one)."""
+    band = np.abs(s - float(record["s"])) <= metrics.BAND_HALF_WIDTH
+    inside, outside = share[band], share[~band]
+    if not (np.isfinite(inside).any() and np.isfinite(outside).any()):
+        raise MissingData(
+            f"no finite μ weight share of {which} within ±{metrics.BAND_HALF_WIDTH} of crossing "
+            f"{record['crossing']} (s = {float(record['s']):.4g}) or away from it on case {case!r}: sample the path finer"
+        )
+    return float(np.nanmin(inside)), float(np.nanmedian(outside))
+
+
+STATIC_GROWTH_LIMIT = 2.0
+"""'Avoids' a static singularity: the peak torque within ±BAND_HALF_WIDTH of the crossing stays within this factor of
+the peak away from every crossing. A method that keeps the crossed set grows like 1 / det Γ_S there (its basic solution
+alone is shown beside it in the note)."""
+
+
+def _peak_rows(torques: np.ndarray) -> np.ndarray:
+    """max_j |τ_j| of each row (N,), NaN where a row is not wholly answered."""
+    answered = np.isfinite(torques).all(axis=1)
+    return np.where(answered, np.abs(np.where(np.isfinite(torques), torques, 0.0)).max(axis=1, initial=0.0), np.nan)
+
+
+def _jump_across(s: np.ndarray, torques: np.ndarray, at: float) -> float:
+    """max_j |τ_j| change between the answered points just before and just after s = ``at``."""
+    answered = np.isfinite(torques).all(axis=1)
+    before = np.flatnonzero(answered & (s < at - 1e-12))
+    after = np.flatnonzero(answered & (s > at + 1e-12))
+    if before.size == 0 or after.size == 0:
+        return np.nan
+    return float(np.abs(torques[after[0]] - torques[before[-1]]).max())
 
 
 def _mu_avoids_static(files: RunFiles) -> tuple[float, bool, str]:
-    found = [entry for entry in _weight_shares(files, PATH_2) if entry[1] == "static"]
+    """Bounded torques at the static crossings (this can fail: a scheme that keeps the crossed set grows there), and,
+    as the price, how far the μ torques jump across each (the weights of eq. 14 switch the crossed set off abruptly)."""
+    found = [record for record in _crossing_records(files, PATH_2) if record["kind"] == "static"]
     if not found:
         raise MissingData(f"needs static crossings on case {PATH_2!r}")
-    worst = max(near for _, _, near, _ in found)
-    note = "; ".join(f"{letter}: {near:.2%} near it, {elsewhere:.1%} elsewhere" for letter, _, near, elsewhere in found)
-    return worst, worst <= 0.01, f"share of μ weight of the crossed set at its crossing: {note}"
+    s = files.points(PATH_2, "mu")["s"].to_numpy(dtype=float)
+    torques = files.torques(PATH_2, "mu")
+    peaks = _peak_rows(torques)
+    analysis = files.analysis(PATH_2)
+    near_any = np.zeros(s.size, dtype=bool)
+    for record in found:
+        near_any |= np.abs(s - float(record["s"])) <= metrics.BAND_HALF_WIDTH
+    away = float(np.nanmax(peaks[~near_any], initial=0.0))
+    if away <= 0.0 or not np.isfinite(away):
+        raise MissingData(f"needs answered mu torques away from the static crossings of case {PATH_2!r}")
+    worst, notes = 0.0, []
+    for record in found:
+        band = np.abs(s - float(record["s"])) <= metrics.BAND_HALF_WIDTH
+        growth = float(np.nanmax(peaks[band], initial=0.0)) / away
+        worst = max(worst, growth)
+        jump = _jump_across(s, torques, float(record["s"])) / float(np.nanmax(peaks))
+        alone = [column for column in analysis.columns if column.startswith(f"u_{record['set']}_tau")]
+        basic = _peak_rows(analysis[alone].to_numpy(dtype=float)) if alone else np.full(s.size, np.nan)
+        basic_growth = float(np.nanmax(basic[band]) / np.nanmax(basic[~near_any])) if alone else np.nan
+        notes.append(
+            f"{record['crossing']}: peak {growth:.3g}× the peak elsewhere (set {record['set']} alone: {basic_growth:.3g}×), "
+            f"a jump of {jump:.0%} of the peak across it"
+        )
+    note = "; ".join(notes) + ". The crossed set's μ share is 0 there by definition (μ_S = |det Γ_S|); the torques stay bounded"
+    return worst, worst <= STATIC_GROWTH_LIMIT, note
+
+
+KINEMATIC_SHARE_DROP = 0.1
+"""'Favours' the kinematic singularity: the sets that leave out the singular chain's joints keep at most this fraction
+of their usual (median) share of the μ weight near it."""
 
 
 def _mu_favours_kinematic(files: RunFiles) -> tuple[float, bool, str]:
-    found = [entry for entry in _weight_shares(files, PATH_1) if entry[1] == "kinematic"]
+    """At a kinematic singularity the sets with the singular chain's joints grow in |det Γ_S| (its joint rates blow
+    up), so μ hands them the load: the signature is that the sets without that chain lose their share."""
+    found = [record for record in _crossing_records(files, PATH_1) if record["kind"] == "kinematic"]
     if not found:
         raise MissingData(f"needs kinematic crossings on case {PATH_1!r}")
-    ratio = min(near / elsewhere for _, _, near, elsewhere in found)
-    note = "; ".join(f"{letter}: {near:.1%} near it, {elsewhere:.1%} elsewhere" for letter, _, near, elsewhere in found)
-    analysis = files.analysis(PATH_1)
-    total = analysis[[column for column in analysis.columns if column.startswith("mu_")]].sum(axis=1, min_count=1).to_numpy()
-    s = analysis["s"].to_numpy(dtype=float)
-    crossing_s = files.crossings(PATH_1)
-    band = np.zeros(s.size, dtype=bool)
-    for letter, _, _, _ in found:
-        band |= np.abs(s - crossing_s[letter]) <= metrics.BAND_HALF_WIDTH
-    growth = float(np.nanmax(total[band]) / np.nanmedian(total[~band]))
-    note += f"; the total weight Σμ near A is {growth:.3g}× its median elsewhere"
-    return ratio, ratio > 1, f"share of μ weight of the singular chain's set: {note}"
+    s, labels, shares = _mu_shares(files, PATH_1)
+    worst, notes = 0.0, []
+    for record in found:
+        chain = set(str(record["set"]).replace(",", "-").split("-"))
+        without = [k for k, label in enumerate(labels) if not chain & set(label.split("-"))]
+        if not without:
+            raise MissingData(f"every primary set of case {PATH_1!r} holds a joint of set {record['set']}")
+        which = "the sets " + ", ".join(labels[k] for k in without)
+        part = shares[:, without]
+        summed = np.where(np.isfinite(part).any(axis=1), np.nansum(part, axis=1), np.nan)
+        near, elsewhere = _share_near(s, summed, record, PATH_1, which)
+        ratio = near / elsewhere if elsewhere > 0 else np.inf
+        worst = max(worst, ratio)
+        notes.append(f"{record['crossing']}: {which} keep {near:.2g} of the μ weight near it, {elsewhere:.2g} (median) elsewhere")
+    note = "; ".join(notes) + f" (set {found[0]['set']} holds the singular chain's joints)"
+    return worst, worst <= KINEMATIC_SHARE_DROP, note
 
 
 FIG_4D_CROSSINGS = ("C", "D", "B")
@@ -212,7 +272,8 @@ def _printed_eq15_draws_fig_4d(files: RunFiles) -> tuple[float, bool, str]:
     note = (
         f"eq. (15) as printed: no jumps{'' if not jumps else ' except at s = ' + _named(files, PATH_2, jumps)}, kinks at "
         f"s = {_named(files, PATH_2, kinks)}, largest relative residual {residual:.3g}: continuous torques with slope "
-        "breaks at C, D and B, as Fig. 4(d) draws them, from a formula that does not balance the load"
+        "breaks at C, D and B, as Fig. 4(d) draws them, from a formula that does not balance the load. Compared: where the "
+        "breaks fall and whether the curve jumps, on our five-bar (docs/cases.md), not the figure's values"
     )
     return float(len(kinked)), holds, note
 
@@ -269,7 +330,9 @@ def _value_at_kinematic_singularity(files: RunFiles) -> tuple[float, bool, str]:
             if not np.isfinite(torques[at]).all():
                 return np.inf, False, f"{name}: no value at s = {frame['s'][at]:.4g} (status {frame['status'][at]})"
             left, right = _one_sided_limits(frame["s"].to_numpy(), torques, at)
-            scale = np.abs(torques[at]).max()
+            scale = float(np.nanmax(np.abs(torques)))  # the path's peak: τ(A) itself is 0 when the load lies along the arm
+            if not scale > 0:
+                raise MissingData(f"{name} gives τ = 0 all along case {PATH_1!r}: nothing to compare")
             worst = max(worst, float(max(np.abs(left - torques[at]).max(), np.abs(right - torques[at]).max()) / scale))
             notes.append(f"{name} at s = {frame['s'][at]:.4g}: τ = ({', '.join(f'{x:.4g}' for x in torques[at])})")
     return worst, worst <= ONE_SIDED_TOLERANCE, "; ".join(notes) + " (the force formulation τ = A f, G f = w)"
@@ -344,7 +407,8 @@ CLAIMS: list[Claim] = [
         "Fig. 4(d) (continuous, slope breaks at C, D, B) shows eq. (15) as printed, without sign(det Γ_S)",
         "ours, explaining Fig. 4(d)",
         PATH_2,
-        "crossings C, D, B where eq15-as-printed kinks (after refinement)",
+        "the shape only, on our geometry (the paper gives no dimensions): crossings C, D, B where eq15-as-printed kinks "
+        "(after refinement), no jumps, and a residual; not the figure's numbers",
         f"all 3, no jumps, and relative residual > {EQUILIBRIUM_BROKEN:g}",
         _printed_eq15_draws_fig_4d,
     ),
@@ -353,8 +417,8 @@ CLAIMS: list[Claim] = [
         "μ weighting avoids static singularities (B–D on path 2)",
         "section IV",
         PATH_2,
-        "largest share of the μ weight the crossed set keeps at its crossing",
-        "≤ 1 %",
+        "peak |τ| of mu within ±0.02 of each static crossing over its peak away from them",
+        f"≤ {STATIC_GROWTH_LIMIT:g}",
         _mu_avoids_static,
     ),
     Claim(
@@ -362,8 +426,8 @@ CLAIMS: list[Claim] = [
         "μ weighting favours kinematic singularities (A on path 1)",
         "section IV",
         PATH_1,
-        "share of the μ weight of the singular chain's set near A over its share elsewhere",
-        "> 1",
+        "least share of the μ weight of the sets without the singular chain's joints near A, over their median share",
+        f"≤ {KINEMATIC_SHARE_DROP:g}",
         _mu_favours_kinematic,
     ),
     Claim(
@@ -389,7 +453,7 @@ CLAIMS: list[Claim] = [
         "The μ-weighted torques have a finite value at the kinematic singularity A itself: the limit from either side",
         "section IV (μ exploits kinematic singularities); ours (force formulation)",
         PATH_1,
-        "largest |τ(A) − one-sided limit| / max |τ(A)|, mu and min-norm (= μ²)",
+        "largest |τ(A) − one-sided limit| / peak |τ| along the path, mu and min-norm (= μ²)",
         f"≤ {ONE_SIDED_TOLERANCE:g}",
         _value_at_kinematic_singularity,
     ),

@@ -222,25 +222,69 @@ def test_limit_violations_recomputed_from_the_points(small_run):
     assert not summary.loc[(case, "mu", 0)]["within_limits_all"] and summary.loc[(case, "qp", 0)]["within_limits_all"]
 
 
-def test_the_weight_share_at_static_crossings_from_the_determinants(small_run):
-    """The claim's number, recomputed from det Γ_S of Γ itself (not from the analysis file)."""
+def _mu_torques_by_adjugates(gamma: np.ndarray, wrench: np.ndarray) -> np.ndarray:
+    """Eq. (14) with ρ = μ for d = 2, written out here: Σ_S sign(det Γ_S) adj(Γ_Sᵀ) w / Σ_S |det Γ_S| (μ_S u_S =
+    |det| adj w / det), finite also where a set is singular."""
     from itertools import combinations
 
+    torques = np.zeros((gamma.shape[0], gamma.shape[1]))
+    total = np.zeros(gamma.shape[0])
+    for pair in combinations(range(gamma.shape[1]), 2):
+        (a, b), (c, d) = gamma[:, pair[0], :].T, gamma[:, pair[1], :].T  # Γ_S rows: the two actuators
+        det = a * d - b * c
+        # Γ_Sᵀ = [[a, c], [b, d]]; adj(Γ_Sᵀ) = [[d, -c], [-b, a]]
+        adjugate_w = np.stack([d * wrench[:, 0] - c * wrench[:, 1], -b * wrench[:, 0] + a * wrench[:, 1]], axis=1)
+        torques[:, list(pair)] += np.sign(det)[:, None] * adjugate_w
+        total += np.abs(det)
+    return torques / total[:, None]
+
+
+def test_the_mu_torques_stay_bounded_at_static_crossings_recomputed_from_gamma(small_run):
+    """The claim's number (peak near each static crossing over the peak away from them), from τ_μ recomputed here from
+    Γ by adjugates, not from the run's files; and the crossed set's own basic solution does grow there."""
     from benchmarks.run.prepare import prepare_case
     from benchmarks.suite.cases import paper_vertical
 
     prepared = prepare_case(paper_vertical(201))
     gamma, s = prepared.kinematics.gamma, prepared.case.parameter
-    sets = list(combinations(range(4), 2))
-    weights = np.stack([np.abs(np.linalg.det(gamma[:, list(pair), :])) for pair in sets], axis=1)
-    shares = weights / weights.sum(axis=1, keepdims=True)
-    worst = 0.0
-    for crossing, where in zip(prepared.crossings, prepared.crossing_s):
-        column = sets.index(tuple(int(i) - 1 for i in crossing.set_label.split(",")))
-        band = np.abs(s - where) <= 0.02
-        worst = max(worst, float(np.nanmin(shares[band, column])))
+    wrench = np.broadcast_to(prepared.case.wrench(0, kinematics=prepared.kinematics), (s.size, 2))
+    peaks = np.abs(_mu_torques_by_adjugates(gamma, wrench)).max(axis=1)
+    static = [where for crossing, where in zip(prepared.crossings, prepared.crossing_s) if crossing.kind == "static"]
+    assert len(static) == 3  # B, C and D of Table I
+    near = np.zeros(s.size, dtype=bool)
+    for where in static:
+        near |= np.abs(s - where) <= 0.02
+    worst = max(peaks[np.abs(s - where) <= 0.02].max() for where in static) / peaks[~near].max()
     claims = small_run.claims.set_index("claim_id")
     assert claims.loc["mu-avoids-static-singularities", "value"] == pytest.approx(worst, rel=1e-6)
+    assert worst < 2.0
+    analysis = pd.read_csv(small_run.folder / "analysis" / "paper-vertical.csv.gz")
+    for crossing, where in zip(prepared.crossings, prepared.crossing_s):
+        if crossing.kind == "static":  # what the measure would say of a scheme that keeps the crossed set
+            tag = crossing.set_label.replace(",", "-")
+            alone = np.abs(analysis[[c for c in analysis.columns if c.startswith(f"u_{tag}_tau")]].to_numpy()).max(axis=1)
+            assert np.nanmax(alone[np.abs(s - where) <= 0.02]) > 2.0 * np.nanmax(alone[~near])
+
+
+def test_the_sets_without_the_singular_arm_lose_their_share_at_a(small_run):
+    """The μ share of set 3-4 (arm 2 alone) near A, from |det Γ_S| recomputed here, against its median elsewhere."""
+    from itertools import combinations
+
+    from benchmarks.run.prepare import prepare_case
+    from benchmarks.suite.cases import paper_horizontal
+
+    prepared = prepare_case(paper_horizontal(201))
+    gamma, s = prepared.kinematics.gamma, prepared.case.parameter
+    sets = list(combinations(range(4), 2))
+    with np.errstate(invalid="ignore"):  # an unreachable point has a NaN Γ
+        weights = np.stack([np.abs(np.linalg.det(gamma[:, list(pair), :])) for pair in sets], axis=1)
+        share = weights[:, sets.index((2, 3))] / weights.sum(axis=1)
+    (where,) = [w for crossing, w in zip(prepared.crossings, prepared.crossing_s) if crossing.kind == "kinematic"]
+    band = np.abs(s - where) <= 0.02
+    ratio = np.nanmin(share[band]) / np.nanmedian(share[~band])
+    claims = small_run.claims.set_index("claim_id")
+    assert claims.loc["mu-favours-kinematic-singularities", "value"] == pytest.approx(ratio, rel=1e-6)
+    assert ratio < 0.1
 
 
 def test_the_force_ellipses_are_the_singular_values_of_each_set():
