@@ -72,6 +72,15 @@ def fits(distributor: Distributor, shape: tuple[int, ...]) -> bool:
     return most is None or shape[-2] - shape[-1] <= most
 
 
+def answered(distributor: Distributor, status: np.ndarray) -> np.ndarray:
+    """Where ``status`` is what a computed answer gets: OK, and, for a method that does not balance the wrench
+    (``balances_wrench`` False: eq. 15 as printed), also UNBALANCED (its τ is kept, but it is never OK)."""
+    status = np.asarray(status)
+    if distributor.capabilities.balances_wrench:
+        return status == Status.OK
+    return (status == Status.OK) | (status == Status.UNBALANCED)
+
+
 def _rng() -> np.random.Generator:
     return np.random.default_rng(SEED)
 
@@ -86,7 +95,7 @@ def check_equilibrium(distributor: Distributor) -> None:
         gamma, wrench = well_conditioned(_rng(), 12, *shape)
         result = distributor.distribute(gamma, wrench, **no_limits(distributor))
         assert result.torques.shape == (12, shape[0]), f"τ has shape {result.torques.shape} for 12 instances of {shape}"
-        assert result.all_ok(), f"{shape}: not every well-conditioned instance is OK: {list(result.messages)}"
+        assert answered(distributor, result.status).all(), f"{shape}: an instance is not OK: {list(result.messages)}"
         if capabilities.balances_wrench:
             worst = float(result.relative_residual.max())
             bound = capabilities.equilibrium_rtol
@@ -153,7 +162,7 @@ def check_rank_deficient_instance(distributor: Distributor) -> None:
     gamma[1] = np.outer(rng.normal(size=4), [1.0, 2.0])  # every row parallel: rank 1
     result = distributor.distribute(gamma, wrench, **no_limits(distributor))
     assert result.status[1] == Status.SINGULAR and np.isnan(result.torques[1]).all(), f"rank 1: {result.status[1]}"
-    assert result.status[0] == Status.OK and result.status[2] == Status.OK, f"the others: {result.status}"
+    assert answered(distributor, result.status[[0, 2]]).all(), f"the others: {result.status}"
 
 
 def check_non_finite_instances(distributor: Distributor) -> None:
@@ -163,8 +172,8 @@ def check_non_finite_instances(distributor: Distributor) -> None:
         gamma[1, 2, 0] = bad
         wrench[3, 1] = bad
         result = distributor.distribute(gamma, wrench, **no_limits(distributor))
-        expected = [Status.OK, Status.INVALID, Status.OK, Status.INVALID]
-        np.testing.assert_array_equal(result.status, expected, err_msg=f"with {bad} in Γ[1] and w[3]")
+        np.testing.assert_array_equal(result.status[[1, 3]], Status.INVALID, err_msg=f"with {bad} in Γ[1] and w[3]")
+        assert answered(distributor, result.status[[0, 2]]).all(), f"with {bad} in Γ[1] and w[3]: {result.status}"
         assert np.isnan(result.torques[[1, 3]]).all() and np.isfinite(result.torques[[0, 2]]).all()
 
 
@@ -174,7 +183,7 @@ def check_nan_limit(distributor: Distributor) -> None:
     lower = np.full((2, 4), -10.0)
     lower[0, 1] = np.nan
     result = distributor.distribute(gamma, wrench, lower, 10.0)
-    assert result.status[0] == Status.INVALID and result.status[1] == Status.OK, f"statuses {result.status}"
+    assert result.status[0] == Status.INVALID and answered(distributor, result.status[1]), f"statuses {result.status}"
 
 
 def check_limits(distributor: Distributor) -> None:
@@ -186,13 +195,13 @@ def check_limits(distributor: Distributor) -> None:
     limit = 1.05 * get("min-max").distribute(gamma, wrench).info["peak"]  # feasible, and binding for most methods
     lower, upper = -limit[:, None] * np.ones(4), limit[:, None] * np.ones(4)
     result = distributor.distribute(gamma, wrench, lower, upper)
-    answered = np.ones(20, dtype=bool)
+    computed = np.ones(20, dtype=bool)
     if not capabilities.complete:
-        answered = result.status == Status.OK
-        assert (result.status[~answered] == Status.FAILED).all(), f"missed instances: {result.status[~answered]}"
-        assert all("the problem is feasible" in message for message in result.messages[~answered])
-    assert (result.status[answered] == Status.OK).all(), list(result.messages)
-    torques, violation, limit = result.torques[answered], result.limit_violation[answered], limit[answered]
+        computed = result.status == Status.OK
+        assert (result.status[~computed] == Status.FAILED).all(), f"missed instances: {result.status[~computed]}"
+        assert all("the problem is feasible" in message for message in result.messages[~computed])
+    assert answered(distributor, result.status[computed]).all(), list(result.messages)
+    torques, violation, limit = result.torques[computed], result.limit_violation[computed], limit[computed]
     if capabilities.honours_limits:
         assert np.all(violation <= capabilities.limit_atol * np.maximum(1, limit)), f"violation up to {violation.max():.3g}"
         assert np.all(np.abs(torques) <= limit[:, None] * (1 + 1e-7))
@@ -211,7 +220,7 @@ def check_infeasible_limits(distributor: Distributor) -> None:
         np.testing.assert_array_equal(result.status, [Status.INFEASIBLE, Status.OK, Status.INFEASIBLE])
         assert np.isnan(result.torques[[0, 2]]).all()
     else:
-        assert result.all_ok(), list(result.messages)
+        assert answered(distributor, result.status).all(), list(result.messages)
         assert result.limit_violation[0] > 0 and result.limit_violation[2] > 0
 
 

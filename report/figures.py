@@ -265,7 +265,8 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
 def _torques(frame: pd.DataFrame) -> np.ndarray:
     columns = [column for column in frame.columns if column.startswith("tau_")]
     torques = frame[columns].to_numpy(dtype=np.float64, copy=True)
-    torques[frame["status"].to_numpy() != "OK"] = np.nan
+    # OK answers, and the unbalanced τ of a formula kept for comparison (eq. 15 as printed), which the errata figures draw
+    torques[~np.isin(frame["status"].to_numpy(), ("OK", "UNBALANCED"))] = np.nan
     return torques
 
 

@@ -17,10 +17,10 @@ DType = Literal["text", "int", "float", "bool"]
 Aggregation = Literal["sum", "max", "min", "mean", "all"]
 Better = Literal["lower", "higher"]
 
-STATUSES = ("OK", "SINGULAR", "INFEASIBLE", "INVALID", "FAILED")
+STATUSES = ("OK", "SINGULAR", "INFEASIBLE", "INVALID", "FAILED", "UNBALANCED")
 """The per-instance statuses, in the order of their codes (``distributors.Status``)."""
 
-STUDY_STATUS_ORDER = ("OK", "INFEASIBLE", "SINGULAR", "INVALID", "FAILED")
+STUDY_STATUS_ORDER = ("OK", "INFEASIBLE", "SINGULAR", "INVALID", "FAILED", "UNBALANCED")
 """The order of the status counts in ``study.csv``."""
 
 
@@ -138,6 +138,13 @@ SUMMARY = Schema(
         Column("INFEASIBLE", "int", "instances whose limits cannot balance the load (proven)", "infeasible", "sum"),
         Column("INVALID", "int", "instances with a non-finite number in Γ, w or the limits", "invalid", "sum"),
         _lower("FAILED", "int", "instances where a solver failed or an answer failed the re-check", "failed", "sum"),
+        Column(
+            "UNBALANCED",
+            "int",
+            "instances whose τ does not balance the load (a formula kept for comparison, eq. 15 as printed): in no ranking",
+            "unbalanced",
+            "sum",
+        ),
         Column("timeouts", "int", "FAILED instances stopped by the per-instance time limit", "timeouts", "sum"),
         Column(
             "claimed_solved", "float", "solver-backed methods: instances the backend returned as solved (empty for closed forms)"

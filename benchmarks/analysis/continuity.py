@@ -122,7 +122,7 @@ def _fine_torques(prepared: PreparedCase, distributor: distributors.Distributor,
     result = distributor.distribute(
         kinematics.gamma, case.wrench(load_index, points, kinematics, parameter), case.lower, case.upper, cones=cones
     )
-    return np.where(result.ok[:, None], result.torques, np.nan), parameter
+    return np.where(result.answered[:, None], result.torques, np.nan), parameter
 
 
 def _measure(kind: str, torques: Array, parameter: Array) -> float:

@@ -67,6 +67,12 @@ class LoadResult:
         """τ (N, r) of the OK instances, NaN rows elsewhere."""
         return np.where(self.distribution.ok[:, None], self.distribution.torques, np.nan)
 
+    @property
+    def answered_torques(self) -> Array:
+        """τ (N, r) of the instances that carry one (OK, and UNBALANCED: the shape of a formula kept for comparison),
+        NaN rows elsewhere: what the smoothness and continuity columns describe."""
+        return np.where(self.distribution.answered[:, None], self.distribution.torques, np.nan)
+
     @cached_property
     def norms(self) -> tuple[Array, Array]:
         """Per point, ‖τ‖∞ and ‖τ‖₂ of the OK instances (NaN elsewhere)."""
@@ -273,14 +279,14 @@ def _correctness(result: LoadResult) -> dict[str, Any]:
 def _smoothness(result: LoadResult) -> dict[str, Any]:
     smooth = {"total_variation": np.nan, "max_jump": np.nan, "max_jump_s": np.nan, "roughness": np.nan, "discontinuities": np.nan}
     if result.on_path:
-        smooth.update(metrics.smoothness(result.torques, result.prepared.case.parameter))
+        smooth.update(metrics.smoothness(result.answered_torques, result.prepared.case.parameter))
     return smooth
 
 
 def _continuity(result: LoadResult) -> dict[str, Any]:
     if not result.on_path:
         return {"jumps": np.nan, "jumps_at": "", "kinks": np.nan, "kinks_at": ""}
-    return continuity_columns(features(result.prepared, result.distributor, result.load_index, result.torques))
+    return continuity_columns(features(result.prepared, result.distributor, result.load_index, result.answered_torques))
 
 
 def _bands(result: LoadResult) -> dict[str, Any]:

@@ -144,7 +144,7 @@ def contact_columns(prepared: PreparedCase, result: Distribution, load_index: in
     cones = prepared.cones_for(load_index)
     if cones is None:
         return {}
-    torques = np.where(result.ok[:, None], result.torques, np.nan)
+    torques = np.where(result.answered[:, None], result.torques, np.nan)
     normal, tangential = force_parts(cones, np.nan_to_num(torques))
     margin = cones.friction * normal - tangential
     answered = np.isfinite(torques).all(axis=1)

@@ -45,8 +45,9 @@ class Guarantees:
     Attributes
     ----------
     balances_wrench : bool
-        Returned τ of ``OK`` instances satisfies Γᵀτ = w (eq. 7) within ``equilibrium_rtol``. False for deliberately
-        wrong formulas kept for comparison (eq. 15 as printed).
+        Returned τ of ``OK`` instances satisfies Γᵀτ = w (eq. 7) within ``equilibrium_rtol`` (an answer that does not
+        is ``FAILED``). False for deliberately wrong formulas kept for comparison (eq. 15 as printed): their answers
+        beyond the tolerance are ``UNBALANCED``, with τ kept, never ``OK``.
     honours_limits : bool
         Returned τ of ``OK`` instances lies within [lower, upper]; instances that cannot are ``INFEASIBLE``.
     honours_cones : bool

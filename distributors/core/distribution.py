@@ -30,6 +30,10 @@ class Status(enum.IntEnum):
     """A non-finite number in the instance's Γ, w or limits."""
     FAILED = 4
     """A solver error, a time-out or an answer that failed the re-check; the message is kept."""
+    UNBALANCED = 5
+    """τ was computed by a formula that does not balance w (Γᵀτ = w fails beyond the tolerance: eq. 15 as printed, a
+    method without ``balances_wrench``). τ and its residual are kept, for comparison; such an answer is not OK, so it
+    enters no ranking, share or star."""
 
 
 def blank_texts(size: int) -> npt.NDArray[np.object_]:
@@ -211,6 +215,11 @@ class Distribution:
     def ok(self) -> npt.NDArray[np.bool_]:
         """Mask of the instances with status ``OK``."""
         return self.status == Status.OK
+
+    @property
+    def answered(self) -> npt.NDArray[np.bool_]:
+        """Mask of the instances that carry a τ: ``OK``, and ``UNBALANCED`` (a τ that does not balance w)."""
+        return (self.status == Status.OK) | (self.status == Status.UNBALANCED)
 
     def status_counts(self) -> dict[str, int]:
         """Number of instances of each status, by name (every status listed)."""

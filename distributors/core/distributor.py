@@ -297,7 +297,8 @@ class Distributor(abc.ABC):
         if not screened or not self._nothing_to_catch(torques, status, relative, violation):
             cone_violation = self._checked_answers(problem, torques, status, residual, relative, messages)
             if unlimited:
-                violation = np.where(status == Status.OK, 0.0, np.nan)  # τ is NaN exactly where the status is not OK
+                # τ is NaN exactly where the status is neither OK nor UNBALANCED (which keeps its τ)
+                violation = np.where((status == Status.OK) | (status == Status.UNBALANCED), 0.0, np.nan)
         if not unlimited:
             violation = limit_violations(torques, problem.lower, problem.upper)
         shape = problem.batch_shape
@@ -324,8 +325,8 @@ class Distributor(abc.ABC):
             array.flags.c_contiguous and array.flags.writeable for array in arrays
         ):
             return False
-        rtol, balances = self.capabilities.equilibrium_rtol, self.capabilities.balances_wrench
-        return screen_answers(torques, status, relative, rtol, balances, violation) == 0
+        rtol = self.capabilities.equilibrium_rtol  # every method: an unbalanced answer is caught (FAILED or UNBALANCED)
+        return screen_answers(torques, status, relative, rtol, True, violation) == 0
 
     def _checked_answers(self, problem, torques, status, residual, relative, messages) -> Array | None:
         """The checks every method shares, in place: an OK answer with a non-finite τ, one that does not balance w
@@ -339,17 +340,21 @@ class Distributor(abc.ABC):
             status[unanswered] = Status.FAILED
             torques[unanswered] = np.nan
             residual[unanswered] = relative[unanswered] = np.nan
-        if capabilities.balances_wrench:
-            # the last line of defence: an OK answer that does not balance the wrench is not OK
-            inaccurate = (status == Status.OK) & ~(relative <= capabilities.equilibrium_rtol)
-            if inaccurate.any():
-                for k in np.flatnonzero(inaccurate):
-                    messages[k] = (
-                        f"inaccurate: relative equilibrium residual {relative[k]:.3g} > {capabilities.equilibrium_rtol:.3g}"
-                    )
-                status[inaccurate] = Status.FAILED
-                torques[inaccurate] = np.nan
-                residual[inaccurate] = relative[inaccurate] = np.nan
+        # the last line of defence: an OK answer that does not balance the wrench is not OK
+        inaccurate = (status == Status.OK) & ~(relative <= capabilities.equilibrium_rtol)
+        if inaccurate.any() and capabilities.balances_wrench:  # a sound method's inaccurate answer: no answer
+            for k in np.flatnonzero(inaccurate):
+                messages[k] = f"inaccurate: relative equilibrium residual {relative[k]:.3g} > {capabilities.equilibrium_rtol:.3g}"
+            status[inaccurate] = Status.FAILED
+            torques[inaccurate] = np.nan
+            residual[inaccurate] = relative[inaccurate] = np.nan
+        elif inaccurate.any():  # a formula that does not balance w: its τ is kept, under its own status
+            for k in np.flatnonzero(inaccurate):
+                messages[k] = (
+                    f"unbalanced: relative equilibrium residual {relative[k]:.3g} > {capabilities.equilibrium_rtol:.3g} "
+                    "(the method does not balance the wrench; τ kept for comparison)"
+                )
+            status[inaccurate] = Status.UNBALANCED
         return judge_cones(problem.cones, torques, status, messages, residual, relative, capabilities.honours_cones)
 
     def prepare(
@@ -378,7 +383,7 @@ class Distributor(abc.ABC):
         if run is None:
             return None
         capabilities = self.capabilities
-        return closed_form_d2(run, n_actuators, limits, capabilities.equilibrium_rtol if capabilities.balances_wrench else np.inf)
+        return closed_form_d2(run, n_actuators, limits, capabilities.equilibrium_rtol)
 
     def _instance_kernel(self, n_actuators: int, task_dim: int) -> Callable[..., None] | None:
         """The batch kernel of :meth:`_compiled` for one instance (:func:`~distributors.prepared.call.closed_form_d2`), or None."""

@@ -256,8 +256,9 @@ def closed_form_d2(
     ``run(gamma (1, r, 2), wrench (1, 2), τ, status, residual, relative)`` is
     its batch kernel, which tests the numbers and the rank as ``distribute``
     does; an OK answer that is finite and whose relative residual meets
-    ``rtol`` (the last check of ``distribute``; ∞ for a method that does not
-    balance the wrench) is returned, with its limit violation.
+    ``rtol`` (the last check of ``distribute``) is returned, with its limit
+    violation; any other goes to ``distribute`` (which calls the answer of a
+    method that does not balance the wrench ``UNBALANCED``).
     """
 
     torques, status = np.empty((1, n_actuators)), np.empty(1, dtype=np.int8)

@@ -112,8 +112,9 @@ def test_every_instance_gets_a_status_and_ok_means_ok(name, problem):
     assert result.status.shape == (count,) and result.torques.shape == gamma.shape[:2]
     assert np.isin(result.status, [int(member) for member in Status]).all()
     ok = result.status == Status.OK
-    assert np.isfinite(result.torques[ok]).all()
-    assert np.isnan(result.torques[~ok]).all()
+    answered = ok | (result.status == Status.UNBALANCED)  # a formula that does not balance w keeps its τ, never OK
+    assert np.isfinite(result.torques[answered]).all()
+    assert np.isnan(result.torques[~answered]).all()
     capabilities = distributor.capabilities
     if not ok.any():
         return
@@ -123,8 +124,8 @@ def test_every_instance_gets_a_status_and_ok_means_ok(name, problem):
         # the scale of the README's relative residual: ‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼ τᵢ|
         size = np.abs(np.broadcast_to(wrench, (count, gamma.shape[2]))[ok]).max(axis=1)
         size = size + np.abs(gamma[ok] * result.torques[ok][:, :, None]).sum(axis=1).max(axis=1)
-    if capabilities.balances_wrench:
-        assert (np.abs(balance).max(axis=1) <= capabilities.equilibrium_rtol * size * 1.0001 + 1e-300).all()
+    # OK means balanced, for every method
+    assert (np.abs(balance).max(axis=1) <= capabilities.equilibrium_rtol * size * 1.0001 + 1e-300).all()
     if capabilities.honours_limits and lower is not None:
         floor = np.broadcast_to(np.asarray(lower, dtype=float), result.torques.shape)[ok]
         slack = capabilities.limit_atol * np.maximum(1.0, np.abs(np.where(np.isfinite(floor), floor, 0.0)))

@@ -73,12 +73,15 @@ def test_every_instance_gets_a_status_and_ok_means_correct(name, problem):
     assert result.status.shape == (gamma.shape[0],)
     assert set(np.unique(result.status)) <= {int(s) for s in Status}
     ok = result.ok
-    assert np.isfinite(result.torques[ok]).all()
-    assert np.isnan(result.torques[~ok]).all()
+    assert np.isfinite(result.torques[result.answered]).all()
+    assert np.isnan(result.torques[~result.answered]).all()  # τ is kept where OK, and where UNBALANCED
     finite = np.isfinite(gamma).all(axis=(1, 2))
     assert (result.status[~finite] == Status.INVALID).all()
-    if capabilities.balances_wrench:
-        assert (result.relative_residual[ok] <= capabilities.equilibrium_rtol).all(), result.relative_residual[ok]
+    # OK means balanced, for every method (one that does not balance w answers UNBALANCED instead)
+    assert (result.relative_residual[ok] <= capabilities.equilibrium_rtol).all(), result.relative_residual[ok]
+    if not capabilities.balances_wrench:
+        unbalanced = result.status == Status.UNBALANCED
+        assert (result.relative_residual[unbalanced] > capabilities.equilibrium_rtol).all()
     if capabilities.honours_limits and upper is not None:
         scale = np.maximum(1.0, np.abs(upper).max(axis=1))
         assert (result.limit_violation[ok] <= capabilities.limit_atol * scale[ok]).all()

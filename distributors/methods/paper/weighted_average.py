@@ -417,8 +417,7 @@ class AdjugateAverage(Distributor):
         sets = np.ascontiguousarray(primary_sets(n_actuators, task_dim), dtype=np.int64)
         labels = primary_set_labels(n_actuators, task_dim)
         rcond = rank_threshold(n_actuators, task_dim, self.rcond)
-        capabilities = self.capabilities
-        rtol = capabilities.equilibrium_rtol if capabilities.balances_wrench else np.inf
+        rtol = self.capabilities.equilibrium_rtol  # an unbalanced answer goes to distribute, which calls it UNBALANCED
         mode = ADJUGATE_SIGNED if self.keep_sign else ADJUGATE_PRINTED
         return mu_average_any_d(sets, labels, 1.0, ADJUGATE_SET_RCOND, rcond, limits, rtol, mode)
 

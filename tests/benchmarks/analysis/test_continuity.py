@@ -43,7 +43,7 @@ def refined(case_name: str, name: str):
     prepared = prepare_case(get_case(case_name))
     case = prepared.case
     result = distributors.get(name).distribute(prepared.kinematics.gamma, case.loads[0], case.lower, case.upper)
-    torques = np.where(result.ok[:, None], result.torques, np.nan)
+    torques = np.where(result.answered[:, None], result.torques, np.nan)  # eq. 15 as printed: UNBALANCED, τ kept
     found = continuity.features(prepared, name, 0, torques)
     crossing = dict(zip([c.case for c in prepared.crossings], prepared.crossing_s))
     return found, crossing

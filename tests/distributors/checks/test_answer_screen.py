@@ -30,7 +30,7 @@ def test_the_count_is_the_numpy_rules_count(rng, balances):
     for _ in range(50):
         count, actuators = int(rng.integers(0, 40)), int(rng.integers(1, 7))
         torques = rng.normal(size=(count, actuators))
-        status = rng.choice([int(s) for s in Status], size=count, p=[0.7, 0.1, 0.1, 0.05, 0.05]).astype(np.int8)
+        status = rng.choice([int(s) for s in Status], size=count, p=[0.7, 0.1, 0.1, 0.04, 0.04, 0.02]).astype(np.int8)
         relative = 10.0 ** rng.uniform(-16, -6, size=count)
         for values, specials in ((torques.reshape(-1), (np.nan, np.inf, -np.inf)), (relative, (np.nan, np.inf, 1e-9))):
             hit = rng.random(values.size) < 0.08
@@ -73,7 +73,9 @@ def test_a_lying_method_is_caught_with_the_checks_messages(rng, limits):
     np.testing.assert_allclose(result.torques[3:], honest.torques, rtol=1e-12)
 
 
-def test_a_method_that_does_not_balance_w_keeps_its_ok(rng):
+def test_a_method_that_does_not_balance_w_is_unbalanced_never_ok(rng):
+    """Without ``balances_wrench``, an answer beyond the tolerance keeps its τ under UNBALANCED (for comparison), not OK."""
+
     class Unbalanced(_Liar):
         capabilities = distributors.Capabilities(
             guarantees=distributors.Guarantees(deterministic=True, unique_solution=True, complete=True),
@@ -83,4 +85,8 @@ def test_a_method_that_does_not_balance_w_keeps_its_ok(rng):
 
     gamma, wrench = well_conditioned(rng, 4, 4, 2)
     result = Unbalanced().distribute(gamma, wrench)
-    np.testing.assert_array_equal(result.status, [Status.FAILED, Status.FAILED, Status.OK, Status.OK])
+    np.testing.assert_array_equal(result.status, [Status.FAILED, Status.FAILED, Status.UNBALANCED, Status.OK])
+    assert result.messages[2].startswith("unbalanced: relative equilibrium residual")
+    honest = distributors.get("min-norm", kernel="generic").distribute(gamma[2], wrench[2])
+    np.testing.assert_allclose(result.torques[2], honest.torques + 1e-3, rtol=1e-12)  # the spoilt τ, as returned
+    assert result.relative_residual[2] > 1e-9 and not result.ok[2] and result.answered[2]

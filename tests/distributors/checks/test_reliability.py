@@ -70,10 +70,10 @@ def test_the_d2_closed_forms_are_scale_free_over_the_float_range(name):
     gamma, wrench = rng.normal(size=(4, 2)), rng.normal(size=2)
     distributor = distributors.get(name)
     reference = distributor.distribute(gamma, wrench)
-    assert reference.status == Status.OK
+    assert reference.answered  # OK; UNBALANCED for eq. 15 as printed, whose τ is kept
     for scale in SCALES:
         scaled = distributor.distribute(gamma * scale, wrench)
-        assert scaled.status == Status.OK, (scale, scaled.messages)
+        assert scaled.status == reference.status, (scale, scaled.messages)
         np.testing.assert_allclose(scaled.torques * scale, reference.torques, rtol=1e-12, atol=0)
 
 

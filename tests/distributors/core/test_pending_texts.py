@@ -104,4 +104,9 @@ def test_compiled_messages_follow_from_the_inputs(name):
         text.startswith("rank of gamma is below d") for text in result.messages[zero]
     )
     rest = ~not_finite & ~zero
-    assert (result.status[rest] == Status.OK).all() and (result.messages[rest] == "").all()
+    if distributors.capabilities(name).balances_wrench:
+        assert (result.status[rest] == Status.OK).all() and (result.messages[rest] == "").all()
+    else:  # eq. 15 as printed: UNBALANCED wherever its dets have mixed signs, with the residual in the message
+        unbalanced = result.status[rest] == Status.UNBALANCED
+        assert (result.status[rest][~unbalanced] == Status.OK).all() and (result.messages[rest][~unbalanced] == "").all()
+        assert all(text.startswith("unbalanced: relative equilibrium residual") for text in result.messages[rest][unbalanced])

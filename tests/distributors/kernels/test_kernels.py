@@ -44,7 +44,7 @@ def test_compiled_equals_generic(name, n_actuators, rng):
     fast, slow = compiled.distribute(gamma, wrench), generic.distribute(gamma, wrench)
     np.testing.assert_array_equal(fast.status, slow.status)
     np.testing.assert_array_equal(fast.messages, slow.messages)
-    ok = slow.ok
+    ok = slow.answered  # OK, and the kept τ of UNBALANCED (eq. 15 as printed)
     scale = np.abs(slow.torques[ok]).max(axis=1, keepdims=True)
     np.testing.assert_allclose(fast.torques[ok] / scale, slow.torques[ok] / scale, rtol=0, atol=1e-9)
     np.testing.assert_allclose(fast.relative_residual[ok], slow.relative_residual[ok], rtol=0, atol=1e-12)

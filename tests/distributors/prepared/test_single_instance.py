@@ -39,7 +39,7 @@ def assert_same(answer, reference, capabilities) -> None:
     """The prepared answer against distribute's for the same instance."""
     assert answer.status == Status(int(reference.status)), (answer.messages, str(reference.messages))
     assert answer.messages == str(reference.messages[()])
-    if answer.status != Status.OK:
+    if answer.status not in (Status.OK, Status.UNBALANCED):  # UNBALANCED keeps its τ (eq. 15 as printed)
         assert np.isnan(answer.torques).all()
         return
     scale = max(1.0, float(np.abs(reference.torques).max()))

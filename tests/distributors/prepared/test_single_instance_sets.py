@@ -45,7 +45,8 @@ def test_regular_instances_are_answered_by_the_fast_path_as_distribute_answers_t
         assert_same(answer, reference, method.capabilities)
         _assert_same_info(answer, reference)
         fast += answer.answered_by == FAST
-    if not (name == "switch-r" and shape[1] == 1):  # d = 1: every r_S is 1, a tie each time
+    # d = 1: every r_S is 1, a tie each time; eq. 15 as printed leaves its unbalanced answers to distribute
+    if not (name == "switch-r" and shape[1] == 1) and method.capabilities.balances_wrench:
         assert fast == len(gammas)
 
 
