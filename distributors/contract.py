@@ -203,7 +203,8 @@ def check_limits(distributor: Distributor) -> None:
     assert answered(distributor, result.status[computed]).all(), list(result.messages)
     torques, violation, limit = result.torques[computed], result.limit_violation[computed], limit[computed]
     if capabilities.honours_limits:
-        assert np.all(violation <= capabilities.limit_atol * np.maximum(1, limit)), f"violation up to {violation.max():.3g}"
+        size = np.maximum(limit, np.abs(torques).max(axis=1))  # the rule of verification.bound_scales
+        assert np.all(violation <= capabilities.limit_atol * size), f"violation up to {violation.max():.3g}"
         assert np.all(np.abs(torques) <= limit[:, None] * (1 + 1e-7))
     else:
         expected = np.maximum(0, np.max(np.abs(torques) - limit[:, None], axis=1))

@@ -244,8 +244,9 @@ def _statuses(result: LoadResult) -> dict[str, Any]:
 
 
 LIMIT_RTOL = 1e-8
-"""A point is within a limit when τ exceeds it by at most 1e-8·max(1, |limit|): the loosest ``limit_atol`` any built-in
-method declares, so that no method's honest answer counts as a violation."""
+"""A point is within a limit when τ exceeds it by at most 1e-8·max(|limit|, ‖τ‖∞) (the library's rule,
+:func:`distributors.checks.verification.bound_scales`): the loosest ``limit_atol`` any built-in method declares, so that
+no method's honest answer counts as a violation."""
 
 
 def _correctness(result: LoadResult) -> dict[str, Any]:

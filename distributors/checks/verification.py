@@ -34,14 +34,27 @@ def limit_scale(lower: Array | None, upper: Array | None) -> float:
     return float(max(1.0, values.max(initial=0.0)))
 
 
-def bound_scales(bound: Array | None, shape: tuple[int, int]) -> Array:
-    """max(1, |bound|) per actuator (1 where the bound is infinite or absent): the scale of that bound's tolerance.
+LIMIT_SCALE_FLOOR = np.finfo(np.float64).tiny
+"""The least scale of a bound's tolerance (where the bound and τ are all exactly 0)."""
 
-    Each bound's own: a violation of 1 on a lower limit of 1 must not pass because the upper limit (or another
-    actuator's limit) is 1e154.
+
+def bound_scales(bound: Array | None, torques: Array) -> Array:
+    """The scale of each bound's tolerance: max(|bound|, ‖τ‖∞ of the instance), per actuator (N, r).
+
+    The rule, for every limit check of the library: τ may leave a bound by ``limit_atol`` times the larger of that
+    bound's magnitude and the instance's largest |τ|. Rounding in a solver is relative to the size of what it
+    computes, so a 1 mN cable floor beside 100 N tensions gets 100 N's rounding (a 5 nN excess is 5e-11 of it, not a
+    failure), and no unit is assumed (no absolute floor of 1). Each bound's own, or the answer's: a violation of 1
+    on a lower limit of 1 does not pass because another actuator's upper limit is 1e154.
     """
-    if bound is None:
-        return np.ones(shape)
+    size = np.abs(np.where(np.isfinite(torques), torques, 0.0)).max(axis=-1, keepdims=True, initial=0.0)
+    own = 0.0 if bound is None else np.where(np.isfinite(bound), np.abs(bound), 0.0)
+    return np.maximum(np.maximum(own, size), LIMIT_SCALE_FLOOR)
+
+
+def _activity_scales(bound: Array) -> Array:
+    """max(1, |bound|) (1 where infinite): the scale within which the KKT check takes a bound as active, as the
+    compiled screens do (``kkt_rtol``·max(1, |bound|))."""
     return np.maximum(1.0, np.where(np.isfinite(bound), np.abs(bound), 0.0))
 
 
@@ -50,9 +63,9 @@ def relative_limit_violations(torques: Array, lower: Array | None, upper: Array 
     excess = np.zeros(torques.shape)
     with np.errstate(invalid="ignore"):
         if lower is not None:
-            excess = np.maximum(excess, np.where(np.isfinite(lower), lower - torques, 0.0) / bound_scales(lower, torques.shape))
+            excess = np.maximum(excess, np.where(np.isfinite(lower), lower - torques, 0.0) / bound_scales(lower, torques))
         if upper is not None:
-            excess = np.maximum(excess, np.where(np.isfinite(upper), torques - upper, 0.0) / bound_scales(upper, torques.shape))
+            excess = np.maximum(excess, np.where(np.isfinite(upper), torques - upper, 0.0) / bound_scales(upper, torques))
     return row_max(excess, initial=0.0)
 
 
@@ -409,14 +422,10 @@ def qp_optimality_batch(
     scale = np.maximum(row_max(np.abs(gradient), initial=0.0), np.finfo(float).tiny)
     shape = (size, n_actuators)
     at_upper = (
-        np.zeros(shape, dtype=bool)
-        if upper is None
-        else np.isfinite(upper) & (torques >= upper - rtol * bound_scales(upper, shape))
+        np.zeros(shape, dtype=bool) if upper is None else np.isfinite(upper) & (torques >= upper - rtol * _activity_scales(upper))
     )
     at_lower = (
-        np.zeros(shape, dtype=bool)
-        if lower is None
-        else np.isfinite(lower) & (torques <= lower + rtol * bound_scales(lower, shape))
+        np.zeros(shape, dtype=bool) if lower is None else np.isfinite(lower) & (torques <= lower + rtol * _activity_scales(lower))
     )
     free = ~(at_upper | at_lower)
     masked = gamma * free[:, :, None]

@@ -89,7 +89,8 @@ class Tolerances:
     equilibrium_rtol : float
         On :attr:`Distribution.relative_residual <distributors.core.distribution.Distribution.relative_residual>`.
     limit_atol : float
-        On the limit violation, relative to max(1, |that limit|).
+        On the limit violation, relative to max(|that limit|, ‖τ‖∞ of the instance)
+        (:func:`~distributors.checks.verification.bound_scales`).
     """
 
     equilibrium_rtol: float = 1e-9

@@ -22,7 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
-from distributors.kernels.baselines.box_qp import screen_box_qp_kernel
+from distributors.kernels.baselines.box_qp import LIMIT_SCALE_FLOOR, screen_box_qp_kernel
 from distributors.kernels.baselines.min_peak import min_peak_d2_kernel, min_peak_limits_d2_kernel
 from distributors.kernels.linear_algebra import cholesky_in_place
 from distributors.kernels.warmup import EVERYTHING, Scope, read_only, warm_up
@@ -132,22 +132,27 @@ def answer_checks(gamma, wrench, lower, upper, answer, torque_scale, torques, nu
     The residuals are those of :func:`~distributors.checks.residuals.equilibrium_residuals`
     (‖Γᵀτ − w‖∞ and its ratio to ‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼτᵢ|), the violations those of
     :func:`~distributors.checks.residuals.limit_violations` and
-    :func:`~distributors.checks.verification.relative_limit_violations` (each bound over max(1, |bound|)).
+    :func:`~distributors.checks.verification.relative_limit_violations` (each bound over max(|bound|, ‖τ‖∞)).
     """
     n_actuators, task_dim = gamma.shape
     finite = True
     violation = 0.0
     relative_violation = 0.0
+    size = LIMIT_SCALE_FLOOR
     for i in range(n_actuators):
         t = answer[i] * torque_scale
         torques[i] = t
         finite = finite and np.isfinite(t)
+        if np.isfinite(t):
+            size = max(size, abs(t))
+    for i in range(n_actuators):
+        t = torques[i]
         if np.isfinite(lower[i]):
             violation = max(violation, lower[i] - t)
-            relative_violation = max(relative_violation, (lower[i] - t) / max(1.0, abs(lower[i])))
+            relative_violation = max(relative_violation, (lower[i] - t) / max(size, abs(lower[i])))
         if np.isfinite(upper[i]):
             violation = max(violation, t - upper[i])
-            relative_violation = max(relative_violation, (t - upper[i]) / max(1.0, abs(upper[i])))
+            relative_violation = max(relative_violation, (t - upper[i]) / max(size, abs(upper[i])))
     residual = 0.0
     size_w = 0.0
     size_t = 0.0

@@ -128,9 +128,11 @@ def test_every_instance_gets_a_status_and_ok_means_ok(name, problem):
     assert (np.abs(balance).max(axis=1) <= capabilities.equilibrium_rtol * size * 1.0001 + 1e-300).all()
     if capabilities.honours_limits and lower is not None:
         floor = np.broadcast_to(np.asarray(lower, dtype=float), result.torques.shape)[ok]
-        slack = capabilities.limit_atol * np.maximum(1.0, np.abs(np.where(np.isfinite(floor), floor, 0.0)))
+        size = np.abs(result.torques[ok]).max(axis=1, keepdims=True)  # the rule: max(|bound|, ‖τ‖∞)
+        slack = capabilities.limit_atol * np.maximum(size, np.abs(np.where(np.isfinite(floor), floor, 0.0)))
         assert (result.torques[ok] >= floor - slack).all()
     if capabilities.honours_limits and upper is not None:
         ceiling = np.broadcast_to(np.asarray(upper, dtype=float), result.torques.shape)[ok]
-        slack = capabilities.limit_atol * np.maximum(1.0, np.abs(np.where(np.isfinite(ceiling), ceiling, 0.0)))
+        size = np.abs(result.torques[ok]).max(axis=1, keepdims=True)  # the rule: max(|bound|, ‖τ‖∞)
+        slack = capabilities.limit_atol * np.maximum(size, np.abs(np.where(np.isfinite(ceiling), ceiling, 0.0)))
         assert (result.torques[ok] <= ceiling + slack).all()

@@ -83,7 +83,8 @@ def test_every_instance_gets_a_status_and_ok_means_correct(name, problem):
         unbalanced = result.status == Status.UNBALANCED
         assert (result.relative_residual[unbalanced] > capabilities.equilibrium_rtol).all()
     if capabilities.honours_limits and upper is not None:
-        scale = np.maximum(1.0, np.abs(upper).max(axis=1))
+        # each bound's tolerance scale is max(|bound|, ‖τ‖∞) (the library's rule); the largest of them bounds any excess
+        scale = np.maximum(np.abs(upper).max(axis=1), np.abs(np.nan_to_num(result.torques)).max(axis=1))
         assert (result.limit_violation[ok] <= capabilities.limit_atol * scale[ok]).all()
 
 

@@ -97,9 +97,12 @@ def test_best_peak_is_the_smallest_among_balancing_rows(page, small_run):
     best = table.locator(f"tbody tr td.best:nth-child({column + 1})")
     assert best.count() >= 1
     assert float(best.first.get_attribute("data-sort")) == pytest.approx(smallest, rel=1e-12)
-    # eq. (15) as printed has a smaller peak but does not balance the load: never marked best
-    printed = summary.set_index("distributor").loc["eq15-as-printed", "peak_torque"]
-    assert printed < smallest and not np.isclose(printed, float(best.first.get_attribute("data-sort")))
+    # eq. (15) as printed has a smaller peak but does not balance the load: UNBALANCED, so no OK peak, never best
+    printed = summary.set_index("distributor").loc["eq15-as-printed"]
+    assert printed["OK"] == 0 and printed["UNBALANCED"] > 0 and np.isnan(printed["peak_torque"])
+    points = pd.read_csv(small_run.folder / "points" / "paper-horizontal" / "eq15-as-printed.csv.gz")
+    drawn = np.abs(points[[c for c in points.columns if c.startswith("tau_")]].to_numpy()).max(axis=1)
+    assert np.nanmax(drawn) < smallest  # its τ, kept for the errata figures, peaks lower than any balancing method
 
 
 def test_user_strings_are_escaped(page):

@@ -13,6 +13,8 @@ from distributors.kernels.warmup import read_only, warm_up
 
 TINY = float(np.finfo(np.float64).tiny)
 """The smallest positive normal float: the floor of the KKT check's gradient scale."""
+LIMIT_SCALE_FLOOR = TINY
+"""The least scale of a bound's tolerance (:data:`distributors.checks.verification.LIMIT_SCALE_FLOOR`)."""
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -315,17 +317,20 @@ def screen_box_qp_kernel(gamma, wrench, lower, upper, torques, weights, equilibr
         relative = residual / scale if scale > 0.0 else residual
         if not relative <= equilibrium_rtol:
             continue
-        violation = 0.0  # each bound's, relative to max(1, |bound|)
+        violation = 0.0  # each bound's, relative to max(|bound|, ‖τ‖∞) (verification.bound_scales)
         gradient_scale = TINY
+        size = LIMIT_SCALE_FLOOR
+        for i in range(n_actuators):
+            size = max(size, abs(torques[n, i]))
         for i in range(n_actuators):
             at_lower[i] = at_upper[i] = False
             if np.isfinite(lower[n, i]):
                 lower_scale = max(1.0, abs(lower[n, i]))
-                violation = max(violation, (lower[n, i] - torques[n, i]) / lower_scale)
+                violation = max(violation, (lower[n, i] - torques[n, i]) / max(size, abs(lower[n, i])))
                 at_lower[i] = torques[n, i] <= lower[n, i] + kkt_rtol * lower_scale
             if np.isfinite(upper[n, i]):
                 upper_scale = max(1.0, abs(upper[n, i]))
-                violation = max(violation, (torques[n, i] - upper[n, i]) / upper_scale)
+                violation = max(violation, (torques[n, i] - upper[n, i]) / max(size, abs(upper[n, i])))
                 at_upper[i] = torques[n, i] >= upper[n, i] - kkt_rtol * upper_scale
             gradient_scale = max(gradient_scale, abs(weights[i] * torques[n, i]))
         if not violation <= limit_atol:

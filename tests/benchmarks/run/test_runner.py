@@ -41,7 +41,7 @@ def test_manifest_and_tables_are_complete(small_run):
     assert len(summary) == expected_rows
     assert list(pd.read_csv(small_run.folder / "crossings.csv").columns) == CROSSING_COLUMNS
     ran = summary[summary["run_status"] != "skipped"]
-    counts = ran[["OK", "SINGULAR", "INFEASIBLE", "INVALID", "FAILED"]].sum(axis=1)
+    counts = ran[["OK", "SINGULAR", "INFEASIBLE", "INVALID", "FAILED", "UNBALANCED"]].sum(axis=1)
     np.testing.assert_array_equal(counts.to_numpy(), ran["points"].to_numpy())
 
 
@@ -213,7 +213,8 @@ def test_limit_violations_recomputed_from_the_points(small_run):
         frame = points(small_run, case, name)
         ok = (frame["status"] == "OK").to_numpy()
         torques = torques_of(frame)[ok]
-        outside = ((0.1 - torques) > 1e-8 * 1.0) | ((torques - 10.0) > 1e-8 * 10.0)
+        size = np.abs(torques).max(axis=1, keepdims=True)  # each bound's tolerance scale: max(|bound|, ‖τ‖∞)
+        outside = ((0.1 - torques) > 1e-8 * np.maximum(0.1, size)) | ((torques - 10.0) > 1e-8 * np.maximum(10.0, size))
         count = int(outside.any(axis=1).sum())
         row = summary.loc[(case, name, 0)]
         assert row["limit_violations"] == count, name
