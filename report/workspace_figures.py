@@ -15,6 +15,16 @@ import pandas as pd
 from report.figures import literal, plt, to_data_uri
 
 WORKSPACE_COLUMNS = ("capacity_margin", "wrench_feasible_loads", "wrench_closure")
+FRICTION_COLUMN = "friction_feasible_loads"
+"""On a case with friction cones: the loads the bounds and the exact cones together can balance (an SOCP test)."""
+
+
+def feasible_loads(analysis: pd.DataFrame) -> tuple[np.ndarray, str]:
+    """Per point, the loads that can be balanced, and by what test: with the friction cones where the case has them
+    (the zonotope alone knows only the bounds, and would call loads feasible that the cones forbid)."""
+    if FRICTION_COLUMN in analysis:
+        return analysis[FRICTION_COLUMN].to_numpy(dtype=float), "an SOCP test with the limits and the exact friction cones"
+    return analysis["wrench_feasible_loads"].to_numpy(dtype=float), "the zonotope test"
 
 
 def has_workspace(analysis: pd.DataFrame) -> bool:
@@ -28,10 +38,12 @@ def workspace_maps(meta: Mapping[str, Any], analysis: pd.DataFrame) -> str:
     shape = (y_axis.size, x_axis.size)
     loads = len(meta["loads"])
     figure, axes = plt.subplots(1, 3, figsize=(11.5, 3.4), sharex=True, sharey=True)
-    feasible = analysis["wrench_feasible_loads"].to_numpy(dtype=float).reshape(shape)
+    values, _ = feasible_loads(analysis)
+    feasible = values.reshape(shape)
     mesh = axes[0].pcolormesh(x_axis, y_axis, feasible, cmap="viridis", vmin=0, vmax=loads, shading="auto")
     figure.colorbar(mesh, ax=axes[0], shrink=0.8, label=f"loads balanced (of {loads})")
-    axes[0].set_title("wrench feasibility", fontsize=9, y=1.0)
+    with_cones = FRICTION_COLUMN in analysis
+    axes[0].set_title("feasibility with the friction cones" if with_cones else "wrench feasibility", fontsize=9, y=1.0)
     margin = analysis["capacity_margin"].to_numpy(dtype=float).reshape(shape)
     reach = float(np.nanmax(np.abs(margin))) if np.isfinite(margin).any() else 1.0
     mesh = axes[1].pcolormesh(x_axis, y_axis, margin, cmap="RdBu", vmin=-reach, vmax=reach, shading="auto")
@@ -57,12 +69,13 @@ def served_fractions(analysis: pd.DataFrame, peaks: Mapping[str, np.ndarray], lo
     ``leaving`` names the methods that leave the bounds somewhere: no share
     counts for them, since their answers break the problem's constraints.
     """
-    everywhere = float(np.mean(analysis["wrench_feasible_loads"].to_numpy() == loads))
+    values, test = feasible_loads(analysis)
+    everywhere = float(np.mean(values == loads))
     served = {name: float(np.mean(np.isfinite(values).all(axis=0))) for name, values in peaks.items()}
     listed = ", ".join(f"{name} {share:.0%}" for name, share in sorted(served.items(), key=lambda item: -item[1]))
     text = (
-        f"Every load can be balanced within the bounds at {everywhere:.0%} of the grid (the zonotope test, independent of "
-        f"any method). Share of the grid where a method answers every load within the bounds: {listed or 'none ran'}."
+        f"Every load can be balanced within the bounds at {everywhere:.0%} of the grid ({test}, independent of "
+        f"the methods ranked). Share of the grid where a method answers every load within the bounds: {listed or 'none ran'}."
     )
     if leaving:
         verb = "leaves" if len(leaving) == 1 else "leave"

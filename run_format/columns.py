@@ -305,7 +305,7 @@ POINTS = Schema(
         Column("t", "float", "time (s) along a timed path (timed paths only)"),
         Column("<coordinates>", "float", "the task coordinates: x, y, and phi for a platform"),
         Column("tau_<i>", "float", "τᵢ for actuator i = 1 … r (empty unless the status is OK)"),
-        _text("status", "OK, SINGULAR, INFEASIBLE, INVALID or FAILED"),
+        _text("status", "OK, SINGULAR, INFEASIBLE, INVALID, FAILED or UNBALANCED (τ kept; it does not balance the load)"),
         Column("residual", "float", "‖Γᵀτ − w‖∞, recomputed from the data"),
         Column("relative_residual", "float", "residual over ‖w‖∞ + maxⱼ Σᵢ |Γᵢⱼτᵢ|"),
         Column("limit_violation", "float", "largest amount outside the limits (0 inside)"),

@@ -11,15 +11,25 @@ robot's [t_min, t_max]), from Γ alone and independent of any distributor
   bounds (wrench feasibility; all of them where ``capacity_margin`` ≥ 0);
 - ``wrench_closure``: positive tensions resist every wrench direction (the
   rows of Γ positively span R^d), whatever the bounds.
+
+The zonotope knows the bounds only. On a case with friction cones
+(:func:`friction_feasibility`), ``friction_feasible_loads`` counts the loads
+that the bounds and the exact cones together can balance: an SOCP feasibility
+test per point and load (Clarabel through ``socp``; infeasible only with a
+re-checked Farkas certificate), which the report uses in place of the zonotope.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
+import distributors
 from benchmarks.mechanisms import Kinematics
 from benchmarks.suite.cases import Case
 from distributors.core.problem import Array
+from distributors.geometry.cones import FrictionCones
 from distributors.geometry.zonotope import MAX_NORMALS, capacity_margin, facet_normals, normal_count, wrench_closure
 
 CHUNK = 4096
@@ -57,3 +67,28 @@ def workspace_columns(case: Case, kinematics: Kinematics) -> dict[str, Array]:
         feasible = np.where(np.isnan(margins), 0, margins >= 0).sum(axis=1)
     worst = np.where(np.isnan(margins).all(axis=1), np.nan, np.nanmin(np.where(np.isnan(margins), np.inf, margins), axis=1))
     return {"capacity_margin": worst, "wrench_feasible_loads": feasible, "wrench_closure": closure}
+
+
+FEASIBILITY_METHOD = "socp"
+"""The exact-cone SOCP whose verdicts decide :func:`friction_feasibility` (OK: feasible; INFEASIBLE: certified not)."""
+
+
+def friction_feasibility(case: Case, kinematics: Kinematics, cones_for: Callable[[int], FrictionCones | None]) -> dict[str, Array]:
+    """``friction_feasible_loads`` per point of a bounded case with friction cones: how many of its loads the limits
+    and the exact cones together can balance (NaN at a point where the solver gave no verdict for some load, and where
+    the point is not reachable). None for a case without cones or without finite bounds on every actuator."""
+    if not is_bounded(case) or cones_for(0) is None:
+        return {}
+    solver = distributors.get(FEASIBILITY_METHOD)
+    count = np.zeros(case.count)
+    undecided = ~kinematics.valid.copy()
+    valid = np.flatnonzero(kinematics.valid)
+    rows = kinematics.rows(valid)
+    for load in range(len(case.loads)):
+        wrench = np.broadcast_to(case.wrench(load, kinematics=kinematics), (case.count, kinematics.gamma.shape[-1]))[valid]
+        shape = (case.count, case.mechanism.n_actuators)
+        lower, upper = (np.broadcast_to(bound, shape)[valid] for bound in (case.lower, case.upper))
+        result = solver.distribute(rows.gamma, wrench, lower, upper, cones=cones_for(load).subset(valid))
+        count[valid] += result.status == distributors.Status.OK
+        undecided[valid] |= (result.status != distributors.Status.OK) & (result.status != distributors.Status.INFEASIBLE)
+    return {"friction_feasible_loads": np.where(undecided, np.nan, count)}

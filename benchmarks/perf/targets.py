@@ -399,7 +399,7 @@ def startup_methods() -> list[str]:
     """By capability: the first two closed forms, the fast per-instance QP paths and the peak's lower bound."""
     peak = [name for name in distributors.names() if distributors.capabilities(name).lower_bound_of == "peak"]
     fast_qp = [name for name in qp_paths() if distributors.capabilities(name).cost != "slow"]
-    return list(dict.fromkeys(closed_form_names()[:2] + fast_qp + peak))
+    return list(dict.fromkeys(closed_form_names()[:2] + fast_qp + peak[:1]))
 
 
 def startup_rows() -> list[dict[str, Any]]:

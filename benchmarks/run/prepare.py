@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from benchmarks.analysis.workspace import workspace_columns
+from benchmarks.analysis.workspace import friction_feasibility, workspace_columns
 from benchmarks.mechanisms import Kinematics, SingularityAnalysis, analyse_singularities, crossings
 from benchmarks.mechanisms.dual_arm import DualArm2R
 from benchmarks.mechanisms.fig2 import singular_configurations
@@ -140,6 +140,7 @@ def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
         columns[f"chain_det_{chain + 1}"] = analysis.chain_det[:, chain]
         columns[f"chain_rcond_{chain + 1}"] = analysis.chain_rcond[:, chain]
     columns.update(workspace_columns(case, prepared.kinematics))
+    columns.update(friction_feasibility(case, prepared.kinematics, prepared.cones_for))
     gamma = prepared.kinematics.gamma
     n_actuators, task_dim = gamma.shape[-2:]
     if not per_set:

@@ -203,9 +203,9 @@ def lower_bounds(names: Sequence[str], limited: bool = False, cones: bool = Fals
 
     A bound keeps the constraints of the methods it bounds: on a case with limits (``limited``) only a bound that
     honours them counts (``min-norm`` is the 2-norm bound without limits, ``qp`` with them), and on a case with
-    friction cones (``cones``) only one that honours the exact cones (``socp`` for the 2-norm; no method gives the
-    exact-cone peak, so the peak gaps of such a case are empty rather than measured against ``min-max``, which
-    ignores the cones).
+    friction cones (``cones``) only one that honours the exact cones (``socp`` for the 2-norm, ``min-max-socp`` for
+    the peak; never ``min-max``, which ignores the cones: without a cone-honouring bound in the run, the gaps of such
+    a case are empty).
     """
     bounds: dict[str, str] = {}
     for name in names:

@@ -158,6 +158,11 @@ REGISTRATIONS: tuple[Registration, ...] = (
         "socp-cvxpy", f"{CONTACT}.socp:CvxpyConeSOCP", "the socp problem through cvxpy (cp.SOC), per instance", solves="SOCP"
     ),
     Registration(
+        "min-max-socp",
+        f"{CONTACT}.peak_socp:ConeMinPeak",
+        "least peak |tau| within the limits and the exact friction cones (Clarabel SOCP, per instance): the peak bound with cones",
+    ),
+    Registration(
         "qp-cones",
         f"{CONTACT}.pyramid:PyramidQP",
         "min-norm tau in the limits and inscribed friction pyramids (facets = 4; solver: any qpsolvers backend)",

@@ -32,7 +32,7 @@ CERTIFICATE_RTOL = 1e-7
 """A certificate checks when ‖Aᵀz‖∞ ≤ this · ‖A‖∞‖z‖∞, bᵀz < −this · ‖b‖∞‖z‖∞ and z lies in the dual cone within it."""
 
 
-def _clarabel():
+def clarabel_module():
     try:
         import clarabel
     except ImportError as error:  # pragma: no cover - a declared dependency
@@ -97,8 +97,8 @@ def dense_to_csc(matrix: Array) -> Any:
     return sparse.csc_matrix((matrix[rows, columns], rows.astype(np.int32), pointers), shape=matrix.shape)
 
 
-def _clarabel_cones(kinds: list[tuple[str, int]]) -> list[Any]:
-    clarabel = _clarabel()
+def clarabel_cones(kinds: list[tuple[str, int]]) -> list[Any]:
+    clarabel = clarabel_module()
     make = {"zero": clarabel.ZeroConeT, "nonnegative": clarabel.NonnegativeConeT, "soc": clarabel.SecondOrderConeT}
     return [make[kind](size) for kind, size in kinds if size > 0]
 
@@ -128,8 +128,8 @@ TOLERANCE = 1e-10
 """Clarabel's gap and feasibility tolerances (its defaults are 1e-8), as for the ``qp-clarabel`` backend."""
 
 
-def _settings(feasibility: bool = False) -> Any:
-    settings = _clarabel().DefaultSettings()
+def clarabel_settings(feasibility: bool = False) -> Any:
+    settings = clarabel_module().DefaultSettings()
     settings.verbose = False
     settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = TOLERANCE
     if feasibility:
@@ -146,9 +146,9 @@ def exact_certificate(
 
     matrix, right, kinds = conic_data(gamma, wrench, lower, upper, cones, index)
     n_actuators = gamma.shape[1]
-    solver = _clarabel().DefaultSolver(
+    solver = clarabel_module().DefaultSolver(
         sparse.csc_matrix((n_actuators, n_actuators)), np.zeros(n_actuators), dense_to_csc(matrix), right,
-        _clarabel_cones(kinds), _settings(feasibility=True),
+        clarabel_cones(kinds), clarabel_settings(feasibility=True),
     )  # fmt: skip
     solution = solver.solve()
     if str(solution.status) not in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
@@ -327,8 +327,9 @@ class ConeSOCP(Distributor):
 
         n_actuators = single.n_actuators
         matrix, right, kinds = conic_data(single.gamma, single.wrench, single.lower, single.upper, single.cones, 0)
-        solver = _clarabel().DefaultSolver(
-            identity_csc(n_actuators), np.zeros(n_actuators), dense_to_csc(matrix), right, _clarabel_cones(kinds), _settings(),
+        solver = clarabel_module().DefaultSolver(
+            identity_csc(n_actuators), np.zeros(n_actuators), dense_to_csc(matrix), right,
+            clarabel_cones(kinds), clarabel_settings(),
         )  # fmt: skip
         solution = solver.solve()
         said = str(solution.status)

@@ -145,7 +145,7 @@ def test_what_each_case_skips_and_why():
     bounded_only = {name for name in names if capabilities[name].needs_bounds}
     generic_qp = {"qp-osqp", "qp-clarabel", "qp-cvxpy"}
     cone_methods = {name for name in names if capabilities[name].honours_cones}
-    assert cone_methods == {"socp", "socp-cvxpy", "qp-cones", "min-max-cones"}
+    assert cone_methods == {"socp", "socp-cvxpy", "min-max-socp", "qp-cones", "min-max-cones"}
     assert slow == generic_qp | {"socp-cvxpy", "qp-cones", "min-max-cones"}  # the generic per-instance paths, 0.2–5 ms each
     assert ordered == {"smooth-qp"}
     assert bounded_only == {n for n in names if n.startswith("cable-")} | {"analytic-centre", "p-norm"}

@@ -12,7 +12,8 @@ from distributors.geometry.cones import FrictionCones, cone_violations, friction
 from distributors.methods.contact.socp import certificate_checks, conic_data
 from tests.benchmarks.mechanisms.test_spatial import _finger_mechanism
 
-CONE_METHODS = ("socp", "socp-cvxpy", "qp-cones", "min-max-cones")
+CONE_METHODS = ("socp", "socp-cvxpy", "min-max-socp", "qp-cones", "min-max-cones")
+EXACT_CONE_METHODS = ("socp", "socp-cvxpy", "min-max-socp")
 
 
 def _direct(friction=0.5, least=0.0):
@@ -63,7 +64,7 @@ def test_a_load_inside_the_cone_only_the_exact_methods_balance(name):
     # ‖f_t‖ = 0.49 ≤ 0.5, midway between two edges, where the 4-facet pyramid reaches 0.354 only
     inside_cone = 0.49 * (first + second) / np.sqrt(2) + np.array([0.0, 0.0, 1.0])
     result = distributors.get(name).distribute(gamma, inside_cone, cones=cones)
-    if name.startswith("socp"):
+    if name in EXACT_CONE_METHODS:
         assert result.status == Status.OK
         np.testing.assert_allclose(result.torques, inside_cone, atol=1e-7)
     else:
@@ -156,6 +157,40 @@ def test_the_optima_are_ordered_as_their_feasible_sets(finger_problem):
     qp_cones = distributors.get("qp-cones").distribute(kinematics.gamma, wrench, -0.36, 0.36, cones=cones)
     assert (peak_lp.info["objective"] <= np.abs(qp_cones.torques).max(axis=1) * (1 + 1e-7)).all()
     assert (peak_lp.cone_violation <= 1e-9).all()
+
+
+def test_the_exact_cone_peak_is_an_independent_socps_and_lies_between_the_lp_and_the_pyramids(finger_problem):
+    """min-max-socp against the same problem written here in cvxpy (min t, |τᵢ| ≤ t, cp.SOC cones, the limits), and
+    ordered as the feasible sets: the LP without cones ≤ exact cones ≤ the 4- and 8-facet pyramids, and ≤ socp's peak."""
+    import cvxpy as cp
+
+    mechanism, poses, kinematics = finger_problem
+    cones = _finger_cones(mechanism, poses, kinematics)
+    wrench = mechanism.weight_wrench(poses)
+    gamma = kinematics.gamma
+    result = distributors.get("min-max-socp").distribute(gamma, wrench, -0.36, 0.36, cones=cones)
+    assert result.all_ok() and (result.cone_violation <= 1e-9).all() and (result.relative_residual <= 1e-9).all()
+    first, second = cones.tangents()
+    independent = []
+    for n in range(len(poses)):
+        tau, peak = cp.Variable(gamma.shape[1]), cp.Variable()
+        constraints = [gamma[n].T @ tau == wrench[n], cp.abs(tau) <= peak, cp.abs(tau) <= 0.36]
+        for k in range(cones.count):
+            force = cones.force_maps[n, k] @ tau
+            normal = cones.normals[n, k] @ force
+            constraints += [normal >= 0.05, cp.SOC(0.5 * normal, cp.hstack([first[n, k] @ force, second[n, k] @ force]))]
+        cp.Problem(cp.Minimize(peak), constraints).solve(solver="CLARABEL")
+        independent.append(peak.value)
+    np.testing.assert_allclose(result.info["peak"], independent, rtol=1e-6)
+    np.testing.assert_allclose(np.abs(result.torques).max(axis=1), independent, rtol=1e-6)
+    without = distributors.get("min-max").distribute(gamma, wrench, -0.36, 0.36).info["peak"]
+    assert (without <= result.info["peak"] * (1 + 1e-7)).all()
+    for facets in (4, 8):
+        pyramid = distributors.get("min-max-cones", facets=facets).distribute(gamma, wrench, -0.36, 0.36, cones=cones)
+        ok = pyramid.ok
+        assert (result.info["peak"][ok] <= np.abs(pyramid.torques[ok]).max(axis=1) * (1 + 1e-7)).all()
+    norm = distributors.get("socp").distribute(gamma, wrench, -0.36, 0.36, cones=cones)
+    assert (result.info["peak"] <= np.abs(norm.torques).max(axis=1) * (1 + 1e-7)).all()
 
 
 def test_methods_that_ignore_cones_report_how_far_they_leave_them(finger_problem):
