@@ -54,9 +54,9 @@ def mark_crossings(axis: Axes, meta: Mapping[str, Any], *, labels: bool = True) 
     axis.add_collection(lines, autolim=False)
     if many or not labels:
         return
-    for crossing, row in zip(crossings, crossing_label_rows(positions)):
+    for number, (crossing, row) in enumerate(zip(crossings, crossing_label_rows(positions)), start=1):
         axis.annotate(
-            crossing["case"],
+            crossing_tag(crossing, number),
             (crossing["s"], 1.0 + LABEL_ROW_STEP * row),
             xycoords=("data", "axes fraction"),
             ha="center",
@@ -64,6 +64,17 @@ def mark_crossings(axis: Axes, meta: Mapping[str, Any], *, labels: bool = True) 
             fontsize=8,
             color="0.3",
         )
+
+
+MAX_TAG_LENGTH = 3
+"""A crossing's name up to this long (Table I's letters) marks it on the panel; a longer one (a URDF set's chains and
+joints) is replaced by its number in path order, which the section's crossings table lists beside the name."""
+
+
+def crossing_tag(crossing: Mapping[str, Any], number: int) -> str:
+    """What marks a crossing on a panel: its name, or its number in path order (1-based) where the name is long."""
+    name = str(crossing["case"])
+    return name if len(name) <= MAX_TAG_LENGTH else str(number)
 
 
 LABEL_ROW_STEP = 0.07

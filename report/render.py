@@ -23,6 +23,7 @@ import pandas as pd
 
 from report import figures, speed_figures
 from report.configuration_figures import singular_configurations_figure
+from report.crossing_tables import crossing_table
 from report.heat_maps import workspace_heatmaps
 from report.spatial_figures import contact_count, contact_forces_along_path, path_in_space, sketched_in_space
 from report.tables import (
@@ -356,8 +357,7 @@ def _case_section(files: RunFiles, case: str, meta: dict[str, Any], rows: pd.Dat
         return section, _grid_figures(meta, analysis, _marked_outside_limits(points, rows), section, paths)
     crossings = files.crossings
     here = crossings[(crossings["case"] == case) & (crossings["load"] == 0)] if not crossings.empty else crossings
-    if not here.empty:
-        section.crossings = frame_table(here, ["distributor", "crossing", "set", "kind", "s", "band_peak", "away_peak"])
+    section.crossings = crossing_table(meta, here)
     return section, _path_figures(meta, analysis, points, section, files.path_figure, _r_thresholds(files.claims, case))
 
 

@@ -83,7 +83,7 @@ def is_true(value: Any) -> bool:
     return value is True or value == 1 or str(value).strip().lower() == "true"
 
 
-def _sort_key(value: Any) -> str:
+def sort_key(value: Any) -> str:
     if isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool):
         return "" if math.isnan(float(value)) else repr(float(value))
     return str(value)
@@ -138,7 +138,7 @@ def case_table(rows: pd.DataFrame, schema: Schema = SUMMARY) -> Table:
                 and np.isfinite(value)
                 and np.isclose(value, best[column], rtol=1e-9, atol=0)
             )
-            cells.append(Cell(format_value(value), _sort_key(value), is_best))
+            cells.append(Cell(format_value(value), sort_key(value), is_best))
         table_rows.append(cells)
     headings = [schema[column].title if column in schema else column for column in shown]
     keyed = any(column.key for column in schema)  # a run written before columns were marked key shows them all
@@ -150,7 +150,7 @@ def case_table(rows: pd.DataFrame, schema: Schema = SUMMARY) -> Table:
 def frame_table(frame: pd.DataFrame, columns: list[str], headings: list[str] | None = None) -> Table:
     """A plain sortable table of ``columns`` of ``frame``."""
     rows = [
-        [Cell(format_value(record[column]), _sort_key(record[column])) for column in columns] for record in frame.to_dict("records")
+        [Cell(format_value(record[column]), sort_key(record[column])) for column in columns] for record in frame.to_dict("records")
     ]
     return Table(headings or columns, rows)
 

@@ -197,6 +197,21 @@ class Mechanism(abc.ABC):
         """Names of the primary sets' singularities, keyed by set label (e.g. '1,3': 'B')."""
         return {}
 
+    def set_name(self, label: str) -> str:
+        """A primary set's name where :meth:`singularity_labels` gives none: for chains whose actuators are labelled
+        'chain.joint' (the URDF robots), the chains and joints it holds, e.g. 'finger0 1,2,3 · finger1 2' (joints
+        numbered from each chain's base); else the set label itself ('1,3')."""
+        labels = self.actuator_labels
+        if not all("." in name for name in labels):
+            return label
+        chains = [name.split(".", 1)[0] for name in labels]
+        within = [chains[: m + 1].count(chains[m]) for m in range(len(labels))]
+        members = [int(part) - 1 for part in label.split(",")]
+        parts: dict[str, list[str]] = {}
+        for m in members:
+            parts.setdefault(chains[m], []).append(str(within[m]))
+        return " · ".join(f"{chain} {','.join(joints)}" for chain, joints in parts.items())
+
     def default_limits(self) -> tuple[Array, Array] | None:
         """Limits (lower, upper), shape (r,), that belong to the mechanism itself (a cable's tension bounds), or None.
 

@@ -151,7 +151,7 @@ def analyse_singularities(
     count, n_actuators, task_dim = kinematics.gamma.shape
     set_labels = primary_set_labels(n_actuators, task_dim)
     names = mechanism.singularity_labels()
-    case_labels = [names.get(label, label) for label in set_labels]
+    case_labels = [names.get(label) or mechanism.set_name(label) for label in set_labels]
     valid = kinematics.valid
     det = determinants(gamma)
     if task_dim == 2:  # the report draws the ellipses of planar paths only: their axes are needed there alone

@@ -456,3 +456,13 @@ def test_the_per_point_files_balance_by_pinocchios_statics(tmp_path, name):
         assert residual <= 1e-8 * scale
         load = short.loads[int(values["load"])]
         np.testing.assert_allclose(total, _expected_sum(mechanism, pose, load, task, full_q), atol=1e-8 * scale)
+
+
+def test_a_urdf_robots_primary_sets_are_named_by_their_chains_and_joints():
+    """TriFinger: actuators 1–3 are finger0's joints 1–3 from the base, 4–6 finger1's, 7–9 finger2's."""
+    from benchmarks.suite.cases import get_case
+
+    mechanism = get_case("trifinger-cube-path").mechanism
+    assert mechanism.set_name("1,2,4,6,8,9") == "finger0 1,2 · finger1 1,3 · finger2 2,3"
+    assert mechanism.set_name("7,8,9") == "finger2 1,2,3"
+    assert get_case("paper-vertical").mechanism.set_name("1,3") == "1,3"  # no chain prefixes: the label itself
