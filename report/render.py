@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from report import figures, speed_figures
+from report.answer_table import answer_table
 from report.configuration_figures import singular_configurations_figure
 from report.crossing_tables import crossing_table
 from report.heat_maps import workspace_heatmaps
@@ -318,6 +319,7 @@ def _case_section(files: RunFiles, case: str, meta: dict[str, Any], rows: pd.Dat
         mechanism=meta["mechanism"],
         figure=meta.get("figure", ""),
         table=case_table(rows, files.schema),
+        answer=answer_table(rows),
     )
     if meta.get("characteristic_length"):
         section.notes.append(

@@ -73,6 +73,8 @@ class Section:
     images: list[tuple[str, str]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     crossings: Table | None = None
+    answer: Table | None = None
+    """The answer-first table (:mod:`report.answer_table`): the fair ranking, coverage, peak, gap and latency."""
     curves: list[tuple[str, str, str]] = field(default_factory=list)
     leaving: list[str] = field(default_factory=list)
     """Distributors that leave the limits somewhere in this case (never marked best, serve no share of a workspace)."""

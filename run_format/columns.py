@@ -282,6 +282,14 @@ SUMMARY = Schema(
             "float",
             "the pair's one-time cost: an untimed warm-up call on its first 2 points (set-up, caches, compilation)",
         ),
+        _lower(
+            "prepared_us",
+            "float",
+            "median µs of one prepared call (prepare once, call(Γ, w) per point; prepared again per point where the cones "
+            "or limits change), over 25 of the case's points, load 0",
+            "µs / prepared call",
+            "mean",
+        ),
     )
 )
 """Columns of ``summary.csv``: one row per case × distributor × load; torque statistics use the OK points only."""

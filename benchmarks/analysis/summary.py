@@ -313,7 +313,13 @@ def _not_yet(result: LoadResult) -> dict[str, Any]:
 def _cost(result: LoadResult) -> dict[str, Any]:
     seconds = result.outcome.seconds
     count = max(result.prepared.case.count, 1)
-    return {"seconds": seconds, "us_per_instance": 1e6 * seconds / count, "setup_seconds": result.outcome.setup_seconds}
+    outcome = result.outcome
+    return {
+        "seconds": seconds,
+        "us_per_instance": 1e6 * seconds / count,
+        "setup_seconds": outcome.setup_seconds,
+        "prepared_us": outcome.prepared_us,
+    }
 
 
 def _register_builtins() -> None:
@@ -340,7 +346,7 @@ def _register_builtins() -> None:
         ("crossing bands", _bands, ("band_peak", "away_peak")),
         ("growth near singularities", _growth, ("static_growth_slope", "kinematic_growth_slope")),
         ("gaps to the lower bounds", _not_yet, GAP_COLUMNS),
-        ("cost", _cost, ("seconds", "us_per_instance", "setup_seconds")),
+        ("cost", _cost, ("seconds", "us_per_instance", "setup_seconds", "prepared_us")),
     ]
     for name, compute, column_names in groups:
         _METRICS[name] = SummaryMetric(name, compute, tuple(SUMMARY[column] for column in column_names))

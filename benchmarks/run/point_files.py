@@ -40,6 +40,8 @@ class LoadOutcome:
     setup_seconds: float = float("nan")
     """The pair's one-time cost before its timed calls (:func:`benchmarks.run.runner.compute_outcomes`' warm-up call:
     set-up, caches, compilation), kept apart from ``seconds``."""
+    prepared_us: float = float("nan")
+    """The median µs of one prepared call (:func:`benchmarks.run.runner.prepared_latency`)."""
 
 
 def failed_distribution(count: int, n_actuators: int, message: str) -> Distribution:
@@ -208,7 +210,10 @@ def write_outcomes(
     table = pyarrow.concat_tables(tables)
     write_csv(table, paths.points(case, name))
     marker = {"inputs": fingerprint, "rows": table.num_rows, "retry": retry}
-    marker["loads"] = [{"seconds": o.seconds, "message": o.message, "setup_seconds": o.setup_seconds} for o in outcomes]
+    marker["loads"] = [
+        {"seconds": o.seconds, "message": o.message, "setup_seconds": o.setup_seconds, "prepared_us": o.prepared_us}
+        for o in outcomes
+    ]
     write_json(marker, paths.done_marker(case, name))
 
 
@@ -280,9 +285,10 @@ def read_outcomes(paths: RunPaths, prepared: PreparedCase, name: str, fingerprin
     for load_index, record in enumerate(marker["loads"]):
         rows = frame[frame["load"] == load_index]
         distribution = distribution_of(rows, case.mechanism.n_actuators)
-        setup = record.get("setup_seconds")
+        setup, latency = (record.get(key) for key in ("setup_seconds", "prepared_us"))
         setup = float(setup) if isinstance(setup, int | float) else float("nan")
-        outcomes.append(LoadOutcome(distribution, float(record["seconds"]), str(record["message"]), setup))
+        latency = float(latency) if isinstance(latency, int | float) else float("nan")
+        outcomes.append(LoadOutcome(distribution, float(record["seconds"]), str(record["message"]), setup, latency))
     return outcomes
 
 

@@ -130,9 +130,50 @@ def compute_outcomes(prepared: PreparedCase, name: str) -> list[LoadOutcome]:
         return [LoadOutcome(failed_distribution(case.count, case.mechanism.n_actuators, message), 0.0, message) for _ in case.loads]
     setup = _warm_up(prepared, distributor)
     outcomes = [distribute_case(prepared, distributor, load_index) for load_index in range(len(case.loads))]
+    latency = prepared_latency(prepared, distributor)
     for outcome in outcomes:
-        outcome.setup_seconds = setup
+        outcome.setup_seconds, outcome.prepared_us = setup, latency
     return outcomes
+
+
+PREPARED_POINTS = 25
+"""The prepared-call latency of a pair is the median over this many of the case's points (evenly spread), load 0."""
+
+
+def prepared_latency(prepared: PreparedCase, distributor: distributors.Distributor) -> float:
+    """The median µs of one prepared call (``prepare`` once, then ``call(Γ, w)`` per point) over
+    :data:`PREPARED_POINTS` of the case's reachable points, the first call untimed. Where the cones or the limits
+    change from point to point, each point is prepared again, inside the timing, as a control loop must. NaN where
+    the method cannot be prepared here (the batch call reports why)."""
+    case, kinematics = prepared.case, prepared.kinematics
+    valid = np.flatnonzero(kinematics.valid)
+    if valid.size == 0:
+        return float("nan")
+    chosen = valid[np.unique(np.linspace(0, valid.size - 1, min(PREPARED_POINTS + 1, valid.size)).round().astype(int))]
+    n_actuators, task_dim = kinematics.gamma.shape[-2:]
+    wrench = np.broadcast_to(case.wrench(0, kinematics=kinematics), (case.count, task_dim))
+    bounds = [None if bound is None else np.broadcast_to(bound, (case.count, n_actuators)) for bound in (case.lower, case.upper)]
+    cones = prepared.cones_for(0)
+    per_point = cones is not None or any(
+        bound is not None and np.ndim(raw) == 2 for bound, raw in zip(bounds, (case.lower, case.upper))
+    )
+    samples = []
+    try:
+        call = None if per_point else distributor.prepare(n_actuators, task_dim, case.lower, case.upper)
+        for n in chosen:
+            gamma, load = np.ascontiguousarray(kinematics.gamma[n]), np.ascontiguousarray(wrench[n])
+            start = time.perf_counter_ns()
+            if per_point:
+                lower, upper = (None if bound is None else bound[n] for bound in bounds)
+                here = None if cones is None else cones.subset(np.array([n]))
+                distributor.prepare(n_actuators, task_dim, lower, upper, cones=here)(gamma, load)
+            else:
+                call(gamma, load)
+            samples.append(time.perf_counter_ns() - start)
+    except Exception:  # noqa: BLE001 - e.g. a method without a prepared form for these sizes
+        return float("nan")
+    timed = samples[1:] if len(samples) > 1 else samples
+    return float(np.median(timed)) / 1e3
 
 
 WARM_UP_POINTS = 2

@@ -169,3 +169,34 @@ def test_every_summary_table_names_its_rows_at_1400_px(page):
         first_cells = "t => Array.from(t.querySelectorAll('tbody tr td:first-child'))"
         names = table.evaluate(f"{first_cells}.filter(c => c.offsetParent !== null).map(c => c.textContent.trim())")
         assert names and all(names), names
+
+
+def test_the_answer_first_table_ranks_only_complete_balanced_constraint_honouring_rows(page, small_run):
+    """Each case opens with the answer table; a ranked row (a number in 'rank'), recomputed here from summary.csv over
+    the case's loads: answers within the limits and cones as many instances as any row, no UNBALANCED instance, every
+    residual ≤ 1e-6, within the limits and cones at every answer; ranked rows come first, by peak."""
+    summary = pd.read_csv(small_run.folder / "summary.csv")
+    tables = page.locator("table.answers")
+    assert tables.count() == len(small_cases())
+    for index in range(tables.count()):
+        table = tables.nth(index)
+        case = table.get_attribute("data-case")
+        rows = summary[(summary["case"] == case) & (summary["run_status"] == "ran")]
+        group = rows.groupby("distributor")
+        honest = (group["OK"].sum() - group["limit_violations"].sum() - group["cone_violations"].sum().fillna(0)).clip(lower=0)
+        eligible = (
+            (honest == honest.max())
+            & (group["UNBALANCED"].sum() == 0)
+            & (group["max_relative_residual"].max().fillna(0) <= 1e-6)
+            & group["within_limits_all"].apply(lambda values: values.astype(str).str.lower().eq("true").all())
+            & (honest > 0)
+        )
+        cells = table.evaluate(
+            "t => Array.from(t.querySelectorAll('tbody tr')).map(r => Array.from(r.cells).map(c => c.textContent.trim()))"
+        )
+        ranked = [row[1] for row in cells if row[0] != "–"]
+        assert ranked and set(ranked) == set(eligible[eligible].index), (case, ranked)
+        assert [row[0] for row in cells[: len(ranked)]] == [str(k) for k in range(1, len(ranked) + 1)]  # ranked rows first
+        peaks = group["peak_torque"].max()[ranked].to_numpy()
+        assert (np.diff(peaks) >= 0).all(), (case, ranked, peaks)
+        assert all(row[-1] for row in cells[len(ranked) :])  # every other row says why it does not rank

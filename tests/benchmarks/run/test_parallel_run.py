@@ -18,7 +18,7 @@ from tests.conftest import small_cases
 pytestmark = pytest.mark.integration  # whole runs, subprocesses, workers, clusters or a browser
 
 NAMES = ["min-norm", "mu", "mu2", "qp", "qp-batched", "min-max", "switch-r"]
-TIMING = ["seconds", "us_per_instance", "setup_seconds"]
+TIMING = ["seconds", "us_per_instance", "setup_seconds", "prepared_us"]
 
 
 def _files(folder):

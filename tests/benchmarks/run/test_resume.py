@@ -25,7 +25,7 @@ lower = -1.2
 upper = 1.2
 """
 DISTRIBUTORS = ["min-norm", "mu", "mu2", "qp-cvxpy", "qp-osqp", "qp", "min-max", "eq15-as-printed", "mu-adjugate", "r"]
-TIMING = ["seconds", "us_per_instance", "setup_seconds"]
+TIMING = ["seconds", "us_per_instance", "setup_seconds", "prepared_us"]
 
 
 def bench(*arguments: str) -> list[str]:

@@ -29,7 +29,7 @@ lower = -1.2
 upper = 1.2
 """
 DISTRIBUTORS = ["min-norm", "qp", "mu"]
-TIMING = ["seconds", "us_per_instance", "setup_seconds"]
+TIMING = ["seconds", "us_per_instance", "setup_seconds", "prepared_us"]
 
 
 def write_case(path: Path, load: str = "1.0, 2.0") -> Path:
