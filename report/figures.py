@@ -19,6 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
 
 from report.crossing_marks import crossings_note, mark_crossings  # noqa: E402
 from report.log_ticks import plain_log_labels  # noqa: E402
@@ -44,9 +45,32 @@ def series_style(index: int) -> dict[str, Any]:
     return {"color": OKABE_ITO[index % len(OKABE_ITO)], "linestyle": LINE_STYLES[(index // len(OKABE_ITO)) % len(LINE_STYLES)]}
 
 
-def torque_label(actuator: int) -> str:
-    """τ₁, τ₂, …: the legend of a torque series (the actuator's own label is a joint angle, θ)."""
-    return "τ" + str(actuator + 1).translate(str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉"))
+def torque_label(actuator: int, actuators: Sequence[str] = ()) -> str:
+    """τ₁, τ₂, …: the legend of a torque series (the actuator's own label is a joint angle, θ), with the chain and the
+    joint's number in it where the actuators are labelled 'chain.joint' (a URDF robot): 'τ₄ finger1 j1'."""
+    name = "τ" + str(actuator + 1).translate(str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉"))
+    labels = list(actuators)
+    if actuator < len(labels) and all("." in label for label in labels):
+        chains = [label.split(".", 1)[0] for label in labels]
+        return f"{name} {chains[actuator]} j{chains[: actuator + 1].count(chains[actuator])}"
+    return name
+
+
+def scale_to_data(axis: Axes, values: np.ndarray, bounds: Sequence[float]) -> str:
+    """The panel's y range from the data (5 % margin), the limits drawn as dashed lines where they fall within it or
+    near it (up to 1.5× its span away); returns a note naming the limits left off the scale ('' for none), so that
+    5 N·m curves under ±35 N·m limits are not drawn flat."""
+    finite = values[np.isfinite(values)]
+    low, high = (float(finite.min()), float(finite.max())) if finite.size else (-1.0, 1.0)
+    span = max(high - low, 1e-12 * max(abs(low), abs(high), 1.0))
+    near = [b for b in bounds if low - 1.5 * span <= b <= high + 1.5 * span]
+    far = [b for b in bounds if b not in near]
+    low, high = min([low, *near]), max([high, *near])
+    margin = 0.05 * max(high - low, span)
+    axis.set_ylim(low - margin, high + margin)
+    for bound in near:
+        axis.axhline(bound, color="k", linewidth=0.6, linestyle="--")
+    return f"limits {', '.join(f'{b:.3g}' for b in far)} off the scale" if far else ""
 
 
 def to_data_uri(figure: plt.Figure) -> str:
@@ -237,17 +261,17 @@ def torques_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.DataFram
         frame = frames[name]
         torques = _torques(frame)
         limit = _clip_limit(torques)
+        actuators = meta.get("actuators") or []
         for actuator in range(torques.shape[1]):
             clipped = np.clip(torques[:, actuator], -limit, limit)
-            axis.plot(frame["s"], clipped, linewidth=1.1, label=torque_label(actuator), **series_style(actuator))
-        for bound in bound_lines:
-            axis.axhline(bound, color="k", linewidth=0.6, linestyle="--")
+            axis.plot(frame["s"], clipped, linewidth=1.1, label=torque_label(actuator, actuators), **series_style(actuator))
+        off_scale = scale_to_data(axis, np.clip(torques, -limit, limit), bound_lines)
         mark_crossings(axis, meta, labels=index < columns)
         letter = (meta.get("subfigures") or {}).get(name)
         paper = f" — {meta.get('figure', '')}({letter})" if letter else ""
-        axis.set_title(
-            name + paper + (f" (clipped at ±{limit:.3g})" if _clipped(torques, limit) else ""), fontsize=9, pad=12, y=1.0
-        )
+        notes = [f"clipped at ±{limit:.3g}"] if _clipped(torques, limit) else []
+        notes += [off_scale] if off_scale else []
+        axis.set_title(name + paper + (f" ({'; '.join(notes)})" if notes else ""), fontsize=9, pad=12, y=1.0)
         axis.grid(alpha=0.3)
         if index == 0:
             axis.legend(fontsize=7)

@@ -92,6 +92,20 @@ def prepare_cases(cases: Sequence[Case], workers: int = 1, scope: Scope = EVERYT
     return [PreparedCase(case, *parts) for case, parts in zip(cases, derived)]
 
 
+def described_loads(case: Case) -> list[str]:
+    """Each load's label with what the case adds to it: the object's weight, its inertial load along a timed path,
+    and the chains' own weight (so that a case with ``weight = true`` is not shown as 'w=(0, 0, 0, 0, 0, 0)')."""
+    added = []
+    if case.weight:
+        added.append("the object's weight")
+    if case.inertial is not None:
+        added.append("its inertial load")
+    if getattr(case.mechanism, "chain_weight", False):
+        added.append("the chains' own weight")
+    suffix = "".join(f" + {part}" for part in added)
+    return [f"{label}{suffix}" for label in case.load_labels]
+
+
 def set_tag(label: str) -> str:
     """A primary set's label as used in column and file names: '1,3' → '1-3'."""
     return label.replace(",", "-")
@@ -196,7 +210,7 @@ def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None)
         "n_actuators": mechanism.n_actuators,
         "task_dim": mechanism.task_dim,
         "loads": case.loads.tolist(),
-        "load_labels": list(case.load_labels),
+        "load_labels": described_loads(case),
         "lower": None if case.lower is None else case.lower.tolist(),
         "upper": None if case.upper is None else case.upper.tolist(),
         "primary_sets": [set_tag(label) for label in prepared.analysis.set_labels],

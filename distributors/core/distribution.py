@@ -36,6 +36,10 @@ class Status(enum.IntEnum):
     enters no ranking, share or star."""
 
 
+STATUS_NAMES = np.array([member.name for member in Status])
+"""The name of each status code, indexed by the code (``STATUS_NAMES[distribution.status]``)."""
+
+
 def blank_texts(size: int) -> npt.NDArray[np.object_]:
     """An object array of ``size`` empty strings (about 3× faster than ``np.full(size, "", dtype=object)``)."""
     texts = np.empty(size, dtype=object)
@@ -215,6 +219,11 @@ class Distribution:
     def ok(self) -> npt.NDArray[np.bool_]:
         """Mask of the instances with status ``OK``."""
         return self.status == Status.OK
+
+    @property
+    def status_names(self) -> npt.NDArray[np.str_]:
+        """The statuses by name ('OK', 'INFEASIBLE', …), in the batch's shape: what ``status`` holds as codes."""
+        return STATUS_NAMES[self.status]
 
     @property
     def answered(self) -> npt.NDArray[np.bool_]:

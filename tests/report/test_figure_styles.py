@@ -130,3 +130,24 @@ def test_force_ellipse_panels_with_fixed_margins_keep_their_labels_apart_and_ins
     height = figure.canvas.get_width_height()[1]
     suptitle = figure._suptitle.get_window_extent(figure.canvas.get_renderer())
     assert suptitle.y1 <= height and all(suptitle.y0 >= box.y1 - 1 for box in boxes)
+
+
+def test_panels_are_scaled_to_the_data_with_near_limits_drawn_and_far_ones_named():
+    import matplotlib.pyplot as plt
+
+    figure, (small, large) = plt.subplots(1, 2)
+    data = np.array([[-4.0, 1.0], [5.0, 2.0]])
+    note = figures.scale_to_data(small, data, [-35.0, 35.0])
+    low, high = small.get_ylim()
+    assert -4.7 < low < -4.0 and 5.0 < high < 5.7  # 5 % of the 9 N·m span: 5 N·m curves are not flat
+    assert note == "limits -35, 35 off the scale" and not [line for line in small.get_lines()]
+    assert figures.scale_to_data(large, 6 * data, [-35.0, 35.0]) == ""  # within 1.5 spans: drawn, and in view
+    low, high = large.get_ylim()
+    assert low < -35.0 and high > 35.0 and len(large.get_lines()) == 2
+    plt.close(figure)
+
+
+def test_urdf_torques_are_labelled_by_chain_and_joint():
+    actuators = ["FL.HAA", "FL.HFE", "FR.HAA", "FR.HFE"]
+    assert [figures.torque_label(k, actuators) for k in range(4)] == ["τ₁ FL j1", "τ₂ FL j2", "τ₃ FR j1", "τ₄ FR j2"]
+    assert figures.torque_label(2, ["θ1", "θ2", "θ3"]) == "τ₃"
