@@ -1,7 +1,9 @@
 """Render ``report.html`` from the files of a run folder (and nothing else).
 
-The page is self-contained: styles, the table-sorting script and the
-figures (PNG data URIs) are inline, so it opens without network. Every
+The page opens without network: styles and the table-sorting script are
+inline, and the figures are PNG files in ``report_figures/`` beside it
+(:func:`figures_beside`), so that the page itself stays small and opens
+quickly (one page of data URIs was 16.8 MB). Every
 string from the run (case names, descriptions, messages, values from user
 case files) goes through jinja2's autoescaping. Paths, columns and headings
 come from :mod:`run_format`, the leaf package the run was written with.
@@ -9,8 +11,10 @@ come from :mod:`run_format`, the leaf package the run was written with.
 
 from __future__ import annotations
 
+import base64
 import multiprocessing
 import os
+import re
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
@@ -438,6 +442,28 @@ def render_run(folder: str | os.PathLike[str], *, jobs: int | None = None) -> Pa
     """
     files = RunFiles.read(Path(folder))
     page = _page(files, _sections(files, jobs))
-    target = RunPaths(files.folder).report
-    write_text(page, target)
-    return target
+    paths = RunPaths(files.folder)
+    write_text(figures_beside(page, paths.report_figures), paths.report)
+    return paths.report
+
+
+FIGURE_URI = re.compile(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"')
+
+
+def figures_beside(page: str, folder: Path) -> str:
+    """The page with each inline PNG written to ``folder`` (emptied first: no figure of an earlier rendering stays)
+    as ``figure-<k>.png`` and its ``src`` pointing there, relative to the page."""
+    if folder.exists():
+        for old in folder.glob("figure-*.png"):
+            old.unlink()
+    folder.mkdir(parents=True, exist_ok=True)
+    count = 0
+
+    def written(match: re.Match[str]) -> str:
+        nonlocal count
+        count += 1
+        name = f"figure-{count:03d}.png"
+        (folder / name).write_bytes(base64.b64decode(match.group(1)))
+        return f'src="{folder.name}/{name}"'
+
+    return FIGURE_URI.sub(written, page)

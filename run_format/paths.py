@@ -11,7 +11,7 @@
 - ``points/<case>/<distributor>.csv.gz``: per point and load, τ, status, residuals, messages;
 - ``points/<case>/<distributor>.done.json``: the pair is finished (wall times and failure messages);
 - ``perf.csv`` (``bench perf``), ``study.csv`` and ``tasks/`` (``bench sweep``);
-- ``report.html``: the rendered report.
+- ``report.html``: the rendered report, and ``report_figures/`` its figures.
 """
 
 from __future__ import annotations
@@ -79,6 +79,11 @@ class RunPaths:
     def report(self) -> Path:
         """``report.html``."""
         return self.folder / "report.html"
+
+    @property
+    def report_figures(self) -> Path:
+        """``report_figures/``: the page's figures, one PNG each, beside ``report.html``."""
+        return self.folder / "report_figures"
 
     def case_metadata(self, case: str) -> Path:
         """``cases/<case>.json``."""

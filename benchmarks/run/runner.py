@@ -276,7 +276,8 @@ def distributor_records(names: Sequence[str]) -> dict[str, Any]:
     """``distributors.json``: per distributor its description, problem and capabilities, and the per-path figure's members.
 
     The figure draws, in :data:`PATH_FIGURE_FAMILIES` order, the distributors
-    that balance the load and are the first of the run to solve their problem.
+    that balance the load and are the first of the run to solve their problem;
+    a run of at most :data:`SMALL_MULTIPLES` draws every one that balances it.
     """
     records, drawn, problems = {}, [], set()
     for name in names:
@@ -288,7 +289,14 @@ def distributor_records(names: Sequence[str]) -> dict[str, Any]:
         if first and capabilities.get("balances_wrench") and capabilities.get("family") in PATH_FIGURE_FAMILIES:
             drawn.append(name)
     figure = sorted(drawn, key=lambda name: PATH_FIGURE_FAMILIES.index(records[name]["capabilities"]["family"]))
+    if len(names) <= SMALL_MULTIPLES:  # a chosen few: every one that balances the load gets its panel
+        figure = [name for name in names if records[name]["capabilities"].get("balances_wrench")]
     return {"distributors": records, "path_figure": figure}
+
+
+SMALL_MULTIPLES = 12
+"""A run of at most this many distributors draws each that balances the load in the along-path figure (small
+multiples); a larger run draws the first of each problem in the families of :data:`PATH_FIGURE_FAMILIES`."""
 
 
 def pair_order(names: Sequence[str]) -> list[str]:

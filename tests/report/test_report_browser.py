@@ -68,6 +68,16 @@ def test_figures_are_there_and_decoded(page):
     assert all(complete and width > 100 and height > 100 for complete, width, height in sizes)
 
 
+def test_figures_are_files_beside_a_small_page(page, small_run):
+    """Each figure is a PNG in report_figures/ (loaded above from there), none inline, so the page itself stays small."""
+    sources = page.evaluate("Array.from(document.querySelectorAll('figure img')).map(i => i.getAttribute('src'))")
+    assert sources and all(source.startswith("report_figures/figure-") for source in sources)
+    written = sorted((small_run.folder / "report_figures").glob("figure-*.png"))
+    assert len(written) == len(set(sources))
+    assert all(path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for path in written)
+    assert (small_run.folder / "report.html").stat().st_size < 1_000_000
+
+
 def test_sorting_by_a_column(page):
     table = page.locator("table.summary").first
     headings = table.locator("thead th")
