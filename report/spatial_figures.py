@@ -73,8 +73,10 @@ def contact_forces_along_path(meta: Mapping[str, Any], frames: Mapping[str, pd.D
                     axes[row, contact].plot(
                         frame["s"], frame[column], linewidth=1.1, label=name if contact == 0 and row == 0 else None, **style
                     )
+    names = list(meta.get("contact_names") or [])
     for contact in range(contacts):
-        axes[0, contact].set_title(f"contact {contact + 1}", fontsize=8, y=1.0)
+        title = names[contact] if len(names) == contacts else f"contact {contact + 1}"  # the chain that makes it
+        axes[0, contact].set_title(title, fontsize=8, y=1.0)
         axes[1, contact].axhline(0.0, color="crimson", linewidth=0.8, linestyle=":")
         axes[1, contact].set_xlabel("s")
         for row in range(2):

@@ -96,14 +96,15 @@ def described_loads(case: Case) -> list[str]:
     """Each load's label with what the case adds to it: the object's weight, its inertial load along a timed path,
     and the chains' own weight (so that a case with ``weight = true`` is not shown as 'w=(0, 0, 0, 0, 0, 0)')."""
     added = []
-    if case.weight:
-        added.append("the object's weight")
     if case.inertial is not None:
         added.append("its inertial load")
     if getattr(case.mechanism, "chain_weight", False):
         added.append("the chains' own weight")
-    suffix = "".join(f" + {part}" for part in added)
-    return [f"{label}{suffix}" for label in case.load_labels]
+    described = []
+    for label in case.load_labels:
+        parts = [label] + (["the object's weight"] if case.weight and "weight" not in label.lower() else []) + added
+        described.append(" + ".join(parts).replace("weight + its", "weight and its"))
+    return described
 
 
 def set_tag(label: str) -> str:
@@ -211,6 +212,11 @@ def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None)
         "task_dim": mechanism.task_dim,
         "loads": case.loads.tolist(),
         "load_labels": described_loads(case),
+        "contact_names": [
+            f"{chain.name} ({chain.contact} contact)"
+            for chain in getattr(mechanism, "chains", ())
+            if getattr(chain, "contact", "rigid") != "rigid"
+        ],
         "lower": None if case.lower is None else case.lower.tolist(),
         "upper": None if case.upper is None else case.upper.tolist(),
         "primary_sets": [set_tag(label) for label in prepared.analysis.set_labels],
