@@ -81,8 +81,13 @@ def write_json(data: Any, path: Path) -> None:
 
 
 def read_json(path: Path) -> Any:
-    """The JSON document at ``path``."""
-    return json.loads(Path(path).read_text(encoding="utf-8"))
+    """The JSON document at ``path``. A document nested too deeply for the parser is a ValueError naming the file
+    (as a malformed one is), never a RecursionError: run files are flat, and callers treat ValueError as damage."""
+    text = Path(path).read_text(encoding="utf-8")
+    try:
+        return json.loads(text)
+    except RecursionError:
+        raise ValueError(f"{path}: nested too deeply to be a run file") from None
 
 
 def _json_ready(value: Any) -> Any:

@@ -144,6 +144,7 @@ DAMAGES = {
     "marker not JSON": ("qp.done.json", lambda path: path.write_text("{not json")),
     "marker a list": ("qp.done.json", lambda path: path.write_text("[1, 2]")),
     "marker without loads": ("qp.done.json", lambda path: path.write_text('{"inputs": "x"}')),
+    "marker nested deeply": ("qp.done.json", lambda path: path.write_text("[" * 100_000 + "]" * 100_000)),
 }
 
 
@@ -164,7 +165,11 @@ def test_a_damaged_pair_is_repaired_by_recomputing_it(tmp_path, capfd, damage):
     assert_same_tables(output / "damaged", output / "whole")
 
 
-@pytest.mark.parametrize("content", ["{truncated", "", "[]", "\x00\xff"])
+@pytest.mark.parametrize(
+    "content",
+    ["{truncated", "", "[]", "\x00\xff", "[" * 100_000 + "]" * 100_000],
+    ids=["truncated", "empty", "a list", "binary", "nested"],
+)
 def test_a_damaged_manifest_is_refused_naming_the_file(tmp_path, capfd, content):
     case = write_case(tmp_path / "case.toml")
     output = tmp_path / "results"
@@ -269,3 +274,16 @@ def test_fingerprints_see_every_input(tmp_path):
     assert fingerprints.case_fingerprint(moved, prepared.kinematics.gamma) != prepared.fingerprint
     assert fingerprints.case_fingerprint(case, prepared.kinematics.gamma * (1 + 1e-15)) != prepared.fingerprint
     assert fingerprints.distributor_fingerprint("mu") != fingerprints.distributor_fingerprint("mu2")  # power=1 vs 2
+
+
+@pytest.mark.parametrize("name", ["manifest.json", "summary_columns.json", "distributors.json", "cases/vertical.json"])
+def test_a_deeply_nested_run_file_stops_the_report_with_its_name(tmp_path, capfd, name):
+    """JSON nested beyond the parser's depth is damage like any other: exit 2 naming the file, no RecursionError."""
+    case = write_case(tmp_path / "case.toml")
+    output = tmp_path / "results"
+    assert run(case, output, "deep") == 0
+    (output / "deep" / name).write_text("[" * 100_000 + "]" * 100_000)
+    capfd.readouterr()
+    assert main(["report", str(output / "deep")]) == 2
+    stderr = capfd.readouterr().err
+    assert Path(name).name in stderr and "nested too deeply" in stderr and "Traceback" not in stderr
