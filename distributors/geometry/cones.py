@@ -26,6 +26,7 @@ gives up 1 − cos(π/m) of μ (29 % with 4 facets, 8 % with 8).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -38,6 +39,25 @@ DEFAULT_FACETS = 4
 
 def _batch(value: Array, ndim: int) -> Array:
     return value if value.ndim == ndim else value[None]
+
+
+def _floats(value: Any, name: str) -> Array:
+    """``value`` as a new float64 array (a copy: a later edit of the caller's array does not change the cones), or an
+    InvalidProblemError naming the field for anything that is not numbers."""
+    if isinstance(value, bool | np.bool_) or (isinstance(value, np.ndarray) and value.dtype == bool):
+        raise InvalidProblemError(f"cones: {name} must be numbers; got a boolean ({value!r}), not a coefficient")
+    try:
+        return np.array(value, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as error:
+        raise InvalidProblemError(f"cones: {name} must be numbers; got {type(value).__name__} ({error})") from None
+
+
+def _per_contact(value: Any, count: int, name: str) -> Array:
+    """One value for every contact, or one per contact (K,), as a new array; anything else names the field."""
+    values = _floats(value, name)
+    if values.ndim > 1 or values.size not in (1, count):
+        raise InvalidProblemError(f"cones: {name} must be one value or one per contact ({count}); got shape {values.shape}")
+    return np.broadcast_to(values.reshape(-1), (count,)).copy()
 
 
 def cross(a: Array, b: Array) -> Array:
@@ -124,24 +144,24 @@ class FrictionCones:
     torsion: Torsion | None = None
 
     def __post_init__(self) -> None:
-        maps = _batch(np.asarray(self.force_maps, dtype=np.float64), 4)
-        normals = _batch(np.asarray(self.normals, dtype=np.float64), 3)
+        maps = _batch(_floats(self.force_maps, "force_maps"), 4)
+        normals = _batch(_floats(self.normals, "normals"), 3)
         if maps.ndim != 4 or maps.shape[2] != 3:
             raise InvalidProblemError(f"cones: force_maps must have shape (N, K, 3, r); got {np.shape(self.force_maps)}")
         count = maps.shape[1]
         if normals.shape[1:] != (count, 3) or normals.shape[0] not in (1, maps.shape[0]) and maps.shape[0] != 1:
             raise InvalidProblemError(f"cones: normals must have shape (N, {count}, 3); got {np.shape(self.normals)}")
-        friction = np.broadcast_to(np.asarray(self.friction, dtype=np.float64), (count,)).copy()
+        friction = _per_contact(self.friction, count, "friction")
         if not (np.isfinite(friction).all() and (friction > 0).all()):
             raise InvalidProblemError(f"cones: friction must be finite and > 0 for every contact; got {friction.tolist()}")
-        least = np.zeros(count) if self.min_normal is None else np.broadcast_to(np.asarray(self.min_normal, float), (count,)).copy()
+        least = np.zeros(count) if self.min_normal is None else _per_contact(self.min_normal, count, "min_normal")
         if not (np.isfinite(least).all() and (least >= 0).all()):
             raise InvalidProblemError(f"cones: min_normal must be finite and >= 0 for every contact; got {least.tolist()}")
         with np.errstate(invalid="ignore", divide="ignore"):
             unit = normals / np.linalg.norm(normals, axis=2, keepdims=True)
         offsets = None
         if self.offsets is not None:
-            offsets = _batch(np.asarray(self.offsets, dtype=np.float64), 3)
+            offsets = _batch(_floats(self.offsets, "offsets"), 3)
             if offsets.shape[1:] != (count, 3) or offsets.shape[0] not in (1, maps.shape[0]) and maps.shape[0] != 1:
                 raise InvalidProblemError(f"cones: offsets must have shape (N, {count}, 3); got {np.shape(self.offsets)}")
             if not np.any(offsets):

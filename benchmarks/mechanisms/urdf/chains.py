@@ -185,10 +185,12 @@ class SpatialChain:
 
     def _check_point_contact(self) -> None:
         """A point contact's friction, least normal force and unit normal."""
-        if not (np.isfinite(self.friction) and self.friction > 0):
-            raise ValueError(f"chain {self.name!r}: friction must be a number > 0; got {self.friction!r}")
-        if not (np.isfinite(self.min_normal) and self.min_normal >= 0):
-            raise ValueError(f"chain {self.name!r}: min_normal must be a number >= 0; got {self.min_normal!r}")
+        for name, least in (("friction", None), ("min_normal", 0.0)):
+            value = getattr(self, name)
+            number = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool | np.bool_)
+            if not (number and np.isfinite(value) and (value > 0 if least is None else value >= least)):
+                bound = "> 0" if least is None else ">= 0"
+                raise ValueError(f"chain {self.name!r}: {name} must be a number {bound}; got {value!r}")
         norm = np.linalg.norm(self.normal)
         if norm == 0:
             raise ValueError(f"chain {self.name!r}: normal must not be zero")

@@ -63,6 +63,8 @@ def test_a_case_file_builds_the_built_in_trifinger(tmp_path, urdf):
     [
         (("finger_tip_link", "no_such_frame"), "tip_frame 'no_such_frame' is not in"),
         (("friction = 0.5", "friction = -1.0"), "friction must be a number > 0; got -1.0"),
+        (("friction = 0.5", "friction = true"), "friction must be a number > 0; got True"),
+        (("min_normal = 0.05", 'min_normal = "some"'), "min_normal must be a number >= 0; got 'some'"),
         (("tip_frame =", "tipframe ="), "unknown fields ['tipframe']"),
         (('urdf = "finger_edu"', 'urdf = "missing.urdf"'), "no such file"),
     ],

@@ -311,3 +311,38 @@ def test_the_cross_product_is_numpys_to_the_bit(rng):
     a, b = rng.normal(size=(50, 4, 3)), rng.normal(size=(50, 4, 3)) * 1e-3
     np.testing.assert_array_equal(cross(a, b), np.cross(a, b))
     np.testing.assert_array_equal(cross(a, b[:1]), np.cross(a, b[:1]))
+
+
+@pytest.mark.parametrize(
+    "field, value, says",
+    [
+        ("friction", [0.5, 0.5], "one value or one per contact (1)"),
+        ("friction", [[0.5]], "one value or one per contact"),
+        ("friction", "high", "friction must be numbers"),
+        ("min_normal", [0.1, 0.2, 0.3], "min_normal must be one value or one per contact"),
+        ("force_maps", [["a"]], "force_maps must be numbers"),
+        ("normals", {"x": 1}, "normals must be numbers"),
+    ],
+)
+def test_every_bad_cone_input_is_the_librarys_error_naming_the_field(field, value, says):
+    arguments = {"force_maps": np.eye(3)[None], "normals": [[0.0, 0.0, 1.0]], "friction": [0.5], "min_normal": [0.0]}
+    arguments[field] = value
+    with pytest.raises(distributors.InvalidProblemError, match=says.replace("(", r"\(").replace(")", r"\)")):
+        FrictionCones(**arguments)
+
+
+@pytest.mark.parametrize("cones", [(np.eye(3)[None], [[0, 0, 1.0]], [0.5]), {"friction": 0.5}, "cones"])
+def test_cones_that_are_not_friction_cones_are_refused(cones):
+    with pytest.raises(distributors.InvalidProblemError, match="cones must be a FrictionCones"):
+        distributors.get("socp").distribute(np.eye(3), np.array([0.0, 0.0, 1.0]), cones=cones)
+
+
+def test_the_cones_keep_a_copy_of_the_callers_arrays():
+    maps, normals = np.eye(3)[None].copy(), np.array([[0.0, 0.0, 1.0]])
+    cones = FrictionCones(maps, normals, [0.5])
+    before = distributors.get("socp").distribute(np.eye(3), np.array([0.1, 0.0, 1.0]), cones=cones)
+    maps[:] = 0.0  # the caller's array changes afterwards
+    normals[:] = [1.0, 0.0, 0.0]
+    after = distributors.get("socp").distribute(np.eye(3), np.array([0.1, 0.0, 1.0]), cones=cones)
+    np.testing.assert_array_equal(before.torques, after.torques)
+    assert before.status == after.status == Status.OK
