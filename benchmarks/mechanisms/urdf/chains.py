@@ -207,6 +207,7 @@ class SpatialChain:
             names = ", ".join(model.names[1:])
             raise ValueError(f"chain {self.name!r}: joints {missing} are not in {self.urdf}; its joints: {names}")
         moving = self._moving_joints()
+        self._check_joint_types(moving)
         strays = [joint for joint in self.actuated if joint not in moving]
         if strays:
             raise ValueError(f"chain {self.name!r}: joints {strays} do not move {self.tip_frame!r}; the joints that do: {moving}")
@@ -216,6 +217,25 @@ class SpatialChain:
             raise ValueError(
                 f"chain {self.name!r}: rest must give {len(moving)} angles (actuated, then passive); got {self.rest!r}"
             )
+
+    def _check_joint_types(self, moving: list[str]) -> None:
+        """Refuse what the chain cannot model, naming the joint: joints of more than one degree of freedom (floating,
+        planar, spherical) and mimic joints (coupled to another: taken as independent they would be a wrong robot)."""
+        pin = pinocchio_module()
+        coupled = pin.buildModelFromUrdf(str(Path(self.urdf)), True)  # with mimic joints as Pinocchio models them
+        for name in moving:
+            joint = self.model.joints[self.model.getJointId(name)]
+            kind = joint.shortname().removeprefix("JointModel")
+            if joint.nv != 1:
+                raise ValueError(
+                    f"chain {self.name!r}: joint {name!r} of {self.urdf} has {joint.nv} degrees of freedom ({kind}); "
+                    "only one-axis joints (revolute, continuous, prismatic) are modelled"
+                )
+            if coupled.existJointName(name) and "Mimic" in coupled.joints[coupled.getJointId(name)].shortname():
+                raise ValueError(
+                    f"chain {self.name!r}: joint {name!r} of {self.urdf} mimics another joint; coupled joints are not "
+                    "modelled (taken as independent they would give a different robot): make it fixed or drop the tag"
+                )
 
     def _moving_joints(self) -> list[str]:
         """The joints between the URDF's root and the tip frame, root first."""
@@ -237,6 +257,25 @@ class SpatialChain:
     def model(self):
         return load_model(self.urdf)
 
+    def _configuration(self, angles: Array) -> Array:
+        """Pinocchio's q with the chain's joints at ``angles`` (the rest of the model neutral): an angle in the slot of
+        a revolute or prismatic joint, and (cos θ, sin θ) in the two slots of a continuous joint (an unbounded
+        revolute), as Pinocchio stores it."""
+        q = pinocchio_module().neutral(self.model)
+        index_q = self._indices[0]
+        angles = np.asarray(angles, dtype=np.float64)
+        unbounded = self._unbounded
+        q[index_q[~unbounded]] = angles[~unbounded]
+        q[index_q[unbounded]] = np.cos(angles[unbounded])
+        q[index_q[unbounded] + 1] = np.sin(angles[unbounded])
+        return q
+
+    @functools.cached_property
+    def _unbounded(self) -> npt.NDArray[np.bool_]:
+        """Per joint (actuated, then passive): a continuous joint, stored by Pinocchio as (cos θ, sin θ)."""
+        model = self.model
+        return np.array([model.joints[model.getJointId(name)].nq == 2 for name in self.joints], dtype=bool)
+
     @functools.cached_property
     def _indices(self) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp], int]:
         model = self.model
@@ -254,9 +293,12 @@ class SpatialChain:
 
     @property
     def limits(self) -> tuple[Array, Array]:
-        """The URDF's joint position limits of the chain's joints (actuated, then passive)."""
+        """The URDF's joint position limits of the chain's joints (actuated, then passive); ±∞ for a continuous joint
+        (Pinocchio's limits of its cos and sin slots are not angles)."""
         index_q = self._indices[0]
-        return self.model.lowerPositionLimit[index_q].copy(), self.model.upperPositionLimit[index_q].copy()
+        low, high = self.model.lowerPositionLimit[index_q].copy(), self.model.upperPositionLimit[index_q].copy()
+        low[self._unbounded], high[self._unbounded] = -np.inf, np.inf
+        return low, high
 
     @property
     def rest_angles(self) -> Array:
@@ -272,8 +314,7 @@ class SpatialChain:
         pin = pinocchio_module()
         model, data = self.model, self._data
         index_q, index_v, _ = self._indices
-        q = pin.neutral(model)
-        q[index_q] = angles
+        q = self._configuration(angles)
         saved = model.gravity.linear.copy()
         model.gravity.linear = np.asarray(gravity, dtype=np.float64)
         try:
@@ -288,8 +329,7 @@ class SpatialChain:
         pin = pinocchio_module()
         model, data = self.model, self._data
         index_q, _, _ = self._indices
-        q = pin.neutral(model)
-        q[index_q] = angles
+        q = self._configuration(angles)
         pin.centerOfMass(model, data, q, True)  # with every subtree's mass and centre
         first = model.getJointId(self._moving_joints()[0])
         return float(data.mass[first]), data.oMi[first].act(data.com[first])  # the subtree's centre is in its joint's frame
@@ -317,8 +357,7 @@ class SpatialChain:
         model = self.model
         data = self._data
         index_q, index_v, frame = self._indices
-        q = pin.neutral(model)
-        q[index_q] = angles
+        q = self._configuration(angles)
         pin.forwardKinematics(model, data, q)
         pin.updateFramePlacements(model, data)
         placement = data.oMf[frame]
