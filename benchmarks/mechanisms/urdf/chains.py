@@ -59,12 +59,49 @@ def pinocchio_module():
     return pinocchio
 
 
+MAX_URDF_DEPTH = 1000
+"""The deepest chain of links a URDF may have. The parser recurses once per link, and a file 5,000 fixed links deep
+crashes the process (a segmentation fault, no message); real robots are a few dozen links deep."""
+
+
+def urdf_depth(path: Path) -> int:
+    """The number of joints on the longest root-to-leaf path of a URDF's link tree, read from its ``<joint>``
+    elements' ``<parent>`` and ``<child>`` links by the standard XML parser (no recursion; a file that is not XML is
+    a ValueError)."""
+    from xml.etree import ElementTree
+
+    parent_of: dict[str, str] = {}
+    try:
+        for _, element in ElementTree.iterparse(str(path), events=("end",)):
+            if element.tag == "joint":
+                parent, child = element.find("parent"), element.find("child")
+                if parent is not None and child is not None:
+                    parent_of[str(child.get("link"))] = str(parent.get("link"))
+                element.clear()
+    except ElementTree.ParseError as error:
+        raise ValueError(f"urdf: {path} is not valid XML ({error})") from None
+    depth: dict[str, int] = {}
+    for start in parent_of:
+        trail, link = [], start
+        while link in parent_of and link not in depth and len(trail) <= len(parent_of):
+            trail.append(link)
+            link = parent_of[link]
+        base = depth.get(link, 0)
+        for offset, visited in enumerate(reversed(trail), start=1):
+            depth[visited] = base + offset
+    return max(depth.values(), default=0)
+
+
 @functools.cache
 def load_model(urdf: str):
-    """The Pinocchio model of a URDF file (kinematics only: no meshes are read); cached by path."""
+    """The Pinocchio model of a URDF file (kinematics only: no meshes are read); cached by path. A file deeper than
+    :data:`MAX_URDF_DEPTH` joints is refused with its depth before the parser sees it."""
     path = Path(urdf)
     if not path.is_file():
         raise ValueError(f"urdf: no such file {urdf!r}")
+    depth = urdf_depth(path)
+    if depth > MAX_URDF_DEPTH:
+        raise ValueError(f"urdf: {urdf!r} is {depth} joints deep; at most {MAX_URDF_DEPTH} are read (real robots: a few dozen)")
     return pinocchio_module().buildModelFromUrdf(str(path))
 
 

@@ -71,3 +71,28 @@ def test_the_shipped_finger_is_accepted():
         "finger_upper_to_middle_joint",
         "finger_middle_to_lower_joint",
     )
+
+
+def _deep_finger(tmp_path: Path, links: int) -> Path:
+    """The finger hung below ``links`` nested fixed links (its base link renamed into the chain's last)."""
+    text = FINGER.read_text(encoding="utf-8")
+    chain = "".join(
+        f'<link name="spacer_{k}"/><joint name="spacer_joint_{k}" type="fixed"><parent link="spacer_{k}"/>'
+        f'<child link="spacer_{k + 1}"/></joint>'
+        for k in range(links)
+    )
+    chain += f'<link name="spacer_{links}"/><joint name="spacer_to_base" type="fixed"><parent link="spacer_{links}"/>'
+    chain += '<child link="base_link"/></joint>'
+    path = tmp_path / f"deep_{links}.urdf"
+    path.write_text(text.replace("</robot>", chain + "</robot>", 1), encoding="utf-8")
+    return path
+
+
+def test_a_urdf_deeper_than_the_bound_is_refused_with_its_depth_before_the_parser(tmp_path):
+    from benchmarks.mechanisms.urdf.chains import MAX_URDF_DEPTH, load_model, urdf_depth
+
+    shallow, deep = _deep_finger(tmp_path, 50), _deep_finger(tmp_path, 5000)
+    assert urdf_depth(shallow) > 50 and urdf_depth(deep) > 5000
+    assert load_model(str(shallow)).existJointName("finger_base_to_upper_joint")
+    with pytest.raises(ValueError, match=rf"joints deep; at most {MAX_URDF_DEPTH}"):
+        load_model(str(deep))
