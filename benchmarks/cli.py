@@ -17,6 +17,7 @@ from typing import Any
 
 import distributors
 from benchmarks.run.folders import OutputError, UnsafeNameError, check_name
+from benchmarks.run.prepare import MAX_SET_POINTS, check_analysis_sizes
 from benchmarks.run.resume import check_resumable, close_run, open_run
 from benchmarks.run.runner import canonical_name, read_manifest, run
 from benchmarks.suite.case_files import MAX_INSTANCES, CaseFileError, load_case_file
@@ -105,6 +106,10 @@ def command_run(arguments: argparse.Namespace) -> int:
         targets = ["--all"] if arguments.all else [str(Path(t).resolve()) if t.endswith(".toml") else t for t in arguments.targets]
     if arguments.jobs is not None and arguments.jobs < 1:
         raise UsageError(f"--jobs must be at least 1; got {arguments.jobs}")
+    try:  # the singularity analysis grows with C(r, d): bounded, before any work, like the instances
+        check_analysis_sizes(cases, _bound(arguments.max_set_points, "--max-set-points"))
+    except ValueError as error:
+        raise UsageError(str(error)) from None
     quiet = arguments.quiet
     log = None if quiet else (lambda line: print(line, file=sys.stderr))
     started = time.perf_counter()
@@ -348,6 +353,14 @@ def _add_run_parser(commands: Any) -> None:
         help="worker processes for the case × distributor pairs (default: one per available core; 1: this process only)",
     )
     _size_bound_option(run_parser, "a case")
+    run_parser.add_argument(
+        "--max-set-points",
+        type=int,
+        default=MAX_SET_POINTS,
+        metavar="N",
+        help=f"refuse a case whose singularity analysis covers more primary sets × points than this (default "
+        f"{MAX_SET_POINTS:,}, about 0.8 GB; 0: no bound)",
+    )
     run_parser.add_argument(
         "--no-variants", action="store_true", help="do not measure the paper's claims again on 16 nearby variants"
     )

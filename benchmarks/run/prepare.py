@@ -92,6 +92,41 @@ def prepare_cases(cases: Sequence[Case], workers: int = 1, scope: Scope = EVERYT
     return [PreparedCase(case, *parts) for case, parts in zip(cases, derived)]
 
 
+MAX_SET_POINTS = 2_000_000
+"""Default bound on the singularity analysis of a case: primary sets C(r, d) times points. It keeps about 400 bytes
+per set and point (its indices and the sets' submatrices), so the bound is about 0.8 GB; the built-in cases need at
+most 0.4 million (the two Pandas' grid), and a 24-actuator robot's 134,596 sets reach it at 15 points."""
+
+
+def analysis_size(case: Case) -> tuple[int, int]:
+    """The primary sets of the case's Γ and the set-points (sets × points) its singularity analysis will hold, from the
+    mechanism alone, before anything is computed: d is the chains' (:func:`~benchmarks.mechanisms.urdf.statics.task_dimension`)
+    where they say it, and the worst d where it follows from the configuration."""
+    from math import comb
+
+    from benchmarks.mechanisms.urdf.statics import task_dimension
+
+    mechanism = case.mechanism
+    widths = getattr(mechanism, "chain_widths", None)
+    columns = mechanism.task_dim if widths is None else task_dimension(widths)
+    r = mechanism.n_actuators
+    sets = comb(r, min(columns, r)) if columns is not None else comb(r, r // 2)
+    return sets, sets * case.count
+
+
+def check_analysis_sizes(cases: Sequence[Case], bound: int | None = MAX_SET_POINTS) -> None:
+    """Refuse, before any work, a case whose singularity analysis would exceed ``bound`` set-points (None: no bound),
+    naming the case, its C(r, d) and the option that raises the bound."""
+    for case in cases if bound is not None else ():
+        sets, size = analysis_size(case)
+        if size > bound:
+            raise ValueError(
+                f"case {case.name!r}: its singularity analysis covers {sets:,} primary sets × {case.count:,} points = "
+                f"{size:,} set-points, beyond the bound of {bound:,} (about 400 bytes each). Raise it with "
+                "--max-set-points N (0: no bound), use fewer points, or fewer actuators"
+            )
+
+
 def described_loads(case: Case) -> list[str]:
     """Each load's label with what the case adds to it: the object's weight, its inertial load along a timed path,
     and the chains' own weight (so that a case with ``weight = true`` is not shown as 'w=(0, 0, 0, 0, 0, 0)')."""
