@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 
-from report.crossing_marks import crossings_note, mark_crossings  # noqa: E402
+from report.crossings import crossings_note, mark_crossings  # noqa: E402
 from report.log_ticks import plain_log_labels  # noqa: E402
 from report.panel_layout import bounded_tick_labels, grid_margins, letter_rise  # noqa: E402
 

@@ -11,7 +11,7 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 
-from report.crossing_marks import LABEL_ROW_STEP, letter_rows
+from report.crossings import LABEL_ROW_STEP, letter_rows
 
 TICK_POWER_LIMITS = (-3, 4)
 """Linear axes of panel grids write |values| outside 10⁻³ … 10⁴ with a ×10ᵏ offset: a tick label is then at most

@@ -28,7 +28,7 @@ import pandas as pd
 from report import figures, speed_figures
 from report.answer_table import answer_table
 from report.configuration_figures import singular_configurations_figure
-from report.crossing_tables import crossing_table
+from report.crossings import crossing_table
 from report.heat_maps import workspace_heatmaps
 from report.spatial_figures import contact_count, contact_forces_along_path, path_in_space, sketched_in_space
 from report.tables import (

@@ -123,6 +123,9 @@ class Distributor(abc.ABC):
             ``max_redundancy``. Bad *numbers* never raise: those instances are ``INVALID``.
         """
         fused = type(self)._compiled is not Distributor._compiled
+        if cones is not None and not isinstance(cones, FrictionCones):
+            kind = type(cones).__name__
+            raise InvalidProblemError(f"cones must be a FrictionCones (distributors.geometry.cones) or None; got {kind}")
         problem = prepare_problem(gamma, wrench, lower, upper, defer_number_check=fused, cones=cones)
         self._check_redundancy(problem)
         try:

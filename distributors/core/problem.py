@@ -253,11 +253,6 @@ def prepare_problem(
     lower_flat, upper_flat = flat_bounds["lower"], flat_bounds["upper"]
     _check_order(lower_flat, upper_flat)
     if cones is not None:
-        from distributors.geometry.cones import FrictionCones
-
-        if not isinstance(cones, FrictionCones):
-            kind = type(cones).__name__
-            raise InvalidProblemError(f"cones must be a FrictionCones (distributors.geometry.cones) or None; got {kind}")
         if cones.n_actuators != n_actuators:
             raise InvalidProblemError(f"cones: force_maps have r = {cones.n_actuators} columns for gamma with r = {n_actuators}")
         cones = cones.broadcast(size)

@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from report.crossing_marks import crossing_tag
-from report.crossing_tables import MAX_LISTED_CROSSINGS, crossing_table
+from report.crossings import MAX_LISTED_CROSSINGS, crossing_table, crossing_tag
 
 ACTUATORS = [f"{chain}.j{k}" for chain in ("finger0", "finger1", "finger2") for k in (1, 2, 3)]
 

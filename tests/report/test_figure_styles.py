@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from report import crossing_marks, figures
+from report import crossings as crossing_marks
+from report import figures
 
 
 def styles(axis):

@@ -89,10 +89,15 @@ def test_the_report_is_the_same_page_whatever_the_number_of_workers(small_run):
     from report import render_run
 
     folder = small_run.folder
+
+    def figures():
+        return {path.name: path.read_bytes() for path in sorted((folder / "report_figures").glob("*.png"))}
+
     one = render_run(folder, jobs=1).read_bytes()
+    one_figures = figures()
     two = render_run(folder, jobs=2).read_bytes()
-    assert one == two
-    assert one.count(b"data:image/png;base64,") >= 10
+    assert one == two and one_figures == figures()  # the page and every figure file, byte for byte
+    assert one.count(b'src="report_figures/figure-') >= 10 and len(one_figures) >= 10
     with pytest.raises(ValueError, match="jobs must be a positive number"):
         render_run(folder, jobs=0)
 

@@ -238,7 +238,7 @@ def test_the_study_report(tmp_path):
     study = sweep.load_study(study_file(tmp_path))
     folder = sweep.run_study(study, output_root=tmp_path / "out", run_id="report")
     html = render_run(folder).read_text()
-    assert 'id="study-table"' in html and html.count("<tr>") >= 20 and "data:image/png;base64," in html
+    assert 'id="study-table"' in html and html.count("<tr>") >= 20 and 'src="report_figures/figure-' in html
     assert "parameters.lengths" in html
 
 
