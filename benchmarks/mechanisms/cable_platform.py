@@ -50,6 +50,17 @@ def planar_rotations(angle: Array) -> Array:
     return np.stack([c, -s, s, c], axis=1).reshape(-1, 2, 2)
 
 
+def checked_point(value, name: str) -> np.ndarray:
+    """Three finite coordinates (m) as a new array, or an error naming the field and the value."""
+    try:
+        point = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be 3 numbers (m); got {value!r}") from None
+    if point.shape != (3,) or not np.isfinite(point).all():
+        raise ValueError(f"{name} must be 3 finite numbers (m); got {value!r}")
+    return point
+
+
 def checked_inertia(inertia, space: int) -> np.ndarray:
     """An inertia about the centre of mass as a symmetric positive semi-definite 3 × 3 (or, in the plane, I_zz in a
     3 × 3), with an error that names the value otherwise; zero where none is given."""

@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from benchmarks.mechanisms.base import KINEMATIC_RCOND, Kinematics, Mechanism, as_points
-from benchmarks.mechanisms.cable_platform import checked_inertia, rotations
+from benchmarks.mechanisms.cable_platform import checked_inertia, checked_point, rotations
 from benchmarks.mechanisms.urdf.chains import PASSIVE_ROTATIONS, SpatialChain, moved_twists, tangent_axes
 from benchmarks.mechanisms.urdf.contacts import contact_cones
 from benchmarks.mechanisms.urdf.ik import AbductionPlanarIK, solve_closed_form, solve_newton
@@ -120,9 +120,14 @@ class SpatialMechanism(Mechanism):
         self.chains = chains
         self.name = name
         self.mass = float(mass)
-        self.centre_of_mass = np.asarray(centre_of_mass, dtype=np.float64)
+        self.centre_of_mass = checked_point(centre_of_mass, "centre_of_mass")
         self.reference = reference
         self.n_actuators = sum(len(chain.actuated) for chain in chains)
+        if self.n_actuators < self.task_dim:
+            raise ValueError(
+                f"the chains actuate {self.n_actuators} joints in all; holding an object in space needs at least "
+                f"{self.task_dim} (r ≥ d): add chains or actuated joints"
+            )
         self.n_joints = sum(len(chain.joints) for chain in chains)
 
     @property

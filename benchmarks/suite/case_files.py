@@ -309,6 +309,17 @@ def _requested_distributors(reader: CaseFileReader, value: Any, key: str) -> tup
     return tuple(dict.fromkeys(requested))
 
 
+def _case_limits(reader: CaseFileReader, entry: Any, key: str, mechanism: Mechanism) -> dict[str, np.ndarray | None]:
+    """The case's ``lower`` and ``upper``; each side it does not give is the mechanism's own where it has one (a cable
+    robot's tension bounds), so that giving a floor alone keeps the robot's max_tension."""
+    limits = {side: _limit(reader, entry.get(side), f"{key}.{side}", mechanism.n_actuators, side) for side in ("lower", "upper")}
+    own = mechanism.default_limits()
+    for side, bound in zip(("lower", "upper"), own if own is not None else ()):
+        if side not in entry:
+            limits[side] = np.asarray(bound, dtype=float)
+    return limits
+
+
 def case_from_table(reader: CaseFileReader, entry: Any, key: str) -> Case:
     """The :class:`~benchmarks.suite.case.Case` of one ``[[case]]`` table (``key`` names it in errors), checked whole."""
     entry = reader.table(entry, key)
@@ -324,15 +335,12 @@ def case_from_table(reader: CaseFileReader, entry: Any, key: str) -> Case:
     if not isinstance(description, str):
         raise reader.fail(f"{key}.description", "a string", description)
     mechanism = _mechanism(reader, entry, key)
-    task_dim, n_actuators = mechanism.task_dim, mechanism.n_actuators
+    task_dim = mechanism.task_dim
 
     placement = _points(reader, entry, key, mechanism)
     loads, labels = _loads(reader, entry, key, task_dim)
     reader.within_bound(key, f"{len(placement.points):,} points × {len(loads):,} loads", len(placement.points) * len(loads))
-    limits = {side: _limit(reader, entry.get(side), f"{key}.{side}", n_actuators, side) for side in ("lower", "upper")}
-    own = mechanism.default_limits()
-    if own is not None and "lower" not in entry and "upper" not in entry:  # e.g. a cable robot's tension bounds
-        limits = {"lower": np.asarray(own[0], dtype=float), "upper": np.asarray(own[1], dtype=float)}
+    limits = _case_limits(reader, entry, key, mechanism)
     skip = reader.table(entry.get("skip", {}), f"{key}.skip")
     for distributor, reason in skip.items():
         if distributor not in distributors.names():

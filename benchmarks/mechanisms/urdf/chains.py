@@ -198,7 +198,7 @@ class SpatialChain:
     def __post_init__(self) -> None:
         object.__setattr__(self, "urdf", str(self.urdf))
         object.__setattr__(self, "base", _homogeneous(self.base, f"chain {self.name!r}: base"))
-        object.__setattr__(self, "actuated", tuple(str(name) for name in self.actuated))
+        self._check_joint_lists()
         for label in ("contact_point", "normal"):
             value = np.asarray(getattr(self, label), dtype=np.float64)
             if value.shape != (3,) or not np.isfinite(value).all():
@@ -219,6 +219,25 @@ class SpatialChain:
                 f"chain {self.name!r}: a soft contact needs torsion > 0 (m: |m_n| ≤ torsion · f_n); got {self.torsion!r}"
             )
         self._check_against_model()
+
+    def _check_joint_lists(self) -> None:
+        """``actuated``: at least one joint, each once; ``rest``: finite joint angles (its length is checked against
+        the URDF)."""
+        object.__setattr__(self, "actuated", tuple(str(name) for name in self.actuated))
+        if not self.actuated:
+            raise ValueError(f"chain {self.name!r}: actuated must name at least one joint")
+        repeated = sorted({name for name in self.actuated if self.actuated.count(name) > 1})
+        if repeated:
+            raise ValueError(f"chain {self.name!r}: actuated names joints {repeated} more than once")
+        if self.rest is None:
+            return
+        try:
+            rest = np.array(self.rest, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"chain {self.name!r}: rest must be joint angles (numbers); got {self.rest!r}") from None
+        if rest.ndim != 1 or not np.isfinite(rest).all():
+            raise ValueError(f"chain {self.name!r}: rest must be a list of finite joint angles; got {self.rest!r}")
+        object.__setattr__(self, "rest", tuple(rest.tolist()))
 
     def _check_point_contact(self) -> None:
         """A point contact's friction, least normal force and unit normal."""

@@ -33,10 +33,10 @@ def test_a_cable_robot_takes_its_tension_bounds_when_the_case_gives_none(tmp_pat
     gamma = case.mechanism.gamma(case.points).gamma
     result = distributors.get("qp").distribute(gamma, case.loads[0], case.lower, case.upper)
     assert result.ok.all() and (result.torques >= 0.5 - 1e-8).all()  # cables only pull, at least 0.5
-    path.write_text(CABLE.format(extra="lower = 1.0"))  # limits the case gives win
+    path.write_text(CABLE.format(extra="lower = 1.0"))  # the limit the case gives wins; the other stays the robot's
     (case,) = load_case_file(path)
     np.testing.assert_array_equal(case.lower, [1.0] * 4)
-    assert case.upper is None or not np.isfinite(case.upper).any()
+    np.testing.assert_array_equal(case.upper, [20.0] * 4)
 
 
 def test_an_unknown_distributor_in_skip_is_an_error(tmp_path):

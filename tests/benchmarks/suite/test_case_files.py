@@ -54,7 +54,8 @@ def test_a_valid_file_builds_the_same_case_as_the_built_in(tmp_path):
     assert platform.mechanism.platform_radius == 0.25 and platform.count == 20
     np.testing.assert_array_equal(platform.points[:, 2], 0.05)
     assert platform.loads.shape == (2, 3)
-    assert cable.mechanism.min_tension == 0.5 and cable.loads.shape == (4, 2) and cable.upper is None
+    assert cable.mechanism.min_tension == 0.5 and cable.loads.shape == (4, 2)
+    np.testing.assert_array_equal(cable.upper, cable.mechanism.default_limits()[1])  # the side not given: the robot's own
 
 
 HEAD = '[[case]]\nname = "x"\nmechanism = "dual-arm-2r"\n'

@@ -152,3 +152,17 @@ def test_case_files_grid_over_any_two_coordinates(tmp_path):
     np.testing.assert_allclose(case.points[:, 4], [-0.2, 0.2] * 3)
     np.testing.assert_allclose(case.points[:, 5], [-0.3, -0.3, 0.0, 0.0, 0.3, 0.3])
     np.testing.assert_array_equal(case.points[:, 3], 0.0) and np.testing.assert_array_equal(case.points[:, 2], 3.0)
+
+
+def test_a_cable_case_that_gives_one_bound_keeps_the_robots_other(tmp_path):
+    """Only ``lower`` given: the upper bound stays the robot's max_tension (it was dropped, and every tension method
+    then said INVALID for want of finite bounds)."""
+    path = "path = { start = [0, 0, 3, 0, 0, 0], end = [0.1, 0, 3, 0, 0, 0], points = 3 }\n"
+    text = '[[case]]\nname = "floor"\nmechanism = "cable-platform"\n' + path
+    file = tmp_path / "floor.toml"
+    file.write_text(text + "loads = [[0, 0, 0, 0, 0, 0]]\nweight = true\nlower = 25.0\n" + CABLE_PARAMETERS, encoding="utf-8")
+    (case,) = load_case_file(file)
+    robot_lower, robot_upper = case.mechanism.default_limits()
+    np.testing.assert_array_equal(case.lower, 25.0)
+    np.testing.assert_array_equal(case.upper, robot_upper)
+    assert np.isfinite(case.upper).all() and not np.array_equal(case.lower, robot_lower)

@@ -64,6 +64,23 @@ def test_a_case_file_builds_the_built_in_trifinger(tmp_path, urdf):
         (("finger_tip_link", "no_such_frame"), "tip_frame 'no_such_frame' is not in"),
         (("friction = 0.5", "friction = -1.0"), "friction must be a number > 0; got -1.0"),
         (("friction = 0.5", "friction = true"), "friction must be a number > 0; got True"),
+        (
+            (
+                '"finger_upper_to_middle_joint", "finger_middle_to_lower_joint"]',
+                '"finger_upper_to_middle_joint", "finger_upper_to_middle_joint"]',
+            ),
+            "more than once",
+        ),
+        (
+            (
+                'actuated = ["finger_base_to_upper_joint", "finger_upper_to_middle_joint", "finger_middle_to_lower_joint"]',
+                "actuated = []",
+            ),
+            "actuated must name at least one joint",
+        ),
+        (("rest = [0.0, 0.7, -1.4]", 'rest = ["a", "b", "c"]'), "rest must be joint angles (numbers)"),
+        (("mass = 0.094", "mass = 0.094, centre_of_mass = [0.0, 0.0]"), "centre_of_mass must be 3 finite numbers"),
+        (("mass = 0.094", "mass = 0.094, centre_of_mass = 1.0"), "centre_of_mass must be 3 finite numbers"),
         (("min_normal = 0.05", 'min_normal = "some"'), "min_normal must be a number >= 0; got 'some'"),
         (("tip_frame =", "tipframe ="), "unknown fields ['tipframe']"),
         (('urdf = "finger_edu"', 'urdf = "missing.urdf"'), "no such file"),
@@ -75,3 +92,14 @@ def test_bad_chains_name_the_key_and_the_value(tmp_path, replace, fragment):
     with pytest.raises(CaseFileError) as caught:
         load_case_file(path)
     assert "case[0].parameters" in str(caught.value) and fragment in str(caught.value)
+
+
+def test_a_single_chain_is_refused_as_too_few_actuators(tmp_path):
+    """One finger (3 actuated joints) cannot hold a cube in space (d = 6): refused naming r and d, not a crash later."""
+    text = _case_text("finger_edu")
+    start = text.index("chains = [") + len("chains = [")
+    first = text[start : text.index("}, {", start) + 1]
+    path = tmp_path / "cases.toml"
+    path.write_text(text[:start] + first + text[text.index("] }", start) :], encoding="utf-8")
+    with pytest.raises(CaseFileError, match=r"actuate 3 joints in all; holding an object in space needs at least 6"):
+        load_case_file(path)
