@@ -107,8 +107,22 @@ def differences(recorded: Mapping[str, Any] | None, current: Mapping[str, Any]) 
     return changes
 
 
-def case_fingerprint(case: Any, gamma: np.ndarray) -> str:
-    """A hash of a case as resolved: every field of the :class:`~benchmarks.suite.cases.Case`, and Γ at its points."""
+def cone_arrays(cones: Any) -> list[np.ndarray]:
+    """Every array of a :class:`~distributors.geometry.cones.FrictionCones` (its maps, normals, friction, least normal
+    forces, offsets and soft fingers' torsion), for a fingerprint; none for a case without cones."""
+    if cones is None:
+        return []
+    torsion = cones.torsion
+    parts = [cones.force_maps, cones.normals, cones.friction, cones.min_normal, cones.offsets]
+    parts += [] if torsion is None else [torsion.maps, torsion.coefficients, torsion.offsets]
+    return [np.zeros(0) if part is None else np.asarray(part, dtype=np.float64) for part in parts]
+
+
+def case_fingerprint(case: Any, gamma: np.ndarray, problem: Iterable[np.ndarray] = ()) -> str:
+    """A hash of a case as resolved: every field of the :class:`~benchmarks.suite.cases.Case`, Γ at its points, and
+    ``problem``: every other array the distributors are handed (each load's wrench as supplied, weight and inertial
+    load included, and its friction cones), so that an edit of a URDF case's mass, centre of mass, friction, normal
+    or least normal force, which leaves Γ as it was, is seen on resume."""
     given = (case.points, case.loads, case.lower, case.upper, case.parameter, *(case.grid_axes or ()))
     arrays = [np.zeros(0) if value is None else np.asarray(value, dtype=np.float64) for value in given]
     header = {
@@ -124,7 +138,7 @@ def case_fingerprint(case: Any, gamma: np.ndarray) -> str:
         "weight": bool(getattr(case, "weight", False)),
         "mechanism_description": case.mechanism.describe(),
     }
-    return digest(header, arrays, np.asarray(gamma))
+    return digest(header, arrays, np.asarray(gamma), [np.asarray(part, dtype=np.float64) for part in problem])
 
 
 def pair_fingerprint(case_hash: str, name: str) -> str:

@@ -20,7 +20,7 @@ from benchmarks.mechanisms import Kinematics, SingularityAnalysis, analyse_singu
 from benchmarks.mechanisms.dual_arm import DualArm2R
 from benchmarks.mechanisms.fig2 import singular_configurations
 from benchmarks.mechanisms.singularities import Crossing
-from benchmarks.run.fingerprints import case_fingerprint
+from benchmarks.run.fingerprints import case_fingerprint, cone_arrays
 from benchmarks.run.pool import forked_map
 from benchmarks.suite.cases import PAPER_SUBFIGURES, Case
 from distributors.core.problem import Array
@@ -82,7 +82,20 @@ def _derived(case: Case) -> tuple[Kinematics, SingularityAnalysis, list[Crossing
     analysis = analyse_singularities(case.mechanism, kinematics)
     found = crossings(case.mechanism, analysis) if case.layout == "path" else []
     cones = None if case.mechanism.cones_depend_on_load else case.mechanism.friction_cones(kinematics, case.points)
-    return kinematics, analysis, found, case_fingerprint(case, kinematics.gamma), cones
+    return kinematics, analysis, found, case_fingerprint(case, kinematics.gamma, problem_arrays(case, kinematics, cones)), cones
+
+
+def problem_arrays(case: Case, kinematics: Kinematics, cones: FrictionCones | None) -> list[Array]:
+    """What the distributors are handed besides Γ and the limits, for the case's fingerprint: each load's wrench as
+    supplied (the object's weight and inertial load, the chains' weight) and the friction cones (per load where they
+    depend on it)."""
+    arrays = [np.asarray(case.wrench(k, kinematics=kinematics), dtype=np.float64) for k in range(len(case.loads))]
+    if cones is not None:
+        arrays += cone_arrays(cones)
+    elif case.mechanism.cones_depend_on_load:
+        for k in range(len(case.loads)):
+            arrays += cone_arrays(case.mechanism.friction_cones(kinematics, case.points, case.task_wrench(k)))
+    return arrays
 
 
 def prepare_cases(cases: Sequence[Case], workers: int = 1, scope: Scope = EVERYTHING) -> list[PreparedCase]:

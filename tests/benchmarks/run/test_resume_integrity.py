@@ -263,16 +263,18 @@ def test_a_damaged_sweep_task_is_recomputed(tmp_path, capfd, spoil):
 
 
 def test_fingerprints_see_every_input(tmp_path):
-    from benchmarks.run.prepare import prepare_case
+    from benchmarks.run.prepare import prepare_case, problem_arrays
     from benchmarks.suite.cases import get_case
 
     prepared = prepare_case(get_case("paper-horizontal"))
     same = prepare_case(get_case("paper-horizontal"))
     assert prepared.fingerprint == same.fingerprint
-    case = prepared.case
+    case, kinematics = prepared.case, prepared.kinematics
+    problem = problem_arrays(case, kinematics, prepared.cones)
+    assert fingerprints.case_fingerprint(case, kinematics.gamma, problem) == prepared.fingerprint  # what prepare hashes
     moved = type(case)(**{**vars(case), "loads": case.loads + 1e-12})
-    assert fingerprints.case_fingerprint(moved, prepared.kinematics.gamma) != prepared.fingerprint
-    assert fingerprints.case_fingerprint(case, prepared.kinematics.gamma * (1 + 1e-15)) != prepared.fingerprint
+    assert fingerprints.case_fingerprint(moved, kinematics.gamma, problem_arrays(moved, kinematics, None)) != prepared.fingerprint
+    assert fingerprints.case_fingerprint(case, kinematics.gamma * (1 + 1e-15), problem) != prepared.fingerprint
     assert fingerprints.distributor_fingerprint("mu") != fingerprints.distributor_fingerprint("mu2")  # power=1 vs 2
 
 
@@ -287,3 +289,33 @@ def test_a_deeply_nested_run_file_stops_the_report_with_its_name(tmp_path, capfd
     assert main(["report", str(output / "deep")]) == 2
     stderr = capfd.readouterr().err
     assert Path(name).name in stderr and "nested too deeply" in stderr and "Traceback" not in stderr
+
+
+URDF_EDITS = {
+    "friction": ("friction = 0.5", "friction = 0.2"),
+    "min_normal": ("min_normal = 0.05", "min_normal = 0.6"),
+    "mass": ("mass = 0.094", "mass = 0.3"),
+    "centre_of_mass": ("mass = 0.094", "mass = 0.094, centre_of_mass = [0.0, 0.0, 0.02]"),
+}
+
+
+@pytest.mark.parametrize("edit", list(URDF_EDITS))
+def test_an_edit_of_a_urdf_cases_contact_or_mass_fields_is_recomputed_on_resume(tmp_path, capfd, edit):
+    """These fields leave Γ as it was (the issue: socp kept 6 OK answers for the old friction and mass); the
+    fingerprint sees the wrenches and cones the distributors are handed, so the resumed run equals a fresh one."""
+    from tests.benchmarks.suite.test_urdf_case_file import _case_text
+
+    case = tmp_path / "fingers.toml"
+    case.write_text(_case_text("finger_edu"), encoding="utf-8")
+    output = tmp_path / "results"
+    arguments = ["--distributors", "socp", "mu", "--output", str(output), "--quiet", "--no-report"]
+    assert main(["run", str(case), *arguments, "--run-id", "edited"]) == 0
+    old, new = URDF_EDITS[edit]
+    text = case.read_text(encoding="utf-8")
+    assert old in text
+    case.write_text(text.replace(old, new, 3), encoding="utf-8")
+    capfd.readouterr()
+    assert resume(output, "edited") == 0
+    assert "recomputing my-fingers × socp" in capfd.readouterr().err
+    assert main(["run", str(case), *arguments, "--run-id", "fresh"]) == 0
+    assert_same_tables(output / "edited", output / "fresh")
