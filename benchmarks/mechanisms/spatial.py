@@ -123,11 +123,6 @@ class SpatialMechanism(Mechanism):
         self.centre_of_mass = checked_point(centre_of_mass, "centre_of_mass")
         self.reference = reference
         self.n_actuators = sum(len(chain.actuated) for chain in chains)
-        if self.n_actuators < self.task_dim:
-            raise ValueError(
-                f"the chains actuate {self.n_actuators} joints in all; holding an object in space needs at least "
-                f"{self.task_dim} (r ≥ d): add chains or actuated joints"
-            )
         self.n_joints = sum(len(chain.joints) for chain in chains)
 
     @property

@@ -107,6 +107,36 @@ def differences(recorded: Mapping[str, Any] | None, current: Mapping[str, Any]) 
     return changes
 
 
+def referenced_files(table: Any, base: Path) -> dict[str, str]:
+    """The SHA-256 of every file a case or study table names (a URDF, a trajectory CSV): each string value that is
+    the name of a shipped robot model or of a file relative to ``base`` (the study or case file's folder) or
+    absolute, keyed by that string. A path alone would miss an edit of the file it names."""
+    from benchmarks.robots import ROBOTS, robot_file
+
+    found: dict[str, str] = {}
+
+    def visit(value: Any) -> None:
+        if isinstance(value, Mapping):
+            for item in value.values():
+                visit(item)
+        elif isinstance(value, list | tuple):
+            for item in value:
+                visit(item)
+        elif isinstance(value, str) and value and len(value) < 4096:
+            candidates = [Path(robot_file(value))] if value in ROBOTS else []
+            candidates += [base / value, Path(value)]
+            for candidate in candidates:
+                try:
+                    if candidate.is_file():
+                        found[value] = hashlib.sha256(candidate.read_bytes()).hexdigest()
+                        return
+                except OSError:  # a name that is no path (too long, not allowed): not a file
+                    continue
+
+    visit(table)
+    return found
+
+
 def cone_arrays(cones: Any) -> list[np.ndarray]:
     """Every array of a :class:`~distributors.geometry.cones.FrictionCones` (its maps, normals, friction, least normal
     forces, offsets and soft fingers' torsion), for a fingerprint; none for a case without cones."""

@@ -108,6 +108,7 @@ class Case:
         if self.lower is not None and self.upper is not None and np.any(self.lower > self.upper):
             raise ValueError(f"case {self.name!r}: lower limits {self.lower.tolist()} exceed upper {self.upper.tolist()}")
         self._check_timing()
+        self._check_actuators()
         if self.layout == "grid" and self.grid_axes is None:
             raise ValueError(f"case {self.name!r}: a grid needs grid_axes")
         if self.grid_axes is not None and self.grid_axes[0].size * self.grid_axes[1].size != self.points.shape[0]:
@@ -137,6 +138,19 @@ class Case:
             raise ValueError(f"case {self.name!r}: time must be {self.points.shape[0]} increasing numbers; got {self.time.shape}")
         if self.inertial is not None and self.inertial.shape != self.points.shape:
             raise ValueError(f"case {self.name!r}: inertial must have shape {self.points.shape}; got {self.inertial.shape}")
+
+    def _check_actuators(self) -> None:
+        """r ≥ d where the chains fix Γ's d (:func:`~benchmarks.mechanisms.urdf.statics.task_dimension`): one finger
+        (3 actuated joints) cannot hold a cube in space, and the distributors would refuse every point of the run."""
+        from benchmarks.mechanisms.urdf.statics import task_dimension
+
+        widths = getattr(self.mechanism, "chain_widths", None)
+        columns = None if widths is None else task_dimension(widths)
+        if columns is not None and self.mechanism.n_actuators < columns:
+            raise ValueError(
+                f"case {self.name!r}: the chains actuate {self.mechanism.n_actuators} joints in all; holding the object "
+                f"needs at least {columns} (r ≥ d): add chains or actuated joints"
+            )
 
     def task_wrench(self, load_index: int, points: Array | None = None, parameter: Array | None = None) -> Array:
         """The wrench w the chains must supply at ``points`` (default: the case's) for load ``load_index``: the load, with

@@ -38,7 +38,7 @@ import distributors
 from benchmarks.analysis import metrics
 from benchmarks.analysis.summary import LIMIT_RTOL
 from benchmarks.mechanisms import analyse_singularities
-from benchmarks.run.fingerprints import code_version, differences, digest, distributor_fingerprint
+from benchmarks.run.fingerprints import code_version, differences, digest, distributor_fingerprint, referenced_files
 from benchmarks.run.folders import check_name
 from benchmarks.run.resume import close_run, open_run
 from benchmarks.run.runner import canonical_name, has_limits, lower_bounds
@@ -256,13 +256,15 @@ class Task:
 def plan_tasks(study: Study) -> list[Task]:
     """Every task of the study: combinations × distributors × chunks (a path is one chunk: its branches follow)."""
     tasks = []
+    base = Path(study.file).parent
     for combination in study.combinations:
         case = study.case(combination)
+        files = referenced_files(combination.entry, base)  # the URDFs and trajectories it reads, by content
         size = case.count if case.layout == "path" else study.chunk
         for name in combination.distributors or study.distributors:
             for chunk_index, start in enumerate(range(0, case.count, size)):
                 stop = min(start + size, case.count)
-                fingerprint = digest(code_version(), combination.entry, distributor_fingerprint(name), start, stop)
+                fingerprint = digest(code_version(), combination.entry, files, distributor_fingerprint(name), start, stop)
                 tasks.append(Task(combination, name, start, stop, chunk_index, fingerprint))
     return tasks
 
@@ -450,7 +452,10 @@ def run_study(
     tasks = plan_tasks(study)
     inputs = {
         "code": code_version(),
-        "combinations": {combination.label: digest(combination.entry) for combination in study.combinations},
+        "combinations": {
+            combination.label: digest(combination.entry, referenced_files(combination.entry, Path(study.file).parent))
+            for combination in study.combinations
+        },
         "distributors": {name: distributor_fingerprint(name) for name in study.all_distributors},
     }
     if resume:

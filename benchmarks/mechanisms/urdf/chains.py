@@ -37,6 +37,7 @@ the object, so Γᵀτ = Σ W_i = w (eq. 7) with the same signs everywhere.
 from __future__ import annotations
 
 import functools
+import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -92,13 +93,20 @@ def urdf_depth(path: Path) -> int:
     return max(depth.values(), default=0)
 
 
-@functools.cache
 def load_model(urdf: str):
-    """The Pinocchio model of a URDF file (kinematics only: no meshes are read); cached by path. A file deeper than
-    :data:`MAX_URDF_DEPTH` joints is refused with its depth before the parser sees it."""
+    """The Pinocchio model of a URDF file (kinematics only: no meshes are read); cached by path and content, so that
+    an edited file is read again. A file deeper than :data:`MAX_URDF_DEPTH` joints is refused with its depth before
+    the parser sees it."""
     path = Path(urdf)
     if not path.is_file():
         raise ValueError(f"urdf: no such file {urdf!r}")
+    return _parsed_model(str(path), hashlib.sha256(path.read_bytes()).hexdigest())
+
+
+@functools.cache
+def _parsed_model(urdf: str, content: str):
+    """:func:`load_model`'s parse, once per path and content hash."""
+    path = Path(urdf)
     depth = urdf_depth(path)
     if depth > MAX_URDF_DEPTH:
         raise ValueError(f"urdf: {urdf!r} is {depth} joints deep; at most {MAX_URDF_DEPTH} are read (real robots: a few dozen)")
@@ -309,8 +317,10 @@ class SpatialChain:
         """The URDF's passive joints of this chain (besides a point contact's three rotations)."""
         return self.joints[len(self.actuated) :]
 
-    @property
+    @functools.cached_property
     def model(self):
+        """The chain's Pinocchio model, read when the chain is built (:func:`load_model`: a chain built after an edit
+        of its URDF reads the edited file)."""
         return load_model(self.urdf)
 
     def _configuration(self, angles: Array) -> Array:

@@ -319,3 +319,35 @@ def test_an_edit_of_a_urdf_cases_contact_or_mass_fields_is_recomputed_on_resume(
     assert "recomputing my-fingers × socp" in capfd.readouterr().err
     assert main(["run", str(case), *arguments, "--run-id", "fresh"]) == 0
     assert_same_tables(output / "edited", output / "fresh")
+
+
+def test_a_sweep_resumed_after_its_urdf_changed_recomputes_every_task(tmp_path, capfd):
+    """The study names the URDF by path; a link made 2 cm longer must not leave tasks of the old robot beside new ones
+    (the issue: 3 stale tasks were kept beside 1 recomputed): the tasks hash the file's content."""
+    import shutil
+
+    from benchmarks.robots import robot_file
+    from tests.benchmarks.suite.test_urdf_case_file import _chain_tables
+
+    shutil.copy(robot_file("finger_edu"), tmp_path / "finger.urdf")
+    study = tmp_path / "study.toml"
+    study.write_text(
+        '[study]\nname = "fingers"\nmechanism = "urdf-chains"\n'
+        f"parameters = {{ mass = 0.094, chains = [{_chain_tables('finger.urdf')}] }}\n"
+        "path = { start = [-0.01, 0.0, 0.055, 0.0, 0.0, -0.1], end = [0.01, 0.005, 0.07, 0.1, 0.05, 0.15], points = 5 }\n"
+        'loads = [[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]]\nweight = true\ndistributors = ["min-norm"]\n\n'
+        '[study.axes]\n"parameters.mass" = [0.05, 0.094]\n',
+        encoding="utf-8",
+    )
+    output = tmp_path / "results"
+    sweep = ["sweep", str(study), "--output", str(output), "--quiet", "--no-report"]
+    assert main([*sweep, "--run-id", "edited"]) == 0
+    urdf = tmp_path / "finger.urdf"
+    text = urdf.read_text(encoding="utf-8")
+    longer = text.replace('xyz="0 -0.03745 -0.16"', 'xyz="0 -0.03745 -0.18"', 1)
+    assert longer != text
+    urdf.write_text(longer, encoding="utf-8")
+    capfd.readouterr()
+    assert main([*sweep, "--resume", "edited"]) == 0
+    assert main([*sweep, "--run-id", "fresh"]) == 0
+    pd.testing.assert_frame_equal(_study_peaks(output / "edited"), _study_peaks(output / "fresh"))

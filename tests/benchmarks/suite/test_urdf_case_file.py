@@ -101,5 +101,5 @@ def test_a_single_chain_is_refused_as_too_few_actuators(tmp_path):
     first = text[start : text.index("}, {", start) + 1]
     path = tmp_path / "cases.toml"
     path.write_text(text[:start] + first + text[text.index("] }", start) :], encoding="utf-8")
-    with pytest.raises(CaseFileError, match=r"actuate 3 joints in all; holding an object in space needs at least 6"):
+    with pytest.raises(CaseFileError, match=r"actuate 3 joints in all; holding the object needs at least 6"):
         load_case_file(path)
