@@ -24,6 +24,7 @@ from distributors.core.capabilities import Capabilities, Guarantees, Needs, Perf
 from distributors.core.distribution import Distribution, SolverReport, Status
 from distributors.core.distributor import Distributor, SolveOutput
 from distributors.core.errors import (
+    ConcurrentUseError,
     DistributorError,
     InvalidProblemError,
     SolverNotAvailableError,
@@ -48,6 +49,7 @@ from distributors.registry import (
 __all__ = [
     "Array",
     "Capabilities",
+    "ConcurrentUseError",
     "Guarantees",
     "Needs",
     "Performance",

@@ -25,3 +25,8 @@ class UnknownDistributorError(DistributorError, KeyError):
 
 class SolverNotAvailableError(DistributorError, ImportError):
     """A solver backend was requested that is not installed."""
+
+
+class ConcurrentUseError(DistributorError, RuntimeError):
+    """A prepared call entered by a second thread while another is in it (a prepared call keeps its work arrays, so
+    it serves one thread at a time: prepare one per thread)."""

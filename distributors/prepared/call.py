@@ -28,6 +28,7 @@ The answer is a :class:`InstanceResult`, the fields of a
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -36,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from distributors.core.distribution import Distribution, SolverReport, Status
-from distributors.core.errors import InvalidProblemError
+from distributors.core.errors import ConcurrentUseError, InvalidProblemError
 from distributors.core.problem import Array, ArrayLike, prepare_problem
 from distributors.kernels.instance import closed_form_checks
 
@@ -147,8 +148,10 @@ class PreparedCall:
     """``solve(gamma, wrench)`` for one instance of fixed sizes and limits (see the module docstring).
 
     Made by :meth:`Distributor.prepare <distributors.core.distributor.Distributor.prepare>`.
-    Not thread-safe: the fast paths keep buffers (and a warm solver model)
-    between calls; prepare one per thread.
+    One thread at a time: the fast paths keep buffers (and a warm solver model)
+    between calls, so a second thread entering while another is inside gets
+    :class:`~distributors.core.errors.ConcurrentUseError` (never a wrong
+    answer or a crash); prepare one per thread.
 
     Attributes
     ----------
@@ -186,6 +189,7 @@ class PreparedCall:
         )
         self._fast: FastPath | None = fast
         self.has_fast_path = fast is not None
+        self._in_use = threading.Lock()  # taken without waiting: a second thread inside raises, it never races
         # shapes and strides of a C-contiguous float64 Γ and w of these sizes: such inputs are used as they are
         self._layout = ((self.n_actuators, self.task_dim), (8 * self.task_dim, 8), (self.task_dim,), (8,))
 
@@ -199,7 +203,22 @@ class PreparedCall:
         ------
         InvalidProblemError
             Γ or w of another shape, or not numeric. Bad numbers never raise: the instance is ``INVALID``.
+        ConcurrentUseError
+            Another thread is inside this call (its work arrays would be shared: wrong answers, or a crash in a
+            solver). Prepare one call per thread.
         """
+        if not self._in_use.acquire(blocking=False):
+            raise ConcurrentUseError(
+                "this prepared call is in use by another thread; a prepared call serves one thread at a time: "
+                "prepare one per thread (distributor.prepare(...))"
+            )
+        try:
+            return self._solve(gamma, wrench)
+        finally:
+            self._in_use.release()
+
+    def _solve(self, gamma: ArrayLike, wrench: ArrayLike) -> InstanceResult:
+        """:meth:`__call__` once the call is this thread's."""
         if not (
             type(gamma) is np.ndarray
             and type(wrench) is np.ndarray
