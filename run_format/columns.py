@@ -412,7 +412,7 @@ STUDY = Schema(
         ),
         Column("infeasible_fraction", "float", "INFEASIBLE instances over all", "infeasible fraction", better="lower"),
         Column(
-            "limit_violations", "int", "OK instances outside a limit by more than 1e-8·max(1, |that limit|)", "limit violations"
+            "limit_violations", "int", "OK instances outside a limit by more than 1e-8·max(|that limit|, ‖τ‖∞)", "limit violations"
         ),
         Column(
             "limit_violation_fraction",
@@ -425,6 +425,7 @@ STUDY = Schema(
             "gap_peak_worst", "float", "‖τ‖∞ over the lower bound on peak torque, worst", "peak / min-max (worst)", better="lower"
         ),
         Column("gap_peak_median", "float", "the same, median", "peak / min-max (median)"),
+        _text("skipped", "why the distributor does not apply to this combination's case, as bench run skips it ('' where it ran)"),
     )
 )
 """Columns of ``study.csv`` (``bench sweep``); ``<axis>`` stands for one column per axis."""

@@ -42,6 +42,7 @@ from benchmarks.run.fingerprints import code_version, differences, digest, distr
 from benchmarks.run.folders import check_name
 from benchmarks.run.resume import close_run, open_run
 from benchmarks.run.runner import canonical_name, has_limits, lower_bounds
+from benchmarks.run.skips import skip_reason
 from benchmarks.suite.case_files import CASE_KEYS, MAX_INSTANCES, CaseFileError, CaseFileReader, case_from_table, read_toml
 from benchmarks.suite.cases import Case
 from benchmarks.sweep.task_files import RESULT_FIELDS, KeptResults, read_task, unfinished, write_task
@@ -261,7 +262,10 @@ def plan_tasks(study: Study) -> list[Task]:
         case = study.case(combination)
         files = referenced_files(combination.entry, base)  # the URDFs and trajectories it reads, by content
         size = case.count if case.layout == "path" else study.chunk
-        for name in combination.distributors or study.distributors:
+        chosen = list(combination.distributors or study.distributors)
+        for name in chosen:
+            if skip_reason(case, name, chosen) is not None:  # as bench run skips it (a grid is no trajectory for smooth-qp)
+                continue
             for chunk_index, start in enumerate(range(0, case.count, size)):
                 stop = min(start + size, case.count)
                 fingerprint = digest(code_version(), combination.entry, files, distributor_fingerprint(name), start, stop)
@@ -395,7 +399,12 @@ def summarise(study: Study, tasks: list[Task], folder: Path, kept: KeptResults |
         reference = gather(combination.label, peak_bound) if peak_bound is not None else None
         for name in chosen:
             data = gather(combination.label, name)
-            assert data is not None
+            if data is None:  # skipped: a row that says why, with no numbers
+                row = {"combination": combination.label, "distributor": name, "points": built.count}
+                row.update({key: json.dumps(value) for key, value in combination.values.items()})
+                row["skipped"] = skip_reason(built, name, chosen) or "not run"
+                rows.append(row)
+                continue
             status, peak = data["status"], data["peak"]
             ok = status == Status.OK
             margin = np.fmin(data["static_distance"], data["kinematic_distance"])
@@ -413,6 +422,7 @@ def summarise(study: Study, tasks: list[Task], folder: Path, kept: KeptResults |
             row["gap_peak_worst"] = row["gap_peak_median"] = np.nan
             if reference is not None:
                 row["gap_peak_worst"], row["gap_peak_median"] = metrics.ratio_summary(peak, reference["peak"])
+            row["skipped"] = ""
             rows.append(row)
     axis_columns = list(study.axes)
     return pd.DataFrame(rows, columns=STUDY_COLUMNS[:2] + axis_columns + STUDY_COLUMNS[2:])

@@ -314,3 +314,17 @@ def test_a_progress_bar_counts_the_tasks_and_starts_at_those_done(tmp_path, caps
     assert f"{tasks - len(removed)}/{tasks}" in resumed and f"{tasks}/{tasks}" in resumed
     sweep.run_study(study, output_root=tmp_path / "out", run_id="quiet", progress=False)
     assert f"/{tasks}" not in capsys.readouterr().err
+
+
+def test_a_sweep_skips_what_bench_run_skips_and_says_why(tmp_path):
+    """smooth-qp needs an ordered trajectory: bench run skips it on a grid, and so does a sweep (its answers there
+    depended on the chunk size): no task runs it, and its study.csv row gives the reason, with no numbers."""
+    text = STUDY.replace('distributors = ["mu", "mu2", "min-norm", "qp", "min-max"]', 'distributors = ["mu", "smooth-qp"]')
+    study = sweep.load_study(study_file(tmp_path, text))
+    assert not [task for task in sweep.plan_tasks(study) if task.distributor == "smooth-qp"]
+    folder = sweep.run_study(study, output_root=tmp_path / "out", run_id="skips")
+    frame = pd.read_csv(folder / "study.csv", keep_default_na=False)
+    skipped = frame[frame["distributor"] == "smooth-qp"]
+    assert len(skipped) == len(study.combinations) and skipped["skipped"].str.contains("ordered trajectory").all()
+    assert (skipped["peak_torque"] == "").all()
+    assert (frame[frame["distributor"] == "mu"]["skipped"] == "").all()
