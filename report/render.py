@@ -12,6 +12,7 @@ come from :mod:`run_format`, the leaf package the run was written with.
 from __future__ import annotations
 
 import base64
+import hashlib
 import multiprocessing
 import os
 import re
@@ -65,14 +66,26 @@ class FigurePoints:
     peaks: np.ndarray  # (loads, points); NaN where the instance is not OK
 
 
+def check_content(path: Path, marker: Path) -> None:
+    """A ValueError where a per-point file's bytes are not those its done-marker vouches for (an edited τ or status):
+    the report draws only what the run wrote. A marker without a checksum (an older run) is taken as it is."""
+    if not marker.exists():
+        return
+    recorded = read_json(marker).get("sha256") if isinstance(read_json(marker), dict) else None
+    if isinstance(recorded, str) and hashlib.sha256(path.read_bytes()).hexdigest() != recorded:
+        raise ValueError(f"{path}: its content is not what the run wrote (its SHA-256 differs from {marker.name}'s)")
+
+
 def read_figure_points(folder: Path, case: str, distributor: str, loads: int, torques: bool = True) -> FigurePoints | None:
     """The per-point file of one case × distributor, reduced to :class:`FigurePoints` (None if there is none).
 
     ``torques=False`` leaves out the τ columns (the grid figures draw peaks only).
     """
-    path = RunPaths(folder).points(case, distributor)
+    paths = RunPaths(folder)
+    path = paths.points(case, distributor)
     if not path.exists():
         return None
+    check_content(path, paths.done_marker(case, distributor))
     frame = read_columns(
         path, lambda column: column in FIGURE_COLUMNS or column.startswith(FIGURE_PREFIXES), text=("status",), integer=("load",)
     )

@@ -10,8 +10,10 @@ tables as an uninterrupted one.
 
 from __future__ import annotations
 
+import hashlib
 import zlib
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -209,7 +211,8 @@ def write_outcomes(
     case = prepared.case.name
     table = pyarrow.concat_tables(tables)
     write_csv(table, paths.points(case, name))
-    marker = {"inputs": fingerprint, "rows": table.num_rows, "retry": retry}
+    content = file_digest(paths.points(case, name))
+    marker = {"inputs": fingerprint, "rows": table.num_rows, "retry": retry, "sha256": content}
     marker["loads"] = [
         {"seconds": o.seconds, "message": o.message, "setup_seconds": o.setup_seconds, "prepared_us": o.prepared_us}
         for o in outcomes
@@ -238,10 +241,23 @@ def _read_marker(paths: RunPaths, prepared: PreparedCase, name: str, fingerprint
     return marker
 
 
-def _read_points(paths: RunPaths, prepared: PreparedCase, name: str) -> pd.DataFrame:
-    """The per-point file of a pair, checked: readable, the expected columns, names, loads and statuses."""
+def file_digest(path: Path) -> str:
+    """The SHA-256 (hex) of a file's bytes: the content a done-marker vouches for."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _read_points(paths: RunPaths, prepared: PreparedCase, name: str, content: Any = None) -> pd.DataFrame:
+    """The per-point file of a pair, checked: the bytes the done-marker vouches for (``content``, its SHA-256: an
+    edited τ or status is damage), readable, the expected columns, names, loads and statuses."""
     case = prepared.case
     path = paths.points(case.name, name)
+    try:
+        found = file_digest(path)
+    except OSError as error:
+        raise DamagedPairError(path, f"the per-point file cannot be read ({type(error).__name__}: {error})") from None
+    if content is None or found != content:
+        why = "it has no content checksum (an older run)" if content is None else "its content is not what the run wrote"
+        raise DamagedPairError(path, f"{why}: its SHA-256 differs from the done-marker's")
     try:
         frame = read_table(path, ("message", "solver_claimed", "case", "distributor", "load_label", "status"))
     except (OSError, EOFError, ValueError, zlib.error) as error:
@@ -280,7 +296,7 @@ def read_outcomes(paths: RunPaths, prepared: PreparedCase, name: str, fingerprin
     """
     case = prepared.case
     marker = _read_marker(paths, prepared, name, fingerprint)
-    frame = _read_points(paths, prepared, name)
+    frame = _read_points(paths, prepared, name, marker.get("sha256"))
     outcomes = []
     for load_index, record in enumerate(marker["loads"]):
         rows = frame[frame["load"] == load_index]

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import gzip
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import pandas as pd
@@ -135,6 +136,19 @@ def _swap_columns(path: Path) -> None:
     frame[list(reversed(frame.columns))].to_csv(path, index=False)
 
 
+def _edit_rows(column: str, value) -> Callable[[Path], None]:
+    """Rewrite the first OK row's ``column`` (a τ to 9.0, a status relabelled): well-formed, only the content differs."""
+
+    def edit(path: Path) -> None:
+        frame = pd.read_csv(path, keep_default_na=False)
+        first = frame.index[frame["status"] == "OK"][0]
+        frame[column] = frame[column].astype(object)
+        frame.loc[first, column] = value
+        frame.to_csv(path, index=False, compression="gzip")
+
+    return edit
+
+
 DAMAGES = {
     "truncated gzip": ("qp.csv.gz", _truncate),
     "empty points": ("qp.csv.gz", lambda path: path.write_bytes(b"")),
@@ -145,6 +159,8 @@ DAMAGES = {
     "marker a list": ("qp.done.json", lambda path: path.write_text("[1, 2]")),
     "marker without loads": ("qp.done.json", lambda path: path.write_text('{"inputs": "x"}')),
     "marker nested deeply": ("qp.done.json", lambda path: path.write_text("[" * 100_000 + "]" * 100_000)),
+    "a tau edited": ("qp.csv.gz", _edit_rows("tau_1", 9.0)),
+    "an OK relabelled FAILED": ("qp.csv.gz", _edit_rows("status", "FAILED")),
 }
 
 
@@ -351,3 +367,14 @@ def test_a_sweep_resumed_after_its_urdf_changed_recomputes_every_task(tmp_path, 
     assert main([*sweep, "--resume", "edited"]) == 0
     assert main([*sweep, "--run-id", "fresh"]) == 0
     pd.testing.assert_frame_equal(_study_peaks(output / "edited"), _study_peaks(output / "fresh"))
+
+
+def test_the_report_refuses_a_per_point_file_edited_after_the_run(tmp_path, capfd):
+    case = write_case(tmp_path / "case.toml")
+    output = tmp_path / "results"
+    assert run(case, output, "edited") == 0
+    _edit_rows("tau_1", 9.0)(output / "edited" / "points" / "vertical" / "qp.csv.gz")
+    capfd.readouterr()
+    assert main(["report", str(output / "edited")]) == 2
+    stderr = capfd.readouterr().err
+    assert "qp.csv.gz" in stderr and "not what the run wrote" in stderr and "Traceback" not in stderr
