@@ -6,7 +6,8 @@ answer inside it is inside the exact cone; but it is conservative, so a load
 it cannot balance may still be balanced within the cones. An instance the
 pyramid cannot balance is therefore INFEASIBLE only when the exact problem is
 proven infeasible (:func:`distributors.methods.contact.socp.exact_certificate`); otherwise it
-is FAILED, with a message that says the exact cones can balance it.
+is FAILED, with a message that says the exact cones can balance it where socp finds such a τ (re-checked), and
+"not decided" where neither a certificate nor a τ is found.
 
 Registered as ``qp-cones`` (min ½ τᵀτ through qpsolvers, option ``solver``:
 any installed backend, default quadprog) and ``min-max-cones`` (min max |τᵢ|,
@@ -29,7 +30,7 @@ from distributors.core.errors import SolverNotAvailableError
 from distributors.core.problem import Array, ForceProblem
 from distributors.geometry.cones import DEFAULT_FACETS, pyramid_rows, validated_facets
 from distributors.methods.baselines.min_max import peak_model
-from distributors.methods.contact.socp import INFEASIBLE_MESSAGE, each_at_unit_scale, exact_certificate
+from distributors.methods.contact.socp import INFEASIBLE_MESSAGE, ConeSOCP, each_at_unit_scale, exact_certificate
 
 PYRAMID_CAPABILITIES = Capabilities(
     guarantees=Guarantees(
@@ -100,13 +101,29 @@ PYRAMID_SHORT_MESSAGE = (
 )
 
 
+PYRAMID_UNDECIDED_MESSAGE = (
+    "failed: the inscribed pyramids cannot balance w; whether the exact cones can is not decided (no certificate "
+    "either way): more facets (facets=8) or the exact cones (socp) may solve it"
+)
+
+
+def exact_cones_can(problem: ForceProblem, index: int) -> bool:
+    """Whether the exact cones balance instance ``index``, by a witness: ``socp``'s answer, re-checked for
+    equilibrium, limits and cones. The pyramid's message claims it only then."""
+    single = problem.subset(np.array([index]))
+    found = ConeSOCP().distribute(single.gamma, single.wrench, single.lower, single.upper, cones=single.cones)
+    return bool(np.all(found.status == Status.OK))
+
+
 def settle_unanswered(problem: ForceProblem, rows: Array | None, right: Array | None, index: int) -> tuple[int, str, Array | None]:
     """The status, message and (if INFEASIBLE) the exact problem's certificate of an instance with no answer in the pyramids."""
     certificate = exact_certificate(problem.gamma, problem.wrench, problem.lower, problem.upper, problem.cones, index)
     if certificate is not None:
         return Status.INFEASIBLE, INFEASIBLE_MESSAGE, certificate
     if not pyramid_feasible(problem, rows, right, index):
-        return Status.FAILED, PYRAMID_SHORT_MESSAGE, None
+        if exact_cones_can(problem, index):
+            return Status.FAILED, PYRAMID_SHORT_MESSAGE, None
+        return Status.FAILED, PYRAMID_UNDECIDED_MESSAGE, None
     return Status.FAILED, "failed: the solver gave no answer, though the pyramids can balance w", None
 
 

@@ -144,13 +144,27 @@ def settle_failures(problem: ForceProblem, failed: npt.NDArray[np.bool_], reason
         return status, messages
     reasons = np.broadcast_to(np.asarray(reason, dtype=object), (problem.size,))
     proven = proven_infeasible(problem.subset(index))
+    open_index = index[~proven]
+    witnessed = feasible_by_peak_lp(problem.subset(open_index)) if open_index.size else np.zeros(0, dtype=bool)
+    found = dict(zip(open_index.tolist(), witnessed.tolist()))
     for k, is_proven in zip(index, proven):
         if is_proven:
             status[k] = Status.INFEASIBLE
             messages[k] = INFEASIBLE_MESSAGE
-        else:
-            messages[k] = f"{reasons[k]}; the problem is feasible (no facet of the available-wrench zonotope separates w)"
+        elif found[int(k)]:
+            messages[k] = f"{reasons[k]}; the problem is feasible (min-max finds a τ within the bounds, re-checked)"
+        else:  # neither proof: say so, rather than claim either
+            messages[k] = f"{reasons[k]}; feasibility not decided (no separating facet was proven, and no τ was found)"
     return status, messages
+
+
+def feasible_by_peak_lp(problem: ForceProblem) -> npt.NDArray[np.bool_]:
+    """Where a τ within the bounds that balances w is found and re-checked (``min-max``'s OK answers): a feasibility
+    claim needs this witness; a facet test that separates nothing only says no proof of infeasibility was found."""
+    from distributors.methods.baselines.min_max import MinimumPeak
+
+    found = MinimumPeak().distribute(problem.gamma, problem.wrench, problem.lower, problem.upper)
+    return np.asarray(found.status == Status.OK).reshape(-1)
 
 
 class BoundedMethod(Distributor):
