@@ -61,7 +61,8 @@ class Guarantees:
         then return another optimal τ than per-instance calls, and ``info['objective']`` is what agrees.
     complete : bool
         The method answers every feasible instance. False for heuristics that may miss a feasible τ (the cable
-        closed forms): they return ``FAILED`` there, with a message saying that the problem is feasible.
+        closed forms): they return ``FAILED`` there, with a message saying that the problem is feasible where a
+        re-checked τ within the bounds proves it (else that feasibility is not decided).
     solves_rank_deficient : bool
         Where rank Γ = k < d but w lies in the range of Γᵀ (a frictionless grasp under gravity alone, parallel
         cables), the method solves the equivalent full-rank problem in k equations (``distribute`` reduces it).
