@@ -236,6 +236,8 @@ def command_sweep(arguments: argparse.Namespace) -> int:
         raise UsageError("give --workers N (a local cluster) or --scheduler ADDRESS (an existing one), not both")
     if arguments.workers is not None and arguments.workers < 1:
         raise UsageError(f"--workers must be at least 1; got {arguments.workers}")
+    if not arguments.worker_timeout > 0:
+        raise UsageError(f"--worker-timeout must be a number of seconds > 0; got {arguments.worker_timeout}")
     study = load_study(
         arguments.study,
         max_instances=_bound(arguments.max_instances, "--max-instances"),
@@ -261,7 +263,7 @@ def command_sweep(arguments: argparse.Namespace) -> int:
         if arguments.scheduler is not None:
             client, cluster = _connect(Client, arguments.scheduler), None
         else:
-            client, cluster = local_cluster(arguments.workers)
+            client, cluster = local_cluster(arguments.workers, arguments.worker_timeout)
         try:
             folder = run_study(
                 study,
@@ -414,6 +416,13 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_parser = commands.add_parser("sweep", help="run a design study: the product of parameter axes, optionally on Dask")
     sweep_parser.add_argument("study", metavar="STUDY.toml", help="the study file")
     sweep_parser.add_argument("--workers", type=int, help="run on a local Dask cluster of N worker processes")
+    sweep_parser.add_argument(
+        "--worker-timeout",
+        type=float,
+        default=60.0,
+        metavar="SECONDS",
+        help="with --workers: a worker silent this long is taken for lost and its tasks run elsewhere (default 60)",
+    )
     sweep_parser.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster, e.g. tcp://host:8786")
     sweep_parser.add_argument("--output", default="results", help="folder that receives the run folder (default: results)")
     sweep_parser.add_argument("--run-id", help="name of the run folder")

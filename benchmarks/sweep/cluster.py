@@ -20,9 +20,14 @@ from __future__ import annotations
 import multiprocessing
 from typing import Any
 
+WORKER_TIMEOUT = 60.0
+"""Seconds without a heartbeat after which the scheduler takes a worker for lost and gives its tasks to the others
+(Dask's ``worker-ttl``, 5 minutes by default: a stopped, hung worker held a study for about 10 minutes)."""
 
-def local_cluster(workers: int) -> tuple[Any, Any]:
-    """(client, cluster): ``workers`` worker processes of one thread each on loopback, forked from this process."""
+
+def local_cluster(workers: int, worker_timeout: float = WORKER_TIMEOUT) -> tuple[Any, Any]:
+    """(client, cluster): ``workers`` worker processes of one thread each on loopback, forked from this process; a
+    worker silent for ``worker_timeout`` s is replaced (its tasks run elsewhere)."""
     import dask
     from distributed import Client, LocalCluster
 
@@ -37,6 +42,10 @@ def local_cluster(workers: int) -> tuple[Any, Any]:
     if method == "fork":
         compile_all()
     # only while the workers start: a worker the nanny restarts after a crash starts Dask's default way (slower, the same)
-    with dask.config.set({"distributed.worker.multiprocessing-method": method}):
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
+    settings = {"distributed.worker.multiprocessing-method": method, "distributed.scheduler.worker-ttl": f"{worker_timeout}s"}
+    with dask.config.set(settings):
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
+            scheduler_kwargs={"worker_ttl": worker_timeout},
+        )  # fmt: skip
     return Client(cluster), cluster

@@ -328,3 +328,20 @@ def test_a_sweep_skips_what_bench_run_skips_and_says_why(tmp_path):
     assert len(skipped) == len(study.combinations) and skipped["skipped"].str.contains("ordered trajectory").all()
     assert (skipped["peak_torque"] == "").all()
     assert (frame[frame["distributor"] == "mu"]["skipped"] == "").all()
+
+
+def test_the_local_cluster_takes_a_silent_worker_for_lost_after_the_worker_timeout(tmp_path, capsys):
+    """The scheduler's worker-ttl is the study's --worker-timeout (60 s by default; Dask's own is 5 minutes, which held
+    a study with a stopped worker for about 10 minutes). Measuring the replacement itself is left to a benchmark."""
+    from benchmarks.cli import main
+    from benchmarks.sweep.cluster import WORKER_TIMEOUT, local_cluster
+
+    assert WORKER_TIMEOUT == 60.0
+    client, cluster = local_cluster(1, worker_timeout=3.0)
+    try:
+        assert client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.worker_ttl) == 3.0
+    finally:
+        client.close()
+        cluster.close()
+    assert main(["sweep", str(study_file(tmp_path)), "--workers", "1", "--worker-timeout", "0"]) == 2
+    assert "--worker-timeout must be a number of seconds > 0" in capsys.readouterr().err
