@@ -154,6 +154,9 @@ def _study(reader: CaseFileReader, data: dict[str, Any], max_combinations: int |
     table = data.get("study")
     if not isinstance(table, dict):
         raise reader.fail("study", "a [study] table", table, has_value=table is not None)
+    strays = [key for key in data if key != "study"]
+    if strays:  # a case file rejects what it does not know; so does a study, rather than ignore it
+        raise reader.fail(strays[0], "only the [study] table at the top level of a study file", strays[0])
     for key in table:
         if key not in STUDY_KEYS:
             raise reader.fail(f"study.{key}", f"one of the study keys {', '.join(sorted(STUDY_KEYS))}", key)

@@ -345,3 +345,10 @@ def test_the_local_cluster_takes_a_silent_worker_for_lost_after_the_worker_timeo
         cluster.close()
     assert main(["sweep", str(study_file(tmp_path)), "--workers", "1", "--worker-timeout", "0"]) == 2
     assert "--worker-timeout must be a number of seconds > 0" in capsys.readouterr().err
+
+
+def test_a_stray_top_level_table_in_a_study_file_is_refused(tmp_path):
+    from benchmarks.suite.case_files import CaseFileError
+
+    with pytest.raises(CaseFileError, match="only the \\[study\\] table at the top level"):
+        sweep.load_study(study_file(tmp_path, STUDY + "\n[extra]\nlimit = 3\n"))
