@@ -242,6 +242,7 @@ def command_sweep(arguments: argparse.Namespace) -> int:
         arguments.study,
         max_instances=_bound(arguments.max_instances, "--max-instances"),
         max_combinations=_bound(arguments.max_combinations, "--max-combinations"),
+        max_set_points=_bound(arguments.max_set_points, "--max-set-points"),
     )
     log = None if arguments.quiet else (lambda line: print(line, file=sys.stderr))
     run_id = arguments.resume or arguments.run_id
@@ -335,6 +336,14 @@ def _size_bound_option(parser: argparse.ArgumentParser, what: str) -> None:
         metavar="N",
         help=f"refuse {what} with more points × loads than this (default {MAX_INSTANCES:,}; 0: no bound)",
     )
+    parser.add_argument(
+        "--max-set-points",
+        type=int,
+        default=MAX_SET_POINTS,
+        metavar="N",
+        help=f"refuse {what} whose singularity analysis covers more primary sets × points than this (default "
+        f"{MAX_SET_POINTS:,}, about 0.8 GB; 0: no bound)",
+    )
 
 
 def _add_run_parser(commands: Any) -> None:
@@ -355,14 +364,6 @@ def _add_run_parser(commands: Any) -> None:
         help="worker processes for the case × distributor pairs (default: one per available core; 1: this process only)",
     )
     _size_bound_option(run_parser, "a case")
-    run_parser.add_argument(
-        "--max-set-points",
-        type=int,
-        default=MAX_SET_POINTS,
-        metavar="N",
-        help=f"refuse a case whose singularity analysis covers more primary sets × points than this (default "
-        f"{MAX_SET_POINTS:,}, about 0.8 GB; 0: no bound)",
-    )
     run_parser.add_argument(
         "--no-variants", action="store_true", help="do not measure the paper's claims again on 16 nearby variants"
     )

@@ -40,6 +40,7 @@ from benchmarks.analysis.summary import LIMIT_RTOL
 from benchmarks.mechanisms import analyse_singularities
 from benchmarks.run.fingerprints import code_version, differences, digest, distributor_fingerprint, referenced_files
 from benchmarks.run.folders import check_name
+from benchmarks.run.prepare import MAX_SET_POINTS, check_analysis_sizes
 from benchmarks.run.resume import close_run, open_run
 from benchmarks.run.runner import canonical_name, has_limits, lower_bounds
 from benchmarks.run.skips import skip_reason
@@ -135,19 +136,31 @@ MAX_COMBINATIONS = 10_000
 
 
 def load_study(
-    path: str | Path, *, max_instances: int | None = MAX_INSTANCES, max_combinations: int | None = MAX_COMBINATIONS
+    path: str | Path,
+    *,
+    max_instances: int | None = MAX_INSTANCES,
+    max_combinations: int | None = MAX_COMBINATIONS,
+    max_set_points: int | None = MAX_SET_POINTS,
 ) -> Study:
     """Parse a study file; every error names the file, the key and what was expected.
 
     ``max_instances`` bounds each combination's points × loads and
     ``max_combinations`` the product of the axes (None: no bound); both are
-    checked before any combination is built.
+    checked before any combination is built. ``max_set_points`` bounds each
+    combination's singularity analysis (C(r, d) × points, as ``bench run``
+    does), checked before any task runs.
     """
     reader = CaseFileReader(Path(path), max_instances)
     try:
-        return _study(reader, read_toml(reader), max_combinations)
+        study = _study(reader, read_toml(reader), max_combinations)
     except RecursionError:  # a table nested thousands deep: bad input, not a crash
         raise reader.fail("(syntax)", "TOML nested less deeply (reading it ran out of stack)", None, has_value=False) from None
+    for combination in study.combinations:
+        try:
+            check_analysis_sizes([study.case(combination)], max_set_points)
+        except ValueError as error:
+            raise reader.fail(f"study.axes ({combination.label})", "a singularity analysis within the bound", str(error)) from None
+    return study
 
 
 def _study(reader: CaseFileReader, data: dict[str, Any], max_combinations: int | None) -> Study:

@@ -32,3 +32,16 @@ def test_bench_run_refuses_it_before_any_work(tmp_path, capfd):
     assert main(arguments) == 2
     assert "--max-set-points" in capfd.readouterr().err
     assert not any(tmp_path.iterdir())  # no run folder was made
+
+
+def test_a_sweep_refuses_a_combination_beyond_the_bound_before_any_task(tmp_path, capfd):
+    study = tmp_path / "study.toml"
+    study.write_text(
+        '[study]\nname = "wide"\nmechanism = "dual-arm-2r"\ngrid = { x = [-0.5, 1.0, 30], y = [-0.5, 1.0, 30] }\n'
+        'loads = [[1.0, 2.0]]\ndistributors = ["mu"]\n\n[study.axes]\nlimit = [0, 1.5]\n'
+    )  # 6 sets × 900 points
+    arguments = ["sweep", str(study), "--output", str(tmp_path / "out"), "--quiet", "--no-report"]
+    assert main([*arguments, "--max-set-points", "5000"]) == 2
+    assert "6 primary sets × 900 points = 5,400 set-points" in capfd.readouterr().err
+    assert not (tmp_path / "out").exists()
+    assert main([*arguments, "--max-set-points", "6000"]) == 0
