@@ -180,3 +180,50 @@ def test_the_generated_files_cover_each_kind_of_failure(files):
             expected = 0 if name == "dollar-study.toml" else 2
             assert code == expected, (name, stderr.getvalue()[-1000:])
     assert Path(files["done"], "summary.csv").is_file()
+
+
+HOSTILE_VALUES = ['"text"', "true", "[]", "[[1, 2], [3]]", "-1.0", "1e308", "{ a = 1 }", "nan"]
+"""Values of the wrong kind, sign or size for a field of a URDF-chain case (TOML literals)."""
+URDF_FIELDS = {
+    "friction": "friction = 0.5",
+    "min_normal": "min_normal = 0.05",
+    "normal": "normal = ",
+    "rest": "rest = [0.0, 0.7, -1.4]",
+    "actuated": "actuated = ",
+    "contact": 'contact = "point"',
+    "tip_frame": 'tip_frame = "finger_tip_link"',
+    "urdf": 'urdf = "finger_edu"',
+    "mass": "mass = 0.094",
+}
+
+
+def _hostile_urdf_case(field: str, value: str) -> str:
+    """The TriFinger case file of the URDF tests with one field of the first chain (or the object's mass) replaced."""
+    import re
+
+    from tests.benchmarks.suite.test_urdf_case_file import _case_text
+
+    text = _case_text("finger_edu")
+    marker = URDF_FIELDS[field]
+    if marker.endswith("= "):  # a list value: replace up to its closing bracket
+        start = text.index(marker)
+        end = text.index("]", start) + 1
+        return text[:start] + f"{marker}{value}" + text[end:]
+    return re.sub(re.escape(marker), f"{marker.split('=')[0]}= {value}", text, count=1)
+
+
+@pytest.mark.parametrize("field", list(URDF_FIELDS))
+def test_every_urdf_chain_field_with_a_hostile_value_exits_cleanly(tmp_path, field):
+    """Each field of a URDF-chain case file with each hostile value: exit 0, 1 or 2, never a traceback or a signal."""
+    for number, value in enumerate(HOSTILE_VALUES):
+        path = tmp_path / f"case-{number}.toml"
+        path.write_text(_hostile_urdf_case(field, value), encoding="utf-8")
+        stderr = io.StringIO()
+        arguments = ["run", str(path), "--distributors", "mu", "--output", str(tmp_path / "runs"), "--quiet", "--no-report"]
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(stderr):
+            try:
+                code = cli.main(arguments)
+            except SystemExit as exit_:
+                code = exit_.code
+        assert code in (0, 1, 2), (field, value, code, stderr.getvalue()[-1500:])
+        assert "Traceback" not in stderr.getvalue(), (field, value, stderr.getvalue()[-1500:])
