@@ -227,3 +227,31 @@ def test_every_urdf_chain_field_with_a_hostile_value_exits_cleanly(tmp_path, fie
                 code = exit_.code
         assert code in (0, 1, 2), (field, value, code, stderr.getvalue()[-1500:])
         assert "Traceback" not in stderr.getvalue(), (field, value, stderr.getvalue()[-1500:])
+
+
+CABLE_FIELDS = ("anchors", "min_tension", "max_tension", "mass", "inertia")
+"""Fields of a cable-platform case file, each given every hostile value in turn."""
+
+
+@pytest.mark.parametrize("field", CABLE_FIELDS)
+def test_every_cable_platform_field_with_a_hostile_value_exits_cleanly(tmp_path, field):
+    import re
+
+    from tests.benchmarks.suite.test_trajectories import CABLE_PARAMETERS
+
+    head = '[[case]]\nname = "fuzz-cables"\nmechanism = "cable-platform"\n'
+    head += "path = { start = [0, 0, 3, 0, 0, 0], end = [0.1, 0, 3, 0, 0, 0], points = 3 }\nloads = [[0, 0, 0, 0, 0, 0]]\n"
+    for number, value in enumerate(HOSTILE_VALUES):
+        text = re.sub(rf"^{field} = .*$", f"{field} = {value}", CABLE_PARAMETERS, count=1, flags=re.MULTILINE)
+        assert text != CABLE_PARAMETERS
+        path = tmp_path / f"cables-{number}.toml"
+        path.write_text(head + "weight = true\n" + text, encoding="utf-8")
+        stderr = io.StringIO()
+        arguments = ["run", str(path), "--distributors", "qp", "--output", str(tmp_path / "runs"), "--quiet", "--no-report"]
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(stderr):
+            try:
+                code = cli.main(arguments)
+            except SystemExit as exit_:
+                code = exit_.code
+        assert code in (0, 1, 2), (field, value, code, stderr.getvalue()[-1500:])
+        assert "Traceback" not in stderr.getvalue(), (field, value, stderr.getvalue()[-1500:])
