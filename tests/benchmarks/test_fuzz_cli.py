@@ -229,7 +229,7 @@ def test_every_urdf_chain_field_with_a_hostile_value_exits_cleanly(tmp_path, fie
         assert "Traceback" not in stderr.getvalue(), (field, value, stderr.getvalue()[-1500:])
 
 
-CABLE_FIELDS = ("anchors", "min_tension", "max_tension", "mass", "inertia")
+CABLE_FIELDS = ("anchors", "attachments", "min_tension", "max_tension", "mass", "inertia")
 """Fields of a cable-platform case file, each given every hostile value in turn."""
 
 
@@ -242,7 +242,8 @@ def test_every_cable_platform_field_with_a_hostile_value_exits_cleanly(tmp_path,
     head = '[[case]]\nname = "fuzz-cables"\nmechanism = "cable-platform"\n'
     head += "path = { start = [0, 0, 3, 0, 0, 0], end = [0.1, 0, 3, 0, 0, 0], points = 3 }\nloads = [[0, 0, 0, 0, 0, 0]]\n"
     for number, value in enumerate(HOSTILE_VALUES):
-        text = re.sub(rf"^{field} = .*$", f"{field} = {value}", CABLE_PARAMETERS, count=1, flags=re.MULTILINE)
+        pattern = rf"^{field} = .*?\]\]$" if field == "attachments" else rf"^{field} = .*$"  # attachments span two lines
+        text = re.sub(pattern, f"{field} = {value}", CABLE_PARAMETERS, count=1, flags=re.MULTILINE | re.DOTALL)
         assert text != CABLE_PARAMETERS
         path = tmp_path / f"cables-{number}.toml"
         path.write_text(head + "weight = true\n" + text, encoding="utf-8")
@@ -255,3 +256,57 @@ def test_every_cable_platform_field_with_a_hostile_value_exits_cleanly(tmp_path,
                 code = exit_.code
         assert code in (0, 1, 2), (field, value, code, stderr.getvalue()[-1500:])
         assert "Traceback" not in stderr.getvalue(), (field, value, stderr.getvalue()[-1500:])
+
+
+TIMED_CASE = (
+    '[[case]]\nname = "fuzz-timed"\nmechanism = "cable-platform"\n'
+    "path = { waypoints = WAYPOINTS, durations = DURATIONS, time_step = STEP }\n"
+    "loads = LOADS\nweight = WEIGHT\ndynamics = DYNAMICS\nlower = LOWER\n"
+)
+TIMED_DEFAULTS = {
+    "WAYPOINTS": "[[0, 0, 3, 0, 0, 0], [0.2, 0, 3, 0, 0, 0.1]]",
+    "DURATIONS": "[0.5]",
+    "STEP": "0.1",
+    "LOADS": "[[0, 0, 0, 0, 0, 0]]",
+    "WEIGHT": "true",
+    "DYNAMICS": "true",
+    "LOWER": "1.0",
+}
+
+
+def _exit_code(arguments: list[str]) -> tuple[int, str]:
+    stderr = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(stderr):
+        try:
+            code = cli.main(arguments)
+        except SystemExit as exit_:
+            code = exit_.code
+    return code, stderr.getvalue()
+
+
+@pytest.mark.parametrize("field", list(TIMED_DEFAULTS))
+def test_every_timed_path_field_with_a_hostile_value_exits_cleanly(tmp_path, field):
+    """The trajectory keys (waypoints, durations, time step), the loads, weight, dynamics and limits of a timed cable
+    case, each with every hostile value."""
+    from tests.benchmarks.suite.test_trajectories import CABLE_PARAMETERS
+
+    for number, value in enumerate(HOSTILE_VALUES):
+        text = TIMED_CASE
+        for key, default in TIMED_DEFAULTS.items():
+            text = text.replace(key, value if key == field else default)
+        path = tmp_path / f"timed-{number}.toml"
+        path.write_text(text + CABLE_PARAMETERS, encoding="utf-8")
+        code, stderr = _exit_code(
+            ["run", str(path), "--distributors", "qp", "--output", str(tmp_path / "runs"), "--quiet", "--no-report"]
+        )
+        assert code in (0, 1, 2) and "Traceback" not in stderr, (field, value, code, stderr[-1500:])
+
+
+@pytest.mark.parametrize("value", HOSTILE_VALUES)
+def test_every_study_axis_with_a_hostile_value_exits_cleanly(tmp_path, value):
+    for number, axis in enumerate(("limit", '"parameters.lengths"', '"path.points"', "chunk")):
+        text = VALID_STUDY.replace("limit = [0, 1.5]", f"{axis} = [{value}, {value}]")
+        path = tmp_path / f"study-{number}.toml"
+        path.write_text(text, encoding="utf-8")
+        code, stderr = _exit_code(["sweep", str(path), "--output", str(tmp_path / "runs"), "--quiet", "--no-report"])
+        assert code in (0, 1, 2) and "Traceback" not in stderr, (axis, value, code, stderr[-1500:])
