@@ -128,6 +128,13 @@ class Switching(Distributor):
         )
 
 
+MASTER_SET_RCOND = 1e-12
+"""The master set is singular below this r_S: its basic solution is then accurate to fewer than about four digits
+(cond · eps ≥ 2e-4). A structurally singular set of a TriFinger grasp has r_S of 4e-15 after unit scaling, above the
+former default d · eps, and answered OK with 3e13 N·m; every built-in paper case keeps its answers (its sets stay
+above 1e-6 at the sampled points)."""
+
+
 class MasterSlave(Distributor):
     """A fixed primary set S: τ = u_S of eq. (9), the other actuators idle.
 
@@ -138,7 +145,7 @@ class MasterSlave(Distributor):
         Default: the first d actuators.
     set_rcond : float
         The instance is ``SINGULAR`` when r_S = 1/cond(Γ_S) ≤ set_rcond,
-        even if Γ itself has full rank. Default: d · eps.
+        even if Γ itself has full rank. Default :data:`MASTER_SET_RCOND` (1e-12).
     rcond : float, optional
         Rank threshold of Γ (see :class:`Distributor`).
     """
@@ -167,7 +174,7 @@ class MasterSlave(Distributor):
             if len(set(primary)) != len(primary) or any(i < 0 for i in primary):
                 raise ValueError(f"primary must list distinct non-negative actuator indices; got {primary!r}")
         self.primary = primary
-        self.set_rcond = set_rcond
+        self.set_rcond = MASTER_SET_RCOND if set_rcond is None else float(set_rcond)
 
     def _kernel_set(self, n_actuators: int, task_dim: int) -> tuple[int, ...] | None:
         """The fixed set the compiled d = 2 kernel solves, or None where the numpy path runs (and decides the errors)."""

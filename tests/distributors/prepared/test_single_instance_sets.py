@@ -111,12 +111,13 @@ def test_a_tie_between_the_best_sets_is_decided_by_distribute(name):
 
 
 def test_master_slave_answers_only_a_set_it_certifies_and_leaves_singular_ones_to_distribute():
-    """Set {1,2,3} with σ_min/σ_max = 1e-12 (above d·eps: OK by distribute, but not certified) and 1e-17 (SINGULAR)."""
+    """Set {1,2,3} with σ_min/σ_max = 1e-11 (above the set threshold 1e-12: OK by distribute, but not certified),
+    1e-13 (below it: SINGULAR, though above d·eps) and 1e-17 (SINGULAR)."""
     method = distributors.get("master-slave")
     call = method.prepare(4, 3)
     rotation = np.linalg.qr(np.random.default_rng(2).normal(size=(3, 3)))[0]
     wrench = np.array([1.0, 0.5, -0.25])
-    for smallest, status in ((1e-1, Status.OK), (1e-12, Status.OK), (1e-17, Status.SINGULAR)):
+    for smallest, status in ((1e-1, Status.OK), (1e-11, Status.OK), (1e-13, Status.SINGULAR), (1e-17, Status.SINGULAR)):
         gamma = np.vstack((rotation @ np.diag([1.0, 0.7, smallest]), [[1.0, 1.0, 1.0]]))
         answer = call(gamma, wrench)
         assert answer.status == status
@@ -164,3 +165,24 @@ def test_hostile_numbers_give_the_status_and_answer_of_distribute(name, problem)
             if answer.ok:
                 scale = max(1.0, float(np.abs(reference.torques).max()))
                 np.testing.assert_allclose(answer.torques, reference.torques, rtol=1e-8, atol=1e-8 * scale)
+
+
+def test_master_slave_calls_a_structurally_singular_set_singular_on_the_trifinger_grid():
+    """The first 6 actuators of the TriFinger grasp are singular by structure (r_S of 1e-15 or so after unit scaling,
+    which d·eps let through at some points with 3e13 N·m): every OK answer's set has r_S > 1e-12, recomputed here by
+    an SVD of Γ_S, and every instance below it is SINGULAR."""
+    from benchmarks.run.prepare import prepare_case
+    from benchmarks.suite.cases import get_case
+
+    prepared = prepare_case(get_case("trifinger-cube-grid"))
+    gamma = prepared.kinematics.gamma
+    result = distributors.get("master-slave").distribute(gamma, prepared.case.wrench(0, kinematics=prepared.kinematics))
+    valid = prepared.kinematics.valid
+    sigma = np.linalg.svd(np.nan_to_num(gamma[:, :6, :]), compute_uv=False)
+    ratio = sigma[:, -1] / sigma[:, 0]
+    assert (ratio[result.ok] > 1e-12).all()
+    assert (result.status[valid & (ratio <= 1e-12)] == Status.SINGULAR).all()
+    # the first 6 actuators are two fingers: two point contacts cannot resist a moment about the line through them,
+    # so this set is singular everywhere, and rounding alone had let some points through as OK
+    assert (ratio[valid] <= 1e-12).all()
+    assert not result.ok.any()
