@@ -131,8 +131,8 @@ class Switching(Distributor):
 MASTER_SET_RCOND = 1e-12
 """The master set is singular below this r_S: its basic solution is then accurate to fewer than about four digits
 (cond · eps ≥ 2e-4). A structurally singular set of a TriFinger grasp has r_S of 4e-15 after unit scaling, above the
-former default d · eps, and answered OK with 3e13 N·m; every built-in paper case keeps its answers (its sets stay
-above 1e-6 at the sampled points)."""
+former default d · eps, and answered OK with 3e13 N·m; on the built-in paper, 3-RRR, cable, UR5 and Solo12 paths
+no answer changes."""
 
 
 class MasterSlave(Distributor):
