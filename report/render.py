@@ -71,7 +71,8 @@ def check_content(path: Path, marker: Path) -> None:
     the report draws only what the run wrote. A marker without a checksum (an older run) is taken as it is."""
     if not marker.exists():
         return
-    recorded = read_json(marker).get("sha256") if isinstance(read_json(marker), dict) else None
+    record = read_json(marker)
+    recorded = record.get("sha256") if isinstance(record, dict) else None
     if isinstance(recorded, str) and hashlib.sha256(path.read_bytes()).hexdigest() != recorded:
         raise ValueError(f"{path}: its content is not what the run wrote (its SHA-256 differs from {marker.name}'s)")
 

@@ -23,12 +23,12 @@ import pyarrow
 from benchmarks.analysis import metrics
 from benchmarks.run.prepare import PreparedCase, coordinate_frame, set_tag
 from distributors import Distribution, SolverReport, Status
+from distributors.core.distribution import STATUS_NAMES
 from distributors.core.problem import Array
 from distributors.geometry.cones import force_parts
 from run_format import RunPaths, read_table, write_csv, write_json
 from run_format.files import read_json
 
-STATUS_NAMES = np.array([member.name for member in Status])
 STATUS_CODES = {member.name: int(member) for member in Status}
 
 

@@ -73,28 +73,39 @@ class PreparedCase:
 
 def prepare_case(case: Case) -> PreparedCase:
     """Γ, the singularity analysis and (for paths) the singularity crossings of ``case``."""
-    return PreparedCase(case, *_derived(case))
+    return _prepared(case, _derived(case))
 
 
-def _derived(case: Case) -> tuple[Kinematics, SingularityAnalysis, list[Crossing], str, FrictionCones | None]:
-    """What :func:`prepare_case` computes: arrays only, so that a worker process can send them back."""
+def _prepared(case: Case, parts: tuple) -> PreparedCase:
+    kinematics, analysis, found, fingerprint, cones, load_cones = parts
+    return PreparedCase(case, kinematics, analysis, found, fingerprint, cones, load_cones=load_cones)
+
+
+def _derived(case: Case) -> tuple:
+    """What :func:`prepare_case` computes, arrays only, so that a worker process can send them back: the kinematics,
+    the analysis, the crossings, the fingerprint, the cones, and the cones of each load where they depend on it
+    (made here once: the fingerprint hashes them, and :meth:`PreparedCase.cones_for` hands them out)."""
     kinematics = case.kinematics()
     analysis = analyse_singularities(case.mechanism, kinematics)
     found = crossings(case.mechanism, analysis) if case.layout == "path" else []
-    cones = None if case.mechanism.cones_depend_on_load else case.mechanism.friction_cones(kinematics, case.points)
-    return kinematics, analysis, found, case_fingerprint(case, kinematics.gamma, problem_arrays(case, kinematics, cones)), cones
+    mechanism = case.mechanism
+    cones = None if mechanism.cones_depend_on_load else mechanism.friction_cones(kinematics, case.points)
+    load_cones = {}
+    if mechanism.cones_depend_on_load:
+        load_cones = {k: mechanism.friction_cones(kinematics, case.points, case.task_wrench(k)) for k in range(len(case.loads))}
+    fingerprint = case_fingerprint(case, kinematics.gamma, problem_arrays(case, kinematics, cones, load_cones))
+    return kinematics, analysis, found, fingerprint, cones, load_cones
 
 
-def problem_arrays(case: Case, kinematics: Kinematics, cones: FrictionCones | None) -> list[Array]:
+def problem_arrays(
+    case: Case, kinematics: Kinematics, cones: FrictionCones | None, load_cones: dict[int, FrictionCones | None] | None = None
+) -> list[Array]:
     """What the distributors are handed besides Γ and the limits, for the case's fingerprint: each load's wrench as
-    supplied (the object's weight and inertial load, the chains' weight) and the friction cones (per load where they
-    depend on it)."""
+    supplied (the object's weight and inertial load, the chains' weight) and the friction cones (``load_cones``,
+    per load, where they depend on it)."""
     arrays = [np.asarray(case.wrench(k, kinematics=kinematics), dtype=np.float64) for k in range(len(case.loads))]
-    if cones is not None:
-        arrays += cone_arrays(cones)
-    elif case.mechanism.cones_depend_on_load:
-        for k in range(len(case.loads)):
-            arrays += cone_arrays(case.mechanism.friction_cones(kinematics, case.points, case.task_wrench(k)))
+    for each in [cones, *(load_cones or {}).values()]:
+        arrays += cone_arrays(each)
     return arrays
 
 
@@ -102,7 +113,7 @@ def prepare_cases(cases: Sequence[Case], workers: int = 1, scope: Scope = EVERYT
     """:func:`prepare_case` of every case, on ``workers`` forked processes (the cases' mechanisms stay here: only the
     arrays travel back)."""
     derived = forked_map(lambda index: _derived(cases[index]), len(cases), workers, scope)
-    return [PreparedCase(case, *parts) for case, parts in zip(cases, derived)]
+    return [_prepared(case, parts) for case, parts in zip(cases, derived)]
 
 
 MAX_SET_POINTS = 2_000_000
@@ -151,7 +162,7 @@ def described_loads(case: Case) -> list[str]:
     described = []
     for label in case.load_labels:
         parts = [label] + (["the object's weight"] if case.weight and "weight" not in label.lower() else []) + added
-        described.append(" + ".join(parts).replace("weight + its", "weight and its"))
+        described.append(" + ".join(parts))
     return described
 
 

@@ -152,18 +152,12 @@ def load_study(
     """
     reader = CaseFileReader(Path(path), max_instances)
     try:
-        study = _study(reader, read_toml(reader), max_combinations)
+        return _study(reader, read_toml(reader), max_combinations, max_set_points)
     except RecursionError:  # a table nested thousands deep: bad input, not a crash
         raise reader.fail("(syntax)", "TOML nested less deeply (reading it ran out of stack)", None, has_value=False) from None
-    for combination in study.combinations:
-        try:
-            check_analysis_sizes([study.case(combination)], max_set_points)
-        except ValueError as error:
-            raise reader.fail(f"study.axes ({combination.label})", "a singularity analysis within the bound", str(error)) from None
-    return study
 
 
-def _study(reader: CaseFileReader, data: dict[str, Any], max_combinations: int | None) -> Study:
+def _study(reader: CaseFileReader, data: dict[str, Any], max_combinations: int | None, max_set_points: int | None) -> Study:
     table = data.get("study")
     if not isinstance(table, dict):
         raise reader.fail("study", "a [study] table", table, has_value=table is not None)
@@ -180,7 +174,7 @@ def _study(reader: CaseFileReader, data: dict[str, Any], max_combinations: int |
     base = {key: value for key, value in table.items() if key not in ("distributors", "chunk", "axes", "name", "description")}
     keys = list(axes)
     combinations = [
-        _combination(reader, name, names, base, index, dict(zip(keys, values)))
+        _combination(reader, name, names, base, index, dict(zip(keys, values)), max_set_points)
         for index, values in enumerate(itertools.product(*(axes[key] for key in keys)))
     ]
     description = table.get("description", "")
@@ -224,9 +218,16 @@ def _study_axes(reader: CaseFileReader, axes: Any, max_combinations: int | None)
 
 
 def _combination(
-    reader: CaseFileReader, name: str, names: list[str], base: dict, index: int, values: dict[str, Any]
+    reader: CaseFileReader,
+    name: str,
+    names: list[str],
+    base: dict,
+    index: int,
+    values: dict[str, Any],
+    max_set_points: int | None = MAX_SET_POINTS,
 ) -> Combination:
-    """The case table of one combination of axis values, checked by building its case."""
+    """The case table of one combination of axis values, checked by building its case (and bounding its singularity
+    analysis by ``max_set_points``, as ``bench run`` does)."""
     entry = copy.deepcopy(base)
     label = f"{name}-{index:04d}"
     entry["name"] = label
@@ -248,7 +249,11 @@ def _combination(
             raise reader.fail(f"study.axes.{key}", "a key into a table of the case", key) from None
     chosen = tuple(_with_options(reader, method, options.get(method, {})) for method in names)
     combination = Combination(label, dict(values), entry, chosen)
-    build_case(str(reader.file), combination, reader.max_instances)  # every combination is checked before anything runs
+    case = build_case(str(reader.file), combination, reader.max_instances)  # every combination checked before anything runs
+    try:
+        check_analysis_sizes([case], max_set_points)
+    except ValueError as error:
+        raise reader.fail(f"study.axes ({label})", "a singularity analysis within the bound", str(error)) from None
     return combination
 
 

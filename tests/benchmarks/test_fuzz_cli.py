@@ -182,6 +182,16 @@ def test_the_generated_files_cover_each_kind_of_failure(files):
     assert Path(files["done"], "summary.csv").is_file()
 
 
+def _exit_code(arguments: list[str]) -> tuple[int, str]:
+    stderr = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(stderr):
+        try:
+            code = cli.main(arguments)
+        except SystemExit as exit_:
+            code = exit_.code
+    return code, stderr.getvalue()
+
+
 HOSTILE_VALUES = ['"text"', "true", "[]", "[[1, 2], [3]]", "-1.0", "1e308", "{ a = 1 }", "nan"]
 """Values of the wrong kind, sign or size for a field of a URDF-chain case (TOML literals)."""
 URDF_FIELDS = {
@@ -218,15 +228,10 @@ def test_every_urdf_chain_field_with_a_hostile_value_exits_cleanly(tmp_path, fie
     for number, value in enumerate(HOSTILE_VALUES):
         path = tmp_path / f"case-{number}.toml"
         path.write_text(_hostile_urdf_case(field, value), encoding="utf-8")
-        stderr = io.StringIO()
-        arguments = ["run", str(path), "--distributors", "mu", "--output", str(tmp_path / "runs"), "--quiet", "--no-report"]
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(stderr):
-            try:
-                code = cli.main(arguments)
-            except SystemExit as exit_:
-                code = exit_.code
-        assert code in (0, 1, 2), (field, value, code, stderr.getvalue()[-1500:])
-        assert "Traceback" not in stderr.getvalue(), (field, value, stderr.getvalue()[-1500:])
+        code, stderr = _exit_code(
+            ["run", str(path), "--distributors", "mu", "--output", str(tmp_path / "runs"), "--quiet", "--no-report"]
+        )
+        assert code in (0, 1, 2) and "Traceback" not in stderr, (field, value, code, stderr[-1500:])
 
 
 CABLE_FIELDS = ("anchors", "attachments", "min_tension", "max_tension", "mass", "inertia")
@@ -247,15 +252,10 @@ def test_every_cable_platform_field_with_a_hostile_value_exits_cleanly(tmp_path,
         assert text != CABLE_PARAMETERS
         path = tmp_path / f"cables-{number}.toml"
         path.write_text(head + "weight = true\n" + text, encoding="utf-8")
-        stderr = io.StringIO()
-        arguments = ["run", str(path), "--distributors", "qp", "--output", str(tmp_path / "runs"), "--quiet", "--no-report"]
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(stderr):
-            try:
-                code = cli.main(arguments)
-            except SystemExit as exit_:
-                code = exit_.code
-        assert code in (0, 1, 2), (field, value, code, stderr.getvalue()[-1500:])
-        assert "Traceback" not in stderr.getvalue(), (field, value, stderr.getvalue()[-1500:])
+        code, stderr = _exit_code(
+            ["run", str(path), "--distributors", "qp", "--output", str(tmp_path / "runs"), "--quiet", "--no-report"]
+        )
+        assert code in (0, 1, 2) and "Traceback" not in stderr, (field, value, code, stderr[-1500:])
 
 
 TIMED_CASE = (
@@ -272,16 +272,6 @@ TIMED_DEFAULTS = {
     "DYNAMICS": "true",
     "LOWER": "1.0",
 }
-
-
-def _exit_code(arguments: list[str]) -> tuple[int, str]:
-    stderr = io.StringIO()
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(stderr):
-        try:
-            code = cli.main(arguments)
-        except SystemExit as exit_:
-            code = exit_.code
-    return code, stderr.getvalue()
 
 
 @pytest.mark.parametrize("field", list(TIMED_DEFAULTS))

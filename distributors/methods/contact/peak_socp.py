@@ -12,14 +12,16 @@ verdict needs the re-checked Farkas certificate of the constraints themselves (:
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
-from distributors.core.capabilities import Guarantees, Tolerances
 from distributors.core.distribution import Status
-from distributors.core.distributor import Capabilities, Distributor, SolveOutput
+from distributors.core.distributor import Distributor, SolveOutput
 from distributors.core.problem import Array, ForceProblem
 from distributors.methods.contact.socp import (
     INFEASIBLE_MESSAGE,
+    ConeSOCP,
     clarabel_cones,
     clarabel_module,
     clarabel_settings,
@@ -54,18 +56,9 @@ class ConeMinPeak(Distributor):
         Rank threshold of Γ (see :class:`Distributor`).
     """
 
-    capabilities = Capabilities(
-        guarantees=Guarantees(
-            lower_bound_of="peak",
-            honours_limits=True,
-            honours_cones=True,
-            balances_wrench=True,
-            deterministic=True,
-            unique_solution=False,
-            complete=True,
-        ),
-        tolerances=Tolerances(equilibrium_rtol=1e-7, limit_atol=1e-7),
-        family="baseline",
+    capabilities = replace(
+        ConeSOCP.capabilities,  # the same constraints, checks and tolerances; a bound on the peak, not a unique τ
+        guarantees=replace(ConeSOCP.capabilities.guarantees, lower_bound_of="peak", unique_solution=False),
     )
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:

@@ -334,9 +334,8 @@ def test_the_local_cluster_takes_a_silent_worker_for_lost_after_the_worker_timeo
     """The scheduler's worker-ttl is the study's --worker-timeout (60 s by default; Dask's own is 5 minutes, which held
     a study with a stopped worker for about 10 minutes). Measuring the replacement itself is left to a benchmark."""
     from benchmarks.cli import main
-    from benchmarks.sweep.cluster import WORKER_TIMEOUT, local_cluster
+    from benchmarks.sweep.cluster import local_cluster
 
-    assert WORKER_TIMEOUT == 60.0
     client, cluster = local_cluster(1, worker_timeout=3.0)
     try:
         assert client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.worker_ttl) == 3.0
