@@ -29,7 +29,7 @@ from distributors.core.rows import row_all
 from distributors.core.solve_output import CompiledOutput, SolveOutput, fill_value, solve_within_budget
 from distributors.geometry.cones import FrictionCones, judge_cones
 from distributors.kernels.answer_screen import screen_answers
-from distributors.prepared.call import FastPath, InstanceLimits, PreparedCall, closed_form_d2
+from distributors.prepared.call import ConeFastPath, FastPath, InstanceLimits, PreparedCall, closed_form_d2
 
 MEMORY_BUDGET = 2 * 1024**3
 """Default :attr:`Distributor.memory_budget`: 2 GiB of temporaries per call, at any batch size."""
@@ -387,6 +387,13 @@ class Distributor(abc.ABC):
             return None
         capabilities = self.capabilities
         return closed_form_d2(run, n_actuators, limits, capabilities.equilibrium_rtol)
+
+    def _instance_fast_cones(
+        self, n_actuators: int, task_dim: int, limits: InstanceLimits, cones: FrictionCones
+    ) -> ConeFastPath | None:
+        """The fast path of :meth:`prepare` with friction cones of the layout of ``cones`` (contact count, offsets, soft
+        fingers), or None (every call is :meth:`distribute`). The path takes each call's own cones."""
+        return None
 
     def _instance_kernel(self, n_actuators: int, task_dim: int) -> Callable[..., None] | None:
         """The batch kernel of :meth:`_compiled` for one instance (:func:`~distributors.prepared.call.closed_form_d2`), or None."""

@@ -4,7 +4,8 @@
   :mod:`~distributors.kernels.linear_algebra` (small solves), :mod:`~distributors.kernels.d2_blocks` (what the
   d = 2 closed forms share: blocks of instances, the rank test, residuals, messages),
   :mod:`~distributors.kernels.answer_screen` (the last checks of every answer), :mod:`~distributors.kernels.instance`
-  (the prepared call's rank certificate, backend buffers and checks) and :mod:`~distributors.kernels.rank` (the rank
+  (the prepared call's rank certificate, backend buffers and checks), :mod:`~distributors.kernels.contact` (the
+  prepared contact calls' conic and pyramid data and cone checks) and :mod:`~distributors.kernels.rank` (the rank
   certificate of a batch at any d);
 - :mod:`~distributors.kernels.paper`: eqs. (14) and (15) for d = 2 (``averages_d2``) and any d (``mu_any``,
   ``adjugate``), one primary set at a time (``single_set_d2``, ``instance_sets``);
@@ -24,7 +25,7 @@ from __future__ import annotations
 from distributors.kernels.warmup import kernel_cache
 
 with kernel_cache():  # every kernel decorated on import caches where a change in any helper is noticed
-    from distributors.kernels import answer_screen, d2_blocks, instance, linear_algebra, rank
+    from distributors.kernels import answer_screen, contact, d2_blocks, instance, linear_algebra, rank
     from distributors.kernels.baselines import box_qp, min_norm_any, min_norm_d2, min_peak
     from distributors.kernels.geometry import singular_values, zonotope
     from distributors.kernels.paper import adjugate, averages_d2, instance_sets, mu_any, single_set_d2
@@ -56,6 +57,7 @@ __all__ = [
     "barrier",
     "box_qp",
     "compile_all",
+    "contact",
     "d2_blocks",
     "dual_newton_compiled",
     "instance",

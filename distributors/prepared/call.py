@@ -118,6 +118,14 @@ class InstanceResult:
 FastPath = Callable[[Array, Array], "InstanceResult | None"]
 """``fast(gamma (r, d), wrench (d,))``: a certified OK answer, or None to let ``distribute`` decide."""
 
+ConeFastPath = Callable[[Array, Array, "FrictionCones"], "InstanceResult | None"]
+"""``fast(gamma (r, d), wrench (d,), cones)`` with the instance's own cones (a batch of one): a certified answer (OK, or
+INFEASIBLE with a checked certificate), or None to let ``distribute`` decide."""
+
+MAX_CONE_LAYOUTS = 16
+"""How many cone layouts (contact count, offsets, soft fingers) one prepared call keeps a fast path for: a gait's
+contact sets are a handful; a call that meets more than this prepares the oldest one again when it returns."""
+
 
 @dataclass(frozen=True)
 class InstanceLimits:
@@ -181,14 +189,17 @@ class PreparedCall:
         self.n_actuators, self.task_dim = int(n_actuators), int(task_dim)
         self.limits = instance_limits(self.n_actuators, self.task_dim, lower, upper)
         distributor._check_redundancy(prepare_problem(np.zeros((self.n_actuators, self.task_dim)), np.zeros(self.task_dim)))
-        self.cones = cones
+        self.cones = None if cones is None else self._checked_cones(cones)
         fast = (
             None
             if cones is not None or not self.limits.usable
             else distributor._instance_fast(self.n_actuators, self.task_dim, self.limits)
         )
         self._fast: FastPath | None = fast
-        self.has_fast_path = fast is not None
+        self._cone_paths: dict[tuple, ConeFastPath | None] = {}
+        if self.cones is not None:
+            self._cone_path(self.cones)
+        self.has_fast_path = fast is not None if self.cones is None else self._cone_paths[cone_layout(self.cones)] is not None
         self._in_use = threading.Lock()  # taken without waiting: a second thread inside raises, it never races
         # shapes and strides of a C-contiguous float64 Γ and w of these sizes: such inputs are used as they are
         self._layout = ((self.n_actuators, self.task_dim), (8 * self.task_dim, 8), (self.task_dim,), (8,))
@@ -196,13 +207,25 @@ class PreparedCall:
     def __repr__(self) -> str:
         return f"PreparedCall({self.distributor!r}, r={self.n_actuators}, d={self.task_dim}, fast path: {self.has_fast_path})"
 
-    def __call__(self, gamma: ArrayLike, wrench: ArrayLike) -> InstanceResult:
-        """τ for one instance: Γ (r, d), w (d,).
+    def __call__(self, gamma: ArrayLike, wrench: ArrayLike, cones: FrictionCones | None = None) -> InstanceResult:
+        """τ for one instance: Γ (r, d), w (d,), and optionally this instance's friction cones.
+
+        Parameters
+        ----------
+        gamma, wrench : array_like
+            Γ (r, d) and w (d,) of the prepared sizes.
+        cones : FrictionCones, optional
+            The contacts of this instance (a batch of one: maps (1, K, 3, r) or (K, 3, r)). A moving grasp or a
+            walking robot changes its force maps and normals at every control cycle, and may change its friction,
+            least normal forces or contact count: pass them here at each call. Without them, the cones given to
+            ``prepare`` (if any) apply. Methods with a cone fast path (``socp``, ``qp-cones`` on daqp) keep one warm
+            solver per contact layout (count, offsets, soft fingers) and update it in place.
 
         Raises
         ------
         InvalidProblemError
-            Γ or w of another shape, or not numeric. Bad numbers never raise: the instance is ``INVALID``.
+            Γ or w of another shape, or not numeric; cones that are not a :class:`FrictionCones` of one instance
+            with r actuators. Bad numbers never raise: the instance is ``INVALID``.
         ConcurrentUseError
             Another thread is inside this call (its work arrays would be shared: wrong answers, or a crash in a
             solver). Prepare one call per thread.
@@ -213,9 +236,52 @@ class PreparedCall:
                 "prepare one per thread (distributor.prepare(...))"
             )
         try:
-            return self._solve(gamma, wrench)
+            if cones is None and self.cones is None:
+                return self._solve(gamma, wrench)
+            return self._solve_with_cones(gamma, wrench, self.cones if cones is None else self._checked_cones(cones))
         finally:
             self._in_use.release()
+
+    def _checked_cones(self, cones: FrictionCones) -> FrictionCones:
+        """``cones`` if they are the cones of one instance with r actuators, else an InvalidProblemError naming them."""
+        from distributors.geometry.cones import FrictionCones
+
+        if not isinstance(cones, FrictionCones):
+            raise InvalidProblemError(f"cones must be a FrictionCones; got {type(cones).__name__}")
+        if cones.n_actuators != self.n_actuators or cones.force_maps.shape[0] != 1 or cones.normals.shape[0] != 1:
+            raise InvalidProblemError(
+                f"cones of a prepared call are those of one instance with r = {self.n_actuators}: force_maps (1, K, 3, "
+                f"{self.n_actuators}) and normals (1, K, 3); got {cones.force_maps.shape} and {cones.normals.shape}"
+            )
+        return cones
+
+    def _cone_path(self, cones: FrictionCones) -> ConeFastPath | None:
+        """The method's fast path for the layout of ``cones`` (made on first use, kept for :data:`MAX_CONE_LAYOUTS`)."""
+        layout = cone_layout(cones)
+        if layout not in self._cone_paths:
+            if len(self._cone_paths) >= MAX_CONE_LAYOUTS:
+                self._cone_paths.pop(next(iter(self._cone_paths)))
+            usable = self.limits.usable
+            made = self.distributor._instance_fast_cones(self.n_actuators, self.task_dim, self.limits, cones) if usable else None
+            self._cone_paths[layout] = made
+        return self._cone_paths[layout]
+
+    def _solve_with_cones(self, gamma: ArrayLike, wrench: ArrayLike, cones: FrictionCones) -> InstanceResult:
+        """:meth:`__call__` with this instance's cones."""
+        if not (
+            type(gamma) is np.ndarray
+            and type(wrench) is np.ndarray
+            and gamma.dtype is _FLOAT64
+            and wrench.dtype is _FLOAT64
+            and (gamma.shape, gamma.strides, wrench.shape, wrench.strides) == self._layout
+        ):
+            gamma, wrench = self._checked(gamma, wrench)
+        fast = self._cone_path(cones)
+        if fast is not None:
+            answer = fast(gamma, wrench, cones)
+            if answer is not None:
+                return answer
+        return self.general(gamma, wrench, cones)
 
     def _solve(self, gamma: ArrayLike, wrench: ArrayLike) -> InstanceResult:
         """:meth:`__call__` once the call is this thread's."""
@@ -244,12 +310,19 @@ class PreparedCall:
             )
         return gamma, wrench
 
-    def general(self, gamma: Array, wrench: Array) -> InstanceResult:
-        """The instance through ``distribute``, with the prepared limits and cones."""
+    def general(self, gamma: Array, wrench: Array, cones: FrictionCones | None = None) -> InstanceResult:
+        """The instance through ``distribute``, with the prepared limits and ``cones`` (default: the prepared ones)."""
         limits = self.limits
+        cones = self.cones if cones is None else cones
         return InstanceResult.from_distribution(
-            self.distributor.distribute(gamma, wrench, limits.given_lower, limits.given_upper, cones=self.cones)
+            self.distributor.distribute(gamma, wrench, limits.given_lower, limits.given_upper, cones=cones)
         )
+
+
+def cone_layout(cones: FrictionCones) -> tuple:
+    """What a cone fast path is built for: the contact count, whether there are offsets, and the soft fingers."""
+    torsion = None if cones.torsion is None else tuple((cones.torsion.coefficients > 0).tolist())
+    return (cones.count, cones.offsets is not None, torsion)
 
 
 _FLOAT64 = np.dtype(np.float64)

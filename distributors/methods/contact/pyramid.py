@@ -27,10 +27,18 @@ from distributors.core.capabilities import Guarantees, Performance, Tolerances
 from distributors.core.distribution import Status
 from distributors.core.distributor import Capabilities, Distributor, SolveOutput
 from distributors.core.errors import SolverNotAvailableError
-from distributors.core.problem import Array, ForceProblem
-from distributors.geometry.cones import DEFAULT_FACETS, pyramid_rows, validated_facets
+from distributors.core.problem import Array, ForceProblem, rank_threshold
+from distributors.geometry.cones import DEFAULT_FACETS, FrictionCones, pyramid_rows, torsion_rows, validated_facets
+from distributors.kernels import contact as contact_kernels
+from distributors.kernels.instance import DAQP_INFINITY
 from distributors.methods.baselines.min_max import peak_model
+from distributors.methods.contact.prepared import InstanceChecks, contact_offsets, instance_scales
 from distributors.methods.contact.socp import INFEASIBLE_MESSAGE, ConeSOCP, each_at_unit_scale, exact_certificate
+from distributors.prepared.call import ConeFastPath, InstanceLimits, InstanceResult
+
+KKT_RTOL = 1e-6
+"""The KKT tolerance of the prepared call's certificate (:func:`~distributors.kernels.contact.pyramid_kkt`), relative to
+‖x‖∞ at unit scale, as for the limits QP's."""
 
 PYRAMID_CAPABILITIES = Capabilities(
     guarantees=Guarantees(
@@ -157,6 +165,19 @@ class PyramidQP(Distributor):
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         return each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)
 
+    def _instance_fast_cones(self, n_actuators: int, task_dim: int, limits: Any, cones: Any):
+        """One instance per call with its own cones: a warm daqp model whose answer is certified by its KKT conditions
+        (:func:`pyramid_qp_fast`); for the exact active-set backends (quadprog,
+        daqp), whose answer is the same unique minimiser. Other backends (and ``distribute``'s verdicts on the
+        instances the model does not settle) keep every call on ``distribute``."""
+        if self.solver not in ("quadprog", "daqp"):
+            return None
+        capabilities = self.capabilities
+        return pyramid_qp_fast(
+            n_actuators, task_dim, limits, cones, self.facets, rcond=rank_threshold(n_actuators, task_dim, self.rcond),
+            equilibrium_rtol=capabilities.equilibrium_rtol, limit_atol=capabilities.limit_atol,
+        )  # fmt: skip
+
     def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
         import qpsolvers
 
@@ -178,6 +199,74 @@ class PyramidQP(Distributor):
         if found is not None and np.isfinite(found).all():
             return found, Status.OK, "", None
         return (None, *settle_unanswered(single, rows, right, 0))
+
+
+# --- the prepared call: a warm daqp model -------------------------------------------------------------------------------------
+
+
+def pyramid_qp_fast(
+    n_actuators: int,
+    task_dim: int,
+    limits: InstanceLimits,
+    cones: FrictionCones,
+    facets: int,
+    *,
+    rcond: float,
+    equilibrium_rtol: float,
+    limit_atol: float,
+) -> ConeFastPath:
+    """The prepared call of ``qp-cones`` for contacts of the layout of ``cones`` (see the module docstring)."""
+    import daqp
+
+    checks = InstanceChecks(n_actuators, limits, equilibrium_rtol, limit_atol)
+    work = np.empty((task_dim, task_dim))
+    count = cones.count * (facets + 1) + (0 if cones.torsion is None else 2 * int((cones.torsion.coefficients > 0).sum()))
+    general = task_dim + count
+    matrix = np.zeros((general, n_actuators))
+    high, low = np.empty(n_actuators + general), np.empty(n_actuators + general)
+    low[n_actuators + task_dim :] = -DAQP_INFINITY
+    sense = np.zeros(n_actuators + general, dtype=np.intc)
+    sense[n_actuators : n_actuators + task_dim] = 5  # daqp's equality constraints
+    cost, linear = np.eye(n_actuators), np.zeros(n_actuators)
+    axes, pyramid_end = np.empty((cones.count, 3, 3)), task_dim + cones.count * (facets + 1)
+    model = daqp.Model()
+    state = {"set up": False}
+
+    def fast(gamma: Array, wrench: Array, instance_cones: FrictionCones) -> InstanceResult | None:
+        scales = instance_scales(gamma, wrench, instance_cones, rcond, work)
+        if scales is None:
+            return None
+        gamma_scale, wrench_scale = scales
+        ratio = gamma_scale / wrench_scale
+        contact_kernels.fill_pyramid(
+            gamma, wrench, gamma_scale, wrench_scale, limits.upper, limits.lower, instance_cones.force_maps[0],
+            instance_cones.normals[0], contact_offsets(instance_cones), instance_cones.friction, instance_cones.min_normal,
+            facets, axes, matrix, high, low, DAQP_INFINITY,
+        )  # fmt: skip
+        if instance_cones.torsion is not None:  # the soft fingers' rows after the pyramids, through numpy
+            twist, limit = torsion_rows(instance_cones.scaled(ratio))
+            matrix[pyramid_end:] = twist[0]
+            high[n_actuators + pyramid_end :] = limit[0]
+        try:
+            if state["set up"]:
+                model.update(A=matrix, bupper=high, blower=low)
+            else:
+                model.setup(cost, linear, matrix, high, low, sense)
+                state["set up"] = True
+            solution, _, exit_flag, info = model.solve()
+        except Exception:  # noqa: BLE001 - distribute decides, and keeps the backend's message
+            state["set up"] = False
+            return None
+        if exit_flag <= 0:
+            state["set up"] = False  # the next call starts afresh
+            return None
+        solution = np.asarray(solution)
+        multipliers = np.asarray(info.get("lam", ())) if isinstance(info, dict) else np.zeros(0)
+        if not contact_kernels.pyramid_kkt(solution, multipliers, matrix, high, low, task_dim, KKT_RTOL, DAQP_INFINITY):
+            return None
+        return checks.ok(gamma, wrench, solution, 1.0 / ratio, instance_cones)
+
+    return fast
 
 
 def _variable_bounds(lower: Array | None, upper: Array | None, n_actuators: int) -> list[tuple[float | None, float | None]]:

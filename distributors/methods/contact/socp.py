@@ -25,8 +25,11 @@ from distributors.core.capabilities import Guarantees, Tolerances
 from distributors.core.distribution import Status, blank_texts
 from distributors.core.distributor import Capabilities, Distributor, SolveOutput
 from distributors.core.errors import SolverNotAvailableError
-from distributors.core.problem import Array, ForceProblem
+from distributors.core.problem import Array, ForceProblem, rank_threshold
 from distributors.geometry.cones import FrictionCones, torsion_rows
+from distributors.kernels import contact as contact_kernels
+from distributors.methods.contact.prepared import InstanceChecks, contact_offsets, infeasible_answer, instance_scales
+from distributors.prepared.call import ConeFastPath, InstanceLimits, InstanceResult
 
 CERTIFICATE_RTOL = 1e-7
 """A certificate checks when ‖Aᵀz‖∞ ≤ this · ‖A‖∞‖z‖∞, bᵀz < −this · ‖b‖∞‖z‖∞ and z lies in the dual cone within it."""
@@ -293,6 +296,112 @@ CVXPY_SETTINGS = {"tol_gap_abs": TOLERANCE, "tol_gap_rel": TOLERANCE, "tol_feas"
 INFEASIBLE_MESSAGE = "infeasible: the limits and friction cones cannot balance w (Farkas certificate re-checked)"
 
 
+# --- the prepared call: a kept Clarabel solver -----------------------------------------------------------------------------------
+
+
+class ConicRows:
+    """Clarabel's A, b (A x + s = b, s ∈ K) of one unit-scaled instance, in the order of
+    :func:`~distributors.methods.contact.socp.conic_data` (equilibrium; upper and lower limits, each contact's least
+    normal force, the soft fingers' torsion; then one second-order cone per contact), written into kept buffers."""
+
+    def __init__(self, n_actuators: int, task_dim: int, limits: InstanceLimits, cones: FrictionCones) -> None:
+        self.upper_index = np.flatnonzero(np.isfinite(limits.upper))
+        self.lower_index = np.flatnonzero(np.isfinite(limits.lower))
+        self.limits = limits
+        count = cones.count
+        twist = 0 if cones.torsion is None else 2 * int((cones.torsion.coefficients > 0).sum())
+        self.task_dim, self.count = task_dim, count
+        bounds = self.upper_index.size + self.lower_index.size
+        self.linear = bounds + count + twist
+        rows = task_dim + self.linear + 3 * count
+        self.matrix, self.right = np.zeros((rows, n_actuators)), np.zeros(rows)
+        start = task_dim
+        for index, sign in ((self.upper_index, 1.0), (self.lower_index, -1.0)):
+            self.matrix[start + np.arange(index.size), index] = sign
+            start += index.size
+        self.normal_start, self.twist_start, self.soc_start = start, start + count, task_dim + self.linear
+        self.kinds = [("zero", task_dim), ("nonnegative", self.linear)] + [("soc", 3)] * count
+        if self.linear == 0:
+            self.kinds.pop(1)
+        self.axes = np.empty((count, 3, 3))
+
+    def fill(self, gamma: Array, wrench: Array, gamma_scale: float, wrench_scale: float, cones: FrictionCones) -> None:
+        """A, b of this instance at unit scale (Γ/a, w/b, limits·a/b, f_min·a/b, offsets·a/b), compiled
+        (:func:`~distributors.kernels.contact.fill_conic`); the soft fingers' torsion rows through numpy."""
+        limits = self.limits
+        contact_kernels.fill_conic(
+            gamma, wrench, gamma_scale, wrench_scale, self.upper_index, limits.upper, self.lower_index, limits.lower,
+            cones.force_maps[0], cones.normals[0], contact_offsets(cones), cones.friction, cones.min_normal, self.axes,
+            self.normal_start, self.soc_start, self.matrix, self.right,
+        )  # fmt: skip
+        if cones.torsion is not None and self.soc_start > self.twist_start:
+            twist, limit = torsion_rows(cones.scaled(gamma_scale / wrench_scale))
+            self.matrix[self.twist_start : self.soc_start] = twist[0]
+            self.right[self.twist_start : self.soc_start] = limit[0]
+
+
+def socp_fast(
+    n_actuators: int,
+    task_dim: int,
+    limits: InstanceLimits,
+    cones: FrictionCones,
+    *,
+    rcond: float,
+    equilibrium_rtol: float,
+    limit_atol: float,
+) -> ConeFastPath:
+    """The prepared call of ``socp`` for contacts of the layout of ``cones`` (see the module docstring)."""
+    from scipy import sparse
+
+    clarabel = clarabel_module()
+    rows = ConicRows(n_actuators, task_dim, limits, cones)
+    checks = InstanceChecks(n_actuators, limits, equilibrium_rtol, limit_atol)
+    settings = clarabel_settings()
+    settings.presolve_enable = False  # data updates need the problem as given
+    settings.input_sparse_dropzeros = False
+    cone_list = clarabel_cones(rows.kinds)
+    work = np.empty((task_dim, task_dim))
+    state: dict[str, Any] = {"solver": None, "pattern": None}
+
+    def build(pattern: np.ndarray) -> None:
+        columns, row_of = np.nonzero(pattern.T)
+        pointers = np.concatenate(([0], np.cumsum(np.bincount(columns, minlength=n_actuators)))).astype(np.int64)
+        values = rows.matrix.T[pattern.T]
+        matrix = sparse.csc_matrix((values, row_of.astype(np.int64), pointers), shape=pattern.shape)
+        state["solver"] = clarabel.DefaultSolver(
+            identity_csc(n_actuators), np.zeros(n_actuators), matrix, rows.right.copy(), cone_list, settings
+        )
+        state["pattern"], state["transposed"] = pattern, pattern.T.copy()
+
+    def fast(gamma: Array, wrench: Array, instance_cones: FrictionCones) -> InstanceResult | None:
+        scales = instance_scales(gamma, wrench, instance_cones, rcond, work)
+        if scales is None:
+            return None
+        gamma_scale, wrench_scale = scales
+        rows.fill(gamma, wrench, gamma_scale, wrench_scale, instance_cones)
+        pattern = state["pattern"]
+        nonzero = rows.matrix != 0.0
+        try:
+            if pattern is None or (nonzero & ~pattern).any():
+                build(nonzero if pattern is None else nonzero | pattern)
+            else:
+                state["solver"].update(A=rows.matrix.T[state["transposed"]], b=rows.right)
+            solution = state["solver"].solve()
+        except Exception:  # noqa: BLE001 - distribute keeps the solver's error as the instance's message
+            state["pattern"] = None
+            return None
+        said = str(solution.status)
+        if said in ("Solved", "AlmostSolved"):
+            return checks.ok(gamma, wrench, np.asarray(solution.x), wrench_scale / gamma_scale, instance_cones)
+        if said in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
+            certificate = np.asarray(solution.z)
+            if certificate_checks(rows.matrix, rows.right, rows.kinds, certificate):
+                return infeasible_answer(certificate, INFEASIBLE_MESSAGE, task_dim, gamma_scale, wrench_scale, n_actuators)
+        return None
+
+    return fast
+
+
 class ConeSOCP(Distributor):
     """Minimum-norm torques within the limits and the exact friction cones, one Clarabel solve per instance.
 
@@ -322,6 +431,15 @@ class ConeSOCP(Distributor):
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
         return each_at_unit_scale(problem, self._one, self.capabilities.limit_atol)
+
+    def _instance_fast_cones(self, n_actuators: int, task_dim: int, limits: Any, cones: FrictionCones):
+        """One instance per call with its own cones: a kept Clarabel solver updated in place
+        (:func:`socp_fast`)."""
+        capabilities = self.capabilities
+        return socp_fast(
+            n_actuators, task_dim, limits, cones, rcond=rank_threshold(n_actuators, task_dim, self.rcond),
+            equilibrium_rtol=capabilities.equilibrium_rtol, limit_atol=capabilities.limit_atol,
+        )  # fmt: skip
 
     def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
 

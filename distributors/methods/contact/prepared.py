@@ -1,0 +1,103 @@
+"""What the contact methods' prepared calls share: one instance per call, with its own friction cones at every call.
+
+A controller of a hand or a legged robot solves one contact problem per
+cycle, and its force maps A_k, normals n_k (and sometimes μ_k, f_min,k) change
+from cycle to cycle. :meth:`Distributor.prepare <distributors.core.distributor.Distributor.prepare>`
+takes them at each call (``solve(gamma, wrench, cones)``); each method keeps
+one warm solver per contact layout and updates it in place (``socp``:
+:func:`~distributors.methods.contact.socp.socp_fast`, ``qp-cones``:
+:func:`~distributors.methods.contact.pyramid.pyramid_qp_fast`).
+
+Each call does what ``distribute`` does for an instance its solver settles, on
+the same numbers: the finite test (:func:`instance_scales`), the unit scale by
+powers of two with the rank certificate
+(:func:`~distributors.kernels.instance.unit_scale_certified`), the solve, τ
+scaled back, and every check of ``distribute`` (:class:`InstanceChecks`:
+equilibrium and limits by :func:`~distributors.kernels.instance.answer_checks`,
+the exact cones by :func:`~distributors.kernels.contact.cone_excess`, the
+compiled :func:`~distributors.geometry.cones.cone_violations`). An infeasible
+instance is settled only by a certificate checked from the data
+(:func:`infeasible_answer`). Whatever a path cannot certify returns None, and
+``distribute`` decides.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from distributors.core.distribution import Status
+from distributors.core.problem import Array
+from distributors.geometry.cones import CONE_RTOL, FrictionCones, cone_scale, cone_violations
+from distributors.kernels import contact as contact_kernels
+from distributors.kernels import instance as kernels
+from distributors.prepared.call import InstanceLimits, InstanceResult
+
+
+class InstanceChecks:
+    """The checks of ``distribute`` on one scaled-back answer: equilibrium and limits (compiled), then the exact cones."""
+
+    def __init__(self, n_actuators: int, limits: InstanceLimits, equilibrium_rtol: float, limit_atol: float) -> None:
+        self.lower, self.upper = np.array(limits.lower), np.array(limits.upper)
+        self.torques, self.numbers = np.empty(n_actuators), np.empty(6)
+        self.equilibrium_rtol, self.limit_atol = equilibrium_rtol, limit_atol
+
+    def ok(self, gamma: Array, wrench: Array, answer: Array, torque_scale: float, cones: FrictionCones) -> InstanceResult | None:
+        """The OK answer τ = answer·``torque_scale``, or None where a check does not pass."""
+        numbers, torques = self.numbers, self.torques
+        kernels.answer_checks(gamma, wrench, self.lower, self.upper, answer, torque_scale, torques, numbers)
+        finite, residual, relative, violation, relative_violation, _ = numbers.tolist()
+        if not (finite == 1.0 and relative <= self.equilibrium_rtol and relative_violation <= self.limit_atol):
+            return None
+        if cones.torsion is None:
+            cone, size = contact_kernels.cone_excess(
+                cones.force_maps[0], cones.normals[0], contact_offsets(cones), cones.friction, cones.min_normal, torques
+            )
+        else:  # soft fingers: the numpy reference, which adds |m_n| ≤ γ f_n
+            row = torques[None]
+            cone, size = float(cone_violations(cones, row)[0]), float(cone_scale(cones, row)[0])
+        if not cone <= CONE_RTOL * max(size, 1e-300):
+            return None
+        return InstanceResult(torques.copy(), Status.OK, residual, relative, violation, cone_violation=max(cone, 0.0))
+
+
+def contact_offsets(cones: FrictionCones) -> Array:
+    """b_k of the one instance (K, 3), zeros where the cones have none."""
+    return cones.offsets[0] if cones.offsets is not None else np.zeros((cones.count, 3))
+
+
+def instance_scales(gamma: Array, wrench: Array, cones: FrictionCones, rcond: float, work: Array) -> tuple[float, float] | None:
+    """(a, b) of the unit scale with Γ's rank certified, or None (non-finite numbers, cone data included, or a Γ near
+    rank deficiency: ``distribute`` decides those)."""
+    gamma_scale, wrench_scale = kernels.unit_scale_certified(gamma, wrench, rcond, work)
+    if gamma_scale == 0.0:
+        return None
+    usable = (
+        cones.usable()[0]
+        if cones.torsion is not None
+        else contact_kernels.contacts_finite(cones.force_maps[0], cones.normals[0], contact_offsets(cones))
+    )
+    return (gamma_scale, wrench_scale) if usable else None
+
+
+def infeasible_answer(
+    certificate: Array, message: str, task_dim: int, gamma_scale: float, wrench_scale: float, n_actuators: int
+) -> InstanceResult | None:
+    """The INFEASIBLE answer with the certificate of the instance as given (the rows of the unit-scaled data are
+    positive multiples of the original's: 1/b for equilibrium, a/b for the rest; as ``distribute`` rescales it)."""
+    multiples = np.full(certificate.size, gamma_scale / wrench_scale)
+    multiples[:task_dim] = 1.0 / wrench_scale
+    with np.errstate(over="ignore", invalid="ignore"):
+        original = certificate * multiples
+    if not np.isfinite(original).all():
+        return None
+    nan = float("nan")
+    return InstanceResult(
+        np.full(n_actuators, nan),
+        Status.INFEASIBLE,
+        nan,
+        nan,
+        nan,
+        message,
+        {"certificate": original},
+        cone_violation=nan,
+    )
