@@ -101,8 +101,8 @@ def direct_baselines(method: distributors.Distributor, gammas: list, wrenches: l
         return [_direct_qp(method.solver, gammas, wrenches, limit)]
     if isinstance(method, MinimumPeak) and method.method == "highspy":
         if task_dim == 2 and method.dual_d2:  # its own kernel, and the LP solver it replaces
-            return [_direct_peak_kernel(gammas, wrenches, limit), _warm_highs(gammas, wrenches, limit)]
-        return [_warm_highs(gammas, wrenches, limit)]
+            return [_direct_peak_kernel(gammas, wrenches, limit), warm_highs(gammas, wrenches, limit)]
+        return [warm_highs(gammas, wrenches, limit)]
     return []
 
 
@@ -144,11 +144,14 @@ def _direct_peak_kernel(gammas: list, wrenches: list, limit: float):
     return "the d = 2 peak kernel directly", lambda k: kernel(*rows[k], lower, upper, out, bound, settled), "<= 2"
 
 
-def _warm_highs(gammas: list, wrenches: list, limit: float):
+def warm_highs(gammas: list, wrenches: list, limit: float | np.ndarray):
+    """A warm HiGHS model of the minimum-peak LP with the limits ±``limit`` (one, or one per actuator), Γ and w set
+    per call in place: (label, solve(k), target)."""
     n_actuators, task_dim = gammas[0].shape
     highs = peak_model(n_actuators, task_dim)
     columns, rows = np.arange(n_actuators, dtype=np.int32), np.arange(task_dim, dtype=np.int32)
-    highs.changeColsBounds(n_actuators, columns, np.full(n_actuators, -limit), np.full(n_actuators, limit))
+    bound = np.broadcast_to(np.asarray(limit, dtype=np.float64), (n_actuators,))
+    highs.changeColsBounds(n_actuators, columns, -bound, bound.copy())
 
     def solve(k: int) -> Any:
         gamma, wrench = gammas[k], wrenches[k]

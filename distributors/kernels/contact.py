@@ -10,7 +10,10 @@ batch, done in one pass for one instance's K contacts, into buffers the caller k
 - :func:`fill_pyramid`: daqp's general rows (Γᵀ, then each contact's inscribed pyramid as in
   :func:`~distributors.geometry.cones.pyramid_rows`) and their bounds at unit scale;
 - :func:`cone_excess`: the largest cone violation of an answer and the size of its contact forces, as
-  :func:`~distributors.geometry.cones.cone_violations` and :func:`~distributors.geometry.cones.cone_scale` give them.
+  :func:`~distributors.geometry.cones.cone_violations` and :func:`~distributors.geometry.cones.cone_scale` give them;
+- :func:`conic_inputs`, :func:`pyramid_inputs` and :func:`contact_answer_passes`: the steps of one call fused, one
+  compiled call before the solver and one after (each compiled call costs about a microsecond and a half to enter,
+  the size of the arithmetic itself).
 
 The tests hold each to its numpy reference.
 """
@@ -22,6 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
+from distributors.kernels.instance import answer_checks, unit_scale_certified
 from distributors.kernels.warmup import EVERYTHING, Scope, warm_up
 
 
@@ -217,6 +221,67 @@ def cone_excess(maps, normals, offsets, friction, min_normal, torques):
     return violation, scale
 
 
+@njit(cache=True, nogil=True)
+def conic_inputs(
+    gamma, wrench, rcond, work, upper_index, upper, lower_index, lower, maps, normals, offsets, friction, min_normal,
+    axes, normal_start, soc_start, matrix, right, scales,
+):  # fmt: skip
+    """The unit scale with the rank certificate (:func:`~distributors.kernels.instance.unit_scale_certified`), the
+    finite test of the contacts, then :func:`fill_conic`; ``scales`` ← (a, b). False where an instance is not
+    certified (``distribute`` decides it)."""
+    gamma_scale, wrench_scale = unit_scale_certified(gamma, wrench, rcond, work)
+    if gamma_scale == 0.0 or not contacts_finite(maps, normals, offsets):
+        return False
+    fill_conic(gamma, wrench, gamma_scale, wrench_scale, upper_index, upper, lower_index, lower, maps, normals, offsets,
+               friction, min_normal, axes, normal_start, soc_start, matrix, right)  # fmt: skip
+    scales[0], scales[1] = gamma_scale, wrench_scale
+    return True
+
+
+@njit(cache=True, nogil=True)
+def pyramid_inputs(
+    gamma, wrench, rcond, work, upper, lower, maps, normals, offsets, friction, min_normal, facets, axes,
+    matrix, high, low, infinity, scales,
+):  # fmt: skip
+    """As :func:`conic_inputs`, with :func:`fill_pyramid`."""
+    gamma_scale, wrench_scale = unit_scale_certified(gamma, wrench, rcond, work)
+    if gamma_scale == 0.0 or not contacts_finite(maps, normals, offsets):
+        return False
+    fill_pyramid(gamma, wrench, gamma_scale, wrench_scale, upper, lower, maps, normals, offsets, friction, min_normal,
+                 facets, axes, matrix, high, low, infinity)  # fmt: skip
+    scales[0], scales[1] = gamma_scale, wrench_scale
+    return True
+
+
+@njit(cache=True, nogil=True)
+def contact_answer_passes(
+    gamma, wrench, lower, upper, answer, torque_scale, torques, numbers, maps, normals, offsets, friction, min_normal,
+    equilibrium_rtol, limit_atol, cone_rtol,
+):  # fmt: skip
+    """τ = answer·``torque_scale`` and every check ``distribute`` makes of it: finite, the relative equilibrium
+    residual and limit violation (:func:`~distributors.kernels.instance.answer_checks`, into ``numbers[:5]``) and the
+    exact cones at point contacts (:func:`cone_excess`: the violation into ``numbers[5]``, within ``cone_rtol`` of the
+    contact forces' size)."""
+    answer_checks(gamma, wrench, lower, upper, answer, torque_scale, torques, numbers)
+    if not (numbers[0] == 1.0 and numbers[2] <= equilibrium_rtol and numbers[4] <= limit_atol):
+        return False
+    violation, scale = cone_excess(maps, normals, offsets, friction, min_normal, torques)
+    numbers[5] = max(violation, 0.0)
+    return violation <= cone_rtol * max(scale, 1e-300)
+
+
+@njit(cache=True, nogil=True)
+def pyramid_answer_passes(
+    gamma, wrench, x, lam, matrix, high, low, kkt_rtol, infinity, lower, upper, torque_scale, torques, numbers,
+    maps, normals, offsets, friction, min_normal, equilibrium_rtol, limit_atol, cone_rtol,
+):  # fmt: skip
+    """:func:`pyramid_kkt` of daqp's x, then :func:`contact_answer_passes` of τ = x·``torque_scale``: one call."""
+    if not pyramid_kkt(x, lam, matrix, high, low, gamma.shape[1], kkt_rtol, infinity):
+        return False
+    return contact_answer_passes(gamma, wrench, lower, upper, x, torque_scale, torques, numbers, maps, normals, offsets,
+                                 friction, min_normal, equilibrium_rtol, limit_atol, cone_rtol)  # fmt: skip
+
+
 @warm_up
 def _compile_contact(scope: Scope = EVERYTHING) -> None:
     """The signatures of the prepared contact calls: writeable Γ, w, (K, 3, r) maps, (K, 3) normals and offsets."""
@@ -270,6 +335,19 @@ def _compile_contact(scope: Scope = EVERYTHING) -> None:
     )
     cone_excess(maps, normals, offsets, friction, least, np.ones(n_actuators))
     contacts_finite(maps, normals, offsets)
+    work, scales = np.empty((task_dim, task_dim)), np.empty(2)
+    conic_inputs(gamma, wrench, 1e-12, work, index, limits, index, -limits, maps, normals, offsets, friction, least, axes,
+                 task_dim + 2 * n_actuators, task_dim + 2 * n_actuators + count, np.zeros((rows, n_actuators)),
+                 np.zeros(rows), scales)  # fmt: skip
+    pyramid_inputs(gamma, wrench, 1e-12, work, limits, -limits, maps, normals, offsets, friction, least, 4, axes,
+                   np.zeros((general, n_actuators)), np.zeros(n_actuators + general), np.zeros(n_actuators + general),
+                   1e30, scales)  # fmt: skip
+    contact_answer_passes(gamma, wrench, -limits, limits, np.ones(n_actuators), 1.0, np.empty(n_actuators), np.empty(6),
+                          maps, normals, offsets, friction, least, 1e-7, 1e-7, 1e-6)  # fmt: skip
     matrix = np.zeros((general, n_actuators))
+    sides = np.ones(n_actuators + general)
+    pyramid_answer_passes(gamma, wrench, np.ones(n_actuators), np.zeros(n_actuators + general), matrix, sides, -sides,
+                          1e-6, 1e30, -limits, limits, 1.0, np.empty(n_actuators), np.empty(6), maps, normals, offsets,
+                          friction, least, 1e-7, 1e-7, 1e-6)  # fmt: skip
     pyramid_kkt(np.ones(n_actuators), np.zeros(n_actuators + general), matrix, np.ones(n_actuators + general),
                 -np.ones(n_actuators + general), task_dim, 1e-6, 1e30)  # fmt: skip

@@ -39,11 +39,11 @@ import numpy as np
 from distributors.core.distribution import Distribution, SolverReport, Status
 from distributors.core.errors import ConcurrentUseError, InvalidProblemError
 from distributors.core.problem import Array, ArrayLike, prepare_problem
+from distributors.geometry.cones import FrictionCones
 from distributors.kernels.instance import closed_form_checks
 
 if TYPE_CHECKING:
     from distributors.core.distributor import Distributor
-    from distributors.geometry.cones import FrictionCones
 
 FAST = "fast path"
 """``InstanceResult.answered_by`` of an answer that the fast path certified."""
@@ -244,8 +244,6 @@ class PreparedCall:
 
     def _checked_cones(self, cones: FrictionCones) -> FrictionCones:
         """``cones`` if they are the cones of one instance with r actuators, else an InvalidProblemError naming them."""
-        from distributors.geometry.cones import FrictionCones
-
         if not isinstance(cones, FrictionCones):
             raise InvalidProblemError(f"cones must be a FrictionCones; got {type(cones).__name__}")
         if cones.n_actuators != self.n_actuators or cones.force_maps.shape[0] != 1 or cones.normals.shape[0] != 1:

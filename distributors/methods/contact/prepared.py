@@ -34,49 +34,55 @@ from distributors.prepared.call import InstanceLimits, InstanceResult
 
 
 class InstanceChecks:
-    """The checks of ``distribute`` on one scaled-back answer: equilibrium and limits (compiled), then the exact cones."""
+    """The checks of ``distribute`` on one scaled-back answer: equilibrium, limits and the exact cones, in one compiled
+    call (:func:`~distributors.kernels.contact.contact_answer_passes`) at point contacts."""
 
-    def __init__(self, n_actuators: int, limits: InstanceLimits, equilibrium_rtol: float, limit_atol: float) -> None:
+    def __init__(self, n_actuators: int, count: int, limits: InstanceLimits, equilibrium_rtol: float, limit_atol: float) -> None:
         self.lower, self.upper = np.array(limits.lower), np.array(limits.upper)
         self.torques, self.numbers = np.empty(n_actuators), np.empty(6)
         self.equilibrium_rtol, self.limit_atol = equilibrium_rtol, limit_atol
+        self.no_offsets = np.zeros((count, 3))
+        self.no_offsets.flags.writeable = False
+
+    def offsets(self, cones: FrictionCones) -> Array:
+        """b_k of the one instance (K, 3), zeros where the cones have none."""
+        return cones.offsets[0] if cones.offsets is not None else self.no_offsets
+
+    def point_contacts_ok(self, torques: Array, numbers: Array) -> InstanceResult:
+        """The OK answer of a compiled check that passed (``numbers``: finite, residual, relative, violation,
+        relative violation, cone violation)."""
+        _, residual, relative, violation, _, cone = numbers.tolist()
+        return InstanceResult(torques.copy(), Status.OK, residual, relative, violation, cone_violation=cone)
 
     def ok(self, gamma: Array, wrench: Array, answer: Array, torque_scale: float, cones: FrictionCones) -> InstanceResult | None:
         """The OK answer τ = answer·``torque_scale``, or None where a check does not pass."""
         numbers, torques = self.numbers, self.torques
+        if cones.torsion is None:
+            passes = contact_kernels.contact_answer_passes(
+                gamma, wrench, self.lower, self.upper, answer, torque_scale, torques, numbers, cones.force_maps[0],
+                cones.normals[0], self.offsets(cones), cones.friction, cones.min_normal, self.equilibrium_rtol,
+                self.limit_atol, CONE_RTOL,
+            )  # fmt: skip
+            return self.point_contacts_ok(torques, numbers) if passes else None
+        # soft fingers: the numpy reference of the cones, which adds |m_n| ≤ γ f_n
         kernels.answer_checks(gamma, wrench, self.lower, self.upper, answer, torque_scale, torques, numbers)
         finite, residual, relative, violation, relative_violation, _ = numbers.tolist()
         if not (finite == 1.0 and relative <= self.equilibrium_rtol and relative_violation <= self.limit_atol):
             return None
-        if cones.torsion is None:
-            cone, size = contact_kernels.cone_excess(
-                cones.force_maps[0], cones.normals[0], contact_offsets(cones), cones.friction, cones.min_normal, torques
-            )
-        else:  # soft fingers: the numpy reference, which adds |m_n| ≤ γ f_n
-            row = torques[None]
-            cone, size = float(cone_violations(cones, row)[0]), float(cone_scale(cones, row)[0])
+        row = torques[None]
+        cone, size = float(cone_violations(cones, row)[0]), float(cone_scale(cones, row)[0])
         if not cone <= CONE_RTOL * max(size, 1e-300):
             return None
         return InstanceResult(torques.copy(), Status.OK, residual, relative, violation, cone_violation=max(cone, 0.0))
 
 
-def contact_offsets(cones: FrictionCones) -> Array:
-    """b_k of the one instance (K, 3), zeros where the cones have none."""
-    return cones.offsets[0] if cones.offsets is not None else np.zeros((cones.count, 3))
-
-
 def instance_scales(gamma: Array, wrench: Array, cones: FrictionCones, rcond: float, work: Array) -> tuple[float, float] | None:
     """(a, b) of the unit scale with Γ's rank certified, or None (non-finite numbers, cone data included, or a Γ near
-    rank deficiency: ``distribute`` decides those)."""
+    rank deficiency: ``distribute`` decides those). The soft fingers' path; point contacts use the fused kernels."""
     gamma_scale, wrench_scale = kernels.unit_scale_certified(gamma, wrench, rcond, work)
     if gamma_scale == 0.0:
         return None
-    usable = (
-        cones.usable()[0]
-        if cones.torsion is not None
-        else contact_kernels.contacts_finite(cones.force_maps[0], cones.normals[0], contact_offsets(cones))
-    )
-    return (gamma_scale, wrench_scale) if usable else None
+    return (gamma_scale, wrench_scale) if cones.usable()[0] else None
 
 
 def infeasible_answer(

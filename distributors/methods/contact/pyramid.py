@@ -28,11 +28,11 @@ from distributors.core.distribution import Status
 from distributors.core.distributor import Capabilities, Distributor, SolveOutput
 from distributors.core.errors import SolverNotAvailableError
 from distributors.core.problem import Array, ForceProblem, rank_threshold
-from distributors.geometry.cones import DEFAULT_FACETS, FrictionCones, pyramid_rows, torsion_rows, validated_facets
+from distributors.geometry.cones import CONE_RTOL, DEFAULT_FACETS, FrictionCones, pyramid_rows, torsion_rows, validated_facets
 from distributors.kernels import contact as contact_kernels
 from distributors.kernels.instance import DAQP_INFINITY
 from distributors.methods.baselines.min_max import peak_model
-from distributors.methods.contact.prepared import InstanceChecks, contact_offsets, instance_scales
+from distributors.methods.contact.prepared import InstanceChecks
 from distributors.methods.contact.socp import INFEASIBLE_MESSAGE, ConeSOCP, each_at_unit_scale, exact_certificate
 from distributors.prepared.call import ConeFastPath, InstanceLimits, InstanceResult
 
@@ -218,8 +218,8 @@ def pyramid_qp_fast(
     """The prepared call of ``qp-cones`` for contacts of the layout of ``cones`` (see the module docstring)."""
     import daqp
 
-    checks = InstanceChecks(n_actuators, limits, equilibrium_rtol, limit_atol)
-    work = np.empty((task_dim, task_dim))
+    checks = InstanceChecks(n_actuators, cones.count, limits, equilibrium_rtol, limit_atol)
+    work, scales = np.empty((task_dim, task_dim)), np.empty(2)
     count = cones.count * (facets + 1) + (0 if cones.torsion is None else 2 * int((cones.torsion.coefficients > 0).sum()))
     general = task_dim + count
     matrix = np.zeros((general, n_actuators))
@@ -233,16 +233,16 @@ def pyramid_qp_fast(
     state = {"set up": False}
 
     def fast(gamma: Array, wrench: Array, instance_cones: FrictionCones) -> InstanceResult | None:
-        scales = instance_scales(gamma, wrench, instance_cones, rcond, work)
-        if scales is None:
+        if instance_cones.torsion is not None and not instance_cones.usable()[0]:
             return None
-        gamma_scale, wrench_scale = scales
-        ratio = gamma_scale / wrench_scale
-        contact_kernels.fill_pyramid(
-            gamma, wrench, gamma_scale, wrench_scale, limits.upper, limits.lower, instance_cones.force_maps[0],
-            instance_cones.normals[0], contact_offsets(instance_cones), instance_cones.friction, instance_cones.min_normal,
-            facets, axes, matrix, high, low, DAQP_INFINITY,
+        certified = contact_kernels.pyramid_inputs(
+            gamma, wrench, rcond, work, limits.upper, limits.lower, instance_cones.force_maps[0], instance_cones.normals[0],
+            checks.offsets(instance_cones), instance_cones.friction, instance_cones.min_normal, facets, axes, matrix, high,
+            low, DAQP_INFINITY, scales,
         )  # fmt: skip
+        if not certified:
+            return None
+        ratio = scales[0] / scales[1]
         if instance_cones.torsion is not None:  # the soft fingers' rows after the pyramids, through numpy
             twist, limit = torsion_rows(instance_cones.scaled(ratio))
             matrix[pyramid_end:] = twist[0]
@@ -262,9 +262,17 @@ def pyramid_qp_fast(
             return None
         solution = np.asarray(solution)
         multipliers = np.asarray(info.get("lam", ())) if isinstance(info, dict) else np.zeros(0)
-        if not contact_kernels.pyramid_kkt(solution, multipliers, matrix, high, low, task_dim, KKT_RTOL, DAQP_INFINITY):
-            return None
-        return checks.ok(gamma, wrench, solution, 1.0 / ratio, instance_cones)
+        if instance_cones.torsion is not None:
+            if not contact_kernels.pyramid_kkt(solution, multipliers, matrix, high, low, task_dim, KKT_RTOL, DAQP_INFINITY):
+                return None
+            return checks.ok(gamma, wrench, solution, 1.0 / ratio, instance_cones)
+        passes = contact_kernels.pyramid_answer_passes(
+            gamma, wrench, solution, multipliers, matrix, high, low, KKT_RTOL, DAQP_INFINITY, checks.lower, checks.upper,
+            1.0 / ratio, checks.torques, checks.numbers, instance_cones.force_maps[0], instance_cones.normals[0],
+            checks.offsets(instance_cones), instance_cones.friction, instance_cones.min_normal, equilibrium_rtol,
+            limit_atol, CONE_RTOL,
+        )  # fmt: skip
+        return checks.point_contacts_ok(checks.torques, checks.numbers) if passes else None
 
     return fast
 

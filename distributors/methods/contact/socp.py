@@ -28,7 +28,7 @@ from distributors.core.errors import SolverNotAvailableError
 from distributors.core.problem import Array, ForceProblem, rank_threshold
 from distributors.geometry.cones import FrictionCones, torsion_rows
 from distributors.kernels import contact as contact_kernels
-from distributors.methods.contact.prepared import InstanceChecks, contact_offsets, infeasible_answer, instance_scales
+from distributors.methods.contact.prepared import InstanceChecks, infeasible_answer
 from distributors.prepared.call import ConeFastPath, InstanceLimits, InstanceResult
 
 CERTIFICATE_RTOL = 1e-7
@@ -325,19 +325,25 @@ class ConicRows:
             self.kinds.pop(1)
         self.axes = np.empty((count, 3, 3))
 
-    def fill(self, gamma: Array, wrench: Array, gamma_scale: float, wrench_scale: float, cones: FrictionCones) -> None:
-        """A, b of this instance at unit scale (Γ/a, w/b, limits·a/b, f_min·a/b, offsets·a/b), compiled
-        (:func:`~distributors.kernels.contact.fill_conic`); the soft fingers' torsion rows through numpy."""
+    def fill(
+        self, gamma: Array, wrench: Array, cones: FrictionCones, offsets: Array, rcond: float, work: Array, scales: Array
+    ) -> bool:
+        """A, b of this instance at unit scale (Γ/a, w/b, limits·a/b, f_min·a/b, offsets·a/b), with (a, b) into
+        ``scales``, compiled (:func:`~distributors.kernels.contact.conic_inputs`; the soft fingers' torsion rows
+        through numpy); False where the instance is not certified (numbers not finite, Γ near rank deficiency)."""
         limits = self.limits
-        contact_kernels.fill_conic(
-            gamma, wrench, gamma_scale, wrench_scale, self.upper_index, limits.upper, self.lower_index, limits.lower,
-            cones.force_maps[0], cones.normals[0], contact_offsets(cones), cones.friction, cones.min_normal, self.axes,
-            self.normal_start, self.soc_start, self.matrix, self.right,
+        if cones.torsion is not None and not cones.usable()[0]:
+            return False
+        certified = contact_kernels.conic_inputs(
+            gamma, wrench, rcond, work, self.upper_index, limits.upper, self.lower_index, limits.lower,
+            cones.force_maps[0], cones.normals[0], offsets, cones.friction, cones.min_normal, self.axes,
+            self.normal_start, self.soc_start, self.matrix, self.right, scales,
         )  # fmt: skip
-        if cones.torsion is not None and self.soc_start > self.twist_start:
-            twist, limit = torsion_rows(cones.scaled(gamma_scale / wrench_scale))
+        if certified and cones.torsion is not None and self.soc_start > self.twist_start:
+            twist, limit = torsion_rows(cones.scaled(scales[0] / scales[1]))
             self.matrix[self.twist_start : self.soc_start] = twist[0]
             self.right[self.twist_start : self.soc_start] = limit[0]
+        return certified
 
 
 def socp_fast(
@@ -355,12 +361,12 @@ def socp_fast(
 
     clarabel = clarabel_module()
     rows = ConicRows(n_actuators, task_dim, limits, cones)
-    checks = InstanceChecks(n_actuators, limits, equilibrium_rtol, limit_atol)
+    checks = InstanceChecks(n_actuators, cones.count, limits, equilibrium_rtol, limit_atol)
     settings = clarabel_settings()
     settings.presolve_enable = False  # data updates need the problem as given
     settings.input_sparse_dropzeros = False
     cone_list = clarabel_cones(rows.kinds)
-    work = np.empty((task_dim, task_dim))
+    work, scales = np.empty((task_dim, task_dim)), np.empty(2)
     state: dict[str, Any] = {"solver": None, "pattern": None}
 
     def build(pattern: np.ndarray) -> None:
@@ -374,11 +380,9 @@ def socp_fast(
         state["pattern"], state["transposed"] = pattern, pattern.T.copy()
 
     def fast(gamma: Array, wrench: Array, instance_cones: FrictionCones) -> InstanceResult | None:
-        scales = instance_scales(gamma, wrench, instance_cones, rcond, work)
-        if scales is None:
+        if not rows.fill(gamma, wrench, instance_cones, checks.offsets(instance_cones), rcond, work, scales):
             return None
-        gamma_scale, wrench_scale = scales
-        rows.fill(gamma, wrench, gamma_scale, wrench_scale, instance_cones)
+        gamma_scale, wrench_scale = scales.tolist()
         pattern = state["pattern"]
         nonzero = rows.matrix != 0.0
         try:
