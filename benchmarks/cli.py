@@ -150,6 +150,7 @@ PERF_MINIMA = (
     ("--repeats", lambda a: a.repeats, 1, "a median needs a timing"),
     ("--latency-calls", lambda a: a.latency_calls, 0, "0 skips the latency rows"),
     ("--study-rounds", lambda a: a.study_rounds, 0, "0 skips the study rows"),
+    ("--trajectory-calls", lambda a: a.trajectory_calls, 0, "0 skips the trajectory latency rows"),
 )
 """The least value of each ``bench perf`` size option, and why."""
 
@@ -174,6 +175,7 @@ def command_perf(arguments: argparse.Namespace) -> int:
     )
     manifest["seed"] = 20261215
     log = None if arguments.quiet else (lambda line: print(line, file=sys.stderr))
+    path_samples: list[dict] = []
     table = measure_all(
         arguments.size,
         solver_count=arguments.solver_count,
@@ -183,9 +185,17 @@ def command_perf(arguments: argparse.Namespace) -> int:
         latency_calls=arguments.latency_calls,
         latency_budget=arguments.latency_budget,
         study_rounds=arguments.study_rounds,
+        trajectory_calls=arguments.trajectory_calls,
+        path_samples=path_samples,
         log=log,
     )
     write_csv(table, paths.perf)
+    if path_samples:
+        import pandas as pd
+
+        from run_format.columns import LATENCY_PATH
+
+        write_csv(pd.DataFrame(path_samples, columns=LATENCY_PATH.names), paths.latency_path)
     close_run(paths, manifest)
     folder = paths.folder
     print(f"results: {folder}")
@@ -394,6 +404,12 @@ def build_parser() -> argparse.ArgumentParser:
     perf_parser.add_argument("--repeats", type=int, default=5, help="timed repeats after one warm-up (default 5)")
     perf_parser.add_argument(
         "--latency-calls", type=int, default=10_000, help="single-instance calls per method and size (default 10000; 0 skips)"
+    )
+    perf_parser.add_argument(
+        "--trajectory-calls",
+        type=int,
+        default=10_000,
+        help="prepared calls per method along each shipped trajectory, beside the raw solver (default 10000; 0 skips)",
     )
     perf_parser.add_argument(
         "--study-rounds",

@@ -46,7 +46,7 @@ from report.tables import (
 )
 from report.workspace_figures import has_workspace, served_fractions, workspace_maps
 from run_format import RunPaths, Schema, read_columns, read_table, worker_count
-from run_format.columns import CROSSINGS, STUDY, SUMMARY
+from run_format.columns import CROSSINGS, LATENCY_PATH, STUDY, SUMMARY
 from run_format.files import read_json, write_text
 
 __all__ = ["render_run"]
@@ -266,6 +266,7 @@ class RunFiles:
     schema: Schema
     path_figure: list[str]
     perf: pd.DataFrame | None
+    latency_path: pd.DataFrame | None
     claims: pd.DataFrame
     crossings: pd.DataFrame
     cases: list[tuple[str, dict[str, Any], pd.DataFrame]]
@@ -293,6 +294,7 @@ class RunFiles:
             schema=schema,
             path_figure=path_figure,
             perf=read_table(paths.perf, PERF_TEXT) if paths.perf.exists() else None,
+            latency_path=read_table(paths.latency_path, LATENCY_PATH.text_columns) if paths.latency_path.exists() else None,
             claims=read_table(paths.claims, CLAIM_TEXT) if paths.claims.exists() else pd.DataFrame(),
             crossings=read_table(paths.crossings, CROSSINGS.text_columns) if paths.crossings.exists() else pd.DataFrame(),
             cases=cases,
@@ -444,6 +446,7 @@ def _page(files: RunFiles, sections: list[Section]) -> str:
         study=study_section(files.folder, files.manifest),
         speed_figure=speed_figures.speed_bars(perf) if perf is not None and not perf.empty else None,
         latency_figure=speed_figures.latency_panels(perf) if perf is not None and not perf.empty else None,
+        trajectory_figure=speed_figures.trajectory_latency(files.latency_path) if files.latency_path is not None else None,
     )
 
 

@@ -430,7 +430,25 @@ STUDY = Schema(
 )
 """Columns of ``study.csv`` (``bench sweep``); ``<axis>`` stands for one column per axis."""
 
-SCHEMAS = {"summary": SUMMARY, "points": POINTS, "crossings": CROSSINGS, "perf": PERF, "study": STUDY}
+LATENCY_PATH = Schema(
+    (
+        _text("case", "the path case"),
+        _text("method", "the prepared call (method on case) or the raw solver timed beside it"),
+        Column("call", "int", "the call's number, 0 … calls − 1"),
+        Column("point", "int", "the path point of the call (the path travelled there and back)"),
+        Column("ns", "float", "the call's time, ns"),
+    )
+)
+"""Columns of ``latency_path.csv`` (``bench perf``): every timed call along the shipped trajectories."""
+
+SCHEMAS = {
+    "summary": SUMMARY,
+    "points": POINTS,
+    "crossings": CROSSINGS,
+    "perf": PERF,
+    "latency_path": LATENCY_PATH,
+    "study": STUDY,
+}
 """Every schema by the name the documentation's generated tables use."""
 
 

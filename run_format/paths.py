@@ -10,7 +10,7 @@
 - ``analysis/<case>.csv.gz``: per point, the singularity analysis of every primary set and chain;
 - ``points/<case>/<distributor>.csv.gz``: per point and load, τ, status, residuals, messages;
 - ``points/<case>/<distributor>.done.json``: the pair is finished (wall times and failure messages);
-- ``perf.csv`` (``bench perf``), ``study.csv`` and ``tasks/`` (``bench sweep``);
+- ``perf.csv`` and ``latency_path.csv`` (``bench perf``), ``study.csv`` and ``tasks/`` (``bench sweep``);
 - ``report.html``: the rendered report, and ``report_figures/`` its figures.
 """
 
@@ -69,6 +69,11 @@ class RunPaths:
     def perf(self) -> Path:
         """``perf.csv`` (``bench perf``)."""
         return self.folder / "perf.csv"
+
+    @property
+    def latency_path(self) -> Path:
+        """``latency_path.csv`` (``bench perf``): each call's time along the shipped trajectories."""
+        return self.folder / "latency_path.csv"
 
     @property
     def study(self) -> Path:

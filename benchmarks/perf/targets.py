@@ -25,6 +25,7 @@ from benchmarks.perf.latency import latency_rows
 from benchmarks.perf.study import study_rows
 from benchmarks.perf.timing import Timing, stream_task_bytes, time_interleaved, time_per_instance
 from benchmarks.perf.timing import measurement_row as perf_row
+from benchmarks.perf.trajectories import trajectory_rows
 from benchmarks.suite.cases import paper_vertical
 from distributors.checks.verification import new_highs
 from distributors.core.output_pool import paused
@@ -420,6 +421,13 @@ def startup_rows() -> list[dict[str, Any]]:
     return rows
 
 
+def _trajectory_rows(calls: int, path_samples: list[dict[str, Any]] | None, log: Callable[[str], None] | None) -> list:
+    rows, along = trajectory_rows(calls, log=log)
+    if path_samples is not None:
+        path_samples.extend(along)
+    return rows
+
+
 def measure_all(
     size: int = 1_000_000,
     *,
@@ -430,12 +438,16 @@ def measure_all(
     latency_calls: int = 10_000,
     latency_budget: float | None = None,
     study_rounds: int = 3,
+    trajectory_calls: int = 10_000,
+    path_samples: list[dict[str, Any]] | None = None,
     log: Callable[[str], None] | None = None,
 ) -> pd.DataFrame:
     """Every speed measurement of the suite, as one table (see :data:`PERF_COLUMNS`); ``latency_calls`` = 0 skips the
     per-call latency rows (:mod:`~benchmarks.perf.latency`),
     ``latency_budget`` (None: no cap) caps the seconds of one method at one size,
-    ``study_rounds`` = 0 skips the Dask scaling rows (:mod:`benchmarks.perf.study`)."""
+    ``study_rounds`` = 0 skips the Dask scaling rows (:mod:`benchmarks.perf.study`), ``trajectory_calls`` = 0 skips
+    the prepared calls along the shipped trajectories (:mod:`benchmarks.perf.trajectories`), whose per-call times are
+    appended to ``path_samples`` when it is given."""
     rng = np.random.default_rng(20261215)
     rows: list[dict[str, Any]] = []
     for title, work in (
@@ -444,6 +456,7 @@ def measure_all(
         ("memory", lambda: [memory_row(memory_size, 250_000)] if memory_size else []),
         ("start-up", startup_rows),
         ("latency", lambda: latency_rows(latency_calls, budget_seconds=latency_budget, log=log) if latency_calls else []),
+        ("trajectory latency", lambda: _trajectory_rows(trajectory_calls, path_samples, log) if trajectory_calls else []),
         ("study scaling", lambda: study_rows(study_rounds, perf_row) if study_rounds else []),
     ):
         if log is not None:

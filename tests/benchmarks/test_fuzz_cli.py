@@ -134,7 +134,9 @@ def command_lines(draw, files: dict[str, str]) -> list[str]:
 
 def small_measurements(size, **options):
     """``measure_all`` at tiny sizes: the fuzz checks the command, not the speed."""
-    return REAL_MEASURE_ALL(100, solver_count=2, loop_sample=1, memory_size=0, repeats=1, latency_calls=0, study_rounds=0)
+    return REAL_MEASURE_ALL(
+        100, solver_count=2, loop_sample=1, memory_size=0, repeats=1, latency_calls=0, study_rounds=0, trajectory_calls=0
+    )
 
 
 REAL_MEASURE_ALL = perf.measure_all
