@@ -97,8 +97,8 @@ def statistics(samples: np.ndarray) -> tuple[Timing, float, float]:
 def direct_baselines(method: distributors.Distributor, gammas: list, wrenches: list, limit: float) -> list[tuple]:
     """(label, call(k), target) of each direct backend call a method is held to (none for most)."""
     task_dim = gammas[0].shape[1]
-    if isinstance(method, QuadraticProgram) and method.solver in ("daqp", "quadprog") and not method.solver_options:
-        return [_direct_qp(method.solver, gammas, wrenches, limit)]
+    if isinstance(method, QuadraticProgram) and method.prepared_backend is not None:
+        return [_direct_qp(method.prepared_backend, gammas, wrenches, limit)]
     if isinstance(method, MinimumPeak) and method.method == "highspy":
         if task_dim == 2 and method.dual_d2:  # its own kernel, and the LP solver it replaces
             return [_direct_peak_kernel(gammas, wrenches, limit), warm_highs(gammas, wrenches, limit)]

@@ -29,7 +29,8 @@ def _backend_rows() -> tuple[Registration, ...]:
             f"qp-{record.name}",
             f"{BASELINES}.qp:QuadraticProgram",
             f"the limits QP solved by {record.name}, {'called directly' if record.direct is not None else 'through qpsolvers'}",
-            {"solver": record.name, "fallback": None},  # each backend on its own, so that what it claims is its own
+            # each backend on its own, so that what it claims (and what its prepared call costs) is its own
+            {"solver": record.name, "fallback": None, "prepared": "own"},
             solves="QP",
         )
         for record in BACKENDS.values()

@@ -203,6 +203,14 @@ class QuadraticProgram(Distributor):
         τ = W⁻¹Γ(ΓᵀW⁻¹Γ)⁻¹w, which is its exact minimiser, batched
         ('closed-form', the ``min-norm`` distributor with the same weights;
         registered as ``qp``).
+    prepared : {'fastest', 'own'}
+        What a prepared call (:meth:`prepare`) solves with: for the exact
+        active-set backends (quadprog, daqp), one warm ``daqp.Model`` whatever
+        the backend ('fastest', default: the fastest raw solver of these
+        problems here, 3–4× quadprog's time), its answer accepted only where
+        its KKT conditions hold, so that τ is the QP's unique minimiser as the
+        backend would give it; or the method's own backend ('own', as the
+        ``qp-<backend>`` registrations do, so that each measures its own).
     rcond : float, optional
         Rank threshold of Γ (see :class:`Distributor`).
 
@@ -223,9 +231,13 @@ class QuadraticProgram(Distributor):
         direct: bool = True,
         fallback: str | None = "auto",
         unlimited: str = "solver",
+        prepared: str = "fastest",
         rcond: float | None = None,
     ) -> None:
         record = require_qpsolvers_backend(solver)
+        if prepared not in ("fastest", "own"):
+            raise ValueError(f"prepared must be 'fastest' or 'own'; got {prepared!r}")
+        self.prepared = prepared
         if record.name == "highs":  # HiGHS prints a banner on its first construction in a process: spend it silently
             new_highs()
         if fallback == "auto":
@@ -276,18 +288,27 @@ class QuadraticProgram(Distributor):
             stages.append(replace(fallback, after_certificates=True))
         return stages
 
+    @property
+    def prepared_backend(self) -> str | None:
+        """The backend of the prepared call's fast path (see ``prepared``), or None where it has none (a backend
+        called through qpsolvers, or with options of its own)."""
+        if self._record.name not in ("daqp", "quadprog") or not self.direct or self.solver_options:
+            return None
+        return "daqp" if self.prepared == "fastest" else self._record.name
+
     def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
-        """One instance per call (:meth:`prepare`): quadprog or daqp called directly on buffers kept between calls.
+        """One instance per call (:meth:`prepare`): daqp (or quadprog) called directly on buffers kept between calls.
 
         Without any finite limit and ``unlimited='closed-form'``, the closed form of ``min-norm`` (its d = 2 kernel).
         """
         if self.unlimited == "closed-form" and not limits.any_finite:
             return MinimumNorm(self.weights, rcond=self.rcond)._instance_fast(n_actuators, task_dim, limits)
-        if self._record.name not in ("daqp", "quadprog") or not self.direct or self.solver_options:
+        backend = self.prepared_backend
+        if backend is None:
             return None
         capabilities = self.capabilities
         return qp_fast(
-            self._record.name,
+            backend,
             diagonal_weights(self.weights, n_actuators),
             task_dim,
             limits,
