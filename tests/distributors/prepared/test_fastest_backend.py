@@ -22,16 +22,17 @@ def test_the_default_qp_prepares_daqp_and_a_named_backend_its_own():
 def test_both_give_the_unique_minimiser_with_an_active_limit(rng):
     """τ of the two prepared calls and of an independent KKT solve on the active set agree to 1e-9."""
     gammas, wrenches = well_conditioned(rng, 20, 6, 3)
-    fastest, own = (distributors.get(name).prepare(6, 3, -0.4, 0.4) for name in ("qp", "qp-quadprog"))
     compared = active = 0
     for gamma, wrench in zip(gammas, wrenches):
+        limit = 0.9 * np.abs(np.linalg.pinv(gamma.T) @ wrench).max()  # below the minimum-norm peak: a limit binds
+        fastest, own = (distributors.get(name).prepare(6, 3, -limit, limit) for name in ("qp", "qp-quadprog"))
         first, second = fastest(gamma, wrench), own(gamma, wrench)
         assert first.status == second.status
         if not first.ok:
             continue
         assert first.answered_by == FAST == second.answered_by
         np.testing.assert_allclose(first.torques, second.torques, atol=1e-9)
-        at_limit = np.isclose(np.abs(first.torques), 0.4, atol=1e-9)
+        at_limit = np.isclose(np.abs(first.torques), limit, atol=1e-9)
         free = ~at_limit
         # the free torques minimise ½‖τ_F‖² with Γ_Fᵀτ_F = w − Γ_Lᵀτ_L: the minimum-norm solution of that system
         rest = wrench - gamma[at_limit].T @ first.torques[at_limit]
