@@ -396,6 +396,34 @@ def min_peak_d2_passes(gamma, wrench, data, unlimited):
 
 
 @njit(cache=True, nogil=True)
+def box_certificate_holds(transposed, direction, wrench, high, low, infinity, margin):
+    """Whether y = ``direction`` proves that no τ with low ≤ τ ≤ high has Aτ = w (A = ``transposed``, (d, r)):
+    wᵀy − Σᵢ max(lowᵢ (Aᵀy)ᵢ, highᵢ (Aᵀy)ᵢ) > ``margin`` times the sizes of the two sides (a Farkas certificate; a
+    bound at ±``infinity`` that the maximum needs means no bound, hence no proof)."""
+    task_dim, n_actuators = transposed.shape
+    along = 0.0
+    size = 0.0
+    for j in range(task_dim):
+        if not np.isfinite(direction[j]):
+            return False
+        along += wrench[j] * direction[j]
+        size += abs(wrench[j] * direction[j])
+    largest = 0.0
+    for i in range(n_actuators):
+        push = 0.0
+        for j in range(task_dim):
+            push += transposed[j, i] * direction[j]
+        if push == 0.0:
+            continue
+        side = high[i] if push > 0.0 else low[i]
+        if abs(side) >= infinity:
+            return False
+        largest += push * side
+        size += abs(push * side)
+    return along - largest > margin * max(size, 1e-300)
+
+
+@njit(cache=True, nogil=True)
 def closed_form_checks(torques, status, relative, lower, upper, rtol):
     """The checks ``distribute`` makes of a d = 2 kernel's answer (τ (1, r)): −1 unless the status is OK, τ is finite and
     the relative residual is at most ``rtol``; else the limit violation (``limit_violations``)."""
@@ -430,6 +458,8 @@ def _compile_instance(scope: Scope = EVERYTHING) -> None:
         for multipliers in (np.zeros(n_actuators + task_dim), np.zeros(0)):
             qp_answer_passes(gamma, wrench, np.ones(n_actuators), multipliers, data, index)
         closed_form_checks(rows, np.zeros(1, dtype=np.int8), np.zeros(1), lower, upper, 1e-9)
+        box_certificate_holds(np.ascontiguousarray(gamma.T), wrench, wrench, np.full(n_actuators, 5.0),
+                              np.full(n_actuators, -5.0), DAQP_INFINITY, 1e-9)  # fmt: skip
         if task_dim == 2:
             peak_data = np.zeros(peak_layout(n_actuators)[-1])
             for unlimited in (True, False):

@@ -33,10 +33,11 @@ from distributors.checks.pipeline import (
     Tolerances,
     batch_stage,
     per_instance_stage,
+    proven_infeasible_message,
     solve_in_stages,
     validated_time_limit,
 )
-from distributors.checks.verification import new_highs, qp_optimality_batch
+from distributors.checks.verification import CERTIFICATE, new_highs, qp_optimality_batch
 from distributors.core.capabilities import Guarantees, Performance
 from distributors.core.distribution import SolverReport, Status
 from distributors.core.distributor import Capabilities, Distributor, SolveOutput
@@ -388,9 +389,13 @@ def qp_fast(
     )
     no_limit = time_limit is None
 
+    certify = BoxCertificate(space, task_dim) if backend == "daqp" else None
+
     def fast(gamma: np.ndarray, wrench: np.ndarray) -> InstanceResult | None:
         started = clock()
         answer, multipliers = scale_and_solve(gamma, wrench)
+        if answer is None and certify is not None and multipliers is INFEASIBLE_FLAG:
+            return certify.infeasible()  # daqp said infeasible: proven here from the data, or None (distribute decides)
         if answer is None or not (no_limit or clock() - started <= time_limit):
             return None
         if not passes(gamma, wrench, answer, multipliers, data, index):
@@ -432,12 +437,86 @@ def _daqp_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
         except Exception:  # distribute keeps the backend's error as the instance's message
             state["set up"] = False
             return None, none
+        if exit_flag == DAQP_INFEASIBLE:  # the model stays warm: a later answer from it is checked like every answer
+            return None, INFEASIBLE_FLAG
         if exit_flag <= 0:
             state["set up"] = False  # the next call starts afresh
             return None, none
         return solution, (info.get("lam", none) if isinstance(info, dict) else none)
 
     return solve
+
+
+DAQP_INFEASIBLE = -1
+"""daqp's exit flag of an infeasible problem."""
+
+INFEASIBLE_FLAG = np.zeros(0)
+"""What the daqp solve of the fast path returns as its multipliers when daqp said infeasible (compared by identity)."""
+
+DAQP_INFEASIBLE_MESSAGE = proven_infeasible_message(CERTIFICATE, "not solved (daqp exit flag -1: infeasible)")
+"""The message of an instance the fast path proves infeasible: that of ``distribute`` with the daqp backend."""
+
+
+class BoxCertificate:
+    """A Farkas certificate that the limits cannot balance w, from one more warm daqp solve: y = w − Γᵀτ* at the
+    torques τ* within the limits that come closest to balancing w (a bounded least squares, min ½‖Γᵀτ − w‖² +
+    ½ε‖τ‖² s.t. l ≤ τ ≤ u), checked from the data: wᵀy > max over the box of (Γy)ᵀτ = Σᵢ max(lᵢ(Γy)ᵢ, uᵢ(Γy)ᵢ)
+    proves that no τ in the box has Γᵀτ = w (it would give wᵀy = (Γy)ᵀτ). At the exact least-squares optimum
+    (ε = 0) the gap is ‖y‖², which is positive exactly when the instance is infeasible; ε keeps daqp's Hessian
+    positive definite and only weakens the certificate, which is checked either way.
+
+    It works at the prepared call's unit scale (Γ/a, w/b, limits·a/b; each row a positive multiple of the original,
+    so a certificate there is one of the instance).
+    """
+
+    REGULARISATION = 1e-9
+    """ε relative to trace(ΓΓᵀ)/r at unit scale."""
+
+    MARGIN = 1e-9
+    """The gap must exceed this times the sizes of its two sides (rounding in the sums is far below it)."""
+
+    def __init__(self, space: QPWorkspace, task_dim: int) -> None:
+        import daqp
+
+        self.space, self.task_dim = space, task_dim
+        self.model = daqp.Model()
+        self.empty = np.zeros((0, space.transposed.shape[1]))
+        self.sense = np.zeros(space.transposed.shape[1], dtype=np.intc)
+
+    def infeasible(self) -> InstanceResult | None:
+        """The INFEASIBLE answer, or None where no certificate checks: first y = w (the load too large along
+        itself, no solve), then y of the bounded least squares."""
+        transposed = self.space.transposed  # (Γ/a)ᵀ, (d, r)
+        n_actuators = transposed.shape[1]
+        high, low = self.space.high[:n_actuators], self.space.low[:n_actuators]
+        wrench = self.space.high[n_actuators:]  # w/b
+        if not (
+            self.proves(wrench, transposed, wrench, high, low) or self.proves(self.least_squares(), transposed, wrench, high, low)
+        ):
+            return None
+        nan = float("nan")
+        return InstanceResult(np.full(n_actuators, nan), Status.INFEASIBLE, nan, nan, nan, DAQP_INFEASIBLE_MESSAGE)
+
+    def least_squares(self) -> Array | None:
+        """y = w − Γᵀτ* of the bounded least squares at unit scale (None where daqp does not solve it)."""
+        transposed = self.space.transposed
+        n_actuators = transposed.shape[1]
+        high, low, wrench = self.space.high[:n_actuators], self.space.low[:n_actuators], self.space.high[n_actuators:]
+        hessian = transposed.T @ transposed
+        hessian[np.diag_indices(n_actuators)] += self.REGULARISATION * max(np.trace(hessian) / n_actuators, 1e-300)
+        try:
+            self.model.setup(hessian, -(transposed.T @ wrench), self.empty, high.copy(), low.copy(), self.sense)
+            solution, _, exit_flag, _ = self.model.solve()
+        except Exception:  # noqa: BLE001 - no certificate: distribute decides
+            return None
+        return wrench - transposed @ np.asarray(solution) if exit_flag > 0 else None
+
+    def proves(self, direction: Array | None, transposed: Array, wrench: Array, high: Array, low: Array) -> bool:
+        """Whether y = ``direction`` proves the box cannot balance w
+        (:func:`~distributors.kernels.instance.box_certificate_holds`)."""
+        if direction is None:
+            return False
+        return kernels.box_certificate_holds(transposed, direction, wrench, high, low, kernels.DAQP_INFINITY, self.MARGIN)
 
 
 def _quadprog_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):

@@ -38,7 +38,10 @@ def _active_limit(gamma: np.ndarray, wrench: np.ndarray) -> float:
 def assert_same(answer, reference, capabilities) -> None:
     """The prepared answer against distribute's for the same instance."""
     assert answer.status == Status(int(reference.status)), (answer.messages, str(reference.messages))
-    assert answer.messages == str(reference.messages[()])
+    if answer.answered_by == FAST and answer.status == Status.INFEASIBLE:  # proven by the fast path's own solver
+        assert answer.messages.startswith("limits cannot balance the wrench (a Farkas certificate; solver status: ")
+    else:
+        assert answer.messages == str(reference.messages[()])
     if answer.status not in (Status.OK, Status.UNBALANCED):  # UNBALANCED keeps its τ (eq. 15 as printed)
         assert np.isnan(answer.torques).all()
         return
@@ -114,8 +117,9 @@ def test_the_fast_path_answers_regular_instances_and_hands_the_rest_to_distribut
     answer = tight(gamma, wrench)
     reference = method.distribute(gamma, wrench, *(np.array([-1.0, 1.0]) * 0.5 * _peak_and_norm(gamma, wrench)[0]))
     assert_same(answer, reference, method.capabilities)
-    if method.capabilities.honours_limits:
-        assert (answer.answered_by, answer.status) == (GENERAL, Status.INFEASIBLE)
+    if method.capabilities.honours_limits:  # the warm daqp model's infeasible verdict is proven on the fast path
+        proves = getattr(method, "prepared_backend", None) == "daqp"
+        assert (answer.answered_by, answer.status) == (FAST if proves else GENERAL, Status.INFEASIBLE)
 
 
 @pytest.mark.parametrize("name, path", [("mu", FAST), ("qp-daqp", GENERAL), ("qp-quadprog", GENERAL), ("min-max", GENERAL)])
