@@ -206,6 +206,22 @@ def command_perf(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def command_export(arguments: argparse.Namespace) -> int:
+    """``bench export``: the cases' problems as a solver test set (qpbenchmark's Parquet format, conic data)."""
+    from benchmarks.export.solver_sets import export_cases
+
+    cases = _resolve_targets(arguments.targets, arguments.all, _bound(arguments.max_instances, "--max-instances"))
+    if arguments.per_case < 1:
+        raise UsageError(f"--per-case must be at least 1; got {arguments.per_case}")
+    log = None if arguments.quiet else (lambda line: print(line, file=sys.stderr))
+    try:
+        folder = export_cases(cases, arguments.output, max_instances=arguments.per_case, log=log)
+    except OSError as error:
+        raise OutputError(f"cannot write the test set to {arguments.output}: {error}") from None
+    print(f"test set: {folder}")
+    return EXIT_OK
+
+
 SCHEDULER_TIMEOUT = 10.0
 """Seconds to wait for a Dask scheduler given with ``--scheduler``."""
 
@@ -455,6 +471,26 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_parser.add_argument("--no-report", action="store_true", help="do not render report.html")
     sweep_parser.add_argument("--quiet", action="store_true", help="no progress bar and no progress lines")
     sweep_parser.set_defaults(handler=command_sweep)
+
+    export_parser = commands.add_parser(
+        "export", help="write the cases' problems as a solver test set (qpbenchmark's Parquet format, conic data)"
+    )
+    export_parser.add_argument("targets", nargs="*", metavar="CASE", help="built-in case names or .toml case files")
+    export_parser.add_argument("--all", action="store_true", help="every built-in case")
+    export_parser.add_argument(
+        "--output", default="results/solver-set", help="folder of the test set (default: results/solver-set)"
+    )
+    export_parser.add_argument(
+        "--per-case", type=int, default=2000, help="most instances per case and load; grids are thinned evenly (default 2000)"
+    )
+    export_parser.add_argument(
+        "--max-instances",
+        type=int,
+        default=MAX_INSTANCES,
+        help=f"most points a case file may ask for (default {MAX_INSTANCES}; 0: none)",
+    )
+    export_parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    export_parser.set_defaults(handler=command_export)
 
     list_parser = commands.add_parser("list", help="list the cases and distributors")
     list_parser.set_defaults(handler=command_list)

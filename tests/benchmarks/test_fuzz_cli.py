@@ -104,8 +104,9 @@ OPTIONS = {
     },
     "perf": {
         "--size": NUMBERS, "--solver-count": NUMBERS, "--loop-sample": NUMBERS, "--memory-size": st.sampled_from(["-1", "x"]),
-        "--repeats": NUMBERS, "--run-id": NAMES, "--quiet": None, "--no-report": None,
+        "--repeats": NUMBERS, "--run-id": NAMES, "--quiet": None, "--no-report": None, "--trajectory-calls": NUMBERS,
     },
+    "export": {"--per-case": NUMBERS, "--max-instances": NUMBERS, "--quiet": None},
     "report": {"--output": st.sampled_from(["runs"])},
     "list": {"--quiet": None},
     "frobnicate": {"--all": None},
@@ -116,7 +117,7 @@ OPTIONS = {
 def command_lines(draw, files: dict[str, str]) -> list[str]:
     verb = draw(st.sampled_from(list(OPTIONS)))
     arguments = [verb]
-    if verb in ("run", "sweep"):
+    if verb in ("run", "sweep", "export"):
         labels = draw(st.lists(st.sampled_from(FILE_LABELS + ["paper-horizontal", "no-such-case"]), max_size=2))
         arguments += [files.get(label, label) if label.endswith(".toml") else label for label in labels]
     if verb == "report":
@@ -129,6 +130,8 @@ def command_lines(draw, files: dict[str, str]) -> list[str]:
             arguments.append(files["runs"] if value == "runs" else value)
     if verb in ("run", "sweep", "perf") and "--output" not in arguments:
         arguments += ["--output", files["runs"]]
+    if verb == "export":
+        arguments += ["--output", str(Path(files["runs"]) / f"set-{next(COUNTER)}")]
     return arguments
 
 
