@@ -50,8 +50,11 @@ TRAJECTORIES = {
     "solo12-stance-path": ("socp", "qp-cones", "qp-daqp"),
     "allegro-grasp-path": ("socp", "qp-cones"),
     "dual-ur5-box-path": ("qp-daqp", "qp", "min-max"),
+    "paper-horizontal-limits": ("qp-daqp", "qp"),
+    "ipanema2-path": ("qp-daqp",),
 }
-"""The shipped paths and the methods timed on each: those with a raw solver to be held to."""
+"""The shipped paths and the methods timed on each: those with a raw solver to be held to. The paper's limits case
+and IPAnema 2's path hold infeasible instances (loads out of the limits' reach), proven on the fast path."""
 
 RATIO_TARGET, P99_TARGET, MAX_TARGET = "<= 2", "<= 3", "<= 10"
 
@@ -256,6 +259,8 @@ def _pair_rows(case: str, name: str, path: Trajectory, order: np.ndarray) -> tup
         return call(gammas[point], wrenches[point], cones[point])
 
     answers = [prepared(k) for k in range(0, len(order), max(1, len(order) // 200))]
+    point_status = np.array([int(call(gammas[n], wrenches[n], cones[n]).status) for n in range(len(gammas))])
+    infeasible = point_status[order] == int(distributors.Status.INFEASIBLE)
     fast = np.mean([answer.answered_by == distributors.prepared.call.FAST for answer in answers])
     ok = np.mean([answer.ok for answer in answers])
     note = f"{case}: {len(path.gammas)} points there and back; fast path {fast:.0%}, OK {ok:.0%} of a sample"
@@ -271,6 +276,13 @@ def _pair_rows(case: str, name: str, path: Trajectory, order: np.ndarray) -> tup
         row = measurement_row(GROUP, label, shape, count, own, raw_label, raw_timing.median * 1e9, RATIO_TARGET, note)
         rows.append(_tail(row, paired[label]))
         rows.append(_tail(measurement_row(GROUP, f"{raw_label} on {case}", shape, count, raw_timing, note=note), paired[raw_label]))
+        if infeasible.any():  # the instances proven infeasible, against the raw solver's own verdict on them
+            alone, raw_alone = paired[label][infeasible], paired[raw_label][infeasible]
+            subset = f"{infeasible.sum()} calls on infeasible instances (proven by a checked certificate)"
+            own_bad, raw_bad = statistics(alone)[0], statistics(raw_alone)[0]
+            row = measurement_row(GROUP, f"{label}, infeasible instances", shape, int(infeasible.sum()), own_bad, raw_label,
+                                  raw_bad.median * 1e9, RATIO_TARGET, subset)  # fmt: skip
+            rows.append(_tail(row, alone))
         if not samples:
             samples = {label: paired[label], f"{raw_label} on {case}": paired[raw_label]}
     if not raws:

@@ -469,8 +469,9 @@ class BoxCertificate:
     so a certificate there is one of the instance).
     """
 
-    REGULARISATION = 1e-9
-    """ε relative to trace(ΓΓᵀ)/r at unit scale."""
+    REGULARISATION = 1e-6
+    """ε relative to trace(ΓΓᵀ)/r at unit scale: large enough that daqp meets a well-conditioned Hessian (fewer
+    iterations than at 1e-9), small enough that the gap ‖y‖² − O(ε) stays positive (it is checked either way)."""
 
     MARGIN = 1e-9
     """The gap must exceed this times the sizes of its two sides (rounding in the sums is far below it)."""
@@ -482,6 +483,7 @@ class BoxCertificate:
         self.model = daqp.Model()
         self.empty = np.zeros((0, space.transposed.shape[1]))
         self.sense = np.zeros(space.transposed.shape[1], dtype=np.intc)
+        self.set_up = False
 
     def infeasible(self) -> InstanceResult | None:
         """The INFEASIBLE answer, or None where no certificate checks: first y = w (the load too large along
@@ -505,10 +507,17 @@ class BoxCertificate:
         hessian = transposed.T @ transposed
         hessian[np.diag_indices(n_actuators)] += self.REGULARISATION * max(np.trace(hessian) / n_actuators, 1e-300)
         try:
-            self.model.setup(hessian, -(transposed.T @ wrench), self.empty, high.copy(), low.copy(), self.sense)
+            if self.set_up:  # a warm model: its set-up costs three solves
+                self.model.update(H=hessian, f=-(transposed.T @ wrench), bupper=high.copy(), blower=low.copy())
+            else:
+                self.model.setup(hessian, -(transposed.T @ wrench), self.empty, high.copy(), low.copy(), self.sense)
+                self.set_up = True
             solution, _, exit_flag, _ = self.model.solve()
         except Exception:  # noqa: BLE001 - no certificate: distribute decides
+            self.set_up = False
             return None
+        if exit_flag <= 0:
+            self.set_up = False
         return wrench - transposed @ np.asarray(solution) if exit_flag > 0 else None
 
     def proves(self, direction: Array | None, transposed: Array, wrench: Array, high: Array, low: Array) -> bool:
