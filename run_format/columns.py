@@ -361,7 +361,9 @@ CROSSINGS = Schema(
 PERF = Schema(
     (
         _text(
-            "group", "what is measured: closed form, closed form d ≥ 3, compute bound, QP, LP, memory, start-up, latency", "group"
+            "group",
+            "what is measured: closed forms (d = 2, d ≥ 3), compute bound, QP, LP, memory, start-up, latency, trajectory latency",
+            "group",
         ),
         _text("method", "the distributor or direct call", "method"),
         _text("shape", "(r, d) of the instances", "(r, d)"),

@@ -17,7 +17,7 @@ from run_format.columns import SCHEMAS, markdown_table
 PAGE = "docs/results-format.md"
 """The page of the documentation that holds every table's columns."""
 
-_SECTION = re.compile(r"(<!-- columns:(?P<name>[a-z]+) -->\n)(?P<body>.*?)(<!-- /columns:(?P=name) -->)", re.DOTALL)
+_SECTION = re.compile(r"(<!-- columns:(?P<name>[a-z_]+) -->\n)(?P<body>.*?)(<!-- /columns:(?P=name) -->)", re.DOTALL)
 
 
 def with_generated_tables(text: str) -> str:
