@@ -285,8 +285,8 @@ SUMMARY = Schema(
         _lower(
             "prepared_us",
             "float",
-            "median µs of one prepared call (prepare once, call(Γ, w) per point; prepared again per point where the cones "
-            "or limits change), over 25 of the case's points, load 0",
+            "median µs of one prepared call (prepare once, call(Γ, w, cones) per point with that point's cones; prepared "
+            "again per point where the limits change), over 25 of the case's points, load 0",
             "µs / prepared call",
             "mean",
         ),

@@ -17,7 +17,10 @@ the timing:
 - ``qp-cones``: a warm ``daqp.Model`` updated in place with Γᵀ and the
   inscribed pyramids (:func:`~distributors.geometry.cones.pyramid_rows`) as rows;
 - ``qp``, ``qp-daqp`` (the limits only): a warm ``daqp.Model`` with Γᵀ;
-- ``min-max``: a warm HiGHS model (as :func:`~benchmarks.perf.latency.direct_baselines`).
+- ``min-max``: a warm HiGHS model (as :func:`~benchmarks.perf.latency.direct_baselines`);
+- ``cable-closed-form``: its closed form in numpy on one instance (τ_m + Γ(ΓᵀΓ)⁻¹(w − Γᵀτ_m));
+- ``mu``: the compiled enumeration of the primary sets (:func:`distributors.kernels.mu_average_sets`) alone, without
+  the limit form of the nearly singular sets and the checks.
 
 Each pair gives rows of the median, p99 and maximum (``ns_p99``, ``ns_max``),
 its ratio to the raw solver (target ≤ 2), the tail (p99 / median ≤ 3, max /
@@ -46,12 +49,12 @@ GROUP = "trajectory latency"
 """The ``group`` of these rows in ``perf.csv``."""
 
 TRAJECTORIES = {
-    "trifinger-cube-path": ("socp", "qp-cones", "qp-daqp", "qp"),
-    "solo12-stance-path": ("socp", "qp-cones", "qp-daqp"),
+    "trifinger-cube-path": ("socp", "qp-cones", "qp-daqp", "qp", "mu"),
+    "solo12-stance-path": ("socp", "qp-cones", "qp-daqp", "mu"),
     "allegro-grasp-path": ("socp", "qp-cones"),
     "dual-ur5-box-path": ("qp-daqp", "qp", "min-max"),
     "paper-horizontal-limits": ("qp-daqp", "qp"),
-    "ipanema2-path": ("qp-daqp",),
+    "ipanema2-path": ("qp-daqp", "cable-closed-form"),
 }
 """The shipped paths and the methods timed on each: those with a raw solver to be held to. The paper's limits case
 and IPAnema 2's path hold infeasible instances (loads out of the limits' reach), proven on the fast path."""
@@ -117,6 +120,28 @@ def raw_solvers(name: str, path: Trajectory) -> list[tuple[str, Callable[[int], 
         return [("daqp, a warm model with the pyramids", _daqp(path, getattr(method, "facets", 4)))]
     if family == "QuadraticProgram":
         return [("daqp, a warm model", _daqp(path, None))]
+    if family == "WeightedAverage" and getattr(method, "weighting", "") == "mu":
+        from distributors import kernels
+        from distributors.geometry.primary_sets import primary_sets
+        from distributors.methods.paper.weighted_average import kernel_floor
+
+        n_actuators, task_dim = path.gammas[0].shape
+        sets = np.ascontiguousarray(primary_sets(n_actuators, task_dim), dtype=np.int64)
+        rows = [(gamma[None], wrench[None]) for gamma, wrench in zip(path.gammas, path.wrenches)]
+        floor, power, set_rcond = kernel_floor(task_dim), method.power, method.set_rcond
+        return [
+            (
+                "the compiled enumeration of the sets",
+                lambda point: kernels.mu_average_sets(*rows[point], sets, power, set_rcond, floor),
+            )
+        ]
+    if family == "ClosedForm":
+        from distributors.methods.tension.closed_forms import closed_form
+
+        low, high = _bounds(path)
+        reference = (0.5 * (low + high))[None]
+        rows = [(gamma[None], wrench[None]) for gamma, wrench in zip(path.gammas, path.wrenches)]
+        return [("the closed form in numpy (one d × d solve)", lambda point: closed_form(*rows[point], reference))]
     if family == "MinimumPeak":
         low, high = _bounds(path)
         if not np.array_equal(low, -high):  # the raw model takes symmetric limits

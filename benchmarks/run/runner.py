@@ -141,10 +141,11 @@ PREPARED_POINTS = 25
 
 
 def prepared_latency(prepared: PreparedCase, distributor: distributors.Distributor) -> float:
-    """The median µs of one prepared call (``prepare`` once, then ``call(Γ, w)`` per point) over
-    :data:`PREPARED_POINTS` of the case's reachable points, the first call untimed. Where the cones or the limits
-    change from point to point, each point is prepared again, inside the timing, as a control loop must. NaN where
-    the method cannot be prepared here (the batch call reports why)."""
+    """The median µs of one prepared call (``prepare`` once, then ``call(Γ, w, cones)`` per point) over
+    :data:`PREPARED_POINTS` of the case's reachable points, the first call untimed. The cones of each point go to
+    its call, as a control loop passes them; where the limits change from point to point, each point is prepared
+    again, inside the timing, as a control loop must. NaN where the method cannot be prepared here (the batch call
+    reports why)."""
     case, kinematics = prepared.case, prepared.kinematics
     valid = np.flatnonzero(kinematics.valid)
     if valid.size == 0:
@@ -154,9 +155,8 @@ def prepared_latency(prepared: PreparedCase, distributor: distributors.Distribut
     wrench = np.broadcast_to(case.wrench(0, kinematics=kinematics), (case.count, task_dim))
     bounds = [None if bound is None else np.broadcast_to(bound, (case.count, n_actuators)) for bound in (case.lower, case.upper)]
     cones = prepared.cones_for(0)
-    per_point = cones is not None or any(
-        bound is not None and np.ndim(raw) == 2 for bound, raw in zip(bounds, (case.lower, case.upper))
-    )
+    point_cones = {n: None if cones is None else cones.subset(np.array([n])) for n in chosen}  # the caller's, made before
+    per_point = any(bound is not None and np.ndim(raw) == 2 for bound, raw in zip(bounds, (case.lower, case.upper)))
     samples = []
     try:
         call = None if per_point else distributor.prepare(n_actuators, task_dim, case.lower, case.upper)
@@ -165,10 +165,9 @@ def prepared_latency(prepared: PreparedCase, distributor: distributors.Distribut
             start = time.perf_counter_ns()
             if per_point:
                 lower, upper = (None if bound is None else bound[n] for bound in bounds)
-                here = None if cones is None else cones.subset(np.array([n]))
-                distributor.prepare(n_actuators, task_dim, lower, upper, cones=here)(gamma, load)
+                distributor.prepare(n_actuators, task_dim, lower, upper)(gamma, load, point_cones[n])
             else:
-                call(gamma, load)
+                call(gamma, load, point_cones[n])
             samples.append(time.perf_counter_ns() - start)
     except Exception:  # noqa: BLE001 - e.g. a method without a prepared form for these sizes
         return float("nan")

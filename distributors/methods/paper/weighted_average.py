@@ -253,7 +253,8 @@ class WeightedAverage(Distributor):
         rtol = self.capabilities.equilibrium_rtol
         if self.weighting == "r":
             return r_average_any_d(sets, labels, self.power, self.set_rcond, rcond, limits, rtol)
-        return mu_average_any_d(sets, labels, self.power, self.set_rcond, rcond, limits, rtol)
+        complete = limit_form_completion(sets, self.power, self.set_rcond, task_dim, rcond)
+        return mu_average_any_d(sets, labels, self.power, self.set_rcond, rcond, limits, rtol, complete=complete)
 
     def working_bytes(self, n_actuators: int, task_dim: int) -> int:
         """Every set's Γ_S, its SVD or LU and its solve: about six copies of Γ_S per instance (5.6 measured for r)."""
@@ -516,19 +517,32 @@ def mu_average_any_d(
     limits: InstanceLimits,
     rtol: float,
     mode: int = 0,
+    complete: Any = None,
 ) -> FastPath:
     """The fast path of eq. (14), ρ = μᵖ, or of eq. (15) (``mode``: ``ADJUGATE_SIGNED``, ``ADJUGATE_PRINTED`` of
     :mod:`distributors.kernels.paper.mu_any`), for any d (:func:`~distributors.kernels.paper.mu_any.mu_average_passes`).
 
     ``info`` holds what ``distribute`` gives: the set labels and the normalised weights (eq. 14), or the signs of
-    det Γ_S (eq. 15; all +1 as printed).
+    det Γ_S (eq. 15; all +1 as printed). With ``complete`` (:func:`limit_form_completion`, eq. 14 at d ≥ 3), τ
+    and the weights are those of ``distribute``'s compiled path, nearly singular sets included, before the same
+    checks; without it the fused kernel answers, and an instance with a nearly singular set goes to ``distribute``.
     """
     n_actuators = limits.lower.size
     numbers, torques, weights = np.empty(6), np.empty((1, n_actuators)), np.empty((1, sets.shape[0]))
     lower, upper = limits.lower, limits.upper
 
     def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
-        if not mu_average_passes(gamma, wrench, sets, power, set_rcond, mode, rcond, lower, upper, rtol, torques, weights, numbers):
+        if complete is not None:  # the compiled path of distribute itself, limit form included
+            completed = complete(gamma, wrench)
+            if completed is None:
+                return None
+            torques[0], weights[0] = completed
+            kernels.instance.answer_checks(gamma, wrench, lower, upper, torques[0], 1.0, torques[0], numbers)
+            if not (numbers[0] == 1.0 and numbers[2] <= rtol):
+                return None
+        elif not mu_average_passes(
+            gamma, wrench, sets, power, set_rcond, mode, rcond, lower, upper, rtol, torques, weights, numbers
+        ):
             return None
         _, residual, relative, violation, _, _ = numbers.tolist()
         if mode == MU_WEIGHTS:
@@ -540,6 +554,37 @@ def mu_average_any_d(
         return InstanceResult(torques[0].copy(), Status.OK, residual, relative, violation, info=info)
 
     return fast
+
+
+class _OneInstance:
+    """Γ (1, r, d), w (1, d) and d of one instance: what :func:`_finished_sums` reads of a problem."""
+
+    __slots__ = ("gamma", "wrench", "task_dim")
+
+    def __init__(self, gamma: Array, wrench: Array) -> None:
+        self.gamma, self.wrench, self.task_dim = gamma[None], wrench[None], gamma.shape[1]
+
+
+def limit_form_completion(sets: np.ndarray, power: float, set_rcond: float, task_dim: int, rcond: float) -> Any:
+    """``complete(gamma, wrench)`` → (τ, normalised weights) of eq. (14), ρ = μᵖ, by the compiled path of
+    ``distribute`` itself (:func:`distributors.kernels.mu_average_sets`, then :func:`_finished_sums`, which adds the
+    nearly singular sets' terms in limit form from their adjugates and drops the exactly singular ones), or None where
+    Γ's rank is not certified. On the real robots some sets are nearly singular at every pose (two joints of one
+    finger), which sends every call of the kernel's own fast path to ``distribute``."""
+    floor = kernel_floor(task_dim)
+    work = np.empty((task_dim, task_dim))
+
+    def complete(gamma: Array, wrench: Array) -> tuple[Array, Array] | None:
+        gamma_scale, _ = kernels.instance.unit_scale_certified(gamma, wrench, rcond, work)
+        if gamma_scale == 0.0:
+            return None
+        one = _OneInstance(gamma, wrench)
+        sums = kernels.mu_average_sets(one.gamma, one.wrench, sets, power, set_rcond, floor)
+        torques = _finished_sums(one, sets, sums, MU_WEIGHTS, power)  # type: ignore[arg-type]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return torques[0], sums.weights[0] / sums.totals[0]
+
+    return complete
 
 
 def r_average_any_d(

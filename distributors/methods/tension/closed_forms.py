@@ -19,6 +19,8 @@ with the method's reason and the note that the problem is feasible.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
 
@@ -224,9 +226,51 @@ class ClosedForm(BoundedMethod):
 
     capabilities = TENSION_CAPABILITIES
 
+    def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
+        """One instance per call (:meth:`prepare`): :func:`closed_form_fast`, where every bound is finite."""
+        if not (np.isfinite(limits.lower).all() and np.isfinite(limits.upper).all()):
+            return None  # distribute says which bound is missing (INVALID)
+        return closed_form_fast(task_dim, limits, self.capabilities.equilibrium_rtol)
+
     def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
         tensions = closed_form(problem.gamma, problem.wrench, middle(problem))
         return tensions, np.full(problem.size, "the closed form leaves the bounds", dtype=object)
+
+
+def closed_form_fast(task_dim: int, limits: Any, rtol: float) -> Any:
+    """The prepared call's fast path of ``cable-closed-form``: τ = τ_m + τ', τ' the minimum-norm solution of
+    Γᵀτ' = w − Γᵀτ_m (the same τ, by the compiled Cholesky solve of
+    :func:`~distributors.kernels.baselines.min_norm_any.min_norm_passes`, which certifies Γ's rank); then the checks of
+    ``distribute``: the relative equilibrium residual of τ against w, and every tension within its bounds as
+    :func:`within_bounds` has it. An answer outside the bounds is ``distribute``'s to settle (its certificates)."""
+    from distributors.kernels.baselines.min_norm_any import min_norm_passes, min_norm_scratch
+    from distributors.prepared.call import InstanceResult
+
+    lower, upper = np.array(limits.lower), np.array(limits.upper)
+    reference = 0.5 * (lower + upper)
+    ones, unbounded = np.ones(lower.size), np.full(lower.size, np.inf)
+    numbers, shifted = np.empty(6), np.empty(lower.size)
+    matrices, vectors = min_norm_scratch(task_dim)
+    low_scale, high_scale = np.abs(lower), np.abs(upper)
+
+    def fast(gamma: Array, wrench: Array) -> Any:
+        defect = wrench - gamma.T @ reference
+        if not min_norm_passes(gamma, defect, ones, -unbounded, unbounded, rtol, shifted, numbers, matrices, vectors):
+            return None
+        torques = reference + shifted
+        balance = gamma.T @ torques - wrench
+        residual = float(np.abs(balance).max(initial=0.0))
+        size = float(np.abs(wrench).max(initial=0.0)) + float(np.abs(gamma * torques[:, None]).sum(axis=0).max(initial=0.0))
+        relative = residual / size if size > 0 else residual
+        largest = float(np.abs(torques).max(initial=0.0))
+        low_ok = torques - lower >= -BOUND_RTOL * np.maximum(low_scale, largest)
+        high_ok = upper - torques >= -BOUND_RTOL * np.maximum(high_scale, largest)
+        if not (relative <= rtol and low_ok.all() and high_ok.all() and np.isfinite(torques).all()):
+            return None
+        violation = float(max(0.0, (lower - torques).max(), (torques - upper).max()))
+        return InstanceResult(torques, Status.OK, residual, relative, violation)
+
+    return fast
 
 
 class ImprovedClosedForm(BoundedMethod):

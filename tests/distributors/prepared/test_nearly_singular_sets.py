@@ -1,0 +1,53 @@
+"""``mu`` and ``mu2`` at d ≥ 3 keep their fast path where a primary set is nearly singular (the limit form of eq. 14),
+as on the real robots, where two joints of one finger make such a set at every pose."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+import distributors
+from distributors.prepared.call import FAST
+
+
+def nearly_singular_gamma(rng, tilt: float) -> np.ndarray:
+    """Γ (6, 3) whose rows 0 and 1 are parallel up to ``tilt``: every set holding both is nearly singular."""
+    gamma = rng.normal(size=(6, 3))
+    gamma[1] = gamma[0] + tilt * rng.normal(size=3)
+    return gamma
+
+
+def eq14(gamma: np.ndarray, wrench: np.ndarray, power: float) -> np.ndarray:
+    """Σ_S |det Γ_S|ᵖ u_S / Σ_S |det Γ_S|ᵖ for d = 3, with |det|ᵖ u_S = sign(det)|det|ᵖ⁻¹ adj(Γ_Sᵀ) w (eqs. 9, 14): the
+    adjugate of A = Γ_Sᵀ by the cross products of its rows, (a₂ × a₃, a₃ × a₁, a₁ × a₂) as columns, and det A by the
+    triple product; no division by a small determinant."""
+    n_actuators, task_dim = gamma.shape
+    total, weights = np.zeros(n_actuators), 0.0
+    for members in itertools.combinations(range(n_actuators), task_dim):
+        rows = gamma[list(members)].T  # A = Γ_Sᵀ, rows a₁, a₂, a₃
+        adjugate = np.column_stack([np.cross(rows[1], rows[2]), np.cross(rows[2], rows[0]), np.cross(rows[0], rows[1])])
+        det = rows[0] @ np.cross(rows[1], rows[2])
+        if det == 0.0:
+            continue
+        total[list(members)] += np.sign(det) * abs(det) ** (power - 1.0) * (adjugate @ wrench)
+        weights += abs(det) ** power
+    return total / weights
+
+
+@pytest.mark.parametrize("name, power", [("mu", 1.0), ("mu2", 2.0)])
+@pytest.mark.parametrize("tilt", [1e-9, 1e-11])  # Hadamard ratios below set_rcond = 1e-8: the limit form
+def test_nearly_singular_sets_are_answered_on_the_fast_path(name, power, tilt, rng):
+    method = distributors.get(name)
+    call = method.prepare(6, 3, -50.0, 50.0)
+    for _ in range(5):
+        gamma, wrench = nearly_singular_gamma(rng, tilt), rng.normal(size=3)
+        answer = call(gamma, wrench)
+        reference = method.distribute(gamma, wrench, -50.0, 50.0)
+        assert answer.answered_by == FAST and answer.ok
+        np.testing.assert_array_equal(answer.torques, reference.torques)  # distribute's compiled path itself
+        np.testing.assert_allclose(answer.info["weights"], reference.info["weights"], rtol=0, atol=0)
+        expected = eq14(gamma, wrench, power)
+        np.testing.assert_allclose(answer.torques, expected, atol=1e-6 * np.abs(expected).max())
+        assert np.abs(gamma.T @ answer.torques - wrench).max() <= 1e-9 * (1 + np.abs(wrench).max())

@@ -1,0 +1,38 @@
+"""``cable-closed-form``'s prepared call: τ = τ_m + pinv(Γᵀ)(w − Γᵀτ_m) within the bounds, else ``distribute`` decides."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import distributors
+from distributors import Status
+from distributors.prepared.call import FAST, GENERAL
+
+
+def test_the_closed_form_on_the_fast_path_is_pott_s_and_the_rest_is_distributes(rng):
+    method = distributors.get("cable-closed-form")
+    lower, upper = np.full(8, 1.0), np.full(8, 10.0)
+    call = method.prepare(8, 6, lower, upper)
+    assert call.has_fast_path
+    middle = 0.5 * (lower + upper)
+    paths = {FAST: 0, GENERAL: 0}
+    for k in range(40):
+        gamma = rng.normal(size=(8, 6))
+        wrench = gamma.T @ middle + rng.normal(size=6) * (0.5 + k / 4)  # from well inside the bounds to beyond them
+        answer = call(gamma, wrench)
+        reference = method.distribute(gamma, wrench, lower, upper)
+        assert answer.status == Status(int(reference.status))
+        paths[answer.answered_by] += 1
+        if answer.ok:
+            expected = middle + np.linalg.pinv(gamma.T) @ (wrench - gamma.T @ middle)  # Pott et al. (2009), by hand
+            np.testing.assert_allclose(answer.torques, expected, atol=1e-9 * np.abs(expected).max())
+            assert (answer.torques >= lower - 1e-9).all() and (answer.torques <= upper + 1e-9).all()
+            assert answer.answered_by == FAST
+    assert paths[FAST] >= 5 and paths[GENERAL] >= 5  # both outcomes met
+
+
+def test_a_missing_bound_leaves_every_call_to_distribute():
+    call = distributors.get("cable-closed-form").prepare(4, 2, np.full(4, 1.0), None)
+    assert not call.has_fast_path
+    answer = call(np.vstack([np.eye(2), np.ones((2, 2))]), np.array([1.0, 2.0]))
+    assert answer.status == Status.INVALID and answer.answered_by == GENERAL
