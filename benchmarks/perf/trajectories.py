@@ -19,6 +19,8 @@ the timing:
 - ``qp``, ``qp-daqp`` (the limits only): a warm ``daqp.Model`` with Γᵀ;
 - ``min-max``: a warm HiGHS model (as :func:`~benchmarks.perf.latency.direct_baselines`);
 - ``cable-closed-form``: its closed form in numpy on one instance (τ_m + Γ(ΓᵀΓ)⁻¹(w − Γᵀτ_m));
+- ``cable-barycentre``, ``analytic-centre``: the method's compiled core (its polygon centroid, its Newton
+  centring) on a one-instance problem made in advance;
 - ``mu``: the compiled enumeration of the primary sets (:func:`distributors.kernels.mu_average_sets`) alone, without
   the limit form of the nearly singular sets and the checks.
 
@@ -54,7 +56,7 @@ TRAJECTORIES = {
     "allegro-grasp-path": ("socp", "qp-cones"),
     "dual-ur5-box-path": ("qp-daqp", "qp", "min-max"),
     "paper-horizontal-limits": ("qp-daqp", "qp"),
-    "ipanema2-path": ("qp-daqp", "cable-closed-form"),
+    "ipanema2-path": ("qp-daqp", "cable-closed-form", "cable-barycentre", "analytic-centre"),
 }
 """The shipped paths and the methods timed on each: those with a raw solver to be held to. The paper's limits case
 and IPAnema 2's path hold infeasible instances (loads out of the limits' reach), proven on the fast path."""
@@ -135,6 +137,19 @@ def raw_solvers(name: str, path: Trajectory) -> list[tuple[str, Callable[[int], 
                 lambda point: kernels.mu_average_sets(*rows[point], sets, power, set_rcond, floor),
             )
         ]
+    if family in ("Barycentre", "AnalyticCentre"):
+        from distributors.core.problem import prepare_problem
+        from distributors.methods.tension.centres import analytic_centres, barycentres
+
+        low, high = _bounds(path)
+        problems = [
+            prepare_problem(gamma[None], wrench[None], low[None], high[None]) for gamma, wrench in zip(path.gammas, path.wrenches)
+        ]
+        if family == "Barycentre":
+            core = lambda point: barycentres(problems[point].gamma, problems[point].wrench, low[None], high[None])  # noqa: E731
+        else:
+            core = lambda point: analytic_centres(problems[point])  # noqa: E731
+        return [("its compiled core on a ready-made problem", core)]
     if family == "ClosedForm":
         from distributors.methods.tension.closed_forms import closed_form
 

@@ -20,7 +20,6 @@ import numpy as np
 
 from distributors import kernels
 from distributors.core.capabilities import Guarantees, Performance
-from distributors.core.distribution import Status
 from distributors.core.distributor import Capabilities, Distributor, SolveOutput
 from distributors.core.problem import Array, ForceProblem, rank_threshold
 from distributors.geometry.primary_sets import (
@@ -33,7 +32,6 @@ from distributors.geometry.primary_sets import (
     scaled_basic_solutions,
     scaled_basic_solutions_by_solve,
     scatter_to_actuators,
-    set_rconds,
     set_temporaries_bytes,
     singular_values_of_sets,
     square_determinants,
@@ -41,9 +39,8 @@ from distributors.geometry.primary_sets import (
 )
 from distributors.kernels import validated_kernel
 from distributors.kernels.paper import averages_d2 as averages
-from distributors.kernels.paper.instance_sets import r_average_passes
-from distributors.kernels.paper.mu_any import ADJUGATE_PRINTED, ADJUGATE_SIGNED, MU_WEIGHTS, mu_average_passes
-from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult
+from distributors.kernels.paper.mu_any import ADJUGATE_PRINTED, ADJUGATE_SIGNED, MU_WEIGHTS
+from distributors.methods.paper.instance_averages import mu_average_any_d, r_average_any_d
 
 Weighting = Literal["mu", "r"]
 
@@ -508,54 +505,6 @@ class PrintedEquation15(AdjugateAverage):
         return np.einsum("...cij,...j->...ci", adjugate(submatrices(gamma)), wrench), determinants(gamma)
 
 
-def mu_average_any_d(
-    sets: np.ndarray,
-    labels: list[str],
-    power: float,
-    set_rcond: float,
-    rcond: float,
-    limits: InstanceLimits,
-    rtol: float,
-    mode: int = 0,
-    complete: Any = None,
-) -> FastPath:
-    """The fast path of eq. (14), ρ = μᵖ, or of eq. (15) (``mode``: ``ADJUGATE_SIGNED``, ``ADJUGATE_PRINTED`` of
-    :mod:`distributors.kernels.paper.mu_any`), for any d (:func:`~distributors.kernels.paper.mu_any.mu_average_passes`).
-
-    ``info`` holds what ``distribute`` gives: the set labels and the normalised weights (eq. 14), or the signs of
-    det Γ_S (eq. 15; all +1 as printed). With ``complete`` (:func:`limit_form_completion`, eq. 14 at d ≥ 3), τ
-    and the weights are those of ``distribute``'s compiled path, nearly singular sets included, before the same
-    checks; without it the fused kernel answers, and an instance with a nearly singular set goes to ``distribute``.
-    """
-    n_actuators = limits.lower.size
-    numbers, torques, weights = np.empty(6), np.empty((1, n_actuators)), np.empty((1, sets.shape[0]))
-    lower, upper = limits.lower, limits.upper
-
-    def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
-        if complete is not None:  # the compiled path of distribute itself, limit form included
-            completed = complete(gamma, wrench)
-            if completed is None:
-                return None
-            torques[0], weights[0] = completed
-            kernels.instance.answer_checks(gamma, wrench, lower, upper, torques[0], 1.0, torques[0], numbers)
-            if not (numbers[0] == 1.0 and numbers[2] <= rtol):
-                return None
-        elif not mu_average_passes(
-            gamma, wrench, sets, power, set_rcond, mode, rcond, lower, upper, rtol, torques, weights, numbers
-        ):
-            return None
-        _, residual, relative, violation, _, _ = numbers.tolist()
-        if mode == MU_WEIGHTS:
-            info = {"primary_sets": labels, "weights": weights[0].copy()}
-        elif mode == ADJUGATE_PRINTED:
-            info = {"primary_sets": labels, "det_signs": np.ones(sets.shape[0], dtype=np.int8)}
-        else:
-            info = {"primary_sets": labels, "det_signs": np.sign(weights[0]).astype(np.int8)}
-        return InstanceResult(torques[0].copy(), Status.OK, residual, relative, violation, info=info)
-
-    return fast
-
-
 class _OneInstance:
     """Γ (1, r, d), w (1, d) and d of one instance: what :func:`_finished_sums` reads of a problem."""
 
@@ -585,28 +534,3 @@ def limit_form_completion(sets: np.ndarray, power: float, set_rcond: float, task
             return torques[0], sums.weights[0] / sums.totals[0]
 
     return complete
-
-
-def r_average_any_d(
-    sets: np.ndarray, labels: list[str], power: float, set_rcond: float, rcond: float, limits: InstanceLimits, rtol: float
-) -> FastPath:
-    """The fast path of eq. (14) with ρ = r_Sᵖ for any d: the compiled singular values of every set (one batched call),
-    then the LU solves and checks of :func:`~distributors.kernels.paper.instance_sets.r_average_passes`."""
-    n_actuators = limits.lower.size
-    numbers, torques, weights = np.empty(6), np.empty(n_actuators), np.empty(sets.shape[0])
-    lower, upper = limits.lower, limits.upper
-
-    def fast(gamma: Array, wrench: Array) -> InstanceResult | None:
-        rconds = set_rconds(gamma, sets)
-        if rconds is None:
-            return None
-        if not r_average_passes(
-            gamma, wrench, sets, rconds, power, set_rcond, rcond, lower, upper, rtol, torques, weights, numbers
-        ):
-            return None
-        _, residual, relative, violation, _, _ = numbers.tolist()
-        return InstanceResult(
-            torques.copy(), Status.OK, residual, relative, violation, info={"primary_sets": labels, "weights": weights.copy()}
-        )
-
-    return fast

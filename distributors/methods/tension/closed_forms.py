@@ -199,6 +199,13 @@ class BoundedMethod(Distributor):
         """τ for every instance (NaN or out of bounds where the method fails), and each failure's reason."""
         raise NotImplementedError
 
+    def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
+        """One instance per call (:meth:`prepare`): :func:`tensions_fast`, the method's own :meth:`_tensions` on the
+        instance, where every bound is finite."""
+        if not (np.isfinite(limits.lower).all() and np.isfinite(limits.upper).all()):
+            return None  # distribute says which bound is missing (INVALID)
+        return tensions_fast(self, n_actuators, task_dim, limits)
+
 
 def middle(problem: ForceProblem) -> Array:
     """τ_m = (t_min + t_max)/2 per cable, shape (N, r)."""
@@ -237,6 +244,55 @@ class ClosedForm(BoundedMethod):
         return tensions, np.full(problem.size, "the closed form leaves the bounds", dtype=object)
 
 
+def checked_tensions(
+    gamma: Array, wrench: Array, torques: Array, lower: Array, upper: Array, rtol: float
+) -> tuple[float, float, float] | None:
+    """(residual, relative residual, limit violation) of τ where ``distribute`` would call it OK: finite, every tension
+    within its bounds as :func:`within_bounds` has it, the relative equilibrium residual (eq. 7) at most ``rtol``;
+    else None."""
+    if not np.isfinite(torques).all():
+        return None
+    largest = float(np.abs(torques).max(initial=0.0))
+    if not ((torques - lower >= -BOUND_RTOL * np.maximum(np.abs(lower), largest)).all()
+            and (upper - torques >= -BOUND_RTOL * np.maximum(np.abs(upper), largest)).all()):  # fmt: skip
+        return None
+    residual = float(np.abs(gamma.T @ torques - wrench).max(initial=0.0))
+    size = float(np.abs(wrench).max(initial=0.0)) + float(np.abs(gamma * torques[:, None]).sum(axis=0).max(initial=0.0))
+    relative = residual / size if size > 0 else residual
+    if not relative <= rtol:
+        return None
+    return residual, relative, float(max(0.0, (lower - torques).max(), (torques - upper).max()))
+
+
+def tensions_fast(method: BoundedMethod, n_actuators: int, task_dim: int, limits: Any) -> Any:
+    """The prepared call's fast path of a tension method: Γ's rank certified as ``distribute``'s fast paths do
+    (:func:`~distributors.kernels.instance.unit_scale_certified`), the method's :meth:`~BoundedMethod._tensions` (its
+    compiled core) on a one-instance problem made once and refilled, and :func:`checked_tensions`. Whatever is not
+    an OK answer (no τ found, a bound left, an infeasible instance: its certificates are ``distribute``'s) goes to
+    ``distribute``."""
+    from dataclasses import replace
+
+    from distributors.core.problem import prepare_problem, rank_threshold
+    from distributors.kernels.instance import unit_scale_certified
+    from distributors.prepared.call import InstanceResult
+
+    lower, upper = np.array(limits.lower), np.array(limits.upper)
+    template = prepare_problem(np.zeros((n_actuators, task_dim)), np.zeros(task_dim), lower, upper)
+    template = replace(template, lower=lower[None], upper=upper[None], batch_shape=(1,))
+    rcond, rtol = rank_threshold(n_actuators, task_dim, method.rcond), method.capabilities.equilibrium_rtol
+    work = np.empty((task_dim, task_dim))
+
+    def fast(gamma: Array, wrench: Array) -> Any:
+        if unit_scale_certified(gamma, wrench, rcond, work)[0] == 0.0:
+            return None
+        found, _ = method._tensions(replace(template, gamma=gamma[None], wrench=wrench[None]))
+        torques = np.array(found[0], dtype=np.float64)
+        checked = checked_tensions(gamma, wrench, torques, lower, upper, rtol)
+        return None if checked is None else InstanceResult(torques, Status.OK, *checked)
+
+    return fast
+
+
 def closed_form_fast(task_dim: int, limits: Any, rtol: float) -> Any:
     """The prepared call's fast path of ``cable-closed-form``: τ = τ_m + τ', τ' the minimum-norm solution of
     Γᵀτ' = w − Γᵀτ_m (the same τ, by the compiled Cholesky solve of
@@ -251,24 +307,14 @@ def closed_form_fast(task_dim: int, limits: Any, rtol: float) -> Any:
     ones, unbounded = np.ones(lower.size), np.full(lower.size, np.inf)
     numbers, shifted = np.empty(6), np.empty(lower.size)
     matrices, vectors = min_norm_scratch(task_dim)
-    low_scale, high_scale = np.abs(lower), np.abs(upper)
 
     def fast(gamma: Array, wrench: Array) -> Any:
         defect = wrench - gamma.T @ reference
         if not min_norm_passes(gamma, defect, ones, -unbounded, unbounded, rtol, shifted, numbers, matrices, vectors):
             return None
         torques = reference + shifted
-        balance = gamma.T @ torques - wrench
-        residual = float(np.abs(balance).max(initial=0.0))
-        size = float(np.abs(wrench).max(initial=0.0)) + float(np.abs(gamma * torques[:, None]).sum(axis=0).max(initial=0.0))
-        relative = residual / size if size > 0 else residual
-        largest = float(np.abs(torques).max(initial=0.0))
-        low_ok = torques - lower >= -BOUND_RTOL * np.maximum(low_scale, largest)
-        high_ok = upper - torques >= -BOUND_RTOL * np.maximum(high_scale, largest)
-        if not (relative <= rtol and low_ok.all() and high_ok.all() and np.isfinite(torques).all()):
-            return None
-        violation = float(max(0.0, (lower - torques).max(), (torques - upper).max()))
-        return InstanceResult(torques, Status.OK, residual, relative, violation)
+        checked = checked_tensions(gamma, wrench, torques, lower, upper, rtol)
+        return None if checked is None else InstanceResult(torques, Status.OK, *checked)
 
     return fast
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import distributors
 from distributors import Status
@@ -36,3 +37,29 @@ def test_a_missing_bound_leaves_every_call_to_distribute():
     assert not call.has_fast_path
     answer = call(np.vstack([np.eye(2), np.ones((2, 2))]), np.array([1.0, 2.0]))
     assert answer.status == Status.INVALID and answer.answered_by == GENERAL
+
+
+TENSION_METHODS = [name for name in distributors.names() if distributors.capabilities(name).family == "tension distribution"]
+
+
+@pytest.mark.parametrize("name", TENSION_METHODS)
+def test_every_tension_method_answers_feasible_instances_on_the_fast_path(name, rng):
+    """Loads from well inside the bounds: each method's own τ, on the fast path, equal to distribute's; within the
+    bounds and balanced (checked here)."""
+    method = distributors.get(name)
+    n_actuators = 8 if (method.capabilities.max_redundancy or 2) >= 2 else 7
+    lower, upper = np.full(n_actuators, 1.0), np.full(n_actuators, 10.0)
+    call = method.prepare(n_actuators, 6, lower, upper)
+    fast = 0
+    for _ in range(6):
+        gamma = rng.normal(size=(n_actuators, 6))
+        wrench = gamma.T @ rng.uniform(3.0, 8.0, n_actuators)  # balanced by tensions strictly inside
+        answer = call(gamma, wrench)
+        reference = method.distribute(gamma, wrench, lower, upper)
+        assert answer.status == Status(int(reference.status))
+        if answer.ok:
+            np.testing.assert_allclose(answer.torques, reference.torques, atol=1e-9 * np.abs(reference.torques).max())
+            assert (answer.torques >= lower - 1e-8).all() and (answer.torques <= upper + 1e-8).all()
+            assert np.abs(gamma.T @ answer.torques - wrench).max() <= 1e-8 * np.abs(wrench).max()
+            fast += answer.answered_by == FAST
+    assert fast >= 4
