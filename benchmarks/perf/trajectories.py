@@ -16,6 +16,8 @@ the timing:
   as CSC), and one kept solver updated in place (``solver.update``);
 - ``qp-cones``: a warm ``daqp.Model`` updated in place with Γᵀ and the
   inscribed pyramids (:func:`~distributors.geometry.cones.pyramid_rows`) as rows;
+- ``min-max-cones``: a warm HiGHS model of the minimum-peak LP with the pyramids as rows, its changed
+  coefficients set per call;
 - ``qp``, ``qp-daqp`` (the limits only): a warm ``daqp.Model`` with Γᵀ;
 - ``min-max``: a warm HiGHS model (as :func:`~benchmarks.perf.latency.direct_baselines`);
 - ``cable-closed-form``: its closed form in numpy on one instance (τ_m + Γ(ΓᵀΓ)⁻¹(w − Γᵀτ_m));
@@ -51,8 +53,8 @@ GROUP = "trajectory latency"
 """The ``group`` of these rows in ``perf.csv``."""
 
 TRAJECTORIES = {
-    "trifinger-cube-path": ("socp", "qp-cones", "qp-daqp", "qp", "mu"),
-    "solo12-stance-path": ("socp", "qp-cones", "qp-daqp", "mu"),
+    "trifinger-cube-path": ("socp", "qp-cones", "min-max-cones", "qp-daqp", "qp", "mu"),
+    "solo12-stance-path": ("socp", "qp-cones", "min-max-cones", "qp-daqp", "mu"),
     "allegro-grasp-path": ("socp", "qp-cones"),
     "dual-ur5-box-path": ("qp-daqp", "qp", "min-max"),
     "paper-horizontal-limits": ("qp-daqp", "qp"),
@@ -157,6 +159,8 @@ def raw_solvers(name: str, path: Trajectory) -> list[tuple[str, Callable[[int], 
         reference = (0.5 * (low + high))[None]
         rows = [(gamma[None], wrench[None]) for gamma, wrench in zip(path.gammas, path.wrenches)]
         return [("the closed form in numpy (one d × d solve)", lambda point: closed_form(*rows[point], reference))]
+    if family == "PyramidMinMax":
+        return [("HiGHS, a warm model with the pyramids", _highs_pyramids(path, getattr(method, "facets", 4)))]
     if family == "MinimumPeak":
         low, high = _bounds(path)
         if not np.array_equal(low, -high):  # the raw model takes symmetric limits
@@ -245,6 +249,45 @@ def _daqp(path: Trajectory, facets: int | None) -> Callable[[int], Any]:
         matrix, upper, lower = data[point]
         model.update(A=matrix, bupper=upper, blower=lower)
         return model.solve()
+
+    return solve
+
+
+def _highs_pyramids(path: Trajectory, facets: int) -> Callable[[int], Any]:
+    """min t s.t. Γᵀτ = w, ±τᵢ ≤ t, the limits and G τ ≤ h (the pyramids) in one warm HiGHS model: per call the
+    coefficients that changed, the row and column bounds, a run (what ``min-max-cones`` does, on data made here)."""
+    import highspy
+
+    from distributors.geometry.cones import pyramid_rows
+    from distributors.methods.baselines.min_max import peak_model
+
+    n_actuators, task_dim = path.gammas[0].shape
+    low, high = _bounds(path)
+    infinity = highspy.kHighsInf
+    data = []
+    for gamma, wrench, cones in zip(path.gammas, path.wrenches, path.cones):
+        pyramid, right = pyramid_rows(cones, facets)
+        data.append((np.vstack([gamma.T, pyramid[0]]), np.r_[wrench, np.full(right.shape[1], -infinity)], np.r_[wrench, right[0]]))
+    count = data[0][0].shape[0] - task_dim
+    highs = peak_model(n_actuators, task_dim)
+    actuators = np.arange(n_actuators, dtype=np.int32)
+    for _ in range(count):
+        highs.addRow(-infinity, 0.0, n_actuators, actuators, np.ones(n_actuators))
+    rows = np.r_[np.arange(task_dim), task_dim + 2 * n_actuators + np.arange(count)].astype(np.int32)
+    highs.changeColsBounds(
+        n_actuators, actuators, np.where(np.isfinite(low), low, -infinity), np.where(np.isfinite(high), high, infinity)
+    )
+    current = np.ones_like(data[0][0])
+
+    def solve(point: int) -> Any:
+        matrix, row_low, row_high = data[point]
+        changed, column_of = np.nonzero(matrix != current)
+        for row, column, value in zip(rows[changed].tolist(), column_of.tolist(), matrix[changed, column_of].tolist()):
+            highs.changeCoeff(row, column, value)
+        current[...] = matrix
+        highs.changeRowsBounds(rows.size, rows, row_low, row_high)
+        highs.run()
+        return highs.getSolution().col_value
 
     return solve
 

@@ -277,6 +277,70 @@ def pyramid_qp_fast(
     return fast
 
 
+def pyramid_peak_fast(
+    n_actuators: int,
+    task_dim: int,
+    limits: InstanceLimits,
+    cones: FrictionCones,
+    facets: int,
+    *,
+    rcond: float,
+    equilibrium_rtol: float,
+    limit_atol: float,
+) -> ConeFastPath | None:
+    """The prepared call of ``min-max-cones`` for point contacts of the layout of ``cones``: the unit-scale data of
+    :func:`~distributors.kernels.contact.pyramid_inputs`, one HiGHS model of :func:`_pyramid_peak_model` kept between
+    calls (only the coefficients that changed are set, so that each solve starts from the last basis, as
+    ``distribute``'s own warm model does), then the checks of ``distribute`` (equilibrium, limits, exact cones). The
+    peak is what is unique (``info['peak']``); the τ of a tied optimum may differ from ``distribute``'s. Soft fingers
+    keep every call on ``distribute`` (None)."""
+    import highspy
+
+    if cones.torsion is not None:
+        return None
+    checks = InstanceChecks(n_actuators, cones.count, limits, equilibrium_rtol, limit_atol)
+    work, scales = np.empty((task_dim, task_dim)), np.empty(2)
+    count = cones.count * (facets + 1)
+    general = task_dim + count
+    matrix = np.zeros((general, n_actuators))
+    high, low = np.empty(n_actuators + general), np.empty(n_actuators + general)
+    axes = np.empty((cones.count, 3, 3))
+    infinity, optimal = highspy.kHighsInf, highspy.HighsModelStatus.kOptimal
+    highs = _pyramid_peak_model(n_actuators, task_dim, count)
+    current = np.ones((general, n_actuators))  # the model's coefficients of τ in its Γᵀ and pyramid rows, as built
+    rows = np.r_[np.arange(task_dim), task_dim + 2 * n_actuators + np.arange(count)].astype(np.int32)
+    columns = np.arange(n_actuators, dtype=np.int32)
+    row_low = np.full(general, -infinity)
+
+    def fast(gamma: Array, wrench: Array, instance_cones: FrictionCones) -> InstanceResult | None:
+        certified = contact_kernels.pyramid_inputs(
+            gamma, wrench, rcond, work, limits.upper, limits.lower, instance_cones.force_maps[0], instance_cones.normals[0],
+            checks.offsets(instance_cones), instance_cones.friction, instance_cones.min_normal, facets, axes, matrix, high,
+            low, infinity, scales,
+        )  # fmt: skip
+        if not certified:
+            return None
+        changed, column_of = np.nonzero(matrix != current)
+        for row, column, value in zip(rows[changed].tolist(), column_of.tolist(), matrix[changed, column_of].tolist()):
+            highs.changeCoeff(row, column, value)
+        current[...] = matrix
+        row_low[:task_dim] = high[n_actuators : n_actuators + task_dim]  # w/b, an equality
+        highs.changeRowsBounds(general, rows, row_low, high[n_actuators:])
+        highs.changeColsBounds(n_actuators, columns, low[:n_actuators], high[:n_actuators])
+        highs.run()
+        if highs.getModelStatus() != optimal:
+            highs.clearSolver()  # no stale basis for the next call; distribute decides this one
+            return None
+        solution = np.array(highs.getSolution().col_value[:n_actuators])
+        answer = checks.ok(gamma, wrench, solution, scales[1] / scales[0], instance_cones)
+        if answer is not None:
+            peak = float(np.abs(answer.torques).max())
+            answer.info = {"peak": peak, "objective": peak}
+        return answer
+
+    return fast
+
+
 def _variable_bounds(lower: Array | None, upper: Array | None, n_actuators: int) -> list[tuple[float | None, float | None]]:
     def side(bound: Array | None, i: int) -> float | None:
         return None if bound is None or not np.isfinite(bound[i]) else float(bound[i])
@@ -307,6 +371,15 @@ class PyramidMinMax(Distributor):
         peak = np.abs(output.torques).max(axis=1)
         output.per_instance.update(peak=peak, objective=peak)
         return output
+
+    def _instance_fast_cones(self, n_actuators: int, task_dim: int, limits: Any, cones: Any):
+        """One instance per call with its own cones: one HiGHS model kept warm between calls
+        (:func:`pyramid_peak_fast`)."""
+        capabilities = self.capabilities
+        return pyramid_peak_fast(
+            n_actuators, task_dim, limits, cones, self.facets, rcond=rank_threshold(n_actuators, task_dim, self.rcond),
+            equilibrium_rtol=capabilities.equilibrium_rtol, limit_atol=capabilities.limit_atol,
+        )  # fmt: skip
 
     def _warm_solver(self, problem: ForceProblem):
         """``solve_one`` for :func:`each_at_unit_scale`: one HiGHS model per batch (per count of pyramid rows), each

@@ -180,3 +180,30 @@ def test_a_backend_without_a_direct_model_keeps_distribute():
     gamma, cones = grasp(0.0)
     answer = call(gamma, WEIGHT, cones)
     assert answer.answered_by == GENERAL and answer.ok
+
+
+def test_min_max_cones_gives_distributes_peak_on_its_warm_model():
+    """The peak is unique where τ may not be: the prepared peak equals distribute's and an independent LP's (scipy,
+    the same pyramids), and its τ balances the load within the limits and the exact cones."""
+    from scipy.optimize import linprog
+
+    from distributors.geometry.cones import pyramid_rows
+
+    method = distributors.get("min-max-cones")
+    call = method.prepare(9, 6, -2.0, 2.0)
+    for angle in ANGLES[::4]:
+        gamma, cones = grasp(angle)
+        answer = call(gamma, WEIGHT, cones)
+        reference = method.distribute(gamma, WEIGHT, -2.0, 2.0, cones=cones)
+        assert answer.answered_by == FAST and answer.ok
+        assert answer.info["peak"] == pytest.approx(float(reference.info["peak"]), rel=1e-7)
+        rows, right = pyramid_rows(cones)
+        eye, ones = np.eye(9), np.ones((9, 1))
+        inequality = np.vstack(
+            [np.hstack([eye, -ones]), np.hstack([-eye, -ones]), np.hstack([rows[0], np.zeros((len(rows[0]), 1))])]
+        )
+        bound = np.r_[np.zeros(18), right[0]]
+        lp = linprog(np.r_[np.zeros(9), 1.0], A_ub=inequality, b_ub=bound, A_eq=np.hstack([gamma.T, np.zeros((6, 1))]),
+                     b_eq=WEIGHT, bounds=[(-2.0, 2.0)] * 9 + [(0, None)])  # fmt: skip
+        assert answer.info["peak"] == pytest.approx(lp.fun, rel=1e-7)
+        independent_checks(gamma, WEIGHT, answer.torques, cones, 2.0)
