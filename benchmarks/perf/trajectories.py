@@ -121,7 +121,11 @@ def raw_solvers(name: str, path: Trajectory) -> list[tuple[str, Callable[[int], 
     if family == "ConeSOCP":
         return _clarabel(path)
     if family == "PyramidQP":
-        return [("daqp, a warm model with the pyramids", _daqp(path, getattr(method, "facets", 4)))]
+        facets = getattr(method, "facets", 4)
+        return [
+            ("daqp, a warm model with the pyramids", _daqp(path, facets)),
+            ("daqp, a warm model, its pyramid rows made at each call", _daqp(path, facets, rows_per_call=True)),
+        ]
     if family == "QuadraticProgram":
         return [("daqp, a warm model", _daqp(path, None))]
     if family == "WeightedAverage" and getattr(method, "weighting", "") == "mu":
@@ -219,7 +223,10 @@ def _clarabel(path: Trajectory) -> list[tuple[str, Callable[[int], Any]]]:
     return [("Clarabel directly, a fresh solver", fresh), ("Clarabel directly, one solver updated in place", updated)]
 
 
-def _daqp(path: Trajectory, facets: int | None) -> Callable[[int], Any]:
+def _daqp(path: Trajectory, facets: int | None, *, rows_per_call: bool = False) -> Callable[[int], Any]:
+    """A warm daqp model of the limits QP (with ``facets``: and the pyramids as rows), its data made here; with
+    ``rows_per_call`` the pyramid rows are made from the cones inside each call (numpy ``pyramid_rows``), as a
+    controller whose contacts move must."""
     import daqp
 
     from distributors.geometry.cones import pyramid_rows
@@ -247,6 +254,10 @@ def _daqp(path: Trajectory, facets: int | None) -> Callable[[int], Any]:
 
     def solve(point: int) -> Any:
         matrix, upper, lower = data[point]
+        if rows_per_call:
+            pyramid, right = pyramid_rows(path.cones[point], facets)
+            matrix = np.vstack([path.gammas[point].T, pyramid[0]])
+            upper = np.minimum(np.r_[high, path.wrenches[point], right[0]], 1e30)
         model.update(A=matrix, bupper=upper, blower=lower)
         return model.solve()
 
