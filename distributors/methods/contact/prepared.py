@@ -6,16 +6,19 @@ from cycle to cycle. :meth:`Distributor.prepare <distributors.core.distributor.D
 takes them at each call (``solve(gamma, wrench, cones)``); each method keeps
 one warm solver per contact layout and updates it in place (``socp``:
 :func:`~distributors.methods.contact.socp.socp_fast`, ``qp-cones``:
-:func:`~distributors.methods.contact.pyramid.pyramid_qp_fast`).
+:func:`~distributors.methods.contact.pyramid.pyramid_qp_fast`, ``min-max-cones``:
+:func:`~distributors.methods.contact.pyramid.pyramid_peak_fast`).
 
 Each call does what ``distribute`` does for an instance its solver settles, on
-the same numbers: the finite test (:func:`instance_scales`), the unit scale by
-powers of two with the rank certificate
-(:func:`~distributors.kernels.instance.unit_scale_certified`), the solve, τ
-scaled back, and every check of ``distribute`` (:class:`InstanceChecks`:
-equilibrium and limits by :func:`~distributors.kernels.instance.answer_checks`,
-the exact cones by :func:`~distributors.kernels.contact.cone_excess`, the
-compiled :func:`~distributors.geometry.cones.cone_violations`). An infeasible
+the same numbers: the finite test, the unit scale by powers of two with the
+rank certificate (:func:`~distributors.kernels.instance.unit_scale_certified`;
+both fused with the solver's data in
+:func:`~distributors.kernels.contact.conic_inputs` and
+:func:`~distributors.kernels.contact.pyramid_inputs`), the solve, τ scaled
+back, and every check of ``distribute`` (:class:`InstanceChecks`: equilibrium
+and limits by :func:`~distributors.kernels.instance.answer_checks`, the exact
+cones by :func:`~distributors.kernels.contact.cone_excess`, the compiled twin
+of :func:`~distributors.geometry.cones.cone_violations`). An infeasible
 instance is settled only by a certificate checked from the data
 (:func:`infeasible_answer`). Whatever a path cannot certify returns None, and
 ``distribute`` decides.
@@ -74,15 +77,6 @@ class InstanceChecks:
         if not cone <= CONE_RTOL * max(size, 1e-300):
             return None
         return InstanceResult(torques.copy(), Status.OK, residual, relative, violation, cone_violation=max(cone, 0.0))
-
-
-def instance_scales(gamma: Array, wrench: Array, cones: FrictionCones, rcond: float, work: Array) -> tuple[float, float] | None:
-    """(a, b) of the unit scale with Γ's rank certified, or None (non-finite numbers, cone data included, or a Γ near
-    rank deficiency: ``distribute`` decides those). The soft fingers' path; point contacts use the fused kernels."""
-    gamma_scale, wrench_scale = kernels.unit_scale_certified(gamma, wrench, rcond, work)
-    if gamma_scale == 0.0:
-        return None
-    return (gamma_scale, wrench_scale) if cones.usable()[0] else None
 
 
 def infeasible_answer(
