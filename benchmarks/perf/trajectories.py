@@ -378,7 +378,7 @@ def _pair_rows(case: str, name: str, path: Trajectory, order: np.ndarray) -> tup
                                   raw_bad.median * 1e9, RATIO_TARGET, subset)  # fmt: skip
             rows.append(_tail(row, alone))
         if not samples:
-            samples = {label: paired[label], f"{raw_label} on {case}": paired[raw_label]}
+            samples = {label: paired[label], f"{raw_label}, beside {name}": paired[raw_label]}
     if not raws:
         alone = time_calls({label: prepared}, count)[label]
         rows.append(_tail(measurement_row(GROUP, label, shape, count, statistics(alone)[0], note=note), alone))

@@ -141,6 +141,8 @@ def test_bench_perf_writes_its_table_and_report(tmp_path, capsys):
             "0",
             "--study-rounds",
             "0",
+            "--trajectory-calls",
+            "0",
             "--output",
             str(tmp_path),
             "--run-id",
@@ -149,6 +151,7 @@ def test_bench_perf_writes_its_table_and_report(tmp_path, capsys):
         ]
     )
     assert code == 0
+    assert not (tmp_path / "p" / "latency_path.csv").exists()  # --trajectory-calls 0 skips them
     table = pd.read_csv(tmp_path / "p" / "perf.csv")
     assert "latency" not in set(table["group"])  # --latency-calls 0 skips them (test_perf_measure times them)
     assert list(table.columns) == PERF_COLUMNS
@@ -166,3 +169,29 @@ def test_bench_perf_writes_its_table_and_report(tmp_path, capsys):
     assert "faster than a fresh cvxpy problem" in html
     assert main(["perf", "--size", "0", "--output", str(tmp_path)]) == 2
     assert "--size must be at least 1" in capsys.readouterr().err
+
+
+def test_bench_perf_times_the_trajectories_and_draws_them(tmp_path):
+    """A few calls along every shipped trajectory: the rows, every call in latency_path.csv, and the report's figure."""
+    import pandas as pd
+
+    from benchmarks.perf.trajectories import TRAJECTORIES
+    from run_format.columns import LATENCY_PATH
+
+    small = ["--size", "100", "--solver-count", "2", "--loop-sample", "1", "--memory-size", "0", "--repeats", "1"]
+    code = main(["perf", *small, "--latency-calls", "0", "--study-rounds", "0", "--trajectory-calls", "12",
+                 "--output", str(tmp_path), "--run-id", "t", "--quiet"])  # fmt: skip
+    assert code == 0
+    table = pd.read_csv(tmp_path / "t" / "perf.csv")
+    rows = table[table["group"] == "trajectory latency"]
+    for case, names in TRAJECTORIES.items():
+        for name in names:
+            assert f"{name} on {case}" in set(rows["method"]), (name, case)
+    held = rows[rows["target"] == "<= 2"]
+    assert (held["ratio"] == held["ns_median"] / held["baseline_ns"]).all() and set(held["meets"]) <= {"yes", "no"}
+    samples = pd.read_csv(tmp_path / "t" / "latency_path.csv")
+    assert list(samples.columns) == LATENCY_PATH.names
+    assert set(samples["case"]) == set(TRAJECTORIES) and (samples.groupby(["case", "method"]).size() == 12).all()
+    html = (tmp_path / "t" / "report.html").read_text()
+    assert "calls along the shipped trajectories" in html
+    assert 'alt="µs per call along each trajectory"' in html

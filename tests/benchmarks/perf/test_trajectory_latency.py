@@ -43,5 +43,5 @@ def test_rows_and_samples_of_a_short_run():
     assert any("garbage collector off" in method for method in methods)
     assert len(along) == 2 * 40 and {sample["method"] for sample in along} == {
         "qp-daqp on paper-horizontal-limits",
-        "daqp, a warm model on paper-horizontal-limits",
+        "daqp, a warm model, beside qp-daqp",
     }
