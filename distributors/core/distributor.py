@@ -27,7 +27,7 @@ from distributors.core.output_pool import empty
 from distributors.core.problem import Array, ArrayLike, ForceProblem, prepare_problem, usable_numbers
 from distributors.core.rows import row_all
 from distributors.core.solve_output import CompiledOutput, SolveOutput, fill_value, solve_within_budget
-from distributors.geometry.cones import FrictionCones, judge_cones
+from distributors.geometry.cones import FrictionCones, cone_violations, judge_cones
 from distributors.kernels.answer_screen import screen_answers
 from distributors.prepared.call import ConeFastPath, FastPath, InstanceLimits, PreparedCall, closed_form_d2
 
@@ -392,8 +392,24 @@ class Distributor(abc.ABC):
         self, n_actuators: int, task_dim: int, limits: InstanceLimits, cones: FrictionCones
     ) -> ConeFastPath | None:
         """The fast path of :meth:`prepare` with friction cones of the layout of ``cones`` (contact count, offsets, soft
-        fingers), or None (every call is :meth:`distribute`). The path takes each call's own cones."""
-        return None
+        fingers), or None (every call is :meth:`distribute`). The path takes each call's own cones.
+
+        By default, for a method that does not honour cones, its own fast path without them, with the answer's cone
+        violation measured as :meth:`distribute` measures it (the cones never change its τ or its status); a method
+        that honours cones needs a path of its own (None here)."""
+        if self.capabilities.honours_cones:
+            return None
+        fast = self._instance_fast(n_actuators, task_dim, limits)
+        if fast is None:
+            return None
+
+        def with_cones(gamma: Array, wrench: Array, instance_cones: FrictionCones) -> Any:
+            answer = fast(gamma, wrench)
+            if answer is not None:
+                answer.cone_violation = float(cone_violations(instance_cones, answer.torques[None])[0])
+            return answer
+
+        return with_cones
 
     def _instance_kernel(self, n_actuators: int, task_dim: int) -> Callable[..., None] | None:
         """The batch kernel of :meth:`_compiled` for one instance (:func:`~distributors.prepared.call.closed_form_d2`), or None."""

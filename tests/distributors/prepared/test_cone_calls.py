@@ -207,3 +207,25 @@ def test_min_max_cones_gives_distributes_peak_on_its_warm_model():
                      b_eq=WEIGHT, bounds=[(-2.0, 2.0)] * 9 + [(0, None)])  # fmt: skip
         assert answer.info["peak"] == pytest.approx(lp.fun, rel=1e-7)
         independent_checks(gamma, WEIGHT, answer.torques, cones, 2.0)
+
+
+@pytest.mark.parametrize("name", ["mu", "min-norm", "qp-daqp"])
+def test_a_method_that_does_not_honour_cones_keeps_its_fast_path_and_reports_the_violation(name):
+    """The cones never change such a method's τ or status; the call measures their violation as distribute does."""
+    method = distributors.get(name)
+    call = method.prepare(9, 6, -2.0, 2.0)
+    for angle in ANGLES[::6]:
+        gamma, cones = grasp(angle, friction=0.2)  # a low μ: some answers leave the cones
+        answer = call(gamma, WEIGHT, cones)
+        reference = method.distribute(gamma, WEIGHT, -2.0, 2.0, cones=cones)
+        assert answer.answered_by == FAST and answer.status == Status(int(reference.status))
+        np.testing.assert_allclose(answer.torques, reference.torques, atol=1e-9)
+        assert answer.cone_violation == pytest.approx(float(reference.cone_violation), abs=1e-12)
+        offsets = cones.offset_rows(0)
+        worst = 0.0  # the violation recomputed here from the forces
+        for k in range(cones.count):
+            force = cones.force_maps[0, k] @ answer.torques + offsets[k]
+            normal = force @ cones.normals[0, k]
+            tangential = np.linalg.norm(force - normal * cones.normals[0, k])
+            worst = max(worst, tangential - cones.friction[k] * normal, cones.min_normal[k] - normal)
+        assert answer.cone_violation == pytest.approx(max(worst, 0.0), abs=1e-12)
