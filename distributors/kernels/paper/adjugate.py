@@ -114,6 +114,10 @@ def _adjugate_transpose_times(matrices, vectors, out):
             out[s, order[j]] = sign * adjugated[j]
 
 
+adjugate_transpose_times_kernel = _adjugate_transpose_times
+"""The compiled kernel itself, ``(matrices (S, d, d), vectors (S, d), out (S, d))``, for other compiled code to call."""
+
+
 def adjugate_transpose_times(matrices: Array, vectors: Array) -> Array:
     """adj(Aᵀ)·w for each square matrix A (S, d, d) and vector w (S, d), d ≥ 2: the numerators of the limit-form terms
     of eqs. (14) and (15) (with A = Γ_S, adj(Γ_Sᵀ)w = det Γ_S · u_S), by a pivoted QR (see the module's note).

@@ -14,6 +14,7 @@ from numba import njit
 from distributors.core.types import Array
 from distributors.kernels.instance import answer_checks, unit_scale_certified
 from distributors.kernels.linear_algebra import back_substitute, eliminate
+from distributors.kernels.paper.adjugate import adjugate_transpose_times_kernel
 from distributors.kernels.warmup import EVERYTHING, Scope, kernel_inputs, read_only, warm_up
 
 MU_WEIGHTS, ADJUGATE_SIGNED, ADJUGATE_PRINTED = 0, 1, 2
@@ -270,6 +271,46 @@ def mu_average_passes(gamma, wrench, sets, power, set_rcond, mode, rcond, lower,
     return numbers[0] == 1.0 and numbers[2] <= rtol
 
 
+@njit(cache=True, nogil=True)
+def finish_limit_form_instance(gamma, wrench, sets, power, exact_floor, sums_row, torques):
+    """The limit-form completion of eq. (14), ρ = μᵖ, for one instance at d ≥ 4, as ``_finished_sums`` does it in
+    numpy for a batch: each poor set's Γ_S / max|Γ|, det Γ_S by LU, its Hadamard ratio; an exactly singular one
+    (ratio ≤ ``exact_floor``) leaves the total, the others add sign(det)|det|ᵖ⁻¹ adj(Γ_Sᵀ)w (the pivoted-QR
+    adjugate of :mod:`distributors.kernels.paper.adjugate`). ``sums_row`` = (accumulated (r,), total (1,), scale
+    (1,), weights (C,), dets (C,), poor (C,)) of :class:`SetSums` at this instance, completed in place; τ into
+    ``torques``."""
+    accumulated, total, scale, weights, dets, poor = sums_row
+    task_dim = gamma.shape[1]
+    sub, vector, numerator = np.empty((1, task_dim, task_dim)), np.empty((1, task_dim)), np.empty((1, task_dim))
+    for j in range(task_dim):
+        vector[0, j] = wrench[j]
+    for c in range(sets.shape[0]):
+        if not poor[c]:
+            continue
+        rows = 1.0
+        for i in range(task_dim):
+            norm = 0.0
+            for j in range(task_dim):
+                value = gamma[sets[c, i], j] / scale[0]
+                sub[0, i, j] = value
+                norm += value * value
+            rows *= math.sqrt(norm)
+        det = np.linalg.det(sub[0])
+        ratio = abs(det) / rows if rows > 0.0 else 0.0
+        if ratio <= exact_floor:  # exactly singular: no term, and its ρ leaves the total
+            total[0] -= weights[c]
+            weights[c] = 0.0
+            dets[c] = 0.0
+            continue
+        dets[c] = det
+        coefficient = math.copysign(abs(det) ** (power - 1.0), det)
+        adjugate_transpose_times_kernel(sub, vector, numerator)
+        for i in range(task_dim):
+            accumulated[sets[c, i]] += coefficient * numerator[0, i]
+    for i in range(accumulated.shape[0]):
+        torques[i] = accumulated[i] / total[0] / scale[0]
+
+
 @warm_up
 def _compile_mu_any(scope: Scope = EVERYTHING) -> None:
     gamma = np.array([[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]]])
@@ -287,6 +328,10 @@ def _compile_mu_any(scope: Scope = EVERYTHING) -> None:
             r_average_sets(example, load, members, np.full((1, 4), 0.5), power, 1e-8, 1e-15)
     if not scope.prepared_calls:
         return
+    wide = np.vstack([np.eye(4), np.ones((1, 4))])
+    members = np.array([[0, 1, 2, 3], [0, 1, 2, 4]], dtype=np.int64)
+    row = (np.zeros(5), np.ones(1), np.ones(1), np.ones(2), np.ones(2), np.ones(2, dtype=np.bool_))
+    finish_limit_form_instance(wide, np.ones(4), members, 1.0, 1e-15, row, np.empty(5))
     lower, upper = read_only(np.full(4, -5.0), np.full(4, 5.0))
     mu_average_passes(
         gamma[0], wrench[0], sets, 1.0, 1e-8, 0, 1e-15, lower, upper, 1e-9, np.empty((1, 4)), np.empty((1, 4)), np.empty(6)

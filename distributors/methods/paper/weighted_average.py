@@ -39,7 +39,7 @@ from distributors.geometry.primary_sets import (
 )
 from distributors.kernels import validated_kernel
 from distributors.kernels.paper import averages_d2 as averages
-from distributors.kernels.paper.mu_any import ADJUGATE_PRINTED, ADJUGATE_SIGNED, MU_WEIGHTS
+from distributors.kernels.paper.mu_any import ADJUGATE_PRINTED, ADJUGATE_SIGNED, MU_WEIGHTS, finish_limit_form_instance
 from distributors.methods.paper.instance_averages import mu_average_any_d, r_average_any_d
 
 Weighting = Literal["mu", "r"]
@@ -250,7 +250,7 @@ class WeightedAverage(Distributor):
         rtol = self.capabilities.equilibrium_rtol
         if self.weighting == "r":
             return r_average_any_d(sets, labels, self.power, self.set_rcond, rcond, limits, rtol)
-        complete = limit_form_completion(sets, self.power, self.set_rcond, task_dim, rcond)
+        complete = limit_form_completion(sets, self.power, self.set_rcond, n_actuators, task_dim, rcond)
         return mu_average_any_d(sets, labels, self.power, self.set_rcond, rcond, limits, rtol, complete=complete)
 
     def working_bytes(self, n_actuators: int, task_dim: int) -> int:
@@ -514,14 +514,14 @@ class _OneInstance:
         self.gamma, self.wrench, self.task_dim = gamma[None], wrench[None], gamma.shape[1]
 
 
-def limit_form_completion(sets: np.ndarray, power: float, set_rcond: float, task_dim: int, rcond: float) -> Any:
+def limit_form_completion(sets: np.ndarray, power: float, set_rcond: float, n_actuators: int, task_dim: int, rcond: float) -> Any:
     """``complete(gamma, wrench)`` → (τ, normalised weights) of eq. (14), ρ = μᵖ, by the compiled path of
     ``distribute`` itself (:func:`distributors.kernels.mu_average_sets`, then :func:`_finished_sums`, which adds the
     nearly singular sets' terms in limit form from their adjugates and drops the exactly singular ones), or None where
     Γ's rank is not certified. On the real robots some sets are nearly singular at every pose (two joints of one
     finger), which sends every call of the kernel's own fast path to ``distribute``."""
     floor = kernel_floor(task_dim)
-    work = np.empty((task_dim, task_dim))
+    work, torques = np.empty((task_dim, task_dim)), np.empty(n_actuators)
 
     def complete(gamma: Array, wrench: Array) -> tuple[Array, Array] | None:
         gamma_scale, _ = kernels.instance.unit_scale_certified(gamma, wrench, rcond, work)
@@ -529,8 +529,13 @@ def limit_form_completion(sets: np.ndarray, power: float, set_rcond: float, task
             return None
         one = _OneInstance(gamma, wrench)
         sums = kernels.mu_average_sets(one.gamma, one.wrench, sets, power, set_rcond, floor)
-        torques = _finished_sums(one, sets, sums, MU_WEIGHTS, power)  # type: ignore[arg-type]
+        if task_dim >= 4:  # the completion compiled (the same steps and adjugate kernel as _finished_sums)
+            row = (sums.accumulated[0], sums.totals, sums.scales, sums.weights[0], sums.dets[0], sums.poor[0])
+            finish_limit_form_instance(gamma, wrench, sets, power, EXACTLY_SINGULAR, row, torques)
+            answer = torques
+        else:
+            answer = _finished_sums(one, sets, sums, MU_WEIGHTS, power)[0]  # type: ignore[arg-type]
         with np.errstate(divide="ignore", invalid="ignore"):
-            return torques[0], sums.weights[0] / sums.totals[0]
+            return answer, sums.weights[0] / sums.totals[0]
 
     return complete

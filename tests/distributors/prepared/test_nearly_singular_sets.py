@@ -51,3 +51,39 @@ def test_nearly_singular_sets_are_answered_on_the_fast_path(name, power, tilt, r
         expected = eq14(gamma, wrench, power)
         np.testing.assert_allclose(answer.torques, expected, atol=1e-6 * np.abs(expected).max())
         assert np.abs(gamma.T @ answer.torques - wrench).max() <= 1e-9 * (1 + np.abs(wrench).max())
+
+
+def cofactor_eq14(gamma: np.ndarray, wrench: np.ndarray, power: float) -> np.ndarray:
+    """Eq. (14) for any d with adj(A) by cofactors, adj(A)ᵢⱼ = (−1)ⁱ⁺ʲ det(A without row j and column i), A = Γ_Sᵀ:
+    the minors of a nearly singular set are not themselves singular, so no digit is lost to a small determinant."""
+    n_actuators, task_dim = gamma.shape
+    total, weights = np.zeros(n_actuators), 0.0
+    for members in itertools.combinations(range(n_actuators), task_dim):
+        matrix = gamma[list(members)].T
+        adjugate = np.empty((task_dim, task_dim))
+        for i in range(task_dim):
+            for j in range(task_dim):
+                minor = np.delete(np.delete(matrix, j, axis=0), i, axis=1)
+                adjugate[i, j] = (-1) ** (i + j) * np.linalg.det(minor)
+        det = float(matrix[0] @ adjugate[:, 0])  # Laplace along the first row
+        if det == 0.0:
+            continue
+        total[list(members)] += np.sign(det) * abs(det) ** (power - 1.0) * (adjugate @ wrench)
+        weights += abs(det) ** power
+    return total / weights
+
+
+@pytest.mark.parametrize("name, power", [("mu", 1.0), ("mu2", 2.0)])
+def test_the_compiled_completion_at_d_4(name, power, rng):
+    """d = 4: the limit form is completed in compiled code; it equals distribute's numpy completion and eq. (14)."""
+    method = distributors.get(name)
+    call = method.prepare(7, 4, -50.0, 50.0)
+    for _ in range(4):
+        gamma, wrench = rng.normal(size=(7, 4)), rng.normal(size=4)
+        gamma[1] = gamma[0] + 1e-10 * rng.normal(size=4)  # every set holding rows 0 and 1 is nearly singular
+        answer = call(gamma, wrench)
+        reference = method.distribute(gamma, wrench, -50.0, 50.0)
+        assert answer.answered_by == FAST and answer.ok
+        np.testing.assert_allclose(answer.torques, reference.torques, rtol=1e-13, atol=1e-14)
+        expected = cofactor_eq14(gamma, wrench, power)
+        np.testing.assert_allclose(answer.torques, expected, atol=1e-7 * np.abs(expected).max())
