@@ -28,7 +28,7 @@ def test_the_python_examples_run_as_printed(page):
         for block in blocks(page, "python"):
             exec(compile(block, page, "exec"), namespace)  # noqa: S102 - the page's own examples
     if page == "README.md":
-        assert printed.getvalue().splitlines() == ["['OK', 'OK']", "OK fast path"]  # what the comments promise
+        assert printed.getvalue().splitlines() == ["['OK', 'OK']", "OK fast path", "OK fast path"]  # what the comments promise
     if page == "docs/your-robot.md":
         assert printed.getvalue().splitlines() == ["OK True"]
 
