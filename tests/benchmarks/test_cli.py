@@ -171,12 +171,17 @@ def test_bench_perf_writes_its_table_and_report(tmp_path, capsys):
     assert "--size must be at least 1" in capsys.readouterr().err
 
 
-def test_bench_perf_times_the_trajectories_and_draws_them(tmp_path):
-    """A few calls along every shipped trajectory: the rows, every call in latency_path.csv, and the report's figure."""
+def test_bench_perf_times_the_trajectories_and_draws_them(tmp_path, monkeypatch):
+    """A few calls along two shipped trajectories (one with cones, one with infeasible instances; the reference run
+    times all of them): the rows, every call in latency_path.csv, and the report's figure."""
     import pandas as pd
 
-    from benchmarks.perf.trajectories import TRAJECTORIES
+    from benchmarks.perf import trajectories
     from run_format.columns import LATENCY_PATH
+
+    chosen = {"trifinger-cube-path": ("qp-cones", "qp-daqp"), "paper-horizontal-limits": ("qp-daqp",)}
+    monkeypatch.setattr(trajectories, "TRAJECTORIES", chosen)
+    TRAJECTORIES = chosen
 
     small = ["--size", "100", "--solver-count", "2", "--loop-sample", "1", "--memory-size", "0", "--repeats", "1"]
     code = main(["perf", *small, "--latency-calls", "0", "--study-rounds", "0", "--trajectory-calls", "12",
