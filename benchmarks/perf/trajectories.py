@@ -265,12 +265,13 @@ def _daqp(path: Trajectory, facets: int | None, *, rows_per_call: bool = False) 
 
 
 def _highs_pyramids(path: Trajectory, facets: int) -> Callable[[int], Any]:
-    """min t s.t. Γᵀτ = w, ±τᵢ ≤ t, the limits and G τ ≤ h (the pyramids) in one warm HiGHS model: per call the
-    coefficients that changed, the row and column bounds, a run (what ``min-max-cones`` does, on data made here)."""
+    """min t s.t. Γᵀτ = w, ±τᵢ ≤ t, the limits and G τ ≤ h (the pyramids) in one warm HiGHS model
+    (:func:`~distributors.methods.contact.pyramid.pyramid_peak_model`): per call the coefficients that changed, the
+    row bounds, a run (what ``min-max-cones`` does, on data made here)."""
     import highspy
 
     from distributors.geometry.cones import pyramid_rows
-    from distributors.methods.baselines.min_max import peak_model
+    from distributors.methods.contact.pyramid import pyramid_peak_model, set_changed_coefficients
 
     n_actuators, task_dim = path.gammas[0].shape
     low, high = _bounds(path)
@@ -280,10 +281,8 @@ def _highs_pyramids(path: Trajectory, facets: int) -> Callable[[int], Any]:
         pyramid, right = pyramid_rows(cones, facets)
         data.append((np.vstack([gamma.T, pyramid[0]]), np.r_[wrench, np.full(right.shape[1], -infinity)], np.r_[wrench, right[0]]))
     count = data[0][0].shape[0] - task_dim
-    highs = peak_model(n_actuators, task_dim)
+    highs = pyramid_peak_model(n_actuators, task_dim, count)
     actuators = np.arange(n_actuators, dtype=np.int32)
-    for _ in range(count):
-        highs.addRow(-infinity, 0.0, n_actuators, actuators, np.ones(n_actuators))
     rows = np.r_[np.arange(task_dim), task_dim + 2 * n_actuators + np.arange(count)].astype(np.int32)
     highs.changeColsBounds(
         n_actuators, actuators, np.where(np.isfinite(low), low, -infinity), np.where(np.isfinite(high), high, infinity)
@@ -292,10 +291,7 @@ def _highs_pyramids(path: Trajectory, facets: int) -> Callable[[int], Any]:
 
     def solve(point: int) -> Any:
         matrix, row_low, row_high = data[point]
-        changed, column_of = np.nonzero(matrix != current)
-        for row, column, value in zip(rows[changed].tolist(), column_of.tolist(), matrix[changed, column_of].tolist()):
-            highs.changeCoeff(row, column, value)
-        current[...] = matrix
+        set_changed_coefficients(highs, rows, current, matrix)
         highs.changeRowsBounds(rows.size, rows, row_low, row_high)
         highs.run()
         return highs.getSolution().col_value

@@ -222,6 +222,16 @@ def cone_excess(maps, normals, offsets, friction, min_normal, torques):
 
 
 @njit(cache=True, nogil=True)
+def _certified_scales(gamma, wrench, rcond, work, maps, normals, offsets):
+    """(a, b) of :func:`~distributors.kernels.instance.unit_scale_certified`, or (0, 0) where it fails or a contact's
+    numbers are not finite."""
+    gamma_scale, wrench_scale = unit_scale_certified(gamma, wrench, rcond, work)
+    if gamma_scale == 0.0 or not contacts_finite(maps, normals, offsets):
+        return 0.0, 0.0
+    return gamma_scale, wrench_scale
+
+
+@njit(cache=True, nogil=True)
 def conic_inputs(
     gamma, wrench, rcond, work, upper_index, upper, lower_index, lower, maps, normals, offsets, friction, min_normal,
     axes, normal_start, soc_start, matrix, right, scales,
@@ -229,8 +239,8 @@ def conic_inputs(
     """The unit scale with the rank certificate (:func:`~distributors.kernels.instance.unit_scale_certified`), the
     finite test of the contacts, then :func:`fill_conic`; ``scales`` ← (a, b). False where an instance is not
     certified (``distribute`` decides it)."""
-    gamma_scale, wrench_scale = unit_scale_certified(gamma, wrench, rcond, work)
-    if gamma_scale == 0.0 or not contacts_finite(maps, normals, offsets):
+    gamma_scale, wrench_scale = _certified_scales(gamma, wrench, rcond, work, maps, normals, offsets)
+    if gamma_scale == 0.0:
         return False
     fill_conic(gamma, wrench, gamma_scale, wrench_scale, upper_index, upper, lower_index, lower, maps, normals, offsets,
                friction, min_normal, axes, normal_start, soc_start, matrix, right)  # fmt: skip
@@ -244,8 +254,8 @@ def pyramid_inputs(
     matrix, high, low, infinity, scales,
 ):  # fmt: skip
     """As :func:`conic_inputs`, with :func:`fill_pyramid`."""
-    gamma_scale, wrench_scale = unit_scale_certified(gamma, wrench, rcond, work)
-    if gamma_scale == 0.0 or not contacts_finite(maps, normals, offsets):
+    gamma_scale, wrench_scale = _certified_scales(gamma, wrench, rcond, work, maps, normals, offsets)
+    if gamma_scale == 0.0:
         return False
     fill_pyramid(gamma, wrench, gamma_scale, wrench_scale, upper, lower, maps, normals, offsets, friction, min_normal,
                  facets, axes, matrix, high, low, infinity)  # fmt: skip

@@ -266,14 +266,7 @@ class PreparedCall:
 
     def _solve_with_cones(self, gamma: ArrayLike, wrench: ArrayLike, cones: FrictionCones) -> InstanceResult:
         """:meth:`__call__` with this instance's cones."""
-        if not (
-            type(gamma) is np.ndarray
-            and type(wrench) is np.ndarray
-            and gamma.dtype is _FLOAT64
-            and wrench.dtype is _FLOAT64
-            and (gamma.shape, gamma.strides, wrench.shape, wrench.strides) == self._layout
-        ):
-            gamma, wrench = self._checked(gamma, wrench)
+        gamma, wrench = self._arrays(gamma, wrench)
         fast = self._cone_path(cones)
         if fast is not None:
             answer = fast(gamma, wrench, cones)
@@ -283,19 +276,25 @@ class PreparedCall:
 
     def _solve(self, gamma: ArrayLike, wrench: ArrayLike) -> InstanceResult:
         """:meth:`__call__` once the call is this thread's."""
-        if not (
+        gamma, wrench = self._arrays(gamma, wrench)
+        if self._fast is not None:
+            answer = self._fast(gamma, wrench)
+            if answer is not None:
+                return answer
+        return self.general(gamma, wrench)
+
+    def _arrays(self, gamma: ArrayLike, wrench: ArrayLike) -> tuple[Array, Array]:
+        """Γ and w as they are when they already are C-contiguous float64 arrays of the prepared shapes (the common
+        case, tested in a few attribute reads), else :meth:`_checked`."""
+        if (
             type(gamma) is np.ndarray
             and type(wrench) is np.ndarray
             and gamma.dtype is _FLOAT64
             and wrench.dtype is _FLOAT64
             and (gamma.shape, gamma.strides, wrench.shape, wrench.strides) == self._layout
         ):
-            gamma, wrench = self._checked(gamma, wrench)
-        if self._fast is not None:
-            answer = self._fast(gamma, wrench)
-            if answer is not None:
-                return answer
-        return self.general(gamma, wrench)
+            return gamma, wrench
+        return self._checked(gamma, wrench)
 
     def _checked(self, gamma: ArrayLike, wrench: ArrayLike) -> tuple[Array, Array]:
         """Γ and w as C-contiguous float64 arrays of the prepared shapes, else an InvalidProblemError naming them."""

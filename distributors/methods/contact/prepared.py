@@ -79,16 +79,26 @@ class InstanceChecks:
         return InstanceResult(torques.copy(), Status.OK, residual, relative, violation, cone_violation=max(cone, 0.0))
 
 
-def infeasible_answer(
-    certificate: Array, message: str, task_dim: int, gamma_scale: float, wrench_scale: float, n_actuators: int
-) -> InstanceResult | None:
-    """The INFEASIBLE answer with the certificate of the instance as given (the rows of the unit-scaled data are
-    positive multiples of the original's: 1/b for equilibrium, a/b for the rest; as ``distribute`` rescales it)."""
+def original_certificate(certificate: Array, task_dim: int, scales: tuple[float, float]) -> Array | None:
+    """A Farkas certificate z of the unit-scaled conic data as one of the instance itself, or None if it overflows.
+
+    Each row of the scaled data is a positive multiple of the original's (1/b for the d equilibrium rows, a/b for the
+    limits and cones), so z ⊙ those multiples proves the original infeasible too, and stays in the dual cone (each
+    cone's rows share one multiple)."""
+    gamma_scale, wrench_scale = scales
     multiples = np.full(certificate.size, gamma_scale / wrench_scale)
     multiples[:task_dim] = 1.0 / wrench_scale
     with np.errstate(over="ignore", invalid="ignore"):
         original = certificate * multiples
-    if not np.isfinite(original).all():
+    return original if np.isfinite(original).all() else None
+
+
+def infeasible_answer(
+    certificate: Array, message: str, task_dim: int, gamma_scale: float, wrench_scale: float, n_actuators: int
+) -> InstanceResult | None:
+    """The INFEASIBLE answer with the certificate of the instance as given (:func:`original_certificate`)."""
+    original = original_certificate(certificate, task_dim, (gamma_scale, wrench_scale))
+    if original is None:
         return None
     nan = float("nan")
     return InstanceResult(

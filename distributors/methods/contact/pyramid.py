@@ -201,6 +201,43 @@ class PyramidQP(Distributor):
         return (None, *settle_unanswered(single, rows, right, 0))
 
 
+class PyramidRows:
+    """The unit-scale data of one instance that the prepared pyramid calls give their solver, in buffers kept between
+    calls: the limits as simple bounds (``high``, ``low`` [:r]), then Γᵀ and each contact's pyramid as rows
+    (``matrix``, the rows' bounds after r), and the checks of ``distribute`` (:class:`InstanceChecks`). ``extra``
+    rows follow the pyramids (the soft fingers' torsion, the caller's to write); ``infinity`` is the solver's."""
+
+    def __init__(self, n_actuators: int, task_dim: int, limits: InstanceLimits, cones: FrictionCones, facets: int,
+                 rcond: float, tolerances: tuple[float, float], infinity: float, extra: int = 0) -> None:  # fmt: skip
+        self.checks = InstanceChecks(n_actuators, cones.count, limits, *tolerances)
+        self.limits, self.facets, self.rcond, self.infinity = limits, facets, rcond, infinity
+        self.work, self.scales, self.axes = np.empty((task_dim, task_dim)), np.empty(2), np.empty((cones.count, 3, 3))
+        self.pyramid_end = task_dim + cones.count * (facets + 1)
+        general = self.pyramid_end + extra
+        self.matrix = np.zeros((general, n_actuators))
+        self.high, self.low = np.empty(n_actuators + general), np.empty(n_actuators + general)
+
+    def fill(self, gamma: Array, wrench: Array, cones: FrictionCones) -> bool:
+        """This instance's data at unit scale (:func:`~distributors.kernels.contact.pyramid_inputs`, (a, b) into
+        ``scales``); False where it is not certified (numbers not finite, Γ near rank deficiency)."""
+        limits, checks = self.limits, self.checks
+        return contact_kernels.pyramid_inputs(
+            gamma, wrench, self.rcond, self.work, limits.upper, limits.lower, cones.force_maps[0], cones.normals[0],
+            checks.offsets(cones), cones.friction, cones.min_normal, self.facets, self.axes, self.matrix, self.high,
+            self.low, self.infinity, self.scales,
+        )  # fmt: skip
+
+
+def set_changed_coefficients(highs: Any, rows: np.ndarray, current: Array, wanted: Array) -> None:
+    """Set in a HiGHS model the coefficients of τ in ``rows`` where ``wanted`` differs from ``current`` (the model's,
+    kept by the caller and updated here): a pyramid row is zero outside its contact's actuators, so most entries
+    never change, and each change keeps the basis."""
+    changed, column_of = np.nonzero(wanted != current)
+    for row, column, value in zip(rows[changed].tolist(), column_of.tolist(), wanted[changed, column_of].tolist()):
+        highs.changeCoeff(row, column, value)
+    current[...] = wanted
+
+
 # --- the prepared call: a warm daqp model -------------------------------------------------------------------------------------
 
 
@@ -218,29 +255,20 @@ def pyramid_qp_fast(
     """The prepared call of ``qp-cones`` for contacts of the layout of ``cones`` (see the module docstring)."""
     import daqp
 
-    checks = InstanceChecks(n_actuators, cones.count, limits, equilibrium_rtol, limit_atol)
-    work, scales = np.empty((task_dim, task_dim)), np.empty(2)
-    count = cones.count * (facets + 1) + (0 if cones.torsion is None else 2 * int((cones.torsion.coefficients > 0).sum()))
-    general = task_dim + count
-    matrix = np.zeros((general, n_actuators))
-    high, low = np.empty(n_actuators + general), np.empty(n_actuators + general)
+    twist = 0 if cones.torsion is None else 2 * int((cones.torsion.coefficients > 0).sum())
+    data = PyramidRows(n_actuators, task_dim, limits, cones, facets, rcond, (equilibrium_rtol, limit_atol), DAQP_INFINITY, twist)
+    checks, scales, matrix, high, low, pyramid_end = data.checks, data.scales, data.matrix, data.high, data.low, data.pyramid_end
     low[n_actuators + task_dim :] = -DAQP_INFINITY
-    sense = np.zeros(n_actuators + general, dtype=np.intc)
+    sense = np.zeros(high.size, dtype=np.intc)
     sense[n_actuators : n_actuators + task_dim] = 5  # daqp's equality constraints
     cost, linear = np.eye(n_actuators), np.zeros(n_actuators)
-    axes, pyramid_end = np.empty((cones.count, 3, 3)), task_dim + cones.count * (facets + 1)
     model = daqp.Model()
     state = {"set up": False}
 
     def fast(gamma: Array, wrench: Array, instance_cones: FrictionCones) -> InstanceResult | None:
         if instance_cones.torsion is not None and not instance_cones.usable()[0]:
             return None
-        certified = contact_kernels.pyramid_inputs(
-            gamma, wrench, rcond, work, limits.upper, limits.lower, instance_cones.force_maps[0], instance_cones.normals[0],
-            checks.offsets(instance_cones), instance_cones.friction, instance_cones.min_normal, facets, axes, matrix, high,
-            low, DAQP_INFINITY, scales,
-        )  # fmt: skip
-        if not certified:
+        if not data.fill(gamma, wrench, instance_cones):
             return None
         ratio = scales[0] / scales[1]
         if instance_cones.torsion is not None:  # the soft fingers' rows after the pyramids, through numpy
@@ -289,7 +317,7 @@ def pyramid_peak_fast(
     limit_atol: float,
 ) -> ConeFastPath | None:
     """The prepared call of ``min-max-cones`` for point contacts of the layout of ``cones``: the unit-scale data of
-    :func:`~distributors.kernels.contact.pyramid_inputs`, one HiGHS model of :func:`_pyramid_peak_model` kept between
+    :func:`~distributors.kernels.contact.pyramid_inputs`, one HiGHS model of :func:`pyramid_peak_model` kept between
     calls (only the coefficients that changed are set, so that each solve starts from the last basis, as
     ``distribute``'s own warm model does), then the checks of ``distribute`` (equilibrium, limits, exact cones). The
     peak is what is unique (``info['peak']``); the τ of a tied optimum may differ from ``distribute``'s. Soft fingers
@@ -298,32 +326,21 @@ def pyramid_peak_fast(
 
     if cones.torsion is not None:
         return None
-    checks = InstanceChecks(n_actuators, cones.count, limits, equilibrium_rtol, limit_atol)
-    work, scales = np.empty((task_dim, task_dim)), np.empty(2)
+    infinity, optimal = highspy.kHighsInf, highspy.HighsModelStatus.kOptimal
+    data = PyramidRows(n_actuators, task_dim, limits, cones, facets, rcond, (equilibrium_rtol, limit_atol), infinity)
+    checks, scales, high, low = data.checks, data.scales, data.high, data.low
     count = cones.count * (facets + 1)
     general = task_dim + count
-    matrix = np.zeros((general, n_actuators))
-    high, low = np.empty(n_actuators + general), np.empty(n_actuators + general)
-    axes = np.empty((cones.count, 3, 3))
-    infinity, optimal = highspy.kHighsInf, highspy.HighsModelStatus.kOptimal
-    highs = _pyramid_peak_model(n_actuators, task_dim, count)
+    highs = pyramid_peak_model(n_actuators, task_dim, count)
     current = np.ones((general, n_actuators))  # the model's coefficients of τ in its Γᵀ and pyramid rows, as built
     rows = np.r_[np.arange(task_dim), task_dim + 2 * n_actuators + np.arange(count)].astype(np.int32)
     columns = np.arange(n_actuators, dtype=np.int32)
     row_low = np.full(general, -infinity)
 
     def fast(gamma: Array, wrench: Array, instance_cones: FrictionCones) -> InstanceResult | None:
-        certified = contact_kernels.pyramid_inputs(
-            gamma, wrench, rcond, work, limits.upper, limits.lower, instance_cones.force_maps[0], instance_cones.normals[0],
-            checks.offsets(instance_cones), instance_cones.friction, instance_cones.min_normal, facets, axes, matrix, high,
-            low, infinity, scales,
-        )  # fmt: skip
-        if not certified:
+        if not data.fill(gamma, wrench, instance_cones):
             return None
-        changed, column_of = np.nonzero(matrix != current)
-        for row, column, value in zip(rows[changed].tolist(), column_of.tolist(), matrix[changed, column_of].tolist()):
-            highs.changeCoeff(row, column, value)
-        current[...] = matrix
+        set_changed_coefficients(highs, rows, current, data.matrix)
         row_low[:task_dim] = high[n_actuators : n_actuators + task_dim]  # w/b, an equality
         highs.changeRowsBounds(general, rows, row_low, high[n_actuators:])
         highs.changeColsBounds(n_actuators, columns, low[:n_actuators], high[:n_actuators])
@@ -400,7 +417,7 @@ class PyramidMinMax(Distributor):
             if count not in models:  # the model, its coefficients of τ (all ones when built), and their row numbers
                 first = task_dim + 2 * n_actuators  # the pyramid rows follow the equilibrium and peak rows
                 rows = np.r_[np.arange(task_dim), first + np.arange(count)].astype(np.int32)
-                models[count] = (_pyramid_peak_model(n_actuators, task_dim, count), np.ones((rows.size, n_actuators)), rows)
+                models[count] = (pyramid_peak_model(n_actuators, task_dim, count), np.ones((rows.size, n_actuators)), rows)
             return models[count]
 
         def solve_one(single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
@@ -408,10 +425,7 @@ class PyramidMinMax(Distributor):
             count = 0 if pyramid is None else pyramid.shape[1]
             highs, current, rows = model(count)
             wanted = single.gamma[0].T if pyramid is None else np.vstack([single.gamma[0].T, pyramid[0]])
-            changed, column_of = np.nonzero(wanted != current)
-            for row, column, value in zip(rows[changed].tolist(), column_of.tolist(), wanted[changed, column_of].tolist()):
-                highs.changeCoeff(row, column, value)
-            current[...] = wanted
+            set_changed_coefficients(highs, rows, current, wanted)
             wrench = single.wrench[0].astype(np.float64)
             low = np.r_[wrench, np.full(count, -infinity)]
             high = np.r_[wrench, np.zeros(0) if right is None else right[0]]
@@ -454,7 +468,7 @@ class PyramidMinMax(Distributor):
         return (None, *settle_unanswered(single, rows, right, 0))
 
 
-def _pyramid_peak_model(n_actuators: int, task_dim: int, pyramid_rows: int) -> Any:
+def pyramid_peak_model(n_actuators: int, task_dim: int, pyramid_rows: int) -> Any:
     """:func:`~distributors.methods.baselines.min_max.peak_model` with ``pyramid_rows`` rows Gτ ≤ h after its own, whose
     coefficients and right-hand sides, like Γ's, w and the limits, the caller sets per instance."""
     import highspy

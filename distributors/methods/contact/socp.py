@@ -28,7 +28,7 @@ from distributors.core.errors import SolverNotAvailableError
 from distributors.core.problem import Array, ForceProblem, rank_threshold
 from distributors.geometry.cones import FrictionCones, torsion_rows
 from distributors.kernels import contact as contact_kernels
-from distributors.methods.contact.prepared import InstanceChecks, infeasible_answer
+from distributors.methods.contact.prepared import InstanceChecks, infeasible_answer, original_certificate
 from distributors.prepared.call import ConeFastPath, InstanceLimits, InstanceResult
 
 CERTIFICATE_RTOL = 1e-7
@@ -161,22 +161,14 @@ def exact_certificate(
 
 
 def _rescaled_certificate(single: ForceProblem, certificate: Array, scales: tuple[float, float]) -> Array | None:
-    """A certificate of the unit-scaled instance as one of the instance itself (None if their rows differ).
-
-    Each row of the scaled data is a positive multiple of the original's (1/b for equilibrium, a/b for the limits and
-    cones), so z ⊙ those multiples proves the original infeasible too, and stays in the dual cone (each cone's rows
-    share one multiple). It was checked on the scaled data, where the solver worked; a test checks the rescaled one
-    on the data as given.
+    """A certificate of the unit-scaled instance as one of the instance itself (:func:`original_certificate`; None if
+    their rows differ). It was checked on the scaled data, where the solver worked; a test checks the rescaled one on
+    the data as given.
     """
-    gamma_scale, wrench_scale = scales
     _, right, kinds = conic_data(single.gamma, single.wrench, single.lower, single.upper, single.cones, 0)
     if len(certificate) != len(right):  # a limit became infinite (or finite) at unit scale: the rows differ
         return None
-    multiples = np.full(len(right), gamma_scale / wrench_scale)
-    multiples[: kinds[0][1]] = 1.0 / wrench_scale
-    with np.errstate(over="ignore", invalid="ignore"):
-        original = certificate * multiples
-    return original if np.isfinite(original).all() else None
+    return original_certificate(certificate, kinds[0][1], scales)
 
 
 def _times(offsets: Array | None, ratio: float) -> Array | None:

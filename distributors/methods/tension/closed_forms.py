@@ -247,21 +247,17 @@ class ClosedForm(BoundedMethod):
 def checked_tensions(
     gamma: Array, wrench: Array, torques: Array, lower: Array, upper: Array, rtol: float
 ) -> tuple[float, float, float] | None:
-    """(residual, relative residual, limit violation) of τ where ``distribute`` would call it OK: finite, every tension
-    within its bounds as :func:`within_bounds` has it, the relative equilibrium residual (eq. 7) at most ``rtol``;
-    else None."""
-    if not np.isfinite(torques).all():
+    """(residual, relative residual, limit violation) of τ where ``distribute`` would call it OK: every tension within
+    its bounds (:func:`within_bounds`, which counts NaN as outside), and the relative equilibrium residual (eq. 7, by
+    the compiled :func:`~distributors.kernels.instance.answer_checks`) at most ``rtol``; else None."""
+    from distributors.kernels.instance import answer_checks
+
+    if not within_bounds(torques[None], lower[None], upper[None])[0]:
         return None
-    largest = float(np.abs(torques).max(initial=0.0))
-    if not ((torques - lower >= -BOUND_RTOL * np.maximum(np.abs(lower), largest)).all()
-            and (upper - torques >= -BOUND_RTOL * np.maximum(np.abs(upper), largest)).all()):  # fmt: skip
-        return None
-    residual = float(np.abs(gamma.T @ torques - wrench).max(initial=0.0))
-    size = float(np.abs(wrench).max(initial=0.0)) + float(np.abs(gamma * torques[:, None]).sum(axis=0).max(initial=0.0))
-    relative = residual / size if size > 0 else residual
-    if not relative <= rtol:
-        return None
-    return residual, relative, float(max(0.0, (lower - torques).max(), (torques - upper).max()))
+    numbers = np.empty(6)
+    answer_checks(gamma, wrench, lower, upper, torques, 1.0, torques, numbers)
+    _, residual, relative, violation, _, _ = numbers.tolist()
+    return (residual, relative, violation) if relative <= rtol else None
 
 
 def tensions_fast(method: BoundedMethod, n_actuators: int, task_dim: int, limits: Any) -> Any:

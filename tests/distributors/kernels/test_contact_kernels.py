@@ -53,50 +53,18 @@ def test_conic_rows_are_those_of_conic_data(seed):
         matrix[start + np.arange(index.size), index] = sign
         start += index.size
     axes = np.empty((cones.count, 3, 3))
-    contact.fill_conic(
-        gamma,
-        wrench,
-        1.0,
-        1.0,
-        upper_index,
-        upper,
-        lower_index,
-        lower,
-        cones.force_maps[0],
-        cones.normals[0],
-        offsets_of(cones),
-        cones.friction,
-        cones.min_normal,
-        axes,
-        start,
-        start + cones.count,
-        matrix,
-        right,
-    )
+
+    def fill(gamma_scale: float, wrench_scale: float, into: np.ndarray, right: np.ndarray) -> None:
+        contact.fill_conic(gamma, wrench, gamma_scale, wrench_scale, upper_index, upper, lower_index, lower,
+                           cones.force_maps[0], cones.normals[0], offsets_of(cones), cones.friction, cones.min_normal,
+                           axes, start, start + cones.count, into, right)  # fmt: skip
+
+    fill(1.0, 1.0, matrix, right)
     np.testing.assert_allclose(matrix, matrix_ref, atol=1e-13)
     np.testing.assert_allclose(right, right_ref, atol=1e-13)
     # at another scale: Γ/a, w/b and every bound times a/b
     scaled_matrix, scaled_right = matrix.copy(), right.copy()
-    contact.fill_conic(
-        gamma,
-        wrench,
-        4.0,
-        0.5,
-        upper_index,
-        upper,
-        lower_index,
-        lower,
-        cones.force_maps[0],
-        cones.normals[0],
-        offsets_of(cones),
-        cones.friction,
-        cones.min_normal,
-        axes,
-        start,
-        start + cones.count,
-        scaled_matrix,
-        scaled_right,
-    )
+    fill(4.0, 0.5, scaled_matrix, scaled_right)
     np.testing.assert_allclose(scaled_matrix[:task_dim], matrix_ref[:task_dim] / 4.0, atol=1e-13)
     np.testing.assert_allclose(scaled_right[:task_dim], right_ref[:task_dim] / 0.5, atol=1e-13)
     np.testing.assert_allclose(scaled_right[task_dim:], right_ref[task_dim:] * 8.0, atol=1e-12)

@@ -19,21 +19,36 @@ def nearly_singular_gamma(rng, tilt: float) -> np.ndarray:
     return gamma
 
 
-def eq14(gamma: np.ndarray, wrench: np.ndarray, power: float) -> np.ndarray:
-    """Σ_S |det Γ_S|ᵖ u_S / Σ_S |det Γ_S|ᵖ for d = 3, with |det|ᵖ u_S = sign(det)|det|ᵖ⁻¹ adj(Γ_Sᵀ) w (eqs. 9, 14): the
-    adjugate of A = Γ_Sᵀ by the cross products of its rows, (a₂ × a₃, a₃ × a₁, a₁ × a₂) as columns, and det A by the
-    triple product; no division by a small determinant."""
+def eq14(gamma: np.ndarray, wrench: np.ndarray, power: float, adjugate_of) -> np.ndarray:
+    """Σ_S |det Γ_S|ᵖ u_S / Σ_S |det Γ_S|ᵖ with |det|ᵖ u_S = sign(det)|det|ᵖ⁻¹ adj(Γ_Sᵀ) w (eqs. 9, 14), where
+    ``adjugate_of(A)`` gives adj(A) and det A of A = Γ_Sᵀ without dividing by a small determinant."""
     n_actuators, task_dim = gamma.shape
     total, weights = np.zeros(n_actuators), 0.0
     for members in itertools.combinations(range(n_actuators), task_dim):
-        rows = gamma[list(members)].T  # A = Γ_Sᵀ, rows a₁, a₂, a₃
-        adjugate = np.column_stack([np.cross(rows[1], rows[2]), np.cross(rows[2], rows[0]), np.cross(rows[0], rows[1])])
-        det = rows[0] @ np.cross(rows[1], rows[2])
+        adjugate, det = adjugate_of(gamma[list(members)].T)
         if det == 0.0:
             continue
         total[list(members)] += np.sign(det) * abs(det) ** (power - 1.0) * (adjugate @ wrench)
         weights += abs(det) ** power
     return total / weights
+
+
+def cross_adjugate(rows: np.ndarray) -> tuple[np.ndarray, float]:
+    """adj(A) of a 3 × 3 A by the cross products of its rows, (a₂ × a₃, a₃ × a₁, a₁ × a₂) as columns, and det A by the
+    triple product."""
+    adjugate = np.column_stack([np.cross(rows[1], rows[2]), np.cross(rows[2], rows[0]), np.cross(rows[0], rows[1])])
+    return adjugate, float(rows[0] @ np.cross(rows[1], rows[2]))
+
+
+def cofactor_adjugate(matrix: np.ndarray) -> tuple[np.ndarray, float]:
+    """adj(A)ᵢⱼ = (−1)ⁱ⁺ʲ det(A without row j and column i) for any d, and det A by Laplace along the first row: the
+    minors of a nearly singular set are not themselves singular, so no digit is lost to a small determinant."""
+    size = matrix.shape[0]
+    adjugate = np.empty((size, size))
+    for i in range(size):
+        for j in range(size):
+            adjugate[i, j] = (-1) ** (i + j) * np.linalg.det(np.delete(np.delete(matrix, j, axis=0), i, axis=1))
+    return adjugate, float(matrix[0] @ adjugate[:, 0])
 
 
 @pytest.mark.parametrize("name, power", [("mu", 1.0), ("mu2", 2.0)])
@@ -48,29 +63,9 @@ def test_nearly_singular_sets_are_answered_on_the_fast_path(name, power, tilt, r
         assert answer.answered_by == FAST and answer.ok
         np.testing.assert_array_equal(answer.torques, reference.torques)  # distribute's compiled path itself
         np.testing.assert_allclose(answer.info["weights"], reference.info["weights"], rtol=0, atol=0)
-        expected = eq14(gamma, wrench, power)
+        expected = eq14(gamma, wrench, power, cross_adjugate)
         np.testing.assert_allclose(answer.torques, expected, atol=1e-6 * np.abs(expected).max())
         assert np.abs(gamma.T @ answer.torques - wrench).max() <= 1e-9 * (1 + np.abs(wrench).max())
-
-
-def cofactor_eq14(gamma: np.ndarray, wrench: np.ndarray, power: float) -> np.ndarray:
-    """Eq. (14) for any d with adj(A) by cofactors, adj(A)ᵢⱼ = (−1)ⁱ⁺ʲ det(A without row j and column i), A = Γ_Sᵀ:
-    the minors of a nearly singular set are not themselves singular, so no digit is lost to a small determinant."""
-    n_actuators, task_dim = gamma.shape
-    total, weights = np.zeros(n_actuators), 0.0
-    for members in itertools.combinations(range(n_actuators), task_dim):
-        matrix = gamma[list(members)].T
-        adjugate = np.empty((task_dim, task_dim))
-        for i in range(task_dim):
-            for j in range(task_dim):
-                minor = np.delete(np.delete(matrix, j, axis=0), i, axis=1)
-                adjugate[i, j] = (-1) ** (i + j) * np.linalg.det(minor)
-        det = float(matrix[0] @ adjugate[:, 0])  # Laplace along the first row
-        if det == 0.0:
-            continue
-        total[list(members)] += np.sign(det) * abs(det) ** (power - 1.0) * (adjugate @ wrench)
-        weights += abs(det) ** power
-    return total / weights
 
 
 @pytest.mark.parametrize("name, power", [("mu", 1.0), ("mu2", 2.0)])
@@ -85,5 +80,5 @@ def test_the_compiled_completion_at_d_4(name, power, rng):
         reference = method.distribute(gamma, wrench, -50.0, 50.0)
         assert answer.answered_by == FAST and answer.ok
         np.testing.assert_allclose(answer.torques, reference.torques, rtol=1e-13, atol=1e-14)
-        expected = cofactor_eq14(gamma, wrench, power)
+        expected = eq14(gamma, wrench, power, cofactor_adjugate)
         np.testing.assert_allclose(answer.torques, expected, atol=1e-7 * np.abs(expected).max())
