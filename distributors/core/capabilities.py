@@ -31,11 +31,15 @@ class Needs:
     max_redundancy : int or None
         The largest degree of redundancy r − d the method handles (the barycentre needs r − d ≤ 2); a larger problem
         raises :class:`~distributors.core.errors.InvalidProblemError`. None: any.
+    needs_transitions : bool
+        The method differs from another only while contacts are made or broken (it reads
+        :attr:`~distributors.geometry.cones.FrictionCones.activation`): a benchmark runs it where contacts change.
     """
 
     needs_bounds: bool = False
     needs_ordered_batch: bool = False
     max_redundancy: int | None = None
+    needs_transitions: bool = False
 
 
 @dataclass(frozen=True)

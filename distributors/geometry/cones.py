@@ -60,6 +60,26 @@ def _per_contact(value: Any, count: int, name: str) -> Array:
     return np.broadcast_to(values.reshape(-1), (count,)).copy()
 
 
+def _per_instance(value: Any, size: int, count: int, name: str) -> Array:
+    """One value, one per contact (K,), or one per instance and contact (N, K), as a new array: (K,) unless the values
+    change from instance to instance (a batch of one gives (K,)); anything else names the field."""
+    values = _floats(value, name)
+    if values.ndim < 2:
+        return _per_contact(values, count, name)
+    if values.ndim != 2 or values.shape[1] != count or values.shape[0] not in (1, size):
+        raise InvalidProblemError(f"cones: {name} must be (K,) = ({count},) or (N, K) = ({size}, {count}); got {values.shape}")
+    return values[0].copy() if values.shape[0] == 1 else values
+
+
+def _rows_of(values: Array | None, index) -> Array | None:
+    """The rows ``index`` of a per-instance (N, K) field; a (K,) field (the same at every instance) as it is."""
+    return values if values is None or values.ndim == 1 else values[index]
+
+
+def _broadcast_rows(values: Array | None, size: int) -> Array | None:
+    return values if values is None or values.ndim == 1 else np.broadcast_to(values, (size, values.shape[1]))
+
+
 def cross(a: Array, b: Array) -> Array:
     """``np.cross`` of 3-vectors along the last axis, with the same products and differences in the same order (so the
     same bits), without its generic set-up, which costs more than the arithmetic on one instance's contacts."""
@@ -127,13 +147,22 @@ class FrictionCones:
         The cone axes (normalised here).
     friction : array_like, shape (K,)
         μ_k > 0.
-    min_normal : array_like, shape (K,), optional
-        f_min,k ≥ 0 (default 0).
+    min_normal : array_like, shape (K,) or (N, K), optional
+        f_min,k ≥ 0 (default 0); per instance where it changes along a batch (a lifted contact's is 0).
     offsets : array_like, shape (N, K, 3) or (K, 3), optional
         b_k, the force at τ = 0 (default none: f_k = A_k τ). A chain with weight presses on (or pulls at) its contact
         with its own weight's share even when no actuator pushes.
     torsion : Torsion, optional
         The soft-finger contacts' moments about their normals and their limits (default none: point contacts).
+    max_normal : array_like, shape (K,) or (N, K), optional
+        f_max,k ≥ f_min,k, a largest normal force (default none: unbounded; +inf for a contact without one): f_n ≤ f_max
+        is part of the contact's constraint, checked with the cone. A lifted contact has f_min = f_max = 0, a contact
+        being made under the normal-force ramp of :class:`distributors.methods.contact.transitions.NormalForceRamp` a
+        growing f_max (the ``MaxNormalForceTrajectoryManager`` of the PnC controllers, junhyeokahn/PnC).
+    activation : array_like, shape (K,) or (N, K), optional
+        a_k ∈ [0, 1], how far each contact is made: 1 made (default), 0 lifted or just touching, between while it is
+        made or broken over a transition window. No constraint depends on it: it is what the transition remedies of
+        :mod:`distributors.methods.contact.transitions` ramp their weights and bounds by.
     """
 
     force_maps: Array
@@ -142,6 +171,8 @@ class FrictionCones:
     min_normal: Array | None = None
     offsets: Array | None = None
     torsion: Torsion | None = None
+    max_normal: Array | None = None
+    activation: Array | None = None
 
     def __post_init__(self) -> None:
         maps = _batch(_floats(self.force_maps, "force_maps"), 4)
@@ -154,9 +185,7 @@ class FrictionCones:
         friction = _per_contact(self.friction, count, "friction")
         if not (np.isfinite(friction).all() and (friction > 0).all()):
             raise InvalidProblemError(f"cones: friction must be finite and > 0 for every contact; got {friction.tolist()}")
-        least = np.zeros(count) if self.min_normal is None else _per_contact(self.min_normal, count, "min_normal")
-        if not (np.isfinite(least).all() and (least >= 0).all()):
-            raise InvalidProblemError(f"cones: min_normal must be finite and >= 0 for every contact; got {least.tolist()}")
+        least, most, activation = self._normal_bounds(max(maps.shape[0], normals.shape[0]), count)
         with np.errstate(invalid="ignore", divide="ignore"):
             unit = normals / np.linalg.norm(normals, axis=2, keepdims=True)
         offsets = None
@@ -170,12 +199,29 @@ class FrictionCones:
         object.__setattr__(self, "normals", unit)
         object.__setattr__(self, "friction", friction)
         object.__setattr__(self, "min_normal", least)
+        object.__setattr__(self, "max_normal", most)
+        object.__setattr__(self, "activation", activation)
         object.__setattr__(self, "offsets", offsets)
         if self.torsion is not None:
             if not isinstance(self.torsion, Torsion) or self.torsion.maps.shape[1:] != (count, maps.shape[3]):
                 raise InvalidProblemError(f"cones: torsion must be a Torsion of maps (N, {count}, {maps.shape[3]})")
             if not (self.torsion.coefficients > 0).any():
                 object.__setattr__(self, "torsion", None)
+
+    def _normal_bounds(self, size: int, count: int) -> tuple[Array, Array | None, Array | None]:
+        """f_min, f_max and the activations as (K,) or (N, K) arrays, or an InvalidProblemError naming the field."""
+        least = np.zeros(count) if self.min_normal is None else _per_instance(self.min_normal, size, count, "min_normal")
+        if not (np.isfinite(least).all() and (least >= 0).all()):
+            raise InvalidProblemError(f"cones: min_normal must be finite and >= 0 for every contact; got {least.tolist()}")
+        most = None if self.max_normal is None else _per_instance(self.max_normal, size, count, "max_normal")
+        if most is not None and not (~np.isnan(most).any() and (most >= least).all()):
+            raise InvalidProblemError(
+                f"cones: max_normal must be numbers >= min_normal for every contact (+inf: no bound); got {most.tolist()}"
+            )
+        activation = None if self.activation is None else _per_instance(self.activation, size, count, "activation")
+        if activation is not None and not (np.isfinite(activation).all() and (activation >= 0).all() and (activation <= 1).all()):
+            raise InvalidProblemError(f"cones: activation must be numbers in [0, 1]; got {activation.tolist()}")
+        return least, most, activation
 
     @classmethod
     def checked_already(
@@ -186,14 +232,32 @@ class FrictionCones:
         min_normal: Array,
         offsets: Array | None = None,
         torsion: Torsion | None = None,
+        max_normal: Array | None = None,
+        activation: Array | None = None,
     ) -> FrictionCones:
-        """Cones from arrays already in checked form (float64 (N, K, 3, r) maps, unit (N, K, 3) normals, (K,) friction
-        and least normal forces, (N, K, 3) offsets or None), taken as they are: no checks, no copies, no renormalisation."""
+        """Cones from arrays already in checked form (float64 (N, K, 3, r) maps, unit (N, K, 3) normals, (K,) friction,
+        (K,) or (N, K) least and largest normal forces and activations, (N, K, 3) offsets or None), taken as they are: no
+        checks, no copies, no renormalisation."""
         cones = object.__new__(cls)
         values = (("force_maps", force_maps), ("normals", normals), ("friction", friction), ("min_normal", min_normal))
-        for name, value in values + (("offsets", offsets), ("torsion", torsion)):
+        extra = (("offsets", offsets), ("torsion", torsion), ("max_normal", max_normal), ("activation", activation))
+        for name, value in values + extra:
             object.__setattr__(cones, name, value)
         return cones
+
+    def least_normal(self, index: int) -> Array:
+        """f_min,k (K,) at instance ``index``."""
+        return self.min_normal if self.min_normal.ndim == 1 else self.min_normal[index]
+
+    def largest_normal(self, index: int) -> Array | None:
+        """f_max,k (K,) at instance ``index`` (+inf: no bound), or None where no contact has one."""
+        return _rows_of(self.max_normal, index)
+
+    @property
+    def per_instance(self) -> bool:
+        """Whether a least or largest normal force changes from instance to instance, or any is bounded: data the
+        prepared cone paths do not take (such calls go through ``distribute``)."""
+        return self.min_normal.ndim == 2 or self.max_normal is not None
 
     def offset_rows(self, index: int | slice) -> Array:
         """b_k at instance(s) ``index`` (zeros where the cones have no offsets)."""
@@ -206,8 +270,9 @@ class FrictionCones:
         offsets = None if self.offsets is None else self.offsets * ratio
         torsion = None if self.torsion is None else self.torsion.scaled(ratio)
         return FrictionCones.checked_already(
-            self.force_maps, self.normals, self.friction, self.min_normal * ratio, offsets, torsion
-        )
+            self.force_maps, self.normals, self.friction, self.min_normal * ratio, offsets, torsion,
+            None if self.max_normal is None else self.max_normal * ratio, self.activation,
+        )  # fmt: skip
 
     @property
     def count(self) -> int:
@@ -235,16 +300,21 @@ class FrictionCones:
             np.broadcast_to(maps, (size,) + maps.shape[1:]),
             np.broadcast_to(normals, (size,) + normals.shape[1:]),
             self.friction,
-            self.min_normal,
+            _broadcast_rows(self.min_normal, size),
             offsets,
             None if self.torsion is None else self.torsion.broadcast(size),
+            _broadcast_rows(self.max_normal, size),
+            _broadcast_rows(self.activation, size),
         )
 
     def subset(self, index: np.ndarray) -> FrictionCones:
         """The cones of the instances at ``index`` (of a batch already broadcast)."""
         offsets = None if self.offsets is None else self.offsets[index]
         torsion = None if self.torsion is None else self.torsion.rows(index)
-        return FrictionCones(self.force_maps[index], self.normals[index], self.friction, self.min_normal, offsets, torsion)
+        return FrictionCones(
+            self.force_maps[index], self.normals[index], self.friction, _rows_of(self.min_normal, index), offsets, torsion,
+            _rows_of(self.max_normal, index), _rows_of(self.activation, index),
+        )  # fmt: skip
 
     def usable(self) -> np.ndarray:
         """Per instance: every map, normal and offset is finite."""
@@ -293,6 +363,8 @@ def cone_violations(cones: FrictionCones, torques: Array) -> Array:
     """
     normal, tangential = force_parts(cones, torques)
     excess = np.maximum(tangential - cones.friction * normal, cones.min_normal - normal)
+    if cones.max_normal is not None:  # f_n ≤ f_max (+inf: none)
+        excess = np.maximum(excess, normal - cones.max_normal)
     if cones.torsion is not None:  # |m_n| ≤ γ f_n at the soft-finger contacts (γ = 0: a point contact, no moment)
         soft = cones.torsion.coefficients > 0
         twist = np.abs(cones.torsion.moments(torques)) - cones.torsion.coefficients * normal
@@ -305,7 +377,7 @@ def cone_violations(cones: FrictionCones, torques: Array) -> Array:
 def cone_scale(cones: FrictionCones, torques: Array) -> Array:
     """The size of the contact forces per instance (N): the tolerance of :func:`cone_violations` is relative to it."""
     forces = np.abs(cones.forces(np.nan_to_num(torques))).max(axis=(1, 2), initial=0.0)
-    return np.maximum(forces, cones.min_normal.max(initial=0.0))
+    return np.maximum(forces, cones.min_normal.max(axis=-1, initial=0.0))
 
 
 def validated_facets(facets: int) -> int:
@@ -317,7 +389,7 @@ def validated_facets(facets: int) -> int:
 
 def pyramid_rows(cones: FrictionCones, facets: int = DEFAULT_FACETS) -> tuple[Array, Array]:
     """The inscribed pyramids as G τ ≤ h: for each contact, ``facets`` side facets and f_n ≥ f_min (with f = A τ + b,
-    each row's b part moves to h).
+    each row's b part moves to h); then the soft fingers' torsion rows, then f_n ≤ f_max where the cones bound it.
 
     Returns
     -------
@@ -343,10 +415,30 @@ def pyramid_rows(cones: FrictionCones, facets: int = DEFAULT_FACETS) -> tuple[Ar
         in_force = np.concatenate([rows_in_force, -cones.normals[:, :, None, :]], axis=2)
         bound = bound - np.einsum("nkmi,nki->nkm", in_force, cones.offsets)
     matrix, bound = matrix.reshape(count, -1, matrix.shape[-1]), bound.reshape(count, -1)
-    if cones.torsion is None:
+    if cones.torsion is not None:
+        twist, limit = torsion_rows(cones)
+        matrix, bound = np.concatenate([matrix, twist], axis=1), np.concatenate([bound, limit], axis=1)
+    if cones.max_normal is None:
         return matrix, bound
-    twist, limit = torsion_rows(cones)
-    return np.concatenate([matrix, twist], axis=1), np.concatenate([bound, limit], axis=1)
+    ceiling, top = normal_ceiling_rows(cones)
+    return np.concatenate([matrix, ceiling], axis=1), np.concatenate([bound, top], axis=1)
+
+
+UNBOUNDED_ROW = 1e20
+"""The right-hand side of a row with no bound (f_max = +inf), for the solvers that take no infinite one; HiGHS reads
+it as infinite, and no force of a balanced answer comes near it."""
+
+
+def normal_ceiling_rows(cones: FrictionCones) -> tuple[Array, Array]:
+    """f_n ≤ f_max of every contact as G τ ≤ h: n·A τ ≤ f_max − n·b, shape (N, K, r), (N, K) (:data:`UNBOUNDED_ROW`
+    where f_max = +inf); no rows without largest normal forces."""
+    count = cones.force_maps.shape[0]
+    if cones.max_normal is None:
+        return np.zeros((count, 0, cones.n_actuators)), np.zeros((count, 0))
+    rows = np.einsum("nki,nkir->nkr", cones.normals, cones.force_maps)
+    pressed = np.einsum("nki,nki->nk", cones.normals, cones.offset_rows(slice(None)))
+    most = np.broadcast_to(cones.max_normal, (count, cones.count))
+    return rows, np.where(np.isfinite(most), most - pressed, UNBOUNDED_ROW)
 
 
 def torsion_rows(cones: FrictionCones) -> tuple[Array, Array]:

@@ -164,6 +164,21 @@ REGISTRATIONS: tuple[Registration, ...] = (
         "least peak |tau| within the limits and the exact friction cones (Clarabel SOCP, per instance): the peak bound with cones",
     ),
     Registration(
+        "socp-normal-ramp",
+        f"{CONTACT}.transitions:NormalForceRamp",
+        "socp with a contact's normal force bounded by activation x F while it is made or broken (PnC's ramp)",
+    ),
+    Registration(
+        "socp-weight-ramp",
+        f"{CONTACT}.transitions:ContactWeightRamp",
+        "socp plus a weight c (1 - activation) on a contact's force while it is made or broken (TSID's ramp)",
+    ),
+    Registration(
+        "socp-smooth",
+        f"{CONTACT}.transitions:SmoothSOCP",
+        "min |tau_k|^2 + lambda |tau_k - tau_k-1|^2 within the exact cones, along a trajectory",
+    ),
+    Registration(
         "qp-cones",
         f"{CONTACT}.pyramid:PyramidQP",
         "min-norm tau in the limits and inscribed friction pyramids (facets = 4; solver: any qpsolvers backend)",

@@ -267,6 +267,8 @@ class PreparedCall:
     def _solve_with_cones(self, gamma: ArrayLike, wrench: ArrayLike, cones: FrictionCones) -> InstanceResult:
         """:meth:`__call__` with this instance's cones."""
         gamma, wrench = self._arrays(gamma, wrench)
+        if cones.per_instance:  # largest normal forces: no fast path takes them (yet)
+            return self.general(gamma, wrench, cones)
         fast = self._cone_path(cones)
         if fast is not None:
             answer = fast(gamma, wrench, cones)

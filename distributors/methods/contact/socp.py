@@ -59,11 +59,15 @@ def conic_data(
     if cones is not None:
         maps, normals, offsets = cones.force_maps[index], cones.normals[index], cones.offset_rows(index)
         first, second = (axis[index] for axis in cones.tangents())
+        least, most = cones.least_normal(index), cones.largest_normal(index)
         for k in range(cones.count):
             # f = A τ + b: n·f ≥ f_min is −n·A τ ≤ n·b − f_min, and (μ n·f, t₁·f, t₂·f) ∈ SOC has s = b' − A' τ
             normal_row = normals[k] @ maps[k]
             inequalities.append(-normal_row[None])
-            bounds.append(np.array([normals[k] @ offsets[k] - cones.min_normal[k]]))
+            bounds.append(np.array([normals[k] @ offsets[k] - least[k]]))
+            if most is not None and np.isfinite(most[k]):  # n·f ≤ f_max is n·A τ ≤ f_max − n·b
+                inequalities.append(normal_row[None])
+                bounds.append(np.array([most[k] - normals[k] @ offsets[k]]))
             soc_rows.append(-np.vstack([cones.friction[k] * normal_row, first[k] @ maps[k], second[k] @ maps[k]]))
             soc_right.append(np.array([cones.friction[k] * normals[k] @ offsets[k], first[k] @ offsets[k], second[k] @ offsets[k]]))
         twist, limit = torsion_rows(cones.subset(np.array([index])) if cones.torsion is not None else cones)
@@ -175,6 +179,11 @@ def _times(offsets: Array | None, ratio: float) -> Array | None:
     return None if offsets is None else offsets * ratio
 
 
+def _instance(values: Array | None, rows: slice) -> Array | None:
+    """A (K,) or (N, K) per-contact field of the cones at one instance ``rows``, as (K,)."""
+    return values if values is None or values.ndim == 1 else values[rows][0]
+
+
 def unit_scaled(problem: ForceProblem) -> tuple[ForceProblem, float, tuple[float, float]]:
     """``problem`` brought to unit scale by one exact power-of-two pair (a, b) for the batch, b/a, and (a, b).
 
@@ -191,8 +200,9 @@ def unit_scaled(problem: ForceProblem) -> tuple[ForceProblem, float, tuple[float
     if cones is not None:
         torsion = None if cones.torsion is None else cones.torsion.scaled(ratio)
         cones = FrictionCones(
-            cones.force_maps, cones.normals, cones.friction, cones.min_normal * ratio, _times(cones.offsets, ratio), torsion
-        )
+            cones.force_maps, cones.normals, cones.friction, cones.min_normal * ratio, _times(cones.offsets, ratio), torsion,
+            _times(cones.max_normal, ratio), cones.activation,
+        )  # fmt: skip
     scaled = replace(
         problem,
         gamma=problem.gamma / gamma_scale,
@@ -223,9 +233,10 @@ def _unit_scaled_instances(problem: ForceProblem):
         single_cones = None
         if cones is not None:
             single_cones = FrictionCones.checked_already(
-                cones.force_maps[rows], normals[rows], cones.friction, cones.min_normal * ratio,
+                cones.force_maps[rows], normals[rows], cones.friction, _instance(cones.min_normal, rows) * ratio,
                 None if cones.offsets is None else cones.offsets[rows] * ratio,
                 None if cones.torsion is None else cones.torsion.rows(rows).scaled(ratio),
+                _times(_instance(cones.max_normal, rows), ratio), _instance(cones.activation, rows),
             )  # fmt: skip
         single = replace(
             problem,
@@ -240,10 +251,12 @@ def _unit_scaled_instances(problem: ForceProblem):
         yield index, single, 1.0 / ratio, (gamma_scale, wrench_scale)
 
 
-def each_at_unit_scale(problem: ForceProblem, solve_one, limit_atol: float = 1e-7) -> SolveOutput:
-    """``solve_one`` on each instance brought to its own unit scale (:func:`unit_scaled`).
+def each_at_unit_scale(problem: ForceProblem, solve_one, limit_atol: float = 1e-7, *, with_factor: bool = False) -> SolveOutput:
+    """``solve_one`` on each instance brought to its own unit scale (:func:`unit_scaled`), in order.
 
-    ``solve_one(single)`` takes a one-instance problem and returns (τ or None, status, message, certificate or None).
+    ``solve_one(single)`` takes a one-instance problem and returns (τ or None, status, message, certificate or None);
+    with ``with_factor``, ``solve_one(single, factor)`` also gets b/a, the factor that brings its τ back to the
+    problem's units (a method that carries τ from one instance to the next needs it).
     τ is scaled back here, and is FAILED if it leaves a limit by more than ``limit_atol`` of the limit's scale; an
     INFEASIBLE instance's certificate is turned into one of the instance itself (:func:`_rescaled_certificate`).
     ``info['certificate']`` holds it (NaN-padded, one row per instance; the rows follow :func:`conic_data`).
@@ -256,7 +269,7 @@ def each_at_unit_scale(problem: ForceProblem, solve_one, limit_atol: float = 1e-
     certificates: dict[int, Array] = {}
     found_at = np.zeros(size, dtype=bool)
     for index, single, factor, scales in _unit_scaled_instances(problem):
-        found, status[index], messages[index], certificate = solve_one(single)
+        found, status[index], messages[index], certificate = solve_one(single, factor) if with_factor else solve_one(single)
         if found is not None:
             torques[index] = np.asarray(found) * factor
             found_at[index] = True
@@ -438,21 +451,29 @@ class ConeSOCP(Distributor):
         )  # fmt: skip
 
     def _one(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
+        return conic_answer(single)
 
-        n_actuators = single.n_actuators
-        matrix, right, kinds = conic_data(single.gamma, single.wrench, single.lower, single.upper, single.cones, 0)
-        solver = clarabel_module().DefaultSolver(
-            identity_csc(n_actuators), np.zeros(n_actuators), dense_to_csc(matrix), right,
-            clarabel_cones(kinds), clarabel_settings(),
-        )  # fmt: skip
-        solution = solver.solve()
-        said = str(solution.status)
-        if said in ("Solved", "AlmostSolved"):
-            return np.asarray(solution.x), Status.OK, "", None
-        if "Infeasible" in said and certificate_checks(matrix, right, kinds, np.asarray(solution.z)):
-            return None, Status.INFEASIBLE, INFEASIBLE_MESSAGE, np.asarray(solution.z)
-        suffix = " (its certificate does not check)" if "Infeasible" in said else ""
-        return None, Status.FAILED, f"clarabel: {said}{suffix}", None
+
+def conic_answer(
+    single: ForceProblem, hessian: Array | None = None, linear: Array | None = None
+) -> tuple[Array | None, int, str, Array | None]:
+    """One instance of :class:`ConeSOCP`'s constraints with the objective ½ τᵀPτ + qᵀτ (default P = I, q = 0), through
+    one Clarabel solve: (τ or None, status, message, the checked Farkas certificate or None)."""
+    n_actuators = single.n_actuators
+    matrix, right, kinds = conic_data(single.gamma, single.wrench, single.lower, single.upper, single.cones, 0)
+    objective = identity_csc(n_actuators) if hessian is None else dense_to_csc(np.triu(hessian))
+    solver = clarabel_module().DefaultSolver(
+        objective, np.zeros(n_actuators) if linear is None else linear, dense_to_csc(matrix), right,
+        clarabel_cones(kinds), clarabel_settings(),
+    )  # fmt: skip
+    solution = solver.solve()
+    said = str(solution.status)
+    if said in ("Solved", "AlmostSolved"):
+        return np.asarray(solution.x), Status.OK, "", None
+    if "Infeasible" in said and certificate_checks(matrix, right, kinds, np.asarray(solution.z)):
+        return None, Status.INFEASIBLE, INFEASIBLE_MESSAGE, np.asarray(solution.z)
+    suffix = " (its certificate does not check)" if "Infeasible" in said else ""
+    return None, Status.FAILED, f"clarabel: {said}{suffix}", None
 
 
 class CvxpyConeSOCP(Distributor):
@@ -496,7 +517,10 @@ class CvxpyConeSOCP(Distributor):
                 force = cones.force_maps[0, k] @ tau + cones.offset_rows(0)[k]
                 normal = cones.normals[0, k] @ force
                 tangential = cp.hstack([first[0, k] @ force, second[0, k] @ force])
-                constraints += [normal >= cones.min_normal[k], cp.SOC(cones.friction[k] * normal, tangential)]
+                constraints += [normal >= cones.least_normal(0)[k], cp.SOC(cones.friction[k] * normal, tangential)]
+                most = cones.largest_normal(0)
+                if most is not None and np.isfinite(most[k]):
+                    constraints.append(normal <= most[k])
                 if cones.torsion is not None and cones.torsion.coefficients[k] > 0:  # a soft finger: |m_n| ≤ γ f_n
                     offset = 0.0 if cones.torsion.offsets is None else cones.torsion.offsets[0, k]
                     moment = cones.torsion.maps[0, k] @ tau + offset
