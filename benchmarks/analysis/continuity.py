@@ -145,7 +145,8 @@ def features(prepared: PreparedCase, name: str, load_index: int, torques: Array)
 
     A distributor whose answer depends on the points before it
     (``needs_ordered_batch``) cannot be restarted inside a window: its
-    candidates are reported unrefined, as confirmed.
+    candidates are reported unrefined, as confirmed; so are those of a case whose contacts follow a schedule, where
+    the jumps at the switches are what the case measures (:mod:`benchmarks.analysis.transitions`).
     """
     case = prepared.case
     if case.layout != "path" or case.parameter is None:
@@ -165,7 +166,7 @@ def features(prepared: PreparedCase, name: str, load_index: int, torques: Array)
         ordered = distributor.capabilities.needs_ordered_batch
     except Exception:  # noqa: BLE001 - a distributor that cannot be built again: its candidates stay unrefined
         distributor, ordered = None, True
-    if ordered or distributor is None:
+    if ordered or distributor is None or case.schedule is not None:
         found = [Feature(kind, float(np.mean(parameter[group])), coarse, np.nan, True) for kind, group, coarse in candidates]
         return sorted(found, key=lambda feature: feature.s)
     windows = [(max(group[0] - WINDOW, 0), min(group[-1] + WINDOW + 1, case.count - 1)) for _, group, _ in candidates]

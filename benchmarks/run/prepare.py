@@ -59,8 +59,18 @@ class PreparedCase:
             return self.cones
         if load_index not in self.load_cones:
             wrench = self.case.task_wrench(load_index)
-            self.load_cones[load_index] = mechanism.friction_cones(self.kinematics, self.case.points, wrench)
+            self.load_cones[load_index] = self.case.scheduled_cones(
+                mechanism.friction_cones(self.kinematics, self.case.points, wrench)
+            )
         return self.load_cones[load_index]
+
+    def lifted_torques(self) -> tuple[np.ndarray, Array] | None:
+        """Where the schedule lifts chains (N, r) and their torques there, g(q) (:mod:`benchmarks.suite.schedules`);
+        None without a schedule."""
+        case = self.case
+        if case.schedule is None:
+            return None
+        return case.schedule.lifted_torques(self.kinematics, case.chain_actuators, case.parameter)
 
     @property
     def crossing_s(self) -> Array:
@@ -89,10 +99,13 @@ def _derived(case: Case) -> tuple:
     analysis = analyse_singularities(case.mechanism, kinematics)
     found = crossings(case.mechanism, analysis) if case.layout == "path" else []
     mechanism = case.mechanism
-    cones = None if mechanism.cones_depend_on_load else mechanism.friction_cones(kinematics, case.points)
+    cones = None if mechanism.cones_depend_on_load else case.scheduled_cones(mechanism.friction_cones(kinematics, case.points))
     load_cones = {}
     if mechanism.cones_depend_on_load:
-        load_cones = {k: mechanism.friction_cones(kinematics, case.points, case.task_wrench(k)) for k in range(len(case.loads))}
+        load_cones = {
+            k: case.scheduled_cones(mechanism.friction_cones(kinematics, case.points, case.task_wrench(k)))
+            for k in range(len(case.loads))
+        }
     fingerprint = case_fingerprint(case, kinematics.gamma, problem_arrays(case, kinematics, cones, load_cones))
     return kinematics, analysis, found, fingerprint, cones, load_cones
 

@@ -48,6 +48,7 @@ from benchmarks.run.resume import close_run, open_run, read_manifest
 from benchmarks.run.skips import known_capabilities, skip_reason
 from benchmarks.suite.cases import Case
 from benchmarks.suite.claims import evaluate_claims
+from distributors.checks.residuals import limit_violations
 from distributors.core.problem import Array
 from distributors.kernels.warmup import EVERYTHING, Scope
 from run_format import RunPaths, worker_count, write_csv, write_json
@@ -105,9 +106,26 @@ def distribute_case(prepared: PreparedCase, distributor: distributors.Distributo
         case.lower,
         case.upper,
     )
+    with_lifted_torques(prepared, result)
     seconds = time.perf_counter() - start
     explain_invalid(prepared, result)
     return LoadOutcome(result, seconds)
+
+
+def with_lifted_torques(prepared: PreparedCase, result: distributors.Distribution) -> None:
+    """Write the schedule's lifted chains' torques (their own g(q), :mod:`benchmarks.suite.schedules`) into every
+    answer, in place, and their limits into its limit violation: those rows of Γ are zero, so no distributor chooses
+    them, and equilibrium and the cones do not change."""
+    lifted = prepared.lifted_torques()
+    if lifted is None:
+        return
+    where, torques = lifted
+    answered = np.isfinite(result.torques).all(axis=1)
+    rows = answered[:, None] & where
+    result.torques[rows] = torques[rows]
+    case = prepared.case
+    if case.has_limits:
+        result.limit_violation[answered] = limit_violations(result.torques[answered], case.lower, case.upper)
 
 
 def explain_invalid(prepared: PreparedCase, result: distributors.Distribution) -> None:

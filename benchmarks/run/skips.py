@@ -77,12 +77,19 @@ def _no_contacts(capabilities: Capabilities, case: Case, alternatives: Sequence[
     )
 
 
+def _no_transitions(capabilities: Capabilities, case: Case, alternatives: Sequence[str], problem: str | None) -> str | None:
+    if not capabilities.needs_transitions or getattr(case, "schedule", None) is not None:
+        return None
+    return "a remedy for contacts that are made or broken; this case's contacts do not change (it would be socp)"
+
+
 SKIP_RULES: tuple[SkipRule, ...] = (
     SkipRule("an ordered trajectory on a grid", _unordered),
     SkipRule("a method defined by bounds on a case without them", _unbounded),
     SkipRule("more redundancy than the method handles", _too_redundant),
     SkipRule("a slow per-instance path on a large case", _too_slow),
     SkipRule("a friction-cone method on a case without contacts", _no_contacts),
+    SkipRule("a transition remedy on a case whose contacts do not change", _no_transitions),
 )
 """The rules, in the order they are asked."""
 

@@ -14,6 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from benchmarks.mechanisms import Kinematics, Mechanism
+from benchmarks.suite.schedules import ContactSchedule
 from distributors.core.types import Array
 
 
@@ -67,6 +68,9 @@ class Case:
         The length (m) that puts the rotational task coordinates in units of length (:meth:`Kinematics.nondimensional`),
         so that the unit of length changes no answer; default the mechanism's documented one
         (:attr:`Mechanism.characteristic_length`).
+    schedule : ContactSchedule, optional
+        Paths of a chain mechanism: which chain is in contact where, and how contacts are made and broken
+        (:mod:`benchmarks.suite.schedules`); Γ, the weight term, the cones and the lifted chains' torques follow it.
     """
 
     name: str
@@ -89,6 +93,7 @@ class Case:
     inertial: Array | None = None
     grid_coordinates: tuple[int, int] = (0, 1)
     characteristic_length: float | None = None
+    schedule: ContactSchedule | None = None
 
     def __post_init__(self) -> None:
         task_dim, n_actuators = self.mechanism.task_dim, self.mechanism.n_actuators
@@ -109,6 +114,7 @@ class Case:
             raise ValueError(f"case {self.name!r}: lower limits {self.lower.tolist()} exceed upper {self.upper.tolist()}")
         self._check_timing()
         self._check_actuators()
+        self._check_schedule()
         if self.layout == "grid" and self.grid_axes is None:
             raise ValueError(f"case {self.name!r}: a grid needs grid_axes")
         if self.grid_axes is not None and self.grid_axes[0].size * self.grid_axes[1].size != self.points.shape[0]:
@@ -124,13 +130,47 @@ class Case:
             return None
         return self.characteristic_length if self.characteristic_length is not None else self.mechanism.characteristic_length
 
-    def kinematics(self, points: Array | None = None, **options) -> Kinematics:
+    def kinematics(self, points: Array | None = None, *, parameter: Array | None = None, **options) -> Kinematics:
         """Γ at ``points`` (default the case's; ``ordered`` as :attr:`follow_branch`), in the units of
-        :meth:`Kinematics.nondimensional` with :attr:`length`: what the distributors get (with :meth:`wrench`)."""
+        :meth:`Kinematics.nondimensional` with :attr:`length`: what the distributors get (with :meth:`wrench`). With a
+        :attr:`schedule`, the lifted chains leave the closed chain at each point's path parameter (``parameter``, the
+        case's own by default)."""
         options.setdefault("ordered", self.follow_branch)
         kinematics = self.mechanism.gamma(self.points if points is None else points, **options)
+        if self.schedule is not None:
+            kinematics = self.schedule.kinematics(kinematics, self.chain_actuators, self._parameter_at(points, parameter))
         length = self.length
         return kinematics if length is None else kinematics.nondimensional(self.mechanism.rotational_coordinates, length)
+
+    @property
+    def chain_actuators(self) -> list[int]:
+        """The actuated joints of each chain, in order (a mechanism of chains)."""
+        return [len(chain.actuated) for chain in getattr(self.mechanism, "chains", ())]
+
+    def _parameter_at(self, points: Array | None, parameter: Array | None) -> Array:
+        if points is None or parameter is not None:
+            return self.parameter if parameter is None else parameter
+        raise ValueError(f"case {self.name!r}: its contacts follow a schedule in s: give the points' path parameter")
+
+    def scheduled_cones(self, cones, parameter: Array | None = None):
+        """``cones`` (of the case's points, or of points at ``parameter``) with the schedule's lifted contacts and
+        activations; as they are without a schedule."""
+        if self.schedule is None or cones is None:
+            return cones
+        contact_chains = [number for number, chain in enumerate(self.mechanism.chains) if chain.contact != "rigid"]
+        return self.schedule.cones(cones, contact_chains, self.parameter if parameter is None else parameter)
+
+    def _check_schedule(self) -> None:
+        """A schedule belongs to a path of chains, one entry per chain."""
+        if self.schedule is None:
+            return
+        chains = getattr(self.mechanism, "chains", None)
+        if self.layout != "path" or self.parameter is None or chains is None:
+            raise ValueError(f"case {self.name!r}: a contact schedule needs a path (with its parameter s) of a mechanism of chains")
+        if self.schedule.chain_count != len(chains):
+            raise ValueError(
+                f"case {self.name!r}: the schedule gives {self.schedule.chain_count} chains; the mechanism has {len(chains)}"
+            )
 
     def _check_timing(self) -> None:
         """A timed path's times and inertial wrenches: one per point, times increasing."""

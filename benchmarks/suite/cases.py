@@ -30,6 +30,7 @@ from benchmarks.suite.paper_cases import (
     platform_path,
 )
 from benchmarks.suite.spatial_cases import SPATIAL_CASES
+from benchmarks.suite.transition_cases import TRANSITION_CASES
 
 __all__ = [
     "PAPER_SUBFIGURES",
@@ -120,5 +121,5 @@ def get_case(name: str) -> Case:
     return case
 
 
-for _name, _factory, _description in PAPER_CASES + list(CABLE_CASES) + list(SPATIAL_CASES):
+for _name, _factory, _description in PAPER_CASES + list(CABLE_CASES) + list(SPATIAL_CASES) + list(TRANSITION_CASES):
     register_case(_name, _factory, _description)

@@ -32,8 +32,9 @@ class Needs:
         The largest degree of redundancy r − d the method handles (the barycentre needs r − d ≤ 2); a larger problem
         raises :class:`~distributors.core.errors.InvalidProblemError`. None: any.
     needs_transitions : bool
-        The method differs from another only while contacts are made or broken (it reads
-        :attr:`~distributors.geometry.cones.FrictionCones.activation`): a benchmark runs it where contacts change.
+        The method is meant for contacts that are made or broken (it reads
+        :attr:`~distributors.geometry.cones.FrictionCones.activation`, or smooths across switches): a benchmark runs
+        it where contacts change.
     """
 
     needs_bounds: bool = False

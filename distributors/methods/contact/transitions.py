@@ -9,7 +9,7 @@ with what it changes while a contact's activation a_k (:attr:`FrictionCones.acti
 1 made) is below 1:
 
 - :class:`NormalForceRamp` (``socp-normal-ramp``): the contact's largest normal force ramped with its activation,
-  f_n ≤ a_k F, and its least one f_min a_k, so that it takes the load over the window. The
+  f_n ≤ max(a_k F, f_min), so that it takes the load over the window. The
   ``MaxNormalForceTrajectoryManager`` of junhyeokahn/PnC ramps this bound over a window (about 1 s) at touch-down.
 - :class:`ContactWeightRamp` (``socp-weight-ramp``): a weight on the new contact's force, P = I + Σ ρ_k A_kᵀA_k,
   q = Σ ρ_k A_kᵀb_k, ρ_k = c (1 − a_k) / ‖A_k‖₂² (the force f_k = A_k τ + b_k), ramped down as the contact is made:
@@ -38,7 +38,7 @@ def _remedy_capabilities(ordered: bool = False) -> Capabilities:
     """socp's promises, without its bound (a remedy's τ is not the least 2-norm), for cases whose contacts change."""
     base = ConeSOCP.capabilities
     guarantees = replace(base.guarantees, lower_bound_of=None)
-    return replace(base, needs=Needs(needs_ordered_batch=ordered, needs_transitions=not ordered), guarantees=guarantees,
+    return replace(base, needs=Needs(needs_ordered_batch=ordered, needs_transitions=True), guarantees=guarantees,
                    family="transition")  # fmt: skip
 
 
@@ -71,8 +71,8 @@ class NormalForceRamp(_NoConeFastPath, ConeSOCP):
     Notes
     -----
     The junhyeokahn/PnC controllers ramp the maximum normal force of a touching-down foot from 0 to its maximum over
-    a window (``MaxNormalForceTrajectoryManager``); the least normal force f_min is ramped alike here, so that the two
-    bounds stay ordered (a_k = 0: f = 0).
+    a window (``MaxNormalForceTrajectoryManager``). The bound never goes below the contact's least normal force f_min
+    (a schedule ramps that one with the activation, :mod:`benchmarks.suite.schedules`: at a_k = 0, f = 0).
     """
 
     capabilities = _remedy_capabilities()
@@ -90,7 +90,7 @@ class NormalForceRamp(_NoConeFastPath, ConeSOCP):
         activation = _activations(cones)
         count = len(activation)
         force = np.linalg.norm(problem.wrench, axis=1)[:, None] if self.force is None else np.full((count, 1), self.force)
-        least = np.broadcast_to(cones.min_normal, activation.shape) * activation
+        least = np.broadcast_to(cones.min_normal, activation.shape)
         most = np.where(activation < 1, activation * force, np.inf)
         if cones.max_normal is not None:
             most = np.minimum(most, np.broadcast_to(cones.max_normal, activation.shape))

@@ -1,0 +1,113 @@
+"""Built-in cases whose contacts are made and broken along the path (:mod:`benchmarks.suite.schedules`).
+
+- ``solo12-crawl-path``: Solo12 crawling in place, one foot in the air at a time (a crawl: duty factor 0.85), its
+  body circling over the support triangle of the three feet down, so that its weight moves between support polygons.
+- ``dual-ur5-release-path``: two UR5 carry the box together, then arm 2 lets go and arm 1 takes the whole load.
+
+Both carry the chains' own weight and the object's inertia along the timed path. What is simplified is said in each
+description: a lifted foot or a released flange stays where its contact was (no swing motion, so no swing dynamics),
+holding itself with its own gravity torques.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from benchmarks.mechanisms.cable_platform import GRAVITY
+from benchmarks.mechanisms.urdf.robots import SOLO12_MASS, SOLO12_TORQUE, UR5_TORQUE, dual_ur5, solo12
+from benchmarks.suite.cable_cases import weight_disturbances
+from benchmarks.suite.case import Case
+from benchmarks.suite.schedules import ContactSchedule, gait
+from benchmarks.suite.spatial_cases import SKIP_MANY_SETS, SKIP_SLOW
+from benchmarks.suite.trajectories import waypoint_trajectory
+
+CRAWL_POINTS = 241
+CRAWL_SECONDS = 4.0
+"""One crawl cycle: each foot in the air for 0.6 s."""
+CRAWL_DUTY = 0.85
+CRAWL_RADIUS = 0.05
+"""m: the body's circle about the stance centre; the centre of mass stays about this far inside each support triangle."""
+CRAWL_HEIGHT = 0.22
+CRAWL_WINDOW = 0.04
+"""The transition window in s (0.16 s): over it a foot is loaded after touch-down and unloaded before lift-off."""
+CRAWL_ORDER = ("FL", "FR", "HR", "HL")
+"""The feet lift in turn around the body, clockwise seen from above, each when the body is farthest from it."""
+
+TRANSITION_REMEDIES = ("socp-normal-ramp", "socp-weight-ramp", "socp-smooth")
+
+
+def _circle(count: int, seconds: float, radius: float, start_angle: float, height: float):
+    """Poses, velocities, accelerations of the body on a horizontal circle, clockwise, one turn in ``seconds``."""
+    s = np.linspace(0.0, 1.0, count)
+    omega = -2 * np.pi / seconds
+    angle = start_angle + omega * s * seconds
+    poses = np.zeros((count, 6))
+    poses[:, 0], poses[:, 1], poses[:, 2] = radius * np.cos(angle), radius * np.sin(angle), height
+    velocities, accelerations = np.zeros_like(poses), np.zeros_like(poses)
+    velocities[:, 0], velocities[:, 1] = -radius * omega * np.sin(angle), radius * omega * np.cos(angle)
+    accelerations[:, 0], accelerations[:, 1] = -radius * omega**2 * np.cos(angle), -radius * omega**2 * np.sin(angle)
+    return s, s * seconds, poses, velocities, accelerations
+
+
+def solo12_crawl_path(window: float = CRAWL_WINDOW) -> Case:
+    """Solo12 crawling in place: one cycle, each foot lifted for 15 % of it, made and broken over ``window`` of s."""
+    mechanism = solo12()
+    legs = [chain.name for chain in mechanism.chains]
+    # foot k lifts when the body is opposite it: the body starts between HL and FL and turns clockwise
+    feet = {leg: np.arctan2(*reversed(mechanism.chains[legs.index(leg)].contact_point[:2])) for leg in legs}
+    start = feet["FL"] + np.pi + np.pi / 4  # a quarter turn before the body is opposite FL
+    s, time, poses, velocities, accelerations = _circle(CRAWL_POINTS, CRAWL_SECONDS, CRAWL_RADIUS, start, CRAWL_HEIGHT)
+    centres = {leg: (number + 0.5) / len(CRAWL_ORDER) for number, leg in enumerate(CRAWL_ORDER)}
+    phases = [(centres[leg] - (1 + CRAWL_DUTY) / 2) % 1.0 for leg in legs]
+    schedule = gait(len(legs), 1.0, CRAWL_DUTY, phases, window)
+    loads, labels = weight_disturbances(round(0.05 * SOLO12_MASS * GRAVITY, 3), 0.25)
+    upper = np.full(mechanism.n_actuators, float(SOLO12_TORQUE))
+    description = (
+        f"{mechanism.name} (r = 12, d = 6, with the chains' own weight), crawling in place in {CRAWL_SECONDS:g} s: the body "
+        f"circles {CRAWL_RADIUS * 100:g} cm about the stance centre at {CRAWL_HEIGHT * 100:g} cm (with its inertia) while "
+        f"each foot in turn ({', '.join(CRAWL_ORDER)}) is lifted when the body is farthest from it; {schedule.describe()}; "
+        "a lifted foot stays at its footprint holding its own weight (no swing motion modelled); "
+        f"{len(loads)} loads, |τ| ≤ {SOLO12_TORQUE:g} N·m"
+    )
+    inertial = mechanism.inertial_wrench(poses, velocities, accelerations)
+    return Case(
+        "solo12-crawl-path", description, mechanism, poses, "path", loads, labels, -upper, upper, parameter=s,
+        follow_branch=True, weight=True, skip={**SKIP_SLOW, **SKIP_MANY_SETS}, distributors=(), time=time, inertial=inertial,
+        schedule=schedule,
+    )  # fmt: skip
+
+
+RELEASE_POINTS = 121
+RELEASE_SECONDS = 2.0
+RELEASE_AT = 0.5
+"""s: arm 2 lets go halfway along the carry."""
+
+
+def dual_ur5_release_path() -> Case:
+    """Two UR5 carry the box 10 cm forward and 10 cm up in 2 s; at s = 0.5 arm 2 lets go (instantly) and arm 1 carries
+    the rest alone (r = 6 = d: its torques are then unique)."""
+    mechanism = dual_ur5()
+    path = ((0.4, 0.0, 0.3, 0.0, 0.0, 0.0), (0.5, 0.0, 0.4, 0.0, 0.0, 0.0))
+    timed = waypoint_trajectory(list(path), [RELEASE_SECONDS], RELEASE_SECONDS / (RELEASE_POINTS - 1))
+    schedule = ContactSchedule(((), ((RELEASE_AT, 1.0),)), 0.0)
+    loads, labels = weight_disturbances(3.0, 1.0)
+    upper = np.tile(UR5_TORQUE, 2)
+    description = (
+        f"{mechanism.name} (r = 12, d = 6, with the chains' own weight), the box carried 10 cm forward and up in "
+        f"{RELEASE_SECONDS:g} s (quintic, with its inertia); {schedule.describe().replace('chain 2', 'arm 2')}: arm 1 then "
+        "carries the box alone (r = 6 = d); a released arm holds its flange where it let go (its own weight only); "
+        f"{len(loads)} loads, |τ| ≤ {sorted(set(UR5_TORQUE))} N·m"
+    )
+    inertial = mechanism.inertial_wrench(timed.poses, timed.velocities, timed.accelerations)
+    return Case(
+        "dual-ur5-release-path", description, mechanism, timed.poses, "path", loads, labels, -upper, upper,
+        parameter=timed.parameter, follow_branch=True, weight=True, skip={**SKIP_SLOW, **SKIP_MANY_SETS}, time=timed.time,
+        inertial=inertial, schedule=schedule,
+    )  # fmt: skip
+
+
+TRANSITION_CASES = (
+    ("solo12-crawl-path", solo12_crawl_path, "Solo12 crawling in place: each foot lifted in turn, the body over the support"),
+    ("dual-ur5-release-path", dual_ur5_release_path, "two UR5 carrying a box, then one lets go and the other takes the load"),
+)
+"""(name, factory, description) of the built-in transition cases, registered by :mod:`benchmarks.suite.cases`."""
