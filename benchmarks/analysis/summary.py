@@ -30,13 +30,14 @@ import pandas as pd
 
 from benchmarks.analysis import metrics
 from benchmarks.analysis.continuity import continuity_columns, features
+from benchmarks.analysis.transitions import TRANSITION_COLUMNS, transition_metrics
 from benchmarks.run.point_files import LoadOutcome
 from benchmarks.run.prepare import PreparedCase
 from benchmarks.suite.cases import Case
 from distributors import Distribution, Status
 from distributors.checks.verification import relative_limit_violations
 from distributors.core.problem import Array
-from distributors.geometry.cones import CONE_RTOL, cone_scale, friction_margins
+from distributors.geometry.cones import CONE_RTOL, cone_scale, force_parts, friction_margins
 from run_format import Column, Schema
 from run_format.columns import SUMMARY
 
@@ -306,6 +307,23 @@ def _growth(result: LoadResult) -> dict[str, Any]:
     }
 
 
+def _transitions(result: LoadResult) -> dict[str, Any]:
+    """The transition metrics (:mod:`benchmarks.analysis.transitions`) of a path whose contacts follow a schedule."""
+    case = result.prepared.case
+    if case.schedule is None or not result.on_path:
+        return dict.fromkeys(TRANSITION_COLUMNS, np.nan)
+    distribution = result.distribution
+    torques = result.answered_torques
+    cones = result.prepared.cones_for(result.load_index)
+    answered = np.isfinite(torques).all(axis=1)[:, None]
+    normal = None if cones is None else np.where(answered, force_parts(cones, np.nan_to_num(torques))[0], np.nan)
+    return transition_metrics(
+        torques, normal, case.parameter, case.schedule.in_transition(case.parameter), [at for _, at, _ in case.schedule.switches()],
+        distribution.ok, distribution.relative_residual, distribution.limit_violation, distribution.cone_violation,
+        case.schedule.window,
+    )  # fmt: skip
+
+
 def _not_yet(result: LoadResult) -> dict[str, Any]:
     return {}  # filled in by fill_gaps once every pair is done
 
@@ -345,6 +363,7 @@ def _register_builtins() -> None:
         ("continuity", _continuity, ("jumps", "jumps_at", "kinks", "kinks_at")),
         ("crossing bands", _bands, ("band_peak", "away_peak")),
         ("growth near singularities", _growth, ("static_growth_slope", "kinematic_growth_slope")),
+        ("transitions", _transitions, TRANSITION_COLUMNS),
         ("gaps to the lower bounds", _not_yet, GAP_COLUMNS),
         ("cost", _cost, ("seconds", "us_per_instance", "setup_seconds", "prepared_us")),
     ]

@@ -228,6 +228,7 @@ def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
         columns[f"chain_rcond_{chain + 1}"] = analysis.chain_rcond[:, chain]
     columns.update(workspace_columns(case, prepared.kinematics))
     columns.update(friction_feasibility(case, prepared.kinematics, prepared.cones_for))
+    columns.update(schedule_columns(case))
     gamma = prepared.kinematics.gamma
     n_actuators, task_dim = gamma.shape[-2:]
     if not per_set:
@@ -240,6 +241,20 @@ def analysis_frame(prepared: PreparedCase) -> pd.DataFrame:
         for actuator in members:
             columns[f"u_{tag}_tau{actuator + 1}"] = solutions[:, index, actuator]
     return pd.DataFrame(columns)
+
+
+def schedule_columns(case: Case) -> dict[str, Any]:
+    """Where the case's contacts follow a schedule: per chain, ``contact_<i>`` (1 in contact, 0 lifted) and
+    ``activation_<i>``, and ``in_transition`` (1 in a transition window, or across an instant switch); none without."""
+    if case.schedule is None:
+        return {}
+    columns: dict[str, Any] = {}
+    touching, activation = case.schedule.contact(case.parameter), case.schedule.activation(case.parameter)
+    for chain in range(touching.shape[1]):
+        columns[f"contact_{chain + 1}"] = touching[:, chain].astype(int)
+        columns[f"activation_{chain + 1}"] = activation[:, chain]
+    columns["in_transition"] = case.schedule.in_transition(case.parameter).astype(int)
+    return columns
 
 
 PER_SET_COLUMNS_MAX = 84
@@ -275,6 +290,14 @@ def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None)
         "mechanism": mechanism.describe(),
         "mechanism_type": type(mechanism).__name__,
         "ends": case.points[[0, -1]].tolist(),
+        "schedule": None
+        if case.schedule is None
+        else {
+            "lifted": [list(map(list, intervals)) for intervals in case.schedule.lifted],
+            "window": case.schedule.window,
+            "chains": [chain.name for chain in mechanism.chains],
+            "describe": case.schedule.describe(),
+        },
         "layout": case.layout,
         "figure": case.figure,
         "points": case.count,
