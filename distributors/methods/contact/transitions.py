@@ -12,7 +12,7 @@ with what it changes while a contact's activation a_k (:attr:`FrictionCones.acti
   f_n ≤ max(a_k F, f_min), so that it takes the load over the window. The
   ``MaxNormalForceTrajectoryManager`` of junhyeokahn/PnC ramps this bound over a window (about 1 s) at touch-down.
 - :class:`ContactWeightRamp` (``socp-weight-ramp``): a weight on the new contact's force, P = I + Σ ρ_k A_kᵀA_k,
-  q = Σ ρ_k A_kᵀb_k, ρ_k = c (1 − a_k) / ‖A_k‖₂² (the force f_k = A_k τ + b_k), ramped down as the contact is made:
+  q = Σ ρ_k A_kᵀb_k, ρ_k = c (1 − a_k) / (a_k ‖A_k‖₂²) (the force f_k = A_k τ + b_k), ramped down as it is made:
   the remedy of loco-3d/multicontact-locomotion-planning PR #48 for TSID's force regularisation.
 - :class:`SmoothSOCP` (``socp-smooth``): a penalty on the change of τ between consecutive instances, P = (1 + λ) I,
   q = −λ τ_{k−1}: :class:`~distributors.methods.baselines.smooth_qp.SmoothQuadraticProgram`'s idea with the cones.
@@ -63,8 +63,9 @@ class NormalForceRamp(_NoConeFastPath, ConeSOCP):
     Parameters
     ----------
     force : float, optional
-        F (N, in the problem's units): the largest normal force of a contact that is fully made. Default: ‖w‖₂ of the
-        instance, the whole load on the one contact (the bound then binds only early in the window).
+        F (N, in the problem's units): what the bound reaches as the contact is fully made (it is lifted at a_k = 1).
+        Default: the instance's equal share, ‖w‖₂ over the number of contacts whose force map is not zero, so that the
+        bound binds over the whole window (a larger F lets the contact take its share early in it).
     rcond : float, optional
         Rank threshold of Γ.
 
@@ -89,7 +90,11 @@ class NormalForceRamp(_NoConeFastPath, ConeSOCP):
             return super()._solve(problem)
         activation = _activations(cones)
         count = len(activation)
-        force = np.linalg.norm(problem.wrench, axis=1)[:, None] if self.force is None else np.full((count, 1), self.force)
+        if self.force is None:  # the equal share of the load among the contacts that can carry some
+            carrying = np.maximum((np.abs(cones.force_maps).max(axis=(2, 3)) > 0).sum(axis=1), 1)
+            force = (np.linalg.norm(problem.wrench, axis=1) / carrying)[:, None]
+        else:
+            force = np.full((count, 1), self.force)
         least = np.broadcast_to(cones.min_normal, activation.shape)
         most = np.where(activation < 1, activation * force, np.inf)
         if cones.max_normal is not None:
@@ -102,15 +107,17 @@ class NormalForceRamp(_NoConeFastPath, ConeSOCP):
 
 
 class ContactWeightRamp(_NoConeFastPath, ConeSOCP):
-    """Torques in the exact cones minimising ½‖τ‖² + ½ Σ ρ_k ‖f_k‖², ρ_k = c (1 − a_k) / ‖A_k‖₂².
+    """Torques in the exact cones minimising ½‖τ‖² + ½ Σ ρ_k ‖f_k‖², ρ_k = c (1 − a_k) / (a_k ‖A_k‖₂²).
 
-    Registered as ``socp-weight-ramp``. With every activation 1 it is ``socp``.
+    Registered as ``socp-weight-ramp``. With every activation 1 it is ``socp``; at a_k = 0 (ρ_k infinite) the
+    contact carries nothing (f_max = 0).
 
     Parameters
     ----------
     weight : float
-        c ≥ 0 (default 100): the weight of a just-touching contact's force, against ‖τ‖², per unit of ‖A_k‖₂²
-        (which makes it free of units). At a_k = 0 the contact's force is then about 1/(1 + c) of what ``socp`` gives it.
+        c > 0 (default 1), per unit of ‖A_k‖₂² (which makes it free of units). Where the contacts' forces are the
+        torques themselves (A_k = [0 … I … 0]) and the load is shared equally, the stationarity conditions give the new
+        contact f_k = ν / (1 + ρ_k) against ν for the others: with c = 1, a_k times their share, growing linearly.
     rcond : float, optional
         Rank threshold of Γ.
 
@@ -123,15 +130,25 @@ class ContactWeightRamp(_NoConeFastPath, ConeSOCP):
 
     capabilities = _remedy_capabilities()
 
-    def __init__(self, weight: float = 100.0, *, rcond: float | None = None) -> None:
+    def __init__(self, weight: float = 1.0, *, rcond: float | None = None) -> None:
         super().__init__(rcond=rcond)
-        if not (np.isfinite(weight) and weight >= 0):
-            raise ValueError(f"weight must be a finite number >= 0; got {weight!r}")
+        if not (np.isfinite(weight) and weight > 0):
+            raise ValueError(f"weight must be a finite number > 0; got {weight!r}")
         self.weight = float(weight)
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
-        if problem.cones is None or problem.cones.activation is None:
+        cones = problem.cones
+        if cones is None or cones.activation is None:
             return super()._solve(problem)
+        activation = _activations(cones)
+        if (activation == 0).any():  # ρ = ∞: the contact carries nothing
+            least = np.where(activation == 0, 0.0, np.broadcast_to(cones.min_normal, activation.shape))
+            most = np.inf if cones.max_normal is None else np.broadcast_to(cones.max_normal, activation.shape)
+            most = np.where(activation == 0, 0.0, most)
+            cones = FrictionCones.checked_already(
+                cones.force_maps, cones.normals, cones.friction, least, cones.offsets, cones.torsion, most, cones.activation
+            )
+            problem = replace(problem, cones=cones)
         return each_at_unit_scale(problem, self._weighted, self.capabilities.limit_atol)
 
     def _weighted(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
@@ -140,9 +157,9 @@ class ContactWeightRamp(_NoConeFastPath, ConeSOCP):
         hessian, linear = np.eye(single.n_actuators), np.zeros(single.n_actuators)
         for k, activation in enumerate(_activations(cones)[0]):
             size = float(np.linalg.norm(maps[k], 2))
-            if activation >= 1 or size == 0:
+            if activation >= 1 or activation == 0 or size == 0:
                 continue
-            rho = self.weight * (1.0 - activation) / size**2
+            rho = self.weight * (1.0 - activation) / (activation * size**2)
             hessian += rho * maps[k].T @ maps[k]
             linear += rho * maps[k].T @ offsets[k]
         return conic_answer(single, hessian, linear)

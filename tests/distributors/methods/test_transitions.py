@@ -72,14 +72,23 @@ def test_normal_ramp_bounds_the_new_contact(activation, expected_new):
     np.testing.assert_allclose(normal[:3], (WEIGHT - expected_new) / 3, rtol=1e-6)
 
 
+@pytest.mark.parametrize("activation", [0.0, 0.25, 0.5, 0.9])
+def test_normal_ramp_reaches_the_equal_share_by_default(activation):
+    """Default F = ‖w‖ / 4 = 3 (four feet can carry): below a = 1 the new foot's bound 3a binds (min-norm's share is 3),
+    so it carries 3a and the others (12 − 3a)/3."""
+    gamma, cones = stance((True,) * 4, activation=np.array([1.0, 1.0, 1.0, activation]))
+    normal = normals("socp-normal-ramp", gamma, cones)
+    np.testing.assert_allclose(normal, [(12 - 3 * activation) / 3] * 3 + [3 * activation], rtol=1e-6, atol=1e-8)
+
+
 @pytest.mark.parametrize("activation", [0.0, 0.3, 0.9, 1.0])
 def test_weight_ramp_matches_its_stationarity(activation):
-    """min ½Σ‖f_k‖² + ½ρ‖f_4‖², ρ = c(1 − a) (‖A_4‖₂ = 1), Σ f = w: f_k = ν for the three, f_4 = ν / (1 + ρ), so
-    ν = W / (3 + 1 / (1 + ρ))."""
+    """min ½Σ‖f_k‖² + ½ρ‖f_4‖², ρ = c(1 − a)/a (‖A_4‖₂ = 1), Σ f = w: f_k = ν for the three, f_4 = ν / (1 + ρ), so
+    ν = W / (3 + 1 / (1 + ρ)); with c = 1, f_4 = a ν. At a = 0, f_4 = 0 and ν = W/3."""
     gamma, cones = stance((True,) * 4, activation=np.array([1.0, 1.0, 1.0, activation]))
-    rho = 100.0 * (1 - activation)
-    nu = WEIGHT / (3 + 1 / (1 + rho))
-    np.testing.assert_allclose(normals("socp-weight-ramp", gamma, cones, weight=100.0), [nu, nu, nu, nu / (1 + rho)], rtol=1e-6)
+    share = activation  # 1 / (1 + ρ) with c = 1
+    nu = WEIGHT / (3 + share)
+    np.testing.assert_allclose(normals("socp-weight-ramp", gamma, cones), [nu, nu, nu, share * nu], rtol=1e-6, atol=1e-8)
 
 
 def test_smooth_socp_follows_its_stationarity_across_a_touch_down():

@@ -1,0 +1,138 @@
+"""Contact schedules, the built-in transition cases and their metrics.
+
+The schedule's intervals and ramps are derived by hand; the crawl's statics are held to the whole robot's weight from
+Pinocchio's own total mass of the URDF (independent of the chains' split); the transition metrics are recomputed here
+from the per-point and analysis files with code of the test's own.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from benchmarks.robots import robot_file
+from benchmarks.run.runner import run
+from benchmarks.suite.cases import get_case
+from benchmarks.suite.schedules import ContactSchedule, gait
+from run_format.paths import RunPaths
+
+
+def test_a_crawl_gait_lifts_one_foot_at_a_time():
+    """Duty 0.75, phases (0, 0.5, 0.25, 0.75), one cycle: foot i lifted on [φ_i + 0.75, φ_i + 1] mod 1, a quarter each."""
+    schedule = gait(4, 1.0, 0.75, (0.0, 0.5, 0.25, 0.75))
+    assert schedule.lifted[0] == ((0.75, 1.0),)
+    assert schedule.lifted[1] == ((0.25, 0.5),)
+    assert schedule.lifted[2] == ((0.0, 0.25),)
+    assert schedule.lifted[3] == ((0.5, 0.75),)
+    s = np.linspace(0, 1, 401)
+    assert (~schedule.contact(s)).sum(axis=1).max() == 1
+
+
+def test_activation_ramps_over_the_windows():
+    """Lifted on [0.4, 0.6], W = 0.1: a = 1 until 0.3, (0.4 − s)/0.1 to 0.4, 0 inside, (s − 0.6)/0.1 to 0.7, then 1."""
+    schedule = ContactSchedule(((), ((0.4, 0.6),)), 0.1)
+    s = np.array([0.2, 0.35, 0.4, 0.5, 0.6, 0.65, 0.8])
+    np.testing.assert_allclose(schedule.activation(s)[:, 1], [1.0, 0.5, 0.0, 0.0, 0.0, 0.5, 1.0])
+    np.testing.assert_array_equal(schedule.contact(s)[:, 1], [True, True, True, False, True, True, True])
+    np.testing.assert_array_equal(schedule.activation(s)[:, 0], 1.0)
+    assert schedule.in_transition(s).tolist() == [False, True, True, False, True, True, False]
+
+
+@pytest.mark.parametrize(
+    ("lifted", "window", "message"),
+    [((((0.5, 0.2),),), 0.0, "0 <= s0 < s1 <= 1"), ((((0.1, 0.2), (0.25, 0.3)),), 0.05, "closer than two windows"),
+     ((((0.1, 0.2),),), 1.5, "window")],
+)  # fmt: skip
+def test_bad_schedules_are_named(lifted, window, message):
+    with pytest.raises(ValueError, match=message):
+        ContactSchedule(lifted, window)
+
+
+def test_lifted_chains_leave_the_closed_chain():
+    """On the crawl, a lifted leg's rows of Γ are zero and its torques are its own g(q); its cone carries nothing."""
+    from benchmarks.run.prepare import prepare_case
+
+    case = get_case("solo12-crawl-path").every(6)
+    prepared = prepare_case(case)
+    touching = case.schedule.contact(case.parameter)
+    assert (~touching).any()
+    for leg in range(4):
+        rows = prepared.kinematics.gamma[~touching[:, leg]][:, 3 * leg : 3 * leg + 3]
+        assert np.all(rows == 0)
+    where, torques = prepared.lifted_torques()
+    np.testing.assert_array_equal(where, np.repeat(~touching, 3, axis=1))
+    np.testing.assert_allclose(torques[where], prepared.kinematics.gravity_torques[where])
+    cones = prepared.cones
+    assert np.all(cones.force_maps[~touching] == 0) and np.all(cones.max_normal[~touching] == 0)
+
+
+@pytest.fixture(scope="module")
+def crawl_run(tmp_path_factory):
+    case = get_case("solo12-crawl-path").every(2)
+    names = ["min-norm", "socp", "socp-normal-ramp", "socp-weight-ramp", "socp-smooth"]
+    return run([case], names, output_root=tmp_path_factory.mktemp("crawl"), run_id="crawl", progress=False, variants=False)
+
+
+def _load_rows(folder, name, load=0):
+    frame = pd.read_csv(RunPaths(folder).points("solo12-crawl-path", name))
+    return frame[frame["load"] == load].reset_index(drop=True)
+
+
+@pytest.mark.integration
+def test_the_feet_carry_the_whole_robot(crawl_run):
+    """Σ f_n of the feet in contact is the whole robot's weight (Pinocchio's total mass of the URDF, body and legs,
+    lifted legs included) plus the body's vertical inertial force m a_z, which the horizontal circle leaves zero."""
+    import pinocchio
+
+    model = pinocchio.buildModelFromUrdf(robot_file("solo12"), pinocchio.JointModelFreeFlyer())  # the body on a joint of its own
+    total = pinocchio.computeTotalMass(model)
+    for name in ("min-norm", "socp", "socp-weight-ramp"):
+        rows = _load_rows(crawl_run.folder, name)
+        ok = rows["status"] == "OK"
+        forces = rows[[f"normal_force_{k}" for k in range(1, 5)]].to_numpy()[ok]
+        np.testing.assert_allclose(forces.sum(axis=1), total * 9.81, rtol=1e-6)
+        analysis = pd.read_csv(RunPaths(crawl_run.folder).analysis("solo12-crawl-path"))
+        lifted = analysis[[f"contact_{k}" for k in range(1, 5)]].to_numpy()[ok] == 0
+        assert np.all(forces[lifted] == 0)
+
+
+def _steps(values):
+    kept = np.flatnonzero(np.isfinite(values).all(axis=1))
+    return kept[:-1], kept[1:], np.abs(values[kept[1:]] - values[kept[:-1]]).max(axis=1)
+
+
+@pytest.mark.integration
+def test_transition_metrics_follow_from_the_files(crawl_run):
+    summary = pd.read_csv(crawl_run.folder / "summary.csv")
+    analysis = pd.read_csv(RunPaths(crawl_run.folder).analysis("solo12-crawl-path"))
+    inside = analysis["in_transition"].to_numpy() == 1
+    for name in ("min-norm", "socp", "socp-normal-ramp", "socp-weight-ramp", "socp-smooth"):
+        rows = _load_rows(crawl_run.folder, name)
+        answered = rows["status"].isin(["OK", "UNBALANCED"]).to_numpy()
+        torques = np.where(answered[:, None], rows[[f"tau_{i}" for i in range(1, 13)]].to_numpy(), np.nan)
+        forces = np.where(answered[:, None], rows[[f"normal_force_{k}" for k in range(1, 5)]].to_numpy(), np.nan)
+        row = summary[(summary["distributor"] == name) & (summary["load"] == 0)].iloc[0]
+        for values, column in ((torques, "step"), (forces, "force_step")):
+            start, end, size = _steps(values)
+            windowed = inside[start] | inside[end]
+            assert row[f"{column}_in_windows"] == pytest.approx(size[windowed].max(), rel=1e-9)
+            assert row[f"{column}_away"] == pytest.approx(size[~windowed].max(), rel=1e-9)
+        start, end, size = _steps(torques)
+        s = rows["s"].to_numpy()
+        assert row["lipschitz_ratio"] == pytest.approx((size / (s[end] - s[start])).max() / np.nanmax(np.abs(torques)), rel=1e-9)
+        assert row["window_failed"] == int((inside & (rows["status"] != "OK")).sum())
+
+
+@pytest.mark.integration
+def test_the_ramps_soften_the_touch_down(crawl_run):
+    """The instant switch (socp) moves a foot's normal force by more in one step than either ramp does, by at least
+    1.5×; equilibrium, limits and the exact cones hold at every OK point, inside the windows too."""
+    summary = pd.read_csv(crawl_run.folder / "summary.csv").set_index(["distributor", "load"])
+    for load in range(9):
+        instant = summary.loc[("socp", load), "force_step_in_windows"]
+        for remedy in ("socp-normal-ramp", "socp-weight-ramp"):
+            assert instant >= 1.5 * summary.loc[(remedy, load), "force_step_in_windows"]
+            assert summary.loc[(remedy, load), "window_cone_violation"] <= 1e-6
+            assert summary.loc[(remedy, load), "window_max_residual"] <= 1e-7
+            assert summary.loc[(remedy, load), "window_limit_violation"] <= 1e-7
