@@ -88,6 +88,15 @@ class RunFiles:
         torques[frame["status"].to_numpy() != "OK"] = np.nan
         return torques
 
+    def load_count(self, case: str) -> int:
+        """How many loads the run's summary has for ``case`` (MissingData if none)."""
+        self.require_builtin(case)
+        frame = self._summary
+        loads = frame[frame["case"] == case]["load"].unique() if not frame.empty else []
+        if not len(loads):
+            raise MissingData(f"needs case {case!r} in the run's summary")
+        return int(len(loads))
+
     def summary_row(self, case: str, distributor: str, load: int = 0) -> pd.Series:
         """The summary row of one case × distributor × load (MissingData if the run has none, or it did not run)."""
         self.require_builtin(case)

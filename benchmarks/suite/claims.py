@@ -338,6 +338,26 @@ def _value_at_kinematic_singularity(files: RunFiles) -> tuple[float, bool, str]:
     return worst, worst <= ONE_SIDED_TOLERANCE, "; ".join(notes) + " (the force formulation τ = A f, G f = w)"
 
 
+CRAWL = "solo12-crawl-path"
+RAMP_FACTOR = 1.5
+"""A ramp softens a switch when the largest per-step change of a contact's normal force in the transition windows is at
+least this many times smaller than the instant switch's (socp), at every load."""
+
+
+def _ramps_soften(files: RunFiles) -> tuple[float, bool, str]:
+    """The worst ratio, over loads and both ramps, of a ramp's ``force_step_in_windows`` to socp's."""
+    ratios = {}
+    for remedy in ("socp-normal-ramp", "socp-weight-ramp"):
+        ratios[remedy] = max(
+            float(files.summary_row(CRAWL, remedy, load)["force_step_in_windows"])
+            / float(files.summary_row(CRAWL, "socp", load)["force_step_in_windows"])
+            for load in range(files.load_count(CRAWL))
+        )
+    value = max(ratios.values())
+    note = "; ".join(f"{name}: {ratio:.2f} of the instant switch's largest step (worst load)" for name, ratio in ratios.items())
+    return value, value <= 1 / RAMP_FACTOR, note
+
+
 CLAIMS: list[Claim] = [
     Claim(
         "switching-r-path-1",
@@ -456,6 +476,17 @@ CLAIMS: list[Claim] = [
         "largest |τ(A) − one-sided limit| / peak |τ| along the path, mu and min-norm (= μ²)",
         f"≤ {ONE_SIDED_TOLERANCE:g}",
         _value_at_kinematic_singularity,
+    ),
+    Claim(
+        "ramps-soften-touch-down",
+        "Ramping a new contact's weight or its normal-force bound over a window removes the force jump of an instant "
+        "switch at touch-down and lift-off",
+        "stack-of-tasks/tsid#88, loco-3d/multicontact-locomotion-planning PR #48, junhyeokahn/PnC",
+        CRAWL,
+        "largest per-step change of a normal force in the transition windows, socp-normal-ramp and socp-weight-ramp "
+        "over socp (instant), worst over loads",
+        f"≤ 1/{RAMP_FACTOR:g}",
+        _ramps_soften,
     ),
     Claim(
         "mu2-equals-min-norm",

@@ -136,3 +136,19 @@ def test_the_ramps_soften_the_touch_down(crawl_run):
             assert summary.loc[(remedy, load), "window_cone_violation"] <= 1e-6
             assert summary.loc[(remedy, load), "window_max_residual"] <= 1e-7
             assert summary.loc[(remedy, load), "window_limit_violation"] <= 1e-7
+
+
+@pytest.mark.integration
+def test_the_ramp_claim_is_measured_from_the_summary(crawl_run):
+    """The claim's value is the worst ratio of a ramp's force step in the windows to socp's, recomputed here."""
+    from benchmarks.suite.claims import evaluate_claims
+
+    summary = pd.read_csv(crawl_run.folder / "summary.csv").set_index(["distributor", "load"])["force_step_in_windows"]
+    expected = max(
+        summary[(remedy, load)] / summary[("socp", load)]
+        for remedy in ("socp-normal-ramp", "socp-weight-ramp")
+        for load in range(9)
+    )
+    row = evaluate_claims(crawl_run.folder).set_index("claim_id").loc["ramps-soften-touch-down"]
+    assert row["value"] == pytest.approx(expected, rel=1e-12)
+    assert row["holds"] == ("yes" if expected <= 1 / 1.5 else "no")
