@@ -41,6 +41,7 @@ from benchmarks.mechanisms.spatial import UrdfMechanism
 from benchmarks.robots import ROBOTS
 from benchmarks.run.folders import SAFE_NAME
 from benchmarks.suite.cases import Case, as_limit, case_names, grid_points, line_path, load_ring, wrench_label
+from benchmarks.suite.schedules import ContactSchedule, gait
 from benchmarks.suite.trajectories import Trajectory, csv_trajectory, waypoint_trajectory
 
 MECHANISM_TYPES: dict[str, type[Mechanism]] = mechanism_types()
@@ -66,6 +67,7 @@ CASE_KEYS = {
     "distributors",
     "dynamics",
     "characteristic_length",
+    "contacts",
 }
 
 
@@ -356,6 +358,7 @@ def case_from_table(reader: CaseFileReader, entry: Any, key: str) -> Case:
     requested = _requested_distributors(reader, entry.get("distributors", []), f"{key}.distributors")
     inertial = _dynamics(reader, entry, key, mechanism, placement)
     length = _length(reader, entry, key)
+    schedule = _schedule(reader, entry, key)
     timed = placement.trajectory
     try:
         return Case(
@@ -378,9 +381,38 @@ def case_from_table(reader: CaseFileReader, entry: Any, key: str) -> Case:
             inertial=inertial,
             grid_coordinates=placement.grid_coordinates,
             characteristic_length=length,
+            schedule=schedule,
         )
     except ValueError as error:
         raise reader.fail(key, f"a consistent case ({error})", None, has_value=False) from error
+
+
+def _schedule(reader: CaseFileReader, entry: dict[str, Any], key: str) -> ContactSchedule | None:
+    """``[case.contacts]``: ``lifted`` (per chain, a list of [s0, s1] intervals) or ``gait`` (a table of ``chains``,
+    ``cycles``, ``duty`` and ``phases``), and ``window`` (default 0: instant switches); None without the table."""
+    if "contacts" not in entry:
+        return None
+    where = f"{key}.contacts"
+    table = reader.table(entry["contacts"], where)
+    unknown = sorted(set(table) - {"lifted", "gait", "window"})
+    if unknown or ("lifted" in table) == ("gait" in table):
+        raise reader.fail(where, "exactly one of 'lifted' and 'gait', and optionally 'window'", sorted(table))
+    window = reader.number(table.get("window", 0.0), f"{where}.window")
+    try:
+        if "lifted" in table:
+            lifted = table["lifted"]
+            if not isinstance(lifted, list):
+                raise reader.fail(f"{where}.lifted", "a list per chain of [s0, s1] intervals", lifted)
+            return ContactSchedule(tuple(tuple(tuple(interval) for interval in chain) for chain in lifted), window)
+        pattern = reader.table(table["gait"], f"{where}.gait")
+        chains = reader.integer(pattern.get("chains"), f"{where}.gait.chains", 1)
+        phases = reader.vector(pattern.get("phases"), f"{where}.gait.phases", chains)
+        cycles = reader.number(pattern.get("cycles", 1.0), f"{where}.gait.cycles")
+        return gait(chains, cycles, reader.number(pattern.get("duty"), f"{where}.gait.duty"), phases, window)
+    except (TypeError, ValueError) as error:
+        if isinstance(error, CaseFileError):
+            raise
+        raise reader.fail(where, f"a valid contact schedule ({error})", None, has_value=False) from error
 
 
 def _length(reader: CaseFileReader, entry: dict[str, Any], key: str) -> float | None:

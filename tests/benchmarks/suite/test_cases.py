@@ -145,9 +145,11 @@ def test_what_each_case_skips_and_why():
     bounded_only = {name for name in names if capabilities[name].needs_bounds}
     generic_qp = {"qp-osqp", "qp-clarabel", "qp-cvxpy"}
     cone_methods = {name for name in names if capabilities[name].honours_cones}
-    assert cone_methods == {"socp", "socp-cvxpy", "min-max-socp", "qp-cones", "min-max-cones"}
+    remedies = {name for name in names if capabilities[name].needs_transitions}
+    assert remedies == {"socp-normal-ramp", "socp-weight-ramp", "socp-smooth"}
+    assert cone_methods == {"socp", "socp-cvxpy", "min-max-socp", "qp-cones", "min-max-cones"} | remedies
     assert slow == generic_qp | {"socp-cvxpy", "qp-cones", "min-max-cones"}  # the generic per-instance paths, 0.2–5 ms each
-    assert ordered == {"smooth-qp"}
+    assert ordered == {"smooth-qp", "socp-smooth"}
     assert bounded_only == {n for n in names if n.startswith("cable-")} | {"analytic-centre", "p-norm"}
     for name in cases.case_names():
         case = cases.get_case(name)
@@ -157,6 +159,8 @@ def test_what_each_case_skips_and_why():
         expected = set(case.skip)
         if case.layout == "grid":
             expected |= ordered
+        if case.schedule is None:
+            expected |= remedies  # contacts that do not change: the remedies would be socp
         if case.count * len(case.loads) > 20_000:
             expected |= slow
         if not (

@@ -152,3 +152,51 @@ def test_the_ramp_claim_is_measured_from_the_summary(crawl_run):
     row = evaluate_claims(crawl_run.folder).set_index("claim_id").loc["ramps-soften-touch-down"]
     assert row["value"] == pytest.approx(expected, rel=1e-12)
     assert row["holds"] == ("yes" if expected <= 1 / 1.5 else "no")
+
+
+WALKER = """
+[[case]]
+name = "my-walker"
+mechanism = "urdf-chains"
+path = {{ start = [0.0, -0.02, 0.22, 0.0, 0.0, 0.0], end = [0.0, 0.02, 0.22, 0.0, 0.0, 0.0], points = 21 }}
+loads = [[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]]
+weight = true
+lower = -2.7
+upper = 2.7
+distributors = ["socp-weight-ramp"]
+contacts = {{ gait = {{ chains = 4, cycles = 1, duty = 0.75, phases = [0.0, 0.5, 0.25, 0.75] }}, window = 0.1 }}
+
+[case.parameters]
+mass = 1.5
+chains = [{chains}]
+"""
+
+
+@pytest.mark.integration
+def test_a_case_file_with_a_gait_runs(tmp_path):
+    """A walker of the user's own (Solo12's legs at a wider stance of its own, a lighter body) with a crawl gait from
+    its case file: it runs, every point is a row with its status, and a lifted foot carries nothing."""
+    from benchmarks.suite.case_files import load_case_file
+
+    feet = {"FL": (0.21, 0.16), "FR": (0.21, -0.16), "HL": (-0.21, 0.16), "HR": (-0.21, -0.16)}
+    tables = []
+    for leg, (x, y) in feet.items():
+        knee = 1.0 if leg.startswith("F") else -1.0
+        tables.append(
+            f'{{ urdf = "solo12", base = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]], tip_frame = "{leg}_FOOT", actuated = ["{leg}_HAA", "{leg}_HFE", "{leg}_KFE"], '
+            f'contact = "point", mount = "object", contact_point = [{x}, {y}, 0.0], friction = 0.6, min_normal = 0.5, '
+            f'rest = [0.0, {0.8 * knee}, {-1.6 * knee}], name = "{leg}" }}'
+        )
+    path = tmp_path / "walker.toml"
+    path.write_text(WALKER.format(chains=", ".join(tables)), encoding="utf-8")
+    (case,) = load_case_file(path)
+    assert case.schedule.lifted[0] == ((0.75, 1.0),)
+    result = run([case], ["socp", "min-norm"], output_root=tmp_path, run_id="walker", progress=False, variants=False)
+    for name in ("socp", "min-norm", "socp-weight-ramp"):
+        rows = pd.read_csv(RunPaths(result.folder).points("my-walker", name))
+        assert len(rows) == 21 and rows["status"].notna().all()
+        analysis = pd.read_csv(RunPaths(result.folder).analysis("my-walker"))
+        forces = rows[[f"normal_force_{k}" for k in range(1, 5)]].to_numpy()
+        lifted = analysis[[f"contact_{k}" for k in range(1, 5)]].to_numpy() == 0
+        answered = (rows["status"] == "OK").to_numpy()
+        assert lifted.any() and np.all(forces[answered][lifted[answered]] == 0)
