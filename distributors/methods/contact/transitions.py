@@ -55,6 +55,13 @@ def _activations(cones: FrictionCones) -> Array:
     return np.ones((count, cones.count)) if cones.activation is None else np.broadcast_to(cones.activation, (count, cones.count))
 
 
+def _with_normal_bounds(cones: FrictionCones, least: Array, most: Array) -> FrictionCones:
+    """``cones`` (already checked) with the least and largest normal forces ``least`` and ``most`` (N, K)."""
+    return FrictionCones.checked_already(
+        cones.force_maps, cones.normals, cones.friction, least, cones.offsets, cones.torsion, most, cones.activation
+    )
+
+
 class NormalForceRamp(_NoConeFastPath, ConeSOCP):
     """Minimum-norm torques in the exact cones, a contact's normal force bounded by a_k F while it is made.
 
@@ -99,11 +106,7 @@ class NormalForceRamp(_NoConeFastPath, ConeSOCP):
         most = np.where(activation < 1, activation * force, np.inf)
         if cones.max_normal is not None:
             most = np.minimum(most, np.broadcast_to(cones.max_normal, activation.shape))
-        ramped = FrictionCones.checked_already(
-            cones.force_maps, cones.normals, cones.friction, least, cones.offsets, cones.torsion, np.maximum(most, least),
-            cones.activation,
-        )  # fmt: skip
-        return super()._solve(replace(problem, cones=ramped))
+        return super()._solve(replace(problem, cones=_with_normal_bounds(cones, least, np.maximum(most, least))))
 
 
 class ContactWeightRamp(_NoConeFastPath, ConeSOCP):
@@ -145,10 +148,7 @@ class ContactWeightRamp(_NoConeFastPath, ConeSOCP):
             least = np.where(activation == 0, 0.0, np.broadcast_to(cones.min_normal, activation.shape))
             most = np.inf if cones.max_normal is None else np.broadcast_to(cones.max_normal, activation.shape)
             most = np.where(activation == 0, 0.0, most)
-            cones = FrictionCones.checked_already(
-                cones.force_maps, cones.normals, cones.friction, least, cones.offsets, cones.torsion, most, cones.activation
-            )
-            problem = replace(problem, cones=cones)
+            problem = replace(problem, cones=_with_normal_bounds(cones, least, most))
         return each_at_unit_scale(problem, self._weighted, self.capabilities.limit_atol)
 
     def _weighted(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:

@@ -87,12 +87,12 @@ def test_the_feet_carry_the_whole_robot(crawl_run):
 
     model = pinocchio.buildModelFromUrdf(robot_file("solo12"), pinocchio.JointModelFreeFlyer())  # the body on a joint of its own
     total = pinocchio.computeTotalMass(model)
+    analysis = pd.read_csv(RunPaths(crawl_run.folder).analysis("solo12-crawl-path"))
     for name in ("min-norm", "socp", "socp-weight-ramp"):
         rows = _load_rows(crawl_run.folder, name)
         ok = rows["status"] == "OK"
         forces = rows[[f"normal_force_{k}" for k in range(1, 5)]].to_numpy()[ok]
         np.testing.assert_allclose(forces.sum(axis=1), total * 9.81, rtol=1e-6)
-        analysis = pd.read_csv(RunPaths(crawl_run.folder).analysis("solo12-crawl-path"))
         lifted = analysis[[f"contact_{k}" for k in range(1, 5)]].to_numpy()[ok] == 0
         assert np.all(forces[lifted] == 0)
 
@@ -178,12 +178,13 @@ def test_a_case_file_with_a_gait_runs(tmp_path):
     its case file: it runs, every point is a row with its status, and a lifted foot carries nothing."""
     from benchmarks.suite.case_files import load_case_file
 
+    IDENTITY = "[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]"  # noqa: N806
     feet = {"FL": (0.21, 0.16), "FR": (0.21, -0.16), "HL": (-0.21, 0.16), "HR": (-0.21, -0.16)}
     tables = []
     for leg, (x, y) in feet.items():
         knee = 1.0 if leg.startswith("F") else -1.0
         tables.append(
-            f'{{ urdf = "solo12", base = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]], tip_frame = "{leg}_FOOT", actuated = ["{leg}_HAA", "{leg}_HFE", "{leg}_KFE"], '
+            f'{{ urdf = "solo12", base = {IDENTITY}, tip_frame = "{leg}_FOOT", actuated = ["{leg}_HAA", "{leg}_HFE", "{leg}_KFE"], '
             f'contact = "point", mount = "object", contact_point = [{x}, {y}, 0.0], friction = 0.6, min_normal = 0.5, '
             f'rest = [0.0, {0.8 * knee}, {-1.6 * knee}], name = "{leg}" }}'
         )
@@ -192,10 +193,10 @@ def test_a_case_file_with_a_gait_runs(tmp_path):
     (case,) = load_case_file(path)
     assert case.schedule.lifted[0] == ((0.75, 1.0),)
     result = run([case], ["socp", "min-norm"], output_root=tmp_path, run_id="walker", progress=False, variants=False)
+    analysis = pd.read_csv(RunPaths(result.folder).analysis("my-walker"))
     for name in ("socp", "min-norm", "socp-weight-ramp"):
         rows = pd.read_csv(RunPaths(result.folder).points("my-walker", name))
         assert len(rows) == 21 and rows["status"].notna().all()
-        analysis = pd.read_csv(RunPaths(result.folder).analysis("my-walker"))
         forces = rows[[f"normal_force_{k}" for k in range(1, 5)]].to_numpy()
         lifted = analysis[[f"contact_{k}" for k in range(1, 5)]].to_numpy() == 0
         answered = (rows["status"] == "OK").to_numpy()
