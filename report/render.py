@@ -44,6 +44,7 @@ from report.tables import (
     reliability_table,
     speed_table,
 )
+from report.transitions import has_schedule, transition_series, transition_table, transitions_along_path
 from report.workspace_figures import has_workspace, served_fractions, workspace_maps
 from run_format import RunPaths, Schema, read_columns, read_table, worker_count
 from run_format.columns import CROSSINGS, LATENCY_PATH, STUDY, SUMMARY
@@ -265,6 +266,7 @@ class RunFiles:
     summary: pd.DataFrame
     schema: Schema
     path_figure: list[str]
+    remedies: list[str]
     perf: pd.DataFrame | None
     latency_path: pd.DataFrame | None
     claims: pd.DataFrame
@@ -282,7 +284,13 @@ class RunFiles:
         else:  # a run of `bench perf` has no cases
             summary = pd.DataFrame(columns=["case", "distributor", "load_label", "run_status", "message", "FAILED", "points"])
         # a run written before distributors.json: every distributor that ran is drawn
-        path_figure = read_json(paths.distributors)["path_figure"] if paths.distributors.exists() else []
+        records = read_json(paths.distributors) if paths.distributors.exists() else {}
+        path_figure = records.get("path_figure", [])
+        remedies = [  # the methods that act on contact transitions, drawn in a scheduled case's transition figure
+            name
+            for name, record in records.get("distributors", {}).items()
+            if (record.get("capabilities") or {}).get("needs_transitions")
+        ]
         cases = []
         for case in dict.fromkeys(summary["case"]):
             if paths.case_metadata(case).exists():
@@ -293,6 +301,7 @@ class RunFiles:
             summary=summary,
             schema=schema,
             path_figure=path_figure,
+            remedies=remedies,
             perf=read_table(paths.perf, PERF_TEXT) if paths.perf.exists() else None,
             latency_path=read_table(paths.latency_path, LATENCY_PATH.text_columns) if paths.latency_path.exists() else None,
             claims=read_table(paths.claims, CLAIM_TEXT) if paths.claims.exists() else pd.DataFrame(),
@@ -380,7 +389,17 @@ def _case_section(files: RunFiles, case: str, meta: dict[str, Any], rows: pd.Dat
     crossings = files.crossings
     here = crossings[(crossings["case"] == case) & (crossings["load"] == 0)] if not crossings.empty else crossings
     section.crossings = crossing_table(meta, here)
-    return section, _path_figures(meta, analysis, points, section, files.path_figure, _r_thresholds(files.claims, case))
+    jobs = _path_figures(meta, analysis, points, section, files.path_figure, _r_thresholds(files.claims, case))
+    if has_schedule(meta, analysis):
+        section.transitions = transition_table(rows, files.schema)
+        drawn = {name: points[name].first_load for name in transition_series(list(points), files.remedies)}
+        if drawn:
+            caption = (
+                f"Contacts made and broken ({meta['schedule'].get('describe', '')}): the schedule, and ‖τ‖∞ and each "
+                f"contact's normal force along s for {', '.join(drawn)}, transition windows shaded"
+            )
+            jobs.append((caption, (transitions_along_path, (meta, analysis, drawn))))
+    return section, jobs
 
 
 def _sections(files: RunFiles, jobs: int | None) -> list[Section]:

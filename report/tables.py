@@ -76,6 +76,8 @@ class Section:
     answer: Table | None = None
     """The answer-first table (:mod:`report.answer_table`): the fair ranking, coverage, peak, gap and latency."""
     curves: list[tuple[str, str, str]] = field(default_factory=list)
+    transitions: Table | None = None
+    """The transition metrics per method (:mod:`report.transitions`), for a path whose contacts follow a schedule."""
     leaving: list[str] = field(default_factory=list)
     """Distributors that leave the limits somewhere in this case (never marked best, serve no share of a workspace)."""
 

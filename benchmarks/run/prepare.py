@@ -296,7 +296,7 @@ def case_metadata(prepared: PreparedCase, skipped: dict[str, str] | None = None)
             "lifted": [list(map(list, intervals)) for intervals in case.schedule.lifted],
             "window": case.schedule.window,
             "chains": [chain.name for chain in mechanism.chains],
-            "describe": case.schedule.describe(),
+            "describe": case.schedule.describe([chain.name for chain in mechanism.chains]),
         },
         "layout": case.layout,
         "figure": case.figure,

@@ -3,11 +3,12 @@
 A schedule gives each chain the intervals [s₀, s₁] of the path parameter in which it is lifted (a foot in swing, a
 finger off the cube, an arm that has let go), and a transition window W (in s). Along the path:
 
-- a lifted chain (s₀ < s < s₁) is out of the closed chain: its rows of Γ are zero, its share of the chains' weight
-  term c = Σ ⁱJ⁻ᵀ g_i leaves Γᵀτ = w + c (a leg's own weight stays on the others, which now carry it), its contact
-  carries nothing (force map zero, f_min = f_max = 0), and its torques are its own gravity torques g(q), holding it
-  still where it is (its joint angles those of its contact point: no swing motion is modelled); the runner writes
-  them into the answer, which no distributor chooses;
+- a lifted chain (s₀ < s < s₁; an interval that reaches s = 0 or s = 1 includes that end, so that a chain lifted on
+  [0.5, 1] stays lifted to the end of the path) is out of the closed chain: its rows of Γ are zero, its share of the
+  chains' weight term c = Σ ⁱJ⁻ᵀ g_i leaves Γᵀτ = w + c (a leg's own weight stays on the others, which now carry
+  it), its contact carries nothing (force map zero, f_min = f_max = 0), and its torques are its own gravity torques
+  g(q), holding it still where it is (its joint angles those of its contact point: no swing motion is modelled); the
+  runner writes them into the answer, which no distributor chooses;
 - a contact's activation a (:attr:`~distributors.geometry.cones.FrictionCones.activation`) is 1 while made, ramps
   1 → 0 over [s₀ − W, s₀] before it breaks and 0 → 1 over [s₁, s₁ + W] after it is made, linearly; with W = 0 the
   switch is instant. The remedies of :mod:`distributors.methods.contact.transitions` read it; every other method
@@ -79,8 +80,8 @@ class ContactSchedule:
         s = np.asarray(parameter, dtype=np.float64)
         touching = np.ones((len(s), self.chain_count), dtype=bool)
         for number, intervals in enumerate(self.lifted):
-            for start, stop in intervals:
-                touching[(s > start) & (s < stop), number] = False
+            for start, stop in intervals:  # an interval that reaches an end of the path keeps that end lifted
+                touching[(s > start) & (s < stop) | (s <= start) & (start <= 0) | (s >= stop) & (stop >= 1), number] = False
         return touching
 
     def activation(self, parameter: Array) -> Array:
@@ -98,8 +99,8 @@ class ContactSchedule:
 
     def switches(self) -> list[tuple[int, float, str]]:
         """(chain, s, 'break' or 'make') of every switch, in order of s."""
-        found = [(number, start, "break") for number, intervals in enumerate(self.lifted) for start, _ in intervals]
-        found += [(number, stop, "make") for number, intervals in enumerate(self.lifted) for _, stop in intervals]
+        found = [(number, start, "break") for number, intervals in enumerate(self.lifted) for start, _ in intervals if start > 0]
+        found += [(number, stop, "make") for number, intervals in enumerate(self.lifted) for _, stop in intervals if stop < 1]
         return sorted(found, key=lambda item: item[1])
 
     def in_transition(self, parameter: Array) -> np.ndarray:
@@ -113,10 +114,11 @@ class ContactSchedule:
             inside |= (s >= at - reach) & (s <= at) if kind == "break" else (s >= at) & (s <= at + reach)
         return inside
 
-    def describe(self) -> str:
-        """One line: each chain's lifted intervals and the window."""
+    def describe(self, names: Sequence[str] = ()) -> str:
+        """One line: each chain's lifted intervals (by its name in ``names``, else 'chain <i>') and the window."""
+        names = list(names) if len(names) == self.chain_count else [f"chain {number + 1}" for number in range(self.chain_count)]
         parts = [
-            f"chain {number + 1} lifted on " + ", ".join(f"[{a:g}, {b:g}]" for a, b in intervals)
+            f"{names[number]} lifted on " + ", ".join(f"[{a:g}, {b:g}]" for a, b in intervals)
             for number, intervals in enumerate(self.lifted)
             if intervals
         ]

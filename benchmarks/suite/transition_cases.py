@@ -65,7 +65,7 @@ def solo12_crawl_path(window: float = CRAWL_WINDOW) -> Case:
     description = (
         f"{mechanism.name} (r = 12, d = 6, with the chains' own weight), crawling in place in {CRAWL_SECONDS:g} s: the body "
         f"circles {CRAWL_RADIUS * 100:g} cm about the stance centre at {CRAWL_HEIGHT * 100:g} cm (with its inertia) while "
-        f"each foot in turn ({', '.join(CRAWL_ORDER)}) is lifted when the body is farthest from it; {schedule.describe()}; "
+        f"each foot in turn ({', '.join(CRAWL_ORDER)}) is lifted when the body is farthest from it; {schedule.describe(legs)}; "
         "a lifted foot stays at its footprint holding its own weight (no swing motion modelled); "
         f"{len(loads)} loads, |τ| ≤ {SOLO12_TORQUE:g} N·m"
     )
@@ -94,7 +94,7 @@ def dual_ur5_release_path() -> Case:
     upper = np.tile(UR5_TORQUE, 2)
     description = (
         f"{mechanism.name} (r = 12, d = 6, with the chains' own weight), the box carried 10 cm forward and up in "
-        f"{RELEASE_SECONDS:g} s (quintic, with its inertia); {schedule.describe().replace('chain 2', 'arm 2')}: arm 1 then "
+        f"{RELEASE_SECONDS:g} s (quintic, with its inertia); {schedule.describe(('arm 1', 'arm 2'))}: arm 1 then "
         "carries the box alone (r = 6 = d); a released arm holds its flange where it let go (its own weight only); "
         f"{len(loads)} loads, |τ| ≤ {sorted(set(UR5_TORQUE))} N·m"
     )

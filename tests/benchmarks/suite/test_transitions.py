@@ -39,6 +39,17 @@ def test_activation_ramps_over_the_windows():
     assert schedule.in_transition(s).tolist() == [False, True, True, False, True, True, False]
 
 
+def test_an_interval_reaching_an_end_of_the_path_keeps_that_end_lifted():
+    """Chain 1 lifted on [0, 0.2], chain 2 on [0.5, 1]: lifted at s = 0 and at s = 1 (an arm that lets go stays off to
+    the end), and the only switches are the make at 0.2 and the break at 0.5."""
+    schedule = ContactSchedule((((0.0, 0.2),), ((0.5, 1.0),)), 0.0)
+    s = np.array([0.0, 0.1, 0.2, 0.5, 0.75, 1.0])
+    np.testing.assert_array_equal(schedule.contact(s)[:, 0], [False, False, True, True, True, True])
+    np.testing.assert_array_equal(schedule.contact(s)[:, 1], [True, True, True, True, False, False])
+    np.testing.assert_array_equal(schedule.activation(s), schedule.contact(s).astype(float))
+    assert schedule.switches() == [(0, 0.2, "make"), (1, 0.5, "break")]
+
+
 @pytest.mark.parametrize(
     ("lifted", "window", "message"),
     [((((0.5, 0.2),),), 0.0, "0 <= s0 < s1 <= 1"), ((((0.1, 0.2), (0.25, 0.3)),), 0.05, "closer than two windows"),
