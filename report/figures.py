@@ -22,8 +22,12 @@ import pandas as pd  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 
 from report.crossings import crossings_note, mark_crossings  # noqa: E402
-from report.log_ticks import plain_log_labels  # noqa: E402
-from report.panel_layout import bounded_tick_labels, grid_margins, letter_rise  # noqa: E402
+from report.panel_layout import (  # noqa: E402
+    bounded_tick_labels,
+    grid_margins,
+    letter_rise,
+    plain_log_labels,  # noqa: E402
+)
 
 DPI = 90
 CLIP_PERCENTILE = 98.0

@@ -24,7 +24,7 @@ from matplotlib.ticker import MaxNLocator
 from matplotlib.transforms import Bbox, TransformedBbox
 
 from report.figures import LINE_STYLES, OKABE_ITO, literal, plt, to_data_uri
-from report.log_ticks import plain_log_labels
+from report.panel_layout import plain_log_labels
 
 PANEL_INCHES = (3.4, 3.0)
 """Room for one panel in the figure, width × height (the figure grows with the panels)."""

@@ -1,15 +1,23 @@
-"""Fixed layouts for the report's grids of panels: margins in inches and tick labels of bounded width.
+"""Fixed layouts for the report's grids of panels: margins in inches, tick labels of bounded width, and tick labels of
+logarithmic axes as plain text.
 
 ``tight_layout`` lays out every tick label of every panel to measure it, and that cost about 40 % of the path
 figures. Their decorations are of bounded size, so fixed room fits them whatever the data.
+
+Matplotlib labels a log axis with mathtext (``$\\mathdefault{10^{-3}}$``), and laying out mathtext (a parser per
+label, whose cache holds 50 of them) took a quarter of the time of the report's log–log figures. The same labels
+written with Unicode superscripts (10⁻³ and 2×10⁻³) are laid out as ordinary text and look alike.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from typing import Any
 
 import matplotlib.pyplot as plt
+from matplotlib.axis import Axis
+from matplotlib.ticker import LogFormatterSciNotation
 
 from report.crossings import LABEL_ROW_STEP, letter_rows
 
@@ -63,3 +71,44 @@ def letter_rise(meta: Mapping[str, Any], panel_height: float) -> float:
     """Inches the crossing letters above a panel ``panel_height`` inches high need beyond its title's pad (the first
     row of letters sits in the pad)."""
     return LABEL_ROW_STEP * panel_height * max(letter_rows(meta) - 1, 0)
+
+
+SUPERSCRIPTS = str.maketrans("0123456789-−+.", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁻⁺·")
+"""Digits, signs and the point in superscript (DejaVu Sans, matplotlib's default font, has them all)."""
+
+_MATHTEXT_POWER = re.compile(r"^\$\\mathdefault\{(?:(?P<mantissa>[^\\{}]+)\\times)?(?P<base>\d+)\^\{(?P<exponent>[^{}]+)\}\}\$$")
+_MATHTEXT_PLAIN = re.compile(r"^\$\\mathdefault\{(?P<text>[^\\{}$]*)\}\$$")
+
+
+def plain_text(label: str) -> str:
+    """Matplotlib's mathtext label of a log tick as plain text; any other label unchanged.
+
+    Examples
+    --------
+    >>> plain_text(r"$\\mathdefault{10^{-3}}$")
+    '10⁻³'
+    >>> plain_text(r"$\\mathdefault{2\\times10^{5}}$")
+    '2×10⁵'
+    """
+    power = _MATHTEXT_POWER.match(label)
+    if power is not None:
+        mantissa = f"{power['mantissa']}×" if power["mantissa"] else ""
+        return f"{mantissa}{power['base']}{power['exponent'].translate(SUPERSCRIPTS)}"
+    plain = _MATHTEXT_PLAIN.match(label)
+    return plain["text"] if plain is not None else label
+
+
+class PlainLogFormatter(LogFormatterSciNotation):
+    """:class:`matplotlib.ticker.LogFormatterSciNotation` (which ticks get labels, and how) with plain-text labels."""
+
+    def __call__(self, x: float, pos: int | None = None) -> str:
+        return plain_text(super().__call__(x, pos))
+
+
+def plain_log_labels(axis: Axis) -> None:
+    """Give a log-scaled ``axis`` plain-text labels, keeping matplotlib's choice of labelled ticks.
+
+    Like the log scale's defaults, minor ticks get labels only where the axis spans few decades.
+    """
+    axis.set_major_formatter(PlainLogFormatter())
+    axis.set_minor_formatter(PlainLogFormatter(labelOnlyBase=False))

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 
 from report.figures import OKABE_ITO, to_data_uri
-from report.log_ticks import plain_log_labels
+from report.panel_layout import plain_log_labels
 
 LATENCY = "latency"
 """The group of the per-call latency rows (:mod:`benchmarks.perf.latency`)."""

@@ -97,6 +97,14 @@ class RunFiles:
             raise MissingData(f"needs case {case!r} in the run's summary")
         return int(len(loads))
 
+    def case_metadata(self, case: str) -> dict[str, Any]:
+        """``cases/<case>.json`` (MissingData if the case is not in the run)."""
+        self.require_builtin(case)
+        path = RunPaths(self.folder).case_metadata(case)
+        if not path.exists():
+            raise MissingData(f"needs case {case!r} in the run")
+        return read_json(path)
+
     def summary_row(self, case: str, distributor: str, load: int = 0) -> pd.Series:
         """The summary row of one case × distributor × load (MissingData if the run has none, or it did not run)."""
         self.require_builtin(case)
@@ -107,6 +115,16 @@ class RunFiles:
         if rows.empty or rows["run_status"].iloc[0] != "ran":
             raise MissingData(f"needs distributor {distributor!r} on case {case!r} in the run")
         return rows.iloc[0]
+
+    def breaks(self, case: str, distributor: str, load: int = 0) -> tuple[list[float], list[float]]:
+        """Where the torques of ``distributor`` jump and where they kink on ``case`` under ``load``, confirmed by
+        refinement (``jumps_at`` and ``kinks_at`` of summary.csv)."""
+        row = self.summary_row(case, distributor, load)
+
+        def places(text: object) -> list[float]:
+            return [float(part) for part in str(text or "").split(";") if part.strip()]
+
+        return places(row["jumps_at"]), places(row["kinks_at"])
 
     def crossings(self, case: str) -> dict[str, float]:
         """The s of each singularity crossing of a path, by its Table I letter (MissingData if there are none)."""

@@ -14,6 +14,8 @@ weight. ``ipanema2-orientation-grid`` sweeps roll and pitch.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from benchmarks.mechanisms.cable_platform import GRAVITY, CableDrivenPlatform
@@ -120,6 +122,30 @@ def ipanema_orientation_grid() -> Case:
     return _spatial_case("IPAnema 2", "ipanema2-orientation-grid", None, None, grid=grid)
 
 
+SLACK_START = (0.0, 0.0, 3.0, 0.0, 0.0, 0.0)
+SLACK_END = (2.4, 1.6, 3.0, 0.0, 0.0, 0.0)
+SLACK_SECONDS = 2.0
+
+
+def ipanema_slack_path(end: tuple[float, ...] = SLACK_END) -> Case:
+    """IPAnema 2 from the centre of its frame toward the corner (4, 3), level at z = 3, in 2 s: cable 8 (lower, at the
+    far corner) goes slack on the way, so the closed form leaves its bounds and the improved closed form clamps it.
+
+    ``end`` is the built-in case's by default; :mod:`benchmarks.analysis.variants` aims at the other corners and
+    heights to measure the continuity claim again.
+    """
+    case = _spatial_case("IPAnema 2", "ipanema2-slack-path", SLACK_START, end, duration=SLACK_SECONDS)
+    description = (
+        f"IPAnema 2 (r = 8, d = 6) from the centre of its frame {list(SLACK_START[:3])} toward a corner, to "
+        f"{list(end[:3])} level in {SLACK_SECONDS:g} s (quintic, rest to rest), with the platform's inertial load, "
+        "weight and 6 disturbances. Our path, not CASPR's: chosen so that every instance stays wrench-feasible while "
+        "a lower cable at the far corner goes slack on the way (cable 8 at s ≈ 0.75–0.85 on the built-in path), where "
+        f"the closed form leaves its bounds and the improved closed form switches regime (clamps it); tensions in "
+        f"[{case.lower[0]:g}, {case.upper[0]:g}] N"
+    )
+    return dataclasses.replace(case, description=description)
+
+
 def cogiro_path() -> Case:
     """CoGiRo along the first segment of CASPR's 'general_1' (2 s)."""
     start, end = (-3.0, -1.0, 2.0, -0.5, 0.2, 0.3), (2.0, -3.0, 4.0, 0.2, -0.1, 0.1)
@@ -159,6 +185,11 @@ def kntu_grid() -> Case:
 
 CABLE_CASES = (
     ("ipanema2-path", ipanema_path, "IPAnema 2 (8 cables, 6-DoF) on CASPR's traj_1 in 1 s: inertia, weight and disturbances"),
+    (
+        "ipanema2-slack-path",
+        ipanema_slack_path,
+        "IPAnema 2 toward a corner in 2 s: a cable goes slack and the closed forms switch regime",
+    ),
     ("ipanema2-grid", ipanema_grid, "IPAnema 2 over x, y at z = 3, weight and disturbances"),
     ("ipanema2-orientation-grid", ipanema_orientation_grid, "IPAnema 2 turned over roll and pitch at (0, 0, 3)"),
     ("cogiro-path", cogiro_path, "CoGiRo (8 cables, 6-DoF) on CASPR's general_1 in 2 s: inertia, weight and disturbances"),

@@ -17,6 +17,7 @@ import pandas as pd
 
 from benchmarks.analysis import metrics
 from benchmarks.run.reader import MissingData, RunFiles
+from benchmarks.suite.transition_claims import CRAWL, RAMP_FACTOR, SLACK, centre_continuous_at_slack, ramps_soften
 from run_format import RunPaths
 
 PATH_1 = "paper-horizontal"
@@ -87,16 +88,6 @@ def _mu_versus_r(case: str) -> Callable[[RunFiles], tuple[float, bool, str]]:
     return measure
 
 
-def _breaks(files: RunFiles, case: str, name: str) -> tuple[list[float], list[float]]:
-    """Where the torques of ``name`` jump and where they kink on ``case``, confirmed by refinement (summary.csv)."""
-    row = files.summary_row(case, name)
-
-    def places(text: object) -> list[float]:
-        return [float(part) for part in str(text or "").split(";") if part.strip()]
-
-    return places(row["jumps_at"]), places(row["kinks_at"])
-
-
 def _named(files: RunFiles, case: str, places: list[float]) -> str:
     """'0.500 (A), 0.731': each place with the letter of a singularity crossing within 0.01 of it."""
     crossings = files.crossings(case) if places else {}
@@ -108,14 +99,14 @@ def _named(files: RunFiles, case: str, places: list[float]) -> str:
 
 
 def _mu_smooth_path1(files: RunFiles) -> tuple[float, bool, str]:
-    jumps, kinks = _breaks(files, PATH_1, "mu")
+    jumps, kinks = files.breaks(PATH_1, "mu")
     note = f"jumps in value at s = {_named(files, PATH_1, jumps)}; kinks (slope breaks) at s = {_named(files, PATH_1, kinks)}"
     return float(len(jumps) + len(kinks)), not jumps and not kinks, note
 
 
 def _mu2_smoother(files: RunFiles) -> tuple[float, bool, str]:
-    mu_jumps, mu_kinks = _breaks(files, PATH_2, "mu")
-    mu2_jumps, mu2_kinks = _breaks(files, PATH_2, "mu2")
+    mu_jumps, mu_kinks = files.breaks(PATH_2, "mu")
+    mu2_jumps, mu2_kinks = files.breaks(PATH_2, "mu2")
     parameter = files.points(PATH_2, "mu")["s"].to_numpy()
     rough_mu = metrics.smoothness(files.torques(PATH_2, "mu"), parameter)["roughness"]
     rough_mu2 = metrics.smoothness(files.torques(PATH_2, "mu2"), parameter)["roughness"]
@@ -132,7 +123,7 @@ def _mu2_smoother(files: RunFiles) -> tuple[float, bool, str]:
 
 
 def _mu_kind_of_discontinuity(files: RunFiles) -> tuple[float, bool, str]:
-    jumps, kinks = _breaks(files, PATH_2, "mu")
+    jumps, kinks = files.breaks(PATH_2, "mu")
     note = (
         f"eq. (14) with ρ = μ jumps in value at s = {_named(files, PATH_2, jumps)} (μ_S·u_S changes sign with det Γ_S); "
         f"kinks at s = {_named(files, PATH_2, kinks)}. See eq15-as-printed-draws-fig-4d for what the figure shows"
@@ -261,7 +252,7 @@ FIG_4D_CROSSINGS = ("C", "D", "B")
 
 
 def _printed_eq15_draws_fig_4d(files: RunFiles) -> tuple[float, bool, str]:
-    jumps, kinks = _breaks(files, PATH_2, "eq15-as-printed")
+    jumps, kinks = files.breaks(PATH_2, "eq15-as-printed")
     crossings = files.crossings(PATH_2)
     missing = [letter for letter in FIG_4D_CROSSINGS if letter not in crossings]
     if missing:
@@ -336,26 +327,6 @@ def _value_at_kinematic_singularity(files: RunFiles) -> tuple[float, bool, str]:
             worst = max(worst, float(max(np.abs(left - torques[at]).max(), np.abs(right - torques[at]).max()) / scale))
             notes.append(f"{name} at s = {frame['s'][at]:.4g}: τ = ({', '.join(f'{x:.4g}' for x in torques[at])})")
     return worst, worst <= ONE_SIDED_TOLERANCE, "; ".join(notes) + " (the force formulation τ = A f, G f = w)"
-
-
-CRAWL = "solo12-crawl-path"
-RAMP_FACTOR = 1.5
-"""A ramp softens a switch when the largest per-step change of a contact's normal force in the transition windows is at
-least this many times smaller than the instant switch's (socp), at every load."""
-
-
-def _ramps_soften(files: RunFiles) -> tuple[float, bool, str]:
-    """The worst ratio, over loads and both ramps, of a ramp's ``force_step_in_windows`` to socp's."""
-    ratios = {}
-    for remedy in ("socp-normal-ramp", "socp-weight-ramp"):
-        ratios[remedy] = max(
-            float(files.summary_row(CRAWL, remedy, load)["force_step_in_windows"])
-            / float(files.summary_row(CRAWL, "socp", load)["force_step_in_windows"])
-            for load in range(files.load_count(CRAWL))
-        )
-    value = max(ratios.values())
-    note = "; ".join(f"{name}: {ratio:.2f} of the instant switch's largest step (worst load)" for name, ratio in ratios.items())
-    return value, value <= 1 / RAMP_FACTOR, note
 
 
 CLAIMS: list[Claim] = [
@@ -486,7 +457,18 @@ CLAIMS: list[Claim] = [
         "largest per-step change of a normal force in the transition windows, socp-normal-ramp and socp-weight-ramp "
         "over socp (instant), worst over loads",
         f"≤ 1/{RAMP_FACTOR:g}",
-        _ramps_soften,
+        ramps_soften,
+    ),
+    Claim(
+        "analytic-centre-continuous-at-slack",
+        "The analytic centre's tensions stay continuous (and smooth) where the closed form switches regime as a cable goes slack",
+        "Pott 2014 (the improved closed form, whose clamping switches regime); the analytic centre's continuity over the "
+        "wrench-feasible set, as the cable-robot field states it",
+        SLACK,
+        "breaks (jumps and kinks confirmed by refinement) of analytic-centre within 0.05 in s of a regime switch of "
+        "cable-improved-closed-form, over loads",
+        "= 0 (with ≥ 1 switch, and the closed form's own breaks found there)",
+        centre_continuous_at_slack,
     ),
     Claim(
         "mu2-equals-min-norm",

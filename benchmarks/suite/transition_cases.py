@@ -49,14 +49,20 @@ def _circle(count: int, seconds: float, radius: float, start_angle: float, heigh
     return s, s * seconds, poses, velocities, accelerations
 
 
-def solo12_crawl_path(window: float = CRAWL_WINDOW) -> Case:
-    """Solo12 crawling in place: one cycle, each foot lifted for 15 % of it, made and broken over ``window`` of s."""
-    mechanism = solo12()
+def solo12_crawl_path(
+    window: float = CRAWL_WINDOW, *, friction: float = 0.6, radius: float = CRAWL_RADIUS, height: float = CRAWL_HEIGHT
+) -> Case:
+    """Solo12 crawling in place: one cycle, each foot lifted for 15 % of it, made and broken over ``window`` of s.
+
+    ``friction`` (μ of the feet), ``radius`` of the body's circle and its ``height`` (m) are those of the built-in case
+    by default; :mod:`benchmarks.analysis.variants` changes them one at a time to measure the transition claim again.
+    """
+    mechanism = solo12(friction=friction)
     legs = [chain.name for chain in mechanism.chains]
     # foot k lifts when the body is opposite it: the body starts between HL and FL and turns clockwise
     feet = {leg: np.arctan2(*reversed(mechanism.chains[legs.index(leg)].contact_point[:2])) for leg in legs}
     start = feet["FL"] + np.pi + np.pi / 4  # a quarter turn before the body is opposite FL
-    s, time, poses, velocities, accelerations = _circle(CRAWL_POINTS, CRAWL_SECONDS, CRAWL_RADIUS, start, CRAWL_HEIGHT)
+    s, time, poses, velocities, accelerations = _circle(CRAWL_POINTS, CRAWL_SECONDS, radius, start, height)
     centres = {leg: (number + 0.5) / len(CRAWL_ORDER) for number, leg in enumerate(CRAWL_ORDER)}
     phases = [(centres[leg] - (1 + CRAWL_DUTY) / 2) % 1.0 for leg in legs]
     schedule = gait(len(legs), 1.0, CRAWL_DUTY, phases, window)
@@ -64,10 +70,10 @@ def solo12_crawl_path(window: float = CRAWL_WINDOW) -> Case:
     upper = np.full(mechanism.n_actuators, float(SOLO12_TORQUE))
     description = (
         f"{mechanism.name} (r = 12, d = 6, with the chains' own weight), crawling in place in {CRAWL_SECONDS:g} s: the body "
-        f"circles {CRAWL_RADIUS * 100:g} cm about the stance centre at {CRAWL_HEIGHT * 100:g} cm (with its inertia) while "
+        f"circles {radius * 100:g} cm about the stance centre at {height * 100:g} cm (with its inertia) while "
         f"each foot in turn ({', '.join(CRAWL_ORDER)}) is lifted when the body is farthest from it; {schedule.describe(legs)}; "
         "a lifted foot stays at its footprint holding its own weight (no swing motion modelled); "
-        f"{len(loads)} loads, |τ| ≤ {SOLO12_TORQUE:g} N·m"
+        f"{len(loads)} loads, |τ| ≤ {SOLO12_TORQUE:g} N·m, μ = {friction:g}"
     )
     inertial = mechanism.inertial_wrench(poses, velocities, accelerations)
     return Case(

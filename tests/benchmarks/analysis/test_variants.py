@@ -14,7 +14,7 @@ pytestmark = pytest.mark.integration  # whole runs, subprocesses, workers, clust
 
 
 def test_sixteen_variants_each_change_one_thing():
-    built = [(label, build()) for label, build in variants.claim_variants()]
+    built = [(variant.label, variant.build()) for variant in variants.claim_variants() if "paper-horizontal" in variant.varies]
     assert len(built) == 16 and len({label for label, _ in built}) == 16
     paper = DualArm2R.paper()
     geometry = [cases for label, cases in built if label.startswith("l")]
@@ -28,6 +28,47 @@ def test_sixteen_variants_each_change_one_thing():
     directions = {tuple(np.round(cases[0].loads[0], 12)) for cases in loads}
     assert len(directions) == 8 and all(np.isclose(np.hypot(*d), 1) for d in directions)
     assert all(case.name in ("paper-horizontal", "paper-vertical") for _, cases in built for case in cases)
+
+
+def test_the_transition_variants_each_change_one_setting_of_the_built_in_case():
+    """Crawl: the window, μ, the body's height or its circle, one at a time; slack path: its end, one coordinate or the
+    corner. Each keeps the built-in case's name, so that the claims find it."""
+    from benchmarks.suite.cases import get_case
+
+    crawl, slack = get_case("solo12-crawl-path"), get_case("ipanema2-slack-path")
+    found = {"crawl": 0, "slack": 0}
+    for variant in variants.claim_variants():
+        if variant.varies == ("solo12-crawl-path",):
+            (case,) = variant.build()
+            assert case.name == crawl.name and set(variant.distributors) >= {"socp", "socp-normal-ramp", "socp-weight-ramp"}
+            changes = [
+                case.schedule.window != crawl.schedule.window,
+                case.mechanism.chains[0].friction != crawl.mechanism.chains[0].friction,
+                not np.allclose(case.points[:, 2], crawl.points[:, 2]),
+                not np.isclose(np.hypot(*case.points[0, :2]), np.hypot(*crawl.points[0, :2])),
+            ]
+            assert sum(changes) == 1, variant.label
+            found["crawl"] += 1
+        elif variant.varies == ("ipanema2-slack-path",):
+            (case,) = variant.build()
+            assert case.name == slack.name
+            np.testing.assert_allclose(case.points[0], slack.points[0])
+            assert not np.allclose(case.points[-1], slack.points[-1])
+            found["slack"] += 1
+    assert found == {"crawl": 8, "slack": 4}
+
+
+def test_only_the_variants_of_the_cases_a_run_measured_are_measured():
+    everything = variants.claim_variants()
+    claims = pd.DataFrame(
+        {"case": ["paper-horizontal, paper-vertical", "solo12-crawl-path", "ipanema2-slack-path"],
+         "holds": ["yes", "not measured", "no"]}
+    )  # fmt: skip
+    measured = variants.measured_cases(claims)
+    assert measured == {"paper-horizontal", "paper-vertical", "ipanema2-slack-path"}
+    chosen = [everything[index] for index in variants.variants_of(everything, measured)]
+    assert len(chosen) == 16 + 4 and not any("solo12-crawl-path" in variant.varies for variant in chosen)
+    assert len(variants.variants_of(everything, None)) == len(everything) == 28
 
 
 def test_verdicts_are_counted_among_the_variants_that_measured_them():
@@ -47,7 +88,7 @@ def test_identities_hold_in_every_variant(tmp_path):
     from benchmarks.run.runner import run
     from benchmarks.suite.cases import paper_horizontal, paper_vertical
 
-    summary = run([paper_horizontal(201), paper_vertical(201)], variants.VARIANT_DISTRIBUTORS, output_root=tmp_path,
+    summary = run([paper_horizontal(201), paper_vertical(201)], list(variants.PAPER_DISTRIBUTORS), output_root=tmp_path,
                   run_id="v", progress=False, variants=True)  # fmt: skip
     table = pd.read_csv(summary.folder / "claims.csv").set_index("claim_id")
     for claim in ("mu2-equals-min-norm", "eq15-as-printed-violates-equilibrium"):
@@ -64,5 +105,5 @@ def test_variants_on_two_workers_give_the_table_of_one(monkeypatch):
     alone = variants.measure_variants(run, jobs=1)
     together = variants.measure_variants(run, lines.append, jobs=2)
     pd.testing.assert_frame_equal(alone, together)
-    assert list(dict.fromkeys(together["variant"])) == [everything[0][0], everything[9][0], everything[3][0]]
+    assert list(dict.fromkeys(together["variant"])) == [everything[0].label, everything[9].label, everything[3].label]
     assert len(lines) == 3 and lines[-1].startswith("claim variants: 3/3 measured")
