@@ -59,9 +59,19 @@ TRAJECTORIES = {
     "dual-ur5-box-path": ("qp-daqp", "qp", "min-max"),
     "paper-horizontal-limits": ("qp-daqp", "qp"),
     "ipanema2-path": ("qp-daqp", "cable-closed-form", "cable-barycentre", "analytic-centre"),
+    "solo12-crawl-path": ("socp", "socp-normal-ramp", "socp-weight-ramp", "qp-cones"),
+    "dual-ur5-release-path": ("qp-daqp", "min-max"),
 }
 """The shipped paths and the methods timed on each: those with a raw solver to be held to. The paper's limits case
-and IPAnema 2's path hold infeasible instances (loads out of the limits' reach), proven on the fast path."""
+and IPAnema 2's path hold infeasible instances (loads out of the limits' reach), proven on the fast path. The crawl
+and the release make and break contacts along the path: their calls are also split into those in a transition window
+and those away from one (a warm solver's active set changes at a switch), and the remedies of the crawl, which have
+no raw solver of their own, are timed alone."""
+
+CALL_CAPS = {"solo12-crawl-path": 2_000}
+"""Paths on which fewer calls are made than asked: the crawl's cones change their normal-force bounds from point to
+point, which no prepared fast path takes yet (each call goes through ``distribute``, milliseconds), so 2,000 calls
+(four trips there and back) keep ``bench perf`` within minutes."""
 
 RATIO_TARGET, P99_TARGET, MAX_TARGET = "<= 2", "<= 3", "<= 10"
 
@@ -77,6 +87,8 @@ class Trajectory:
     cones: list[Any]
     lower: np.ndarray | None
     upper: np.ndarray | None
+    in_transition: np.ndarray | None = None
+    """Per point, whether it lies in a contact transition (a case with a contact schedule; None without one)."""
 
     @property
     def shape(self) -> str:
@@ -105,6 +117,7 @@ def load_trajectory(name: str) -> Trajectory:
         [None if cones is None else cones.subset(np.array([n])) for n in valid],
         lower,
         upper,
+        None if case.schedule is None else case.schedule.in_transition(case.parameter)[valid],
     )
 
 
@@ -204,6 +217,8 @@ def _clarabel(path: Trajectory) -> list[tuple[str, Callable[[int], Any]]]:
         _, matrix, right, cones = data[point]
         return clarabel.DefaultSolver(cost, linear, matrix, right, cones, settings).solve()
 
+    if len({entry[0].shape for entry in data}) > 1:  # rows that come and go along the path (a largest normal force
+        return [("Clarabel directly, a fresh solver", fresh)]  # on some points only): no one solver to update in place
     kept_settings = clarabel_settings()
     kept_settings.presolve_enable, kept_settings.input_sparse_dropzeros = False, False
     pattern = np.any([entry[0] != 0.0 for entry in data], axis=0)  # one pattern for the whole path
@@ -321,10 +336,10 @@ def trajectory_rows(
     along: list[dict[str, Any]] = []
     for case, names in (TRAJECTORIES if cases is None else cases).items():
         path = load_trajectory(case)
-        order = there_and_back(len(path.gammas), calls)
+        order = there_and_back(len(path.gammas), min(calls, CALL_CAPS.get(case, calls)))
         for name in names:
             if log is not None:
-                log(f"trajectory latency: {case}, {name}: {calls:,} calls beside the raw solver")
+                log(f"trajectory latency: {case}, {name}: {len(order):,} calls beside the raw solver")
             method_rows, samples = _pair_rows(case, name, path, order)
             rows.extend(method_rows)
             along.extend({"case": case, "method": label, "call": k, "point": int(order[k]), "ns": float(ns)}
@@ -373,11 +388,13 @@ def _pair_rows(case: str, name: str, path: Trajectory, order: np.ndarray) -> tup
             row = measurement_row(GROUP, f"{label}, infeasible instances", shape, int(infeasible.sum()), own_bad, raw_label,
                                   raw_bad.median * 1e9, RATIO_TARGET, subset)  # fmt: skip
             rows.append(_tail(row, alone))
+        rows.extend(_transition_rows(label, shape, path, order, paired[label], raw_label, paired[raw_label]))
         if not samples:
             samples = {label: paired[label], f"{raw_label}, beside {name}": paired[raw_label]}
     if not raws:
         alone = time_calls({label: prepared}, count)[label]
         rows.append(_tail(measurement_row(GROUP, label, shape, count, statistics(alone)[0], note=note), alone))
+        rows.extend(_transition_rows(label, shape, path, order, alone))
         samples = {label: alone}
     rows.extend(_tail_rows(label, shape, count, samples[label], note))
     quiet = _without_collector(prepared, count)
@@ -385,6 +402,35 @@ def _pair_rows(case: str, name: str, path: Trajectory, order: np.ndarray) -> tup
     rows.append(_tail(measurement_row(GROUP, f"{label}, garbage collector off", shape, count, timing, note=note), quiet))
     rows.extend(_tail_rows(f"{label}, garbage collector off", shape, count, quiet, note))
     return rows, samples
+
+
+def _transition_rows(
+    label: str,
+    shape: str,
+    path: Trajectory,
+    order: np.ndarray,
+    own: np.ndarray,
+    raw_label: str = "",
+    raw: np.ndarray | None = None,
+) -> list[dict[str, Any]]:
+    """On a path whose contacts change: the calls in a transition window and those away from every one, each with its
+    median, p99 and maximum (and its ratio to the raw solver on the same calls, where there is one)."""
+    if path.in_transition is None or not path.in_transition.any():
+        return []
+    inside = path.in_transition[order]
+    rows = []
+    for where, chosen in (("in transition windows", inside), ("away from transitions", ~inside)):
+        if not chosen.any():
+            continue
+        note = f"{int(chosen.sum())} of {len(order)} calls {where} ({path.case}'s contact schedule)"
+        timing = statistics(own[chosen])[0]
+        baseline = statistics(raw[chosen])[0].median * 1e9 if raw is not None else np.nan
+        row = measurement_row(
+            GROUP, f"{label}, calls {where}", shape, int(chosen.sum()), timing, raw_label, baseline,
+            RATIO_TARGET if raw is not None else "", note,
+        )  # fmt: skip
+        rows.append(_tail(row, own[chosen]))
+    return rows
 
 
 def _tail(row: dict[str, Any], samples: np.ndarray) -> dict[str, Any]:

@@ -45,3 +45,41 @@ def test_rows_and_samples_of_a_short_run():
         "qp-daqp on paper-horizontal-limits",
         "daqp, a warm model, beside qp-daqp",
     }
+
+
+@pytest.fixture(scope="module")
+def crawl():
+    return load_trajectory("solo12-crawl-path")
+
+
+@pytest.mark.integration
+def test_on_the_crawl_clarabel_solves_the_scheduled_problem_of_the_prepared_call(crawl):
+    """At a point with a foot lifted and at one inside a window (normal-force bounds changing point to point), the raw
+    Clarabel solve of the latency rows gives the prepared socp call's answer."""
+    lifted = next(point for point, cones in enumerate(crawl.cones) if np.any(cones.max_normal == 0))
+    window = next(point for point, inside in enumerate(crawl.in_transition) if inside and point != lifted)
+    n_actuators, task_dim = crawl.gammas[0].shape
+    call = distributors.get("socp").prepare(n_actuators, task_dim, crawl.lower, crawl.upper)
+    for label, raw in raw_solvers("socp", crawl):
+        for point in (lifted, window):
+            answer = call(crawl.gammas[point], crawl.wrenches[point], crawl.cones[point])
+            assert answer.ok, point
+            np.testing.assert_allclose(np.asarray(raw(point).x), answer.torques, atol=1e-5, err_msg=f"{label} at {point}")
+
+
+@pytest.mark.integration
+def test_calls_on_the_crawl_are_split_in_and_away_from_the_transitions(crawl, monkeypatch):
+    from benchmarks.perf import trajectories
+
+    monkeypatch.setattr(trajectories, "load_trajectory", lambda name: crawl)
+    rows, _ = trajectory_rows(60, cases={"solo12-crawl-path": ("socp", "socp-normal-ramp")})
+    by_method = {row["method"]: row for row in rows}
+    inside = int(crawl.in_transition[there_and_back(len(crawl.gammas), 60)].sum())
+    assert 0 < inside < 60
+    for name in ("socp", "socp-normal-ramp"):
+        label = f"{name} on solo12-crawl-path"
+        window, away = by_method[f"{label}, calls in transition windows"], by_method[f"{label}, calls away from transitions"]
+        assert (window["instances"], away["instances"]) == (inside, 60 - inside)
+        assert window["ns_median"] <= window["ns_p99"] <= window["ns_max"]
+    assert by_method["socp on solo12-crawl-path, calls in transition windows"]["baseline"] == "Clarabel directly, a fresh solver"
+    assert by_method["socp-normal-ramp on solo12-crawl-path, calls in transition windows"]["baseline"] == ""  # no raw solver
