@@ -68,10 +68,10 @@ and the release make and break contacts along the path: their calls are also spl
 and those away from one (a warm solver's active set changes at a switch), and the remedies of the crawl, which have
 no raw solver of their own, are timed alone."""
 
-CALL_CAPS = {"solo12-crawl-path": 2_000}
-"""Paths on which fewer calls are made than asked: the crawl's cones change their normal-force bounds from point to
-point, which no prepared fast path takes yet (each call goes through ``distribute``, milliseconds), so 2,000 calls
-(four trips there and back) keep ``bench perf`` within minutes."""
+CALL_CAPS = {("solo12-crawl-path", "socp-weight-ramp"): 2_000}
+"""(case, method) pairs that make fewer calls than asked: the weight ramp's objective changes with the activations,
+which no warm solver takes yet (each call goes through ``distribute``, milliseconds), so 2,000 calls (four trips there
+and back) keep ``bench perf`` within minutes."""
 
 RATIO_TARGET, P99_TARGET, MAX_TARGET = "<= 2", "<= 3", "<= 10"
 
@@ -336,8 +336,8 @@ def trajectory_rows(
     along: list[dict[str, Any]] = []
     for case, names in (TRAJECTORIES if cases is None else cases).items():
         path = load_trajectory(case)
-        order = there_and_back(len(path.gammas), min(calls, CALL_CAPS.get(case, calls)))
         for name in names:
+            order = there_and_back(len(path.gammas), min(calls, CALL_CAPS.get((case, name), calls)))
             if log is not None:
                 log(f"trajectory latency: {case}, {name}: {len(order):,} calls beside the raw solver")
             method_rows, samples = _pair_rows(case, name, path, order)

@@ -255,8 +255,9 @@ class FrictionCones:
 
     @property
     def per_instance(self) -> bool:
-        """Whether a least or largest normal force changes from instance to instance, or any is bounded: data the
-        prepared cone paths do not take (such calls go through ``distribute``)."""
+        """Whether a least or largest normal force changes from instance to instance, or any is bounded: data that only
+        the prepared cone paths that say so take (``socp``, ``qp-cones``, ``min-max-cones``, ``socp-normal-ramp``);
+        the others' calls go through ``distribute``."""
         return self.min_normal.ndim == 2 or self.max_normal is not None
 
     def offset_rows(self, index: int | slice) -> Array:

@@ -222,6 +222,73 @@ def cone_excess(maps, normals, offsets, friction, min_normal, torques):
 
 
 @njit(cache=True, nogil=True)
+def ceiling_excess(maps, normals, offsets, min_normal, max_normal, torques):
+    """(excess, scale) of τ against the largest normal forces: max over the contacts with a finite f_max of
+    n·f − f_max (−∞ where none is finite), and the scale of :func:`cone_excess` (the largest |f| component, at least
+    max f_min), with f_k = A_k τ + b_k."""
+    n_actuators = torques.shape[0]
+    excess, scale = -np.inf, 0.0
+    for k in range(maps.shape[0]):
+        normal = 0.0
+        for axis in range(3):
+            total = offsets[k, axis]
+            for i in range(n_actuators):
+                total += maps[k, axis, i] * torques[i]
+            normal += total * normals[k, axis]
+            scale = max(scale, abs(total))
+        scale = max(scale, min_normal[k])
+        if np.isfinite(max_normal[k]):
+            excess = max(excess, normal - max_normal[k])
+    return excess, scale
+
+
+@njit(cache=True, nogil=True)
+def conic_ceilings(matrix, right, normal_start, ceiling_start, normals, offsets, max_normal, ratio):
+    """The rows n·A x ≤ (f_max − n·b)·a/b of the conic data (each the negated floor row at ``normal_start`` + k), or
+    0 ≤ 1 where f_max is infinite or the floor row is zero (always met)."""
+    n_actuators = matrix.shape[1]
+    for k in range(max_normal.shape[0]):
+        floor, row = normal_start + k, ceiling_start + k
+        active = False
+        if np.isfinite(max_normal[k]):
+            for i in range(n_actuators):
+                if matrix[floor, i] != 0.0:
+                    active = True
+                    break
+        if active:
+            pressed = normals[k, 0] * offsets[k, 0] + normals[k, 1] * offsets[k, 1] + normals[k, 2] * offsets[k, 2]
+            for i in range(n_actuators):
+                matrix[row, i] = -matrix[floor, i]
+            right[row] = (max_normal[k] - pressed) * ratio
+        else:
+            for i in range(n_actuators):
+                matrix[row, i] = 0.0
+            right[row] = 1.0
+
+
+@njit(cache=True, nogil=True)
+def pyramid_ceilings(matrix, high, low, n_actuators, first_floor, stride, min_normal, max_normal, ratio, infinity):
+    """The lower bound (n·b − f_max)·a/b of each contact's floor row −n·A x ≤ (n·b − f_min)·a/b (row ``first_floor`` +
+    ``stride``·k of the general rows), which is n·f ≤ f_max; −``infinity`` where f_max is infinite or the row is zero.
+    True where any bound was set."""
+    any_set = False
+    for k in range(max_normal.shape[0]):
+        row = first_floor + stride * k
+        active = False
+        if np.isfinite(max_normal[k]):
+            for i in range(matrix.shape[1]):
+                if matrix[row, i] != 0.0:
+                    active = True
+                    break
+        if active:
+            low[n_actuators + row] = high[n_actuators + row] + (min_normal[k] - max_normal[k]) * ratio
+            any_set = True
+        else:
+            low[n_actuators + row] = -infinity
+    return any_set
+
+
+@njit(cache=True, nogil=True)
 def _certified_scales(gamma, wrench, rcond, work, maps, normals, offsets):
     """(a, b) of :func:`~distributors.kernels.instance.unit_scale_certified`, or (0, 0) where it fails or a contact's
     numbers are not finite."""
@@ -344,6 +411,12 @@ def _compile_contact(scope: Scope = EVERYTHING) -> None:
         1e30,
     )
     cone_excess(maps, normals, offsets, friction, least, np.ones(n_actuators))
+    most = np.full(count, np.inf)
+    ceiling_excess(maps, normals, offsets, least, most, np.ones(n_actuators))
+    conic_ceilings(np.zeros((rows + count, n_actuators)), np.zeros(rows + count), task_dim + 2 * n_actuators, rows, normals,
+                   offsets, most, 1.0)  # fmt: skip
+    pyramid_ceilings(np.zeros((general, n_actuators)), np.zeros(n_actuators + general), np.zeros(n_actuators + general),
+                     n_actuators, task_dim + 4, 5, least, most, 1.0, 1e30)  # fmt: skip
     contacts_finite(maps, normals, offsets)
     work, scales = np.empty((task_dim, task_dim)), np.empty(2)
     conic_inputs(gamma, wrench, 1e-12, work, index, limits, index, -limits, maps, normals, offsets, friction, least, axes,

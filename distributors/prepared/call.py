@@ -267,10 +267,9 @@ class PreparedCall:
     def _solve_with_cones(self, gamma: ArrayLike, wrench: ArrayLike, cones: FrictionCones) -> InstanceResult:
         """:meth:`__call__` with this instance's cones."""
         gamma, wrench = self._arrays(gamma, wrench)
-        if cones.per_instance:  # largest normal forces: no fast path takes them (yet)
-            return self.general(gamma, wrench, cones)
         fast = self._cone_path(cones)
-        if fast is not None:
+        # bounds on the normal forces of this instance's own (a contact schedule's): only the paths that say they take them
+        if fast is not None and (not cones.per_instance or getattr(fast, "normal_bounds", False)):
             answer = fast(gamma, wrench, cones)
             if answer is not None:
                 return answer
@@ -319,9 +318,10 @@ class PreparedCall:
 
 
 def cone_layout(cones: FrictionCones) -> tuple:
-    """What a cone fast path is built for: the contact count, whether there are offsets, and the soft fingers."""
+    """What a cone fast path is built for: the contact count, whether there are offsets, the soft fingers, and whether
+    there are largest normal forces (rows of their own)."""
     torsion = None if cones.torsion is None else tuple((cones.torsion.coefficients > 0).tolist())
-    return (cones.count, cones.offsets is not None, torsion)
+    return (cones.count, cones.offsets is not None, torsion, cones.max_normal is not None)
 
 
 _FLOAT64 = np.dtype(np.float64)

@@ -3,7 +3,8 @@
 A controller of a hand or a legged robot solves one contact problem per
 cycle, and its force maps A_k, normals n_k (and sometimes μ_k, f_min,k) change
 from cycle to cycle. :meth:`Distributor.prepare <distributors.core.distributor.Distributor.prepare>`
-takes them at each call (``solve(gamma, wrench, cones)``); each method keeps
+takes them at each call (``solve(gamma, wrench, cones)``), with the instance's own
+least and largest normal forces (a contact schedule's: a lifted contact has f_min = f_max = 0); each method keeps
 one warm solver per contact layout and updates it in place (``socp``:
 :func:`~distributors.methods.contact.socp.socp_fast`, ``qp-cones``:
 :func:`~distributors.methods.contact.pyramid.pyramid_qp_fast`, ``min-max-cones``:
@@ -63,11 +64,11 @@ class InstanceChecks:
         if cones.torsion is None:
             passes = contact_kernels.contact_answer_passes(
                 gamma, wrench, self.lower, self.upper, answer, torque_scale, torques, numbers, cones.force_maps[0],
-                cones.normals[0], self.offsets(cones), cones.friction, cones.min_normal, self.equilibrium_rtol,
+                cones.normals[0], self.offsets(cones), cones.friction, cones.least_normal(0), self.equilibrium_rtol,
                 self.limit_atol, CONE_RTOL,
             )  # fmt: skip
-            return self.point_contacts_ok(torques, numbers) if passes else None
-        # soft fingers: the numpy reference of the cones, which adds |m_n| ≤ γ f_n
+            return self.within_ceilings(self.point_contacts_ok(torques, numbers), cones) if passes else None
+        # soft fingers: the numpy reference of the cones, which adds |m_n| ≤ γ f_n (and f_n ≤ f_max)
         kernels.answer_checks(gamma, wrench, self.lower, self.upper, answer, torque_scale, torques, numbers)
         finite, residual, relative, violation, relative_violation, _ = numbers.tolist()
         if not (finite == 1.0 and relative <= self.equilibrium_rtol and relative_violation <= self.limit_atol):
@@ -77,6 +78,23 @@ class InstanceChecks:
         if not cone <= CONE_RTOL * max(size, 1e-300):
             return None
         return InstanceResult(torques.copy(), Status.OK, residual, relative, violation, cone_violation=max(cone, 0.0))
+
+    def within_ceilings(self, answer: InstanceResult, cones: FrictionCones) -> InstanceResult | None:
+        """``answer`` (one that passed the compiled checks at point contacts) if the cones have no largest normal
+        forces or it keeps them, its cone violation then the larger of the two, as
+        :func:`~distributors.geometry.cones.cone_violations` counts it (compiled:
+        :func:`~distributors.kernels.contact.ceiling_excess`); else None."""
+        most = cones.largest_normal(0)
+        if most is None:
+            return answer
+        excess, size = contact_kernels.ceiling_excess(
+            cones.force_maps[0], cones.normals[0], self.offsets(cones), cones.least_normal(0), most, answer.torques
+        )
+        cone = max(answer.cone_violation or 0.0, excess, 0.0)
+        if not cone <= CONE_RTOL * max(size, 1e-300):
+            return None
+        answer.cone_violation = cone
+        return answer
 
 
 def original_certificate(certificate: Array, task_dim: int, scales: tuple[float, float]) -> Array | None:

@@ -216,15 +216,35 @@ class PyramidRows:
         general = self.pyramid_end + extra
         self.matrix = np.zeros((general, n_actuators))
         self.high, self.low = np.empty(n_actuators + general), np.empty(n_actuators + general)
+        self.unbounded = np.full(cones.count, np.inf)
 
     def fill(self, gamma: Array, wrench: Array, cones: FrictionCones) -> bool:
         """This instance's data at unit scale (:func:`~distributors.kernels.contact.pyramid_inputs`, (a, b) into
-        ``scales``); False where it is not certified (numbers not finite, Γ near rank deficiency)."""
+        ``scales``); False where it is not certified (numbers not finite, Γ near rank deficiency). Largest normal
+        forces become the lower bounds of the floor rows (:meth:`fill_ceilings`)."""
         limits, checks = self.limits, self.checks
-        return contact_kernels.pyramid_inputs(
+        certified = contact_kernels.pyramid_inputs(
             gamma, wrench, self.rcond, self.work, limits.upper, limits.lower, cones.force_maps[0], cones.normals[0],
-            checks.offsets(cones), cones.friction, cones.min_normal, self.facets, self.axes, self.matrix, self.high,
+            checks.offsets(cones), cones.friction, cones.least_normal(0), self.facets, self.axes, self.matrix, self.high,
             self.low, self.infinity, self.scales,
+        )  # fmt: skip
+        if certified and (cones.max_normal is not None or self.ceilings_set):
+            self.fill_ceilings(cones)
+        return certified
+
+    ceilings_set = False
+    """Whether a call has set a floor row's lower bound (reset to −∞ by the next call without largest normal forces)."""
+
+    def fill_ceilings(self, cones: FrictionCones) -> None:
+        """Each contact's floor row −n·A x ≤ (n·b − f_min)·a/b gets the lower bound (n·b − f_max)·a/b, which is
+        n·f ≤ f_max: no row of its own. −∞ where f_max is infinite or absent, or the row is zero (always met); compiled
+        (:func:`~distributors.kernels.contact.pyramid_ceilings`)."""
+        n_actuators, count = self.matrix.shape[1], cones.count
+        most = cones.largest_normal(0)
+        self.ceilings_set = contact_kernels.pyramid_ceilings(
+            self.matrix, self.high, self.low, n_actuators, self.pyramid_end - count * (self.facets + 1) + self.facets,
+            self.facets + 1, cones.least_normal(0), self.unbounded if most is None else most, self.scales[0] / self.scales[1],
+            self.infinity,
         )  # fmt: skip
 
 
@@ -297,11 +317,14 @@ def pyramid_qp_fast(
         passes = contact_kernels.pyramid_answer_passes(
             gamma, wrench, solution, multipliers, matrix, high, low, KKT_RTOL, DAQP_INFINITY, checks.lower, checks.upper,
             1.0 / ratio, checks.torques, checks.numbers, instance_cones.force_maps[0], instance_cones.normals[0],
-            checks.offsets(instance_cones), instance_cones.friction, instance_cones.min_normal, equilibrium_rtol,
+            checks.offsets(instance_cones), instance_cones.friction, instance_cones.least_normal(0), equilibrium_rtol,
             limit_atol, CONE_RTOL,
         )  # fmt: skip
-        return checks.point_contacts_ok(checks.torques, checks.numbers) if passes else None
+        if not passes:
+            return None
+        return checks.within_ceilings(checks.point_contacts_ok(checks.torques, checks.numbers), instance_cones)
 
+    fast.normal_bounds = True  # type: ignore[attr-defined]  # it takes the instance's own f_min and f_max
     return fast
 
 
@@ -329,6 +352,7 @@ def pyramid_peak_fast(
     infinity, optimal = highspy.kHighsInf, highspy.HighsModelStatus.kOptimal
     data = PyramidRows(n_actuators, task_dim, limits, cones, facets, rcond, (equilibrium_rtol, limit_atol), infinity)
     checks, scales, high, low = data.checks, data.scales, data.high, data.low
+    low[n_actuators:] = -infinity  # the rows' lower bounds: −∞ but where fill_ceilings sets a floor's
     count = cones.count * (facets + 1)
     general = task_dim + count
     highs = pyramid_peak_model(n_actuators, task_dim, count)
@@ -341,6 +365,7 @@ def pyramid_peak_fast(
         if not data.fill(gamma, wrench, instance_cones):
             return None
         set_changed_coefficients(highs, rows, current, data.matrix)
+        row_low[:] = low[n_actuators:]  # −∞ but where a floor row carries a largest normal force
         row_low[:task_dim] = high[n_actuators : n_actuators + task_dim]  # w/b, an equality
         highs.changeRowsBounds(general, rows, row_low, high[n_actuators:])
         highs.changeColsBounds(n_actuators, columns, low[:n_actuators], high[:n_actuators])
@@ -355,6 +380,7 @@ def pyramid_peak_fast(
             answer.info = {"peak": peak, "objective": peak}
         return answer
 
+    fast.normal_bounds = True  # type: ignore[attr-defined]  # it takes the instance's own f_min and f_max
     return fast
 
 

@@ -305,9 +305,14 @@ INFEASIBLE_MESSAGE = "infeasible: the limits and friction cones cannot balance w
 
 
 class ConicRows:
-    """Clarabel's A, b (A x + s = b, s ∈ K) of one unit-scaled instance, in the order of
-    :func:`~distributors.methods.contact.socp.conic_data` (equilibrium; upper and lower limits, each contact's least
-    normal force, the soft fingers' torsion; then one second-order cone per contact), written into kept buffers."""
+    """Clarabel's A, b (A x + s = b, s ∈ K) of one unit-scaled instance, written into kept buffers: equilibrium; upper
+    and lower limits, each contact's least normal force, the soft fingers' torsion, and (``ceilings``: cones with
+    largest normal forces) each contact's largest normal force; then one second-order cone per contact.
+
+    The rows are those of :func:`~distributors.methods.contact.socp.conic_data`, in its order but for the ceilings,
+    which it interleaves with the floors and leaves out where f_max is infinite. Here each contact keeps its ceiling
+    row, which is 0 ≤ 1 where f_max is infinite or the contact's map is zero (always met): one layout for a whole path
+    whose bounds change from point to point."""
 
     def __init__(self, n_actuators: int, task_dim: int, limits: InstanceLimits, cones: FrictionCones) -> None:
         self.upper_index = np.flatnonzero(np.isfinite(limits.upper))
@@ -315,9 +320,10 @@ class ConicRows:
         self.limits = limits
         count = cones.count
         twist = 0 if cones.torsion is None else 2 * int((cones.torsion.coefficients > 0).sum())
+        self.ceilings = cones.max_normal is not None
         self.task_dim, self.count = task_dim, count
         bounds = self.upper_index.size + self.lower_index.size
-        self.linear = bounds + count + twist
+        self.linear = bounds + count + twist + (count if self.ceilings else 0)
         rows = task_dim + self.linear + 3 * count
         self.matrix, self.right = np.zeros((rows, n_actuators)), np.zeros(rows)
         start = task_dim
@@ -325,6 +331,8 @@ class ConicRows:
             self.matrix[start + np.arange(index.size), index] = sign
             start += index.size
         self.normal_start, self.twist_start, self.soc_start = start, start + count, task_dim + self.linear
+        self.ceiling_start = self.twist_start + twist
+        self.unbounded = np.full(count, np.inf)
         self.kinds = [("zero", task_dim), ("nonnegative", self.linear)] + [("soc", 3)] * count
         if self.linear == 0:
             self.kinds.pop(1)
@@ -341,14 +349,26 @@ class ConicRows:
             return False
         certified = contact_kernels.conic_inputs(
             gamma, wrench, rcond, work, self.upper_index, limits.upper, self.lower_index, limits.lower,
-            cones.force_maps[0], cones.normals[0], offsets, cones.friction, cones.min_normal, self.axes,
+            cones.force_maps[0], cones.normals[0], offsets, cones.friction, cones.least_normal(0), self.axes,
             self.normal_start, self.soc_start, self.matrix, self.right, scales,
         )  # fmt: skip
-        if certified and cones.torsion is not None and self.soc_start > self.twist_start:
+        if certified and cones.torsion is not None and self.ceiling_start > self.twist_start:
             twist, limit = torsion_rows(cones.scaled(scales[0] / scales[1]))
-            self.matrix[self.twist_start : self.soc_start] = twist[0]
-            self.right[self.twist_start : self.soc_start] = limit[0]
+            self.matrix[self.twist_start : self.ceiling_start] = twist[0]
+            self.right[self.twist_start : self.ceiling_start] = limit[0]
+        if certified and self.ceilings:
+            self.fill_ceilings(cones, offsets, scales[0] / scales[1])
         return certified
+
+    def fill_ceilings(self, cones: FrictionCones, offsets: Array, ratio: float) -> None:
+        """n·A x ≤ (f_max − n·b)·a/b per contact (its floor row negated), or 0 ≤ 1 where f_max is infinite, absent, or
+        the contact's row is zero (so that the row is always met and never sits on the cone's boundary), compiled
+        (:func:`~distributors.kernels.contact.conic_ceilings`)."""
+        most = cones.largest_normal(0)
+        contact_kernels.conic_ceilings(
+            self.matrix, self.right, self.normal_start, self.ceiling_start, cones.normals[0], offsets,
+            self.unbounded if most is None else most, ratio,
+        )  # fmt: skip
 
 
 def socp_fast(
@@ -402,12 +422,13 @@ def socp_fast(
         said = str(solution.status)
         if said in ("Solved", "AlmostSolved"):
             return checks.ok(gamma, wrench, np.asarray(solution.x), wrench_scale / gamma_scale, instance_cones)
-        if said in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
-            certificate = np.asarray(solution.z)
+        if said in ("PrimalInfeasible", "AlmostPrimalInfeasible") and not rows.ceilings:  # a ceiling's row is not
+            certificate = np.asarray(solution.z)  # one of the instance's own data where it is 0 ≤ 1: distribute decides
             if certificate_checks(rows.matrix, rows.right, rows.kinds, certificate):
                 return infeasible_answer(certificate, INFEASIBLE_MESSAGE, task_dim, gamma_scale, wrench_scale, n_actuators)
         return None
 
+    fast.normal_bounds = True  # type: ignore[attr-defined]  # it takes the instance's own f_min and f_max
     return fast
 
 

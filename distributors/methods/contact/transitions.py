@@ -29,9 +29,9 @@ import numpy as np
 
 from distributors.core.capabilities import Needs
 from distributors.core.distributor import Capabilities, SolveOutput
-from distributors.core.problem import Array, ForceProblem
+from distributors.core.problem import Array, ForceProblem, rank_threshold
 from distributors.geometry.cones import FrictionCones
-from distributors.methods.contact.socp import ConeSOCP, conic_answer, each_at_unit_scale
+from distributors.methods.contact.socp import ConeSOCP, conic_answer, each_at_unit_scale, socp_fast
 
 
 def _remedy_capabilities(ordered: bool = False) -> Capabilities:
@@ -62,7 +62,7 @@ def _with_normal_bounds(cones: FrictionCones, least: Array, most: Array) -> Fric
     )
 
 
-class NormalForceRamp(_NoConeFastPath, ConeSOCP):
+class NormalForceRamp(ConeSOCP):
     """Minimum-norm torques in the exact cones, a contact's normal force bounded by a_k F while it is made.
 
     Registered as ``socp-normal-ramp``. With every activation 1 it is ``socp``.
@@ -95,18 +95,38 @@ class NormalForceRamp(_NoConeFastPath, ConeSOCP):
         cones = problem.cones
         if cones is None or cones.activation is None:
             return super()._solve(problem)
+        return super()._solve(replace(problem, cones=self.ramped(cones, problem.wrench)))
+
+    def ramped(self, cones: FrictionCones, wrench: Array) -> FrictionCones:
+        """``cones`` with f_n ≤ max(a_k F, f_min) while a contact is made (a_k < 1), F per instance of ``wrench``
+        (N, d); the cones' own f_max, if any, still bounds it."""
         activation = _activations(cones)
-        count = len(activation)
         if self.force is None:  # the equal share of the load among the contacts that can carry some
             carrying = np.maximum((np.abs(cones.force_maps).max(axis=(2, 3)) > 0).sum(axis=1), 1)
-            force = (np.linalg.norm(problem.wrench, axis=1) / carrying)[:, None]
+            force = (np.linalg.norm(wrench, axis=1) / carrying)[:, None]
         else:
-            force = np.full((count, 1), self.force)
+            force = np.full((len(activation), 1), self.force)
         least = np.broadcast_to(cones.min_normal, activation.shape)
         most = np.where(activation < 1, activation * force, np.inf)
         if cones.max_normal is not None:
             most = np.minimum(most, np.broadcast_to(cones.max_normal, activation.shape))
-        return super()._solve(replace(problem, cones=_with_normal_bounds(cones, least, np.maximum(most, least))))
+        return _with_normal_bounds(cones, least, np.maximum(most, least))
+
+    def _instance_fast_cones(self, n_actuators: int, task_dim: int, limits, cones: FrictionCones):
+        """One instance per call: its ramped bounds (:meth:`ramped`), then socp's kept Clarabel solver, whose rows
+        take each instance's f_min and f_max (:func:`~distributors.methods.contact.socp.socp_fast`)."""
+        capabilities = self.capabilities
+        template = self.ramped(cones, np.zeros((1, task_dim)))
+        inner = socp_fast(
+            n_actuators, task_dim, limits, template, rcond=rank_threshold(n_actuators, task_dim, self.rcond),
+            equilibrium_rtol=capabilities.equilibrium_rtol, limit_atol=capabilities.limit_atol,
+        )  # fmt: skip
+
+        def fast(gamma: Array, wrench: Array, instance_cones: FrictionCones):
+            return inner(gamma, wrench, self.ramped(instance_cones, wrench[None]))
+
+        fast.normal_bounds = True  # type: ignore[attr-defined]
+        return fast
 
 
 class ContactWeightRamp(_NoConeFastPath, ConeSOCP):

@@ -109,12 +109,38 @@ def test_smooth_socp_follows_its_stationarity_across_a_touch_down():
     np.testing.assert_allclose(normal[1], [old, old, old, new], rtol=1e-6)
 
 
-def test_prepared_remedies_answer_as_distribute():
-    """A prepared call given cones with activations goes through distribute (socp's warm solver knows no ramp)."""
+@pytest.mark.parametrize(
+    ("name", "feet", "activation", "most", "expected"),
+    [("socp", (True,) * 4, None, [2.0, np.inf, np.inf, np.inf], [2.0, 10 / 3, 10 / 3, 10 / 3]),
+     ("qp-cones", (True,) * 4, None, [2.0, np.inf, np.inf, np.inf], [2.0, 10 / 3, 10 / 3, 10 / 3]),
+     ("socp", (True, True, False, True), None, None, [4.0, 4.0, 0.0, 4.0]),
+     ("qp-cones", (True, True, False, True), None, None, [4.0, 4.0, 0.0, 4.0]),
+     ("min-max-cones", (True, True, False, True), None, None, None),
+     ("socp-normal-ramp", (True,) * 4, [1.0, 1.0, 1.0, 0.5], None, [3.5, 3.5, 3.5, 1.5])],
+)  # fmt: skip
+def test_prepared_calls_take_each_instances_normal_bounds_on_their_fast_path(name, feet, activation, most, expected):
+    """The prepared call of one instance with its own f_min and f_max (a bound that binds, a lifted foot, a ramp at
+    a = 0.5) answers on its fast path, with the forces derived above (f_max = 2: 2 and 10/3; three feet: 4 each; the
+    ramp's default F = 3: 3a and (12 − 3a)/3); min-max-cones' τ is not unique, its lifted foot carries nothing."""
+    gamma, cones = stance(feet, activation=None if activation is None else np.array(activation), max_normal=most)
+    call = distributors.get(name).prepare(12, 3)
+    answer = call(gamma, WRENCH, cones)
+    assert answer.answered_by == distributors.prepared.call.FAST and answer.ok, answer.messages
+    normal, _ = force_parts(cones, answer.torques[None])
+    if expected is not None:
+        np.testing.assert_allclose(normal[0], expected, rtol=1e-6, atol=1e-8)
+    assert normal[0][~np.array(feet)] == pytest.approx(0.0, abs=1e-9)
+    assert normal[0].sum() == pytest.approx(WEIGHT, rel=1e-7)
+
+
+def test_the_prepared_weight_ramp_answers_as_distribute():
+    """A prepared call of the weight ramp goes through distribute (its objective changes with the activations, which
+    socp's warm solver does not take)."""
     gamma, cones = stance((True,) * 4, activation=np.array([1.0, 1.0, 1.0, 0.2]))
     call = distributors.get("socp-weight-ramp").prepare(12, 3)
     answer = call(gamma, WRENCH, cones)
     expected = distributors.get("socp-weight-ramp").distribute(gamma[None], WRENCH[None], cones=cones)
+    assert answer.answered_by == distributors.prepared.call.GENERAL
     np.testing.assert_allclose(answer.torques, expected.torques[0], atol=1e-9)
 
 

@@ -229,3 +229,42 @@ def test_a_method_that_does_not_honour_cones_keeps_its_fast_path_and_reports_the
             tangential = np.linalg.norm(force - normal * cones.normals[0, k])
             worst = max(worst, tangential - cones.friction[k] * normal, cones.min_normal[k] - normal)
         assert answer.cone_violation == pytest.approx(max(worst, 0.0), abs=1e-12)
+
+
+def bounded(cones: FrictionCones, least, most) -> FrictionCones:
+    """``cones`` with this instance's own least and largest normal forces, (1, K) each (as a contact schedule gives)."""
+    return FrictionCones(
+        cones.force_maps, cones.normals, cones.friction, np.atleast_2d(least), cones.offsets, max_normal=np.atleast_2d(most)
+    )
+
+
+def normal_forces(cones: FrictionCones, torques: np.ndarray) -> np.ndarray:
+    offsets = cones.offset_rows(0)
+    return np.array([(cones.force_maps[0, k] @ torques + offsets[k]) @ cones.normals[0, k] for k in range(cones.count)])
+
+
+@pytest.mark.parametrize("name", ["socp", "qp-cones", "min-max-cones"])
+def test_normal_force_bounds_too_small_to_hold_the_cube_are_distributes_verdict(name):
+    """f_max = 0.1 N on every finger with μ = 1: friction holds at most 0.3 N of the 0.94 N weight. The fast path does
+    not certify it (a ceiling row is not one of the instance's own data where it is always met); distribute does."""
+    method = distributors.get(name)
+    call = method.prepare(9, 6, -2.0, 2.0)
+    gamma, cones = grasp(0.2)
+    scheduled = bounded(cones, [0.05] * 3, [0.1] * 3)
+    answer = call(gamma, WEIGHT, scheduled)
+    reference = method.distribute(gamma, WEIGHT, -2.0, 2.0, cones=scheduled)
+    assert answer.answered_by == GENERAL
+    assert answer.status == Status(int(reference.status)) == Status.INFEASIBLE
+
+
+def test_a_call_without_bounds_after_one_with_them_is_unbounded_again():
+    """The kept warm model forgets the last call's ceilings (qp-cones keeps them as the floor rows' lower bounds)."""
+    method = distributors.get("qp-cones")
+    call = method.prepare(9, 6, -2.0, 2.0)
+    gamma, cones = grasp(0.1)
+    free = call(gamma, WEIGHT, cones)
+    pressed = normal_forces(cones, free.torques)
+    call(gamma, WEIGHT, bounded(cones, [0.05] * 3, 0.8 * pressed))
+    again = call(gamma, WEIGHT, cones)
+    assert again.answered_by == FAST
+    np.testing.assert_allclose(again.torques, free.torques, atol=1e-12)
