@@ -260,12 +260,35 @@ def checked_tensions(
     return (residual, relative, violation) if relative <= rtol else None
 
 
+def infeasible_fast(n_actuators: int, task_dim: int, limits: Any) -> Any:
+    """``proof(gamma, wrench)``: the INFEASIBLE answer of one instance where a facet of its available-wrench zonotope
+    separates w, by the compiled test ``distribute`` runs (:func:`~distributors.geometry.zonotope.outside_zonotope`,
+    its row sets made once); None elsewhere, or where C(r, d − 1) is too large to enumerate (``distribute`` then
+    decides by its LP)."""
+    from distributors.geometry.zonotope import row_sets
+    from distributors.kernels.geometry.zonotope import outside_compiled
+    from distributors.prepared.call import InstanceResult
+
+    if task_dim < 2 or normal_count(n_actuators, task_dim) > MAX_NORMALS:
+        return lambda gamma, wrench: None
+    sets = np.ascontiguousarray(row_sets(np.zeros((1, n_actuators, task_dim))), dtype=np.int64)
+    lower, upper = np.array(limits.lower)[None], np.array(limits.upper)[None]
+    nan = float("nan")
+
+    def proof(gamma: Array, wrench: Array) -> Any:
+        if not outside_compiled(gamma[None], wrench[None], lower, upper, sets, 1e-9)[0]:
+            return None
+        return InstanceResult(np.full(n_actuators, nan), Status.INFEASIBLE, nan, nan, nan, INFEASIBLE_MESSAGE)
+
+    return proof
+
+
 def tensions_fast(method: BoundedMethod, n_actuators: int, task_dim: int, limits: Any) -> Any:
     """The prepared call's fast path of a tension method: Γ's rank certified as ``distribute``'s fast paths do
     (:func:`~distributors.kernels.instance.unit_scale_certified`), the method's :meth:`~BoundedMethod._tensions` (its
     compiled core) on a one-instance problem made once and refilled, and :func:`checked_tensions`. Whatever is not
-    an OK answer (no τ found, a bound left, an infeasible instance: its certificates are ``distribute``'s) goes to
-    ``distribute``."""
+    an OK answer goes to the facet test (:func:`infeasible_fast`), and what that does not prove infeasible (no τ
+    found, or a bound left, on a feasible instance) to ``distribute``."""
     from dataclasses import replace
 
     from distributors.core.problem import prepare_problem, rank_threshold
@@ -277,6 +300,7 @@ def tensions_fast(method: BoundedMethod, n_actuators: int, task_dim: int, limits
     template = replace(template, lower=lower[None], upper=upper[None], batch_shape=(1,))
     rcond, rtol = rank_threshold(n_actuators, task_dim, method.rcond), method.capabilities.equilibrium_rtol
     work = np.empty((task_dim, task_dim))
+    proof = infeasible_fast(n_actuators, task_dim, limits)
 
     def fast(gamma: Array, wrench: Array) -> Any:
         if unit_scale_certified(gamma, wrench, rcond, work)[0] == 0.0:
@@ -284,7 +308,7 @@ def tensions_fast(method: BoundedMethod, n_actuators: int, task_dim: int, limits
         found, _ = method._tensions(replace(template, gamma=gamma[None], wrench=wrench[None]))
         torques = np.array(found[0], dtype=np.float64)
         checked = checked_tensions(gamma, wrench, torques, lower, upper, rtol)
-        return None if checked is None else InstanceResult(torques, Status.OK, *checked)
+        return proof(gamma, wrench) if checked is None else InstanceResult(torques, Status.OK, *checked)
 
     return fast
 
@@ -294,7 +318,8 @@ def closed_form_fast(task_dim: int, limits: Any, rtol: float) -> Any:
     Γᵀτ' = w − Γᵀτ_m (the same τ, by the compiled Cholesky solve of
     :func:`~distributors.kernels.baselines.min_norm_any.min_norm_passes`, which certifies Γ's rank); then the checks of
     ``distribute``: the relative equilibrium residual of τ against w, and every tension within its bounds as
-    :func:`within_bounds` has it. An answer outside the bounds is ``distribute``'s to settle (its certificates)."""
+    :func:`within_bounds` has it. An answer outside the bounds goes to the facet test (:func:`infeasible_fast`), and
+    what that does not prove infeasible to ``distribute``."""
     from distributors.kernels.baselines.min_norm_any import min_norm_passes, min_norm_scratch
     from distributors.prepared.call import InstanceResult
 
@@ -303,6 +328,7 @@ def closed_form_fast(task_dim: int, limits: Any, rtol: float) -> Any:
     ones, unbounded = np.ones(lower.size), np.full(lower.size, np.inf)
     numbers, shifted = np.empty(6), np.empty(lower.size)
     matrices, vectors = min_norm_scratch(task_dim)
+    proof = infeasible_fast(lower.size, task_dim, limits)
 
     def fast(gamma: Array, wrench: Array) -> Any:
         defect = wrench - gamma.T @ reference
@@ -310,7 +336,7 @@ def closed_form_fast(task_dim: int, limits: Any, rtol: float) -> Any:
             return None
         torques = reference + shifted
         checked = checked_tensions(gamma, wrench, torques, lower, upper, rtol)
-        return None if checked is None else InstanceResult(torques, Status.OK, *checked)
+        return proof(gamma, wrench) if checked is None else InstanceResult(torques, Status.OK, *checked)
 
     return fast
 

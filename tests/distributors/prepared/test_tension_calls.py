@@ -63,3 +63,33 @@ def test_every_tension_method_answers_feasible_instances_on_the_fast_path(name, 
             assert np.abs(gamma.T @ answer.torques - wrench).max() <= 1e-8 * np.abs(wrench).max()
             fast += answer.answered_by == FAST
     assert fast >= 4
+
+
+def feasible_by_lp(gamma, wrench, lower, upper) -> bool:
+    """An independent feasibility LP (scipy's HiGHS): some lower ≤ τ ≤ upper with Γᵀτ = w."""
+    from scipy.optimize import linprog
+
+    found = linprog(np.zeros(gamma.shape[0]), A_eq=gamma.T, b_eq=wrench, bounds=list(zip(lower, upper)), method="highs")
+    return found.status == 0
+
+
+@pytest.mark.parametrize("name", TENSION_METHODS)
+def test_infeasible_instances_are_proven_on_the_fast_path_as_distribute_proves_them(name, rng):
+    """Loads from inside the bounds' reach to far beyond it: an instance the fast path calls INFEASIBLE is one an
+    independent LP finds infeasible, with distribute's status and message, and it never leaves the fast path for it."""
+    method = distributors.get(name)
+    n_actuators = 8 if (method.capabilities.max_redundancy or 2) >= 2 else 7
+    lower, upper = np.full(n_actuators, 1.0), np.full(n_actuators, 10.0)
+    call = method.prepare(n_actuators, 6, lower, upper)
+    proven = 0
+    for k in range(30):
+        gamma = rng.normal(size=(n_actuators, 6))
+        wrench = gamma.T @ rng.uniform(3.0, 8.0, n_actuators) + rng.normal(size=6) * k
+        answer = call(gamma, wrench)
+        reference = method.distribute(gamma, wrench, lower, upper)
+        assert answer.status == Status(int(reference.status)) and answer.messages == str(reference.messages[()])
+        if answer.status == Status.INFEASIBLE:
+            assert not feasible_by_lp(gamma, wrench, lower, upper)
+            assert answer.answered_by == FAST and np.isnan(answer.torques).all()
+            proven += 1
+    assert proven >= 10
