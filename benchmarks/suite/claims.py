@@ -456,7 +456,7 @@ CLAIMS: list[Claim] = [
         CRAWL,
         "largest per-step change of a normal force in the transition windows, socp-normal-ramp and socp-weight-ramp "
         "over socp (instant), worst over loads",
-        f"≤ 1/{RAMP_FACTOR:g}",
+        f"≤ 1/{RAMP_FACTOR:g}, each ramp answering every instance socp answers",
         ramps_soften,
     ),
     Claim(

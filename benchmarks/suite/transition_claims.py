@@ -18,17 +18,21 @@ least this many times smaller than the instant switch's (socp), at every load.""
 
 
 def ramps_soften(files: RunFiles) -> tuple[float, bool, str]:
-    """The worst ratio, over loads and both ramps, of a ramp's ``force_step_in_windows`` to socp's."""
-    ratios = {}
+    """The worst ratio, over loads and both ramps, of a ramp's ``force_step_in_windows`` to socp's; the claim also needs
+    each ramp to answer (OK) every instance the instant switch answers: a step bridged across instances a ramp
+    leaves unanswered is no softer switch."""
+    ratios, short = {}, {}
     for remedy in ("socp-normal-ramp", "socp-weight-ramp"):
-        ratios[remedy] = max(
-            float(files.summary_row(CRAWL, remedy, load)["force_step_in_windows"])
-            / float(files.summary_row(CRAWL, "socp", load)["force_step_in_windows"])
-            for load in range(files.load_count(CRAWL))
-        )
+        loads = range(files.load_count(CRAWL))
+        rows = [(files.summary_row(CRAWL, remedy, load), files.summary_row(CRAWL, "socp", load)) for load in loads]
+        ratios[remedy] = max(float(own["force_step_in_windows"]) / float(instant["force_step_in_windows"]) for own, instant in rows)
+        missing = max(int(instant["OK"]) - int(own["OK"]) for own, instant in rows)
+        if missing > 0:
+            short[remedy] = (missing, int(rows[0][1]["points"]))
     value = max(ratios.values())
-    note = "; ".join(f"{name}: {ratio:.2f} of the instant switch's largest step (worst load)" for name, ratio in ratios.items())
-    return value, value <= 1 / RAMP_FACTOR, note
+    parts = [f"{name}: {ratio:.2f} of the instant switch's largest step (worst load)" for name, ratio in ratios.items()]
+    parts += [f"{name} leaves {count} of {size} instances unanswered that socp answers" for name, (count, size) in short.items()]
+    return value, value <= 1 / RAMP_FACTOR and not short, "; ".join(parts)
 
 
 SLACK = "ipanema2-slack-path"

@@ -78,7 +78,7 @@ def test_the_claim_holds_from_the_files_and_turns_when_the_centre_breaks_at_a_sw
     assert row["holds"] == "yes" and row["value"] == 0
     assert f"{sum(map(len, switches))} regime switches" in row["note"]
     # the same files with the analytic centre's tensions breaking in slope at load 1's switch: the claim fails
-    edited = summary.copy()
+    written, edited = (slack_run.folder / "summary.csv").read_bytes(), summary.copy()
     at = (edited["distributor"] == "analytic-centre") & (edited["load"].astype(int) == 0)
     edited.loc[at, "kinks"], edited.loc[at, "kinks_at"] = 1, f"{switches[0][0]:.4f}"
     edited.to_csv(slack_run.folder / "summary.csv", index=False)
@@ -86,4 +86,4 @@ def test_the_claim_holds_from_the_files_and_turns_when_the_centre_breaks_at_a_sw
         row = evaluate_claims(slack_run.folder).set_index("claim_id").loc[CLAIM]
         assert row["holds"] == "no" and row["value"] == 1
     finally:
-        summary.to_csv(slack_run.folder / "summary.csv", index=False)
+        (slack_run.folder / "summary.csv").write_bytes(written)

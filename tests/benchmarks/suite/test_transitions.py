@@ -163,6 +163,17 @@ def test_the_ramp_claim_is_measured_from_the_summary(crawl_run):
     row = evaluate_claims(crawl_run.folder).set_index("claim_id").loc["ramps-soften-touch-down"]
     assert row["value"] == pytest.approx(expected, rel=1e-12)
     assert row["holds"] == ("yes" if expected <= 1 / 1.5 else "no")
+    # a ramp that leaves instances unanswered (its bounds too tight to carry the load) softens nothing: the claim fails
+    written = (crawl_run.folder / "summary.csv").read_bytes()
+    edited = pd.read_csv(crawl_run.folder / "summary.csv", keep_default_na=False)
+    at = (edited["distributor"] == "socp-normal-ramp") & (edited["load"].astype(int) == 3)
+    edited.loc[at, "OK"] = edited.loc[at, "OK"].astype(int) - 5
+    edited.to_csv(crawl_run.folder / "summary.csv", index=False)
+    try:
+        row = evaluate_claims(crawl_run.folder).set_index("claim_id").loc["ramps-soften-touch-down"]
+        assert row["holds"] == "no" and "socp-normal-ramp leaves 5 of" in row["note"]
+    finally:
+        (crawl_run.folder / "summary.csv").write_bytes(written)
 
 
 WALKER = """
