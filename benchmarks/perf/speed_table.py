@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from benchmarks.perf.batches import GROUP as BATCH_GROUP
 from benchmarks.perf.trajectories import GROUP
 
 PAGES = ("README.md", "docs/performance.md")
@@ -66,6 +67,21 @@ def speed_markdown(folder: str | Path) -> str:
             f"| {row.method} | {row.shape} | {_us(row.ns_median)} | {_us(row.ns_p99)} | {_us(row.ns_max)} | {row.baseline} | "
             f"{_us(row.baseline_ns)} | {row.ratio:.2f} | {row.meets} |"
         )
+    batches = perf[(perf["group"] == BATCH_GROUP) & (perf["target"] == "<= 1.5")]
+    if len(batches):
+        lines += [
+            "",
+            "Batched (`distribute` on the path's points repeated in order), in rounds with plain loops of the raw "
+            "solvers over the same instances:",
+            "",
+            "| batched call | (r, d) | instances | µs per instance | fastest raw loop | its µs | ratio | ≤ 1.5 |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        ]
+        for row in batches.itertuples():
+            lines.append(
+                f"| {row.method} | {row.shape} | {row.instances:,} | {_us(row.ns_median)} | {row.baseline} | "
+                f"{_us(row.baseline_ns)} | {row.ratio:.2f} | {row.meets} |"
+            )
     return "\n".join(lines) + "\n"
 
 

@@ -21,6 +21,7 @@ import pandas as pd
 
 import distributors
 from benchmarks.perf.any_d import any_d_rows
+from benchmarks.perf.batches import batch_rows
 from benchmarks.perf.latency import latency_rows
 from benchmarks.perf.study import study_rows
 from benchmarks.perf.timing import Timing, stream_task_bytes, time_interleaved, time_per_instance
@@ -447,7 +448,8 @@ def measure_all(
     ``latency_budget`` (None: no cap) caps the seconds of one method at one size,
     ``study_rounds`` = 0 skips the Dask scaling rows (:mod:`benchmarks.perf.study`), ``trajectory_calls`` = 0 skips
     the prepared calls along the shipped trajectories (:mod:`benchmarks.perf.trajectories`), whose per-call times are
-    appended to ``path_samples`` when it is given."""
+    appended to ``path_samples`` when it is given, and the batched calls along them (:mod:`benchmarks.perf.batches`,
+    2 × ``trajectory_calls`` instances)."""
     rng = np.random.default_rng(20261215)
     rows: list[dict[str, Any]] = []
     for title, work in (
@@ -457,6 +459,7 @@ def measure_all(
         ("start-up", startup_rows),
         ("latency", lambda: latency_rows(latency_calls, budget_seconds=latency_budget, log=log) if latency_calls else []),
         ("trajectory latency", lambda: _trajectory_rows(trajectory_calls, path_samples, log) if trajectory_calls else []),
+        ("batches", lambda: batch_rows(2 * trajectory_calls, rounds=max(repeats, 3), log=log) if trajectory_calls else []),
         ("study scaling", lambda: study_rows(study_rounds, perf_row) if study_rounds else []),
     ):
         if log is not None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import signal
 import threading
+import time
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -17,11 +18,13 @@ class InstanceTimeout(Exception):
 
 @contextlib.contextmanager
 def alarm(seconds: float | None) -> Iterator[Callable[[bool], None]]:
-    """The SIGALRM handler installed once; ``arm(True)`` (re)starts one instance's clock, ``arm(False)`` stops it.
+    """The SIGALRM handler installed once; ``arm(True)`` starts one instance's clock, ``arm(False)`` stops it.
 
-    The loop restarts the clock before each instance and the context stops it
-    at the end, so the little work between two solves runs on the next
-    instance's clock, well inside any sensible limit.
+    The loop calls ``arm(True)`` before each instance and the context stops the clock at the end. The timer is set
+    to 1.5 × ``seconds`` and set again only once half of ``seconds`` has passed since it was last set, so that an
+    instance is interrupted between ``seconds`` and 1.5 × ``seconds`` after it starts, never before, and a loop of
+    fast instances makes one system call per half limit rather than one per instance (a tenth of a fast batch's
+    time went to them). The loop's own check of each instance's wall time calls it a time-out from ``seconds`` on.
     """
     usable = seconds is not None and hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
     if not usable:
@@ -31,8 +34,17 @@ def alarm(seconds: float | None) -> Iterator[Callable[[bool], None]]:
     def expire(signum: int, frame: Any) -> None:
         raise InstanceTimeout(f"timeout: no answer within {seconds:g} s")
 
+    clock, state = time.monotonic, {"set at": None}
+
     def arm(on: bool) -> None:
-        signal.setitimer(signal.ITIMER_REAL, seconds if on else 0)
+        if not on:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            state["set at"] = None
+            return
+        now = clock()
+        if state["set at"] is None or now - state["set at"] > 0.5 * seconds:
+            signal.setitimer(signal.ITIMER_REAL, 1.5 * seconds)
+            state["set at"] = now
 
     previous = signal.signal(signal.SIGALRM, expire)
     try:

@@ -44,7 +44,7 @@ from distributors.core.distributor import Capabilities, Distributor, SolveOutput
 from distributors.core.problem import Array, ForceProblem, rank_threshold
 from distributors.kernels import instance as kernels
 from distributors.methods.baselines.min_norm import MinimumNorm
-from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult
+from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, instance_limits
 
 EXACT_PARTNERS = {"quadprog": "daqp", "daqp": "quadprog"}
 """The fallback backend of each exact dense active-set backend (``fallback='auto'``)."""
@@ -158,6 +158,49 @@ def backend_stage(
             qpsolvers_instance_solver(record.name, weights, settings), time_limit=time_limit, optimality=optimality
         )
     return replace(stage, certify_first=record.certify_first)
+
+
+WARM_STATUS = "solved (a warm daqp model, KKT checked)"
+"""The backend's text of an instance the warm-model stage settled."""
+
+
+def warm_model_stage(
+    weights: Array, *, rcond: float | None, equilibrium_rtol: float, limit_atol: float, time_limit: float | None
+) -> Stage:
+    """The batch's first stage for the exact active-set QP backends: one warm ``daqp.Model`` run along the batch in
+    order (each solve starts from the last instance's active set), through the prepared call's fast path
+    (:func:`qp_fast`: the same unit scale and rank certificate, τ scaled back, and every check of the pipeline, its
+    KKT conditions from daqp's own multipliers, compiled). It applies where every instance has the first's limits;
+    an instance it does not settle (an infeasible one, a failed check, a time-out) goes on to the backend's stage,
+    as it would have without it. τ is the QP's unique minimiser either way."""
+
+    def applies(problem: ForceProblem) -> npt.NDArray[np.bool_]:
+        shared = all(bound is None or (bound == bound[:1]).all() for bound in (problem.lower, problem.upper))
+        return np.full(problem.size, shared)
+
+    def attempt(problem: ForceProblem) -> Attempt:
+        size, n_actuators, task_dim = problem.gamma.shape
+        first = (None if bound is None else bound[0] for bound in (problem.lower, problem.upper))
+        limits = instance_limits(n_actuators, task_dim, *first)
+        fast = qp_fast(
+            "daqp", diagonal_weights(weights, n_actuators), task_dim, limits, rcond=rcond, equilibrium_rtol=equilibrium_rtol,
+            limit_atol=limit_atol, time_limit=time_limit,
+        )  # fmt: skip
+        torques, report = np.full((size, n_actuators), np.nan), SolverReport.blank(size)
+        accepted = np.zeros(size, dtype=bool)
+        started = time.perf_counter()
+        gamma, wrench = np.ascontiguousarray(problem.gamma), np.ascontiguousarray(problem.wrench)
+        settle, answer = fast.settle, fast.torques
+        for k in range(size):
+            if settle(gamma[k], wrench[k]):
+                torques[k], accepted[k] = answer, True
+        report.claimed_solved[:] = accepted
+        report.solver_status[accepted] = WARM_STATUS
+        report.iterations[accepted] = 0
+        report.wall_time[:] = (time.perf_counter() - started) / max(size, 1)
+        return Attempt(torques=torques, report=report, certified=accepted)
+
+    return Stage(attempt=attempt, applies=applies, judge=lambda problem, torques, attempt: attempt.certified)
 
 
 class QuadraticProgram(Distributor):
@@ -281,6 +324,17 @@ class QuadraticProgram(Distributor):
         stages = []
         if self.unlimited == "closed-form":
             stages.append(closed_form_stage(self.weights, self.rcond, self.capabilities.equilibrium_rtol))
+        if self.prepared_backend == "daqp":  # qp-daqp's own backend, or qp's fastest (quadprog's answers, by KKT)
+            capabilities = self.capabilities
+            stages.append(
+                warm_model_stage(
+                    weights,
+                    rcond=self.rcond,
+                    equilibrium_rtol=capabilities.equilibrium_rtol,
+                    limit_atol=capabilities.limit_atol,
+                    time_limit=self.time_limit,
+                )  # fmt: skip
+            )
         stages.append(
             backend_stage(self._record, weights, solver_options=self.solver_options, time_limit=self.time_limit, direct=self.direct)
         )
@@ -403,6 +457,16 @@ def qp_fast(
         _, residual, relative, violation, _, _ = numbers.tolist()
         return InstanceResult(torques.copy(), Status.OK, residual, relative, violation)
 
+    def settle(gamma: np.ndarray, wrench: np.ndarray) -> bool:
+        """``fast`` without its answer's record: True where τ (in ``fast.torques``) passed every check; an instance
+        daqp calls infeasible is not certified here (False)."""
+        started = clock()
+        answer, multipliers = scale_and_solve(gamma, wrench)
+        if answer is None or not (no_limit or clock() - started <= time_limit):
+            return False
+        return bool(passes(gamma, wrench, answer, multipliers, data, index))
+
+    fast.settle, fast.torques = settle, torques  # type: ignore[attr-defined]  # the batch stage's loop
     return fast
 
 

@@ -141,3 +141,26 @@ def test_a_gram_matrix_singular_in_floating_point_goes_to_the_solver():
     np.testing.assert_array_equal(closed.status, solver.status)
     assert closed.solver.solver_status[1] == "closed form (no limits)"
     assert closed.solver.solver_status[0] != "closed form (no limits)"
+
+
+def test_a_batch_with_one_limit_runs_on_one_warm_daqp_model(rng):
+    """qp and qp-daqp on a batch whose instances share their limits: the answers of an independent backend
+    (quadprog, qp-quadprog, which has no warm stage), in any order of the batch, each settled by the warm model
+    where it is feasible; infeasible instances keep the backend's verdict."""
+    from distributors.methods.baselines.qp import WARM_STATUS
+
+    gamma, wrench = rng.normal(size=(300, 9, 6)), rng.normal(size=(300, 6))
+    wrench[::7] *= 40.0  # out of the limits' reach
+    reference = distributors.get("qp-quadprog").distribute(gamma, wrench, -0.8, 0.8)
+    assert {Status.OK, Status.INFEASIBLE} <= set(reference.status.tolist())
+    ok = reference.status == Status.OK
+    for name in ("qp", "qp-daqp"):
+        answer = distributors.get(name).distribute(gamma, wrench, -0.8, 0.8)
+        np.testing.assert_array_equal(answer.status, reference.status)
+        np.testing.assert_allclose(answer.torques[ok], reference.torques[ok], rtol=0, atol=1e-9)
+        assert (answer.solver.solver_status[ok] == WARM_STATUS).all()
+        assert not (answer.solver.solver_status[~ok] == WARM_STATUS).any()
+        backwards = distributors.get(name).distribute(gamma[::-1], wrench[::-1], -0.8, 0.8)
+        np.testing.assert_allclose(backwards.torques[::-1][ok], answer.torques[ok], rtol=0, atol=1e-9)
+    own = distributors.get("qp-daqp").distribute(gamma, wrench, -0.8 * rng.uniform(0.9, 1.1, (300, 9)), 0.8)
+    assert not (own.solver.solver_status == WARM_STATUS).any()  # limits of its own per instance: the backend's stage
