@@ -147,7 +147,7 @@ def test_a_batch_with_one_limit_runs_on_one_warm_daqp_model(rng):
     """qp and qp-daqp on a batch whose instances share their limits: the answers of an independent backend
     (quadprog, qp-quadprog, which has no warm stage), in any order of the batch, each settled by the warm model
     where it is feasible; infeasible instances keep the backend's verdict."""
-    from distributors.methods.baselines.qp import WARM_STATUS
+    from distributors.methods.baselines.qp_prepared import WARM_STATUS
 
     gamma, wrench = rng.normal(size=(300, 9, 6)), rng.normal(size=(300, 6))
     wrench[::7] *= 40.0  # out of the limits' reach

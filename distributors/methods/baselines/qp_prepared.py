@@ -1,0 +1,299 @@
+"""The limits QP one instance at a time on buffers kept between calls: the prepared call's fast path, and the batch's
+first stage, which runs the same fast path along a batch on one warm daqp model.
+
+Each does what the solve pipeline (:mod:`distributors.checks.pipeline`) does for an instance its first stage settles, in
+the same order and on the same numbers: unit scaling by powers of two (with the rank certificate), the backend call, τ
+scaled back, then the equilibrium, limit and KKT checks, compiled (:mod:`distributors.kernels.instance`). daqp runs as
+one ``daqp.Model`` kept between calls and updated in place, so that each solve starts from the last call's active set
+(a warm start along a path); quadprog has no warm start. Whatever it cannot certify returns None, and ``distribute``
+(or the batch's next stage) decides.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import numpy.typing as npt
+
+from distributors.backends.daqp import EQUALITY
+from distributors.backends.quadprog import limit_block
+from distributors.checks.pipeline import Attempt, Stage, proven_infeasible_message
+from distributors.checks.verification import CERTIFICATE
+from distributors.core.distribution import SolverReport, Status
+from distributors.core.problem import Array, ForceProblem, rank_threshold
+from distributors.kernels import instance as kernels
+from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, instance_limits
+
+KKT_RTOL = 1e-6
+"""The KKT tolerance of :func:`~distributors.checks.verification.qp_optimality_batch`, the pipeline's optimality check."""
+
+
+class QPWorkspace:
+    """The buffers of one prepared QP: one float array (:func:`~distributors.kernels.instance.qp_layout`) for the
+    tolerances, scales, limits, weights, τ and daqp's data, and one integer array for the multiplier convention and
+    the finite limits' indices, so that each compiled call takes a few arguments."""
+
+    def __init__(self, weights: np.ndarray, task_dim: int, limits: InstanceLimits, convention: int, tolerances: tuple) -> None:
+        n_actuators = weights.size
+        lower, upper, weight_start, torques, transposed, high, low, _, size = kernels.qp_layout(n_actuators, task_dim)
+        self.data = np.zeros(size)
+        self.data[: kernels.GAMMA_SCALE] = tolerances  # rcond, equilibrium rtol, limit atol, KKT rtol
+        self.data[lower:upper], self.data[upper:weight_start] = limits.lower, limits.upper
+        self.data[weight_start:torques] = weights
+        self.torques = self.data[torques : torques + n_actuators]
+        self.numbers = self.data[kernels.NUMBERS : kernels.NUMBERS + 6]
+        self.transposed = self.data[transposed:high].reshape(task_dim, n_actuators)
+        self.high, self.low = self.data[high:low], self.data[low : low + n_actuators + task_dim]
+        self.lower_finite, self.upper_finite = np.isfinite(limits.lower), np.isfinite(limits.upper)
+        lower_index, upper_index = np.flatnonzero(self.lower_finite), np.flatnonzero(self.upper_finite)
+        self.index = np.concatenate(([convention, lower_index.size, upper_index.size], lower_index, upper_index)).astype(np.int64)
+
+
+def qp_fast(
+    backend: str,
+    weights: np.ndarray,
+    task_dim: int,
+    limits: InstanceLimits,
+    *,
+    rcond: float | None,
+    equilibrium_rtol: float,
+    limit_atol: float,
+    time_limit: float | None,
+) -> FastPath:
+    """min ½τᵀWτ s.t. Γᵀτ = w (eq. 7), lower ≤ τ ≤ upper for one instance, by ``backend`` ('daqp' or 'quadprog').
+
+    Per call: the unit-scale data into the backend's buffers (with the rank
+    certificate), the backend, then τ = x·b/a with every check of the pipeline
+    (:func:`~distributors.kernels.instance.qp_answer_passes`), in two compiled calls around the backend's.
+    """
+    n_actuators = weights.size
+    convention = kernels.DAQP_MULTIPLIERS if backend == "daqp" else kernels.QUADPROG_MULTIPLIERS
+    tolerances = (rank_threshold(n_actuators, task_dim, rcond), equilibrium_rtol, limit_atol, KKT_RTOL)
+    space = QPWorkspace(weights, task_dim, limits, convention, tolerances)
+    scale_and_solve = (_daqp_solver if backend == "daqp" else _quadprog_solver)(weights, task_dim, space)
+    passes, clock, data, index, torques, numbers = (
+        kernels.qp_answer_passes,
+        time.perf_counter,
+        space.data,
+        space.index,
+        space.torques,
+        space.numbers,
+    )
+    no_limit = time_limit is None
+
+    certify = BoxCertificate(space, task_dim) if backend == "daqp" else None
+
+    def fast(gamma: np.ndarray, wrench: np.ndarray) -> InstanceResult | None:
+        started = clock()
+        answer, multipliers = scale_and_solve(gamma, wrench)
+        if answer is None and certify is not None and multipliers is INFEASIBLE_FLAG:
+            return certify.infeasible()  # daqp said infeasible: proven here from the data, or None (distribute decides)
+        if answer is None or not (no_limit or clock() - started <= time_limit):
+            return None
+        if not passes(gamma, wrench, answer, multipliers, data, index):
+            return None
+        _, residual, relative, violation, _, _ = numbers.tolist()
+        return InstanceResult(torques.copy(), Status.OK, residual, relative, violation)
+
+    def settle(gamma: np.ndarray, wrench: np.ndarray) -> bool:
+        """``fast`` without its answer's record: True where τ (in ``fast.torques``) passed every check; an instance
+        daqp calls infeasible is not certified here (False)."""
+        started = clock()
+        answer, multipliers = scale_and_solve(gamma, wrench)
+        if answer is None or not (no_limit or clock() - started <= time_limit):
+            return False
+        return bool(passes(gamma, wrench, answer, multipliers, data, index))
+
+    fast.settle, fast.torques = settle, torques  # type: ignore[attr-defined]  # the batch stage's loop
+    return fast
+
+
+def _daqp_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
+    """``solve(gamma, wrench)``: daqp's answer at unit scale and its multipliers, or (None, ·).
+
+    One ``daqp.Model``, set up on the first call and updated in place after
+    (A, the bounds), keeps the last call's active set: a warm start. After a
+    failed solve the next call sets it up afresh.
+    """
+    import daqp
+
+    n_actuators = weights.size
+    cost, linear = np.diag(weights), np.zeros(n_actuators)
+    sense = np.zeros(n_actuators + task_dim, dtype=np.intc)
+    sense[n_actuators:] = EQUALITY
+    inputs, data, transposed, high, low = kernels.daqp_inputs, space.data, space.transposed, space.high, space.low
+    none = np.zeros(0)
+    model = daqp.Model()
+    state = {"set up": False}
+
+    def solve(gamma: np.ndarray, wrench: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
+        if inputs(gamma, wrench, data) == 0.0:
+            return None, none
+        try:
+            if state["set up"]:  # the active set of the last call is kept: a warm start
+                model.update(A=transposed, bupper=high, blower=low)
+            else:
+                model.setup(cost, linear, transposed, high, low, sense)
+                state["set up"] = True
+            solution, _, exit_flag, info = model.solve()
+        except Exception:  # distribute keeps the backend's error as the instance's message
+            state["set up"] = False
+            return None, none
+        if exit_flag == DAQP_INFEASIBLE:  # the model stays warm: a later answer from it is checked like every answer
+            return None, INFEASIBLE_FLAG
+        if exit_flag <= 0:
+            state["set up"] = False  # the next call starts afresh
+            return None, none
+        return solution, (info.get("lam", none) if isinstance(info, dict) else none)
+
+    return solve
+
+
+DAQP_INFEASIBLE = -1
+"""daqp's exit flag of an infeasible problem."""
+
+INFEASIBLE_FLAG = np.zeros(0)
+"""What the daqp solve of the fast path returns as its multipliers when daqp said infeasible (compared by identity)."""
+
+DAQP_INFEASIBLE_MESSAGE = proven_infeasible_message(CERTIFICATE, "not solved (daqp exit flag -1: infeasible)")
+"""The message of an instance the fast path proves infeasible: that of ``distribute`` with the daqp backend."""
+
+
+class BoxCertificate:
+    """A Farkas certificate that the limits cannot balance w, from one more warm daqp solve: y = w − Γᵀτ* at the
+    torques τ* within the limits that come closest to balancing w (a bounded least squares, min ½‖Γᵀτ − w‖² +
+    ½ε‖τ‖² s.t. l ≤ τ ≤ u), checked from the data: wᵀy > max over the box of (Γy)ᵀτ = Σᵢ max(lᵢ(Γy)ᵢ, uᵢ(Γy)ᵢ)
+    proves that no τ in the box has Γᵀτ = w (it would give wᵀy = (Γy)ᵀτ). At the exact least-squares optimum
+    (ε = 0) the gap is ‖y‖², which is positive exactly when the instance is infeasible; ε keeps daqp's Hessian
+    positive definite and only weakens the certificate, which is checked either way.
+
+    It works at the prepared call's unit scale (Γ/a, w/b, limits·a/b; each row a positive multiple of the original,
+    so a certificate there is one of the instance).
+    """
+
+    REGULARISATION = 1e-6
+    """ε relative to trace(ΓΓᵀ)/r at unit scale: large enough that daqp meets a well-conditioned Hessian (fewer
+    iterations than at 1e-9), small enough that the gap ‖y‖² − O(ε) stays positive (it is checked either way)."""
+
+    MARGIN = 1e-9
+    """The gap must exceed this times the sizes of its two sides (rounding in the sums is far below it)."""
+
+    def __init__(self, space: QPWorkspace, task_dim: int) -> None:
+        import daqp
+
+        self.space, self.task_dim = space, task_dim
+        self.model = daqp.Model()
+        self.empty = np.zeros((0, space.transposed.shape[1]))
+        self.sense = np.zeros(space.transposed.shape[1], dtype=np.intc)
+        self.set_up = False
+
+    def infeasible(self) -> InstanceResult | None:
+        """The INFEASIBLE answer, or None where no certificate checks: first y = w (the load too large along
+        itself, no solve), then y of the bounded least squares."""
+        transposed = self.space.transposed  # (Γ/a)ᵀ, (d, r)
+        n_actuators = transposed.shape[1]
+        high, low = self.space.high[:n_actuators], self.space.low[:n_actuators]
+        wrench = self.space.high[n_actuators:]  # w/b
+        if not (
+            self.proves(wrench, transposed, wrench, high, low) or self.proves(self.least_squares(), transposed, wrench, high, low)
+        ):
+            return None
+        nan = float("nan")
+        return InstanceResult(np.full(n_actuators, nan), Status.INFEASIBLE, nan, nan, nan, DAQP_INFEASIBLE_MESSAGE)
+
+    def least_squares(self) -> Array | None:
+        """y = w − Γᵀτ* of the bounded least squares at unit scale (None where daqp does not solve it)."""
+        transposed = self.space.transposed
+        n_actuators = transposed.shape[1]
+        high, low, wrench = self.space.high[:n_actuators], self.space.low[:n_actuators], self.space.high[n_actuators:]
+        hessian = transposed.T @ transposed
+        hessian[np.diag_indices(n_actuators)] += self.REGULARISATION * max(np.trace(hessian) / n_actuators, 1e-300)
+        try:
+            if self.set_up:  # a warm model: its set-up costs three solves
+                self.model.update(H=hessian, f=-(transposed.T @ wrench), bupper=high.copy(), blower=low.copy())
+            else:
+                self.model.setup(hessian, -(transposed.T @ wrench), self.empty, high.copy(), low.copy(), self.sense)
+                self.set_up = True
+            solution, _, exit_flag, _ = self.model.solve()
+        except Exception:  # noqa: BLE001 - no certificate: distribute decides
+            self.set_up = False
+            return None
+        if exit_flag <= 0:
+            self.set_up = False
+        return wrench - transposed @ np.asarray(solution) if exit_flag > 0 else None
+
+    def proves(self, direction: Array | None, transposed: Array, wrench: Array, high: Array, low: Array) -> bool:
+        """Whether y = ``direction`` proves the box cannot balance w
+        (:func:`~distributors.kernels.instance.box_certificate_holds`)."""
+        if direction is None:
+            return False
+        return kernels.box_certificate_holds(transposed, direction, wrench, high, low, kernels.DAQP_INFINITY, self.MARGIN)
+
+
+def _quadprog_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
+    """``solve(gamma, wrench)``: quadprog's answer at unit scale and its multipliers, or (None, ·) (no warm start)."""
+    import quadprog
+
+    n_actuators = weights.size
+    block = limit_block(n_actuators, space.lower_finite, space.upper_finite)
+    constraints = np.empty((n_actuators, task_dim + block.shape[1]))
+    constraints[:, task_dim:] = block
+    rhs = np.empty(task_dim + block.shape[1])
+    cost, linear = np.diag(weights), np.zeros(n_actuators)
+    inputs, backend, data, index = kernels.quadprog_inputs, quadprog.solve_qp, space.data, space.index
+    none = np.zeros(0)
+
+    def solve(gamma: np.ndarray, wrench: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
+        if inputs(gamma, wrench, data, index, constraints, rhs) == 0.0:
+            return None, none
+        try:
+            solution, _, _, _, multipliers, _ = backend(cost, linear, constraints, rhs, task_dim)
+        except Exception:  # "constraints are inconsistent, no solution" and the like: distribute decides
+            return None, none
+        return solution, multipliers
+
+    return solve
+
+
+WARM_STATUS = "solved (a warm daqp model, KKT checked)"
+"""The backend's text of an instance the warm-model stage settled."""
+
+
+def warm_model_stage(
+    weights: Array, *, rcond: float | None, equilibrium_rtol: float, limit_atol: float, time_limit: float | None
+) -> Stage:
+    """The batch's first stage for the exact active-set QP backends: one warm ``daqp.Model`` run along the batch in
+    order (each solve starts from the last instance's active set), through the prepared call's fast path
+    (:func:`qp_fast`: the same unit scale and rank certificate, τ scaled back, and every check of the pipeline, its
+    KKT conditions from daqp's own multipliers, compiled). It applies where every instance has the first's limits;
+    an instance it does not settle (an infeasible one, a failed check, a time-out) goes on to the backend's stage,
+    as it would have without it. τ is the QP's unique minimiser either way."""
+
+    def applies(problem: ForceProblem) -> npt.NDArray[np.bool_]:
+        shared = all(bound is None or (bound == bound[:1]).all() for bound in (problem.lower, problem.upper))
+        return np.full(problem.size, shared)
+
+    def attempt(problem: ForceProblem) -> Attempt:
+        size, n_actuators, task_dim = problem.gamma.shape
+        first = (None if bound is None else bound[0] for bound in (problem.lower, problem.upper))
+        limits = instance_limits(n_actuators, task_dim, *first)
+        fast = qp_fast(
+            "daqp", weights, task_dim, limits, rcond=rcond, equilibrium_rtol=equilibrium_rtol,
+            limit_atol=limit_atol, time_limit=time_limit,
+        )  # fmt: skip
+        torques, report = np.full((size, n_actuators), np.nan), SolverReport.blank(size)
+        accepted = np.zeros(size, dtype=bool)
+        started = time.perf_counter()
+        gamma, wrench = np.ascontiguousarray(problem.gamma), np.ascontiguousarray(problem.wrench)
+        settle, answer = fast.settle, fast.torques
+        for k in range(size):
+            if settle(gamma[k], wrench[k]):
+                torques[k], accepted[k] = answer, True
+        report.claimed_solved[:] = accepted
+        report.solver_status[accepted] = WARM_STATUS
+        report.iterations[accepted] = 0
+        report.wall_time[:] = (time.perf_counter() - started) / max(size, 1)
+        return Attempt(torques=torques, report=report, certified=accepted)
+
+    return Stage(attempt=attempt, applies=applies, judge=lambda problem, torques, attempt: attempt.certified)
