@@ -66,12 +66,7 @@ TRAJECTORIES = {
 and IPAnema 2's path hold infeasible instances (loads out of the limits' reach), proven on the fast path. The crawl
 and the release make and break contacts along the path: their calls are also split into those in a transition window
 and those away from one (a warm solver's active set changes at a switch), and the remedies of the crawl, which have
-no raw solver of their own, are timed alone."""
-
-CALL_CAPS = {("solo12-crawl-path", "socp-weight-ramp"): 2_000}
-"""(case, method) pairs that make fewer calls than asked: the weight ramp's objective changes with the activations,
-which no warm solver takes yet (each call goes through ``distribute``, milliseconds), so 2,000 calls (four trips there
-and back) keep ``bench perf`` within minutes."""
+no raw solver of their own, are timed alone (their prepared calls run on socp's kept solver)."""
 
 RATIO_TARGET, P99_TARGET, MAX_TARGET = "<= 2", "<= 3", "<= 10"
 
@@ -337,7 +332,7 @@ def trajectory_rows(
     for case, names in (TRAJECTORIES if cases is None else cases).items():
         path = load_trajectory(case)
         for name in names:
-            order = there_and_back(len(path.gammas), min(calls, CALL_CAPS.get((case, name), calls)))
+            order = there_and_back(len(path.gammas), calls)
             if log is not None:
                 log(f"trajectory latency: {case}, {name}: {len(order):,} calls beside the raw solver")
             method_rows, samples = _pair_rows(case, name, path, order)

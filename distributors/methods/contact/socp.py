@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 import warnings
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -380,11 +381,19 @@ def socp_fast(
     rcond: float,
     equilibrium_rtol: float,
     limit_atol: float,
+    objective: Callable[[FrictionCones, float], tuple[Array, Array]] | None = None,
 ) -> ConeFastPath:
-    """The prepared call of ``socp`` for contacts of the layout of ``cones`` (see the module docstring)."""
+    """The prepared call of ``socp`` for contacts of the layout of ``cones`` (see the module docstring).
+
+    ``objective(cones, ratio)``, where given, is the instance's ½xᵀPx + qᵀx at unit scale (x = τ·``ratio``): (P, q),
+    P symmetric r × r. The kept solver then holds P's whole upper triangle (its zeros kept) and takes P and q with
+    the rows at each call; without it P = I, q = 0 (the minimum norm)."""
     from scipy import sparse
 
     clarabel = clarabel_module()
+    if objective is not None:  # P's upper triangle in Clarabel's (CSC) order: column by column, rows ascending
+        upper_columns, upper_rows = np.nonzero(np.triu(np.ones((n_actuators, n_actuators))).T)
+        upper_pointers = np.concatenate(([0], np.cumsum(np.bincount(upper_columns, minlength=n_actuators)))).astype(np.int64)
     rows = ConicRows(n_actuators, task_dim, limits, cones)
     checks = InstanceChecks(n_actuators, cones.count, limits, equilibrium_rtol, limit_atol)
     settings = clarabel_settings()
@@ -399,9 +408,13 @@ def socp_fast(
         pointers = np.concatenate(([0], np.cumsum(np.bincount(columns, minlength=n_actuators)))).astype(np.int64)
         values = rows.matrix.T[pattern.T]
         matrix = sparse.csc_matrix((values, row_of.astype(np.int64), pointers), shape=pattern.shape)
-        state["solver"] = clarabel.DefaultSolver(
-            identity_csc(n_actuators), np.zeros(n_actuators), matrix, rows.right.copy(), cone_list, settings
-        )
+        if objective is None:
+            cost, linear = identity_csc(n_actuators), np.zeros(n_actuators)
+        else:
+            hessian, linear = state["objective"]
+            shape = (n_actuators, n_actuators)
+            cost = sparse.csc_matrix((hessian[upper_rows, upper_columns], upper_rows.astype(np.int64), upper_pointers), shape=shape)
+        state["solver"] = clarabel.DefaultSolver(cost, linear, matrix, rows.right.copy(), cone_list, settings)
         state["pattern"], state["transposed"] = pattern, pattern.T.copy()
 
     def fast(gamma: Array, wrench: Array, instance_cones: FrictionCones) -> InstanceResult | None:
@@ -410,11 +423,15 @@ def socp_fast(
         gamma_scale, wrench_scale = scales.tolist()
         pattern = state["pattern"]
         nonzero = rows.matrix != 0.0
+        extra: dict[str, Any] = {}
+        if objective is not None:
+            hessian, linear = state["objective"] = objective(instance_cones, gamma_scale / wrench_scale)
+            extra = {"P": hessian[upper_rows, upper_columns], "q": linear}
         try:
             if pattern is None or (nonzero & ~pattern).any():
                 build(nonzero if pattern is None else nonzero | pattern)
             else:
-                state["solver"].update(A=rows.matrix.T[state["transposed"]], b=rows.right)
+                state["solver"].update(A=rows.matrix.T[state["transposed"]], b=rows.right, **extra)
             solution = state["solver"].solve()
         except Exception:  # noqa: BLE001 - distribute keeps the solver's error as the instance's message
             state["pattern"] = None

@@ -129,7 +129,7 @@ class NormalForceRamp(ConeSOCP):
         return fast
 
 
-class ContactWeightRamp(_NoConeFastPath, ConeSOCP):
+class ContactWeightRamp(ConeSOCP):
     """Torques in the exact cones minimising ½‖τ‖² + ½ Σ ρ_k ‖f_k‖², ρ_k = c (1 − a_k) / (a_k ‖A_k‖₂²).
 
     Registered as ``socp-weight-ramp``. With every activation 1 it is ``socp``; at a_k = 0 (ρ_k infinite) the
@@ -163,18 +163,23 @@ class ContactWeightRamp(_NoConeFastPath, ConeSOCP):
         cones = problem.cones
         if cones is None or cones.activation is None:
             return super()._solve(problem)
-        activation = _activations(cones)
-        if (activation == 0).any():  # ρ = ∞: the contact carries nothing
-            least = np.where(activation == 0, 0.0, np.broadcast_to(cones.min_normal, activation.shape))
-            most = np.inf if cones.max_normal is None else np.broadcast_to(cones.max_normal, activation.shape)
-            most = np.where(activation == 0, 0.0, most)
-            problem = replace(problem, cones=_with_normal_bounds(cones, least, most))
-        return each_at_unit_scale(problem, self._weighted, self.capabilities.limit_atol)
+        return each_at_unit_scale(replace(problem, cones=self.carrying(cones)), self._weighted, self.capabilities.limit_atol)
 
-    def _weighted(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
-        cones = single.cones
-        maps, offsets = cones.force_maps[0], cones.offset_rows(0)
-        hessian, linear = np.eye(single.n_actuators), np.zeros(single.n_actuators)
+    @staticmethod
+    def carrying(cones: FrictionCones) -> FrictionCones:
+        """``cones`` with f_min = f_max = 0 where a contact's activation is 0 (ρ = ∞: it carries nothing); as they are
+        where none is."""
+        activation = _activations(cones)
+        least = np.where(activation == 0, 0.0, np.broadcast_to(cones.min_normal, activation.shape))
+        most = np.inf if cones.max_normal is None else np.broadcast_to(cones.max_normal, activation.shape)
+        return _with_normal_bounds(cones, least, np.where(activation == 0, 0.0, most))
+
+    def objective(self, cones: FrictionCones, ratio: float = 1.0) -> tuple[Array, Array]:
+        """(P, q) of ½xᵀPx + qᵀx for instance 0 of ``cones`` at the scale x = τ·``ratio``: P = I + Σ ρ_k A_kᵀA_k and
+        q = Σ ρ_k A_kᵀ b_k·ratio, over the contacts being made or broken (0 < a_k < 1)."""
+        maps, offsets = cones.force_maps[0], cones.offset_rows(0) * ratio
+        n_actuators = maps.shape[-1]
+        hessian, linear = np.eye(n_actuators), np.zeros(n_actuators)
         for k, activation in enumerate(_activations(cones)[0]):
             size = float(np.linalg.norm(maps[k], 2))
             if activation >= 1 or activation == 0 or size == 0:
@@ -182,7 +187,26 @@ class ContactWeightRamp(_NoConeFastPath, ConeSOCP):
             rho = self.weight * (1.0 - activation) / (activation * size**2)
             hessian += rho * maps[k].T @ maps[k]
             linear += rho * maps[k].T @ offsets[k]
-        return conic_answer(single, hessian, linear)
+        return hessian, linear
+
+    def _weighted(self, single: ForceProblem) -> tuple[Array | None, int, str, Array | None]:
+        return conic_answer(single, *self.objective(single.cones))
+
+    def _instance_fast_cones(self, n_actuators: int, task_dim: int, limits, cones: FrictionCones):
+        """One instance per call: its carrying bounds (:meth:`carrying`) and its objective (:meth:`objective`), on
+        socp's kept Clarabel solver, which takes P, q and the rows at each call
+        (:func:`~distributors.methods.contact.socp.socp_fast`)."""
+        capabilities = self.capabilities
+        inner = socp_fast(
+            n_actuators, task_dim, limits, self.carrying(cones), rcond=rank_threshold(n_actuators, task_dim, self.rcond),
+            equilibrium_rtol=capabilities.equilibrium_rtol, limit_atol=capabilities.limit_atol, objective=self.objective,
+        )  # fmt: skip
+
+        def fast(gamma: Array, wrench: Array, instance_cones: FrictionCones):
+            return inner(gamma, wrench, self.carrying(instance_cones))
+
+        fast.normal_bounds = True  # type: ignore[attr-defined]
+        return fast
 
 
 class SmoothSOCP(_NoConeFastPath, ConeSOCP):

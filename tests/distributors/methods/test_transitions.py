@@ -116,12 +116,15 @@ def test_smooth_socp_follows_its_stationarity_across_a_touch_down():
      ("socp", (True, True, False, True), None, None, [4.0, 4.0, 0.0, 4.0]),
      ("qp-cones", (True, True, False, True), None, None, [4.0, 4.0, 0.0, 4.0]),
      ("min-max-cones", (True, True, False, True), None, None, None),
-     ("socp-normal-ramp", (True,) * 4, [1.0, 1.0, 1.0, 0.5], None, [3.5, 3.5, 3.5, 1.5])],
+     ("socp-normal-ramp", (True,) * 4, [1.0, 1.0, 1.0, 0.5], None, [3.5, 3.5, 3.5, 1.5]),
+     ("socp-weight-ramp", (True,) * 4, [1.0, 1.0, 1.0, 0.3], None, [12 / 3.3] * 3 + [0.3 * 12 / 3.3]),
+     ("socp-weight-ramp", (True,) * 4, [1.0, 1.0, 1.0, 0.0], None, [4.0, 4.0, 4.0, 0.0])],
 )  # fmt: skip
 def test_prepared_calls_take_each_instances_normal_bounds_on_their_fast_path(name, feet, activation, most, expected):
     """The prepared call of one instance with its own f_min and f_max (a bound that binds, a lifted foot, a ramp at
     a = 0.5) answers on its fast path, with the forces derived above (f_max = 2: 2 and 10/3; three feet: 4 each; the
-    ramp's default F = 3: 3a and (12 − 3a)/3); min-max-cones' τ is not unique, its lifted foot carries nothing."""
+    normal ramp's default F = 3: 3a and (12 − 3a)/3; the weight ramp's ν = W/(3 + a), a ν; at a = 0 nothing);
+    min-max-cones' τ is not unique, its lifted foot carries nothing."""
     gamma, cones = stance(feet, activation=None if activation is None else np.array(activation), max_normal=most)
     call = distributors.get(name).prepare(12, 3)
     answer = call(gamma, WRENCH, cones)
@@ -134,14 +137,15 @@ def test_prepared_calls_take_each_instances_normal_bounds_on_their_fast_path(nam
 
 
 def test_the_prepared_weight_ramp_answers_as_distribute():
-    """A prepared call of the weight ramp goes through distribute (its objective changes with the activations, which
-    socp's warm solver does not take)."""
-    gamma, cones = stance((True,) * 4, activation=np.array([1.0, 1.0, 1.0, 0.2]))
+    """Along a touch-down (a = 0 → 1), one prepared weight-ramp call gives distribute's answer at every step, on its
+    fast path (its P and q change with the activation)."""
     call = distributors.get("socp-weight-ramp").prepare(12, 3)
-    answer = call(gamma, WRENCH, cones)
-    expected = distributors.get("socp-weight-ramp").distribute(gamma[None], WRENCH[None], cones=cones)
-    assert answer.answered_by == distributors.prepared.call.GENERAL
-    np.testing.assert_allclose(answer.torques, expected.torques[0], atol=1e-9)
+    for activation in (0.0, 0.05, 0.2, 0.6, 0.95, 1.0):
+        gamma, cones = stance((True,) * 4, activation=np.array([1.0, 1.0, 1.0, activation]))
+        answer = call(gamma, WRENCH, cones)
+        expected = distributors.get("socp-weight-ramp").distribute(gamma[None], WRENCH[None], cones=cones)
+        assert answer.answered_by == distributors.prepared.call.FAST
+        np.testing.assert_allclose(answer.torques, expected.torques[0], atol=1e-7)
 
 
 def test_bad_normal_bounds_and_activations_are_named():
