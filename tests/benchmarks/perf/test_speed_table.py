@@ -22,7 +22,9 @@ def test_the_committed_pages_hold_the_generated_table():
 
 def test_each_line_is_a_row_of_the_run_with_its_ratio():
     perf = pd.read_csv(RUN / "perf.csv")
-    rows = perf[(perf["group"] == "trajectory latency") & (perf["target"] == "<= 2")]
+    prepared = (perf["group"] == "trajectory latency") & (perf["target"] == "<= 2")
+    batched = (perf["group"] == "batch along a trajectory") & (perf["target"] == "<= 1.5")
+    rows = perf[prepared | batched]
     table = speed_markdown(RUN)
     assert len([line for line in table.splitlines() if line.startswith("| ") and " on " in line]) == len(rows)
     for row in rows.itertuples():  # the ratio is the two medians' (recomputed here), to the table's two decimals
