@@ -19,24 +19,9 @@ import pandas as pd
 from report.figures import series_style, to_data_uri
 from report.tables import Table, case_table
 from run_format import Schema
+from run_format.columns import TRANSITION_COLUMNS
 
-TRANSITION_TABLE = (
-    "OK",
-    "max_relative_residual",
-    "within_limits_all",
-    "peak_torque",
-    "max_jump",
-    "step_in_windows",
-    "step_away",
-    "force_step_in_windows",
-    "force_step_away",
-    "lipschitz_ratio",
-    "settling_length",
-    "window_max_residual",
-    "window_limit_violation",
-    "window_cone_violation",
-    "window_failed",
-)
+TRANSITION_TABLE = ("OK", "max_relative_residual", "within_limits_all", "peak_torque", "max_jump", *TRANSITION_COLUMNS)
 """The columns of the transition table, in order: which rows may rank (coverage, balance, limits) and then the
 transition metrics of ``summary.csv``."""
 

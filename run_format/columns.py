@@ -348,6 +348,12 @@ SUMMARY = Schema(
 )
 """Columns of ``summary.csv``: one row per case × distributor × load; torque statistics use the OK points only."""
 
+TRANSITION_COLUMNS = (
+    "step_in_windows", "step_away", "force_step_in_windows", "force_step_away", "lipschitz_ratio", "settling_length",
+    "window_max_residual", "window_limit_violation", "window_cone_violation", "window_failed",
+)  # fmt: skip
+"""The summary's columns of a path whose contacts follow a schedule (its transition metrics), in schema order."""
+
 SUMMARY_KEY_COLUMNS = (
     "OK", "FAILED", "peak_torque", "rms_torque", "max_relative_residual", "limit_violation_fraction", "within_limits_all",
     "jumps", "kinks", "gap_peak_worst", "gap_norm_worst", "us_per_instance",

@@ -28,19 +28,6 @@ from distributors.core.types import Array
 SETTLING_REACH = 0.25
 """How far in s after a switch the settling length looks."""
 
-TRANSITION_COLUMNS = (
-    "step_in_windows",
-    "step_away",
-    "force_step_in_windows",
-    "force_step_away",
-    "lipschitz_ratio",
-    "settling_length",
-    "window_max_residual",
-    "window_limit_violation",
-    "window_cone_violation",
-    "window_failed",
-)
-
 
 def _steps(values: Array) -> tuple[np.ndarray, np.ndarray, Array]:
     """(start, end, ‖Δ‖∞) of the steps between consecutive answered points (rows of ``values`` all finite)."""

@@ -126,3 +126,14 @@ def test_gzipped_tables_are_standard_gzip_and_equal_tables_give_equal_bytes(tmp_
     back = pd.read_csv(io.StringIO(text))
     np.testing.assert_array_equal(back["tau_1"].to_numpy(), frame["tau_1"].to_numpy())
     pd.testing.assert_frame_equal(pd.read_csv(first), back)
+
+
+def test_the_transition_columns_are_summary_columns_of_the_transitions_group():
+    """What the runner writes for a scheduled path and what the report's transition table reads: the same names, in
+    the summary's order, each one combined over loads (so that the table can show it)."""
+    from run_format.columns import SUMMARY, TRANSITION_COLUMNS
+
+    names = list(SUMMARY.names)
+    positions = [names.index(name) for name in TRANSITION_COLUMNS]
+    assert positions == list(range(positions[0], positions[0] + len(TRANSITION_COLUMNS)))
+    assert all(SUMMARY[name].aggregation is not None for name in TRANSITION_COLUMNS)
