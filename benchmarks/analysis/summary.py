@@ -30,7 +30,7 @@ import pandas as pd
 
 from benchmarks.analysis import metrics
 from benchmarks.analysis.continuity import continuity_columns, features
-from benchmarks.analysis.transitions import TRANSITION_COLUMNS, transition_metrics
+from benchmarks.analysis.transitions import transition_metrics
 from benchmarks.run.point_files import LoadOutcome
 from benchmarks.run.prepare import PreparedCase
 from benchmarks.suite.cases import Case
@@ -39,7 +39,7 @@ from distributors.checks.verification import relative_limit_violations
 from distributors.core.problem import Array
 from distributors.geometry.cones import CONE_RTOL, cone_scale, force_parts, friction_margins
 from run_format import Column, Schema
-from run_format.columns import SUMMARY
+from run_format.columns import SUMMARY, TRANSITION_COLUMNS
 
 IDENTITY = ("case", "distributor", "load", "load_label", "layout", "points", "run_status", "message")
 """The columns that say what ran; every row has them, skipped rows only them."""

@@ -53,7 +53,7 @@ def transition_metrics(
     cone_violation: Array | None,
     window: float = 0.0,
 ) -> dict[str, float]:
-    """The columns of :data:`TRANSITION_COLUMNS` for one answer along a path (module docstring).
+    """The columns of :data:`run_format.columns.TRANSITION_COLUMNS` for one answer along a path (module docstring).
 
     Parameters
     ----------

@@ -22,6 +22,9 @@ from benchmarks.perf.trajectories import GROUP
 PAGES = ("README.md", "docs/performance.md")
 """The pages whose speed section is rewritten by default."""
 
+WITH_BATCHES = ("docs/performance.md",)
+"""The pages whose speed section also has the batch table (the README keeps to the prepared calls: it is a guide)."""
+
 _SECTION = re.compile(r"(<!-- speed -->\n)(?P<body>.*?)(<!-- /speed -->)", re.DOTALL)
 
 
@@ -45,8 +48,9 @@ def _us(value: float) -> str:
     return "" if not np.isfinite(value) else f"{value / 1e3:.3g}"
 
 
-def speed_markdown(folder: str | Path) -> str:
-    """The table of the run in ``folder``: one line per prepared call held to a raw solver along a trajectory."""
+def speed_markdown(folder: str | Path, *, batches: bool = True) -> str:
+    """The table of the run in ``folder``: one line per prepared call held to a raw solver along a trajectory, and
+    (``batches``) one per batched call held to a plain loop of the raw solver."""
     folder = Path(folder)
     perf = pd.read_csv(folder / "perf.csv", keep_default_na=False, na_values=[""])
     manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
@@ -67,8 +71,8 @@ def speed_markdown(folder: str | Path) -> str:
             f"| {row.method} | {row.shape} | {_us(row.ns_median)} | {_us(row.ns_p99)} | {_us(row.ns_max)} | {row.baseline} | "
             f"{_us(row.baseline_ns)} | {row.ratio:.2f} | {row.meets} |"
         )
-    batches = perf[(perf["group"] == BATCH_GROUP) & (perf["target"] == "<= 1.5")]
-    if len(batches):
+    batched = perf[(perf["group"] == BATCH_GROUP) & (perf["target"] == "<= 1.5")] if batches else perf.iloc[:0]
+    if len(batched):
         lines += [
             "",
             "Batched (`distribute` on the path's points repeated in order), in rounds with plain loops of the raw "
@@ -77,7 +81,7 @@ def speed_markdown(folder: str | Path) -> str:
             "| batched call | (r, d) | instances | µs per instance | fastest raw loop | its µs | ratio | ≤ 1.5 |",
             "| --- | --- | --- | --- | --- | --- | --- | --- |",
         ]
-        for row in batches.itertuples():
+        for row in batched.itertuples():
             lines.append(
                 f"| {row.method} | {row.shape} | {row.instances:,} | {_us(row.ns_median)} | {row.baseline} | "
                 f"{_us(row.baseline_ns)} | {row.ratio:.2f} | {row.meets} |"
@@ -96,9 +100,9 @@ def main(argv: list[str] | None = None) -> int:
     if not arguments:
         print("usage: python -m benchmarks.perf.speed_table RUN_FOLDER [PAGE ...]", file=sys.stderr)
         return 2
-    table = speed_markdown(arguments[0])
     for page in arguments[1:] or PAGES:
         path = Path(page)
+        table = speed_markdown(arguments[0], batches=page in WITH_BATCHES)
         path.write_text(with_speed_table(path.read_text(encoding="utf-8"), table), encoding="utf-8")
     return 0
 

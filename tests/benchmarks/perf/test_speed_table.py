@@ -6,15 +6,15 @@ from pathlib import Path
 
 import pandas as pd
 
-from benchmarks.perf.speed_table import PAGES, speed_markdown, with_speed_table
+from benchmarks.perf.speed_table import PAGES, WITH_BATCHES, speed_markdown, with_speed_table
 
 ROOT = Path(__file__).resolve().parents[3]
 RUN = ROOT / "results" / "reference" / "perf"
 
 
 def test_the_committed_pages_hold_the_generated_table():
-    table = speed_markdown(RUN)
     for page in PAGES:
+        table = speed_markdown(RUN, batches=page in WITH_BATCHES)
         text = (ROOT / page).read_text(encoding="utf-8")
         assert "<!-- speed -->" in text, page
         assert with_speed_table(text, table) == text, f"{page}: run python -m benchmarks.perf.speed_table {RUN.relative_to(ROOT)}"
