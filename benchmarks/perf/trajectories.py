@@ -59,7 +59,7 @@ TRAJECTORIES = {
     "dual-ur5-box-path": ("qp-daqp", "qp", "min-max"),
     "paper-horizontal-limits": ("qp-daqp", "qp"),
     "ipanema2-path": ("qp-daqp", "cable-closed-form", "cable-barycentre", "analytic-centre"),
-    "solo12-crawl-path": ("socp", "socp-normal-ramp", "socp-weight-ramp", "qp-cones"),
+    "solo12-crawl-path": ("socp", "socp-normal-ramp", "socp-weight-ramp", "qp-cones", "min-max-cones"),
     "dual-ur5-release-path": ("qp-daqp", "min-max"),
 }
 """The shipped paths and the methods timed on each: those with a raw solver to be held to. The paper's limits case
