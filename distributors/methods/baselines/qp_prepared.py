@@ -19,10 +19,12 @@ import numpy.typing as npt
 from distributors.backends.daqp import EQUALITY
 from distributors.backends.quadprog import limit_block
 from distributors.checks.pipeline import Attempt, Stage, proven_infeasible_message
-from distributors.checks.verification import CERTIFICATE
+from distributors.checks.verification import CERTIFICATE, FACET_PROOF_MAX_NORMALS
 from distributors.core.distribution import SolverReport, Status
 from distributors.core.problem import Array, ForceProblem, rank_threshold
+from distributors.geometry.zonotope import normal_count, row_sets
 from distributors.kernels import instance as kernels
+from distributors.kernels.geometry.zonotope import outside_compiled
 from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, instance_limits
 
 KKT_RTOL = 1e-6
@@ -150,6 +152,9 @@ def _daqp_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
     return solve
 
 
+FACET_RTOL = 1e-9
+"""The facet test's round-off allowance (that of :func:`~distributors.geometry.zonotope.outside_zonotope`)."""
+
 DAQP_INFEASIBLE = -1
 """daqp's exit flag of an infeasible problem."""
 
@@ -184,19 +189,29 @@ class BoxCertificate:
 
         self.space, self.task_dim = space, task_dim
         self.model = daqp.Model()
-        self.empty = np.zeros((0, space.transposed.shape[1]))
-        self.sense = np.zeros(space.transposed.shape[1], dtype=np.intc)
+        n_actuators = space.transposed.shape[1]
+        self.empty = np.zeros((0, n_actuators))
+        self.sense = np.zeros(n_actuators, dtype=np.intc)
         self.set_up = False
+        self.sets: np.ndarray | None = None  # the zonotope's facets, where the box is finite and they are few enough
+        boxed = bool(space.lower_finite.all() and space.upper_finite.all())
+        if boxed and task_dim >= 2 and normal_count(n_actuators, task_dim) <= FACET_PROOF_MAX_NORMALS:
+            self.sets = np.ascontiguousarray(row_sets(np.zeros((1, n_actuators, task_dim))), dtype=np.int64)
 
     def infeasible(self) -> InstanceResult | None:
         """The INFEASIBLE answer, or None where no certificate checks: first y = w (the load too large along
-        itself, no solve), then y of the bounded least squares."""
+        itself, no solve), then a facet normal of the zonotope of the box (the pipeline's own certificate,
+        :func:`~distributors.checks.verification.certified_infeasible`, compiled; where the box is finite and has at
+        most :data:`~distributors.checks.verification.FACET_PROOF_MAX_NORMALS` of them), then y of the bounded least
+        squares."""
         transposed = self.space.transposed  # (Γ/a)ᵀ, (d, r)
         n_actuators = transposed.shape[1]
         high, low = self.space.high[:n_actuators], self.space.low[:n_actuators]
         wrench = self.space.high[n_actuators:]  # w/b
         if not (
-            self.proves(wrench, transposed, wrench, high, low) or self.proves(self.least_squares(), transposed, wrench, high, low)
+            self.proves(wrench, transposed, wrench, high, low)
+            or self.facet_proves(transposed, wrench, high, low)
+            or self.proves(self.least_squares(), transposed, wrench, high, low)
         ):
             return None
         nan = float("nan")
@@ -222,6 +237,12 @@ class BoxCertificate:
         if exit_flag <= 0:
             self.set_up = False
         return wrench - transposed @ np.asarray(solution) if exit_flag > 0 else None
+
+    def facet_proves(self, transposed: Array, wrench: Array, high: Array, low: Array) -> bool:
+        """Whether a facet normal of the zonotope {Γᵀτ : l ≤ τ ≤ u} separates w (a Farkas certificate of its own)."""
+        if self.sets is None:
+            return False
+        return bool(outside_compiled(transposed.T[None], wrench[None], low[None], high[None], self.sets, FACET_RTOL)[0])
 
     def proves(self, direction: Array | None, transposed: Array, wrench: Array, high: Array, low: Array) -> bool:
         """Whether y = ``direction`` proves the box cannot balance w

@@ -58,3 +58,23 @@ def test_the_box_certificate_of_a_one_row_problem():
     assert kernels.box_certificate_holds(row, np.array([-1.0]), np.array([-3.0]), box, -box, 1e30, 1e-9)
     open_side = np.array([1.0, 1e30])
     assert not kernels.box_certificate_holds(row, np.array([1.0]), np.array([3.0]), open_side, -box, 1e30, 1e-9)
+
+
+def test_with_a_finite_box_the_zonotope_facets_prove_it_without_another_solve(rng, monkeypatch):
+    """Every facet of Z = {Γᵀτ : |τ| ≤ 0.3} is among the candidates, so each w outside it is proven by a facet: with
+    the least-squares certificate switched off, every instance the LP finds infeasible is still INFEASIBLE on the fast
+    path."""
+    from distributors.methods.baselines.qp_prepared import BoxCertificate
+
+    monkeypatch.setattr(BoxCertificate, "least_squares", lambda self: None)
+    call = distributors.get("qp-daqp").prepare(9, 6, -0.3, 0.3)
+    proven = 0
+    for k in range(40):
+        gamma, wrench = rng.normal(size=(9, 6)), rng.normal(size=6) * (1 + k % 4) * 0.5
+        answer = call(gamma, wrench)
+        if not feasible_by_lp(gamma, wrench, 0.3):
+            assert answer.status == Status.INFEASIBLE and answer.answered_by == FAST
+            proven += 1
+        else:
+            assert answer.status == Status.OK
+    assert proven >= 10
