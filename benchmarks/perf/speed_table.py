@@ -23,7 +23,8 @@ PAGES = ("README.md", "docs/performance.md")
 """The pages whose speed section is rewritten by default."""
 
 WITH_BATCHES = ("docs/performance.md",)
-"""The pages whose speed section also has the batch table (the README keeps to the prepared calls: it is a guide)."""
+"""The pages whose speed section is whole: the batch table too, and each transition path's calls split into those in
+its windows and those away (the README, a guide, keeps to one line per prepared call)."""
 
 _SECTION = re.compile(r"(<!-- speed -->\n)(?P<body>.*?)(<!-- /speed -->)", re.DOTALL)
 
@@ -50,11 +51,14 @@ def _us(value: float) -> str:
 
 def speed_markdown(folder: str | Path, *, batches: bool = True) -> str:
     """The table of the run in ``folder``: one line per prepared call held to a raw solver along a trajectory, and
-    (``batches``) one per batched call held to a plain loop of the raw solver."""
+    (``batches``) the calls of a transition path split in and away from its windows, and one line per batched call
+    held to a plain loop of the raw solver."""
     folder = Path(folder)
     perf = pd.read_csv(folder / "perf.csv", keep_default_na=False, na_values=[""])
     manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
     rows = perf[(perf["group"] == GROUP) & (perf["target"] == "<= 2")]
+    if not batches:
+        rows = rows[~rows["method"].str.contains(", calls (?:in transition windows|away from transitions)", regex=True)]
     machine = manifest.get("machine", {})
     commit = str(manifest.get("git", {}).get("commit", "unknown"))[:10]
     lines = [
