@@ -150,6 +150,7 @@ PERF_MINIMA = (
     ("--repeats", lambda a: a.repeats, 1, "a median needs a timing"),
     ("--latency-calls", lambda a: a.latency_calls, 0, "0 skips the latency rows"),
     ("--study-rounds", lambda a: a.study_rounds, 0, "0 skips the study rows"),
+    ("--study-grid", lambda a: a.study_grid, 2, "a grid has at least 2 points a side"),
     ("--trajectory-calls", lambda a: a.trajectory_calls, 0, "0 skips the trajectory latency rows"),
 )
 """The least value of each ``bench perf`` size option, and why."""
@@ -185,6 +186,7 @@ def command_perf(arguments: argparse.Namespace) -> int:
         latency_calls=arguments.latency_calls,
         latency_budget=arguments.latency_budget,
         study_rounds=arguments.study_rounds,
+        study_grid=arguments.study_grid,
         trajectory_calls=arguments.trajectory_calls,
         path_samples=path_samples,
         log=log,
@@ -432,6 +434,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=3,
         help="rounds of the study timed in-process and on 2 Dask workers (default 3; 0 skips)",
+    )
+    perf_parser.add_argument(
+        "--study-grid",
+        type=int,
+        default=141,
+        help="points a side of that study's grid (default 141, about 3 s of work; 636: about a minute)",
     )
     perf_parser.add_argument(
         "--latency-budget",

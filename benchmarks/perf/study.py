@@ -24,7 +24,7 @@ STUDY = """
 [study]
 name = "perf-study"
 mechanism = "dual-arm-2r"
-grid = { x = [-0.5, 1.0, 141], y = [-0.5, 1.0, 141] }
+grid = { x = [-0.5, 1.0, GRID], y = [-0.5, 1.0, GRID] }
 loads = [[1.0, 2.0], [0.0, 1.0]]
 distributors = ["qp", "qp-daqp", "min-max", "mu"]
 chunk = 1000
@@ -34,22 +34,27 @@ upper = 1.2
 [study.axes]
 "parameters.lengths" = [[1.0, 1.4, 1.5, 1.25], [1.0, 1.4, 1.8, 1.25]]
 """
-"""The study of the scaling rows (a TOML study file, :mod:`benchmarks.sweep.study`)."""
+"""The study of the scaling rows (a TOML study file, :mod:`benchmarks.sweep.study`), GRID points a side."""
+
+STUDY_GRID = 141
+"""Points a side of the study's grid by default: about 3 s of work in one process on the reference machine. 636 makes
+it a study of a minute (``bench perf --study-grid 636``), whose singularity analysis (2.4 M set-points) is beyond the
+default bound of ``bench sweep``: the perf study lifts that bound, its size being its own."""
 
 IN_PROCESS = "study in-process"
 ON_WORKERS = "study on 2 local Dask workers"
 
 
-def study_rows(rounds: int, make_row: Any, *, study_text: str = STUDY) -> list[dict[str, Any]]:
-    """The in-process and 2-worker wall times of a study (per task), their ratio against 1/1.6, and the cluster's
-    start-up, alone and added to one run."""
+def study_rows(rounds: int, make_row: Any, *, study_text: str = STUDY, grid: int = STUDY_GRID) -> list[dict[str, Any]]:
+    """The in-process and 2-worker wall times of a study (per task) of ``grid`` × ``grid`` points, their ratio against
+    1/1.6, and the cluster's start-up, alone and added to one run."""
     from benchmarks.sweep.cluster import local_cluster
     from benchmarks.sweep.study import load_study, plan_tasks, run_study
 
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "perf-study.toml"
-        path.write_text(study_text)
-        study = load_study(str(path))
+        path.write_text(study_text.replace("GRID", str(int(grid))))
+        study = load_study(str(path), max_set_points=None)
         tasks = len(plan_tasks(study))
         started = time.perf_counter()
         client, cluster = local_cluster(2)
@@ -70,7 +75,7 @@ def study_rows(rounds: int, make_row: Any, *, study_text: str = STUDY) -> list[d
             cluster.close()
         tables = {(output / "study.csv").read_bytes() for label in folders for output in folders[label]}
     same = "identical study.csv in every round" if len(tables) == 1 else f"{len(tables)} different study.csv (a bug)"
-    note = f"{tasks} tasks; per task; {rounds} interleaved rounds after a warm-up; {same}"
+    note = f"{grid}² grid, {tasks} tasks; per task; {rounds} interleaved rounds after a warm-up; {same}"
     alone = timings[IN_PROCESS]
     rows = [
         make_row("study", IN_PROCESS, "(4, 2)", tasks, alone, note=note),

@@ -23,7 +23,7 @@ import distributors
 from benchmarks.perf.any_d import any_d_rows
 from benchmarks.perf.batches import batch_rows
 from benchmarks.perf.latency import latency_rows
-from benchmarks.perf.study import study_rows
+from benchmarks.perf.study import STUDY_GRID, study_rows
 from benchmarks.perf.timing import Timing, stream_task_bytes, time_interleaved, time_per_instance
 from benchmarks.perf.timing import measurement_row as perf_row
 from benchmarks.perf.trajectories import trajectory_rows
@@ -439,6 +439,7 @@ def measure_all(
     latency_calls: int = 10_000,
     latency_budget: float | None = None,
     study_rounds: int = 3,
+    study_grid: int = STUDY_GRID,
     trajectory_calls: int = 10_000,
     path_samples: list[dict[str, Any]] | None = None,
     log: Callable[[str], None] | None = None,
@@ -446,7 +447,8 @@ def measure_all(
     """Every speed measurement of the suite, as one table (see :data:`PERF_COLUMNS`); ``latency_calls`` = 0 skips the
     per-call latency rows (:mod:`~benchmarks.perf.latency`),
     ``latency_budget`` (None: no cap) caps the seconds of one method at one size,
-    ``study_rounds`` = 0 skips the Dask scaling rows (:mod:`benchmarks.perf.study`), ``trajectory_calls`` = 0 skips
+    ``study_rounds`` = 0 skips the Dask scaling rows (:mod:`benchmarks.perf.study`, ``study_grid`` points a side),
+    ``trajectory_calls`` = 0 skips
     the prepared calls along the shipped trajectories (:mod:`benchmarks.perf.trajectories`), whose per-call times are
     appended to ``path_samples`` when it is given, and the batched calls along them (:mod:`benchmarks.perf.batches`,
     2 × ``trajectory_calls`` instances)."""
@@ -460,7 +462,7 @@ def measure_all(
         ("latency", lambda: latency_rows(latency_calls, budget_seconds=latency_budget, log=log) if latency_calls else []),
         ("trajectory latency", lambda: _trajectory_rows(trajectory_calls, path_samples, log) if trajectory_calls else []),
         ("batches", lambda: batch_rows(2 * trajectory_calls, rounds=max(repeats, 3), log=log) if trajectory_calls else []),
-        ("study scaling", lambda: study_rows(study_rounds, perf_row) if study_rounds else []),
+        ("study scaling", lambda: study_rows(study_rounds, perf_row, grid=study_grid) if study_rounds else []),
     ):
         if log is not None:
             log(f"perf: {title}")
