@@ -439,7 +439,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--study-grid",
         type=int,
         default=141,
-        help="points a side of that study's grid (default 141, about 3 s of work; 636: about a minute)",
+        help="points a side of that study's grid (default 141, a few seconds of work; 860: over a minute)",
     )
     perf_parser.add_argument(
         "--latency-budget",

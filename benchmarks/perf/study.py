@@ -27,19 +27,22 @@ mechanism = "dual-arm-2r"
 grid = { x = [-0.5, 1.0, GRID], y = [-0.5, 1.0, GRID] }
 loads = [[1.0, 2.0], [0.0, 1.0]]
 distributors = ["qp", "qp-daqp", "min-max", "mu"]
-chunk = 1000
+chunk = 10000
 lower = -1.2
 upper = 1.2
 
 [study.axes]
 "parameters.lengths" = [[1.0, 1.4, 1.5, 1.25], [1.0, 1.4, 1.8, 1.25]]
 """
-"""The study of the scaling rows (a TOML study file, :mod:`benchmarks.sweep.study`), GRID points a side."""
+"""The study of the scaling rows (a TOML study file, :mod:`benchmarks.sweep.study`), GRID points a side. Its chunks of
+10,000 points make each task (a combination × chunk, with its 4 methods) about half a second of work on the reference
+machine:
+within the 0.2–2 s at which a worker's cost per task (scheduling, moving the result) is small beside it."""
 
 STUDY_GRID = 141
-"""Points a side of the study's grid by default: about 3 s of work in one process on the reference machine. 636 makes
-it a study of a minute (``bench perf --study-grid 636``), whose singularity analysis (2.4 M set-points) is beyond the
-default bound of ``bench sweep``: the perf study lifts that bound, its size being its own."""
+"""Points a side of the study's grid by default: a few seconds of work in one process on the reference machine. 860
+makes it a study of over a minute (``bench perf --study-grid 860``), whose singularity analysis (4.4 M set-points) is
+beyond the default bound of ``bench sweep``: the perf study lifts that bound, its size being its own."""
 
 IN_PROCESS = "study in-process"
 ON_WORKERS = "study on 2 local Dask workers"

@@ -108,7 +108,7 @@ def test_the_study_rows_time_both_ways_alike_and_leave_no_worker_behind():
     from benchmarks.perf.study import IN_PROCESS, ON_WORKERS, STUDY, study_rows
     from benchmarks.perf.timing import measurement_row
 
-    tiny = STUDY.replace("chunk = 1000", "chunk = 200")
+    tiny = STUDY.replace("chunk = 10000", "chunk = 200")
     before = {child.pid for child in psutil.Process().children(recursive=True)}
     rows = {row["method"]: row for row in study_rows(1, measurement_row, study_text=tiny, grid=21)}
     assert "identical study.csv in every round" in rows[IN_PROCESS]["note"] and "21² grid" in rows[IN_PROCESS]["note"]
