@@ -107,6 +107,11 @@ def read_analysis(folder: Path, case: str) -> pd.DataFrame:
     return pd.read_csv(RunPaths(folder).analysis(case))
 
 
+TENSION_FAMILY = "tension distribution"
+"""The capability family of the cable robots' methods (``distributors.json``)."""
+
+MOST_TENSION_PANELS = 8
+
 FigureJob = tuple[Callable[..., str], tuple[Any, ...]]
 """A figure to draw: a function of :mod:`report.figures` and its arguments (it returns a data URI)."""
 
@@ -267,6 +272,8 @@ class RunFiles:
     schema: Schema
     path_figure: list[str]
     remedies: list[str]
+    tension: list[str]
+    """The tension-distribution methods of the run (cable robots), drawn in a panel figure of their own on a path."""
     perf: pd.DataFrame | None
     latency_path: pd.DataFrame | None
     claims: pd.DataFrame
@@ -286,11 +293,10 @@ class RunFiles:
         # a run written before distributors.json: every distributor that ran is drawn
         records = read_json(paths.distributors) if paths.distributors.exists() else {}
         path_figure = records.get("path_figure", [])
-        remedies = [  # the methods that act on contact transitions, drawn in a scheduled case's transition figure
-            name
-            for name, record in records.get("distributors", {}).items()
-            if (record.get("capabilities") or {}).get("needs_transitions")
-        ]
+        capabilities = {name: record.get("capabilities") or {} for name, record in records.get("distributors", {}).items()}
+        # the methods that act on contact transitions, drawn in a scheduled case's transition figure
+        remedies = [name for name, declared in capabilities.items() if declared.get("needs_transitions")]
+        tension = [name for name, declared in capabilities.items() if declared.get("family") == TENSION_FAMILY]
         cases = []
         for case in dict.fromkeys(summary["case"]):
             if paths.case_metadata(case).exists():
@@ -302,6 +308,7 @@ class RunFiles:
             schema=schema,
             path_figure=path_figure,
             remedies=remedies,
+            tension=tension,
             perf=read_table(paths.perf, PERF_TEXT) if paths.perf.exists() else None,
             latency_path=read_table(paths.latency_path, LATENCY_PATH.text_columns) if paths.latency_path.exists() else None,
             claims=read_table(paths.claims, CLAIM_TEXT) if paths.claims.exists() else pd.DataFrame(),
@@ -390,6 +397,10 @@ def _case_section(files: RunFiles, case: str, meta: dict[str, Any], rows: pd.Dat
     here = crossings[(crossings["case"] == case) & (crossings["load"] == 0)] if not crossings.empty else crossings
     section.crossings = crossing_table(meta, here)
     jobs = _path_figures(meta, analysis, points, section, files.path_figure, _r_thresholds(files.claims, case))
+    cables = {name: points[name].first_load for name in files.tension if name in points}
+    if cables:  # the cable methods, whose regimes and continuity are what a cable path shows
+        caption = f"Tensions along s for the tension-distribution methods, {', '.join(cables)} (load {meta['load_labels'][0]})"
+        jobs.append((caption, (figures.torques_along_path, (meta, dict(list(cables.items())[:MOST_TENSION_PANELS])))))
     if has_schedule(meta, analysis):
         section.transitions = transition_table(rows, files.schema)
         drawn = {name: points[name].first_load for name in transition_series(list(points), files.remedies)}
