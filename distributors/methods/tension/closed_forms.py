@@ -83,6 +83,10 @@ def within_bounds(torques: Array, lower: Array, upper: Array) -> npt.NDArray[np.
 
 INFEASIBLE_MESSAGE = "the bounds cannot balance the wrench (a facet of the available-wrench zonotope separates it)"
 
+FEASIBLE_MESSAGE = "the problem is feasible (a τ within the bounds balances w, re-checked)"
+"""What a failed instance's message adds where a witness shows the bounds can balance w (min-max's τ in ``distribute``,
+the limits QP's in a prepared call): the method failed, not the problem."""
+
 
 def proven_infeasible(problem: ForceProblem) -> npt.NDArray[np.bool_]:
     """Where no tension within the (finite) bounds balances w: a zonotope facet, or a feasibility LP for large C(r, d − 1).
@@ -154,7 +158,7 @@ def settle_failures(problem: ForceProblem, failed: npt.NDArray[np.bool_], reason
             status[k] = Status.INFEASIBLE
             messages[k] = INFEASIBLE_MESSAGE
         elif found[int(k)]:
-            messages[k] = f"{reasons[k]}; the problem is feasible (min-max finds a τ within the bounds, re-checked)"
+            messages[k] = f"{reasons[k]}; {FEASIBLE_MESSAGE}"
         else:  # neither proof: say so, rather than claim either
             messages[k] = f"{reasons[k]}; feasibility not decided (no separating facet was proven, and no τ was found)"
     return status, messages
@@ -241,7 +245,16 @@ class ClosedForm(BoundedMethod):
 
     def _tensions(self, problem: ForceProblem) -> tuple[Array, npt.NDArray[np.object_]]:
         tensions = closed_form(problem.gamma, problem.wrench, middle(problem))
-        return tensions, np.full(problem.size, "the closed form leaves the bounds", dtype=object)
+        return tensions, np.full(problem.size, CLOSED_FORM_REASON, dtype=object)
+
+
+CLOSED_FORM_REASON = "the closed form leaves the bounds"
+
+
+def method_failed(torques: Array, lower: Array, upper: Array) -> bool:
+    """Whether a method's τ of one instance is what ``distribute`` settles as its failure: outside the bounds (as
+    :func:`within_bounds` has them) or not finite."""
+    return not (np.isfinite(torques).all() and within_bounds(torques[None], lower[None], upper[None])[0])
 
 
 def checked_tensions(
@@ -260,35 +273,47 @@ def checked_tensions(
     return (residual, relative, violation) if relative <= rtol else None
 
 
-def infeasible_fast(n_actuators: int, task_dim: int, limits: Any) -> Any:
-    """``proof(gamma, wrench)``: the INFEASIBLE answer of one instance where a facet of its available-wrench zonotope
-    separates w, by the compiled test ``distribute`` runs (:func:`~distributors.geometry.zonotope.outside_zonotope`,
-    its row sets made once); None elsewhere, or where C(r, d − 1) is too large to enumerate (``distribute`` then
-    decides by its LP)."""
+def failure_fast(n_actuators: int, task_dim: int, limits: Any) -> Any:
+    """``settle(gamma, wrench, reason)`` for one instance the method failed on (its τ outside the bounds, or none), as
+    ``distribute``'s :func:`settle_failures` settles it: INFEASIBLE where a facet of the available-wrench zonotope
+    separates w (the compiled test ``distribute`` runs, :func:`~distributors.geometry.zonotope.outside_zonotope`, its
+    row sets made once); else FAILED with the reason and :data:`FEASIBLE_MESSAGE` where the limits QP's warm daqp
+    model (:func:`~distributors.methods.baselines.qp_prepared.qp_fast`, every answer checked) finds a τ within the
+    bounds; else None (``distribute`` decides, by its LP where C(r, d − 1) is too large to enumerate)."""
     from distributors.geometry.zonotope import row_sets
     from distributors.kernels.geometry.zonotope import outside_compiled
+    from distributors.methods.baselines.qp_prepared import qp_fast
     from distributors.prepared.call import InstanceResult
 
-    if task_dim < 2 or normal_count(n_actuators, task_dim) > MAX_NORMALS:
-        return lambda gamma, wrench: None
-    sets = np.ascontiguousarray(row_sets(np.zeros((1, n_actuators, task_dim))), dtype=np.int64)
-    lower, upper = np.array(limits.lower)[None], np.array(limits.upper)[None]
     nan = float("nan")
+    sets = None
+    if task_dim >= 2 and normal_count(n_actuators, task_dim) <= MAX_NORMALS:
+        sets = np.ascontiguousarray(row_sets(np.zeros((1, n_actuators, task_dim))), dtype=np.int64)
+    lower, upper = np.array(limits.lower)[None], np.array(limits.upper)[None]
+    from distributors.methods.baselines.qp import QuadraticProgram
 
-    def proof(gamma: Array, wrench: Array) -> Any:
-        if not outside_compiled(gamma[None], wrench[None], lower, upper, sets, 1e-9)[0]:
-            return None
-        return InstanceResult(np.full(n_actuators, nan), Status.INFEASIBLE, nan, nan, nan, INFEASIBLE_MESSAGE)
+    held = QuadraticProgram("daqp").capabilities  # the witness is an answer qp-daqp would give, checked as it checks
+    witness = qp_fast(
+        "daqp", np.ones(n_actuators), task_dim, limits, rcond=None, equilibrium_rtol=held.equilibrium_rtol,
+        limit_atol=held.limit_atol, time_limit=None,
+    ).settle  # fmt: skip
 
-    return proof
+    def settle(gamma: Array, wrench: Array, reason: str) -> Any:
+        if sets is not None and outside_compiled(gamma[None], wrench[None], lower, upper, sets, 1e-9)[0]:
+            return InstanceResult(np.full(n_actuators, nan), Status.INFEASIBLE, nan, nan, nan, INFEASIBLE_MESSAGE)
+        if witness(gamma, wrench):
+            return InstanceResult(np.full(n_actuators, nan), Status.FAILED, nan, nan, nan, f"{reason}; {FEASIBLE_MESSAGE}")
+        return None
+
+    return settle
 
 
 def tensions_fast(method: BoundedMethod, n_actuators: int, task_dim: int, limits: Any) -> Any:
     """The prepared call's fast path of a tension method: Γ's rank certified as ``distribute``'s fast paths do
     (:func:`~distributors.kernels.instance.unit_scale_certified`), the method's :meth:`~BoundedMethod._tensions` (its
-    compiled core) on a one-instance problem made once and refilled, and :func:`checked_tensions`. Whatever is not
-    an OK answer goes to the facet test (:func:`infeasible_fast`), and what that does not prove infeasible (no τ
-    found, or a bound left, on a feasible instance) to ``distribute``."""
+    compiled core) on a one-instance problem made once and refilled, and :func:`checked_tensions`. An instance the
+    method fails on is settled as ``distribute`` settles it (:func:`failure_fast`); what neither decides goes to
+    ``distribute``."""
     from dataclasses import replace
 
     from distributors.core.problem import prepare_problem, rank_threshold
@@ -300,15 +325,17 @@ def tensions_fast(method: BoundedMethod, n_actuators: int, task_dim: int, limits
     template = replace(template, lower=lower[None], upper=upper[None], batch_shape=(1,))
     rcond, rtol = rank_threshold(n_actuators, task_dim, method.rcond), method.capabilities.equilibrium_rtol
     work = np.empty((task_dim, task_dim))
-    proof = infeasible_fast(n_actuators, task_dim, limits)
+    settle = failure_fast(n_actuators, task_dim, limits)
 
     def fast(gamma: Array, wrench: Array) -> Any:
         if unit_scale_certified(gamma, wrench, rcond, work)[0] == 0.0:
             return None
-        found, _ = method._tensions(replace(template, gamma=gamma[None], wrench=wrench[None]))
+        found, reasons = method._tensions(replace(template, gamma=gamma[None], wrench=wrench[None]))
         torques = np.array(found[0], dtype=np.float64)
         checked = checked_tensions(gamma, wrench, torques, lower, upper, rtol)
-        return proof(gamma, wrench) if checked is None else InstanceResult(torques, Status.OK, *checked)
+        if checked is not None:
+            return InstanceResult(torques, Status.OK, *checked)
+        return settle(gamma, wrench, str(reasons[0])) if method_failed(torques, lower, upper) else None
 
     return fast
 
@@ -318,8 +345,8 @@ def closed_form_fast(task_dim: int, limits: Any, rtol: float) -> Any:
     Γᵀτ' = w − Γᵀτ_m (the same τ, by the compiled Cholesky solve of
     :func:`~distributors.kernels.baselines.min_norm_any.min_norm_passes`, which certifies Γ's rank); then the checks of
     ``distribute``: the relative equilibrium residual of τ against w, and every tension within its bounds as
-    :func:`within_bounds` has it. An answer outside the bounds goes to the facet test (:func:`infeasible_fast`), and
-    what that does not prove infeasible to ``distribute``."""
+    :func:`within_bounds` has it. An answer outside the bounds is settled as ``distribute`` settles it
+    (:func:`failure_fast`); what that does not decide goes to ``distribute``."""
     from distributors.kernels.baselines.min_norm_any import min_norm_passes, min_norm_scratch
     from distributors.prepared.call import InstanceResult
 
@@ -328,7 +355,7 @@ def closed_form_fast(task_dim: int, limits: Any, rtol: float) -> Any:
     ones, unbounded = np.ones(lower.size), np.full(lower.size, np.inf)
     numbers, shifted = np.empty(6), np.empty(lower.size)
     matrices, vectors = min_norm_scratch(task_dim)
-    proof = infeasible_fast(lower.size, task_dim, limits)
+    settle = failure_fast(lower.size, task_dim, limits)
 
     def fast(gamma: Array, wrench: Array) -> Any:
         defect = wrench - gamma.T @ reference
@@ -336,7 +363,9 @@ def closed_form_fast(task_dim: int, limits: Any, rtol: float) -> Any:
             return None
         torques = reference + shifted
         checked = checked_tensions(gamma, wrench, torques, lower, upper, rtol)
-        return proof(gamma, wrench) if checked is None else InstanceResult(torques, Status.OK, *checked)
+        if checked is not None:
+            return InstanceResult(torques, Status.OK, *checked)
+        return settle(gamma, wrench, CLOSED_FORM_REASON) if method_failed(torques, lower, upper) else None
 
     return fast
 

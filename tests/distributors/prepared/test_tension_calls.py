@@ -10,26 +10,35 @@ from distributors import Status
 from distributors.prepared.call import FAST, GENERAL
 
 
-def test_the_closed_form_on_the_fast_path_is_pott_s_and_the_rest_is_distributes(rng):
+def test_the_closed_form_on_the_fast_path_is_pott_s_and_its_failures_are_settled_as_distribute_settles_them(rng):
+    """Loads from well inside the bounds to beyond them: Pott's τ where it is within the bounds; where it is not, the
+    verdict and message of distribute, FAILED (the problem feasible: an independent LP finds a τ) or INFEASIBLE (the
+    LP finds none), each from the fast path."""
+    from distributors.methods.tension.closed_forms import FEASIBLE_MESSAGE
+
     method = distributors.get("cable-closed-form")
     lower, upper = np.full(8, 1.0), np.full(8, 10.0)
     call = method.prepare(8, 6, lower, upper)
     assert call.has_fast_path
     middle = 0.5 * (lower + upper)
-    paths = {FAST: 0, GENERAL: 0}
+    outcomes = {Status.OK: 0, Status.FAILED: 0, Status.INFEASIBLE: 0}
     for k in range(40):
         gamma = rng.normal(size=(8, 6))
         wrench = gamma.T @ middle + rng.normal(size=6) * (0.5 + k / 4)  # from well inside the bounds to beyond them
         answer = call(gamma, wrench)
         reference = method.distribute(gamma, wrench, lower, upper)
-        assert answer.status == Status(int(reference.status))
-        paths[answer.answered_by] += 1
+        assert answer.status == Status(int(reference.status)) and answer.messages == str(reference.messages[()])
+        assert answer.answered_by == FAST
+        outcomes[answer.status] += 1
         if answer.ok:
             expected = middle + np.linalg.pinv(gamma.T) @ (wrench - gamma.T @ middle)  # Pott et al. (2009), by hand
             np.testing.assert_allclose(answer.torques, expected, atol=1e-9 * np.abs(expected).max())
             assert (answer.torques >= lower - 1e-9).all() and (answer.torques <= upper + 1e-9).all()
-            assert answer.answered_by == FAST
-    assert paths[FAST] >= 5 and paths[GENERAL] >= 5  # both outcomes met
+        elif answer.status == Status.FAILED:
+            assert answer.messages.endswith(FEASIBLE_MESSAGE) and feasible_by_lp(gamma, wrench, lower, upper)
+        else:
+            assert not feasible_by_lp(gamma, wrench, lower, upper)
+    assert min(outcomes.values()) >= 3  # each outcome met
 
 
 def test_a_missing_bound_leaves_every_call_to_distribute():
