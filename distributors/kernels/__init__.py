@@ -11,8 +11,8 @@
   ``adjugate``), one primary set at a time (``single_set_d2``, ``instance_sets``);
 - :mod:`~distributors.kernels.baselines`: minimum norm (``min_norm_d2``, ``min_norm_any``), the minimum-peak LP for
   d = 2 (``min_peak``), the limits QP's dual Newton method and fused checks (``box_qp``);
-- :mod:`~distributors.kernels.tension`: the Newton centring of the log barrier (``barrier``) and the centroid of the
-  feasible tensions (``polygon``);
+- :mod:`~distributors.kernels.tension`: the Newton centring of the log barrier (``barrier``), the centroid of the
+  feasible tensions (``polygon``) and one instance's bound check (``bounds``);
 - :mod:`~distributors.kernels.geometry`: the singular values of every Γ_S (``singular_values``) and the wrench
   zonotope's facets and Farkas test (``zonotope``).
 
@@ -29,7 +29,7 @@ with kernel_cache():  # every kernel decorated on import caches where a change i
     from distributors.kernels.baselines import box_qp, min_norm_any, min_norm_d2, min_peak
     from distributors.kernels.geometry import singular_values, zonotope
     from distributors.kernels.paper import adjugate, averages_d2, instance_sets, mu_any, single_set_d2
-    from distributors.kernels.tension import barrier, polygon
+    from distributors.kernels.tension import barrier, bounds, polygon
 from distributors.kernels.baselines.box_qp import dual_newton_compiled, screen_box_qp
 from distributors.kernels.baselines.min_peak import min_peak_d2, min_peak_limits_d2
 from distributors.kernels.paper.adjugate import adjugate_transpose_times
@@ -55,6 +55,7 @@ __all__ = [
     "answer_screen",
     "averages_d2",
     "barrier",
+    "bounds",
     "box_qp",
     "compile_all",
     "contact",

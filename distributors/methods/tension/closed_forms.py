@@ -253,19 +253,22 @@ CLOSED_FORM_REASON = "the closed form leaves the bounds"
 
 def method_failed(torques: Array, lower: Array, upper: Array) -> bool:
     """Whether a method's τ of one instance is what ``distribute`` settles as its failure: outside the bounds (as
-    :func:`within_bounds` has them) or not finite."""
-    return not (np.isfinite(torques).all() and within_bounds(torques[None], lower[None], upper[None])[0])
+    :func:`within_bounds` has them, by its compiled twin) or not finite."""
+    from distributors.kernels.tension.bounds import within_one
+
+    return not within_one(torques, lower, upper, BOUND_RTOL)
 
 
 def checked_tensions(
-    gamma: Array, wrench: Array, torques: Array, lower: Array, upper: Array, rtol: float
+    gamma: Array, wrench: Array, torques: Array, lower: Array, upper: Array, rtol: float, *, inside: bool | None = None
 ) -> tuple[float, float, float] | None:
     """(residual, relative residual, limit violation) of τ where ``distribute`` would call it OK: every tension within
-    its bounds (:func:`within_bounds`, which counts NaN as outside), and the relative equilibrium residual (eq. 7, by
-    the compiled :func:`~distributors.kernels.instance.answer_checks`) at most ``rtol``; else None."""
+    its bounds (:func:`within_bounds`, which counts NaN as outside; ``inside`` where the caller has checked it), and
+    the relative equilibrium residual (eq. 7, by the compiled :func:`~distributors.kernels.instance.answer_checks`) at
+    most ``rtol``; else None."""
     from distributors.kernels.instance import answer_checks
 
-    if not within_bounds(torques[None], lower[None], upper[None])[0]:
+    if not (within_bounds(torques[None], lower[None], upper[None])[0] if inside is None else inside):
         return None
     numbers = np.empty(6)
     answer_checks(gamma, wrench, lower, upper, torques, 1.0, torques, numbers)
@@ -332,10 +335,10 @@ def tensions_fast(method: BoundedMethod, n_actuators: int, task_dim: int, limits
             return None
         found, reasons = method._tensions(replace(template, gamma=gamma[None], wrench=wrench[None]))
         torques = np.array(found[0], dtype=np.float64)
-        checked = checked_tensions(gamma, wrench, torques, lower, upper, rtol)
-        if checked is not None:
-            return InstanceResult(torques, Status.OK, *checked)
-        return settle(gamma, wrench, str(reasons[0])) if method_failed(torques, lower, upper) else None
+        if method_failed(torques, lower, upper):
+            return settle(gamma, wrench, str(reasons[0]))
+        checked = checked_tensions(gamma, wrench, torques, lower, upper, rtol, inside=True)
+        return None if checked is None else InstanceResult(torques, Status.OK, *checked)
 
     return fast
 
@@ -362,10 +365,10 @@ def closed_form_fast(task_dim: int, limits: Any, rtol: float) -> Any:
         if not min_norm_passes(gamma, defect, ones, -unbounded, unbounded, rtol, shifted, numbers, matrices, vectors):
             return None
         torques = reference + shifted
-        checked = checked_tensions(gamma, wrench, torques, lower, upper, rtol)
-        if checked is not None:
-            return InstanceResult(torques, Status.OK, *checked)
-        return settle(gamma, wrench, CLOSED_FORM_REASON) if method_failed(torques, lower, upper) else None
+        if method_failed(torques, lower, upper):
+            return settle(gamma, wrench, CLOSED_FORM_REASON)
+        checked = checked_tensions(gamma, wrench, torques, lower, upper, rtol, inside=True)
+        return None if checked is None else InstanceResult(torques, Status.OK, *checked)
 
     return fast
 
