@@ -32,6 +32,9 @@ GROUP = "batch along a trajectory"
 BATCHES = {"trifinger-cube-path": ("qp-daqp", "qp"), "dual-ur5-box-path": ("qp-daqp", "min-max")}
 """The paths and the batched methods timed on each."""
 
+LP_METHODS = ("min-max",)
+"""The batched methods held to the LP's raw loop; the others are held to the limits QP's."""
+
 TARGET = "<= 1.5"
 
 
@@ -94,9 +97,9 @@ def _case_rows(path: Trajectory, names: tuple[str, ...], count: int, rounds: int
     order = np.resize(np.arange(len(path.gammas)), count)
     gamma = np.stack([path.gammas[point] for point in order])
     wrench = np.stack([path.wrenches[point] for point in order])
-    loops = _daqp_loops(path, order) if any(name != "min-max" for name in names) else {}
-    if "min-max" in names:
-        loops |= _highs_loop(path, order)
+    qp_loops = _daqp_loops(path, order) if any(name not in LP_METHODS for name in names) else {}
+    lp_loops = _highs_loop(path, order) if any(name in LP_METHODS for name in names) else {}
+    loops = qp_loops | lp_loops
     runs = dict(loops)
     for name in names:
         method = distributors.get(name)
@@ -106,8 +109,8 @@ def _case_rows(path: Trajectory, names: tuple[str, ...], count: int, rounds: int
     note = f"{case}: its {len(path.gammas)} points repeated to {count:,} instances; {rounds} rounds, interleaved"
     rows = [measurement_row(GROUP, f"{label} on {case}", path.shape, count, timings[label], note=note) for label in loops]
     for name in names:
-        own = [label for label in loops if ("HiGHS" in label) == (name == "min-max")]
-        if not own:
+        own = lp_loops if name in LP_METHODS else qp_loops
+        if not own:  # no raw loop for this path (an LP with limits that are not symmetric)
             continue
         fastest = min(own, key=lambda label: timings[label].median)
         baseline = timings[fastest].median * 1e9

@@ -12,7 +12,7 @@ Krut, 2010). From them:
   positive inside (the radius of the largest ball of wrenches around w that
   the box can still balance), negative outside;
 - :func:`outside_zonotope`: a Farkas certificate that no τ in the box balances
-  w (an exact feasibility verdict, batched);
+  w (an exact feasibility verdict, batched; :func:`instance_outside_test` for one instance per call);
 - :func:`wrench_closure`: whether positive tensions resist every wrench
   direction (the rows positively span R^d).
 
@@ -21,6 +21,7 @@ Everything is batched over a leading axis and knows only arrays.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from itertools import combinations
 from math import comb
 
@@ -157,6 +158,19 @@ def outside_zonotope(gamma: Array, wrench: Array, lower: Array, upper: Array, *,
     relative to |yᵀw| + Σᵢ max(|lᵢ|, |uᵢ|)|gᵢ·y|.
     """
     return outside_compiled(gamma, wrench, lower, upper, row_sets(gamma), rtol)
+
+
+def instance_outside_test(n_actuators: int, task_dim: int, most: int = MAX_NORMALS) -> Callable[..., bool] | None:
+    """:func:`outside_zonotope` for one instance at a time, its row sets made once: ``outside(gamma (r, d), wrench
+    (d,), lower (r,), upper (r,))``; None where d < 2 or C(r, d − 1) exceeds ``most`` (the caller decides otherwise)."""
+    if task_dim < 2 or normal_count(n_actuators, task_dim) > most:
+        return None
+    sets = np.ascontiguousarray(row_sets(np.zeros((1, n_actuators, task_dim))), dtype=np.int64)
+
+    def outside(gamma: Array, wrench: Array, lower: Array, upper: Array) -> bool:
+        return bool(outside_compiled(gamma[None], wrench[None], lower[None], upper[None], sets, 1e-9)[0])
+
+    return outside
 
 
 def outside_zonotope_numpy(gamma: Array, wrench: Array, lower: Array, upper: Array, *, rtol: float = 1e-9) -> npt.NDArray[np.bool_]:

@@ -22,9 +22,8 @@ from distributors.checks.pipeline import Attempt, Stage, proven_infeasible_messa
 from distributors.checks.verification import CERTIFICATE, FACET_PROOF_MAX_NORMALS
 from distributors.core.distribution import SolverReport, Status
 from distributors.core.problem import Array, ForceProblem, rank_threshold
-from distributors.geometry.zonotope import normal_count, row_sets
+from distributors.geometry.zonotope import instance_outside_test
 from distributors.kernels import instance as kernels
-from distributors.kernels.geometry.zonotope import outside_compiled
 from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, instance_limits
 
 KKT_RTOL = 1e-6
@@ -86,26 +85,25 @@ def qp_fast(
 
     certify = BoxCertificate(space, task_dim) if backend == "daqp" else None
 
-    def fast(gamma: np.ndarray, wrench: np.ndarray) -> InstanceResult | None:
+    def settle(gamma: np.ndarray, wrench: np.ndarray) -> bool | None:
+        """The solve and its checks without the answer's record: True where τ (in ``fast.torques``) passed every check,
+        None where daqp said infeasible, False otherwise."""
         started = clock()
         answer, multipliers = scale_and_solve(gamma, wrench)
-        if answer is None and certify is not None and multipliers is INFEASIBLE_FLAG:
-            return certify.infeasible()  # daqp said infeasible: proven here from the data, or None (distribute decides)
-        if answer is None or not (no_limit or clock() - started <= time_limit):
-            return None
-        if not passes(gamma, wrench, answer, multipliers, data, index):
+        if answer is None:
+            return None if multipliers is INFEASIBLE_FLAG else False
+        if not (no_limit or clock() - started <= time_limit):
+            return False
+        return bool(passes(gamma, wrench, answer, multipliers, data, index))
+
+    def fast(gamma: np.ndarray, wrench: np.ndarray) -> InstanceResult | None:
+        passed = settle(gamma, wrench)
+        if passed is None:  # daqp said infeasible: proven here from the data, or None (distribute decides)
+            return None if certify is None else certify.infeasible()
+        if not passed:
             return None
         _, residual, relative, violation, _, _ = numbers.tolist()
         return InstanceResult(torques.copy(), Status.OK, residual, relative, violation)
-
-    def settle(gamma: np.ndarray, wrench: np.ndarray) -> bool:
-        """``fast`` without its answer's record: True where τ (in ``fast.torques``) passed every check; an instance
-        daqp calls infeasible is not certified here (False)."""
-        started = clock()
-        answer, multipliers = scale_and_solve(gamma, wrench)
-        if answer is None or not (no_limit or clock() - started <= time_limit):
-            return False
-        return bool(passes(gamma, wrench, answer, multipliers, data, index))
 
     fast.settle, fast.torques = settle, torques  # type: ignore[attr-defined]  # the batch stage's loop
     return fast
@@ -152,9 +150,6 @@ def _daqp_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
     return solve
 
 
-FACET_RTOL = 1e-9
-"""The facet test's round-off allowance (that of :func:`~distributors.geometry.zonotope.outside_zonotope`)."""
-
 DAQP_INFEASIBLE = -1
 """daqp's exit flag of an infeasible problem."""
 
@@ -193,10 +188,8 @@ class BoxCertificate:
         self.empty = np.zeros((0, n_actuators))
         self.sense = np.zeros(n_actuators, dtype=np.intc)
         self.set_up = False
-        self.sets: np.ndarray | None = None  # the zonotope's facets, where the box is finite and they are few enough
-        boxed = bool(space.lower_finite.all() and space.upper_finite.all())
-        if boxed and task_dim >= 2 and normal_count(n_actuators, task_dim) <= FACET_PROOF_MAX_NORMALS:
-            self.sets = np.ascontiguousarray(row_sets(np.zeros((1, n_actuators, task_dim))), dtype=np.int64)
+        boxed = bool(space.lower_finite.all() and space.upper_finite.all())  # the zonotope's facets need a finite box
+        self.outside = instance_outside_test(n_actuators, task_dim, FACET_PROOF_MAX_NORMALS) if boxed else None
 
     def infeasible(self) -> InstanceResult | None:
         """The INFEASIBLE answer, or None where no certificate checks: first y = w (the load too large along
@@ -240,9 +233,7 @@ class BoxCertificate:
 
     def facet_proves(self, transposed: Array, wrench: Array, high: Array, low: Array) -> bool:
         """Whether a facet normal of the zonotope {Γᵀτ : l ≤ τ ≤ u} separates w (a Farkas certificate of its own)."""
-        if self.sets is None:
-            return False
-        return bool(outside_compiled(transposed.T[None], wrench[None], low[None], high[None], self.sets, FACET_RTOL)[0])
+        return self.outside is not None and self.outside(transposed.T, wrench, low, high)
 
     def proves(self, direction: Array | None, transposed: Array, wrench: Array, high: Array, low: Array) -> bool:
         """Whether y = ``direction`` proves the box cannot balance w

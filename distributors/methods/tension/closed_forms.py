@@ -283,16 +283,13 @@ def failure_fast(n_actuators: int, task_dim: int, limits: Any) -> Any:
     row sets made once); else FAILED with the reason and :data:`FEASIBLE_MESSAGE` where the limits QP's warm daqp
     model (:func:`~distributors.methods.baselines.qp_prepared.qp_fast`, every answer checked) finds a τ within the
     bounds; else None (``distribute`` decides, by its LP where C(r, d − 1) is too large to enumerate)."""
-    from distributors.geometry.zonotope import row_sets
-    from distributors.kernels.geometry.zonotope import outside_compiled
+    from distributors.geometry.zonotope import instance_outside_test
     from distributors.methods.baselines.qp_prepared import qp_fast
     from distributors.prepared.call import InstanceResult
 
     nan = float("nan")
-    sets = None
-    if task_dim >= 2 and normal_count(n_actuators, task_dim) <= MAX_NORMALS:
-        sets = np.ascontiguousarray(row_sets(np.zeros((1, n_actuators, task_dim))), dtype=np.int64)
-    lower, upper = np.array(limits.lower)[None], np.array(limits.upper)[None]
+    outside = instance_outside_test(n_actuators, task_dim)
+    lower, upper = np.array(limits.lower), np.array(limits.upper)
     from distributors.methods.baselines.qp import QuadraticProgram
 
     held = QuadraticProgram("daqp").capabilities  # the witness is an answer qp-daqp would give, checked as it checks
@@ -302,9 +299,9 @@ def failure_fast(n_actuators: int, task_dim: int, limits: Any) -> Any:
     ).settle  # fmt: skip
 
     def settle(gamma: Array, wrench: Array, reason: str) -> Any:
-        if sets is not None and outside_compiled(gamma[None], wrench[None], lower, upper, sets, 1e-9)[0]:
+        if outside is not None and outside(gamma, wrench, lower, upper):
             return InstanceResult(np.full(n_actuators, nan), Status.INFEASIBLE, nan, nan, nan, INFEASIBLE_MESSAGE)
-        if witness(gamma, wrench):
+        if witness(gamma, wrench) is True:  # None: daqp says infeasible (but no facet proves it: distribute decides)
             return InstanceResult(np.full(n_actuators, nan), Status.FAILED, nan, nan, nan, f"{reason}; {FEASIBLE_MESSAGE}")
         return None
 

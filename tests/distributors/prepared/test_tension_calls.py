@@ -51,14 +51,21 @@ def test_a_missing_bound_leaves_every_call_to_distribute():
 TENSION_METHODS = [name for name in distributors.names() if distributors.capabilities(name).family == "tension distribution"]
 
 
+def prepared_tension_call(name):
+    """The method, its prepared call at d = 6 with bounds [1, 10] N, and the bounds (r = 8, or 7 for a method that
+    takes at most one degree of redundancy)."""
+    method = distributors.get(name)
+    n_actuators = 8 if (method.capabilities.max_redundancy or 2) >= 2 else 7
+    lower, upper = np.full(n_actuators, 1.0), np.full(n_actuators, 10.0)
+    return method, method.prepare(n_actuators, 6, lower, upper), lower, upper
+
+
 @pytest.mark.parametrize("name", TENSION_METHODS)
 def test_every_tension_method_answers_feasible_instances_on_the_fast_path(name, rng):
     """Loads from well inside the bounds: each method's own τ, on the fast path, equal to distribute's; within the
     bounds and balanced (checked here)."""
-    method = distributors.get(name)
-    n_actuators = 8 if (method.capabilities.max_redundancy or 2) >= 2 else 7
-    lower, upper = np.full(n_actuators, 1.0), np.full(n_actuators, 10.0)
-    call = method.prepare(n_actuators, 6, lower, upper)
+    method, call, lower, upper = prepared_tension_call(name)
+    n_actuators = lower.size
     fast = 0
     for _ in range(6):
         gamma = rng.normal(size=(n_actuators, 6))
@@ -86,10 +93,8 @@ def feasible_by_lp(gamma, wrench, lower, upper) -> bool:
 def test_infeasible_instances_are_proven_on_the_fast_path_as_distribute_proves_them(name, rng):
     """Loads from inside the bounds' reach to far beyond it: an instance the fast path calls INFEASIBLE is one an
     independent LP finds infeasible, with distribute's status and message, and it never leaves the fast path for it."""
-    method = distributors.get(name)
-    n_actuators = 8 if (method.capabilities.max_redundancy or 2) >= 2 else 7
-    lower, upper = np.full(n_actuators, 1.0), np.full(n_actuators, 10.0)
-    call = method.prepare(n_actuators, 6, lower, upper)
+    method, call, lower, upper = prepared_tension_call(name)
+    n_actuators = lower.size
     proven = 0
     for k in range(30):
         gamma = rng.normal(size=(n_actuators, 6))
