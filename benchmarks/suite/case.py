@@ -138,7 +138,8 @@ class Case:
         options.setdefault("ordered", self.follow_branch)
         kinematics = self.mechanism.gamma(self.points if points is None else points, **options)
         if self.schedule is not None:
-            kinematics = self.schedule.kinematics(kinematics, self.chain_actuators, self._parameter_at(points, parameter))
+            widths = getattr(self.mechanism, "chain_widths", None)
+            kinematics = self.schedule.kinematics(kinematics, self.chain_actuators, self._parameter_at(points, parameter), widths)
         length = self.length
         return kinematics if length is None else kinematics.nondimensional(self.mechanism.rotational_coordinates, length)
 
@@ -170,6 +171,13 @@ class Case:
         if self.schedule.chain_count != len(chains):
             raise ValueError(
                 f"case {self.name!r}: the schedule gives {self.schedule.chain_count} chains; the mechanism has {len(chains)}"
+            )
+        narrow = [chain.name for chain, width in zip(chains, getattr(self.mechanism, "chain_widths", ())) if width < 6]
+        if narrow:
+            raise ValueError(
+                f"case {self.name!r}: chains {narrow} have fewer than 6 joints (a 2-joint leg, a soft fingertip): their "
+                "structure carries wrenches and lifting one would change d along the path; contacts that change are "
+                "modelled for chains of 6 joints or more"
             )
 
     def _check_timing(self) -> None:

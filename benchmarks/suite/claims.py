@@ -17,7 +17,15 @@ import pandas as pd
 
 from benchmarks.analysis import metrics
 from benchmarks.run.reader import MissingData, RunFiles
-from benchmarks.suite.transition_claims import CRAWL, RAMP_FACTOR, SLACK, centre_continuous_at_slack, ramps_soften
+from benchmarks.suite.transition_claims import (
+    CRAWL,
+    RAMP_FACTOR,
+    REGRASP,
+    SLACK,
+    centre_continuous_at_slack,
+    ramps_soften,
+    ramps_soften_regrasp,
+)
 from run_format import RunPaths
 
 PATH_1 = "paper-horizontal"
@@ -458,6 +466,16 @@ CLAIMS: list[Claim] = [
         "over socp (instant), worst over loads",
         f"≤ 1/{RAMP_FACTOR:g}, each ramp answering every instance socp answers",
         ramps_soften,
+    ),
+    Claim(
+        "ramps-soften-regrasp",
+        "…and on a hand, where a finger lets go of the object and grasps it again while three fingers hold it",
+        "as ramps-soften-touch-down; ours (a regrasp on a four-finger hand)",
+        REGRASP,
+        "largest per-step change of a normal force in the transition windows, socp-normal-ramp and socp-weight-ramp "
+        "over socp (instant), worst over loads",
+        f"≤ 1/{RAMP_FACTOR:g}, each ramp answering every instance socp answers",
+        ramps_soften_regrasp,
     ),
     Claim(
         "analytic-centre-continuous-at-slack",

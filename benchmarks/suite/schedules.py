@@ -30,6 +30,9 @@ from benchmarks.mechanisms.base import Kinematics
 from distributors.core.types import Array
 from distributors.geometry.cones import FrictionCones
 
+SNAP = 1e-9
+"""An activation within this of 0 or 1 is 0 or 1: the rounding of s at a switch or at a window's end."""
+
 
 @dataclass(frozen=True)
 class ContactSchedule:
@@ -95,6 +98,8 @@ class ContactSchedule:
                 breaking = np.clip((start - s) / self.window, 0.0, 1.0)
                 making = np.clip((s - stop) / self.window, 0.0, 1.0)
                 active[:, number] *= np.where(s <= start, breaking, np.where(s >= stop, making, 0.0))
+        active[active < SNAP] = 0.0  # (s − s₁)/W rounds to 1e-16 at s = s₁: a contact just made carries nothing yet
+        active[active > 1.0 - SNAP] = 1.0
         return active
 
     def switches(self) -> list[tuple[int, float, str]]:
@@ -127,29 +132,48 @@ class ContactSchedule:
 
     # --- what the mechanism's statics become ---------------------------------------------------------------------------
 
-    def kinematics(self, kinematics: Kinematics, chain_actuators: Sequence[int], parameter: Array) -> Kinematics:
-        """``kinematics`` with each lifted chain out of the closed chain: its rows of Γ zero and its term of the
-        chains' weight ⁱJ⁻ᵀ g_i out of c (square chains: each ⁱJ is 6 × 6)."""
+    def kinematics(
+        self, kinematics: Kinematics, chain_actuators: Sequence[int], parameter: Array, widths: Sequence[int] | None = None
+    ) -> Kinematics:
+        """``kinematics`` with each lifted chain out of the closed chain: its rows of Γ zero in the object's columns and
+        its term of the chains' weight ⁱJ⁺ᵀ g_i out of c.
+
+        ``widths`` are the chains' joint counts n_i (their columns of ⁱJ; 6 each when None). Chains of 6 joints or more
+        are modelled (:mod:`benchmarks.mechanisms.urdf.statics`: Q = I, so d = 6 + Σ (n_i − 6) stays the same along the
+        path). A lifted chain keeps its self-motion columns N_i (a 4-joint finger's, a 7-joint arm's): its own torques
+        g(q), which the runner writes, satisfy N_iᵀ τ_i = N_iᵀ g_i, so Γ keeps its rank. A chain of fewer than 6 joints
+        (a 2-joint leg, a soft fingertip) carries wrenches by its structure: lifting it changes d, which one batch
+        cannot hold, and is refused.
+        """
         touching = self.contact(parameter)
         if touching.shape[1] != len(chain_actuators):
             raise ValueError(f"schedule: gives {touching.shape[1]} chains; the mechanism has {len(chain_actuators)}")
-        if kinematics.wrench_map is not None:
-            raise ValueError("schedule: contacts that change are modelled for square chains (each ⁱJ 6 × 6) only")
+        widths = [6] * len(chain_actuators) if widths is None else [int(width) for width in widths]
+        narrow = [number + 1 for number, width in enumerate(widths) if width < 6]
+        if narrow:
+            raise ValueError(
+                f"schedule: chains {narrow} have fewer than 6 joints (n_i = {[widths[k - 1] for k in narrow]}): their "
+                "structure carries wrenches, and lifting one changes the task dimension d along the path; contacts that "
+                "change are modelled for chains of 6 joints or more"
+            )
         gamma, cleared = kinematics.gamma.copy(), kinematics.cleared_gamma.copy()
         offset = None if kinematics.wrench_offset is None else kinematics.wrench_offset.copy()
-        starts = np.cumsum([0, *chain_actuators])
-        width = kinematics.chain_jacobians.shape[-1]
+        starts, columns = np.cumsum([0, *chain_actuators]), np.cumsum([0, *widths])
         for number in range(len(chain_actuators)):
             lifted = ~touching[:, number]
             rows = slice(starts[number], starts[number + 1])
-            gamma[lifted, rows] = 0.0
-            cleared[lifted, rows] = 0.0
+            gamma[lifted, rows, :6] = 0.0  # the object's columns; a self-motion column (d > 6) stays the chain's own
+            cleared[lifted, rows, :6] = 0.0
             if offset is None or kinematics.joint_gravity is None:
                 continue
             usable = lifted & np.isfinite(offset).all(axis=1)
-            weights = kinematics.joint_gravity[usable, number * width : (number + 1) * width]
-            jacobians = np.swapaxes(kinematics.chain_jacobians[usable, number], 1, 2)
-            offset[usable] -= np.linalg.solve(jacobians, weights[..., None])[..., 0]
+            weights = kinematics.joint_gravity[usable, columns[number] : columns[number + 1]]
+            jacobians = kinematics.chain_jacobians[usable, number, :, : widths[number]]
+            if widths[number] == 6:  # ⁱJ⁻ᵀ g_i by LU, as the square statics take it
+                share = np.linalg.solve(np.swapaxes(jacobians, 1, 2), weights[..., None])[..., 0]
+            else:
+                share = np.einsum("nji,nj->ni", np.linalg.pinv(jacobians), weights)  # ⁱJ⁺ᵀ g_i
+            offset[usable, :6] -= share
         return replace(kinematics, gamma=gamma, cleared_gamma=cleared, wrench_offset=offset)
 
     def lifted_torques(self, kinematics: Kinematics, chain_actuators: Sequence[int], parameter: Array) -> tuple[np.ndarray, Array]:

@@ -3,10 +3,19 @@
 - ``solo12-crawl-path``: Solo12 crawling in place, one foot in the air at a time (a crawl: duty factor 0.85), its
   body circling over the support triangle of the three feet down, so that its weight moves between support polygons.
 - ``dual-ur5-release-path``: two UR5 carry the box together, then arm 2 lets go and arm 1 takes the whole load.
+- ``allegro-regrasp-path``: an Allegro hand (4-joint fingers, each with a self-motion) turns an object in its grasp
+  while the index finger lets go and grasps again; the thumb, middle and ring fingers hold the object meanwhile.
 
-Both carry the chains' own weight and the object's inertia along the timed path. What is simplified is said in each
-description: a lifted foot or a released flange stays where its contact was (no swing motion, so no swing dynamics),
-holding itself with its own gravity torques.
+Why a hand of four fingers and not TriFinger's three: with point contacts, two fingers cannot hold a cube against
+gravity. The line through their contacts is an axis the grasp cannot resist turning about (the grasp has rank 5); where
+it misses the cube's centre the weight turns the cube about it, and where it passes through the centre Γ is still of
+rank 5, which no primary set can invert. Soft fingertips would hold it by torsion, but a soft fingertip's chain has 5
+joints, whose structure carries the torsion, and lifting one changes d (:meth:`ContactSchedule.kinematics`).
+
+All three carry the chains' own weight and the object's inertia along the timed path. What is simplified is said in each
+description: a lifted foot or a released flange stays where its contact was, and a lifted fingertip follows its contact
+point on the moving object without touching it (no swing motion, so no swing dynamics), each holding itself with its
+own gravity torques.
 """
 
 from __future__ import annotations
@@ -14,7 +23,15 @@ from __future__ import annotations
 import numpy as np
 
 from benchmarks.mechanisms.cable_platform import GRAVITY
-from benchmarks.mechanisms.urdf.robots import SOLO12_MASS, SOLO12_TORQUE, UR5_TORQUE, dual_ur5, solo12
+from benchmarks.mechanisms.urdf.robots import (
+    ALLEGRO_TORQUE,
+    SOLO12_MASS,
+    SOLO12_TORQUE,
+    UR5_TORQUE,
+    allegro_hand,
+    dual_ur5,
+    solo12,
+)
 from benchmarks.suite.cable_cases import weight_disturbances
 from benchmarks.suite.case import Case
 from benchmarks.suite.schedules import ContactSchedule, gait
@@ -112,8 +129,49 @@ def dual_ur5_release_path() -> Case:
     )  # fmt: skip
 
 
+REGRASP_POINTS = 41
+"""As the hand's other path: at r = 16, d = 10 the paper's averages visit 8,008 primary sets at every point."""
+REGRASP_SECONDS = 2.0
+REGRASP_LIFTED = (0.4, 0.6)
+"""s: the index finger is off the object for a fifth of the path, in its middle."""
+REGRASP_WINDOW = 0.15
+"""s: the index finger is unloaded over 0.3 s before it lets go and loaded over 0.3 s after it grasps again (6 points)."""
+REGRASP_CROSS_CHECKS = (
+    "the same eqs. (14) and (15) as mu and mu2 by another kernel and the printed typo: 8,008 primary sets per point, run "
+    "on allegro-grasp-path"
+)
+
+
+def allegro_regrasp_path() -> Case:
+    """The Allegro hand turns the object by 0.1 rad and moves it 1 cm forward and up in 2 s (quintic, with its
+    inertia), as on ``allegro-grasp-path``, while the index finger lets go at s = 0.4 and grasps again at s = 0.6."""
+    mechanism = allegro_hand()
+    fingers = [chain.name for chain in mechanism.chains]
+    centre = mechanism.grasp_centre
+    path = ((*centre, 0.0, 0.0, 0.0), (centre[0] + 0.01, centre[1], centre[2] + 0.01, 0.0, 0.0, 0.1))
+    timed = waypoint_trajectory(list(path), [REGRASP_SECONDS], REGRASP_SECONDS / (REGRASP_POINTS - 1))
+    schedule = ContactSchedule(tuple((REGRASP_LIFTED,) if name == "index" else () for name in fingers), REGRASP_WINDOW)
+    loads, labels = weight_disturbances(0.2, 0.005)
+    upper = np.full(mechanism.n_actuators, float(ALLEGRO_TORQUE))
+    description = (
+        f"{mechanism.name} (r = 16, d = 10: 6 + one self-motion per 4-joint finger, with the chains' own weight), "
+        f"the object turned 0.1 rad and moved 1 cm forward and up in {REGRASP_SECONDS:g} s (quintic, with its inertia); "
+        f"{schedule.describe(fingers)}: the thumb, middle and ring fingers hold it meanwhile; a lifted fingertip follows "
+        "its contact point without touching it, holding its own weight (no swing motion modelled); "
+        f"{len(loads)} loads, |τ| ≤ {ALLEGRO_TORQUE:g} N·m, μ = {mechanism.chains[0].friction:g}"
+    )
+    inertial = mechanism.inertial_wrench(timed.poses, timed.velocities, timed.accelerations)
+    skip = {**SKIP_SLOW, **SKIP_MANY_SETS, "mu-adjugate": REGRASP_CROSS_CHECKS, "eq15-as-printed": REGRASP_CROSS_CHECKS}
+    return Case(
+        "allegro-regrasp-path", description, mechanism, timed.poses, "path", loads, labels, -upper, upper,
+        parameter=timed.parameter, follow_branch=True, weight=True, skip=skip, time=timed.time, inertial=inertial,
+        schedule=schedule,
+    )  # fmt: skip
+
+
 TRANSITION_CASES = (
     ("solo12-crawl-path", solo12_crawl_path, "Solo12 crawling in place: each foot lifted in turn, the body over the support"),
     ("dual-ur5-release-path", dual_ur5_release_path, "two UR5 carrying a box, then one lets go and the other takes the load"),
+    ("allegro-regrasp-path", allegro_regrasp_path, "an Allegro hand turning an object while its index finger lets go and regrasps"),
 )
 """(name, factory, description) of the built-in transition cases, registered by :mod:`benchmarks.suite.cases`."""

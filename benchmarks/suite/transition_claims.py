@@ -1,8 +1,9 @@
 """Our claims about contacts made and broken, and about cable tensions where a cable goes slack, measured from a run.
 
-Both are findings of the suite rather than of the paper: a ramp over the transition window against the instant switch
-on the crawl (``solo12-crawl-path``), and the analytic centre against the improved closed form's regime switches on
-the slack path (``ipanema2-slack-path``). :data:`benchmarks.suite.claims.CLAIMS` lists them with the paper's.
+They are findings of the suite rather than of the paper: a ramp over the transition window against the instant switch
+on the crawl (``solo12-crawl-path``) and on the hand's regrasp (``allegro-regrasp-path``), and the analytic centre
+against the improved closed form's regime switches on the slack path (``ipanema2-slack-path``).
+:data:`benchmarks.suite.claims.CLAIMS` lists them with the paper's.
 """
 
 from __future__ import annotations
@@ -17,14 +18,17 @@ RAMP_FACTOR = 1.5
 least this many times smaller than the instant switch's (socp), at every load."""
 
 
-def ramps_soften(files: RunFiles) -> tuple[float, bool, str]:
-    """The worst ratio, over loads and both ramps, of a ramp's ``force_step_in_windows`` to socp's; the claim also needs
-    each ramp to answer (OK) every instance the instant switch answers: a step bridged across instances a ramp
-    leaves unanswered is no softer switch."""
+REGRASP = "allegro-regrasp-path"
+
+
+def ramps_soften(files: RunFiles, case: str = CRAWL) -> tuple[float, bool, str]:
+    """The worst ratio, over loads and both ramps, of a ramp's ``force_step_in_windows`` to socp's on ``case``; the
+    claim also needs each ramp to answer (OK) every instance the instant switch answers: a step bridged across
+    instances a ramp leaves unanswered is no softer switch."""
     ratios, short = {}, {}
     for remedy in ("socp-normal-ramp", "socp-weight-ramp"):
-        loads = range(files.load_count(CRAWL))
-        rows = [(files.summary_row(CRAWL, remedy, load), files.summary_row(CRAWL, "socp", load)) for load in loads]
+        loads = range(files.load_count(case))
+        rows = [(files.summary_row(case, remedy, load), files.summary_row(case, "socp", load)) for load in loads]
         ratios[remedy] = max(float(own["force_step_in_windows"]) / float(instant["force_step_in_windows"]) for own, instant in rows)
         missing = max(int(instant["OK"]) - int(own["OK"]) for own, instant in rows)
         if missing > 0:
@@ -33,6 +37,11 @@ def ramps_soften(files: RunFiles) -> tuple[float, bool, str]:
     parts = [f"{name}: {ratio:.2f} of the instant switch's largest step (worst load)" for name, ratio in ratios.items()]
     parts += [f"{name} leaves {count} of {size} instances unanswered that socp answers" for name, (count, size) in short.items()]
     return value, value <= 1 / RAMP_FACTOR and not short, "; ".join(parts)
+
+
+def ramps_soften_regrasp(files: RunFiles) -> tuple[float, bool, str]:
+    """:func:`ramps_soften` on the hand's regrasp, where the index finger lets go and grasps again."""
+    return ramps_soften(files, REGRASP)
 
 
 SLACK = "ipanema2-slack-path"

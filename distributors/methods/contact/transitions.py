@@ -49,10 +49,19 @@ class _NoConeFastPath:
         return None
 
 
+ACTIVATION_FLOOR = 1e-6
+"""An activation below this counts as 0: the contact carries nothing. Above it the weight ramp's ρ_k‖A_k‖₂² stays
+below 10⁶ c; beyond, P is too ill-conditioned for the interior-point solver, whose answer passes every check but is far
+from the optimum (a contact made at a = 7e-16, the rounding of (s − s₁)/W at s = s₁, cost ½‖τ‖² ten times socp's)."""
+
+
 def _activations(cones: FrictionCones) -> Array:
-    """a_k (N, K): the cones' activations, 1 where they give none."""
+    """a_k (N, K): the cones' activations, 1 where they give none, 0 below :data:`ACTIVATION_FLOOR`."""
     count = cones.force_maps.shape[0]
-    return np.ones((count, cones.count)) if cones.activation is None else np.broadcast_to(cones.activation, (count, cones.count))
+    if cones.activation is None:
+        return np.ones((count, cones.count))
+    activation = np.broadcast_to(cones.activation, (count, cones.count))
+    return np.where(activation < ACTIVATION_FLOOR, 0.0, activation)
 
 
 def _with_normal_bounds(cones: FrictionCones, least: Array, most: Array) -> FrictionCones:

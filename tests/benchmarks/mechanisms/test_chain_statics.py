@@ -20,6 +20,7 @@ from benchmarks.mechanisms.spatial import GRAVITY
 from benchmarks.mechanisms.urdf.robots import allegro_hand, dual_panda, dual_ur5, solo12, trifinger
 from benchmarks.mechanisms.urdf.statics import chain_statics
 from benchmarks.suite.case_files import load_case_file
+from benchmarks.suite.schedules import ContactSchedule
 from distributors.geometry.cones import FrictionCones, pyramid_rows
 
 pin = pytest.importorskip("pinocchio")
@@ -103,6 +104,81 @@ def test_the_chains_balance_the_load_by_pinocchios_own_statics(name):
         np.testing.assert_allclose(kinematics.gravity_torques[index], gravity, rtol=1e-10, atol=1e-12)
         expected = _expected_sum(mechanism, pose, load, task[index], full_q)
         np.testing.assert_allclose(total, expected, atol=1e-9 * scale)
+
+
+def _lifted_cases():
+    """(mechanism, poses, schedule, s, task) with chains of more than 6 joints and one chain lifted at some points."""
+    from benchmarks.suite.cases import get_case
+
+    regrasp = get_case("allegro-regrasp-path").every(2)
+    panda, poses = dual_panda(), POSES["dual_panda"]
+    release = ContactSchedule(((), ((0.5, 1.0),)), 0.0)  # arm 2 lifted at s = 1, the second pose
+    load = np.array([0.3, -0.2, 0.1, 0.01, 0.02, -0.01])
+    return {
+        "allegro-regrasp": (regrasp.mechanism, regrasp.points, regrasp.schedule, regrasp.parameter, regrasp.task_wrench(1)),
+        "dual-panda-release": (panda, poses, release, np.array([0.0, 1.0]), load + panda.weight_wrench(poses)),
+    }
+
+
+@pytest.mark.parametrize("name", ["allegro-regrasp", "dual-panda-release"])
+def test_a_lifted_chain_of_more_than_six_joints_leaves_the_closed_chain(name):
+    """4-joint fingers (Γ 16 × 10) and 7-joint arms (Γ 14 × 8): with a chain lifted, Γ keeps its rank d, the chain's
+    rows are zero in the object's columns and keep its self-motion column; min-norm's answer with the lifted chain's
+    torques set to its g(q) (as the runner writes them) satisfies Γᵀτ = ŵ; and by Pinocchio's own statics the lifted
+    chain exerts nothing on the object while the others balance the task wrench alone."""
+    mechanism, poses, schedule, s, task = _lifted_cases()[name]
+    raw = mechanism.gamma(poses, ordered=True)
+    widths = mechanism.chain_widths
+    actuated = [len(chain.actuated) for chain in mechanism.chains]
+    kinematics = schedule.kinematics(raw, actuated, s, widths)
+    lifted_at = np.flatnonzero(~schedule.contact(s).all(axis=1))
+    assert len(lifted_at) >= 1 and kinematics.valid.all()
+    d = 6 + sum(width - 6 for width in widths)
+    assert kinematics.gamma.shape[2] == d
+    supplied = kinematics.supplied(task)
+    result = distributors.get("min-norm").distribute(kinematics.gamma, supplied)
+    assert result.ok.all()
+    where, held = schedule.lifted_torques(raw, actuated, s)
+    torques = np.where(where, held, result.torques)
+    residual = np.einsum("nrd,nr->nd", kinematics.gamma, torques) - supplied
+    assert np.abs(residual).max() <= 1e-9 * (np.abs(torques).max() + np.abs(supplied).max())
+    starts = np.cumsum([0, *actuated])
+    for index in lifted_at:
+        assert np.linalg.matrix_rank(kinematics.gamma[index]) == d
+        chain = int(np.flatnonzero(~schedule.contact(s)[index])[0])
+        rows = slice(starts[chain], starts[chain + 1])
+        assert np.all(kinematics.gamma[index, rows, :6] == 0)
+        column = 6 + sum(width - 6 for width in widths[:chain])
+        assert np.abs(kinematics.gamma[index, rows, column]).max() > 0  # its self-motion stays its own
+        others = np.r_[: starts[chain], starts[chain + 1] : starts[-1]]
+        assert np.all(kinematics.gamma[index, others, column] == 0)
+        total, statics_residual, gravity, full_q = _independent_sum(mechanism, raw, torques[index], index, poses[index])
+        scale = np.abs(torques[index]).max() + np.abs(task[index]).max()
+        assert statics_residual <= 1e-9 * scale
+        np.testing.assert_allclose(held[index, rows], gravity[rows], rtol=1e-10, atol=1e-12)  # τ = g: its wrench is 0
+        np.testing.assert_allclose(total, task[index], atol=1e-9 * scale)
+
+
+def test_a_schedule_on_chains_of_fewer_than_six_joints_is_refused_by_name():
+    """Soft fingertips on TriFinger's 3-joint fingers (5 joints each) carry their torsion by structure: lifting one
+    would change d along the path, so a case and the schedule's statics refuse it, naming the chains."""
+    import dataclasses
+
+    from benchmarks.mechanisms.spatial import SpatialMechanism
+    from benchmarks.suite.case import Case
+
+    point = trifinger()
+    chains = [dataclasses.replace(chain, contact="soft", torsion=0.004) for chain in point.chains]
+    soft = SpatialMechanism(chains, name="TriFinger with soft fingertips", mass=0.094, reference="the cube's centre")
+    assert soft.chain_widths == (5, 5, 5)
+    schedule = ContactSchedule((((0.4, 0.6),), (), ()), 0.1)
+    poses, s = np.zeros((2, 6)), np.array([0.0, 0.5])
+    poses[:, 2] = 0.06
+    with pytest.raises(ValueError, match=r"chains \['finger0', 'finger1', 'finger2'\] have fewer than 6 joints"):
+        Case("soft-regrasp", "", soft, poses, "path", np.zeros((1, 6)), ["w"], -np.ones(9), np.ones(9), parameter=s,
+             schedule=schedule)  # fmt: skip
+    with pytest.raises(ValueError, match=r"chains \[1, 2, 3\] have fewer than 6 joints \(n_i = \[5, 5, 5\]\)"):
+        schedule.kinematics(point.gamma(poses, ordered=True), [3, 3, 3], s, soft.chain_widths)
 
 
 def _expected_sum(mechanism, pose, load, task, full_q):

@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import distributors
 from benchmarks.robots import robot_file
 from benchmarks.run.runner import run
 from benchmarks.suite.cases import get_case
@@ -223,3 +224,59 @@ def test_a_case_file_with_a_gait_runs(tmp_path):
         lifted = analysis[[f"contact_{k}" for k in range(1, 5)]].to_numpy() == 0
         answered = (rows["status"] == "OK").to_numpy()
         assert lifted.any() and np.all(forces[answered][lifted[answered]] == 0)
+
+
+def test_a_contact_made_at_a_window_boundary_carries_nothing_yet():
+    """On the regrasp at s = 0.6, where the index finger grasps again: its activation is 0, not the 7e-16 that
+    (s − s₁)/W rounds to; and the weight ramp given that rounding anyway answers as at a = 0, its limit (socp with
+    the contact carrying nothing), where ρ = 10¹⁵/‖A‖² had left the interior-point answer at ten times the optimum."""
+    from dataclasses import replace
+
+    from distributors.methods.contact.transitions import ContactWeightRamp
+
+    case = get_case("allegro-regrasp-path")
+    index = int(np.argmin(np.abs(case.parameter - 0.6)))
+    assert case.schedule.activation(case.parameter)[index, 0] == 0.0 and case.schedule.contact(case.parameter)[index, 0]
+    kinematics = case.kinematics()
+    made = case.scheduled_cones(case.mechanism.friction_cones(kinematics, case.points)).subset(np.array([index]))
+    rounded = replace(made, activation=np.array([[7.4e-16, 1.0, 1.0, 1.0]]))
+    gamma, wrench = kinematics.gamma[index : index + 1], case.wrench(0, kinematics=kinematics)[index : index + 1]
+    limits = {"lower": case.lower, "upper": case.upper}
+    ramp = distributors.get("socp-weight-ramp").distribute(gamma, wrench, cones=rounded, **limits)
+    limit = distributors.get("socp").distribute(gamma, wrench, cones=ContactWeightRamp.carrying(made), **limits)
+    assert ramp.ok.all() and limit.ok.all()
+    cost = [0.5 * float(result.torques[0] @ result.torques[0]) for result in (ramp, limit)]
+    assert cost[0] == pytest.approx(cost[1], rel=1e-5)
+
+
+@pytest.mark.integration
+def test_the_regrasp_lets_go_with_the_finger_and_keeps_the_cones(tmp_path):
+    """On the hand's regrasp (every other point): every instance is answered; while lifted, the index finger carries
+    nothing and its torques are its own g(q) (the file's g columns); the cone methods keep the cones in the windows; and
+    the claim ``ramps-soften-regrasp`` is the worst ratio of the ramps' in-window force steps to the instant switch's,
+    recomputed here from the summary (whether it holds is the full run's finding: here a window has three points)."""
+    from benchmarks.suite.claims import evaluate_claims
+
+    case = get_case("allegro-regrasp-path").every(2)
+    names = ["socp", "socp-normal-ramp", "socp-weight-ramp", "qp-cones"]
+    result = run([case], names, output_root=tmp_path, run_id="regrasp", progress=False, variants=False)
+    paths = RunPaths(result.folder)
+    analysis = pd.read_csv(paths.analysis("allegro-regrasp-path"))
+    lifted = analysis["contact_1"].to_numpy() == 0
+    assert lifted.sum() >= 3
+    summary = pd.read_csv(paths.summary).set_index(["distributor", "load"])
+    for name in names:
+        rows = pd.read_csv(paths.points("allegro-regrasp-path", name))
+        assert (rows["status"] == "OK").all()
+        for _, frame in rows.groupby("load"):
+            off = lifted[frame["point"].to_numpy()]
+            assert np.all(frame["normal_force_1"].to_numpy()[off] == 0)
+            torques = frame[[f"tau_{k}" for k in range(1, 5)]].to_numpy()[off]
+            np.testing.assert_array_equal(torques, frame[[f"g_{k}" for k in range(1, 5)]].to_numpy()[off])
+        assert (summary.loc[name, "window_cone_violation"] <= 1e-7).all()
+        assert (summary.loc[name, "window_failed"] == 0).all()
+    ratio = summary.loc["socp-normal-ramp", "force_step_in_windows"] / summary.loc["socp", "force_step_in_windows"]
+    claim = evaluate_claims(result.folder).set_index("claim_id").loc["ramps-soften-regrasp"]
+    weight = summary.loc["socp-weight-ramp", "force_step_in_windows"] / summary.loc["socp", "force_step_in_windows"]
+    assert float(claim["value"]) == pytest.approx(max(ratio.max(), weight.max()))
+    assert (claim["holds"] == "yes") == (max(ratio.max(), weight.max()) <= 1 / 1.5)
