@@ -26,7 +26,7 @@ import json
 import math
 import sys
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -46,10 +46,11 @@ from benchmarks.run.runner import canonical_name, has_limits, lower_bounds
 from benchmarks.run.skips import skip_reason
 from benchmarks.suite.case_files import CASE_KEYS, MAX_INSTANCES, CaseFileError, CaseFileReader, case_from_table, read_toml
 from benchmarks.suite.cases import Case
+from benchmarks.sweep.chunks import sized_chunk
 from benchmarks.sweep.task_files import RESULT_FIELDS, KeptResults, read_task, unfinished, write_task
 from distributors import Status
 from distributors.checks.verification import relative_limit_violations
-from run_format import write_csv
+from run_format import write_csv, write_json
 from run_format.columns import STUDY
 
 STUDY_KEYS = (CASE_KEYS - {"skip"}) | {"distributors", "chunk", "axes"}
@@ -75,7 +76,8 @@ class Study:
     description: str
     file: str
     distributors: list[str]
-    chunk: int
+    chunk: int | None
+    """Grid points per task; None for ``chunk = "auto"`` until :func:`sized_study` measures it."""
     axes: dict[str, list[Any]]
     combinations: list[Combination]
 
@@ -169,7 +171,10 @@ def _study(reader: CaseFileReader, data: dict[str, Any], max_combinations: int |
             raise reader.fail(f"study.{key}", f"one of the study keys {', '.join(sorted(STUDY_KEYS))}", key)
     name = _study_name(reader, table.get("name"))
     names = _study_distributors(reader, table.get("distributors", ["mu", "mu2", "min-norm", "min-max"]))
-    chunk = reader.integer(table.get("chunk", 2000), "study.chunk", 1)
+    chunk = table.get("chunk", "auto")
+    if isinstance(chunk, str) and chunk != "auto":
+        raise reader.fail("study.chunk", 'a number of points ≥ 1, or "auto" (sized from a timed probe)', chunk)
+    chunk = None if chunk == "auto" else reader.integer(chunk, "study.chunk", 1)
     axes = _study_axes(reader, table.get("axes", {}), max_combinations)
     base = {key: value for key, value in table.items() if key not in ("distributors", "chunk", "axes", "name", "description")}
     keys = list(axes)
@@ -275,8 +280,29 @@ class Task:
         return f"{self.combination.label}/{self.distributor}/{self.chunk_index:05d}"
 
 
+def sized_study(study: Study, log: Callable[[str], None] | None = None) -> Study:
+    """``study`` with its chunk size: the file's, or for ``chunk = "auto"`` one sized so that a task (a chunk with all
+    its distributors) is about :data:`~benchmarks.sweep.chunks.TARGET_SECONDS` of work, timed on the first grid
+    combination in this process (:func:`~benchmarks.sweep.chunks.sized_chunk`); a study of paths only needs none."""
+    if study.chunk is not None:
+        return study
+    grids = [combination for combination in study.combinations if study.case(combination).layout != "path"]
+    if not grids:
+        return replace(study, chunk=1)  # every combination is a path, one task each
+    first = grids[0]
+    case = study.case(first)
+    chosen = list(first.distributors or study.distributors)
+    names = [name for name in chosen if skip_reason(case, name, chosen) is None]
+    chunk, per_point = sized_chunk(case.count, lambda points: run_chunk(study.file, first, names, 0, points))
+    if log is not None:
+        log(f"chunk: {chunk:,} points a task (auto: {1e6 * per_point:.0f} µs a point for its {len(names)} distributors)")
+    return replace(study, chunk=chunk)
+
+
 def plan_tasks(study: Study) -> list[Task]:
     """Every task of the study: combinations × distributors × chunks (a path is one chunk: its branches follow)."""
+    if study.chunk is None:
+        raise ValueError(f"study {study.name!r}: chunk = 'auto' is sized (sized_study) before the tasks are planned")
     tasks = []
     base = Path(study.file).parent
     for combination in study.combinations:
@@ -302,11 +328,30 @@ def run_chunk(file: str, combination: Combination, names: list[str], start: int,
     The case, Γ of the chunk's points and their singularity analysis are built
     once and shared by the distributors: the same numbers as one task each.
     """
-    case = build_case(file, combination)
+    case = _kept_case(file, combination)
     points = case.points[start:stop]
     kinematics = case.kinematics(points)
     analysis = analyse_singularities(case.mechanism, kinematics)
     return {name: _task_arrays(case, points, kinematics, analysis, name) for name in names}
+
+
+KEPT_CASES = 2
+"""Cases a process keeps built (the latest): the jobs of one combination follow each other, here and on a worker."""
+
+_kept: dict[str, Case] = {}
+
+
+def _kept_case(file: str, combination: Combination) -> Case:
+    """The case of ``combination``, built once per process (a worker builds each combination's case, its mechanism and
+    its points, once for all its jobs) and kept for the next job; the same case :func:`build_case` gives."""
+    key = digest(file, combination.entry)
+    case = _kept.pop(key, None)
+    if case is None:
+        case = build_case(file, combination)
+    _kept[key] = case
+    while len(_kept) > KEPT_CASES:
+        _kept.pop(next(iter(_kept)))
+    return case
 
 
 def _task_arrays(case: Case, points: np.ndarray, kinematics: Any, analysis: Any, distributor: str) -> dict[str, np.ndarray]:
@@ -480,6 +525,11 @@ def run_study(
         scheduler=None if client is None else str(getattr(client, "scheduler", client)),
     )
     folder = paths.folder
+    if study.chunk is None and resume and manifest.get("chunk"):
+        study = replace(study, chunk=int(manifest["chunk"]))  # the size this run planned its tasks with
+    study = sized_study(study, log)
+    manifest["chunk"] = study.chunk
+    write_json(manifest, paths.manifest)  # an interrupted run resumes with the same chunks
     tasks = plan_tasks(study)
     inputs = {
         "code": code_version(),

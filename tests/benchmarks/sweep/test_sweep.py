@@ -81,6 +81,7 @@ def test_the_product_of_the_axes(tmp_path):
         (STUDY.replace('"qp", "min-max"', '"qp", "nope"'), "study.distributors"),
         (STUDY.replace("limit = [0, 1.2]", "limit = []"), "study.axes.limit"),
         (STUDY.replace("chunk = 40", "chunk = 0"), "study.chunk"),
+        (STUDY.replace("chunk = 40", 'chunk = "big"'), "study.chunk"),
         (STUDY.replace('mechanism = "dual-arm-2r"', 'mechanism = "dual-arm-2r"\nspeed = 1'), "study.speed"),
         (STUDY.replace("[1.0, 1.4, 1.8, 1.25]", "[1.0, 1.4]"), "study combination arm-lengths-0002.parameters"),
     ],
@@ -351,3 +352,52 @@ def test_a_stray_top_level_table_in_a_study_file_is_refused(tmp_path):
 
     with pytest.raises(CaseFileError, match="only the \\[study\\] table at the top level"):
         sweep.load_study(study_file(tmp_path, STUDY + "\n[extra]\nlimit = 3\n"))
+
+
+def test_an_auto_chunk_is_sized_recorded_and_kept_on_resume(tmp_path, monkeypatch):
+    """chunk = "auto": the study times its first grid combination, plans tasks of the size chosen (written into the
+    manifest), gives the same numbers as a study with that chunk given, and a resumed run plans the same tasks even
+    when a new probe would choose another size."""
+    from benchmarks.run.resume import read_manifest
+    from benchmarks.sweep import chunks
+
+    auto = sweep.load_study(study_file(tmp_path, STUDY.replace("chunk = 40", 'chunk = "auto"'), "auto.toml"))
+    assert auto.chunk is None
+    with pytest.raises(ValueError, match="sized"):
+        sweep.plan_tasks(auto)
+    monkeypatch.setattr(chunks, "TARGET_SECONDS", 1e-9)  # any real probe asks for the least chunk: a grid of 144 in 2
+    monkeypatch.setattr(chunks, "MIN_CHUNK", 100)
+    lines = []
+    folder = sweep.run_study(auto, output_root=tmp_path / "out", run_id="auto", log=lines.append)
+    assert read_manifest(folder)["chunk"] == 100 and any("chunk: 100 points a task (auto" in line for line in lines)
+    starts = sorted({path.stem for path in (folder / "tasks").rglob("*.npz")})
+    assert starts == ["00000", "00001"]  # 144 points in chunks of 100
+    given = sweep.load_study(study_file(tmp_path, STUDY.replace("chunk = 40", "chunk = 100"), "given.toml"))
+    other = sweep.run_study(given, output_root=tmp_path / "out", run_id="given")
+    assert (folder / "study.csv").read_bytes() == (other / "study.csv").read_bytes()
+    removed = sorted((folder / "tasks").rglob("00001.npz"))[0]
+    removed.unlink()
+    monkeypatch.setattr(chunks, "TARGET_SECONDS", 1e9)  # a new probe would now make the whole grid one task
+    again = sweep.run_study(auto, output_root=tmp_path / "out", run_id="auto", resume=True)
+    assert removed.exists() and read_manifest(again)["chunk"] == 100
+
+
+def test_sized_chunks_aim_at_the_target_and_stay_in_bounds():
+    """With a work of exactly 1 ms a point (a fake clock), 0.5 s gives 500 points; the bounds hold either way."""
+    from benchmarks.sweep import chunks
+
+    clock = {"now": 0.0}
+
+    def work(points):
+        clock["now"] += 1e-3 * points
+
+    import unittest.mock
+
+    with unittest.mock.patch.object(chunks.time, "perf_counter", lambda: clock["now"]):
+        assert chunks.sized_chunk(100_000, work, 0.5) == (500, pytest.approx(1e-3))
+        assert chunks.sized_chunk(300, work, 5.0)[0] == 300  # never more than the grid
+        assert chunks.sized_chunk(100_000, work, 1e-6)[0] == chunks.MIN_CHUNK
+        assert chunks.sized_chunk(50, work, 1e-6)[0] == 50
+    assert chunks.nice(8734) == 8700 and chunks.nice(99) == 99 and chunks.nice(123_456) == 120_000
+    with pytest.raises(ValueError, match="target"):
+        chunks.sized_chunk(10, work, 0.0)
