@@ -61,12 +61,13 @@ TRAJECTORIES = {
     "ipanema2-path": ("qp-daqp", "cable-closed-form", "cable-barycentre", "analytic-centre"),
     "solo12-crawl-path": ("socp", "socp-normal-ramp", "socp-weight-ramp", "qp-cones", "min-max-cones"),
     "dual-ur5-release-path": ("qp-daqp", "min-max"),
+    "allegro-regrasp-path": ("socp", "socp-normal-ramp", "socp-weight-ramp", "qp-cones"),
 }
 """The shipped paths and the methods timed on each: those with a raw solver to be held to. The paper's limits case
-and IPAnema 2's path hold infeasible instances (loads out of the limits' reach), proven on the fast path. The crawl
-and the release make and break contacts along the path: their calls are also split into those in a transition window
-and those away from one (a warm solver's active set changes at a switch), and the remedies of the crawl, which have
-no raw solver of their own, are timed alone (their prepared calls run on socp's kept solver)."""
+and IPAnema 2's path hold infeasible instances (loads out of the limits' reach), proven on the fast path. The crawl,
+the release and the hand's regrasp make and break contacts along the path: their calls are also split into those in
+a transition window and those away from one (a warm solver's active set changes at a switch), and the remedies, which
+have no raw solver of their own, are timed alone (their prepared calls run on socp's kept solver)."""
 
 RATIO_TARGET, P99_TARGET, MAX_TARGET = "<= 2", "<= 3", "<= 10"
 
@@ -178,8 +179,39 @@ def raw_solvers(name: str, path: Trajectory) -> list[tuple[str, Callable[[int], 
         if not np.array_equal(low, -high):  # the raw model takes symmetric limits
             return []
         _, solve, _ = warm_highs(path.gammas, path.wrenches, high)
-        return [("HiGHS, a warm model", lambda point: solve(point))]
+        return [("HiGHS, a warm model", lambda point: solve(point)), ("daqp, a warm LP model", _daqp_peak(path))]
     return []
+
+
+def _daqp_peak(path: Trajectory) -> Callable[[int], Any]:
+    """min t s.t. Γᵀτ = w, −t ≤ τᵢ ≤ t and the limits as one warm daqp model with a zero Hessian (daqp's LP), its
+    data made here: per call the constraint matrix and bounds, a solve (``min-max``'s prepared call adds the unit
+    scale, the polished vertex, its dual bound and the checks)."""
+    import daqp
+
+    n_actuators, task_dim = path.gammas[0].shape
+    low, high = _bounds(path)
+    variables = n_actuators + 1
+    peak_rows = np.vstack([np.c_[np.eye(n_actuators), -np.ones(n_actuators)], np.c_[np.eye(n_actuators), np.ones(n_actuators)]])
+    infinity = np.full(n_actuators, 1e30)
+    data = []
+    for gamma, wrench in zip(path.gammas, path.wrenches):
+        matrix = np.ascontiguousarray(np.vstack([np.c_[gamma.T, np.zeros(task_dim)], peak_rows]))
+        upper = np.r_[np.minimum(high, 1e30), 1e30, wrench, np.zeros(n_actuators), infinity]
+        lower = np.r_[np.maximum(low, -1e30), 0.0, wrench, -infinity, np.zeros(n_actuators)]
+        data.append((matrix, upper, lower))
+    sense = np.zeros(variables + task_dim + 2 * n_actuators, dtype=np.intc)
+    sense[variables : variables + task_dim] = 5
+    cost = np.r_[np.zeros(n_actuators), 1.0]
+    model = daqp.Model()
+    model.setup(np.zeros((variables, variables)), cost, *data[0], sense)
+
+    def solve(point: int) -> Any:
+        matrix, upper, lower = data[point]
+        model.update(A=matrix, bupper=upper, blower=lower)
+        return model.solve()
+
+    return solve
 
 
 def _bounds(path: Trajectory) -> tuple[np.ndarray, np.ndarray]:

@@ -26,7 +26,7 @@ from distributors.kernels.warmup import kernel_cache
 
 with kernel_cache():  # every kernel decorated on import caches where a change in any helper is noticed
     from distributors.kernels import answer_screen, contact, d2_blocks, instance, linear_algebra, rank
-    from distributors.kernels.baselines import box_qp, min_norm_any, min_norm_d2, min_peak
+    from distributors.kernels.baselines import box_qp, min_norm_any, min_norm_d2, min_peak, min_peak_lp
     from distributors.kernels.geometry import singular_values, zonotope
     from distributors.kernels.paper import adjugate, averages_d2, instance_sets, mu_any, single_set_d2
     from distributors.kernels.tension import barrier, bounds, polygon
@@ -67,6 +67,7 @@ __all__ = [
     "min_norm_any",
     "min_norm_d2",
     "min_peak",
+    "min_peak_lp",
     "min_peak_d2",
     "min_peak_limits_d2",
     "mu_any",

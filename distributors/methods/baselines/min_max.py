@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from distributors.backends.daqp import EQUALITY
 from distributors.checks.pipeline import (
     DEFAULT_TIME_LIMIT,
     Attempt,
@@ -33,6 +34,7 @@ from distributors.core.problem import Array, ForceProblem, rank_threshold
 from distributors.core.rows import row_max
 from distributors.kernels import instance as kernels
 from distributors.kernels import min_peak_d2, min_peak_limits_d2
+from distributors.kernels.baselines.min_peak_lp import DAQP_INFINITY, certify_peak_lp, fill_peak_lp
 from distributors.methods.baselines.qp import unlimited_instances
 from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, timed_out
 
@@ -141,7 +143,9 @@ class MinimumPeak(Distributor):
         return output
 
     def _instance_fast(self, n_actuators: int, task_dim: int, limits: Any):
-        """One instance per call (:meth:`prepare`): the d = 2 dual kernels, else one warm HiGHS model (the 'highspy' method)."""
+        """One instance per call (:meth:`prepare`, with the 'highspy' method): the d = 2 dual kernels, else one warm
+        daqp model of the LP whose answer is polished and certified by its dual bound, and the warm HiGHS model for
+        what that cannot certify (:func:`min_peak_fast`)."""
         if self.method != "highspy":
             return None
         return min_peak_fast(n_actuators, task_dim, limits, dual_d2=self.dual_d2, rcond=self.rcond, time_limit=self.time_limit)
@@ -243,16 +247,20 @@ def _dual_d2_attempt(problem: ForceProblem) -> Attempt:
 
 
 # --- the prepared call's fast path (one instance per call; see distributors.prepared.call) ---------------------------
-# For d = 2 the dual kernels with their certificate (peak ≤ dual bound); otherwise one HiGHS model kept warm between
-# calls, its coefficients updated in place, so each solve starts from the last optimal basis. The finite test and a
-# rank certificate stand in for distribute's rank SVD; whatever it cannot certify returns None, and distribute decides.
+# For d = 2 the dual kernels with their certificate (peak ≤ dual bound). Otherwise one daqp model of the LP kept warm
+# between calls (a zero Hessian: daqp's proximal LP, 7.5 µs a solve on the dual UR5's path against 76 for HiGHS with a
+# warm basis), its answer polished to the vertex of its active set and accepted only where the dual bound of that
+# active set's multipliers meets its peak (kernels/baselines/min_peak_lp.py); what that cannot certify goes to one
+# HiGHS model kept warm, as distribute's stage solves it. The finite test and a rank certificate stand in for distribute's rank SVD; whatever
+# neither certifies returns None, and distribute decides.
 
 
 def min_peak_fast(
     n_actuators: int, task_dim: int, limits: InstanceLimits, *, dual_d2: bool, rcond: float | None, time_limit: float | None
 ) -> FastPath:
     """min t s.t. Γᵀτ = w, |τᵢ| ≤ t, lower ≤ τ ≤ upper for one instance (``min-max``'s pipeline, its first stage):
-    the d = 2 dual kernels with their certificate where enabled, else the warm HiGHS model."""
+    the d = 2 dual kernels with their certificate where enabled, else the certified warm daqp LP, then the warm HiGHS
+    model. The peak is the optimum either way (the minimiser need not be unique: see :class:`MinimumPeak`)."""
     threshold = rank_threshold(n_actuators, task_dim, rcond)
     lower, upper = limits.lower, limits.upper
     if task_dim == 2 and dual_d2:
@@ -274,7 +282,8 @@ def min_peak_fast(
             return InstanceResult(torques.copy(), Status.OK, residual, relative, violation, "", {"peak": peak, "objective": peak})
 
         return dual
-    solve = _highs_solver(n_actuators, task_dim, limits)
+    solve = _daqp_peak_solver(n_actuators, task_dim, limits)
+    fallback: list = []  # the warm HiGHS model, made at the first answer daqp's cannot certify
     work, rows, numbers = np.empty((task_dim, task_dim)), np.empty((1, n_actuators)), np.empty(6)
 
     def fast(gamma: np.ndarray, wrench: np.ndarray) -> InstanceResult | None:
@@ -283,6 +292,10 @@ def min_peak_fast(
             return None
         started = time.perf_counter()
         answer = solve(gamma, wrench, gamma_scale, wrench_scale)
+        if answer is None:  # not certified (or daqp failed): the warm HiGHS model, as distribute's stage solves it
+            if not fallback:
+                fallback.append(_highs_solver(n_actuators, task_dim, limits))
+            answer = fallback[0](gamma, wrench, gamma_scale, wrench_scale)
         if answer is None or timed_out(started, time_limit):
             return None
         kernels.answer_checks(gamma, wrench, lower, upper, answer, wrench_scale / gamma_scale, rows[0], numbers)
@@ -292,6 +305,62 @@ def min_peak_fast(
         return InstanceResult(rows[0].copy(), Status.OK, numbers[1], numbers[2], numbers[3], info={"peak": peak, "objective": peak})
 
     return fast
+
+
+PEAK_RTOL = 1e-9
+"""daqp's answer is accepted where its peak is within this of the dual bound of its polished multipliers (weak
+duality: no τ has a smaller peak), as the d = 2 kernels' (:data:`DUALITY_RTOL`)."""
+
+
+def _daqp_peak_solver(n_actuators: int, task_dim: int, limits: InstanceLimits):
+    """``solve(gamma, wrench, a, b)``: τ at unit scale from one daqp model kept warm between calls (the LP with a zero
+    Hessian), polished to its vertex and certified optimal by its dual bound
+    (:func:`~distributors.kernels.baselines.min_peak_lp.certify_peak_lp`); None where the bound does not meet the
+    peak within :data:`PEAK_RTOL`, or daqp fails (infeasible limits among them)."""
+    import daqp
+
+    variables = n_actuators + 1
+    constraints = np.zeros((task_dim + 2 * n_actuators, variables))
+    peak_rows = slice(task_dim, task_dim + n_actuators)
+    constraints[peak_rows, :n_actuators] = np.eye(n_actuators)  # τᵢ − t ≤ 0
+    constraints[peak_rows, n_actuators] = -1.0
+    constraints[task_dim + n_actuators :, :n_actuators] = np.eye(n_actuators)  # τᵢ + t ≥ 0
+    constraints[task_dim + n_actuators :, n_actuators] = 1.0
+    count = variables + task_dim + 2 * n_actuators
+    high, low = np.zeros(count), np.zeros(count)
+    high[n_actuators] = DAQP_INFINITY  # 0 ≤ t
+    low[variables + task_dim : variables + task_dim + n_actuators] = -DAQP_INFINITY
+    high[variables + task_dim + n_actuators :] = DAQP_INFINITY
+    sense = np.zeros(count, dtype=np.intc)
+    sense[variables : variables + task_dim] = EQUALITY
+    cost, hessian = np.zeros(variables), np.zeros((variables, variables))
+    cost[n_actuators] = 1.0
+    torques = np.empty(n_actuators)
+    lower, upper = limits.lower, limits.upper
+    model = daqp.Model()
+    state = {"set up": False}
+
+    def solve(gamma: np.ndarray, wrench: np.ndarray, gamma_scale: float, wrench_scale: float) -> np.ndarray | None:
+        fill_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, constraints, high, low)
+        try:
+            if state["set up"]:  # the active set of the last call is kept: a warm start
+                model.update(A=constraints, bupper=high, blower=low)
+            else:
+                model.setup(hessian, cost, constraints, high, low, sense)
+                state["set up"] = True
+            answer, _, exit_flag, _ = model.solve()
+        except Exception:  # noqa: BLE001 - the HiGHS model decides
+            state["set up"] = False
+            return None
+        if exit_flag <= 0:
+            state["set up"] = False  # the next call starts afresh
+            return None
+        peak, bound = certify_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, answer, torques)
+        if not peak - bound <= PEAK_RTOL * peak:
+            return None
+        return torques
+
+    return solve
 
 
 def _highs_solver(n_actuators: int, task_dim: int, limits: InstanceLimits):

@@ -1,0 +1,287 @@
+"""Compiled pieces of the minimum-peak LP on daqp, one instance per call: its data, and its optimality certificate.
+
+The LP (at unit scale, the columns τ then t): min t s.t. Γᵀτ = w, τᵢ − t ≤ 0, τᵢ + t ≥ 0, l ≤ τ ≤ u, t ≥ 0. daqp
+solves it as a QP with a zero Hessian (proximal iterations), whose answer is close to a vertex but not exactly at one,
+and whose multipliers are further off (gaps of 1e-6 between its peak and their bound, measured on the dual UR5). So
+the answer is *polished* and *certified* here:
+
+- the active set at daqp's answer (each constraint within :data:`ACTIVE_RTOL` of holding with equality) defines a
+  vertex (τ̂, t̂), the least-squares solution of those constraints as equalities; it replaces daqp's answer where it
+  keeps every constraint (within :data:`FEASIBLE_RTOL`);
+- the same active set gives multipliers by least squares of the stationarity conditions Mᵀλ = e_t, whose equality
+  part y bounds the optimum from below for *any* y (weak duality, the balance alone relaxed):
+
+      min ‖τ‖∞ over l ≤ τ ≤ u, Γᵀτ = w   ≥   g(y) = min over t ≥ T₀ of  t + yᵀw − Σᵢ |zᵢ| min(cᵢ, t),
+
+  z = Γy, cᵢ = uᵢ where zᵢ > 0 and −lᵢ where zᵢ < 0, T₀ = max(0, maxᵢ lᵢ, maxᵢ −uᵢ) (below T₀ no τ lies in the box
+  and within ±t). For each t the inner minimum over τ of −zᵀτ is −Σ |zᵢ| min(cᵢ, t); φ(t) is convex and piecewise
+  linear with breakpoints cᵢ, so its minimum lies at the first breakpoint (or T₀) where its slope 1 − Σ_{cᵢ > t} |zᵢ|
+  turns ≥ 0. The better of g(y) and g(−y) is the bound.
+
+The caller accepts the answer only if its peak meets the bound within its tolerance, and the answer passes every
+check the pipeline makes: an optimum certified from the data, however daqp got there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from distributors.kernels.linear_algebra import cholesky_in_place, cholesky_substitute
+from distributors.kernels.warmup import EVERYTHING, Scope, read_only, warm_up
+
+DAQP_INFINITY = 1e30
+"""daqp's infinite bound (as in :mod:`distributors.backends.daqp`)."""
+
+ACTIVE_RTOL = 1e-7
+"""A constraint is active at daqp's answer where it holds with equality within this, relative to the peak t."""
+
+FEASIBLE_RTOL = 1e-12
+"""The polished vertex replaces daqp's answer where it keeps every constraint within this, relative to its peak."""
+
+
+@njit(cache=True, nogil=True)
+def fill_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, constraints, high, low):
+    """daqp's data at unit scale: the balance rows (Γ/a)ᵀ into ``constraints[:d, :r]`` (the rows ±τᵢ − t are
+    the caller's, made once), the limits l·a/b, u·a/b as τ's simple bounds and w/b as the balance rows' bounds."""
+    n_actuators, task_dim = gamma.shape
+    torque_scale = wrench_scale / gamma_scale
+    for j in range(task_dim):
+        for i in range(n_actuators):
+            constraints[j, i] = gamma[i, j] / gamma_scale
+        high[n_actuators + 1 + j] = low[n_actuators + 1 + j] = wrench[j] / wrench_scale
+    for i in range(n_actuators):
+        high[i] = min(upper[i] / torque_scale, DAQP_INFINITY)
+        low[i] = max(lower[i] / torque_scale, -DAQP_INFINITY)
+
+
+@njit(cache=True, nogil=True)
+def peak_dual_bound(gamma, wrench, lower, upper, y):
+    """g(y), the lower bound on the least peak of the module docstring (−inf where φ is unbounded below: y too large
+    along the limits that are infinite)."""
+    n_actuators, task_dim = gamma.shape
+    floor = 0.0
+    for i in range(n_actuators):
+        floor = max(floor, lower[i], -upper[i])
+    sizes = np.empty(n_actuators)
+    breaks = np.empty(n_actuators)
+    balance = 0.0
+    for j in range(task_dim):
+        balance += y[j] * wrench[j]
+    total = 0.0
+    for i in range(n_actuators):
+        z = 0.0
+        for j in range(task_dim):
+            z += gamma[i, j] * y[j]
+        sizes[i] = abs(z)
+        breaks[i] = upper[i] if z > 0.0 else -lower[i]
+        total += sizes[i]
+    order = np.argsort(breaks)
+    remaining = total  # Σ |zᵢ| over cᵢ > t: the slope of φ is 1 − remaining
+    t = floor
+    k = 0
+    while k < n_actuators and breaks[order[k]] <= floor:
+        remaining -= sizes[order[k]]
+        k += 1
+    while 1.0 - remaining < 0.0:
+        if k >= n_actuators or not np.isfinite(breaks[order[k]]):
+            return -np.inf
+        t = breaks[order[k]]
+        remaining -= sizes[order[k]]
+        k += 1
+    value = t + balance
+    for i in range(n_actuators):
+        value -= sizes[i] * min(breaks[i], t)
+    return value
+
+
+PIVOT_RTOL = 1e-12
+"""A pivot below this times the matrix's largest entry counts as singular: the square solve gives way to least squares."""
+
+
+@njit(cache=True, nogil=True)
+def _square_solves(matrix, rhs, cost, vertex, multipliers):
+    """M x = rhs into ``vertex`` and Mᵀ λ = cost into ``multipliers``, from one LU factorisation of the square
+    ``matrix`` with partial pivoting (overwritten); False where a pivot is singular (:data:`PIVOT_RTOL`)."""
+    size = matrix.shape[0]
+    largest = 0.0
+    for i in range(size):
+        for j in range(size):
+            largest = max(largest, abs(matrix[i, j]))
+    pivots = np.arange(size)
+    for k in range(size):
+        best = k
+        for i in range(k + 1, size):
+            if abs(matrix[i, k]) > abs(matrix[best, k]):
+                best = i
+        if not abs(matrix[best, k]) > PIVOT_RTOL * largest:
+            return False
+        if best != k:
+            for j in range(size):
+                matrix[k, j], matrix[best, j] = matrix[best, j], matrix[k, j]
+            pivots[k], pivots[best] = pivots[best], pivots[k]
+        for i in range(k + 1, size):
+            matrix[i, k] /= matrix[k, k]
+            for j in range(k + 1, size):
+                matrix[i, j] -= matrix[i, k] * matrix[k, j]
+    # P M = L U: M x = b  →  L U x = P b
+    for i in range(size):
+        vertex[i] = rhs[pivots[i]]
+    for i in range(size):
+        for j in range(i):
+            vertex[i] -= matrix[i, j] * vertex[j]
+    for i in range(size - 1, -1, -1):
+        for j in range(i + 1, size):
+            vertex[i] -= matrix[i, j] * vertex[j]
+        vertex[i] /= matrix[i, i]
+    # Mᵀ λ = c  →  Uᵀ Lᵀ (P λ) = c
+    work = cost.copy()
+    for i in range(size):
+        for j in range(i):
+            work[i] -= matrix[j, i] * work[j]
+        work[i] /= matrix[i, i]
+    for i in range(size - 1, -1, -1):
+        for j in range(i + 1, size):
+            work[i] -= matrix[j, i] * work[j]
+    for i in range(size):
+        multipliers[pivots[i]] = work[i]
+    return True
+
+
+RIDGE = 1e-13
+"""δ of the normal equations, relative to their trace/size: keeps a rank-deficient Gram matrix factorisable."""
+
+
+@njit(cache=True, nogil=True)
+def _least_squares(matrix, rhs, out):
+    """The least-squares solution of ``matrix`` x = ``rhs`` (rows ≥ columns), or its least-norm one (rows < columns),
+    by the normal equations with a small ridge (:data:`RIDGE`) and Cholesky, into ``out``; False where the
+    factorisation fails. The answer only has to be good: the certificate checks whatever it gives."""
+    rows, columns = matrix.shape
+    tall = rows >= columns
+    size = columns if tall else rows
+    gram = np.empty((size, size))
+    for i in range(size):
+        for j in range(i + 1):
+            total = 0.0
+            if tall:
+                for k in range(rows):
+                    total += matrix[k, i] * matrix[k, j]
+            else:
+                for k in range(columns):
+                    total += matrix[i, k] * matrix[j, k]
+            gram[i, j] = gram[j, i] = total
+    trace = 0.0
+    for i in range(size):
+        trace += gram[i, i]
+    if not trace > 0.0:
+        return False
+    shift = -RIDGE * trace / size  # cholesky_in_place factors gram − shift·I
+    if not cholesky_in_place(gram, size, shift):
+        return False
+    if tall:
+        projected = np.zeros(columns)
+        for i in range(columns):
+            for k in range(rows):
+                projected[i] += matrix[k, i] * rhs[k]
+        cholesky_substitute(gram, projected, out)
+        return True
+    dual = np.empty(rows)
+    cholesky_substitute(gram, rhs, dual)
+    for i in range(columns):
+        total = 0.0
+        for k in range(rows):
+            total += matrix[k, i] * dual[k]
+        out[i] = total
+    return True
+
+
+@njit(cache=True, nogil=True)
+def certify_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, answer, torques):
+    """Polish daqp's ``answer`` (τ, t) at unit scale (Γ/a, w/b, l·a/b, u·a/b, from Γ, w and the limits given here
+    with the scales a and b) and bound its optimum (module docstring): τ at unit scale (polished, or daqp's) into
+    ``torques``; returns (its peak, the dual bound g)."""
+    torque_scale = wrench_scale / gamma_scale
+    return _certify(gamma / gamma_scale, wrench / wrench_scale, lower / torque_scale, upper / torque_scale, answer, torques)
+
+
+@njit(cache=True, nogil=True)
+def _certify(gamma, wrench, lower, upper, answer, torques):  # noqa: C901 - one pass over the active set
+    n_actuators, task_dim = gamma.shape
+    t = answer[n_actuators]
+    scale = t if t > 0.0 else 1.0
+    tolerance = ACTIVE_RTOL * scale
+    rows = task_dim
+    for i in range(n_actuators):
+        tau = answer[i]
+        rows += (abs(tau - t) <= tolerance) + (abs(tau + t) <= tolerance)
+        rows += (np.isfinite(upper[i]) and abs(tau - upper[i]) <= tolerance) + (
+            np.isfinite(lower[i]) and abs(tau - lower[i]) <= tolerance
+        )
+    active = np.zeros((rows, n_actuators + 1))
+    rhs = np.zeros(rows)
+    for j in range(task_dim):
+        for i in range(n_actuators):
+            active[j, i] = gamma[i, j]
+        rhs[j] = wrench[j]
+    row = task_dim
+    for i in range(n_actuators):
+        tau = answer[i]
+        if abs(tau - t) <= tolerance:  # τᵢ − t = 0
+            active[row, i], active[row, n_actuators] = 1.0, -1.0
+            row += 1
+        if abs(tau + t) <= tolerance:  # τᵢ + t = 0
+            active[row, i], active[row, n_actuators] = 1.0, 1.0
+            row += 1
+        if np.isfinite(upper[i]) and abs(tau - upper[i]) <= tolerance:
+            active[row, i], rhs[row] = 1.0, upper[i]
+            row += 1
+        if np.isfinite(lower[i]) and abs(tau - lower[i]) <= tolerance:
+            active[row, i], rhs[row] = 1.0, lower[i]
+            row += 1
+    cost = np.zeros(n_actuators + 1)
+    cost[n_actuators] = 1.0
+    vertex, multipliers = np.empty(n_actuators + 1), np.empty(rows)
+    if not (rows == n_actuators + 1 and _square_solves(active.copy(), rhs, cost, vertex, multipliers)):
+        # a degenerate vertex (more active constraints than columns) or free actuators (fewer: a released arm's)
+        if not (_least_squares(active, rhs, vertex) and _least_squares(np.ascontiguousarray(active.T), cost, multipliers)):
+            vertex = np.linalg.lstsq(active, rhs)[0]
+            multipliers = np.linalg.lstsq(np.ascontiguousarray(active.T), cost)[0]
+    # the vertex if it keeps every constraint, else daqp's answer
+    peak = vertex[n_actuators]
+    keeps = np.isfinite(peak)
+    slack = FEASIBLE_RTOL * max(abs(peak), 1e-300)
+    for i in range(n_actuators):
+        tau = vertex[i]
+        keeps = keeps and abs(tau) <= peak + slack and tau <= upper[i] + slack and tau >= lower[i] - slack
+    for j in range(task_dim):
+        balanced = 0.0
+        size = abs(wrench[j])
+        for i in range(n_actuators):
+            balanced += gamma[i, j] * vertex[i]
+            size += abs(gamma[i, j] * vertex[i])
+        keeps = keeps and abs(balanced - wrench[j]) <= FEASIBLE_RTOL * max(size, 1e-300)
+    chosen = vertex if keeps else answer
+    peak = 0.0
+    for i in range(n_actuators):
+        torques[i] = chosen[i]
+        peak = max(peak, abs(chosen[i]))
+    y = multipliers[:task_dim].copy()
+    bound = peak_dual_bound(gamma, wrench, lower, upper, y)
+    bound = max(bound, peak_dual_bound(gamma, wrench, lower, upper, -y))
+    return peak, bound
+
+
+@warm_up
+def _compile_peak_lp(scope: Scope = EVERYTHING) -> None:
+    """The signatures of the prepared call: writeable Γ, w and buffers, read-only limits (its ``InstanceLimits``)."""
+    if not scope.prepared_calls:
+        return
+    gamma = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]])
+    wrench = np.array([1.0, 2.0, 3.0])
+    lower, upper = read_only(np.full(4, -5.0), np.full(4, 5.0))
+    constraints = np.zeros((3 + 8, 5))
+    high, low = np.zeros(5 + 3 + 8), np.zeros(5 + 3 + 8)
+    fill_peak_lp(gamma, wrench, lower, upper, 1.0, 1.0, constraints, high, low)
+    torques = np.empty(4)
+    certify_peak_lp(gamma, wrench, lower, upper, 1.0, 1.0, np.array([-0.5, 0.5, 1.5, 1.5, 1.5]), torques)
