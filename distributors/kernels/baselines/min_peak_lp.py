@@ -59,39 +59,52 @@ def fill_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, constra
 def peak_dual_bound(gamma, wrench, lower, upper, y):
     """g(y), the lower bound on the least peak of the module docstring (−inf where φ is unbounded below: y too large
     along the limits that are infinite)."""
-    n_actuators, task_dim = gamma.shape
+    z = gamma @ y
+    return _bound(z, float(np.dot(wrench, y)), lower, upper, False)
+
+
+@njit(cache=True, nogil=True)
+def _bound(z, balance, lower, upper, flip):
+    """g at z = Γy and balance = yᵀw (``flip``: at −y), walking φ's breakpoints in increasing order by selection (r
+    is small; nothing is allocated)."""
+    n_actuators = z.shape[0]
     floor = 0.0
-    for i in range(n_actuators):
-        floor = max(floor, lower[i], -upper[i])
-    sizes = np.empty(n_actuators)
-    breaks = np.empty(n_actuators)
-    balance = 0.0
-    for j in range(task_dim):
-        balance += y[j] * wrench[j]
     total = 0.0
     for i in range(n_actuators):
-        z = 0.0
-        for j in range(task_dim):
-            z += gamma[i, j] * y[j]
-        sizes[i] = abs(z)
-        breaks[i] = upper[i] if z > 0.0 else -lower[i]
-        total += sizes[i]
-    order = np.argsort(breaks)
+        floor = max(floor, lower[i], -upper[i])
+        total += abs(z[i])
+    sign = -1.0 if flip else 1.0
     remaining = total  # Σ |zᵢ| over cᵢ > t: the slope of φ is 1 − remaining
     t = floor
-    k = 0
-    while k < n_actuators and breaks[order[k]] <= floor:
-        remaining -= sizes[order[k]]
-        k += 1
-    while 1.0 - remaining < 0.0:
-        if k >= n_actuators or not np.isfinite(breaks[order[k]]):
+    last = -np.inf  # the breakpoints at or below ``last`` are behind
+    while True:
+        # the next breakpoint above ``last`` (ties taken together), skipping those at or below the floor first
+        following = np.inf
+        for i in range(n_actuators):
+            c = upper[i] if sign * z[i] > 0.0 else -lower[i]
+            if c > last and c < following:
+                following = c
+        if following <= floor:
+            for i in range(n_actuators):
+                c = upper[i] if sign * z[i] > 0.0 else -lower[i]
+                if c > last and c <= following:
+                    remaining -= abs(z[i])
+            last = following
+            continue
+        if 1.0 - remaining >= 0.0:
+            break
+        if not np.isfinite(following):
             return -np.inf
-        t = breaks[order[k]]
-        remaining -= sizes[order[k]]
-        k += 1
-    value = t + balance
+        t = following
+        for i in range(n_actuators):
+            c = upper[i] if sign * z[i] > 0.0 else -lower[i]
+            if c > last and c <= following:
+                remaining -= abs(z[i])
+        last = following
+    value = t + sign * balance
     for i in range(n_actuators):
-        value -= sizes[i] * min(breaks[i], t)
+        c = upper[i] if sign * z[i] > 0.0 else -lower[i]
+        value -= abs(z[i]) * min(c, t)
     return value
 
 
@@ -100,15 +113,17 @@ PIVOT_RTOL = 1e-12
 
 
 @njit(cache=True, nogil=True)
-def _square_solves(matrix, rhs, cost, vertex, multipliers):
+def _square_solves(matrix, rhs, cost, vertex, multipliers, pivots, work):
     """M x = rhs into ``vertex`` and Mᵀ λ = cost into ``multipliers``, from one LU factorisation of the square
-    ``matrix`` with partial pivoting (overwritten); False where a pivot is singular (:data:`PIVOT_RTOL`)."""
+    ``matrix`` with partial pivoting (overwritten; ``pivots`` and ``work`` are buffers of its size); False where a
+    pivot is singular (:data:`PIVOT_RTOL`)."""
     size = matrix.shape[0]
     largest = 0.0
     for i in range(size):
         for j in range(size):
             largest = max(largest, abs(matrix[i, j]))
-    pivots = np.arange(size)
+    for k in range(size):
+        pivots[k] = k
     for k in range(size):
         best = k
         for i in range(k + 1, size):
@@ -135,7 +150,8 @@ def _square_solves(matrix, rhs, cost, vertex, multipliers):
             vertex[i] -= matrix[i, j] * vertex[j]
         vertex[i] /= matrix[i, i]
     # Mᵀ λ = c  →  Uᵀ Lᵀ (P λ) = c
-    work = cost.copy()
+    for i in range(size):
+        work[i] = cost[i]
     for i in range(size):
         for j in range(i):
             work[i] -= matrix[j, i] * work[j]
@@ -197,29 +213,87 @@ def _least_squares(matrix, rhs, out):
 
 
 @njit(cache=True, nogil=True)
-def certify_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, answer, torques):
-    """Polish daqp's ``answer`` (τ, t) at unit scale (Γ/a, w/b, l·a/b, u·a/b, from Γ, w and the limits given here
-    with the scales a and b) and bound its optimum (module docstring): τ at unit scale (polished, or daqp's) into
-    ``torques``; returns (its peak, the dual bound g)."""
-    torque_scale = wrench_scale / gamma_scale
-    return _certify(gamma / gamma_scale, wrench / wrench_scale, lower / torque_scale, upper / torque_scale, answer, torques)
+def peak_lp_layout(n_actuators, task_dim):
+    """Sizes of the workspace :func:`certify_peak_lp` takes: (float count, integer count)."""
+    columns, most = n_actuators + 1, task_dim + 2 * n_actuators
+    floats = n_actuators * task_dim + task_dim + 3 * n_actuators + most * columns + most + columns * columns
+    return floats + 4 * columns + most, columns
 
 
 @njit(cache=True, nogil=True)
-def _certify(gamma, wrench, lower, upper, answer, torques):  # noqa: C901 - one pass over the active set
+def certify_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, answer, torques, space, pivots):
+    """Polish daqp's ``answer`` (τ, t) at unit scale (Γ/a, w/b, l·a/b, u·a/b, from Γ, w and the limits given here
+    with the scales a and b) and bound its optimum (module docstring): τ at unit scale (polished, or daqp's) into
+    ``torques``; returns (its peak, the dual bound g). ``space`` and ``pivots`` are the workspace of
+    :func:`peak_lp_layout`, kept by the caller, so that a call allocates nothing but in degenerate cases."""
+    n_actuators, task_dim = gamma.shape
+    columns, most = n_actuators + 1, task_dim + 2 * n_actuators
+    torque_scale = wrench_scale / gamma_scale
+    at = 0
+    scaled = space[at : at + n_actuators * task_dim].reshape((n_actuators, task_dim))
+    at += n_actuators * task_dim
+    load = space[at : at + task_dim]
+    at += task_dim
+    low, high = space[at : at + n_actuators], space[at + n_actuators : at + 2 * n_actuators]
+    z = space[at + 2 * n_actuators : at + 3 * n_actuators]
+    at += 3 * n_actuators
+    active = space[at : at + most * columns].reshape((most, columns))
+    at += most * columns
+    rhs = space[at : at + most]
+    at += most
+    factor = space[at : at + columns * columns].reshape((columns, columns))
+    at += columns * columns
+    cost, work = space[at : at + columns], space[at + columns : at + 2 * columns]
+    vertex = space[at + 2 * columns : at + 3 * columns]
+    at += 4 * columns
+    multipliers = space[at : at + most]
+    for i in range(n_actuators):
+        for j in range(task_dim):
+            scaled[i, j] = gamma[i, j] / gamma_scale
+        low[i], high[i] = lower[i] / torque_scale, upper[i] / torque_scale
+    for j in range(task_dim):
+        load[j] = wrench[j] / wrench_scale
+    rows = _active_rows(scaled, load, low, high, answer, active, rhs)
+    for k in range(columns):
+        cost[k] = 0.0
+    cost[n_actuators] = 1.0
+    solved = False
+    if rows == columns:
+        for i in range(rows):
+            for k in range(columns):
+                factor[i, k] = active[i, k]
+        solved = _square_solves(factor, rhs[:rows], cost, vertex, multipliers[:rows], pivots, work)
+    if not solved:  # a degenerate vertex (more active constraints than columns) or free actuators (fewer: a released arm's)
+        matrix = np.ascontiguousarray(active[:rows])
+        transposed = np.ascontiguousarray(matrix.T)
+        if not (_least_squares(matrix, rhs[:rows], vertex) and _least_squares(transposed, cost, multipliers[:rows])):
+            vertex[:] = np.linalg.lstsq(matrix, rhs[:rows].copy())[0]
+            multipliers[:rows] = np.linalg.lstsq(transposed, cost.copy())[0]
+    chosen = vertex if _keeps(scaled, load, low, high, vertex) else answer
+    peak = 0.0
+    for i in range(n_actuators):
+        torques[i] = chosen[i]
+        peak = max(peak, abs(chosen[i]))
+    balance = 0.0
+    for j in range(task_dim):
+        balance += multipliers[j] * load[j]
+    for i in range(n_actuators):
+        total = 0.0
+        for j in range(task_dim):
+            total += scaled[i, j] * multipliers[j]
+        z[i] = total
+    bound = max(_bound(z, balance, low, high, False), _bound(z, balance, low, high, True))
+    return peak, bound
+
+
+@njit(cache=True, nogil=True)
+def _active_rows(gamma, wrench, lower, upper, answer, active, rhs):
+    """The constraints active at ``answer`` (within :data:`ACTIVE_RTOL` of its peak) as rows of ``active`` and
+    ``rhs``: the balance Γᵀτ = w, τᵢ ∓ t = 0 at the peak, τᵢ at a limit; returns their count."""
     n_actuators, task_dim = gamma.shape
     t = answer[n_actuators]
-    scale = t if t > 0.0 else 1.0
-    tolerance = ACTIVE_RTOL * scale
-    rows = task_dim
-    for i in range(n_actuators):
-        tau = answer[i]
-        rows += (abs(tau - t) <= tolerance) + (abs(tau + t) <= tolerance)
-        rows += (np.isfinite(upper[i]) and abs(tau - upper[i]) <= tolerance) + (
-            np.isfinite(lower[i]) and abs(tau - lower[i]) <= tolerance
-        )
-    active = np.zeros((rows, n_actuators + 1))
-    rhs = np.zeros(rows)
+    tolerance = ACTIVE_RTOL * (t if t > 0.0 else 1.0)
+    active[:, :] = 0.0
     for j in range(task_dim):
         for i in range(n_actuators):
             active[j, i] = gamma[i, j]
@@ -228,48 +302,41 @@ def _certify(gamma, wrench, lower, upper, answer, torques):  # noqa: C901 - one 
     for i in range(n_actuators):
         tau = answer[i]
         if abs(tau - t) <= tolerance:  # τᵢ − t = 0
-            active[row, i], active[row, n_actuators] = 1.0, -1.0
+            active[row, i], active[row, n_actuators], rhs[row] = 1.0, -1.0, 0.0
             row += 1
-        if abs(tau + t) <= tolerance:  # τᵢ + t = 0
-            active[row, i], active[row, n_actuators] = 1.0, 1.0
+        elif abs(tau + t) <= tolerance:  # τᵢ + t = 0
+            active[row, i], active[row, n_actuators], rhs[row] = 1.0, 1.0, 0.0
             row += 1
         if np.isfinite(upper[i]) and abs(tau - upper[i]) <= tolerance:
             active[row, i], rhs[row] = 1.0, upper[i]
             row += 1
-        if np.isfinite(lower[i]) and abs(tau - lower[i]) <= tolerance:
+        elif np.isfinite(lower[i]) and abs(tau - lower[i]) <= tolerance:
             active[row, i], rhs[row] = 1.0, lower[i]
             row += 1
-    cost = np.zeros(n_actuators + 1)
-    cost[n_actuators] = 1.0
-    vertex, multipliers = np.empty(n_actuators + 1), np.empty(rows)
-    if not (rows == n_actuators + 1 and _square_solves(active.copy(), rhs, cost, vertex, multipliers)):
-        # a degenerate vertex (more active constraints than columns) or free actuators (fewer: a released arm's)
-        if not (_least_squares(active, rhs, vertex) and _least_squares(np.ascontiguousarray(active.T), cost, multipliers)):
-            vertex = np.linalg.lstsq(active, rhs)[0]
-            multipliers = np.linalg.lstsq(np.ascontiguousarray(active.T), cost)[0]
-    # the vertex if it keeps every constraint, else daqp's answer
+    return row
+
+
+@njit(cache=True, nogil=True)
+def _keeps(gamma, wrench, lower, upper, vertex):
+    """Whether the polished ``vertex`` keeps every constraint within :data:`FEASIBLE_RTOL` of its peak."""
+    n_actuators, task_dim = gamma.shape
     peak = vertex[n_actuators]
-    keeps = np.isfinite(peak)
+    if not np.isfinite(peak):
+        return False
     slack = FEASIBLE_RTOL * max(abs(peak), 1e-300)
     for i in range(n_actuators):
         tau = vertex[i]
-        keeps = keeps and abs(tau) <= peak + slack and tau <= upper[i] + slack and tau >= lower[i] - slack
+        if not (abs(tau) <= peak + slack and tau <= upper[i] + slack and tau >= lower[i] - slack):
+            return False
     for j in range(task_dim):
         balanced = 0.0
         size = abs(wrench[j])
         for i in range(n_actuators):
             balanced += gamma[i, j] * vertex[i]
             size += abs(gamma[i, j] * vertex[i])
-        keeps = keeps and abs(balanced - wrench[j]) <= FEASIBLE_RTOL * max(size, 1e-300)
-    chosen = vertex if keeps else answer
-    peak = 0.0
-    for i in range(n_actuators):
-        torques[i] = chosen[i]
-        peak = max(peak, abs(chosen[i]))
-    y = multipliers[:task_dim].copy()
-    bound = peak_dual_bound(gamma, wrench, lower, upper, y)
-    bound = max(bound, peak_dual_bound(gamma, wrench, lower, upper, -y))
-    return peak, bound
+        if not abs(balanced - wrench[j]) <= FEASIBLE_RTOL * max(size, 1e-300):
+            return False
+    return True
 
 
 @warm_up
@@ -283,5 +350,8 @@ def _compile_peak_lp(scope: Scope = EVERYTHING) -> None:
     constraints = np.zeros((3 + 8, 5))
     high, low = np.zeros(5 + 3 + 8), np.zeros(5 + 3 + 8)
     fill_peak_lp(gamma, wrench, lower, upper, 1.0, 1.0, constraints, high, low)
-    torques = np.empty(4)
-    certify_peak_lp(gamma, wrench, lower, upper, 1.0, 1.0, np.array([-0.5, 0.5, 1.5, 1.5, 1.5]), torques)
+    floats, integers = peak_lp_layout(4, 3)
+    space, pivots, torques = np.zeros(floats), np.zeros(integers, dtype=np.int64), np.empty(4)
+    for answer in ([-0.5, 0.5, 1.5, 1.5, 1.5], [0.0, 0.5, 1.5, 1.5, 1.5]):  # a vertex, and one with a free actuator
+        certify_peak_lp(gamma, wrench, lower, upper, 1.0, 1.0, np.array(answer), torques, space, pivots)
+    peak_dual_bound(gamma, wrench, np.full(4, -5.0), np.full(4, 5.0), np.ones(3))

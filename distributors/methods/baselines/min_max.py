@@ -34,7 +34,7 @@ from distributors.core.problem import Array, ForceProblem, rank_threshold
 from distributors.core.rows import row_max
 from distributors.kernels import instance as kernels
 from distributors.kernels import min_peak_d2, min_peak_limits_d2
-from distributors.kernels.baselines.min_peak_lp import DAQP_INFINITY, certify_peak_lp, fill_peak_lp
+from distributors.kernels.baselines.min_peak_lp import DAQP_INFINITY, certify_peak_lp, fill_peak_lp, peak_lp_layout
 from distributors.methods.baselines.qp import unlimited_instances
 from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, timed_out
 
@@ -251,8 +251,8 @@ def _dual_d2_attempt(problem: ForceProblem) -> Attempt:
 # between calls (a zero Hessian: daqp's proximal LP, 7.5 µs a solve on the dual UR5's path against 76 for HiGHS with a
 # warm basis), its answer polished to the vertex of its active set and accepted only where the dual bound of that
 # active set's multipliers meets its peak (kernels/baselines/min_peak_lp.py); what that cannot certify goes to one
-# HiGHS model kept warm, as distribute's stage solves it. The finite test and a rank certificate stand in for distribute's rank SVD; whatever
-# neither certifies returns None, and distribute decides.
+# HiGHS model kept warm, as distribute's stage solves it. The finite test and a rank certificate stand in for
+# distribute's rank SVD; whatever neither certifies returns None, and distribute decides.
 
 
 def min_peak_fast(
@@ -291,17 +291,19 @@ def min_peak_fast(
         if gamma_scale == 0.0:
             return None
         started = time.perf_counter()
-        answer = solve(gamma, wrench, gamma_scale, wrench_scale)
+        answer, peak = solve(gamma, wrench, gamma_scale, wrench_scale)
         if answer is None:  # not certified (or daqp failed): the warm HiGHS model, as distribute's stage solves it
             if not fallback:
                 fallback.append(_highs_solver(n_actuators, task_dim, limits))
-            answer = fallback[0](gamma, wrench, gamma_scale, wrench_scale)
+            answer, peak = fallback[0](gamma, wrench, gamma_scale, wrench_scale), None
         if answer is None or timed_out(started, time_limit):
             return None
-        kernels.answer_checks(gamma, wrench, lower, upper, answer, wrench_scale / gamma_scale, rows[0], numbers)
+        torque_scale = wrench_scale / gamma_scale
+        kernels.answer_checks(gamma, wrench, lower, upper, answer, torque_scale, rows[0], numbers)
         if not (numbers[0] == 1.0 and numbers[2] <= 1e-9 and numbers[4] <= 1e-9):
             return None
-        peak = float(np.abs(rows[0]).max())
+        # max|τᵢ| of τ = x·b/a: the scales are powers of two, so the peak at unit scale scales exactly
+        peak = float(np.abs(rows[0]).max()) if peak is None else peak * torque_scale
         return InstanceResult(rows[0].copy(), Status.OK, numbers[1], numbers[2], numbers[3], info={"peak": peak, "objective": peak})
 
     return fast
@@ -313,10 +315,10 @@ duality: no τ has a smaller peak), as the d = 2 kernels' (:data:`DUALITY_RTOL`)
 
 
 def _daqp_peak_solver(n_actuators: int, task_dim: int, limits: InstanceLimits):
-    """``solve(gamma, wrench, a, b)``: τ at unit scale from one daqp model kept warm between calls (the LP with a zero
-    Hessian), polished to its vertex and certified optimal by its dual bound
-    (:func:`~distributors.kernels.baselines.min_peak_lp.certify_peak_lp`); None where the bound does not meet the
-    peak within :data:`PEAK_RTOL`, or daqp fails (infeasible limits among them)."""
+    """``solve(gamma, wrench, a, b)``: τ at unit scale and its peak, from one daqp model kept warm between calls (the LP
+    with a zero Hessian), polished to its vertex and certified optimal by its dual bound
+    (:func:`~distributors.kernels.baselines.min_peak_lp.certify_peak_lp`); (None, 0) where the bound does not meet
+    the peak within :data:`PEAK_RTOL`, or daqp fails (infeasible limits among them)."""
     import daqp
 
     variables = n_actuators + 1
@@ -336,11 +338,13 @@ def _daqp_peak_solver(n_actuators: int, task_dim: int, limits: InstanceLimits):
     cost, hessian = np.zeros(variables), np.zeros((variables, variables))
     cost[n_actuators] = 1.0
     torques = np.empty(n_actuators)
+    floats, integers = peak_lp_layout(n_actuators, task_dim)
+    space, pivots = np.zeros(floats), np.zeros(integers, dtype=np.int64)
     lower, upper = limits.lower, limits.upper
     model = daqp.Model()
     state = {"set up": False}
 
-    def solve(gamma: np.ndarray, wrench: np.ndarray, gamma_scale: float, wrench_scale: float) -> np.ndarray | None:
+    def solve(gamma: np.ndarray, wrench: np.ndarray, gamma_scale: float, wrench_scale: float) -> tuple[np.ndarray | None, float]:
         fill_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, constraints, high, low)
         try:
             if state["set up"]:  # the active set of the last call is kept: a warm start
@@ -351,14 +355,14 @@ def _daqp_peak_solver(n_actuators: int, task_dim: int, limits: InstanceLimits):
             answer, _, exit_flag, _ = model.solve()
         except Exception:  # noqa: BLE001 - the HiGHS model decides
             state["set up"] = False
-            return None
+            return None, 0.0
         if exit_flag <= 0:
             state["set up"] = False  # the next call starts afresh
-            return None
-        peak, bound = certify_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, answer, torques)
+            return None, 0.0
+        peak, bound = certify_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, answer, torques, space, pivots)
         if not peak - bound <= PEAK_RTOL * peak:
-            return None
-        return torques
+            return None, 0.0
+        return torques, peak
 
     return solve
 

@@ -11,7 +11,7 @@ import pytest
 from scipy.optimize import linprog
 
 import distributors
-from distributors.kernels.baselines.min_peak_lp import certify_peak_lp, peak_dual_bound
+from distributors.kernels.baselines.min_peak_lp import certify_peak_lp, peak_dual_bound, peak_lp_layout
 from distributors.prepared.call import FAST
 
 
@@ -89,7 +89,9 @@ def test_daqps_answer_polished_meets_its_bound_at_the_least_peak(shape, released
         answer, _, flag, _ = daqp.solve(np.zeros((n_actuators + 1,) * 2), np.r_[np.zeros(n_actuators), 1.0], rows, high, low, sense)
         assert flag >= 1
         torques = np.empty(n_actuators)
-        peak, bound = certify_peak_lp(gamma, wrench, lower, upper, 1.0, 1.0, answer, torques)
+        floats, integers = peak_lp_layout(n_actuators, task_dim)
+        space, pivots = np.full(floats, np.nan), np.zeros(integers, dtype=np.int64)  # NaN: nothing is read unwritten
+        peak, bound = certify_peak_lp(gamma, wrench, lower, upper, 1.0, 1.0, answer, torques, space, pivots)
         assert bound <= optimum * (1 + 1e-9)
         assert peak == pytest.approx(np.abs(torques).max())
         np.testing.assert_allclose(gamma.T @ torques, wrench, atol=1e-9 * (1 + np.abs(wrench).max()))
