@@ -7,7 +7,8 @@ Python loops of the raw solvers over the same instances, the loops' data made ou
 - the limits QP (``qp-daqp``, and ``qp``, whose backend is quadprog): ``daqp.solve`` per instance, and one warm
   ``daqp.Model`` updated in place (the faster of the two is the baseline);
 - the minimum-peak LP (``min-max``): one warm HiGHS model of the same LP, its coefficients and bounds set per
-  instance (:func:`~benchmarks.perf.latency.warm_highs`).
+  instance (:func:`~benchmarks.perf.latency.warm_highs`), and one warm daqp model of it with a zero Hessian
+  (:func:`~benchmarks.perf.trajectories.daqp_peak_model`).
 
 The rows give the per-instance median over the rounds and the ratio to the fastest loop (target ≤ 1.5): what the
 batch path adds (unit scaling, the time limit's clock, the batched re-checks of equilibrium, limits and KKT) to the
@@ -24,7 +25,7 @@ import numpy as np
 import distributors
 from benchmarks.perf.latency import warm_highs
 from benchmarks.perf.timing import measurement_row, time_interleaved
-from benchmarks.perf.trajectories import Trajectory, load_trajectory
+from benchmarks.perf.trajectories import Trajectory, daqp_peak_model, load_trajectory
 
 GROUP = "batch along a trajectory"
 """The ``group`` of these rows in ``perf.csv``."""
@@ -69,17 +70,23 @@ def _daqp_loops(path: Trajectory, order: np.ndarray) -> dict[str, Callable[[], A
 
 
 def _highs_loop(path: Trajectory, order: np.ndarray) -> dict[str, Callable[[], Any]]:
-    """One warm HiGHS model of the minimum-peak LP over the instances of ``order`` (symmetric limits only)."""
+    """One warm HiGHS model and one warm daqp model of the minimum-peak LP over the instances of ``order`` (symmetric
+    limits only)."""
     if path.upper is None or path.lower is None or not np.array_equal(np.asarray(path.lower), -np.asarray(path.upper)):
         return {}
     _, solve, _ = warm_highs(path.gammas, path.wrenches, np.asarray(path.upper, dtype=float))
+    daqp_solve = daqp_peak_model(path)
     points = order.tolist()
 
     def loop() -> None:
         for point in points:
             solve(point)
 
-    return {"a warm HiGHS model in a loop": loop}
+    def daqp_loop() -> None:
+        for point in points:
+            daqp_solve(point)
+
+    return {"a warm HiGHS model in a loop": loop, "a warm daqp LP model in a loop": daqp_loop}
 
 
 def batch_rows(count: int = 20_000, *, rounds: int = 3, log: Callable[[str], None] | None = None) -> list[dict[str, Any]]:

@@ -179,11 +179,11 @@ def raw_solvers(name: str, path: Trajectory) -> list[tuple[str, Callable[[int], 
         if not np.array_equal(low, -high):  # the raw model takes symmetric limits
             return []
         _, solve, _ = warm_highs(path.gammas, path.wrenches, high)
-        return [("HiGHS, a warm model", lambda point: solve(point)), ("daqp, a warm LP model", _daqp_peak(path))]
+        return [("HiGHS, a warm model", lambda point: solve(point)), ("daqp, a warm LP model", daqp_peak_model(path))]
     return []
 
 
-def _daqp_peak(path: Trajectory) -> Callable[[int], Any]:
+def daqp_peak_model(path: Trajectory) -> Callable[[int], Any]:
     """min t s.t. Γᵀτ = w, −t ≤ τᵢ ≤ t and the limits as one warm daqp model with a zero Hessian (daqp's LP), its
     data made here: per call the constraint matrix and bounds, a solve (``min-max``'s prepared call adds the unit
     scale, the polished vertex, its dual bound and the checks)."""

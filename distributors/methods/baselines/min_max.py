@@ -36,7 +36,7 @@ from distributors.kernels import instance as kernels
 from distributors.kernels import min_peak_d2, min_peak_limits_d2
 from distributors.kernels.baselines.min_peak_lp import DAQP_INFINITY, certify_peak_lp, fill_peak_lp, peak_lp_layout
 from distributors.methods.baselines.qp import unlimited_instances
-from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, timed_out
+from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, instance_limits, timed_out
 
 METHODS = ("highspy", "highs", "highs-ds", "highs-ipm")
 
@@ -55,10 +55,13 @@ class MinimumPeak(Distributor):
     Parameters
     ----------
     method : str
-        'highspy' (default): one HiGHS model per call, built once and updated
-        in place for each instance (the coefficients of Γ, the right-hand
-        side w, the limits), so each solve starts from the previous optimal
-        basis — about 30× faster than building the LP afresh. 'highs',
+        'highspy' (default): where the instances share their limits, first one
+        warm daqp model of the LP along the batch, each answer polished to its
+        vertex and kept only where its dual bound certifies it
+        (:func:`warm_lp_stage`); then one HiGHS model per call, built once and
+        updated in place for each instance (the coefficients of Γ, the
+        right-hand side w, the limits), so each solve starts from the previous
+        optimal basis — about 30× faster than building the LP afresh. 'highs',
         'highs-ds' (dual simplex) or 'highs-ipm': a fresh LP per instance
         through ``scipy.optimize.linprog``.
     dual_d2 : bool
@@ -123,12 +126,15 @@ class MinimumPeak(Distributor):
         )
 
     def stages(self, problem: ForceProblem) -> list[Stage]:
-        """The d = 2 dual kernels (where enabled), then HiGHS per instance.
+        """The d = 2 dual kernels (where enabled), then (the 'highspy' method) the certified warm daqp LP along the
+        batch (:func:`warm_lp_stage`), then HiGHS per instance.
 
         Before HiGHS, an instance whose limits a d = 2 Farkas certificate proves infeasible is settled as INFEASIBLE
         (a few µs, where HiGHS would take tens), as the QP does.
         """
         stages = [batch_stage(_dual_d2_attempt, status_text=DUAL_STATUS)] if self.dual_d2 and problem.task_dim == 2 else []
+        if self.method == "highspy":
+            stages.append(warm_lp_stage(rcond=self.rcond, time_limit=self.time_limit))
         prepare = self._highspy_solver if self.method == "highspy" else self._linprog_solver
         solver = per_instance_stage(prepare=lambda sub: indexed(prepare(sub), sub), time_limit=self.time_limit)
         stages.append(replace(solver, after_certificates=True))
@@ -307,6 +313,53 @@ def min_peak_fast(
         return InstanceResult(rows[0].copy(), Status.OK, numbers[1], numbers[2], numbers[3], info={"peak": peak, "objective": peak})
 
     return fast
+
+
+WARM_LP_STATUS = "solved (a warm daqp LP, its vertex certified by its dual bound)"
+"""The solver status of an instance the batch's warm daqp stage settled."""
+
+
+def warm_lp_stage(*, rcond: float | None, time_limit: float | None) -> Stage:
+    """The batch's stage before HiGHS: one warm daqp model of the LP run along the batch in order (each solve starts
+    from the last instance's active set), each answer polished and certified by its dual bound and checked as the
+    prepared call checks it (:func:`_daqp_peak_solver`, compiled). It applies where every instance has the first's
+    limits; an instance it does not certify (an infeasible one, a failed check, a time-out) goes on to HiGHS, as it
+    would have without it. The peak is the LP's optimum either way."""
+
+    def applies(problem: ForceProblem) -> np.ndarray:
+        shared = all(bound is None or (bound == bound[:1]).all() for bound in (problem.lower, problem.upper))
+        return np.full(problem.size, shared)
+
+    def attempt(problem: ForceProblem) -> Attempt:
+        size, n_actuators, task_dim = problem.gamma.shape
+        first = (None if bound is None else bound[0] for bound in (problem.lower, problem.upper))
+        limits = instance_limits(n_actuators, task_dim, *first)
+        solve = _daqp_peak_solver(n_actuators, task_dim, limits)
+        threshold = rank_threshold(n_actuators, task_dim, rcond)
+        work, numbers = np.empty((task_dim, task_dim)), np.empty(6)
+        torques, report = np.full((size, n_actuators), np.nan), SolverReport.blank(size)
+        accepted = np.zeros(size, dtype=bool)
+        gamma, wrench = np.ascontiguousarray(problem.gamma), np.ascontiguousarray(problem.wrench)
+        started = time.perf_counter()
+        for k in range(size):
+            gamma_scale, wrench_scale = kernels.unit_scale_certified(gamma[k], wrench[k], threshold, work)
+            if gamma_scale == 0.0:
+                continue
+            begun = time.perf_counter()
+            answer, _ = solve(gamma[k], wrench[k], gamma_scale, wrench_scale)
+            if answer is None or timed_out(begun, time_limit):
+                continue
+            torque_scale = wrench_scale / gamma_scale
+            kernels.answer_checks(gamma[k], wrench[k], limits.lower, limits.upper, answer, torque_scale, torques[k], numbers)
+            accepted[k] = numbers[0] == 1.0 and numbers[2] <= 1e-9 and numbers[4] <= 1e-9
+        torques[~accepted] = np.nan
+        report.claimed_solved[:] = accepted
+        report.solver_status[accepted] = WARM_LP_STATUS
+        report.iterations[accepted] = 0
+        report.wall_time[:] = (time.perf_counter() - started) / max(size, 1)
+        return Attempt(torques=torques, report=report, certified=accepted)
+
+    return Stage(attempt=attempt, applies=applies, judge=lambda problem, torques, attempt: attempt.certified)
 
 
 PEAK_RTOL = 1e-9

@@ -122,3 +122,26 @@ def test_min_max_prepared_calls_answer_on_daqp_and_fall_back_to_highs_when_uncer
             reference = method.distribute(gamma, wrench, -limit, limit)
             assert answer.info["peak"] == pytest.approx(float(np.ravel(reference.info["peak"])[0]), rel=1e-8)
             assert answer.info["peak"] == pytest.approx(least_peak(gamma, wrench, np.full(9, -limit), np.full(9, limit)), rel=1e-8)
+
+
+def test_a_batch_with_shared_limits_runs_on_the_warm_daqp_lp_and_leaves_the_rest_to_highs(rng):
+    """``distribute`` of a (9, 6) batch with one limit for all: the feasible instances are settled by the warm daqp
+    stage (its solver status), their peaks the independent LP's; those the limits cannot balance are INFEASIBLE, as
+    with a fresh HiGHS LP per instance (``method="highs-ds"``); and the batch is bitwise the same when repeated."""
+    import distributors.methods.baselines.min_max as min_max
+
+    gamma, wrench = rng.normal(size=(40, 9, 6)), rng.normal(size=(40, 6))
+    free = [least_peak(g, w, np.full(9, -np.inf), np.full(9, np.inf)) for g, w in zip(gamma, wrench)]
+    limit = float(np.median(free))  # about half the instances cannot be balanced within it
+    result = distributors.get("min-max").distribute(gamma, wrench, -limit, limit)
+    fresh = distributors.get("min-max", method="highs-ds").distribute(gamma, wrench, -limit, limit)
+    np.testing.assert_array_equal(result.status, fresh.status)
+    ok = result.ok
+    assert 5 <= ok.sum() <= 35
+    statuses = np.asarray(result.solver.solver_status)
+    assert (statuses[ok] == min_max.WARM_LP_STATUS).mean() >= 0.9
+    for k in np.flatnonzero(ok):
+        expected = least_peak(gamma[k], wrench[k], np.full(9, -limit), np.full(9, limit))
+        assert np.abs(result.torques[k]).max() == pytest.approx(expected, rel=1e-8)
+    again = distributors.get("min-max").distribute(gamma, wrench, -limit, limit)
+    assert again.torques.tobytes() == result.torques.tobytes()
