@@ -5,7 +5,8 @@ solves it as a QP with a zero Hessian (proximal iterations), whose answer is clo
 and whose multipliers are further off (gaps of 1e-6 between its peak and their bound, measured on the dual UR5). So
 the answer is *polished* and *certified* here:
 
-- the active set at daqp's answer (each constraint within :data:`ACTIVE_RTOL` of holding with equality) defines a
+- the active set at daqp's answer (each constraint within :data:`ACTIVE_RTOL` of holding with equality, or broken)
+  defines a
   vertex (τ̂, t̂), the least-squares solution of those constraints as equalities; it replaces daqp's answer where it
   keeps every constraint (within :data:`FEASIBLE_RTOL`);
 - the same active set gives multipliers by least squares of the stationarity conditions Mᵀλ = e_t, whose equality
@@ -33,11 +34,14 @@ from distributors.kernels.warmup import EVERYTHING, Scope, read_only, warm_up
 DAQP_INFINITY = 1e30
 """daqp's infinite bound (as in :mod:`distributors.backends.daqp`)."""
 
-ACTIVE_RTOL = 1e-7
-"""A constraint is active at daqp's answer where it holds with equality within this, relative to the peak t."""
+ACTIVE_RTOL = 1e-5
+"""A constraint is active at daqp's answer where it holds with equality within this, relative to the peak t, or is
+broken (daqp's proximal LP leaves its answer up to about 1e-6 of t off a vertex). Too wide a net only makes the active
+set degenerate, which least squares takes; the polished vertex and its bound are checked either way."""
 
-FEASIBLE_RTOL = 1e-12
-"""The polished vertex replaces daqp's answer where it keeps every constraint within this, relative to its peak."""
+FEASIBLE_RTOL = 1e-10
+"""The polished vertex replaces daqp's answer where it keeps every constraint within this, relative to its peak (ten
+times tighter than the checks every answer then passes, 1e-9)."""
 
 
 @njit(cache=True, nogil=True)
@@ -217,7 +221,7 @@ def peak_lp_layout(n_actuators, task_dim):
     """Sizes of the workspace :func:`certify_peak_lp` takes: (float count, integer count)."""
     columns, most = n_actuators + 1, task_dim + 2 * n_actuators
     floats = n_actuators * task_dim + task_dim + 3 * n_actuators + most * columns + most + columns * columns
-    return floats + 4 * columns + most, columns
+    return floats + 5 * columns + most, columns
 
 
 @njit(cache=True, nogil=True)
@@ -245,7 +249,8 @@ def certify_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, answ
     at += columns * columns
     cost, work = space[at : at + columns], space[at + columns : at + 2 * columns]
     vertex = space[at + 2 * columns : at + 3 * columns]
-    at += 4 * columns
+    reduced, reduced_multipliers = space[at + 3 * columns : at + 4 * columns], space[at + 4 * columns : at + 5 * columns]
+    at += 5 * columns
     multipliers = space[at : at + most]
     for i in range(n_actuators):
         for j in range(task_dim):
@@ -263,13 +268,36 @@ def certify_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, answ
             for k in range(columns):
                 factor[i, k] = active[i, k]
         solved = _square_solves(factor, rhs[:rows], cost, vertex, multipliers[:rows], pivots, work)
+    keeps = solved and _keeps(scaled, load, low, high, vertex)
+    if not keeps and rows == columns + 1:  # one constraint too many: daqp's answer near two vertices, or degenerate
+        for dropped in range(task_dim, rows):  # the balance rows always stay
+            kept = 0
+            for i in range(rows):
+                if i != dropped:
+                    for k in range(columns):
+                        factor[kept, k] = active[i, k]
+                    reduced[kept] = rhs[i]
+                    kept += 1
+            if _square_solves(factor, reduced, cost, vertex, reduced_multipliers, pivots, work) and _keeps(
+                scaled, load, low, high, vertex
+            ):
+                kept = 0
+                for i in range(rows):
+                    multipliers[i] = 0.0 if i == dropped else reduced_multipliers[kept]
+                    kept += i != dropped
+                solved = keeps = True
+                break
     if not solved:  # a degenerate vertex (more active constraints than columns) or free actuators (fewer: a released arm's)
         matrix = np.ascontiguousarray(active[:rows])
         transposed = np.ascontiguousarray(matrix.T)
         if not (_least_squares(matrix, rhs[:rows], vertex) and _least_squares(transposed, cost, multipliers[:rows])):
             vertex[:] = np.linalg.lstsq(matrix, rhs[:rows].copy())[0]
             multipliers[:rows] = np.linalg.lstsq(transposed, cost.copy())[0]
-    chosen = vertex if _keeps(scaled, load, low, high, vertex) else answer
+        keeps = _keeps(scaled, load, low, high, vertex)
+        if not keeps and rows != columns:  # the normal equations' rounding: the vertex once more by an SVD
+            vertex[:] = np.linalg.lstsq(matrix, rhs[:rows].copy())[0]
+            keeps = _keeps(scaled, load, low, high, vertex)
+    chosen = vertex if keeps else answer
     peak = 0.0
     for i in range(n_actuators):
         torques[i] = chosen[i]
@@ -301,16 +329,17 @@ def _active_rows(gamma, wrench, lower, upper, answer, active, rhs):
     row = task_dim
     for i in range(n_actuators):
         tau = answer[i]
-        if abs(tau - t) <= tolerance:  # τᵢ − t = 0
+        # one-sided: a constraint that daqp's answer breaks (by its tolerance) is active too
+        if tau >= t - tolerance:  # τᵢ − t = 0
             active[row, i], active[row, n_actuators], rhs[row] = 1.0, -1.0, 0.0
             row += 1
-        elif abs(tau + t) <= tolerance:  # τᵢ + t = 0
+        elif tau <= -t + tolerance:  # τᵢ + t = 0
             active[row, i], active[row, n_actuators], rhs[row] = 1.0, 1.0, 0.0
             row += 1
-        if np.isfinite(upper[i]) and abs(tau - upper[i]) <= tolerance:
+        if np.isfinite(upper[i]) and tau >= upper[i] - tolerance:
             active[row, i], rhs[row] = 1.0, upper[i]
             row += 1
-        elif np.isfinite(lower[i]) and abs(tau - lower[i]) <= tolerance:
+        elif np.isfinite(lower[i]) and tau <= lower[i] + tolerance:
             active[row, i], rhs[row] = 1.0, lower[i]
             row += 1
     return row

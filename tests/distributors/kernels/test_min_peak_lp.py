@@ -145,3 +145,24 @@ def test_a_batch_with_shared_limits_runs_on_the_warm_daqp_lp_and_leaves_the_rest
         assert np.abs(result.torques[k]).max() == pytest.approx(expected, rel=1e-8)
     again = distributors.get("min-max").distribute(gamma, wrench, -limit, limit)
     assert again.torques.tobytes() == result.torques.tobytes()
+
+
+def test_an_answer_between_two_vertices_is_polished_to_the_feasible_one():
+    """KNTU's planar cable robot near its grid's edge (tensions ≥ 1 mN): daqp's LP answer has one cable below its
+    least tension by 1e-7 of the peak and a second at it, where the optimum has the first at its bound and the second
+    above (two balance rows nearly opposite). Both bounds look active, one row too many; the polished answer drops one
+    and keeps the limits. Every instance of the grid (its fifth load) is answered as a fresh HiGHS LP per instance
+    answers it, the peaks to 1e-8; before, the warm HiGHS model met those instances from far away and answered five
+    of them 5e-8 outside the limits (FAILED)."""
+    from benchmarks.suite.cases import get_case
+
+    case = get_case("kntu-planar-grid")
+    kinematics = case.kinematics()
+    wrench = case.wrench(4, kinematics=kinematics)
+    gamma = kinematics.gamma
+    result = distributors.get("min-max").distribute(gamma, wrench, case.lower, case.upper)
+    fresh = distributors.get("min-max", method="highs-ds").distribute(gamma, wrench, case.lower, case.upper)
+    np.testing.assert_array_equal(result.status, fresh.status)
+    assert result.ok.sum() >= 1500
+    for k in np.flatnonzero(result.ok):
+        assert np.abs(result.torques[k]).max() == pytest.approx(np.abs(fresh.torques[k]).max(), rel=1e-8)
