@@ -40,6 +40,11 @@ from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult,
 
 METHODS = ("highspy", "highs", "highs-ds", "highs-ipm")
 
+FALLBACK_METHOD = "highs-ds"
+"""The 'highspy' method's last stage: a fresh LP by HiGHS's dual simplex (``scipy.optimize.linprog``), for the
+instances whose warm-started answer fails the checks (a warm basis from a far instance can leave an answer 5e-8
+outside the limits, within HiGHS's own tolerance of 1e-7 but not the checks' 1e-9)."""
+
 DUALITY_RTOL = 1e-9
 """A d = 2 dual solution is accepted when its peak is within this of its own lower bound (weak duality)."""
 
@@ -127,7 +132,8 @@ class MinimumPeak(Distributor):
 
     def stages(self, problem: ForceProblem) -> list[Stage]:
         """The d = 2 dual kernels (where enabled), then (the 'highspy' method) the certified warm daqp LP along the
-        batch (:func:`warm_lp_stage`), then HiGHS per instance.
+        batch (:func:`warm_lp_stage`), then HiGHS per instance, warm, and for what it answers outside the checks a
+        fresh LP per instance (:data:`FALLBACK_METHOD`).
 
         Before HiGHS, an instance whose limits a d = 2 Farkas certificate proves infeasible is settled as INFEASIBLE
         (a few µs, where HiGHS would take tens), as the QP does.
@@ -138,6 +144,9 @@ class MinimumPeak(Distributor):
         prepare = self._highspy_solver if self.method == "highspy" else self._linprog_solver
         solver = per_instance_stage(prepare=lambda sub: indexed(prepare(sub), sub), time_limit=self.time_limit)
         stages.append(replace(solver, after_certificates=True))
+        if self.method == "highspy":  # what the warm model answers outside the checks: a fresh LP, from no basis
+            fresh = lambda sub: indexed(self._linprog_solver(sub, FALLBACK_METHOD), sub)  # noqa: E731
+            stages.append(per_instance_stage(prepare=fresh, time_limit=self.time_limit))
         return stages
 
     def _solve(self, problem: ForceProblem) -> SolveOutput:
@@ -184,7 +193,9 @@ class MinimumPeak(Distributor):
 
         return solve_instance
 
-    def _linprog_solver(self, problem: ForceProblem) -> Callable[..., tuple[Array | None, str, dict[str, Any]]]:
+    def _linprog_solver(
+        self, problem: ForceProblem, method: str | None = None
+    ) -> Callable[..., tuple[Array | None, str, dict[str, Any]]]:
         from scipy.optimize import linprog  # imported here: scipy.optimize alone takes half a second to import
 
         n_actuators, task_dim = problem.n_actuators, problem.task_dim
@@ -200,7 +211,9 @@ class MinimumPeak(Distributor):
             high = np.full(n_actuators, np.inf) if upper is None else upper
             bounds = [(None if np.isinf(a) else a, None if np.isinf(b) else b) for a, b in zip(low, high)]
             bounds.append((0.0, None))
-            result = linprog(cost, A_ub=peak_rows, b_ub=peak_bounds, A_eq=equality, b_eq=wrench, bounds=bounds, method=self.method)
+            result = linprog(
+                cost, A_ub=peak_rows, b_ub=peak_bounds, A_eq=equality, b_eq=wrench, bounds=bounds, method=method or self.method
+            )
             answer = result.x[:n_actuators] if result.status == 0 else None
             return answer, result.message, {"iterations": getattr(result, "nit", -1)}
 

@@ -166,3 +166,33 @@ def test_an_answer_between_two_vertices_is_polished_to_the_feasible_one():
     assert result.ok.sum() >= 1500
     for k in np.flatnonzero(result.ok):
         assert np.abs(result.torques[k]).max() == pytest.approx(np.abs(fresh.torques[k]).max(), rel=1e-8)
+
+
+def test_a_warm_answer_outside_the_checks_gets_a_fresh_lp(rng, monkeypatch):
+    """With the daqp stage made unable to certify and the warm HiGHS model made to answer 1e-6 outside the limits,
+    ``distribute`` still answers every feasible instance, by the fresh LP of the last stage (its solver status), at
+    the independent optimum; without that stage those instances would be FAILED ("inaccurate")."""
+    import distributors.methods.baselines.min_max as min_max
+
+    monkeypatch.setattr(min_max, "PEAK_RTOL", -1.0)
+    original = min_max.MinimumPeak._highspy_solver
+
+    def spoiled(self, problem):
+        solve = original(self, problem)
+
+        def answer(gamma, wrench, lower, upper):
+            torques, text, info = solve(gamma, wrench, lower, upper)
+            return (None if torques is None else torques * (1 + 1e-6)), text, info  # just beyond the limit that binds
+
+        return answer
+
+    monkeypatch.setattr(min_max.MinimumPeak, "_highspy_solver", spoiled)
+    gamma, wrench = rng.normal(size=(12, 9, 6)), rng.normal(size=(12, 6))
+    limit = 1.3 * max(least_peak(g, w, np.full(9, -np.inf), np.full(9, np.inf)) for g, w in zip(gamma, wrench))
+    result = distributors.get("min-max").distribute(gamma, wrench, -limit, limit)
+    assert result.ok.all()
+    statuses = set(np.asarray(result.solver.solver_status).tolist())
+    assert statuses and "Optimal" not in statuses  # linprog's texts, not the warm highspy model's "Optimal"
+    for k in range(12):
+        expected = least_peak(gamma[k], wrench[k], np.full(9, -limit), np.full(9, limit))
+        assert np.abs(result.torques[k]).max() == pytest.approx(expected, rel=1e-8)
