@@ -6,11 +6,12 @@ and whose multipliers are further off (gaps of 1e-6 between its peak and their b
 the answer is *polished* and *certified* here:
 
 - the active set at daqp's answer (each constraint within :data:`ACTIVE_RTOL` of holding with equality, or broken)
-  defines a
-  vertex (τ̂, t̂), the least-squares solution of those constraints as equalities; it replaces daqp's answer where it
-  keeps every constraint (within :data:`FEASIBLE_RTOL`);
-- the same active set gives multipliers by least squares of the stationarity conditions Mᵀλ = e_t, whose equality
-  part y bounds the optimum from below for *any* y (weak duality, the balance alone relaxed):
+  defines a vertex (τ̂, t̂): those constraints as equalities, solved by LU where they are as many as the columns;
+  with one too many (daqp's answer near two vertices, or a degenerate one), each square subsystem that keeps the
+  balance in turn; otherwise by least squares (free actuators, more degeneracy). The vertex replaces daqp's answer
+  where it keeps every constraint (within :data:`FEASIBLE_RTOL`);
+- the same system gives multipliers, Mᵀλ = e_t (the stationarity conditions), whose equality part y bounds the
+  optimum from below for *any* y (weak duality, the balance alone relaxed):
 
       min ‖τ‖∞ over l ≤ τ ≤ u, Γᵀτ = w   ≥   g(y) = min over t ≥ T₀ of  t + yᵀw − Σᵢ |zᵢ| min(cᵢ, t),
 
