@@ -193,12 +193,18 @@ ALLEGRO_POINTS = 41
 """The hand's path is shorter than the others: at r = 16, d = 10, the paper's averages visit 8,008 primary sets."""
 
 
+def allegro_motion(mechanism: SpatialMechanism) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The hand's path in its grasp, start and end poses: the object moved 1 cm forward and 1 cm up and yawed by
+    0.1 rad from the grasp's centre."""
+    centre = mechanism.grasp_centre
+    return (*centre, 0.0, 0.0, 0.0), (centre[0] + 0.01, centre[1], centre[2] + 0.01, 0.0, 0.0, 0.1)
+
+
 def allegro_path() -> Case:
     """The object moves 1 cm forward and 1 cm up and yaws by 0.1 rad in the hand's grasp."""
     mechanism = allegro_hand()
     loads, labels = weight_disturbances(0.2, 0.005)
-    centre = mechanism.grasp_centre
-    path = ((*centre, 0.0, 0.0, 0.0), (centre[0] + 0.01, centre[1], centre[2] + 0.01, 0.0, 0.0, 0.1))
+    path = allegro_motion(mechanism)
     return _case("allegro-grasp-path", mechanism, ALLEGRO_TORQUE, loads, labels, "the object moved in the grasp", path=path,
                  skip=SKIP_MANY_SETS, count=ALLEGRO_POINTS)  # fmt: skip
 
@@ -213,8 +219,7 @@ def allegro_soft_path() -> Case:
     """The same hand and object with soft fingertips, a squeeze of 1 N and a friction margin of 20 %, moved in 0.5 s."""
     mechanism = allegro_hand(contact="soft", squeeze=ALLEGRO_SQUEEZE, friction_margin=ALLEGRO_MARGIN)
     loads, labels = weight_disturbances(0.2, 0.005)
-    centre = mechanism.grasp_centre
-    path = ((*centre, 0.0, 0.0, 0.0), (centre[0] + 0.01, centre[1], centre[2] + 0.01, 0.0, 0.0, 0.1))
+    path = allegro_motion(mechanism)
     what = f"the object moved in a soft grasp (torsion γ = 4 mm, squeeze {ALLEGRO_SQUEEZE:g} N, friction margin 20 %)"
     return _case("allegro-soft-grasp-path", mechanism, ALLEGRO_TORQUE, loads, labels, what, path=path,
                  skip=SKIP_MANY_SETS, count=ALLEGRO_POINTS, duration=0.5)  # fmt: skip

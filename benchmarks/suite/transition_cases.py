@@ -35,7 +35,7 @@ from benchmarks.mechanisms.urdf.robots import (
 from benchmarks.suite.cable_cases import weight_disturbances
 from benchmarks.suite.case import Case
 from benchmarks.suite.schedules import ContactSchedule, gait
-from benchmarks.suite.spatial_cases import SKIP_MANY_SETS, SKIP_SLOW
+from benchmarks.suite.spatial_cases import SKIP_MANY_SETS, SKIP_SLOW, allegro_motion
 from benchmarks.suite.trajectories import waypoint_trajectory
 
 CRAWL_POINTS = 241
@@ -147,8 +147,7 @@ def allegro_regrasp_path() -> Case:
     inertia), as on ``allegro-grasp-path``, while the index finger lets go at s = 0.4 and grasps again at s = 0.6."""
     mechanism = allegro_hand()
     fingers = [chain.name for chain in mechanism.chains]
-    centre = mechanism.grasp_centre
-    path = ((*centre, 0.0, 0.0, 0.0), (centre[0] + 0.01, centre[1], centre[2] + 0.01, 0.0, 0.0, 0.1))
+    path = allegro_motion(mechanism)
     timed = waypoint_trajectory(list(path), [REGRASP_SECONDS], REGRASP_SECONDS / (REGRASP_POINTS - 1))
     schedule = ContactSchedule(tuple((REGRASP_LIFTED,) if name == "index" else () for name in fingers), REGRASP_WINDOW)
     loads, labels = weight_disturbances(0.2, 0.005)

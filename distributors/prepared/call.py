@@ -152,6 +152,13 @@ def instance_limits(n_actuators: int, task_dim: int, lower: ArrayLike | None, up
     return InstanceLimits(low, high, given_lower, given_upper, bool(problem.valid[0]), any_finite)
 
 
+def first_limits(problem) -> InstanceLimits:
+    """The limits of a batch's first instance (a :class:`~distributors.core.problem.ForceProblem`) as a prepared call
+    keeps them: what a stage that runs one prepared fast path along a batch of shared limits needs."""
+    first = (None if bound is None else bound[0] for bound in (problem.lower, problem.upper))
+    return instance_limits(problem.n_actuators, problem.task_dim, *first)
+
+
 class PreparedCall:
     """``solve(gamma, wrench)`` for one instance of fixed sizes and limits (see the module docstring).
 

@@ -20,9 +20,12 @@ from distributors.checks.pipeline import (
     Attempt,
     Stage,
     Tolerances,
+    as_certified,
     batch_stage,
     indexed,
     per_instance_stage,
+    settled_along,
+    shared_limits,
     solve_in_stages,
     validated_time_limit,
 )
@@ -36,7 +39,7 @@ from distributors.kernels import instance as kernels
 from distributors.kernels import min_peak_d2, min_peak_limits_d2
 from distributors.kernels.baselines.min_peak_lp import DAQP_INFINITY, certify_peak_lp, fill_peak_lp, peak_lp_layout
 from distributors.methods.baselines.qp import unlimited_instances
-from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, instance_limits, timed_out
+from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, first_limits, timed_out
 
 METHODS = ("highspy", "highs", "highs-ds", "highs-ipm")
 
@@ -301,31 +304,54 @@ def min_peak_fast(
             return InstanceResult(torques.copy(), Status.OK, residual, relative, violation, "", {"peak": peak, "objective": peak})
 
         return dual
-    solve = _daqp_peak_solver(n_actuators, task_dim, limits)
-    fallback: list = []  # the warm HiGHS model, made at the first answer daqp's cannot certify
-    work, rows, numbers = np.empty((task_dim, task_dim)), np.empty((1, n_actuators)), np.empty(6)
+    settle = peak_settle(n_actuators, task_dim, limits, rcond=rcond, time_limit=time_limit, fallback=True)
+    torques, numbers = settle.torques, settle.numbers  # type: ignore[attr-defined]
 
     def fast(gamma: np.ndarray, wrench: np.ndarray) -> InstanceResult | None:
-        gamma_scale, wrench_scale = kernels.unit_scale_certified(gamma, wrench, threshold, work)
-        if gamma_scale == 0.0:
+        if not settle(gamma, wrench):
             return None
-        started = time.perf_counter()
-        answer, peak = solve(gamma, wrench, gamma_scale, wrench_scale)
-        if answer is None:  # not certified (or daqp failed): the warm HiGHS model, as distribute's stage solves it
-            if not fallback:
-                fallback.append(_highs_solver(n_actuators, task_dim, limits))
-            answer, peak = fallback[0](gamma, wrench, gamma_scale, wrench_scale), None
-        if answer is None or timed_out(started, time_limit):
-            return None
-        torque_scale = wrench_scale / gamma_scale
-        kernels.answer_checks(gamma, wrench, lower, upper, answer, torque_scale, rows[0], numbers)
-        if not (numbers[0] == 1.0 and numbers[2] <= 1e-9 and numbers[4] <= 1e-9):
-            return None
-        # max|τᵢ| of τ = x·b/a: the scales are powers of two, so the peak at unit scale scales exactly
-        peak = float(np.abs(rows[0]).max()) if peak is None else peak * torque_scale
-        return InstanceResult(rows[0].copy(), Status.OK, numbers[1], numbers[2], numbers[3], info={"peak": peak, "objective": peak})
+        peak = settle.peak[0]  # type: ignore[attr-defined]
+        return InstanceResult(torques.copy(), Status.OK, numbers[1], numbers[2], numbers[3], info={"peak": peak, "objective": peak})
 
     return fast
+
+
+def peak_settle(
+    n_actuators: int, task_dim: int, limits: InstanceLimits, *, rcond: float | None, time_limit: float | None, fallback: bool
+) -> Callable[[np.ndarray, np.ndarray], bool]:
+    """``settle(gamma, wrench)``: the LP of one instance as the prepared call and the batch's warm stage solve it, True
+    where its answer passed every check. Unit scale with the rank certificate, the certified warm daqp LP
+    (:func:`_daqp_peak_solver`), with ``fallback`` then the warm HiGHS model for what that cannot certify; τ scaled
+    back and checked (:func:`~distributors.kernels.instance.answer_checks`). After a True, ``settle.torques`` holds
+    τ, ``settle.numbers`` the checks' numbers and ``settle.peak[0]`` max|τᵢ|."""
+    threshold = rank_threshold(n_actuators, task_dim, rcond)
+    lower, upper = limits.lower, limits.upper
+    solve = _daqp_peak_solver(n_actuators, task_dim, limits)
+    highs: list = []  # the warm HiGHS model, made at the first answer daqp's cannot certify
+    work, torques, numbers, peaks = np.empty((task_dim, task_dim)), np.empty(n_actuators), np.empty(6), [0.0]
+
+    def settle(gamma: np.ndarray, wrench: np.ndarray) -> bool:
+        gamma_scale, wrench_scale = kernels.unit_scale_certified(gamma, wrench, threshold, work)
+        if gamma_scale == 0.0:
+            return False
+        started = time.perf_counter()
+        answer, peak = solve(gamma, wrench, gamma_scale, wrench_scale)
+        if answer is None and fallback:  # not certified (or daqp failed): the warm HiGHS model, as distribute's stage
+            if not highs:
+                highs.append(_highs_solver(n_actuators, task_dim, limits))
+            answer, peak = highs[0](gamma, wrench, gamma_scale, wrench_scale), None
+        if answer is None or timed_out(started, time_limit):
+            return False
+        torque_scale = wrench_scale / gamma_scale
+        kernels.answer_checks(gamma, wrench, lower, upper, answer, torque_scale, torques, numbers)
+        if not (numbers[0] == 1.0 and numbers[2] <= 1e-9 and numbers[4] <= 1e-9):
+            return False
+        # max|τᵢ| of τ = x·b/a: the scales are powers of two, so the peak at unit scale scales exactly
+        peaks[0] = float(np.abs(torques).max()) if peak is None else peak * torque_scale
+        return True
+
+    settle.torques, settle.numbers, settle.peak = torques, numbers, peaks  # type: ignore[attr-defined]
+    return settle
 
 
 WARM_LP_STATUS = "solved (a warm daqp LP, its vertex certified by its dual bound)"
@@ -335,44 +361,17 @@ WARM_LP_STATUS = "solved (a warm daqp LP, its vertex certified by its dual bound
 def warm_lp_stage(*, rcond: float | None, time_limit: float | None) -> Stage:
     """The batch's stage before HiGHS: one warm daqp model of the LP run along the batch in order (each solve starts
     from the last instance's active set), each answer polished and certified by its dual bound and checked as the
-    prepared call checks it (:func:`_daqp_peak_solver`, compiled). It applies where every instance has the first's
-    limits; an instance it does not certify (an infeasible one, a failed check, a time-out) goes on to HiGHS, as it
-    would have without it. The peak is the LP's optimum either way."""
-
-    def applies(problem: ForceProblem) -> np.ndarray:
-        shared = all(bound is None or (bound == bound[:1]).all() for bound in (problem.lower, problem.upper))
-        return np.full(problem.size, shared)
+    prepared call checks it (:func:`peak_settle`, without its HiGHS fallback). It applies where every instance has the
+    first's limits; an instance it does not certify (an infeasible one, a failed check, a time-out) goes on to HiGHS,
+    as it would have without it. The peak is the LP's optimum either way."""
 
     def attempt(problem: ForceProblem) -> Attempt:
-        size, n_actuators, task_dim = problem.gamma.shape
-        first = (None if bound is None else bound[0] for bound in (problem.lower, problem.upper))
-        limits = instance_limits(n_actuators, task_dim, *first)
-        solve = _daqp_peak_solver(n_actuators, task_dim, limits)
-        threshold = rank_threshold(n_actuators, task_dim, rcond)
-        work, numbers = np.empty((task_dim, task_dim)), np.empty(6)
-        torques, report = np.full((size, n_actuators), np.nan), SolverReport.blank(size)
-        accepted = np.zeros(size, dtype=bool)
-        gamma, wrench = np.ascontiguousarray(problem.gamma), np.ascontiguousarray(problem.wrench)
-        started = time.perf_counter()
-        for k in range(size):
-            gamma_scale, wrench_scale = kernels.unit_scale_certified(gamma[k], wrench[k], threshold, work)
-            if gamma_scale == 0.0:
-                continue
-            begun = time.perf_counter()
-            answer, _ = solve(gamma[k], wrench[k], gamma_scale, wrench_scale)
-            if answer is None or timed_out(begun, time_limit):
-                continue
-            torque_scale = wrench_scale / gamma_scale
-            kernels.answer_checks(gamma[k], wrench[k], limits.lower, limits.upper, answer, torque_scale, torques[k], numbers)
-            accepted[k] = numbers[0] == 1.0 and numbers[2] <= 1e-9 and numbers[4] <= 1e-9
-        torques[~accepted] = np.nan
-        report.claimed_solved[:] = accepted
-        report.solver_status[accepted] = WARM_LP_STATUS
-        report.iterations[accepted] = 0
-        report.wall_time[:] = (time.perf_counter() - started) / max(size, 1)
-        return Attempt(torques=torques, report=report, certified=accepted)
+        settle = peak_settle(
+            problem.n_actuators, problem.task_dim, first_limits(problem), rcond=rcond, time_limit=time_limit, fallback=False
+        )
+        return settled_along(problem, settle, settle.torques)  # type: ignore[attr-defined]
 
-    return Stage(attempt=attempt, applies=applies, judge=lambda problem, torques, attempt: attempt.certified)
+    return batch_stage(attempt, status_text=WARM_LP_STATUS, applies=shared_limits, judge=as_certified)
 
 
 PEAK_RTOL = 1e-9

@@ -14,17 +14,24 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import numpy.typing as npt
 
 from distributors.backends.daqp import EQUALITY
 from distributors.backends.quadprog import limit_block
-from distributors.checks.pipeline import Attempt, Stage, proven_infeasible_message
+from distributors.checks.pipeline import (
+    Attempt,
+    Stage,
+    as_certified,
+    batch_stage,
+    proven_infeasible_message,
+    settled_along,
+    shared_limits,
+)
 from distributors.checks.verification import CERTIFICATE, FACET_PROOF_MAX_NORMALS
-from distributors.core.distribution import SolverReport, Status
+from distributors.core.distribution import Status
 from distributors.core.problem import Array, ForceProblem, rank_threshold
 from distributors.geometry.zonotope import instance_outside_test
 from distributors.kernels import instance as kernels
-from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, instance_limits
+from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, first_limits
 
 KKT_RTOL = 1e-6
 """The KKT tolerance of :func:`~distributors.checks.verification.qp_optimality_batch`, the pipeline's optimality check."""
@@ -282,30 +289,11 @@ def warm_model_stage(
     an instance it does not settle (an infeasible one, a failed check, a time-out) goes on to the backend's stage,
     as it would have without it. τ is the QP's unique minimiser either way."""
 
-    def applies(problem: ForceProblem) -> npt.NDArray[np.bool_]:
-        shared = all(bound is None or (bound == bound[:1]).all() for bound in (problem.lower, problem.upper))
-        return np.full(problem.size, shared)
-
     def attempt(problem: ForceProblem) -> Attempt:
-        size, n_actuators, task_dim = problem.gamma.shape
-        first = (None if bound is None else bound[0] for bound in (problem.lower, problem.upper))
-        limits = instance_limits(n_actuators, task_dim, *first)
         fast = qp_fast(
-            "daqp", weights, task_dim, limits, rcond=rcond, equilibrium_rtol=equilibrium_rtol,
+            "daqp", weights, problem.task_dim, first_limits(problem), rcond=rcond, equilibrium_rtol=equilibrium_rtol,
             limit_atol=limit_atol, time_limit=time_limit,
         )  # fmt: skip
-        torques, report = np.full((size, n_actuators), np.nan), SolverReport.blank(size)
-        accepted = np.zeros(size, dtype=bool)
-        started = time.perf_counter()
-        gamma, wrench = np.ascontiguousarray(problem.gamma), np.ascontiguousarray(problem.wrench)
-        settle, answer = fast.settle, fast.torques
-        for k in range(size):
-            if settle(gamma[k], wrench[k]):
-                torques[k], accepted[k] = answer, True
-        report.claimed_solved[:] = accepted
-        report.solver_status[accepted] = WARM_STATUS
-        report.iterations[accepted] = 0
-        report.wall_time[:] = (time.perf_counter() - started) / max(size, 1)
-        return Attempt(torques=torques, report=report, certified=accepted)
+        return settled_along(problem, fast.settle, fast.torques)  # type: ignore[attr-defined]
 
-    return Stage(attempt=attempt, applies=applies, judge=lambda problem, torques, attempt: attempt.certified)
+    return batch_stage(attempt, status_text=WARM_STATUS, applies=shared_limits, judge=as_certified)
