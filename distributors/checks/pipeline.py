@@ -199,7 +199,8 @@ def solve_in_stages(problem: ForceProblem, stages: list[Stage], tolerances: Tole
             proven = _prove_infeasible(problem, remaining, outcome, with_lp=stage.certify_first)
             pending[proven] = False
             remaining = np.flatnonzero(pending)
-        tried = remaining if stage.applies is None else remaining[stage.applies(problem.subset(remaining))]
+        candidates = problem if remaining.size == problem.size else problem.subset(remaining)
+        tried = remaining if stage.applies is None else remaining[stage.applies(candidates)]
         if tried.size == 0:
             continue
         settled = _run_stage(problem, stage, tried, position, last, tolerances, outcome, unsolved_reasons)

@@ -10,7 +10,8 @@
 - :mod:`~distributors.kernels.paper`: eqs. (14) and (15) for d = 2 (``averages_d2``) and any d (``mu_any``,
   ``adjugate``), one primary set at a time (``single_set_d2``, ``instance_sets``);
 - :mod:`~distributors.kernels.baselines`: minimum norm (``min_norm_d2``, ``min_norm_any``), the minimum-peak LP for
-  d = 2 (``min_peak``), the limits QP's dual Newton method and fused checks (``box_qp``);
+  d = 2 (``min_peak``) and on daqp (``min_peak_lp``), the limits QP's dual Newton method and fused checks (``box_qp``),
+  and the blocks of data and checks around the batch's warm daqp solves (``warm_blocks``);
 - :mod:`~distributors.kernels.tension`: the Newton centring of the log barrier (``barrier``), the centroid of the
   feasible tensions (``polygon``) and one instance's bound check (``bounds``);
 - :mod:`~distributors.kernels.geometry`: the singular values of every Γ_S (``singular_values``) and the wrench
@@ -26,7 +27,7 @@ from distributors.kernels.warmup import kernel_cache
 
 with kernel_cache():  # every kernel decorated on import caches where a change in any helper is noticed
     from distributors.kernels import answer_screen, contact, d2_blocks, instance, linear_algebra, rank
-    from distributors.kernels.baselines import box_qp, min_norm_any, min_norm_d2, min_peak, min_peak_lp
+    from distributors.kernels.baselines import box_qp, min_norm_any, min_norm_d2, min_peak, min_peak_lp, warm_blocks
     from distributors.kernels.geometry import singular_values, zonotope
     from distributors.kernels.paper import adjugate, averages_d2, instance_sets, mu_any, single_set_d2
     from distributors.kernels.tension import barrier, bounds, polygon
@@ -82,5 +83,6 @@ __all__ = [
     "single_set_d2",
     "singular_values",
     "validated_kernel",
+    "warm_blocks",
     "zonotope",
 ]

@@ -51,7 +51,7 @@ def _power_of_two(value):
     return 2.0 ** min(np.round(np.log2(value)), 1023.0)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def unit_scale_certified(gamma, wrench, rcond, work):
     """(a, b) of the unit scaling, or (0, 0) when Γ, w are not finite, Γ = 0, or the rank certificate fails.
 
@@ -78,13 +78,16 @@ def unit_scale_certified(gamma, wrench, rcond, work):
         return 0.0, 0.0
     gamma_scale = _power_of_two(largest)
     inverse_scale = 1.0 / gamma_scale  # a power of two: x·(1/a) is x/a exactly, and a multiplication is cheaper
-    trace = 0.0
     for j in range(task_dim):
         for k in range(j + 1):
-            total = 0.0
-            for i in range(n_actuators):
-                total += (gamma[i, j] * inverse_scale) * (gamma[i, k] * inverse_scale)
-            work[j, k] = total
+            work[j, k] = 0.0
+    for i in range(n_actuators):  # each entry summed over i in order, the entries side by side (no chain of additions)
+        for j in range(task_dim):
+            scaled = gamma[i, j] * inverse_scale
+            for k in range(j + 1):
+                work[j, k] += scaled * (gamma[i, k] * inverse_scale)
+    trace = 0.0
+    for j in range(task_dim):
         trace += work[j, j]
     margin = max(RANK_MARGIN, 100.0 * rcond * rcond) * trace
     if not cholesky_in_place(work, task_dim, margin):  # the lower triangle of G − δI
@@ -92,14 +95,15 @@ def unit_scale_certified(gamma, wrench, rcond, work):
     return gamma_scale, _power_of_two(loads)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def fill_daqp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, transposed, high, low):
     """daqp's A = (Γ/a)ᵀ (d, r) and its bounds [min(u·a/b, ∞), w/b], [max(l·a/b, −∞), w/b] (length r + d)."""
     n_actuators, task_dim = gamma.shape
     torque_scale = wrench_scale / gamma_scale
+    inverse_scale = 1.0 / gamma_scale  # finite where the scales are certified: x·(1/a) is x/a exactly (a power of two)
     for i in range(n_actuators):
         for j in range(task_dim):
-            transposed[j, i] = gamma[i, j] / gamma_scale
+            transposed[j, i] = gamma[i, j] * inverse_scale
         high[i] = min(upper[i] / torque_scale, DAQP_INFINITY)
         low[i] = max(lower[i] / torque_scale, -DAQP_INFINITY)
     for j in range(task_dim):
@@ -125,7 +129,7 @@ def fill_quadprog(gamma, wrench, lower, upper, lower_index, upper_index, gamma_s
         offset += 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def answer_checks(gamma, wrench, lower, upper, answer, torque_scale, torques, numbers):
     """τ = answer·``torque_scale`` into ``torques``; ``numbers`` ← (finite, residual, relative, violation, relative violation).
 
@@ -258,7 +262,7 @@ DAQP_MULTIPLIERS, QUADPROG_MULTIPLIERS = 0, 1
 (d equalities, then the finite lower and upper limits, all ≥ 0; Gx = Cλ)."""
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def qp_multipliers_pass(
     gamma, lower, upper, answer, multipliers, convention, lower_index, upper_index, gamma_scale, torque_scale, weights, kkt_rtol
 ):
@@ -273,38 +277,43 @@ def qp_multipliers_pass(
     instead, and the two agree where both apply.
     """
     n_actuators, task_dim = gamma.shape
+    if convention == DAQP_MULTIPLIERS:  # −λ read in place: nothing allocated
+        bounds, equalities = multipliers[:n_actuators], multipliers[n_actuators : n_actuators + task_dim]
+        return _kkt_holds(gamma, lower, upper, answer, bounds, equalities, -1.0, gamma_scale, torque_scale, weights, kkt_rtol)
     bound_multipliers = np.zeros(n_actuators)
     equality = np.empty(task_dim)
-    if convention == DAQP_MULTIPLIERS:
-        for i in range(n_actuators):
-            bound_multipliers[i] = -multipliers[i]
-        for j in range(task_dim):
-            equality[j] = -multipliers[n_actuators + j]
-    else:
-        for j in range(task_dim):
-            equality[j] = multipliers[j]
-        offset = task_dim
-        for i in lower_index:
-            bound_multipliers[i] += multipliers[offset]
-            offset += 1
-        for i in upper_index:
-            bound_multipliers[i] -= multipliers[offset]
-            offset += 1
+    for j in range(task_dim):
+        equality[j] = multipliers[j]
+    offset = task_dim
+    for i in lower_index:
+        bound_multipliers[i] += multipliers[offset]
+        offset += 1
+    for i in upper_index:
+        bound_multipliers[i] -= multipliers[offset]
+        offset += 1
+    return _kkt_holds(gamma, lower, upper, answer, bound_multipliers, equality, 1.0, gamma_scale, torque_scale, weights, kkt_rtol)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _kkt_holds(gamma, lower, upper, answer, bounds, equalities, sign, gamma_scale, torque_scale, weights, kkt_rtol):
+    """The conditions of :func:`qp_multipliers_pass` with ν = sign·``bounds`` and λ = sign·``equalities``."""
+    n_actuators, task_dim = gamma.shape
     scale = 1e-300
     for i in range(n_actuators):
         scale = max(scale, abs(weights[i] * answer[i]))
     for i in range(n_actuators):
-        fitted = bound_multipliers[i]
+        bound = sign * bounds[i]
+        fitted = bound
         for j in range(task_dim):
-            fitted += gamma[i, j] / gamma_scale * equality[j]
+            fitted += gamma[i, j] / gamma_scale * (sign * equalities[j])
         if not abs(weights[i] * answer[i] - fitted) <= kkt_rtol * scale:
             return False
         low, high = lower[i] / torque_scale, upper[i] / torque_scale
         at_lower = np.isfinite(low) and answer[i] <= low + kkt_rtol * max(1.0, abs(low))
         at_upper = np.isfinite(high) and answer[i] >= high - kkt_rtol * max(1.0, abs(high))
-        if bound_multipliers[i] > kkt_rtol * scale and not at_lower:
+        if bound > kkt_rtol * scale and not at_lower:
             return False
-        if bound_multipliers[i] < -kkt_rtol * scale and not at_upper:
+        if bound < -kkt_rtol * scale and not at_upper:
             return False
     return True
 

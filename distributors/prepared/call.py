@@ -237,15 +237,30 @@ class PreparedCall:
             Another thread is inside this call (its work arrays would be shared: wrong answers, or a crash in a
             solver). Prepare one call per thread.
         """
-        if not self._in_use.acquire(blocking=False):
+        if not self._in_use.acquire(False):  # positional: a keyword costs 0.15 µs a call
             raise ConcurrentUseError(
                 "this prepared call is in use by another thread; a prepared call serves one thread at a time: "
                 "prepare one per thread (distributor.prepare(...))"
             )
         try:
-            if cones is None and self.cones is None:
-                return self._solve(gamma, wrench)
-            return self._solve_with_cones(gamma, wrench, self.cones if cones is None else self._checked_cones(cones))
+            if cones is not None or self.cones is not None:
+                return self._solve_with_cones(gamma, wrench, self.cones if cones is None else self._checked_cones(cones))
+            # the fast path, written out here rather than in methods: a control loop's call pays for each Python frame
+            gamma_shape, gamma_strides, wrench_shape, wrench_strides = self._layout
+            if not (
+                type(gamma) is np.ndarray
+                and type(wrench) is np.ndarray
+                and gamma.dtype is _FLOAT64
+                and wrench.dtype is _FLOAT64
+                and gamma.shape == gamma_shape
+                and wrench.shape == wrench_shape
+                and gamma.strides == gamma_strides
+                and wrench.strides == wrench_strides
+            ):
+                gamma, wrench = self._checked(gamma, wrench)
+            fast = self._fast
+            answer = None if fast is None else fast(gamma, wrench)
+            return self.general(gamma, wrench) if answer is None else answer
         finally:
             self._in_use.release()
 
@@ -281,15 +296,6 @@ class PreparedCall:
             if answer is not None:
                 return answer
         return self.general(gamma, wrench, cones)
-
-    def _solve(self, gamma: ArrayLike, wrench: ArrayLike) -> InstanceResult:
-        """:meth:`__call__` once the call is this thread's."""
-        gamma, wrench = self._arrays(gamma, wrench)
-        if self._fast is not None:
-            answer = self._fast(gamma, wrench)
-            if answer is not None:
-                return answer
-        return self.general(gamma, wrench)
 
     def _arrays(self, gamma: ArrayLike, wrench: ArrayLike) -> tuple[Array, Array]:
         """Γ and w as they are when they already are C-contiguous float64 arrays of the prepared shapes (the common

@@ -45,7 +45,7 @@ FEASIBLE_RTOL = 1e-10
 times tighter than the checks every answer then passes, 1e-9)."""
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def fill_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, constraints, high, low):
     """daqp's data at unit scale: the balance rows (Γ/a)ᵀ into ``constraints[:d, :r]`` (the rows ±τᵢ − t are
     the caller's, made once), the limits l·a/b, u·a/b as τ's simple bounds and w/b as the balance rows' bounds."""

@@ -23,14 +23,15 @@ from distributors.checks.pipeline import (
     as_certified,
     batch_stage,
     proven_infeasible_message,
-    settled_along,
     shared_limits,
 )
 from distributors.checks.verification import CERTIFICATE, FACET_PROOF_MAX_NORMALS
-from distributors.core.distribution import Status
+from distributors.core.distribution import SolverReport, Status
 from distributors.core.problem import Array, ForceProblem, rank_threshold
 from distributors.geometry.zonotope import instance_outside_test
 from distributors.kernels import instance as kernels
+from distributors.kernels.baselines import warm_blocks
+from distributors.kernels.warmup import read_only
 from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, first_limits
 
 KKT_RTOL = 1e-6
@@ -112,7 +113,7 @@ def qp_fast(
         _, residual, relative, violation, _, _ = numbers.tolist()
         return InstanceResult(torques.copy(), Status.OK, residual, relative, violation)
 
-    fast.settle, fast.torques = settle, torques  # type: ignore[attr-defined]  # the batch stage's loop
+    fast.settle = settle  # type: ignore[attr-defined]  # a solve without the record (the cable methods' witness)
     return fast
 
 
@@ -125,10 +126,7 @@ def _daqp_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
     """
     import daqp
 
-    n_actuators = weights.size
-    cost, linear = np.diag(weights), np.zeros(n_actuators)
-    sense = np.zeros(n_actuators + task_dim, dtype=np.intc)
-    sense[n_actuators:] = EQUALITY
+    cost, linear, sense = qp_model_data(weights, task_dim)
     inputs, data, transposed, high, low = kernels.daqp_inputs, space.data, space.transposed, space.high, space.low
     none = np.zeros(0)
     model = daqp.Model()
@@ -144,15 +142,15 @@ def _daqp_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
                 model.setup(cost, linear, transposed, high, low, sense)
                 state["set up"] = True
             solution, _, exit_flag, info = model.solve()
+            if exit_flag > 0:
+                return solution, info["lam"]
         except Exception:  # distribute keeps the backend's error as the instance's message
             state["set up"] = False
             return None, none
         if exit_flag == DAQP_INFEASIBLE:  # the model stays warm: a later answer from it is checked like every answer
             return None, INFEASIBLE_FLAG
-        if exit_flag <= 0:
-            state["set up"] = False  # the next call starts afresh
-            return None, none
-        return solution, (info.get("lam", none) if isinstance(info, dict) else none)
+        state["set up"] = False  # the next call starts afresh
+        return None, none
 
     return solve
 
@@ -278,22 +276,93 @@ def _quadprog_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
 WARM_STATUS = "solved (a warm daqp model, KKT checked)"
 """The backend's text of an instance the warm-model stage settled."""
 
+BLOCK = 512
+"""Instances per compiled block of the warm-model stage (its data made before the block's solves, its answers checked
+after them): large enough that the two compiled calls cost nothing per instance, small enough that the block's
+data stay in cache."""
+
 
 def warm_model_stage(
     weights: Array, *, rcond: float | None, equilibrium_rtol: float, limit_atol: float, time_limit: float | None
 ) -> Stage:
     """The batch's first stage for the exact active-set QP backends: one warm ``daqp.Model`` run along the batch in
-    order (each solve starts from the last instance's active set), through the prepared call's fast path
-    (:func:`qp_fast`: the same unit scale and rank certificate, τ scaled back, and every check of the pipeline, its
-    KKT conditions from daqp's own multipliers, compiled). It applies where every instance has the first's limits;
-    an instance it does not settle (an infeasible one, a failed check, a time-out) goes on to the backend's stage,
-    as it would have without it. τ is the QP's unique minimiser either way."""
+    order (each solve starts from the last instance's active set), on the prepared call's numbers
+    (:func:`warm_model_attempt`). It applies where every instance has the first's limits; an instance it does not
+    settle (an infeasible one, a failed check, a time-out) goes on to the backend's stage, as it would have without
+    it. τ is the QP's unique minimiser either way."""
 
     def attempt(problem: ForceProblem) -> Attempt:
-        fast = qp_fast(
-            "daqp", weights, problem.task_dim, first_limits(problem), rcond=rcond, equilibrium_rtol=equilibrium_rtol,
-            limit_atol=limit_atol, time_limit=time_limit,
-        )  # fmt: skip
-        return settled_along(problem, fast.settle, fast.torques)  # type: ignore[attr-defined]
+        return warm_model_attempt(
+            problem, weights, rcond=rcond, equilibrium_rtol=equilibrium_rtol, limit_atol=limit_atol, time_limit=time_limit
+        )
 
     return batch_stage(attempt, status_text=WARM_STATUS, applies=shared_limits, judge=as_certified)
+
+
+def warm_model_attempt(
+    problem: ForceProblem,
+    weights: Array,
+    *,
+    rcond: float | None,
+    equilibrium_rtol: float,
+    limit_atol: float,
+    time_limit: float | None,
+) -> Attempt:
+    """The limits QP of every instance on one warm daqp model, in blocks of :data:`BLOCK`: the block's unit scales
+    with the rank certificate and daqp's data in one compiled call, then a plain loop of daqp's solves, then every
+    check of the pipeline on the block's answers in one compiled call (the equilibrium, the limits, the KKT conditions
+    from daqp's multipliers: :mod:`distributors.kernels.baselines.warm_blocks`). The same numbers as the prepared
+    call's fast path (:func:`qp_fast`), with two compiled calls a block rather than two an instance. The instances
+    share the first one's limits (the stage's ``applies``)."""
+    import daqp
+
+    size, n_actuators, task_dim = problem.size, problem.n_actuators, problem.task_dim
+    limits = first_limits(problem)
+    gamma, wrench = read_only(np.ascontiguousarray(problem.gamma, dtype=np.float64), np.ascontiguousarray(problem.wrench))
+    threshold = rank_threshold(n_actuators, task_dim, rcond)
+    lower_index, upper_index = np.flatnonzero(np.isfinite(limits.lower)), np.flatnonzero(np.isfinite(limits.upper))
+    tolerances = np.array([equilibrium_rtol, limit_atol, KKT_RTOL])
+    cost, linear, sense = qp_model_data(weights, task_dim)
+    torques, accepted = np.full((size, n_actuators), np.nan), np.zeros(size, dtype=bool)
+    model, set_up, clock, rows = daqp.Model(), False, time.perf_counter, n_actuators + task_dim
+    for start in range(0, size, BLOCK):
+        block = slice(start, min(start + BLOCK, size))
+        count = block.stop - start
+        transposed, high, low = np.empty((count, task_dim, n_actuators)), np.empty((count, rows)), np.empty((count, rows))
+        scales = np.empty((count, 2))
+        inputs = (gamma[block], wrench[block], limits.lower, limits.upper)
+        warm_blocks.qp_block_inputs(*inputs, threshold, transposed, high, low, scales)
+        answers, multipliers, solved = np.zeros((count, n_actuators)), np.zeros((count, rows)), np.zeros(count, dtype=bool)
+        for k in np.flatnonzero(scales[:, 0]).tolist():
+            started = clock()
+            try:
+                if set_up:  # the active set of the last instance is kept: a warm start
+                    model.update(A=transposed[k], bupper=high[k], blower=low[k])
+                else:
+                    model.setup(cost, linear, transposed[k], high[k], low[k], sense)
+                    set_up = True
+                solution, _, exit_flag, info = model.solve()
+                if exit_flag <= 0:
+                    set_up = exit_flag == DAQP_INFEASIBLE  # the model stays warm after an infeasible instance only
+                    continue
+                # copied at once: daqp's arrays kept alive would cost more than the copies (fresh memory, collections)
+                answers[k], multipliers[k] = solution, info["lam"]
+            except Exception:  # noqa: BLE001 - the backend's stage decides, and keeps its error as the message
+                set_up = False
+                continue
+            solved[k] = time_limit is None or clock() - started <= time_limit
+        accepted[block] = warm_blocks.qp_block_checks(
+            *inputs, weights, lower_index, upper_index, tolerances,
+            answers, multipliers, solved, scales, torques[block],
+        )  # fmt: skip
+    report = SolverReport.blank(size)
+    report.claimed_solved[:] = accepted
+    return Attempt(torques=torques, report=report, certified=accepted)
+
+
+def qp_model_data(weights: Array, task_dim: int) -> tuple[Array, Array, np.ndarray]:
+    """daqp's H = W, f = 0 and the constraint senses (r simple bounds, then d equalities) of the limits QP."""
+    n_actuators = weights.size
+    sense = np.zeros(n_actuators + task_dim, dtype=np.intc)
+    sense[n_actuators:] = EQUALITY
+    return np.diag(weights), np.zeros(n_actuators), sense
