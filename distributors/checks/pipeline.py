@@ -455,22 +455,6 @@ def as_certified(problem: ForceProblem, torques: Array, attempt: Attempt) -> npt
     return attempt.certified
 
 
-def settled_along(problem: ForceProblem, settle: Callable[[Array, Array], bool], answer: Array) -> Attempt:
-    """The attempt of ``settle(gamma_k, wrench_k)`` run along the batch in order (a warm solver model carries each
-    instance's active set to the next): where it returns True its answer, then in ``answer``, passed every check, and
-    the instance is claimed and certified. For :func:`batch_stage`, which times it and fills the report."""
-    size = problem.size
-    torques = np.full((size, problem.n_actuators), np.nan)
-    accepted = np.zeros(size, dtype=bool)
-    gamma, wrench = np.ascontiguousarray(problem.gamma), np.ascontiguousarray(problem.wrench)
-    for k in range(size):
-        if settle(gamma[k], wrench[k]):
-            torques[k], accepted[k] = answer, True
-    report = SolverReport.blank(size)
-    report.claimed_solved[:] = accepted
-    return Attempt(torques=torques, report=report, certified=accepted)
-
-
 def batch_stage(
     attempt: Callable[[ForceProblem], Attempt],
     *,

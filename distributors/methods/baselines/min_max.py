@@ -24,7 +24,6 @@ from distributors.checks.pipeline import (
     batch_stage,
     indexed,
     per_instance_stage,
-    settled_along,
     shared_limits,
     solve_in_stages,
     validated_time_limit,
@@ -37,7 +36,9 @@ from distributors.core.problem import Array, ForceProblem, rank_threshold
 from distributors.core.rows import row_max
 from distributors.kernels import instance as kernels
 from distributors.kernels import min_peak_d2, min_peak_limits_d2
+from distributors.kernels.baselines import warm_blocks
 from distributors.kernels.baselines.min_peak_lp import DAQP_INFINITY, certify_peak_lp, fill_peak_lp, peak_lp_layout
+from distributors.kernels.warmup import read_only
 from distributors.methods.baselines.qp import unlimited_instances
 from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, first_limits, timed_out
 
@@ -304,7 +305,7 @@ def min_peak_fast(
             return InstanceResult(torques.copy(), Status.OK, residual, relative, violation, "", {"peak": peak, "objective": peak})
 
         return dual
-    settle = peak_settle(n_actuators, task_dim, limits, rcond=rcond, time_limit=time_limit, fallback=True)
+    settle = peak_settle(n_actuators, task_dim, limits, rcond=rcond, time_limit=time_limit)
     torques, numbers = settle.torques, settle.numbers  # type: ignore[attr-defined]
 
     def fast(gamma: np.ndarray, wrench: np.ndarray) -> InstanceResult | None:
@@ -317,11 +318,12 @@ def min_peak_fast(
 
 
 def peak_settle(
-    n_actuators: int, task_dim: int, limits: InstanceLimits, *, rcond: float | None, time_limit: float | None, fallback: bool
+    n_actuators: int, task_dim: int, limits: InstanceLimits, *, rcond: float | None, time_limit: float | None
 ) -> Callable[[np.ndarray, np.ndarray], bool]:
-    """``settle(gamma, wrench)``: the LP of one instance as the prepared call and the batch's warm stage solve it, True
-    where its answer passed every check. Unit scale with the rank certificate, the certified warm daqp LP
-    (:func:`_daqp_peak_solver`), with ``fallback`` then the warm HiGHS model for what that cannot certify; τ scaled
+    """``settle(gamma, wrench)``: the LP of one instance as the prepared call solves it, True where its answer passed
+    every check. Unit scale with the rank certificate, the certified warm daqp LP (:func:`_daqp_peak_solver`, on the
+    numbers of the batch's warm stage, :func:`warm_lp_attempt`), then the warm HiGHS model for what that cannot
+    certify; τ scaled
     back and checked (:func:`~distributors.kernels.instance.answer_checks`). After a True, ``settle.torques`` holds
     τ, ``settle.numbers`` the checks' numbers and ``settle.peak[0]`` max|τᵢ|."""
     threshold = rank_threshold(n_actuators, task_dim, rcond)
@@ -336,7 +338,7 @@ def peak_settle(
             return False
         started = time.perf_counter()
         answer, peak = solve(gamma, wrench, gamma_scale, wrench_scale)
-        if answer is None and fallback:  # not certified (or daqp failed): the warm HiGHS model, as distribute's stage
+        if answer is None:  # not certified (or daqp failed): the warm HiGHS model, as distribute's stage
             if not highs:
                 highs.append(_highs_solver(n_actuators, task_dim, limits))
             answer, peak = highs[0](gamma, wrench, gamma_scale, wrench_scale), None
@@ -366,12 +368,47 @@ def warm_lp_stage(*, rcond: float | None, time_limit: float | None) -> Stage:
     as it would have without it. The peak is the LP's optimum either way."""
 
     def attempt(problem: ForceProblem) -> Attempt:
-        settle = peak_settle(
-            problem.n_actuators, problem.task_dim, first_limits(problem), rcond=rcond, time_limit=time_limit, fallback=False
-        )
-        return settled_along(problem, settle, settle.torques)  # type: ignore[attr-defined]
+        return warm_lp_attempt(problem, rcond=rcond, time_limit=time_limit)
 
     return batch_stage(attempt, status_text=WARM_LP_STATUS, applies=shared_limits, judge=as_certified)
+
+
+LP_BLOCK = 256
+"""Instances per compiled block of the warm LP stage (the LP's rows are (d + 2r) × (r + 1) an instance)."""
+
+
+def warm_lp_attempt(problem: ForceProblem, *, rcond: float | None, time_limit: float | None) -> Attempt:
+    """The LP of every instance on one warm daqp model, in blocks of :data:`LP_BLOCK`: the block's unit scales with
+    the rank certificate and daqp's data in one compiled call, then a plain loop of daqp's solves, then the polished
+    vertices, their dual bounds and the checks of the block in one compiled call
+    (:mod:`distributors.kernels.baselines.warm_blocks`). The same numbers as the prepared call's
+    (:func:`peak_settle`, without its HiGHS fallback). The instances share the first one's limits."""
+    size, n_actuators, task_dim = problem.size, problem.n_actuators, problem.task_dim
+    limits = first_limits(problem)
+    gamma, wrench = read_only(np.ascontiguousarray(problem.gamma, dtype=np.float64), np.ascontiguousarray(problem.wrench))
+    threshold = rank_threshold(n_actuators, task_dim, rcond)
+    model = _PeakModel(n_actuators, task_dim)
+    torques, peaks, accepted = np.full((size, n_actuators), np.nan), np.full(size, np.nan), np.zeros(size, dtype=bool)
+    clock, columns = time.perf_counter, n_actuators + 1
+    for start in range(0, size, LP_BLOCK):
+        block = slice(start, min(start + LP_BLOCK, size))
+        count = block.stop - start
+        constraints = np.repeat(model.constraints[None], count, axis=0)
+        high, low = np.repeat(model.high[None], count, axis=0), np.repeat(model.low[None], count, axis=0)
+        scales = np.empty((count, 2))
+        inputs = (gamma[block], wrench[block], limits.lower, limits.upper)
+        warm_blocks.peak_block_inputs(*inputs, threshold, constraints, high, low, scales)
+        answers, solved = np.zeros((count, columns)), np.zeros(count, dtype=bool)
+        for k in np.flatnonzero(scales[:, 0]).tolist():
+            started = clock()
+            answer = model.solve(constraints[k], high[k], low[k])
+            if answer is not None:
+                answers[k] = answer
+                solved[k] = time_limit is None or clock() - started <= time_limit
+        accepted[block] = warm_blocks.peak_block_checks(*inputs, PEAK_RTOL, answers, solved, scales, torques[block], peaks[block])
+    report = SolverReport.blank(size)
+    report.claimed_solved[:] = accepted
+    return Attempt(torques=torques, report=report, certified=accepted)
 
 
 PEAK_RTOL = 1e-9
@@ -379,50 +416,66 @@ PEAK_RTOL = 1e-9
 duality: no τ has a smaller peak), as the d = 2 kernels' (:data:`DUALITY_RTOL`)."""
 
 
+class _PeakModel:
+    """One daqp model of the LP (a zero Hessian) kept warm between solves, with the rows ±τᵢ − t and the bounds that
+    do not change (``constraints``, ``high``, ``low``: the balance rows and their bounds are each instance's)."""
+
+    def __init__(self, n_actuators: int, task_dim: int) -> None:
+        import daqp
+
+        variables = n_actuators + 1
+        self.constraints = np.zeros((task_dim + 2 * n_actuators, variables))
+        peak_rows = slice(task_dim, task_dim + n_actuators)
+        self.constraints[peak_rows, :n_actuators] = np.eye(n_actuators)  # τᵢ − t ≤ 0
+        self.constraints[peak_rows, n_actuators] = -1.0
+        self.constraints[task_dim + n_actuators :, :n_actuators] = np.eye(n_actuators)  # τᵢ + t ≥ 0
+        self.constraints[task_dim + n_actuators :, n_actuators] = 1.0
+        count = variables + task_dim + 2 * n_actuators
+        self.high, self.low = np.zeros(count), np.zeros(count)
+        self.high[n_actuators] = DAQP_INFINITY  # 0 ≤ t
+        self.low[variables + task_dim : variables + task_dim + n_actuators] = -DAQP_INFINITY
+        self.high[variables + task_dim + n_actuators :] = DAQP_INFINITY
+        self.sense = np.zeros(count, dtype=np.intc)
+        self.sense[variables : variables + task_dim] = EQUALITY
+        self.cost, self.hessian = np.zeros(variables), np.zeros((variables, variables))
+        self.cost[n_actuators] = 1.0
+        self.model, self.set_up = daqp.Model(), False
+
+    def solve(self, constraints: Array, high: Array, low: Array) -> Array | None:
+        """daqp's answer (τ, t) at unit scale, or None where it fails (infeasible limits among the causes); after a
+        failure the next solve sets the model up afresh."""
+        try:
+            if self.set_up:  # the active set of the last solve is kept: a warm start
+                self.model.update(A=constraints, bupper=high, blower=low)
+            else:
+                self.model.setup(self.hessian, self.cost, constraints, high, low, self.sense)
+                self.set_up = True
+            answer, _, exit_flag, _ = self.model.solve()
+        except Exception:  # noqa: BLE001 - the HiGHS model decides
+            self.set_up = False
+            return None
+        if exit_flag <= 0:
+            self.set_up = False
+            return None
+        return answer
+
+
 def _daqp_peak_solver(n_actuators: int, task_dim: int, limits: InstanceLimits):
     """``solve(gamma, wrench, a, b)``: τ at unit scale and its peak, from one daqp model kept warm between calls (the LP
-    with a zero Hessian), polished to its vertex and certified optimal by its dual bound
+    with a zero Hessian, :class:`_PeakModel`), polished to its vertex and certified optimal by its dual bound
     (:func:`~distributors.kernels.baselines.min_peak_lp.certify_peak_lp`); (None, 0) where the bound does not meet
     the peak within :data:`PEAK_RTOL`, or daqp fails (infeasible limits among them)."""
-    import daqp
-
-    variables = n_actuators + 1
-    constraints = np.zeros((task_dim + 2 * n_actuators, variables))
-    peak_rows = slice(task_dim, task_dim + n_actuators)
-    constraints[peak_rows, :n_actuators] = np.eye(n_actuators)  # τᵢ − t ≤ 0
-    constraints[peak_rows, n_actuators] = -1.0
-    constraints[task_dim + n_actuators :, :n_actuators] = np.eye(n_actuators)  # τᵢ + t ≥ 0
-    constraints[task_dim + n_actuators :, n_actuators] = 1.0
-    count = variables + task_dim + 2 * n_actuators
-    high, low = np.zeros(count), np.zeros(count)
-    high[n_actuators] = DAQP_INFINITY  # 0 ≤ t
-    low[variables + task_dim : variables + task_dim + n_actuators] = -DAQP_INFINITY
-    high[variables + task_dim + n_actuators :] = DAQP_INFINITY
-    sense = np.zeros(count, dtype=np.intc)
-    sense[variables : variables + task_dim] = EQUALITY
-    cost, hessian = np.zeros(variables), np.zeros((variables, variables))
-    cost[n_actuators] = 1.0
+    peak_model = _PeakModel(n_actuators, task_dim)
+    constraints, high, low, solve_lp = peak_model.constraints, peak_model.high, peak_model.low, peak_model.solve
     torques = np.empty(n_actuators)
     floats, integers = peak_lp_layout(n_actuators, task_dim)
     space, pivots = np.zeros(floats), np.zeros(integers, dtype=np.int64)
     lower, upper = limits.lower, limits.upper
-    model = daqp.Model()
-    state = {"set up": False}
 
     def solve(gamma: np.ndarray, wrench: np.ndarray, gamma_scale: float, wrench_scale: float) -> tuple[np.ndarray | None, float]:
         fill_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, constraints, high, low)
-        try:
-            if state["set up"]:  # the active set of the last call is kept: a warm start
-                model.update(A=constraints, bupper=high, blower=low)
-            else:
-                model.setup(hessian, cost, constraints, high, low, sense)
-                state["set up"] = True
-            answer, _, exit_flag, _ = model.solve()
-        except Exception:  # noqa: BLE001 - the HiGHS model decides
-            state["set up"] = False
-            return None, 0.0
-        if exit_flag <= 0:
-            state["set up"] = False  # the next call starts afresh
+        answer = solve_lp(constraints, high, low)
+        if answer is None:
             return None, 0.0
         peak, bound = certify_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, answer, torques, space, pivots)
         if not peak - bound <= PEAK_RTOL * peak:
