@@ -210,7 +210,8 @@ class Distributor(abc.ABC):
         """The valid instances of full rank; the others of rank < d are marked SINGULAR (in place)."""
         solvable = problem.valid.copy()
         valid_index = np.flatnonzero(problem.valid)
-        singular_index = valid_index[~full_rank_mask(problem.gamma[valid_index], self.rcond)]
+        valid = problem.gamma if valid_index.size == problem.size else problem.gamma[valid_index]  # no copy of a whole batch
+        singular_index = valid_index[~full_rank_mask(valid, self.rcond)]
         status[singular_index] = Status.SINGULAR
         messages[singular_index] = "rank of gamma is below d"
         solvable[singular_index] = False

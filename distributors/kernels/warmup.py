@@ -10,8 +10,10 @@ import tempfile
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numba import typeof
 
 
 @dataclass(frozen=True)
@@ -105,6 +107,26 @@ def read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
         view.flags.writeable = False
         views.append(view)
     return tuple(views)
+
+
+def direct_entry(dispatcher: Any, *examples: Any) -> Callable[..., Any]:
+    """The compiled entry point of the numba ``dispatcher`` for the argument types of ``examples`` (compiled, or loaded
+    from the cache, here), else the dispatcher itself.
+
+    A dispatcher call first finds the types of its arguments and the specialisation for them (about 0.25 µs and
+    50 ns an array); the entry point unboxes them as the specialisation's types directly. So a caller may use it only
+    where every argument has the examples' types at every call (dtype, number of dimensions, layout): its own buffers,
+    and inputs it has checked to be C-contiguous float64 arrays of fixed shapes. A read-only array in place of a
+    writeable one is read as it is (a kernel that never writes it is not affected). The prepared calls' fast paths,
+    which pay it on every control cycle, use it; where numba does not offer the entry point, the dispatcher is used.
+    """
+    try:
+        signature = tuple(typeof(example) for example in examples)
+        if signature not in dispatcher.overloads:
+            dispatcher.compile(signature)
+        return dispatcher.overloads[signature].entry_point
+    except Exception:  # noqa: BLE001 - an internal of numba's that a version may lack: the dispatcher is always right
+        return dispatcher
 
 
 def kernel_inputs(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:

@@ -402,8 +402,8 @@ def _compile_box_qp() -> None:
         torques, _, _, _ = dual_newton_compiled(
             gamma, wrench, weights, lower, upper, tolerance=1e-13, max_iterations=30, line_search_steps=30, diverged=1e10
         )
-        # read-only Γ and w for a whole batch, copies for a sub-batch; the limits as given (read-only once broadcast)
-        # or, without limits, as ±inf filled in (writeable copies)
-        for data in ((gamma, wrench), read_only(gamma, wrench)):
-            for bounds in ((lower, upper), (-np.inf, np.inf)):
+        # read-only Γ and w for a whole batch, copies for a sub-batch; the limits as given (read-only once broadcast,
+        # copies in a sub-batch) or, without limits, as ±inf filled in (writeable copies)
+        for data in ((gamma, wrench), read_only(gamma, wrench), (*read_only(gamma), wrench)):  # w scaled, Γ not
+            for bounds in ((lower, upper), read_only(lower, upper), (-np.inf, np.inf)):
                 screen_box_qp(*data, *bounds, torques, weights, equilibrium_rtol=1e-9, limit_atol=1e-8)

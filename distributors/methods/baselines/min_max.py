@@ -38,7 +38,7 @@ from distributors.kernels import instance as kernels
 from distributors.kernels import min_peak_d2, min_peak_limits_d2
 from distributors.kernels.baselines import warm_blocks
 from distributors.kernels.baselines.min_peak_lp import DAQP_INFINITY, certify_peak_lp, fill_peak_lp, peak_lp_layout
-from distributors.kernels.warmup import read_only
+from distributors.kernels.warmup import direct_entry, read_only
 from distributors.methods.baselines.qp import unlimited_instances
 from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, first_limits, timed_out
 
@@ -331,9 +331,12 @@ def peak_settle(
     solve = _daqp_peak_solver(n_actuators, task_dim, limits)
     highs: list = []  # the warm HiGHS model, made at the first answer daqp's cannot certify
     work, torques, numbers, peaks = np.empty((task_dim, task_dim)), np.empty(n_actuators), np.empty(6), [0.0]
+    gamma_example, wrench_example = np.zeros((n_actuators, task_dim)), np.zeros(task_dim)
+    scales = direct_entry(kernels.unit_scale_certified, gamma_example, wrench_example, threshold, work)
+    checks = direct_entry(kernels.answer_checks, gamma_example, wrench_example, lower, upper, torques, 1.0, torques, numbers)
 
     def settle(gamma: np.ndarray, wrench: np.ndarray) -> bool:
-        gamma_scale, wrench_scale = kernels.unit_scale_certified(gamma, wrench, threshold, work)
+        gamma_scale, wrench_scale = scales(gamma, wrench, threshold, work)
         if gamma_scale == 0.0:
             return False
         started = time.perf_counter()
@@ -345,7 +348,7 @@ def peak_settle(
         if answer is None or timed_out(started, time_limit):
             return False
         torque_scale = wrench_scale / gamma_scale
-        kernels.answer_checks(gamma, wrench, lower, upper, answer, torque_scale, torques, numbers)
+        checks(gamma, wrench, lower, upper, answer, torque_scale, torques, numbers)
         if not (numbers[0] == 1.0 and numbers[2] <= 1e-9 and numbers[4] <= 1e-9):
             return False
         # max|τᵢ| of τ = x·b/a: the scales are powers of two, so the peak at unit scale scales exactly
@@ -471,13 +474,16 @@ def _daqp_peak_solver(n_actuators: int, task_dim: int, limits: InstanceLimits):
     floats, integers = peak_lp_layout(n_actuators, task_dim)
     space, pivots = np.zeros(floats), np.zeros(integers, dtype=np.int64)
     lower, upper = limits.lower, limits.upper
+    examples = (np.zeros((n_actuators, task_dim)), np.zeros(task_dim), lower, upper, 1.0, 1.0)
+    fill = direct_entry(fill_peak_lp, *examples, constraints, high, low)
+    certify = direct_entry(certify_peak_lp, *examples, np.zeros(n_actuators + 1), torques, space, pivots)
 
     def solve(gamma: np.ndarray, wrench: np.ndarray, gamma_scale: float, wrench_scale: float) -> tuple[np.ndarray | None, float]:
-        fill_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, constraints, high, low)
+        fill(gamma, wrench, lower, upper, gamma_scale, wrench_scale, constraints, high, low)
         answer = solve_lp(constraints, high, low)
         if answer is None:
             return None, 0.0
-        peak, bound = certify_peak_lp(gamma, wrench, lower, upper, gamma_scale, wrench_scale, answer, torques, space, pivots)
+        peak, bound = certify(gamma, wrench, lower, upper, gamma_scale, wrench_scale, answer, torques, space, pivots)
         if not peak - bound <= PEAK_RTOL * peak:
             return None, 0.0
         return torques, peak

@@ -31,7 +31,7 @@ from distributors.core.problem import Array, ForceProblem, rank_threshold
 from distributors.geometry.zonotope import instance_outside_test
 from distributors.kernels import instance as kernels
 from distributors.kernels.baselines import warm_blocks
-from distributors.kernels.warmup import read_only
+from distributors.kernels.warmup import direct_entry, read_only
 from distributors.prepared.call import FastPath, InstanceLimits, InstanceResult, first_limits
 
 KKT_RTOL = 1e-6
@@ -81,8 +81,10 @@ def qp_fast(
     tolerances = (rank_threshold(n_actuators, task_dim, rcond), equilibrium_rtol, limit_atol, KKT_RTOL)
     space = QPWorkspace(weights, task_dim, limits, convention, tolerances)
     scale_and_solve = (_daqp_solver if backend == "daqp" else _quadprog_solver)(weights, task_dim, space)
-    passes, clock, data, index, torques, numbers = (
-        kernels.qp_answer_passes,
+    gamma_example, wrench_example, vector = np.zeros((n_actuators, task_dim)), np.zeros(task_dim), np.zeros(n_actuators)
+    # Γ and w reach the kernels only as C-contiguous float64 arrays of these shapes, so their entry points take them
+    passes = direct_entry(kernels.qp_answer_passes, gamma_example, wrench_example, vector, vector, space.data, space.index)
+    clock, data, index, torques, numbers = (
         time.perf_counter,
         space.data,
         space.index,
@@ -127,7 +129,8 @@ def _daqp_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
     import daqp
 
     cost, linear, sense = qp_model_data(weights, task_dim)
-    inputs, data, transposed, high, low = kernels.daqp_inputs, space.data, space.transposed, space.high, space.low
+    data, transposed, high, low = space.data, space.transposed, space.high, space.low
+    inputs = direct_entry(kernels.daqp_inputs, np.zeros((weights.size, task_dim)), np.zeros(task_dim), data)
     none = np.zeros(0)
     model = daqp.Model()
     state = {"set up": False}
@@ -258,7 +261,10 @@ def _quadprog_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
     constraints[:, task_dim:] = block
     rhs = np.empty(task_dim + block.shape[1])
     cost, linear = np.diag(weights), np.zeros(n_actuators)
-    inputs, backend, data, index = kernels.quadprog_inputs, quadprog.solve_qp, space.data, space.index
+    backend, data, index = quadprog.solve_qp, space.data, space.index
+    inputs = direct_entry(
+        kernels.quadprog_inputs, np.zeros((n_actuators, task_dim)), np.zeros(task_dim), data, index, constraints, rhs
+    )
     none = np.zeros(0)
 
     def solve(gamma: np.ndarray, wrench: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:

@@ -147,6 +147,24 @@ def test_a_batch_with_shared_limits_runs_on_the_warm_daqp_lp_and_leaves_the_rest
     assert again.torques.tobytes() == result.torques.tobytes()
 
 
+def test_the_warm_lp_blocks_change_nothing(rng, monkeypatch):
+    """The warm LP stage runs in compiled blocks around one model kept across them: in blocks of 7 (and of 1) the
+    batch's statuses, solver statuses and τ are bitwise those of one block, and its infeasible instances too."""
+    import distributors.methods.baselines.min_max as min_max
+
+    gamma, wrench = rng.normal(size=(40, 9, 6)), rng.normal(size=(40, 6))
+    limit = float(np.median([least_peak(g, w, np.full(9, -np.inf), np.full(9, np.inf)) for g, w in zip(gamma, wrench)]))
+    gamma[5, :, 2] = np.nan  # not finite: never solved, in whichever block
+    one = distributors.get("min-max").distribute(gamma, wrench, -limit, limit)
+    assert one.status[5] == distributors.Status.INVALID and (one.status == distributors.Status.INFEASIBLE).any()
+    for size in (7, 1):
+        monkeypatch.setattr(min_max, "LP_BLOCK", size)
+        blocks = distributors.get("min-max").distribute(gamma, wrench, -limit, limit)
+        np.testing.assert_array_equal(blocks.status, one.status)
+        np.testing.assert_array_equal(np.asarray(blocks.solver.solver_status), np.asarray(one.solver.solver_status))
+        assert blocks.torques.tobytes() == one.torques.tobytes()
+
+
 def test_an_answer_between_two_vertices_is_polished_to_the_feasible_one():
     """KNTU's planar cable robot near its grid's edge (tensions ≥ 1 mN): daqp's LP answer has one cable below its
     least tension by 1e-7 of the peak and a second at it, where the optimum has the first at its bound and the second

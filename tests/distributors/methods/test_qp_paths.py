@@ -164,3 +164,22 @@ def test_a_batch_with_one_limit_runs_on_one_warm_daqp_model(rng):
         np.testing.assert_allclose(backwards.torques[::-1][ok], answer.torques[ok], rtol=0, atol=1e-9)
     own = distributors.get("qp-daqp").distribute(gamma, wrench, -0.8 * rng.uniform(0.9, 1.1, (300, 9)), 0.8)
     assert not (own.solver.solver_status == WARM_STATUS).any()  # limits of its own per instance: the backend's stage
+
+
+def test_the_warm_model_blocks_change_nothing(rng, monkeypatch):
+    """The warm-model stage runs in compiled blocks around one daqp model kept across them: in blocks of 7 (and of 1)
+    the statuses, solver statuses and τ are bitwise those of one block, with infeasible and non-finite instances
+    among them."""
+    import distributors.methods.baselines.qp_prepared as qp_prepared
+
+    gamma, wrench = rng.normal(size=(60, 9, 6)), rng.normal(size=(60, 6))
+    wrench[::7] *= 40.0  # out of the limits' reach
+    wrench[3, 1] = np.inf
+    one = distributors.get("qp-daqp").distribute(gamma, wrench, -0.8, 0.8)
+    assert one.status[3] == Status.INVALID and (one.status == Status.INFEASIBLE).any() and one.ok.sum() > 30
+    for size in (7, 1):
+        monkeypatch.setattr(qp_prepared, "BLOCK", size)
+        blocks = distributors.get("qp-daqp").distribute(gamma, wrench, -0.8, 0.8)
+        np.testing.assert_array_equal(blocks.status, one.status)
+        np.testing.assert_array_equal(np.asarray(blocks.solver.solver_status), np.asarray(one.solver.solver_status))
+        assert blocks.torques.tobytes() == one.torques.tobytes()
