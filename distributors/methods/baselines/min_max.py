@@ -385,7 +385,8 @@ def warm_lp_attempt(problem: ForceProblem, *, rcond: float | None, time_limit: f
     the rank certificate and daqp's data in one compiled call, then a plain loop of daqp's solves, then the polished
     vertices, their dual bounds and the checks of the block in one compiled call
     (:mod:`distributors.kernels.baselines.warm_blocks`). The same numbers as the prepared call's
-    (:func:`peak_settle`, without its HiGHS fallback). The instances share the first one's limits."""
+    (:func:`peak_settle`, without its HiGHS fallback). The instances share the first one's limits; the time limit is
+    kept by the block, as in :func:`~distributors.methods.baselines.qp_prepared.warm_model_attempt`."""
     size, n_actuators, task_dim = problem.size, problem.n_actuators, problem.task_dim
     limits = first_limits(problem)
     gamma, wrench = read_only(np.ascontiguousarray(problem.gamma, dtype=np.float64), np.ascontiguousarray(problem.wrench))
@@ -402,12 +403,13 @@ def warm_lp_attempt(problem: ForceProblem, *, rcond: float | None, time_limit: f
         inputs = (gamma[block], wrench[block], limits.lower, limits.upper)
         warm_blocks.peak_block_inputs(*inputs, threshold, constraints, high, low, scales)
         answers, solved = np.zeros((count, columns)), np.zeros(count, dtype=bool)
+        started = clock()
         for k in np.flatnonzero(scales[:, 0]).tolist():
-            started = clock()
             answer = model.solve(constraints[k], high[k], low[k])
             if answer is not None:
-                answers[k] = answer
-                solved[k] = time_limit is None or clock() - started <= time_limit
+                answers[k], solved[k] = answer, True
+        if time_limit is not None and clock() - started > time_limit:  # the block's solves together (see warm_model_attempt)
+            solved[:] = False
         accepted[block] = warm_blocks.peak_block_checks(*inputs, PEAK_RTOL, answers, solved, scales, torques[block], peaks[block])
     report = SolverReport.blank(size)
     report.claimed_solved[:] = accepted

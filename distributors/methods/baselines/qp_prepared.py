@@ -319,7 +319,8 @@ def warm_model_attempt(
     check of the pipeline on the block's answers in one compiled call (the equilibrium, the limits, the KKT conditions
     from daqp's multipliers: :mod:`distributors.kernels.baselines.warm_blocks`). The same numbers as the prepared
     call's fast path (:func:`qp_fast`), with two compiled calls a block rather than two an instance. The instances
-    share the first one's limits (the stage's ``applies``)."""
+    share the first one's limits (the stage's ``applies``). The time limit is kept by the block: where its solves
+    together ran past it, none of them can have run past it alone, and the whole block goes on to the next stage."""
     import daqp
 
     size, n_actuators, task_dim = problem.size, problem.n_actuators, problem.task_dim
@@ -339,8 +340,8 @@ def warm_model_attempt(
         inputs = (gamma[block], wrench[block], limits.lower, limits.upper)
         warm_blocks.qp_block_inputs(*inputs, threshold, transposed, high, low, scales)
         answers, multipliers, solved = np.zeros((count, n_actuators)), np.zeros((count, rows)), np.zeros(count, dtype=bool)
+        started = clock()
         for k in np.flatnonzero(scales[:, 0]).tolist():
-            started = clock()
             try:
                 if set_up:  # the active set of the last instance is kept: a warm start
                     model.update(A=transposed[k], bupper=high[k], blower=low[k])
@@ -356,7 +357,9 @@ def warm_model_attempt(
             except Exception:  # noqa: BLE001 - the backend's stage decides, and keeps its error as the message
                 set_up = False
                 continue
-            solved[k] = time_limit is None or clock() - started <= time_limit
+            solved[k] = True
+        if time_limit is not None and clock() - started > time_limit:  # timed by the block: none of its solves did more
+            solved[:] = False  # the block goes on to the next stage, whose solves are timed one by one
         accepted[block] = warm_blocks.qp_block_checks(
             *inputs, weights, lower_index, upper_index, tolerances,
             answers, multipliers, solved, scales, torques[block],

@@ -303,3 +303,19 @@ def test_a_wrong_backend_answer_is_never_returned_by_the_fast_path(monkeypatch):
     answer = method.prepare(3, 2, -5.0, 5.0)(gamma, wrench)
     assert answer.answered_by == GENERAL and answer.ok
     assert_same(answer, method.distribute(gamma, wrench, -5.0, 5.0), method.capabilities)
+
+
+@pytest.mark.parametrize("name", ["qp-daqp", "min-max"])
+def test_a_time_limit_the_warm_batch_stage_exceeds_leaves_the_block_to_the_next_stage(name):
+    """A batch's warm daqp stage keeps the time limit by the block: with a limit no solve meets, it settles nothing
+    (no instance has its solver status) and the next stage decides, as distribute does with the limit."""
+    from distributors.methods.baselines.min_max import WARM_LP_STATUS
+    from distributors.methods.baselines.qp_prepared import WARM_STATUS
+
+    rng = np.random.default_rng(5)
+    gamma, wrench = rng.normal(size=(30, 9, 6)), rng.normal(size=(30, 6))
+    warm = {"qp-daqp": WARM_STATUS, "min-max": WARM_LP_STATUS}[name]
+    settled = distributors.get(name).distribute(gamma, wrench, -50.0, 50.0)
+    assert settled.ok.all() and (np.asarray(settled.solver.solver_status) == warm).all()
+    strict = distributors.get(name, time_limit=1e-12).distribute(gamma, wrench, -50.0, 50.0)
+    assert not (np.asarray(strict.solver.solver_status) == warm).any()
