@@ -29,7 +29,8 @@ import numpy as np
 import numpy.typing as npt
 
 from distributors.core.problem import Array
-from distributors.kernels.geometry.zonotope import facet_normals_compiled, outside_compiled
+from distributors.kernels.geometry.zonotope import facet_normals_compiled, outside_compiled, outside_instance
+from distributors.kernels.warmup import direct_entry
 
 MAX_NORMALS = 20_000
 """Above C(r, d − 1) candidate normals, the enumeration is refused (the caller uses an LP instead)."""
@@ -162,13 +163,21 @@ def outside_zonotope(gamma: Array, wrench: Array, lower: Array, upper: Array, *,
 
 def instance_outside_test(n_actuators: int, task_dim: int, most: int = MAX_NORMALS) -> Callable[..., bool] | None:
     """:func:`outside_zonotope` for one instance at a time, its row sets made once: ``outside(gamma (r, d), wrench
-    (d,), lower (r,), upper (r,))``; None where d < 2 or C(r, d − 1) exceeds ``most`` (the caller decides otherwise)."""
+    (d,), lower (r,), upper (r,))``; None where d < 2 or C(r, d − 1) exceeds ``most`` (the caller decides otherwise).
+    The caller passes the same kinds of arrays at every call (dtype, dimensions, layout: a prepared call's checked
+    inputs and its own buffers), so the kernel is called through its entry point
+    (:func:`~distributors.kernels.warmup.direct_entry`)."""
     if task_dim < 2 or normal_count(n_actuators, task_dim) > most:
         return None
     sets = np.ascontiguousarray(row_sets(np.zeros((1, n_actuators, task_dim))), dtype=np.int64)
+    space, proven = np.zeros(n_actuators * task_dim + task_dim + 2 * n_actuators), np.zeros(1, dtype=np.bool_)
+
+    entry: list = []  # the kernel's entry point for the caller's types, found at its first call
 
     def outside(gamma: Array, wrench: Array, lower: Array, upper: Array) -> bool:
-        return bool(outside_compiled(gamma[None], wrench[None], lower[None], upper[None], sets, 1e-9)[0])
+        if not entry:
+            entry.append(direct_entry(outside_instance, gamma, wrench, lower, upper, sets, 1e-9, space, proven))
+        return entry[0](gamma, wrench, lower, upper, sets, 1e-9, space, proven)
 
     return outside
 

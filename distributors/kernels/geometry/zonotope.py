@@ -128,6 +128,27 @@ def _outside(gamma, wrench, lower, upper, sets, rtol, proven):
                 break
 
 
+@njit(cache=True, nogil=True)
+def outside_instance(gamma, wrench, lower, upper, sets, rtol, space, proven):
+    """:func:`outside_compiled` for one instance: Γ (r, d) of any layout (a transposed view among them), w (d,) and
+    the limits (r,) copied into ``space`` (r·d + d + 2r floats, the caller's), ``proven`` (1,) the caller's too; so
+    that a prepared call's certificate allocates nothing and makes no views in Python."""
+    n_actuators, task_dim = gamma.shape
+    at = n_actuators * task_dim
+    stacked = space[:at].reshape((1, n_actuators, task_dim))
+    load = space[at : at + task_dim].reshape((1, task_dim))
+    low = space[at + task_dim : at + task_dim + n_actuators].reshape((1, n_actuators))
+    high = space[at + task_dim + n_actuators : at + task_dim + 2 * n_actuators].reshape((1, n_actuators))
+    for i in range(n_actuators):
+        for j in range(task_dim):
+            stacked[0, i, j] = gamma[i, j]
+        low[0, i], high[0, i] = lower[i], upper[i]
+    for j in range(task_dim):
+        load[0, j] = wrench[j]
+    _outside(stacked, load, low, high, sets, rtol, proven)
+    return proven[0]
+
+
 def facet_normals_compiled(gamma: np.ndarray, sets: np.ndarray) -> np.ndarray:
     """Unit normals (N, K, d) of the row sets ``sets`` (K, d − 1) of Γ (N, r, d); NaN for dependent rows."""
     gamma = np.ascontiguousarray(gamma, dtype=np.float64)
@@ -152,3 +173,7 @@ def _compile_zonotope() -> None:
     for data in ((gamma, wrench, lower, upper), read_only(gamma, wrench, lower, upper)):
         facet_normals_compiled(data[0], sets)
         outside_compiled(*data, sets, 1e-9)
+    space, proven = np.zeros(4 * 3 + 3 + 8), np.zeros(1, dtype=np.bool_)
+    single = (gamma[0], wrench[0], lower[0], upper[0])
+    for matrix in (gamma[0], np.ascontiguousarray(gamma[0].T).T):  # Γ as given, and the limits QP's view of (Γ/a)ᵀ
+        outside_instance(matrix, *single[1:], sets, 1e-9, space, proven)

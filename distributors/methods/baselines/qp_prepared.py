@@ -196,6 +196,7 @@ class BoxCertificate:
         self.empty = np.zeros((0, n_actuators))
         self.sense = np.zeros(n_actuators, dtype=np.intc)
         self.set_up = False
+        self.holds = None
         boxed = bool(space.lower_finite.all() and space.upper_finite.all())  # the zonotope's facets need a finite box
         self.outside = instance_outside_test(n_actuators, task_dim, FACET_PROOF_MAX_NORMALS) if boxed else None
 
@@ -248,7 +249,9 @@ class BoxCertificate:
         (:func:`~distributors.kernels.instance.box_certificate_holds`)."""
         if direction is None:
             return False
-        return kernels.box_certificate_holds(transposed, direction, wrench, high, low, kernels.DAQP_INFINITY, self.MARGIN)
+        if self.holds is None:  # its entry point: the buffers' types, and daqp's float64 answers, never change
+            self.holds = direct_entry(kernels.box_certificate_holds, transposed, direction, wrench, high, low, 1.0, 1.0)
+        return self.holds(transposed, direction, wrench, high, low, kernels.DAQP_INFINITY, self.MARGIN)
 
 
 def _quadprog_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):

@@ -122,10 +122,11 @@ def test_a_feasibility_witness_settles_what_the_facets_would_and_spares_their_se
 
 def test_the_one_instance_test_is_the_batched_one_and_an_lp_agrees(rng):
     """The prepared calls' facet test of one instance gives outside_zonotope's verdict, which an independent
-    feasibility LP confirms; too many facets give no test at all."""
+    feasibility LP confirms, for Γ as it is and as a transposed view (each test keeps the kind of arrays it first
+    met); too many facets give no test at all."""
     from distributors.geometry.zonotope import instance_outside_test
 
-    outside = instance_outside_test(8, 6)
+    outside, outside_of_views = instance_outside_test(8, 6), instance_outside_test(8, 6)
     gamma = rng.normal(size=(40, 8, 6))  # w from a τ in the box, stretched by up to 3: some inside, some beyond
     wrench = np.einsum("nrd,nr->nd", gamma, rng.uniform(-1.0, 1.0, (40, 8))) * rng.uniform(0.5, 3.0, (40, 1))
     lower, upper = -np.ones((40, 8)), np.ones((40, 8))
@@ -133,6 +134,8 @@ def test_the_one_instance_test_is_the_batched_one_and_an_lp_agrees(rng):
     assert 5 <= batched.sum() <= 35
     for k in range(40):
         assert outside(gamma[k], wrench[k], lower[k], upper[k]) == bool(batched[k])
+        view = np.ascontiguousarray(gamma[k].T).T  # Γ as the transposed view the limits QP's certificate passes
+        assert outside_of_views(view, wrench[k], lower[k], upper[k]) == bool(batched[k])
         lp = linprog(np.zeros(8), A_eq=gamma[k].T, b_eq=wrench[k], bounds=[(-1.0, 1.0)] * 8, method="highs")
         assert (lp.status == 2) == bool(batched[k])
     assert instance_outside_test(8, 6, most=10) is None and instance_outside_test(3, 1) is None
