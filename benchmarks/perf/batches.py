@@ -89,7 +89,7 @@ def _highs_loop(path: Trajectory, order: np.ndarray) -> dict[str, Callable[[], A
     return {"a warm HiGHS model in a loop": loop, "a warm daqp LP model in a loop": daqp_loop}
 
 
-def batch_rows(count: int = 20_000, *, rounds: int = 3, log: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
+def batch_rows(count: int = 20_000, *, rounds: int = 7, log: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
     """The rows of every (path, method) of :data:`BATCHES`: ``count`` instances (the path's points repeated in order),
     each method's ``distribute`` beside the raw loops, ``rounds`` interleaved rounds."""
     rows: list[dict[str, Any]] = []

@@ -461,7 +461,7 @@ def measure_all(
         ("start-up", startup_rows),
         ("latency", lambda: latency_rows(latency_calls, budget_seconds=latency_budget, log=log) if latency_calls else []),
         ("trajectory latency", lambda: _trajectory_rows(trajectory_calls, path_samples, log) if trajectory_calls else []),
-        ("batches", lambda: batch_rows(2 * trajectory_calls, rounds=max(repeats, 3), log=log) if trajectory_calls else []),
+        ("batches", lambda: batch_rows(2 * trajectory_calls, rounds=max(repeats, 7), log=log) if trajectory_calls else []),
         ("study scaling", lambda: study_rows(study_rounds, perf_row, grid=study_grid) if study_rounds else []),
     ):
         if log is not None:
