@@ -366,7 +366,7 @@ WARM_LP_STATUS = "solved (a warm daqp LP, its vertex certified by its dual bound
 def warm_lp_stage(*, rcond: float | None, time_limit: float | None) -> Stage:
     """The batch's stage before HiGHS: one warm daqp model of the LP run along the batch in order (each solve starts
     from the last instance's active set), each answer polished and certified by its dual bound and checked as the
-    prepared call checks it (:func:`peak_settle`, without its HiGHS fallback). It applies where every instance has the
+    prepared call checks it (:func:`warm_lp_attempt`, in compiled blocks). It applies where every instance has the
     first's limits; an instance it does not certify (an infeasible one, a failed check, a time-out) goes on to HiGHS,
     as it would have without it. The peak is the LP's optimum either way."""
 
