@@ -199,6 +199,10 @@ class BoxCertificate:
         self.holds = None
         boxed = bool(space.lower_finite.all() and space.upper_finite.all())  # the zonotope's facets need a finite box
         self.outside = instance_outside_test(n_actuators, task_dim, FACET_PROOF_MAX_NORMALS) if boxed else None
+        # views of the workspace, made once: (Γ/a)ᵀ (d, r), Γ/a, w/b and the limits at unit scale
+        self.transposed, self.scaled = space.transposed, space.transposed.T
+        self.wrench, self.high, self.low = space.high[n_actuators:], space.high[:n_actuators], space.low[:n_actuators]
+        self.nans = np.full(n_actuators, np.nan)
 
     def infeasible(self) -> InstanceResult | None:
         """The INFEASIBLE answer, or None where no certificate checks: first y = w (the load too large along
@@ -206,10 +210,7 @@ class BoxCertificate:
         :func:`~distributors.checks.verification.certified_infeasible`, compiled; where the box is finite and has at
         most :data:`~distributors.checks.verification.FACET_PROOF_MAX_NORMALS` of them), then y of the bounded least
         squares."""
-        transposed = self.space.transposed  # (Γ/a)ᵀ, (d, r)
-        n_actuators = transposed.shape[1]
-        high, low = self.space.high[:n_actuators], self.space.low[:n_actuators]
-        wrench = self.space.high[n_actuators:]  # w/b
+        transposed, wrench, high, low = self.transposed, self.wrench, self.high, self.low
         if not (
             self.proves(wrench, transposed, wrench, high, low)
             or self.facet_proves(transposed, wrench, high, low)
@@ -217,7 +218,7 @@ class BoxCertificate:
         ):
             return None
         nan = float("nan")
-        return InstanceResult(np.full(n_actuators, nan), Status.INFEASIBLE, nan, nan, nan, DAQP_INFEASIBLE_MESSAGE)
+        return InstanceResult(self.nans.copy(), Status.INFEASIBLE, nan, nan, nan, DAQP_INFEASIBLE_MESSAGE)
 
     def least_squares(self) -> Array | None:
         """y = w − Γᵀτ* of the bounded least squares at unit scale (None where daqp does not solve it)."""
@@ -242,7 +243,8 @@ class BoxCertificate:
 
     def facet_proves(self, transposed: Array, wrench: Array, high: Array, low: Array) -> bool:
         """Whether a facet normal of the zonotope {Γᵀτ : l ≤ τ ≤ u} separates w (a Farkas certificate of its own)."""
-        return self.outside is not None and self.outside(transposed.T, wrench, low, high)
+        scaled = self.scaled if transposed is self.transposed else transposed.T  # the workspace's view, made once
+        return self.outside is not None and self.outside(scaled, wrench, low, high)
 
     def proves(self, direction: Array | None, transposed: Array, wrench: Array, high: Array, low: Array) -> bool:
         """Whether y = ``direction`` proves the box cannot balance w
