@@ -199,8 +199,7 @@ def solve_in_stages(problem: ForceProblem, stages: list[Stage], tolerances: Tole
             proven = _prove_infeasible(problem, remaining, outcome, with_lp=stage.certify_first)
             pending[proven] = False
             remaining = np.flatnonzero(pending)
-        candidates = problem if remaining.size == problem.size else problem.subset(remaining)
-        tried = remaining if stage.applies is None else remaining[stage.applies(candidates)]
+        tried = remaining if stage.applies is None else remaining[stage.applies(problem.subset(remaining))]
         if tried.size == 0:
             continue
         settled = _run_stage(problem, stage, tried, position, last, tolerances, outcome, unsolved_reasons)
@@ -223,7 +222,7 @@ def _run_stage(
     unsolved_reasons: npt.NDArray[np.object_],
 ) -> npt.NDArray[np.bool_]:
     """One stage on the instances ``tried``: writes what it settles into ``outcome``; returns the settled mask."""
-    subproblem = problem if tried.size == problem.size else problem.subset(tried)
+    subproblem = problem.subset(tried)
     scaled, torque_scale = scaled_problem(subproblem, stage.scaling) if stage.scaling != "none" else (subproblem, None)
     attempt = stage.attempt(scaled)
     torques = attempt.torques if torque_scale is None else attempt.torques * torque_scale[:, None]

@@ -186,7 +186,7 @@ class Distributor(abc.ABC):
         meta: dict[str, Any] = {}
         report: SolverReport | None = None
         if index.size:
-            output = self._solve_guarded(problem if index.size == size else problem.subset(index))
+            output = self._solve_guarded(problem.subset(index))
             torques[index] = output.torques
             status[index] = Status.OK if output.status is None else output.status
             if output.messages is not None:

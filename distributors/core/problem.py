@@ -105,7 +105,10 @@ class ForceProblem:
         return any(bound is not None and bool(np.isfinite(bound).any()) for bound in (self.lower, self.upper))
 
     def subset(self, index: npt.NDArray[np.intp]) -> ForceProblem:
-        """The sub-batch at positions ``index`` of this problem (a copy)."""
+        """The sub-batch at positions ``index`` of this problem: the problem itself where ``index`` is every position
+        in order (its arrays are read-only, so nothing is copied for a whole batch), else a copy."""
+        if index.size == self.size and np.array_equal(index, np.arange(self.size)):
+            return self
         return replace(
             self,
             gamma=self.gamma[index],

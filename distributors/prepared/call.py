@@ -245,19 +245,7 @@ class PreparedCall:
         try:
             if cones is not None or self.cones is not None:
                 return self._solve_with_cones(gamma, wrench, self.cones if cones is None else self._checked_cones(cones))
-            # the fast path, written out here rather than in methods: a control loop's call pays for each Python frame
-            gamma_shape, gamma_strides, wrench_shape, wrench_strides = self._layout
-            if not (
-                type(gamma) is np.ndarray
-                and type(wrench) is np.ndarray
-                and gamma.dtype is _FLOAT64
-                and wrench.dtype is _FLOAT64
-                and gamma.shape == gamma_shape
-                and wrench.shape == wrench_shape
-                and gamma.strides == gamma_strides
-                and wrench.strides == wrench_strides
-            ):
-                gamma, wrench = self._checked(gamma, wrench)
+            gamma, wrench = self._arrays(gamma, wrench)
             fast = self._fast
             answer = None if fast is None else fast(gamma, wrench)
             return self.general(gamma, wrench) if answer is None else answer
@@ -299,13 +287,17 @@ class PreparedCall:
 
     def _arrays(self, gamma: ArrayLike, wrench: ArrayLike) -> tuple[Array, Array]:
         """Γ and w as they are when they already are C-contiguous float64 arrays of the prepared shapes (the common
-        case, tested in a few attribute reads), else :meth:`_checked`."""
+        case, tested in a few attribute reads that stop at the first that differs), else :meth:`_checked`."""
+        gamma_shape, gamma_strides, wrench_shape, wrench_strides = self._layout
         if (
             type(gamma) is np.ndarray
             and type(wrench) is np.ndarray
             and gamma.dtype is _FLOAT64
             and wrench.dtype is _FLOAT64
-            and (gamma.shape, gamma.strides, wrench.shape, wrench.strides) == self._layout
+            and gamma.shape == gamma_shape
+            and wrench.shape == wrench_shape
+            and gamma.strides == gamma_strides
+            and wrench.strides == wrench_strides
         ):
             return gamma, wrench
         return self._checked(gamma, wrench)

@@ -9,7 +9,7 @@ from numba import njit
 
 from distributors.core.types import Array
 from distributors.kernels.linear_algebra import solve_small
-from distributors.kernels.warmup import read_only, warm_up
+from distributors.kernels.warmup import kernel_inputs, read_only, warm_up
 
 TINY = float(np.finfo(np.float64).tiny)
 """The smallest positive normal float: the floor of the KKT check's gradient scale."""
@@ -376,11 +376,10 @@ def screen_box_qp(
     """
     count = gamma.shape[0]
     passes = np.empty(count, dtype=np.bool_)
+    # Γ, w and the limits read-only and C-contiguous whatever they were (a whole batch's views, a sub-batch's copies,
+    # limits filled in): one signature
     screen_box_qp_kernel(
-        np.ascontiguousarray(gamma, dtype=np.float64),
-        np.ascontiguousarray(wrench, dtype=np.float64),
-        np.ascontiguousarray(np.broadcast_to(lower, torques.shape), dtype=np.float64),
-        np.ascontiguousarray(np.broadcast_to(upper, torques.shape), dtype=np.float64),
+        *kernel_inputs(gamma, wrench, np.broadcast_to(lower, torques.shape), np.broadcast_to(upper, torques.shape)),
         np.ascontiguousarray(torques, dtype=np.float64),
         np.ascontiguousarray(weights, dtype=np.float64),
         float(equilibrium_rtol),
@@ -402,8 +401,7 @@ def _compile_box_qp() -> None:
         torques, _, _, _ = dual_newton_compiled(
             gamma, wrench, weights, lower, upper, tolerance=1e-13, max_iterations=30, line_search_steps=30, diverged=1e10
         )
-        # read-only Γ and w for a whole batch, copies for a sub-batch; the limits as given (read-only once broadcast,
-        # copies in a sub-batch) or, without limits, as ±inf filled in (writeable copies)
-        for data in ((gamma, wrench), read_only(gamma, wrench), (*read_only(gamma), wrench)):  # w scaled, Γ not
-            for bounds in ((lower, upper), read_only(lower, upper), (-np.inf, np.inf)):
+        # with limits and without (±inf filled in); the screen makes every input read-only and contiguous
+        for data in ((gamma, wrench), read_only(gamma, wrench)):
+            for bounds in ((lower, upper), (-np.inf, np.inf)):
                 screen_box_qp(*data, *bounds, torques, weights, equilibrium_rtol=1e-9, limit_atol=1e-8)

@@ -7,7 +7,7 @@ done here, one compiled call per block of instances rather than two per instance
 helpers as the prepared calls (:mod:`distributors.kernels.instance`, :mod:`distributors.kernels.baselines.min_peak_lp`),
 so that an instance is settled on the same numbers either way:
 
-- :func:`qp_block_inputs` and :func:`peak_block_inputs`: the finite test, the unit scales (a, b) with the rank
+- :func:`block_inputs`: the finite test, the unit scales (a, b) with the rank
   certificate (:func:`~distributors.kernels.instance.unit_scale_certified`), and daqp's data of each instance;
 - :func:`qp_block_checks`: τ = x·b/a, the equilibrium and limit checks and the KKT conditions from daqp's own
   multipliers (:func:`~distributors.kernels.instance.qp_multipliers_pass`);
@@ -35,11 +35,13 @@ from distributors.kernels.warmup import read_only, warm_up
 
 
 @njit(cache=True, nogil=True)
-def qp_block_inputs(gamma, wrench, lower, upper, rcond, transposed, high, low, scales):
+def block_inputs(gamma, wrench, lower, upper, rcond, matrices, high, low, scales, peak):
     """For each instance n of the block Γ (N, r, d), w (N, d): its scales into ``scales[n]`` = (a, b/a), or (0, 0)
-    where Γ, w are not finite or the rank certificate fails; where certified, daqp's A = (Γ/a)ᵀ into
-    ``transposed[n]`` (d, r) and its bounds into ``high[n]``, ``low[n]`` (r + d), as
-    :func:`~distributors.kernels.instance.daqp_inputs` fills the prepared call's."""
+    where Γ, w are not finite or the rank certificate fails; where certified, daqp's data of the instance. For the
+    limits QP (``peak`` False) A = (Γ/a)ᵀ into ``matrices[n]`` (d, r) and its bounds into ``high[n]``, ``low[n]``
+    (r + d), as :func:`~distributors.kernels.instance.daqp_inputs` fills the prepared call's; for the minimum-peak LP
+    the balance rows into ``matrices[n, :d, :r]`` (the rows ±τᵢ − t are the caller's, in every block row) and its
+    bounds (:func:`~distributors.kernels.baselines.min_peak_lp.fill_peak_lp`)."""
     size, _, task_dim = gamma.shape
     work = np.empty((task_dim, task_dim))
     for n in range(size):
@@ -47,7 +49,10 @@ def qp_block_inputs(gamma, wrench, lower, upper, rcond, transposed, high, low, s
         if gamma_scale == 0.0:
             scales[n, 0] = scales[n, 1] = 0.0
             continue
-        fill_daqp(gamma[n], wrench[n], lower, upper, gamma_scale, wrench_scale, transposed[n], high[n], low[n])
+        if peak:
+            fill_peak_lp(gamma[n], wrench[n], lower, upper, gamma_scale, wrench_scale, matrices[n], high[n], low[n])
+        else:
+            fill_daqp(gamma[n], wrench[n], lower, upper, gamma_scale, wrench_scale, matrices[n], high[n], low[n])
         scales[n, 0], scales[n, 1] = gamma_scale, wrench_scale / gamma_scale
 
 
@@ -73,22 +78,6 @@ def qp_block_checks(
         if not accepted[n]:
             torques[n, :] = np.nan
     return accepted
-
-
-@njit(cache=True, nogil=True)
-def peak_block_inputs(gamma, wrench, lower, upper, rcond, constraints, high, low, scales):
-    """The minimum-peak LP's :func:`qp_block_inputs`: for each certified instance, the balance rows (Γ/a)ᵀ into
-    ``constraints[n, :d, :r]`` (the rows ±τᵢ − t are the caller's, in every block row) and the bounds into
-    ``high[n]``, ``low[n]`` (:func:`~distributors.kernels.baselines.min_peak_lp.fill_peak_lp`)."""
-    size, _, task_dim = gamma.shape
-    work = np.empty((task_dim, task_dim))
-    for n in range(size):
-        gamma_scale, wrench_scale = unit_scale_certified(gamma[n], wrench[n], rcond, work)
-        if gamma_scale == 0.0:
-            scales[n, 0] = scales[n, 1] = 0.0
-            continue
-        fill_peak_lp(gamma[n], wrench[n], lower, upper, gamma_scale, wrench_scale, constraints[n], high[n], low[n])
-        scales[n, 0], scales[n, 1] = gamma_scale, wrench_scale / gamma_scale
 
 
 @njit(cache=True, nogil=True)
@@ -127,11 +116,11 @@ def _compile_warm_blocks() -> None:
     lower, upper = read_only(np.full(3, -5.0), np.full(3, 5.0))
     scales, solved = np.zeros((1, 2)), np.ones(1, dtype=np.bool_)
     transposed, high, low = np.zeros((1, 2, 3)), np.zeros((1, 5)), np.zeros((1, 5))
-    qp_block_inputs(gamma, wrench, lower, upper, 1e-12, transposed, high, low, scales)
+    block_inputs(gamma, wrench, lower, upper, 1e-12, transposed, high, low, scales, False)
     index = np.arange(3, dtype=np.int64)
     qp_block_checks(gamma, wrench, lower, upper, np.ones(3), index, index, np.array([1e-9, 1e-9, 1e-6]),
                     np.ones((1, 3)), np.zeros((1, 5)), solved, scales, np.zeros((1, 3)))  # fmt: skip
     constraints, peak_high, peak_low = np.zeros((1, 8, 4)), np.zeros((1, 12)), np.zeros((1, 12))
-    peak_block_inputs(gamma, wrench, lower, upper, 1e-12, constraints, peak_high, peak_low, scales)
+    block_inputs(gamma, wrench, lower, upper, 1e-12, constraints, peak_high, peak_low, scales, True)
     peak_block_checks(gamma, wrench, lower, upper, 1e-9, np.array([[0.0, 1.0, 1.0, 1.0]]), solved, scales,
                       np.zeros((1, 3)), np.zeros(1))  # fmt: skip

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from distributors.kernels.warmup import read_only, warm_up
+from distributors.kernels.warmup import kernel_inputs, read_only, warm_up
 
 DEGENERATE_VOLUME = 1e-12
 """A set of d − 1 rows whose volume √det(AAᵀ) is at most this times max|A|^(d−1) spans no facet (as in the reference)."""
@@ -160,8 +160,8 @@ def facet_normals_compiled(gamma: np.ndarray, sets: np.ndarray) -> np.ndarray:
 def outside_compiled(gamma: np.ndarray, wrench: np.ndarray, lower: np.ndarray, upper: np.ndarray, sets: np.ndarray, rtol: float):
     """Per instance, whether some facet normal ±n of the row sets proves w outside Z (h_Z(n) < nᵀw beyond round-off)."""
     proven = np.empty(gamma.shape[0], dtype=np.bool_)
-    arrays = (np.ascontiguousarray(array, dtype=np.float64) for array in (gamma, wrench, lower, upper))
-    _outside(*arrays, np.ascontiguousarray(sets, dtype=np.int64), float(rtol), proven)
+    # read-only C-contiguous float64 whatever they were (a whole batch's views, a sub-batch's copies): one signature
+    _outside(*kernel_inputs(gamma, wrench, lower, upper), np.ascontiguousarray(sets, dtype=np.int64), float(rtol), proven)
     return proven
 
 

@@ -323,9 +323,8 @@ def peak_settle(
     """``settle(gamma, wrench)``: the LP of one instance as the prepared call solves it, True where its answer passed
     every check. Unit scale with the rank certificate, the certified warm daqp LP (:func:`_daqp_peak_solver`, on the
     numbers of the batch's warm stage, :func:`warm_lp_attempt`), then the warm HiGHS model for what that cannot
-    certify; τ scaled
-    back and checked (:func:`~distributors.kernels.instance.answer_checks`). After a True, ``settle.torques`` holds
-    τ, ``settle.numbers`` the checks' numbers and ``settle.peak[0]`` max|τᵢ|."""
+    certify; τ scaled back and checked (:func:`~distributors.kernels.instance.answer_checks`). After a True,
+    ``settle.torques`` holds τ, ``settle.numbers`` the checks' numbers and ``settle.peak[0]`` max|τᵢ|."""
     threshold = rank_threshold(n_actuators, task_dim, rcond)
     lower, upper = limits.lower, limits.upper
     solve = _daqp_peak_solver(n_actuators, task_dim, limits)
@@ -401,7 +400,7 @@ def warm_lp_attempt(problem: ForceProblem, *, rcond: float | None, time_limit: f
         high, low = np.repeat(model.high[None], count, axis=0), np.repeat(model.low[None], count, axis=0)
         scales = np.empty((count, 2))
         inputs = (gamma[block], wrench[block], limits.lower, limits.upper)
-        warm_blocks.peak_block_inputs(*inputs, threshold, constraints, high, low, scales)
+        warm_blocks.block_inputs(*inputs, threshold, constraints, high, low, scales, True)
         answers, solved = np.zeros((count, columns)), np.zeros(count, dtype=bool)
         started = clock()
         for k in np.flatnonzero(scales[:, 0]).tolist():

@@ -120,42 +120,54 @@ def qp_fast(
 
 
 def _daqp_solver(weights: np.ndarray, task_dim: int, space: QPWorkspace):
-    """``solve(gamma, wrench)``: daqp's answer at unit scale and its multipliers, or (None, ·).
-
-    One ``daqp.Model``, set up on the first call and updated in place after
-    (A, the bounds), keeps the last call's active set: a warm start. After a
-    failed solve the next call sets it up afresh.
-    """
-    import daqp
-
-    cost, linear, sense = qp_model_data(weights, task_dim)
-    data, transposed, high, low = space.data, space.transposed, space.high, space.low
+    """``solve(gamma, wrench)``: daqp's answer at unit scale and its multipliers, or (None, ·), on one warm
+    :class:`QPModel` fed from the workspace's buffers."""
+    model = QPModel(weights, task_dim)
+    data, transposed, high, low, solve_qp = space.data, space.transposed, space.high, space.low, model.solve
     inputs = direct_entry(kernels.daqp_inputs, np.zeros((weights.size, task_dim)), np.zeros(task_dim), data)
-    none = np.zeros(0)
-    model = daqp.Model()
-    state = {"set up": False}
 
     def solve(gamma: np.ndarray, wrench: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
         if inputs(gamma, wrench, data) == 0.0:
-            return None, none
-        try:
-            if state["set up"]:  # the active set of the last call is kept: a warm start
-                model.update(A=transposed, bupper=high, blower=low)
-            else:
-                model.setup(cost, linear, transposed, high, low, sense)
-                state["set up"] = True
-            solution, _, exit_flag, info = model.solve()
-            if exit_flag > 0:
-                return solution, info["lam"]
-        except Exception:  # distribute keeps the backend's error as the instance's message
-            state["set up"] = False
-            return None, none
-        if exit_flag == DAQP_INFEASIBLE:  # the model stays warm: a later answer from it is checked like every answer
-            return None, INFEASIBLE_FLAG
-        state["set up"] = False  # the next call starts afresh
-        return None, none
+            return None, NO_MULTIPLIERS
+        return solve_qp(transposed, high, low)
 
     return solve
+
+
+class QPModel:
+    """One ``daqp.Model`` of the limits QP (H = W, r simple bounds, d equalities), set up on the first solve and updated
+    in place after (A, the bounds), so that each solve starts from the last one's active set: a warm start. The
+    prepared call feeds it from its workspace, the batch's warm stage from its blocks."""
+
+    def __init__(self, weights: np.ndarray, task_dim: int) -> None:
+        import daqp
+
+        n_actuators = weights.size
+        self.cost, self.linear = np.diag(weights), np.zeros(n_actuators)
+        self.sense = np.zeros(n_actuators + task_dim, dtype=np.intc)
+        self.sense[n_actuators:] = EQUALITY
+        self.model, self.set_up = daqp.Model(), False
+
+    def solve(self, transposed: Array, high: Array, low: Array) -> tuple[np.ndarray | None, np.ndarray]:
+        """(x, λ) at unit scale; (None, :data:`INFEASIBLE_FLAG`) where daqp says infeasible (the model stays warm: a
+        later answer from it is checked like every answer); (None, :data:`NO_MULTIPLIERS`) where it fails, after
+        which the next solve sets the model up afresh (the caller's next stage keeps the backend's error)."""
+        try:
+            if self.set_up:
+                self.model.update(A=transposed, bupper=high, blower=low)
+            else:
+                self.model.setup(self.cost, self.linear, transposed, high, low, self.sense)
+                self.set_up = True
+            solution, _, exit_flag, info = self.model.solve()
+            if exit_flag > 0:
+                return solution, info["lam"]
+        except Exception:  # noqa: BLE001 - distribute decides, and keeps the backend's error as the message
+            self.set_up = False
+            return None, NO_MULTIPLIERS
+        if exit_flag == DAQP_INFEASIBLE:
+            return None, INFEASIBLE_FLAG
+        self.set_up = False
+        return None, NO_MULTIPLIERS
 
 
 DAQP_INFEASIBLE = -1
@@ -163,6 +175,9 @@ DAQP_INFEASIBLE = -1
 
 INFEASIBLE_FLAG = np.zeros(0)
 """What the daqp solve of the fast path returns as its multipliers when daqp said infeasible (compared by identity)."""
+
+NO_MULTIPLIERS = np.zeros(0)
+"""What it returns as its multipliers where there is no answer for another reason."""
 
 DAQP_INFEASIBLE_MESSAGE = proven_infeasible_message(CERTIFICATE, "not solved (daqp exit flag -1: infeasible)")
 """The message of an instance the fast path proves infeasible: that of ``distribute`` with the daqp backend."""
@@ -326,43 +341,28 @@ def warm_model_attempt(
     call's fast path (:func:`qp_fast`), with two compiled calls a block rather than two an instance. The instances
     share the first one's limits (the stage's ``applies``). The time limit is kept by the block: where its solves
     together ran past it, none of them can have run past it alone, and the whole block goes on to the next stage."""
-    import daqp
-
     size, n_actuators, task_dim = problem.size, problem.n_actuators, problem.task_dim
     limits = first_limits(problem)
     gamma, wrench = read_only(np.ascontiguousarray(problem.gamma, dtype=np.float64), np.ascontiguousarray(problem.wrench))
     threshold = rank_threshold(n_actuators, task_dim, rcond)
     lower_index, upper_index = np.flatnonzero(np.isfinite(limits.lower)), np.flatnonzero(np.isfinite(limits.upper))
     tolerances = np.array([equilibrium_rtol, limit_atol, KKT_RTOL])
-    cost, linear, sense = qp_model_data(weights, task_dim)
     torques, accepted = np.full((size, n_actuators), np.nan), np.zeros(size, dtype=bool)
-    model, set_up, clock, rows = daqp.Model(), False, time.perf_counter, n_actuators + task_dim
+    model, clock, rows = QPModel(weights, task_dim), time.perf_counter, n_actuators + task_dim
     for start in range(0, size, BLOCK):
         block = slice(start, min(start + BLOCK, size))
         count = block.stop - start
         transposed, high, low = np.empty((count, task_dim, n_actuators)), np.empty((count, rows)), np.empty((count, rows))
         scales = np.empty((count, 2))
         inputs = (gamma[block], wrench[block], limits.lower, limits.upper)
-        warm_blocks.qp_block_inputs(*inputs, threshold, transposed, high, low, scales)
+        warm_blocks.block_inputs(*inputs, threshold, transposed, high, low, scales, False)
         answers, multipliers, solved = np.zeros((count, n_actuators)), np.zeros((count, rows)), np.zeros(count, dtype=bool)
         started = clock()
         for k in np.flatnonzero(scales[:, 0]).tolist():
-            try:
-                if set_up:  # the active set of the last instance is kept: a warm start
-                    model.update(A=transposed[k], bupper=high[k], blower=low[k])
-                else:
-                    model.setup(cost, linear, transposed[k], high[k], low[k], sense)
-                    set_up = True
-                solution, _, exit_flag, info = model.solve()
-                if exit_flag <= 0:
-                    set_up = exit_flag == DAQP_INFEASIBLE  # the model stays warm after an infeasible instance only
-                    continue
+            solution, lam = model.solve(transposed[k], high[k], low[k])
+            if solution is not None:
                 # copied at once: daqp's arrays kept alive would cost more than the copies (fresh memory, collections)
-                answers[k], multipliers[k] = solution, info["lam"]
-            except Exception:  # noqa: BLE001 - the backend's stage decides, and keeps its error as the message
-                set_up = False
-                continue
-            solved[k] = True
+                answers[k], multipliers[k], solved[k] = solution, lam, True
         if time_limit is not None and clock() - started > time_limit:  # timed by the block: none of its solves did more
             solved[:] = False  # the block goes on to the next stage, whose solves are timed one by one
         accepted[block] = warm_blocks.qp_block_checks(
@@ -372,11 +372,3 @@ def warm_model_attempt(
     report = SolverReport.blank(size)
     report.claimed_solved[:] = accepted
     return Attempt(torques=torques, report=report, certified=accepted)
-
-
-def qp_model_data(weights: Array, task_dim: int) -> tuple[Array, Array, np.ndarray]:
-    """daqp's H = W, f = 0 and the constraint senses (r simple bounds, then d equalities) of the limits QP."""
-    n_actuators = weights.size
-    sense = np.zeros(n_actuators + task_dim, dtype=np.intc)
-    sense[n_actuators:] = EQUALITY
-    return np.diag(weights), np.zeros(n_actuators), sense
